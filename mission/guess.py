@@ -1,0 +1,150 @@
+"""Initial guesses for a transfer: a collision-free path, a rest-to-rest time law, a duration.
+
+IPOPT with a quasi-Newton Hessian converges in about a second from a dynamically consistent guess
+and can wander for a minute from a poor one (DRAKE-NOTES.md), so the guess matters:
+- the path goes around the obstacles' keep-out circles (one detour waypoint per blocking circle,
+  on the side chosen by `side`), and ends with a straight final approach along the line of sight,
+  so the guess already satisfies capture and, on its final segment, the cone;
+- the time law is the rest-to-rest minimum-energy cubic s(tau) = L (3 tau^2 - 2 tau^3), its duration
+  the optimum of J(T) = E / T^3 + w_T T (E the cubic's energy constant), within the bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+DETOUR_INFLATION = 1.25  # detour waypoint radius / keep-out radius
+DETOUR_EXTRA = 0.05  # [m] added to the detour radius
+MAX_DETOURS = 6
+
+
+@dataclass(frozen=True)
+class Guess:
+    duration: float  # T [s]
+    t: np.ndarray  # (N,) knot times [s]
+    x: np.ndarray  # (6, N) states at the knots
+    u: np.ndarray  # (3, N) inputs at the knots
+    heading: float  # arrival attitude [rad]
+
+
+def wrap_angle(angle: float) -> float:
+    """Wraps to (-pi, pi]."""
+    return -((-angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+def route(start, goal, circles, *, side: int = 0, depth: int = 0) -> list[np.ndarray]:
+    """Waypoints from start to goal (both included) around circles [(center, radius), ...].
+
+    side = 0 detours on the side nearer each circle's centre offset, +1 / -1 forces left / right.
+    """
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    blocking = _first_blocking(start, goal, circles)
+    if blocking is None or depth >= MAX_DETOURS:
+        return [start, goal]
+    center, radius = blocking
+    direction = goal - start
+    normal = np.array([-direction[1], direction[0]]) / (np.linalg.norm(direction) + 1e-12)
+    offset = float((center - start) @ normal)
+    chosen = side if side != 0 else (-1 if offset > 0 else 1)
+    waypoint = center + chosen * normal * (radius * DETOUR_INFLATION + DETOUR_EXTRA)
+    first = route(start, waypoint, circles, side=side, depth=depth + 1)
+    second = route(waypoint, goal, circles, side=side, depth=depth + 1)
+    return first[:-1] + second
+
+
+def _first_blocking(a, b, circles):
+    """The circle that the segment a-b enters first, or None."""
+    best, best_s = None, math.inf
+    d = b - a
+    length_sq = float(d @ d)
+    for center, radius in circles:
+        s = 0.0 if length_sq == 0 else float(np.clip((center - a) @ d / length_sq, 0, 1))
+        if np.linalg.norm(a + s * d - center) < radius and s < best_s:
+            best, best_s = (np.asarray(center, float), radius), s
+    return best
+
+
+def _polyline_point(waypoints, s):
+    """Point and unit tangent at arc length s along the polyline."""
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        seg = float(np.linalg.norm(b - a))
+        if s <= seg or b is waypoints[-1]:
+            tangent = (b - a) / seg if seg > 0 else np.zeros(2)
+            return a + min(s, seg) * tangent, tangent
+        s -= seg
+    return waypoints[-1], np.zeros(2)
+
+
+def choose_heading(vehicle, p_WT, approach_from, circles, *, turn: int = 0) -> float | None:
+    """Arrival attitude: line of sight from `approach_from` to the target, rotated by turn x 30 deg
+    when the capture pose would be outside the workspace or in a keep-out zone."""
+    base = math.atan2(p_WT[1] - approach_from[1], p_WT[0] - approach_from[0])
+    lower, upper = vehicle.state_bounds()
+    offsets = [turn * 30.0] + [sign * k * 30.0 for k in range(1, 7) for sign in (1, -1)]
+    for offset in offsets:
+        heading = wrap_angle(base + math.radians(offset))
+        p = vehicle.capture_pose(p_WT, heading)[:2]
+        inside = np.all(p >= lower[:2]) and np.all(p <= upper[:2])
+        clear = all(np.linalg.norm(p - c) >= r for c, r in circles)
+        if inside and clear:
+            return heading
+    return None
+
+
+def make_guess(vehicle, x0, p_WT, circles, *, knots, time_weight, duration_bounds,
+               side: int = 0, turn: int = 0) -> Guess:
+    """A rest-to-rest guess from state x0 to a capture pose at target p_WT.
+
+    Args:
+        circles: [(center, keep-out radius)] of the obstacles [m].
+        side, turn: alternatives for retries (detour side, arrival heading offset in 30 deg steps).
+    """
+    p0 = np.asarray(x0[:2], float)
+    p_WT = np.asarray(p_WT, float)
+    path_to_target = route(p0, p_WT, circles, side=side)
+    heading = choose_heading(vehicle, p_WT, path_to_target[-2], circles, turn=turn)
+    if heading is None:  # no clear capture pose: aim straight, let the solver report it
+        heading = math.atan2(p_WT[1] - p0[1], p_WT[0] - p0[0])
+    q_final = vehicle.capture_pose(p_WT, heading)
+    waypoints = route(p0, q_final[:2], circles, side=side)
+    lengths = [float(np.linalg.norm(b - a)) for a, b in zip(waypoints[:-1], waypoints[1:])]
+    length = sum(lengths)
+    turn_angle = wrap_angle(heading - x0[2])
+    duration = _duration(vehicle, length, turn_angle, time_weight, duration_bounds)
+
+    tau = np.linspace(0.0, 1.0, knots)
+    s = length * (3 * tau**2 - 2 * tau**3)
+    s_dot = length * (6 * tau - 6 * tau**2) / duration
+    x = np.zeros((6, knots))
+    for k in range(knots):
+        point, tangent = _polyline_point(waypoints, s[k])
+        x[0:2, k] = point
+        x[3:5, k] = s_dot[k] * tangent
+    # Turn in the first half so the attitude is settled for the final approach.
+    sigma = np.clip(tau / 0.5, 0, 1)
+    x[2] = x0[2] + turn_angle * (3 * sigma**2 - 2 * sigma**3)
+    x[5] = turn_angle * (6 * sigma - 6 * sigma**2) / (0.5 * duration) * (tau <= 0.5)
+    x[3:6, 0] = x0[3:6]
+    x[3:6, -1] = 0.0
+    t = tau * duration
+    inertia = np.array([vehicle.mass, vehicle.mass, vehicle.inertia])
+    u = inertia[:, None] * np.gradient(x[3:6], t, axis=1)
+    lower, upper = vehicle.input_bounds()
+    u = np.clip(u, lower[:, None], upper[:, None])
+    return Guess(duration=duration, t=t, x=x, u=u, heading=heading)
+
+
+def _duration(vehicle, length, turn_angle, time_weight, bounds) -> float:
+    """Energy-time optimum of the rest-to-rest cubic, kept within speed, input and duration bounds."""
+    energy = 12 * (vehicle.mass * length) ** 2 + 96 * (vehicle.inertia * turn_angle) ** 2
+    optimum = (3 * energy / max(time_weight, 1e-9)) ** 0.25
+    feasible = max(
+        1.5 * length / vehicle.max_speed,
+        math.sqrt(6 * vehicle.mass * length / vehicle.max_force),
+        2 * 1.5 * abs(turn_angle) / vehicle.max_angular_rate,
+        2 * math.sqrt(6 * vehicle.inertia * abs(turn_angle) / vehicle.max_torque),
+    )
+    return float(np.clip(max(optimum, 1.1 * feasible), bounds[0], bounds[1]))

@@ -1,0 +1,33 @@
+"""Loading the SDF models of `sdf_models/` through `package://spacecraft_missions/...` URIs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydrake.multibody.parsing import Parser
+
+PACKAGE_NAME = "spacecraft_missions"
+MODELS_DIR = Path(__file__).resolve().parent.parent / "sdf_models"
+
+SPACECRAFT_URL = {
+    "planar": f"package://{PACKAGE_NAME}/planar_spacecraft.sdf",
+}
+DEBRIS_URL = f"package://{PACKAGE_NAME}/debris.sdf"
+
+
+def models_dir() -> Path:
+    """The folder holding `package.xml` and the SDF files (source tree or installed copy)."""
+    if (MODELS_DIR / "package.xml").exists():
+        return MODELS_DIR
+    installed = Path(__file__).resolve().parent / "sdf_models"
+    if (installed / "package.xml").exists():
+        return installed
+    raise FileNotFoundError(f"sdf_models/package.xml not found next to {Path(__file__).parent}")
+
+
+def configure_parser(parser: Parser) -> Parser:
+    """Registers this project's package so `package://spacecraft_missions/...` URIs resolve."""
+    package_map = parser.package_map()
+    if not package_map.Contains(PACKAGE_NAME):
+        package_map.AddPackageXml(str(models_dir() / "package.xml"))
+    return parser

@@ -1,0 +1,376 @@
+"""Mission scenarios: typed dataclasses read from YAML, validated once at load time.
+
+A scenario holds every number the planner and the simulator use (METHOD.md 1.1-1.3); defaults live
+here and only here. Load one with `load_scenario("table1")` (a built-in name) or
+`load_scenario("path/to/file.yaml")`. Every invalid input raises `ScenarioError` whose message names
+the file, the field and the value, e.g. `table1.yaml: tasks[3].position: inside obstacle 2 keep-out`.
+
+Positions are in metres in the world frame W of the table; angles in radians unless the field name
+says `_deg`; times in seconds; forces in newtons; torques in newton metres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from mission.schema import SchemaError, from_plain, to_plain
+
+VEHICLES = ("planar", "spatial")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or field is invalid; the message is one line naming file, field and value."""
+
+
+@dataclass
+class Start:
+    position: list[float]  # p_WB at t = 0 [m], [x, y] (planar)
+    attitude: float = 0.0  # theta at t = 0 [rad]; the vehicle starts at rest
+
+
+@dataclass
+class Task:
+    id: int  # task id, >= 1 and unique (0 is the start)
+    position: list[float]  # p_WT, the task (debris) point [m]
+
+
+@dataclass
+class Obstacle:
+    center: list[float]  # p_WO [m]
+    radius: float  # r_obs [m]; keep-out radius is r_obs + body_radius + margin
+
+
+@dataclass
+class Reward:
+    R: float = 100.0  # reward of an immediate arrival, Phi = R exp(-alpha TOA)
+    alpha: float = 0.05  # decay rate [1/s]
+
+
+@dataclass
+class Workspace:
+    x: list[float] = field(default_factory=lambda: [-3.0, 3.0])  # table extent [m]
+    y: list[float] = field(default_factory=lambda: [-1.5, 1.5])  # table extent [m]
+
+
+@dataclass
+class Spacecraft:
+    mass: float = 12.731  # composite mass, body + arm [kg]
+    inertia: float = 0.085  # composite Izz about the bearing axis [kg m^2]
+    body_radius: float = 0.15  # bounding radius r_body [m]
+    margin: float = 0.05  # obstacle clearance margin [m]
+    mount_offset: float = 0.10  # r_c, manipulator mount along body +x [m]
+
+
+@dataclass
+class Capture:
+    distance: float = 0.15  # d_cap = ||r_ct|| at arrival [m]
+    cone_half_angle_deg: float = 4.0  # phi_max, line-of-sight cone half angle [deg]
+    final_approach_fraction: float = 0.3  # f_fov, cone enforced over this last share of a leg
+
+
+@dataclass
+class Bounds:
+    force: float = 0.5  # |Fx|, |Fy| [N]
+    torque: float = 0.05  # |tau| [N m]
+    speed: float = 0.2  # |vx|, |vy| [m/s]
+    angular_rate: float = 0.5  # |omega| [rad/s]
+    duration: list[float] = field(default_factory=lambda: [1.0, 120.0])  # leg duration [s]
+
+
+@dataclass
+class Cost:
+    time_weight: float = 0.01  # w_T in J = int (u'u + w_T) dt [N^2]
+
+
+@dataclass
+class Solver:
+    knots: int = 25  # collocation knots per leg (Hermite-Simpson)
+    tol: float = 1e-5  # IPOPT tol
+    acceptable_tol: float = 1e-3  # IPOPT acceptable_tol
+    acceptable_iter: int = 5  # IPOPT acceptable_iter
+    constraint_tol: float = 1e-6  # IPOPT (acceptable_)constr_viol_tol, unscaled residuals
+    max_iter: int = 3000  # IPOPT max_iter per attempt
+    attempts: int = 3  # initial guesses tried before a leg is declared failed
+    subsamples: int = 3  # clearance checks per interval besides knots and midpoints
+
+
+@dataclass
+class GeneticAlgorithm:
+    population: int = 100
+    generations: int = 300
+    crossover_probability: float = 0.9
+    mutation_probability: float = 0.3
+    tournament_size: int = 3
+    elite_count: int = 2
+    stall_generations: int = 60  # stop after this many generations without improvement
+
+
+@dataclass
+class Planner:
+    order: int = 2  # K, order of the effectiveness tensors
+    xi: float = 0.1  # evolution threshold on arrival position deviation [m]
+    seed: int = 0  # random seed of the genetic algorithm
+    sequencer: str = "ga"  # "ga" (the paper) or "dp" (exact dynamic programming, M <= 12)
+    mean_speed: float = 0.06  # non-tensor baseline's TOA = distance / mean_speed [m/s]
+    max_iterations: int = 20  # cap on tensor-evolution iterations
+    workers: int = 1  # processes computing independent tensor entries
+    ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
+
+
+@dataclass
+class Simulation:
+    """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
+
+    position_gain: float = 2.0  # Kp on position error [N/m]
+    velocity_gain: float = 8.0  # Kd on velocity error [N s/m]
+    attitude_gain: float = 0.2  # Kp on attitude error [N m/rad]
+    angular_rate_gain: float = 0.3  # Kd on angular-rate error [N m s/rad]
+    capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]
+    capture_angle_tol_deg: float = 1.0  # allowed beyond phi_max at capture [deg]
+    capture_speed_tol: float = 0.01  # body speed at capture [m/s]
+    disturbance: float = 0.0  # standard deviation of the random disturbance force [N]
+    disturbance_period: float = 2.0  # the disturbance is held constant this long [s]
+    disturbance_seed: int = 0
+    settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
+    publish_period: float = 0.05  # Meshcat publish period [s]
+
+
+@dataclass
+class Scenario:
+    name: str
+    vehicle: str  # "planar" (3-DOF air-bearing) or "spatial" (6-DOF)
+    start: Start
+    tasks: list[Task]
+    obstacles: list[Obstacle] = field(default_factory=list)
+    reward: Reward = field(default_factory=Reward)
+    workspace: Workspace = field(default_factory=Workspace)
+    spacecraft: Spacecraft = field(default_factory=Spacecraft)
+    capture: Capture = field(default_factory=Capture)
+    bounds: Bounds = field(default_factory=Bounds)
+    cost: Cost = field(default_factory=Cost)
+    solver: Solver = field(default_factory=Solver)
+    planner: Planner = field(default_factory=Planner)
+    simulation: Simulation = field(default_factory=Simulation)
+
+    @property
+    def task_ids(self) -> list[int]:
+        return [task.id for task in self.tasks]
+
+    def task(self, task_id: int) -> Task:
+        for task in self.tasks:
+            if task.id == task_id:
+                return task
+        raise KeyError(f"scenario {self.name!r} has no task {task_id}")
+
+    def keep_out_radius(self, obstacle: Obstacle) -> float:
+        """Minimum distance of the body centre from the obstacle centre [m]."""
+        return obstacle.radius + self.spacecraft.body_radius + self.spacecraft.margin
+
+    def to_dict(self) -> dict:
+        """Every parameter in force, as plain JSON-ready data."""
+        return to_plain(self)
+
+    def replace(self, **changes) -> Scenario:
+        """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`)."""
+        copy = dataclasses.replace(self, **changes)
+        validate(copy, source=f"{self.name} (modified)")
+        return copy
+
+
+def builtin_names() -> list[str]:
+    folder = resources.files("mission") / "scenarios"
+    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Loads a built-in scenario by name, or a YAML file by path, and validates it.
+
+    Raises:
+        ScenarioError: naming the file, the field and the value at fault.
+    """
+    text, source = _read(str(name_or_path))
+    return parse_scenario(text, source=source)
+
+
+def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
+    import yaml  # local: only needed when reading files
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "?"
+        raise ScenarioError(f"{source}: not valid YAML ({where})") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
+    try:
+        scenario = from_plain(Scenario, data)
+    except SchemaError as error:
+        raise ScenarioError(f"{source}: {error}") from None
+    validate(scenario, source=source)
+    return scenario
+
+
+def _read(name_or_path: str) -> tuple[str, str]:
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        try:
+            return path.read_text(), path.name
+        except OSError as error:
+            raise ScenarioError(f"{name_or_path}: cannot read ({error.strerror})") from None
+    if name_or_path in builtin_names():
+        resource = resources.files("mission") / "scenarios" / f"{name_or_path}.yaml"
+        return resource.read_text(), f"{name_or_path}.yaml"
+    raise ScenarioError(
+        f"{name_or_path}: no such scenario file, and not a built-in "
+        f"(built-ins: {', '.join(builtin_names())})"
+    )
+
+
+def validate(scenario: Scenario, *, source: str) -> None:
+    """Checks every semantic rule; raises ScenarioError naming the first field at fault."""
+    try:
+        _validate(scenario)
+    except ScenarioError as error:
+        raise ScenarioError(f"{source}: {error}") from None
+
+
+def _fail(path: str, message: str):
+    raise ScenarioError(f"{path}: {message}")
+
+
+def _check_finite(value, path: str) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        _fail(path, f"must be finite, got {value}")
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            _check_finite(getattr(value, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            _check_finite(item, f"{path}[{i}]")
+
+
+def _positive(value: float, path: str) -> None:
+    if not value > 0:
+        _fail(path, f"must be > 0, got {value}")
+
+
+def _validate(s: Scenario) -> None:
+    _check_finite(s, "")
+    if s.vehicle not in VEHICLES:
+        _fail("vehicle", f"unknown vehicle {s.vehicle!r} (expected one of {', '.join(VEHICLES)})")
+    if s.vehicle == "spatial":
+        _fail("vehicle", "'spatial' (6-DOF) transfers are not available yet; use 'planar'")
+    if not s.name:
+        _fail("name", "must not be empty")
+    for key in ("mass", "inertia", "body_radius", "mount_offset"):
+        _positive(getattr(s.spacecraft, key), f"spacecraft.{key}")
+    if s.spacecraft.margin < 0:
+        _fail("spacecraft.margin", f"must be >= 0, got {s.spacecraft.margin}")
+    for key in ("force", "torque", "speed", "angular_rate"):
+        _positive(getattr(s.bounds, key), f"bounds.{key}")
+    _interval(s.bounds.duration, "bounds.duration", positive=True)
+    _interval(s.workspace.x, "workspace.x")
+    _interval(s.workspace.y, "workspace.y")
+    _positive(s.capture.distance, "capture.distance")
+    if not 0 < s.capture.cone_half_angle_deg < 90:
+        _fail("capture.cone_half_angle_deg", f"must be in (0, 90), got {s.capture.cone_half_angle_deg}")
+    if not 0 <= s.capture.final_approach_fraction <= 1:
+        _fail("capture.final_approach_fraction", f"must be in [0, 1], got {s.capture.final_approach_fraction}")
+    _positive(s.reward.R, "reward.R")
+    if s.reward.alpha < 0:
+        _fail("reward.alpha", f"must be >= 0, got {s.reward.alpha}")
+    if s.cost.time_weight < 0:
+        _fail("cost.time_weight", f"must be >= 0, got {s.cost.time_weight}")
+    _validate_solver(s.solver)
+    _validate_geometry(s)
+    _validate_planner(s.planner, len(s.tasks))
+
+
+def _interval(values: list[float], path: str, *, positive: bool = False) -> None:
+    if len(values) != 2:
+        _fail(path, f"must be [lower, upper], got {values}")
+    if not values[0] < values[1]:
+        _fail(path, f"lower must be < upper, got {values}")
+    if positive and not values[0] > 0:
+        _fail(path, f"lower must be > 0, got {values[0]}")
+
+
+def _validate_solver(solver: Solver) -> None:
+    if solver.knots < 5:
+        _fail("solver.knots", f"must be >= 5, got {solver.knots}")
+    for key in ("tol", "acceptable_tol", "constraint_tol"):
+        _positive(getattr(solver, key), f"solver.{key}")
+    for key in ("acceptable_iter", "max_iter", "attempts"):
+        if getattr(solver, key) < 1:
+            _fail(f"solver.{key}", f"must be >= 1, got {getattr(solver, key)}")
+    if solver.subsamples < 0:
+        _fail("solver.subsamples", f"must be >= 0, got {solver.subsamples}")
+
+
+def _validate_geometry(s: Scenario) -> None:
+    for i, obstacle in enumerate(s.obstacles):
+        if len(obstacle.center) != 2:
+            _fail(f"obstacles[{i}].center", f"must be [x, y], got {obstacle.center}")
+        _positive(obstacle.radius, f"obstacles[{i}].radius")
+    if len(s.start.position) != 2:
+        _fail("start.position", f"must be [x, y], got {s.start.position}")
+    _check_free_point(s, s.start.position, "start.position")
+    if not s.tasks:
+        _fail("tasks", "at least one task is required")
+    seen: set[int] = set()
+    for i, task in enumerate(s.tasks):
+        if task.id < 1:
+            _fail(f"tasks[{i}].id", f"must be >= 1 (0 is the start), got {task.id}")
+        if task.id in seen:
+            _fail(f"tasks[{i}].id", f"duplicate task id {task.id}")
+        seen.add(task.id)
+        if len(task.position) != 2:
+            _fail(f"tasks[{i}].position", f"must be [x, y], got {task.position}")
+        _check_free_point(s, task.position, f"tasks[{i}].position")
+
+
+def _check_free_point(s: Scenario, p: list[float], path: str) -> None:
+    r = s.spacecraft.body_radius
+    (x_lo, x_hi), (y_lo, y_hi) = s.workspace.x, s.workspace.y
+    if not (x_lo + r <= p[0] <= x_hi - r and y_lo + r <= p[1] <= y_hi - r):
+        _fail(path, f"{p} is outside the workspace (table less body radius {r} m)")
+    for j, obstacle in enumerate(s.obstacles):
+        distance = math.dist(p, obstacle.center)
+        if distance < s.keep_out_radius(obstacle):
+            _fail(
+                path,
+                f"{p} is inside obstacle {j} keep-out "
+                f"({distance:.3f} m < {s.keep_out_radius(obstacle):.3f} m)",
+            )
+
+
+def _validate_planner(planner: Planner, num_tasks: int) -> None:
+    if not 1 <= planner.order <= num_tasks:
+        _fail("planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}")
+    _positive(planner.xi, "planner.xi")
+    _positive(planner.mean_speed, "planner.mean_speed")
+    if planner.sequencer not in ("ga", "dp"):
+        _fail("planner.sequencer", f"must be 'ga' or 'dp', got {planner.sequencer!r}")
+    if planner.max_iterations < 1:
+        _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
+    if planner.workers < 1:
+        _fail("planner.workers", f"must be >= 1, got {planner.workers}")
+    ga = planner.ga
+    if ga.population < 2:
+        _fail("planner.ga.population", f"must be >= 2, got {ga.population}")
+    if ga.generations < 1:
+        _fail("planner.ga.generations", f"must be >= 1, got {ga.generations}")
+    for key in ("crossover_probability", "mutation_probability"):
+        if not 0 <= getattr(ga, key) <= 1:
+            _fail(f"planner.ga.{key}", f"must be in [0, 1], got {getattr(ga, key)}")
+    if not 1 <= ga.tournament_size <= ga.population:
+        _fail("planner.ga.tournament_size", f"must be in [1, population], got {ga.tournament_size}")
+    if not 0 <= ga.elite_count < ga.population:
+        _fail("planner.ga.elite_count", f"must be in [0, population), got {ga.elite_count}")
+    if ga.stall_generations < 1:
+        _fail("planner.ga.stall_generations", f"must be >= 1, got {ga.stall_generations}")

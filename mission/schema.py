@@ -1,0 +1,91 @@
+"""Plain data (from YAML or JSON) to typed dataclasses and back, with field paths in every error.
+
+Drake's `yaml_load_typed` does the same conversion but its messages do not say where the bad value
+is (`invalid literal for int()`), which a user editing a 60-line scenario needs; this small
+converter keeps the same schema-from-dataclass idea and names the field, e.g. `tasks[2].id`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+
+
+class SchemaError(ValueError):
+    """Plain data does not fit the dataclass schema; the message starts with the field path."""
+
+
+def from_plain(cls: type, data, path: str = ""):
+    """Builds `cls` (a dataclass, list[...], float, int, str or bool) from plain data.
+
+    Unknown keys, missing required fields and wrong types raise SchemaError naming the field.
+    """
+    origin = typing.get_origin(cls)
+    if dataclasses.is_dataclass(cls):
+        return _dataclass_from_plain(cls, data, path)
+    if origin is list:
+        (item_type,) = typing.get_args(cls)
+        if not isinstance(data, list):
+            raise SchemaError(f"{path or '<top>'}: expected a list, got {_describe(data)}")
+        return [from_plain(item_type, item, f"{path}[{i}]") for i, item in enumerate(data)]
+    if cls is float:
+        if isinstance(data, bool) or not isinstance(data, (int, float)):
+            raise SchemaError(f"{path}: expected a number, got {_describe(data)}")
+        return float(data)
+    if cls is int:
+        if isinstance(data, bool) or not isinstance(data, int):
+            raise SchemaError(f"{path}: expected an integer, got {_describe(data)}")
+        return data
+    if cls is str:
+        if not isinstance(data, str):
+            raise SchemaError(f"{path}: expected a string, got {_describe(data)}")
+        return data
+    if cls is bool:
+        if not isinstance(data, bool):
+            raise SchemaError(f"{path}: expected true or false, got {_describe(data)}")
+        return data
+    raise TypeError(f"unsupported schema type {cls!r} at {path}")
+
+
+def _dataclass_from_plain(cls: type, data, path: str):
+    if not isinstance(data, dict):
+        raise SchemaError(f"{path or '<top>'}: expected a mapping, got {_describe(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = [key for key in data if key not in fields]
+    if unknown:
+        where = f"{path}." if path else ""
+        raise SchemaError(
+            f"{where}{unknown[0]}: unknown field (expected one of {', '.join(fields)})"
+        )
+    values = {}
+    for name, f in fields.items():
+        sub_path = f"{path}.{name}" if path else name
+        if name in data:
+            values[name] = from_plain(_unwrap_optional(hints[name]), data[name], sub_path)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise SchemaError(f"{sub_path}: required field is missing")
+    return cls(**values)
+
+
+def _unwrap_optional(hint):
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return args[0]
+    return hint
+
+
+def _describe(value) -> str:
+    if isinstance(value, (dict, list)):
+        return type(value).__name__
+    return f"{value!r}"
+
+
+def to_plain(value):
+    """Dataclasses (nested), lists and scalars to plain dicts and lists for JSON or YAML."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (list, tuple)):
+        return [to_plain(v) for v in value]
+    return value
