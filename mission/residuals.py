@@ -35,6 +35,10 @@ class _Residual(abc.ABC):
         value, jacobian = self.values_and_jacobian(ExtractValue(z).ravel())
         return InitializeAutoDiff(value, jacobian @ ExtractGradient(z)).ravel()
 
+    def scalar_autodiff(self, z):
+        """`autodiff` for a one-value family used as a cost (MathematicalProgram wants a scalar)."""
+        return self.autodiff(z)[0]
+
     def sparsity(self) -> list[tuple[int, int]]:
         """(row, column) pairs of the Jacobian's structural nonzeros."""
         rows, cols = np.nonzero(self._pattern())
@@ -45,43 +49,23 @@ class _Residual(abc.ABC):
         return self.values_and_jacobian(probe)[1] != 0
 
 
-class CaptureResidual(_Residual):
-    """||r_ct||^2 / d_cap^2 - 1 = 0 at the arrival pose q = [x, y, theta]."""
+class ArrivalResidual(_Residual):
+    """Capture and line-of-sight cone over the final approach, on poses z = [q_0, q_1, ...].
 
-    num_variables = 3
-    num_values = 1
-
-    def __init__(self, vehicle, p_WT):
-        self.p_WT = np.asarray(p_WT, float)
-        self.r_c = vehicle.mount_offset
-        self.d_sq = vehicle.capture_distance**2
-
-    def values_and_jacobian(self, z):
-        x, y, theta = z
-        c, s = math.cos(theta), math.sin(theta)
-        dx = self.p_WT[0] - x - self.r_c * c
-        dy = self.p_WT[1] - y - self.r_c * s
-        value = np.array([(dx * dx + dy * dy) / self.d_sq - 1.0])
-        dtheta = 2 * self.r_c * (dx * s - dy * c)
-        jacobian = np.array([[-2 * dx, -2 * dy, dtheta]]) / self.d_sq
-        return value, jacobian
-
-
-class ConeResidual(_Residual):
-    """a tan(phi) -/+ b >= 0 at each of `count` poses q_k (z = [q_0, q_1, ...], 3 per pose).
-
-    a, b: line of sight r_ct in body axes (along v_c, lateral); the pair says |b| <= a tan(phi),
-    i.e. angle(v_c, r_ct) <= phi_max with a >= 0. Scaled by 1 / d_cap.
+    values[0] = ||r_ct||^2 / d_cap^2 - 1 at the last pose (= 0, capture distance);
+    then for every pose a tan(phi) - b >= 0 and a tan(phi) + b >= 0, scaled by 1 / d_cap, where
+    a, b are r_ct in body axes (along v_c, lateral): |b| <= a tan(phi) is angle(v_c, r_ct) <= phi
+    with a >= 0.
     """
 
     def __init__(self, vehicle, p_WT, count: int):
         self.p_WT = np.asarray(p_WT, float)
         self.r_c = vehicle.mount_offset
+        self.d_cap = vehicle.capture_distance
         self.tan_phi = math.tan(vehicle.cone_half_angle)
-        self.scale = 1.0 / vehicle.capture_distance
         self.count = count
         self.num_variables = 3 * count
-        self.num_values = 2 * count
+        self.num_values = 1 + 2 * count
 
     def values_and_jacobian(self, z):
         q = z.reshape(self.count, 3)
@@ -91,13 +75,49 @@ class ConeResidual(_Residual):
         b = -s * dx + c * dy
         da = np.stack([-c, -s, b], axis=1)  # d a / d(x, y, theta)
         db = np.stack([s, -c, -(a + self.r_c)], axis=1)
-        t = self.tan_phi
-        values = np.stack([a * t - b, a * t + b], axis=1).ravel() * self.scale
+        t, scale = self.tan_phi, 1.0 / self.d_cap
+        values = np.empty(self.num_values)
         jacobian = np.zeros((self.num_values, self.num_variables))
+        # Capture: ||r_ct||^2 = a^2 + b^2 at the last pose.
+        values[0] = (a[-1] ** 2 + b[-1] ** 2) / self.d_cap**2 - 1.0
+        jacobian[0, -3:] = 2 * (a[-1] * da[-1] + b[-1] * db[-1]) / self.d_cap**2
+        values[1::2] = (a * t - b) * scale
+        values[2::2] = (a * t + b) * scale
         for k in range(self.count):
-            jacobian[2 * k, 3 * k : 3 * k + 3] = t * da[k] - db[k]
-            jacobian[2 * k + 1, 3 * k : 3 * k + 3] = t * da[k] + db[k]
-        return values, jacobian * self.scale
+            jacobian[1 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] - db[k]) * scale
+            jacobian[2 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] + db[k]) * scale
+        return values, jacobian
+
+
+class EnergyTimeCost(_Residual):
+    """J = int (u'u + w_T) dt, exact for inputs held first-order between knots, z = [h, u_0, ...].
+
+    On each interval int u'u dt = h / 3 (u_k'u_k + u_k'u_k+1 + u_k+1'u_k+1).
+    """
+
+    num_values = 1
+
+    def __init__(self, knots: int, time_weight: float, num_inputs: int = 3):
+        self.knots, self.time_weight, self.nu = knots, time_weight, num_inputs
+        self.num_variables = 1 + knots * num_inputs
+        # G with u'Gu = sum over intervals of (u_k'u_k + u_k'u_k+1 + u_k+1'u_k+1), u stacked.
+        weights = np.zeros((knots, knots))
+        for k in range(knots - 1):
+            weights[k, k] += 1
+            weights[k + 1, k + 1] += 1
+            weights[k, k + 1] += 0.5
+            weights[k + 1, k] += 0.5
+        self.G = np.kron(weights, np.eye(num_inputs))
+
+    def values_and_jacobian(self, z):
+        h, u = z[0], z[1:]
+        energy = float(u @ self.G @ u) / 3.0
+        duration = (self.knots - 1) * h
+        value = np.array([h * energy + self.time_weight * duration])
+        jacobian = np.empty((1, self.num_variables))
+        jacobian[0, 0] = energy + self.time_weight * (self.knots - 1)
+        jacobian[0, 1:] = h * 2.0 / 3.0 * (self.G @ u)
+        return value, jacobian
 
 
 def clearance_fractions(subsamples: int) -> np.ndarray:
@@ -110,47 +130,3 @@ def hermite_basis(tau: np.ndarray) -> np.ndarray:
     """(4, J) cubic Hermite basis [H00, H10, H01, H11] at fractions tau."""
     t2, t3 = tau**2, tau**3
     return np.stack([2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, -2 * t3 + 3 * t2, t3 - t2])
-
-
-class ClearanceResidual(_Residual):
-    """||p(tau) - c||^2 / R^2 - 1 >= 0 for every obstacle, along one interval between two knots.
-
-    p(tau) is the cubic Hermite interpolant of the two knots' positions and velocities, the curve
-    DirectCollocation's state trajectory follows (at tau = 1/2 it is the Hermite-Simpson collocation
-    point). z = [h, x_k, x_k+1] with x = [q, v]. One object per interval keeps the AutoDiffXd
-    conversions small (13 derivatives), which is what makes the Python callback cheap.
-    """
-
-    num_variables = 13
-
-    def __init__(self, circles, taus: np.ndarray):
-        self.centers = np.array([c for c, _ in circles], float).reshape(-1, 2)
-        self.radii_sq = np.array([r for _, r in circles], float) ** 2
-        self.taus = np.asarray(taus, float)
-        self.basis = hermite_basis(self.taus)  # (4, J)
-        self.num_values = len(self.centers) * len(self.taus)
-
-    def points(self, z) -> np.ndarray:
-        """(J, 2) positions at the interval fractions tau."""
-        h, p0, v0, p1, v1 = self._split(np.asarray(z, float))
-        H00, H10, H01, H11 = self.basis[:, :, None]
-        return H00 * p0 + H10 * h * v0 + H01 * p1 + H11 * h * v1
-
-    @staticmethod
-    def _split(z):
-        return z[0], z[1:3], z[4:6], z[7:9], z[10:12]
-
-    def values_and_jacobian(self, z):
-        h, _, v0, _, v1 = self._split(z)
-        H00, H10, H01, H11 = self.basis[:, :, None]
-        offset = self.points(z)[None, :, :] - self.centers[:, None, :]  # (O, J, 2)
-        r_sq = self.radii_sq[:, None]
-        values = ((offset**2).sum(2) / r_sq - 1.0).ravel()
-        grad = 2 * offset / r_sq[:, :, None]  # d value / d p, (O, J, 2)
-        jacobian = np.zeros((len(self.centers), len(self.taus), 13))
-        jacobian[:, :, 0] = (grad * (H10 * v0 + H11 * v1)).sum(2)
-        jacobian[:, :, 1:3] = grad * H00
-        jacobian[:, :, 4:6] = grad * (H10 * h)
-        jacobian[:, :, 7:9] = grad * H01
-        jacobian[:, :, 10:12] = grad * (H11 * h)
-        return values, jacobian.reshape(self.num_values, 13)

@@ -1,18 +1,14 @@
 """Task sequencing for a multi-target spacecraft mission.
 
-A plan visits the tasks ``1..M`` once each, starting from the start node ``0``:
-``0 -> s1 -> s2 -> ... -> sM``. The predicted reward of a leg ``a -> b`` depends on
-the leg and on the ``K - 1`` tasks flown before ``a`` (``K`` is the *order*). The
-predictions are a dense array ``W`` of shape ``(M + 1,) * (K + 1)`` with
-``W[c_1, ..., c_{K-1}, a, b]`` the reward of ``a -> b`` after ``c_1 .. c_{K-1}``
-(oldest first). Contexts that reach before the start are padded with ``0``, so with
-``K = 2`` the legs of ``(s1, s2, s3)`` read ``W[0, 0, s1]``, ``W[0, s1, s2]`` and
-``W[s1, s2, s3]``. Entries that no valid sequence reads (repeated tasks, ``b == 0``)
-are don't-care but must be finite.
+A plan visits tasks ``1..M`` once each from the start ``0``: ``0 -> s1 -> ... -> sM``.
+Leg ``a -> b`` after the ``K - 1`` tasks ``c_1..c_{K-1}`` (oldest first) earns
+``W[c_1, ..., c_{K-1}, a, b]``, with ``W`` of shape ``(M + 1,) * (K + 1)``. Contexts
+before the start are padded with ``0``: with ``K = 2`` the legs of ``(s1, s2, s3)``
+read ``W[0, 0, s1]``, ``W[0, s1, s2]`` and ``W[s1, s2, s3]``. Entries no valid
+sequence reads (repeated tasks, ``b == 0``) are don't-care but must be finite.
 
-Three optimisers are provided: a permutation genetic algorithm (any ``M``), an exact
-dynamic programme over (visited set, last ``K`` tasks) states (``M <= 14``) and brute
-force enumeration (``M <= 9``).
+Optimisers: a permutation genetic algorithm (any ``M``), an exact dynamic programme
+(``M <= 14``) and brute-force enumeration (``M <= 9``).
 """
 
 from __future__ import annotations
@@ -34,8 +30,8 @@ class SequenceResult:
 
     Attributes:
         sequence: Task ids ``1..M`` in visiting order.
-        reward: Predicted total reward (sum over the ``M`` legs, summed leg by leg in
-            flight order exactly as :func:`sequence_rewards` does).
+        reward: Predicted total reward, legs summed in flight order (as in
+            :func:`sequence_rewards`).
         evaluations: Number of complete-sequence fitness evaluations performed.
         generations: Genetic-algorithm generations run (``0`` for DP / brute force).
     """
@@ -47,12 +43,7 @@ class SequenceResult:
 
 
 def _validate_weights(W: np.ndarray) -> tuple[np.ndarray, int, int]:
-    """Checks the reward array and returns it as float64 with ``(M, K)``.
-
-    Raises:
-        ValueError: If ``W`` is not numeric, not square of ndim >= 2, has ``M < 1``
-            or contains non-finite entries.
-    """
+    """Returns ``(W as float64, M, K)``; raises ValueError naming what is wrong."""
     try:
         array = np.asarray(W, dtype=np.float64)
     except (TypeError, ValueError) as error:
@@ -64,9 +55,8 @@ def _validate_weights(W: np.ndarray) -> tuple[np.ndarray, int, int]:
     if array.shape[0] < 2:
         raise ValueError(f"W must have side M + 1 >= 2 (at least one task), got {array.shape}")
     if not np.all(np.isfinite(array)):
-        count = int(np.size(array) - np.count_nonzero(np.isfinite(array)))
-        raise ValueError(f"W must be finite everywhere (fill don't-care entries with 0); "
-                         f"found {count} non-finite entries")
+        bad = int(array.size - np.count_nonzero(np.isfinite(array)))
+        raise ValueError(f"W has {bad} non-finite entries (fill don't-care entries with 0)")
     return array, array.shape[0] - 1, array.ndim - 1
 
 
@@ -85,8 +75,7 @@ def sequence_rewards(W: np.ndarray, sequences: np.ndarray) -> np.ndarray:
     """Predicted total reward of each sequence in a population.
 
     Args:
-        W: Reward array of shape ``(M + 1,) * (K + 1)``; the order ``K`` is
-            ``W.ndim - 1``.
+        W: Reward array of shape ``(M + 1,) * (K + 1)``; ``K = W.ndim - 1``.
         sequences: ``(P, M)`` integer array whose rows are permutations of ``1..M``.
 
     Returns:
@@ -108,18 +97,15 @@ def sequence_rewards(W: np.ndarray, sequences: np.ndarray) -> np.ndarray:
 
 
 def leg_indices(sequence: Sequence[int], order: int) -> list[tuple[int, ...]]:
-    """Index tuples into ``W`` read by each leg of a sequence.
+    """Index tuples ``(c_1, ..., c_{K-1}, a, b)`` into ``W`` read by each leg.
 
     Args:
         sequence: Task ids in visiting order (the start ``0`` is implied).
-        order: Order ``K >= 1`` of the reward array.
-
-    Returns:
-        One tuple ``(c_1, ..., c_{K-1}, a, b)`` per leg, contexts padded with ``0``.
-        E.g. ``leg_indices((3, 1), order=2) == [(0, 0, 3), (0, 3, 1)]``.
+        order: Order ``K >= 1``; e.g. ``leg_indices((3, 1), order=2)`` is
+            ``[(0, 0, 3), (0, 3, 1)]``.
 
     Raises:
-        ValueError: If ``order < 1``.
+        ValueError: If ``order`` is not an integer >= 1.
     """
     if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order < 1:
         raise ValueError(f"order must be an integer >= 1, got {order!r}")
@@ -163,21 +149,10 @@ def _validate_ga_options(population: int, generations: int, crossover_probabilit
             raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
 
 
-def _tournament(fitness: np.ndarray, count: int, size: int,
-                rng: np.random.Generator) -> np.ndarray:
-    """Indices of ``count`` tournament winners (ties go to the first drawn)."""
-    entrants = rng.integers(0, fitness.size, size=(count, size))
-    return entrants[np.arange(count), np.argmax(fitness[entrants], axis=1)]
-
-
 def _order_crossover(first: np.ndarray, second: np.ndarray,
                      rng: np.random.Generator) -> np.ndarray:
-    """Vectorised OX1: keep a slice of ``first``, fill the rest in ``second``'s order.
-
-    The free positions are filled starting right after the slice (wrapping around)
-    with ``second``'s tasks read from the same position onwards, skipping tasks
-    already in the slice.
-    """
+    """Vectorised OX1: keep a slice of ``first``; fill the free positions from just after
+    the slice (wrapping) with ``second``'s remaining tasks read from the same position on."""
     count, tasks = first.shape
     cuts = np.sort(rng.integers(0, tasks, size=(count, 2)), axis=1)
     low, high = cuts[:, :1], cuts[:, 1:]
@@ -206,8 +181,7 @@ def _mutate(children: np.ndarray, probability: float, rng: np.random.Generator) 
     low = np.minimum(first, second)[:, None]
     high = np.maximum(first, second)[:, None]
     positions = np.arange(tasks)[None, :]
-    inverted = np.where((positions >= low) & (positions <= high), low + high - positions,
-                        positions)
+    inverted = np.where((positions >= low) & (positions <= high), low + high - positions, positions)
     swapped = np.where(positions == low, high, np.where(positions == high, low, positions))
     index = np.where(inversion[:, None], inverted, swapped)
     index = np.where(mutated[:, None], index, positions)
@@ -232,11 +206,7 @@ def _neighbourhood_moves(tasks: int) -> np.ndarray:
 
 def _local_search(W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.ndarray,
                   moves: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """Best-improvement hill climbing of each row over ``moves``, vectorised over rows.
-
-    Returns:
-        The improved sequences, their rewards and the number of evaluations used.
-    """
+    """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
     sequences, fitness = sequences.copy(), fitness.copy()
     active, evaluations = np.arange(len(sequences)), 0
     while active.size:
@@ -253,28 +223,39 @@ def _local_search(W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.
     return sequences, fitness, evaluations
 
 
-def _breed(pool: np.ndarray, fitness: np.ndarray, count: int, crossover_probability: float,
-           mutation_probability: float, tournament_size: int,
+def _breed(pool: np.ndarray, fitness: np.ndarray, elites: np.ndarray, tournament_size: int,
+           crossover_probability: float, mutation_probability: float,
            rng: np.random.Generator) -> np.ndarray:
-    """Tournament selection, OX1 crossover and inversion/swap mutation of ``count`` children."""
-    parents = _tournament(fitness, 2 * count, tournament_size, rng)
+    """Children by tournament selection (ties: first entrant), OX1 crossover and
+    inversion/swap mutation; children equal to an elite or an earlier child are replaced
+    by random permutations."""
+    count = len(pool) - len(elites)
+    entrants = rng.integers(0, len(pool), size=(2 * count, tournament_size))
+    parents = entrants[np.arange(2 * count), np.argmax(fitness[entrants], axis=1)]
     mothers, fathers = pool[parents[:count]], pool[parents[count:]]
     crossed = _order_crossover(mothers, fathers, rng)
     crossing = rng.random(count) < crossover_probability
-    return _mutate(np.where(crossing[:, None], crossed, mothers), mutation_probability, rng)
-
-
-def _replace_duplicates(elites: np.ndarray, children: np.ndarray,
-                        rng: np.random.Generator) -> np.ndarray:
-    """Replaces children equal to an elite or an earlier child by random permutations."""
-    stacked = np.concatenate([elites, children])
-    _, first = np.unique(stacked, axis=0, return_index=True)
-    duplicate = np.ones(len(stacked), dtype=bool)
-    duplicate[first] = False
-    duplicate = duplicate[len(elites):]
-    children = children.copy()
+    children = np.where(crossing[:, None], crossed, mothers)
+    children = _mutate(children, mutation_probability, rng)
+    _, first = np.unique(np.concatenate([pool[elites], children]), axis=0, return_index=True)
+    duplicate = ~np.isin(np.arange(len(elites), len(pool)), first)
     children[duplicate] = rng.permuted(children[duplicate], axis=1)
     return children
+
+
+def _score_children(W: np.ndarray, order: int, children: np.ndarray, moves: np.ndarray | None,
+                    fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """Rewards of ``children`` (a random ``fraction`` hill-climbed in place) and the
+    number of evaluations used. Climbs run in batches of about 2**16 neighbours."""
+    fitness, evaluations = _rewards(W, children, order), len(children)
+    if moves is None:
+        return fitness, evaluations
+    chosen = np.flatnonzero(rng.random(len(children)) < fraction)
+    for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(moves) // 2**16))):
+        children[batch], fitness[batch], used = _local_search(W, order, children[batch],
+                                                              fitness[batch], moves)
+        evaluations += used
+    return fitness, evaluations
 
 
 def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int = 300,
@@ -284,16 +265,17 @@ def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int 
                       local_search_fraction: float = 0.1) -> SequenceResult:
     """Permutation genetic algorithm over task orders (optionally memetic).
 
-    The initial population is one greedy best-next-leg individual plus random
-    permutations from ``numpy.random.default_rng(seed)``. Each generation keeps the
-    ``elite_count`` best individuals and breeds the rest: tournament selection,
-    order crossover (OX1) with ``crossover_probability`` (otherwise the first parent
-    is copied), then with ``mutation_probability`` an inversion or a swap mutation
-    chosen at random. Each child is then, with ``local_search_fraction``, hill-climbed
-    (best improvement over all swap, inversion and insertion moves) and replaced by
-    the local optimum; ``0`` gives the plain GA, which on rugged instances converges
-    prematurely far more often. The run stops after ``generations`` or once the best
-    reward has not strictly improved for ``stall_generations`` generations.
+    Start: one greedy best-next-leg individual plus random permutations from
+    ``numpy.random.default_rng(seed)``. Each generation keeps the ``elite_count`` best
+    and breeds the rest: tournament selection, OX1 crossover with
+    ``crossover_probability`` (else the first parent is copied), then with
+    ``mutation_probability`` an inversion or swap mutation chosen at random. Children
+    duplicating an elite or an earlier child become random permutations. Each child
+    is then, with ``local_search_fraction``, hill-climbed to a local optimum (best
+    improvement over all swap, inversion and insertion moves; ``0`` gives the plain
+    GA, which converges prematurely far more often). Stops after ``generations`` or
+    when the best has not strictly improved for ``stall_generations`` generations.
+    Local search costs ``O(M**3)`` per step, so lower the fraction for large ``M``.
 
     Args:
         W: Reward array of shape ``(M + 1,) * (K + 1)``.
@@ -308,9 +290,8 @@ def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int 
         local_search_fraction: Probability in ``[0, 1]`` that a child is hill-climbed.
 
     Returns:
-        The best sequence ever evaluated; ``evaluations`` counts local-search
-        neighbours too. For ``M = 1`` the only sequence is returned with
-        ``evaluations = 1`` and ``generations = 0``.
+        The best sequence found; ``evaluations`` includes local-search neighbours.
+        ``M = 1`` returns ``(1,)`` with ``evaluations = 1``, ``generations = 0``.
 
     Raises:
         ValueError: If ``W`` or an option is invalid.
@@ -319,55 +300,40 @@ def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int 
     _validate_ga_options(population, generations, crossover_probability, mutation_probability,
                          tournament_size, elite_count, stall_generations, local_search_fraction)
     if tasks == 1:
-        return _single_result(W, order, evaluations=1)
+        return SequenceResult((1,), float(_rewards(W, np.ones((1, 1), np.intp), order)[0]), 1, 0)
     rng = np.random.default_rng(seed)
     moves = _neighbourhood_moves(tasks) if local_search_fraction > 0 else None
     pool = np.tile(np.arange(1, tasks + 1, dtype=np.intp), (population, 1))
-    pool[0] = _greedy_sequence(W, tasks, order)
     pool[1:] = rng.permuted(pool[1:], axis=1)
+    pool[0] = _greedy_sequence(W, tasks, order)
     fitness = _rewards(W, pool, order)
-    evaluations, stall, generation, breed = population, 0, 0, population - elite_count
-    best_sequence, best_reward = pool[np.argmax(fitness)].copy(), np.max(fitness)
+    evaluations, stall, generation, best = population, 0, 0, int(np.argmax(fitness))
+    best_sequence, best_reward = pool[best].copy(), fitness[best]
     while generation < generations and stall < stall_generations:
-        generation += 1
+        generation, stall = generation + 1, stall + 1
         elites = np.argsort(-fitness, kind="stable")[:elite_count]
-        children = _breed(pool, fitness, breed, crossover_probability, mutation_probability,
-                          tournament_size, rng)
-        children = _replace_duplicates(pool[elites], children, rng)
-        child_fitness = _rewards(W, children, order)
-        evaluations += breed
-        if moves is not None:
-            chosen = np.flatnonzero(rng.random(breed) < local_search_fraction)
-            children[chosen], child_fitness[chosen], used = _local_search(
-                W, order, children[chosen], child_fitness[chosen], moves)
-            evaluations += used
+        children = _breed(pool, fitness, elites, tournament_size, crossover_probability,
+                          mutation_probability, rng)
+        child_fitness, used = _score_children(W, order, children, moves, local_search_fraction,
+                                              rng)
+        evaluations += used
         pool = np.concatenate([pool[elites], children])
         fitness = np.concatenate([fitness[elites], child_fitness])
-        stall += 1
-        if np.max(fitness) > best_reward:
-            best_sequence, best_reward, stall = pool[np.argmax(fitness)].copy(), np.max(fitness), 0
+        best = int(np.argmax(fitness))
+        if fitness[best] > best_reward:
+            best_sequence, best_reward, stall = pool[best].copy(), fitness[best], 0
     return SequenceResult(tuple(int(task) for task in best_sequence), float(best_reward),
                           evaluations, generation)
 
 
-def _single_result(W: np.ndarray, order: int, evaluations: int) -> SequenceResult:
-    """Result for ``M = 1``: the only sequence is ``(1,)``."""
-    reward = _rewards(W, np.ones((1, 1), dtype=np.intp), order)[0]
-    return SequenceResult((1,), float(reward), evaluations, 0)
-
-
 def _dp_backward(W: np.ndarray, tasks: int, order: int,
                  position: np.ndarray, layers: list[np.ndarray]) -> list[np.ndarray]:
-    """Backward value-to-go recursion; returns the best next task of every state.
+    """Backward value-to-go recursion; returns the smallest optimal next task per state.
 
-    A state of layer ``n`` is (visited mask with ``n`` bits, last ``K`` path entries
-    flattened C-order over ``(M + 1,) * K``). Next tasks are tried in increasing id
-    order and only a strictly better value replaces the incumbent, so the stored
-    choice is the smallest optimal next task.
+    A layer-``n`` state is (mask with ``n`` bits, last ``K`` path entries as a C-order
+    flat index over ``(M + 1,) * K``); next tasks are tried in increasing id order.
     """
-    side = tasks + 1
-    states = side ** order
-    rest = states // side
+    side, states, rest = tasks + 1, (tasks + 1) ** order, (tasks + 1) ** (order - 1)
     value_next = np.zeros((1, states))
     choices: list[np.ndarray] = [np.empty(0)] * tasks
     for layer in range(tasks - 1, -1, -1):
@@ -392,13 +358,11 @@ def _dp_backward(W: np.ndarray, tasks: int, order: int,
 def dynamic_programming(W: np.ndarray) -> SequenceResult:
     """Exact optimum by dynamic programming over (visited set, last ``K`` tasks).
 
-    Cost is about ``M * 2**(M - 1) * (M + 1)**K`` operations (vectorised over states)
-    and ``2**M * (M + 1)**K`` bytes of choice table, so it suits ``M`` up to about 12.
-
-    Ties: among sequences whose DP value (legs summed in reverse flight order) equals
-    the maximum exactly, the lexicographically smallest is returned. The reported
-    ``reward`` is re-summed in flight order like :func:`sequence_rewards`.
-    ``evaluations`` is 1 (the final re-summation); no other complete sequence is scored.
+    Costs about ``M * 2**(M - 1) * (M + 1)**K`` vectorised operations and
+    ``2**M * (M + 1)**K`` bytes, so it suits ``M`` up to about 12. Ties: among sequences
+    whose DP value (legs summed last to first) equals the maximum exactly, the
+    lexicographically smallest is returned. ``reward`` is re-summed in flight order as
+    in :func:`sequence_rewards`; ``evaluations`` is 1 (that re-summation).
 
     Args:
         W: Reward array of shape ``(M + 1,) * (K + 1)``.
@@ -412,10 +376,9 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
     W, tasks, order = _validate_weights(W)
     if tasks > MAX_DP_TASKS:
         raise ValueError(f"dynamic_programming supports M <= {MAX_DP_TASKS} tasks, got M = {tasks}")
-    masks = np.arange(1 << tasks, dtype=np.int64)
-    counts = np.bitwise_count(masks)
+    counts = np.bitwise_count(np.arange(1 << tasks, dtype=np.int64))
     layers = [np.flatnonzero(counts == layer) for layer in range(tasks + 1)]
-    position = np.empty(masks.size, dtype=np.intp)
+    position = np.empty(counts.size, dtype=np.intp)
     for layer_masks in layers:
         position[layer_masks] = np.arange(layer_masks.size)
     choices = _dp_backward(W, tasks, order, position, layers)
@@ -431,10 +394,8 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
 
 
 def brute_force(W: np.ndarray) -> SequenceResult:
-    """Exact optimum by scoring every permutation (``M <= 9``).
-
-    Permutations are generated in lexicographic order and the first maximum wins, so
-    ties go to the lexicographically smallest sequence (exact float comparison).
+    """Exact optimum by scoring every permutation (``M <= 9``); ties (exact float
+    equality) go to the lexicographically smallest sequence.
 
     Args:
         W: Reward array of shape ``(M + 1,) * (K + 1)``.
@@ -447,8 +408,7 @@ def brute_force(W: np.ndarray) -> SequenceResult:
     """
     W, tasks, order = _validate_weights(W)
     if tasks > MAX_BRUTE_FORCE_TASKS:
-        raise ValueError(f"brute_force supports M <= {MAX_BRUTE_FORCE_TASKS} tasks, "
-                         f"got M = {tasks}")
+        raise ValueError(f"brute_force supports M <= {MAX_BRUTE_FORCE_TASKS} tasks, got M = {tasks}")
     candidates = np.array(list(itertools.permutations(range(1, tasks + 1))), dtype=np.intp)
     rewards = _rewards(W, candidates, order)
     best = int(np.argmax(rewards))

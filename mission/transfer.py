@@ -1,4 +1,4 @@
-"""One transfer ("leg"): Hermite-Simpson DirectCollocation on the vehicle's MultibodyPlant, IPOPT.
+"""One transfer ("leg"): Hermite-Simpson collocation of the vehicle's MultibodyPlant, solved by IPOPT.
 
 The problem is METHOD.md 1.1: from a given state to zero velocity at the capture pose of a target,
 with the line-of-sight cone over the final approach, obstacle clearance at knots and between them,
@@ -16,12 +16,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.planning import DirectCollocation
 from pydrake.solvers import IpoptSolver, SolverOptions
 
 from mission import residuals
 from mission.guess import Guess, make_guess
 from mission.scenario import Scenario
+from mission.transcription import HermiteSimpson, plant_linear_dynamics
 from mission.vehicle import make_vehicle
 
 # Retry policy: (detour side, heading offset in 30-degree steps) for attempts 1, 2, 3, ...
@@ -81,6 +81,7 @@ class TransferSolver:
         self.scenario = scenario
         self.vehicle = make_vehicle(scenario)
         self.plant, self.plant_context = self.vehicle.make_transfer_plant()
+        self.A, self.B = plant_linear_dynamics(self.plant, self.plant_context)
         self.circles = [
             (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
         ]
@@ -142,18 +143,16 @@ class TransferSolver:
 
     # --- build and solve ---------------------------------------------------------------------
     def _solve_once(self, x0, p_WT, guess: Guess):
-        dircol = self._build(x0, p_WT)
-        prog = dircol.prog()
-        dircol.SetInitialTrajectory(*_guess_trajectories(guess))
+        leg = self._build(x0, p_WT)
+        leg.set_initial_guess(guess.t, guess.x, guess.u)
         iterations = [0]
 
         def count(_):
             iterations[0] += 1
 
-        prog.AddVisualizationCallback(count, dircol.time_step(0))
-        result = self.ipopt.Solve(prog, None, self._options())
-        status = result.get_solver_details().ConvertStatusToString()
-        return _Outcome(dircol, result, result.is_success(), _status_name(result), iterations[0], status)
+        leg.prog.AddVisualizationCallback(count, leg.h)
+        result = self.ipopt.Solve(leg.prog, None, self._options())
+        return _Outcome(leg, result, result.is_success(), _status_name(result), iterations[0])
 
     def _options(self) -> SolverOptions:
         solver = self.scenario.solver
@@ -169,64 +168,58 @@ class TransferSolver:
         options.SetOption(ipopt, "print_level", 0)
         return options
 
-    def _build(self, x0, p_WT) -> DirectCollocation:
+    def _build(self, x0, p_WT) -> HermiteSimpson:
         s, vehicle = self.scenario, self.vehicle
         knots = s.solver.knots
         t_lo, t_hi = s.bounds.duration
-        dircol = DirectCollocation(
-            self.plant, self.plant_context,
-            num_time_samples=knots,
-            minimum_time_step=t_lo / (knots - 1),
-            maximum_time_step=t_hi / (knots - 1),
-            input_port_index=self.plant.get_applied_generalized_force_input_port().get_index(),
-        )
-        prog = dircol.prog()
-        dircol.AddEqualTimeIntervalsConstraints()
-        dircol.AddDurationBounds(t_lo, t_hi)
-        prog.AddBoundingBoxConstraint(x0, x0, dircol.initial_state())
-        prog.AddBoundingBoxConstraint(0, 0, dircol.final_state()[3:])
+        leg = HermiteSimpson(self.A, self.B, knots, (t_lo / (knots - 1), t_hi / (knots - 1)))
+        prog = leg.prog
+        prog.AddBoundingBoxConstraint(x0, x0, leg.initial_state())
+        prog.AddBoundingBoxConstraint(0, 0, leg.final_state()[3:])
         x_lo, x_hi = vehicle.state_bounds()
         u_lo, u_hi = vehicle.input_bounds()
-        for k in range(knots):
-            prog.AddBoundingBoxConstraint(
-                np.where(np.isfinite(x_lo), x_lo, -1e20), np.where(np.isfinite(x_hi), x_hi, 1e20),
-                dircol.state(k),
-            )
-            prog.AddBoundingBoxConstraint(u_lo, u_hi, dircol.input(k))
-        u = dircol.input()
-        dircol.AddRunningCost(u.dot(u) + s.cost.time_weight)
-        self._add_capture(dircol, p_WT)
-        self._add_clearance(dircol)
-        return dircol
+        prog.AddBoundingBoxConstraint(np.tile(x_lo, (knots, 1)).T, np.tile(x_hi, (knots, 1)).T, leg.x)
+        prog.AddBoundingBoxConstraint(np.tile(u_lo, (knots, 1)).T, np.tile(u_hi, (knots, 1)).T, leg.u)
+        cost = residuals.EnergyTimeCost(knots, s.cost.time_weight)
+        prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.h, leg.u.T.ravel()])).evaluator().set_description(
+            "energy-time cost"
+        )
+        self._add_capture(leg, p_WT)
+        self._add_clearance(leg)
+        return leg
 
-    def _add_capture(self, dircol, p_WT) -> None:
-        s, vehicle = self.scenario, self.vehicle
-        knots = s.solver.knots
-        q_final = dircol.final_state()[:3]
-        capture = residuals.CaptureResidual(vehicle, p_WT)
-        _add_residual(dircol.prog(), capture, q_final, equality=True, name="capture distance")
+    def _add_capture(self, leg, p_WT) -> None:
+        s, knots = self.scenario, self.scenario.solver.knots
         first = cone_first_knot(knots, s.capture.final_approach_fraction)
-        cone_vars = np.concatenate([dircol.state(k)[:3] for k in range(first, knots)])
-        cone = residuals.ConeResidual(vehicle, p_WT, knots - first)
-        _add_residual(dircol.prog(), cone, cone_vars, name="line-of-sight cone")
+        poses = np.concatenate([leg.state(k)[:3] for k in range(first, knots)])
+        arrival = residuals.ArrivalResidual(self.vehicle, p_WT, knots - first)
+        lower = np.zeros(arrival.num_values)
+        upper = np.full(arrival.num_values, np.inf)
+        upper[0] = 0.0  # capture distance is an equality
+        binding = leg.prog.AddConstraint(arrival.autodiff, lower, upper, poses)
+        binding.evaluator().set_description("capture distance and line-of-sight cone")
+        binding.evaluator().SetGradientSparsityPattern(arrival.sparsity())
 
-    def _add_clearance(self, dircol) -> None:
-        if not self.circles:
-            return
+    def _add_clearance(self, leg) -> None:
         knots = self.scenario.solver.knots
         taus = residuals.clearance_fractions(self.scenario.solver.subsamples)
         for k in range(knots - 1):
-            last = k == knots - 2
-            clearance = residuals.ClearanceResidual(self.circles, np.append(taus, 1.0) if last else taus)
-            z = np.concatenate([dircol.time_step(k), dircol.state(k), dircol.state(k + 1)])
-            _add_residual(dircol.prog(), clearance, z, name=f"obstacle clearance {k}")
+            for tau in (np.append(taus, 1.0) if k == knots - 2 else taus):
+                P, z = leg.position_terms(k, tau)
+                keep = np.flatnonzero(np.abs(P).sum(0) > 0)
+                P, z = P[:, keep], z[keep]
+                for center, radius in self.circles:
+                    # ||P z - c||^2 / R^2 >= 1  as  0.5 z'Qz + b'z >= 1 - c'c / R^2
+                    Q = 2 * P.T @ P / radius**2
+                    b = -2 * P.T @ center / radius**2
+                    leg.prog.AddQuadraticConstraint(Q, b, 1 - center @ center / radius**2, np.inf, z)
 
     # --- extract -----------------------------------------------------------------------------
     def _extract(self, outcome, p_WT, *, iterations, wall_s, attempts) -> LegResult:
-        dircol, result = outcome.dircol, outcome.result
-        t = np.asarray(dircol.GetSampleTimes(result))
-        x = np.asarray(dircol.GetStateSamples(result)).T
-        u = np.asarray(dircol.GetInputSamples(result)).T
+        leg, result = outcome.leg, outcome.result
+        t = leg.sample_times(result)
+        x = leg.states(result).T
+        u = leg.inputs(result).T
         toa = float(t[-1])
         return LegResult(
             success=outcome.success,
@@ -247,20 +240,11 @@ class TransferSolver:
 
 @dataclass
 class _Outcome:
-    dircol: DirectCollocation
+    leg: HermiteSimpson
     result: object
     success: bool
     status: str
     iterations: int
-    detail: str
-
-
-def _add_residual(prog, residual, variables, *, name: str, equality: bool = False) -> None:
-    n = residual.num_values
-    upper = np.zeros(n) if equality else np.full(n, np.inf)
-    binding = prog.AddConstraint(residual.autodiff, np.zeros(n), upper, variables)
-    binding.evaluator().set_description(name)
-    binding.evaluator().SetGradientSparsityPattern(residual.sparsity())
 
 
 def cone_first_knot(knots: int, fraction: float) -> int:
@@ -271,11 +255,3 @@ def cone_first_knot(knots: int, fraction: float) -> int:
 def _status_name(result) -> str:
     name = result.get_solver_details().ConvertStatusToString()
     return name.replace(" ", "_") if name else result.get_solution_result().name
-
-
-def _guess_trajectories(guess: Guess):
-    from pydrake.trajectories import PiecewisePolynomial
-
-    u_traj = PiecewisePolynomial.FirstOrderHold(guess.t, guess.u)
-    x_traj = PiecewisePolynomial.FirstOrderHold(guess.t, guess.x)
-    return u_traj, x_traj

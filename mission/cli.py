@@ -1,0 +1,186 @@
+"""The `mission` command line (also `python -m mission`).
+
+Subcommands are registered from `SUBCOMMANDS`: each names a module that defines
+`add_arguments(subparser)` and `run(args) -> int`. `leg` lives here; `plan` and `simulate` are
+registered when their modules can be imported.
+
+    mission leg --scenario table1 --chain 5 3 --json out/legs.json
+
+User errors (a bad scenario, an unknown task id, an unwritable path) print one line
+`mission: error: ...` to stderr and exit with status 2; a failed leg exits with status 1 after
+everything has been printed and written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from dataclasses import dataclass
+
+from mission.report_io import CliError, ensure_writable, fail, write_json_atomic
+from mission.scenario import ScenarioError, load_scenario
+
+__all__ = ["SUBCOMMANDS", "CliError", "Subcommand", "fail", "main"]
+
+PROG = "mission"
+
+
+@dataclass(frozen=True)
+class Subcommand:
+    name: str
+    module: str  # defines add_arguments(subparser) and run(args) -> int
+    help: str
+    optional: bool = False  # skipped when the module is not there
+
+
+SUBCOMMANDS = (
+    Subcommand("leg", __name__, "solve a chain of transfers (legs) from the start state"),
+    Subcommand("plan", "mission.cli_plan", "plan the task order (see README, Planning)", True),
+    Subcommand(
+        "simulate", "diagrams.cli_simulate", "simulate a mission (see README, Simulation)", True
+    ),
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the command line; returns the exit status (0 ok, 1 a failed leg or run, 2 user error)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args))
+    except (CliError, ScenarioError) as error:
+        print(f"{PROG}: error: {_one_line(error)}", file=sys.stderr)
+        return 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Multi-target spacecraft mission planning with Drake."
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for command in SUBCOMMANDS:
+        module = _import_subcommand(command)
+        if module is None:
+            continue
+        subparser = subparsers.add_parser(command.name, help=command.help, description=command.help)
+        module.add_arguments(subparser)
+        subparser.set_defaults(run=module.run)
+    return parser
+
+
+def _import_subcommand(command: Subcommand):
+    """The module of `command`, or None when an optional module is not there (other errors raise)."""
+    if command.module == __name__:
+        return sys.modules[__name__]
+    try:
+        return importlib.import_module(command.module)
+    except ModuleNotFoundError as error:
+        missing = error.name or ""
+        parents = command.module.split(".")
+        own = {".".join(parents[: i + 1]) for i in range(len(parents))}
+        if command.optional and missing in own:
+            return None
+        raise
+
+
+def _one_line(error: Exception) -> str:
+    return " ".join(str(error).split())
+
+
+# --- mission leg ---------------------------------------------------------------------------------
+LEG_COLUMNS = (  # (heading, width, format)
+    ("from", 4, "d"),
+    ("to", 4, "d"),
+    ("TOA [s]", 9, ".3f"),
+    ("cost", 9, ".4f"),
+    ("reward", 9, ".3f"),
+    ("status", 28, "s"),
+    ("iterations", 10, "d"),
+    ("wall [s]", 8, ".2f"),
+)
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    subparser.add_argument(
+        "--scenario", default="table1", metavar="NAME|PATH",
+        help="built-in scenario name or YAML file (default: table1)",
+    )
+    subparser.add_argument(
+        "--chain", type=int, nargs="+", required=True, metavar="ID",
+        help="task ids visited in order: 0 -> ID1 -> ID2 ..., each leg from the previous arrival",
+    )
+    subparser.add_argument("--json", metavar="PATH", help="write the scenario and the legs as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    chain = _checked_chain(args.chain, scenario)
+    if args.json:
+        ensure_writable(args.json)
+
+    from mission.transfer import TransferSolver  # imports pydrake: after the cheap checks
+
+    solver = TransferSolver(scenario)
+    nodes = [0, *chain]
+    print(f"scenario {scenario.name}: chain {' -> '.join(map(str, nodes))} ({_count(len(chain), 'leg')})")
+    print(_row([heading for heading, _, _ in LEG_COLUMNS], header=True))
+    legs, state = [], solver.start_state()
+    for origin, target in zip(nodes[:-1], nodes[1:]):
+        leg = solver.solve(state, scenario.task(target).position)
+        legs.append({"from": origin, "to": target, "success": leg.success, **leg.to_dict()})
+        print(_row([origin, target, leg.toa, leg.cost, leg.reward, leg.status, leg.iterations,
+                    leg.wall_s]), flush=True)
+        if not leg.success:
+            break
+        state = leg.arrival_state
+    _print_totals(legs, len(chain))
+    if args.json:
+        data = {"scenario": scenario.to_dict(), "chain": chain, "legs": legs}
+        path = write_json_atomic(args.json, data)
+        print(f"wrote {path}")
+    return 0 if len(legs) == len(chain) and all(leg["success"] for leg in legs) else 1
+
+
+def _checked_chain(chain: list[int], scenario) -> list[int]:
+    known = set(scenario.task_ids)
+    seen: set[int] = set()
+    for task_id in chain:
+        if task_id not in known:
+            fail(
+                f"--chain: unknown task id {task_id} in scenario {scenario.name!r} "
+                f"(task ids: {', '.join(map(str, scenario.task_ids))})"
+            )
+        if task_id in seen:
+            fail(f"--chain: task id {task_id} is repeated (each task is visited once)")
+        seen.add(task_id)
+    return list(chain)
+
+
+def _row(values, *, header: bool = False) -> str:
+    cells = []
+    for value, (_, width, spec) in zip(values, LEG_COLUMNS):
+        text = str(value) if header else format(value, spec)
+        cells.append(text.ljust(width) if spec == "s" else text.rjust(width))
+    return "  ".join(cells).rstrip()
+
+
+def _print_totals(legs: list[dict], requested: int) -> None:
+    solved = sum(leg["success"] for leg in legs)
+    print(
+        f"total: {solved}/{requested} legs solved, "
+        f"TOA {sum(leg['toa'] for leg in legs):.3f} s, "
+        f"cost {sum(leg['cost'] for leg in legs):.4f}, "
+        f"reward {sum(leg['reward'] for leg in legs):.3f}, "
+        f"{sum(leg['iterations'] for leg in legs)} iterations, "
+        f"wall {sum(leg['wall_s'] for leg in legs):.2f} s"
+    )
+    failed = [leg for leg in legs if not leg["success"]]
+    if failed:
+        leg, skipped = failed[0], requested - len(legs)
+        after = f"; the {_count(skipped, 'leg')} after it not solved" if skipped else ""
+        print(f"leg {leg['from']} -> {leg['to']} failed ({leg['status']}){after}")
+
+
+def _count(number: int, noun: str) -> str:
+    return f"{number} {noun}" if number == 1 else f"{number} {noun}s"

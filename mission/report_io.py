@@ -1,0 +1,130 @@
+"""Writing reports, and the one kind of error a command-line user sees.
+
+`write_json_atomic` writes a JSON file so that a reader never sees half of it: the data go to a
+temporary file in the same folder, which then replaces the target in one `os.replace`. A run that is
+interrupted leaves either the previous file or the new one, never a truncated one.
+
+`CliError` is a user error (a bad argument, an unwritable path); `mission.cli.main` prints its
+message as one line `mission: error: ...` and exits with status 2, without a traceback. Raise it
+with `fail(message)` from any subcommand.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+class CliError(Exception):
+    """A user error; the message is one line and names the argument or path at fault."""
+
+
+def fail(message: str):
+    """Raises CliError(message): the command prints `mission: error: <message>` and exits 2."""
+    raise CliError(message)
+
+
+def ensure_writable(path: str | Path) -> Path:
+    """Checks, before any long computation, that `path` can be written; creates its folder.
+
+    Returns:
+        The path, as a Path.
+
+    Raises:
+        CliError: the folder cannot be created or written, or the path is a folder.
+    """
+    path = Path(path)
+    if path.is_dir():
+        fail(f"{path}: is a folder, expected a file path")
+    folder = path.parent
+    existing = next(p for p in (folder, *folder.parents) if p.exists() or p == p.parent)
+    if existing.exists() and not existing.is_dir():
+        fail(f"{path}: cannot write there ({existing} is a file, not a folder)")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        fail(f"{path}: cannot write there ({error.strerror or error})")
+    return path
+
+
+def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path:
+    """Writes `data` as JSON to `path` atomically, creating the folder.
+
+    NumPy arrays and scalars become lists and numbers; non-finite floats (NaN, inf) become null,
+    so the file is strict JSON. Mappings are indented by `indent`; a list of numbers or strings
+    stays on one line (a knot's [x, y, theta]), so trajectories remain readable.
+
+    Returns:
+        The path written, as a Path.
+
+    Raises:
+        CliError: the file cannot be written (the message names the path and the reason).
+    """
+    path = Path(path)
+    text = dumps(to_json_ready(data), indent=indent) + "\n"
+    temporary = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(
+            "w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
+        ) as handle:
+            temporary = Path(handle.name)
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(temporary, 0o666 & ~_umask())
+        os.replace(temporary, path)
+    except OSError as error:
+        if temporary is not None:
+            temporary.unlink(missing_ok=True)
+        fail(f"{path}: cannot write ({error.strerror or error})")
+    return path
+
+
+def to_json_ready(value):
+    """Plain JSON data from nested dicts, lists, tuples, NumPy arrays and scalars."""
+    if isinstance(value, dict):
+        return {str(key): to_json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_json_ready(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return to_json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        return to_json_ready(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def dumps(value, *, indent: int | None = 2, level: int = 0) -> str:
+    """JSON text of plain data, indented, with lists of scalars on one line."""
+    if indent is None or not isinstance(value, (dict, list)) or _is_flat(value):
+        return json.dumps(value, allow_nan=False, separators=(", ", ": "))
+    inner, outer = " " * (indent * (level + 1)), " " * (indent * level)
+    if isinstance(value, dict):
+        items = [
+            f"{inner}{json.dumps(key)}: {dumps(item, indent=indent, level=level + 1)}"
+            for key, item in value.items()
+        ]
+        return "{\n" + ",\n".join(items) + f"\n{outer}}}" if items else "{}"
+    items = [f"{inner}{dumps(item, indent=indent, level=level + 1)}" for item in value]
+    return "[\n" + ",\n".join(items) + f"\n{outer}]"
+
+
+def _is_flat(value) -> bool:
+    if isinstance(value, dict):
+        return not value
+    return all(not isinstance(item, (dict, list)) for item in value)
+
+
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current
