@@ -44,7 +44,7 @@ SUBCOMMANDS = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the command line; returns the exit status (0 ok, 1 a failed leg or run, 2 user error)."""
+    """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -70,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _import_subcommand(command: Subcommand):
-    """The module of `command`, or None when an optional module is not there (other errors raise)."""
+    """The module of `command`; None when an optional module is not there (other errors raise)."""
     if command.module == __name__:
         return sys.modules[__name__]
     try:
@@ -103,11 +103,17 @@ LEG_COLUMNS = (  # (heading, width, format)
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument(
-        "--scenario", default="table1", metavar="NAME|PATH",
+        "--scenario",
+        default="table1",
+        metavar="NAME|PATH",
         help="built-in scenario name or YAML file (default: table1)",
     )
     subparser.add_argument(
-        "--chain", type=int, nargs="+", required=True, metavar="ID",
+        "--chain",
+        type=int,
+        nargs="+",
+        required=True,
+        metavar="ID",
         help="task ids visited in order: 0 -> ID1 -> ID2 ..., each leg from the previous arrival",
     )
     subparser.add_argument("--json", metavar="PATH", help="write the scenario and the legs as JSON")
@@ -123,14 +129,14 @@ def run(args: argparse.Namespace) -> int:
 
     solver = TransferSolver(scenario)
     nodes = [0, *chain]
-    print(f"scenario {scenario.name}: chain {' -> '.join(map(str, nodes))} ({_count(len(chain), 'leg')})")
+    route = " -> ".join(map(str, nodes))
+    print(f"scenario {scenario.name}: chain {route} ({_count(len(chain), 'leg')})")
     print(_row([heading for heading, _, _ in LEG_COLUMNS], header=True))
     legs, state = [], solver.start_state()
     for origin, target in zip(nodes[:-1], nodes[1:]):
         leg = solver.solve(state, scenario.task(target).position)
         legs.append({"from": origin, "to": target, "success": leg.success, **leg.to_dict()})
-        print(_row([origin, target, leg.toa, leg.cost, leg.reward, leg.status, leg.iterations,
-                    leg.wall_s]), flush=True)
+        print(_leg_row(origin, target, leg), flush=True)
         if not leg.success:
             break
         state = leg.arrival_state
@@ -155,6 +161,11 @@ def _checked_chain(chain: list[int], scenario) -> list[int]:
             fail(f"--chain: task id {task_id} is repeated (each task is visited once)")
         seen.add(task_id)
     return list(chain)
+
+
+def _leg_row(origin: int, target: int, leg) -> str:
+    values = (leg.toa, leg.cost, leg.reward, leg.status, leg.iterations, leg.wall_s)
+    return _row([origin, target, *values])
 
 
 def _row(values, *, header: bool = False) -> str:

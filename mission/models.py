@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from pydrake.multibody.parsing import Parser
@@ -19,9 +20,12 @@ def models_dir() -> Path:
     """The folder holding `package.xml` and the SDF files (source tree or installed copy)."""
     if (MODELS_DIR / "package.xml").exists():
         return MODELS_DIR
-    installed = Path(__file__).resolve().parent / "sdf_models"
-    if (installed / "package.xml").exists():
-        return installed
+    for installed in (
+        Path(__file__).resolve().parent / "sdf_models",
+        Path(sys.prefix) / "share" / "spacecraft-missions" / "sdf_models",  # wheel data files
+    ):
+        if (installed / "package.xml").exists():
+            return installed
     raise FileNotFoundError(f"sdf_models/package.xml not found next to {Path(__file__).parent}")
 
 

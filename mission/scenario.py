@@ -125,8 +125,10 @@ class Planner:
 class Simulation:
     """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
 
-    position_gain: float = 2.0  # Kp on position error [N/m]
-    velocity_gain: float = 8.0  # Kd on velocity error [N s/m]
+    position_gain: float = 0.5  # Kp on position error during transfers [N/m]
+    velocity_gain: float = 4.0  # Kd on velocity error during transfers [N s/m]
+    capture_position_gain: float = 8.0  # Kp while holding a pose at rest (capture) [N/m]
+    capture_velocity_gain: float = 16.0  # Kd while holding a pose at rest (capture) [N s/m]
     attitude_gain: float = 0.2  # Kp on attitude error [N m/rad]
     angular_rate_gain: float = 0.3  # Kd on angular-rate error [N m s/rad]
     capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]
@@ -134,9 +136,15 @@ class Simulation:
     capture_speed_tol: float = 0.01  # body speed at capture [m/s]
     disturbance: float = 0.0  # standard deviation of the random disturbance force [N]
     disturbance_period: float = 2.0  # the disturbance is held constant this long [s]
+    disturbance_torque_arm: float = 0.1  # torque sigma = disturbance x this arm [m]
     disturbance_seed: int = 0
     settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
-    publish_period: float = 0.05  # Meshcat publish period [s]
+    supervisor_period: float = 0.1  # capture / deviation checks of the supervisor [s]
+    max_replans: int = 20  # a mission needing more replans is declared failed
+    publish_period: float = 0.05  # Meshcat publish and logging period [s]
+    integrator: str = "runge_kutta3"  # Drake integration scheme of the continuous plant
+    max_step: float = 0.1  # integrator maximum step [s]
+    accuracy: float = 1e-4  # integrator error-control accuracy (relative)
 
 
 @dataclass
@@ -200,7 +208,9 @@ def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
     import yaml  # local: only needed when reading files
 
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_unique_key_loader())
+    except _DuplicateKey as error:
+        raise ScenarioError(f"{source}: {error}") from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "?"
@@ -213,6 +223,28 @@ def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
         raise ScenarioError(f"{source}: {error}") from None
     validate(scenario, source=source)
     return scenario
+
+
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _unique_key_loader():
+    """A SafeLoader that rejects a key given twice in one mapping (yaml keeps the last silently)."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                if key in seen:
+                    line = key_node.start_mark.line + 1
+                    raise _DuplicateKey(f"{key}: given twice (line {line})")
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
 
 
 def _read(name_or_path: str) -> tuple[str, str]:

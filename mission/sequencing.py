@@ -51,7 +51,9 @@ def _validate_weights(W: np.ndarray) -> tuple[np.ndarray, int, int]:
     if array.ndim < 2:
         raise ValueError(f"W must have ndim >= 2 (order K = ndim - 1 >= 1), got ndim {array.ndim}")
     if len(set(array.shape)) != 1:
-        raise ValueError(f"W must have equal dimensions (M + 1,) * (K + 1), got shape {array.shape}")
+        raise ValueError(
+            f"W must have equal dimensions (M + 1,) * (K + 1), got shape {array.shape}"
+        )
     if array.shape[0] < 2:
         raise ValueError(f"W must have side M + 1 >= 2 (at least one task), got {array.shape}")
     if not np.all(np.isfinite(array)):
@@ -110,7 +112,7 @@ def leg_indices(sequence: Sequence[int], order: int) -> list[tuple[int, ...]]:
     if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order < 1:
         raise ValueError(f"order must be an integer >= 1, got {order!r}")
     padded = [0] * order + [int(task) for task in sequence]
-    return [tuple(padded[leg:leg + order + 1]) for leg in range(len(padded) - order)]
+    return [tuple(padded[leg : leg + order + 1]) for leg in range(len(padded) - order)]
 
 
 def _greedy_sequence(W: np.ndarray, tasks: int, order: int) -> np.ndarray:
@@ -133,24 +135,32 @@ def _check_int(name: str, value: object, low: int, high: float = np.inf) -> None
         raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
 
-def _validate_ga_options(population: int, generations: int, crossover_probability: float,
-                         mutation_probability: float, tournament_size: int, elite_count: int,
-                         stall_generations: int, local_search_fraction: float) -> None:
+def _validate_ga_options(
+    population: int,
+    generations: int,
+    crossover_probability: float,
+    mutation_probability: float,
+    tournament_size: int,
+    elite_count: int,
+    stall_generations: int,
+    local_search_fraction: float,
+) -> None:
     """Raises ValueError naming the first invalid genetic-algorithm option."""
     _check_int("population", population, 2)
     _check_int("generations", generations, 1)
     _check_int("tournament_size", tournament_size, 1, population)
     _check_int("elite_count", elite_count, 0, population - 1)
     _check_int("stall_generations", stall_generations, 1)
-    for name, value in (("crossover_probability", crossover_probability),
-                        ("mutation_probability", mutation_probability),
-                        ("local_search_fraction", local_search_fraction)):
+    for name, value in (
+        ("crossover_probability", crossover_probability),
+        ("mutation_probability", mutation_probability),
+        ("local_search_fraction", local_search_fraction),
+    ):
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= 1:
             raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
 
 
-def _order_crossover(first: np.ndarray, second: np.ndarray,
-                     rng: np.random.Generator) -> np.ndarray:
+def _order_crossover(first: np.ndarray, second: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Vectorised OX1: keep a slice of ``first``; fill the free positions from just after
     the slice (wrapping) with ``second``'s remaining tasks read from the same position on."""
     count, tasks = first.shape
@@ -194,7 +204,7 @@ def _neighbourhood_moves(tasks: int) -> np.ndarray:
     moves = []
     for first, second in itertools.permutations(range(tasks), 2):
         low, high = min(first, second), max(first, second)
-        moves.append(base[:low] + base[low:high + 1][::-1] + base[high + 1:])  # inversion
+        moves.append(base[:low] + base[low : high + 1][::-1] + base[high + 1 :])  # inversion
         swapped = base.copy()
         swapped[low], swapped[high] = high, low
         moves.append(swapped)
@@ -204,8 +214,9 @@ def _neighbourhood_moves(tasks: int) -> np.ndarray:
     return np.unique(np.array(moves, dtype=np.intp).reshape(-1, tasks), axis=0)
 
 
-def _local_search(W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.ndarray,
-                  moves: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+def _local_search(
+    W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
     sequences, fitness = sequences.copy(), fitness.copy()
     active, evaluations = np.arange(len(sequences)), 0
@@ -223,9 +234,15 @@ def _local_search(W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.
     return sequences, fitness, evaluations
 
 
-def _breed(pool: np.ndarray, fitness: np.ndarray, elites: np.ndarray, tournament_size: int,
-           crossover_probability: float, mutation_probability: float,
-           rng: np.random.Generator) -> np.ndarray:
+def _breed(
+    pool: np.ndarray,
+    fitness: np.ndarray,
+    elites: np.ndarray,
+    tournament_size: int,
+    crossover_probability: float,
+    mutation_probability: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """Children by tournament selection (ties: first entrant), OX1 crossover and
     inversion/swap mutation; children equal to an elite or an earlier child are replaced
     by random permutations."""
@@ -243,8 +260,14 @@ def _breed(pool: np.ndarray, fitness: np.ndarray, elites: np.ndarray, tournament
     return children
 
 
-def _score_children(W: np.ndarray, order: int, children: np.ndarray, moves: np.ndarray | None,
-                    fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+def _score_children(
+    W: np.ndarray,
+    order: int,
+    children: np.ndarray,
+    moves: np.ndarray | None,
+    fraction: float,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, int]:
     """Rewards of ``children`` (a random ``fraction`` hill-climbed in place) and the
     number of evaluations used. Climbs run in batches of about 2**16 neighbours."""
     fitness, evaluations = _rewards(W, children, order), len(children)
@@ -252,17 +275,26 @@ def _score_children(W: np.ndarray, order: int, children: np.ndarray, moves: np.n
         return fitness, evaluations
     chosen = np.flatnonzero(rng.random(len(children)) < fraction)
     for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(moves) // 2**16))):
-        children[batch], fitness[batch], used = _local_search(W, order, children[batch],
-                                                              fitness[batch], moves)
+        children[batch], fitness[batch], used = _local_search(
+            W, order, children[batch], fitness[batch], moves
+        )
         evaluations += used
     return fitness, evaluations
 
 
-def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int = 300,
-                      crossover_probability: float = 0.9, mutation_probability: float = 0.3,
-                      tournament_size: int = 3, elite_count: int = 2,
-                      stall_generations: int = 60, seed: int = 0,
-                      local_search_fraction: float = 0.1) -> SequenceResult:
+def genetic_algorithm(
+    W: np.ndarray,
+    *,
+    population: int = 100,
+    generations: int = 300,
+    crossover_probability: float = 0.9,
+    mutation_probability: float = 0.3,
+    tournament_size: int = 3,
+    elite_count: int = 2,
+    stall_generations: int = 60,
+    seed: int = 0,
+    local_search_fraction: float = 0.1,
+) -> SequenceResult:
     """Permutation genetic algorithm over task orders (optionally memetic).
 
     Start: one greedy best-next-leg individual plus random permutations from
@@ -297,8 +329,16 @@ def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int 
         ValueError: If ``W`` or an option is invalid.
     """
     W, tasks, order = _validate_weights(W)
-    _validate_ga_options(population, generations, crossover_probability, mutation_probability,
-                         tournament_size, elite_count, stall_generations, local_search_fraction)
+    _validate_ga_options(
+        population,
+        generations,
+        crossover_probability,
+        mutation_probability,
+        tournament_size,
+        elite_count,
+        stall_generations,
+        local_search_fraction,
+    )
     if tasks == 1:
         return SequenceResult((1,), float(_rewards(W, np.ones((1, 1), np.intp), order)[0]), 1, 0)
     rng = np.random.default_rng(seed)
@@ -312,22 +352,24 @@ def genetic_algorithm(W: np.ndarray, *, population: int = 100, generations: int 
     while generation < generations and stall < stall_generations:
         generation, stall = generation + 1, stall + 1
         elites = np.argsort(-fitness, kind="stable")[:elite_count]
-        children = _breed(pool, fitness, elites, tournament_size, crossover_probability,
-                          mutation_probability, rng)
-        child_fitness, used = _score_children(W, order, children, moves, local_search_fraction,
-                                              rng)
+        children = _breed(
+            pool, fitness, elites, tournament_size, crossover_probability, mutation_probability, rng
+        )
+        child_fitness, used = _score_children(W, order, children, moves, local_search_fraction, rng)
         evaluations += used
         pool = np.concatenate([pool[elites], children])
         fitness = np.concatenate([fitness[elites], child_fitness])
         best = int(np.argmax(fitness))
         if fitness[best] > best_reward:
             best_sequence, best_reward, stall = pool[best].copy(), fitness[best], 0
-    return SequenceResult(tuple(int(task) for task in best_sequence), float(best_reward),
-                          evaluations, generation)
+    return SequenceResult(
+        tuple(int(task) for task in best_sequence), float(best_reward), evaluations, generation
+    )
 
 
-def _dp_backward(W: np.ndarray, tasks: int, order: int,
-                 position: np.ndarray, layers: list[np.ndarray]) -> list[np.ndarray]:
+def _dp_backward(
+    W: np.ndarray, tasks: int, order: int, position: np.ndarray, layers: list[np.ndarray]
+) -> list[np.ndarray]:
     """Backward value-to-go recursion; returns the smallest optimal next task per state.
 
     A layer-``n`` state is (mask with ``n`` bits, last ``K`` path entries as a C-order
@@ -376,7 +418,8 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
     W, tasks, order = _validate_weights(W)
     if tasks > MAX_DP_TASKS:
         raise ValueError(f"dynamic_programming supports M <= {MAX_DP_TASKS} tasks, got M = {tasks}")
-    counts = np.bitwise_count(np.arange(1 << tasks, dtype=np.int64))
+    masks = np.arange(1 << tasks, dtype=np.int64)
+    counts = sum((masks >> bit) & 1 for bit in range(tasks))  # popcount, numpy 1.x safe
     layers = [np.flatnonzero(counts == layer) for layer in range(tasks + 1)]
     position = np.empty(counts.size, dtype=np.intp)
     for layer_masks in layers:
@@ -408,9 +451,12 @@ def brute_force(W: np.ndarray) -> SequenceResult:
     """
     W, tasks, order = _validate_weights(W)
     if tasks > MAX_BRUTE_FORCE_TASKS:
-        raise ValueError(f"brute_force supports M <= {MAX_BRUTE_FORCE_TASKS} tasks, got M = {tasks}")
+        raise ValueError(
+            f"brute_force supports M <= {MAX_BRUTE_FORCE_TASKS} tasks, got M = {tasks}"
+        )
     candidates = np.array(list(itertools.permutations(range(1, tasks + 1))), dtype=np.intp)
     rewards = _rewards(W, candidates, order)
     best = int(np.argmax(rewards))
-    return SequenceResult(tuple(int(task) for task in candidates[best]), float(rewards[best]),
-                          len(candidates), 0)
+    return SequenceResult(
+        tuple(int(task) for task in candidates[best]), float(rewards[best]), len(candidates), 0
+    )

@@ -1,0 +1,57 @@
+# make demo | make test | make bench | make lint | make clean
+# Each target creates the virtual environment $(VENV) when it is missing and installs the project
+# into it (editable, with the test extra); the stamp file re-runs the install when pyproject.toml
+# changes.
+
+VENV ?= .venv
+PYTHON := $(VENV)/bin/python
+MISSION := $(VENV)/bin/mission
+STAMP := $(VENV)/.installed
+
+.PHONY: install demo test browser-deps bench lint format clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PYTHON) || python3 -m venv $(VENV)
+	$(PYTHON) -m pip install --quiet --upgrade pip
+	$(PYTHON) -m pip install --quiet -e '.[test]'
+	touch $@
+
+# The planner's comparison once it has landed (its module and its subcommand), else a chain of legs.
+demo: $(STAMP)
+	mkdir -p out
+	if [ -f mission/planner.py ] && [ -f mission/cli_plan.py ]; then \
+	  $(MISSION) plan --scenario table1 --method all --report out/report.json --plot out/plan.png; \
+	else \
+	  $(MISSION) leg --scenario table1 --chain 5 3 --json out/legs.json; \
+	fi
+
+# Debian's chromium for the browser tests (marker `browser`). Without apt (or without root) this
+# prints a warning and goes on; the browser tests then fail with a message saying what is missing.
+browser-deps:
+	@command -v chromium >/dev/null 2>&1 || \
+	  (command -v apt-get >/dev/null 2>&1 && apt-get update -qq && \
+	   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) || \
+	  echo "warning: could not install Debian's chromium; the browser tests will fail" >&2
+
+test: $(STAMP) browser-deps
+	$(PYTHON) -m pytest -q
+
+bench: $(STAMP)
+	$(PYTHON) benchmarks/legs.py
+	if [ -f benchmarks/table1.py ]; then $(PYTHON) benchmarks/table1.py; fi
+
+lint: $(STAMP)
+	test -x $(VENV)/bin/ruff || $(PYTHON) -m pip install --quiet ruff
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: $(STAMP)
+	test -x $(VENV)/bin/ruff || $(PYTHON) -m pip install --quiet ruff
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+
+clean:
+	rm -rf out build *.egg-info .pytest_cache .ruff_cache
+	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +

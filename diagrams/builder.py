@@ -1,0 +1,140 @@
+"""The mission Diagram: plant and scene, tracker, supervisor, disturbance, loggers, visualizer.
+
+    supervisor.reference -> tracker -> (+ disturbance) -> plant.applied_generalized_force
+    plant.state -> tracker.state, supervisor.state, state logger
+
+Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, controller,
+supervisor, disturbance, loggers, visualizer. Exported ports: `state`, `reference`, `command`,
+`status`, `generalized_force` (what acts on the plant: command plus disturbance).
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.analysis import GetIntegrationSchemes
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Adder, LogVectorOutput
+
+from diagrams.disturbance import RandomForceDisturbance
+from diagrams.scene import add_scene_geometry, draw_plan
+from diagrams.supervisor import MissionSupervisor
+from diagrams.tracker import TrajectoryTracker
+from mission.models import configure_parser
+from mission.scenario import Scenario, ScenarioError
+from mission.vehicle import make_vehicle
+
+# System names, so that callers find them with diagram.GetSubsystemByName(...).
+PLANT, SCENE_GRAPH, TRACKER, SUPERVISOR = "plant", "scene_graph", "tracker", "supervisor"
+DISTURBANCE, FORCE_ADDER, VISUALIZER = "disturbance", "force_adder", "meshcat_visualizer"
+STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", "status_logger"
+
+
+def check_simulation(scenario: Scenario) -> None:
+    """Validates `scenario.simulation`; raises ScenarioError naming the field."""
+    sim = scenario.simulation
+    for key in ("position_gain", "velocity_gain", "capture_position_gain", "capture_velocity_gain",
+                "attitude_gain", "angular_rate_gain",
+                "capture_distance_tol", "capture_angle_tol_deg", "capture_speed_tol",
+                "disturbance", "disturbance_torque_arm"):
+        if getattr(sim, key) < 0:
+            raise ScenarioError(f"simulation.{key}: must be >= 0, got {getattr(sim, key)}")
+    for key in ("disturbance_period", "settle_timeout", "supervisor_period", "publish_period",
+                "max_step", "accuracy"):
+        if not getattr(sim, key) > 0:
+            raise ScenarioError(f"simulation.{key}: must be > 0, got {getattr(sim, key)}")
+    if sim.max_replans < 0:
+        raise ScenarioError(f"simulation.max_replans: must be >= 0, got {sim.max_replans}")
+    schemes = GetIntegrationSchemes()
+    if sim.integrator not in schemes:
+        raise ScenarioError(
+            f"simulation.integrator: must be one of {', '.join(schemes)}, got {sim.integrator!r}"
+        )
+
+
+def make_mission_diagram(
+    scenario: Scenario,
+    *,
+    plan=None,
+    planner=None,
+    meshcat: Meshcat | None = None,
+    disturbance: float | None = None,
+) -> Diagram:
+    """Builds the closed-loop mission.
+
+    Args:
+        scenario: the mission (tasks, obstacles, bounds, simulation gains and tolerances).
+        plan: the MissionPlan to fly; planned with `planner.plan()` when None.
+        planner: the MissionPlanner that replans; a default `MissionPlanner(scenario)` when None.
+        meshcat: when given, a MeshcatVisualizer is added and the planned path is drawn.
+        disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None;
+            0 adds no disturbance source.
+
+    Returns:
+        The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
+        mass properties (`vehicle.set_mass_properties`) and the start state; `simulate_mission`
+        does both.
+    """
+    check_simulation(scenario)
+    sim = scenario.simulation
+    sigma = sim.disturbance if disturbance is None else float(disturbance)
+    if not (math.isfinite(sigma) and sigma >= 0):
+        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
+    if planner is None:
+        from mission.planner import MissionPlanner  # the planner is heavy; import when needed
+
+        planner = MissionPlanner(scenario)
+    if plan is None:
+        plan = planner.plan()
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    plant.set_name(PLANT)
+    scene_graph.set_name(SCENE_GRAPH)
+    parser = configure_parser(Parser(plant))
+    make_vehicle(scenario).add_model(plant, parser)
+    add_scene_geometry(plant, parser, scenario)
+    plant.Finalize()
+
+    tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
+    supervisor = builder.AddNamedSystem(SUPERVISOR, MissionSupervisor(scenario, plan, planner))
+    builder.Connect(plant.get_state_output_port(), tracker.state_port)
+    builder.Connect(plant.get_state_output_port(), supervisor.state_port)
+    builder.Connect(supervisor.reference_port, tracker.reference_port)
+
+    force_port = tracker.generalized_force_port
+    if sigma > 0:
+        source = builder.AddNamedSystem(
+            DISTURBANCE,
+            RandomForceDisturbance(
+                sigma, period=sim.disturbance_period, torque_arm=sim.disturbance_torque_arm,
+                seed=sim.disturbance_seed,
+            ),
+        )
+        adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, 3))
+        builder.Connect(tracker.generalized_force_port, adder.get_input_port(0))
+        builder.Connect(source.generalized_force_port, adder.get_input_port(1))
+        force_port = adder.get_output_port()
+    builder.Connect(force_port, plant.get_applied_generalized_force_input_port())
+
+    for name, port in ((STATE_LOGGER, plant.get_state_output_port()),
+                       (COMMAND_LOGGER, tracker.generalized_force_port),
+                       (STATUS_LOGGER, supervisor.status_port)):
+        LogVectorOutput(port, builder, sim.publish_period).set_name(name)
+
+    if meshcat is not None:
+        params = MeshcatVisualizerParams(publish_period=sim.publish_period, prefix="visualizer")
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
+        draw_plan(meshcat, plan)
+
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(supervisor.reference_port, "reference")
+    builder.ExportOutput(tracker.generalized_force_port, "command")
+    builder.ExportOutput(supervisor.status_port, "status")
+    builder.ExportOutput(force_port, "generalized_force")
+    diagram = builder.Build()
+    diagram.set_name(f"mission_{scenario.name}")
+    return diagram

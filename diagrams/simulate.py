@@ -1,0 +1,247 @@
+"""Runs a whole mission in closed loop: plan, build the Diagram, simulate, optionally record.
+
+    result = simulate_mission(load_scenario("table1"), record="out/mission.html")
+    for capture in result.captures:
+        print(capture.task, capture.time, capture.reward)
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import EventStatus
+
+from diagrams import builder as names
+from diagrams.builder import make_mission_diagram
+from diagrams.scene import FLOWN_COLOR, draw_path
+from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
+from mission.scenario import Scenario
+from mission.vehicle import make_vehicle
+
+METHODS = ("nontensor", "tensor", "evolution")
+CHUNK = 1.0  # simulated seconds between progress-bar updates [s]
+
+
+@dataclass
+class SimulationLogs:
+    """Logged signals, sampled every `simulation.publish_period`; rows are samples."""
+
+    t: np.ndarray  # (N,) [s]
+    state: np.ndarray  # (N, 6) [x, y, theta, vx, vy, omega]
+    command: np.ndarray  # (N, 3) tracker output [Fx, Fy, tau] (before the disturbance)
+    status: np.ndarray  # (N, len(MissionStatus fields)), see diagrams.supervisor.MissionStatus
+
+
+@dataclass
+class SimulationResult:
+    scenario: str
+    method: str
+    plan: object  # the MissionPlan flown first
+    captures: list[CaptureRecord]  # in the order they happened
+    total_reward: float  # sum of the captures' rewards
+    replans: list[ReplanRecord]
+    complete: bool  # every task captured
+    failure: str  # why it failed, "" when it did not
+    final_time: float  # simulated time at the end [s]
+    planning_wall_s: float  # wall time of the initial plan [s]
+    simulation_wall_s: float  # wall time of the closed-loop simulation, replans included [s]
+    solves: int  # distinct legs the planner solved, replans included
+    logs: SimulationLogs
+    recording: Path | None = None  # the Meshcat HTML written, if any
+    disturbance: float = 0.0  # sigma [N]
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def sequence(self) -> list[int]:
+        return [capture.task for capture in self.captures]
+
+
+def simulate_mission(
+    scenario: Scenario,
+    *,
+    method: str = "evolution",
+    disturbance: float | None = None,
+    record: str | Path | None = None,
+    meshcat: Meshcat | None = None,
+    progress: bool = True,
+    planner=None,
+    plan=None,
+) -> SimulationResult:
+    """Plans `scenario` with `method`, then flies the plan in closed loop until it ends.
+
+    Args:
+        scenario: the mission.
+        method: "nontensor" | "tensor" | "evolution" (ignored when `planner` is given).
+        disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None.
+        record: write Meshcat's standalone HTML replay of the run to this path (atomically).
+        meshcat: the Meshcat to draw in; one on localhost and a free port is made for `record`.
+        progress: show progress bars (stderr).
+        planner, plan: use these instead of a new MissionPlanner(scenario, method=method).
+
+    Returns:
+        The SimulationResult. A mission that fails (a task not captured in time, a failed replan)
+        returns with complete = False and the reason in `failure`; it never hangs.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
+    started = time.perf_counter()
+    if planner is None:
+        from mission.planner import MissionPlanner
+
+        planner = MissionPlanner(scenario, method=method)
+    if plan is None:
+        plan = planner.plan()
+    planning_wall = time.perf_counter() - started
+
+    if record is not None and meshcat is None:
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
+    diagram = make_mission_diagram(
+        scenario, plan=plan, planner=planner, meshcat=meshcat, disturbance=disturbance
+    )
+    simulator, context = _make_simulator(scenario, diagram, plan)
+    supervisor = diagram.GetSubsystemByName(names.SUPERVISOR)
+    visualizer = diagram.GetSubsystemByName(names.VISUALIZER) if meshcat is not None else None
+
+    started = time.perf_counter()
+    if visualizer is not None and record is not None:
+        visualizer.StartRecording(set_transforms_while_recording=False)
+    _run(simulator, diagram, supervisor, scenario, plan, progress)
+    wall = time.perf_counter() - started
+
+    logs = _logs(diagram, context)
+    if meshcat is not None:
+        draw_path(meshcat, "flown_path", logs.state[:, :2], FLOWN_COLOR)
+    recording = None
+    if visualizer is not None and record is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+        recording = write_text_atomic(record, meshcat.StaticHtml())
+
+    final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
+    sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
+    return SimulationResult(
+        scenario=scenario.name,
+        method=getattr(plan, "method", method),
+        plan=plan,
+        captures=list(final.captures),
+        total_reward=final.reward,
+        replans=list(final.replans),
+        complete=final.complete,
+        failure=final.failure,
+        final_time=context.get_time(),
+        planning_wall_s=planning_wall,
+        simulation_wall_s=wall,
+        solves=int(getattr(planner, "solves", 0)),
+        logs=logs,
+        recording=recording,
+        disturbance=sigma,
+    )
+
+
+def mission_horizon(scenario: Scenario, plan) -> float:
+    """An upper bound on the simulated time of a mission [s].
+
+    Every leg ends in a capture or in failure by TOA + settle_timeout, there are at most
+    (tasks + max_replans) legs, and none lasts longer than the duration bound.
+    """
+    sim = scenario.simulation
+    legs = len(plan.sequence) + sim.max_replans
+    return legs * (scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Writes `text` to `path` via a temporary file in the same folder and one os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle = tempfile.NamedTemporaryFile(
+        "w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False, encoding="utf-8"
+    )
+    try:
+        with handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(handle.name, 0o644)
+        os.replace(handle.name, path)
+    except BaseException:
+        Path(handle.name).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _make_simulator(scenario: Scenario, diagram, plan):
+    sim = scenario.simulation
+    simulator = Simulator(diagram)
+    config = SimulatorConfig(
+        integration_scheme=sim.integrator,
+        max_step_size=sim.max_step,
+        accuracy=sim.accuracy,
+        use_error_control=True,
+    )
+    ApplySimulatorConfig(config, simulator)
+    context = simulator.get_mutable_context()
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    vehicle = make_vehicle(scenario)
+    vehicle.set_mass_properties(plant, plant_context)
+    start = scenario.start
+    plant.SetPositionsAndVelocities(plant_context, vehicle.rest_state(start.position, start.attitude))
+    return simulator, context
+
+
+def _run(simulator, diagram, supervisor, scenario, plan, progress: bool) -> None:
+    """Advances until the supervisor reports the mission complete or failed."""
+
+    def monitor(root_context):
+        mission = supervisor.get_progress(supervisor.GetMyContextFromRoot(root_context))
+        if mission.active is None:
+            return EventStatus.ReachedTermination(diagram, "mission over")
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    context = simulator.get_context()
+    horizon = mission_horizon(scenario, plan)
+    bar = _bar(progress, total=sum(leg.toa for leg in plan.legs))
+    simulator.Initialize()
+    while context.get_time() < horizon:
+        before = context.get_time()
+        status = simulator.AdvanceTo(min(before + CHUNK, horizon))
+        if bar is not None:
+            _update_bar(bar, supervisor, context, before)
+        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+            break
+    if bar is not None:
+        bar.close()
+
+
+def _bar(progress: bool, total: float):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=round(total), unit="s", desc="simulating", leave=False, dynamic_ncols=True)
+
+
+def _update_bar(bar, supervisor, context, before: float) -> None:
+    status = MissionStatus(supervisor.status_port.Eval(supervisor.GetMyContextFromRoot(context)))
+    bar.set_postfix(done=int(status.tasks_done), reward=f"{status.reward:.1f}", replans=int(status.replans))
+    bar.update(context.get_time() - before)
+
+
+def _logs(diagram, context) -> SimulationLogs:
+    def read(name):
+        log = diagram.GetSubsystemByName(name).FindLog(context)
+        return np.asarray(log.sample_times()), np.asarray(log.data()).T
+
+    t, state = read(names.STATE_LOGGER)
+    _, command = read(names.COMMAND_LOGGER)
+    _, status = read(names.STATUS_LOGGER)
+    n = min(len(t), len(command), len(status))
+    return SimulationLogs(t=t[:n], state=state[:n], command=command[:n], status=status[:n])

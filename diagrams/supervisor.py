@@ -1,0 +1,318 @@
+"""The mission supervisor: follows the plan leg by leg, detects captures, replans in closed loop.
+
+State (declared abstract state, changed only by a periodic unrestricted update):
+- `progress`: a `MissionProgress` value (the plan being followed, the active leg and when it
+  started, the tasks done, the captures with their rewards, the replans, a failure message). It is
+  immutable: each update that changes something stores a new one (so copying a context, which
+  Drake does around every unrestricted update, costs nothing).
+- `planner`: the `MissionPlanner` (tensors, Lambda, GA, solved legs), held through a `SharedHandle`:
+  contexts cloned from one another share it. It is a cache that only learns (a leg or tensor entry,
+  once solved, is reused), and copying its solver's MultibodyPlant and IPOPT at every update would
+  cost more than the simulation.
+
+Every `supervisor_period` seconds the update reads the true state x = [q, v] and
+1. captures the active task when the conditions of METHOD.md 1.1 hold within the scenario's
+   tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max +
+   capture_angle_tol_deg, ||p'|| <= capture_speed_tol. The capture earns
+   R exp(-alpha * (time since the previous capture, or since the start)).
+   Then the next leg of the plan starts from the true arrival state: if the true position is
+   within xi of where the plan's next leg starts (the fine-planned arrival), that leg is followed
+   as planned (the tracker's feedback closes the small gap, as it does any disturbance); beyond xi
+   the prediction is no longer valid and the planner replans the remaining tasks from the true
+   state (tensor evolution in closed loop: `planner.replan` reuses every leg and tensor entry
+   it can, and re-sequences with what it learns).
+2. replans the remaining tasks (the active one included) from the true state when the tracking
+   deviation ||p - p_ref|| exceeds xi during a leg (a disturbance can push it there);
+3. marks the mission failed when the active task is not captured within its planned TOA plus
+   `settle_timeout`, when a planned leg has no solution, when a replan fails, or after
+   `max_replans` replans. A failed or completed mission holds its last pose; it never hangs.
+
+Outputs: `reference` (9) = [q_ref, v_ref, u_ff], the active leg at the time since it started
+(q a cubic Hermite through the knots' q and v, v its derivative, u_ff first-order hold; after the
+leg's TOA it holds the arrival state with zero feed-forward); and `status` (`MissionStatus`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.trajectories import PiecewisePolynomial
+
+from mission.scenario import Scenario
+from mission.vehicle import make_vehicle
+
+MissionStatus = namedview(
+    "MissionStatus",
+    [
+        "task",  # id of the task being approached; 0 when none is (complete or failed)
+        "tasks_done",  # captures so far
+        "reward",  # sum of the captures' rewards so far
+        "replans",  # replans so far (arrival and tracking triggers)
+        "complete",  # 1 once every task is captured
+        "failed",  # 1 once the mission has failed (see MissionProgress.failure)
+        "tracking_error",  # ||p - p_ref|| [m]
+        "leg_time",  # time since the active leg started [s]
+        "solves",  # distinct legs the planner has solved so far
+    ],
+)
+
+
+@dataclass(frozen=True)
+class CaptureRecord:
+    task: int
+    time: float  # simulation time of the capture [s]
+    reward: float  # R exp(-alpha leg_time)
+    leg_time: float  # time since the previous capture or the start [s]
+
+
+@dataclass(frozen=True)
+class ReplanRecord:
+    time: float  # [s]
+    reason: str  # "arrival" (capture off the plan's next start) | "tracking" (deviation mid-leg)
+    deviation: float  # the deviation that triggered it [m]
+    sequence: tuple[int, ...]  # the new order of the remaining tasks
+
+
+class SharedHandle:
+    """Holds an object in abstract state by reference: copies of a context share the object."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+@dataclass(frozen=True)
+class ActiveLeg:
+    """A planned leg being flown: the task it captures, the leg, and its trajectories from t0."""
+
+    task: int
+    leg: object  # mission.transfer.LegResult
+    start_time: float  # simulation time at which tau = 0 [s]
+    q: PiecewisePolynomial  # cubic Hermite through (t, q, v)
+    v: PiecewisePolynomial  # its derivative
+    u: PiecewisePolynomial  # first-order hold through (t, u)
+
+    @classmethod
+    def start(cls, task: int, leg, start_time: float) -> ActiveLeg:
+        t = np.asarray(leg.t, float)
+        q_traj = PiecewisePolynomial.CubicHermite(t, np.asarray(leg.q).T, np.asarray(leg.v).T)
+        u_traj = PiecewisePolynomial.FirstOrderHold(t, np.asarray(leg.u).T)
+        return cls(task, leg, float(start_time), q_traj, q_traj.derivative(1), u_traj)
+
+    def reference(self, time: float) -> np.ndarray:
+        """[q_ref, v_ref, u_ff] (9) at simulation `time`; the arrival at rest after the TOA."""
+        tau = time - self.start_time
+        if tau >= self.leg.toa:
+            return np.concatenate([np.asarray(self.leg.q[-1], float), np.zeros(6)])
+        tau = max(tau, 0.0)
+        return np.concatenate(
+            [self.q.value(tau).ravel(), self.v.value(tau).ravel(), self.u.value(tau).ravel()]
+        )
+
+
+@dataclass(frozen=True)
+class MissionProgress:
+    """Where the mission stands. Immutable: updates make new values with `dataclasses.replace`."""
+
+    plan: object  # the MissionPlan being followed (its legs[0] started at the last (re)plan)
+    leg_index: int  # index of the active leg in plan.legs / plan.sequence
+    active: ActiveLeg | None  # None once complete or failed
+    hold: np.ndarray  # (6) reference state while no leg is active
+    done: tuple[int, ...] = ()
+    captures: tuple[CaptureRecord, ...] = ()
+    replans: tuple[ReplanRecord, ...] = ()
+    failure: str = ""  # why the mission failed; "" when it has not
+
+    def __deepcopy__(self, memo):
+        return self  # immutable
+
+    @property
+    def remaining(self) -> list[int]:
+        """Tasks not captured yet, the active one first, in the plan's order."""
+        if self.active is None:
+            return []
+        return list(self.plan.sequence[self.leg_index :])
+
+    @property
+    def complete(self) -> bool:
+        return self.active is None and not self.failure
+
+    @property
+    def reward(self) -> float:
+        return float(sum(capture.reward for capture in self.captures))
+
+    def reference(self, time: float) -> np.ndarray:
+        if self.active is None:
+            return np.concatenate([self.hold[:3], np.zeros(6)])
+        return self.active.reference(time)
+
+
+class MissionSupervisor(LeafSystem):
+    """Input `state` (6); outputs `reference` (9) and `status` (`MissionStatus`). See the module."""
+
+    def __init__(self, scenario: Scenario, plan, planner, *, start_time: float = 0.0):
+        """
+        Args:
+            scenario: the mission; tolerances, xi, reward and timing from it.
+            plan: the MissionPlan to fly first; its legs[0] starts at `start_time`.
+            planner: the MissionPlanner that made it (replan(state, done, remaining)).
+            start_time: simulation time of the plan's start [s].
+        """
+        super().__init__()
+        sim = scenario.simulation
+        self.vehicle = make_vehicle(scenario)
+        self.targets = {task.id: np.asarray(task.position, float) for task in scenario.tasks}
+        self.xi = scenario.planner.xi
+        self.reward_R, self.reward_alpha = scenario.reward.R, scenario.reward.alpha
+        self.distance_tol = sim.capture_distance_tol
+        self.max_angle = self.vehicle.cone_half_angle + math.radians(sim.capture_angle_tol_deg)
+        self.speed_tol = sim.capture_speed_tol
+        self.settle_timeout = sim.settle_timeout
+        self.max_replans = sim.max_replans
+        self.period = sim.supervisor_period
+        self.start_time = float(start_time)
+
+        self.state_port = self.DeclareVectorInputPort("state", 6)
+        initial = self._begin(plan, self.start_time)
+        self._progress_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._planner_index = self.DeclareAbstractState(AbstractValue.Make(SharedHandle(planner)))
+        self.reference_port = self.DeclareVectorOutputPort(
+            "reference", BasicVector(9), self._calc_reference,
+            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._progress_index)},
+        )
+        self.status_port = self.DeclareVectorOutputPort(
+            "status", BasicVector(len(MissionStatus.get_fields())), self._calc_status
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._update)
+
+    # --- reading the context -------------------------------------------------------------------
+    def get_progress(self, context) -> MissionProgress:
+        return context.get_abstract_state(self._progress_index).get_value()
+
+    def set_progress(self, context, progress: MissionProgress) -> None:
+        context.get_mutable_abstract_state(self._progress_index).set_value(progress)
+
+    def get_planner(self, context):
+        return context.get_abstract_state(self._planner_index).get_value().value
+
+    # --- capture geometry ----------------------------------------------------------------------
+    def capture_errors(self, state, task: int) -> tuple[float, float, float]:
+        """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||p'|| [m/s]) for the target of `task`."""
+        state = np.asarray(state, float)
+        along, lateral = self.vehicle.line_of_sight(state[:3], self.targets[task])
+        distance_error = abs(math.hypot(along, lateral) - self.vehicle.capture_distance)
+        angle = math.atan2(abs(lateral), along)
+        return distance_error, angle, float(np.linalg.norm(state[3:5]))
+
+    def is_captured(self, state, task: int) -> bool:
+        distance_error, angle, speed = self.capture_errors(state, task)
+        return distance_error <= self.distance_tol and angle <= self.max_angle and speed <= self.speed_tol
+
+    # --- transitions (pure functions of progress, planner, state and time) ----------------------
+    def step(self, progress: MissionProgress, planner, state, time: float) -> MissionProgress:
+        """The progress after one supervisor update at `time` with true state `state`."""
+        active = progress.active
+        if active is None:
+            return progress
+        state = np.asarray(state, float)
+        if self.is_captured(state, active.task):
+            return self._capture(progress, planner, state, time)
+        deviation = float(np.linalg.norm(state[:2] - active.reference(time)[:2]))
+        if deviation > self.xi:
+            return self._replan(progress, planner, state, time, "tracking", deviation)
+        if time - active.start_time > active.leg.toa + self.settle_timeout:
+            return self._fail(
+                progress, state,
+                f"task {active.task} not captured within its TOA {active.leg.toa:.2f} s "
+                f"+ settle_timeout {self.settle_timeout:.1f} s",
+            )
+        return progress
+
+    def _begin(self, plan, time: float) -> MissionProgress:
+        hold = np.asarray(plan.legs[0].start_state, float) if plan.legs else np.zeros(6)
+        progress = MissionProgress(plan=plan, leg_index=0, active=None, hold=hold)
+        return self._activate(progress, plan, 0, time)
+
+    def _activate(self, progress, plan, index: int, time: float) -> MissionProgress:
+        if index >= len(plan.legs):
+            return self._fail(progress, progress.hold, f"plan has no leg for task {plan.sequence[index]}")
+        task, leg = plan.sequence[index], plan.legs[index]
+        if not leg.success:
+            return self._fail(progress, progress.hold, f"the leg to task {task} has no solution ({leg.status})")
+        active = ActiveLeg.start(task, leg, time)
+        return dataclasses.replace(progress, plan=plan, leg_index=index, active=active)
+
+    def _capture(self, progress, planner, state, time: float) -> MissionProgress:
+        task = progress.active.task
+        since = progress.captures[-1].time if progress.captures else self.start_time
+        reward = self.reward_R * math.exp(-self.reward_alpha * (time - since))
+        record = CaptureRecord(task=task, time=time, reward=reward, leg_time=time - since)
+        remaining = progress.remaining[1:]
+        progress = dataclasses.replace(
+            progress,
+            done=(*progress.done, task),
+            captures=(*progress.captures, record),
+            hold=np.concatenate([state[:3], np.zeros(3)]),
+        )
+        if not remaining:
+            return dataclasses.replace(progress, active=None)
+        index = progress.leg_index + 1
+        planned_start = np.asarray(progress.plan.legs[index].start_state, float)
+        deviation = float(np.linalg.norm(state[:2] - planned_start[:2]))
+        if deviation > self.xi:
+            return self._replan(progress, planner, state, time, "arrival", deviation, remaining)
+        return self._activate(progress, progress.plan, index, time)
+
+    def _replan(self, progress, planner, state, time, reason, deviation, remaining=None):
+        remaining = progress.remaining if remaining is None else remaining
+        if len(progress.replans) >= self.max_replans:
+            return self._fail(progress, state, f"needed more than max_replans = {self.max_replans} replans")
+        try:
+            plan = planner.replan(np.array(state), list(progress.done), list(remaining))
+        except Exception as error:  # noqa: BLE001 - a failed replan ends the mission, with the reason
+            return self._fail(progress, state, f"replan at t = {time:.1f} s failed: {type(error).__name__}: {error}")
+        record = ReplanRecord(time, reason, deviation, tuple(plan.sequence))
+        progress = dataclasses.replace(progress, replans=(*progress.replans, record))
+        return self._activate(progress, plan, 0, time)
+
+    def _fail(self, progress, state, message: str) -> MissionProgress:
+        hold = np.concatenate([np.asarray(state, float)[:3], np.zeros(3)])
+        return dataclasses.replace(progress, active=None, hold=hold, failure=message)
+
+    # --- framework callbacks -------------------------------------------------------------------
+    def _update(self, context, state):
+        progress = self.get_progress(context)
+        if progress.active is None:
+            return EventStatus.DidNothing()
+        new = self.step(progress, self.get_planner(context), self.state_port.Eval(context), context.get_time())
+        if new is progress:
+            return EventStatus.DidNothing()
+        state.get_mutable_abstract_state(self._progress_index).set_value(new)
+        return EventStatus.Succeeded()
+
+    def _calc_reference(self, context, output) -> None:
+        output.SetFromVector(self.get_progress(context).reference(context.get_time()))
+
+    def _calc_status(self, context, output) -> None:
+        progress = self.get_progress(context)
+        time = context.get_time()
+        state = self.state_port.Eval(context)
+        status = MissionStatus(np.zeros(len(MissionStatus.get_fields())))
+        status.task = progress.active.task if progress.active else 0
+        status.tasks_done = len(progress.done)
+        status.reward = progress.reward
+        status.replans = len(progress.replans)
+        status.complete = float(progress.complete)
+        status.failed = float(bool(progress.failure))
+        status.tracking_error = float(np.linalg.norm(state[:2] - progress.reference(time)[:2]))
+        status.leg_time = time - progress.active.start_time if progress.active else 0.0
+        status.solves = getattr(self.get_planner(context), "solves", 0)
+        output.SetFromVector(status[:])
