@@ -42,7 +42,8 @@ class MissionPlan:
     solves: int  # distinct legs solved by this planner so far
     iterations: int  # evolution iterations (1 for the other methods)
     wall_s: float
-    deviations: list[float] = field(default_factory=list)  # ||p_predicted - p_fine|| per leg [m]
+    deviations: list[float] = field(default_factory=list)  # ||p_predicted - p_fine|| [m], inf
+    # where the prediction was a geometric estimate (no state prediction)
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
     sequencer: SequenceResult | None = None
 
@@ -190,10 +191,7 @@ class MissionPlanner:
 
     def _make_plan(self, tensors, result, predictions, legs, iterations) -> MissionPlan:
         ids = [tensors.task_ids[i - 1] for i in result.sequence]
-        deviations = [
-            float(np.linalg.norm(p.state[:2] - leg.arrival_state[:2]))
-            for p, leg in zip(predictions, legs)
-        ]
+        deviations = [_deviation(p, leg) for p, leg in zip(predictions, legs)]
         return MissionPlan(
             method=self.method,
             order=tensors.order,
@@ -209,6 +207,14 @@ class MissionPlanner:
             sources=[p.source for p in predictions],
             sequencer=result,
         )
+
+
+def _deviation(prediction: Prediction, leg: LegResult) -> float:
+    """||p_predicted - p_fine|| [m]; infinite for a geometric estimate, which predicts a reward
+    (from distance over mean speed) but no arrival state, so it never passes the xi test."""
+    if prediction.source == "geometric":
+        return float("inf")
+    return float(np.linalg.norm(prediction.state[:2] - leg.arrival_state[:2]))
 
 
 class _NoProgress:

@@ -16,7 +16,9 @@ Indices: 0 is the start, 1..M the tasks in scenario order (ids are mapped). Dens
 Where a chain is not computed, its prediction is, in order: a computed deeper chain ending with it
 (more context, e.g. from fine planning or refinement), the longest computed shorter chain ending
 with the same leg (lower order), then the geometric estimate (straight-line distance over the
-scenario's mean speed, arrival at rest at the capture pose facing along the line).
+scenario's mean speed). The geometric estimate predicts a reward but no arrival state: its `state`
+(at rest at the capture pose facing along the line) only keeps arrays dense, and the planner treats
+its deviation from any fine arrival as beyond xi.
 """
 
 from __future__ import annotations

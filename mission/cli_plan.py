@@ -1,0 +1,73 @@
+"""`mission plan`: plan a scenario with one or all methods and print the paper's comparison.
+
+    mission plan --scenario table1 --method all --report out/report.json --plot out/plan.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from mission.report_io import ensure_writable, fail, write_json_atomic
+from mission.scenario import load_scenario
+
+METHOD_CHOICES = ("nontensor", "tensor", "evolution", "all")
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    subparser.add_argument("--scenario", default="table1", metavar="NAME|PATH",
+                           help="built-in scenario name or YAML file (default: table1)")
+    subparser.add_argument("--method", default="all", choices=METHOD_CHOICES,
+                           help="planning method, or all three in turn (default: all)")
+    subparser.add_argument("--report", metavar="PATH", help="write the JSON report here")
+    subparser.add_argument("--plot", metavar="PATH", help="write the trajectories and bars (PNG)")
+    subparser.add_argument("--order", type=int, metavar="K", help="tensor order (scenario's default)")
+    subparser.add_argument("--seed", type=int, metavar="N", help="GA seed (scenario's default)")
+    subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
+    subparser.add_argument("--workers", type=int, metavar="N",
+                           help="processes for the exhaustive tensor's entries (default 1)")
+    subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _scenario_with_overrides(args):
+    scenario = load_scenario(args.scenario)
+    planner = scenario.planner
+    changes = {k: v for k, v in (("order", args.order), ("seed", args.seed),
+                                 ("sequencer", args.sequencer), ("workers", args.workers))
+               if v is not None}
+    if changes:
+        scenario = scenario.replace(planner=dataclasses.replace(planner, **changes))
+    return scenario
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = _scenario_with_overrides(args)
+    for path in (args.report, args.plot):
+        if path:
+            ensure_writable(path)
+    if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
+        fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+
+    from mission.planner import MissionPlanner  # imports pydrake: after the cheap checks
+    from mission.report import format_table, make_report
+
+    methods = ("nontensor", "tensor", "evolution") if args.method == "all" else (args.method,)
+    print(f"scenario {scenario.name}: {len(scenario.tasks)} tasks, order K = "
+          f"{scenario.planner.order}, xi = {scenario.planner.xi} m, "
+          f"sequencer {scenario.planner.sequencer}", flush=True)
+    plans = {}
+    for method in methods:
+        planner = MissionPlanner(scenario, method=method, progress=not args.no_progress and None)
+        plan = planner.plan()
+        plans[method] = plan
+        print(f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves, "
+              f"{plan.wall_s:.1f} s", flush=True)
+    print()
+    print(format_table(plans))
+    if args.report:
+        print(f"wrote {write_json_atomic(args.report, make_report(scenario, plans))}")
+    if args.plot:
+        from mission.plots import plot_planning
+
+        print(f"wrote {plot_planning(scenario, plans, args.plot)}")
+    return 0 if all(plan.success for plan in plans.values()) else 1

@@ -1,0 +1,105 @@
+"""Figures of a planning run: the table with each method's fine trajectories (the paper's Fig. 5)
+and bars of fine reward, trajectory solves and planning time (Fig. 6)."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from mission.planner import MissionPlan
+from mission.scenario import Scenario
+
+METHOD_COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
+
+
+def draw_scene(ax, scenario: Scenario) -> None:
+    """The table, the obstacles with their keep-out circles, the tasks and the start."""
+    import matplotlib.patches as patches
+
+    (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
+    ax.add_patch(patches.Rectangle((x_lo, y_lo), x_hi - x_lo, y_hi - y_lo, fill=False, lw=1.5))
+    for i, obstacle in enumerate(scenario.obstacles):
+        ax.add_patch(patches.Circle(obstacle.center, obstacle.radius, color="tab:red", alpha=0.6))
+        ax.add_patch(patches.Circle(obstacle.center, scenario.keep_out_radius(obstacle),
+                                    color="tab:red", fill=False, ls="--", lw=0.8))
+        ax.annotate(f"O{i}", obstacle.center, ha="center", va="center", fontsize=7, color="white")
+    for task in scenario.tasks:
+        ax.plot(*task.position, marker="*", color="tab:green", ms=9)
+        ax.annotate(str(task.id), task.position, xytext=(4, 4), textcoords="offset points", fontsize=8)
+    ax.plot(*scenario.start.position, marker="s", color="black", ms=6)
+    ax.annotate("start", scenario.start.position, xytext=(4, -10), textcoords="offset points",
+                fontsize=8)
+    ax.set_aspect("equal")
+    ax.set_xlim(x_lo - 0.1, x_hi + 0.1)
+    ax.set_ylim(y_lo - 0.1, y_hi + 0.1)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def draw_plan(ax, plan: MissionPlan, colour: str, samples_per_interval: int = 8) -> None:
+    """Fine trajectories (cubic Hermite between knots) with an arrow for the attitude at arrival."""
+    for leg in plan.legs:
+        path = hermite_path(leg.t, leg.q[:, :2], leg.v[:, :2], samples_per_interval)
+        ax.plot(path[:, 0], path[:, 1], color=colour, lw=1.4, ls="-" if leg.success else ":")
+        x, y, theta = leg.q[-1]
+        ax.arrow(x, y, 0.1 * math.cos(theta), 0.1 * math.sin(theta), width=0.008, color=colour)
+
+
+def hermite_path(t, p, v, samples: int) -> np.ndarray:
+    """Positions on the cubic Hermite through knots (t, p, v), `samples` per interval."""
+    tau = np.linspace(0.0, 1.0, samples, endpoint=False)
+    h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
+    h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
+    pieces = []
+    for k in range(len(t) - 1):
+        h = t[k + 1] - t[k]
+        pieces.append(np.outer(h00, p[k]) + np.outer(h10, h * v[k]) + np.outer(h01, p[k + 1])
+                      + np.outer(h11, h * v[k + 1]))
+    pieces.append(p[-1:])
+    return np.vstack(pieces)
+
+
+def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Path:
+    """Writes the figure to `path` (atomically) and returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(plans)
+    fig = plt.figure(figsize=(5.2 * len(names), 7.5), constrained_layout=True)
+    grid = fig.add_gridspec(2, max(len(names), 3), height_ratios=[1.6, 1])
+    for i, name in enumerate(names):
+        ax = fig.add_subplot(grid[0, i])
+        draw_scene(ax, scenario)
+        draw_plan(ax, plans[name], METHOD_COLOURS.get(name, "tab:purple"))
+        plan = plans[name]
+        ax.set_title(f"{name}: {' '.join(map(str, plan.sequence))}\nfine reward {plan.fine_reward:.2f}",
+                     fontsize=9)
+    bars = (("fine reward", lambda p: p.fine_reward), ("trajectory solves", lambda p: p.solves),
+            ("planning time [s]", lambda p: p.wall_s))
+    for i, (label, value) in enumerate(bars):
+        ax = fig.add_subplot(grid[1, i])
+        values = [value(plans[n]) for n in names]
+        ax.bar(names, values, color=[METHOD_COLOURS.get(n, "tab:purple") for n in names])
+        for x, v in enumerate(values):
+            ax.annotate(f"{v:.3g}", (x, v), ha="center", va="bottom", fontsize=8)
+        ax.set_title(label, fontsize=9)
+    fig.suptitle(f"scenario {scenario.name}: planning methods compared (order K = "
+                 f"{max(p.order for p in plans.values())})")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=path.suffix)
+    os.close(handle)
+    try:
+        fig.savefig(temporary, dpi=110)
+        os.replace(temporary, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+    return path

@@ -1,0 +1,82 @@
+"""The planning report: every parameter in force, and per method its plan, numbers and fine legs.
+
+    {"scenario": {...},
+     "methods": {"nontensor" | "tensor" | "evolution": {
+         "order", "sequence", "fine_reward", "predicted_reward", "solves", "iterations", "wall_s",
+         "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...]}},
+     "comparison": {...evolution / tensor ratios, GA vs DP...}}
+"""
+
+from __future__ import annotations
+
+from mission.planner import MissionPlan
+from mission.scenario import Scenario
+
+
+def plan_to_dict(plan: MissionPlan) -> dict:
+    origins = [0, *plan.sequence[:-1]]
+    legs = [
+        {"from": origin, "to": target, "success": leg.success, **leg.to_dict()}
+        for origin, target, leg in zip(origins, plan.sequence, plan.legs)
+    ]
+    return {
+        "order": plan.order,
+        "sequence": list(plan.sequence),
+        "fine_reward": plan.fine_reward,
+        "predicted_reward": plan.predicted_reward,
+        "solves": plan.solves,
+        "iterations": plan.iterations,
+        "wall_s": plan.wall_s,
+        "deviations": plan.deviations,
+        "prediction_sources": plan.sources,
+        "legs": legs,
+    }
+
+
+def comparison(plans: dict[str, MissionPlan]) -> dict:
+    """Evolution's reward and solves as fractions of the exhaustive tensor's, when both ran."""
+    out = {}
+    if "evolution" in plans and "tensor" in plans:
+        evolution, tensor = plans["evolution"], plans["tensor"]
+        out["evolution_reward_fraction"] = evolution.fine_reward / tensor.fine_reward
+        out["evolution_solves_fraction"] = evolution.solves / tensor.solves
+    if "evolution" in plans and "nontensor" in plans:
+        out["evolution_time_ratio_to_nontensor"] = (
+            plans["evolution"].wall_s / plans["nontensor"].wall_s
+        )
+    return out
+
+
+def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
+    return {
+        "scenario": scenario.to_dict(),
+        "methods": {name: plan_to_dict(plan) for name, plan in plans.items()},
+        "comparison": comparison(plans),
+    }
+
+
+def format_table(plans: dict[str, MissionPlan]) -> str:
+    """The paper's table: method, fine reward, predicted reward, solves, iterations, wall time."""
+    header = f"{'method':<10} {'fine reward':>12} {'predicted':>10} {'solves':>7} {'iter':>5} {'wall [s]':>9}  sequence"
+    lines = [header, "-" * len(header)]
+    for name, plan in plans.items():
+        sequence = " ".join(map(str, plan.sequence))
+        lines.append(
+            f"{name:<10} {plan.fine_reward:>12.3f} {plan.predicted_reward:>10.3f} "
+            f"{plan.solves:>7d} {plan.iterations:>5d} {plan.wall_s:>9.1f}  {sequence}"
+        )
+    ratios = comparison(plans)
+    if "evolution_reward_fraction" in ratios:
+        lines.append(
+            f"evolution / tensor: reward {100 * ratios['evolution_reward_fraction']:.1f} %, "
+            f"solves {100 * ratios['evolution_solves_fraction']:.1f} %"
+        )
+    if "evolution_time_ratio_to_nontensor" in ratios:
+        lines.append(
+            f"evolution / nontensor wall time: {ratios['evolution_time_ratio_to_nontensor']:.2f}x"
+        )
+    for name, plan in plans.items():
+        for origin, target, leg in zip([0, *plan.sequence[:-1]], plan.sequence, plan.legs):
+            if not leg.success:
+                lines.append(f"warning: {name} leg {origin} -> {target} failed ({leg.status})")
+    return "\n".join(lines)
