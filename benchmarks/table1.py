@@ -1,0 +1,81 @@
+"""The paper's comparison on table1 (METHOD.md section 4): non-tensor, exhaustive tensor and
+tensor evolution with K = 2, printed as the paper's table, with issue 3's targets checked.
+
+    python benchmarks/table1.py [--scenario table1] [--json out/bench_table1.json] [--skip-workers]
+
+Targets: evolution fine reward >= 99 % of the exhaustive tensor's; evolution solves <= 15 % of the
+tensor's; evolution wall time <= 1.5x the non-tensor method's; the GA's plan equals the DP optimum
+on the same predictions. The exhaustive tensor is also run with 2 worker processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+from mission.planner import MissionPlanner
+from mission.report import format_table, make_report
+from mission.report_io import write_json_atomic
+from mission.scenario import load_scenario
+from mission.sequencing import dynamic_programming
+
+
+def check(label: str, ok: bool, detail: str) -> bool:
+    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
+    return ok
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="table1")
+    parser.add_argument("--order", type=int, default=2)
+    parser.add_argument("--json", help="write the full report here")
+    parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor run")
+    args = parser.parse_args()
+    scenario = load_scenario(args.scenario)
+    scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, order=args.order))
+
+    plans, planners = {}, {}
+    for method in ("nontensor", "tensor", "evolution"):
+        print(f"running {method} ...", file=sys.stderr, flush=True)
+        planner = MissionPlanner(scenario, method=method, progress=True)
+        plans[method] = planner.plan()
+        planners[method] = planner
+    print(format_table(plans))
+
+    print("\ntargets (issue 3):")
+    evo, ten, non = plans["evolution"], plans["tensor"], plans["nontensor"]
+    check("evolution reward >= 99 % of tensor", evo.fine_reward >= 0.99 * ten.fine_reward,
+          f"{100 * evo.fine_reward / ten.fine_reward:.2f} %")
+    check("evolution solves <= 15 % of tensor", evo.solves <= 0.15 * ten.solves,
+          f"{evo.solves} / {ten.solves} = {100 * evo.solves / ten.solves:.1f} %")
+    check("evolution wall <= 1.5x nontensor", evo.wall_s <= 1.5 * non.wall_s,
+          f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x")
+    check("beyond the paper: evolution >= tensor reward", evo.fine_reward >= ten.fine_reward - 1e-9,
+          f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}")
+    for method, planner in planners.items():
+        W = planner.tensors.reward_tensor()
+        dp = dynamic_programming(W)
+        ga = plans[method].sequencer
+        check(f"{method}: GA plan = DP optimum on its final predictions",
+              abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
+              f"GA {ga.reward:.6f} ({' '.join(map(str, ga.sequence))}), "
+              f"DP {dp.reward:.6f} ({' '.join(map(str, dp.sequence))})")
+
+    if not args.skip_workers:
+        print("\nrunning tensor with 2 workers ...", file=sys.stderr, flush=True)
+        started = time.perf_counter()
+        parallel = MissionPlanner(scenario, method="tensor", workers=2, progress=True).plan()
+        wall = time.perf_counter() - started
+        print(f"\ntensor, 1 worker: {ten.wall_s:.1f} s; 2 workers: {wall:.1f} s "
+              f"(speed-up {ten.wall_s / wall:.2f}x); same plan: {parallel.sequence == ten.sequence}, "
+              f"fine reward {parallel.fine_reward:.3f}")
+    if args.json:
+        print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
