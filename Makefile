@@ -18,14 +18,10 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m pip install --quiet -e '.[test]'
 	touch $@
 
-# The planner's comparison once it has landed (its module and its subcommand), else a chain of legs.
+# The paper's comparison on the built-in scenario (the exhaustive tensor's entries on 2 workers).
 demo: $(STAMP)
 	mkdir -p out
-	if [ -f mission/planner.py ] && [ -f mission/cli_plan.py ]; then \
-	  $(MISSION) plan --scenario table1 --method all --report out/report.json --plot out/plan.png; \
-	else \
-	  $(MISSION) leg --scenario table1 --chain 5 3 --json out/legs.json; \
-	fi
+	$(MISSION) plan --scenario table1 --method all --workers 2 --report out/report.json --plot out/plan.png
 
 # Debian's chromium for the browser tests (marker `browser`). Without apt (or without root) this
 # prints a warning and goes on; the browser tests then fail with a message saying what is missing.

@@ -3,6 +3,7 @@ chains one shorter, so they are solved level by level, each level spread over th
 
 from __future__ import annotations
 
+import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
@@ -28,7 +29,10 @@ def compute_chains_in_parallel(tensors, chains, workers: int, *, progress: bool 
 
     cache = tensors.cache
     bar = _progress(progress, "tensor (parallel)", total=len(chains))
-    with ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(cache.scenario,)) as pool:
+    # spawn, not fork: IPOPT's linear solver uses OpenMP, whose runtime does not survive a fork.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+                             initargs=(cache.scenario,)) as pool:
         for length in sorted({len(c) for c in chains}):
             level = [c for c in chains if len(c) == length]
             jobs, seen = [], set()

@@ -177,7 +177,7 @@ class MissionPlanner:
 
     def _compute_marked(self, tensors, *, show: bool = True) -> None:
         chains = tensors.marked_chains()
-        if self.workers > 1 and len(chains) > 1:
+        if self.workers > 1 and len(chains) > 1 and self.method == "tensor":
             from mission.parallel import compute_chains_in_parallel
 
             compute_chains_in_parallel(tensors, chains, self.workers, progress=self.progress and show)
