@@ -1,0 +1,44 @@
+"""Multi-target spacecraft mission planning by task effectiveness evaluation tensor evolution.
+
+Public API (imported lazily, so `mission` loads without pydrake until one of these is used):
+
+    load_scenario, Scenario, ScenarioError          scenarios (mission.scenario)
+    make_vehicle, PlanarVehicle                     vehicle model and geometry (mission.vehicle)
+    TransferSolver, LegResult                       one leg, Hermite-Simpson + IPOPT (mission.transfer)
+    LegCache                                        counted, never-repeated solves (mission.legs)
+    EffectivenessTensors                            EASPT_K, ETUPT_K, Lambda_K (mission.tensors)
+    genetic_algorithm, dynamic_programming          sequencing (mission.sequencing)
+    MissionPlanner, MissionPlan, METHODS            the three planning methods (mission.planner)
+    make_report, plot_planning                      report and figures (mission.report, .plots)
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "load_scenario": "mission.scenario",
+    "Scenario": "mission.scenario",
+    "ScenarioError": "mission.scenario",
+    "make_vehicle": "mission.vehicle",
+    "PlanarVehicle": "mission.vehicle",
+    "TransferSolver": "mission.transfer",
+    "LegResult": "mission.transfer",
+    "LegCache": "mission.legs",
+    "EffectivenessTensors": "mission.tensors",
+    "genetic_algorithm": "mission.sequencing",
+    "dynamic_programming": "mission.sequencing",
+    "MissionPlanner": "mission.planner",
+    "MissionPlan": "mission.planner",
+    "METHODS": "mission.planner",
+    "make_report": "mission.report",
+    "plot_planning": "mission.plots",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'mission' has no attribute {name!r}")
