@@ -43,22 +43,19 @@ class LegCache:
         key = self.key(start_state, target_id)
         if key not in self._legs:
             target = self.scenario.task(target_id).position
-            leg = self.solver.solve(start_state, target)
-            self._legs[key] = leg
-            self.solve_wall_s += leg.wall_s
-            if not leg.success:
-                self.failures.append(leg)
-            if self.on_solve is not None:
-                self.on_solve(leg)
+            self._store(key, self.solver.solve(start_state, target))
         return self._legs[key]
 
     def add(self, start_state, target_id: int, leg: LegResult) -> None:
         """Stores a leg solved elsewhere (a worker process) as if solved here."""
         key = self.key(start_state, target_id)
         if key not in self._legs:
-            self._legs[key] = leg
-            self.solve_wall_s += leg.wall_s
-            if not leg.success:
-                self.failures.append(leg)
-            if self.on_solve is not None:
-                self.on_solve(leg)
+            self._store(key, leg)
+
+    def _store(self, key, leg: LegResult) -> None:
+        self._legs[key] = leg
+        self.solve_wall_s += leg.wall_s
+        if not leg.success:
+            self.failures.append(leg)
+        if self.on_solve is not None:
+            self.on_solve(leg)
