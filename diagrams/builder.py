@@ -20,7 +20,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput
 
 from diagrams.disturbance import RandomForceDisturbance
-from diagrams.scene import add_scene_geometry, draw_plan
+from diagrams.scene import add_scene_geometry, configure_view, draw_plan
 from diagrams.supervisor import MissionSupervisor
 from diagrams.tracker import TrajectoryTracker
 from mission.models import configure_parser
@@ -36,14 +36,30 @@ STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", 
 def check_simulation(scenario: Scenario) -> None:
     """Validates `scenario.simulation`; raises ScenarioError naming the field."""
     sim = scenario.simulation
-    for key in ("position_gain", "velocity_gain", "capture_position_gain", "capture_velocity_gain",
-                "attitude_gain", "angular_rate_gain",
-                "capture_distance_tol", "capture_angle_tol_deg", "capture_speed_tol",
-                "disturbance", "disturbance_torque_arm"):
+    for key in (
+        "position_gain",
+        "velocity_gain",
+        "capture_position_gain",
+        "capture_velocity_gain",
+        "attitude_gain",
+        "angular_rate_gain",
+        "capture_distance_tol",
+        "capture_angle_tol_deg",
+        "capture_speed_tol",
+        "disturbance",
+        "disturbance_torque_arm",
+    ):
         if getattr(sim, key) < 0:
             raise ScenarioError(f"simulation.{key}: must be >= 0, got {getattr(sim, key)}")
-    for key in ("disturbance_period", "settle_timeout", "supervisor_period", "publish_period",
-                "max_step", "accuracy"):
+    for key in (
+        "disturbance_period",
+        "settle_timeout",
+        "supervisor_period",
+        "publish_period",
+        "max_step",
+        "accuracy",
+        "replan_interval",
+    ):
         if not getattr(sim, key) > 0:
             raise ScenarioError(f"simulation.{key}: must be > 0, got {getattr(sim, key)}")
     if sim.max_replans < 0:
@@ -110,7 +126,9 @@ def make_mission_diagram(
         source = builder.AddNamedSystem(
             DISTURBANCE,
             RandomForceDisturbance(
-                sigma, period=sim.disturbance_period, torque_arm=sim.disturbance_torque_arm,
+                sigma,
+                period=sim.disturbance_period,
+                torque_arm=sim.disturbance_torque_arm,
                 seed=sim.disturbance_seed,
             ),
         )
@@ -120,14 +138,17 @@ def make_mission_diagram(
         force_port = adder.get_output_port()
     builder.Connect(force_port, plant.get_applied_generalized_force_input_port())
 
-    for name, port in ((STATE_LOGGER, plant.get_state_output_port()),
-                       (COMMAND_LOGGER, tracker.generalized_force_port),
-                       (STATUS_LOGGER, supervisor.status_port)):
+    for name, port in (
+        (STATE_LOGGER, plant.get_state_output_port()),
+        (COMMAND_LOGGER, tracker.generalized_force_port),
+        (STATUS_LOGGER, supervisor.status_port),
+    ):
         LogVectorOutput(port, builder, sim.publish_period).set_name(name)
 
     if meshcat is not None:
         params = MeshcatVisualizerParams(publish_period=sim.publish_period, prefix="visualizer")
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
+        configure_view(meshcat, scenario)
         draw_plan(meshcat, plan)
 
     builder.ExportOutput(plant.get_state_output_port(), "state")

@@ -55,13 +55,18 @@ def add_obstacles(plant: MultibodyPlant, scenario: Scenario) -> None:
         x, y = obstacle.center
         column_z = TABLE_TOP_Z + OBSTACLE_HEIGHT / 2
         plant.RegisterVisualGeometry(
-            world, RigidTransform([x, y, column_z]), Cylinder(obstacle.radius, OBSTACLE_HEIGHT),
-            f"obstacle_{index}", OBSTACLE_COLOR,
+            world,
+            RigidTransform([x, y, column_z]),
+            Cylinder(obstacle.radius, OBSTACLE_HEIGHT),
+            f"obstacle_{index}",
+            OBSTACLE_COLOR,
         )
         plant.RegisterVisualGeometry(
-            world, RigidTransform([x, y, TABLE_TOP_Z + 0.002]),
+            world,
+            RigidTransform([x, y, TABLE_TOP_Z + 0.004]),
             Cylinder(scenario.keep_out_radius(obstacle), 0.004),
-            f"obstacle_{index}_keep_out", KEEP_OUT_COLOR,
+            f"obstacle_{index}_keep_out",
+            KEEP_OUT_COLOR,
         )
 
 
@@ -70,8 +75,11 @@ def add_table(plant: MultibodyPlant, scenario: Scenario) -> None:
     (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
     center = [(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z - TABLE_THICKNESS / 2]
     plant.RegisterVisualGeometry(
-        plant.world_body(), RigidTransform(center),
-        Box(x_hi - x_lo, y_hi - y_lo, TABLE_THICKNESS), "table", TABLE_COLOR,
+        plant.world_body(),
+        RigidTransform(center),
+        Box(x_hi - x_lo, y_hi - y_lo, TABLE_THICKNESS),
+        "table",
+        TABLE_COLOR,
     )
 
 
@@ -98,6 +106,16 @@ def draw_path(meshcat: Meshcat, name: str, xy: np.ndarray, rgba: Rgba, width: fl
     path = f"{MESHCAT_PREFIX}/{name}"
     meshcat.SetLine(path, vertices, line_width=width, rgba=rgba)
     return path
+
+
+def configure_view(meshcat: Meshcat, scenario: Scenario) -> None:
+    """An oblique view of the whole table from its -y side; no grid or axes."""
+    (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
+    center = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z])
+    width = max(x_hi - x_lo, y_hi - y_lo)
+    meshcat.SetCameraPose(center + np.array([0.0, -0.4 * width, 0.45 * width]), center)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
 
 
 def draw_plan(meshcat: Meshcat, plan, name: str = "planned_path") -> str:

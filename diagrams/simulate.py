@@ -1,8 +1,8 @@
 """Runs a whole mission in closed loop: plan, build the Diagram, simulate, optionally record.
 
-    result = simulate_mission(load_scenario("table1"), record="out/mission.html")
-    for capture in result.captures:
-        print(capture.task, capture.time, capture.reward)
+result = simulate_mission(load_scenario("table1"), record="out/mission.html")
+for capture in result.captures:
+    print(capture.task, capture.time, capture.reward)
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +56,6 @@ class SimulationResult:
     logs: SimulationLogs
     recording: Path | None = None  # the Meshcat HTML written, if any
     disturbance: float = 0.0  # sigma [N]
-    extra: dict = field(default_factory=dict)
 
     @property
     def sequence(self) -> list[int]:
@@ -81,7 +80,8 @@ def simulate_mission(
         method: "nontensor" | "tensor" | "evolution" (ignored when `planner` is given).
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None.
         record: write Meshcat's standalone HTML replay of the run to this path (atomically).
-        meshcat: the Meshcat to draw in; one on localhost and a free port is made for `record`.
+        meshcat: the Meshcat to draw in and publish the run's replay to; one on localhost and a
+            free port is made for `record` when None.
         progress: show progress bars (stderr).
         planner, plan: use these instead of a new MissionPlanner(scenario, method=method).
 
@@ -95,7 +95,7 @@ def simulate_mission(
     if planner is None:
         from mission.planner import MissionPlanner
 
-        planner = MissionPlanner(scenario, method=method)
+        planner = MissionPlanner(scenario, method=method, progress=progress)
     if plan is None:
         plan = planner.plan()
     planning_wall = time.perf_counter() - started
@@ -110,7 +110,7 @@ def simulate_mission(
     visualizer = diagram.GetSubsystemByName(names.VISUALIZER) if meshcat is not None else None
 
     started = time.perf_counter()
-    if visualizer is not None and record is not None:
+    if visualizer is not None:
         visualizer.StartRecording(set_transforms_while_recording=False)
     _run(simulator, diagram, supervisor, scenario, plan, progress)
     wall = time.perf_counter() - started
@@ -119,10 +119,11 @@ def simulate_mission(
     if meshcat is not None:
         draw_path(meshcat, "flown_path", logs.state[:, :2], FLOWN_COLOR)
     recording = None
-    if visualizer is not None and record is not None:
+    if visualizer is not None:
         visualizer.StopRecording()
-        visualizer.PublishRecording()
-        recording = write_text_atomic(record, meshcat.StaticHtml())
+        visualizer.PublishRecording()  # the replay, in the live Meshcat too
+        if record is not None:
+            recording = write_text_atomic(record, meshcat.StaticHtml())
 
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
     sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
@@ -192,7 +193,9 @@ def _make_simulator(scenario: Scenario, diagram, plan):
     vehicle = make_vehicle(scenario)
     vehicle.set_mass_properties(plant, plant_context)
     start = scenario.start
-    plant.SetPositionsAndVelocities(plant_context, vehicle.rest_state(start.position, start.attitude))
+    plant.SetPositionsAndVelocities(
+        plant_context, vehicle.rest_state(start.position, start.attitude)
+    )
     return simulator, context
 
 
@@ -231,7 +234,9 @@ def _bar(progress: bool, total: float):
 
 def _update_bar(bar, supervisor, context, before: float) -> None:
     status = MissionStatus(supervisor.status_port.Eval(supervisor.GetMyContextFromRoot(context)))
-    bar.set_postfix(done=int(status.tasks_done), reward=f"{status.reward:.1f}", replans=int(status.replans))
+    bar.set_postfix(
+        done=int(status.tasks_done), reward=f"{status.reward:.1f}", replans=int(status.replans)
+    )
     bar.update(context.get_time() - before)
 
 

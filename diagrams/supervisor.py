@@ -14,7 +14,10 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
 1. captures the active task when the conditions of METHOD.md 1.1 hold within the scenario's
    tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max +
    capture_angle_tol_deg, ||p'|| <= capture_speed_tol. The capture earns
-   R exp(-alpha * (time since the previous capture, or since the start)).
+   R exp(-alpha * (time since the previous capture, or since the start)). Within the tolerances a
+   capture can come up to a second or two before the planned TOA (the final approach decelerates
+   gently: its last centimetre at under 1 cm/s), so a calm closed-loop mission can earn a little
+   more than the plan's fine reward.
    Then the next leg of the plan starts from the true arrival state: if the true position is
    within xi of where the plan's next leg starts (the fine-planned arrival), that leg is followed
    as planned (the tracker's feedback closes the small gap, as it does any disturbance); beyond xi
@@ -24,8 +27,16 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
 2. replans the remaining tasks (the active one included) from the true state when the tracking
    deviation ||p - p_ref|| exceeds xi during a leg (a disturbance can push it there);
 3. marks the mission failed when the active task is not captured within its planned TOA plus
-   `settle_timeout`, when a planned leg has no solution, when a replan fails, or after
-   `max_replans` replans. A failed or completed mission holds its last pose; it never hangs.
+   `settle_timeout`, when a planned leg has no solution, or after `max_replans` replan attempts.
+   A failed or completed mission holds its last pose; it never hangs.
+
+A replan starts from the true state projected onto the leg problem's constraints (out of any
+obstacle keep-out zone, into the workspace and the velocity bounds; METHOD.md 1.1): a disturbance
+can push the spacecraft a few centimetres into a keep-out margin, from where no feasible leg starts.
+The tracker closes that gap. A replan that still fails is recorded and the current reference is
+kept (the feedback brings the spacecraft back). Two tracking-triggered replans are at least
+`replan_interval` seconds apart: a replan from a projected state starts with a gap that the
+feedback needs a few seconds to close, and must not trigger the next replan at once.
 
 Outputs: `reference` (9) = [q_ref, v_ref, u_ff], the active leg at the time since it started
 (q a cubic Hermite through the knots' q and v, v its derivative, u_ff first-order hold; after the
@@ -53,7 +64,7 @@ MissionStatus = namedview(
         "task",  # id of the task being approached; 0 when none is (complete or failed)
         "tasks_done",  # captures so far
         "reward",  # sum of the captures' rewards so far
-        "replans",  # replans so far (arrival and tracking triggers)
+        "replans",  # successful replans so far (arrival and tracking triggers)
         "complete",  # 1 once every task is captured
         "failed",  # 1 once the mission has failed (see MissionProgress.failure)
         "tracking_error",  # ||p - p_ref|| [m]
@@ -76,7 +87,12 @@ class ReplanRecord:
     time: float  # [s]
     reason: str  # "arrival" (capture off the plan's next start) | "tracking" (deviation mid-leg)
     deviation: float  # the deviation that triggered it [m]
-    sequence: tuple[int, ...]  # the new order of the remaining tasks
+    sequence: tuple[int, ...]  # the new order of the remaining tasks (the old one if it failed)
+    failure: str = ""  # why the replan failed; "" when it succeeded
+
+    @property
+    def succeeded(self) -> bool:
+        return not self.failure
 
 
 class SharedHandle:
@@ -128,8 +144,9 @@ class MissionProgress:
     hold: np.ndarray  # (6) reference state while no leg is active
     done: tuple[int, ...] = ()
     captures: tuple[CaptureRecord, ...] = ()
-    replans: tuple[ReplanRecord, ...] = ()
+    replans: tuple[ReplanRecord, ...] = ()  # attempts, failed ones included
     failure: str = ""  # why the mission failed; "" when it has not
+    replan_after: float = -math.inf  # no tracking replan before this time [s]
 
     def __deepcopy__(self, memo):
         return self  # immutable
@@ -148,6 +165,10 @@ class MissionProgress:
     @property
     def reward(self) -> float:
         return float(sum(capture.reward for capture in self.captures))
+
+    @property
+    def successful_replans(self) -> int:
+        return sum(record.succeeded for record in self.replans)
 
     def reference(self, time: float) -> np.ndarray:
         if self.active is None:
@@ -169,6 +190,9 @@ class MissionSupervisor(LeafSystem):
         super().__init__()
         sim = scenario.simulation
         self.vehicle = make_vehicle(scenario)
+        self.keep_out = [
+            (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
+        ]
         self.targets = {task.id: np.asarray(task.position, float) for task in scenario.tasks}
         self.xi = scenario.planner.xi
         self.reward_R, self.reward_alpha = scenario.reward.R, scenario.reward.alpha
@@ -177,6 +201,7 @@ class MissionSupervisor(LeafSystem):
         self.speed_tol = sim.capture_speed_tol
         self.settle_timeout = sim.settle_timeout
         self.max_replans = sim.max_replans
+        self.replan_interval = sim.replan_interval
         self.period = sim.supervisor_period
         self.start_time = float(start_time)
 
@@ -185,8 +210,13 @@ class MissionSupervisor(LeafSystem):
         self._progress_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self._planner_index = self.DeclareAbstractState(AbstractValue.Make(SharedHandle(planner)))
         self.reference_port = self.DeclareVectorOutputPort(
-            "reference", BasicVector(9), self._calc_reference,
-            prerequisites_of_calc={self.time_ticket(), self.abstract_state_ticket(self._progress_index)},
+            "reference",
+            BasicVector(9),
+            self._calc_reference,
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self.abstract_state_ticket(self._progress_index),
+            },
         )
         self.status_port = self.DeclareVectorOutputPort(
             "status", BasicVector(len(MissionStatus.get_fields())), self._calc_status
@@ -214,7 +244,24 @@ class MissionSupervisor(LeafSystem):
 
     def is_captured(self, state, task: int) -> bool:
         distance_error, angle, speed = self.capture_errors(state, task)
-        return distance_error <= self.distance_tol and angle <= self.max_angle and speed <= self.speed_tol
+        return (
+            distance_error <= self.distance_tol
+            and angle <= self.max_angle
+            and speed <= self.speed_tol
+        )
+
+    def planning_state(self, state, clearance: float = 1e-3) -> np.ndarray:
+        """`state` moved onto the leg problem's constraints: out of every keep-out zone (by
+        `clearance` [m] beyond its edge), into the workspace, speeds clipped to their bounds."""
+        state = np.array(state, float)
+        for center, radius in self.keep_out:
+            offset = state[:2] - center
+            distance = float(np.linalg.norm(offset))
+            if distance < radius + clearance:
+                direction = offset / distance if distance > 0 else np.array([1.0, 0.0])
+                state[:2] = center + (radius + clearance) * direction
+        lower, upper = self.vehicle.state_bounds()
+        return np.clip(state, lower, upper)
 
     # --- transitions (pure functions of progress, planner, state and time) ----------------------
     def step(self, progress: MissionProgress, planner, state, time: float) -> MissionProgress:
@@ -226,11 +273,12 @@ class MissionSupervisor(LeafSystem):
         if self.is_captured(state, active.task):
             return self._capture(progress, planner, state, time)
         deviation = float(np.linalg.norm(state[:2] - active.reference(time)[:2]))
-        if deviation > self.xi:
+        if deviation > self.xi and time >= progress.replan_after:
             return self._replan(progress, planner, state, time, "tracking", deviation)
         if time - active.start_time > active.leg.toa + self.settle_timeout:
             return self._fail(
-                progress, state,
+                progress,
+                state,
                 f"task {active.task} not captured within its TOA {active.leg.toa:.2f} s "
                 f"+ settle_timeout {self.settle_timeout:.1f} s",
             )
@@ -243,10 +291,14 @@ class MissionSupervisor(LeafSystem):
 
     def _activate(self, progress, plan, index: int, time: float) -> MissionProgress:
         if index >= len(plan.legs):
-            return self._fail(progress, progress.hold, f"plan has no leg for task {plan.sequence[index]}")
+            return self._fail(
+                progress, progress.hold, f"plan has no leg for task {plan.sequence[index]}"
+            )
         task, leg = plan.sequence[index], plan.legs[index]
         if not leg.success:
-            return self._fail(progress, progress.hold, f"the leg to task {task} has no solution ({leg.status})")
+            return self._fail(
+                progress, progress.hold, f"the leg to task {task} has no solution ({leg.status})"
+            )
         active = ActiveLeg.start(task, leg, time)
         return dataclasses.replace(progress, plan=plan, leg_index=index, active=active)
 
@@ -272,16 +324,36 @@ class MissionSupervisor(LeafSystem):
         return self._activate(progress, progress.plan, index, time)
 
     def _replan(self, progress, planner, state, time, reason, deviation, remaining=None):
+        """Replans `remaining` (the active task and the rest by default) from the true state.
+
+        On failure keeps the current plan: after a capture ("arrival") it flies the plan's next
+        leg; mid-leg ("tracking") it keeps the active leg. A tracking replan, failed or not, holds
+        off the next one for `replan_interval` seconds.
+        """
+        arrival = remaining is not None
         remaining = progress.remaining if remaining is None else remaining
         if len(progress.replans) >= self.max_replans:
-            return self._fail(progress, state, f"needed more than max_replans = {self.max_replans} replans")
+            return self._fail(
+                progress, state, f"needed more than max_replans = {self.max_replans} replans"
+            )
+        plan, failure = None, ""
         try:
-            plan = planner.replan(np.array(state), list(progress.done), list(remaining))
-        except Exception as error:  # noqa: BLE001 - a failed replan ends the mission, with the reason
-            return self._fail(progress, state, f"replan at t = {time:.1f} s failed: {type(error).__name__}: {error}")
-        record = ReplanRecord(time, reason, deviation, tuple(plan.sequence))
+            plan = planner.replan(self.planning_state(state), list(progress.done), list(remaining))
+        except (RuntimeError, ValueError) as error:
+            failure = f"{type(error).__name__}: {error}"
+        if plan is not None and not all(leg.success for leg in plan.legs):
+            statuses = sorted({leg.status for leg in plan.legs if not leg.success})
+            failure = f"a leg has no solution ({', '.join(statuses)})"
+        sequence = tuple(remaining) if failure else tuple(plan.sequence)
+        record = ReplanRecord(time, reason, deviation, sequence, failure)
         progress = dataclasses.replace(progress, replans=(*progress.replans, record))
-        return self._activate(progress, plan, 0, time)
+        if not arrival:
+            progress = dataclasses.replace(progress, replan_after=time + self.replan_interval)
+        if not failure:
+            return self._activate(progress, plan, 0, time)
+        if arrival:
+            return self._activate(progress, progress.plan, progress.leg_index + 1, time)
+        return progress
 
     def _fail(self, progress, state, message: str) -> MissionProgress:
         hold = np.concatenate([np.asarray(state, float)[:3], np.zeros(3)])
@@ -292,7 +364,9 @@ class MissionSupervisor(LeafSystem):
         progress = self.get_progress(context)
         if progress.active is None:
             return EventStatus.DidNothing()
-        new = self.step(progress, self.get_planner(context), self.state_port.Eval(context), context.get_time())
+        new = self.step(
+            progress, self.get_planner(context), self.state_port.Eval(context), context.get_time()
+        )
         if new is progress:
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._progress_index).set_value(new)
@@ -309,7 +383,7 @@ class MissionSupervisor(LeafSystem):
         status.task = progress.active.task if progress.active else 0
         status.tasks_done = len(progress.done)
         status.reward = progress.reward
-        status.replans = len(progress.replans)
+        status.replans = progress.successful_replans
         status.complete = float(progress.complete)
         status.failed = float(bool(progress.failure))
         status.tracking_error = float(np.linalg.norm(state[:2] - progress.reference(time)[:2]))

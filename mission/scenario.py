@@ -93,9 +93,12 @@ class Solver:
     acceptable_tol: float = 1e-3  # IPOPT acceptable_tol
     acceptable_iter: int = 5  # IPOPT acceptable_iter
     constraint_tol: float = 1e-6  # IPOPT (acceptable_)constr_viol_tol, unscaled residuals
-    max_iter: int = 3000  # IPOPT max_iter per attempt
+    max_iter: int = 1000  # IPOPT max_iter per solve (successful legs take < 400)
     attempts: int = 3  # initial guesses tried before a leg is declared failed
     subsamples: int = 3  # clearance checks per interval besides knots and midpoints
+    mu_strategy: str = "monotone"  # IPOPT mu_strategy; the guess is near-optimal, so start low
+    mu_init: float = 1e-4  # IPOPT mu_init, initial barrier parameter [dimensionless]
+    clearance_inflation: float = 0.001  # [m] added to keep-out radii at the clearance samples
 
 
 @dataclass
@@ -125,8 +128,8 @@ class Planner:
 class Simulation:
     """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
 
-    position_gain: float = 0.5  # Kp on position error during transfers [N/m]
-    velocity_gain: float = 4.0  # Kd on velocity error during transfers [N s/m]
+    position_gain: float = 1.0  # Kp on position error during transfers [N/m]
+    velocity_gain: float = 5.0  # Kd on velocity error during transfers [N s/m]
     capture_position_gain: float = 8.0  # Kp while holding a pose at rest (capture) [N/m]
     capture_velocity_gain: float = 16.0  # Kd while holding a pose at rest (capture) [N s/m]
     attitude_gain: float = 0.2  # Kp on attitude error [N m/rad]
@@ -140,7 +143,8 @@ class Simulation:
     disturbance_seed: int = 0
     settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
     supervisor_period: float = 0.1  # capture / deviation checks of the supervisor [s]
-    max_replans: int = 20  # a mission needing more replans is declared failed
+    max_replans: int = 20  # a mission needing more replan attempts is declared failed
+    replan_interval: float = 5.0  # minimum time between two tracking-triggered replans [s]
     publish_period: float = 0.05  # Meshcat publish and logging period [s]
     integrator: str = "runge_kutta3"  # Drake integration scheme of the continuous plant
     max_step: float = 0.1  # integrator maximum step [s]

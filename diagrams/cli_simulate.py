@@ -1,0 +1,113 @@
+"""`mission simulate`: fly a planned mission in closed loop and print its captures.
+
+    mission simulate --scenario table1 [--method evolution] [--disturbance SIGMA] [--record out/mission.html]
+
+Prints each capture (task, time, reward) and the total. `--record` writes Meshcat's standalone HTML
+replay (no server needed to open it), atomically; Meshcat binds to localhost on a free port.
+Exit status: 0 when every task is captured, 1 when the mission failed (the reason is printed),
+2 for a user error (one line `mission: error: ...` on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from mission.report_io import CliError, ensure_writable, fail
+from mission.scenario import ScenarioError, load_scenario
+
+METHODS = ("nontensor", "tensor", "evolution")
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    subparser.add_argument(
+        "--scenario",
+        default="table1",
+        metavar="NAME|PATH",
+        help="built-in scenario name or YAML file (default: table1)",
+    )
+    subparser.add_argument(
+        "--method",
+        default="evolution",
+        choices=METHODS,
+        help="how the task order is planned (default: evolution)",
+    )
+    subparser.add_argument(
+        "--disturbance",
+        type=float,
+        metavar="SIGMA",
+        help="random force on the spacecraft: sigma [N] on Fx and Fy (torque sigma = SIGMA x "
+        "simulation.disturbance_torque_arm), held for simulation.disturbance_period seconds "
+        "(default: the scenario's simulation.disturbance, 0 in table1)",
+    )
+    subparser.add_argument(
+        "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.disturbance is not None and not (
+            math.isfinite(args.disturbance) and args.disturbance >= 0
+        ):
+            fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
+        if args.record:
+            ensure_writable(args.record)
+        from diagrams.simulate import simulate_mission  # pydrake: import after the checks
+
+        result = simulate_mission(
+            scenario,
+            method=args.method,
+            disturbance=args.disturbance,
+            record=args.record,
+            progress=sys.stderr.isatty(),
+        )
+    except (CliError, ScenarioError) as error:
+        return _user_error(error)
+    except OSError as error:
+        return _user_error(
+            f"{error.filename or args.record}: cannot write ({error.strerror or error})"
+        )
+    _print(result)
+    return 0 if result.complete else 1
+
+
+def _user_error(error) -> int:
+    print(f"mission: error: {' '.join(str(error).split())}", file=sys.stderr)
+    return 2
+
+
+def _print(result) -> None:
+    plan = result.plan
+    print(
+        f"plan ({result.method}, K = {plan.order}): {' '.join(map(str, plan.sequence))}; "
+        f"fine reward {plan.fine_reward:.3f}; planning {result.planning_wall_s:.1f} s"
+    )
+    print(f"{'task':>4}  {'time [s]':>9}  {'leg [s]':>8}  {'reward':>8}")
+    for capture in result.captures:
+        print(
+            f"{capture.task:>4}  {capture.time:>9.2f}  {capture.leg_time:>8.2f}  {capture.reward:>8.3f}"
+        )
+    captured, total = len(result.captures), len(plan.sequence)
+    print(f"total reward {result.total_reward:.3f} ({captured}/{total} captures)")
+    replans = [r for r in result.replans if r.succeeded]
+    failed = len(result.replans) - len(replans)
+    print(
+        f"replans {len(replans)}"
+        + (f" ({failed} failed)" if failed else "")
+        + f"; trajectory solves {result.solves}; disturbance sigma {result.disturbance:g} N"
+    )
+    for record in result.replans:
+        outcome = (
+            " ".join(map(str, record.sequence)) if record.succeeded else f"failed: {record.failure}"
+        )
+        print(
+            f"  t = {record.time:7.2f} s  {record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}"
+        )
+    print(f"simulated {result.final_time:.1f} s in {result.simulation_wall_s:.1f} s wall")
+    if result.recording is not None:
+        print(f"recording: {result.recording}")
+    if not result.complete:
+        print(f"mission failed: {result.failure}")

@@ -1,0 +1,272 @@
+"""The mission Diagram: structure and names, and whole missions run to completion.
+
+The structure tests and the recording use hand-made legs (fast); one test flies a two-task
+mission planned by the real MissionPlanner and solved by IPOPT.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import Simulator
+
+from diagrams import builder as names
+from diagrams import make_mission_diagram, simulate_mission
+from mission.scenario import ScenarioError, load_scenario
+from mission.transfer import LegResult
+from mission.vehicle import make_vehicle
+
+TASKS = (5, 3)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    table1 = load_scenario("table1")
+    return table1.replace(tasks=[table1.task(i) for i in TASKS])
+
+
+class CubicPlan:
+    """Cubic Hermite legs along straight lines from x0 (its velocity too) to rest at the capture
+    pose, slow enough for the input bounds. They ignore obstacles: fine for testing the wiring."""
+
+    method = "fake"
+    order = 1
+
+    def __init__(self, scenario, x0, sequence):
+        vehicle = make_vehicle(scenario)
+        mass = np.array([vehicle.mass, vehicle.mass, vehicle.inertia])
+        self.sequence, self.legs = list(sequence), []
+        x0 = np.asarray(x0, float)
+        for task in sequence:
+            p_WT = np.asarray(scenario.task(task).position, float)
+            heading = math.atan2(p_WT[1] - x0[1], p_WT[0] - x0[0])
+            q0, v0, q1 = x0[:3], x0[3:], vehicle.capture_pose(p_WT, heading)
+            length = float(np.linalg.norm(q1[:2] - q0[:2]))
+            T = max(10.0, 1.5 * math.sqrt(6 * length * vehicle.mass / 0.3), 1.5 * length / 0.1)
+            s = np.linspace(0.0, 1.0, 21)[:, None]
+            q = (
+                (2 * s**3 - 3 * s**2 + 1) * q0
+                + (s**3 - 2 * s**2 + s) * T * v0
+                + (3 * s**2 - 2 * s**3) * q1
+            )
+            v = (
+                (6 * s**2 - 6 * s) * q0 + (3 * s**2 - 4 * s + 1) * T * v0 + (6 * s - 6 * s**2) * q1
+            ) / T
+            a = ((12 * s - 6) * q0 + (6 * s - 4) * T * v0 + (6 - 12 * s) * q1) / T**2
+            leg = LegResult(
+                success=True,
+                status="fake",
+                iterations=0,
+                toa=T,
+                cost=0.0,
+                reward=100 * math.exp(-0.05 * T),
+                t=s[:, 0] * T,
+                q=q,
+                v=v,
+                u=a * mass,
+                wall_s=0.0,
+                attempts=1,
+                target=p_WT,
+            )
+            self.legs.append(leg)
+            x0 = leg.arrival_state
+        self.predicted_states = [leg.arrival_state for leg in self.legs]
+        self.fine_reward = sum(leg.reward for leg in self.legs)
+
+
+class CubicPlanner:
+    def __init__(self, scenario):
+        self.scenario, self.calls = scenario, []
+
+    def plan(self):
+        start = self.scenario.start
+        return CubicPlan(
+            self.scenario,
+            make_vehicle(self.scenario).rest_state(start.position, start.attitude),
+            TASKS,
+        )
+
+    def replan(self, state, done, remaining):
+        self.calls.append((np.array(state), list(done), list(remaining)))
+        return CubicPlan(self.scenario, np.asarray(state, float), remaining)
+
+    @property
+    def solves(self):
+        return 0
+
+
+def build(scenario, **options):
+    planner = CubicPlanner(scenario)
+    return make_mission_diagram(scenario, plan=planner.plan(), planner=planner, **options)
+
+
+def test_systems_and_ports_are_named(scenario):
+    diagram = build(scenario)
+    assert diagram.get_name() == "mission_table1"
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {
+        names.PLANT,
+        names.SCENE_GRAPH,
+        names.TRACKER,
+        names.SUPERVISOR,
+        names.STATE_LOGGER,
+        names.COMMAND_LOGGER,
+        names.STATUS_LOGGER,
+    } <= systems
+    assert names.DISTURBANCE not in systems and names.VISUALIZER not in systems
+    outputs = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
+    assert outputs == {"state", "reference", "command", "status", "generalized_force"}
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.time_step() == 0.0  # continuous
+    for task in TASKS:
+        assert plant.HasModelInstanceNamed(f"debris_task_{task}")
+
+
+def test_disturbance_and_visualizer_are_added_when_asked(scenario):
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    diagram = build(scenario, disturbance=0.05, meshcat=meshcat)
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.DISTURBANCE, names.FORCE_ADDER, names.VISUALIZER} <= systems
+    assert meshcat.HasPath("/mission/planned_path")
+
+
+def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
+    with pytest.raises(ScenarioError, match="disturbance"):
+        build(scenario, disturbance=-0.1)
+    import dataclasses
+
+    bad = scenario.replace(
+        simulation=dataclasses.replace(scenario.simulation, supervisor_period=0.0)
+    )
+    with pytest.raises(ScenarioError, match="simulation.supervisor_period"):
+        build(bad)
+
+
+def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
+    planner = CubicPlanner(scenario)
+    result = simulate_mission(scenario, planner=planner, plan=planner.plan(), progress=False)
+    start = scenario.start
+    np.testing.assert_allclose(result.logs.state[0], [*start.position, start.attitude, 0, 0, 0])
+    # Exact feed-forward on the right mass: the flown path stays on the cubic.
+    assert result.logs.status[:, 6].max() < 0.02
+    assert result.complete and result.sequence == list(TASKS)
+
+
+def test_a_disturbed_mission_differs_and_still_completes(scenario):
+    planner = CubicPlanner(scenario)
+    calm = simulate_mission(scenario, planner=planner, plan=planner.plan(), progress=False)
+    windy = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), disturbance=0.05, progress=False
+    )
+    assert windy.complete, windy.failure
+    n = min(len(calm.logs.t), len(windy.logs.t))
+    assert np.abs(windy.logs.state[:n, :2] - calm.logs.state[:n, :2]).max() > 1e-3
+
+
+def test_a_strong_disturbance_replans_and_still_completes(scenario):
+    planner = CubicPlanner(scenario)
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), disturbance=0.2, progress=False
+    )
+    assert result.replans and all(r.reason == "tracking" for r in result.replans)
+    assert planner.calls, "the planner was asked to replan"
+    assert result.complete, result.failure
+
+
+def test_recording_is_written(scenario, tmp_path):
+    planner = CubicPlanner(scenario)
+    path = tmp_path / "nested" / "mission.html"
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), record=path, progress=False
+    )
+    assert result.recording == path and path.exists()
+    text = path.read_text()
+    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:1000].lower()
+    assert len(text) > 100_000
+    assert not list(path.parent.glob(".*.tmp"))  # the temporary file was renamed away
+
+
+def test_two_task_mission_with_the_real_planner_completes(scenario):
+    result = simulate_mission(scenario, method="evolution", progress=False)
+    assert result.complete, result.failure
+    assert sorted(result.sequence) == sorted(TASKS)
+    assert result.sequence == result.plan.sequence
+    assert result.replans == []
+    # Captured within the tolerances where the plan arrives, about when it arrives.
+    planned = np.cumsum([leg.toa for leg in result.plan.legs])
+    times = np.array([capture.time for capture in result.captures])
+    assert np.all(times <= planned + scenario.simulation.settle_timeout)
+    assert np.all(times >= planned - 3.0)
+    R, alpha = scenario.reward.R, scenario.reward.alpha
+    expected = sum(R * math.exp(-alpha * c.leg_time) for c in result.captures)
+    assert result.total_reward == pytest.approx(expected)
+    # The flown path keeps clear of the obstacles (contact at r_obs + r_body).
+    for obstacle in scenario.obstacles:
+        distance = np.linalg.norm(result.logs.state[:, :2] - obstacle.center, axis=1).min()
+        assert distance > obstacle.radius + scenario.spacecraft.body_radius
+
+
+def test_simulator_runs_the_diagram_directly(scenario):
+    diagram = build(scenario)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    make_vehicle(scenario).set_mass_properties(plant, plant_context)
+    start = scenario.start
+    plant.SetPositions(plant_context, [*start.position, start.attitude])
+    simulator.AdvanceTo(1.0)
+    status = diagram.GetOutputPort("status").Eval(context)
+    assert status[0] == TASKS[0] and status[1] == 0
+
+
+ONE_TASK_YAML = """
+name: one_task
+vehicle: planar
+start: {position: [-1.80, 0.00], attitude: 0.0}
+tasks:
+  - {id: 5, position: [-1.76, -0.14]}
+obstacles:
+  - {center: [-1.05, -0.25], radius: 0.15}
+planner: {order: 1, xi: 0.1, seed: 0}
+"""
+
+
+def run_cli(argv):
+    import argparse
+
+    from diagrams import cli_simulate
+
+    parser = argparse.ArgumentParser(prog="mission simulate")
+    cli_simulate.add_arguments(parser)
+    return cli_simulate.run(parser.parse_args(argv))
+
+
+def test_cli_prints_the_captures_and_writes_the_recording(tmp_path, capsys):
+    scenario_file = tmp_path / "one_task.yaml"
+    scenario_file.write_text(ONE_TASK_YAML)
+    record = tmp_path / "out" / "mission.html"
+    assert run_cli(["--scenario", str(scenario_file), "--record", str(record)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    header = lines.index(next(line for line in lines if line.split()[:2] == ["task", "time"]))
+    task, time_s, _, reward = lines[header + 1].split()
+    assert task == "5" and float(time_s) > 0 and 0 < float(reward) <= 100
+    assert "total reward" in out and f"recording: {record}" in out
+    assert record.exists() and record.stat().st_size > 100_000
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scenario", "no_such_scenario"], "no_such_scenario"),
+        (["--disturbance", "-0.1"], "--disturbance"),
+        (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
+    ],
+)
+def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):
+    assert run_cli(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mission: error: ") and message in err
+    assert err.count("\n") == 1 and "Traceback" not in err

@@ -1,0 +1,71 @@
+"""RandomForceDisturbance: seeded, piecewise constant, the right scale on force and torque."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from diagrams.disturbance import RandomForceDisturbance
+
+
+def make(sigma=0.05, period=2.0, arm=0.1, seed=0):
+    return RandomForceDisturbance(sigma, period=period, torque_arm=arm, seed=seed)
+
+
+def output_at(system, times):
+    context = system.CreateDefaultContext()
+    simulator = Simulator(system, context)
+    values = []
+    for t in times:
+        simulator.AdvanceTo(t)
+        values.append(system.generalized_force_port.Eval(context).copy())
+    return np.array(values)
+
+
+def test_port():
+    system = make()
+    assert system.generalized_force_port.get_name() == "generalized_force"
+    assert system.generalized_force_port.size() == 3
+
+
+def test_default_context_holds_the_first_sample():
+    system = make()
+    context = system.CreateDefaultContext()
+    np.testing.assert_array_equal(system.generalized_force_port.Eval(context), system.sample(0))
+
+
+def test_piecewise_constant_over_each_period():
+    system = make(period=2.0)
+    values = output_at(system, [0.5, 1.9, 2.1, 3.9, 4.5])
+    np.testing.assert_array_equal(values[0], system.sample(0))
+    np.testing.assert_array_equal(values[1], system.sample(0))
+    np.testing.assert_array_equal(values[2], system.sample(1))
+    np.testing.assert_array_equal(values[3], system.sample(1))
+    np.testing.assert_array_equal(values[4], system.sample(2))
+    assert not np.allclose(values[0], values[2])
+
+
+def test_seeded():
+    np.testing.assert_array_equal(make(seed=3).sample(7), make(seed=3).sample(7))
+    assert not np.allclose(make(seed=3).sample(7), make(seed=4).sample(7))
+
+
+def test_scale_of_force_and_torque():
+    sigma, arm = 0.05, 0.1
+    system = make(sigma=sigma, arm=arm)
+    samples = np.array([system.sample(k) for k in range(4000)])
+    std = samples.std(axis=0)
+    assert std[0] == pytest.approx(sigma, rel=0.05)
+    assert std[1] == pytest.approx(sigma, rel=0.05)
+    assert std[2] == pytest.approx(sigma * arm, rel=0.05)
+    assert np.abs(samples.mean(axis=0)).max() < 4 * sigma / np.sqrt(4000)
+
+
+def test_zero_sigma_is_silent():
+    np.testing.assert_array_equal(output_at(make(sigma=0.0), [0.0, 3.0]), np.zeros((2, 3)))
+
+
+def test_rejects_bad_parameters():
+    with pytest.raises(ValueError):
+        make(sigma=-1.0)
+    with pytest.raises(ValueError):
+        make(period=0.0)
