@@ -32,6 +32,7 @@ def main() -> int:
     parser.add_argument("--scenario", default="table1")
     parser.add_argument("--order", type=int, default=2)
     parser.add_argument("--json", help="write the full report here")
+    parser.add_argument("--plot", help="write the Fig. 5/6 figure here")
     parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor run")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
@@ -55,9 +56,8 @@ def main() -> int:
           f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x")
     check("beyond the paper: evolution >= tensor reward", evo.fine_reward >= ten.fine_reward - 1e-9,
           f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}")
-    for method, planner in planners.items():
-        W = planner.tensors.reward_tensor()
-        dp = dynamic_programming(W)
+    for method in planners:
+        dp = dynamic_programming(plans[method].reward_tensor)  # the W the GA ordered on
         ga = plans[method].sequencer
         check(f"{method}: GA plan = DP optimum on its final predictions",
               abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
@@ -74,6 +74,10 @@ def main() -> int:
               f"fine reward {parallel.fine_reward:.3f}")
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
+    if args.plot:
+        from mission.plots import plot_planning
+
+        print(f"wrote {plot_planning(scenario, plans, args.plot)}")
     return 0
 
 

@@ -6,7 +6,9 @@ and can wander for a minute from a poor one (DRAKE-NOTES.md), so the guess matte
   on the side chosen by `side`), and ends with a straight final approach along the line of sight,
   so the guess already satisfies capture and, on its final segment, the cone;
 - the time law is the rest-to-rest minimum-energy cubic s(tau) = L (3 tau^2 - 2 tau^3), its duration
-  the optimum of J(T) = E / T^3 + w_T T (E the cubic's energy constant), within the bounds.
+  the optimum of J(T) = E / T^3 + w_T T (E the cubic's energy constant), within the bounds;
+- velocities and inputs come from the C2 cubic spline through the knot positions, which satisfies
+  the Hermite-Simpson defects exactly (`consistent_trajectory`): the guess has no dynamics error.
 """
 
 from __future__ import annotations
@@ -94,8 +96,9 @@ def choose_heading(vehicle, p_WT, approach_from, circles, *, turn: int = 0) -> f
     return None
 
 
-def make_guess(vehicle, x0, p_WT, circles, *, knots, time_weight, duration_bounds,
-               side: int = 0, turn: int = 0) -> Guess:
+def make_guess(
+    vehicle, x0, p_WT, circles, *, knots, time_weight, duration_bounds, side: int = 0, turn: int = 0
+) -> Guess:
     """A rest-to-rest guess from state x0 to a capture pose at target p_WT.
 
     Args:
@@ -115,26 +118,47 @@ def make_guess(vehicle, x0, p_WT, circles, *, knots, time_weight, duration_bound
     turn_angle = wrap_angle(heading - x0[2])
     duration = _duration(vehicle, length, turn_angle, time_weight, duration_bounds)
 
+    # Positions at the knots from the rest-to-rest time law along the route; the spline through
+    # them gives velocities and inputs consistent with the transcription.
     tau = np.linspace(0.0, 1.0, knots)
     s = length * (3 * tau**2 - 2 * tau**3)
-    s_dot = length * (6 * tau - 6 * tau**2) / duration
-    x = np.zeros((6, knots))
+    q = np.zeros((3, knots))
     for k in range(knots):
-        point, tangent = _polyline_point(waypoints, s[k])
-        x[0:2, k] = point
-        x[3:5, k] = s_dot[k] * tangent
+        q[0:2, k] = _polyline_point(waypoints, s[k])[0]
     # Turn in the first half so the attitude is settled for the final approach.
     sigma = np.clip(tau / 0.5, 0, 1)
-    x[2] = x0[2] + turn_angle * (3 * sigma**2 - 2 * sigma**3)
-    x[5] = turn_angle * (6 * sigma - 6 * sigma**2) / (0.5 * duration) * (tau <= 0.5)
-    x[3:6, 0] = x0[3:6]
-    x[3:6, -1] = 0.0
+    q[2] = x0[2] + turn_angle * (3 * sigma**2 - 2 * sigma**3)
     t = tau * duration
     inertia = np.array([vehicle.mass, vehicle.mass, vehicle.inertia])
-    u = inertia[:, None] * np.gradient(x[3:6], t, axis=1)
-    lower, upper = vehicle.input_bounds()
-    u = np.clip(u, lower[:, None], upper[:, None])
+    x, u = consistent_trajectory(t, q, x0[3:6], np.zeros(3), inertia)
     return Guess(duration=duration, t=t, x=x, u=u, heading=heading)
+
+
+def consistent_trajectory(t, q, v_start, v_end, inertia):
+    """States and inputs at equal-step knots t that satisfy Hermite-Simpson exactly, through q.
+
+    The C2 cubic spline through the knot positions q (n, N) with end velocities v_start, v_end is a
+    cubic on each interval with a second derivative linear in time; Hermite-Simpson is exact for
+    such a trajectory when v = q' and u = M q'' at the knots (first-order hold), so the guess starts
+    with zero dynamics defects. Returns x = [q; v] (2n, N) and u (n, N), u = inertia * q''.
+    """
+    q = np.asarray(q, float)
+    n, knots = q.shape
+    h = float(t[1] - t[0])
+    # v_k-1 + 4 v_k + v_k+1 = 3 (q_k+1 - q_k-1) / h: continuity of q'' at interior knots.
+    system = np.zeros((knots, knots))
+    rhs = np.zeros((knots, n))
+    system[0, 0] = system[-1, -1] = 1.0
+    rhs[0], rhs[-1] = v_start, v_end
+    for k in range(1, knots - 1):
+        system[k, k - 1 : k + 2] = [1.0, 4.0, 1.0]
+        rhs[k] = 3.0 * (q[:, k + 1] - q[:, k - 1]) / h
+    v = np.linalg.solve(system, rhs).T
+    slope = (q[:, 1:] - q[:, :-1]) / h
+    a = np.empty_like(q)
+    a[:, :-1] = (6 * slope - 4 * v[:, :-1] - 2 * v[:, 1:]) / h  # q'' at the left end of each cubic
+    a[:, -1] = (-6 * slope[:, -1] + 2 * v[:, -2] + 4 * v[:, -1]) / h
+    return np.vstack([q, v]), np.asarray(inertia, float)[:, None] * a
 
 
 def _duration(vehicle, length, turn_angle, time_weight, bounds) -> float:

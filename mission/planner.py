@@ -46,6 +46,7 @@ class MissionPlan:
     # where the prediction was a geometric estimate (no state prediction)
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
     sequencer: SequenceResult | None = None
+    reward_tensor: np.ndarray | None = None  # the predictions W the sequencer ordered the tasks on
 
     @property
     def success(self) -> bool:
@@ -113,13 +114,16 @@ class MissionPlanner:
 
     def _plan_once(self, tensors, *, iterations: int) -> MissionPlan:
         """Sequence on the current predictions, then fine-plan that sequence."""
-        result = self._sequence(tensors)
+        W = tensors.reward_tensor()
+        result = self._sequence(W)
         predictions = [tensors.predict_in_plan(result.sequence, j) for j in range(len(result.sequence))]
         if self.method == "nontensor":
             predictions = [tensors.geometric(tensors.chain_for(result.sequence, j, depth=1))
                            for j in range(len(result.sequence))]
         legs = self._fine_plan(tensors, result.sequence)
-        return self._make_plan(tensors, result, predictions, legs, iterations)
+        plan = self._make_plan(tensors, result, predictions, legs, iterations)
+        plan.reward_tensor = W
+        return plan
 
     def _evolve(self, tensors) -> MissionPlan:
         xi, cap = self.scenario.planner.xi, self.scenario.planner.max_iterations
@@ -129,11 +133,13 @@ class MissionPlanner:
             self._compute_marked(tensors, show=False)
             for chain in refinements:
                 tensors.compute(chain)
-            result = self._sequence(tensors)
+            W = tensors.reward_tensor()
+            result = self._sequence(W)
             sequence = result.sequence
             predictions = [tensors.predict_in_plan(sequence, j) for j in range(len(sequence))]
             legs = self._fine_plan(tensors, sequence)
             plan = self._make_plan(tensors, result, predictions, legs, iteration)
+            plan.reward_tensor = W
             beyond = [j for j, d in enumerate(plan.deviations) if d > xi]
             bar.set_postfix_str(f"iteration {iteration}, {self.solves} solves, {len(beyond)} off")
             bar.update(1)
@@ -158,8 +164,7 @@ class MissionPlanner:
         return refinements
 
     # --- pieces ------------------------------------------------------------------------------
-    def _sequence(self, tensors) -> SequenceResult:
-        W = tensors.reward_tensor()
+    def _sequence(self, W) -> SequenceResult:
         if self.scenario.planner.sequencer == "dp":
             return dynamic_programming(W)
         ga = self.scenario.planner.ga

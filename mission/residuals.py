@@ -90,33 +90,41 @@ class ArrivalResidual(_Residual):
 
 
 class EnergyTimeCost(_Residual):
-    """J = int (u'u + w_T) dt, exact for inputs held first-order between knots, z = [h, u_0, ...].
+    """J = int (u'u + w_T) dt of a time-scaled leg (transcription.py), z = [s, U_0, ..., U_N-1].
 
-    On each interval int u'u dt = h / 3 (u_k'u_k + u_k'u_k+1 + u_k+1'u_k+1).
+    With T = s T0, u = U / s^2 and first-order hold, on each interval
+    int u'u dt = h0 / (3 s^3) (U_k'U_k + U_k'U_k+1 + U_k+1'U_k+1), exactly; h0 = T0 / (N - 1).
     """
 
     num_values = 1
 
-    def __init__(self, knots: int, time_weight: float, num_inputs: int = 3):
-        self.knots, self.time_weight, self.nu = knots, time_weight, num_inputs
+    def __init__(
+        self, knots: int, nominal_duration: float, time_weight: float, num_inputs: int = 3
+    ):
+        self.knots, self.T0, self.time_weight, self.nu = (
+            knots,
+            nominal_duration,
+            time_weight,
+            num_inputs,
+        )
         self.num_variables = 1 + knots * num_inputs
-        # G with u'Gu = sum over intervals of (u_k'u_k + u_k'u_k+1 + u_k+1'u_k+1), u stacked.
+        # G with U'GU = h0 / 3 sum over intervals of (U_k'U_k + U_k'U_k+1 + U_k+1'U_k+1).
         weights = np.zeros((knots, knots))
         for k in range(knots - 1):
             weights[k, k] += 1
             weights[k + 1, k + 1] += 1
             weights[k, k + 1] += 0.5
             weights[k + 1, k] += 0.5
-        self.G = np.kron(weights, np.eye(num_inputs))
+        self.G = np.kron(weights, np.eye(num_inputs)) * nominal_duration / (3 * (knots - 1))
 
     def values_and_jacobian(self, z):
-        h, u = z[0], z[1:]
-        energy = float(u @ self.G @ u) / 3.0
-        duration = (self.knots - 1) * h
-        value = np.array([h * energy + self.time_weight * duration])
+        s, u = z[0], z[1:]
+        Gu = self.G @ u
+        energy = float(u @ Gu)
+        value = np.array([energy / s**3 + self.time_weight * self.T0 * s])
         jacobian = np.empty((1, self.num_variables))
-        jacobian[0, 0] = energy + self.time_weight * (self.knots - 1)
-        jacobian[0, 1:] = h * 2.0 / 3.0 * (self.G @ u)
+        jacobian[0, 0] = -3 * energy / s**4 + self.time_weight * self.T0
+        jacobian[0, 1:] = 2 * Gu / s**3
         return value, jacobian
 
 
@@ -130,3 +138,20 @@ def hermite_basis(tau: np.ndarray) -> np.ndarray:
     """(4, J) cubic Hermite basis [H00, H10, H01, H11] at fractions tau."""
     t2, t3 = tau**2, tau**3
     return np.stack([2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, -2 * t3 + 3 * t2, t3 - t2])
+
+
+def hermite_positions(q: np.ndarray, v: np.ndarray, step: float, taus: np.ndarray) -> np.ndarray:
+    """Planar positions (N - 1, J, 2) at fractions taus of every interval of knots q, v (N, >= 2).
+
+    The transcription's path between knots: the cubic Hermite of (p_k, h v_k, p_k+1, h v_k+1).
+    """
+    H00, H10, H01, H11 = (b[None, :, None] for b in hermite_basis(np.asarray(taus, float)))
+    p, w = q[:, None, :2], step * v[:, None, :2]
+    return H00 * p[:-1] + H10 * w[:-1] + H01 * p[1:] + H11 * w[1:]
+
+
+def clearance_ratios(positions: np.ndarray, circles) -> np.ndarray:
+    """||p - c|| / R (..., number of circles) for positions (..., 2): >= 1 is clear."""
+    centers = np.array([c for c, _ in circles], float).reshape(-1, 2)
+    radii = np.array([r for _, r in circles], float)
+    return np.linalg.norm(positions[..., None, :] - centers, axis=-1) / radii

@@ -91,7 +91,7 @@ class Solver:
     knots: int = 25  # collocation knots per leg (Hermite-Simpson)
     tol: float = 1e-5  # IPOPT tol
     acceptable_tol: float = 1e-3  # IPOPT acceptable_tol
-    acceptable_iter: int = 5  # IPOPT acceptable_iter
+    acceptable_iter: int = 2  # IPOPT acceptable_iter (2: costs within 0.1 % of tight solves)
     constraint_tol: float = 1e-6  # IPOPT (acceptable_)constr_viol_tol, unscaled residuals
     max_iter: int = 1000  # IPOPT max_iter per solve (successful legs take < 400)
     attempts: int = 3  # initial guesses tried before a leg is declared failed
