@@ -7,11 +7,12 @@ leg's knots with formulas written out below.
 
 Tolerances and why:
 - dynamics: Hermite-Simpson with first-order-hold inputs is EXACT for this plant (a double
-  integrator with a constant mass matrix: v is quadratic and q cubic on each interval, which
-  Simpson's rule and the Hermite midpoint reproduce exactly), and RK4 is exact for polynomials of
-  that degree too. What is left is IPOPT's defect tolerance (constr_viol_tol 1e-6 per row) summed
-  over 24 intervals and carried through the double integration: 1e-4 m, 1e-4 rad, 1e-5 m/s bound it
-  with margin, and a wrong mass or a one-knot time shift exceeds them by orders of magnitude;
+  integrator with a constant mass matrix: on each interval the acceleration is linear, v quadratic
+  and q cubic, which Simpson's rule and the Hermite midpoint reproduce exactly), and RK4 integrates
+  such polynomials exactly too. So integrated and knot states differ only by how well IPOPT met the
+  defect rows (linear equalities, met to round-off: measured 1e-14) and by round-off. 1e-5 m, rad,
+  m/s is 10 x IPOPT's constraint tolerance of 1e-6, while a 1 % error in the mass or in the knot
+  times shows up as more than 1e-3;
 - clearance: on the knots' cubic Hermite path 50 points per interval, >= keep-out radius - 1e-6 m
   (the solver's constraint tolerance); on the integrated path, within the dynamics tolerance;
 - cone at knots with t >= 0.7 TOA: <= 4 deg + 1e-3 deg; capture distance within 1e-4 m; zero
@@ -33,7 +34,7 @@ from mission.vehicle import make_vehicle
 
 SUBSTEPS = 20  # RK4 steps per knot interval
 FINE = 50  # clearance points per interval
-TOL_Q = np.array([1e-4, 1e-4, 1e-4])  # [m, m, rad]
+TOL_Q = np.array([1e-5, 1e-5, 1e-5])  # [m, m, rad]
 TOL_V = 1e-5  # [m/s, rad/s]
 TOL_CONSTRAINT = 1e-6
 
