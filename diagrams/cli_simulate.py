@@ -21,12 +21,9 @@ METHODS = ("nontensor", "tensor", "evolution")
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
-    subparser.add_argument(
-        "--scenario",
-        default="table1",
-        metavar="NAME|PATH",
-        help="built-in scenario name or YAML file (default: table1)",
-    )
+    from mission.cli import add_scenario_argument
+
+    add_scenario_argument(subparser)
     subparser.add_argument(
         "--method",
         default="evolution",

@@ -101,13 +101,18 @@ LEG_COLUMNS = (  # (heading, width, format)
 )
 
 
-def add_arguments(subparser: argparse.ArgumentParser) -> None:
+def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
+    """`--scenario NAME|PATH`, the same for every subcommand."""
     subparser.add_argument(
         "--scenario",
         default="table1",
         metavar="NAME|PATH",
         help="built-in scenario name or YAML file (default: table1)",
     )
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    add_scenario_argument(subparser)
     subparser.add_argument(
         "--chain",
         type=int,

@@ -15,8 +15,9 @@ METHOD_CHOICES = ("nontensor", "tensor", "evolution", "all")
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
-    subparser.add_argument("--scenario", default="table1", metavar="NAME|PATH",
-                           help="built-in scenario name or YAML file (default: table1)")
+    from mission.cli import add_scenario_argument
+
+    add_scenario_argument(subparser)
     subparser.add_argument("--method", default="all", choices=METHOD_CHOICES,
                            help="planning method, or all three in turn (default: all)")
     subparser.add_argument("--report", metavar="PATH", help="write the JSON report here")

@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
 import sys
 import types
-from pathlib import Path
 
 import pytest
 import yaml
+from cli_helpers import run_mission  # noqa: E402
 
 from mission import cli
 from mission.scenario import load_scenario
 
-ROOT = Path(__file__).resolve().parent.parent
 LEG_KEYS = {
     "from",
     "to",
@@ -31,20 +29,6 @@ LEG_KEYS = {
     "v",
     "u",
 }
-
-
-def run_mission(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    path = [str(ROOT), os.environ.get("PYTHONPATH", "")]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in path if p)}
-    return subprocess.run(
-        [sys.executable, "-m", "mission", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
 
 
 def assert_user_error(completed: subprocess.CompletedProcess, *fragments: str) -> None:

@@ -216,7 +216,7 @@ def test_report_has_the_documented_shape():
     report = make_report(scenario, plans)
     assert report["scenario"]["name"] == "table1"
     assert len(report["scenario"]["tasks"]) == 3
-    for name, data in report["methods"].items():
+    for data in report["methods"].values():
         legs = data["legs"]
         assert [leg["to"] for leg in legs] == data["sequence"]
         assert legs[0]["from"] == 0

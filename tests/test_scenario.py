@@ -3,17 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from cli_helpers import ROOT, run_mission  # noqa: E402
 
 from mission.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-
-ROOT = Path(__file__).resolve().parent.parent
 
 # The issue's minimal file (issue 2, item 3): everything else defaults to METHOD.md 1.1.
 MINIMAL_YAML = """\
@@ -231,22 +227,6 @@ def test_unknown_builtin_and_missing_file_are_rejected(tmp_path):
         load_scenario("no_such_scenario")
     with pytest.raises(ScenarioError, match="cannot read"):
         load_scenario(tmp_path / "missing.yaml")
-
-
-def run_mission(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
-    }
-    return subprocess.run(
-        [sys.executable, "-m", "mission", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
 
 
 def test_cli_rejects_a_bad_scenario_with_one_line_and_status_2(tmp_path):
