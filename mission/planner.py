@@ -116,10 +116,11 @@ class MissionPlanner:
         """Sequence on the current predictions, then fine-plan that sequence."""
         W = tensors.reward_tensor()
         result = self._sequence(W)
-        predictions = [tensors.predict_in_plan(result.sequence, j) for j in range(len(result.sequence))]
-        if self.method == "nontensor":
-            predictions = [tensors.geometric(tensors.chain_for(result.sequence, j, depth=1))
-                           for j in range(len(result.sequence))]
+        if self.method == "nontensor":  # its predictions are the geometric estimates only
+            predict = lambda j: tensors.geometric(tensors.chain_for(result.sequence, j, depth=1))  # noqa: E731
+        else:
+            predict = lambda j: tensors.predict_in_plan(result.sequence, j)  # noqa: E731
+        predictions = [predict(j) for j in range(len(result.sequence))]
         legs = self._fine_plan(tensors, result.sequence)
         plan = self._make_plan(tensors, result, predictions, legs, iterations)
         plan.reward_tensor = W
