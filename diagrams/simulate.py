@@ -7,8 +7,6 @@ for capture in result.captures:
 
 from __future__ import annotations
 
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +20,7 @@ from diagrams import builder as names
 from diagrams.builder import make_mission_diagram
 from diagrams.scene import FLOWN_COLOR, draw_path
 from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
+from mission.report_io import write_text_atomic
 from mission.scenario import Scenario
 from mission.vehicle import make_vehicle
 
@@ -155,26 +154,6 @@ def mission_horizon(scenario: Scenario, plan) -> float:
     sim = scenario.simulation
     legs = len(plan.sequence) + sim.max_replans
     return legs * (scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period)
-
-
-def write_text_atomic(path: str | Path, text: str) -> Path:
-    """Writes `text` to `path` via a temporary file in the same folder and one os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = tempfile.NamedTemporaryFile(
-        "w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False, encoding="utf-8"
-    )
-    try:
-        with handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(handle.name, 0o644)
-        os.replace(handle.name, path)
-    except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def _make_simulator(scenario: Scenario, diagram, plan):

@@ -129,7 +129,7 @@ def make_guess(
     sigma = np.clip(tau / 0.5, 0, 1)
     q[2] = x0[2] + turn_angle * (3 * sigma**2 - 2 * sigma**3)
     t = tau * duration
-    inertia = np.array([vehicle.mass, vehicle.mass, vehicle.inertia])
+    inertia = vehicle.generalized_inertia
     x, u = consistent_trajectory(t, q, x0[3:6], np.zeros(3), inertia)
     return Guess(duration=duration, t=t, x=x, u=u, heading=heading)
 

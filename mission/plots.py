@@ -4,13 +4,13 @@ and bars of fine reward, trajectory solves and planning time (Fig. 6)."""
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from mission.planner import MissionPlan
+from mission.report_io import atomic_path
+from mission.residuals import hermite_positions
 from mission.scenario import Scenario
 
 METHOD_COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
@@ -50,17 +50,11 @@ def draw_plan(ax, plan: MissionPlan, colour: str, samples_per_interval: int = 8)
 
 
 def hermite_path(t, p, v, samples: int) -> np.ndarray:
-    """Positions on the cubic Hermite through knots (t, p, v), `samples` per interval."""
+    """Positions on the cubic Hermite through equal-step knots (t, p, v), `samples` per interval:
+    the transcription's own path between knots (mission.residuals.hermite_positions)."""
     tau = np.linspace(0.0, 1.0, samples, endpoint=False)
-    h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
-    h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
-    pieces = []
-    for k in range(len(t) - 1):
-        h = t[k + 1] - t[k]
-        pieces.append(np.outer(h00, p[k]) + np.outer(h10, h * v[k]) + np.outer(h01, p[k + 1])
-                      + np.outer(h11, h * v[k + 1]))
-    pieces.append(p[-1:])
-    return np.vstack(pieces)
+    inner = hermite_positions(np.asarray(p), np.asarray(v), float(t[1] - t[0]), tau)
+    return np.vstack([inner.reshape(-1, 2), np.asarray(p)[-1:, :2]])
 
 
 def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Path:
@@ -91,15 +85,9 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
         ax.set_title(label, fontsize=9)
     fig.suptitle(f"scenario {scenario.name}: planning methods compared (order K = "
                  f"{max(p.order for p in plans.values())})")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=path.suffix)
-    os.close(handle)
     try:
-        fig.savefig(temporary, dpi=110)
-        os.replace(temporary, path)
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
     finally:
         plt.close(fig)
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-    return path
+    return Path(path)

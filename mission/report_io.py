@@ -11,6 +11,7 @@ with `fail(message)` from any subcommand.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -67,25 +68,42 @@ def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path
     Raises:
         CliError: the file cannot be written (the message names the path and the reason).
     """
+    return write_text_atomic(path, dumps(to_json_ready(data), indent=indent) + "\n")
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Writes `text` to `path` atomically (see `atomic_path`); returns the path."""
+    with atomic_path(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path):
+    """A temporary path next to `path` to write to; on success it replaces `path` in one
+    os.replace (fsynced, usual permissions), on any error it is removed and `path` is untouched.
+
+    Raises:
+        CliError: the folder or file cannot be written (naming the path and the reason).
+    """
     path = Path(path)
-    text = dumps(to_json_ready(data), indent=indent) + "\n"
     temporary = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(
-            "w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
-        ) as handle:
-            temporary = Path(handle.name)
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
+        handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+        os.close(handle)
+        temporary = Path(name)
+        yield temporary
+        with open(temporary, "rb+") as written:
+            os.fsync(written.fileno())
         os.chmod(temporary, 0o666 & ~_umask())
         os.replace(temporary, path)
+        temporary = None
     except OSError as error:
+        fail(f"{path}: cannot write ({error.strerror or error})")
+    finally:
         if temporary is not None:
             temporary.unlink(missing_ok=True)
-        fail(f"{path}: cannot write ({error.strerror or error})")
-    return path
 
 
 def to_json_ready(value):

@@ -170,7 +170,7 @@ class TransferSolver:
         """A solved leg to the same target, its start blended towards x0, made consistent again."""
         q = leg.q.T.copy()
         q += np.outer(x0[:3] - q[:, 0], np.linspace(1.0, 0.0, q.shape[1]))
-        inertia = np.array([self.vehicle.mass, self.vehicle.mass, self.vehicle.inertia])
+        inertia = self.vehicle.generalized_inertia
         x, u = consistent_trajectory(leg.t, q, x0[3:], np.zeros(3), inertia)
         return Guess(duration=leg.toa, t=leg.t, x=x, u=u, heading=float(leg.q[-1, 2]))
 

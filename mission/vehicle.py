@@ -123,6 +123,11 @@ class PlanarVehicle:
         M_BBcm = SpatialInertia(body_mass, np.zeros(3), unit)
         body.SetSpatialInertiaInBodyFrame(context, M_BBcm.Shift(-p_BBcm))
 
+    @property
+    def generalized_inertia(self) -> np.ndarray:
+        """diag(D) for q = [x, y, theta]: the composite is balanced, so D is constant and diagonal."""
+        return np.array([self.mass, self.mass, self.inertia])
+
     # --- states ------------------------------------------------------------------------------
     def rest_state(self, position, attitude: float) -> np.ndarray:
         return np.array([position[0], position[1], attitude, 0.0, 0.0, 0.0])
