@@ -34,36 +34,9 @@ STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", 
 
 
 def check_simulation(scenario: Scenario) -> None:
-    """Validates `scenario.simulation`; raises ScenarioError naming the field."""
+    """Checks what scenario loading cannot without pydrake: the integrator's name. (Every numeric
+    field of `scenario.simulation` is validated when the scenario is loaded.)"""
     sim = scenario.simulation
-    for key in (
-        "position_gain",
-        "velocity_gain",
-        "capture_position_gain",
-        "capture_velocity_gain",
-        "attitude_gain",
-        "angular_rate_gain",
-        "capture_distance_tol",
-        "capture_angle_tol_deg",
-        "capture_speed_tol",
-        "disturbance",
-        "disturbance_torque_arm",
-    ):
-        if getattr(sim, key) < 0:
-            raise ScenarioError(f"simulation.{key}: must be >= 0, got {getattr(sim, key)}")
-    for key in (
-        "disturbance_period",
-        "settle_timeout",
-        "supervisor_period",
-        "publish_period",
-        "max_step",
-        "accuracy",
-        "replan_interval",
-    ):
-        if not getattr(sim, key) > 0:
-            raise ScenarioError(f"simulation.{key}: must be > 0, got {getattr(sim, key)}")
-    if sim.max_replans < 0:
-        raise ScenarioError(f"simulation.max_replans: must be >= 0, got {sim.max_replans}")
     schemes = GetIntegrationSchemes()
     if sim.integrator not in schemes:
         raise ScenarioError(

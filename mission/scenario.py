@@ -325,6 +325,23 @@ def _validate(s: Scenario) -> None:
     _validate_solver(s.solver)
     _validate_geometry(s)
     _validate_planner(s.planner, len(s.tasks))
+    _validate_simulation(s.simulation)
+
+
+def _validate_simulation(sim: Simulation) -> None:
+    """Numeric fields of the closed-loop simulation (the integrator's name is checked by the
+    diagram builder, which has pydrake's list of schemes)."""
+    for key in ("position_gain", "velocity_gain", "capture_position_gain", "capture_velocity_gain",
+                "attitude_gain", "angular_rate_gain", "capture_distance_tol",
+                "capture_angle_tol_deg", "capture_speed_tol", "disturbance",
+                "disturbance_torque_arm"):
+        if getattr(sim, key) < 0:
+            _fail(f"simulation.{key}", f"must be >= 0, got {getattr(sim, key)}")
+    for key in ("disturbance_period", "settle_timeout", "supervisor_period", "publish_period",
+                "max_step", "accuracy", "replan_interval"):
+        _positive(getattr(sim, key), f"simulation.{key}")
+    if sim.max_replans < 0:
+        _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
 
 
 def _interval(values: list[float], path: str, *, positive: bool = False) -> None:
