@@ -24,7 +24,7 @@ from diagrams.scene import add_scene_geometry, configure_view, draw_plan
 from diagrams.supervisor import MissionSupervisor
 from diagrams.tracker import TrajectoryTracker
 from mission.models import configure_parser
-from mission.scenario import Scenario, ScenarioError
+from mission.scenario import Scenario, ScenarioError, validate_simulation
 from mission.vehicle import make_vehicle
 
 # System names, so that callers find them with diagram.GetSubsystemByName(...).
@@ -34,9 +34,10 @@ STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", 
 
 
 def check_simulation(scenario: Scenario) -> None:
-    """Checks what scenario loading cannot without pydrake: the integrator's name. (Every numeric
-    field of `scenario.simulation` is validated when the scenario is loaded.)"""
+    """Validates `scenario.simulation` (again, for scenarios made without `load_scenario` or
+    `Scenario.replace`) and the integrator's name, which only pydrake knows."""
     sim = scenario.simulation
+    validate_simulation(sim)
     schemes = GetIntegrationSchemes()
     if sim.integrator not in schemes:
         raise ScenarioError(

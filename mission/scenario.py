@@ -325,10 +325,10 @@ def _validate(s: Scenario) -> None:
     _validate_solver(s.solver)
     _validate_geometry(s)
     _validate_planner(s.planner, len(s.tasks))
-    _validate_simulation(s.simulation)
+    validate_simulation(s.simulation)
 
 
-def _validate_simulation(sim: Simulation) -> None:
+def validate_simulation(sim: Simulation) -> None:
     """Numeric fields of the closed-loop simulation (the integrator's name is checked by the
     diagram builder, which has pydrake's list of schemes)."""
     for key in ("position_gain", "velocity_gain", "capture_position_gain", "capture_velocity_gain",

@@ -136,10 +136,11 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
         build(scenario, disturbance=-0.1)
     import dataclasses
 
-    bad = scenario.replace(
-        simulation=dataclasses.replace(scenario.simulation, supervisor_period=0.0)
-    )
+    # Rejected when the scenario is made (load or replace), before any diagram is built.
     with pytest.raises(ScenarioError, match="simulation.supervisor_period"):
+        bad = scenario.replace(
+            simulation=dataclasses.replace(scenario.simulation, supervisor_period=0.0)
+        )
         build(bad)
 
 
