@@ -46,6 +46,15 @@ class LegCache:
             self._store(key, self.solver.solve(start_state, target))
         return self._legs[key]
 
+    def solve_many(self, requests) -> list[LegResult]:
+        """Solves independent legs [(start state, target id), ...]; returns them in order.
+
+        The seam for parallel execution: the requests of one batch do not depend on each other,
+        so an executor may solve the new ones anywhere. Here they are solved one after another.
+        Requests already solved (or repeated within the batch) are not solved again.
+        """
+        return [self.solve(start, target) for start, target in requests]
+
     def add(self, start_state, target_id: int, leg: LegResult) -> None:
         """Stores a leg solved elsewhere (a worker process) as if solved here."""
         key = self.key(start_state, target_id)

@@ -8,6 +8,7 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
+from mission.progress import progress_bar
 from mission.scenario import Scenario
 from mission.transfer import TransferSolver
 
@@ -44,10 +45,8 @@ def _compute_level(tensors, level, pool, bar) -> None:
 
 def compute_chains_in_parallel(tensors, chains, workers: int, *, progress: bool = False) -> None:
     """Computes `chains` (and their prefixes) into `tensors` with `workers` processes."""
-    from mission.planner import _progress
-
     cache = tensors.cache
-    bar = _progress(progress, "tensor (parallel)", total=len(chains))
+    bar = progress_bar(progress, "tensor (parallel)", total=len(chains))
     # spawn, not fork: IPOPT's linear solver uses OpenMP, whose runtime does not survive a fork.
     # One OpenMP thread per worker: N workers x N spinning OpenMP threads on N cores ran no faster
     # than one process (measured: 2 workers, 1.03x).

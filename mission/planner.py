@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mission.legs import LegCache
+from mission.progress import progress_bar
 from mission.scenario import Scenario
 from mission.sequencing import SequenceResult, dynamic_programming, genetic_algorithm
 from mission.tensors import EffectivenessTensors, Prediction
@@ -129,7 +130,7 @@ class MissionPlanner:
     def _evolve(self, tensors) -> MissionPlan:
         xi, cap = self.scenario.planner.xi, self.scenario.planner.max_iterations
         refinements: list[tuple[int, ...]] = []
-        bar = _progress(self.progress, "evolution", total=None)
+        bar = progress_bar(self.progress, "evolution", total=None)
         for iteration in range(1, cap + 1):
             self._compute_marked(tensors, show=False)
             for chain in refinements:
@@ -188,7 +189,7 @@ class MissionPlanner:
 
             compute_chains_in_parallel(tensors, chains, self.workers, progress=self.progress and show)
         else:
-            bar = _progress(self.progress and show, f"{self.method} tensor", total=len(chains))
+            bar = progress_bar(self.progress and show, f"{self.method} tensor", total=len(chains))
             for chain in chains:
                 tensors.compute(chain)
                 bar.update(1)
@@ -221,22 +222,3 @@ def _deviation(prediction: Prediction, leg: LegResult) -> float:
     if prediction.source == "geometric":
         return float("inf")
     return float(np.linalg.norm(prediction.state[:2] - leg.arrival_state[:2]))
-
-
-class _NoProgress:
-    def update(self, n=1):
-        pass
-
-    def set_postfix_str(self, text):
-        pass
-
-    def close(self):
-        pass
-
-
-def _progress(enabled: bool, description: str, total):
-    if not enabled:
-        return _NoProgress()
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=description, file=sys.stderr, leave=False, unit="it")
