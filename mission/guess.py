@@ -2,8 +2,8 @@
 
 IPOPT with a quasi-Newton Hessian converges in about a second from a dynamically consistent guess
 and can wander for a minute from a poor one (DRAKE-NOTES.md), so the guess matters:
-- the path goes around the obstacles' keep-out circles (one detour waypoint per blocking circle,
-  on the side chosen by `side`), and ends with a straight final approach along the line of sight,
+- the path goes around the obstacles' keep-out circles or spheres (one detour waypoint per blocking
+  one, on the side chosen by `side`), and ends with a straight final approach along the line of sight,
   so the guess already satisfies capture and, on its final segment, the cone;
 - the time law is the rest-to-rest minimum-energy cubic s(tau) = L (3 tau^2 - 2 tau^3), its duration
   the optimum of J(T) = E / T^3 + w_T T (E the cubic's energy constant), within the bounds;
@@ -27,34 +27,45 @@ MAX_DETOURS = 6
 class Guess:
     duration: float  # T [s]
     t: np.ndarray  # (N,) knot times [s]
-    x: np.ndarray  # (6, N) states at the knots
-    u: np.ndarray  # (3, N) inputs at the knots
-    heading: float  # arrival attitude [rad]
-
-
-def wrap_angle(angle: float) -> float:
-    """Wraps to (-pi, pi]."""
-    return -((-angle + math.pi) % (2 * math.pi) - math.pi)
+    x: np.ndarray  # (2n, N) states at the knots
+    u: np.ndarray  # (n, N) inputs at the knots
+    heading: object  # arrival heading (vehicle.capture_pose's)
 
 
 def route(start, goal, circles, *, side: int = 0, depth: int = 0) -> list[np.ndarray]:
-    """Waypoints from start to goal (both included) around circles [(center, radius), ...].
+    """Waypoints from start to goal (both included) around circles [(center, radius), ...] (2-D)
+    or spheres (3-D).
 
-    side = 0 detours on the side nearer each circle's centre offset, +1 / -1 forces left / right.
+    side = 0 detours on the side away from each centre's offset from the straight line; +1 / -1
+    forces left / right (in 3-D: of the horizontal normal).
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     blocking = _first_blocking(start, goal, circles)
     if blocking is None or depth >= MAX_DETOURS:
         return [start, goal]
     center, radius = blocking
-    direction = goal - start
-    normal = np.array([-direction[1], direction[0]]) / (np.linalg.norm(direction) + 1e-12)
-    offset = float((center - start) @ normal)
-    chosen = side if side != 0 else (-1 if offset > 0 else 1)
+    normal, chosen = _detour_direction(goal - start, center - start, side)
     waypoint = center + chosen * normal * (radius * DETOUR_INFLATION + DETOUR_EXTRA)
     first = route(start, waypoint, circles, side=side, depth=depth + 1)
     second = route(waypoint, goal, circles, side=side, depth=depth + 1)
     return first[:-1] + second
+
+
+def _detour_direction(direction, offset, side: int):
+    """(unit normal to `direction`, sign) of the detour; `offset` is the centre from the start."""
+    if len(direction) == 2:
+        normal = np.array([-direction[1], direction[0]]) / (np.linalg.norm(direction) + 1e-12)
+        chosen = side if side != 0 else (-1 if float(offset @ normal) > 0 else 1)
+        return normal, chosen
+    unit = direction / (np.linalg.norm(direction) + 1e-12)
+    if side == 0:
+        across = offset - (offset @ unit) * unit  # the centre's offset from the line
+        if np.linalg.norm(across) > 1e-6:
+            return across / np.linalg.norm(across), -1
+    horizontal = np.cross(unit, [0.0, 0.0, 1.0])
+    if np.linalg.norm(horizontal) < 1e-6:
+        horizontal = np.cross(unit, [1.0, 0.0, 0.0])
+    return horizontal / np.linalg.norm(horizontal), side if side != 0 else 1
 
 
 def _first_blocking(a, b, circles):
@@ -74,22 +85,21 @@ def _polyline_point(waypoints, s):
     for a, b in zip(waypoints[:-1], waypoints[1:]):
         seg = float(np.linalg.norm(b - a))
         if s <= seg or b is waypoints[-1]:
-            tangent = (b - a) / seg if seg > 0 else np.zeros(2)
+            tangent = (b - a) / seg if seg > 0 else np.zeros(len(a))
             return a + min(s, seg) * tangent, tangent
         s -= seg
-    return waypoints[-1], np.zeros(2)
+    return waypoints[-1], np.zeros(len(waypoints[-1]))
 
 
-def choose_heading(vehicle, p_WT, approach_from, circles, *, turn: int = 0) -> float | None:
-    """Arrival attitude: line of sight from `approach_from` to the target, rotated by turn x 30 deg
-    when the capture pose would be outside the workspace or in a keep-out zone."""
-    base = math.atan2(p_WT[1] - approach_from[1], p_WT[0] - approach_from[0])
+def choose_heading(vehicle, p_WT, approach_from, circles, *, turn: int = 0):
+    """Arrival heading: the line of sight from `approach_from` to the target, turned by the
+    vehicle's alternatives when the capture pose would be outside the workspace or in a keep-out
+    zone; None when every alternative is blocked."""
     lower, upper = vehicle.state_bounds()
-    offsets = [turn * 30.0] + [sign * k * 30.0 for k in range(1, 7) for sign in (1, -1)]
-    for offset in offsets:
-        heading = wrap_angle(base + math.radians(offset))
-        p = vehicle.capture_pose(p_WT, heading)[:2]
-        inside = np.all(p >= lower[:2]) and np.all(p <= upper[:2])
+    d = vehicle.position_dims
+    for heading in vehicle.candidate_headings(approach_from, p_WT, turn):
+        p = vehicle.capture_pose(p_WT, heading)[:d]
+        inside = np.all(p >= lower[:d]) and np.all(p <= upper[:d])
         clear = all(np.linalg.norm(p - c) >= r for c, r in circles)
         if inside and clear:
             return heading
@@ -105,42 +115,46 @@ def make_guess(
         circles: [(center, keep-out radius)] of the obstacles [m].
         side, turn: alternatives for retries (detour side, arrival heading offset in 30 deg steps).
     """
-    p0 = np.asarray(x0[:2], float)
+    d, nq = vehicle.position_dims, vehicle.num_positions
+    p0 = np.asarray(x0[:d], float)
     p_WT = np.asarray(p_WT, float)
     path_to_target = route(p0, p_WT, circles, side=side)
     heading = choose_heading(vehicle, p_WT, path_to_target[-2], circles, turn=turn)
     if heading is None:  # no clear capture pose: aim straight, let the solver report it
-        heading = math.atan2(p_WT[1] - p0[1], p_WT[0] - p0[0])
+        heading = vehicle.heading_towards(p0, p_WT)
     q_final = vehicle.capture_pose(p_WT, heading)
-    waypoints = route(p0, q_final[:2], circles, side=side)
+    waypoints = route(p0, q_final[:d], circles, side=side)
     lengths = [float(np.linalg.norm(b - a)) for a, b in zip(waypoints[:-1], waypoints[1:])]
     length = sum(lengths)
-    turn_angle = wrap_angle(heading - x0[2])
+    turn_angles = vehicle.attitude_change(x0[:nq], heading)
+    turn_angle = float(np.abs(turn_angles).max())
     duration = _duration(vehicle, length, turn_angle, time_weight, duration_bounds)
 
     # Positions at the knots from the rest-to-rest time law along the route; the spline through
     # them gives velocities and inputs consistent with the transcription.
     tau = np.linspace(0.0, 1.0, knots)
     s = length * (3 * tau**2 - 2 * tau**3)
-    q = np.zeros((3, knots))
+    q = np.zeros((nq, knots))
     for k in range(knots):
-        q[0:2, k] = _polyline_point(waypoints, s[k])[0]
+        q[0:d, k] = _polyline_point(waypoints, s[k])[0]
     # Turn in the first half so the attitude is settled for the final approach.
     sigma = np.clip(tau / 0.5, 0, 1)
-    q[2] = x0[2] + turn_angle * (3 * sigma**2 - 2 * sigma**3)
+    attitude = list(vehicle.attitude_indices)
+    q[attitude] = x0[attitude][:, None] + turn_angles[:, None] * (3 * sigma**2 - 2 * sigma**3)
     t = tau * duration
-    inertia = vehicle.generalized_inertia
-    x, u = consistent_trajectory(t, q, x0[3:6], np.zeros(3), inertia)
+    x, u = consistent_trajectory(t, q, x0[nq:], np.zeros(nq), vehicle.inverse_dynamics)
     return Guess(duration=duration, t=t, x=x, u=u, heading=heading)
 
 
-def consistent_trajectory(t, q, v_start, v_end, inertia):
+def consistent_trajectory(t, q, v_start, v_end, inverse_dynamics):
     """States and inputs at equal-step knots t that satisfy Hermite-Simpson exactly, through q.
 
     The C2 cubic spline through the knot positions q (n, N) with end velocities v_start, v_end is a
     cubic on each interval with a second derivative linear in time; Hermite-Simpson is exact for
-    such a trajectory when v = q' and u = M q'' at the knots (first-order hold), so the guess starts
-    with zero dynamics defects. Returns x = [q; v] (2n, N) and u (n, N), u = inertia * q''.
+    such a trajectory when v = q' and u = D q'' at the knots (first-order hold) of a constant-D
+    plant, so the planar guess starts with zero dynamics defects (for a nonlinear plant, with
+    small ones at the midpoints). Returns x = [q; v] (2n, N) and u (n, N),
+    u = inverse_dynamics(q, v, q'').
     """
     q = np.asarray(q, float)
     n, knots = q.shape
@@ -158,17 +172,17 @@ def consistent_trajectory(t, q, v_start, v_end, inertia):
     a = np.empty_like(q)
     a[:, :-1] = (6 * slope - 4 * v[:, :-1] - 2 * v[:, 1:]) / h  # q'' at the left end of each cubic
     a[:, -1] = (-6 * slope[:, -1] + 2 * v[:, -2] + 4 * v[:, -1]) / h
-    return np.vstack([q, v]), np.asarray(inertia, float)[:, None] * a
+    return np.vstack([q, v]), inverse_dynamics(q, v, a)
 
 
 def _duration(vehicle, length, turn_angle, time_weight, bounds) -> float:
     """Energy-time optimum of the rest-to-rest cubic, kept within speed, input and duration bounds."""
-    energy = 12 * (vehicle.mass * length) ** 2 + 96 * (vehicle.inertia * turn_angle) ** 2
+    energy = 12 * (vehicle.mass * length) ** 2 + 96 * (vehicle.guess_inertia * turn_angle) ** 2
     optimum = (3 * energy / max(time_weight, 1e-9)) ** 0.25
     feasible = max(
         1.5 * length / vehicle.max_speed,
         math.sqrt(6 * vehicle.mass * length / vehicle.max_force),
         2 * 1.5 * abs(turn_angle) / vehicle.max_angular_rate,
-        2 * math.sqrt(6 * vehicle.inertia * abs(turn_angle) / vehicle.max_torque),
+        2 * math.sqrt(6 * vehicle.guess_inertia * abs(turn_angle) / vehicle.max_torque),
     )
     return float(np.clip(max(optimum, 1.1 * feasible), bounds[0], bounds[1]))

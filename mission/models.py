@@ -10,10 +10,12 @@ from pydrake.multibody.parsing import Parser
 PACKAGE_NAME = "spacecraft_missions"
 MODELS_DIR = Path(__file__).resolve().parent.parent / "sdf_models"
 
-SPACECRAFT_URL = {
-    "planar": f"package://{PACKAGE_NAME}/planar_spacecraft.sdf",
-}
 DEBRIS_URL = f"package://{PACKAGE_NAME}/debris.sdf"
+
+
+def model_url(file_name: str) -> str:
+    """The package:// URL of an SDF file in sdf_models/ (e.g. "spatial_spacecraft.sdf")."""
+    return f"package://{PACKAGE_NAME}/{file_name}"
 
 
 def models_dir() -> Path:

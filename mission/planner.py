@@ -221,4 +221,5 @@ def _deviation(prediction: Prediction, leg: LegResult) -> float:
     (from distance over mean speed) but no arrival state, so it never passes the xi test."""
     if prediction.source == "geometric":
         return float("inf")
-    return float(np.linalg.norm(prediction.state[:2] - leg.arrival_state[:2]))
+    d = len(leg.target)  # the body position's dimensions are the target's
+    return float(np.linalg.norm(prediction.state[:d] - leg.arrival_state[:d]))

@@ -1,12 +1,13 @@
 """Mission scenarios: typed dataclasses read from YAML, validated once at load time.
 
-A scenario holds every number the planner and the simulator use (METHOD.md 1.1-1.3); defaults live
-here and only here. Load one with `load_scenario("table1")` (a built-in name) or
+A scenario holds every number the planner and the simulator use (docs/method.md); defaults live
+here and only here: the dataclass defaults are the planar vehicle's, and VEHICLE_DEFAULTS holds
+the values that differ for the spatial vehicle (applied under the file's own values). Load one with `load_scenario("table1")` (a built-in name) or
 `load_scenario("path/to/file.yaml")`. Every invalid input raises `ScenarioError` whose message names
 the file, the field and the value, e.g. `table1.yaml: tasks[3].position: inside obstacle 2 keep-out`.
 
-Positions are in metres in the world frame W of the table; angles in radians unless the field name
-says `_deg`; times in seconds; forces in newtons; torques in newton metres.
+Positions are in metres in the world frame W ([x, y] planar, [x, y, z] spatial); angles in radians
+unless the field name says `_deg`; times in seconds; forces in newtons; torques in newton metres.
 """
 
 from __future__ import annotations
@@ -21,6 +22,26 @@ from mission.schema import SchemaError, from_plain, to_plain
 
 VEHICLES = ("planar", "spatial")
 
+# Values that differ from the (planar) dataclass defaults, by vehicle; a file's own values win.
+VEHICLE_DEFAULTS: dict[str, dict] = {
+    "planar": {},
+    "spatial": {
+        "start": {"attitude": [0.0, 0.0, 0.0]},
+        "workspace": {"x": [-4.0, 4.0], "y": [-4.0, 4.0], "z": [-2.0, 2.0]},
+        "spacecraft": {
+            "mass": None,
+            "inertia": None,
+            "body_radius": 0.45,
+            "margin": 0.05,
+            "mount_offset": 0.20,
+            "model": "spatial_spacecraft.sdf",
+            "stowed_joints_deg": [0.0, -80.0, 170.0],
+        },
+        "capture": {"distance": 0.40},
+        "bounds": {"force": 1.0, "torque": 0.10, "speed": 0.2, "angular_rate": 0.3},
+    },
+}
+
 
 class ScenarioError(ValueError):
     """A scenario file or field is invalid; the message is one line naming file, field and value."""
@@ -28,8 +49,9 @@ class ScenarioError(ValueError):
 
 @dataclass
 class Start:
-    position: list[float]  # p_WB at t = 0 [m], [x, y] (planar)
-    attitude: float = 0.0  # theta at t = 0 [rad]; the vehicle starts at rest
+    position: list[float]  # p_WB at t = 0 [m], [x, y] (planar) or [x, y, z] (spatial)
+    # at t = 0, at rest: theta [rad] (planar) or [roll, pitch, yaw] [rad] (spatial)
+    attitude: float | list[float] = 0.0
 
 
 @dataclass
@@ -52,17 +74,26 @@ class Reward:
 
 @dataclass
 class Workspace:
+    """Extent of the free space; the body centre keeps body_radius inside it."""
+
     x: list[float] = field(default_factory=lambda: [-3.0, 3.0])  # table extent [m]
     y: list[float] = field(default_factory=lambda: [-1.5, 1.5])  # table extent [m]
+    z: list[float] | None = None  # [m], spatial only
 
 
 @dataclass
 class Spacecraft:
-    mass: float = 12.731  # composite mass, body + arm [kg]
-    inertia: float = 0.085  # composite Izz about the bearing axis [kg m^2]
-    body_radius: float = 0.15  # bounding radius r_body [m]
+    # Planar: the composite's mass and Izz, which the model's body takes up. Spatial: null, the
+    # composite (base + stowed arm) mass properties come from the SDF model itself.
+    mass: float | None = 12.731  # composite mass, body + arm [kg]
+    inertia: float | None = 0.085  # composite Izz about the bearing axis [kg m^2]
+    body_radius: float = 0.15  # bounding radius r_body (base with stowed arm) [m]
     margin: float = 0.05  # obstacle clearance margin [m]
-    mount_offset: float = 0.10  # r_c, manipulator mount along body +x [m]
+    mount_offset: float = 0.10  # r_c = p_BM along body +x, the manipulator mount [m]
+    model: str = "planar_spacecraft.sdf"  # SDF file in sdf_models/
+    # arm joint angles held during transfers [deg] (spatial: shoulder yaw, shoulder pitch, elbow
+    # pitch); the planar model's arm is welded at its nominal pose, so none
+    stowed_joints_deg: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -77,8 +108,9 @@ class Bounds:
     force: float = 0.5  # |Fx|, |Fy| [N]
     torque: float = 0.05  # |tau| [N m]
     speed: float = 0.2  # |vx|, |vy| [m/s]
-    angular_rate: float = 0.5  # |omega| [rad/s]
+    angular_rate: float = 0.5  # |omega| [rad/s]; spatial: |roll'|, |pitch'|, |yaw'| each
     duration: list[float] = field(default_factory=lambda: [1.0, 120.0])  # leg duration [s]
+    tilt_deg: float = 60.0  # spatial: |roll|, |pitch| <= this, away from pitch = 90 deg [deg]
 
 
 @dataclass
@@ -222,11 +254,27 @@ def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
     try:
-        scenario = from_plain(Scenario, data)
+        scenario = from_plain(Scenario, with_vehicle_defaults(data))
     except SchemaError as error:
         raise ScenarioError(f"{source}: {error}") from None
     validate(scenario, source=source)
     return scenario
+
+
+def with_vehicle_defaults(data: dict) -> dict:
+    """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
+    defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
+    return _merge(defaults, data)
+
+
+def _merge(base: dict, top: dict) -> dict:
+    merged = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = _merge(base[key], value)
+        else:
+            merged[key] = value
+    return merged
 
 
 class _DuplicateKey(ValueError):
@@ -299,19 +347,25 @@ def _validate(s: Scenario) -> None:
     _check_finite(s, "")
     if s.vehicle not in VEHICLES:
         _fail("vehicle", f"unknown vehicle {s.vehicle!r} (expected one of {', '.join(VEHICLES)})")
-    if s.vehicle == "spatial":
-        _fail("vehicle", "'spatial' (6-DOF) transfers are not available yet; use 'planar'")
     if not s.name:
         _fail("name", "must not be empty")
-    for key in ("mass", "inertia", "body_radius", "mount_offset"):
-        _positive(getattr(s.spacecraft, key), f"spacecraft.{key}")
+    _validate_spacecraft(s)
     if s.spacecraft.margin < 0:
         _fail("spacecraft.margin", f"must be >= 0, got {s.spacecraft.margin}")
     for key in ("force", "torque", "speed", "angular_rate"):
         _positive(getattr(s.bounds, key), f"bounds.{key}")
+    if s.vehicle == "spatial" and not 0 < s.bounds.tilt_deg < 90:
+        _fail("bounds.tilt_deg", f"must be in (0, 90) deg, away from the pitch = 90 deg "
+              f"singularity of roll-pitch-yaw, got {s.bounds.tilt_deg}")
     _interval(s.bounds.duration, "bounds.duration", positive=True)
     _interval(s.workspace.x, "workspace.x")
     _interval(s.workspace.y, "workspace.y")
+    if s.vehicle == "spatial":
+        if s.workspace.z is None:
+            _fail("workspace.z", "required for the spatial vehicle ([lower, upper] in m)")
+        _interval(s.workspace.z, "workspace.z")
+    elif s.workspace.z is not None:
+        _fail("workspace.z", "the planar vehicle has no z extent; remove it")
     _positive(s.capture.distance, "capture.distance")
     if not 0 < s.capture.cone_half_angle_deg < 90:
         _fail("capture.cone_half_angle_deg", f"must be in (0, 90), got {s.capture.cone_half_angle_deg}")
@@ -365,13 +419,48 @@ def _validate_solver(solver: Solver) -> None:
         _fail("solver.subsamples", f"must be >= 0, got {solver.subsamples}")
 
 
+def _validate_spacecraft(s: Scenario) -> None:
+    craft = s.spacecraft
+    for key in ("body_radius", "mount_offset"):
+        _positive(getattr(craft, key), f"spacecraft.{key}")
+    if s.vehicle == "planar":
+        for key in ("mass", "inertia"):
+            if getattr(craft, key) is None:
+                _fail(f"spacecraft.{key}", "required for the planar vehicle")
+            _positive(getattr(craft, key), f"spacecraft.{key}")
+    else:
+        for key in ("mass", "inertia"):
+            if getattr(craft, key) is not None:
+                _fail(f"spacecraft.{key}", f"the spatial vehicle's {key} comes from its model "
+                      f"({craft.model}, base and stowed arm); remove it")
+    if not craft.model.endswith(".sdf") or "/" in craft.model or ".." in craft.model:
+        _fail("spacecraft.model", f"expected an SDF file name in sdf_models/, got {craft.model!r}")
+    joints = 3 if s.vehicle == "spatial" else 0
+    if len(craft.stowed_joints_deg) != joints:
+        _fail("spacecraft.stowed_joints_deg",
+              f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}")
+    for i, angle in enumerate(craft.stowed_joints_deg):
+        if abs(angle) > 170.0:
+            _fail(f"spacecraft.stowed_joints_deg[{i}]", f"{angle} deg is beyond the joint limit of 170 deg")
+
+
+def _dims(s: Scenario) -> int:
+    return 3 if s.vehicle == "spatial" else 2
+
+
+def _coordinates(s: Scenario) -> str:
+    return "[x, y, z]" if s.vehicle == "spatial" else "[x, y]"
+
+
 def _validate_geometry(s: Scenario) -> None:
+    dims, names = _dims(s), _coordinates(s)
     for i, obstacle in enumerate(s.obstacles):
-        if len(obstacle.center) != 2:
-            _fail(f"obstacles[{i}].center", f"must be [x, y], got {obstacle.center}")
+        if len(obstacle.center) != dims:
+            _fail(f"obstacles[{i}].center", f"must be {names} for the {s.vehicle} vehicle, got {obstacle.center}")
         _positive(obstacle.radius, f"obstacles[{i}].radius")
-    if len(s.start.position) != 2:
-        _fail("start.position", f"must be [x, y], got {s.start.position}")
+    if len(s.start.position) != dims:
+        _fail("start.position", f"must be {names} for the {s.vehicle} vehicle, got {s.start.position}")
+    _validate_attitude(s)
     _check_free_point(s, s.start.position, "start.position")
     if not s.tasks:
         _fail("tasks", "at least one task is required")
@@ -382,16 +471,32 @@ def _validate_geometry(s: Scenario) -> None:
         if task.id in seen:
             _fail(f"tasks[{i}].id", f"duplicate task id {task.id}")
         seen.add(task.id)
-        if len(task.position) != 2:
-            _fail(f"tasks[{i}].position", f"must be [x, y], got {task.position}")
+        if len(task.position) != dims:
+            _fail(f"tasks[{i}].position", f"must be {names} for the {s.vehicle} vehicle, got {task.position}")
         _check_free_point(s, task.position, f"tasks[{i}].position")
+
+
+def _validate_attitude(s: Scenario) -> None:
+    attitude = s.start.attitude
+    if s.vehicle == "planar":
+        if isinstance(attitude, list):
+            _fail("start.attitude", f"must be theta [rad] for the planar vehicle, got {attitude}")
+        return
+    if not isinstance(attitude, list) or len(attitude) != 3:
+        _fail("start.attitude", f"must be [roll, pitch, yaw] [rad] for the spatial vehicle, got {attitude}")
+    tilt = math.radians(s.bounds.tilt_deg)
+    for i, name in enumerate(("roll", "pitch")):
+        if abs(attitude[i]) > tilt:
+            _fail(f"start.attitude[{i}]", f"{name} {attitude[i]} rad is beyond bounds.tilt_deg = {s.bounds.tilt_deg}")
+    if abs(attitude[2]) > 2 * math.pi:
+        _fail("start.attitude[2]", f"yaw {attitude[2]} rad is outside [-2 pi, 2 pi]")
 
 
 def _check_free_point(s: Scenario, p: list[float], path: str) -> None:
     r = s.spacecraft.body_radius
-    (x_lo, x_hi), (y_lo, y_hi) = s.workspace.x, s.workspace.y
-    if not (x_lo + r <= p[0] <= x_hi - r and y_lo + r <= p[1] <= y_hi - r):
-        _fail(path, f"{p} is outside the workspace (table less body radius {r} m)")
+    extents = [s.workspace.x, s.workspace.y, s.workspace.z][: _dims(s)]
+    if not all(lo + r <= value <= hi - r for value, (lo, hi) in zip(p, extents)):
+        _fail(path, f"{p} is outside the workspace (less body radius {r} m)")
     for j, obstacle in enumerate(s.obstacles):
         distance = math.dist(p, obstacle.center)
         if distance < s.keep_out_radius(obstacle):

@@ -22,6 +22,8 @@ def from_plain(cls: type, data, path: str = ""):
     Unknown keys, missing required fields and wrong types raise SchemaError naming the field.
     """
     origin = typing.get_origin(cls)
+    if isinstance(cls, types.UnionType) or origin is typing.Union:
+        return _union_from_plain(cls, data, path)
     if dataclasses.is_dataclass(cls):
         return _dataclass_from_plain(cls, data, path)
     if origin is list:
@@ -63,17 +65,37 @@ def _dataclass_from_plain(cls: type, data, path: str):
     for name, f in fields.items():
         sub_path = f"{path}.{name}" if path else name
         if name in data:
-            values[name] = from_plain(_unwrap_optional(hints[name]), data[name], sub_path)
+            values[name] = from_plain(hints[name], data[name], sub_path)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise SchemaError(f"{sub_path}: required field is missing")
     return cls(**values)
 
 
-def _unwrap_optional(hint):
-    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        return args[0]
-    return hint
+def _union_from_plain(cls, data, path: str):
+    """`X | None` takes None (YAML `null`) or an X; `X | Y` the first alternative that fits."""
+    options = typing.get_args(cls)
+    if data is None:
+        if type(None) in options:
+            return None
+        raise SchemaError(f"{path}: must not be null")
+    errors = []
+    for option in (o for o in options if o is not type(None)):
+        try:
+            return from_plain(option, data, path)
+        except SchemaError as error:
+            errors.append(error)
+    if len(errors) == 1:
+        raise errors[0]
+    names = " or ".join(_type_name(o) for o in options if o is not type(None))
+    raise SchemaError(f"{path}: expected {names}, got {_describe(data)}")
+
+
+def _type_name(hint) -> str:
+    if typing.get_origin(hint) is list:
+        return f"a list of {_type_name(typing.get_args(hint)[0])}s"
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(
+        hint, getattr(hint, "__name__", str(hint))
+    )
 
 
 def _describe(value) -> str:

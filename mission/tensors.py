@@ -24,7 +24,6 @@ its deviation from any fine arrival as beyond xi.
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,7 +63,8 @@ class EffectivenessTensors:
             np.asarray(start_state, float) if start_state is not None else cache.solver.start_state()
         )
         self.positions = np.array(
-            [self.start_state[:2]] + [self.scenario.task(i).position for i in self.task_ids]
+            [cache.solver.vehicle.position(self.start_state)]
+            + [self.scenario.task(i).position for i in self.task_ids]
         )
         self.entries: dict[tuple[int, ...], LegResult] = {}
         self._deepest: dict[tuple[int, ...], tuple[int, ...]] = {}  # suffix -> longest chain
@@ -139,9 +139,9 @@ class EffectivenessTensors:
         p_a, p_b = self.positions[a], self.positions[b]
         distance = float(np.linalg.norm(p_b - p_a))
         toa = distance / self.scenario.planner.mean_speed
-        heading = math.atan2(p_b[1] - p_a[1], p_b[0] - p_a[0])
-        q = self.cache.solver.vehicle.capture_pose(p_b, heading)
-        state = np.concatenate([q, np.zeros(3)])
+        vehicle = self.cache.solver.vehicle
+        q = vehicle.capture_pose(p_b, vehicle.heading_towards(p_a, p_b))
+        state = np.concatenate([q, np.zeros(vehicle.num_velocities)])
         return Prediction(state, self.cache.solver.reward(toa), toa, "geometric", chain)
 
     def _from_leg(self, leg: LegResult, source: str, chain) -> Prediction:

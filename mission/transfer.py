@@ -1,12 +1,14 @@
 """One transfer ("leg"): Hermite-Simpson collocation of the vehicle's MultibodyPlant, solved by IPOPT.
 
-The problem is METHOD.md 1.1: from a given state to zero velocity at the capture pose of a target,
+The problem is docs/method.md section 1: from a given state to zero velocity at the capture pose of a target,
 with the line-of-sight cone over the final approach, obstacle clearance at knots and between them,
 input, velocity, workspace and duration bounds, minimising J = int (u'u + w_T) dt.
 
 Build, solve and extract are kept apart (`_build`, `_solve_once`, `_extract`); the transcription
-(linear dynamics, time-scaled) is `mission.transcription`, the nonlinear residuals with analytic
-Jacobians are `mission.residuals`.
+(time-scaled Hermite-Simpson, with the vehicle's dynamics strategy: linear for the planar vehicle,
+inverse dynamics of the rigid body for the spatial one) is `mission.transcription`, the nonlinear
+residuals with analytic or complex-step Jacobians are `mission.residuals`. Everything specific to
+a vehicle comes from the vehicle object (`mission.vehicle`).
 
 Lazy constraints. IPOPT's time per iteration grows with the number of constraint rows, and most
 rows of a leg are far from active: velocity and input bounds bind in about 2 legs of 100, and a leg
@@ -30,10 +32,10 @@ import numpy as np
 from pydrake.solvers import IpoptSolver, SolverOptions
 
 from mission import residuals
-from mission.guess import Guess, consistent_trajectory, make_guess, wrap_angle
+from mission.guess import Guess, consistent_trajectory, make_guess
 from mission.scenario import Scenario
-from mission.transcription import PSD, HermiteSimpson, plant_linear_dynamics
-from mission.vehicle import make_vehicle
+from mission.transcription import PSD, HermiteSimpson
+from mission.vehicle import make_vehicle, wrap_angle
 
 # Retry policy: (detour side, heading offset in 30-degree steps) for attempts 1, 2, 3, ...
 RETRY_VARIANTS = [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1)]
@@ -50,7 +52,8 @@ WARM_TURN = 0.35  # [rad], about 20 degrees
 
 @dataclass(frozen=True)
 class LegResult:
-    """A solved (or failed) transfer. Times [s], q [m, m, rad], v [m/s, m/s, rad/s], u [N, N, N m]."""
+    """A solved (or failed) transfer: knots of q, v = q', u (first-order hold) in the vehicle's
+    coordinates, e.g. planar q [m, m, rad], u [N, N, N m]; spatial q [m x3, rad x3], u [N x3, N m x3]."""
 
     success: bool
     status: str  # the solver's status of the last attempt, e.g. "Solve_Succeeded"
@@ -59,9 +62,9 @@ class LegResult:
     cost: float  # J = int (u'u + w_T) dt
     reward: float  # R exp(-alpha TOA); 0 when the leg failed
     t: np.ndarray  # (N,) knot times from 0
-    q: np.ndarray  # (N, 3)
-    v: np.ndarray  # (N, 3)
-    u: np.ndarray  # (N, 3), first-order hold between knots
+    q: np.ndarray  # (N, n)
+    v: np.ndarray  # (N, n)
+    u: np.ndarray  # (N, n), first-order hold between knots
     wall_s: float  # wall time of all attempts
     attempts: int
     target: np.ndarray = field(repr=False)  # p_WT [m]
@@ -101,7 +104,7 @@ class TransferSolver:
         self.scenario = scenario
         self.vehicle = make_vehicle(scenario)
         self.plant, self.plant_context = self.vehicle.make_transfer_plant()
-        self.A, self.B = plant_linear_dynamics(self.plant, self.plant_context)
+        self.dynamics = self.vehicle.transfer_dynamics(self.plant, self.plant_context)
         self.circles = [
             (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
         ]
@@ -163,22 +166,24 @@ class TransferSolver:
         farther, warm starts took more iterations and sometimes found a worse local optimum)."""
         if leg is None or not leg.success or len(leg.t) != self.scenario.solver.knots:
             return False
-        offset = float(np.linalg.norm(leg.q[0, :2] - x0[:2]))
-        return offset <= WARM_RADIUS and abs(wrap_angle(leg.q[0, 2] - x0[2])) <= WARM_TURN
+        vehicle = self.vehicle
+        offset = float(np.linalg.norm(vehicle.position(leg.q[0]) - vehicle.position(x0)))
+        turns = [abs(wrap_angle(leg.q[0, i] - x0[i])) for i in vehicle.attitude_indices]
+        return offset <= WARM_RADIUS and max(turns) <= WARM_TURN
 
     def _shifted_guess(self, leg: LegResult, x0) -> Guess:
         """A solved leg to the same target, its start blended towards x0, made consistent again."""
+        nq = self.vehicle.num_positions
         q = leg.q.T.copy()
-        q += np.outer(x0[:3] - q[:, 0], np.linspace(1.0, 0.0, q.shape[1]))
-        inertia = self.vehicle.generalized_inertia
-        x, u = consistent_trajectory(leg.t, q, x0[3:], np.zeros(3), inertia)
-        return Guess(duration=leg.toa, t=leg.t, x=x, u=u, heading=float(leg.q[-1, 2]))
+        q += np.outer(x0[:nq] - q[:, 0], np.linspace(1.0, 0.0, q.shape[1]))
+        x, u = consistent_trajectory(leg.t, q, x0[nq:], np.zeros(nq), self.vehicle.inverse_dynamics)
+        return Guess(duration=leg.toa, t=leg.t, x=x, u=u, heading=None)
 
     # --- build and solve ---------------------------------------------------------------------
     def _solve_once(self, x0, p_WT, guess: Guess):
         """Solves with the lazily grown constraint set until the solution satisfies all of it."""
         active = self._initial_active(guess)
-        start, iterations = (guess.t, guess.x, guess.u), 0
+        start, iterations = (guess.t, guess.x, guess.u, None), 0
         for _ in range(MAX_ROUNDS):
             leg = self._build(x0, p_WT, guess.duration, active)
             leg.set_initial_guess(*start)
@@ -187,8 +192,9 @@ class TransferSolver:
             status = _status_name(result)
             if not result.is_success():
                 return _Outcome(leg, result, False, status, iterations)
-            start = (leg.sample_times(result), leg.states(result), leg.inputs(result))
-            missing = self._missing(*start, active)
+            start = (leg.sample_times(result), leg.states(result), leg.inputs(result),
+                     leg.accelerations(result))
+            missing = self._missing(*start[:3], active)
             if not missing:
                 return _Outcome(leg, result, True, status, iterations)
             active = active | missing
@@ -231,29 +237,29 @@ class TransferSolver:
     def _initial_active(self, guess: Guess) -> frozenset:
         """The families the guess comes near: obstacles within PRUNE_BAND of its path, bounds above
         BOUND_SHARE of their limit. Items: ("obstacle", j), ("v", i), ("u", i), ("sample", k, tau, j)."""
-        step = guess.t[1] - guess.t[0]
-        path = residuals.hermite_positions(guess.x[:3].T, guess.x[3:].T, step, FINE_TAUS)
+        step, nq = guess.t[1] - guess.t[0], self.vehicle.num_positions
+        path = self._hermite_positions(guess.x, step, FINE_TAUS)
         active = set()
         if self.circles:
             gaps = self._gaps(path)
             active |= _over(-gaps.min(axis=(0, 1)), -PRUNE_BAND, "obstacle")
         v_limit, u_limit = self._limits()
-        active |= _over(np.abs(guess.x[3:]).max(1), BOUND_SHARE * v_limit, "v")
+        active |= _over(np.abs(guess.x[nq:]).max(1), BOUND_SHARE * v_limit, "v")
         active |= _over(np.abs(guess.u).max(1), BOUND_SHARE * u_limit, "u")
         return frozenset(active)
 
     def _missing(self, t, x, u, active) -> frozenset:
         """Items to add because the solution (t, x, u) violates a constraint they would enforce."""
-        tol = self.scenario.solver.constraint_tol
+        tol, nq = self.scenario.solver.constraint_tol, self.vehicle.num_positions
         v_limit, u_limit = self._limits()
-        missing = _over(np.abs(x[3:]).max(1), v_limit + tol, "v")
+        missing = _over(np.abs(x[nq:]).max(1), v_limit + tol, "v")
         missing |= _over(np.abs(u).max(1), u_limit + tol, "u")
         if not self.circles:
             return frozenset(missing - active)
         step = t[1] - t[0]
         taus = residuals.clearance_fractions(self.scenario.solver.subsamples)
-        samples = self._gaps(residuals.hermite_positions(x[:3].T, x[3:].T, step, taus))
-        fine = self._gaps(residuals.hermite_positions(x[:3].T, x[3:].T, step, FINE_TAUS))
+        samples = self._gaps(self._hermite_positions(x, step, taus))
+        fine = self._gaps(self._hermite_positions(x, step, FINE_TAUS))
         for j in range(len(self.circles)):
             if ("obstacle", j) not in active:
                 if min(samples[..., j].min(), fine[..., j].min()) < -tol:
@@ -264,6 +270,13 @@ class TransferSolver:
             for k in np.flatnonzero(fine[:, :, j].min(axis=1) < -tol):
                 missing.add(("sample", int(k), float(FINE_TAUS[np.argmin(fine[k, :, j])]), j))
         return frozenset(missing - active)
+
+    def _hermite_positions(self, x, step, taus) -> np.ndarray:
+        """Body positions (N - 1, J, d) between the knots of states x (2n, N)."""
+        nq = self.vehicle.num_positions
+        return residuals.hermite_positions(
+            x[:nq].T, x[nq:].T, step, taus, dims=self.vehicle.position_dims
+        )
 
     def _gaps(self, positions) -> np.ndarray:
         """Distance beyond each keep-out radius [m], (..., obstacles); negative inside."""
@@ -281,7 +294,10 @@ class TransferSolver:
         knots = s.solver.knots
         if active is None:
             active = self._everything()
-        leg = HermiteSimpson(self.A, self.B, knots, nominal_duration, s.bounds.duration)
+        leg = HermiteSimpson(
+            self.dynamics, knots, nominal_duration, s.bounds.duration,
+            position_dims=vehicle.position_dims,
+        )
         leg.add_initial_state(x0)
         leg.add_final_rest()
         nq = vehicle.num_positions
@@ -296,7 +312,9 @@ class TransferSolver:
                 if (kind, i) in active:
                     for k in range(knots):
                         add(k, i, limits[i])
-        cost = residuals.EnergyTimeCost(knots, nominal_duration, s.cost.time_weight)
+        cost = residuals.EnergyTimeCost(
+            knots, nominal_duration, s.cost.time_weight, num_inputs=vehicle.num_inputs
+        )
         binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
@@ -315,7 +333,7 @@ class TransferSolver:
         s, knots = self.scenario, self.scenario.solver.knots
         first = cone_first_knot(knots, s.capture.final_approach_fraction)
         poses = np.concatenate([leg.positions(k) for k in range(first, knots)])
-        arrival = residuals.ArrivalResidual(self.vehicle, p_WT, knots - first)
+        arrival = self.vehicle.arrival_residual(p_WT, knots - first)
         lower = np.zeros(arrival.num_values)
         upper = np.full(arrival.num_values, np.inf)
         upper[0] = 0.0  # capture distance is an equality
@@ -356,6 +374,7 @@ class TransferSolver:
         x = leg.states(result).T
         u = leg.inputs(result).T
         toa = float(t[-1])
+        nq = self.vehicle.num_positions
         return LegResult(
             success=outcome.success,
             status=outcome.status,
@@ -364,8 +383,8 @@ class TransferSolver:
             cost=float(result.get_optimal_cost()),
             reward=self.reward(toa) if outcome.success else 0.0,
             t=t - t[0],
-            q=x[:, :3].copy(),
-            v=x[:, 3:].copy(),
+            q=x[:, :nq].copy(),
+            v=x[:, nq:].copy(),
             u=u.copy(),
             wall_s=wall_s,
             attempts=attempts,

@@ -1,177 +1,142 @@
-"""Everything that is specific to a vehicle: its model, state layout and capture geometry.
+"""The vehicle interface: everything that is specific to a vehicle, behind one set of methods.
 
-The transfer solver, the planner and the diagrams ask the vehicle object for these, so a second
-vehicle (the 6-DOF spatial one of METHOD.md) slots in by adding a class here and a model in
-`sdf_models/`, without touching them.
+The transfer solver, the planner and the diagrams ask the vehicle object for its model, state
+layout, bounds, dynamics and capture geometry, so the two vehicles (docs/method.md) slot in
+without `if planar:` anywhere else:
 
-Planar vehicle (METHOD.md 1.1): q = [x, y, theta] of the body frame B in the world W, v = q',
-u = [Fx, Fy, tau] generalized forces in W. The manipulator mount M sits at p_BM = [r_c, 0] and the
-line-of-sight axis v_c is the body +x axis. For a target point T,
-    r_ct = p_WT - (p_WB + R_WB(theta) p_BM)
-is the line of sight; capture requires ||r_ct|| = d_cap and angle(v_c, r_ct) <= phi_max.
+    PlanarVehicle   mission/planar_vehicle.py    3-DOF air-bearing table, q = [x, y, theta]
+    SpatialVehicle  mission/spatial_vehicle.py   6-DOF free flyer, q = [x, y, z, roll, pitch, yaw]
+
+For both, v = q' and u are the generalized forces of q; the manipulator mount M sits at p_BM on
+the body +x axis, v_c = body +x is the line of sight, and for a target T
+    r_ct = p_WT - (p_WB + R_WB p_BM),
+with capture at ||r_ct|| = d_cap and angle(v_c, r_ct) <= phi_max.
 """
 
 from __future__ import annotations
 
+import abc
 import math
-from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.containers import namedview
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
-from mission.models import SPACECRAFT_URL, configure_parser
 from mission.scenario import Scenario
 
-PlanarState = namedview("PlanarState", ["x", "y", "theta", "vx", "vy", "omega"])
-PlanarInput = namedview("PlanarInput", ["fx", "fy", "tau"])
+
+def wrap_angle(angle: float) -> float:
+    """Wraps to (-pi, pi]."""
+    return -((-angle + math.pi) % (2 * math.pi) - math.pi)
 
 
-@dataclass(frozen=True)
-class PlanarVehicle:
-    """The 3-DOF air-bearing spacecraft with its manipulator held at the nominal pose."""
+class Vehicle(abc.ABC):
+    """What the solver, planner and diagrams need of a vehicle. Implementations are frozen
+    dataclasses built from a scenario (`from_scenario`)."""
 
-    mass: float  # composite [kg]
-    inertia: float  # composite Izz about the bearing axis [kg m^2]
-    mount_offset: float  # r_c [m]
-    capture_distance: float  # d_cap [m]
-    cone_half_angle: float  # phi_max [rad]
-    body_radius: float  # r_body [m]
-    max_force: float  # [N]
-    max_torque: float  # [N m]
-    max_speed: float  # per axis [m/s]
-    max_angular_rate: float  # [rad/s]
-    workspace: tuple[tuple[float, float], tuple[float, float]]  # table x and y extents [m]
+    num_positions: int
+    num_velocities: int
+    num_inputs: int
+    position_dims: int  # 2 (planar) or 3: p_WB = q[:position_dims]
+    attitude_indices: tuple[int, ...]  # where the attitude sits in q
+    body_name: str  # the base body in the SDF model
+    model_url: str
 
-    num_positions = 3
-    num_velocities = 3
-    num_inputs = 3
-    State = PlanarState
-    Input = PlanarInput
-    model_url = SPACECRAFT_URL["planar"]
-    body_name = "body"
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> PlanarVehicle:
-        s, b = scenario.spacecraft, scenario.bounds
-        return cls(
-            mass=s.mass,
-            inertia=s.inertia,
-            mount_offset=s.mount_offset,
-            capture_distance=scenario.capture.distance,
-            cone_half_angle=math.radians(scenario.capture.cone_half_angle_deg),
-            body_radius=s.body_radius,
-            max_force=b.force,
-            max_torque=b.torque,
-            max_speed=b.speed,
-            max_angular_rate=b.angular_rate,
-            workspace=(tuple(scenario.workspace.x), tuple(scenario.workspace.y)),
-        )
-
-    # --- model -------------------------------------------------------------------------------
-    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None):
+    # --- model and dynamics ------------------------------------------------------------------
+    @abc.abstractmethod
+    def add_model(self, plant, parser=None):
         """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
-        parser = configure_parser(parser or Parser(plant))
-        (instance,) = parser.AddModels(url=self.model_url)
-        return instance
 
-    def make_transfer_plant(self) -> tuple[MultibodyPlant, object]:
-        """A continuous MultibodyPlant of the vehicle alone and a context with its mass properties.
+    @abc.abstractmethod
+    def prepare_context(self, plant, context) -> None:
+        """Puts the vehicle's context into its transfer configuration (mass properties, stowed arm)."""
 
-        DirectCollocation evaluates this plant's dynamics (converted to AutoDiffXd) at every knot.
-        """
+    def make_transfer_plant(self):
+        """A continuous MultibodyPlant of the vehicle alone and a context in its transfer
+        configuration; the transcription's dynamics are read off it."""
+        from pydrake.multibody.plant import MultibodyPlant
+
         plant = MultibodyPlant(time_step=0.0)
         self.add_model(plant)
         plant.Finalize()
         context = plant.CreateDefaultContext()
-        self.set_mass_properties(plant, context)
+        self.prepare_context(plant, context)
         return plant, context
 
-    def set_mass_properties(self, plant: MultibodyPlant, context) -> None:
-        """Sets the body's inertia in `context` so the composite has the scenario's mass and Izz.
+    @abc.abstractmethod
+    def transfer_dynamics(self, plant, context):
+        """The transcription's dynamics strategy (mission.transcription) for this plant."""
 
-        The arm links keep their SDF values; the body's mass, centre-of-mass offset (which keeps the
-        composite centre of mass on the bearing axis) and Izz take up the rest.
-        """
-        body = plant.GetBodyByName(self.body_name)
-        arm = [
-            plant.get_body(index)
-            for index in plant.GetBodyIndices(body.model_instance())
-            if index != body.index() and plant.get_body(index).name() != "anchor"
-        ]
-        arm_mass, arm_moment, arm_izz = 0.0, np.zeros(2), 0.0
-        for link in arm:
-            X_BL = plant.CalcRelativeTransform(context, body.body_frame(), link.body_frame())
-            M_LLo_L = link.default_spatial_inertia()
-            p_BLcm = X_BL @ M_LLo_L.get_com()
-            arm_mass += M_LLo_L.get_mass()
-            arm_moment += M_LLo_L.get_mass() * p_BLcm[:2]
-            izz_cm = M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
-            arm_izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
-        body_mass = self.mass - arm_mass
-        if body_mass <= 0:
-            raise ValueError(f"spacecraft.mass {self.mass} kg is not above the arm's {arm_mass} kg")
-        p_BBcm = np.array([*(-arm_moment / body_mass), 0.0])
-        izz_cm = self.inertia - arm_izz - body_mass * float(p_BBcm @ p_BBcm)
-        if izz_cm <= 0:
-            raise ValueError(f"spacecraft.inertia {self.inertia} kg m^2 is below the arm's share")
-        old = body.default_rotational_inertia().CopyToFullMatrix3()
-        ixx, iyy = max(old[0, 0], izz_cm / 2), max(old[1, 1], izz_cm / 2)
-        unit = UnitInertia(ixx / body_mass, iyy / body_mass, izz_cm / body_mass)
-        M_BBcm = SpatialInertia(body_mass, np.zeros(3), unit)
-        body.SetSpatialInertiaInBodyFrame(context, M_BBcm.Shift(-p_BBcm))
+    @abc.abstractmethod
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """u = D(q) a + C(q, v) v for knot arrays of shape (n, N)."""
 
-    @property
-    def generalized_inertia(self) -> np.ndarray:
-        """diag(D) for q = [x, y, theta]: the composite is balanced, so D is constant and diagonal."""
-        return np.array([self.mass, self.mass, self.inertia])
+    def to_plant_positions(self) -> np.ndarray:
+        """Indices of q's coordinates in the plant's position vector (identity by default)."""
+        return np.arange(self.num_positions)
 
-    # --- states ------------------------------------------------------------------------------
-    def rest_state(self, position, attitude: float) -> np.ndarray:
-        return np.array([position[0], position[1], attitude, 0.0, 0.0, 0.0])
+    # --- states and bounds -------------------------------------------------------------------
+    @abc.abstractmethod
+    def rest_state(self, position, attitude) -> np.ndarray:
+        """The state at rest at `position` with `attitude` (the scenario's start format)."""
 
-    @staticmethod
-    def position(state: np.ndarray) -> np.ndarray:
-        """p_WB, the body position, of a state or of an (N, 6) array of states."""
-        return np.asarray(state)[..., :2]
+    def position(self, state: np.ndarray) -> np.ndarray:
+        """p_WB of a state or of an (N, n) array of states or configurations."""
+        return np.asarray(state)[..., : self.position_dims]
 
+    @abc.abstractmethod
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of the state at every knot (workspace less r_body, speeds)."""
-        (x_lo, x_hi), (y_lo, y_hi) = self.workspace
-        r = self.body_radius
-        vmax, wmax = self.max_speed, self.max_angular_rate
-        lower = np.array([x_lo + r, y_lo + r, -np.inf, -vmax, -vmax, -wmax])
-        upper = np.array([x_hi - r, y_hi - r, np.inf, vmax, vmax, wmax])
-        return lower, upper
+        """Lower and upper bounds of the state at every knot."""
 
+    @abc.abstractmethod
     def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        upper = np.array([self.max_force, self.max_force, self.max_torque])
-        return -upper, upper
+        """Lower and upper bounds of u."""
 
     # --- capture geometry --------------------------------------------------------------------
-    def line_of_sight(self, q: np.ndarray, p_WT: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Components of r_ct along v_c (a) and along the body +y axis (b), for q of shape (..., 3).
+    @abc.abstractmethod
+    def sight(self, q, p_WT) -> tuple[float, float]:
+        """||r_ct|| [m] and angle(v_c, r_ct) [rad] at one configuration q."""
 
-        angle(v_c, r_ct) <= phi_max  <=>  a >= 0 and |b| <= a tan(phi_max).
-        """
-        q = np.asarray(q)
-        c, s = np.cos(q[..., 2]), np.sin(q[..., 2])
-        dx, dy = p_WT[0] - q[..., 0], p_WT[1] - q[..., 1]
-        along = c * dx + s * dy - self.mount_offset
-        lateral = -s * dx + c * dy
-        return along, lateral
+    @abc.abstractmethod
+    def arrival_residual(self, p_WT, count: int):
+        """The capture-and-cone residual (mission.residuals) over the last `count` knots."""
 
-    def capture_pose(self, p_WT: np.ndarray, heading: float) -> np.ndarray:
-        """q at capture when approaching along `heading`: v_c = r_ct / d_cap points at the target."""
-        reach = self.mount_offset + self.capture_distance
-        direction = np.array([math.cos(heading), math.sin(heading)])
-        return np.array([*(np.asarray(p_WT) - reach * direction), heading])
+    @abc.abstractmethod
+    def heading_towards(self, p_from, p_WT):
+        """The arrival heading that looks at p_WT from p_from (capture_pose's `heading`)."""
+
+    @abc.abstractmethod
+    def candidate_headings(self, p_from, p_WT, turn: int = 0):
+        """Arrival headings to try, the first one chosen by the retry index `turn`."""
+
+    @abc.abstractmethod
+    def attitude_change(self, q_from, heading) -> np.ndarray:
+        """Change of q's attitude coordinates from q_from to the capture pose's heading [rad]."""
+
+    @abc.abstractmethod
+    def capture_pose(self, p_WT, heading) -> np.ndarray:
+        """q at capture with the line of sight along `heading`, at d_cap from the target."""
 
 
-def make_vehicle(scenario: Scenario) -> PlanarVehicle:
+def make_vehicle(scenario: Scenario) -> Vehicle:
     """The vehicle object for `scenario.vehicle`."""
     if scenario.vehicle == "planar":
+        from mission.planar_vehicle import PlanarVehicle
+
         return PlanarVehicle.from_scenario(scenario)
+    if scenario.vehicle == "spatial":
+        from mission.spatial_vehicle import SpatialVehicle
+
+        return SpatialVehicle.from_scenario(scenario)
     raise ValueError(f"vehicle: {scenario.vehicle!r} is not available")
+
+
+def __getattr__(name: str):
+    # `from mission.vehicle import PlanarVehicle` keeps working; imported lazily (no cycle).
+    if name == "PlanarVehicle":
+        from mission.planar_vehicle import PlanarVehicle
+
+        return PlanarVehicle
+    if name == "SpatialVehicle":
+        from mission.spatial_vehicle import SpatialVehicle
+
+        return SpatialVehicle
+    raise AttributeError(f"module 'mission.vehicle' has no attribute {name!r}")

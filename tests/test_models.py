@@ -11,7 +11,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder
 
-from mission.models import SPACECRAFT_URL, configure_parser
+from mission.models import configure_parser, model_url
 from mission.scenario import load_scenario
 from mission.vehicle import make_vehicle
 
@@ -23,7 +23,7 @@ ARM_LINKS = ("upper_arm", "forearm", "gripper")
 
 def parse_planar_plant() -> MultibodyPlant:
     plant = MultibodyPlant(time_step=0.0)
-    configure_parser(Parser(plant)).AddModels(url=SPACECRAFT_URL["planar"])
+    configure_parser(Parser(plant)).AddModels(url=model_url("planar_spacecraft.sdf"))
     plant.Finalize()
     return plant
 

@@ -1,0 +1,177 @@
+"""Dynamics of one rigid body in roll-pitch-yaw coordinates: the spatial vehicle with its arm stowed.
+
+Coordinates q = [x, y, z, roll, pitch, yaw] of the base frame B in the world W, v = q' (the rates),
+R_WB = Rz(yaw) Ry(pitch) Rx(roll) (docs/method.md, spatial vehicle). The composite body (base and
+stowed arm) has mass m, centre of mass p_BBcm = c and rotational inertia I about Bcm, expressed in B;
+`RigidBodyModel.from_plant` reads them off the MultibodyPlant, never from hand-copied numbers.
+
+With phi = [roll, pitch, yaw], the body-frame angular velocity is w_B = E(phi) phi' and
+    a_B = E phi'' + E'(phi, phi') phi'                       (angular acceleration, in B)
+    a_Bcm = p'' + R (a_B x c + w_B x (w_B x c))               (centre-of-mass acceleration, in W)
+The generalized forces that produce a motion (Kane: u = J' [force; torque], J the Jacobian of the
+centre-of-mass velocity and of w_B with respect to q') are the inverse dynamics
+    f_B   = m R' a_Bcm,   n_B = I a_B + w_B x I w_B
+    u_p   = R f_B,        u_phi = E' (c x f_B + n_B),
+which is D(q) q'' + C(q, q') q' = u of the plant (tests/test_rigid_body.py checks this against
+Drake's CalcMassMatrix and CalcBiasTerm to 1e-9). Everything here is written with elementary
+operations that accept complex arrays, so Jacobians come from the complex step
+    df/dx_j = Im f(x + i h e_j) / h,   h = 1e-30,
+which is exact to rounding (no subtractive cancellation) and vectorised over all points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+COMPLEX_STEP = 1e-30
+
+
+def rotation(phi: np.ndarray) -> np.ndarray:
+    """R_WB (..., 3, 3) for phi = [roll, pitch, yaw] (..., 3): Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = phi[..., 0], phi[..., 1], phi[..., 2]
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.stack(
+        [
+            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+            np.stack([-sp, cp * sr, cp * cr], -1),
+        ],
+        -2,
+    )
+
+
+def rate_matrix(phi: np.ndarray) -> np.ndarray:
+    """E (..., 3, 3) with w_B = E phi'; singular at pitch = +-90 deg."""
+    r, p = phi[..., 0], phi[..., 1]
+    cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
+    zero, one = np.zeros_like(r), np.ones_like(r)
+    return np.stack(
+        [
+            np.stack([one, zero, -sp], -1),
+            np.stack([zero, cr, sr * cp], -1),
+            np.stack([zero, -sr, cr * cp], -1),
+        ],
+        -2,
+    )
+
+
+def rate_matrix_derivative_times_rates(phi: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """E'(phi, phi') phi' (..., 3): the part of a_B that is quadratic in the rates."""
+    r, p = phi[..., 0], phi[..., 1]
+    dr, dp, dy = rates[..., 0], rates[..., 1], rates[..., 2]
+    cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
+    return np.stack(
+        [
+            -cp * dp * dy,
+            dr * (-sr * dp + cr * cp * dy) - sr * sp * dp * dy,
+            dr * (-cr * dp - sr * cp * dy) - cr * sp * dp * dy,
+        ],
+        -1,
+    )
+
+
+def _cross(a, b):
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        -1,
+    )
+
+
+def _apply(M, x):
+    """M x for stacks (..., 3, 3) and (..., 3) (elementwise, complex-safe)."""
+    return np.einsum("...ij,...j->...i", M, x)
+
+
+def _apply_transpose(M, x):
+    return np.einsum("...ji,...j->...i", M, x)
+
+
+@dataclass(frozen=True)
+class RigidBodyModel:
+    """Mass properties of the composite body, about its centre of mass, in the base frame B."""
+
+    mass: float  # m [kg]
+    com: np.ndarray  # p_BBcm, c [m], (3,)
+    inertia: np.ndarray  # I_Bcm_B [kg m^2], (3, 3)
+
+    @classmethod
+    def from_plant(cls, plant, context, frame_B, bodies) -> RigidBodyModel:
+        """The composite of `bodies` (their configuration as in `context`) seen from frame B."""
+        M_BBo_B = plant.CalcSpatialInertia(context, frame_B, list(bodies))
+        mass = M_BBo_B.get_mass()
+        com = np.array(M_BBo_B.get_com())
+        M_BBcm_B = M_BBo_B.Shift(com)
+        inertia = M_BBcm_B.CalcRotationalInertia().CopyToFullMatrix3()
+        return cls(mass=float(mass), com=com, inertia=np.array(inertia))
+
+    # --- dynamics ----------------------------------------------------------------------------
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """u = D(q) a + C(q, v) v for q, v, a of shape (..., 6) (complex-safe)."""
+        phi, rates = q[..., 3:6], v[..., 3:6]
+        R, E = rotation(phi), rate_matrix(phi)
+        w = _apply(E, rates)
+        alpha = _apply(E, a[..., 3:6]) + rate_matrix_derivative_times_rates(phi, rates)
+        c = np.broadcast_to(self.com, w.shape)
+        acc_B = _apply_transpose(R, a[..., 0:3]) + _cross(alpha, c) + _cross(w, _cross(w, c))
+        f_B = self.mass * acc_B
+        Iw = _apply(np.broadcast_to(self.inertia, R.shape), w)
+        n_B = _apply(np.broadcast_to(self.inertia, R.shape), alpha) + _cross(w, Iw)
+        u_p = _apply(R, f_B)
+        u_phi = _apply_transpose(E, _cross(c, f_B) + n_B)
+        return np.concatenate([u_p, u_phi], -1)
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """D(q) (6, 6) at one configuration q (6,)."""
+        zero = np.zeros(6)
+        bias = self.inverse_dynamics(q, zero, zero)
+        return np.stack([self.inverse_dynamics(q, zero, e) - bias for e in np.eye(6)], -1)
+
+    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v (6,)."""
+        return self.inverse_dynamics(q, v, np.zeros(6))
+
+    def inverse_dynamics_jacobians(self, q, v, a):
+        """u (P, 6) and its Jacobians d u / d(q, v, a), each (P, 6, 6), at P points (P, 6).
+
+        u does not depend on the position p or its rate (translation invariance), so the complex
+        step runs along 12 directions (attitude, attitude rates, the 6 accelerations), all in one
+        batched evaluation with the unperturbed point; exact to rounding.
+        """
+        q, v, a = (np.asarray(x, float) for x in (q, v, a))
+        points = q.shape[0]
+        h = COMPLEX_STEP
+        Q, V, A = (np.array(np.broadcast_to(x, (13, points, 6)), complex) for x in (q, v, a))
+        for i in range(3):
+            Q[1 + i, :, 3 + i] += 1j * h
+            V[4 + i, :, 3 + i] += 1j * h
+        for i in range(6):
+            A[7 + i, :, i] += 1j * h
+        out = self.inverse_dynamics(Q, V, A)
+        derivatives = np.transpose(out[1:].imag / h, (1, 2, 0))  # (P, 6, 12)
+        Jq, Jv = np.zeros((points, 6, 6)), np.zeros((points, 6, 6))
+        Jq[:, :, 3:6] = derivatives[:, :, 0:3]
+        Jv[:, :, 3:6] = derivatives[:, :, 3:6]
+        return out[0].real, Jq, Jv, derivatives[:, :, 6:12]
+
+    # --- energy and momentum (checks) --------------------------------------------------------
+    def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        R, E = rotation(q[3:6]), rate_matrix(q[3:6])
+        w = E @ v[3:6]
+        v_cm = v[0:3] + R @ np.cross(w, self.com)
+        return 0.5 * self.mass * float(v_cm @ v_cm) + 0.5 * float(w @ self.inertia @ w)
+
+    def momentum(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear momentum and angular momentum about the world origin, both in W."""
+        R, E = rotation(q[3:6]), rate_matrix(q[3:6])
+        w = E @ v[3:6]
+        p_cm = q[0:3] + R @ self.com
+        v_cm = v[0:3] + R @ np.cross(w, self.com)
+        linear = self.mass * v_cm
+        angular = R @ (self.inertia @ w) + np.cross(p_cm, linear)
+        return linear, angular
