@@ -69,8 +69,12 @@ class Vehicle(abc.ABC):
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """u = D(q) a + C(q, v) v for knot arrays of shape (n, N)."""
 
-    def to_plant_positions(self) -> np.ndarray:
-        """Indices of q's coordinates in the plant's position vector (identity by default)."""
+    def plant_indices(self, plant) -> np.ndarray:
+        """Indices of q's coordinates in the plant's positions, which are also the indices of v's
+        in the plant's velocities and of u's in its generalized forces (the base joints are
+        one-coordinate joints, or the planar joint whose q' = v). Identity by default; the plant
+        may have more coordinates (a locked arm), which the vehicle's u leaves at zero."""
+        del plant
         return np.arange(self.num_positions)
 
     # --- states and bounds -------------------------------------------------------------------
