@@ -7,7 +7,12 @@ median IPOPT iterations, mean TOA, and the agreement of the costs with tight-tol
 per leg goes to stderr.
 
     python benchmarks/legs.py --scenario table1 --json out/legs-bench.json
+    python benchmarks/legs.py --scenario debris3d               # the spatial vehicle
     python benchmarks/legs.py --solver knots=21 --warm-start     # measure a variant
+
+For the spatial vehicle every leg also goes through the independent re-check against the plant
+(mission.leg_check: RK4 of the plant under the planned inputs, capture, cone, clearance, bounds,
+cost), and the tight references are judged feasible by that check.
 
 Wall times are of this process on a shared machine: compare runs by their medians.
 """
@@ -23,6 +28,7 @@ import time
 
 import numpy as np
 
+from mission.leg_check import SpatialPlant, check_spatial_leg
 from mission.scenario import Solver, load_scenario
 from mission.transfer import TransferSolver
 
@@ -52,8 +58,10 @@ def main(argv=None) -> int:
     solver = TransferSolver(scenario)
     started = time.perf_counter()
     legs = solve_order1(scenario, solver, warm=args.warm_start)
+    independent = independent_checks(scenario, legs)
     checks = tight_checks(scenario, legs, args.tight)
     summary = summarise(legs, checks)
+    summary.update(independent)
     summary["total_wall_s"] = time.perf_counter() - started
     print_summary(scenario, summary, args)
     if args.json:
@@ -130,7 +138,35 @@ def _nearest_to_target(legs, target, start):
     candidates = [leg for (_, b), leg in legs.items() if b == target and leg.success]
     if not candidates:
         return None
-    return min(candidates, key=lambda leg: float(np.linalg.norm(leg.q[0, :2] - start[:2])))
+    d = len(candidates[0].target)
+    return min(candidates, key=lambda leg: float(np.linalg.norm(leg.q[0, :d] - start[:d])))
+
+
+def independent_checks(scenario, legs) -> dict:
+    """The spatial legs through mission.leg_check (the planar ones are re-checked by
+    tests/test_transfer.py on every test run); {} for a planar scenario."""
+    if scenario.vehicle != "spatial":
+        return {}
+    plain, failed = scenario.to_dict(), {}
+    plant = SpatialPlant(plain)
+    for key, leg in legs.items():
+        if not leg.success:
+            continue
+        failures = check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target, plant)
+        if failures:
+            failed[f"{key[0]}->{key[1]}"] = failures
+            print(f"independent check {key[0]:2d} -> {key[1]:2d}: {failures}", file=sys.stderr)
+    solved = sum(leg.success for leg in legs.values())
+    return {"independent_passed": solved - len(failed), "independent_failures": failed}
+
+
+def _violation(scenario, mass, leg) -> float:
+    """Largest constraint violation of a tight reference; for the spatial vehicle 0 when it passes
+    the independent check and inf otherwise."""
+    if scenario.vehicle == "spatial":
+        plain = scenario.to_dict()
+        return 0.0 if not check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target) else float("inf")
+    return violation(scenario, mass, leg)
 
 
 def tight_checks(scenario, legs, count: int) -> list[dict]:
@@ -146,7 +182,7 @@ def tight_checks(scenario, legs, count: int) -> list[dict]:
         candidates = []
         for origin, hint in (("guess", None), ("solution", leg)):
             ref = tight.solve(leg.start_state, leg.target, warm_start=hint)
-            worst = violation(scenario, mass, ref)
+            worst = _violation(scenario, mass, ref)
             candidates.append((worst > FEASIBLE, ref.cost, origin, ref, worst))
             print(
                 f"tight {key[0]:2d} -> {key[1]:2d} from {origin:8s} {ref.status:26s}"
@@ -254,6 +290,8 @@ def print_summary(scenario, s, args) -> None:
         f"IPOPT iterations     median {s['iterations_median']:.0f}; attempts max {s['attempts_max']}"
     )
     print(f"mean TOA             {s['toa_mean_s']:.3f} s")
+    if "independent_passed" in s:
+        print(f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.leg_check)")
     if "tight_checked" in s:
         print(
             f"cost vs tight solve  max rel diff {s['tight_max_relative_difference']:.2e}, median"

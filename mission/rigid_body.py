@@ -57,41 +57,6 @@ def rate_matrix(phi: np.ndarray) -> np.ndarray:
     )
 
 
-def rate_matrix_derivative_times_rates(phi: np.ndarray, rates: np.ndarray) -> np.ndarray:
-    """E'(phi, phi') phi' (..., 3): the part of a_B that is quadratic in the rates."""
-    r, p = phi[..., 0], phi[..., 1]
-    dr, dp, dy = rates[..., 0], rates[..., 1], rates[..., 2]
-    cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
-    return np.stack(
-        [
-            -cp * dp * dy,
-            dr * (-sr * dp + cr * cp * dy) - sr * sp * dp * dy,
-            dr * (-cr * dp - sr * cp * dy) - cr * sp * dp * dy,
-        ],
-        -1,
-    )
-
-
-def _cross(a, b):
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        -1,
-    )
-
-
-def _apply(M, x):
-    """M x for stacks (..., 3, 3) and (..., 3) (elementwise, complex-safe)."""
-    return np.einsum("...ij,...j->...i", M, x)
-
-
-def _apply_transpose(M, x):
-    return np.einsum("...ji,...j->...i", M, x)
-
-
 @dataclass(frozen=True)
 class RigidBodyModel:
     """Mass properties of the composite body, about its centre of mass, in the base frame B."""
@@ -112,19 +77,44 @@ class RigidBodyModel:
 
     # --- dynamics ----------------------------------------------------------------------------
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """u = D(q) a + C(q, v) v for q, v, a of shape (..., 6) (complex-safe)."""
-        phi, rates = q[..., 3:6], v[..., 3:6]
-        R, E = rotation(phi), rate_matrix(phi)
-        w = _apply(E, rates)
-        alpha = _apply(E, a[..., 3:6]) + rate_matrix_derivative_times_rates(phi, rates)
-        c = np.broadcast_to(self.com, w.shape)
-        acc_B = _apply_transpose(R, a[..., 0:3]) + _cross(alpha, c) + _cross(w, _cross(w, c))
-        f_B = self.mass * acc_B
-        Iw = _apply(np.broadcast_to(self.inertia, R.shape), w)
-        n_B = _apply(np.broadcast_to(self.inertia, R.shape), alpha) + _cross(w, Iw)
-        u_p = _apply(R, f_B)
-        u_phi = _apply_transpose(E, _cross(c, f_B) + n_B)
-        return np.concatenate([u_p, u_phi], -1)
+        """u = D(q) a + C(q, v) v for q, v, a of shape (..., 6) (complex-safe).
+
+        Written out in components (about 150 elementwise operations): the solver evaluates it
+        at every knot and midpoint several times per IPOPT iteration, and small matrix products
+        cost numpy more in call overhead than in arithmetic.
+        """
+        r, p, y = q[..., 3], q[..., 4], q[..., 5]
+        dr, dp, dy = v[..., 3], v[..., 4], v[..., 5]
+        cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+        # w_B = E phi', a_B = E phi'' + E' phi'
+        wx, wy, wz = dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy
+        ar = a[..., 3] - sp * a[..., 5] - cp * dp * dy
+        ap = cr * a[..., 4] + sr * cp * a[..., 5] + dr * wz - sr * sp * dp * dy
+        ay = -sr * a[..., 4] + cr * cp * a[..., 5] - dr * wy - cr * sp * dp * dy
+        # R' p'' with R' = Rx' Ry' Rz'
+        ax, ay_, az = a[..., 0], a[..., 1], a[..., 2]
+        t1x, t1y = cy * ax + sy * ay_, -sy * ax + cy * ay_
+        t2x, t2z = cp * t1x - sp * az, sp * t1x + cp * az
+        bx, by, bz = t2x, cr * t1y + sr * t2z, -sr * t1y + cr * t2z
+        # centre-of-mass acceleration in B: R' p'' + a_B x c + w x (w x c)
+        cx, cy_, cz = self.com
+        vx, vy, vz = wy * cz - wz * cy_, wz * cx - wx * cz, wx * cy_ - wy * cx  # w x c
+        fx = self.mass * (bx + ap * cz - ay * cy_ + wy * vz - wz * vy)
+        fy = self.mass * (by + ay * cx - ar * cz + wz * vx - wx * vz)
+        fz = self.mass * (bz + ar * cy_ - ap * cx + wx * vy - wy * vx)
+        # torque about Bcm in B: I a_B + w x I w
+        I = self.inertia
+        Iw = [I[i, 0] * wx + I[i, 1] * wy + I[i, 2] * wz for i in range(3)]
+        Ia = [I[i, 0] * ar + I[i, 1] * ap + I[i, 2] * ay for i in range(3)]
+        nx = Ia[0] + wy * Iw[2] - wz * Iw[1] + cy_ * fz - cz * fy  # + c x f_B
+        ny = Ia[1] + wz * Iw[0] - wx * Iw[2] + cz * fx - cx * fz
+        nz = Ia[2] + wx * Iw[1] - wy * Iw[0] + cx * fy - cy_ * fx
+        # u_p = R f_B with R = Rz Ry Rx; u_phi = E' (c x f_B + n_B)
+        s1y, s1z = cr * fy - sr * fz, sr * fy + cr * fz
+        s2x, s2z = cp * fx + sp * s1z, -sp * fx + cp * s1z
+        u = [cy * s2x - sy * s1y, sy * s2x + cy * s1y, s2z,
+             nx, cr * ny - sr * nz, -sp * nx + sr * cp * ny + cr * cp * nz]
+        return np.stack(u, -1)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """D(q) (6, 6) at one configuration q (6,)."""

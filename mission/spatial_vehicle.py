@@ -84,8 +84,10 @@ class SpatialVehicle(Vehicle):
 
     # --- model and dynamics ------------------------------------------------------------------
     def add_model(self, plant: MultibodyPlant, parser: Parser | None = None):
+        """Adds the spacecraft, and sets the plant's gravity to zero: it flies in free space."""
         parser = configure_parser(parser or Parser(plant))
         (instance,) = parser.AddModels(url=self.model_url)
+        plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
         return instance
 
     def prepare_context(self, plant: MultibodyPlant, context) -> None:

@@ -230,6 +230,7 @@ class TransferSolver:
         # this well-scaled system factorises as accurately.
         options.SetOption(ipopt, "spral_order", "metis")
         options.SetOption(ipopt, "spral_scaling", "none")
+        options.SetOption(ipopt, "spral_nemin", solver.spral_nemin)
         options.SetOption(ipopt, "print_level", 0)
         return options
 

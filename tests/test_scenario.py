@@ -237,3 +237,81 @@ def test_cli_rejects_a_bad_scenario_with_one_line_and_status_2(tmp_path):
     assert len(lines) == 1, completed.stderr
     assert lines[0].startswith("mission: error: bad.yaml: planer: unknown field")
     assert "Traceback" not in completed.stderr + completed.stdout
+
+
+# --- the spatial vehicle (docs/method.md, spatial vehicle) ---------------------------------------
+DEBRIS3D_TASKS = {
+    1: [-1.10, -2.46, -0.65], 2: [-2.85, 2.03, -0.07], 3: [-2.24, 1.44, -0.61],
+    4: [-2.44, -2.89, -0.41], 5: [2.87, 2.65, -0.32], 6: [-0.38, -1.11, 0.49],
+    7: [-1.53, 2.07, 0.48], 8: [1.69, 2.57, -0.70], 9: [1.72, 2.37, 0.52], 10: [-2.79, -0.84, -0.67],
+}  # fmt: skip
+DEBRIS3D_OBSTACLES = [[-1.63, 0.00, 0.16], [1.39, 0.22, 0.77], [0.84, -1.96, -0.75]]
+
+
+def spatial_data() -> dict:
+    data = yaml.safe_load((ROOT / "mission" / "scenarios" / "debris3d.yaml").read_text())
+    data["tasks"] = data["tasks"][:3]
+    return data
+
+
+def test_debris3d_is_the_spatial_problem():
+    s = load_scenario("debris3d")
+    assert s.vehicle == "spatial"
+    assert s.start.position == [0.0, 0.0, 0.0] and s.start.attitude == [0.0, 0.0, 0.0]
+    assert {t.id: t.position for t in s.tasks} == DEBRIS3D_TASKS
+    assert [o.center for o in s.obstacles] == DEBRIS3D_OBSTACLES
+    assert all(o.radius == 0.40 for o in s.obstacles)
+    assert s.keep_out_radius(s.obstacles[0]) == pytest.approx(0.40 + 0.50)
+    assert (s.spacecraft.mass, s.spacecraft.inertia) == (None, None)  # from the model
+    assert (s.spacecraft.mount_offset, s.capture.distance) == (0.20, 0.40)
+    assert (s.bounds.force, s.bounds.torque, s.bounds.speed, s.bounds.angular_rate) == (1.0, 0.10, 0.2, 0.3)
+    assert s.bounds.tilt_deg == 60.0
+    assert (s.workspace.x, s.workspace.y, s.workspace.z) == ([-4.0, 4.0], [-4.0, 4.0], [-2.0, 2.0])
+    assert s.spacecraft.stowed_joints_deg == [0.0, -80.0, 170.0]
+
+
+def test_spatial_defaults_apply_under_the_files_values(tmp_path):
+    data = spatial_data()
+    data["bounds"] = {"force": 0.8}
+    s = load_scenario(write(tmp_path, data))
+    assert s.bounds.force == 0.8 and s.bounds.torque == 0.10  # the sibling keeps the spatial default
+
+
+SPATIAL_REJECTED = {
+    "2-D task": (lambda d: set_path(d, "tasks[1].position", [0.5, 0.5]), "tasks[1].position"),
+    "2-D start": (lambda d: set_path(d, "start.position", [0.0, 0.0]), "start.position"),
+    "2-D obstacle": (lambda d: set_path(d, "obstacles[0].center", [1.0, 1.0]), "obstacles[0].center"),
+    "scalar attitude": (lambda d: set_path(d, "start.attitude", 0.0), "start.attitude"),
+    "start pitched beyond the tilt": (lambda d: set_path(d, "start.attitude", [0.0, 1.2, 0.0]), "start.attitude[1]"),
+    "task inside a keep-out sphere": (
+        lambda d: set_path(d, "tasks[0].position", [-1.63, 0.0, 0.9]),  # 0.74 m < 0.90 m
+        "tasks[0].position",
+    ),
+    "task above the workspace": (lambda d: set_path(d, "tasks[0].position", [0.0, 1.0, 1.7]), "tasks[0].position"),
+    "pitch bound at 90 deg": (lambda d: set_path(d, "bounds.tilt_deg", 90.0), "bounds.tilt_deg"),
+    "mass given": (lambda d: set_path(d, "spacecraft.mass", 19.7), "spacecraft.mass"),
+    "no z extent": (lambda d: set_path(d, "workspace", {"x": [-4, 4], "y": [-4, 4], "z": None}), "workspace.z"),
+    "two stowed angles": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, 10.0]), "spacecraft.stowed_joints_deg"),
+    "stowed beyond the limit": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, -80.0, 175.0]), "spacecraft.stowed_joints_deg[2]"),
+    "model path": (lambda d: set_path(d, "spacecraft.model", "../elsewhere.sdf"), "spacecraft.model"),
+}
+
+
+@pytest.mark.parametrize("case", list(SPATIAL_REJECTED))
+def test_spatial_rejected_with_one_line_naming_the_field(tmp_path, case):
+    modify, field_path = SPATIAL_REJECTED[case]
+    path = write(tmp_path, modify(spatial_data()))
+    with pytest.raises(ScenarioError) as raised:
+        load_scenario(path)
+    message = str(raised.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path.name}: {field_path}:"), message
+
+
+def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
+    data = set_path(minimal_data(), "tasks[0].position", [1.11, 0.65, 0.0])
+    with pytest.raises(ScenarioError, match=r"tasks\[0\]\.position: must be \[x, y\] for the planar"):
+        load_scenario(write(tmp_path, data))
+    data = set_path(minimal_data(), "workspace.z", [-1.0, 1.0])
+    with pytest.raises(ScenarioError, match=r"workspace\.z: the planar vehicle has no z extent"):
+        load_scenario(write(tmp_path, data))
