@@ -10,10 +10,11 @@ the knots' cubic Hermite path and on the integrated path, every bound, the cost 
 messages; an empty list means the leg passes.
 
 Tolerances and why. Hermite-Simpson is exact for the planar double integrator but not for the
-rigid body's nonlinear dynamics; its error with 25 knots is far below the issue's 1e-3 m and
-1e-3 rad, which are what the comparison of integrated and knot states uses. Constraints the solver
-enforces at the knots (capture, cone, bounds) are checked to its constraint tolerance (1e-6) plus
-round-off; clearance between knots uses 50 points per interval.
+rigid body's nonlinear dynamics; its error with 25 knots is far below 1e-3 m and 1e-3 rad, which
+are what the comparison of integrated and knot states uses. Bounds and clearance are checked to
+the scenario's own `solver.constraint_tol` (the violation the solver accepts, 1e-5 for the spatial
+vehicle), clearance between knots on 50 points per interval; capture distance to 1e-4 m and the
+cone to 1e-3 deg beyond phi_max.
 """
 
 from __future__ import annotations
@@ -32,7 +33,6 @@ SUBSTEPS = 20  # RK4 steps per knot interval
 FINE = 50  # clearance points per interval
 TOL_POSITION = 1e-3  # [m] integrated vs knot positions
 TOL_ATTITUDE = 1e-3  # [rad] integrated vs knot attitudes
-TOL_CONSTRAINT = 1e-6  # the solver's constraint tolerance
 TOL_CAPTURE = 1e-4  # [m] on ||r_ct|| - d_cap
 TOL_CONE_DEG = 1e-3
 
@@ -173,9 +173,10 @@ def _check_clearance(scenario, plant, t, q, v, u) -> list[str]:
     path = hermite_path(t, q[:, :3], v[:, :3]).reshape(-1, 3)
     _, flown = integrate_foh(plant, t, np.concatenate([q[0], v[0]]), u, substeps=10)
     flown = flown[..., :3].reshape(-1, 3)
+    tol = scenario["solver"]["constraint_tol"]
     for j, (center, radius) in enumerate(spheres):
         gap = float(np.linalg.norm(path - center, axis=1).min() - radius)
-        if gap < -TOL_CONSTRAINT:
+        if gap < -tol:
             failures.append(f"Hermite path enters obstacle {j} keep-out by {-gap:.2e} m")
         flown_gap = float(np.linalg.norm(flown - center, axis=1).min() - radius)
         if flown_gap < -TOL_POSITION:
@@ -187,7 +188,7 @@ def _check_bounds(scenario, t, q, v, u) -> list[str]:
     failures = []
     bounds, workspace = scenario["bounds"], scenario["workspace"]
     r = scenario["spacecraft"]["body_radius"]
-    tol = TOL_CONSTRAINT
+    tol = scenario["solver"]["constraint_tol"]
     for axis, name in enumerate("xyz"):
         lo, hi = workspace[name]
         if q[:, axis].min() < lo + r - tol or q[:, axis].max() > hi - r + tol:

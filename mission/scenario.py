@@ -39,7 +39,10 @@ VEHICLE_DEFAULTS: dict[str, dict] = {
         },
         "capture": {"distance": 0.40},
         "bounds": {"force": 1.0, "torque": 0.10, "speed": 0.2, "angular_rate": 0.3},
-        "solver": {"spral_nemin": 4},
+        # The rigid body's nonlinear dynamics rows keep quasi-Newton IPOPT bouncing between 1e-6
+        # and 1e-4 of violation for dozens of iterations; accepting 1e-5 saves about a quarter of
+        # the iterations for costs within 0.3 % (measured on 7 legs of debris3d).
+        "solver": {"spral_nemin": 4, "constraint_tol": 1e-5},
     },
 }
 
