@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import platform
 import sys
 import time
@@ -113,6 +114,9 @@ def _key_value(text: str):
     return key, type(getattr(Solver(), key))(value)
 
 
+CPU_S: dict = {}  # process CPU time of each leg's solve [s]: on a loaded machine, wall time is not
+
+
 def solve_order1(scenario, solver, *, warm: bool) -> dict:
     """{(from, to): LegResult} for start -> m, then m's arrival -> n, in a fixed order."""
     ids = scenario.task_ids
@@ -122,7 +126,9 @@ def solve_order1(scenario, solver, *, warm: bool) -> dict:
     for index, (a, b) in enumerate(plan, start=1):
         start = x0 if a == 0 else legs[(0, a)].arrival_state
         hint = _nearest_to_target(legs, b, start) if warm else None
+        cpu = time.process_time()
         leg = solver.solve(start, scenario.task(b).position, warm_start=hint)
+        CPU_S[(a, b)] = time.process_time() - cpu
         legs[(a, b)] = leg
         print(
             f"[{index:3d}/{len(plan)}] {a:2d} -> {b:2d}  {leg.status:26s} it {leg.iterations:4d}"
@@ -259,6 +265,8 @@ def summarise(legs, checks) -> dict:
         "wall_median_s": float(np.median(wall)),
         "wall_p90_s": float(np.percentile(wall, 90)),
         "wall_max_s": float(wall.max()),
+        "cpu_median_s": float(np.median(list(CPU_S.values()))) if CPU_S else float("nan"),
+        "cpu_p90_s": float(np.percentile(list(CPU_S.values()), 90)) if CPU_S else float("nan"),
         "wall_sum_s": float(wall.sum()),
         "iterations_median": float(np.median([leg.iterations for leg in legs.values()])),
         "attempts_max": max(leg.attempts for leg in legs.values()),
@@ -285,6 +293,10 @@ def print_summary(scenario, s, args) -> None:
     print(
         f"wall per leg         median {s['wall_median_s']:.2f} s, p90 {s['wall_p90_s']:.2f} s,"
         f" max {s['wall_max_s']:.2f} s (sum {s['wall_sum_s']:.1f} s)"
+    )
+    print(
+        f"CPU per leg          median {s['cpu_median_s']:.2f} s, p90 {s['cpu_p90_s']:.2f} s"
+        f" (process time; load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
     )
     print(
         f"IPOPT iterations     median {s['iterations_median']:.0f}; attempts max {s['attempts_max']}"

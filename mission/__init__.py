@@ -3,7 +3,10 @@
 Public API (imported lazily, so `mission` loads without pydrake until one of these is used):
 
     load_scenario, Scenario, ScenarioError          scenarios (mission.scenario)
-    make_vehicle, PlanarVehicle                     vehicle model and geometry (mission.vehicle)
+    make_vehicle, Vehicle                           the vehicle interface (mission.vehicle)
+    PlanarVehicle, SpatialVehicle                   the two vehicles (.planar_vehicle, .spatial_vehicle)
+    RigidBodyModel                                  the spatial transfer dynamics (mission.rigid_body)
+    check_spatial_leg                               independent re-check of a spatial leg (mission.leg_check)
     TransferSolver, LegResult                       one leg, Hermite-Simpson + IPOPT (mission.transfer)
     LegCache                                        counted, never-repeated solves (mission.legs)
     EffectivenessTensors                            EASPT_K, ETUPT_K, Lambda_K (mission.tensors)
@@ -21,7 +24,11 @@ _EXPORTS = {
     "Scenario": "mission.scenario",
     "ScenarioError": "mission.scenario",
     "make_vehicle": "mission.vehicle",
-    "PlanarVehicle": "mission.vehicle",
+    "Vehicle": "mission.vehicle",
+    "PlanarVehicle": "mission.planar_vehicle",
+    "SpatialVehicle": "mission.spatial_vehicle",
+    "RigidBodyModel": "mission.rigid_body",
+    "check_spatial_leg": "mission.leg_check",
     "TransferSolver": "mission.transfer",
     "LegResult": "mission.transfer",
     "LegCache": "mission.legs",

@@ -5,7 +5,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pydrake.multibody.parsing import Parser
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pydrake is not needed to find the files (scenario validation uses this module)
+    from pydrake.multibody.parsing import Parser
 
 PACKAGE_NAME = "spacecraft_missions"
 MODELS_DIR = Path(__file__).resolve().parent.parent / "sdf_models"

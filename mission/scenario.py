@@ -444,6 +444,10 @@ def _validate_spacecraft(s: Scenario) -> None:
                       f"({craft.model}, base and stowed arm); remove it")
     if not craft.model.endswith(".sdf") or "/" in craft.model or ".." in craft.model:
         _fail("spacecraft.model", f"expected an SDF file name in sdf_models/, got {craft.model!r}")
+    from mission.models import models_dir  # local: models imports no pydrake, but keep it lazy
+
+    if not (models_dir() / craft.model).exists():
+        _fail("spacecraft.model", f"{craft.model!r} is not in {models_dir()}")
     joints = 3 if s.vehicle == "spatial" else 0
     if len(craft.stowed_joints_deg) != joints:
         _fail("spacecraft.stowed_joints_deg",

@@ -315,3 +315,9 @@ def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
     data = set_path(minimal_data(), "workspace.z", [-1.0, 1.0])
     with pytest.raises(ScenarioError, match=r"workspace\.z: the planar vehicle has no z extent"):
         load_scenario(write(tmp_path, data))
+
+
+def test_a_missing_model_file_is_rejected(tmp_path):
+    data = set_path(spatial_data(), "spacecraft.model", "no_such_spacecraft.sdf")
+    with pytest.raises(ScenarioError, match=r"spacecraft\.model: 'no_such_spacecraft\.sdf' is not in"):
+        load_scenario(write(tmp_path, data))
