@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from dataclasses import dataclass
 
@@ -40,6 +41,9 @@ SUBCOMMANDS = (
     Subcommand(
         "simulate", "diagrams.cli_simulate", "simulate a mission (see README, Simulation)", True
     ),
+    Subcommand("scenario", "mission.cli_campaign", "write scenarios (random layouts)", True),
+    Subcommand("campaign", "mission.cli_campaign:campaign",
+               "the planning methods on many random layouts (see README, Campaigns)", True),
 )
 
 
@@ -73,11 +77,13 @@ def _import_subcommand(command: Subcommand):
     """The module of `command`; None when an optional module is not there (other errors raise)."""
     if command.module == __name__:
         return sys.modules[__name__]
+    name, _, attribute = command.module.partition(":")  # "module:object" names a namespace in it
     try:
-        return importlib.import_module(command.module)
+        module = importlib.import_module(name)
+        return getattr(module, attribute) if attribute else module
     except ModuleNotFoundError as error:
         missing = error.name or ""
-        parents = command.module.split(".")
+        parents = name.split(".")
         own = {".".join(parents[: i + 1]) for i in range(len(parents))}
         if command.optional and missing in own:
             return None
@@ -111,8 +117,61 @@ def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
+    """`--store PATH` and `--no-store`, the same for every subcommand that solves legs."""
+    from mission.store import default_store_path
+
+    subparser.add_argument("--store", metavar="PATH",
+                           help=f"persistent leg store (default {default_store_path()})")
+    subparser.add_argument("--no-store", action="store_true",
+                           help="neither read nor write the leg store")
+
+
+def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> None:
+    """`--workers N` and `--dask local[:N] | tcp://HOST:PORT`."""
+    subparser.add_argument("--workers", type=int, metavar="N",
+                           help=f"local processes for {what} (default 1: this process)")
+    subparser.add_argument("--dask", metavar="SPEC",
+                           help=f"run {what} on Dask: local[:N] starts a LocalCluster of N "
+                           "workers (2 by default), tcp://HOST:PORT joins a running scheduler")
+
+
+def open_store(args: argparse.Namespace, scenario):
+    """The LegStore the flags ask for, or None with --no-store."""
+    from mission.store import LegStore, default_store_path
+
+    if args.no_store:
+        if args.store:
+            fail("--store and --no-store: give one of them")
+        return None
+    root = args.store or default_store_path()
+    if os.path.exists(root) and not os.path.isdir(root):
+        fail(f"--store {root}: is a file, expected a folder")
+    return LegStore(root, scenario)
+
+
+def open_executor(args: argparse.Namespace):
+    """The executor the flags ask for (serial, a local pool or Dask); close it when done."""
+    from mission.executor import make_executor, parse_dask
+
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        fail(f"--workers: must be >= 1, got {workers}")
+    if args.dask is not None:
+        try:
+            address, _ = parse_dask(args.dask)
+        except ValueError as error:
+            fail(str(error))
+        try:
+            return make_executor(workers=workers or 1, dask=args.dask)
+        except (OSError, TimeoutError) as error:
+            fail(f"--dask {address}: cannot connect ({error})")
+    return make_executor(workers=workers or 1)
+
+
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
     add_scenario_argument(subparser)
+    add_store_arguments(subparser)
     subparser.add_argument(
         "--chain",
         type=int,
@@ -130,22 +189,27 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         ensure_writable(args.json)
 
-    from mission.transfer import TransferSolver  # imports pydrake: after the cheap checks
+    store = open_store(args, scenario)
+    from mission.legs import LegCache  # imports pydrake: after the cheap checks
 
-    solver = TransferSolver(scenario)
+    cache = LegCache(scenario, store=store)
+    solver = cache.solver
     nodes = [0, *chain]
     route = " -> ".join(map(str, nodes))
     print(f"scenario {scenario.name}: chain {route} ({_count(len(chain), 'leg')})")
     print(_row([heading for heading, _, _ in LEG_COLUMNS], header=True))
     legs, state = [], solver.start_state()
     for origin, target in zip(nodes[:-1], nodes[1:]):
-        leg = solver.solve(state, scenario.task(target).position)
+        leg = cache.solve(state, target)
         legs.append({"from": origin, "to": target, "success": leg.success, **leg.to_dict()})
         print(_leg_row(origin, target, leg), flush=True)
         if not leg.success:
             break
         state = leg.arrival_state
     _print_totals(legs, len(chain))
+    if store is not None:
+        print(f"leg store {store.root}: {cache.store_hits} of {len(legs)} legs read, "
+              f"{cache.solves - cache.store_hits} solved")
     if args.json:
         data = {"scenario": scenario.to_dict(), "chain": chain, "legs": legs}
         path = write_json_atomic(args.json, data)

@@ -25,8 +25,10 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument("--order", type=int, metavar="K", help="tensor order (scenario's default)")
     subparser.add_argument("--seed", type=int, metavar="N", help="GA seed (scenario's default)")
     subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
-    subparser.add_argument("--workers", type=int, metavar="N",
-                           help="processes for the exhaustive tensor's entries (default 1)")
+    from mission.cli import add_executor_arguments, add_store_arguments
+
+    add_executor_arguments(subparser, what="batches of independent legs")
+    add_store_arguments(subparser)
     subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -49,6 +51,17 @@ def run(args: argparse.Namespace) -> int:
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
 
+    from mission.cli import open_executor, open_store
+
+    store = open_store(args, scenario)
+    executor = open_executor(args)
+    try:
+        return _plan(args, scenario, executor, store)
+    finally:
+        executor.close()
+
+
+def _plan(args, scenario, executor, store) -> int:
     from mission.planner import MissionPlanner  # imports pydrake: after the cheap checks
     from mission.report import format_table, make_report
 
@@ -58,10 +71,12 @@ def run(args: argparse.Namespace) -> int:
           f"sequencer {scenario.planner.sequencer}", flush=True)
     plans = {}
     for method in methods:
-        planner = MissionPlanner(scenario, method=method, progress=not args.no_progress and None)
+        planner = MissionPlanner(scenario, method=method, progress=not args.no_progress and None,
+                                 executor=executor, store=store)
         plan = planner.plan()
         plans[method] = plan
-        print(f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves, "
+        stored = f" ({plan.store_hits} from the store)" if store is not None else ""
+        print(f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves{stored}, "
               f"{plan.wall_s:.1f} s", flush=True)
     print()
     print(format_table(plans))

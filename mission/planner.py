@@ -47,6 +47,7 @@ class MissionPlan:
     # where the prediction was a geometric estimate (no state prediction)
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
     sequencer: SequenceResult | None = None
+    store_hits: int = 0  # of the solves, legs read from the persistent leg store
     reward_tensor: np.ndarray | None = None  # the predictions W the sequencer ordered the tasks on
 
     @property
@@ -62,12 +63,16 @@ class MissionPlanner:
         method: "nontensor", "tensor" or "evolution".
         order: K (the scenario's planner.order when None).
         progress: show progress bars on stderr (default: when stderr is a terminal).
-        workers: processes for the exhaustive tensor's independent entries (scenario's default).
+        workers: local processes for batches of independent legs (scenario's default), when
+            neither `cache` nor `executor` is given.
+        cache: the LegCache to solve through (a new one when None).
+        executor: where a new cache solves batches of legs (`mission.executor`).
+        store: the persistent LegStore of a new cache (`mission.store`).
     """
 
     def __init__(self, scenario: Scenario, *, method: str = "evolution", order: int | None = None,
                  progress: bool | None = None, workers: int | None = None,
-                 cache: LegCache | None = None):
+                 cache: LegCache | None = None, executor=None, store=None):
         if method not in METHODS:
             raise ValueError(f"method: unknown {method!r} (expected one of {', '.join(METHODS)})")
         self.scenario = scenario
@@ -77,7 +82,12 @@ class MissionPlanner:
             raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order}")
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
-        self.cache = cache or LegCache(scenario)
+        self._own_executor = None  # a pool made here is shut down after each plan
+        if cache is None and executor is None and self.workers > 1:
+            from mission.executor import PoolExecutor
+
+            executor = self._own_executor = PoolExecutor(self.workers)
+        self.cache = cache or LegCache(scenario, executor=executor, store=store)
         self.tensors: EffectivenessTensors | None = None
 
     @property
@@ -98,6 +108,13 @@ class MissionPlanner:
 
     # --- the three methods -------------------------------------------------------------------
     def _run(self, *, start_state, task_ids) -> MissionPlan:
+        try:
+            return self._run_method(start_state=start_state, task_ids=task_ids)
+        finally:
+            if self._own_executor is not None:
+                self._own_executor.close()  # restarted on the next batch, if any
+
+    def _run_method(self, *, start_state, task_ids) -> MissionPlan:
         started = time.perf_counter()
         order = 1 if self.method == "nontensor" else min(self.order, len(task_ids))
         tensors = EffectivenessTensors(self.cache, order, start_state=start_state, task_ids=task_ids)
@@ -183,17 +200,21 @@ class MissionPlanner:
         return [tensors.compute(tuple(sequence[: j + 1])) for j in range(len(sequence))]
 
     def _compute_marked(self, tensors, *, show: bool = True) -> None:
+        """Computes the marked chains level by level (chain length): given the shorter chains,
+        the legs of one level are independent, so each level is one `cache.solve_many` batch."""
         chains = tensors.marked_chains()
-        if self.workers > 1 and len(chains) > 1 and self.method == "tensor":
-            from mission.parallel import compute_chains_in_parallel
-
-            compute_chains_in_parallel(tensors, chains, self.workers, progress=self.progress and show)
-        else:
-            bar = progress_bar(self.progress and show, f"{self.method} tensor", total=len(chains))
-            for chain in chains:
-                tensors.compute(chain)
-                bar.update(1)
-            bar.close()
+        bar = progress_bar(self.progress and show, f"{self.method} tensor", total=len(chains))
+        for length in sorted({len(chain) for chain in chains}):
+            level = [chain for chain in chains if len(chain) == length]
+            requests = [(tensors.state_of(c[:-1]), tensors.task_ids[c[-1] - 1]) for c in level]
+            previous, self.cache.on_solve = self.cache.on_solve, lambda leg: bar.update(1)
+            try:
+                self.cache.solve_many(requests)
+            finally:
+                self.cache.on_solve = previous
+            for chain in level:
+                tensors.compute(chain)  # every leg is in the cache now
+        bar.close()
         tensors.clear_marks()
 
     def _make_plan(self, tensors, result, predictions, legs, iterations) -> MissionPlan:
@@ -208,6 +229,7 @@ class MissionPlanner:
             fine_reward=float(sum(leg.reward for leg in legs)),
             predicted_states=[p.state for p in predictions],
             solves=self.solves,
+            store_hits=self.cache.store_hits,
             iterations=iterations,
             wall_s=0.0,
             deviations=deviations,

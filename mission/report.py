@@ -2,7 +2,8 @@
 
     {"scenario": {...},
      "methods": {"nontensor" | "tensor" | "evolution": {
-         "order", "sequence", "fine_reward", "predicted_reward", "solves", "iterations", "wall_s",
+         "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
+         "wall_s",
          "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...]}},
      "comparison": {...evolution / tensor ratios, GA vs DP...}}
 """
@@ -25,6 +26,7 @@ def plan_to_dict(plan: MissionPlan) -> dict:
         "fine_reward": plan.fine_reward,
         "predicted_reward": plan.predicted_reward,
         "solves": plan.solves,
+        "store_hits": plan.store_hits,
         "iterations": plan.iterations,
         "wall_s": plan.wall_s,
         "deviations": plan.deviations,
