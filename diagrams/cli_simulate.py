@@ -1,6 +1,7 @@
 """`mission simulate`: fly a planned mission in closed loop and print its captures.
 
     mission simulate --scenario table1 [--method evolution] [--disturbance SIGMA] [--record out/mission.html]
+    mission simulate --plan out/report.json [--method evolution]    # fly a saved plan
 
 Prints each capture (task, time, reward) and the total. `--record` writes Meshcat's standalone HTML
 replay (no server needed to open it), atomically; Meshcat binds to localhost on a free port.
@@ -24,6 +25,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     from mission.cli import add_scenario_argument
 
     add_scenario_argument(subparser)
+    subparser.set_defaults(scenario=None)  # table1, or the report's scenario with --plan
     subparser.add_argument(
         "--method",
         default="evolution",
@@ -41,26 +43,29 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument(
         "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
     )
+    subparser.add_argument(
+        "--plan",
+        metavar="REPORT",
+        help="fly the --method's plan saved by `mission plan --report REPORT` instead of planning "
+        "(the report's scenario unless --scenario is given; replans still solve legs)",
+    )
+    from mission.cli import add_executor_arguments, add_store_arguments
+
+    add_executor_arguments(subparser, what="batches of independent legs")
+    add_store_arguments(subparser)
 
 
 def run(args: argparse.Namespace) -> int:
     try:
-        scenario = load_scenario(args.scenario)
+        name = args.scenario or (None if args.plan else "table1")  # --plan: the report's
+        scenario = load_scenario(name) if name else None
         if args.disturbance is not None and not (
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         if args.record:
             ensure_writable(args.record)
-        from diagrams.simulate import simulate_mission  # pydrake: import after the checks
-
-        result = simulate_mission(
-            scenario,
-            method=args.method,
-            disturbance=args.disturbance,
-            record=args.record,
-            progress=sys.stderr.isatty(),
-        )
+        result = _simulate(args, scenario)
     except (CliError, ScenarioError) as error:
         return _user_error(error)
     except OSError as error:
@@ -69,6 +74,27 @@ def run(args: argparse.Namespace) -> int:
         )
     _print(result)
     return 0 if result.complete else 1
+
+
+def _simulate(args: argparse.Namespace, scenario):
+    """Plans (or loads the saved plan) and flies it; the executor is closed at the end."""
+    from diagrams.simulate import load_plan, simulate_mission  # pydrake: after the checks
+    from mission.cli import open_executor, open_store
+    from mission.planner import MissionPlanner
+
+    plan = None
+    if args.plan is not None:
+        scenario, plan = load_plan(args.plan, args.method, scenario=scenario)
+    store = open_store(args, scenario)
+    executor = open_executor(args)
+    try:
+        planner = MissionPlanner(scenario, method=args.method, progress=sys.stderr.isatty(),
+                                 executor=executor, store=store)
+        return simulate_mission(scenario, method=args.method, disturbance=args.disturbance,
+                                record=args.record, progress=sys.stderr.isatty(),
+                                planner=planner, plan=plan)
+    finally:
+        executor.close()
 
 
 def _user_error(error) -> int:

@@ -21,7 +21,7 @@ from diagrams.builder import make_mission_diagram
 from diagrams.scene import FLOWN_COLOR, draw_path
 from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
 from mission.report_io import write_text_atomic
-from mission.scenario import Scenario
+from mission.scenario import Scenario, ScenarioError
 from mission.vehicle import make_vehicle
 
 METHODS = ("nontensor", "tensor", "evolution")
@@ -142,6 +142,87 @@ def simulate_mission(
         logs=logs,
         recording=recording,
         disturbance=sigma,
+    )
+
+
+def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None):
+    """The scenario and the `method`'s plan saved in a `mission plan --report` JSON file.
+
+    Args:
+        path: the report.
+        method: which of its methods' plans.
+        scenario: when given, it must have the report's tasks and leg problem (the simulation
+            settings may differ); the report's own scenario is used when None.
+
+    Returns:
+        (scenario, MissionPlan) with the report's fine legs, ready to fly without re-planning.
+
+    Raises:
+        ScenarioError: the file is not such a report, lacks the method, or its legs do not chain
+            from the start state through the sequence (one line naming the file and the field).
+    """
+    import json
+
+    from mission.executor import scenario_from_dict
+
+    path = Path(path)
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+        saved = scenario_from_dict(report["scenario"])
+        methods = dict(report["methods"])
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise ScenarioError(f"--plan {path}: not a `mission plan --report` file "
+                            f"({type(error).__name__}: {error})") from None
+    if method not in methods:
+        raise ScenarioError(f"--plan {path}: has no {method!r} plan (it has: "
+                            f"{', '.join(methods) or 'none'}); choose one with --method")
+    entry = methods[method]
+    if scenario is not None and _plan_relevant(scenario) != _plan_relevant(saved):
+        raise ScenarioError(f"--plan {path}: planned for another scenario ({saved.name!r}: "
+                            "its tasks, start or leg problem differ from --scenario's)")
+    scenario = scenario or saved
+    try:
+        legs = [_leg_from_report(scenario, leg) for leg in entry["legs"]]
+        plan = _saved_plan(scenario, method, entry, legs)
+    except (KeyError, TypeError, ValueError) as error:
+        raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
+    return scenario, plan
+
+
+def _plan_relevant(scenario: Scenario) -> dict:
+    data = scenario.to_dict()
+    return {key: value for key, value in data.items() if key not in ("name", "simulation")}
+
+
+def _leg_from_report(scenario: Scenario, data: dict):
+    from mission.transfer import LegResult
+
+    arrays = {key: np.asarray(data[key], dtype=float) for key in ("t", "q", "v", "u")}
+    return LegResult(
+        success=bool(data["success"]), status=str(data["status"]),
+        iterations=int(data["iterations"]), toa=float(data["toa"]), cost=float(data["cost"]),
+        reward=float(data["reward"]), wall_s=float(data["wall_s"]), attempts=1,
+        target=np.asarray(scenario.task(int(data["to"])).position, dtype=float), **arrays,
+    )
+
+
+def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
+    from mission.planner import MissionPlan
+
+    sequence = [int(task) for task in entry["sequence"]]
+    if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
+        raise ValueError("its sequence and legs do not visit every task of the scenario once")
+    state = make_vehicle(scenario).rest_state(scenario.start.position, scenario.start.attitude)
+    for j, leg in enumerate(legs):
+        if not np.allclose(leg.start_state, state, atol=1e-6):
+            raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
+        state = leg.arrival_state
+    return MissionPlan(
+        method=method, order=int(entry["order"]), sequence=sequence, legs=legs,
+        predicted_reward=float(entry["predicted_reward"]),
+        fine_reward=float(entry["fine_reward"]),
+        predicted_states=[leg.arrival_state for leg in legs], solves=int(entry["solves"]),
+        iterations=int(entry["iterations"]), wall_s=float(entry["wall_s"]),
     )
 
 

@@ -186,7 +186,8 @@ class DaskExecutor:
                 n_workers=workers,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                host="127.0.0.1",  # scheduler and workers on localhost only
+                dashboard_address="127.0.0.1:0",  # its HTTP server on a free local port
                 silence_logs=logging.ERROR,
             )
             self._client = Client(self._cluster)
