@@ -2,10 +2,13 @@
 tensor evolution with K = 2, printed as the paper's table, with issue 3's targets checked.
 
     python benchmarks/table1.py [--scenario table1] [--json out/bench_table1.json] [--skip-workers]
+    python benchmarks/table1.py --tensor-only     # the exhaustive tensor: serial, pool, Dask
 
 Targets: evolution fine reward >= 99 % of the exhaustive tensor's; evolution solves <= 15 % of the
 tensor's; evolution wall time <= 1.5x the non-tensor method's; the GA's plan equals the DP optimum
-on the same predictions. The exhaustive tensor is also run with 2 worker processes.
+on the same predictions. The exhaustive tensor is also run on 2 local worker processes and on a
+Dask LocalCluster of 2 workers (issue 9: >= 1.7x faster than serial, the same plan and reward);
+their times include starting the workers. No leg store: every leg is solved.
 """
 
 from __future__ import annotations
@@ -27,16 +30,48 @@ def check(label: str, ok: bool, detail: str) -> bool:
     return ok
 
 
+def compare_workers(scenario, serial, serial_wall: float) -> None:
+    """The exhaustive tensor on 2 local processes and on a Dask LocalCluster of 2 workers."""
+    from mission.executor import DaskExecutor, PoolExecutor
+
+    print("\ntargets (issue 9): exhaustive tensor on 2 workers >= 1.7x faster than serial")
+    for label, make in (("pool, 2 processes", lambda: PoolExecutor(2)),
+                        ("dask local:2", lambda: DaskExecutor(None, 2))):
+        print(f"running tensor on {label} ...", file=sys.stderr, flush=True)
+        started = time.perf_counter()
+        executor = make()
+        try:
+            plan = MissionPlanner(scenario, method="tensor", progress=True,
+                                  executor=executor).plan()
+        finally:
+            executor.close()
+        wall = time.perf_counter() - started
+        same = plan.sequence == serial.sequence and plan.fine_reward == serial.fine_reward
+        check(f"tensor on {label}", serial_wall / wall >= 1.7 and same,
+              f"serial {serial_wall:.1f} s, {label} {wall:.1f} s: {serial_wall / wall:.2f}x; "
+              f"same plan and fine reward (bit for bit): {same} ({plan.fine_reward:.6f}, "
+              f"{plan.solves} solves)")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="table1")
     parser.add_argument("--order", type=int, default=2)
     parser.add_argument("--json", help="write the full report here")
     parser.add_argument("--plot", help="write the Fig. 5/6 figure here")
-    parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor run")
+    parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor runs")
+    parser.add_argument("--tensor-only", action="store_true",
+                        help="only the exhaustive tensor: serial, then on 2 workers")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
     scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, order=args.order))
+    if args.tensor_only:
+        started = time.perf_counter()
+        serial = MissionPlanner(scenario, method="tensor", progress=True).plan()
+        print(f"tensor, serial: {time.perf_counter() - started:.1f} s, {serial.solves} solves, "
+              f"fine reward {serial.fine_reward:.3f}")
+        compare_workers(scenario, serial, time.perf_counter() - started)
+        return 0
 
     plans, planners = {}, {}
     for method in ("nontensor", "tensor", "evolution"):
@@ -65,13 +100,7 @@ def main() -> int:
               f"DP {dp.reward:.6f} ({' '.join(map(str, dp.sequence))})")
 
     if not args.skip_workers:
-        print("\nrunning tensor with 2 workers ...", file=sys.stderr, flush=True)
-        started = time.perf_counter()
-        parallel = MissionPlanner(scenario, method="tensor", workers=2, progress=True).plan()
-        wall = time.perf_counter() - started
-        print(f"\ntensor, 1 worker: {ten.wall_s:.1f} s; 2 workers: {wall:.1f} s "
-              f"(speed-up {ten.wall_s / wall:.2f}x); same plan: {parallel.sequence == ten.sequence}, "
-              f"fine reward {parallel.fine_reward:.3f}")
+        compare_workers(scenario, ten, ten.wall_s)
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
     if args.plot:
