@@ -126,3 +126,26 @@ def test_cli_leg_reads_its_second_run_from_the_store(scenario, tmp_path, capsys)
     assert "2 of 2 legs read, 0 solved" in capsys.readouterr().out
     assert main([*argv, "--no-store"]) == 2
     assert "--store and --no-store" in capsys.readouterr().err
+
+
+def test_cli_plan_reruns_from_the_store(tmp_path):
+    path = tmp_path / "layout.yaml"
+    path.write_text(random_layout(tasks=3, obstacles=1, seed=3)[1])
+    argv = [
+        "plan",
+        "--scenario",
+        str(path),
+        "--method",
+        "evolution",
+        "--no-progress",
+        "--store",
+        str(tmp_path / "s"),
+        "--report",
+    ]
+    reports = []
+    for run in ("first", "second"):
+        assert main([*argv, str(tmp_path / f"{run}.json")]) == 0
+        reports.append(json.loads((tmp_path / f"{run}.json").read_text())["methods"]["evolution"])
+    first, second = reports
+    assert first["store_hits"] == 0 and second["store_hits"] == second["solves"] == first["solves"]
+    assert second["fine_reward"] == first["fine_reward"]
