@@ -4,6 +4,7 @@ Every executor has the same two calls:
 
     executor.map(function, argument_tuples)  -> iterator of (index, result), in completion order
     executor.close()
+    executor.workers, executor.remote (whether items run in other processes), executor.description
 
 `function` must be a module-level function (it is sent by reference) and its arguments and result
 plain, picklable data. Drake objects never cross a process boundary (a MathematicalProgram cannot
@@ -82,6 +83,7 @@ class SerialExecutor:
     """Runs every item in this process, in order."""
 
     workers = 1
+    remote = False  # LegCache solves its batches in its own solver
     description = "serial"
 
     def map(self, function: Callable, items: Iterable[tuple]) -> Iterator[tuple[int, object]]:
@@ -103,6 +105,7 @@ class PoolExecutor:
         if workers < 1:
             raise ValueError(f"workers: must be >= 1, got {workers}")
         self.workers = workers
+        self.remote = True
         self.description = f"{workers} local processes"
         self._pool: ProcessPoolExecutor | None = None
         self.restarts = 0  # pools replaced after a worker died
@@ -111,8 +114,8 @@ class PoolExecutor:
         pending = dict(enumerate(items))
         breaks = 0
         while pending:
-            futures = {self._submit(function, args): index for index, args in pending.items()}
             try:
+                futures = {self._submit(function, args): i for i, args in pending.items()}
                 while futures:
                     done, _ = wait(futures, return_when=FIRST_COMPLETED)
                     for future in done:
@@ -120,7 +123,7 @@ class PoolExecutor:
                         result = future.result()
                         del pending[index]
                         yield index, result
-            except BrokenProcessPool:
+            except BrokenProcessPool:  # a worker died: new pool, the unfinished items again
                 breaks += 1
                 self._shutdown()
                 self.restarts += 1
@@ -181,6 +184,7 @@ class DaskExecutor:
         from distributed import Client, LocalCluster
 
         self._cluster = None
+        self.remote = True
         if address is None:
             self._cluster = LocalCluster(
                 n_workers=workers,

@@ -113,7 +113,7 @@ class LegCache:
 
     def _solve_new(self, jobs):
         """Yields (key, leg) for [(key, (start, target id)), ...], on the executor if a batch."""
-        if len(jobs) <= 1 or self.executor is None or self.executor.workers <= 1:
+        if len(jobs) <= 1 or not getattr(self.executor, "remote", False):
             for key, (start, target) in jobs:
                 yield key, self.solver.solve(start, self._target(target))
             return

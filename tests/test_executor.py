@@ -65,7 +65,7 @@ def test_dask_local_cluster_gives_the_serial_tensors_and_plan(scenario, serial):
 
 def test_a_batch_is_solved_once_per_distinct_leg(scenario):
     class Counting(SerialExecutor):
-        workers = 2  # batches go through map
+        remote = True  # batches go through map
         items = 0
 
         def map(self, function, items):
