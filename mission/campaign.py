@@ -256,7 +256,8 @@ def plot_campaign(data: dict, path) -> Path:
     spec = data["campaign"]
     fig.suptitle(
         f"campaign: {len(layouts)} random layouts, {spec['tasks']} tasks, "
-        f"{spec['obstacles']} obstacles, seeds {spec['seed']}.."
+        f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
+        fontsize=10,
     )
     try:
         with atomic_path(path) as temporary:
