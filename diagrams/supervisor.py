@@ -11,7 +11,7 @@ State (declared abstract state, changed only by a periodic unrestricted update):
   cost more than the simulation.
 
 Every `supervisor_period` seconds the update reads the true state x = [q, v] and
-1. captures the active task when the conditions of METHOD.md 1.1 hold within the scenario's
+1. captures the active task when the conditions of docs/method.md section 2 hold within the scenario's
    tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max +
    capture_angle_tol_deg, ||p'|| <= capture_speed_tol. The capture earns
    R exp(-alpha * (time since the previous capture, or since the start)). Within the tolerances a
@@ -31,7 +31,7 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
    A failed or completed mission holds its last pose; it never hangs.
 
 A replan starts from the true state projected onto the leg problem's constraints (out of any
-obstacle keep-out zone, into the workspace and the velocity bounds; METHOD.md 1.1): a disturbance
+obstacle keep-out zone, into the workspace and the velocity bounds; docs/method.md section 2): a disturbance
 can push the spacecraft a few centimetres into a keep-out margin, from where no feasible leg starts.
 The tracker closes that gap. A replan that still fails is recorded and the current reference is
 kept (the feedback brings the spacecraft back). Two tracking-triggered replans are at least

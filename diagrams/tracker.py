@@ -3,7 +3,7 @@
     u = clip(u_ff + K_p (q_ref - q) + K_d (v_ref - v), u_min, u_max)
 
 per axis, with q = [x, y, theta], v = q', u = [Fx, Fy, tau] generalized forces in the world frame
-W (METHOD.md 1.1), the attitude error wrapped to (-pi, pi]. The plant is D = diag(m, m, Izz) with
+W (docs/method.md, section 2), the attitude error wrapped to (-pi, pi]. The plant is D = diag(m, m, Izz) with
 no Coriolis term, so a PD loop per axis around the planned feed-forward tracks the transcribed
 trajectory up to its transcription error.
 

@@ -1,10 +1,10 @@
 """Everything that is specific to a vehicle: its model, state layout and capture geometry.
 
 The transfer solver, the planner and the diagrams ask the vehicle object for these, so a second
-vehicle (the 6-DOF spatial one of METHOD.md) slots in by adding a class here and a model in
+vehicle (the 6-DOF spatial one, described in its own section of docs/method.md) slots in by adding a class here and a model in
 `sdf_models/`, without touching them.
 
-Planar vehicle (METHOD.md 1.1): q = [x, y, theta] of the body frame B in the world W, v = q',
+Planar vehicle (docs/method.md, section 2): q = [x, y, theta] of the body frame B in the world W, v = q',
 u = [Fx, Fy, tau] generalized forces in W. The manipulator mount M sits at p_BM = [r_c, 0] and the
 line-of-sight axis v_c is the body +x axis. For a target point T,
     r_ct = p_WT - (p_WB + R_WB(theta) p_BM)

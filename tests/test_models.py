@@ -15,7 +15,7 @@ from mission.models import SPACECRAFT_URL, configure_parser
 from mission.scenario import load_scenario
 from mission.vehicle import make_vehicle
 
-# METHOD.md 1.1: the air-bearing simulator's composite mass and inertia about the bearing axis.
+# docs/method.md, section 2: the air-bearing simulator's composite mass and inertia about the bearing axis.
 METHOD_MASS = 12.731  # kg
 METHOD_IZZ = 0.085  # kg m^2
 ARM_LINKS = ("upper_arm", "forearm", "gripper")

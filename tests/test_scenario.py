@@ -1,4 +1,4 @@
-"""Scenario files: METHOD.md defaults, the built-in table1, overrides and every rejection."""
+"""Scenario files: docs/method.md defaults, the built-in table1, overrides and every rejection."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from cli_helpers import ROOT, run_mission  # noqa: E402
 
 from mission.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
-# The issue's minimal file (issue 2, item 3): everything else defaults to METHOD.md 1.1.
+# The issue's minimal file (issue 2, item 3): everything else defaults to docs/method.md, section 7.
 MINIMAL_YAML = """\
 name: table1
 vehicle: planar            # planar | spatial
@@ -25,7 +25,7 @@ reward: {R: 100.0, alpha: 0.05}
 planner: {order: 2, xi: 0.1, seed: 0}
 """
 
-# METHOD.md 1.1 and 1.2, field by field: this test is the contract check of the defaults.
+# docs/method.md sections 2, 3.1 and 7, field by field: this test is the contract check of the defaults.
 METHOD_DEFAULTS = {
     ("spacecraft", "mass"): 12.731,  # kg
     ("spacecraft", "inertia"): 0.085,  # kg m^2
@@ -49,7 +49,7 @@ METHOD_DEFAULTS = {
     ("planner", "xi"): 0.1,  # m
 }
 
-# METHOD.md 1.3 (the paper's Table 1 and this project's obstacles).
+# docs/method.md, section 3.2 (the paper's Table 1 and this project's obstacles).
 TABLE1_START = [-1.80, 0.00]
 TABLE1_TASKS = {
     1: [1.11, 0.65], 2: [0.43, -1.05], 3: [0.12, -0.82], 4: [1.19, 1.16], 5: [-1.76, -0.14],

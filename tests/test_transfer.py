@@ -2,7 +2,7 @@
 
 Nothing here reuses the solver's constraint code (no mission.residuals, .transcription or .guess):
 the dynamics come from the SDF's MultibodyPlant (its mass matrix), integrated here with a fixed-step
-RK4 under first-order-hold inputs, and every constraint of METHOD.md 1.1 is re-evaluated from the
+RK4 under first-order-hold inputs, and every constraint of docs/method.md section 2 is re-evaluated from the
 leg's knots with formulas written out below.
 
 Tolerances and why:
@@ -115,7 +115,7 @@ def keep_out(scenario):
 
 
 def check_leg(scenario, mass_matrix, leg, x0, target) -> list[str]:
-    """Every violated requirement of METHOD.md 1.1, as messages (empty: the leg passes)."""
+    """Every violated requirement of docs/method.md section 2, as messages (empty: the leg passes)."""
     failures = []
     t, q, v, u = leg.t, leg.q, leg.v, leg.u
     x = np.hstack([q, v])
