@@ -7,9 +7,12 @@ Public API (imported lazily, so `mission` loads without pydrake until one of the
     TransferSolver, LegResult                       one leg, Hermite-Simpson + IPOPT (mission.transfer)
     LegCache                                        counted, never-repeated solves (mission.legs)
     EffectivenessTensors                            EASPT_K, ETUPT_K, Lambda_K (mission.tensors)
+    ChainStore                                      sparse entries by chain (mission.chain_store)
     genetic_algorithm, dynamic_programming          sequencing (mission.sequencing)
+    DenseLegRewards                                 a dense W as a leg-reward model (sequencing)
     MissionPlanner, MissionPlan, METHODS            the three planning methods (mission.planner)
-    make_report, plot_planning                      report and figures (mission.report, .plots)
+    IterationRecord                                 one evolution iteration (mission.evolution)
+    make_report, plot_planning, plot_convergence    report and figures (mission.report, .plots)
 """
 
 from __future__ import annotations
@@ -26,6 +29,10 @@ _EXPORTS = {
     "LegResult": "mission.transfer",
     "LegCache": "mission.legs",
     "EffectivenessTensors": "mission.tensors",
+    "ChainStore": "mission.chain_store",
+    "DenseLegRewards": "mission.sequencing",
+    "IterationRecord": "mission.evolution",
+    "plot_convergence": "mission.plots",
     "genetic_algorithm": "mission.sequencing",
     "dynamic_programming": "mission.sequencing",
     "MissionPlanner": "mission.planner",

@@ -1,11 +1,13 @@
-"""Mission planning by tensor evolution (METHOD.md section 3) and the two methods it is compared with.
+"""Mission planning by tensor evolution (docs/method.md, section 5) and the two methods it is
+compared with.
 
     nontensor  TOA from straight-line distance over a mean speed; GA; fine planning.
-    tensor     Lambda = 1: every order-K tensor entry solved up front; GA; fine planning.
+    tensor     Lambda = 1: every order-K tensor entry solved up front (refused above
+               planner.max_solves); GA; fine planning.
     evolution  Lambda = 0: GA on the best predictions available; fine-plan the plan; compare each
                predicted arrival with the fine one; recompute only the entries off by more than xi
                (refining an already computed entry with one more predecessor); repeat until every
-               deviation is within xi or the iteration cap is reached.
+               deviation is within xi or the iteration cap is reached (mission.evolution).
 
 Every method ends with fine planning of its plan, and the fine reward is the one reported. All
 trajectory solves go through one LegCache per planner, which counts them and never repeats a leg.
@@ -19,14 +21,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mission.evolution import IterationRecord, evolve, leg_deviation
 from mission.legs import LegCache
 from mission.progress import progress_bar
 from mission.scenario import Scenario
 from mission.sequencing import SequenceResult, dynamic_programming, genetic_algorithm
-from mission.tensors import EffectivenessTensors, Prediction
+from mission.tensors import EffectivenessTensors, exhaustive_chain_count
 from mission.transfer import LegResult
 
 METHODS = ("nontensor", "tensor", "evolution")
+
+
+class SolveBudgetError(ValueError):
+    """The exhaustive tensor would need more solves than planner.max_solves allows."""
 
 
 @dataclass
@@ -47,7 +54,8 @@ class MissionPlan:
     # where the prediction was a geometric estimate (no state prediction)
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
     sequencer: SequenceResult | None = None
-    reward_tensor: np.ndarray | None = None  # the predictions W the sequencer ordered the tasks on
+    reward_tensor: np.ndarray | None = None  # dense order-K predictions W when they fit
+    history: list[IterationRecord] = field(default_factory=list)  # evolution iterations
 
     @property
     def success(self) -> bool:
@@ -84,6 +92,21 @@ class MissionPlanner:
     def solves(self) -> int:
         return self.cache.solves
 
+    def exhaustive_solves(self, num_tasks: int | None = None) -> int:
+        """Solves the exhaustive tensor's entries take (before fine planning's longer chains)."""
+        tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
+        return exhaustive_chain_count(tasks, min(self.order, tasks))
+
+    def check_budget(self, num_tasks: int | None = None) -> None:
+        """Raises SolveBudgetError if the exhaustive tensor would exceed planner.max_solves."""
+        needed, limit = self.exhaustive_solves(num_tasks), self.scenario.planner.max_solves
+        if self.method == "tensor" and needed > limit:
+            tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
+            raise SolveBudgetError(
+                f"planner.max_solves: the exhaustive tensor (M = {tasks}, K = {self.order}) needs "
+                f"{needed} solves, above max_solves = {limit}; lower the order or raise --max-solves"
+            )
+
     def plan(self) -> MissionPlan:
         """Plans every task of the scenario from its start state."""
         return self._run(start_state=None, task_ids=self.scenario.task_ids)
@@ -105,73 +128,43 @@ class MissionPlanner:
         if self.method == "nontensor":
             plan = self._plan_once(tensors, iterations=1)
         elif self.method == "tensor":
+            self.check_budget(len(task_ids))
             tensors.mark_all()
             self._compute_marked(tensors)
             plan = self._plan_once(tensors, iterations=1)
         else:
-            plan = self._evolve(tensors)
+            bar = progress_bar(self.progress, "evolution", total=None)
+            plan, plan.history = evolve(self, tensors, bar)
+            bar.close()
         plan.wall_s = time.perf_counter() - started
         return plan
 
     def _plan_once(self, tensors, *, iterations: int) -> MissionPlan:
         """Sequence on the current predictions, then fine-plan that sequence."""
-        W = tensors.reward_tensor()
-        result = self._sequence(W)
+        try:  # the dense order-K predictions the sequencer orders on, kept for checks
+            W = tensors.reward_tensor()
+        except ValueError:
+            W = None
+        result = self.sequence(tensors)
         if self.method == "nontensor":  # its predictions are the geometric estimates only
             predict = lambda j: tensors.geometric(tensors.chain_for(result.sequence, j, depth=1))  # noqa: E731
         else:
             predict = lambda j: tensors.predict_in_plan(result.sequence, j)  # noqa: E731
         predictions = [predict(j) for j in range(len(result.sequence))]
         legs = self._fine_plan(tensors, result.sequence)
-        plan = self._make_plan(tensors, result, predictions, legs, iterations)
+        plan = self.make_plan(tensors, result, predictions, legs, iterations)
         plan.reward_tensor = W
         return plan
 
-    def _evolve(self, tensors) -> MissionPlan:
-        xi, cap = self.scenario.planner.xi, self.scenario.planner.max_iterations
-        refinements: list[tuple[int, ...]] = []
-        bar = progress_bar(self.progress, "evolution", total=None)
-        for iteration in range(1, cap + 1):
-            self._compute_marked(tensors, show=False)
-            for chain in refinements:
-                tensors.compute(chain)
-            W = tensors.reward_tensor()
-            result = self._sequence(W)
-            sequence = result.sequence
-            predictions = [tensors.predict_in_plan(sequence, j) for j in range(len(sequence))]
-            legs = self._fine_plan(tensors, sequence)
-            plan = self._make_plan(tensors, result, predictions, legs, iteration)
-            plan.reward_tensor = W
-            beyond = [j for j, d in enumerate(plan.deviations) if d > xi]
-            bar.set_postfix_str(f"iteration {iteration}, {self.solves} solves, {len(beyond)} off")
-            bar.update(1)
-            if not beyond:
-                break
-            refinements = self._request(tensors, sequence, predictions, beyond)
-        bar.close()
-        return plan
-
-    def _request(self, tensors, sequence, predictions: list[Prediction], beyond) -> list:
-        """Lambda = 1 for the order-K entries beyond xi; chains to refine for computed ones."""
-        refinements = []
-        for j in beyond:
-            prediction = predictions[j]
-            own = prediction.chain == tensors.chain_for(sequence, j, depth=len(prediction.chain) - 1)
-            if prediction.source == "computed" and own:
-                # Computed with too little context: one more predecessor, up to the whole prefix.
-                refinements.append(tensors.chain_for(sequence, j, depth=len(prediction.chain)))
-            else:
-                chain = tensors.chain_for(sequence, j)
-                tensors.lambda_table[tensors.cell_of_chain(chain)] = True
-        return refinements
-
     # --- pieces ------------------------------------------------------------------------------
-    def _sequence(self, W) -> SequenceResult:
+    def sequence(self, tensors: EffectivenessTensors) -> SequenceResult:
+        """Orders the tasks on the tensors' current predictions (GA on the sparse entries; the
+        DP needs the dense order-K view and raises DenseTensorTooLarge where it does not fit)."""
         if self.scenario.planner.sequencer == "dp":
-            return dynamic_programming(W)
+            return dynamic_programming(tensors.reward_tensor())
         ga = self.scenario.planner.ga
         return genetic_algorithm(
-            W, population=ga.population, generations=ga.generations,
+            tensors, population=ga.population, generations=ga.generations,
             crossover_probability=ga.crossover_probability,
             mutation_probability=ga.mutation_probability, tournament_size=ga.tournament_size,
             elite_count=ga.elite_count, stall_generations=ga.stall_generations,
@@ -184,7 +177,7 @@ class MissionPlanner:
 
     def _compute_marked(self, tensors, *, show: bool = True) -> None:
         chains = tensors.marked_chains()
-        if self.workers > 1 and len(chains) > 1 and self.method == "tensor":
+        if self.workers > 1 and len(chains) > 1:
             from mission.parallel import compute_chains_in_parallel
 
             compute_chains_in_parallel(tensors, chains, self.workers, progress=self.progress and show)
@@ -196,9 +189,10 @@ class MissionPlanner:
             bar.close()
         tensors.clear_marks()
 
-    def _make_plan(self, tensors, result, predictions, legs, iterations) -> MissionPlan:
+    def make_plan(self, tensors, result, predictions, legs, iterations) -> MissionPlan:
+        """A MissionPlan of a fully fine-planned sequence and the predictions it was chosen on."""
         ids = [tensors.task_ids[i - 1] for i in result.sequence]
-        deviations = [_deviation(p, leg) for p, leg in zip(predictions, legs)]
+        deviations = [leg_deviation(p, leg) for p, leg in zip(predictions, legs)]
         return MissionPlan(
             method=self.method,
             order=tensors.order,
@@ -215,10 +209,3 @@ class MissionPlanner:
             sequencer=result,
         )
 
-
-def _deviation(prediction: Prediction, leg: LegResult) -> float:
-    """||p_predicted - p_fine|| [m]; infinite for a geometric estimate, which predicts a reward
-    (from distance over mean speed) but no arrival state, so it never passes the xi test."""
-    if prediction.source == "geometric":
-        return float("inf")
-    return float(np.linalg.norm(prediction.state[:2] - leg.arrival_state[:2]))

@@ -1,6 +1,6 @@
 """Mission scenarios: typed dataclasses read from YAML, validated once at load time.
 
-A scenario holds every number the planner and the simulator use (METHOD.md 1.1-1.3); defaults live
+A scenario holds every number the planner and the simulator use (docs/method.md, sections 2, 3 and 7); defaults live
 here and only here. Load one with `load_scenario("table1")` (a built-in name) or
 `load_scenario("path/to/file.yaml")`. Every invalid input raises `ScenarioError` whose message names
 the file, the field and the value, e.g. `table1.yaml: tasks[3].position: inside obstacle 2 keep-out`.
@@ -121,6 +121,7 @@ class Planner:
     mean_speed: float = 0.06  # non-tensor baseline's TOA = distance / mean_speed [m/s]
     max_iterations: int = 20  # cap on tensor-evolution iterations
     workers: int = 1  # processes computing independent tensor entries
+    max_solves: int = 10_000  # the exhaustive tensor refuses to start above this many solves
     ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
 
 
@@ -413,6 +414,9 @@ def _validate_planner(planner: Planner, num_tasks: int) -> None:
         _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
     if planner.workers < 1:
         _fail("planner.workers", f"must be >= 1, got {planner.workers}")
+    if isinstance(planner.max_solves, bool) or not isinstance(planner.max_solves, int) \
+            or planner.max_solves < 1:
+        _fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
     ga = planner.ga
     if ga.population < 2:
         _fail("planner.ga.population", f"must be >= 2, got {ga.population}")

@@ -7,6 +7,11 @@ before the start are padded with ``0``: with ``K = 2`` the legs of ``(s1, s2, s3
 read ``W[0, 0, s1]``, ``W[0, s1, s2]`` and ``W[s1, s2, s3]``. Entries no valid
 sequence reads (repeated tasks, ``b == 0``) are don't-care but must be finite.
 
+Instead of a dense ``W``, the GA and brute force take any *leg-reward model*: an object
+with ``num_tasks`` (M), ``order`` (K) and ``leg_rewards(sequences) -> (P, n)`` giving the
+reward of every leg of every (partial) plan in a ``(P, n)`` array (the planner passes its
+sparse tensors this way, so any K works). :class:`DenseLegRewards` wraps a dense ``W``.
+
 Optimisers: a permutation genetic algorithm (any ``M``), an exact dynamic programme
 (``M <= 14``) and brute-force enumeration (``M <= 9``).
 """
@@ -42,42 +47,75 @@ class SequenceResult:
     generations: int
 
 
-def _validate_weights(W: np.ndarray) -> tuple[np.ndarray, int, int]:
-    """Returns ``(W as float64, M, K)``; raises ValueError naming what is wrong."""
-    try:
-        array = np.asarray(W, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"W must be a numeric array: {error}") from None
-    if array.ndim < 2:
-        raise ValueError(f"W must have ndim >= 2 (order K = ndim - 1 >= 1), got ndim {array.ndim}")
-    if len(set(array.shape)) != 1:
-        raise ValueError(
-            f"W must have equal dimensions (M + 1,) * (K + 1), got shape {array.shape}"
-        )
-    if array.shape[0] < 2:
-        raise ValueError(f"W must have side M + 1 >= 2 (at least one task), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        bad = int(array.size - np.count_nonzero(np.isfinite(array)))
-        raise ValueError(f"W has {bad} non-finite entries (fill don't-care entries with 0)")
-    return array, array.shape[0] - 1, array.ndim - 1
+class DenseLegRewards:
+    """The leg-reward model of a dense ``W`` of shape ``(M + 1,) * (K + 1)``.
+
+    Raises:
+        ValueError: If ``W`` is not such a finite numeric array.
+    """
+
+    def __init__(self, W: np.ndarray):
+        try:
+            array = np.asarray(W, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"W must be a numeric array: {error}") from None
+        if array.ndim < 2:
+            raise ValueError(
+                f"W must have ndim >= 2 (order K = ndim - 1 >= 1), got ndim {array.ndim}"
+            )
+        if len(set(array.shape)) != 1:
+            raise ValueError(
+                f"W must have equal dimensions (M + 1,) * (K + 1), got shape {array.shape}"
+            )
+        if array.shape[0] < 2:
+            raise ValueError(f"W must have side M + 1 >= 2 (at least one task), got {array.shape}")
+        if not np.all(np.isfinite(array)):
+            bad = int(array.size - np.count_nonzero(np.isfinite(array)))
+            raise ValueError(f"W has {bad} non-finite entries (fill don't-care entries with 0)")
+        self.W, self.num_tasks, self.order = array, array.shape[0] - 1, array.ndim - 1
+
+    def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
+        """``(P, n)`` rewards of the legs of ``(P, n)`` partial plans (zero-padded windows)."""
+        count, tasks = sequences.shape
+        padded = np.zeros((count, self.order + tasks), dtype=np.intp)
+        padded[:, self.order :] = sequences
+        columns = [
+            self.W[tuple(padded[:, leg + offset] for offset in range(self.order + 1))]
+            for leg in range(tasks)
+        ]
+        return np.stack(columns, axis=1) if columns else np.zeros((count, 0))
+
+    def dense(self) -> np.ndarray:
+        return self.W
 
 
-def _rewards(W: np.ndarray, sequences: np.ndarray, order: int) -> np.ndarray:
-    """Unchecked vectorised total reward of each row of ``sequences``."""
-    count, tasks = sequences.shape
-    padded = np.zeros((count, order + tasks), dtype=np.intp)
-    padded[:, order:] = sequences
-    total = np.zeros(count)
-    for leg in range(tasks):
-        total += W[tuple(padded[:, leg + offset] for offset in range(order + 1))]
+def _validate_weights(W) -> tuple:
+    """Returns ``(leg-reward model, M, K)``; raises ValueError naming what is wrong."""
+    if hasattr(W, "leg_rewards"):
+        tasks, order = getattr(W, "num_tasks", None), getattr(W, "order", None)
+        for name, value in (("num_tasks", tasks), ("order", order)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+                raise ValueError(f"leg-reward model: {name} must be an integer >= 1, got {value!r}")
+        return W, int(tasks), int(order)
+    model = DenseLegRewards(W)
+    return model, model.num_tasks, model.order
+
+
+def _rewards(W, sequences: np.ndarray, order: int) -> np.ndarray:
+    """Unchecked vectorised total reward of each row of ``sequences`` (legs in flight order)."""
+    del order  # the model knows its order
+    legs = W.leg_rewards(sequences)
+    total = np.zeros(len(sequences))
+    for leg in range(sequences.shape[1]):
+        total += legs[:, leg]
     return total
 
 
-def sequence_rewards(W: np.ndarray, sequences: np.ndarray) -> np.ndarray:
+def sequence_rewards(W, sequences: np.ndarray) -> np.ndarray:
     """Predicted total reward of each sequence in a population.
 
     Args:
-        W: Reward array of shape ``(M + 1,) * (K + 1)``; ``K = W.ndim - 1``.
+        W: Reward array of shape ``(M + 1,) * (K + 1)`` or a leg-reward model.
         sequences: ``(P, M)`` integer array whose rows are permutations of ``1..M``.
 
     Returns:
@@ -115,17 +153,16 @@ def leg_indices(sequence: Sequence[int], order: int) -> list[tuple[int, ...]]:
     return [tuple(padded[leg : leg + order + 1]) for leg in range(len(padded) - order)]
 
 
-def _greedy_sequence(W: np.ndarray, tasks: int, order: int) -> np.ndarray:
+def _greedy_sequence(W, tasks: int, order: int) -> np.ndarray:
     """Best-next-leg construction; ties go to the smallest task id."""
-    padded = [0] * order
-    unvisited = np.ones(tasks + 1, dtype=bool)
-    unvisited[0] = False
+    del order
+    sequence: list[int] = []
     for _ in range(tasks):
-        leg_rewards = np.where(unvisited, W[tuple(padded[-order:])], -np.inf)
-        task = int(np.argmax(leg_rewards))
-        padded.append(task)
-        unvisited[task] = False
-    return np.array(padded[order:], dtype=np.intp)
+        candidates = np.array([t for t in range(1, tasks + 1) if t not in sequence], np.intp)
+        partial = np.column_stack([np.tile(np.array(sequence, np.intp), (len(candidates), 1)),
+                                   candidates])
+        sequence.append(int(candidates[np.argmax(W.leg_rewards(partial)[:, -1])]))
+    return np.array(sequence, dtype=np.intp)
 
 
 def _check_int(name: str, value: object, low: int, high: float = np.inf) -> None:
@@ -215,7 +252,7 @@ def _neighbourhood_moves(tasks: int) -> np.ndarray:
 
 
 def _local_search(
-    W: np.ndarray, order: int, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
+    W, order: int, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
     sequences, fitness = sequences.copy(), fitness.copy()
@@ -261,7 +298,7 @@ def _breed(
 
 
 def _score_children(
-    W: np.ndarray,
+    W,
     order: int,
     children: np.ndarray,
     moves: np.ndarray | None,
@@ -283,7 +320,7 @@ def _score_children(
 
 
 def genetic_algorithm(
-    W: np.ndarray,
+    W,
     *,
     population: int = 100,
     generations: int = 300,
@@ -310,7 +347,7 @@ def genetic_algorithm(
     Local search costs ``O(M**3)`` per step, so lower the fraction for large ``M``.
 
     Args:
-        W: Reward array of shape ``(M + 1,) * (K + 1)``.
+        W: Reward array of shape ``(M + 1,) * (K + 1)``, or a leg-reward model.
         population: Individuals per generation, >= 2.
         generations: Maximum number of generations, >= 1.
         crossover_probability: Probability in ``[0, 1]`` of crossing a parent pair.
@@ -329,16 +366,8 @@ def genetic_algorithm(
         ValueError: If ``W`` or an option is invalid.
     """
     W, tasks, order = _validate_weights(W)
-    _validate_ga_options(
-        population,
-        generations,
-        crossover_probability,
-        mutation_probability,
-        tournament_size,
-        elite_count,
-        stall_generations,
-        local_search_fraction,
-    )
+    _validate_ga_options(population, generations, crossover_probability, mutation_probability,
+                         tournament_size, elite_count, stall_generations, local_search_fraction)
     if tasks == 1:
         return SequenceResult((1,), float(_rewards(W, np.ones((1, 1), np.intp), order)[0]), 1, 0)
     rng = np.random.default_rng(seed)
@@ -416,6 +445,8 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
         ValueError: If ``W`` is invalid or ``M > 14``.
     """
     W, tasks, order = _validate_weights(W)
+    if not hasattr(W, "dense"):
+        raise ValueError("dynamic_programming needs a dense W (a model with a dense() view)")
     if tasks > MAX_DP_TASKS:
         raise ValueError(f"dynamic_programming supports M <= {MAX_DP_TASKS} tasks, got M = {tasks}")
     masks = np.arange(1 << tasks, dtype=np.int64)
@@ -424,7 +455,7 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
     position = np.empty(counts.size, dtype=np.intp)
     for layer_masks in layers:
         position[layer_masks] = np.arange(layer_masks.size)
-    choices = _dp_backward(W, tasks, order, position, layers)
+    choices = _dp_backward(W.dense(), tasks, order, position, layers)
     rest = (tasks + 1) ** (order - 1)
     mask, state, sequence = 0, 0, []
     for layer in range(tasks):
@@ -436,12 +467,12 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
     return SequenceResult(tuple(sequence), float(reward), 1, 0)
 
 
-def brute_force(W: np.ndarray) -> SequenceResult:
+def brute_force(W) -> SequenceResult:
     """Exact optimum by scoring every permutation (``M <= 9``); ties (exact float
     equality) go to the lexicographically smallest sequence.
 
     Args:
-        W: Reward array of shape ``(M + 1,) * (K + 1)``.
+        W: Reward array of shape ``(M + 1,) * (K + 1)``, or a leg-reward model.
 
     Returns:
         The optimal sequence with ``evaluations = M!`` and ``generations = 0``.

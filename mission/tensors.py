@@ -1,5 +1,5 @@
-"""Task effectiveness evaluation tensors (METHOD.md section 2): predictions of arrival states and
-leg rewards, computed lazily from trajectory solves, estimated where not computed yet.
+"""Task effectiveness evaluation tensors (docs/method.md, section 4): predictions of arrival states
+and leg rewards, computed lazily from trajectory solves, estimated where not computed yet.
 
 Every prediction is a *chain* of task indices (t_1, ..., t_n): the plan 0 -> t_1 -> ... -> t_n flown
 from the start state X0, each leg solved from the previous leg's arrival. The chain's entry is its
@@ -9,6 +9,11 @@ last leg, t_n-1 -> t_n, and its arrival state at t_n. In the paper's notation:
 and row 0 (legs from X0) is the chain of length 1. An order-K plan looks up, for its leg into s_j,
 the chain of the last K+1 tasks (s_j-K, ..., s_j), shorter near the start, where it is exact.
 
+Storage is sparse (mission.chain_store): only computed chains are kept, and Lambda_K is the set of
+chains marked for computing, so memory follows the entries computed, not (M+1)^(K+1). Dense views
+(`reward_tensor`, `state_tensor`, `lambda_tensor`, `computed_table`) exist where they fit in
+DENSE_CELLS_LIMIT cells and raise DenseTensorTooLarge otherwise.
+
 Indices: 0 is the start, 1..M the tasks in scenario order (ids are mapped). Dense tensors have shape
 (M+1,)*(K+1): cell [c_1..c_K-1, a, b] is the chain (c..., a, b) with zero padding dropped, so
 [0, 0, b] is the leg X0 -> b and [0, a, b] the chain (a, b).
@@ -16,7 +21,8 @@ Indices: 0 is the start, 1..M the tasks in scenario order (ids are mapped). Dens
 Where a chain is not computed, its prediction is, in order: a computed deeper chain ending with it
 (more context, e.g. from fine planning or refinement), the longest computed shorter chain ending
 with the same leg (lower order), then the geometric estimate (straight-line distance over the
-scenario's mean speed). The geometric estimate predicts a reward but no arrival state: its `state`
+scenario's mean speed, refitted to the computed legs by `calibrate_geometric`, which the
+evolution calls). The geometric estimate predicts a reward but no arrival state: its `state`
 (at rest at the capture pose facing along the line) only keeps arrays dense, and the planner treats
 its deviation from any fine arrival as beyond xi.
 """
@@ -29,8 +35,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mission.chain_store import ChainStore, leg_value
 from mission.legs import LegCache
 from mission.transfer import LegResult
+
+DENSE_CELLS_LIMIT = 20_000_000  # largest dense view built: 160 MB of float64 rewards
+ESTIMATE_QUANTILE = 0.1  # calibrated geometric TOA: this share of the computed legs was faster
+
+
+class DenseTensorTooLarge(ValueError):
+    """A dense (M+1)^(K+1) view was asked for that does not fit in DENSE_CELLS_LIMIT cells."""
+
+
+def exhaustive_chain_count(num_tasks: int, order: int) -> int:
+    """Distinct chains of the exhaustive order-K tensor: sum over n = 1..K+1 of M!/(M-n)!.
+
+    Each is one trajectory solve (every prefix of a chain is itself a chain of the count)."""
+    return sum(math.perm(num_tasks, n) for n in range(1, min(order + 1, num_tasks) + 1))
 
 
 @dataclass(frozen=True)
@@ -43,7 +64,10 @@ class Prediction:
 
 
 class EffectivenessTensors:
-    """EASPT_K, ETUPT_K and Lambda_K over one start state and one set of tasks.
+    """EASPT_K, ETUPT_K and Lambda_K over one start state and one set of tasks, stored sparsely.
+
+    The object is also a leg-reward model for mission.sequencing (`num_tasks`, `order`,
+    `leg_rewards`), so the GA scores plans from the computed entries directly.
 
     Args:
         cache: the leg cache (counts and reuses solves; may be shared between tensors).
@@ -66,9 +90,18 @@ class EffectivenessTensors:
         self.positions = np.array(
             [self.start_state[:2]] + [self.scenario.task(i).position for i in self.task_ids]
         )
-        self.entries: dict[tuple[int, ...], LegResult] = {}
-        self._deepest: dict[tuple[int, ...], tuple[int, ...]] = {}  # suffix -> longest chain
-        self.lambda_table = np.zeros((self.num_tasks + 1,) * (order + 1), dtype=bool)
+        self.toa_model = (0.0, 1.0 / self.scenario.planner.mean_speed)  # TOA = a + b distance
+        self.store = ChainStore(self.num_tasks, order, self._geometric_rewards())
+        self.marked: dict[tuple[int, ...], None] = {}  # Lambda_K = 1, in marking order
+
+    @property
+    def entries(self) -> dict[tuple[int, ...], LegResult]:
+        """Computed chains and their last legs."""
+        return self.store.entries
+
+    @property
+    def dense_shape(self) -> tuple[int, ...]:
+        return (self.num_tasks + 1,) * (self.order + 1)
 
     # --- chains ------------------------------------------------------------------------------
     def state_of(self, chain: tuple[int, ...]) -> np.ndarray:
@@ -81,14 +114,25 @@ class EffectivenessTensors:
         """The chain's last leg, solved from the arrival state of chain[:-1] (one solve at most per
         distinct start state and target, through the cache)."""
         chain = tuple(chain)
-        if chain not in self.entries:
+        if chain not in self.store.entries:
             start = self.state_of(chain[:-1])
-            self.entries[chain] = self.cache.solve(start, self.task_ids[chain[-1] - 1])
-            for length in range(1, len(chain)):
-                suffix = chain[-length:]
-                if len(self._deepest.get(suffix, ())) < len(chain):
-                    self._deepest[suffix] = chain
-        return self.entries[chain]
+            self.store.add(chain, self.cache.solve(start, self.task_ids[chain[-1] - 1]))
+        return self.store.entries[chain]
+
+    def compute_many(self, chains) -> None:
+        """Computes `chains` and their prefixes, each chain length as one batch of independent
+        legs through `LegCache.solve_many` (the seam where an executor solves them in parallel)."""
+        wanted: dict[tuple[int, ...], None] = {}
+        for chain in chains:
+            for length in range(1, len(chain) + 1):
+                wanted.setdefault(tuple(chain[:length]), None)
+        for length in sorted({len(c) for c in wanted}):
+            level = [c for c in wanted if len(c) == length and c not in self.store.entries]
+            if not level:
+                continue
+            requests = [(self.state_of(c[:-1]), self.task_ids[c[-1] - 1]) for c in level]
+            for chain, leg in zip(level, self.cache.solve_many(requests)):
+                self.store.add(chain, leg)
 
     def chain_for(self, sequence: tuple[int, ...], j: int, depth: int | None = None):
         """The chain a plan `sequence` (indices) uses for its leg into sequence[j]: the last
@@ -101,90 +145,153 @@ class EffectivenessTensors:
         """Dense-tensor cell [c..., a, b] -> chain, dropping the zero padding."""
         return tuple(i for i in cell if i != 0)
 
+    def cell_of_chain(self, chain: tuple[int, ...]) -> tuple[int, ...]:
+        return (0,) * (self.order + 1 - len(chain)) + tuple(chain)
+
+    def valid_chains(self):
+        """Every chain some order-K plan reads, i.e. the exhaustive tensor's entries: distinct
+        tasks, 1 to K + 1 of them (generated lazily)."""
+        tasks = range(1, self.num_tasks + 1)
+        for length in range(1, self.order + 2):
+            yield from itertools.permutations(tasks, length)
+
     def valid_cells(self):
-        """Every cell [c..., a, b] that some plan reads: distinct nonzero tasks, padding first."""
-        K, M = self.order, self.num_tasks
-        for b in range(1, M + 1):
-            for length in range(0, K + 1):  # tasks before b in the chain
-                for prefix in itertools.permutations([i for i in range(1, M + 1) if i != b], length):
-                    yield (0,) * (K - length) + prefix + (b,)
+        """The dense cells of `valid_chains` (padding first)."""
+        for chain in self.valid_chains():
+            yield self.cell_of_chain(chain)
 
     # --- predictions -------------------------------------------------------------------------
     def predict(self, chain: tuple[int, ...]) -> Prediction:
         """Best available prediction of a chain's last leg (see the module docstring)."""
         chain = tuple(chain)
-        if chain in self.entries:
-            return self._from_leg(self.entries[chain], "computed", chain)
-        if chain in self._deepest:
-            best = self._deepest[chain]
-            return self._from_leg(self.entries[best], "deeper", best)
+        entries = self.store.entries
+        if chain in entries:
+            return self._from_leg(entries[chain], "computed", chain)
+        if chain in self.store.deepest:
+            best = self.store.deepest[chain]
+            return self._from_leg(entries[best], "deeper", best)
         for length in range(len(chain) - 1, 1, -1):
             shorter = chain[-length:]
-            if shorter in self.entries:
-                return self._from_leg(self.entries[shorter], "lower", shorter)
+            if shorter in entries:
+                return self._from_leg(entries[shorter], "lower", shorter)
         return self.geometric(chain)
 
     def predict_in_plan(self, sequence: tuple[int, ...], j: int) -> Prediction:
         """Prediction for leg j of a plan: the longest computed chain that ends the plan's prefix
-        (s_1..s_j), if it is at least order K; else the order-K chain's best prediction."""
+        (s_1..s_j), if it is at least order K; else the order-K chain's best prediction. This is
+        the rule `leg_rewards` scores plans by."""
         for length in range(j + 1, self.order, -1):
             chain = self.chain_for(sequence, j, depth=length - 1)
-            if chain in self.entries:
-                return self._from_leg(self.entries[chain], "computed", chain)
+            if chain in self.store.entries:
+                return self._from_leg(self.store.entries[chain], "computed", chain)
         return self.predict(self.chain_for(sequence, j))
+
+    def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
+        """(P, n) predicted rewards of the legs of (P, n) partial plans, as `predict_in_plan`."""
+        return self.store.leg_rewards(sequences)
+
+    def _geometric_rewards(self) -> np.ndarray:
+        side = self.num_tasks + 1
+        geometric = np.zeros((side, side))
+        for a in range(side):
+            for b in range(1, side):
+                if a != b:
+                    geometric[a, b] = self.geometric((a, b) if a else (b,)).reward
+        return geometric
+
+    def calibrate_geometric(self) -> None:
+        """Refits the geometric estimate's TOA = a + b distance to the computed legs (once there
+        are at least 2 M of them, over three distances or more), lowered so that a share ESTIMATE_QUANTILE of them was faster:
+        the estimate stays optimistic, which keeps the evolution exploring, but no longer by the
+        mean speed's wide margin. Before that, TOA = distance / planner.mean_speed."""
+        d, toa = [], []
+        for chain, leg in self.store.entries.items():
+            if leg.success:
+                a = chain[-2] if len(chain) > 1 else 0
+                d.append(float(np.linalg.norm(self.positions[chain[-1]] - self.positions[a])))
+                toa.append(leg.toa)
+        if len(d) < 2 * self.num_tasks or len(set(d)) < 3:
+            return  # too few legs to tell a fit from noise: keep the optimistic mean speed
+        slope, intercept = np.polyfit(d, toa, 1)
+        if slope <= 0:
+            return
+        residuals = np.asarray(toa) - (intercept + slope * np.asarray(d))
+        intercept += float(np.quantile(residuals, ESTIMATE_QUANTILE))
+        self.toa_model = (max(float(intercept), 0.0), float(slope))
+        self.store.set_geometric(self._geometric_rewards())
 
     def geometric(self, chain: tuple[int, ...]) -> Prediction:
         a = chain[-2] if len(chain) > 1 else 0
         b = chain[-1]
         p_a, p_b = self.positions[a], self.positions[b]
         distance = float(np.linalg.norm(p_b - p_a))
-        toa = distance / self.scenario.planner.mean_speed
+        toa = self.toa_model[0] + self.toa_model[1] * distance
         heading = math.atan2(p_b[1] - p_a[1], p_b[0] - p_a[0])
         q = self.cache.solver.vehicle.capture_pose(p_b, heading)
         state = np.concatenate([q, np.zeros(3)])
         return Prediction(state, self.cache.solver.reward(toa), toa, "geometric", chain)
 
     def _from_leg(self, leg: LegResult, source: str, chain) -> Prediction:
-        if not leg.success:  # an unreachable leg is worth nothing; keep its last state
-            return Prediction(leg.arrival_state, 0.0, leg.toa, source, chain)
-        return Prediction(leg.arrival_state, leg.reward, leg.toa, source, chain)
+        # an unreachable leg is worth nothing; keep its last state
+        return Prediction(leg.arrival_state, leg_value(leg), leg.toa, source, chain)
 
-    # --- dense tensors -----------------------------------------------------------------------
+    # --- dense views -------------------------------------------------------------------------
+    def check_dense(self, what: str, per_cell: int = 1) -> None:
+        """Raises DenseTensorTooLarge unless a dense view of `per_cell` values per cell fits."""
+        cells = (self.num_tasks + 1) ** (self.order + 1) * per_cell
+        if cells > DENSE_CELLS_LIMIT:
+            raise DenseTensorTooLarge(
+                f"dense {what} for M = {self.num_tasks}, K = {self.order} needs (M+1)^(K+1)"
+                f"{f' x {per_cell}' if per_cell > 1 else ''} = {cells:.3g} cells, above the "
+                f"limit of {DENSE_CELLS_LIMIT:.3g}; use the sparse entries (leg_rewards, predict)"
+            )
+
     def reward_tensor(self) -> np.ndarray:
         """ETUPT_K as a dense (M+1,)*(K+1) array of predicted rewards (0 in unused cells)."""
-        W = np.zeros(self.lambda_table.shape)
-        for cell in self.valid_cells():
-            W[cell] = self.predict(self.chain_of_cell(cell)).reward
+        self.check_dense("ETUPT_K")
+        W = np.zeros(self.dense_shape)
+        for chain in self.valid_chains():
+            W[self.cell_of_chain(chain)] = self.predict(chain).reward
         return W
 
     def state_tensor(self) -> np.ndarray:
         """EASPT_K as a dense (M+1,)*(K+1) x 6 array of predicted arrival states (0 unused)."""
-        U = np.zeros(self.lambda_table.shape + (6,))
-        for cell in self.valid_cells():
-            U[cell] = self.predict(self.chain_of_cell(cell)).state
+        self.check_dense("EASPT_K", per_cell=6)
+        U = np.zeros(self.dense_shape + (6,))
+        for chain in self.valid_chains():
+            U[self.cell_of_chain(chain)] = self.predict(chain).state
         return U
 
     def computed_table(self) -> np.ndarray:
         """True where the cell's order-K chain has been computed."""
-        table = np.zeros(self.lambda_table.shape, dtype=bool)
-        for cell in self.valid_cells():
-            table[cell] = self.chain_of_cell(cell) in self.entries
+        self.check_dense("computed table")
+        table = np.zeros(self.dense_shape, dtype=bool)
+        for chain in self.store.entries:
+            if len(chain) <= self.order + 1:
+                table[self.cell_of_chain(chain)] = True
         return table
 
-    def cell_of_chain(self, chain: tuple[int, ...]) -> tuple[int, ...]:
-        return (0,) * (self.order + 1 - len(chain)) + tuple(chain)
-
     # --- Lambda ------------------------------------------------------------------------------
+    def mark(self, chain: tuple[int, ...]) -> None:
+        """Lambda = 1 for one chain."""
+        self.marked.setdefault(tuple(chain), None)
+
     def mark_all(self) -> None:
         """Lambda = 1 everywhere (the exhaustive tensor method)."""
-        for cell in self.valid_cells():
-            self.lambda_table[cell] = True
+        for chain in self.valid_chains():
+            self.marked.setdefault(chain, None)
 
     def marked_chains(self) -> list[tuple[int, ...]]:
         """Chains Lambda marks, shortest first (their prefixes are needed first), then by index."""
-        cells = [tuple(int(i) for i in c) for c in np.argwhere(self.lambda_table)]
-        chains = [self.chain_of_cell(c) for c in cells]
-        return sorted(chains, key=lambda c: (len(c), c))
+        return sorted(self.marked, key=lambda c: (len(c), c))
+
+    def lambda_tensor(self) -> np.ndarray:
+        """Lambda_K as a dense boolean (M+1,)*(K+1) array."""
+        self.check_dense("Lambda_K")
+        table = np.zeros(self.dense_shape, dtype=bool)
+        for chain in self.marked:
+            table[self.cell_of_chain(chain)] = True
+        return table
 
     def clear_marks(self) -> None:
-        self.lambda_table[...] = False
+        self.marked.clear()

@@ -1,6 +1,6 @@
 """One transfer ("leg"): Hermite-Simpson collocation of the vehicle's MultibodyPlant, solved by IPOPT.
 
-The problem is METHOD.md 1.1: from a given state to zero velocity at the capture pose of a target,
+The problem is docs/method.md, section 2: from a given state to zero velocity at the capture pose of a target,
 with the line-of-sight cone over the final approach, obstacle clearance at knots and between them,
 input, velocity, workspace and duration bounds, minimising J = int (u'u + w_T) dt.
 

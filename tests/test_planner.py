@@ -3,7 +3,7 @@
 The stub is a deterministic, coupled leg model: a leg's TOA grows with the distance to the target
 and with how far the arrival attitude must turn from the start attitude, and its arrival state
 depends on where it came from. That is enough to make order matter and to exercise every rule
-of METHOD.md sections 2-3 without trajectory optimisation (the real solver is tested elsewhere).
+of docs/method.md sections 4-5 without trajectory optimisation (the real solver is tested elsewhere).
 """
 
 from __future__ import annotations
@@ -175,8 +175,12 @@ def test_evolution_stops_with_predictions_within_xi_or_at_the_cap():
     scenario = small_scenario(5, max_iterations=30)
     plan = MissionPlanner(scenario, method="evolution", progress=False,
                           cache=make_cache(scenario)).plan()
-    assert plan.iterations < 30
-    assert max(plan.deviations) <= scenario.planner.xi
+    assert plan.iterations == len(plan.history) < 30
+    last = plan.history[-1]  # the loop stopped on a fully fine-planned plan within xi
+    assert last.beyond_xi == 0 and last.fine_legs == len(plan.sequence)
+    # The plan returned is the best fully fine-planned one seen, the last one included.
+    fine = [r.fine_reward for r in plan.history if r.fine_reward is not None]
+    assert plan.fine_reward == max(fine) >= last.fine_reward
     capped = small_scenario(5, max_iterations=1)
     plan = MissionPlanner(capped, method="evolution", progress=False,
                           cache=make_cache(capped)).plan()
