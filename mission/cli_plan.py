@@ -27,6 +27,10 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
     subparser.add_argument("--workers", type=int, metavar="N",
                            help="processes for the exhaustive tensor's entries (default 1)")
+    subparser.add_argument("--max-solves", type=int, metavar="N",
+                           help="refuse an exhaustive tensor above N solves (scenario's default)")
+    subparser.add_argument("-v", "--verbose", action="store_true",
+                           help="print the evolution's history, one row per iteration")
     subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -34,7 +38,8 @@ def _scenario_with_overrides(args):
     scenario = load_scenario(args.scenario)
     planner = scenario.planner
     changes = {k: v for k, v in (("order", args.order), ("seed", args.seed),
-                                 ("sequencer", args.sequencer), ("workers", args.workers))
+                                 ("sequencer", args.sequencer), ("workers", args.workers),
+                                 ("max_solves", args.max_solves))
                if v is not None}
     if changes:
         scenario = scenario.replace(planner=dataclasses.replace(planner, **changes))
@@ -50,25 +55,42 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
 
     from mission.planner import MissionPlanner  # imports pydrake: after the cheap checks
-    from mission.report import format_table, make_report
+    from mission.report import format_history, format_table, make_report
 
     methods = ("nontensor", "tensor", "evolution") if args.method == "all" else (args.method,)
+    planners = {m: MissionPlanner(scenario, method=m, progress=not args.no_progress and None)
+                for m in methods}
+    if "tensor" in planners:  # state its solve count, and refuse it, before anything runs
+        print(f"tensor: {planners['tensor'].exhaustive_solves()} entries to solve up front "
+              f"(max_solves {scenario.planner.max_solves})", flush=True)
+        try:
+            planners["tensor"].check_budget()
+        except ValueError as error:
+            fail(str(error))
     print(f"scenario {scenario.name}: {len(scenario.tasks)} tasks, order K = "
           f"{scenario.planner.order}, xi = {scenario.planner.xi} m, "
           f"sequencer {scenario.planner.sequencer}", flush=True)
     plans = {}
-    for method in methods:
-        planner = MissionPlanner(scenario, method=method, progress=not args.no_progress and None)
-        plan = planner.plan()
+    for method, planner in planners.items():
+        try:
+            plan = planner.plan()
+        except ValueError as error:  # a dense view that does not fit (the DP sequencer)
+            fail(f"{method}: {error}")
         plans[method] = plan
         print(f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves, "
               f"{plan.wall_s:.1f} s", flush=True)
     print()
     print(format_table(plans))
+    if args.verbose and "evolution" in plans:
+        print(f"\nevolution history (K = {plans['evolution'].order}, xi = {scenario.planner.xi} m):")
+        print(format_history(plans["evolution"]))
     if args.report:
         print(f"wrote {write_json_atomic(args.report, make_report(scenario, plans))}")
     if args.plot:
-        from mission.plots import plot_planning
+        from mission.plots import convergence_path, plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
+        if "evolution" in plans:
+            path = convergence_path(args.plot)
+            print(f"wrote {plot_convergence(plans['evolution'], path, plans.get('tensor'))}")
     return 0 if all(plan.success for plan in plans.values()) else 1

@@ -91,3 +91,62 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
     finally:
         plt.close(fig)
     return Path(path)
+
+
+def convergence_path(plot_path) -> Path:
+    """Where `mission plan --plot out/plan.png` writes the convergence figure: out/plan_convergence.png."""
+    path = Path(plot_path)
+    return path.with_name(f"{path.stem}_convergence{path.suffix}")
+
+
+def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None) -> Path:
+    """The evolution's convergence: predicted and fine reward, and solves, against iteration.
+
+    Args:
+        plan: the evolution's plan, with its history.
+        path: the figure's file (written atomically).
+        tensor: the exhaustive tensor's plan, drawn as a reference line when it ran.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    history = plan.history
+    iterations = [r.iteration for r in history]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
+    top.plot(iterations, [r.predicted_reward for r in history], "o-", color="tab:orange",
+             label="predicted (GA objective)")
+    fine = [(r.iteration, r.fine_reward) for r in history if r.fine_reward is not None]
+    if fine:
+        top.plot(*zip(*fine), "s", color="tab:green", ms=8, label="fine (plan fine-planned to its end)")
+    top.axhline(plan.fine_reward, color="tab:green", ls=":", lw=1,
+                label=f"evolution's plan: {plan.fine_reward:.2f}")
+    if tensor is not None:
+        top.axhline(tensor.fine_reward, color="tab:blue", ls="--",
+                    label=f"exhaustive tensor: {tensor.fine_reward:.2f} ({tensor.solves} solves)")
+    top.set_ylabel("mission reward")
+    top.legend(fontsize=8)
+    top.grid(alpha=0.3)
+    top.set_title(f"tensor evolution, K = {plan.order}: {' '.join(map(str, plan.sequence))}",
+                  fontsize=10)
+    width = 0.4
+    bottom.bar([i - width / 2 for i in iterations], [r.fine_solves for r in history], width,
+               color="tab:green", label="fine-planning solves")
+    bottom.bar([i + width / 2 for i in iterations], [r.request_solves for r in history], width,
+               color="tab:purple", label="requested-entry solves")
+    twin = bottom.twinx()
+    twin.plot(iterations, [r.cumulative_solves for r in history], "k.-", label="cumulative solves")
+    twin.set_ylabel("cumulative solves")
+    bottom.set_ylabel("solves in the iteration")
+    bottom.set_xlabel("iteration")
+    bottom.set_xticks(iterations)
+    handles = bottom.get_legend_handles_labels()
+    extra = twin.get_legend_handles_labels()
+    bottom.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=8, loc="upper left")
+    try:
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
+    return Path(path)

@@ -3,8 +3,13 @@
     {"scenario": {...},
      "methods": {"nontensor" | "tensor" | "evolution": {
          "order", "sequence", "fine_reward", "predicted_reward", "solves", "iterations", "wall_s",
-         "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...]}},
-     "comparison": {...evolution / tensor ratios, GA vs DP...}}
+         "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...],
+         "history": [{"iteration", "sequence", "predicted_reward", "fine_reward", "fine_legs",
+                      "beyond_xi", "requested", "refinements", "new_solves", "request_solves",
+                      "fine_solves", "cumulative_solves", "wall_s"}, ...]  (evolution only)}},
+     "comparison": {...evolution / tensor ratios...}}
+
+Wall times are the only fields that differ between two runs of the same scenario and seed.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ def plan_to_dict(plan: MissionPlan) -> dict:
         "deviations": plan.deviations,
         "prediction_sources": plan.sources,
         "legs": legs,
+        **({"history": [record.to_dict() for record in plan.history]} if plan.history else {}),
     }
 
 
@@ -79,4 +85,20 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
         for origin, target, leg in zip([0, *plan.sequence[:-1]], plan.sequence, plan.legs):
             if not leg.success:
                 lines.append(f"warning: {name} leg {origin} -> {target} failed ({leg.status})")
+    return "\n".join(lines)
+
+
+def format_history(plan: MissionPlan) -> str:
+    """The evolution's iterations as a table (one row per iteration, `mission plan -v`)."""
+    header = (f"{'iter':>4} {'predicted':>10} {'fine':>9} {'legs':>4} {'>xi':>3} {'req':>3} "
+              f"{'ref':>3} {'new':>4} {'(req':>4} {'fine)':>5} {'total':>5} {'wall [s]':>8}  sequence")
+    lines = [header, "-" * len(header)]
+    for r in plan.history:
+        fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"
+        lines.append(
+            f"{r.iteration:>4d} {r.predicted_reward:>10.3f} {fine} {r.fine_legs:>4d} "
+            f"{r.beyond_xi:>3d} {r.requested:>3d} {r.refinements:>3d} {r.new_solves:>4d} "
+            f"{r.request_solves:>4d} {r.fine_solves:>5d} {r.cumulative_solves:>5d} "
+            f"{r.wall_s:>8.1f}  {' '.join(map(str, r.sequence))}"
+        )
     return "\n".join(lines)
