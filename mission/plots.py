@@ -143,7 +143,8 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
     bottom.set_xticks(iterations)
     handles = bottom.get_legend_handles_labels()
     extra = twin.get_legend_handles_labels()
-    bottom.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=8, loc="upper left")
+    bottom.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=8, ncol=3,
+                  loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
     try:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
