@@ -1,28 +1,53 @@
-"""The paper's comparison on table1 (METHOD.md section 4): non-tensor, exhaustive tensor and
-tensor evolution with K = 2, printed as the paper's table, with issue 3's targets checked.
+"""The paper's comparison on table1 (docs/method.md, section 6): non-tensor, exhaustive tensor and
+tensor evolution with K = 2 in one run, the evolution's history, and issue 10's targets checked.
 
-    python benchmarks/table1.py [--scenario table1] [--json out/bench_table1.json] [--skip-workers]
+    python benchmarks/table1.py [--scenario table1] [--workers 2] [--json out/bench_table1.json]
+                                [--plot out/bench_plan.png] [--skip-orders] [--skip-tensor]
+                                [--skip-workers]
     python benchmarks/table1.py --tensor-only     # the exhaustive tensor: serial, pool, Dask
 
-Targets: evolution fine reward >= 99 % of the exhaustive tensor's; evolution solves <= 15 % of the
-tensor's; evolution wall time <= 1.5x the non-tensor method's; the GA's plan equals the DP optimum
-on the same predictions. The exhaustive tensor is also run on 2 local worker processes and on a
-Dask LocalCluster of 2 workers (issue 9: >= 1.7x faster than serial, the same plan and reward);
-their times include starting the workers. No leg store: every leg is solved.
+Targets: evolution (K = 2) fine reward >= 446.3 with <= 12 % of the exhaustive tensor's solves;
+evolution wall time <= 8x the non-tensor method's (both in this run, with --workers); evolution at
+K = 8 and K = 10 finishes with a peak resident set below 1 GB (each in its own process, measured
+by /usr/bin/time -v, run alongside the main comparison). The GA's plan is checked against the
+exact DP on the same dense predictions for the methods whose GA objective is a dense order-K
+tensor.
+
+--skip-tensor leaves out the exhaustive tensor (about 3 min serial; far longer on a loaded
+machine): the solves target is then taken against its entry count, sum over n = 1..K+1 of
+M!/(M-n)!, a lower bound of its solves (its fine planning adds the plan's chains longer than
+K + 1), so the fraction checked is an upper bound of the true one.
+
+The exhaustive tensor is also run on 2 local worker processes and on a Dask LocalCluster of 2
+workers (issue 9: >= 1.7x faster than serial, the same plan and reward); their times include
+starting the workers. No leg store: every leg is solved.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
+import subprocess
 import sys
 import time
+from pathlib import Path
 
 from mission.planner import MissionPlanner
-from mission.report import format_table, make_report
+from mission.report import format_history, format_table, make_report
 from mission.report_io import write_json_atomic
 from mission.scenario import load_scenario
 from mission.sequencing import dynamic_programming
+from mission.tensors import exhaustive_chain_count
+
+REWARD_TARGET = 446.3  # 99 % of the best plan known, 10 7 5 8 6 2 3 4 1 9 (449.2 with these legs)
+SOLVES_TARGET = 0.12  # of the exhaustive tensor's solves
+# Other scenarios (issue 7 for debris3d): evolution >= 99 % of the exhaustive tensor's fine reward
+# with <= 20 % of its solves.
+RELATIVE_REWARD_TARGET = 0.99
+OTHER_SOLVES_TARGET = 0.20
+WALL_TARGET = 8.0  # x the non-tensor method's wall time
+MEMORY_TARGET_KB = 1024 * 1024  # 1 GB
 
 
 def check(label: str, ok: bool, detail: str) -> bool:
@@ -53,60 +78,120 @@ def compare_workers(scenario, serial, serial_wall: float) -> None:
               f"{plan.solves} solves)")
 
 
+def start_memory_run(scenario: str, order: int) -> tuple[subprocess.Popen, float]:
+    """Starts `mission plan --method evolution --order K` under /usr/bin/time -v."""
+    command = ["/usr/bin/time", "-v", sys.executable, "-m", "mission", "plan", "--scenario",
+               scenario, "--method", "evolution", "--order", str(order), "--no-progress"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               cwd=Path(__file__).resolve().parent.parent)
+    return process, time.perf_counter()
+
+
+def peak_memory(process: subprocess.Popen, started: float) -> tuple[int | None, str]:
+    """(max resident set size [kB], summary) of a run started by `start_memory_run`."""
+    stdout, stderr = process.communicate()
+    wall = time.perf_counter() - started
+    match = re.search(r"Maximum resident set size \(kbytes\): (\d+)", stderr)
+    line = next((x for x in stdout.splitlines() if x.startswith("  evolution:")), "")
+    summary = f"exit {process.returncode}, {wall:.0f} s;{line.replace('  evolution:', '')}"
+    return (int(match.group(1)) if match and process.returncode == 0 else None), summary
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="table1")
     parser.add_argument("--order", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", help="write the full report here")
-    parser.add_argument("--plot", help="write the Fig. 5/6 figure here")
+    parser.add_argument("--plot", help="write the Fig. 5/6 figure here (and *_convergence)")
+    parser.add_argument("--skip-orders", action="store_true", help="skip the K = 8, 10 memory runs")
+    parser.add_argument("--skip-tensor", action="store_true", help="skip the exhaustive tensor")
     parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor runs")
     parser.add_argument("--tensor-only", action="store_true",
                         help="only the exhaustive tensor: serial, then on 2 workers")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
-    scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, order=args.order))
+    scenario = scenario.replace(planner=dataclasses.replace(
+        scenario.planner, order=args.order, workers=args.workers))
     if args.tensor_only:
+        serial_scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, workers=1))
         started = time.perf_counter()
-        serial = MissionPlanner(scenario, method="tensor", progress=True).plan()
+        serial = MissionPlanner(serial_scenario, method="tensor", progress=True).plan()
         print(f"tensor, serial: {time.perf_counter() - started:.1f} s, {serial.solves} solves, "
               f"fine reward {serial.fine_reward:.3f}")
-        compare_workers(scenario, serial, time.perf_counter() - started)
+        compare_workers(serial_scenario, serial, time.perf_counter() - started)
         return 0
 
-    plans, planners = {}, {}
-    for method in ("nontensor", "tensor", "evolution"):
+    memory_runs = {} if args.skip_orders else {
+        order: start_memory_run(args.scenario, order) for order in (8, 10)}
+    methods = ("nontensor", "evolution") if args.skip_tensor else (
+        "nontensor", "tensor", "evolution")
+    plans = {}
+    for method in methods:
         print(f"running {method} ...", file=sys.stderr, flush=True)
-        planner = MissionPlanner(scenario, method=method, progress=True)
-        plans[method] = planner.plan()
-        planners[method] = planner
+        plans[method] = MissionPlanner(scenario, method=method, progress=True).plan()
+    print(f"scenario {scenario.name}, K = {args.order}, workers = {args.workers}\n")
     print(format_table(plans))
+    evo, ten, non = plans["evolution"], plans.get("tensor"), plans["nontensor"]
+    if ten is not None:
+        tensor_solves, of = ten.solves, "tensor"
+    else:
+        tensor_solves = exhaustive_chain_count(len(scenario.tasks), args.order)
+        of = "the tensor's entry count (tensor not run)"
+    print(f"\nevolution history (xi = {scenario.planner.xi} m):")
+    print(format_history(evo))
+    fine = sum(r.fine_solves for r in evo.history)
+    requested = sum(r.request_solves for r in evo.history)
+    print(f"evolution solves: {fine} fine planning, {requested} requested entries "
+          f"and refinements, {evo.solves} in all")
 
-    print("\ntargets (issue 3):")
-    evo, ten, non = plans["evolution"], plans["tensor"], plans["nontensor"]
-    check("evolution reward >= 99 % of tensor", evo.fine_reward >= 0.99 * ten.fine_reward,
-          f"{100 * evo.fine_reward / ten.fine_reward:.2f} %")
-    check("evolution solves <= 15 % of tensor", evo.solves <= 0.15 * ten.solves,
-          f"{evo.solves} / {ten.solves} = {100 * evo.solves / ten.solves:.1f} %")
-    check("evolution wall <= 1.5x nontensor", evo.wall_s <= 1.5 * non.wall_s,
+    if scenario.name == "table1":
+        print("\ntargets (issue 10):")
+        check(f"evolution fine reward >= {REWARD_TARGET}", evo.fine_reward >= REWARD_TARGET,
+              f"{evo.fine_reward:.3f}")
+        solves_target = SOLVES_TARGET
+    else:
+        print(f"\ntargets ({scenario.name}):")
+        if ten is not None:
+            check(f"evolution fine reward >= {100 * RELATIVE_REWARD_TARGET:.0f} % of tensor",
+                  evo.fine_reward >= RELATIVE_REWARD_TARGET * ten.fine_reward,
+                  f"{evo.fine_reward:.3f} / {ten.fine_reward:.3f} = "
+                  f"{100 * evo.fine_reward / ten.fine_reward:.1f} %")
+        solves_target = OTHER_SOLVES_TARGET
+    check(f"evolution solves <= {100 * solves_target:.0f} % of {of}",
+          evo.solves <= solves_target * tensor_solves,
+          f"{evo.solves} / {tensor_solves} = {100 * evo.solves / tensor_solves:.1f} %")
+    check(f"evolution wall <= {WALL_TARGET:g}x nontensor", evo.wall_s <= WALL_TARGET * non.wall_s,
           f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x")
-    check("beyond the paper: evolution >= tensor reward", evo.fine_reward >= ten.fine_reward - 1e-9,
-          f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}")
-    for method in planners:
+    if ten is not None:
+        check("evolution >= tensor reward", evo.fine_reward >= ten.fine_reward - 1e-9,
+              f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}")
+    for method in [m for m in ("nontensor", "tensor") if m in plans]:
         dp = dynamic_programming(plans[method].reward_tensor)  # the W the GA ordered on
         ga = plans[method].sequencer
-        check(f"{method}: GA plan = DP optimum on its final predictions",
+        check(f"{method}: GA plan = DP optimum on its predictions",
               abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
               f"GA {ga.reward:.6f} ({' '.join(map(str, ga.sequence))}), "
               f"DP {dp.reward:.6f} ({' '.join(map(str, dp.sequence))})")
+    for order, (process, started) in memory_runs.items():
+        print(f"waiting for evolution --order {order} ...", file=sys.stderr, flush=True)
+        peak, summary = peak_memory(process, started)
+        check(f"evolution --order {order} peak memory < 1 GB",
+              peak is not None and peak < MEMORY_TARGET_KB,
+              f"{'failed' if peak is None else f'{peak / 1024:.0f} MB'} ({summary.strip()})")
 
-    if not args.skip_workers:
-        compare_workers(scenario, ten, ten.wall_s)
+    if not args.skip_workers and ten is not None:
+        if scenario.planner.workers > 1:  # the run above already spread the tensor
+            print("(the serial-versus-2-workers tensor comparison: run with --tensor-only)")
+        else:
+            compare_workers(scenario, ten, ten.wall_s)
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
     if args.plot:
-        from mission.plots import plot_planning
+        from mission.plots import convergence_path, plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
+        print(f"wrote {plot_convergence(evo, convergence_path(args.plot), ten)}")
     return 0
 
 

@@ -6,7 +6,7 @@ leg with nothing from the solver (no mission.transfer, .transcription, .residual
 vehicle classes): the plant's own time derivatives integrated by RK4 under the first-order-hold
 inputs, the mount frame and base orientation from the plant's kinematics, the keep-out spheres on
 the knots' cubic Hermite path and on the integrated path, every bound, the cost and the reward
-(docs/method.md, spatial vehicle). `check_spatial_leg` returns the violated requirements as
+(docs/method.md, section 10). `check_spatial_leg` returns the violated requirements as
 messages; an empty list means the leg passes.
 
 Tolerances and why. Hermite-Simpson is exact for the planar double integrator but not for the

@@ -1,6 +1,6 @@
 """The planar vehicle: the 3-DOF air-bearing spacecraft of the paper's experiment.
 
-Planar vehicle (METHOD.md 1.1): q = [x, y, theta] of the body frame B in the world W, v = q',
+Planar vehicle (docs/method.md, section 2): q = [x, y, theta] of the body frame B in the world W, v = q',
 u = [Fx, Fy, tau] generalized forces in W. The manipulator mount M sits at p_BM = [r_c, 0] and the
 line-of-sight axis v_c is the body +x axis. For a target point T,
     r_ct = p_WT - (p_WB + R_WB(theta) p_BM)

@@ -1,7 +1,7 @@
 """Dynamics of one rigid body in roll-pitch-yaw coordinates: the spatial vehicle with its arm stowed.
 
 Coordinates q = [x, y, z, roll, pitch, yaw] of the base frame B in the world W, v = q' (the rates),
-R_WB = Rz(yaw) Ry(pitch) Rx(roll) (docs/method.md, spatial vehicle). The composite body (base and
+R_WB = Rz(yaw) Ry(pitch) Rx(roll) (docs/method.md, section 10). The composite body (base and
 stowed arm) has mass m, centre of mass p_BBcm = c and rotational inertia I about Bcm, expressed in B;
 `RigidBodyModel.from_plant` reads them off the MultibodyPlant, never from hand-copied numbers.
 

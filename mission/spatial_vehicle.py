@@ -1,7 +1,7 @@
 """The spatial vehicle: a 6-DOF free-flying base with a three-joint arm, stowed during transfers.
 
 q = [x, y, z, roll, pitch, yaw] of the base frame B in W, v = q', u = the generalized forces of q
-(docs/method.md, spatial vehicle). The SDF model (sdf_models/spatial_spacecraft.sdf) builds the base
+(docs/method.md, section 10). The SDF model (sdf_models/spatial_spacecraft.sdf) builds the base
 coordinates from three prismatic and three revolute joints, so the plant's velocities are these
 rates; the plant orders them by its chain, and `plant_indices` maps between the two orders by joint
 name. Transfers hold the arm at `stowed_joints` (the context's arm joints are set and locked), so the

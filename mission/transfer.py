@@ -1,7 +1,7 @@
 """One transfer ("leg"): Hermite-Simpson collocation of the vehicle's MultibodyPlant, solved by IPOPT.
 
-The problem is docs/method.md section 1: from a given state to zero velocity at the capture pose of a target,
-with the line-of-sight cone over the final approach, obstacle clearance at knots and between them,
+The problem is docs/method.md, section 2 (planar) and section 10 (spatial): from a given state to
+zero velocity at the capture pose of a target, with the line-of-sight cone over the final approach, obstacle clearance at knots and between them,
 input, velocity, workspace and duration bounds, minimising J = int (u'u + w_T) dt.
 
 Build, solve and extract are kept apart (`_build`, `_solve_once`, `_extract`); the transcription

@@ -1,7 +1,7 @@
 """The vehicle interface: everything that is specific to a vehicle, behind one set of methods.
 
 The transfer solver, the planner and the diagrams ask the vehicle object for its model, state
-layout, bounds, dynamics and capture geometry, so the two vehicles (docs/method.md) slot in
+layout, bounds, dynamics and capture geometry, so the two vehicles (docs/method.md, sections 2 and 10) slot in
 without `if planar:` anywhere else:
 
     PlanarVehicle   mission/planar_vehicle.py    3-DOF air-bearing table, q = [x, y, theta]

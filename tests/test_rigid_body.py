@@ -2,7 +2,7 @@
 
 The solver evaluates D(q) q'' + C(q, q') q' and its Jacobians from the composite's mass properties
 with the complex step; here they are compared with the plant's own CalcMassMatrix, CalcBiasTerm
-and, for the Jacobians, the AutoDiffXd plant, at random states (docs/method.md, spatial vehicle).
+and, for the Jacobians, the AutoDiffXd plant, at random states (docs/method.md, section 10).
 """
 
 from __future__ import annotations

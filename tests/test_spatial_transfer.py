@@ -1,4 +1,4 @@
-"""Spatial legs (docs/method.md, spatial vehicle): solved through the same TransferSolver API and
+"""Spatial legs (docs/method.md, section 10): solved through the same TransferSolver API and
 re-checked by mission.leg_check, which shares no constraint code with the solver (the plant's own
 dynamics integrated under the planned inputs, kinematics from the plant, spheres between knots,
 bounds, cost); and the planner on a small 3-D scenario."""

@@ -1,4 +1,4 @@
-# The spatial mission (docs/method.md, spatial vehicle): the 6-DOF free flyer with its three-joint
+# The spatial mission (docs/method.md, section 10): the 6-DOF free flyer with its three-joint
 # arm captures 10 pieces of debris in free space (no gravity), around 3 spherical obstacles.
 # Parameters not listed take the spatial vehicle's defaults (mission/scenario.py, VEHICLE_DEFAULTS):
 # workspace [-4, 4] x [-4, 4] x [-2, 2] m less the 0.45 m body radius, |F| <= 1 N and
