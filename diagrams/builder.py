@@ -1,11 +1,19 @@
 """The mission Diagram: plant and scene, tracker, supervisor, disturbance, loggers, visualizer.
 
-    supervisor.reference -> tracker -> (+ disturbance) -> plant.applied_generalized_force
-    plant.state -> tracker.state, supervisor.state, state logger
+    supervisor.reference -> tracker -> (+ disturbance) -> force_selector
+        -> plant.applied_generalized_force
+    plant.state -> state_selector -> tracker.state, supervisor.state, state logger
 
-Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, controller,
-supervisor, disturbance, loggers, visualizer. Exported ports: `state`, `reference`, `command`,
-`status`, `generalized_force` (what acts on the plant: command plus disturbance).
+The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
+spatial); the plant may have more (the spatial model's arm, locked stowed by
+`vehicle.prepare_context`) in another order. Two MatrixGain selectors built from
+`vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py); for the planar vehicle
+they are identities. The static scene is the vehicle's own (diagrams/scene.py, `make_scene`).
+
+Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, selectors, controller,
+supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's coordinates:
+`state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on the vehicle:
+command plus disturbance).
 """
 
 from __future__ import annotations
@@ -17,10 +25,11 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, LogVectorOutput
+from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain
 
+from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
-from diagrams.scene import add_scene_geometry, configure_view, draw_plan
+from diagrams.scene import make_scene
 from diagrams.supervisor import MissionSupervisor
 from diagrams.tracker import TrajectoryTracker
 from mission.models import configure_parser
@@ -31,6 +40,7 @@ from mission.vehicle import make_vehicle
 PLANT, SCENE_GRAPH, TRACKER, SUPERVISOR = "plant", "scene_graph", "tracker", "supervisor"
 DISTURBANCE, FORCE_ADDER, VISUALIZER = "disturbance", "force_adder", "meshcat_visualizer"
 STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", "status_logger"
+STATE_SELECTOR, FORCE_SELECTOR = "state_selector", "force_selector"
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -65,8 +75,9 @@ def make_mission_diagram(
 
     Returns:
         The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
-        mass properties (`vehicle.set_mass_properties`) and the start state; `simulate_mission`
-        does both.
+        transfer configuration (`vehicle.prepare_context`: mass properties, stowed and locked arm)
+        and the start state (`diagrams.coordinates.set_vehicle_state`); `simulate_mission` does
+        both.
     """
     check_simulation(scenario)
     sim = scenario.simulation
@@ -83,16 +94,30 @@ def make_mission_diagram(
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     plant.set_name(PLANT)
+    # Free space (docs/method.md): no gravity. On the planar table the bearing carries the weight,
+    # which acts along z and so is no generalized force of x, y, theta either way.
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     scene_graph.set_name(SCENE_GRAPH)
     parser = configure_parser(Parser(plant))
-    make_vehicle(scenario).add_model(plant, parser)
-    add_scene_geometry(plant, parser, scenario)
+    vehicle = make_vehicle(scenario)
+    vehicle.add_model(plant, parser)
+    scene = make_scene(scenario)
+    scene.add_geometry(plant, parser)
     plant.Finalize()
+
+    state_selector = builder.AddNamedSystem(
+        STATE_SELECTOR, MatrixGain(vehicle_state_selector(vehicle, plant))
+    )
+    force_selector = builder.AddNamedSystem(
+        FORCE_SELECTOR, MatrixGain(vehicle_force_selector(vehicle, plant))
+    )
+    builder.Connect(plant.get_state_output_port(), state_selector.get_input_port())
+    vehicle_state = state_selector.get_output_port()
 
     tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
     supervisor = builder.AddNamedSystem(SUPERVISOR, MissionSupervisor(scenario, plan, planner))
-    builder.Connect(plant.get_state_output_port(), tracker.state_port)
-    builder.Connect(plant.get_state_output_port(), supervisor.state_port)
+    builder.Connect(vehicle_state, tracker.state_port)
+    builder.Connect(vehicle_state, supervisor.state_port)
     builder.Connect(supervisor.reference_port, tracker.reference_port)
 
     force_port = tracker.generalized_force_port
@@ -104,16 +129,21 @@ def make_mission_diagram(
                 period=sim.disturbance_period,
                 torque_arm=sim.disturbance_torque_arm,
                 seed=sim.disturbance_seed,
+                force_dims=vehicle.position_dims,
+                torque_dims=len(vehicle.attitude_indices),
             ),
         )
-        adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, 3))
+        adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, vehicle.num_inputs))
         builder.Connect(tracker.generalized_force_port, adder.get_input_port(0))
         builder.Connect(source.generalized_force_port, adder.get_input_port(1))
         force_port = adder.get_output_port()
-    builder.Connect(force_port, plant.get_applied_generalized_force_input_port())
+    builder.Connect(force_port, force_selector.get_input_port())
+    builder.Connect(
+        force_selector.get_output_port(), plant.get_applied_generalized_force_input_port()
+    )
 
     for name, port in (
-        (STATE_LOGGER, plant.get_state_output_port()),
+        (STATE_LOGGER, vehicle_state),
         (COMMAND_LOGGER, tracker.generalized_force_port),
         (STATUS_LOGGER, supervisor.status_port),
     ):
@@ -122,10 +152,10 @@ def make_mission_diagram(
     if meshcat is not None:
         params = MeshcatVisualizerParams(publish_period=sim.publish_period, prefix="visualizer")
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
-        configure_view(meshcat, scenario)
-        draw_plan(meshcat, plan)
+        scene.configure_view(meshcat)
+        scene.draw_plan(meshcat, plan)
 
-    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(vehicle_state, "state")
     builder.ExportOutput(supervisor.reference_port, "reference")
     builder.ExportOutput(tracker.generalized_force_port, "command")
     builder.ExportOutput(supervisor.status_port, "status")

@@ -1,4 +1,12 @@
-"""Static scene: debris at the task points, obstacles with their keep-out zones, the table, paths.
+"""Static scene: debris at the task points, obstacles with their keep-out zones, the paths.
+
+One scene builder per vehicle, chosen in one place (`make_scene`, by `scenario.vehicle`):
+
+- `PlanarScene`: the air-bearing table (a thin box), each obstacle a column of its radius standing
+  on it with a translucent keep-out ring, the debris on the table, paths drawn just above it;
+- `SpatialScene`: free space (no table), each obstacle a sphere of its radius inside a translucent
+  keep-out shell (radius + body radius + margin), the debris at the 3-D task points, paths as 3-D
+  lines through the body positions.
 
 Debris, obstacles and the table are SceneGraph geometry (illustration role) registered on the
 plant's world body before Finalize, so any visualizer of the SceneGraph shows them. The planned and
@@ -9,24 +17,28 @@ this must be in the scene before a recording starts, except what is drawn after 
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
-from pydrake.geometry import Box, Cylinder, Meshcat, Rgba
+from pydrake.geometry import Box, Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from mission.models import DEBRIS_URL, configure_parser
 from mission.scenario import Scenario
+from mission.vehicle import make_vehicle
 
 OBSTACLE_HEIGHT = 0.3  # [m], a column standing on the table
 OBSTACLE_COLOR = np.array([0.55, 0.15, 0.12, 1.0])
 KEEP_OUT_COLOR = np.array([0.9, 0.3, 0.2, 0.25])  # translucent ring
+KEEP_OUT_SHELL_COLOR = np.array([0.9, 0.3, 0.2, 0.15])  # translucent sphere (spatial)
 TABLE_COLOR = np.array([0.22, 0.24, 0.28, 1.0])
 TABLE_THICKNESS = 0.02  # [m]
 TABLE_TOP_Z = -0.07  # [m], just below the spacecraft's hull
 PLAN_COLOR = Rgba(0.15, 0.55, 0.95, 1.0)
 FLOWN_COLOR = Rgba(0.95, 0.75, 0.1, 1.0)
-PATH_Z = TABLE_TOP_Z + 0.005  # lines drawn just above the table [m]
+PATH_Z = TABLE_TOP_Z + 0.005  # planar lines drawn just above the table [m]
 MESHCAT_PREFIX = "/mission"
 
 
@@ -34,91 +46,177 @@ def debris_model_name(task_id: int) -> str:
     return f"debris_task_{task_id}"
 
 
-def add_debris(plant: MultibodyPlant, parser: Parser, scenario: Scenario) -> dict[int, object]:
-    """Welds one debris model at each task point (before Finalize); returns {task id: instance}."""
-    parser = configure_parser(parser)
-    instances = {}
-    for task in scenario.tasks:
-        (instance,) = parser.AddModels(url=DEBRIS_URL)
-        plant.RenameModelInstance(instance, debris_model_name(task.id))
-        frame = plant.GetFrameByName("debris", instance)
-        X_WT = RigidTransform([task.position[0], task.position[1], 0.0])
-        plant.WeldFrames(plant.world_frame(), frame, X_WT)
-        instances[task.id] = instance
-    return instances
+def obstacle_name(index: int) -> str:
+    return f"obstacle_{index}"
 
 
-def add_obstacles(plant: MultibodyPlant, scenario: Scenario) -> None:
-    """Each obstacle as a cylinder of its radius, ringed by a translucent disc of its keep-out."""
-    world = plant.world_body()
-    for index, obstacle in enumerate(scenario.obstacles):
-        x, y = obstacle.center
-        column_z = TABLE_TOP_Z + OBSTACLE_HEIGHT / 2
+def keep_out_name(index: int) -> str:
+    return f"obstacle_{index}_keep_out"
+
+
+class Scene(abc.ABC):
+    """What a vehicle's scene shares: debris welded at the task points, Meshcat lines."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.vehicle = make_vehicle(scenario)
+
+    # --- geometry (before Finalize) -------------------------------------------------------------
+    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
+        """Everything static; call before `plant.Finalize()`."""
+        self.add_obstacles(plant)
+        self.add_debris(plant, parser)
+
+    @abc.abstractmethod
+    def add_obstacles(self, plant: MultibodyPlant) -> None:
+        """Obstacles and their keep-out zones as world geometry."""
+
+    @abc.abstractmethod
+    def point(self, position) -> np.ndarray:
+        """A scenario position (task, obstacle centre) as a 3-D point in W [m]."""
+
+    def add_debris(self, plant: MultibodyPlant, parser: Parser) -> dict[int, object]:
+        """Welds one debris model at each task point; returns {task id: model instance}."""
+        parser = configure_parser(parser)
+        instances = {}
+        for task in self.scenario.tasks:
+            (instance,) = parser.AddModels(url=DEBRIS_URL)
+            plant.RenameModelInstance(instance, debris_model_name(task.id))
+            frame = plant.GetFrameByName("debris", instance)
+            plant.WeldFrames(plant.world_frame(), frame, RigidTransform(self.point(task.position)))
+            instances[task.id] = instance
+        return instances
+
+    # --- Meshcat ---------------------------------------------------------------------------------
+    @abc.abstractmethod
+    def path_vertices(self, positions) -> np.ndarray:
+        """(3, N) Meshcat vertices of body positions p_WB (N, position_dims)."""
+
+    @abc.abstractmethod
+    def configure_view(self, meshcat: Meshcat) -> None:
+        """Camera on the whole workspace; no grid or axes."""
+
+    def draw_path(
+        self, meshcat: Meshcat, name: str, positions, rgba: Rgba, width: float = 3.0
+    ) -> str:
+        """Draws body positions (N, position_dims) as a Meshcat line at `/mission/<name>`."""
+        path = f"{MESHCAT_PREFIX}/{name}"
+        meshcat.SetLine(path, self.path_vertices(positions), line_width=width, rgba=rgba)
+        return path
+
+    def draw_plan(self, meshcat: Meshcat, plan, name: str = "planned_path") -> str:
+        """The plan's legs (knot positions, in order) as one Meshcat line."""
+        points = [self.vehicle.position(leg.q) for leg in plan.legs if len(leg.q)]
+        dims = self.vehicle.position_dims
+        positions = np.vstack(points) if points else np.zeros((0, dims))
+        return self.draw_path(meshcat, name, positions, PLAN_COLOR)
+
+    @staticmethod
+    def _hide_grid_and_axes(meshcat: Meshcat) -> None:
+        meshcat.SetProperty("/Grid", "visible", False)
+        meshcat.SetProperty("/Axes", "visible", False)
+
+
+class PlanarScene(Scene):
+    """The air-bearing table with obstacle columns and keep-out rings; paths at table height."""
+
+    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
+        self.add_table(plant)
+        super().add_geometry(plant, parser)
+
+    def point(self, position) -> np.ndarray:
+        return np.array([position[0], position[1], 0.0])
+
+    def add_table(self, plant: MultibodyPlant) -> None:
+        """The table (the workspace) as a thin box under the spacecraft."""
+        (x_lo, x_hi), (y_lo, y_hi) = self.scenario.workspace.x, self.scenario.workspace.y
+        center = [(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z - TABLE_THICKNESS / 2]
         plant.RegisterVisualGeometry(
-            world,
-            RigidTransform([x, y, column_z]),
-            Cylinder(obstacle.radius, OBSTACLE_HEIGHT),
-            f"obstacle_{index}",
-            OBSTACLE_COLOR,
-        )
-        plant.RegisterVisualGeometry(
-            world,
-            RigidTransform([x, y, TABLE_TOP_Z + 0.004]),
-            Cylinder(scenario.keep_out_radius(obstacle), 0.004),
-            f"obstacle_{index}_keep_out",
-            KEEP_OUT_COLOR,
+            plant.world_body(),
+            RigidTransform(center),
+            Box(x_hi - x_lo, y_hi - y_lo, TABLE_THICKNESS),
+            "table",
+            TABLE_COLOR,
         )
 
+    def add_obstacles(self, plant: MultibodyPlant) -> None:
+        """Each obstacle as a column of its radius, ringed by a translucent disc of its keep-out."""
+        world = plant.world_body()
+        for index, obstacle in enumerate(self.scenario.obstacles):
+            x, y = obstacle.center
+            plant.RegisterVisualGeometry(
+                world,
+                RigidTransform([x, y, TABLE_TOP_Z + OBSTACLE_HEIGHT / 2]),
+                Cylinder(obstacle.radius, OBSTACLE_HEIGHT),
+                obstacle_name(index),
+                OBSTACLE_COLOR,
+            )
+            plant.RegisterVisualGeometry(
+                world,
+                RigidTransform([x, y, TABLE_TOP_Z + 0.004]),
+                Cylinder(self.scenario.keep_out_radius(obstacle), 0.004),
+                keep_out_name(index),
+                KEEP_OUT_COLOR,
+            )
 
-def add_table(plant: MultibodyPlant, scenario: Scenario) -> None:
-    """The air-bearing table (the workspace) as a thin box under the spacecraft."""
-    (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
-    center = [(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z - TABLE_THICKNESS / 2]
-    plant.RegisterVisualGeometry(
-        plant.world_body(),
-        RigidTransform(center),
-        Box(x_hi - x_lo, y_hi - y_lo, TABLE_THICKNESS),
-        "table",
-        TABLE_COLOR,
-    )
+    def path_vertices(self, positions) -> np.ndarray:
+        xy = np.asarray(positions, float).reshape(-1, 2)
+        return np.vstack([xy.T, np.full(len(xy), PATH_Z)])
 
-
-def add_scene_geometry(plant: MultibodyPlant, parser: Parser, scenario: Scenario) -> None:
-    """Table, obstacles and debris; call before `plant.Finalize()`."""
-    add_table(plant, scenario)
-    add_obstacles(plant, scenario)
-    add_debris(plant, parser, scenario)
-
-
-def path_vertices(legs) -> np.ndarray:
-    """(3, N) points of the legs' knot positions, one polyline, at PATH_Z."""
-    points = [np.asarray(leg.q, float)[:, :2] for leg in legs if len(leg.q)]
-    if not points:
-        return np.zeros((3, 0))
-    xy = np.vstack(points)
-    return np.vstack([xy.T, np.full(len(xy), PATH_Z)])
-
-
-def draw_path(meshcat: Meshcat, name: str, xy: np.ndarray, rgba: Rgba, width: float = 3.0) -> str:
-    """Draws the (N, 2) path `xy` as a Meshcat line at `/mission/<name>`; returns the path."""
-    xy = np.asarray(xy, float).reshape(-1, 2)
-    vertices = np.vstack([xy.T, np.full(len(xy), PATH_Z)])
-    path = f"{MESHCAT_PREFIX}/{name}"
-    meshcat.SetLine(path, vertices, line_width=width, rgba=rgba)
-    return path
+    def configure_view(self, meshcat: Meshcat) -> None:
+        """An oblique view of the whole table from its -y side; no grid or axes."""
+        (x_lo, x_hi), (y_lo, y_hi) = self.scenario.workspace.x, self.scenario.workspace.y
+        center = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z])
+        width = max(x_hi - x_lo, y_hi - y_lo)
+        meshcat.SetCameraPose(center + np.array([0.0, -0.4 * width, 0.45 * width]), center)
+        self._hide_grid_and_axes(meshcat)
 
 
-def configure_view(meshcat: Meshcat, scenario: Scenario) -> None:
-    """An oblique view of the whole table from its -y side; no grid or axes."""
-    (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
-    center = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, TABLE_TOP_Z])
-    width = max(x_hi - x_lo, y_hi - y_lo)
-    meshcat.SetCameraPose(center + np.array([0.0, -0.4 * width, 0.45 * width]), center)
-    meshcat.SetProperty("/Grid", "visible", False)
-    meshcat.SetProperty("/Axes", "visible", False)
+class SpatialScene(Scene):
+    """Free space: obstacle spheres in translucent keep-out shells; 3-D paths."""
+
+    def point(self, position) -> np.ndarray:
+        return np.asarray(position, float).reshape(3)
+
+    def add_obstacles(self, plant: MultibodyPlant) -> None:
+        """Each obstacle as a sphere of its radius inside a translucent sphere of its keep-out
+        radius (r_obs + r_body + margin: where the body centre may not go)."""
+        world = plant.world_body()
+        for index, obstacle in enumerate(self.scenario.obstacles):
+            X_WO = RigidTransform(self.point(obstacle.center))
+            plant.RegisterVisualGeometry(
+                world, X_WO, Sphere(obstacle.radius), obstacle_name(index), OBSTACLE_COLOR
+            )
+            plant.RegisterVisualGeometry(
+                world,
+                X_WO,
+                Sphere(self.scenario.keep_out_radius(obstacle)),
+                keep_out_name(index),
+                KEEP_OUT_SHELL_COLOR,
+            )
+
+    def path_vertices(self, positions) -> np.ndarray:
+        return np.asarray(positions, float).reshape(-1, 3).T
+
+    def configure_view(self, meshcat: Meshcat) -> None:
+        """An oblique view from above the workspace's -x, -y corner at its whole extent."""
+        w = self.scenario.workspace
+        lower = np.array([w.x[0], w.y[0], w.z[0]])
+        upper = np.array([w.x[1], w.y[1], w.z[1]])
+        center = (lower + upper) / 2
+        size = float(np.linalg.norm(upper - lower))
+        direction = np.array([-0.45, -0.75, 0.55])
+        camera = center + 0.95 * size * direction / np.linalg.norm(direction)
+        meshcat.SetCameraPose(camera, center)
+        self._hide_grid_and_axes(meshcat)
 
 
-def draw_plan(meshcat: Meshcat, plan, name: str = "planned_path") -> str:
-    """The plan's legs (knot positions, in order) as one Meshcat line."""
-    vertices = path_vertices(plan.legs)
-    return draw_path(meshcat, name, vertices[:2].T, PLAN_COLOR)
+SCENES = {"planar": PlanarScene, "spatial": SpatialScene}
+
+
+def make_scene(scenario: Scenario) -> Scene:
+    """The scene builder of `scenario.vehicle`."""
+    try:
+        return SCENES[scenario.vehicle](scenario)
+    except KeyError:
+        raise ValueError(f"vehicle: no scene for {scenario.vehicle!r}") from None

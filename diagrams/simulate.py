@@ -18,7 +18,8 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams import builder as names
 from diagrams.builder import make_mission_diagram
-from diagrams.scene import FLOWN_COLOR, draw_path
+from diagrams.coordinates import set_vehicle_state
+from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
 from mission.report_io import write_text_atomic
 from mission.scenario import Scenario
@@ -30,11 +31,12 @@ CHUNK = 1.0  # simulated seconds between progress-bar updates [s]
 
 @dataclass
 class SimulationLogs:
-    """Logged signals, sampled every `simulation.publish_period`; rows are samples."""
+    """Logged signals, sampled every `simulation.publish_period`; rows are samples. State and
+    command are in the vehicle's coordinates (n = 3 planar, 6 spatial)."""
 
     t: np.ndarray  # (N,) [s]
-    state: np.ndarray  # (N, 6) [x, y, theta, vx, vy, omega]
-    command: np.ndarray  # (N, 3) tracker output [Fx, Fy, tau] (before the disturbance)
+    state: np.ndarray  # (N, 2 n) [q, v], e.g. planar [x, y, theta, vx, vy, omega]
+    command: np.ndarray  # (N, n) tracker output u, e.g. planar [Fx, Fy, tau] (before disturbance)
     status: np.ndarray  # (N, len(MissionStatus fields)), see diagrams.supervisor.MissionStatus
 
 
@@ -116,7 +118,8 @@ def simulate_mission(
 
     logs = _logs(diagram, context)
     if meshcat is not None:
-        draw_path(meshcat, "flown_path", logs.state[:, :2], FLOWN_COLOR)
+        flown = make_vehicle(scenario).position(logs.state)
+        make_scene(scenario).draw_path(meshcat, "flown_path", flown, FLOWN_COLOR)
     recording = None
     if visualizer is not None:
         visualizer.StopRecording()
@@ -170,10 +173,10 @@ def _make_simulator(scenario: Scenario, diagram, plan):
     plant = diagram.GetSubsystemByName(names.PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
     vehicle = make_vehicle(scenario)
-    vehicle.set_mass_properties(plant, plant_context)
+    vehicle.prepare_context(plant, plant_context)  # mass properties; the arm stowed and locked
     start = scenario.start
-    plant.SetPositionsAndVelocities(
-        plant_context, vehicle.rest_state(start.position, start.attitude)
+    set_vehicle_state(
+        vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude)
     )
     return simulator, context
 

@@ -10,6 +10,8 @@ State (declared abstract state, changed only by a periodic unrestricted update):
   once solved, is reused), and copying its solver's MultibodyPlant and IPOPT at every update would
   cost more than the simulation.
 
+Everything is in the vehicle's coordinates (docs/method.md): x = [q, v] with n = 3 (planar) or
+6 (spatial) coordinates, p_WB = vehicle.position(x); the capture geometry is `vehicle.sight`.
 Every `supervisor_period` seconds the update reads the true state x = [q, v] and
 1. captures the active task when the conditions of METHOD.md 1.1 hold within the scenario's
    tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max +
@@ -31,14 +33,14 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
    A failed or completed mission holds its last pose; it never hangs.
 
 A replan starts from the true state projected onto the leg problem's constraints (out of any
-obstacle keep-out zone, into the workspace and the velocity bounds; METHOD.md 1.1): a disturbance
+obstacle keep-out circle or sphere, into the workspace and the state bounds; docs/method.md): a disturbance
 can push the spacecraft a few centimetres into a keep-out margin, from where no feasible leg starts.
 The tracker closes that gap. A replan that still fails is recorded and the current reference is
 kept (the feedback brings the spacecraft back). Two tracking-triggered replans are at least
 `replan_interval` seconds apart: a replan from a projected state starts with a gap that the
 feedback needs a few seconds to close, and must not trigger the next replan at once.
 
-Outputs: `reference` (9) = [q_ref, v_ref, u_ff], the active leg at the time since it started
+Outputs: `reference` (3 n) = [q_ref, v_ref, u_ff], the active leg at the time since it started
 (q a cubic Hermite through the knots' q and v, v its derivative, u_ff first-order hold; after the
 leg's TOA it holds the arrival state with zero feed-forward); and `status` (`MissionStatus`).
 """
@@ -124,10 +126,11 @@ class ActiveLeg:
         return cls(task, leg, float(start_time), q_traj, q_traj.derivative(1), u_traj)
 
     def reference(self, time: float) -> np.ndarray:
-        """[q_ref, v_ref, u_ff] (9) at simulation `time`; the arrival at rest after the TOA."""
+        """[q_ref, v_ref, u_ff] (3 n) at simulation `time`; the arrival at rest after the TOA."""
         tau = time - self.start_time
         if tau >= self.leg.toa:
-            return np.concatenate([np.asarray(self.leg.q[-1], float), np.zeros(6)])
+            q_arrival = np.asarray(self.leg.q[-1], float)
+            return np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
         tau = max(tau, 0.0)
         return np.concatenate(
             [self.q.value(tau).ravel(), self.v.value(tau).ravel(), self.u.value(tau).ravel()]
@@ -141,7 +144,7 @@ class MissionProgress:
     plan: object  # the MissionPlan being followed (its legs[0] started at the last (re)plan)
     leg_index: int  # index of the active leg in plan.legs / plan.sequence
     active: ActiveLeg | None  # None once complete or failed
-    hold: np.ndarray  # (6) reference state while no leg is active
+    hold: np.ndarray  # (2 n) reference state [q, v = 0] while no leg is active
     done: tuple[int, ...] = ()
     captures: tuple[CaptureRecord, ...] = ()
     replans: tuple[ReplanRecord, ...] = ()  # attempts, failed ones included
@@ -172,12 +175,14 @@ class MissionProgress:
 
     def reference(self, time: float) -> np.ndarray:
         if self.active is None:
-            return np.concatenate([self.hold[:3], np.zeros(6)])
+            n = len(self.hold) // 2
+            return np.concatenate([self.hold[:n], np.zeros(2 * n)])
         return self.active.reference(time)
 
 
 class MissionSupervisor(LeafSystem):
-    """Input `state` (6); outputs `reference` (9) and `status` (`MissionStatus`). See the module."""
+    """Input `state` (2 n); outputs `reference` (3 n) and `status` (`MissionStatus`), for a vehicle
+    with n coordinates. See the module."""
 
     def __init__(self, scenario: Scenario, plan, planner, *, start_time: float = 0.0):
         """
@@ -205,13 +210,14 @@ class MissionSupervisor(LeafSystem):
         self.period = sim.supervisor_period
         self.start_time = float(start_time)
 
-        self.state_port = self.DeclareVectorInputPort("state", 6)
+        n = self.num_coordinates = self.vehicle.num_positions
+        self.state_port = self.DeclareVectorInputPort("state", 2 * n)
         initial = self._begin(plan, self.start_time)
         self._progress_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self._planner_index = self.DeclareAbstractState(AbstractValue.Make(SharedHandle(planner)))
         self.reference_port = self.DeclareVectorOutputPort(
             "reference",
-            BasicVector(9),
+            BasicVector(3 * n),
             self._calc_reference,
             prerequisites_of_calc={
                 self.time_ticket(),
@@ -237,10 +243,10 @@ class MissionSupervisor(LeafSystem):
     def capture_errors(self, state, task: int) -> tuple[float, float, float]:
         """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||p'|| [m/s]) for the target of `task`."""
         state = np.asarray(state, float)
-        along, lateral = self.vehicle.line_of_sight(state[:3], self.targets[task])
-        distance_error = abs(math.hypot(along, lateral) - self.vehicle.capture_distance)
-        angle = math.atan2(abs(lateral), along)
-        return distance_error, angle, float(np.linalg.norm(state[3:5]))
+        n, dims = self.num_coordinates, self.vehicle.position_dims
+        distance, angle = self.vehicle.sight(state[:n], self.targets[task])
+        distance_error = abs(distance - self.vehicle.capture_distance)
+        return distance_error, angle, float(np.linalg.norm(state[n : n + dims]))
 
     def is_captured(self, state, task: int) -> bool:
         distance_error, angle, speed = self.capture_errors(state, task)
@@ -251,15 +257,17 @@ class MissionSupervisor(LeafSystem):
         )
 
     def planning_state(self, state, clearance: float = 1e-3) -> np.ndarray:
-        """`state` moved onto the leg problem's constraints: out of every keep-out zone (by
-        `clearance` [m] beyond its edge), into the workspace, speeds clipped to their bounds."""
+        """`state` moved onto the leg problem's constraints: out of every keep-out circle or sphere
+        (radially, to `clearance` [m] beyond its edge), into the workspace, attitude and speeds
+        clipped to their bounds."""
         state = np.array(state, float)
+        dims = self.vehicle.position_dims
         for center, radius in self.keep_out:
-            offset = state[:2] - center
+            offset = state[:dims] - center
             distance = float(np.linalg.norm(offset))
             if distance < radius + clearance:
-                direction = offset / distance if distance > 0 else np.array([1.0, 0.0])
-                state[:2] = center + (radius + clearance) * direction
+                direction = offset / distance if distance > 0 else np.eye(dims)[0]
+                state[:dims] = center + (radius + clearance) * direction
         lower, upper = self.vehicle.state_bounds()
         return np.clip(state, lower, upper)
 
@@ -272,7 +280,7 @@ class MissionSupervisor(LeafSystem):
         state = np.asarray(state, float)
         if self.is_captured(state, active.task):
             return self._capture(progress, planner, state, time)
-        deviation = float(np.linalg.norm(state[:2] - active.reference(time)[:2]))
+        deviation = self.deviation(state, active.reference(time))
         if deviation > self.xi and time >= progress.replan_after:
             return self._replan(progress, planner, state, time, "tracking", deviation)
         if time - active.start_time > active.leg.toa + self.settle_timeout:
@@ -284,8 +292,15 @@ class MissionSupervisor(LeafSystem):
             )
         return progress
 
+    def deviation(self, state, reference) -> float:
+        """||p_WB - p_ref|| [m] of a state and a reference (or a planned state)."""
+        return float(
+            np.linalg.norm(self.vehicle.position(state) - self.vehicle.position(reference))
+        )
+
     def _begin(self, plan, time: float) -> MissionProgress:
-        hold = np.asarray(plan.legs[0].start_state, float) if plan.legs else np.zeros(6)
+        n = self.num_coordinates
+        hold = np.asarray(plan.legs[0].start_state, float) if plan.legs else np.zeros(2 * n)
         progress = MissionProgress(plan=plan, leg_index=0, active=None, hold=hold)
         return self._activate(progress, plan, 0, time)
 
@@ -312,13 +327,13 @@ class MissionSupervisor(LeafSystem):
             progress,
             done=(*progress.done, task),
             captures=(*progress.captures, record),
-            hold=np.concatenate([state[:3], np.zeros(3)]),
+            hold=self._rest(state),
         )
         if not remaining:
             return dataclasses.replace(progress, active=None)
         index = progress.leg_index + 1
         planned_start = np.asarray(progress.plan.legs[index].start_state, float)
-        deviation = float(np.linalg.norm(state[:2] - planned_start[:2]))
+        deviation = self.deviation(state, planned_start)
         if deviation > self.xi:
             return self._replan(progress, planner, state, time, "arrival", deviation, remaining)
         return self._activate(progress, progress.plan, index, time)
@@ -356,8 +371,12 @@ class MissionSupervisor(LeafSystem):
         return progress
 
     def _fail(self, progress, state, message: str) -> MissionProgress:
-        hold = np.concatenate([np.asarray(state, float)[:3], np.zeros(3)])
-        return dataclasses.replace(progress, active=None, hold=hold, failure=message)
+        return dataclasses.replace(progress, active=None, hold=self._rest(state), failure=message)
+
+    def _rest(self, state) -> np.ndarray:
+        """The state at rest at `state`'s configuration (2 n)."""
+        n = self.num_coordinates
+        return np.concatenate([np.asarray(state, float)[:n], np.zeros(n)])
 
     # --- framework callbacks -------------------------------------------------------------------
     def _update(self, context, state):
@@ -386,7 +405,7 @@ class MissionSupervisor(LeafSystem):
         status.replans = progress.successful_replans
         status.complete = float(progress.complete)
         status.failed = float(bool(progress.failure))
-        status.tracking_error = float(np.linalg.norm(state[:2] - progress.reference(time)[:2]))
+        status.tracking_error = self.deviation(state, progress.reference(time))
         status.leg_time = time - progress.active.start_time if progress.active else 0.0
         status.solves = getattr(self.get_planner(context), "solves", 0)
         output.SetFromVector(status[:])

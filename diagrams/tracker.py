@@ -2,16 +2,20 @@
 
     u = clip(u_ff + K_p (q_ref - q) + K_d (v_ref - v), u_min, u_max)
 
-per axis, with q = [x, y, theta], v = q', u = [Fx, Fy, tau] generalized forces in the world frame
-W (METHOD.md 1.1), the attitude error wrapped to (-pi, pi]. The plant is D = diag(m, m, Izz) with
-no Coriolis term, so a PD loop per axis around the planned feed-forward tracks the transcribed
-trajectory up to its transcription error.
+per coordinate of the vehicle (docs/method.md): q = [x, y, theta] planar or [x, y, z, roll, pitch,
+yaw] spatial, v = q', u the generalized forces of q, the attitude errors wrapped to (-pi, pi].
+Gains come per coordinate group, translation and attitude. Planar, D = diag(m, m, Izz) has no
+Coriolis term, so a PD loop per axis around the planned feed-forward tracks the transcribed
+trajectory up to its transcription error. Spatial, D(q) couples the coordinates (attitude
+kinematics, offset centre of mass); the feed-forward is the plan's own D(q) q'' + C q', exact on
+the plan, and the per-coordinate PD closes the small errors around it.
 
 Two gain sets: transfer gains while the reference moves, and stiffer station-keeping ("capture")
-gains while it holds a pose at rest (v_ref = 0 and u_ff = 0 exactly: what the supervisor outputs
-after a leg's TOA and once the mission is over). Capture needs the pose within about a centimetre
-while a disturbance pushes; a transfer only needs to stay near the plan (the supervisor replans
-when it drifts beyond xi), and soft transfer gains spend less force fighting disturbances.
+gains on the translation while it holds a pose at rest (v_ref = 0 and u_ff = 0 exactly: what the
+supervisor outputs after a leg's TOA and once the mission is over). Capture needs the pose within
+about a centimetre while a disturbance pushes; a transfer only needs to stay near the plan (the
+supervisor replans when it drifts beyond xi), and soft transfer gains spend less force fighting
+disturbances.
 """
 
 from __future__ import annotations
@@ -24,8 +28,6 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from mission.scenario import Scenario
 from mission.vehicle import make_vehicle
 
-REFERENCE_SIZE = 9  # [q_ref (3), v_ref (3), u_ff (3)]
-
 
 def wrap_to_pi(angle):
     """Wraps angles [rad] to (-pi, pi]; works elementwise on arrays."""
@@ -33,57 +35,78 @@ def wrap_to_pi(angle):
 
 
 class TrajectoryTracker(LeafSystem):
-    """Inputs `reference` (9) and `state` (6); output `generalized_force` (3) [N, N, N m] in W."""
+    """Inputs `reference` (3 n) = [q_ref, v_ref, u_ff] and `state` (2 n) = [q, v]; output
+    `generalized_force` (n), for a vehicle with n coordinates (3 planar, 6 spatial)."""
 
-    def __init__(self, kp, kd, u_min, u_max, *, kp_hold=None, kd_hold=None):
+    def __init__(self, kp, kd, u_min, u_max, *, attitude_indices, kp_hold=None, kd_hold=None):
         """
         Args:
-            kp: transfer position gains per axis (3) [N/m, N/m, N m/rad].
-            kd: transfer velocity gains per axis (3) [N s/m, N s/m, N m s/rad].
-            u_min, u_max: saturation per axis (3) [N, N, N m].
-            kp_hold, kd_hold: station-keeping gains (3 each), used while the reference is at rest;
+            kp: transfer position gains per coordinate (n) [N/m or N m/rad].
+            kd: transfer velocity gains per coordinate (n) [N s/m or N m s/rad].
+            u_min, u_max: saturation per coordinate (n) [N or N m].
+            attitude_indices: the angle coordinates of q, whose errors are wrapped.
+            kp_hold, kd_hold: station-keeping gains (n each), used while the reference is at rest;
                 the transfer gains when None.
         """
         super().__init__()
-        self.kp = np.asarray(kp, float).reshape(3)
-        self.kd = np.asarray(kd, float).reshape(3)
-        self.kp_hold = self.kp if kp_hold is None else np.asarray(kp_hold, float).reshape(3)
-        self.kd_hold = self.kd if kd_hold is None else np.asarray(kd_hold, float).reshape(3)
-        self.u_min = np.asarray(u_min, float).reshape(3)
-        self.u_max = np.asarray(u_max, float).reshape(3)
+        self.kp = np.asarray(kp, float).ravel()
+        n = self.num_coordinates = len(self.kp)
+        self.kd = np.asarray(kd, float).reshape(n)
+        self.kp_hold = self.kp if kp_hold is None else np.asarray(kp_hold, float).reshape(n)
+        self.kd_hold = self.kd if kd_hold is None else np.asarray(kd_hold, float).reshape(n)
+        self.u_min = np.asarray(u_min, float).reshape(n)
+        self.u_max = np.asarray(u_max, float).reshape(n)
+        self.attitude_indices = np.asarray(attitude_indices, int).ravel()
         gains = np.concatenate([self.kp, self.kd, self.kp_hold, self.kd_hold])
         if np.any(gains < 0) or np.any(self.u_min > self.u_max):
             raise ValueError("TrajectoryTracker needs gains >= 0 and u_min <= u_max")
-        self.reference_port = self.DeclareVectorInputPort("reference", REFERENCE_SIZE)
-        self.state_port = self.DeclareVectorInputPort("state", 6)
+        if np.any((self.attitude_indices < 0) | (self.attitude_indices >= n)):
+            raise ValueError(f"attitude_indices {attitude_indices} are not coordinates of q ({n})")
+        self.reference_port = self.DeclareVectorInputPort("reference", 3 * n)
+        self.state_port = self.DeclareVectorInputPort("state", 2 * n)
         self.generalized_force_port = self.DeclareVectorOutputPort(
-            "generalized_force", BasicVector(3), self._calc_generalized_force
+            "generalized_force", BasicVector(n), self._calc_generalized_force
         )
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> TrajectoryTracker:
-        """Gains from `scenario.simulation`, saturation from the vehicle's input bounds."""
+        """Gains per group from `scenario.simulation` (translation: position/velocity gains,
+        capture gains while holding; attitude: attitude/angular-rate gains throughout),
+        saturation from the vehicle's input bounds."""
         sim = scenario.simulation
-        kp = [sim.position_gain, sim.position_gain, sim.attitude_gain]
-        kd = [sim.velocity_gain, sim.velocity_gain, sim.angular_rate_gain]
-        kp_hold = [sim.capture_position_gain, sim.capture_position_gain, sim.attitude_gain]
-        kd_hold = [sim.capture_velocity_gain, sim.capture_velocity_gain, sim.angular_rate_gain]
-        u_min, u_max = make_vehicle(scenario).input_bounds()
-        return cls(kp, kd, u_min, u_max, kp_hold=kp_hold, kd_hold=kd_hold)
+        vehicle = make_vehicle(scenario)
+        attitude = list(vehicle.attitude_indices)
+
+        def per_coordinate(translation: float, rotation: float) -> np.ndarray:
+            gains = np.full(vehicle.num_positions, float(translation))
+            gains[attitude] = rotation
+            return gains
+
+        u_min, u_max = vehicle.input_bounds()
+        return cls(
+            per_coordinate(sim.position_gain, sim.attitude_gain),
+            per_coordinate(sim.velocity_gain, sim.angular_rate_gain),
+            u_min,
+            u_max,
+            attitude_indices=attitude,
+            kp_hold=per_coordinate(sim.capture_position_gain, sim.attitude_gain),
+            kd_hold=per_coordinate(sim.capture_velocity_gain, sim.angular_rate_gain),
+        )
 
     def gains(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_p, K_d) for this reference: station keeping when it is a pose at rest."""
-        at_rest = not np.any(np.asarray(reference)[3:])
+        at_rest = not np.any(np.asarray(reference)[self.num_coordinates :])
         return (self.kp_hold, self.kd_hold) if at_rest else (self.kp, self.kd)
 
     def control(self, reference: np.ndarray, state: np.ndarray) -> np.ndarray:
         """The saturated command for one reference [q_ref, v_ref, u_ff] and state [q, v]."""
         reference, state = np.asarray(reference, float), np.asarray(state, float)
-        q_error = reference[:3] - state[:3]
-        q_error[2] = wrap_to_pi(q_error[2])
-        v_error = reference[3:6] - state[3:]
+        n = self.num_coordinates
+        q_error = reference[:n] - state[:n]
+        q_error[self.attitude_indices] = wrap_to_pi(q_error[self.attitude_indices])
+        v_error = reference[n : 2 * n] - state[n:]
         kp, kd = self.gains(reference)
-        u = reference[6:] + kp * q_error + kd * v_error
+        u = reference[2 * n :] + kp * q_error + kd * v_error
         return np.clip(u, self.u_min, self.u_max)
 
     def _calc_generalized_force(self, context, output) -> None:

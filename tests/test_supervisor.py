@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from fake_legs import FakePlanner as FakeSpatialPlanner
 from pydrake.systems.analysis import Simulator
 
 from diagrams.supervisor import MissionProgress, MissionStatus, MissionSupervisor
@@ -331,3 +332,81 @@ def test_progress_state_is_abstract_and_clones_share_the_planner(scenario):
     assert isinstance(supervisor.get_progress(clone), MissionProgress)
     assert supervisor.get_planner(clone) is planner
     assert supervisor.get_progress(clone) is supervisor.get_progress(context)  # immutable value
+
+
+# --- the spatial vehicle: 6 coordinates, 3-D capture geometry, spheres ---------------------------
+
+SPATIAL_TASKS = (6, 1)
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    scenario = load_scenario("debris3d")
+    return scenario.replace(tasks=[scenario.task(i) for i in SPATIAL_TASKS])
+
+
+def make_spatial(scenario):
+    planner = FakeSpatialPlanner(scenario, list(SPATIAL_TASKS))
+    plan = planner.plan()
+    supervisor = MissionSupervisor(scenario, plan, planner)
+    return supervisor, supervisor.CreateDefaultContext(), planner, plan
+
+
+def test_spatial_ports_reference_and_hold_are_sized_by_the_vehicle(debris3d):
+    supervisor, context, _, plan = make_spatial(debris3d)
+    assert supervisor.state_port.size() == 12 and supervisor.reference_port.size() == 18
+    leg = plan.legs[0]
+    context.SetTime(0.5 * leg.toa)
+    reference = supervisor.reference_port.Eval(context)
+    np.testing.assert_allclose(reference[:6], leg.q[0] + 0.5 * (leg.q[-1] - leg.q[0]), atol=1e-12)
+    np.testing.assert_allclose(reference[6:12], 1.5 / leg.toa * (leg.q[-1] - leg.q[0]), atol=1e-12)
+    context.SetTime(leg.toa + 1.0)
+    np.testing.assert_array_equal(
+        supervisor.reference_port.Eval(context), np.concatenate([leg.q[-1], np.zeros(12)])
+    )
+    progress = supervisor.step(supervisor.get_progress(context), None, leg.arrival_state, 30.0)
+    progress = supervisor.step(progress, None, plan.legs[1].arrival_state, 60.0)
+    assert progress.complete and progress.hold.shape == (12,)
+    np.testing.assert_array_equal(progress.reference(70.0), np.r_[plan.legs[1].q[-1], np.zeros(12)])
+
+
+def test_spatial_capture_uses_the_3d_line_of_sight(debris3d):
+    supervisor, _, _, plan = make_spatial(debris3d)
+    arrival = plan.legs[0].arrival_state
+    distance_error, angle, speed = supervisor.capture_errors(arrival, SPATIAL_TASKS[0])
+    assert distance_error == pytest.approx(0.0, abs=1e-12) and angle == pytest.approx(0.0, abs=1e-7)
+    assert speed == 0.0 and supervisor.is_captured(arrival, SPATIAL_TASKS[0])
+    pitched = arrival.copy()
+    pitched[4] += math.radians(6.0)  # v_c tilted 6 deg out of the line: beyond 4 + 1 deg
+    assert not supervisor.is_captured(pitched, SPATIAL_TASKS[0])
+    assert supervisor.capture_errors(pitched, SPATIAL_TASKS[0])[1] > math.radians(5.0)
+    rising = arrival.copy()
+    rising[8] = 0.02  # 2 cm/s along z
+    assert supervisor.capture_errors(rising, SPATIAL_TASKS[0])[2] == pytest.approx(0.02)
+    assert not supervisor.is_captured(rising, SPATIAL_TASKS[0])
+
+
+def test_spatial_tracking_deviation_counts_z(debris3d):
+    supervisor, context, planner, plan = make_spatial(debris3d)
+    off = plan.legs[0].start_state + np.r_[0.0, 0.0, 0.15, np.zeros(9)]  # 0.15 m above the plan
+    progress = advance(supervisor, context, off, 0.05)
+    assert len(planner.calls) == 1 and progress.replans[0].reason == "tracking"
+    assert progress.replans[0].deviation == pytest.approx(0.15)
+    # The new leg starts at the true state: 0.05 s into it, the reference has barely moved.
+    assert status(supervisor, context).tracking_error < 1e-4
+
+
+def test_spatial_replan_state_is_projected_out_of_the_keep_out_sphere(debris3d):
+    supervisor, _, _, _ = make_spatial(debris3d)
+    obstacle = debris3d.obstacles[0]
+    keep_out = debris3d.keep_out_radius(obstacle)
+    direction = np.array([2.0, -1.0, 2.0]) / 3.0
+    inside = np.r_[np.asarray(obstacle.center) + (keep_out - 0.05) * direction, np.zeros(3)]
+    inside = np.r_[inside, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0]
+    projected = supervisor.planning_state(inside)
+    np.testing.assert_allclose(
+        projected[:3], np.asarray(obstacle.center) + (keep_out + 1e-3) * direction, atol=1e-12
+    )
+    assert projected[6] == pytest.approx(debris3d.bounds.speed)
+    free = np.r_[0.0, 0.0, 0.0, 0.1, -0.2, 3.0, 0.1, 0.0, -0.1, 0.0, 0.2, 0.0]
+    np.testing.assert_array_equal(supervisor.planning_state(free), free)

@@ -15,7 +15,9 @@ U_MAX = np.array([0.5, 0.5, 0.05])
 
 @pytest.fixture
 def tracker():
-    return TrajectoryTracker(KP, KD, -U_MAX, U_MAX, kp_hold=KP_HOLD, kd_hold=KD_HOLD)
+    return TrajectoryTracker(
+        KP, KD, -U_MAX, U_MAX, attitude_indices=[2], kp_hold=KP_HOLD, kd_hold=KD_HOLD
+    )
 
 
 def evaluate(tracker, reference, state):
@@ -97,4 +99,58 @@ def test_gains_and_bounds_come_from_the_scenario():
 
 def test_rejects_negative_gains():
     with pytest.raises(ValueError):
-        TrajectoryTracker([-1, 0, 0], KD, -U_MAX, U_MAX)
+        TrajectoryTracker([-1, 0, 0], KD, -U_MAX, U_MAX, attitude_indices=[2])
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    return load_scenario("debris3d")
+
+
+def test_spatial_tracker_speaks_the_six_coordinates(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    assert tracker.reference_port.size() == 18 and tracker.state_port.size() == 12
+    assert tracker.generalized_force_port.size() == 6
+    sim, bounds = debris3d.simulation, debris3d.bounds
+    np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + [sim.attitude_gain] * 3)
+    np.testing.assert_array_equal(
+        tracker.kd_hold, [sim.capture_velocity_gain] * 3 + [sim.angular_rate_gain] * 3
+    )
+    np.testing.assert_array_equal(tracker.u_max, [bounds.force] * 3 + [bounds.torque] * 3)
+    np.testing.assert_array_equal(tracker.attitude_indices, [3, 4, 5])
+
+
+def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    sim = debris3d.simulation
+    kp, kd = sim.position_gain, sim.velocity_gain
+    ka, kw = sim.attitude_gain, sim.angular_rate_gain
+    q_ref = [1.0, 2.0, -0.5, 0.1, -0.2, math.pi - 0.05]
+    v_ref = [0.05, 0.0, -0.02, 0.01, 0.0, 0.02]
+    u_ff = [0.1, -0.2, 0.05, 0.01, -0.02, 0.005]
+    q = [0.98, 2.01, -0.47, 0.12, -0.25, -math.pi + 0.05]  # yaw 0.1 rad away across the cut
+    v = [0.04, 0.01, -0.02, 0.0, 0.01, 0.0]
+    expected = [
+        0.1 + kp * 0.02 + kd * 0.01,
+        -0.2 + kp * (-0.01) + kd * (-0.01),
+        0.05 + kp * (-0.03) + kd * 0.0,
+        0.01 + ka * (-0.02) + kw * 0.01,
+        -0.02 + ka * 0.05 + kw * (-0.01),
+        0.005 + ka * (-0.1) + kw * 0.02,
+    ]
+    u = evaluate(tracker, q_ref + v_ref + u_ff, q + v)
+    np.testing.assert_allclose(u, expected, atol=1e-12)
+
+
+def test_spatial_hold_gains_and_saturation(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    sim, bounds = debris3d.simulation, debris3d.bounds
+    hold = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 12  # a pose at rest: station keeping
+    u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
+    assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
+    assert u[5] == pytest.approx(sim.attitude_gain * (-0.01))
+    far = [10.0, -10.0, 10.0, 1.0, -1.0, 3.0] + [0.0] * 6 + [0.01] + [0.0] * 5
+    np.testing.assert_allclose(
+        evaluate(tracker, far, np.zeros(12)),
+        [bounds.force, -bounds.force, bounds.force, bounds.torque, -bounds.torque, bounds.torque],
+    )
