@@ -5,8 +5,8 @@ One scene builder per vehicle, chosen in one place (`make_scene`, by `scenario.v
 - `PlanarScene`: the air-bearing table (a thin box), each obstacle a column of its radius standing
   on it with a translucent keep-out ring, the debris on the table, paths drawn just above it;
 - `SpatialScene`: free space (no table), each obstacle a sphere of its radius inside a translucent
-  keep-out shell (radius + body radius + margin), the debris at the 3-D task points, paths as 3-D
-  lines through the body positions.
+  keep-out shell (radius + body radius + margin), the debris at the 3-D task points each in a
+  small translucent marker sphere, paths as 3-D lines through the body positions.
 
 Debris, obstacles and the table are SceneGraph geometry (illustration role) registered on the
 plant's world body before Finalize, so any visualizer of the SceneGraph shows them. The planned and
@@ -36,6 +36,9 @@ KEEP_OUT_SHELL_COLOR = np.array([0.9, 0.3, 0.2, 0.15])  # translucent sphere (sp
 TABLE_COLOR = np.array([0.22, 0.24, 0.28, 1.0])
 TABLE_THICKNESS = 0.02  # [m]
 TABLE_TOP_Z = -0.07  # [m], just below the spacecraft's hull
+TASK_MARKER_COLOR = np.array([0.2, 0.8, 0.3, 0.35])  # translucent, around each debris (spatial)
+TASK_MARKER_RADIUS = 0.08  # [m]
+BACKGROUND_COLOR = (0.80, 0.82, 0.86)  # spatial: free space, no horizon
 PLAN_COLOR = Rgba(0.15, 0.55, 0.95, 1.0)
 FLOWN_COLOR = Rgba(0.95, 0.75, 0.1, 1.0)
 PATH_Z = TABLE_TOP_Z + 0.005  # planar lines drawn just above the table [m]
@@ -52,6 +55,10 @@ def obstacle_name(index: int) -> str:
 
 def keep_out_name(index: int) -> str:
     return f"obstacle_{index}_keep_out"
+
+
+def task_marker_name(task_id: int) -> str:
+    return f"task_{task_id}_marker"
 
 
 class Scene(abc.ABC):
@@ -198,17 +205,45 @@ class SpatialScene(Scene):
     def path_vertices(self, positions) -> np.ndarray:
         return np.asarray(positions, float).reshape(-1, 3).T
 
+    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
+        super().add_geometry(plant, parser)
+        self.add_task_markers(plant)
+
+    def add_task_markers(self, plant: MultibodyPlant) -> None:
+        """A translucent sphere around each debris (a few centimetres across, hard to spot in
+        a view of the whole workspace otherwise)."""
+        for task in self.scenario.tasks:
+            plant.RegisterVisualGeometry(
+                plant.world_body(),
+                RigidTransform(self.point(task.position)),
+                Sphere(TASK_MARKER_RADIUS),
+                task_marker_name(task.id),
+                TASK_MARKER_COLOR,
+            )
+
+    def content_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corners [m] of the start, the tasks and the keep-out spheres."""
+        points = [self.point(self.scenario.start.position)]
+        points += [self.point(task.position) for task in self.scenario.tasks]
+        for obstacle in self.scenario.obstacles:
+            radius = self.scenario.keep_out_radius(obstacle)
+            points += [self.point(obstacle.center) + sign * radius for sign in (-1.0, 1.0)]
+        points = np.array(points)
+        return points.min(axis=0), points.max(axis=0)
+
     def configure_view(self, meshcat: Meshcat) -> None:
-        """An oblique view from above the workspace's -x, -y corner at its whole extent."""
-        w = self.scenario.workspace
-        lower = np.array([w.x[0], w.y[0], w.z[0]])
-        upper = np.array([w.x[1], w.y[1], w.z[1]])
+        """An oblique view from above the -y side (x to the right, z up) at the start, the tasks
+        and the obstacles, all in frame; one background colour."""
+        lower, upper = self.content_box()
         center = (lower + upper) / 2
         size = float(np.linalg.norm(upper - lower))
-        direction = np.array([-0.45, -0.75, 0.55])
-        camera = center + 0.95 * size * direction / np.linalg.norm(direction)
+        direction = np.array([0.0, -0.8, 0.6])
+        camera = center + 0.85 * size * direction / np.linalg.norm(direction)
         meshcat.SetCameraPose(camera, center)
         self._hide_grid_and_axes(meshcat)
+        # One background colour: Meshcat's two-tone sky reads as a floor that is not there.
+        for key in ("top_color", "bottom_color"):
+            meshcat.SetProperty("/Background", key, list(BACKGROUND_COLOR))
 
 
 SCENES = {"planar": PlanarScene, "spatial": SpatialScene}
