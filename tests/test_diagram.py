@@ -4,15 +4,17 @@ The structure tests and the recording use hand-made legs (fast); one test flies 
 mission planned by the real MissionPlanner and solved by IPOPT.
 """
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
+from fake_legs import FakePlanner
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
+from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
 from diagrams import builder as names
-from diagrams import make_mission_diagram, simulate_mission
 from mission.scenario import ScenarioError, load_scenario
 from mission.transfer import LegResult
 from mission.vehicle import make_vehicle
@@ -134,8 +136,6 @@ def test_disturbance_and_visualizer_are_added_when_asked(scenario):
 def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
     with pytest.raises(ScenarioError, match="disturbance"):
         build(scenario, disturbance=-0.1)
-    import dataclasses
-
     # Rejected when the scenario is made (load or replace), before any diagram is built.
     with pytest.raises(ScenarioError, match="simulation.supervisor_period"):
         bad = scenario.replace(
@@ -271,3 +271,78 @@ def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):
     err = capsys.readouterr().err
     assert err.startswith("mission: error: ") and message in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+# --- the spatial vehicle --------------------------------------------------------------------------
+
+SPATIAL_TASKS = (6, 1)
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    scenario = load_scenario("debris3d")
+    planner = dataclasses.replace(scenario.planner, order=1)
+    return scenario.replace(tasks=[scenario.task(i) for i in SPATIAL_TASKS], planner=planner)
+
+
+def test_spatial_diagram_maps_the_plant_to_the_vehicle_coordinates(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.num_positions() == 9  # base chain and the three arm joints
+    assert diagram.GetOutputPort("state").size() == 12
+    assert diagram.GetOutputPort("command").size() == 6
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.STATE_SELECTOR, names.FORCE_SELECTOR} <= systems
+
+
+def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    plan = planner.plan()
+    result = simulate_mission(debris3d, planner=planner, plan=plan, progress=False)
+    assert result.complete, result.failure
+    assert result.sequence == list(SPATIAL_TASKS) and result.replans == []
+    logs, worst = result.logs, np.zeros(6)
+    starts = [0.0] + [capture.time for capture in result.captures[:-1]]
+    for task, leg, start in zip(plan.sequence, plan.legs, starts):
+        active = ActiveLeg.start(task, leg, start)
+        during = (logs.t >= start) & (logs.t <= start + leg.toa)
+        reference = np.array([active.reference(t)[:6] for t in logs.t[during]])
+        worst = np.maximum(worst, np.abs(logs.state[during, :6] - reference).max(axis=0))
+    assert np.all(worst[:3] < 0.03), worst  # [m]
+    assert np.all(worst[3:] < 0.02), worst  # [rad]
+    # Every coordinate moved: the legs turn in yaw and pitch and climb or sink in z.
+    assert np.ptp(logs.state[:, 2]) > 0.5 and np.ptp(logs.state[:, 5]) > 0.5
+
+
+def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
+    simulator, context = simulate._make_simulator(debris3d, diagram, planner.plan())
+    simulator.AdvanceTo(5.0)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyContextFromRoot(context)
+    vehicle = make_vehicle(debris3d)
+    for name, angle in zip(
+        ("shoulder_yaw", "shoulder_pitch", "elbow_pitch"), vehicle.stowed_joints
+    ):
+        joint = plant.GetJointByName(name)
+        assert joint.is_locked(plant_context)
+        assert joint.get_angle(plant_context) == pytest.approx(angle, abs=1e-12)
+    assert np.linalg.norm(diagram.GetOutputPort("state").Eval(context)[6:9]) > 1e-3  # moving
+
+
+def test_two_task_spatial_mission_with_the_real_planner_completes(debris3d):
+    result = simulate_mission(debris3d, method="evolution", progress=False)
+    assert result.complete, result.failure
+    assert sorted(result.sequence) == sorted(SPATIAL_TASKS)
+    assert result.sequence == result.plan.sequence and result.replans == []
+    # Each leg captured about when its plan arrives (within the capture tolerances a little
+    # early: the final approach creeps in).
+    planned = np.array([leg.toa for leg in result.plan.legs])
+    flown = np.array([capture.leg_time for capture in result.captures])
+    assert np.all(flown <= planned + debris3d.simulation.settle_timeout)
+    assert np.all(flown >= planned - 3.0), (flown, planned)
+    for obstacle in debris3d.obstacles:  # contact at r_obs + r_body
+        distance = np.linalg.norm(result.logs.state[:, :3] - obstacle.center, axis=1).min()
+        assert distance > obstacle.radius + debris3d.spacecraft.body_radius
