@@ -11,6 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from fake_legs import FakePlanner
 
 from diagrams import simulate_mission
 from mission.scenario import load_scenario
@@ -45,6 +46,20 @@ def recording(tmp_path_factory):
     scenario = table1.replace(tasks=[table1.task(5)], planner=planner)
     path = tmp_path_factory.mktemp("recording") / "mission.html"
     result = simulate_mission(scenario, record=path, progress=False)
+    assert result.complete, result.failure
+    return path
+
+
+@pytest.fixture(scope="module")
+def spatial_recording(tmp_path_factory):
+    """A two-task debris3d mission on hand-made legs (no solver: cheap), recorded."""
+    debris3d = load_scenario("debris3d")
+    scenario = debris3d.replace(tasks=[debris3d.task(6), debris3d.task(1)])
+    planner = FakePlanner(scenario, [6, 1])
+    path = tmp_path_factory.mktemp("recording3d") / "mission3d.html"
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), record=path, progress=False
+    )
     assert result.complete, result.failure
     return path
 
@@ -92,3 +107,32 @@ def test_scene_tree_holds_the_spacecraft_the_debris_and_the_path(chromium, recor
     dom = run_chromium(chromium, tmp_path, "--dump-dom", recording.as_uri())
     for name in ("planar_spacecraft", "debris_task_5", "obstacle_0", "planned_path", "flown_path"):
         assert name in dom, f"{name} is not in the Meshcat scene tree"
+
+
+def test_spatial_recording_renders_the_3d_scene(chromium, spatial_recording, tmp_path):
+    from matplotlib.image import imread
+
+    png = tmp_path / "mission3d.png"
+    run_chromium(
+        chromium,
+        tmp_path,
+        f"--screenshot={png}",
+        "--window-size=1024,768",
+        spatial_recording.as_uri(),
+    )
+    pixels = imread(png)[..., :3]
+    # The obstacle spheres (red) and the debris markers (green) are on screen.
+    red = (pixels[..., 0] > 0.45) & (pixels[..., 1] < 0.2) & (pixels[..., 2] < 0.2)
+    assert red.sum() > 2000, f"{red.sum()} red pixels: no obstacle sphere in view"
+    dom = run_chromium(chromium, tmp_path, "--dump-dom", spatial_recording.as_uri())
+    for name in (
+        "spatial_spacecraft",
+        "upper_arm",
+        "obstacle_2_keep_out",
+        "debris_task_1",
+        "task_6_marker",
+        "planned_path",
+        "flown_path",
+    ):
+        assert f'<li class="title">{name}</li>' in dom, f"{name} is not in the Meshcat scene tree"
+    assert '<li class="title">table</li>' not in dom  # free space
