@@ -8,7 +8,7 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
-NAMES = ["leg_solver.ipynb", "table1_mission.ipynb"]
+NAMES = ["leg_solver.ipynb", "table1_mission.ipynb", "debris3d_mission.ipynb"]
 
 
 @pytest.mark.parametrize("name", NAMES)
