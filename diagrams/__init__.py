@@ -6,6 +6,7 @@ result = simulate_mission(load_scenario("table1"), record="out/mission.html")
 
 from diagrams.builder import check_simulation, make_mission_diagram
 from diagrams.disturbance import RandomForceDisturbance
+from diagrams.scene import PlanarScene, Scene, SpatialScene, make_scene
 from diagrams.simulate import SimulationLogs, SimulationResult, simulate_mission, write_text_atomic
 from diagrams.supervisor import (
     ActiveLeg,
@@ -23,13 +24,17 @@ __all__ = [
     "MissionProgress",
     "MissionStatus",
     "MissionSupervisor",
+    "PlanarScene",
     "RandomForceDisturbance",
     "ReplanRecord",
     "SimulationLogs",
+    "Scene",
     "SimulationResult",
+    "SpatialScene",
     "TrajectoryTracker",
     "check_simulation",
     "make_mission_diagram",
+    "make_scene",
     "simulate_mission",
     "write_text_atomic",
 ]

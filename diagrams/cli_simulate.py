@@ -1,8 +1,9 @@
 """`mission simulate`: fly a planned mission in closed loop and print its captures.
 
     mission simulate --scenario table1 [--method evolution] [--disturbance SIGMA] [--record out/mission.html]
+    mission simulate --scenario debris3d --record out/d3d.html
 
-Prints each capture (task, time, reward) and the total. `--record` writes Meshcat's standalone HTML
+Works for either vehicle (the Diagram is built from the scenario's). Prints each capture (task, time, reward) and the total. `--record` writes Meshcat's standalone HTML
 replay (no server needed to open it), atomically; Meshcat binds to localhost on a free port.
 Exit status: 0 when every task is captured, 1 when the mission failed (the reason is printed),
 2 for a user error (one line `mission: error: ...` on stderr).
@@ -34,9 +35,10 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "--disturbance",
         type=float,
         metavar="SIGMA",
-        help="random force on the spacecraft: sigma [N] on Fx and Fy (torque sigma = SIGMA x "
-        "simulation.disturbance_torque_arm), held for simulation.disturbance_period seconds "
-        "(default: the scenario's simulation.disturbance, 0 in table1)",
+        help="random force on the spacecraft: sigma [N] on each force coordinate (Fx, Fy; Fz in "
+        "3-D), torque sigma = SIGMA x simulation.disturbance_torque_arm on each attitude "
+        "coordinate, held for simulation.disturbance_period seconds (default: the scenario's "
+        "simulation.disturbance, 0 in table1 and debris3d)",
     )
     subparser.add_argument(
         "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
