@@ -1,5 +1,9 @@
 """Figures of a planning run: the table with each method's fine trajectories (the paper's Fig. 5)
-and bars of fine reward, trajectory solves and planning time (Fig. 6)."""
+and bars of fine reward, trajectory solves and planning time (Fig. 6).
+
+The trajectory panels are the vehicle's (`TRAJECTORY_PANELS`, by `scenario.vehicle`): one top view
+per method for the planar table, three orthographic views per method for the spatial vehicle
+(mission/plots_spatial.py)."""
 
 from __future__ import annotations
 
@@ -52,9 +56,38 @@ def draw_plan(ax, plan: MissionPlan, colour: str, samples_per_interval: int = 8)
 def hermite_path(t, p, v, samples: int) -> np.ndarray:
     """Positions on the cubic Hermite through equal-step knots (t, p, v), `samples` per interval:
     the transcription's own path between knots (mission.residuals.hermite_positions)."""
+    p = np.asarray(p)
+    dims = p.shape[1]
     tau = np.linspace(0.0, 1.0, samples, endpoint=False)
-    inner = hermite_positions(np.asarray(p), np.asarray(v), float(t[1] - t[0]), tau)
-    return np.vstack([inner.reshape(-1, 2), np.asarray(p)[-1:, :2]])
+    inner = hermite_positions(p, np.asarray(v), float(t[1] - t[0]), tau, dims=dims)
+    return np.vstack([inner.reshape(-1, dims), p[-1:, :dims]])
+
+
+def planar_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
+    """One top view of the table per method, in row 0 of `grid`."""
+    for i, (name, plan) in enumerate(plans.items()):
+        ax = fig.add_subplot(grid[0, i])
+        draw_scene(ax, scenario)
+        draw_plan(ax, plan, METHOD_COLOURS.get(name, "tab:purple"))
+        ax.set_title(f"{name}: {' '.join(map(str, plan.sequence))}\nfine reward {plan.fine_reward:.2f}",
+                     fontsize=9)
+
+
+def spatial_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
+    """Three orthographic views (x-y, x-z, y-z) per method, in rows 0-2 of `grid`."""
+    from mission.plots_spatial import trajectory_panels
+
+    def path_of(leg, samples_per_interval: int = 8):
+        return hermite_path(leg.t, leg.q[:, :3], leg.v[:, :3], samples_per_interval)
+
+    trajectory_panels(fig, grid, scenario, plans, METHOD_COLOURS, path_of)
+
+
+# vehicle -> (draw the trajectory panels, their rows' height ratios, figure height [in])
+TRAJECTORY_PANELS = {
+    "planar": (planar_panels, [1.6], 7.5),
+    "spatial": (spatial_panels, [1.6, 1.0, 1.0], 14.0),
+}
 
 
 def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Path:
@@ -65,19 +98,14 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
     import matplotlib.pyplot as plt
 
     names = list(plans)
-    fig = plt.figure(figsize=(5.2 * len(names), 7.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, max(len(names), 3), height_ratios=[1.6, 1])
-    for i, name in enumerate(names):
-        ax = fig.add_subplot(grid[0, i])
-        draw_scene(ax, scenario)
-        draw_plan(ax, plans[name], METHOD_COLOURS.get(name, "tab:purple"))
-        plan = plans[name]
-        ax.set_title(f"{name}: {' '.join(map(str, plan.sequence))}\nfine reward {plan.fine_reward:.2f}",
-                     fontsize=9)
+    draw_panels, ratios, height = TRAJECTORY_PANELS[scenario.vehicle]
+    fig = plt.figure(figsize=(5.2 * len(names), height), constrained_layout=True)
+    grid = fig.add_gridspec(len(ratios) + 1, max(len(names), 3), height_ratios=[*ratios, 1])
+    draw_panels(fig, grid, scenario, plans)
     bars = (("fine reward", lambda p: p.fine_reward), ("trajectory solves", lambda p: p.solves),
             ("planning time [s]", lambda p: p.wall_s))
     for i, (label, value) in enumerate(bars):
-        ax = fig.add_subplot(grid[1, i])
+        ax = fig.add_subplot(grid[-1, i])
         values = [value(plans[n]) for n in names]
         ax.bar(names, values, color=[METHOD_COLOURS.get(n, "tab:purple") for n in names])
         for x, v in enumerate(values):
