@@ -346,3 +346,14 @@ def test_two_task_spatial_mission_with_the_real_planner_completes(debris3d):
     for obstacle in debris3d.obstacles:  # contact at r_obs + r_body
         distance = np.linalg.norm(result.logs.state[:, :3] - obstacle.center, axis=1).min()
         assert distance > obstacle.radius + debris3d.spacecraft.body_radius
+
+
+def test_a_disturbed_spatial_mission_is_pushed_off_and_still_completes(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    calm = simulate_mission(debris3d, planner=planner, plan=planner.plan(), progress=False)
+    windy = simulate_mission(
+        debris3d, planner=planner, plan=planner.plan(), disturbance=0.1, progress=False
+    )
+    assert windy.complete, windy.failure
+    n = min(len(calm.logs.t), len(windy.logs.t))
+    assert np.abs(windy.logs.state[:n, 2] - calm.logs.state[:n, 2]).max() > 1e-3  # z too

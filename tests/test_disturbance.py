@@ -69,3 +69,14 @@ def test_rejects_bad_parameters():
         make(sigma=-1.0)
     with pytest.raises(ValueError):
         make(period=0.0)
+
+
+def test_spatial_sizes_force_on_three_axes_and_torque_on_three_angles():
+    system = RandomForceDisturbance(
+        0.1, period=2.0, torque_arm=0.2, seed=3, force_dims=3, torque_dims=3
+    )
+    assert system.generalized_force_port.size() == 6
+    draw = np.random.default_rng([3, 4]).standard_normal(6)
+    np.testing.assert_allclose(
+        system.sample(4), np.array([0.1, 0.1, 0.1, 0.02, 0.02, 0.02]) * draw, rtol=1e-15
+    )
