@@ -237,8 +237,8 @@ class SpatialScene(Scene):
         lower, upper = self.content_box()
         center = (lower + upper) / 2
         size = float(np.linalg.norm(upper - lower))
-        direction = np.array([0.0, -0.8, 0.6])
-        camera = center + 0.85 * size * direction / np.linalg.norm(direction)
+        direction = np.array([0.0, -0.6, 0.8])
+        camera = center + 0.62 * size * direction / np.linalg.norm(direction)
         meshcat.SetCameraPose(camera, center)
         self._hide_grid_and_axes(meshcat)
         # One background colour: Meshcat's two-tone sky reads as a floor that is not there.
