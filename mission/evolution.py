@@ -154,5 +154,5 @@ def evolve(planner, tensors, bar):
         record.wall_s = time.perf_counter() - started
         if best is None or plan.fine_reward > best.fine_reward:
             best = plan
-    best.solves, best.iterations = cache.solves, len(history)
+    best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     return best, history

@@ -81,6 +81,7 @@ def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, mon
             "--report",
             str(report),
             "--no-progress",
+            "--no-store",  # both processes solve every leg: the determinism of the solves
         ]
         if run == 0:
             args += ["-v", "--plot", str(tmp_path / "plan.png")]

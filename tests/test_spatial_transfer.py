@@ -104,6 +104,7 @@ def test_planner_on_a_small_spatial_scenario(scenario):
         assert check_spatial_leg(plain, leg.to_dict(), state, small.task(task_id).position, check) == []
         state = leg.arrival_state
     assert plan.fine_reward == pytest.approx(sum(leg.reward for leg in plan.legs))
-    # It stopped because every prediction it used was within xi, not at the iteration cap.
+    # It stopped because its last plan's predictions were all within xi, not at the cap.
     assert plan.iterations < small.planner.max_iterations
-    assert max(plan.deviations) <= small.planner.xi
+    assert plan.history[-1].beyond_xi == 0
+    assert plan.history[-1].cumulative_solves == plan.solves
