@@ -24,8 +24,13 @@ from mission.vehicle import make_vehicle
 
 
 def random_states(count, rng):
-    q = np.hstack([rng.uniform(-3, 3, (count, 3)), rng.uniform(-1.0, 1.0, (count, 2)),
-                   rng.uniform(-6, 6, (count, 1))])
+    q = np.hstack(
+        [
+            rng.uniform(-3, 3, (count, 3)),
+            rng.uniform(-1.0, 1.0, (count, 2)),
+            rng.uniform(-6, 6, (count, 1)),
+        ]
+    )
     v = np.hstack([rng.uniform(-0.2, 0.2, (count, 3)), rng.uniform(-0.3, 0.3, (count, 3))])
     return q, v, rng.uniform(-0.1, 0.1, (count, 6))
 
@@ -81,13 +86,16 @@ def main(argv=None) -> int:
         M_ad, bias_ad = plant_terms(plant_ad, context_ad, index, seeded[:6], seeded[6:])
         ExtractGradient(M_ad @ a[j] + bias_ad)
     theirs = time.perf_counter() - started
-    print(f"u and Jacobians at {points} points: {ours * 1e3:.2f} ms batched (complex step), "
-          f"{theirs * 1e3:.1f} ms with the AutoDiffXd plant point by point")
+    print(
+        f"u and Jacobians at {points} points: {ours * 1e3:.2f} ms batched (complex step), "
+        f"{theirs * 1e3:.1f} ms with the AutoDiffXd plant point by point"
+    )
 
     check = SpatialPlant(scenario.to_dict())
     minor = np.linalg.eigh(model.inertia)[1][:, 0]
-    x = np.concatenate([[0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.02, -0.01, 0.03],
-                        0.3 * minor + [0.0, 0.03, 0.02]])
+    x = np.concatenate(
+        [[0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.02, -0.01, 0.03], 0.3 * minor + [0.0, 0.03, 0.02]]
+    )
     energy0, (linear0, angular0) = model.kinetic_energy(x[:6], x[6:]), model.momentum(x[:6], x[6:])
     h, zero, drift = 0.01, np.zeros(6), [0.0, 0.0, 0.0]
     for _ in range(10_000):
@@ -97,12 +105,16 @@ def main(argv=None) -> int:
         k4 = check.derivatives(x + h * k3, zero)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         linear, angular = model.momentum(x[:6], x[6:])
-        drift = [max(drift[0], abs(model.kinetic_energy(x[:6], x[6:]) - energy0)),
-                 max(drift[1], np.abs(linear - linear0).max()),
-                 max(drift[2], np.abs(angular - angular0).max())]
-    print(f"torque-free tumble of the plant, 100 s (RK4, h = 0.01 s; energy {energy0:.4f} J, "
-          f"|L| {np.linalg.norm(angular0):.4f} N m s): drift of kinetic energy {drift[0]:.1e} J, "
-          f"linear momentum {drift[1]:.1e} N s, angular momentum {drift[2]:.1e} N m s")
+        drift = [
+            max(drift[0], abs(model.kinetic_energy(x[:6], x[6:]) - energy0)),
+            max(drift[1], np.abs(linear - linear0).max()),
+            max(drift[2], np.abs(angular - angular0).max()),
+        ]
+    print(
+        f"torque-free tumble of the plant, 100 s (RK4, h = 0.01 s; energy {energy0:.4f} J, "
+        f"|L| {np.linalg.norm(angular0):.4f} N m s): drift of kinetic energy {drift[0]:.1e} J, "
+        f"linear momentum {drift[1]:.1e} N s, angular momentum {drift[2]:.1e} N m s"
+    )
     return 0
 
 

@@ -104,7 +104,12 @@ def integrate_foh(plant: SpatialPlant, t, x0, u, substeps: int = SUBSTEPS):
 def hermite_path(t, p, w, points: int = FINE) -> np.ndarray:
     """Positions (N-1, points + 1, 3) on the cubic Hermite of positions p and rates w."""
     s = np.linspace(0.0, 1.0, points + 1)[:, None]
-    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    h00, h10, h01, h11 = (
+        2 * s**3 - 3 * s**2 + 1,
+        s**3 - 2 * s**2 + s,
+        -2 * s**3 + 3 * s**2,
+        s**3 - s**2,
+    )
     segments = []
     for k in range(len(t) - 1):
         h = t[k + 1] - t[k]
@@ -195,11 +200,17 @@ def _check_bounds(scenario, t, q, v, u) -> list[str]:
             failures.append(f"{name} leaves the workspace less the body radius")
     tilt = math.radians(bounds["tilt_deg"])
     if np.abs(q[:, 3:5]).max() > tilt + tol:
-        failures.append(f"roll or pitch {math.degrees(np.abs(q[:, 3:5]).max()):.2f} deg beyond the tilt bound")
+        failures.append(
+            f"roll or pitch {math.degrees(np.abs(q[:, 3:5]).max()):.2f} deg beyond the tilt bound"
+        )
     if np.abs(q[:, 5]).max() > 2 * math.pi + tol:
         failures.append("yaw outside [-2 pi, 2 pi]")
-    limits = [(v[:, :3], bounds["speed"], "speed"), (v[:, 3:], bounds["angular_rate"], "rate"),
-              (u[:, :3], bounds["force"], "force"), (u[:, 3:], bounds["torque"], "torque")]
+    limits = [
+        (v[:, :3], bounds["speed"], "speed"),
+        (v[:, 3:], bounds["angular_rate"], "rate"),
+        (u[:, :3], bounds["force"], "force"),
+        (u[:, 3:], bounds["torque"], "torque"),
+    ]
     for values, limit, name in limits:
         if np.abs(values).max() > limit * (1 + tol) + tol:
             failures.append(f"{name} {np.abs(values).max():.6f} beyond its bound {limit}")

@@ -103,17 +103,23 @@ class RigidBodyModel:
         fy = self.mass * (by + ay * cx - ar * cz + wz * vx - wx * vz)
         fz = self.mass * (bz + ar * cy_ - ap * cx + wx * vy - wy * vx)
         # torque about Bcm in B: I a_B + w x I w
-        I = self.inertia
-        Iw = [I[i, 0] * wx + I[i, 1] * wy + I[i, 2] * wz for i in range(3)]
-        Ia = [I[i, 0] * ar + I[i, 1] * ap + I[i, 2] * ay for i in range(3)]
+        J = self.inertia  # I_Bcm_B
+        Iw = [J[i, 0] * wx + J[i, 1] * wy + J[i, 2] * wz for i in range(3)]
+        Ia = [J[i, 0] * ar + J[i, 1] * ap + J[i, 2] * ay for i in range(3)]
         nx = Ia[0] + wy * Iw[2] - wz * Iw[1] + cy_ * fz - cz * fy  # + c x f_B
         ny = Ia[1] + wz * Iw[0] - wx * Iw[2] + cz * fx - cx * fz
         nz = Ia[2] + wx * Iw[1] - wy * Iw[0] + cx * fy - cy_ * fx
         # u_p = R f_B with R = Rz Ry Rx; u_phi = E' (c x f_B + n_B)
         s1y, s1z = cr * fy - sr * fz, sr * fy + cr * fz
         s2x, s2z = cp * fx + sp * s1z, -sp * fx + cp * s1z
-        u = [cy * s2x - sy * s1y, sy * s2x + cy * s1y, s2z,
-             nx, cr * ny - sr * nz, -sp * nx + sr * cp * ny + cr * cp * nz]
+        u = [
+            cy * s2x - sy * s1y,
+            sy * s2x + cy * s1y,
+            s2z,
+            nx,
+            cr * ny - sr * nz,
+            -sp * nx + sr * cp * ny + cr * cp * nz,
+        ]
         return np.stack(u, -1)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:

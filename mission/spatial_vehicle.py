@@ -30,7 +30,20 @@ from mission.vehicle import Vehicle, wrap_angle
 
 SpatialState = namedview(
     "SpatialState",
-    ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "roll_rate", "pitch_rate", "yaw_rate"],
+    [
+        "x",
+        "y",
+        "z",
+        "roll",
+        "pitch",
+        "yaw",
+        "vx",
+        "vy",
+        "vz",
+        "roll_rate",
+        "pitch_rate",
+        "yaw_rate",
+    ],
 )
 SpatialInput = namedview("SpatialInput", ["fx", "fy", "fz", "tau_roll", "tau_pitch", "tau_yaw"])
 
@@ -133,7 +146,9 @@ class SpatialVehicle(Vehicle):
 
     # --- states and bounds -------------------------------------------------------------------
     def rest_state(self, position, attitude) -> np.ndarray:
-        return np.concatenate([np.asarray(position, float), np.asarray(attitude, float), np.zeros(6)])
+        return np.concatenate(
+            [np.asarray(position, float), np.asarray(attitude, float), np.zeros(6)]
+        )
 
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         r = self.body_radius

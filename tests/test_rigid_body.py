@@ -38,8 +38,13 @@ def plant_and_context(vehicle):
 def random_states(count, seed=0):
     """Attitudes within the tilt bound, rates and accelerations of the size transfers use."""
     rng = np.random.default_rng(seed)
-    q = np.hstack([rng.uniform(-3, 3, (count, 3)), rng.uniform(-1.0, 1.0, (count, 2)),
-                   rng.uniform(-6, 6, (count, 1))])
+    q = np.hstack(
+        [
+            rng.uniform(-3, 3, (count, 3)),
+            rng.uniform(-1.0, 1.0, (count, 2)),
+            rng.uniform(-6, 6, (count, 1)),
+        ]
+    )
     v = np.hstack([rng.uniform(-0.2, 0.2, (count, 3)), rng.uniform(-0.3, 0.3, (count, 3))])
     a = rng.uniform(-0.1, 0.1, (count, 6))
     return q, v, a
@@ -59,7 +64,9 @@ def test_composite_mass_properties_come_from_the_model(vehicle):
     assert body.mass == pytest.approx(18.0 + 0.8 + 0.6 + 0.3, abs=1e-12)  # base + arm links
     # The stowed arm sits in front of the +x face and above the centre: the offset is real.
     assert body.com[0] > 0.01 and body.com[2] > 0.0
-    assert np.allclose(body.inertia, body.inertia.T) and np.all(np.linalg.eigvalsh(body.inertia) > 0)
+    assert np.allclose(body.inertia, body.inertia.T) and np.all(
+        np.linalg.eigvalsh(body.inertia) > 0
+    )
 
 
 def test_mass_matrix_and_bias_equal_the_plants(vehicle, plant_and_context):
@@ -84,8 +91,13 @@ def test_inverse_dynamics_jacobians_equal_the_autodiff_plants(vehicle, plant_and
     u, Jq, Jv, Ja = vehicle.rigid_body.inverse_dynamics_jacobians(q, v, a)
     for j in range(len(q)):
         seeded = InitializeAutoDiff(np.concatenate([q[j], v[j]])).ravel()
-        positions = np.array([context_ad.get_continuous_state_vector().GetAtIndex(i)
-                              for i in range(plant.num_positions())], dtype=object)
+        positions = np.array(
+            [
+                context_ad.get_continuous_state_vector().GetAtIndex(i)
+                for i in range(plant.num_positions())
+            ],
+            dtype=object,
+        )
         velocities = np.array([0.0 * seeded[0]] * plant.num_velocities(), dtype=object)
         positions[index], velocities[index] = seeded[:6], seeded[6:]
         plant_ad.SetPositions(context_ad, positions)

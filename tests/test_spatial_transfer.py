@@ -55,8 +55,9 @@ def test_legs_solve_with_six_columns(legs):
 def test_legs_pass_the_independent_check(scenario, legs, plant):
     plain = scenario.to_dict()
     for (a, b), leg in legs.items():
-        failures = check_spatial_leg(plain, leg.to_dict(), leg.start_state,
-                                     scenario.task(b).position, plant)
+        failures = check_spatial_leg(
+            plain, leg.to_dict(), leg.start_state, scenario.task(b).position, plant
+        )
         assert failures == [], f"{a} -> {b}: {failures}"
 
 
@@ -66,7 +67,10 @@ def test_the_check_fails_perturbed_legs(scenario, legs, plant):
     target = np.asarray(scenario.task(6).position)
     record = leg.to_dict()
     stronger = dict(record, u=(np.asarray(record["u"]) * 1.05).tolist())
-    assert any("integrated" in f for f in check_spatial_leg(plain, stronger, leg.start_state, target, plant))
+    assert any(
+        "integrated" in f
+        for f in check_spatial_leg(plain, stronger, leg.start_state, target, plant)
+    )
     moved = check_spatial_leg(plain, record, leg.start_state, target + [0.0, 0.0, 0.05], plant)
     assert any("capture distance" in f or "line of sight" in f for f in moved)
     faster = dict(record, t=(np.asarray(record["t"]) * 0.98).tolist())
@@ -81,8 +85,13 @@ def test_leg_json_is_enough_to_recheck(tmp_path, capsys):
     assert report["scenario"]["spacecraft"]["model"] == "spatial_spacecraft.sdf"
     assert report["scenario"]["spacecraft"]["stowed_joints_deg"] == [0.0, -80.0, 170.0]
     (leg,) = report["legs"]
-    start = np.concatenate([report["scenario"]["start"]["position"],
-                            report["scenario"]["start"]["attitude"], np.zeros(6)])
+    start = np.concatenate(
+        [
+            report["scenario"]["start"]["position"],
+            report["scenario"]["start"]["attitude"],
+            np.zeros(6),
+        ]
+    )
     target = next(t["position"] for t in report["scenario"]["tasks"] if t["id"] == 10)
     assert check_spatial_leg(report["scenario"], leg, start, target) == []
     assert "1/1 legs solved" in capsys.readouterr().out
@@ -101,7 +110,10 @@ def test_planner_on_a_small_spatial_scenario(scenario):
     state = TransferSolver(small).start_state()
     for task_id, leg in zip(plan.sequence, plan.legs):
         assert np.allclose(leg.start_state, state, atol=1e-9)
-        assert check_spatial_leg(plain, leg.to_dict(), state, small.task(task_id).position, check) == []
+        assert (
+            check_spatial_leg(plain, leg.to_dict(), state, small.task(task_id).position, check)
+            == []
+        )
         state = leg.arrival_state
     assert plan.fine_reward == pytest.approx(sum(leg.reward for leg in plan.legs))
     # It stopped because its last plan's predictions were all within xi, not at the cap.
