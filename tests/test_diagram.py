@@ -304,9 +304,10 @@ def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d
     assert result.sequence == list(SPATIAL_TASKS) and result.replans == []
     logs, worst = result.logs, np.zeros(6)
     starts = [0.0] + [capture.time for capture in result.captures[:-1]]
-    for task, leg, start in zip(plan.sequence, plan.legs, starts):
+    for task, leg, start, capture in zip(plan.sequence, plan.legs, starts, result.captures):
         active = ActiveLeg.start(task, leg, start)
-        during = (logs.t >= start) & (logs.t <= start + leg.toa)
+        # Until the capture: the next leg starts there (captures come a little before the TOA).
+        during = (logs.t >= start) & (logs.t < min(start + leg.toa, capture.time))
         reference = np.array([active.reference(t)[:6] for t in logs.t[during]])
         worst = np.maximum(worst, np.abs(logs.state[during, :6] - reference).max(axis=0))
     assert np.all(worst[:3] < 0.03), worst  # [m]
