@@ -27,7 +27,7 @@ import math
 import numpy as np
 import pytest
 
-from mission import transfer
+from mission import leg_check, transfer
 from mission.scenario import Bounds, Obstacle, Task, load_scenario
 from mission.transfer import TransferSolver
 from mission.vehicle import make_vehicle
@@ -93,21 +93,9 @@ def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
 
 
 def hermite_path(t, q, v, points=FINE):
-    """Positions (N-1, points + 1, 2) on the cubic Hermite of (p, v) between knots."""
-    s = np.linspace(0.0, 1.0, points + 1)[:, None]
-    h00, h10, h01, h11 = (
-        2 * s**3 - 3 * s**2 + 1,
-        s**3 - 2 * s**2 + s,
-        -2 * s**3 + 3 * s**2,
-        s**3 - s**2,
-    )
-    out = []
-    for k in range(len(t) - 1):
-        h = t[k + 1] - t[k]
-        out.append(
-            h00 * q[k, :2] + h10 * h * v[k, :2] + h01 * q[k + 1, :2] + h11 * h * v[k + 1, :2]
-        )
-    return np.array(out)
+    """Positions (N-1, points + 1, 2) on the cubic Hermite of (p, v) between knots (the
+    independent checker's own, mission.leg_check, shared by the planar and spatial checks)."""
+    return leg_check.hermite_path(t, q[:, :2], v[:, :2], points)
 
 
 def keep_out(scenario):
