@@ -162,6 +162,9 @@ class Planner:
     max_iterations: int = 20  # cap on tensor-evolution iterations
     workers: int = 1  # processes computing independent tensor entries
     max_solves: int = 10_000  # the exhaustive tensor refuses to start above this many solves
+    # the calibrated geometric estimate's TOA is lowered until this share of the computed legs
+    # was faster than it (docs/method.md, section 4.3): smaller keeps it more optimistic
+    estimate_quantile: float = 0.1
     ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
 
 
@@ -529,6 +532,8 @@ def _validate_planner(planner: Planner, num_tasks: int) -> None:
     _positive(planner.mean_speed, "planner.mean_speed")
     if planner.sequencer not in ("ga", "dp"):
         _fail("planner.sequencer", f"must be 'ga' or 'dp', got {planner.sequencer!r}")
+    if not 0 <= planner.estimate_quantile <= 1:
+        _fail("planner.estimate_quantile", f"must be in [0, 1], got {planner.estimate_quantile}")
     if planner.max_iterations < 1:
         _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
     if planner.workers < 1:

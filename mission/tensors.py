@@ -40,7 +40,6 @@ from mission.legs import LegCache
 from mission.transfer import LegResult
 
 DENSE_CELLS_LIMIT = 20_000_000  # largest dense view built: 160 MB of float64 rewards
-ESTIMATE_QUANTILE = 0.1  # calibrated geometric TOA: this share of the computed legs was faster
 
 
 class DenseTensorTooLarge(ValueError):
@@ -202,7 +201,8 @@ class EffectivenessTensors:
 
     def calibrate_geometric(self) -> None:
         """Refits the geometric estimate's TOA = a + b distance to the computed legs (once there
-        are at least 2 M of them, over three distances or more), lowered so that a share ESTIMATE_QUANTILE of them was faster:
+        are at least 2 M of them, over three distances or more), lowered so that a share
+        `planner.estimate_quantile` of them was faster:
         the estimate stays optimistic, which keeps the evolution exploring, but no longer by the
         mean speed's wide margin. Before that, TOA = distance / planner.mean_speed."""
         d, toa = [], []
@@ -217,7 +217,7 @@ class EffectivenessTensors:
         if slope <= 0:
             return
         residuals = np.asarray(toa) - (intercept + slope * np.asarray(d))
-        intercept += float(np.quantile(residuals, ESTIMATE_QUANTILE))
+        intercept += float(np.quantile(residuals, self.scenario.planner.estimate_quantile))
         self.toa_model = (max(float(intercept), 0.0), float(slope))
         self.store.set_geometric(self._geometric_rewards())
 
