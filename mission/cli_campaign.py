@@ -38,7 +38,7 @@ def _add_layout_arguments(parser: argparse.ArgumentParser) -> None:
         "--vehicle",
         default="planar",
         choices=VEHICLES,
-        help="vehicle (default planar; spatial is not available yet)",
+        help="vehicle (default planar; random spatial layouts are not available yet)",
     )
 
 
