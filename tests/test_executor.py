@@ -33,7 +33,7 @@ def serial(scenario):
     return plan, planner.tensors
 
 
-def _same_as_serial(serial, planner, plan):
+def check_same_as_serial(serial, planner, plan):
     serial_plan, serial_tensors = serial
     assert plan.sequence == serial_plan.sequence
     assert plan.fine_reward == serial_plan.fine_reward  # bit for bit
@@ -48,7 +48,7 @@ def test_pool_gives_the_serial_tensors_and_plan(scenario, serial):
     executor = PoolExecutor(2)
     try:
         planner = MissionPlanner(scenario, method="tensor", progress=False, executor=executor)
-        _same_as_serial(serial, planner, planner.plan())
+        check_same_as_serial(serial, planner, planner.plan())
     finally:
         executor.close()
 
@@ -58,7 +58,7 @@ def test_dask_local_cluster_gives_the_serial_tensors_and_plan(scenario, serial):
     try:
         assert executor.workers == 2
         planner = MissionPlanner(scenario, method="tensor", progress=False, executor=executor)
-        _same_as_serial(serial, planner, planner.plan())
+        check_same_as_serial(serial, planner, planner.plan())
     finally:
         executor.close()
 
