@@ -77,8 +77,9 @@ class SpatialPlant:
         return X_WB.translation(), R, X_WB.translation() + R @ np.array([self.mount, 0.0, 0.0])
 
 
-def integrate_foh(plant: SpatialPlant, t, x0, u, substeps: int = SUBSTEPS):
-    """RK4 of the plant under u linear between knots: knot states (N, 12), path (N-1, s+1, 12)."""
+def integrate_foh(derivatives, t, x0, u, substeps: int = SUBSTEPS):
+    """RK4 of x' = derivatives(x, u(t)) with u linear between knots (e.g. SpatialPlant.derivatives):
+    knot states (N, n) and the states at every substep (N-1, substeps + 1, n)."""
     x = np.array(x0, float)
     knots, path = [x.copy()], []
     for k in range(len(t) - 1):
@@ -90,10 +91,10 @@ def integrate_foh(plant: SpatialPlant, t, x0, u, substeps: int = SUBSTEPS):
                 return u[k] + (u[k + 1] - u[k]) * fraction
 
             a, mid, b = j / substeps, (j + 0.5) / substeps, (j + 1) / substeps
-            k1 = plant.derivatives(x, force(a))
-            k2 = plant.derivatives(x + h / 2 * k1, force(mid))
-            k3 = plant.derivatives(x + h / 2 * k2, force(mid))
-            k4 = plant.derivatives(x + h * k3, force(b))
+            k1 = derivatives(x, force(a))
+            k2 = derivatives(x + h / 2 * k1, force(mid))
+            k3 = derivatives(x + h / 2 * k2, force(mid))
+            k4 = derivatives(x + h * k3, force(b))
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             segment.append(x.copy())
         knots.append(x.copy())
@@ -137,7 +138,7 @@ def _check_dynamics(plant, t, q, v, u, start_state) -> list[str]:
     start = np.asarray(start_state, float)
     if np.abs(np.concatenate([q[0], v[0]]) - start).max() > 1e-9:
         failures.append("the first knot is not the start state")
-    knots, _ = integrate_foh(plant, t, start, u)
+    knots, _ = integrate_foh(plant.derivatives, t, start, u)
     position_error = float(np.abs(knots[:, :3] - q[:, :3]).max())
     attitude_error = float(np.abs(knots[:, 3:6] - q[:, 3:6]).max())
     if position_error > TOL_POSITION:
@@ -176,7 +177,7 @@ def _check_clearance(scenario, plant, t, q, v, u) -> list[str]:
         for o in scenario["obstacles"]
     ]
     path = hermite_path(t, q[:, :3], v[:, :3]).reshape(-1, 3)
-    _, flown = integrate_foh(plant, t, np.concatenate([q[0], v[0]]), u, substeps=10)
+    _, flown = integrate_foh(plant.derivatives, t, np.concatenate([q[0], v[0]]), u, substeps=10)
     flown = flown[..., :3].reshape(-1, 3)
     tol = scenario["solver"]["constraint_tol"]
     for j, (center, radius) in enumerate(spheres):

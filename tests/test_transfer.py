@@ -63,33 +63,13 @@ def start_legs(scenario, solver):
 
 # --- the independent check --------------------------------------------------------------------
 def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
-    """RK4 of x' = [v, M^-1 u(t)], u linear between knots. Returns knot states (N, 6) and the
-    states at every substep (N-1, substeps + 1, 6)."""
+    """RK4 of x' = [v, M^-1 u(t)], u linear between knots (the independent checker's integrator,
+    mission.leg_check). Returns knot states (N, 6) and the states at every substep
+    (N-1, substeps + 1, 6)."""
     M_inv = np.linalg.inv(mass_matrix)
-
-    def f(x, force):
-        return np.concatenate([x[3:], M_inv @ force])
-
-    x = np.array(x0, float)
-    knots, path = [x.copy()], []
-    for k in range(len(t) - 1):
-        h = (t[k + 1] - t[k]) / substeps
-        segment = [x.copy()]
-        for j in range(substeps):
-
-            def force(tau, k=k):
-                return u[k] + (u[k + 1] - u[k]) * tau
-
-            a = j / substeps
-            k1 = f(x, force(a))
-            k2 = f(x + h / 2 * k1, force(a + 0.5 / substeps))
-            k3 = f(x + h / 2 * k2, force(a + 0.5 / substeps))
-            k4 = f(x + h * k3, force(a + 1 / substeps))
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            segment.append(x.copy())
-        knots.append(x.copy())
-        path.append(segment)
-    return np.array(knots), np.array(path)
+    return leg_check.integrate_foh(
+        lambda x, force: np.concatenate([x[3:], M_inv @ force]), t, x0, u, substeps
+    )
 
 
 def hermite_path(t, q, v, points=FINE):
