@@ -228,7 +228,7 @@ def plot_campaign(data: dict, path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mission.report_io import atomic_path
+    from mission.report_io import save_figure_atomic
 
     colours = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
     layouts = data["layouts"]
@@ -259,9 +259,4 @@ def plot_campaign(data: dict, path) -> Path:
         f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
         fontsize=10,
     )
-    try:
-        with atomic_path(path) as temporary:
-            fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
-    return Path(path)
+    return save_figure_atomic(fig, path)

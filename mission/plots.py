@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from mission.planner import MissionPlan
-from mission.report_io import atomic_path
+from mission.report_io import save_figure_atomic
 from mission.residuals import hermite_positions
 from mission.scenario import Scenario
 
@@ -113,12 +113,7 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
         ax.set_title(label, fontsize=9)
     fig.suptitle(f"scenario {scenario.name}: planning methods compared (order K = "
                  f"{max(p.order for p in plans.values())})")
-    try:
-        with atomic_path(path) as temporary:
-            fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
-    return Path(path)
+    return save_figure_atomic(fig, path)
 
 
 def convergence_path(plot_path) -> Path:
@@ -173,9 +168,4 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
     extra = twin.get_legend_handles_labels()
     bottom.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=8, ncol=3,
                   loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
-    try:
-        with atomic_path(path) as temporary:
-            fig.savefig(temporary, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
-    finally:
-        plt.close(fig)
-    return Path(path)
+    return save_figure_atomic(fig, path)

@@ -71,6 +71,19 @@ def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path
     return write_text_atomic(path, dumps(to_json_ready(data), indent=indent) + "\n")
 
 
+def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
+    """Saves a matplotlib figure to `path` atomically, in the format its suffix names (PNG by
+    default), and closes the figure; returns the path."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
 def write_text_atomic(path: str | Path, text: str) -> Path:
     """Writes `text` to `path` atomically (see `atomic_path`); returns the path."""
     with atomic_path(path) as temporary:
