@@ -125,20 +125,21 @@ def check_spatial_leg(scenario: dict, leg: dict, start_state, target, plant=None
     t, q, v, u = (np.asarray(leg[key], float) for key in ("t", "q", "v", "u"))
     target = np.asarray(target, float)
     failures = []
-    failures += _check_dynamics(plant, t, q, v, u, start_state)
+    # One integration from the start state serves the knot comparison and the flown clearance.
+    knots, flown = integrate_foh(plant.derivatives, t, np.asarray(start_state, float), u)
+    failures += _check_dynamics(knots, q, v, start_state)
     failures += _check_capture(scenario, plant, t, q, v, target)
-    failures += _check_clearance(scenario, plant, t, q, v, u)
+    failures += _check_clearance(scenario, t, q, v, flown)
     failures += _check_bounds(scenario, t, q, v, u)
     failures += _check_cost_and_reward(scenario, leg, t, u)
     return failures
 
 
-def _check_dynamics(plant, t, q, v, u, start_state) -> list[str]:
+def _check_dynamics(knots, q, v, start_state) -> list[str]:
     failures = []
     start = np.asarray(start_state, float)
     if np.abs(np.concatenate([q[0], v[0]]) - start).max() > 1e-9:
         failures.append("the first knot is not the start state")
-    knots, _ = integrate_foh(plant.derivatives, t, start, u)
     position_error = float(np.abs(knots[:, :3] - q[:, :3]).max())
     attitude_error = float(np.abs(knots[:, 3:6] - q[:, 3:6]).max())
     if position_error > TOL_POSITION:
@@ -169,7 +170,7 @@ def _check_capture(scenario, plant, t, q, v, target) -> list[str]:
     return failures
 
 
-def _check_clearance(scenario, plant, t, q, v, u) -> list[str]:
+def _check_clearance(scenario, t, q, v, flown) -> list[str]:
     failures = []
     craft = scenario["spacecraft"]
     spheres = [
@@ -177,7 +178,6 @@ def _check_clearance(scenario, plant, t, q, v, u) -> list[str]:
         for o in scenario["obstacles"]
     ]
     path = hermite_path(t, q[:, :3], v[:, :3]).reshape(-1, 3)
-    _, flown = integrate_foh(plant.derivatives, t, np.concatenate([q[0], v[0]]), u, substeps=10)
     flown = flown[..., :3].reshape(-1, 3)
     tol = scenario["solver"]["constraint_tol"]
     for j, (center, radius) in enumerate(spheres):

@@ -117,7 +117,9 @@ class SpatialVehicle(Vehicle):
     def transfer_dynamics(self, plant: MultibodyPlant, context):
         from mission.transcription import InverseDynamics
 
-        return InverseDynamics(self.composite(plant, context))
+        model = self.composite(plant, context)
+        self.__dict__.setdefault("rigid_body", model)  # the guesses' model too: no second plant
+        return InverseDynamics(model)
 
     def composite(self, plant: MultibodyPlant, context) -> RigidBodyModel:
         """Mass properties of base + stowed arm about the composite centre of mass, in B."""
