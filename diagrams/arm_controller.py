@@ -1,0 +1,175 @@
+"""Arm joint control on a free-floating base: computed torque on the reduced arm dynamics.
+
+The plant's equations of motion, split into the base coordinates b (the vehicle's q) and the arm
+joints a (both index sets of the plant's velocities):
+
+    [M_bb M_ba] [v_b']   [C_b]   [u_b]
+    [M_ab M_aa] [v_a'] + [C_a] = [tau]       C = C(q, v) v - tau_g (the bias; no gravity here)
+
+With the base floating free (u_b = 0, thrusters off during a capture) the first row gives
+v_b' = -M_bb^-1 (M_ba v_a' + C_b), and the arm joints feel
+
+    H v_a' + c = tau,    H = M_aa - M_ab M_bb^-1 M_ba,    c = C_a - M_ab M_bb^-1 C_b,
+
+so the base's reaction to the arm (it recoils as the arm swings) is inside H and c. The law is
+computed torque on these reduced dynamics, saturated to the actuators' effort limits:
+
+    tau = clip(H (a_ref + K_p e + K_d e') + c, -tau_max, tau_max),   e = q_ref - q_a,
+    K_p = wn^2, K_d = 2 zeta wn,
+
+which makes every joint's error a critically damped (zeta = 1) second-order system of bandwidth
+wn while the torque stays inside the bounds. Using M_aa alone (the fixed-base law) would mistake
+the arm's inertia: H < M_aa, as part of each joint's torque goes into moving the base.
+
+With the thrusters on (a transfer, the arm held stowed) the base's generalized force u_b enters
+the arm's side as M_ab M_bb^-1 u_b. Left out, it is a disturbance the PD terms reject only to
+|H^-1 M_ab M_bb^-1 u_b| / wn^2: measured on the spatial model stowed, up to 0.07 rad of shoulder yaw
+at the 1 N force bound with wn = 4 rad/s (the folded arm's yaw inertia H is small). So the law
+reads the plant's applied generalized force (optional input `applied_generalized_force`, nv; zero
+when unconnected) and puts it into the bias, c = (C_a - u_a) - M_ab M_bb^-1 (C_b - u_b): the arm's
+acceleration is then the commanded one whatever the thrusters do, and the stowed pose holds.
+
+M and C are evaluated in the controller's own context of the plant (created once, so no
+allocation per step), with its parameters set once by `configure_context` (e.g. the planar
+vehicle's composite mass properties, which `vehicle.prepare_context` writes into a context).
+The plant's actuators must be exactly the arm joints, in `arm_indices` order: the output feeds
+the plant's actuation input port.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+class ArmController(LeafSystem):
+    """Inputs `state` (nq + nv, the plant's state), `arm_reference` (3 na = [q_ref, v_ref, a_ref]
+    of the arm joints) and, optional, `applied_generalized_force` (nv, what the plant's port of
+    that name receives: thrusters, disturbance); output `arm_torque` (na), for the plant's
+    actuation input."""
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        arm_indices,
+        torque_limits,
+        natural_frequency: float,
+        damping_ratio: float,
+        *,
+        configure_context: Callable | None = None,
+    ):
+        """
+        Args:
+            plant: a finalized plant of the simulated model (the Diagram's own plant will do: the
+                controller only reads it through its own context).
+            arm_indices: the arm joints' indices in the plant's positions (= velocities), in the
+                plant's actuator order.
+            torque_limits: |tau_j| bound per arm joint [N m] (na).
+            natural_frequency: wn [rad/s] > 0.
+            damping_ratio: zeta > 0.
+            configure_context: called once as `configure_context(plant, context)` on the
+                controller's context, to give it the simulation context's parameters.
+        """
+        super().__init__()
+        if plant.num_positions() != plant.num_velocities():
+            raise ValueError("ArmController needs q' = v (as many positions as velocities)")
+        nv = plant.num_velocities()
+        arm = np.asarray(arm_indices, int).ravel()
+        na = len(arm)
+        if na == 0 or len(set(arm.tolist())) != na or arm.min() < 0 or arm.max() >= nv:
+            raise ValueError(f"arm_indices must be distinct velocity indices (< {nv}), got {arm}")
+        self._check_actuators(plant, arm)
+        limits = np.asarray(torque_limits, float).ravel()
+        if limits.shape != (na,) or not np.all(limits > 0):
+            raise ValueError(f"torque_limits must be {na} bounds > 0 [N m], got {torque_limits}")
+        if not (natural_frequency > 0 and damping_ratio > 0):
+            raise ValueError(
+                f"natural_frequency and damping_ratio must be > 0, got {natural_frequency}, "
+                f"{damping_ratio}"
+            )
+        self.plant = plant
+        self.arm_indices = arm
+        self.base_indices = np.setdiff1d(np.arange(nv), arm)
+        # M and the bias permuted once per evaluation to [base, arm] order, then sliced: one
+        # `take` instead of four np.ix_ selections (which cost more than the plant's M and C).
+        self._order = np.concatenate([self.base_indices, arm])
+        self._flat_order = (self._order[:, None] * nv + self._order[None, :]).ravel()
+        self._nb = nv - na
+        # No gravity in free space: skip its (small) cost then, keep it for a general plant.
+        self._gravity = bool(np.any(plant.gravity_field().gravity_vector()))
+        self.torque_limits = limits
+        self.kp = float(natural_frequency) ** 2
+        self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
+        self.plant_context = plant.CreateDefaultContext()
+        if configure_context is not None:
+            configure_context(plant, self.plant_context)
+        self.state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        self.arm_reference_port = self.DeclareVectorInputPort("arm_reference", 3 * na)
+        self.applied_force_port = self.DeclareVectorInputPort("applied_generalized_force", nv)
+        self.arm_torque_port = self.DeclareVectorOutputPort(
+            "arm_torque",
+            BasicVector(na),
+            self._calc_arm_torque,
+            # The torque depends on the inputs only (no state, time or parameters of its own).
+            prerequisites_of_calc={self.all_input_ports_ticket()},
+        )
+
+    @staticmethod
+    def _check_actuators(plant: MultibodyPlant, arm: np.ndarray) -> None:
+        """The actuation matrix B (nv, nu) must select exactly the arm joints, in order."""
+        expected = np.zeros((plant.num_velocities(), len(arm)))
+        expected[arm, np.arange(len(arm))] = 1.0
+        actual = plant.MakeActuationMatrix()
+        if actual.shape != expected.shape or not np.array_equal(actual, expected):
+            names = [
+                plant.get_joint_actuator(index).joint().name()
+                for index in plant.GetJointActuatorIndices()
+            ]
+            raise ValueError(
+                "ArmController: the plant's actuators must be the arm joints (velocity indices "
+                f"{arm.tolist()}) in that order; the plant actuates {names}"
+            )
+
+    def reduced_dynamics(self, state, applied_force=None) -> tuple[np.ndarray, np.ndarray]:
+        """(H, c) of the arm joints on the free-floating base at this plant state, with the
+        plant's applied generalized force (nv; zero when None) inside c."""
+        plant, context, nb = self.plant, self.plant_context, self._nb
+        plant.SetPositionsAndVelocities(context, state)
+        M = plant.CalcMassMatrix(context).take(self._flat_order).reshape(len(self._order), -1)
+        bias = plant.CalcBiasTerm(context)
+        if self._gravity:
+            bias = bias - plant.CalcGravityGeneralizedForces(context)
+        if applied_force is not None:
+            bias = bias - applied_force
+        bias = bias[self._order]
+        M_ab = M[nb:, :nb]
+        # One solve with M_bb for both M_ba and C_b.
+        X = np.linalg.solve(M[:nb, :nb], np.column_stack([M[:nb, nb:], bias[:nb]]))
+        H = M[nb:, nb:] - M_ab @ X[:, :-1]
+        c = bias[nb:] - M_ab @ X[:, -1]
+        return H, c
+
+    def control(self, state, arm_reference, applied_force=None) -> np.ndarray:
+        """The saturated arm torque (na) for one plant state, [q_ref, v_ref, a_ref] and applied
+        generalized force (nv; zero when None)."""
+        state = np.asarray(state, float)
+        reference = np.asarray(arm_reference, float)
+        na, nq = len(self.arm_indices), self.plant.num_positions()
+        q, v = state[:nq][self.arm_indices], state[nq:][self.arm_indices]
+        q_ref, v_ref, a_ref = reference[:na], reference[na : 2 * na], reference[2 * na :]
+        H, c = self.reduced_dynamics(state, applied_force)
+        acceleration = a_ref + self.kp * (q_ref - q) + self.kd * (v_ref - v)
+        return np.clip(H @ acceleration + c, -self.torque_limits, self.torque_limits)
+
+    def _calc_arm_torque(self, context, output) -> None:
+        applied = self.applied_force_port
+        output.SetFromVector(
+            self.control(
+                self.state_port.Eval(context),
+                self.arm_reference_port.Eval(context),
+                applied.Eval(context) if applied.HasValue(context) else None,
+            )
+        )
