@@ -8,24 +8,27 @@ The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n =
 spatial); the plant may have more (the spatial model's arm, locked stowed by
 `vehicle.prepare_context`) in another order. Two MatrixGain selectors built from
 `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py); for the planar vehicle
-they are identities. The static scene is the vehicle's own (diagrams/scene.py, `make_scene`).
+they are identities. The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
+debris is a geometry source of its own (diagrams/debris.py, `DebrisPoses`), following the plant's
+body poses by one carrier code per task (for now a constant zero: every debris at its task point).
 
-Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, selectors, controller,
-supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's coordinates:
-`state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on the vehicle:
-command plus disturbance).
+Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, debris, selectors,
+controller, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
+coordinates: `state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on
+the vehicle: command plus disturbance).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain
 
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
@@ -41,6 +44,7 @@ PLANT, SCENE_GRAPH, TRACKER, SUPERVISOR = "plant", "scene_graph", "tracker", "su
 DISTURBANCE, FORCE_ADDER, VISUALIZER = "disturbance", "force_adder", "meshcat_visualizer"
 STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", "status_logger"
 STATE_SELECTOR, FORCE_SELECTOR = "state_selector", "force_selector"
+DEBRIS, DEBRIS_CARRIER = "debris", "debris_carrier"
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -104,6 +108,14 @@ def make_mission_diagram(
     scene = make_scene(scenario)
     scene.add_geometry(plant, parser)
     plant.Finalize()
+
+    debris = builder.AddNamedSystem(DEBRIS, scene.make_debris(plant, scene_graph))
+    builder.Connect(plant.get_body_poses_output_port(), debris.body_poses_port)
+    builder.Connect(debris.geometry_pose_port, scene_graph.get_source_pose_port(debris.source_id))
+    carrier = builder.AddNamedSystem(
+        DEBRIS_CARRIER, ConstantVectorSource(np.zeros(len(scenario.tasks)))
+    )
+    builder.Connect(carrier.get_output_port(), debris.carrier_port)
 
     state_selector = builder.AddNamedSystem(
         STATE_SELECTOR, MatrixGain(vehicle_state_selector(vehicle, plant))

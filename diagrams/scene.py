@@ -1,15 +1,19 @@
-"""Static scene: debris at the task points, obstacles with their keep-out zones, the paths.
+"""The scene: obstacles with their keep-out zones, where the debris sits, the paths.
 
 One scene builder per vehicle, chosen in one place (`make_scene`, by `scenario.vehicle`):
 
 - `PlanarScene`: the air-bearing table (a thin box), each obstacle a column of its radius standing
-  on it with a translucent keep-out ring, the debris on the table, paths drawn just above it;
+  on it with a translucent keep-out ring, the debris at the task points at the height of the
+  stowed arm's tool (so the gripper meets it), paths drawn just above the table;
 - `SpatialScene`: free space (no table), each obstacle a sphere of its radius inside a translucent
   keep-out shell (radius + body radius + margin), the debris at the 3-D task points each in a
   small translucent marker sphere, paths as 3-D lines through the body positions.
 
-Debris, obstacles and the table are SceneGraph geometry (illustration role) registered on the
-plant's world body before Finalize, so any visualizer of the SceneGraph shows them. The planned and
+Obstacles, the table and the task markers are SceneGraph geometry (illustration role) registered
+on the plant's world body before Finalize, so any visualizer of the SceneGraph shows them. The
+debris moves (the gripper carries it into the hold), so it is a geometry source of its own,
+`DebrisPoses` (diagrams/debris.py), which `make_debris` configures for the vehicle after Finalize:
+its points, the tool frame it follows and the hold slots on the base's top face. The planned and
 flown paths are Meshcat lines. Meshcat recordings keep only transforms (Drake issue 20879): all of
 this must be in the scene before a recording starts, except what is drawn after the run on purpose
 (the flown path, a static line in the saved page).
@@ -20,12 +24,12 @@ from __future__ import annotations
 import abc
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, Meshcat, Rgba, Sphere
+from pydrake.geometry import Box, Cylinder, Meshcat, Rgba, SceneGraph, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from mission.models import DEBRIS_URL, configure_parser
+from diagrams.debris import DebrisPoses, debris_frame_name, hold_slot_poses
 from mission.scenario import Scenario
 from mission.vehicle import make_vehicle
 
@@ -43,10 +47,7 @@ PLAN_COLOR = Rgba(0.15, 0.55, 0.95, 1.0)
 FLOWN_COLOR = Rgba(0.95, 0.75, 0.1, 1.0)
 PATH_Z = TABLE_TOP_Z + 0.005  # planar lines drawn just above the table [m]
 MESHCAT_PREFIX = "/mission"
-
-
-def debris_model_name(task_id: int) -> str:
-    return f"debris_task_{task_id}"
+TOOL_FRAME = "tool"  # the gripper's tool frame in both models (vehicle.tool_frame_name)
 
 
 def obstacle_name(index: int) -> str:
@@ -61,8 +62,15 @@ def task_marker_name(task_id: int) -> str:
     return f"task_{task_id}_marker"
 
 
+def _box_top(box: Box, X_BG: RigidTransform) -> float:
+    """The highest z in B of a box at pose X_BG [m]."""
+    half = np.array([box.width(), box.depth(), box.height()]) / 2
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+    return float((X_BG @ corners.T)[2].max())
+
+
 class Scene(abc.ABC):
-    """What a vehicle's scene shares: debris welded at the task points, Meshcat lines."""
+    """What a vehicle's scene shares: the debris (where it sits, what it follows), Meshcat lines."""
 
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
@@ -70,9 +78,9 @@ class Scene(abc.ABC):
 
     # --- geometry (before Finalize) -------------------------------------------------------------
     def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
-        """Everything static; call before `plant.Finalize()`."""
+        """Everything static; call before `plant.Finalize()`. (The debris is `make_debris`'s.)"""
+        del parser  # nothing static is parsed from a file any more
         self.add_obstacles(plant)
-        self.add_debris(plant, parser)
 
     @abc.abstractmethod
     def add_obstacles(self, plant: MultibodyPlant) -> None:
@@ -82,17 +90,54 @@ class Scene(abc.ABC):
     def point(self, position) -> np.ndarray:
         """A scenario position (task, obstacle centre) as a 3-D point in W [m]."""
 
-    def add_debris(self, plant: MultibodyPlant, parser: Parser) -> dict[int, object]:
-        """Welds one debris model at each task point; returns {task id: model instance}."""
-        parser = configure_parser(parser)
-        instances = {}
-        for task in self.scenario.tasks:
-            (instance,) = parser.AddModels(url=DEBRIS_URL)
-            plant.RenameModelInstance(instance, debris_model_name(task.id))
-            frame = plant.GetFrameByName("debris", instance)
-            plant.WeldFrames(plant.world_frame(), frame, RigidTransform(self.point(task.position)))
-            instances[task.id] = instance
-        return instances
+    # --- debris (after Finalize) ----------------------------------------------------------------
+    def tool_frame(self, plant: MultibodyPlant):
+        """The gripper's tool frame (the vehicle's `tool_frame_name`), None if the model has none."""
+        name = getattr(self.vehicle, "tool_frame_name", TOOL_FRAME)
+        return plant.GetFrameByName(name) if plant.HasFrameNamed(name) else None
+
+    def debris_points(self, plant: MultibodyPlant) -> np.ndarray:
+        """(M, 3) the debris points in W [m], in `scenario.tasks` order."""
+        del plant
+        return np.array([self.point(task.position) for task in self.scenario.tasks]).reshape(-1, 3)
+
+    def hold_slots(self, plant: MultibodyPlant, scene_graph: SceneGraph) -> list[RigidTransform]:
+        """One hold slot per task on the base's top face (`hold_slot_poses`): a grid inside the
+        hull's footprint, resting on the highest of the base's boxes (the solar panel on the
+        planar hull's top)."""
+        inspector = scene_graph.model_inspector()
+        base = plant.GetBodyByName(self.vehicle.body_name)
+        top, hull = -np.inf, None
+        for geometry in plant.GetVisualGeometriesForBody(base):
+            shape = inspector.GetShape(geometry)
+            if not isinstance(shape, Box):
+                continue
+            X_BG = inspector.GetPoseInFrame(geometry)
+            top = max(top, _box_top(shape, X_BG))
+            if inspector.GetName(geometry).endswith("hull"):
+                hull = (shape, X_BG)
+        if hull is None:
+            raise ValueError(f"no box named *hull on the base body {base.name()!r}")
+        shape, X_BH = hull
+        return hold_slot_poses(
+            len(self.scenario.tasks),
+            (shape.width(), shape.depth()),
+            top,
+            center=X_BH.translation()[:2],
+        )
+
+    def make_debris(self, plant: MultibodyPlant, scene_graph: SceneGraph) -> DebrisPoses:
+        """The debris geometry source of this scene (one frame per task, `debris_task_<id>`) for
+        a finalized `plant`; add it to the builder and wire `body_poses` and `geometry_pose`."""
+        return DebrisPoses(
+            scene_graph,
+            plant,
+            self.debris_points(plant),
+            names=[debris_frame_name(task.id) for task in self.scenario.tasks],
+            tool_frame=self.tool_frame(plant),
+            base_body=plant.GetBodyByName(self.vehicle.body_name),
+            hold_slots=self.hold_slots(plant, scene_graph),
+        )
 
     # --- Meshcat ---------------------------------------------------------------------------------
     @abc.abstractmethod
@@ -133,6 +178,17 @@ class PlanarScene(Scene):
 
     def point(self, position) -> np.ndarray:
         return np.array([position[0], position[1], 0.0])
+
+    def debris_points(self, plant: MultibodyPlant) -> np.ndarray:
+        """The task points at the height of the tool frame with the arm stowed (the planar arm
+        may sit above the table's reference height): the gripper meets the debris there."""
+        points = super().debris_points(plant)
+        tool = self.tool_frame(plant)
+        if tool is not None:
+            context = plant.CreateDefaultContext()
+            self.vehicle.prepare_context(plant, context)
+            points[:, 2] = tool.CalcPoseInWorld(context).translation()[2]
+        return points
 
     def add_table(self, plant: MultibodyPlant) -> None:
         """The table (the workspace) as a thin box under the spacecraft."""

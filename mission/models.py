@@ -12,8 +12,6 @@ if TYPE_CHECKING:  # pydrake is not needed to find the files (scenario validatio
 PACKAGE_NAME = "spacecraft_missions"
 MODELS_DIR = Path(__file__).resolve().parent.parent / "sdf_models"
 
-DEBRIS_URL = f"package://{PACKAGE_NAME}/debris.sdf"
-
 
 def model_url(file_name: str) -> str:
     """The package:// URL of an SDF file in sdf_models/ (e.g. "spatial_spacecraft.sdf")."""

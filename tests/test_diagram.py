@@ -115,14 +115,32 @@ def test_systems_and_ports_are_named(scenario):
         names.STATE_LOGGER,
         names.COMMAND_LOGGER,
         names.STATUS_LOGGER,
+        names.DEBRIS,
+        names.DEBRIS_CARRIER,
     } <= systems
     assert names.DISTURBANCE not in systems and names.VISUALIZER not in systems
     outputs = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
     assert outputs == {"state", "reference", "command", "status", "generalized_force"}
     plant = diagram.GetSubsystemByName(names.PLANT)
     assert plant.time_step() == 0.0  # continuous
-    for task in TASKS:
-        assert plant.HasModelInstanceNamed(f"debris_task_{task}")
+    # The debris is its own geometry source (diagrams/debris.py), one frame per task, fed by the
+    # plant's body poses; the carrier is constant zero for now (each debris at its task point).
+    debris = diagram.GetSubsystemByName(names.DEBRIS)
+    inspector = diagram.GetSubsystemByName(names.SCENE_GRAPH).model_inspector()
+    assert [inspector.GetName(frame) for frame in debris.frame_ids] == [
+        f"debris_task_{task}" for task in TASKS
+    ]
+    context = diagram.CreateDefaultContext()
+    carrier = diagram.GetSubsystemByName(names.DEBRIS_CARRIER)
+    np.testing.assert_array_equal(
+        carrier.get_output_port().Eval(carrier.GetMyContextFromRoot(context)), np.zeros(len(TASKS))
+    )
+    poses = debris.geometry_pose_port.Eval(debris.GetMyContextFromRoot(context))
+    for task, frame in zip(TASKS, debris.frame_ids):
+        np.testing.assert_allclose(
+            poses.value(frame).translation()[:2], scenario.task(task).position
+        )
+    assert not plant.HasModelInstanceNamed(f"debris_task_{TASKS[0]}")  # no longer welded
 
 
 def test_disturbance_and_visualizer_are_added_when_asked(scenario):

@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+from diagrams.debris import DEBRIS_HALF_HEIGHT
 from diagrams.scene import PATH_Z, PlanarScene, SpatialScene, make_scene
 from mission.models import configure_parser
 from mission.scenario import load_scenario
@@ -15,15 +17,23 @@ from mission.vehicle import make_vehicle
 
 def build(scenario):
     """Plant + SceneGraph with the vehicle and its scene; {geometry name: id}, plant, context."""
+    names, inspector, plant, _, _ = build_with_debris(scenario)
+    return names, inspector, plant, plant.CreateDefaultContext()
+
+
+def build_with_debris(scenario):
+    """`build`'s, the scene's DebrisPoses (registered, not wired) and the SceneGraph."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     parser = configure_parser(Parser(plant))
     make_vehicle(scenario).add_model(plant, parser)
-    make_scene(scenario).add_geometry(plant, parser)
+    scene = make_scene(scenario)
+    scene.add_geometry(plant, parser)
     plant.Finalize()
+    debris = scene.make_debris(plant, scene_graph)
     inspector = scene_graph.model_inspector()
     names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds()}
-    return names, inspector, plant, plant.CreateDefaultContext()
+    return names, inspector, plant, debris, scene_graph
 
 
 @pytest.fixture(scope="module")
@@ -52,14 +62,27 @@ def test_spatial_obstacles_are_spheres_in_keep_out_shells_without_a_table(debris
     assert shell.GetProperty("phong", "diffuse").a() < 0.5  # translucent
 
 
+def debris_at_rest(plant, debris):
+    """Each debris's X_WD with every carrier code 0 (the body poses do not matter then)."""
+    body_poses = [RigidTransform()] * plant.num_bodies()
+    return debris.poses(body_poses, np.zeros(debris.carrier_port.size()))
+
+
 def test_spatial_debris_sits_at_the_3d_task_points(debris3d):
-    _, _, plant, context = build(debris3d)
-    for task in debris3d.tasks:
-        frame = plant.GetFrameByName(
-            "debris", plant.GetModelInstanceByName(f"debris_task_{task.id}")
-        )
-        X_WT = plant.CalcRelativeTransform(context, plant.world_frame(), frame)
-        np.testing.assert_allclose(X_WT.translation(), task.position)
+    _, inspector, plant, debris, _ = build_with_debris(debris3d)
+    for task, frame, X_WD in zip(debris3d.tasks, debris.frame_ids, debris_at_rest(plant, debris)):
+        assert inspector.GetName(frame) == f"debris_task_{task.id}"
+        np.testing.assert_allclose(X_WD.translation(), task.position)
+        assert not plant.HasModelInstanceNamed(f"debris_task_{task.id}")  # no longer welded
+    assert make_scene(debris3d).tool_frame(plant).name() == "tool"
+
+
+def test_spatial_hold_slots_are_on_the_cube_top_clear_of_the_stowed_arm(debris3d):
+    _, _, plant, debris, _ = build_with_debris(debris3d)
+    slots = np.array([X.translation() for X in debris._slots])
+    assert len(slots) == len(debris3d.tasks)
+    np.testing.assert_allclose(slots[:, 2], 0.20 + DEBRIS_HALF_HEIGHT)  # the 0.40 m hull's top
+    assert np.abs(slots[:, :2]).max() < 0.2 - 0.03  # inside its footprint
 
 
 def test_spatial_scene_holds_the_base_and_the_arm(debris3d):
@@ -75,10 +98,25 @@ def test_planar_scene_keeps_its_table_columns_and_rings():
     for i in range(len(table1.obstacles)):
         assert type(inspector.GetShape(names[f"obstacle_{i}"])).__name__ == "Cylinder"
         assert type(inspector.GetShape(names[f"obstacle_{i}_keep_out"])).__name__ == "Cylinder"
-    task = table1.tasks[0]
-    frame = plant.GetFrameByName("debris", plant.GetModelInstanceByName(f"debris_task_{task.id}"))
-    X_WT = plant.CalcRelativeTransform(context, plant.world_frame(), frame)
-    np.testing.assert_allclose(X_WT.translation(), [*task.position, 0.0])
+
+
+def test_planar_debris_is_at_the_tool_height_and_its_hold_above_the_solar_panel():
+    table1 = load_scenario("table1")
+    _, _, plant, debris, _ = build_with_debris(table1)
+    scene = make_scene(table1)
+    # The tool's height with the arm stowed: where the gripper meets the debris (0 without one).
+    tool = scene.tool_frame(plant)
+    if tool is None:
+        height = 0.0
+    else:
+        context = plant.CreateDefaultContext()
+        scene.vehicle.prepare_context(plant, context)
+        height = tool.CalcPoseInWorld(context).translation()[2]
+    for task, X_WD in zip(table1.tasks, debris_at_rest(plant, debris)):
+        np.testing.assert_allclose(X_WD.translation(), [*task.position, height], atol=1e-12)
+    slots = np.array([X.translation() for X in debris._slots])
+    # The solar panel's top (0.065 + 0.005 m) is the highest of the hull's boxes.
+    assert slots[:, 2].min() == pytest.approx(0.07 + DEBRIS_HALF_HEIGHT)
 
 
 def test_paths_are_3d_lines_for_the_spatial_vehicle_and_at_table_height_for_the_planar(debris3d):
