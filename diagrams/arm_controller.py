@@ -23,8 +23,8 @@ the arm's inertia: H < M_aa, as part of each joint's torque goes into moving the
 
 With the thrusters on (a transfer, the arm held stowed) the base's generalized force u_b enters
 the arm's side as M_ab M_bb^-1 u_b. Left out, it is a disturbance the PD terms reject only to
-|H^-1 M_ab M_bb^-1 u_b| / wn^2: measured on the spatial model stowed, up to 0.07 rad of shoulder yaw
-at the 1 N force bound with wn = 4 rad/s (the folded arm's yaw inertia H is small). So the law
+|H^-1 M_ab M_bb^-1 u_b| / wn^2 in steady state: on the spatial model stowed, up to 0.07 rad of
+shoulder yaw at the 1 N force bound with wn = 4 rad/s (the folded arm's yaw inertia H is small). So the law
 reads the plant's applied generalized force (optional input `applied_generalized_force`, nv; zero
 when unconnected) and puts it into the bias, c = (C_a - u_a) - M_ab M_bb^-1 (C_b - u_b): the arm's
 acceleration is then the commanded one whatever the thrusters do, and the stowed pose holds.
@@ -34,6 +34,12 @@ allocation per step), with its parameters set once by `configure_context` (e.g. 
 vehicle's composite mass properties, which `vehicle.prepare_context` writes into a context).
 The plant's actuators must be exactly the arm joints, in `arm_indices` order: the output feeds
 the plant's actuation input port.
+
+Cost: about 37 us per evaluation on the spatial model (median, this project's 2-core machine;
+M and C themselves take 8 us, the rest is NumPy on small matrices, one permutation and one 6 x 6
+solve), against 10 us for the plant's own time derivatives and about 64 us per derivative
+evaluation for the whole pose-capture mission Diagram. The output is cached per context (it
+depends on the inputs only), so each integrator stage evaluates it once.
 """
 
 from __future__ import annotations
