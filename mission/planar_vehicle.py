@@ -25,10 +25,13 @@ from mission.vehicle import Vehicle, wrap_angle
 PlanarState = namedview("PlanarState", ["x", "y", "theta", "vx", "vy", "omega"])
 PlanarInput = namedview("PlanarInput", ["fx", "fy", "tau"])
 
+BASE_JOINT = "planar_base"  # its coordinates are q = [x, y, theta]
+ARM_JOINTS = ("shoulder", "elbow", "wrist")
+
 
 @dataclass(frozen=True)
 class PlanarVehicle(Vehicle):
-    """The 3-DOF air-bearing spacecraft with its manipulator held at the nominal pose."""
+    """The 3-DOF air-bearing spacecraft; its three-joint arm is held stowed during transfers."""
 
     mass: float  # composite [kg]
     inertia: float  # composite Izz about the bearing axis [kg m^2]
@@ -42,6 +45,9 @@ class PlanarVehicle(Vehicle):
     max_angular_rate: float  # [rad/s]
     workspace: tuple[tuple[float, float], tuple[float, float]]  # table x and y extents [m]
     model_url: str  # package:// URL of the SDF model
+    stowed_joints: tuple[float, ...]  # shoulder, elbow, wrist during transfers [rad]
+
+    arm_joints = ARM_JOINTS
 
     num_positions = 3
     num_velocities = 3
@@ -68,6 +74,7 @@ class PlanarVehicle(Vehicle):
             max_angular_rate=b.angular_rate,
             workspace=(tuple(scenario.workspace.x), tuple(scenario.workspace.y)),
             model_url=model_url(s.model),
+            stowed_joints=tuple(math.radians(a) for a in s.stowed_joints_deg),
         )
 
     # --- model -------------------------------------------------------------------------------
@@ -77,15 +84,22 @@ class PlanarVehicle(Vehicle):
         (instance,) = parser.AddModels(url=self.model_url)
         return instance
 
-    def prepare_context(self, plant: MultibodyPlant, context) -> None:
-        """The scenario's composite mass properties (`set_mass_properties`)."""
+    def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:
+        """The arm at its stowed angles (locked unless `lock_arm` is False) and the scenario's
+        composite mass properties in that configuration (`set_mass_properties`)."""
+        self.stow_arm(plant, context, lock_arm=lock_arm)
         self.set_mass_properties(plant, context)
 
+    def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
+        """Indices of q = [x, y, theta] in the plant's positions: the planar joint's coordinates."""
+        return plant.GetJointByName(BASE_JOINT).position_start() + np.arange(3)
+
     def transfer_dynamics(self, plant: MultibodyPlant, context):
-        """x' = A x + B u read off the plant: the linear, time-scaled transcription applies."""
+        """x' = A x + B u of the base coordinates, read off the plant with the arm locked stowed:
+        the linear, time-scaled transcription applies."""
         from mission.transcription import LinearDynamics, plant_linear_dynamics
 
-        return LinearDynamics(*plant_linear_dynamics(plant, context))
+        return LinearDynamics(*plant_linear_dynamics(plant, context, self.plant_indices(plant)))
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """u = D a (n, N) for knot arrays (n, N): D is constant and diagonal, C = 0."""
@@ -94,8 +108,9 @@ class PlanarVehicle(Vehicle):
     def set_mass_properties(self, plant: MultibodyPlant, context) -> None:
         """Sets the body's inertia in `context` so the composite has the scenario's mass and Izz.
 
-        The arm links keep their SDF values; the body's mass, centre-of-mass offset (which keeps the
-        composite centre of mass on the bearing axis) and Izz take up the rest.
+        The arm links keep their SDF values and sit where `context` puts them (prepare_context: the
+        stowed angles); the body's mass, centre-of-mass offset (which keeps the composite centre of
+        mass on the bearing axis) and Izz take up the rest.
         """
         body = plant.GetBodyByName(self.body_name)
         arm = [

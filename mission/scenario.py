@@ -96,9 +96,10 @@ class Spacecraft:
     margin: float = 0.05  # obstacle clearance margin [m]
     mount_offset: float = 0.10  # r_c = p_BM along body +x, the manipulator mount [m]
     model: str = "planar_spacecraft.sdf"  # SDF file in sdf_models/
-    # arm joint angles held during transfers [deg] (spatial: shoulder yaw, shoulder pitch, elbow
-    # pitch); the planar model's arm is welded at its nominal pose, so none
-    stowed_joints_deg: list[float] = field(default_factory=list)
+    # arm joint angles held during transfers [deg]: planar shoulder, elbow, wrist (a Z-fold over
+    # the hull, inside r_body and 10 deg off the joint limits); spatial shoulder yaw, shoulder
+    # pitch, elbow pitch (VEHICLE_DEFAULTS)
+    stowed_joints_deg: list[float] = field(default_factory=lambda: [160.0, -160.0, 160.0])
 
 
 @dataclass
@@ -106,6 +107,19 @@ class Capture:
     distance: float = 0.15  # d_cap = ||r_ct|| at arrival [m]
     cone_half_angle_deg: float = 4.0  # phi_max, line-of-sight cone half angle [deg]
     final_approach_fraction: float = 0.3  # f_fov, cone enforced over this last share of a leg
+
+
+@dataclass
+class Arm:
+    """The capture phase's arm motion (docs/method.md, section 11)."""
+
+    reach_time: float = 5.0  # T_reach, stowed -> grasp [s]
+    stow_time: float = 5.0  # grasp -> stowed [s]
+    grasp_distance: float = 0.02  # tool point to target at grasp [m]
+    ik_position_tol: float = 0.001  # IK: tool point within this of the target (box half-width) [m]
+    natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
+    damping_ratio: float = 1.0  # ArmController damping
+    grasp_timeout: float = 3.0  # after the reach ends, wait at most this long for the grasp [s]
 
 
 @dataclass
@@ -211,6 +225,7 @@ class Scenario:
     solver: Solver = field(default_factory=Solver)
     planner: Planner = field(default_factory=Planner)
     simulation: Simulation = field(default_factory=Simulation)
+    arm: Arm = field(default_factory=Arm)
 
     @property
     def task_ids(self) -> list[int]:
@@ -392,6 +407,13 @@ def _validate(s: Scenario) -> None:
     _validate_geometry(s)
     _validate_planner(s.planner, len(s.tasks))
     validate_simulation(s.simulation)
+    validate_arm(s.arm)
+
+
+def validate_arm(arm: Arm) -> None:
+    """The arm block: times, tolerances and controller gains are all > 0."""
+    for f in dataclasses.fields(arm):
+        _positive(getattr(arm, f.name), f"arm.{f.name}")
 
 
 def validate_simulation(sim: Simulation) -> None:
@@ -453,7 +475,7 @@ def _validate_spacecraft(s: Scenario) -> None:
 
     if not (models_dir() / craft.model).exists():
         _fail("spacecraft.model", f"{craft.model!r} is not in {models_dir()}")
-    joints = 3 if s.vehicle == "spatial" else 0
+    joints = 3  # both vehicles' arms have three joints
     if len(craft.stowed_joints_deg) != joints:
         _fail("spacecraft.stowed_joints_deg",
               f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}")

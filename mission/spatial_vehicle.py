@@ -68,6 +68,8 @@ class SpatialVehicle(Vehicle):
     model_url: str
     stowed_joints: tuple[float, ...]  # shoulder yaw, shoulder pitch, elbow pitch [rad]
 
+    arm_joints = ARM_JOINTS
+
     num_positions = 6
     num_velocities = 6
     num_inputs = 6
@@ -103,12 +105,10 @@ class SpatialVehicle(Vehicle):
         plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
         return instance
 
-    def prepare_context(self, plant: MultibodyPlant, context) -> None:
-        """Sets the arm to its stowed angles and locks its joints (held during transfers)."""
-        for name, angle in zip(ARM_JOINTS, self.stowed_joints):
-            joint = plant.GetJointByName(name)
-            joint.set_angle(context, angle)
-            joint.Lock(context)
+    def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:
+        """Sets the arm to its stowed angles, locked (held during transfers) unless `lock_arm` is
+        False (the arm-capture simulation drives it)."""
+        self.stow_arm(plant, context, lock_arm=lock_arm)
 
     def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
         """Indices of q = [x, y, z, roll, pitch, yaw] in the plant's positions (and velocities)."""

@@ -34,8 +34,13 @@ from mission.residuals import InverseDynamicsResidual, hermite_basis
 PSD = QuadraticConstraint.HessianType.kPositiveSemidefinite
 
 
-def plant_linear_dynamics(plant, context, *, samples: int = 5, seed: int = 0):
+def plant_linear_dynamics(plant, context, indices=None, *, samples: int = 5, seed: int = 0):
     """(A, B) of x' = A x + B u for the plant's applied generalized forces u, read off the plant.
+
+    Args:
+        indices: the coordinates x = [q, v] and u are taken at, in the plant's positions (which
+            must equal its velocities); all of them when None. The other coordinates keep their
+            values in `context` (e.g. an arm locked stowed) and must not move.
 
     Raises:
         ValueError: if the plant is not a double integrator with a constant mass matrix (the
@@ -47,29 +52,40 @@ def plant_linear_dynamics(plant, context, *, samples: int = 5, seed: int = 0):
     nq, nv = plant.num_positions(), plant.num_velocities()
     if nq != nv:
         raise ValueError("linear transcription needs q' = v (num_positions == num_velocities)")
+    index = np.arange(nq) if indices is None else np.asarray(indices, int)
+    n = len(index)
+    rows = np.concatenate([index, nq + index])  # the derivatives of [q, v] at `index`
+    others = np.setdiff1d(np.arange(nq + nv), rows)
     port = plant.get_applied_generalized_force_input_port()
+    q, v = plant.GetPositions(context).copy(), np.zeros(nv)
+
+    def derivatives(force):
+        full = np.zeros(nv)
+        full[index] = force
+        port.FixValue(context, full)
+        xdot = plant.EvalTimeDerivatives(context).CopyToVector()
+        if np.abs(xdot[others]).max(initial=0.0) > 0:
+            raise ValueError("coordinates outside `indices` move; lock them")
+        return xdot[rows]
+
     B_ref = None
     for _ in range(samples):
-        q, v = rng.uniform(-1, 1, nq), rng.uniform(-1, 1, nv)
+        q[index], v[index] = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
-        port.FixValue(context, np.zeros(nv))
-        drift = plant.EvalTimeDerivatives(context).CopyToVector()
-        columns = []
-        for j in range(nv):
-            port.FixValue(context, np.eye(nv)[j])
-            columns.append(plant.EvalTimeDerivatives(context).CopyToVector() - drift)
+        drift = derivatives(np.zeros(n))
+        columns = [derivatives(np.eye(n)[j]) - drift for j in range(n)]
         B = np.array(columns).T
         B[np.abs(B) < 1e-12 * np.abs(B).max()] = 0.0  # round-off of the O(n) articulated-body solve
-        if not np.allclose(drift, np.concatenate([v, np.zeros(nv)]), rtol=0, atol=1e-12):
+        if not np.allclose(drift, np.concatenate([v[index], np.zeros(n)]), rtol=0, atol=1e-12):
             raise ValueError("plant has bias or damping terms: x' = [v, 0] fails at u = 0")
         if B_ref is not None and not np.allclose(B, B_ref, rtol=1e-9, atol=0):
             raise ValueError("plant mass matrix varies with the configuration; not linear")
         B_ref = B
-    if np.abs(B_ref[:nq]).max() > 0:
+    if np.abs(B_ref[:n]).max() > 0:
         raise ValueError("inputs act on q' directly; not a double integrator")
-    A = np.zeros((nq + nv, nq + nv))
-    A[:nq, nq:] = np.eye(nv)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
     return A, B_ref
 
 

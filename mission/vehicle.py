@@ -39,6 +39,9 @@ class Vehicle(abc.ABC):
     attitude_indices: tuple[int, ...]  # where the attitude sits in q
     body_name: str  # the base body in the SDF model
     model_url: str
+    arm_joints: tuple[str, ...]  # the arm's revolute joints, proximal first (= actuation order)
+    stowed_joints: tuple[float, ...]  # the arm's angles during transfers [rad]
+    tool_frame_name = "tool"  # the gripper's tool point; its +x axis is the gripper axis
 
     # --- model and dynamics ------------------------------------------------------------------
     @abc.abstractmethod
@@ -46,8 +49,37 @@ class Vehicle(abc.ABC):
         """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
 
     @abc.abstractmethod
-    def prepare_context(self, plant, context) -> None:
-        """Puts the vehicle's context into its transfer configuration (mass properties, stowed arm)."""
+    def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:
+        """Puts the vehicle's context into its transfer configuration: mass properties (planar) and
+        the arm at its stowed angles, locked when `lock_arm` (transfers, the pose-capture
+        simulation), free otherwise (the arm-capture simulation)."""
+
+    def stow_arm(self, plant, context, *, lock_arm: bool = True) -> None:
+        """Sets the arm joints to the stowed angles; locks or unlocks them."""
+        for name, angle in zip(self.arm_joints, self.stowed_joints, strict=True):
+            joint = plant.GetJointByName(name)
+            joint.set_angle(context, angle)
+            if lock_arm:
+                joint.Lock(context)
+            else:
+                joint.Unlock(context)
+
+    def arm_indices(self, plant) -> np.ndarray:
+        """Indices of the arm joints' angles in the plant's positions (= in its velocities)."""
+        return np.array([plant.GetJointByName(name).position_start() for name in self.arm_joints])
+
+    def joint_torque_limits(self, plant) -> np.ndarray:
+        """|tau_j| bound per arm joint [N m], the actuators' effort limits (from the SDF).
+
+        Raises:
+            ValueError: if the plant's actuators are not the arm joints in `arm_joints` order (the
+                actuation input port's order, which the arm controller relies on).
+        """
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        names = tuple(actuator.joint().name() for actuator in actuators)
+        if names != tuple(self.arm_joints):
+            raise ValueError(f"actuated joints {names} are not the arm joints {self.arm_joints}")
+        return np.array([actuator.effort_limit() for actuator in actuators])
 
     def make_transfer_plant(self):
         """A continuous MultibodyPlant of the vehicle alone and a context in its transfer

@@ -195,7 +195,39 @@ REJECTED = {
     "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
     "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
     "unknown vehicle": (lambda d: set_path(d, "vehicle", "rover"), "vehicle"),
+    "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
+    "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),
+    "zero grasp distance": (lambda d: set_path(d, "arm.grasp_distance", 0.0), "arm.grasp_distance"),
+    "negative IK tolerance": (lambda d: set_path(d, "arm.ik_position_tol", -1e-3), "arm.ik_position_tol"),
+    "zero arm bandwidth": (lambda d: set_path(d, "arm.natural_frequency", 0.0), "arm.natural_frequency"),
+    "zero arm damping": (lambda d: set_path(d, "arm.damping_ratio", 0.0), "arm.damping_ratio"),
+    "zero grasp timeout": (lambda d: set_path(d, "arm.grasp_timeout", 0.0), "arm.grasp_timeout"),
+    "unknown arm key": (lambda d: set_path(d, "arm.reach", 5.0), "arm.reach"),
+    "planar: no stowed angles": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", []), "spacecraft.stowed_joints_deg"),
+    "planar: stowed beyond the limit": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [160.0, -171.0, 160.0]),
+        "spacecraft.stowed_joints_deg[1]",
+    ),
 }
+
+# The issue's capture phase (contract issue 8): the arm block's defaults.
+ARM_DEFAULTS = {
+    "reach_time": 5.0, "stow_time": 5.0, "grasp_distance": 0.02, "ik_position_tol": 0.001,
+    "natural_frequency": 4.0, "damping_ratio": 1.0, "grasp_timeout": 3.0,
+}  # fmt: skip
+
+
+def test_arm_block_defaults_and_planar_stowed_pose():
+    for name in ("table1", "debris3d"):
+        scenario = load_scenario(name)
+        assert dataclasses.asdict(scenario.arm) == ARM_DEFAULTS, name
+    assert load_scenario("table1").spacecraft.stowed_joints_deg == [160.0, -160.0, 160.0]
+
+
+def test_arm_block_overrides_keep_sibling_defaults(tmp_path):
+    data = set_path(minimal_data(), "arm", {"reach_time": 8.0})
+    scenario = load_scenario(write(tmp_path, data))
+    assert scenario.arm.reach_time == 8.0 and scenario.arm.stow_time == 5.0
 
 
 @pytest.mark.parametrize("case", list(REJECTED))
