@@ -2,8 +2,8 @@
 
 The supervisor and the tracker speak the vehicle's state x = [q, v] and generalized force u
 (n = vehicle.num_positions coordinates: 3 planar, 6 spatial). The simulation plant may carry more
-coordinates than the vehicle (the spatial model's arm joints, locked at their stowed angles by
-`vehicle.prepare_context`) and may order the vehicle's own differently (the spatial chain is x, y,
+coordinates than the vehicle (both models' arm joints, locked at their stowed angles by
+`vehicle.prepare_context` in the pose-capture simulation) and may order the vehicle's own differently (the spatial chain is x, y,
 z, yaw, pitch, roll). `vehicle.plant_indices(plant)` says where q's coordinates sit in the plant's
 positions, which are also where v's sit in its velocities and u's in its generalized forces. Two
 constant selector matrices carry the mapping, as MatrixGain systems in the Diagram:

@@ -65,10 +65,18 @@ def test_setting_the_vehicle_state_keeps_the_stowed_arm(spatial):
         assert plant.GetJointByName(name).get_angle(context) == angle
 
 
-def test_the_planar_selectors_are_identities():
+def test_the_planar_selectors_pick_the_planar_joint_and_skip_the_arm():
     vehicle = make_vehicle(load_scenario("table1"))
     plant = MultibodyPlant(time_step=0.0)
     vehicle.add_model(plant)
     plant.Finalize()
-    np.testing.assert_array_equal(vehicle_state_selector(vehicle, plant), np.eye(6))
-    np.testing.assert_array_equal(vehicle_force_selector(vehicle, plant), np.eye(3))
+    assert plant.num_positions() == 6  # x, y, theta, then shoulder, elbow, wrist
+    eye = np.eye(12)
+    np.testing.assert_array_equal(vehicle_state_selector(vehicle, plant), eye[[0, 1, 2, 6, 7, 8]])
+    np.testing.assert_array_equal(vehicle_force_selector(vehicle, plant), np.eye(6)[:, :3])
+    context = plant.CreateDefaultContext()
+    vehicle.prepare_context(plant, context)
+    state = vehicle.rest_state([0.5, -0.2], 1.0)
+    set_vehicle_state(vehicle, plant, context, state)
+    np.testing.assert_array_equal(vehicle_state(vehicle, plant, context), state)
+    np.testing.assert_array_equal(plant.GetPositions(context)[3:], vehicle.stowed_joints)
