@@ -47,7 +47,7 @@ def random_states(count: int, seed: int = 0):
         yield q, v
 
 
-def stowed_context(plant, q=np.zeros(3), v=np.zeros(3)):
+def stowed_context(plant, q=(0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0)):
     """The raw plant's context at base state (q, v) with the arm stowed and at rest."""
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, np.concatenate([q, STOWED]))
@@ -81,17 +81,17 @@ def test_arm_joints_are_actuated_revolutes_with_limits():
 def test_stowed_arm_is_inside_the_body_radius_and_capture_inside_the_reach(plant):
     r_body, r_c, d_cap = 0.15, 0.10, 0.15
     context = stowed_context(plant)
-    inspector_points = []
+    points = []
     for name in ARM_LINKS:  # link frame origins and the far corners of their boxes
         X_WL = plant.GetFrameByName(name).CalcPoseInWorld(context)
         for corner in ([0.0, 0.02, 0.0], [0.0, -0.02, 0.0], [0.09, 0.02, 0.0], [0.09, -0.02, 0.0]):
-            inspector_points.append(X_WL @ np.array(corner))
+            points.append(X_WL @ np.array(corner))
     reach = sum(  # shoulder -> elbow -> wrist -> tool at full stretch
         np.linalg.norm(plant.GetFrameByName(b).CalcPose(context, plant.GetFrameByName(a)).translation()[:2])
         for a, b in (("upper_arm", "forearm"), ("forearm", "gripper"), ("gripper", "tool"))
     )
     tool = plant.GetFrameByName("tool").CalcPoseInWorld(context).translation()
-    assert max(np.hypot(p[0], p[1]) for p in [*inspector_points, tool]) < r_body - 0.02
+    assert max(np.hypot(p[0], p[1]) for p in [*points, tool]) < r_body - 0.02
     assert reach == pytest.approx(0.21)
     assert 0.6 * reach < d_cap < 0.8 * reach  # well inside the reach, not at full stretch
     assert np.hypot(*plant.GetFrameByName("upper_arm").CalcPoseInWorld(context).translation()[:2]) == pytest.approx(r_c)
