@@ -180,7 +180,8 @@ def tight_checks(scenario, legs, count: int) -> list[dict]:
     if count <= 0:
         return []
     tight = TransferSolver(scenario.replace(solver=dataclasses.replace(scenario.solver, **TIGHT)))
-    mass = tight.plant.CalcMassMatrix(tight.plant_context)
+    index = tight.vehicle.plant_indices(tight.plant)  # the base block: the arm is locked stowed
+    mass = tight.plant.CalcMassMatrix(tight.plant_context)[np.ix_(index, index)]
     keys = list(legs)[:: max(1, len(legs) // count)][:count]
     checks = []
     for key in keys:

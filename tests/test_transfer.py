@@ -51,8 +51,10 @@ def solver(scenario):
 
 @pytest.fixture(scope="module")
 def mass_matrix(scenario):
-    plant, context = make_vehicle(scenario).make_transfer_plant()
-    return plant.CalcMassMatrix(context)
+    vehicle = make_vehicle(scenario)
+    plant, context = vehicle.make_transfer_plant()
+    index = vehicle.plant_indices(plant)  # the base block: the arm is locked stowed
+    return plant.CalcMassMatrix(context)[np.ix_(index, index)]
 
 
 @pytest.fixture(scope="module")
