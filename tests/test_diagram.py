@@ -15,6 +15,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
 from diagrams import builder as names
+from diagrams.coordinates import set_vehicle_state
 from mission.scenario import ScenarioError, load_scenario
 from mission.transfer import LegResult
 from mission.vehicle import make_vehicle
@@ -214,9 +215,10 @@ def test_simulator_runs_the_diagram_directly(scenario):
     context = simulator.get_mutable_context()
     plant = diagram.GetSubsystemByName(names.PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    make_vehicle(scenario).set_mass_properties(plant, plant_context)
+    vehicle = make_vehicle(scenario)
+    vehicle.prepare_context(plant, plant_context)  # mass properties, the arm stowed and locked
     start = scenario.start
-    plant.SetPositions(plant_context, [*start.position, start.attitude])
+    set_vehicle_state(vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude))
     simulator.AdvanceTo(1.0)
     status = diagram.GetOutputPort("status").Eval(context)
     assert status[0] == TASKS[0] and status[1] == 0
