@@ -16,11 +16,17 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
 1. captures the active task when the conditions of docs/method.md section 2 hold within the scenario's
    tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max +
    capture_angle_tol_deg, ||p'|| <= capture_speed_tol. The capture earns
-   R exp(-alpha * (time since the previous capture, or since the start)). Within the tolerances a
+   R exp(-alpha * (time since the leg began: the previous capture phase's end, or the start)). Within the tolerances a
    capture can come up to a second or two before the planned TOA (the final approach decelerates
    gently: its last centimetre at under 1 cm/s), so a calm closed-loop mission can earn a little
    more than the plan's fine reward.
-   Then the next leg of the plan starts from the true arrival state: if the true position is
+   With `capture="arm"` the base's arrival starts the arm's capture phases instead
+   (docs/method.md, section 11): the `thrusters` output goes to 0 (the base floats free), the
+   `capture_request` output names the task, and the supervisor waits until the capture sequencer
+   (diagrams/capture_sequencer.py) reports it done on `arm_status`; the leg's reward is the one
+   earned at arrival, and the next leg's TOA clock starts when the arm is stowed again.
+   Then the next leg of the plan starts from the true state (after the arm's phases, drifted by
+   the arm's reaction; with pose captures, the arrival state): if the true position is
    within xi of where the plan's next leg starts (the fine-planned arrival), that leg is followed
    as planned (the tracker's feedback closes the small gap, as it does any disturbance); beyond xi
    the prediction is no longer valid and the planner replans the remaining tasks from the true
@@ -40,7 +46,8 @@ kept (the feedback brings the spacecraft back). Two tracking-triggered replans a
 `replan_interval` seconds apart: a replan from a projected state starts with a gap that the
 feedback needs a few seconds to close, and must not trigger the next replan at once.
 
-Outputs: `reference` (3 n) = [q_ref, v_ref, u_ff], the active leg at the time since it started
+Outputs (arm captures add the input `arm_status` and the outputs `thrusters` and
+`capture_request`): `reference` (3 n) = [q_ref, v_ref, u_ff], the active leg at the time since it started
 (q a cubic Hermite through the knots' q and v, v its derivative, u_ff first-order hold; after the
 leg's TOA it holds the arrival state with zero feed-forward); and `status` (`MissionStatus`).
 """
@@ -60,6 +67,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from mission.scenario import Scenario
 from mission.vehicle import make_vehicle
 
+CAPTURE_MODES = ("pose", "arm")
+
 MissionStatus = namedview(
     "MissionStatus",
     [
@@ -72,6 +81,7 @@ MissionStatus = namedview(
         "tracking_error",  # ||p - p_ref|| [m]
         "leg_time",  # time since the active leg started [s]
         "solves",  # distinct legs the planner has solved so far
+        "capturing",  # id of the task the arm is capturing (thrusters off); 0 when none is
     ],
 )
 
@@ -79,9 +89,9 @@ MissionStatus = namedview(
 @dataclass(frozen=True)
 class CaptureRecord:
     task: int
-    time: float  # simulation time of the capture [s]
+    time: float  # simulation time of the capture (the base's arrival) [s]
     reward: float  # R exp(-alpha leg_time)
-    leg_time: float  # time since the previous capture or the start [s]
+    leg_time: float  # the leg's time of arrival: since the previous capture phase ended [s]
 
 
 @dataclass(frozen=True)
@@ -150,6 +160,10 @@ class MissionProgress:
     replans: tuple[ReplanRecord, ...] = ()  # attempts, failed ones included
     failure: str = ""  # why the mission failed; "" when it has not
     replan_after: float = -math.inf  # no tracking replan before this time [s]
+    leg_started: float = 0.0  # when the approach to the active task began (its TOA clock) [s]
+    capturing: int = 0  # the task the arm is capturing (arm captures); 0 if none
+    capture_started: float = 0.0  # the base's arrival; from the release on, the release [s]
+    released: bool = False  # the base, at rest, floats free (thrusters off) and the arm is asked
 
     def __deepcopy__(self, memo):
         return self  # immutable
@@ -166,6 +180,15 @@ class MissionProgress:
         return self.active is None and not self.failure
 
     @property
+    def thrusters_on(self) -> bool:
+        return not (self.capturing and self.released)
+
+    @property
+    def capture_request(self) -> int:
+        """The task the arm should capture now (0: none)."""
+        return self.capturing if self.released else 0
+
+    @property
     def reward(self) -> float:
         return float(sum(capture.reward for capture in self.captures))
 
@@ -174,7 +197,7 @@ class MissionProgress:
         return sum(record.succeeded for record in self.replans)
 
     def reference(self, time: float) -> np.ndarray:
-        if self.active is None:
+        if self.active is None or self.capturing:
             n = len(self.hold) // 2
             return np.concatenate([self.hold[:n], np.zeros(2 * n)])
         return self.active.reference(time)
@@ -184,15 +207,22 @@ class MissionSupervisor(LeafSystem):
     """Input `state` (2 n); outputs `reference` (3 n) and `status` (`MissionStatus`), for a vehicle
     with n coordinates. See the module."""
 
-    def __init__(self, scenario: Scenario, plan, planner, *, start_time: float = 0.0):
+    def __init__(
+        self, scenario: Scenario, plan, planner, *, start_time: float = 0.0, capture: str = "pose"
+    ):
         """
         Args:
             scenario: the mission; tolerances, xi, reward and timing from it.
             plan: the MissionPlan to fly first; its legs[0] starts at `start_time`.
             planner: the MissionPlanner that made it (replan(state, done, remaining)).
             start_time: simulation time of the plan's start [s].
+            capture: "pose" (a capture is the base reaching the capture pose) or "arm" (then the
+                arm captures: thrusters off until the `arm_status` input reports it done).
         """
         super().__init__()
+        if capture not in CAPTURE_MODES:
+            raise ValueError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
+        self.capture = capture
         sim = scenario.simulation
         self.vehicle = make_vehicle(scenario)
         self.keep_out = [
@@ -209,6 +239,11 @@ class MissionSupervisor(LeafSystem):
         self.replan_interval = sim.replan_interval
         self.period = sim.supervisor_period
         self.start_time = float(start_time)
+        arm = scenario.arm
+        self.release_speed, self.release_rate = arm.release_speed, arm.release_rate
+        # A capture phase is the reach, the wait for the grasp and the stow; beyond that (plus
+        # a few updates' slack) the sequencer has hung and the mission fails instead.
+        self.capture_timeout = arm.reach_time + arm.grasp_timeout + arm.stow_time + 10 * self.period
 
         n = self.num_coordinates = self.vehicle.num_positions
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)
@@ -227,6 +262,26 @@ class MissionSupervisor(LeafSystem):
         self.status_port = self.DeclareVectorOutputPort(
             "status", BasicVector(len(MissionStatus.get_fields())), self._calc_status
         )
+        self.arm_status_port = None
+        if capture == "arm":
+            self.arm_status_port = self.DeclareVectorInputPort("arm_status", 2)
+            progress_only = {self.abstract_state_ticket(self._progress_index)}
+            self.thrusters_port = self.DeclareVectorOutputPort(
+                "thrusters",
+                BasicVector(1),
+                lambda context, output: output.SetFromVector(
+                    [float(self.get_progress(context).thrusters_on)]
+                ),
+                prerequisites_of_calc=progress_only,
+            )
+            self.capture_request_port = self.DeclareVectorOutputPort(
+                "capture_request",
+                BasicVector(1),
+                lambda context, output: output.SetFromVector(
+                    [float(self.get_progress(context).capture_request)]
+                ),
+                prerequisites_of_calc=progress_only,
+            )
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._update)
 
     # --- reading the context -------------------------------------------------------------------
@@ -272,12 +327,17 @@ class MissionSupervisor(LeafSystem):
         return np.clip(state, lower, upper)
 
     # --- transitions (pure functions of progress, planner, state and time) ----------------------
-    def step(self, progress: MissionProgress, planner, state, time: float) -> MissionProgress:
-        """The progress after one supervisor update at `time` with true state `state`."""
+    def step(
+        self, progress: MissionProgress, planner, state, time: float, arm_status=None
+    ) -> MissionProgress:
+        """The progress after one supervisor update at `time` with true state `state` (and, with
+        arm captures, the sequencer's [captures completed, failed])."""
         active = progress.active
         if active is None:
             return progress
         state = np.asarray(state, float)
+        if progress.capturing:
+            return self._await_arm(progress, planner, state, time, arm_status)
         if self.is_captured(state, active.task):
             return self._capture(progress, planner, state, time)
         deviation = self.deviation(state, active.reference(time))
@@ -292,6 +352,17 @@ class MissionSupervisor(LeafSystem):
             )
         return progress
 
+    def at_rest(self, state) -> bool:
+        """Translation speed within arm.release_speed and every attitude rate within
+        arm.release_rate: the base may float free for the arm's capture."""
+        state = np.asarray(state, float)
+        n, dims = self.num_coordinates, self.vehicle.position_dims
+        rates = state[n:][list(self.vehicle.attitude_indices)]
+        return bool(
+            np.linalg.norm(state[n : n + dims]) <= self.release_speed
+            and np.all(np.abs(rates) <= self.release_rate)
+        )
+
     def deviation(self, state, reference) -> float:
         """||p_WB - p_ref|| [m] of a state and a reference (or a planned state)."""
         return float(
@@ -301,7 +372,7 @@ class MissionSupervisor(LeafSystem):
     def _begin(self, plan, time: float) -> MissionProgress:
         n = self.num_coordinates
         hold = np.asarray(plan.legs[0].start_state, float) if plan.legs else np.zeros(2 * n)
-        progress = MissionProgress(plan=plan, leg_index=0, active=None, hold=hold)
+        progress = MissionProgress(plan=plan, leg_index=0, active=None, hold=hold, leg_started=time)
         return self._activate(progress, plan, 0, time)
 
     def _activate(self, progress, plan, index: int, time: float) -> MissionProgress:
@@ -318,17 +389,64 @@ class MissionSupervisor(LeafSystem):
         return dataclasses.replace(progress, plan=plan, leg_index=index, active=active)
 
     def _capture(self, progress, planner, state, time: float) -> MissionProgress:
+        """The base has arrived: the leg's reward is earned (its TOA counts from the end of the
+        previous capture phase). With arm captures the thrusters go off and the arm's phases
+        follow; the next leg starts when they are over."""
         task = progress.active.task
-        since = progress.captures[-1].time if progress.captures else self.start_time
-        reward = self.reward_R * math.exp(-self.reward_alpha * (time - since))
-        record = CaptureRecord(task=task, time=time, reward=reward, leg_time=time - since)
-        remaining = progress.remaining[1:]
+        leg_time = time - progress.leg_started
+        reward = self.reward_R * math.exp(-self.reward_alpha * leg_time)
+        record = CaptureRecord(task=task, time=time, reward=reward, leg_time=leg_time)
         progress = dataclasses.replace(
             progress,
             done=(*progress.done, task),
             captures=(*progress.captures, record),
             hold=self._rest(state),
         )
+        if self.capture == "arm":
+            return dataclasses.replace(progress, capturing=task, capture_started=time)
+        return self._next_leg(progress, planner, state, time)
+
+    def _await_arm(self, progress, planner, state, time: float, arm_status) -> MissionProgress:
+        """Station-keeping until the base is at rest, then thrusters off until the sequencer
+        reports this capture done (or failed).
+
+        The capture tolerance allows ||p'|| up to capture_speed_tol (1 cm/s): floating free at
+        that speed for a 5 s reach would carry the tool centimetres past the target, so the
+        thrusters first null the residual motion (below arm.release_speed and
+        arm.release_rate) while holding the arrival pose."""
+        completed, failed = (int(round(x)) for x in np.asarray(arm_status, float)[:2])
+        task = progress.capturing
+        if not progress.released:
+            if self.at_rest(state):
+                return dataclasses.replace(progress, released=True, capture_started=time)
+            if time - progress.capture_started > self.settle_timeout:
+                return self._fail(
+                    progress,
+                    state,
+                    f"the base did not come to rest at task {task} within "
+                    f"settle_timeout {self.settle_timeout:.1f} s for the arm's capture",
+                )
+            return progress
+        if failed:
+            return self._fail(progress, state, f"the arm's capture of task {task} failed")
+        if completed >= len(progress.captures):
+            progress = dataclasses.replace(
+                progress, capturing=0, released=False, hold=self._rest(state)
+            )
+            return self._next_leg(progress, planner, state, time)
+        if time - progress.capture_started > self.capture_timeout:
+            return self._fail(
+                progress,
+                state,
+                f"the arm's capture of task {task} took longer than "
+                f"{self.capture_timeout:.1f} s (reach + grasp_timeout + stow)",
+            )
+        return progress
+
+    def _next_leg(self, progress, planner, state, time: float) -> MissionProgress:
+        """After a capture: the plan's next leg from the true state, or a replan beyond xi."""
+        remaining = progress.remaining[1:]
+        progress = dataclasses.replace(progress, leg_started=time)
         if not remaining:
             return dataclasses.replace(progress, active=None)
         index = progress.leg_index + 1
@@ -383,8 +501,13 @@ class MissionSupervisor(LeafSystem):
         progress = self.get_progress(context)
         if progress.active is None:
             return EventStatus.DidNothing()
+        arm_status = None if self.arm_status_port is None else self.arm_status_port.Eval(context)
         new = self.step(
-            progress, self.get_planner(context), self.state_port.Eval(context), context.get_time()
+            progress,
+            self.get_planner(context),
+            self.state_port.Eval(context),
+            context.get_time(),
+            arm_status,
         )
         if new is progress:
             return EventStatus.DidNothing()
@@ -408,4 +531,5 @@ class MissionSupervisor(LeafSystem):
         status.tracking_error = self.deviation(state, progress.reference(time))
         status.leg_time = time - progress.active.start_time if progress.active else 0.0
         status.solves = getattr(self.get_planner(context), "solves", 0)
+        status.capturing = progress.capturing
         output.SetFromVector(status[:])

@@ -120,6 +120,10 @@ class Arm:
     natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
     damping_ratio: float = 1.0  # ArmController damping
     grasp_timeout: float = 3.0  # after the reach ends, wait at most this long for the grasp [s]
+    # The base floats free only once the thrusters have nulled the arrival's residual motion
+    # (capture allows up to simulation.capture_speed_tol, which would carry the tool away).
+    release_speed: float = 0.001  # body speed below which the base is released [m/s]
+    release_rate: float = 0.002  # attitude rates below which the base is released [rad/s]
 
 
 @dataclass

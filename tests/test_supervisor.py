@@ -410,3 +410,96 @@ def test_spatial_replan_state_is_projected_out_of_the_keep_out_sphere(debris3d):
     assert projected[6] == pytest.approx(debris3d.bounds.speed)
     free = np.r_[0.0, 0.0, 0.0, 0.1, -0.2, 3.0, 0.1, 0.0, -0.1, 0.0, 0.2, 0.0]
     np.testing.assert_array_equal(supervisor.planning_state(free), free)
+
+
+# --- arm captures (docs/method.md, section 11) ----------------------------------------------------
+def make_arm(scenario):
+    planner = FakePlanner(scenario)
+    plan = planner.plan()
+    supervisor = MissionSupervisor(scenario, plan, planner, capture="arm")
+    return supervisor, supervisor.CreateDefaultContext(), planner, plan
+
+
+def test_arm_capture_turns_the_thrusters_off_and_requests_the_arm(scenario):
+    supervisor, context, _, plan = make_arm(scenario)
+    assert supervisor.thrusters_port.Eval(context)[0] == 1.0
+    assert supervisor.capture_request_port.Eval(context)[0] == 0.0
+    progress = supervisor.step(
+        supervisor.get_progress(context), None, plan.legs[0].arrival_state, 8.0, [0, 0]
+    )
+    # The leg's reward is earned at the base's arrival.
+    assert progress.captures[0].leg_time == 8.0
+    assert progress.active.task == TASKS[0]  # the next leg waits for the arm
+    # Arrived at rest: the next update releases the base and asks the arm.
+    assert progress.capturing == TASKS[0] and progress.thrusters_on and not progress.released
+    progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.1, [0, 0])
+    assert progress.released and not progress.thrusters_on
+    supervisor.set_progress(context, progress)
+    assert supervisor.thrusters_port.Eval(context)[0] == 0.0
+    assert supervisor.capture_request_port.Eval(context)[0] == TASKS[0]
+
+
+def test_arm_capture_station_keeps_until_the_base_is_at_rest(scenario):
+    supervisor, context, _, plan = make_arm(scenario)
+    arrival = plan.legs[0].arrival_state.copy()
+    progress = supervisor.step(supervisor.get_progress(context), None, arrival, 8.0, [0, 0])
+    moving = arrival.copy()
+    moving[3] = 3 * scenario.arm.release_speed  # within the capture tolerance, not at rest
+    held = supervisor.step(progress, None, moving, 8.1, [0, 0])
+    assert held is progress and progress.thrusters_on and progress.capture_request == 0
+    late = 8.0 + scenario.simulation.settle_timeout + 0.5
+    assert "did not come to rest" in supervisor.step(progress, None, moving, late, [0, 0]).failure
+
+
+def test_arm_capture_waits_for_the_arm_then_starts_the_next_leg_from_the_true_state(scenario):
+    supervisor, context, planner, plan = make_arm(scenario)
+    progress = supervisor.get_progress(context)
+    progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.0, [0, 0])
+    progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.1, [0, 0])
+    drifted = plan.legs[0].arrival_state + np.r_[0.01, -0.01, 0.02, 0, 0, 0]  # within xi
+    waiting = supervisor.step(progress, None, drifted, 15.0, [0, 0])  # arm still busy
+    assert waiting is progress
+    progress = supervisor.step(progress, None, drifted, 18.5, [1, 0])  # the arm is stowed
+    assert progress.capturing == 0 and progress.thrusters_on
+    assert progress.active.task == TASKS[1] and progress.active.leg is plan.legs[1]
+    assert progress.active.start_time == 18.5 and planner.calls == []
+    # The next leg's TOA counts from the end of the capture phase, not from the arrival.
+    progress = supervisor.step(progress, None, plan.legs[1].arrival_state, 30.0, [1, 0])
+    assert [c.leg_time for c in progress.captures] == [8.0, 11.5]
+    progress = supervisor.step(progress, None, plan.legs[1].arrival_state, 30.1, [1, 0])
+    progress = supervisor.step(progress, None, plan.legs[1].arrival_state, 40.0, [2, 0])
+    assert progress.complete
+
+
+def test_arm_capture_replans_when_the_drift_is_beyond_xi(scenario):
+    supervisor, context, planner, plan = make_arm(scenario)
+    progress = supervisor.step(
+        supervisor.get_progress(context), None, plan.legs[0].arrival_state, 8.0, [0, 0]
+    )
+    progress = supervisor.step(progress, planner, plan.legs[0].arrival_state, 8.1, [0, 0])
+    drifted = plan.legs[0].arrival_state + np.r_[0.3, 0.0, 0.0, 0, 0, 0]  # beyond xi = 0.1
+    progress = supervisor.step(progress, planner, drifted, 18.5, [1, 0])
+    assert [r.reason for r in progress.replans] == ["arrival"]
+    np.testing.assert_allclose(planner.calls[0][0], drifted)
+
+
+def test_arm_capture_failure_or_timeout_fails_the_mission(scenario):
+    supervisor, context, _, plan = make_arm(scenario)
+    progress = supervisor.step(
+        supervisor.get_progress(context), None, plan.legs[0].arrival_state, 8.0, [0, 0]
+    )
+    progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.1, [0, 0])
+    failed = supervisor.step(progress, None, plan.legs[0].arrival_state, 9.0, [0, 1])
+    assert failed.failure and failed.active is None
+    late = 8.1 + supervisor.capture_timeout + 0.5
+    timed_out = supervisor.step(progress, None, plan.legs[0].arrival_state, late, [0, 0])
+    assert "longer than" in timed_out.failure
+
+
+def test_pose_capture_has_no_arm_ports(scenario):
+    supervisor, _, _, _ = make(scenario)
+    assert supervisor.arm_status_port is None
+    assert not supervisor.HasOutputPort("thrusters")
+    with pytest.raises(ValueError, match="capture"):
+        MissionSupervisor(scenario, supervisor.get_progress(
+            supervisor.CreateDefaultContext()).plan, FakePlanner(scenario), capture="hand")
