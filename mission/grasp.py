@@ -13,11 +13,17 @@ a grasp (docs/method.md, section 11):
   forearm, so the tool axis is the elbow -> tool line of the triangle mount-elbow-tool with sides
   0.30, 0.40, 0.40 m, whose angle at the tool is acos(0.71875) = 44 deg (`axis_angle` reports it).
 - `JointMotion`: the quintic minimum-jerk motion between two joint vectors, at rest at both ends.
-- `GraspPlanner.predict_base`: the base's drift during a motion. The system starts at rest and no
-  external force acts, so its spatial momentum stays zero; the base coordinates' generalized momentum
-  (the projection of the spatial momentum on the base joints' twists: every body is downstream of
-  them) is then zero too, M_bb v_b + M_ba v_a = 0, and v_b = -M_bb^-1 M_ba v_a is integrated (RK4)
-  along the motion. Exact for both vehicles (planar joint; prismatic + revolute chain).
+- `GraspPlanner.predict_base`: the base's drift during a motion. No external force acts, so the
+  system's spatial momentum is constant; from rest it stays zero, and so does the base coordinates'
+  generalized momentum (the projection of the spatial momentum on the base joints' twists: every
+  body is downstream of them), M_bb v_b + M_ba v_a = 0, and v_b = -M_bb^-1 M_ba v_a is integrated
+  (RK4) along the motion: exact for both vehicles (planar joint; prismatic + revolute chain).
+  The base is released with a small residual motion (below arm.release_speed), which would carry
+  the tool millimetres off over a 5 s reach; given the base's velocity at the start, p_b =
+  M_bb v_b + M_ba v_a is held at its initial value instead. That is exact for the coordinates the
+  kinetic energy does not depend on (planar x, y, theta; spatial x, y, z and yaw, the outermost
+  rotation) and, for roll and pitch, off by dT/dq integrated over the motion, second order in
+  the residual rates (~1e-3 rad/s).
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
   (REACH_ITERATIONS times), so the tool ends on the target despite the base's reaction.
 
@@ -86,7 +92,10 @@ def _planar_seeds(azimuth: float, elevation: float):
 
 def _spatial_seeds(azimuth: float, elevation: float):
     # upper arm 68 deg off the mount -> tool line, elbow bent 112 deg: the 0.30/0.40/0.40 triangle
-    return [np.array([azimuth, -elevation - 1.19, 1.95]), np.array([azimuth, -elevation + 1.19, -1.95])]
+    return [
+        np.array([azimuth, -elevation - 1.19, 1.95]),
+        np.array([azimuth, -elevation + 1.19, -1.95]),
+    ]
 
 
 ARM_SEEDS = {
@@ -199,28 +208,42 @@ class GraspPlanner:
         )
 
     # --- the free-floating base --------------------------------------------------------------
-    def base_rates(self, plant_positions, arm_rates) -> np.ndarray:
-        """q_b' of the free-floating base at zero spatial momentum: v_b = -M_bb^-1 M_ba v_a."""
+    def base_rates(self, plant_positions, arm_rates, base_momentum=None) -> np.ndarray:
+        """q_b' of the free-floating base whose generalized momentum M_bb v_b + M_ba v_a is
+        `base_momentum` (zero, the system at rest, when None)."""
         plant, context = self.plant, self.context
         plant.SetPositions(context, np.asarray(plant_positions, float))
         M = plant.CalcMassMatrix(context)
         b, a = self.base_index, self.arm_index
+        p_b = np.zeros(len(b)) if base_momentum is None else np.asarray(base_momentum, float)
         v = np.zeros(plant.num_velocities())
         v[a] = arm_rates
-        v[b] = -np.linalg.solve(M[np.ix_(b, b)], M[np.ix_(b, a)] @ arm_rates)
+        v[b] = np.linalg.solve(M[np.ix_(b, b)], p_b - M[np.ix_(b, a)] @ arm_rates)
         return plant.MapVelocityToQDot(context, v)[b]
 
-    def predict_base(self, plant_positions, motion: JointMotion) -> np.ndarray:
-        """Plant positions at the end of `motion` for a free-floating base starting at rest (RK4
-        over PREDICT_STEPS steps); the arm at motion.end."""
+    def base_momentum(self, plant_positions, plant_velocities) -> np.ndarray:
+        """The base coordinates' generalized momentum (M v)_b at a state."""
+        self.plant.SetPositions(self.context, np.asarray(plant_positions, float))
+        M = self.plant.CalcMassMatrix(self.context)
+        return (M @ np.asarray(plant_velocities, float))[self.base_index]
+
+    def predict_base(
+        self, plant_positions, motion: JointMotion, plant_velocities=None
+    ) -> np.ndarray:
+        """Plant positions at the end of `motion` for a free-floating base (RK4 over
+        PREDICT_STEPS steps); the arm at motion.end. The base starts at rest, or with
+        `plant_velocities` (its base momentum held, see the module)."""
         positions = np.array(plant_positions, float)
         b, a = self.base_index, self.arm_index
         h = motion.duration / PREDICT_STEPS
+        momentum = None
+        if plant_velocities is not None:
+            momentum = self.base_momentum(positions, plant_velocities)
 
         def rate(t, q_base):
             arm, arm_rates, _ = motion.at(t)
             positions[b], positions[a] = q_base, arm
-            return self.base_rates(positions, arm_rates)
+            return self.base_rates(positions, arm_rates, momentum)
 
         q_base = positions[b].copy()
         for k in range(PREDICT_STEPS):
@@ -233,9 +256,12 @@ class GraspPlanner:
         positions[b], positions[a] = q_base, motion.end
         return positions
 
-    def plan_reach(self, plant_positions, p_WT, duration) -> tuple[GraspSolution, JointMotion]:
+    def plan_reach(
+        self, plant_positions, p_WT, duration, plant_velocities=None
+    ) -> tuple[GraspSolution, JointMotion]:
         """The grasp and the reach motion from the current arm angles, iterated on the predicted
-        final base (REACH_ITERATIONS solves), so the tool ends on p_WT despite the base's reaction.
+        final base (REACH_ITERATIONS solves), so the tool ends on p_WT despite the base's reaction
+        (and its residual motion, when `plant_velocities` are given).
 
         The returned solution's tool_error, axis_angle and base are those at the predicted final
         base of its own motion.
@@ -246,7 +272,7 @@ class GraspPlanner:
         for _ in range(REACH_ITERATIONS):
             grasp = self.solve(final, p_WT)
             motion = JointMotion(start, grasp.joints, float(duration))
-            final = self.predict_base(positions, motion)
+            final = self.predict_base(positions, motion, plant_velocities)
         error, angle = self.errors(final, p_WT)
         grasp = dataclasses.replace(
             grasp, tool_error=error, axis_angle=angle, base=final[self.base_index]
