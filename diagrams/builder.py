@@ -1,8 +1,18 @@
-"""The mission Diagram: plant and scene, tracker, supervisor, disturbance, loggers, visualizer.
+"""The mission Diagram: plant and scene, tracker, supervisor, arm, disturbance, loggers, visualizer.
 
-    supervisor.reference -> tracker -> (+ disturbance) -> force_selector
+    supervisor.reference -> tracker -> thruster_switch -> (+ disturbance) -> force_selector
         -> plant.applied_generalized_force
     plant.state -> state_selector -> tracker.state, supervisor.state, state logger
+
+With arm captures (`capture="arm"`, the default; docs/method.md, section 11) the arm joints are
+free in the simulation plant and three more systems close the arm's loop:
+
+    supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
+    supervisor.thrusters -> thruster_switch.on            (the base floats free while capturing)
+    capture_sequencer.arm_reference -> arm_controller -> plant.actuation
+    plant.state -> capture_sequencer.plant_state, arm_controller.state
+
+With pose captures the arm is locked stowed and its actuation is a constant zero.
 
 The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
 spatial); the plant may have more (the spatial model's arm, locked stowed by
@@ -10,7 +20,8 @@ spatial); the plant may have more (the spatial model's arm, locked stowed by
 `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py); for the planar vehicle
 they are identities. The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
 debris is a geometry source of its own (diagrams/debris.py, `DebrisPoses`), following the plant's
-body poses by one carrier code per task (for now a constant zero: every debris at its task point).
+body poses by one carrier code per task (the capture sequencer's; a constant zero with pose
+captures: every debris stays at its task point).
 
 Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, debris, selectors,
 controller, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
@@ -30,10 +41,13 @@ from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain
 
+from diagrams.arm_controller import ArmController
+from diagrams.capture_sequencer import ArmCaptureSequencer
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
 from diagrams.scene import make_scene
-from diagrams.supervisor import MissionSupervisor
+from diagrams.supervisor import CAPTURE_MODES, MissionSupervisor
+from diagrams.thruster_switch import ThrusterSwitch
 from diagrams.tracker import TrajectoryTracker
 from mission.models import configure_parser
 from mission.scenario import Scenario, ScenarioError, validate_simulation
@@ -45,6 +59,16 @@ DISTURBANCE, FORCE_ADDER, VISUALIZER = "disturbance", "force_adder", "meshcat_vi
 STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", "status_logger"
 STATE_SELECTOR, FORCE_SELECTOR = "state_selector", "force_selector"
 DEBRIS, DEBRIS_CARRIER = "debris", "debris_carrier"
+CAPTURE_SEQUENCER, ARM_CONTROLLER, THRUSTER_SWITCH = (
+    "capture_sequencer",
+    "arm_controller",
+    "thruster_switch",
+)
+ARM_ACTUATION, PLANT_STATE_LOGGER, ARM_TORQUE_LOGGER = (
+    "arm_actuation",
+    "plant_state_logger",
+    "arm_torque_logger",
+)
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -66,6 +90,7 @@ def make_mission_diagram(
     planner=None,
     meshcat: Meshcat | None = None,
     disturbance: float | None = None,
+    capture: str = "arm",
 ) -> Diagram:
     """Builds the closed-loop mission.
 
@@ -76,6 +101,8 @@ def make_mission_diagram(
         meshcat: when given, a MeshcatVisualizer is added and the planned path is drawn.
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None;
             0 adds no disturbance source.
+        capture: "arm" (the manipulator captures, the base floats free meanwhile) or "pose" (a
+            capture is the base reaching the capture pose; the arm stays locked).
 
     Returns:
         The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
@@ -84,6 +111,8 @@ def make_mission_diagram(
         both.
     """
     check_simulation(scenario)
+    if capture not in CAPTURE_MODES:
+        raise ScenarioError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
     sim = scenario.simulation
     sigma = sim.disturbance if disturbance is None else float(disturbance)
     if not (math.isfinite(sigma) and sigma >= 0):
@@ -112,10 +141,6 @@ def make_mission_diagram(
     debris = builder.AddNamedSystem(DEBRIS, scene.make_debris(plant, scene_graph))
     builder.Connect(plant.get_body_poses_output_port(), debris.body_poses_port)
     builder.Connect(debris.geometry_pose_port, scene_graph.get_source_pose_port(debris.source_id))
-    carrier = builder.AddNamedSystem(
-        DEBRIS_CARRIER, ConstantVectorSource(np.zeros(len(scenario.tasks)))
-    )
-    builder.Connect(carrier.get_output_port(), debris.carrier_port)
 
     state_selector = builder.AddNamedSystem(
         STATE_SELECTOR, MatrixGain(vehicle_state_selector(vehicle, plant))
@@ -127,12 +152,24 @@ def make_mission_diagram(
     vehicle_state = state_selector.get_output_port()
 
     tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
-    supervisor = builder.AddNamedSystem(SUPERVISOR, MissionSupervisor(scenario, plan, planner))
+    supervisor = builder.AddNamedSystem(
+        SUPERVISOR, MissionSupervisor(scenario, plan, planner, capture=capture)
+    )
     builder.Connect(vehicle_state, tracker.state_port)
     builder.Connect(vehicle_state, supervisor.state_port)
     builder.Connect(supervisor.reference_port, tracker.reference_port)
 
-    force_port = tracker.generalized_force_port
+    command_port = tracker.generalized_force_port
+    if capture == "arm":
+        command_port, arm_torque_port, carrier_port, controller = _add_arm(
+            builder, scenario, plant, vehicle, scene, supervisor, command_port
+        )
+    else:
+        arm_torque_port, controller = None, None
+        carrier_port = _hold_arm(builder, plant, len(scenario.tasks))
+    builder.Connect(carrier_port, debris.carrier_port)
+
+    force_port = command_port
     if sigma > 0:
         source = builder.AddNamedSystem(
             DISTURBANCE,
@@ -146,19 +183,25 @@ def make_mission_diagram(
             ),
         )
         adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, vehicle.num_inputs))
-        builder.Connect(tracker.generalized_force_port, adder.get_input_port(0))
+        builder.Connect(command_port, adder.get_input_port(0))
         builder.Connect(source.generalized_force_port, adder.get_input_port(1))
         force_port = adder.get_output_port()
     builder.Connect(force_port, force_selector.get_input_port())
     builder.Connect(
         force_selector.get_output_port(), plant.get_applied_generalized_force_input_port()
     )
+    if controller is not None:  # the thrusters' force in the arm's bias: the stowed arm holds
+        builder.Connect(force_selector.get_output_port(), controller.applied_force_port)
 
-    for name, port in (
+    loggers = [
         (STATE_LOGGER, vehicle_state),
-        (COMMAND_LOGGER, tracker.generalized_force_port),
+        (COMMAND_LOGGER, command_port),
         (STATUS_LOGGER, supervisor.status_port),
-    ):
+        (PLANT_STATE_LOGGER, plant.get_state_output_port()),
+    ]
+    if arm_torque_port is not None:
+        loggers.append((ARM_TORQUE_LOGGER, arm_torque_port))
+    for name, port in loggers:
         LogVectorOutput(port, builder, sim.publish_period).set_name(name)
 
     if meshcat is not None:
@@ -169,9 +212,58 @@ def make_mission_diagram(
 
     builder.ExportOutput(vehicle_state, "state")
     builder.ExportOutput(supervisor.reference_port, "reference")
-    builder.ExportOutput(tracker.generalized_force_port, "command")
+    builder.ExportOutput(command_port, "command")
     builder.ExportOutput(supervisor.status_port, "status")
     builder.ExportOutput(force_port, "generalized_force")
     diagram = builder.Build()
     diagram.set_name(f"mission_{scenario.name}")
     return diagram
+
+
+def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port):
+    """The arm's loop (see the module); returns (the switched thruster command, arm torques)."""
+    from mission.grasp import GraspPlanner  # IK and its plant: only for arm captures
+
+    arm = scenario.arm
+    switch = builder.AddNamedSystem(THRUSTER_SWITCH, ThrusterSwitch(vehicle.num_inputs))
+    builder.Connect(command_port, switch.input_port)
+    builder.Connect(supervisor.thrusters_port, switch.on_port)
+
+    # The tool aims at the debris points (the planar ones at the stowed tool's height).
+    points = scene.debris_points(plant)
+    targets = {task.id: point for task, point in zip(scenario.tasks, points)}
+    sequencer = builder.AddNamedSystem(
+        CAPTURE_SEQUENCER,
+        ArmCaptureSequencer(scenario, GraspPlanner(vehicle, arm), targets),
+    )
+    controller = builder.AddNamedSystem(
+        ARM_CONTROLLER,
+        ArmController(
+            plant,
+            vehicle.arm_indices(plant),
+            vehicle.joint_torque_limits(plant),
+            arm.natural_frequency,
+            arm.damping_ratio,
+            # The controller's own context gets the simulation's mass properties (planar).
+            configure_context=lambda p, c: vehicle.prepare_context(p, c, lock_arm=False),
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(), sequencer.state_port)
+    builder.Connect(plant.get_state_output_port(), controller.state_port)
+    builder.Connect(supervisor.capture_request_port, sequencer.request_port)
+    builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
+    builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
+    builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
+    return switch.output_port, controller.arm_torque_port, sequencer.carrier_port, controller
+
+
+def _hold_arm(builder, plant, tasks: int):
+    """Pose captures: the arm is locked, its actuators get zero (an actuated plant needs an
+    actuation input) and every debris stays at its task point. Returns the carrier port."""
+    if plant.num_actuators():
+        zero = builder.AddNamedSystem(
+            ARM_ACTUATION, ConstantVectorSource(np.zeros(plant.num_actuators()))
+        )
+        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
+    carrier = builder.AddNamedSystem(DEBRIS_CARRIER, ConstantVectorSource(np.zeros(tasks)))
+    return carrier.get_output_port()

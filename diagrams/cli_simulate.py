@@ -2,10 +2,15 @@
 
     mission simulate --scenario table1 [--method evolution] [--disturbance SIGMA] [--record out/mission.html]
     mission simulate --plan out/report.json [--method evolution]    # fly a saved plan
-    mission simulate --scenario debris3d --record out/d3d.html
+    mission simulate --scenario debris3d --record out/d3d.html --report out/d3d.json
+    mission simulate --capture pose            # the base's capture pose counts as the capture
 
-Works for either vehicle (the Diagram is built from the scenario's). Prints each capture (task, time, reward) and the total. `--record` writes Meshcat's standalone HTML
-replay (no server needed to open it), atomically; Meshcat binds to localhost on a free port.
+Works for either vehicle (the Diagram is built from the scenario's). By default the manipulator
+captures (`--capture arm`, docs/method.md section 11): at each task the base floats free while the
+arm reaches, grasps and stows the debris. Prints each capture (task, time, reward; with the arm
+also reach time, grasp error and the base's drift) and the total. `--record` writes Meshcat's
+standalone HTML replay (no server needed to open it) and `--report` the JSON report
+(diagrams/sim_report.py), both atomically; Meshcat binds to localhost on a free port.
 Exit status: 0 when every task is captured, 1 when the mission failed (the reason is printed),
 2 for a user error (one line `mission: error: ...` on stderr).
 """
@@ -20,6 +25,7 @@ from mission.report_io import CliError, ensure_writable, fail
 from mission.scenario import ScenarioError, load_scenario
 
 METHODS = ("nontensor", "tensor", "evolution")
+CAPTURE_MODES = ("arm", "pose")  # diagrams.supervisor.CAPTURE_MODES, without importing pydrake
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
@@ -43,7 +49,17 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "simulation.disturbance, 0 in table1 and debris3d)",
     )
     subparser.add_argument(
+        "--capture",
+        default="arm",
+        choices=CAPTURE_MODES,
+        help="arm: the manipulator reaches, grasps and stows each piece of debris while the base "
+        "floats free; pose: a capture is the base reaching its capture pose (default: arm)",
+    )
+    subparser.add_argument(
         "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
+    )
+    subparser.add_argument(
+        "--report", metavar="PATH", help="write the run's JSON report (captures, replans, totals)"
     )
     subparser.add_argument(
         "--plan",
@@ -65,16 +81,21 @@ def run(args: argparse.Namespace) -> int:
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
-        if args.record:
-            ensure_writable(args.record)
-        result = _simulate(args, scenario)
+        for path in (args.record, args.report):
+            if path:
+                ensure_writable(path)
+        scenario, result = _simulate(args, scenario)
+        _print(result)
+        if args.report:
+            from diagrams.sim_report import write_simulation_report
+
+            print(f"report: {write_simulation_report(args.report, result, scenario)}")
     except (CliError, ScenarioError) as error:
         return _user_error(error)
     except OSError as error:
         return _user_error(
             f"{error.filename or args.record}: cannot write ({error.strerror or error})"
         )
-    _print(result)
     return 0 if result.complete else 1
 
 
@@ -92,9 +113,10 @@ def _simulate(args: argparse.Namespace, scenario):
     try:
         planner = MissionPlanner(scenario, method=args.method, progress=sys.stderr.isatty(),
                                  executor=executor, store=store)
-        return simulate_mission(scenario, method=args.method, disturbance=args.disturbance,
-                                record=args.record, progress=sys.stderr.isatty(),
-                                planner=planner, plan=plan)
+        result = simulate_mission(scenario, method=args.method, disturbance=args.disturbance,
+                                  record=args.record, progress=sys.stderr.isatty(),
+                                  planner=planner, plan=plan, capture=args.capture)
+        return scenario, result
     finally:
         executor.close()
 
@@ -110,11 +132,23 @@ def _print(result) -> None:
         f"plan ({result.method}, K = {plan.order}): {' '.join(map(str, plan.sequence))}; "
         f"fine reward {plan.fine_reward:.3f}; planning {result.planning_wall_s:.1f} s"
     )
-    print(f"{'task':>4}  {'time [s]':>9}  {'leg [s]':>8}  {'reward':>8}")
+    arm = {record.task: record for record in result.arm_captures}
+    header = f"{'task':>4}  {'time [s]':>9}  {'leg [s]':>8}  {'reward':>8}"
+    if result.capture == "arm":
+        header += f"  {'reach [s]':>9}  {'grasp [mm]':>10}  {'drift [mm]':>10}  {'turn [deg]':>10}"
+    print(header)
     for capture in result.captures:
-        print(
+        line = (
             f"{capture.task:>4}  {capture.time:>9.2f}  {capture.leg_time:>8.2f}  {capture.reward:>8.3f}"
         )
+        record = arm.get(capture.task)
+        if record is not None:
+            line += (
+                f"  {record.reach_s:>9.2f}  {1e3 * record.grasp_error:>10.2f}"
+                f"  {1e3 * record.drift_position:>10.2f}"
+                f"  {math.degrees(record.drift_attitude):>10.3f}"
+            )
+        print(line)
     captured, total = len(result.captures), len(plan.sequence)
     print(f"total reward {result.total_reward:.3f} ({captured}/{total} captures)")
     replans = [r for r in result.replans if r.succeeded]
@@ -131,7 +165,11 @@ def _print(result) -> None:
         print(
             f"  t = {record.time:7.2f} s  {record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}"
         )
-    print(f"simulated {result.final_time:.1f} s in {result.simulation_wall_s:.1f} s wall")
+    capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
+    phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
+    print(
+        f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall"
+    )
     if result.recording is not None:
         print(f"recording: {result.recording}")
     if not result.complete:

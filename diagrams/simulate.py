@@ -3,10 +3,13 @@
 result = simulate_mission(load_scenario("table1"), record="out/mission.html")
 for capture in result.captures:
     print(capture.task, capture.time, capture.reward)
+for arm in result.arm_captures:  # capture="arm" (the default): the arm's phases per capture
+    print(arm.task, arm.reach_s, arm.grasp_error, arm.drift_position, arm.drift_attitude)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,9 +21,10 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams import builder as names
 from diagrams.builder import make_mission_diagram
+from diagrams.capture_sequencer import ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
 from diagrams.scene import FLOWN_COLOR, make_scene
-from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
+from diagrams.supervisor import CAPTURE_MODES, CaptureRecord, MissionStatus, ReplanRecord
 from mission.report_io import write_text_atomic
 from mission.scenario import Scenario, ScenarioError
 from mission.vehicle import make_vehicle
@@ -38,6 +42,8 @@ class SimulationLogs:
     state: np.ndarray  # (N, 2 n) [q, v], e.g. planar [x, y, theta, vx, vy, omega]
     command: np.ndarray  # (N, n) tracker output u, e.g. planar [Fx, Fy, tau] (before disturbance)
     status: np.ndarray  # (N, len(MissionStatus fields)), see diagrams.supervisor.MissionStatus
+    plant_state: np.ndarray  # (N, nq + nv) the simulation plant's [q, v] (base and arm joints)
+    arm_torque: np.ndarray  # (N, na) the ArmController's joint torques [N m]; (N, 0) pose captures
 
 
 @dataclass
@@ -57,6 +63,9 @@ class SimulationResult:
     logs: SimulationLogs
     recording: Path | None = None  # the Meshcat HTML written, if any
     disturbance: float = 0.0  # sigma [N]
+    capture: str = "arm"  # "arm" (the manipulator captures) or "pose" (the base's pose does)
+    arm_captures: list[ArmCaptureRecord] = dataclasses.field(default_factory=list)
+    torque_limits: np.ndarray | None = None  # per arm joint [N m] (arm captures)
 
     @property
     def sequence(self) -> list[int]:
@@ -73,12 +82,16 @@ def simulate_mission(
     progress: bool = True,
     planner=None,
     plan=None,
+    capture: str = "arm",
 ) -> SimulationResult:
     """Plans `scenario` with `method`, then flies the plan in closed loop until it ends.
 
     Args:
         scenario: the mission.
         method: "nontensor" | "tensor" | "evolution" (ignored when `planner` is given).
+        capture: "arm": at each task the manipulator reaches, grasps and stows the debris while
+            the base floats free (docs/method.md, section 11); "pose": a capture is the base
+            reaching the capture pose (the arm stays locked stowed).
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None.
         record: write Meshcat's standalone HTML replay of the run to this path (atomically).
         meshcat: the Meshcat to draw in and publish the run's replay to; one on localhost and a
@@ -92,6 +105,8 @@ def simulate_mission(
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
+    if capture not in CAPTURE_MODES:
+        raise ValueError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
     started = time.perf_counter()
     if planner is None:
         from mission.planner import MissionPlanner
@@ -104,9 +119,14 @@ def simulate_mission(
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
     diagram = make_mission_diagram(
-        scenario, plan=plan, planner=planner, meshcat=meshcat, disturbance=disturbance
+        scenario,
+        plan=plan,
+        planner=planner,
+        meshcat=meshcat,
+        disturbance=disturbance,
+        capture=capture,
     )
-    simulator, context = _make_simulator(scenario, diagram, plan)
+    simulator, context = _make_simulator(scenario, diagram, capture)
     supervisor = diagram.GetSubsystemByName(names.SUPERVISOR)
     visualizer = diagram.GetSubsystemByName(names.VISUALIZER) if meshcat is not None else None
 
@@ -128,6 +148,15 @@ def simulate_mission(
             recording = write_text_atomic(record, meshcat.StaticHtml())
 
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
+    failure, arm_captures, torque_limits = final.failure, [], None
+    if capture == "arm":
+        sequencer = diagram.GetSubsystemByName(names.CAPTURE_SEQUENCER)
+        arm = sequencer.get_progress(sequencer.GetMyContextFromRoot(context))
+        arm_captures = list(arm.records)
+        if arm.failure:  # the sequencer knows why the arm's capture failed
+            failure = f"{failure}: {arm.failure}" if failure else arm.failure
+        controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
+        torque_limits = np.asarray(controller.torque_limits, float)
     sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
     return SimulationResult(
         scenario=scenario.name,
@@ -137,7 +166,7 @@ def simulate_mission(
         total_reward=final.reward,
         replans=list(final.replans),
         complete=final.complete,
-        failure=final.failure,
+        failure=failure,
         final_time=context.get_time(),
         planning_wall_s=planning_wall,
         simulation_wall_s=wall,
@@ -145,6 +174,9 @@ def simulate_mission(
         logs=logs,
         recording=recording,
         disturbance=sigma,
+        capture=capture,
+        arm_captures=arm_captures,
+        torque_limits=torque_limits,
     )
 
 
@@ -240,7 +272,7 @@ def mission_horizon(scenario: Scenario, plan) -> float:
     return legs * (scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period)
 
 
-def _make_simulator(scenario: Scenario, diagram, plan):
+def _make_simulator(scenario: Scenario, diagram, capture: str):
     sim = scenario.simulation
     simulator = Simulator(diagram)
     config = SimulatorConfig(
@@ -254,7 +286,8 @@ def _make_simulator(scenario: Scenario, diagram, plan):
     plant = diagram.GetSubsystemByName(names.PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
     vehicle = make_vehicle(scenario)
-    vehicle.prepare_context(plant, plant_context)  # mass properties; the arm stowed and locked
+    # Mass properties and the arm stowed; locked for pose captures, free for the arm's.
+    vehicle.prepare_context(plant, plant_context, lock_arm=capture == "pose")
     start = scenario.start
     set_vehicle_state(
         vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude)
@@ -311,5 +344,17 @@ def _logs(diagram, context) -> SimulationLogs:
     t, state = read(names.STATE_LOGGER)
     _, command = read(names.COMMAND_LOGGER)
     _, status = read(names.STATUS_LOGGER)
-    n = min(len(t), len(command), len(status))
-    return SimulationLogs(t=t[:n], state=state[:n], command=command[:n], status=status[:n])
+    _, plant_state = read(names.PLANT_STATE_LOGGER)
+    if diagram.HasSubsystemNamed(names.ARM_TORQUE_LOGGER):
+        _, arm_torque = read(names.ARM_TORQUE_LOGGER)
+    else:
+        arm_torque = np.zeros((len(t), 0))
+    n = min(len(t), len(command), len(status), len(plant_state), len(arm_torque))
+    return SimulationLogs(
+        t=t[:n],
+        state=state[:n],
+        command=command[:n],
+        status=status[:n],
+        plant_state=plant_state[:n],
+        arm_torque=arm_torque[:n],
+    )

@@ -1,7 +1,8 @@
 """The mission Diagram: structure and names, and whole missions run to completion.
 
-The structure tests and the recording use hand-made legs (fast); one test flies a two-task
-mission planned by the real MissionPlanner and solved by IPOPT.
+The structure tests and the recording use hand-made legs (fast); one test per vehicle flies a
+two-task mission planned by the real MissionPlanner and solved by IPOPT, with arm captures (the
+default). Tests about tracking and disturbances fly pose captures, where nothing but the base moves.
 """
 
 import dataclasses
@@ -105,7 +106,7 @@ def build(scenario, **options):
 
 
 def test_systems_and_ports_are_named(scenario):
-    diagram = build(scenario)
+    diagram = build(scenario, capture="pose")
     assert diagram.get_name() == "mission_table1"
     systems = {system.get_name() for system in diagram.GetSystems()}
     assert {
@@ -144,6 +145,17 @@ def test_systems_and_ports_are_named(scenario):
     assert not plant.HasModelInstanceNamed(f"debris_task_{TASKS[0]}")  # no longer welded
 
 
+def test_arm_captures_add_the_arm_loop(scenario):
+    diagram = build(scenario)  # capture="arm", the default
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.CAPTURE_SEQUENCER, names.ARM_CONTROLLER, names.THRUSTER_SWITCH} <= systems
+    assert names.DEBRIS_CARRIER not in systems and names.ARM_ACTUATION not in systems
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.num_actuators() == 3  # the arm's joints; the thrusters are generalized forces
+    with pytest.raises(ScenarioError, match="capture"):
+        build(scenario, capture="hand")
+
+
 def test_disturbance_and_visualizer_are_added_when_asked(scenario):
     meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
     diagram = build(scenario, disturbance=0.05, meshcat=meshcat)
@@ -165,7 +177,9 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
 
 def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
     planner = CubicPlanner(scenario)
-    result = simulate_mission(scenario, planner=planner, plan=planner.plan(), progress=False)
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
     start = scenario.start
     np.testing.assert_allclose(result.logs.state[0], [*start.position, start.attitude, 0, 0, 0])
     # Exact feed-forward on the right mass: the flown path stays on the cubic.
@@ -175,9 +189,16 @@ def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
 
 def test_a_disturbed_mission_differs_and_still_completes(scenario):
     planner = CubicPlanner(scenario)
-    calm = simulate_mission(scenario, planner=planner, plan=planner.plan(), progress=False)
+    calm = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
     windy = simulate_mission(
-        scenario, planner=planner, plan=planner.plan(), disturbance=0.05, progress=False
+        scenario,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.05,
+        progress=False,
+        capture="pose",
     )
     assert windy.complete, windy.failure
     n = min(len(calm.logs.t), len(windy.logs.t))
@@ -187,7 +208,12 @@ def test_a_disturbed_mission_differs_and_still_completes(scenario):
 def test_a_strong_disturbance_replans_and_still_completes(scenario):
     planner = CubicPlanner(scenario)
     result = simulate_mission(
-        scenario, planner=planner, plan=planner.plan(), disturbance=0.2, progress=False
+        scenario,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.2,
+        progress=False,
+        capture="pose",
     )
     assert result.replans and all(r.reason == "tracking" for r in result.replans)
     assert planner.calls, "the planner was asked to replan"
@@ -207,17 +233,32 @@ def test_recording_is_written(scenario, tmp_path):
     assert not list(path.parent.glob(".*.tmp"))  # the temporary file was renamed away
 
 
+def check_arm_captures(result, scenario):
+    """Every task grasped by the arm within grasp_distance, within the joint torque bounds, and
+    the base moved by the arm's reaction while it floated free."""
+    assert [record.task for record in result.arm_captures] == result.sequence
+    for record in result.arm_captures:
+        assert record.grasp_error <= scenario.arm.grasp_distance, record
+        assert record.reach_s >= scenario.arm.reach_time, record
+        assert record.drift_position > 1e-4, record  # the base reacted: it is not held
+    torque = np.abs(result.logs.arm_torque)
+    assert torque.size and np.all(torque <= result.torque_limits * (1 + 1e-12))
+    assert np.any(result.logs.arm_torque != 0)
+
+
 def test_two_task_mission_with_the_real_planner_completes(scenario):
     result = simulate_mission(scenario, method="evolution", progress=False)
     assert result.complete, result.failure
     assert sorted(result.sequence) == sorted(TASKS)
     assert result.sequence == result.plan.sequence
     assert result.replans == []
-    # Captured within the tolerances where the plan arrives, about when it arrives.
-    planned = np.cumsum([leg.toa for leg in result.plan.legs])
-    times = np.array([capture.time for capture in result.captures])
-    assert np.all(times <= planned + scenario.simulation.settle_timeout)
-    assert np.all(times >= planned - 3.0)
+    check_arm_captures(result, scenario)
+    # Captured within the tolerances where the plan arrives, about when it arrives (each leg's
+    # TOA counts from the end of the previous capture phase).
+    planned = np.array([leg.toa for leg in result.plan.legs])
+    flown = np.array([capture.leg_time for capture in result.captures])
+    assert np.all(flown <= planned + scenario.simulation.settle_timeout)
+    assert np.all(flown >= planned - 3.0)
     R, alpha = scenario.reward.R, scenario.reward.alpha
     expected = sum(R * math.exp(-alpha * c.leg_time) for c in result.captures)
     assert result.total_reward == pytest.approx(expected)
@@ -234,9 +275,12 @@ def test_simulator_runs_the_diagram_directly(scenario):
     plant = diagram.GetSubsystemByName(names.PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
     vehicle = make_vehicle(scenario)
-    vehicle.prepare_context(plant, plant_context)  # mass properties, the arm stowed and locked
+    # Mass properties, the arm stowed and free (arm captures: the ArmController holds it).
+    vehicle.prepare_context(plant, plant_context, lock_arm=False)
     start = scenario.start
-    set_vehicle_state(vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude))
+    set_vehicle_state(
+        vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude)
+    )
     simulator.AdvanceTo(1.0)
     status = diagram.GetOutputPort("status").Eval(context)
     assert status[0] == TASKS[0] and status[1] == 0
@@ -272,10 +316,36 @@ def test_cli_prints_the_captures_and_writes_the_recording(tmp_path, capsys):
     out = capsys.readouterr().out
     lines = out.splitlines()
     header = lines.index(next(line for line in lines if line.split()[:2] == ["task", "time"]))
-    task, time_s, _, reward = lines[header + 1].split()
+    task, time_s, _, reward, reach, grasp_mm = lines[header + 1].split()[:6]
     assert task == "5" and float(time_s) > 0 and 0 < float(reward) <= 100
+    assert float(reach) >= 5.0 and 0 <= float(grasp_mm) <= 20.0  # the arm captured it
     assert "total reward" in out and f"recording: {record}" in out
     assert record.exists() and record.stat().st_size > 100_000
+
+
+def test_cli_writes_the_simulation_report(tmp_path, capsys):
+    import json
+
+    scenario_file = tmp_path / "one_task.yaml"
+    scenario_file.write_text(ONE_TASK_YAML)
+    paths = {capture: tmp_path / f"{capture}.json" for capture in ("arm", "pose")}
+    for capture, path in paths.items():
+        argv = ["--scenario", str(scenario_file), "--capture", capture, "--report", str(path)]
+        assert run_cli(argv) == 0
+        assert f"report: {path}" in capsys.readouterr().out
+    arm, pose = (json.loads(path.read_text()) for path in paths.values())
+    assert set(arm) == {"scenario", "capture", "method", "plan", "captures", "replans", "totals"}
+    assert arm["scenario"]["name"] == "one_task" and arm["capture"] == "arm"
+    (capture,) = arm["captures"]
+    assert capture["task"] == 5 and capture["replanned"] is False
+    assert 0 <= capture["grasp_error"] <= 0.02 and capture["reach_s"] >= 5.0
+    assert capture["drift_position"] > 0 and capture["drift_attitude"] >= 0
+    assert arm["totals"]["complete"] and arm["totals"]["captures"] == 1
+    assert arm["totals"]["capture_phase_time"] >= 10.0  # reach and stow
+    (pose_capture,) = pose["captures"]
+    assert pose_capture["reach_s"] is None and pose_capture["grasp_error"] is None
+    # The same plan flown: the leg's reward is its TOA's either way.
+    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=0.05)
 
 
 @pytest.mark.parametrize(
@@ -284,6 +354,7 @@ def test_cli_prints_the_captures_and_writes_the_recording(tmp_path, capsys):
         (["--scenario", "no_such_scenario"], "no_such_scenario"),
         (["--disturbance", "-0.1"], "--disturbance"),
         (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
+        (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
     ],
 )
 def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):
@@ -319,7 +390,7 @@ def test_spatial_diagram_maps_the_plant_to_the_vehicle_coordinates(debris3d):
 def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d):
     planner = FakePlanner(debris3d, SPATIAL_TASKS)
     plan = planner.plan()
-    result = simulate_mission(debris3d, planner=planner, plan=plan, progress=False)
+    result = simulate_mission(debris3d, planner=planner, plan=plan, progress=False, capture="pose")
     assert result.complete, result.failure
     assert result.sequence == list(SPATIAL_TASKS) and result.replans == []
     logs, worst = result.logs, np.zeros(6)
@@ -338,8 +409,8 @@ def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d
 
 def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
     planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
-    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
-    simulator, context = simulate._make_simulator(debris3d, diagram, planner.plan())
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner, capture="pose")
+    simulator, context = simulate._make_simulator(debris3d, diagram, "pose")
     simulator.AdvanceTo(5.0)
     plant = diagram.GetSubsystemByName(names.PLANT)
     plant_context = plant.GetMyContextFromRoot(context)
@@ -353,11 +424,31 @@ def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
     assert np.linalg.norm(diagram.GetOutputPort("state").Eval(context)[6:9]) > 1e-3  # moving
 
 
+def test_spatial_free_arm_is_held_stowed_while_the_thrusters_push(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
+    simulator, context = simulate._make_simulator(debris3d, diagram, "arm")
+    simulator.AdvanceTo(5.0)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyContextFromRoot(context)
+    vehicle = make_vehicle(debris3d)
+    arm = vehicle.arm_indices(plant)
+    assert not any(
+        plant.GetJointByName(name).is_locked(plant_context) for name in vehicle.arm_joints
+    )
+    # The controller puts the thrusters' force into the arm's bias: the arm does not lag.
+    np.testing.assert_allclose(
+        plant.GetPositions(plant_context)[arm], vehicle.stowed_joints, atol=1e-6
+    )
+    assert np.linalg.norm(diagram.GetOutputPort("state").Eval(context)[6:9]) > 1e-3  # moving
+
+
 def test_two_task_spatial_mission_with_the_real_planner_completes(debris3d):
     result = simulate_mission(debris3d, method="evolution", progress=False)
     assert result.complete, result.failure
     assert sorted(result.sequence) == sorted(SPATIAL_TASKS)
     assert result.sequence == result.plan.sequence and result.replans == []
+    check_arm_captures(result, debris3d)
     # Each leg captured about when its plan arrives (within the capture tolerances a little
     # early: the final approach creeps in).
     planned = np.array([leg.toa for leg in result.plan.legs])
@@ -371,9 +462,16 @@ def test_two_task_spatial_mission_with_the_real_planner_completes(debris3d):
 
 def test_a_disturbed_spatial_mission_is_pushed_off_and_still_completes(debris3d):
     planner = FakePlanner(debris3d, SPATIAL_TASKS)
-    calm = simulate_mission(debris3d, planner=planner, plan=planner.plan(), progress=False)
+    calm = simulate_mission(
+        debris3d, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
     windy = simulate_mission(
-        debris3d, planner=planner, plan=planner.plan(), disturbance=0.1, progress=False
+        debris3d,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.1,
+        progress=False,
+        capture="pose",
     )
     assert windy.complete, windy.failure
     n = min(len(calm.logs.t), len(windy.logs.t))
