@@ -15,10 +15,9 @@ free in the simulation plant and three more systems close the arm's loop:
 With pose captures the arm is locked stowed and its actuation is a constant zero.
 
 The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
-spatial); the plant may have more (the spatial model's arm, locked stowed by
-`vehicle.prepare_context`) in another order. Two MatrixGain selectors built from
-`vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py); for the planar vehicle
-they are identities. The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
+spatial); the plant has more (the arm's joints, stowed by `vehicle.prepare_context`: locked for
+pose captures, free for the arm's) and, spatial, in another order. Two MatrixGain selectors built
+from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
 debris is a geometry source of its own (diagrams/debris.py, `DebrisPoses`), following the plant's
 body poses by one carrier code per task (the capture sequencer's; a constant zero with pose
 captures: every debris stays at its task point).
@@ -133,7 +132,9 @@ def make_mission_diagram(
     scene_graph.set_name(SCENE_GRAPH)
     parser = configure_parser(Parser(plant))
     vehicle = make_vehicle(scenario)
-    vehicle.add_model(plant, parser)
+    # No contact is modelled (free space; the grasp IK keeps the arm off the base on its own
+    # plant), so the simulation plant carries no collision geometry (mission.models).
+    vehicle.add_model(plant, parser, collision=False)
     scene = make_scene(scenario)
     scene.add_geometry(plant, parser)
     plant.Finalize()

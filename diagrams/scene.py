@@ -47,7 +47,6 @@ PLAN_COLOR = Rgba(0.15, 0.55, 0.95, 1.0)
 FLOWN_COLOR = Rgba(0.95, 0.75, 0.1, 1.0)
 PATH_Z = TABLE_TOP_Z + 0.005  # planar lines drawn just above the table [m]
 MESHCAT_PREFIX = "/mission"
-TOOL_FRAME = "tool"  # the gripper's tool frame in both models (vehicle.tool_frame_name)
 
 
 def obstacle_name(index: int) -> str:
@@ -92,9 +91,8 @@ class Scene(abc.ABC):
 
     # --- debris (after Finalize) ----------------------------------------------------------------
     def tool_frame(self, plant: MultibodyPlant):
-        """The gripper's tool frame (the vehicle's `tool_frame_name`), None if the model has none."""
-        name = getattr(self.vehicle, "tool_frame_name", TOOL_FRAME)
-        return plant.GetFrameByName(name) if plant.HasFrameNamed(name) else None
+        """The gripper's tool frame (the vehicle's `tool_frame_name`)."""
+        return plant.GetFrameByName(self.vehicle.tool_frame_name)
 
     def debris_points(self, plant: MultibodyPlant) -> np.ndarray:
         """(M, 3) the debris points in W [m], in `scenario.tasks` order."""
@@ -183,11 +181,9 @@ class PlanarScene(Scene):
         """The task points at the height of the tool frame with the arm stowed (the planar arm
         may sit above the table's reference height): the gripper meets the debris there."""
         points = super().debris_points(plant)
-        tool = self.tool_frame(plant)
-        if tool is not None:
-            context = plant.CreateDefaultContext()
-            self.vehicle.prepare_context(plant, context)
-            points[:, 2] = tool.CalcPoseInWorld(context).translation()[2]
+        context = plant.CreateDefaultContext()
+        self.vehicle.prepare_context(plant, context)
+        points[:, 2] = self.tool_frame(plant).CalcPoseInWorld(context).translation()[2]
         return points
 
     def add_table(self, plant: MultibodyPlant) -> None:

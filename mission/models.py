@@ -11,6 +11,7 @@ if TYPE_CHECKING:  # pydrake is not needed to find the files (scenario validatio
 
 PACKAGE_NAME = "spacecraft_missions"
 MODELS_DIR = Path(__file__).resolve().parent.parent / "sdf_models"
+DRAKE_NAMESPACE = "http://drake.mit.edu"  # the models' xmlns:drake
 
 
 def model_url(file_name: str) -> str:
@@ -29,6 +30,28 @@ def models_dir() -> Path:
         if (installed / "package.xml").exists():
             return installed
     raise FileNotFoundError(f"sdf_models/package.xml not found next to {Path(__file__).parent}")
+
+
+def add_sdf_model(parser: Parser, url: str, *, collision: bool = True):
+    """Adds the SDF model at the package `url`; returns its model instances.
+
+    With collision=False its <collision> elements are left out. The mission's simulation plant
+    models no contact (free space; the grasp IK keeps the arm clear of the base with its own
+    plant), and a continuous plant with collision geometry evaluates SceneGraph's geometry query
+    at every derivative, which pulls every geometry source's poses (the debris' included).
+    """
+    parser = configure_parser(parser)
+    if collision:
+        return parser.AddModels(url=url)
+    import xml.etree.ElementTree as ElementTree
+
+    path = parser.package_map().ResolveUrl(url)
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
+    tree = ElementTree.parse(path)
+    for link in tree.getroot().iter("link"):
+        for element in link.findall("collision"):
+            link.remove(element)
+    return parser.AddModelsFromString(ElementTree.tostring(tree.getroot(), encoding="unicode"), "sdf")
 
 
 def configure_parser(parser: Parser) -> Parser:

@@ -18,7 +18,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
-from mission.models import configure_parser, model_url
+from mission.models import add_sdf_model, model_url
 from mission.scenario import Scenario
 from mission.vehicle import Vehicle, wrap_angle
 
@@ -78,10 +78,9 @@ class PlanarVehicle(Vehicle):
         )
 
     # --- model -------------------------------------------------------------------------------
-    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None):
+    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
         """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
-        parser = configure_parser(parser or Parser(plant))
-        (instance,) = parser.AddModels(url=self.model_url)
+        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
         return instance
 
     def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:

@@ -23,7 +23,7 @@ from pydrake.common.containers import namedview
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from mission.models import configure_parser, model_url
+from mission.models import add_sdf_model, model_url
 from mission.rigid_body import RigidBodyModel, rotation
 from mission.scenario import Scenario
 from mission.vehicle import Vehicle, wrap_angle
@@ -98,10 +98,9 @@ class SpatialVehicle(Vehicle):
         )
 
     # --- model and dynamics ------------------------------------------------------------------
-    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None):
+    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
         """Adds the spacecraft, and sets the plant's gravity to zero: it flies in free space."""
-        parser = configure_parser(parser or Parser(plant))
-        (instance,) = parser.AddModels(url=self.model_url)
+        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
         plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
         return instance
 

@@ -45,8 +45,9 @@ class Vehicle(abc.ABC):
 
     # --- model and dynamics ------------------------------------------------------------------
     @abc.abstractmethod
-    def add_model(self, plant, parser=None):
-        """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
+    def add_model(self, plant, parser=None, *, collision: bool = True):
+        """Adds the spacecraft to `plant` (before Finalize); returns its model instance. Without
+        `collision` its collision geometry is left out (mission.models.add_sdf_model)."""
 
     @abc.abstractmethod
     def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:
