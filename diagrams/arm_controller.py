@@ -107,6 +107,8 @@ class ArmController(LeafSystem):
         # No gravity in free space: skip its (small) cost then, keep it for a general plant.
         self._gravity = bool(np.any(plant.gravity_field().gravity_vector()))
         self.torque_limits = limits
+        self._arm_q = arm.copy()  # the arm's positions and velocities in the plant state
+        self._arm_v = plant.num_positions() + arm
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
         self.plant_context = plant.CreateDefaultContext()
@@ -163,12 +165,27 @@ class ArmController(LeafSystem):
         generalized force (nv; zero when None)."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
-        na, nq = len(self.arm_indices), self.plant.num_positions()
-        q, v = state[:nq][self.arm_indices], state[nq:][self.arm_indices]
-        q_ref, v_ref, a_ref = reference[:na], reference[na : 2 * na], reference[2 * na :]
-        H, c = self.reduced_dynamics(state, applied_force)
-        acceleration = a_ref + self.kp * (q_ref - q) + self.kd * (v_ref - v)
-        return np.clip(H @ acceleration + c, -self.torque_limits, self.torque_limits)
+        na = len(self.arm_indices)
+        q, v = state[self._arm_q], state[self._arm_v]
+        acceleration = (
+            reference[2 * na :]
+            + self.kp * (reference[:na] - q)
+            + self.kd * (reference[na : 2 * na] - v)
+        )
+        # H a + c without forming H: with y = M_bb^-1 (M_ba a + C_b),
+        # tau = M_aa a + C_a - M_ab y (one vector solve; this runs at every derivative).
+        plant, context, nb = self.plant, self.plant_context, self._nb
+        plant.SetPositionsAndVelocities(context, state)
+        M = plant.CalcMassMatrix(context).take(self._flat_order).reshape(len(self._order), -1)
+        bias = plant.CalcBiasTerm(context)
+        if self._gravity:
+            bias = bias - plant.CalcGravityGeneralizedForces(context)
+        if applied_force is not None:
+            bias = bias - applied_force
+        bias = bias[self._order]
+        y = np.linalg.solve(M[:nb, :nb], M[:nb, nb:] @ acceleration + bias[:nb])
+        tau = M[nb:, nb:] @ acceleration + bias[nb:] - M[nb:, :nb] @ y
+        return np.minimum(np.maximum(tau, -self.torque_limits), self.torque_limits)
 
     def _calc_arm_torque(self, context, output) -> None:
         applied = self.applied_force_port

@@ -154,11 +154,12 @@ class GraspPlanner:
         return error, math.acos(cosine)
 
     # --- inverse kinematics ------------------------------------------------------------------
-    def solve(self, plant_positions, p_WT) -> GraspSolution:
+    def solve(self, plant_positions, p_WT, initial=None) -> GraspSolution:
         """The arm angles that put the tool on p_WT with the base fixed at `plant_positions`'s.
 
-        Tries each seed of the arm (ARM_SEEDS) until IPOPT succeeds; returns the first success, or
-        the failure with the smallest tool error.
+        Tries `initial` (arm angles, e.g. the previous round's grasp) first when given, then each
+        seed of the arm (ARM_SEEDS), until IPOPT succeeds; returns the first success, or the
+        failure with the smallest tool error.
         """
         positions = np.array(plant_positions, float)
         p_WT = np.asarray(p_WT, float)
@@ -166,7 +167,10 @@ class GraspPlanner:
         u_B = self.body.EvalPoseInWorld(self.context).rotation().inverse() @ u
         azimuth, elevation = math.atan2(u_B[1], u_B[0]), math.asin(float(np.clip(u_B[2], -1, 1)))
         best = None
-        for seed in self.seeds(azimuth, elevation):
+        seeds = list(self.seeds(azimuth, elevation))
+        if initial is not None:
+            seeds.insert(0, np.asarray(initial, float))
+        for seed in seeds:
             solution = self._solve_from(positions, p_WT, u, seed)
             if solution.success:
                 return solution
@@ -268,9 +272,11 @@ class GraspPlanner:
         """
         positions = np.array(plant_positions, float)
         start = positions[self.arm_index].copy()
-        final = positions.copy()
+        final, grasp = positions.copy(), None
         for _ in range(REACH_ITERATIONS):
-            grasp = self.solve(final, p_WT)
+            # From the second round on the base has moved a few millimetres: the previous
+            # round's grasp is an excellent start (about half the IPOPT iterations).
+            grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
             final = self.predict_base(positions, motion, plant_velocities)
         error, angle = self.errors(final, p_WT)
