@@ -47,7 +47,7 @@ def capture_table(result) -> None:
     report = simulation_report(result, load_scenario(result.scenario))["captures"]
     print(
         f"  {'task':>4} {'arrival [s]':>11} {'reward':>8} {'reach [s]':>9} {'grasp [mm]':>10} "
-        f"{'drift [mm]':>10} {'turn [deg]':>10} {'replanned':>9}"
+        f"{'drift [mm]':>10} {'turn [deg]':>10} {'reaches':>7} {'replanned':>9}"
     )
     for row in report:
         record = arm.get(row["task"])
@@ -59,7 +59,8 @@ def capture_table(result) -> None:
         print(
             f"  {row['task']:>4} {row['time']:>11.2f} {row['reward']:>8.3f} {record.reach_s:>9.2f} "
             f"{1e3 * record.grasp_error:>10.2f} {1e3 * record.drift_position:>10.2f} "
-            f"{math.degrees(record.drift_attitude):>10.3f} {'yes' if row['replanned'] else 'no':>9}"
+            f"{math.degrees(record.drift_attitude):>10.3f} {record.reaches:>7} "
+            f"{'yes' if row['replanned'] else 'no':>9}"
         )
 
 
@@ -88,6 +89,8 @@ def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
     )
     if arm.failure:
         print(f"arm mission failed: {arm.failure}")
+    for abort in arm.arm_aborts:
+        print(f"arm abort at {abort.time:.1f} s: {abort.reason}")
     capture_table(arm)
 
     tasks = len(plan.sequence)

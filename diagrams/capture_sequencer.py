@@ -8,8 +8,12 @@ arrived at the task and its thrusters are off; this system then
    base to by the end of the reach (free-floating prediction), and outputs the minimum-jerk joint
    trajectory stowed -> grasp over `arm.reach_time` (zero velocity at both ends);
 2. grasp: once the reach is over, grasps as soon as the true tool point is within
-   `arm.grasp_distance` of the target (the debris then rides in the gripper: `carrier`); fails the
-   capture when that does not happen within `arm.grasp_timeout`;
+   `arm.grasp_distance` of the target (the debris then rides in the gripper: `carrier`). When the
+   tool is farther (a disturbance pushed the floating base), up to `arm.corrections` corrective
+   reaches of `arm.correction_time` are planned the same way from the true state; if the grasp
+   still does not come within `arm.grasp_timeout` after the last, or no grasp configuration
+   exists, the attempt is aborted: the arm stows without the debris and `arm_status` counts an
+   abort, upon which the supervisor brings the base back to the capture pose and asks again;
 3. stow: brings the arm back to its stowed angles over `arm.stow_time`, with the debris, and puts
    the debris in the next hold slot on the base; then reports the capture complete
    (`arm_status`), with its record: reach time, grasp error, and how far the base drifted and
@@ -21,7 +25,7 @@ a periodic unrestricted update every `simulation.supervisor_period` seconds.
 
 Inputs: `plant_state` (the simulation plant's [q, v]), `capture_request` (1: task id, 0 none).
 Outputs: `arm_reference` (3 na: q, v, a of the arm joints), `carrier` (one code per task, see
-diagrams.debris), `arm_status` (2: [captures completed, failed]).
+diagrams.debris), `arm_status` (2: [captures completed, attempts aborted]).
 """
 
 from __future__ import annotations
@@ -53,6 +57,16 @@ class ArmCaptureRecord:
     drift_attitude: float  # base rotation over the capture phase (angle of R_start^T R_end) [rad]
     axis_angle: float  # gripper axis vs line of sight at the planned grasp [rad]
     predicted_tool_error: float  # the plan's tool error at the predicted final base pose [m]
+    reaches: int = 1  # the reach and its corrective reaches
+
+
+@dataclass(frozen=True)
+class ArmAbortRecord:
+    """A capture attempt given up: the arm stowed without the debris."""
+
+    task: int
+    time: float  # when the arm was stowed again [s]
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -61,7 +75,7 @@ class ArmProgress:
 
     carrier: tuple[int, ...]  # per task in the scenario's order
     hold: np.ndarray  # joint angles held when no motion is active [rad]
-    phase: str = "idle"  # idle | reach | grasp | stow
+    phase: str = "idle"  # idle | reach | grasp | stow | abort (stowing without the debris)
     task: int = 0  # the task being captured (0 when idle)
     motion: JointMotion | None = None
     motion_start: float = 0.0  # simulation time of the motion's tau = 0 [s]
@@ -73,7 +87,10 @@ class ArmProgress:
     axis_angle: float = float("nan")
     predicted_tool_error: float = float("nan")
     records: tuple[ArmCaptureRecord, ...] = ()
-    failure: str = ""
+    reaches: int = 0  # reaches so far in this attempt (the first and the corrective ones)
+    aborts: tuple[ArmAbortRecord, ...] = ()
+    abort_reason: str = ""  # why the attempt being stowed was given up
+    awaiting_clear: bool = False  # after an abort: no new reach until the request drops to 0
 
     def __deepcopy__(self, memo):
         return self  # immutable
@@ -104,6 +121,7 @@ class ArmCaptureSequencer(LeafSystem):
             raise ValueError("ArmCaptureSequencer: one target per task is needed")
         self.reach_time, self.stow_time = arm.reach_time, arm.stow_time
         self.grasp_distance, self.grasp_timeout = arm.grasp_distance, arm.grasp_timeout
+        self.corrections, self.correction_time = arm.corrections, arm.correction_time
         plant = planner.plant
         self.num_positions = plant.num_positions()
         self.arm_indices = np.asarray(self.vehicle.arm_indices(plant), int)
@@ -158,56 +176,88 @@ class ArmCaptureSequencer(LeafSystem):
     # --- transitions (pure functions of progress, plant state and time) -------------------------
     def step(self, progress: ArmProgress, plant_state, request: int, time: float) -> ArmProgress:
         """The progress after one update at `time`."""
-        if progress.failure:
-            return progress
-        positions = np.asarray(plant_state, float)[: self.num_positions]
+        plant_state = np.asarray(plant_state, float)
+        positions = plant_state[: self.num_positions]
+        velocities = plant_state[self.num_positions :]
         if progress.phase == "idle":
+            if progress.awaiting_clear:
+                if request:
+                    return progress
+                progress = dataclasses.replace(progress, awaiting_clear=False)
             done = {record.task for record in progress.records}
             if request and request not in done:
-                velocities = np.asarray(plant_state, float)[self.num_positions :]
-                return self._begin_reach(progress, positions, velocities, request, time)
+                progress = dataclasses.replace(
+                    progress, task=request, reach_start=time, base_start=self.base_pose(positions)
+                )
+                return self._reach(progress, positions, velocities, self.reach_time, time)
             return progress
         elapsed = time - progress.phase_start
         if progress.phase == "reach" and elapsed >= progress.motion.duration:
-            return dataclasses.replace(progress, phase="grasp", phase_start=time)
+            return self._reached(progress, positions, velocities, time)
         if progress.phase == "grasp":
             distance = self.tool_distance(positions, progress.task)
             if distance <= self.grasp_distance:
                 return self._grasp(progress, positions, distance, time)
             if elapsed > self.grasp_timeout:
-                return dataclasses.replace(
+                return self._abort(
                     progress,
-                    failure=f"task {progress.task}: tool point {distance:.3f} m from the target "
-                    f"after the reach and grasp_timeout {self.grasp_timeout:g} s "
+                    f"tool point {distance:.3f} m from the target after {progress.reaches} "
+                    f"reaches and grasp_timeout {self.grasp_timeout:g} s "
                     f"(grasp_distance {self.grasp_distance:g} m)",
+                    time,
                 )
         if progress.phase == "stow" and elapsed >= progress.motion.duration:
             return self._stowed(progress, positions, time)
+        if progress.phase == "abort" and elapsed >= progress.motion.duration:
+            record = ArmAbortRecord(progress.task, time, progress.abort_reason)
+            return ArmProgress(
+                carrier=progress.carrier,
+                hold=self.stowed.copy(),
+                records=progress.records,
+                aborts=(*progress.aborts, record),
+                awaiting_clear=True,
+            )
         return progress
 
-    def _begin_reach(self, progress, positions, velocities, task: int, time: float) -> ArmProgress:
-        # The base's residual motion at release is part of the prediction (mission.grasp).
+    def _reach(self, progress, positions, velocities, duration: float, time: float):
+        """Plans a reach from the true state (the base's residual motion included in the
+        prediction, mission.grasp) and starts it; aborts when there is no grasp configuration."""
         solution, motion = self.planner.plan_reach(
-            positions, self.targets[task], self.reach_time, velocities
+            positions, self.targets[progress.task], duration, velocities
         )
         if not solution.success:
-            return dataclasses.replace(
-                progress,
-                task=task,
-                failure=f"task {task}: no grasp configuration "
-                f"(inverse kinematics: {solution.status})",
-            )
+            reason = f"no grasp configuration (inverse kinematics: {solution.status})"
+            return self._abort(progress, reason, time)
         return dataclasses.replace(
             progress,
             phase="reach",
-            task=task,
             motion=motion,
             motion_start=time,
             phase_start=time,
-            reach_start=time,
-            base_start=self.base_pose(positions),
+            reaches=progress.reaches + 1,
             axis_angle=float(solution.axis_angle),
             predicted_tool_error=float(solution.tool_error),
+        )
+
+    def _reached(self, progress, positions, velocities, time: float) -> ArmProgress:
+        """The reach is over: grasp, correct from where the base floated to, or wait."""
+        distance = self.tool_distance(positions, progress.task)
+        if distance <= self.grasp_distance:
+            return self._grasp(progress, positions, distance, time)
+        if progress.reaches <= self.corrections:
+            return self._reach(progress, positions, velocities, self.correction_time, time)
+        return dataclasses.replace(progress, phase="grasp", phase_start=time)
+
+    def _abort(self, progress, reason: str, time: float) -> ArmProgress:
+        """Gives the attempt up: the arm stows from where its reference stands, no debris."""
+        start = progress.hold if progress.motion is None else progress.motion.end
+        return dataclasses.replace(
+            progress,
+            phase="abort",
+            motion=JointMotion(start=start, end=self.stowed, duration=self.stow_time),
+            motion_start=time,
+            phase_start=time,
+            abort_reason=f"task {progress.task}: {reason}",
         )
 
     def _grasp(self, progress, positions, distance: float, time: float) -> ArmProgress:
@@ -243,18 +293,20 @@ class ArmCaptureSequencer(LeafSystem):
             drift_attitude=float(turn),
             axis_angle=progress.axis_angle,
             predicted_tool_error=progress.predicted_tool_error,
+            reaches=progress.reaches,
         )
         return ArmProgress(
             carrier=tuple(carrier),
             hold=self.stowed.copy(),
             records=(*progress.records, record),
+            aborts=progress.aborts,
         )
 
     # --- framework callbacks -------------------------------------------------------------------
     def _update(self, context, state):
         progress = self.get_progress(context)
         request = int(round(self.request_port.Eval(context)[0]))
-        if progress.phase == "idle" and not request:
+        if progress.phase == "idle" and not request and not progress.awaiting_clear:
             return EventStatus.DidNothing()
         new = self.step(progress, self.state_port.Eval(context), request, context.get_time())
         if new is progress:
@@ -270,4 +322,4 @@ class ArmCaptureSequencer(LeafSystem):
 
     def _calc_arm_status(self, context, output) -> None:
         progress = self.get_progress(context)
-        output.SetFromVector([float(progress.completed), float(bool(progress.failure))])
+        output.SetFromVector([float(progress.completed), float(len(progress.aborts))])

@@ -165,6 +165,8 @@ def _print(result) -> None:
         print(
             f"  t = {record.time:7.2f} s  {record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}"
         )
+    for abort in result.arm_aborts:
+        print(f"  t = {abort.time:7.2f} s  arm abort: {abort.reason}")
     capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
     phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
     print(

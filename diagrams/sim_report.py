@@ -6,6 +6,7 @@
      "captures": [{"task", "time", "reward", "leg_time", "reach_s", "grasp_error",
                    "drift_position", "drift_attitude", "replanned"}],
      "replans": [{"time", "reason", "deviation", "sequence", "succeeded", "failure"}],
+     "arm_aborts": [{"task", "time", "reason"}],
      "totals": {...}}
 
 SI units throughout: times in s, distances in m, angles in rad, torques in N m. A capture's `time`
@@ -13,7 +14,9 @@ is the base's arrival (when the leg's reward is earned), `reward` R exp(-alpha l
 `reach_s` runs from the start of the reach to the grasp, `grasp_error` is the tool point's
 distance from the target when the gripper closed, `drift_position` / `drift_attitude` are how far
 the base moved and turned over the capture phase (the arm's reaction), and `replanned` says
-whether the supervisor replanned right after it (its true state beyond xi of the plan). Pose
+whether the supervisor replanned right after it (its true state beyond xi of the plan). An arm
+abort is a grasp given up (a disturbance pushed the floating base beyond the arm's corrective
+reaches); a "regrasp" replan follows it and the capture starts over. Pose
 captures have no arm phases: those four are null. See docs/method.md, section 11.
 """
 
@@ -77,6 +80,9 @@ def simulation_report(result, scenario) -> dict:
         },
         "captures": captures,
         "replans": replans,
+        "arm_aborts": [
+            {"task": r.task, "time": r.time, "reason": r.reason} for r in result.arm_aborts
+        ],
         "totals": totals(result),
     }
 
@@ -94,6 +100,7 @@ def totals(result) -> dict:
         "capture_phase_time": capture_phase,
         "transfer_time": result.final_time - capture_phase,
         "replans": sum(r.succeeded for r in result.replans),
+        "arm_aborts": len(result.arm_aborts),
         "solves": result.solves,
         "disturbance": result.disturbance,
         "planning_wall_s": result.planning_wall_s,

@@ -21,7 +21,7 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams import builder as names
 from diagrams.builder import make_mission_diagram
-from diagrams.capture_sequencer import ArmCaptureRecord
+from diagrams.capture_sequencer import ArmAbortRecord, ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import CAPTURE_MODES, CaptureRecord, MissionStatus, ReplanRecord
@@ -65,6 +65,7 @@ class SimulationResult:
     disturbance: float = 0.0  # sigma [N]
     capture: str = "arm"  # "arm" (the manipulator captures) or "pose" (the base's pose does)
     arm_captures: list[ArmCaptureRecord] = dataclasses.field(default_factory=list)
+    arm_aborts: list[ArmAbortRecord] = dataclasses.field(default_factory=list)  # given-up grasps
     torque_limits: np.ndarray | None = None  # per arm joint [N m] (arm captures)
 
     @property
@@ -148,13 +149,11 @@ def simulate_mission(
             recording = write_text_atomic(record, meshcat.StaticHtml())
 
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
-    failure, arm_captures, torque_limits = final.failure, [], None
+    arm_captures, arm_aborts, torque_limits = [], [], None
     if capture == "arm":
         sequencer = diagram.GetSubsystemByName(names.CAPTURE_SEQUENCER)
         arm = sequencer.get_progress(sequencer.GetMyContextFromRoot(context))
-        arm_captures = list(arm.records)
-        if arm.failure:  # the sequencer knows why the arm's capture failed
-            failure = f"{failure}: {arm.failure}" if failure else arm.failure
+        arm_captures, arm_aborts = list(arm.records), list(arm.aborts)
         controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
         torque_limits = np.asarray(controller.torque_limits, float)
     sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
@@ -166,7 +165,7 @@ def simulate_mission(
         total_reward=final.reward,
         replans=list(final.replans),
         complete=final.complete,
-        failure=failure,
+        failure=final.failure,
         final_time=context.get_time(),
         planning_wall_s=planning_wall,
         simulation_wall_s=wall,
@@ -176,6 +175,7 @@ def simulate_mission(
         disturbance=sigma,
         capture=capture,
         arm_captures=arm_captures,
+        arm_aborts=arm_aborts,
         torque_limits=torque_limits,
     )
 

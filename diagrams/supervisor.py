@@ -24,7 +24,10 @@ Every `supervisor_period` seconds the update reads the true state x = [q, v] and
    (docs/method.md, section 11): the `thrusters` output goes to 0 (the base floats free), the
    `capture_request` output names the task, and the supervisor waits until the capture sequencer
    (diagrams/capture_sequencer.py) reports it done on `arm_status`; the leg's reward is the one
-   earned at arrival, and the next leg's TOA clock starts when the arm is stowed again.
+   earned at arrival, and the next leg's TOA clock starts when the arm is stowed again. When the
+   sequencer reports an attempt aborted (the floating base was pushed beyond the arm's
+   corrections), the capture and its reward are undone and the remaining tasks, this one first,
+   are replanned from the true state ("regrasp"): the base flies back and the capture starts over.
    Then the next leg of the plan starts from the true state (after the arm's phases, drifted by
    the arm's reaction; with pose captures, the arrival state): if the true position is
    within xi of where the plan's next leg starts (the fine-planned arrival), that leg is followed
@@ -97,7 +100,9 @@ class CaptureRecord:
 @dataclass(frozen=True)
 class ReplanRecord:
     time: float  # [s]
-    reason: str  # "arrival" (capture off the plan's next start) | "tracking" (deviation mid-leg)
+    # "arrival" (capture off the plan's next start) | "tracking" (deviation mid-leg) |
+    # "regrasp" (the arm gave an attempt up: the base flies back to the capture pose)
+    reason: str
     deviation: float  # the deviation that triggered it [m]
     sequence: tuple[int, ...]  # the new order of the remaining tasks (the old one if it failed)
     failure: str = ""  # why the replan failed; "" when it succeeded
@@ -164,6 +169,7 @@ class MissionProgress:
     capturing: int = 0  # the task the arm is capturing (arm captures); 0 if none
     capture_started: float = 0.0  # the base's arrival; from the release on, the release [s]
     released: bool = False  # the base, at rest, floats free (thrusters off) and the arm is asked
+    arm_aborts: int = 0  # the sequencer's aborted attempts handled so far
 
     def __deepcopy__(self, memo):
         return self  # immutable
@@ -241,9 +247,17 @@ class MissionSupervisor(LeafSystem):
         self.start_time = float(start_time)
         arm = scenario.arm
         self.release_speed, self.release_rate = arm.release_speed, arm.release_rate
-        # A capture phase is the reach, the wait for the grasp and the stow; beyond that (plus
-        # a few updates' slack) the sequencer has hung and the mission fails instead.
-        self.capture_timeout = arm.reach_time + arm.grasp_timeout + arm.stow_time + 10 * self.period
+        self.release_timeout = arm.release_timeout
+        # A capture phase is the reach, its corrections, the wait for the grasp and the stow
+        # (with the debris or, aborted, without); beyond that (plus a few updates' slack) the
+        # sequencer has hung and the mission fails instead.
+        self.capture_timeout = (
+            arm.reach_time
+            + arm.corrections * arm.correction_time
+            + arm.grasp_timeout
+            + arm.stow_time
+            + 10 * self.period
+        )
 
         n = self.num_coordinates = self.vehicle.num_positions
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)
@@ -413,22 +427,19 @@ class MissionSupervisor(LeafSystem):
         The capture tolerance allows ||p'|| up to capture_speed_tol (1 cm/s): floating free at
         that speed for a 5 s reach would carry the tool centimetres past the target, so the
         thrusters first null the residual motion (below arm.release_speed and
-        arm.release_rate) while holding the arrival pose."""
-        completed, failed = (int(round(x)) for x in np.asarray(arm_status, float)[:2])
+        arm.release_rate, or for at most arm.release_timeout) while holding the arrival pose."""
+        completed, aborted = (int(round(x)) for x in np.asarray(arm_status, float)[:2])
         task = progress.capturing
         if not progress.released:
-            if self.at_rest(state):
+            # A disturbance can keep the base from ever meeting the rest tolerances: after
+            # arm.release_timeout it floats free anyway (the reach's prediction takes its
+            # residual motion, and corrective reaches or an abort take the rest).
+            waited = time - progress.capture_started
+            if self.at_rest(state) or waited >= self.release_timeout:
                 return dataclasses.replace(progress, released=True, capture_started=time)
-            if time - progress.capture_started > self.settle_timeout:
-                return self._fail(
-                    progress,
-                    state,
-                    f"the base did not come to rest at task {task} within "
-                    f"settle_timeout {self.settle_timeout:.1f} s for the arm's capture",
-                )
             return progress
-        if failed:
-            return self._fail(progress, state, f"the arm's capture of task {task} failed")
+        if aborted > progress.arm_aborts:
+            return self._regrasp(progress, planner, state, time, aborted)
         if completed >= len(progress.captures):
             progress = dataclasses.replace(
                 progress, capturing=0, released=False, hold=self._rest(state)
@@ -439,9 +450,26 @@ class MissionSupervisor(LeafSystem):
                 progress,
                 state,
                 f"the arm's capture of task {task} took longer than "
-                f"{self.capture_timeout:.1f} s (reach + grasp_timeout + stow)",
+                f"{self.capture_timeout:.1f} s (reach, corrections, grasp_timeout and stow)",
             )
         return progress
+
+    def _regrasp(self, progress, planner, state, time: float, aborted: int) -> MissionProgress:
+        """The arm gave the attempt up (the floating base was pushed off): the capture is undone
+        (its reward too: the task's TOA clock keeps running) and the remaining tasks, this one
+        first, are replanned from the true state; the base flies back to the capture pose."""
+        planned = np.asarray(progress.active.leg.arrival_state, float)
+        progress = dataclasses.replace(
+            progress,
+            done=progress.done[:-1],
+            captures=progress.captures[:-1],
+            capturing=0,
+            released=False,
+            arm_aborts=aborted,
+            hold=self._rest(state),
+        )
+        # progress.remaining still starts with the task: the active leg is unchanged.
+        return self._replan(progress, planner, state, time, "regrasp", self.deviation(state, planned))
 
     def _next_leg(self, progress, planner, state, time: float) -> MissionProgress:
         """After a capture: the plan's next leg from the true state, or a replan beyond xi."""

@@ -119,11 +119,14 @@ class Arm:
     ik_position_tol: float = 0.001  # IK: tool point within this of the target (box half-width) [m]
     natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
     damping_ratio: float = 1.0  # ArmController damping
-    grasp_timeout: float = 3.0  # after the reach ends, wait at most this long for the grasp [s]
+    grasp_timeout: float = 3.0  # after the last reach ends, wait at most this long for the grasp [s]
+    corrections: int = 2  # corrective reaches when a reach ends beyond grasp_distance
+    correction_time: float = 2.0  # duration of a corrective reach [s]
     # The base floats free only once the thrusters have nulled the arrival's residual motion
     # (capture allows up to simulation.capture_speed_tol, which would carry the tool away).
     release_speed: float = 0.001  # body speed below which the base is released [m/s]
     release_rate: float = 0.002  # attitude rates below which the base is released [rad/s]
+    release_timeout: float = 5.0  # station keeping before the release lasts at most this [s]
 
 
 @dataclass
@@ -415,8 +418,12 @@ def _validate(s: Scenario) -> None:
 
 
 def validate_arm(arm: Arm) -> None:
-    """The arm block: times, tolerances and controller gains are all > 0."""
+    """The arm block: times, tolerances and controller gains are all > 0; corrections >= 0."""
     for f in dataclasses.fields(arm):
+        if f.name == "corrections":
+            if arm.corrections < 0:
+                _fail("arm.corrections", f"must be >= 0, got {arm.corrections}")
+            continue
         _positive(getattr(arm, f.name), f"arm.{f.name}")
 
 

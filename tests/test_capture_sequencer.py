@@ -71,7 +71,7 @@ def test_a_request_plans_the_reach_from_stowed_to_the_grasp(setup):
     scenario, vehicle, sequencer, positions, velocities = setup
     state = plant_state(positions, velocities, sequencer)
     progress = sequencer.step(initial(sequencer), state, TASKS[0], 10.0)
-    assert progress.phase == "reach" and progress.task == TASKS[0] and not progress.failure
+    assert progress.phase == "reach" and progress.task == TASKS[0] and progress.reaches == 1
     motion = progress.motion
     assert motion.duration == scenario.arm.reach_time
     np.testing.assert_allclose(motion.start, vehicle.stowed_joints)
@@ -91,13 +91,11 @@ def test_grasps_within_the_grasp_distance_then_stows_and_records(setup):
     grasp = progress.motion.end
     # Still reaching: nothing changes before T_reach.
     assert sequencer.step(progress, stowed, TASKS[0], 12.0) is progress
-    progress = sequencer.step(progress, stowed, TASKS[0], 15.0)
-    assert progress.phase == "grasp"
-    # Where the free-floating base's reaction carries the base by the end of the reach.
+    # The reach ends where the free-floating base's reaction has carried the base: grasped.
     arrived = sequencer.planner.predict_base(positions, progress.motion)
     at_target = plant_state(arrived, velocities, sequencer, joints=grasp)
     progress = sequencer.step(progress, at_target, TASKS[0], 15.1)
-    assert progress.phase == "stow"
+    assert progress.phase == "stow" and progress.reaches == 1
     assert progress.carrier == (IN_GRIPPER, 0)
     assert progress.grasp_error < scenario.arm.ik_position_tol
     np.testing.assert_allclose(progress.motion.end, vehicle.stowed_joints)
@@ -114,17 +112,38 @@ def test_grasps_within_the_grasp_distance_then_stows_and_records(setup):
     assert sequencer.step(progress, drifted, TASKS[0], 25.0) is progress
 
 
-def test_fails_when_the_tool_does_not_reach_the_target(setup):
-    scenario, _, sequencer, positions, velocities = setup
+def test_corrects_then_aborts_when_the_tool_does_not_reach_the_target(setup):
+    scenario, vehicle, sequencer, positions, velocities = setup
+    arm = scenario.arm
     stowed = plant_state(positions, velocities, sequencer)
     progress = sequencer.step(initial(sequencer), stowed, TASKS[0], 10.0)
-    progress = sequencer.step(progress, stowed, TASKS[0], 15.0)  # the arm never moved
-    late = 15.0 + scenario.arm.grasp_timeout + 0.1
-    failed = sequencer.step(progress, stowed, TASKS[0], late)
-    assert "from the target" in failed.failure and failed.completed == 0
+    time = 10.0 + arm.reach_time
+    # The arm never moved (as if the base had floated away): corrective reaches from the true
+    # state, arm.corrections of them, each arm.correction_time long.
+    for k in range(arm.corrections):
+        progress = sequencer.step(progress, stowed, TASKS[0], time)
+        assert progress.phase == "reach" and progress.reaches == 2 + k
+        assert progress.motion.duration == arm.correction_time
+        time += arm.correction_time
+    progress = sequencer.step(progress, stowed, TASKS[0], time)
+    assert progress.phase == "grasp"  # no correction left: wait for the grasp
+    progress = sequencer.step(progress, stowed, TASKS[0], time + arm.grasp_timeout + 0.1)
+    assert progress.phase == "abort" and "from the target" in progress.abort_reason
+    assert progress.carrier == (0, 0)  # the debris stays where it is
+    np.testing.assert_allclose(progress.motion.end, vehicle.stowed_joints)
+    time += arm.grasp_timeout + 0.1 + arm.stow_time
+    progress = sequencer.step(progress, stowed, TASKS[0], time)
+    assert progress.phase == "idle" and progress.completed == 0
+    (abort,) = progress.aborts
+    assert abort.task == TASKS[0] and abort.time == time
     context = sequencer.CreateDefaultContext()
-    context.get_mutable_abstract_state(0).set_value(failed)
+    context.get_mutable_abstract_state(0).set_value(progress)
     np.testing.assert_array_equal(sequencer.arm_status_port.Eval(context), [0, 1])
+    # The old request is not taken for a new one: the supervisor first flies back and asks again.
+    assert sequencer.step(progress, stowed, TASKS[0], time + 0.1) is progress
+    progress = sequencer.step(progress, stowed, 0, time + 0.2)
+    progress = sequencer.step(progress, stowed, TASKS[0], time + 0.3)
+    assert progress.phase == "reach" and progress.reaches == 1 and progress.aborts == (abort,)
 
 
 def test_needs_one_target_per_task(setup):

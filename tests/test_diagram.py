@@ -334,7 +334,9 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
         assert run_cli(argv) == 0
         assert f"report: {path}" in capsys.readouterr().out
     arm, pose = (json.loads(path.read_text()) for path in paths.values())
-    assert set(arm) == {"scenario", "capture", "method", "plan", "captures", "replans", "totals"}
+    assert set(arm) == {
+        "scenario", "capture", "method", "plan", "captures", "replans", "arm_aborts", "totals"
+    }
     assert arm["scenario"]["name"] == "one_task" and arm["capture"] == "arm"
     (capture,) = arm["captures"]
     assert capture["task"] == 5 and capture["replanned"] is False

@@ -213,7 +213,8 @@ REJECTED = {
 # The issue's capture phase (contract issue 8): the arm block's defaults.
 ARM_DEFAULTS = {
     "reach_time": 5.0, "stow_time": 5.0, "grasp_distance": 0.02, "ik_position_tol": 0.001,
-    "natural_frequency": 4.0, "damping_ratio": 1.0, "grasp_timeout": 3.0, "release_speed": 0.001, "release_rate": 0.002,
+    "natural_frequency": 4.0, "damping_ratio": 1.0, "grasp_timeout": 3.0, "corrections": 2, "correction_time": 2.0,
+    "release_speed": 0.001, "release_rate": 0.002, "release_timeout": 5.0,
 }  # fmt: skip
 
 

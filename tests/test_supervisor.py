@@ -447,8 +447,10 @@ def test_arm_capture_station_keeps_until_the_base_is_at_rest(scenario):
     moving[3] = 3 * scenario.arm.release_speed  # within the capture tolerance, not at rest
     held = supervisor.step(progress, None, moving, 8.1, [0, 0])
     assert held is progress and progress.thrusters_on and progress.capture_request == 0
-    late = 8.0 + scenario.simulation.settle_timeout + 0.5
-    assert "did not come to rest" in supervisor.step(progress, None, moving, late, [0, 0]).failure
+    # A base that does not settle (a disturbance pushing) floats free after release_timeout.
+    late = 8.0 + scenario.arm.release_timeout
+    released = supervisor.step(progress, None, moving, late, [0, 0])
+    assert released.released and released.capture_request == TASKS[0]
 
 
 def test_arm_capture_waits_for_the_arm_then_starts_the_next_leg_from_the_true_state(scenario):
@@ -483,17 +485,35 @@ def test_arm_capture_replans_when_the_drift_is_beyond_xi(scenario):
     np.testing.assert_allclose(planner.calls[0][0], drifted)
 
 
-def test_arm_capture_failure_or_timeout_fails_the_mission(scenario):
+def test_an_aborted_grasp_undoes_the_capture_and_flies_back(scenario):
+    supervisor, context, planner, plan = make_arm(scenario)
+    progress = supervisor.step(
+        supervisor.get_progress(context), planner, plan.legs[0].arrival_state, 8.0, [0, 0]
+    )
+    progress = supervisor.step(progress, planner, plan.legs[0].arrival_state, 8.1, [0, 0])
+    pushed = plan.legs[0].arrival_state + np.r_[0.05, 0.03, 0.1, 0, 0, 0]
+    progress = supervisor.step(progress, planner, pushed, 25.0, [0, 1])  # the arm gave up
+    assert progress.captures == () and progress.done == () and progress.reward == 0.0
+    assert progress.capturing == 0 and progress.thrusters_on and progress.arm_aborts == 1
+    (replan,) = progress.replans
+    assert replan.reason == "regrasp" and replan.succeeded
+    np.testing.assert_allclose(planner.calls[0][0], pushed)
+    assert planner.calls[0][2] == list(TASKS)  # this task again first
+    assert progress.active.task == TASKS[0] and progress.active.start_time == 25.0
+    # The task's TOA clock kept running: captured again at 40 s, its leg took 40 s.
+    progress = supervisor.step(progress, planner, progress.active.leg.arrival_state, 40.0, [0, 1])
+    assert progress.capturing == TASKS[0] and progress.captures[0].leg_time == 40.0
+
+
+def test_arm_capture_timeout_fails_the_mission(scenario):
     supervisor, context, _, plan = make_arm(scenario)
     progress = supervisor.step(
         supervisor.get_progress(context), None, plan.legs[0].arrival_state, 8.0, [0, 0]
     )
     progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.1, [0, 0])
-    failed = supervisor.step(progress, None, plan.legs[0].arrival_state, 9.0, [0, 1])
-    assert failed.failure and failed.active is None
     late = 8.1 + supervisor.capture_timeout + 0.5
     timed_out = supervisor.step(progress, None, plan.legs[0].arrival_state, late, [0, 0])
-    assert "longer than" in timed_out.failure
+    assert "longer than" in timed_out.failure and timed_out.active is None
 
 
 def test_pose_capture_has_no_arm_ports(scenario):
