@@ -47,7 +47,8 @@ def capture_table(result) -> None:
     report = simulation_report(result, load_scenario(result.scenario))["captures"]
     print(
         f"  {'task':>4} {'arrival [s]':>11} {'reward':>8} {'reach [s]':>9} {'grasp [mm]':>10} "
-        f"{'drift [mm]':>10} {'turn [deg]':>10} {'reaches':>7} {'replanned':>9}"
+        f"{'drift [mm]':>10} {'turn [deg]':>10} {'phase drift [mm]':>16} {'phase turn [deg]':>16} "
+        f"{'release [mm/s]':>14} {'reaches':>7} {'replanned':>9}"
     )
     for row in report:
         record = arm.get(row["task"])
@@ -59,7 +60,9 @@ def capture_table(result) -> None:
         print(
             f"  {row['task']:>4} {row['time']:>11.2f} {row['reward']:>8.3f} {record.reach_s:>9.2f} "
             f"{1e3 * record.grasp_error:>10.2f} {1e3 * record.drift_position:>10.2f} "
-            f"{math.degrees(record.drift_attitude):>10.3f} {record.reaches:>7} "
+            f"{math.degrees(record.drift_attitude):>10.3f} {1e3 * record.phase_drift_position:>16.2f} "
+            f"{math.degrees(record.phase_drift_attitude):>16.3f} {1e3 * record.release_speed:>14.3f} "
+            f"{record.reaches:>7} "
             f"{'yes' if row['replanned'] else 'no':>9}"
         )
 

@@ -35,10 +35,10 @@ vehicle's composite mass properties, which `vehicle.prepare_context` writes into
 The plant's actuators must be exactly the arm joints, in `arm_indices` order: the output feeds
 the plant's actuation input port.
 
-Cost: about 37 us per evaluation on the spatial model (median, this project's 2-core machine;
-M and C themselves take 8 us, the rest is NumPy on small matrices, one permutation and one 6 x 6
-solve), against 10 us for the plant's own time derivatives and about 64 us per derivative
-evaluation for the whole pose-capture mission Diagram. The output is cached per context (it
+Cost: `control` takes about 23 us on the spatial model and 30 us on the planar one (median,
+this project's 2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices:
+one permutation and one vector solve with M_bb), plus about 11 us for the port evaluation,
+against 10 us for the plant's own time derivatives. The output is cached per context (it
 depends on the inputs only), so each integrator stage evaluates it once.
 """
 

@@ -222,7 +222,8 @@ def make_mission_diagram(
 
 
 def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port):
-    """The arm's loop (see the module); returns (the switched thruster command, arm torques)."""
+    """The arm's loop (see the module); returns (the switched thruster command, the arm torques,
+    the debris carrier port, the ArmController)."""
     from mission.grasp import GraspPlanner  # IK and its plant: only for arm captures
 
     arm = scenario.arm

@@ -6,8 +6,10 @@
 From the logged plant states of a `SimulationResult` (capture="arm") over the capture phase of one
 task (reach -> grasp -> stow, the base floating free): the arm's joint angles with the reach, grasp
 and stow marked; the base's displacement [mm] and rotation [deg] from where the reach began (the
-arm's reaction); and the magnitudes of the total linear and angular momentum of base + arm about
-the world origin, which stay constant while the thrusters are off (docs/method.md, section 11).
+arm's reaction); and the components of the total momentum of base + arm about the world origin
+that a free-floating base conserves (`vehicle.free_momentum_indices`: planar h_z, l_x, l_y, the
+air bearing carrying the rest; spatial all six), which stay at their values while the thrusters
+are off (docs/method.md, section 11).
 """
 
 from __future__ import annotations
@@ -19,6 +21,10 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from mission.vehicle import make_vehicle
+
+# Drake's SpatialMomentum coefficients: angular about the point, then linear.
+MOMENTUM_NAMES = ("h_x [kg m^2/s]", "h_y [kg m^2/s]", "h_z [kg m^2/s]", "l_x [kg m/s]",
+                  "l_y [kg m/s]", "l_z [kg m/s]")  # fmt: skip
 
 
 def capture_window(result, task: int | None = None):
@@ -39,7 +45,8 @@ def capture_window(result, task: int | None = None):
 
 def capture_signals(result, scenario, task: int | None = None) -> dict:
     """Time series of one capture phase: t [s], joints [rad] (N, na), base drift [m] (N,),
-    base turn [rad] (N,), linear [kg m/s] and angular [kg m^2/s] momentum magnitudes (N,)."""
+    base turn [rad] (N,), and `momentum` (N, k): the conserved components of the spatial
+    momentum about the world origin (`momentum_names` names them; kg m^2/s and kg m/s)."""
     record, window = capture_window(result, task)
     vehicle = make_vehicle(scenario)
     plant = MultibodyPlant(time_step=0.0)
@@ -51,13 +58,13 @@ def capture_signals(result, scenario, task: int | None = None) -> dict:
     arm = np.asarray(vehicle.arm_indices(plant), int)
 
     states = result.logs.plant_state[window]
-    poses, linear, angular = [], [], []
+    conserved = list(vehicle.free_momentum_indices)
+    poses, momenta = [], []
     for x in states:
         plant.SetPositionsAndVelocities(context, x)
         poses.append(plant.EvalBodyPoseInWorld(context, base))
         momentum = plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3))
-        linear.append(np.linalg.norm(momentum.translational()))
-        angular.append(np.linalg.norm(momentum.rotational()))
+        momenta.append(momentum.get_coeffs()[conserved])
     start = poses[0]
     drift = [np.linalg.norm(X.translation() - start.translation()) for X in poses]
     turn = [
@@ -70,8 +77,8 @@ def capture_signals(result, scenario, task: int | None = None) -> dict:
         "joints": states[:, arm],
         "drift": np.array(drift),
         "turn": np.array(turn),
-        "linear_momentum": np.array(linear),
-        "angular_momentum": np.array(angular),
+        "momentum": np.array(momenta).reshape(len(states), len(conserved)),
+        "momentum_names": [MOMENTUM_NAMES[i] for i in conserved],
     }
 
 
@@ -101,9 +108,10 @@ def plot_capture(result, scenario, task: int | None = None):
     twin.plot(t, np.degrees(data["turn"]), color="tab:orange", label="rotation [deg]")
     twin.set_ylabel("base rotation [deg]")
     ax = axes[2]
-    ax.plot(t, data["linear_momentum"], label="|linear| [kg m/s]")
-    ax.plot(t, data["angular_momentum"], label="|angular about O| [kg m^2/s]")
-    ax.set_ylabel("momentum")
+    momentum = data["momentum"]
+    for k, name in enumerate(data["momentum_names"]):
+        ax.plot(t, momentum[:, k] - momentum[0, k], label=name)
+    ax.set_ylabel("momentum change")
     ax.set_xlabel("simulation time [s]")
     ax.legend(fontsize=8, loc="best")
     for ax in axes:

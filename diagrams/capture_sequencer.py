@@ -16,8 +16,9 @@ arrived at the task and its thrusters are off; this system then
    abort, upon which the supervisor brings the base back to the capture pose and asks again;
 3. stow: brings the arm back to its stowed angles over `arm.stow_time`, with the debris, and puts
    the debris in the next hold slot on the base; then reports the capture complete
-   (`arm_status`), with its record: reach time, grasp error, and how far the base drifted and
-   turned over the whole capture phase (the arm's reaction: momentum is conserved).
+   (`arm_status`), with its record: reach time, grasp error, how far the base moved and turned
+   from the reach start to the grasp (the arm's reaction: momentum is conserved) and over the
+   whole phase, and the base's speed at the release.
 
 While idle it holds the stowed angles (during transfers the ArmController keeps the arm stowed
 against the base's accelerations). State: one immutable `ArmProgress` in abstract state, changed by
@@ -53,8 +54,15 @@ class ArmCaptureRecord:
     reach_s: float  # reach start -> grasp [s]
     grasp_error: float  # tool point to target when the gripper closed [m]
     end_time: float  # the arm was stowed again with the debris
-    drift_position: float  # base displacement over the capture phase [m]
-    drift_attitude: float  # base rotation over the capture phase (angle of R_start^T R_end) [rad]
+    # The arm's reaction: the base's displacement and rotation (angle of R_start^T R) from the
+    # reach start to the grasp. Over the whole phase the stow retraces the reach, so the arm's
+    # own share largely cancels (the centre of mass stays put) and what remains is the release's
+    # residual motion times the phase's length, reported apart.
+    drift_position: float  # [m], reach start -> grasp
+    drift_attitude: float  # [rad], reach start -> grasp
+    phase_drift_position: float  # [m], reach start -> stowed (where the next leg starts)
+    phase_drift_attitude: float  # [rad], reach start -> stowed
+    release_speed: float  # the base's speed when the reach began [m/s]
     axis_angle: float  # gripper axis vs line of sight at the planned grasp [rad]
     predicted_tool_error: float  # the plan's tool error at the predicted final base pose [m]
     reaches: int = 1  # the reach and its corrective reaches
@@ -82,6 +90,8 @@ class ArmProgress:
     phase_start: float = 0.0  # [s]
     reach_start: float = 0.0  # [s]
     base_start: tuple = ()  # (p_WB, R_WB as 3x3) when the reach began
+    base_grasp: tuple = ()  # (p_WB, R_WB as 3x3) at the grasp
+    release_speed: float = float("nan")  # the base's speed when the reach began [m/s]
     grasp_error: float = float("nan")
     grasp_time: float = float("nan")
     axis_angle: float = float("nan")
@@ -169,6 +179,14 @@ class ArmCaptureSequencer(LeafSystem):
         X_WB = plant.EvalBodyPoseInWorld(context, self.base_body)
         return X_WB.translation().copy(), X_WB.rotation().matrix().copy()
 
+    def base_speed(self, positions, velocities) -> float:
+        """||v_WB|| of the base origin [m/s] at a plant state."""
+        plant, context = self.planner.plant, self.planner.context
+        plant.SetPositions(context, positions)
+        plant.SetVelocities(context, velocities)
+        V = plant.EvalBodySpatialVelocityInWorld(context, self.base_body)
+        return float(np.linalg.norm(V.translational()))
+
     def tool_distance(self, positions, task: int) -> float:
         tool = self.planner.tool_pose(positions).translation()
         return float(np.linalg.norm(tool - self.targets[task]))
@@ -187,7 +205,11 @@ class ArmCaptureSequencer(LeafSystem):
             done = {record.task for record in progress.records}
             if request and request not in done:
                 progress = dataclasses.replace(
-                    progress, task=request, reach_start=time, base_start=self.base_pose(positions)
+                    progress,
+                    task=request,
+                    reach_start=time,
+                    base_start=self.base_pose(positions),
+                    release_speed=self.base_speed(positions, velocities),
                 )
                 return self._reach(progress, positions, velocities, self.reach_time, time)
             return progress
@@ -275,22 +297,25 @@ class ArmCaptureSequencer(LeafSystem):
             phase_start=time,
             grasp_error=distance,
             grasp_time=time,
+            base_grasp=self.base_pose(positions),
         )
 
     def _stowed(self, progress, positions, time: float) -> ArmProgress:
         carrier = list(progress.carrier)
         carrier[self.task_ids.index(progress.task)] = HOLD_SLOT_0 + progress.completed
-        p_start, R_start = progress.base_start
-        p_end, R_end = self.base_pose(positions)
-        turn = RotationMatrix(R_start.T @ R_end).ToAngleAxis().angle()
+        reaction = _displacement(progress.base_start, progress.base_grasp)
+        phase = _displacement(progress.base_start, self.base_pose(positions))
         record = ArmCaptureRecord(
             task=progress.task,
             start_time=progress.reach_start,
             reach_s=progress.grasp_time - progress.reach_start,
             grasp_error=progress.grasp_error,
             end_time=time,
-            drift_position=float(np.linalg.norm(p_end - p_start)),
-            drift_attitude=float(turn),
+            drift_position=reaction[0],
+            drift_attitude=reaction[1],
+            phase_drift_position=phase[0],
+            phase_drift_attitude=phase[1],
+            release_speed=progress.release_speed,
             axis_angle=progress.axis_angle,
             predicted_tool_error=progress.predicted_tool_error,
             reaches=progress.reaches,
@@ -323,3 +348,10 @@ class ArmCaptureSequencer(LeafSystem):
     def _calc_arm_status(self, context, output) -> None:
         progress = self.get_progress(context)
         output.SetFromVector([float(progress.completed), float(len(progress.aborts))])
+
+
+def _displacement(start: tuple, end: tuple) -> tuple[float, float]:
+    """(||p_end - p_start|| [m], angle of R_start^T R_end [rad]) of two (p_WB, R_WB) poses."""
+    (p_start, R_start), (p_end, R_end) = start, end
+    turn = RotationMatrix(R_start.T @ R_end).ToAngleAxis().angle()
+    return float(np.linalg.norm(p_end - p_start)), float(turn)

@@ -111,11 +111,23 @@ def _simulate(args: argparse.Namespace, scenario):
     store = open_store(args, scenario)
     executor = open_executor(args)
     try:
-        planner = MissionPlanner(scenario, method=args.method, progress=sys.stderr.isatty(),
-                                 executor=executor, store=store)
-        result = simulate_mission(scenario, method=args.method, disturbance=args.disturbance,
-                                  record=args.record, progress=sys.stderr.isatty(),
-                                  planner=planner, plan=plan, capture=args.capture)
+        planner = MissionPlanner(
+            scenario,
+            method=args.method,
+            progress=sys.stderr.isatty(),
+            executor=executor,
+            store=store,
+        )
+        result = simulate_mission(
+            scenario,
+            method=args.method,
+            disturbance=args.disturbance,
+            record=args.record,
+            progress=sys.stderr.isatty(),
+            planner=planner,
+            plan=plan,
+            capture=args.capture,
+        )
         return scenario, result
     finally:
         executor.close()
@@ -135,18 +147,20 @@ def _print(result) -> None:
     arm = {record.task: record for record in result.arm_captures}
     header = f"{'task':>4}  {'time [s]':>9}  {'leg [s]':>8}  {'reward':>8}"
     if result.capture == "arm":
-        header += f"  {'reach [s]':>9}  {'grasp [mm]':>10}  {'drift [mm]':>10}  {'turn [deg]':>10}"
+        header += (
+            f"  {'reach [s]':>9}  {'grasp [mm]':>10}  {'drift [mm]':>10}  {'turn [deg]':>10}"
+            f"  {'phase drift [mm]':>16}"
+        )
     print(header)
     for capture in result.captures:
-        line = (
-            f"{capture.task:>4}  {capture.time:>9.2f}  {capture.leg_time:>8.2f}  {capture.reward:>8.3f}"
-        )
+        line = f"{capture.task:>4}  {capture.time:>9.2f}  {capture.leg_time:>8.2f}  {capture.reward:>8.3f}"
         record = arm.get(capture.task)
         if record is not None:
             line += (
                 f"  {record.reach_s:>9.2f}  {1e3 * record.grasp_error:>10.2f}"
                 f"  {1e3 * record.drift_position:>10.2f}"
                 f"  {math.degrees(record.drift_attitude):>10.3f}"
+                f"  {1e3 * record.phase_drift_position:>16.2f}"
             )
         print(line)
     captured, total = len(result.captures), len(plan.sequence)
@@ -169,9 +183,7 @@ def _print(result) -> None:
         print(f"  t = {abort.time:7.2f} s  arm abort: {abort.reason}")
     capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
     phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
-    print(
-        f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall"
-    )
+    print(f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall")
     if result.recording is not None:
         print(f"recording: {result.recording}")
     if not result.complete:

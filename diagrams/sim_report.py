@@ -4,7 +4,8 @@
      "capture": "arm" | "pose", "method": ...,
      "plan": {"method", "order", "sequence", "predicted_reward", "fine_reward", "solves"},
      "captures": [{"task", "time", "reward", "leg_time", "reach_s", "grasp_error",
-                   "drift_position", "drift_attitude", "replanned"}],
+                   "drift_position", "drift_attitude", "phase_drift_position",
+                   "phase_drift_attitude", "release_speed", "reaches", "replanned"}],
      "replans": [{"time", "reason", "deviation", "sequence", "succeeded", "failure"}],
      "arm_aborts": [{"task", "time", "reason"}],
      "totals": {...}}
@@ -13,11 +14,14 @@ SI units throughout: times in s, distances in m, angles in rad, torques in N m. 
 is the base's arrival (when the leg's reward is earned), `reward` R exp(-alpha leg_time);
 `reach_s` runs from the start of the reach to the grasp, `grasp_error` is the tool point's
 distance from the target when the gripper closed, `drift_position` / `drift_attitude` are how far
-the base moved and turned over the capture phase (the arm's reaction), and `replanned` says
+the base moved and turned from the reach start to the grasp (the arm's reaction),
+`phase_drift_*` the same to the end of the stow (where the next leg starts: the stow retraces
+the reach, so it is mostly the release's residual motion, `release_speed`), `reaches` counts the
+reach and its corrections, and `replanned` says
 whether the supervisor replanned right after it (its true state beyond xi of the plan). An arm
 abort is a grasp given up (a disturbance pushed the floating base beyond the arm's corrective
 reaches); a "regrasp" replan follows it and the capture starts over. Pose
-captures have no arm phases: those four are null. See docs/method.md, section 11.
+captures have no arm phases: those fields are null. See docs/method.md, section 11.
 """
 
 from __future__ import annotations
@@ -48,6 +52,10 @@ def simulation_report(result, scenario) -> dict:
                 "grasp_error": None if record is None else record.grasp_error,
                 "drift_position": None if record is None else record.drift_position,
                 "drift_attitude": None if record is None else record.drift_attitude,
+                "phase_drift_position": None if record is None else record.phase_drift_position,
+                "phase_drift_attitude": None if record is None else record.phase_drift_attitude,
+                "release_speed": None if record is None else record.release_speed,
+                "reaches": None if record is None else record.reaches,
                 "replanned": any(
                     r.reason == "arrival" and r.succeeded and capture.time <= r.time < end
                     for r in result.replans

@@ -40,7 +40,9 @@ class SimulationLogs:
 
     t: np.ndarray  # (N,) [s]
     state: np.ndarray  # (N, 2 n) [q, v], e.g. planar [x, y, theta, vx, vy, omega]
-    command: np.ndarray  # (N, n) tracker output u, e.g. planar [Fx, Fy, tau] (before disturbance)
+    # (N, n) the thrusters' u, e.g. planar [Fx, Fy, tau]: the tracker's output, zero while an
+    # arm capture has them off (before the disturbance)
+    command: np.ndarray
     status: np.ndarray  # (N, len(MissionStatus fields)), see diagrams.supervisor.MissionStatus
     plant_state: np.ndarray  # (N, nq + nv) the simulation plant's [q, v] (base and arm joints)
     arm_torque: np.ndarray  # (N, na) the ArmController's joint torques [N m]; (N, 0) pose captures

@@ -446,6 +446,14 @@ class MissionSupervisor(LeafSystem):
             )
             return self._next_leg(progress, planner, state, time)
         if time - progress.capture_started > self.capture_timeout:
+            # The capture never finished: not counted, and the thrusters hold the last pose.
+            progress = dataclasses.replace(
+                progress,
+                done=progress.done[:-1],
+                captures=progress.captures[:-1],
+                capturing=0,
+                released=False,
+            )
             return self._fail(
                 progress,
                 state,

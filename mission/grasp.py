@@ -185,8 +185,10 @@ class GraspPlanner:
         q, prog, world = ik.q(), ik.prog(), self.plant.world_frame()
         base = positions[self.base_index]
         prog.AddBoundingBoxConstraint(base, base, q[self.base_index])
-        tol = np.full(3, self.settings.ik_position_tol)
         dims = self.vehicle.position_dims
+        # A box of half-width tol / sqrt(dims): inside it the tool is within ik_position_tol of
+        # the target (Euclidean), as the issue asks, not only per axis.
+        tol = np.full(3, self.settings.ik_position_tol / math.sqrt(dims))
         tol[dims:] = np.inf  # planar: the tool's height is the model's, not the problem's
         ik.AddPositionConstraint(self.tool, np.zeros(3), world, p_WT - tol, p_WT + tol)
         weight = np.diag([POSITION_WEIGHT] * dims + [0.0] * (3 - dims))

@@ -35,7 +35,9 @@ def models_dir() -> Path:
 def add_sdf_model(parser: Parser, url: str, *, collision: bool = True):
     """Adds the SDF model at the package `url`; returns its model instances.
 
-    With collision=False its <collision> elements are left out. The mission's simulation plant
+    With collision=False its <collision> elements are left out (parsed from a string, so the
+    file must not refer to meshes or includes by relative path: this project's models are made
+    of primitives only). The mission's simulation plant
     models no contact (free space; the grasp IK keeps the arm clear of the base with its own
     plant), and a continuous plant with collision geometry evaluates SceneGraph's geometry query
     at every derivative, which pulls every geometry source's poses (the debris' included).

@@ -54,6 +54,9 @@ class PlanarVehicle(Vehicle):
     num_inputs = 3
     position_dims = 2
     attitude_indices = (2,)
+    # Drake's spatial momentum [h_x, h_y, h_z, l_x, l_y, l_z]: the air bearing carries the
+    # out-of-plane components, so a free-floating base conserves h_z, l_x and l_y only.
+    free_momentum_indices = (2, 3, 4)
     State = PlanarState
     Input = PlanarInput
     body_name = "body"

@@ -75,6 +75,7 @@ class SpatialVehicle(Vehicle):
     num_inputs = 6
     position_dims = 3
     attitude_indices = (3, 4, 5)
+    free_momentum_indices = (0, 1, 2, 3, 4, 5)  # free space: all of [h, l] is conserved
     State = SpatialState
     Input = SpatialInput
     body_name = "base"

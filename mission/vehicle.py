@@ -37,6 +37,9 @@ class Vehicle(abc.ABC):
     num_inputs: int
     position_dims: int  # 2 (planar) or 3: p_WB = q[:position_dims]
     attitude_indices: tuple[int, ...]  # where the attitude sits in q
+    # the components of Drake's spatial momentum [h, l] (about a world point, in W) that the
+    # base conserves when it floats free (no thrust): what the arm's torques cannot change
+    free_momentum_indices: tuple[int, ...]
     body_name: str  # the base body in the SDF model
     model_url: str
     arm_joints: tuple[str, ...]  # the arm's revolute joints, proximal first (= actuation order)

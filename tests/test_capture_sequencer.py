@@ -106,8 +106,15 @@ def test_grasps_within_the_grasp_distance_then_stows_and_records(setup):
     assert progress.carrier == (HOLD_SLOT_0, 0)
     (record,) = progress.records
     assert record.task == TASKS[0] and record.reach_s == pytest.approx(5.1)
-    assert record.drift_position == pytest.approx(0.03, abs=1e-9)
-    assert record.drift_attitude == pytest.approx(0.02, abs=1e-9)
+    # The arm's reaction: start -> grasp; the phase's: start -> stowed.
+    base = vehicle.plant_indices(sequencer.planner.plant)
+    moved = arrived[base] - positions[base]
+    assert record.drift_position == pytest.approx(np.linalg.norm(moved[:2]), abs=1e-9)
+    assert record.drift_attitude == pytest.approx(abs(moved[2]), abs=1e-9)
+    assert record.drift_position > 1e-3  # millimetres: the reaction is real
+    assert record.phase_drift_position == pytest.approx(0.03, abs=1e-9)
+    assert record.phase_drift_attitude == pytest.approx(0.02, abs=1e-9)
+    assert record.release_speed == 0.0
     # A request for a task already captured is ignored.
     assert sequencer.step(progress, drifted, TASKS[0], 25.0) is progress
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from fake_legs import FakePlanner
 from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
 from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
@@ -234,16 +235,35 @@ def test_recording_is_written(scenario, tmp_path):
 
 
 def check_arm_captures(result, scenario):
-    """Every task grasped by the arm within grasp_distance, within the joint torque bounds, and
-    the base moved by the arm's reaction while it floated free."""
+    """Every task grasped by the arm within grasp_distance; the controller never saturated (so
+    the torques are its law's, within the bounds); while the base floated free the arm's
+    reaction moved it by millimetres and the momentum it conserves stayed put."""
     assert [record.task for record in result.arm_captures] == result.sequence
     for record in result.arm_captures:
         assert record.grasp_error <= scenario.arm.grasp_distance, record
         assert record.reach_s >= scenario.arm.reach_time, record
-        assert record.drift_position > 1e-4, record  # the base reacted: it is not held
+        # The base reacted (a held one would move by micrometres): millimetres, degrees.
+        assert record.drift_position > 2e-4 and record.drift_attitude > 2e-3, record
     torque = np.abs(result.logs.arm_torque)
-    assert torque.size and np.all(torque <= result.torque_limits * (1 + 1e-12))
-    assert np.any(result.logs.arm_torque != 0)
+    assert torque.size and np.any(torque > 0)
+    assert np.all(torque < result.torque_limits), torque.max(axis=0)
+    vehicle = make_vehicle(scenario)
+    plant = MultibodyPlant(time_step=0.0)
+    vehicle.add_model(plant, collision=False)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    vehicle.prepare_context(plant, context, lock_arm=False)
+    conserved = list(vehicle.free_momentum_indices)
+    for record in result.arm_captures:
+        # Thrusters off from the reach start to the end of the stow (no disturbance here).
+        window = (result.logs.t >= record.start_time) & (result.logs.t <= record.end_time)
+        momenta = []
+        for x in result.logs.plant_state[window]:
+            plant.SetPositionsAndVelocities(context, x)
+            h = plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3)).get_coeffs()
+            momenta.append(h[conserved])
+        momenta = np.array(momenta)
+        assert len(momenta) > 100 and np.abs(momenta - momenta[0]).max() < 1e-6, record
 
 
 def test_two_task_mission_with_the_real_planner_completes(scenario):

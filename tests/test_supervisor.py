@@ -514,6 +514,9 @@ def test_arm_capture_timeout_fails_the_mission(scenario):
     late = 8.1 + supervisor.capture_timeout + 0.5
     timed_out = supervisor.step(progress, None, plan.legs[0].arrival_state, late, [0, 0])
     assert "longer than" in timed_out.failure and timed_out.active is None
+    # Not counted, and the thrusters back on to hold the last pose.
+    assert timed_out.captures == () and timed_out.done == () and timed_out.reward == 0.0
+    assert timed_out.thrusters_on and timed_out.capture_request == 0
 
 
 def test_pose_capture_has_no_arm_ports(scenario):
