@@ -8,7 +8,7 @@ With arm captures (`capture="arm"`, the default; docs/method.md, section 11) the
 free in the simulation plant and three more systems close the arm's loop:
 
     supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
-    supervisor.thrusters -> thruster_switch.on            (the base floats free while capturing)
+    supervisor.thrusters -> thruster_switch (PortSwitch: tracker or zero; the base floats free)
     capture_sequencer.arm_reference -> arm_controller -> plant.actuation
     plant.state -> capture_sequencer.plant_state, arm_controller.state
 
@@ -46,7 +46,7 @@ from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
 from diagrams.scene import make_scene
 from diagrams.supervisor import CAPTURE_MODES, MissionSupervisor
-from diagrams.thruster_switch import ThrusterSwitch
+from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.models import configure_parser
 from mission.scenario import Scenario, ScenarioError, validate_simulation
@@ -227,9 +227,9 @@ def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port)
     from mission.grasp import GraspPlanner  # IK and its plant: only for arm captures
 
     arm = scenario.arm
-    switch = builder.AddNamedSystem(THRUSTER_SWITCH, ThrusterSwitch(vehicle.num_inputs))
-    builder.Connect(command_port, switch.input_port)
-    builder.Connect(supervisor.thrusters_port, switch.on_port)
+    switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
+    builder.Connect(command_port, switch.GetInputPort("on"))
+    builder.Connect(supervisor.thrusters_port, switch.get_port_selector_input_port())
 
     # The tool aims at the debris points (the planar ones at the stowed tool's height).
     points = scene.debris_points(plant)
@@ -256,7 +256,7 @@ def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port)
     builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
     builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
     builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
-    return switch.output_port, controller.arm_torque_port, sequencer.carrier_port, controller
+    return switch.get_output_port(), controller.arm_torque_port, sequencer.carrier_port, controller
 
 
 def _hold_arm(builder, plant, tasks: int):

@@ -67,6 +67,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
+from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
 from mission.scenario import Scenario
 from mission.vehicle import make_vehicle
 
@@ -280,11 +281,12 @@ class MissionSupervisor(LeafSystem):
         if capture == "arm":
             self.arm_status_port = self.DeclareVectorInputPort("arm_status", 2)
             progress_only = {self.abstract_state_ticket(self._progress_index)}
-            self.thrusters_port = self.DeclareVectorOutputPort(
+            # The thruster switch's selector (diagrams/thruster_switch.py).
+            self.thrusters_port = self.DeclareAbstractOutputPort(
                 "thrusters",
-                BasicVector(1),
-                lambda context, output: output.SetFromVector(
-                    [float(self.get_progress(context).thrusters_on)]
+                lambda: AbstractValue.Make(THRUSTERS_ON),
+                lambda context, output: output.set_value(
+                    THRUSTERS_ON if self.get_progress(context).thrusters_on else THRUSTERS_OFF
                 ),
                 prerequisites_of_calc=progress_only,
             )

@@ -46,7 +46,7 @@ MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
 AXIS_TOL = math.radians(0.5)  # the planar arm's axis constraint (the cost takes it to ~0)
 POSITION_WEIGHT = 1e5  # [1/m^2] keeps the tool at the box centre against the axis cost's pull
-PREDICT_STEPS = 50  # RK4 steps of predict_base over a motion
+PREDICT_STEPS = 20  # RK4 steps of predict_base over a motion (5e-8 m, rad from 400 steps)
 # solve -> predict rounds of plan_reach; each shrinks the miss about a hundredfold (table1: 8.4 mm
 # with the base assumed fixed, 0.08 mm after three rounds; debris3d 12.4 mm, 0.05 mm)
 REACH_ITERATIONS = 3

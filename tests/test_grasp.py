@@ -12,9 +12,10 @@ Tolerances and why:
 - momentum along the predicted path < 1e-12: v_b = -M_bb^-1 M_ba v_a makes the base rows of M v
   zero to round-off, and those rows are the spatial momentum's components (planar: the linear
   momentum in the plane and the angular momentum about z; the bearing takes the rest);
-- predicted vs simulated base 1e-7 m and 1e-7 rad: both are RK4 of smooth motions (50 steps for the
-  prediction, 2500 for the simulation); measured differences are 7e-11 m and 1.4e-9 rad (planar)
-  and 4e-10 m and 2.6e-10 rad (spatial), so the bound is 70x the worst of them; the drifts
+- predicted vs simulated base 1e-6 m and 1e-6 rad: both are RK4 of smooth motions (20 steps for the
+  prediction, 2500 for the simulation); measured differences are 2.7e-9 m and 5.4e-8 rad (planar)
+  and 1.5e-8 m and 1.0e-8 rad (spatial), the prediction's step error, so the bound is 18x the
+  worst of them; the drifts
   themselves are millimetres and degrees (2.7 mm and 1.9 deg planar, 11 mm and 0.35 deg spatial),
   so an error in the reaction model (the base held fixed, a link's momentum left out) fails.
 """
@@ -157,8 +158,8 @@ def test_predict_base_matches_a_free_floating_simulation(setup):
     b, dims = planner.base_index, vehicle.position_dims
     drift = predicted[b] - positions[b]
     assert np.linalg.norm(drift[:dims]) > 1e-3  # millimetres of drift: the check has teeth
-    np.testing.assert_allclose(predicted[b][:dims], simulated[b][:dims], rtol=0, atol=1e-7)
-    np.testing.assert_allclose(predicted[b][dims:], simulated[b][dims:], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(predicted[b][:dims], simulated[b][:dims], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(predicted[b][dims:], simulated[b][dims:], rtol=0, atol=1e-6)
     np.testing.assert_allclose(simulated[planner.arm_index], solution.joints, atol=1e-6)
 
 

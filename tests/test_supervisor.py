@@ -13,6 +13,7 @@ from fake_legs import FakePlanner as FakeSpatialPlanner
 from pydrake.systems.analysis import Simulator
 
 from diagrams.supervisor import MissionProgress, MissionStatus, MissionSupervisor
+from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
 from mission.scenario import load_scenario
 from mission.transfer import LegResult
 from mission.vehicle import make_vehicle
@@ -422,7 +423,7 @@ def make_arm(scenario):
 
 def test_arm_capture_turns_the_thrusters_off_and_requests_the_arm(scenario):
     supervisor, context, _, plan = make_arm(scenario)
-    assert supervisor.thrusters_port.Eval(context)[0] == 1.0
+    assert supervisor.thrusters_port.Eval(context) == THRUSTERS_ON
     assert supervisor.capture_request_port.Eval(context)[0] == 0.0
     progress = supervisor.step(
         supervisor.get_progress(context), None, plan.legs[0].arrival_state, 8.0, [0, 0]
@@ -435,7 +436,7 @@ def test_arm_capture_turns_the_thrusters_off_and_requests_the_arm(scenario):
     progress = supervisor.step(progress, None, plan.legs[0].arrival_state, 8.1, [0, 0])
     assert progress.released and not progress.thrusters_on
     supervisor.set_progress(context, progress)
-    assert supervisor.thrusters_port.Eval(context)[0] == 0.0
+    assert supervisor.thrusters_port.Eval(context) == THRUSTERS_OFF
     assert supervisor.capture_request_port.Eval(context)[0] == TASKS[0]
 
 
