@@ -37,6 +37,7 @@ test: $(STAMP) browser-deps
 bench: $(STAMP)
 	$(PYTHON) benchmarks/legs.py
 	if [ -f benchmarks/table1.py ]; then $(PYTHON) benchmarks/table1.py; fi
+	$(PYTHON) benchmarks/captures.py
 
 lint: $(STAMP)
 	test -x $(VENV)/bin/ruff || $(PYTHON) -m pip install --quiet ruff
