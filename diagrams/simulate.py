@@ -136,7 +136,7 @@ def simulate_mission(
     started = time.perf_counter()
     if visualizer is not None:
         visualizer.StartRecording(set_transforms_while_recording=False)
-    _run(simulator, diagram, supervisor, scenario, plan, progress)
+    _run(simulator, diagram, supervisor, scenario, plan, progress, capture)
     wall = time.perf_counter() - started
 
     logs = _logs(diagram, context)
@@ -263,15 +263,21 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
     )
 
 
-def mission_horizon(scenario: Scenario, plan) -> float:
+def mission_horizon(scenario: Scenario, plan, capture: str = "pose") -> float:
     """An upper bound on the simulated time of a mission [s].
 
     Every leg ends in a capture or in failure by TOA + settle_timeout, there are at most
-    (tasks + max_replans) legs, and none lasts longer than the duration bound.
+    (tasks + max_replans) legs, and none lasts longer than the duration bound; with arm captures
+    each leg may be followed by a capture phase (station keeping for at most arm.release_timeout,
+    then the arm's phases, bounded by the supervisor's capture timeout).
     """
-    sim = scenario.simulation
+    sim, arm = scenario.simulation, scenario.arm
     legs = len(plan.sequence) + sim.max_replans
-    return legs * (scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period)
+    per_leg = scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period
+    if capture == "arm":
+        per_leg += arm.release_timeout + arm.reach_time + arm.corrections * arm.correction_time
+        per_leg += arm.grasp_timeout + arm.stow_time + 11 * sim.supervisor_period
+    return legs * per_leg
 
 
 def _make_simulator(scenario: Scenario, diagram, capture: str):
@@ -297,7 +303,7 @@ def _make_simulator(scenario: Scenario, diagram, capture: str):
     return simulator, context
 
 
-def _run(simulator, diagram, supervisor, scenario, plan, progress: bool) -> None:
+def _run(simulator, diagram, supervisor, scenario, plan, progress: bool, capture: str) -> None:
     """Advances until the supervisor reports the mission complete or failed."""
 
     def monitor(root_context):
@@ -308,7 +314,7 @@ def _run(simulator, diagram, supervisor, scenario, plan, progress: bool) -> None
 
     simulator.set_monitor(monitor)
     context = simulator.get_context()
-    horizon = mission_horizon(scenario, plan)
+    horizon = mission_horizon(scenario, plan, capture)
     bar = _bar(progress, total=sum(leg.toa for leg in plan.legs))
     simulator.Initialize()
     while context.get_time() < horizon:
