@@ -141,10 +141,10 @@ class ArmController(LeafSystem):
                 f"{arm.tolist()}) in that order; the plant actuates {names}"
             )
 
-    def reduced_dynamics(self, state, applied_force=None) -> tuple[np.ndarray, np.ndarray]:
-        """(H, c) of the arm joints on the free-floating base at this plant state, with the
-        plant's applied generalized force (nv; zero when None) inside c."""
-        plant, context, nb = self.plant, self.plant_context, self._nb
+    def _dynamics(self, state, applied_force) -> tuple[np.ndarray, np.ndarray]:
+        """M and the bias C - tau_g - tau_applied at this plant state, both permuted to
+        [base, arm] order."""
+        plant, context = self.plant, self.plant_context
         plant.SetPositionsAndVelocities(context, state)
         M = plant.CalcMassMatrix(context).take(self._flat_order).reshape(len(self._order), -1)
         bias = plant.CalcBiasTerm(context)
@@ -152,7 +152,13 @@ class ArmController(LeafSystem):
             bias = bias - plant.CalcGravityGeneralizedForces(context)
         if applied_force is not None:
             bias = bias - applied_force
-        bias = bias[self._order]
+        return M, bias[self._order]
+
+    def reduced_dynamics(self, state, applied_force=None) -> tuple[np.ndarray, np.ndarray]:
+        """(H, c) of the arm joints on the free-floating base at this plant state, with the
+        plant's applied generalized force (nv; zero when None) inside c."""
+        nb = self._nb
+        M, bias = self._dynamics(state, applied_force)
         M_ab = M[nb:, :nb]
         # One solve with M_bb for both M_ba and C_b.
         X = np.linalg.solve(M[:nb, :nb], np.column_stack([M[:nb, nb:], bias[:nb]]))
@@ -174,15 +180,8 @@ class ArmController(LeafSystem):
         )
         # H a + c without forming H: with y = M_bb^-1 (M_ba a + C_b),
         # tau = M_aa a + C_a - M_ab y (one vector solve; this runs at every derivative).
-        plant, context, nb = self.plant, self.plant_context, self._nb
-        plant.SetPositionsAndVelocities(context, state)
-        M = plant.CalcMassMatrix(context).take(self._flat_order).reshape(len(self._order), -1)
-        bias = plant.CalcBiasTerm(context)
-        if self._gravity:
-            bias = bias - plant.CalcGravityGeneralizedForces(context)
-        if applied_force is not None:
-            bias = bias - applied_force
-        bias = bias[self._order]
+        nb = self._nb
+        M, bias = self._dynamics(state, applied_force)
         y = np.linalg.solve(M[:nb, :nb], M[:nb, nb:] @ acceleration + bias[:nb])
         tau = M[nb:, nb:] @ acceleration + bias[nb:] - M[nb:, :nb] @ y
         return np.minimum(np.maximum(tau, -self.torque_limits), self.torque_limits)

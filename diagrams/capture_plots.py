@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
+from diagrams.capture_sequencer import base_displacement
 from mission.vehicle import make_vehicle
 
 # Drake's SpatialMomentum coefficients: angular about the point, then linear.
@@ -62,21 +62,17 @@ def capture_signals(result, scenario, task: int | None = None) -> dict:
     poses, momenta = [], []
     for x in states:
         plant.SetPositionsAndVelocities(context, x)
-        poses.append(plant.EvalBodyPoseInWorld(context, base))
+        X_WB = plant.EvalBodyPoseInWorld(context, base)
+        poses.append((X_WB.translation(), X_WB.rotation().matrix()))
         momentum = plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3))
         momenta.append(momentum.get_coeffs()[conserved])
-    start = poses[0]
-    drift = [np.linalg.norm(X.translation() - start.translation()) for X in poses]
-    turn = [
-        RotationMatrix(start.rotation().matrix().T @ X.rotation().matrix()).ToAngleAxis().angle()
-        for X in poses
-    ]
+    drift, turn = np.array([base_displacement(poses[0], pose) for pose in poses]).T
     return {
         "record": record,
         "t": result.logs.t[window],
         "joints": states[:, arm],
-        "drift": np.array(drift),
-        "turn": np.array(turn),
+        "drift": drift,
+        "turn": turn,
         "momentum": np.array(momenta).reshape(len(states), len(conserved)),
         "momentum_names": [MOMENTUM_NAMES[i] for i in conserved],
     }

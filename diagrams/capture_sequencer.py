@@ -303,8 +303,8 @@ class ArmCaptureSequencer(LeafSystem):
     def _stowed(self, progress, positions, time: float) -> ArmProgress:
         carrier = list(progress.carrier)
         carrier[self.task_ids.index(progress.task)] = HOLD_SLOT_0 + progress.completed
-        reaction = _displacement(progress.base_start, progress.base_grasp)
-        phase = _displacement(progress.base_start, self.base_pose(positions))
+        reaction = base_displacement(progress.base_start, progress.base_grasp)
+        phase = base_displacement(progress.base_start, self.base_pose(positions))
         record = ArmCaptureRecord(
             task=progress.task,
             start_time=progress.reach_start,
@@ -350,7 +350,7 @@ class ArmCaptureSequencer(LeafSystem):
         output.SetFromVector([float(progress.completed), float(len(progress.aborts))])
 
 
-def _displacement(start: tuple, end: tuple) -> tuple[float, float]:
+def base_displacement(start: tuple, end: tuple) -> tuple[float, float]:
     """(||p_end - p_start|| [m], angle of R_start^T R_end [rad]) of two (p_WB, R_WB) poses."""
     (p_start, R_start), (p_end, R_end) = start, end
     turn = RotationMatrix(R_start.T @ R_end).ToAngleAxis().angle()

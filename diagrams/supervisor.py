@@ -449,15 +449,8 @@ class MissionSupervisor(LeafSystem):
             return self._next_leg(progress, planner, state, time)
         if time - progress.capture_started > self.capture_timeout:
             # The capture never finished: not counted, and the thrusters hold the last pose.
-            progress = dataclasses.replace(
-                progress,
-                done=progress.done[:-1],
-                captures=progress.captures[:-1],
-                capturing=0,
-                released=False,
-            )
             return self._fail(
-                progress,
+                self._undo_capture(progress, state),
                 state,
                 f"the arm's capture of task {task} took longer than "
                 f"{self.capture_timeout:.1f} s (reach, corrections, grasp_timeout and stow)",
@@ -469,17 +462,23 @@ class MissionSupervisor(LeafSystem):
         (its reward too: the task's TOA clock keeps running) and the remaining tasks, this one
         first, are replanned from the true state; the base flies back to the capture pose."""
         planned = np.asarray(progress.active.leg.arrival_state, float)
-        progress = dataclasses.replace(
+        progress = dataclasses.replace(self._undo_capture(progress, state), arm_aborts=aborted)
+        # progress.remaining still starts with the task: the active leg is unchanged.
+        return self._replan(
+            progress, planner, state, time, "regrasp", self.deviation(state, planned)
+        )
+
+    def _undo_capture(self, progress, state) -> MissionProgress:
+        """The arm's capture in progress did not happen: the task is not done, its reward not
+        earned, and the thrusters are back on holding the true pose."""
+        return dataclasses.replace(
             progress,
             done=progress.done[:-1],
             captures=progress.captures[:-1],
             capturing=0,
             released=False,
-            arm_aborts=aborted,
             hold=self._rest(state),
         )
-        # progress.remaining still starts with the task: the active leg is unchanged.
-        return self._replan(progress, planner, state, time, "regrasp", self.deviation(state, planned))
 
     def _next_leg(self, progress, planner, state, time: float) -> MissionProgress:
         """After a capture: the plan's next leg from the true state, or a replan beyond xi."""
