@@ -163,7 +163,7 @@ def make_mission_diagram(
     command_port = tracker.generalized_force_port
     if capture == "arm":
         command_port, arm_torque_port, carrier_port, controller = _add_arm(
-            builder, scenario, plant, vehicle, scene, supervisor, command_port
+            builder, scenario, plant, vehicle, debris, supervisor, command_port
         )
     else:
         arm_torque_port, controller = None, None
@@ -221,7 +221,7 @@ def make_mission_diagram(
     return diagram
 
 
-def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port):
+def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port):
     """The arm's loop (see the module); returns (the switched thruster command, the arm torques,
     the debris carrier port, the ArmController)."""
     from mission.grasp import GraspPlanner  # IK and its plant: only for arm captures
@@ -231,9 +231,9 @@ def _add_arm(builder, scenario, plant, vehicle, scene, supervisor, command_port)
     builder.Connect(command_port, switch.GetInputPort("on"))
     builder.Connect(supervisor.thrusters_port, switch.get_port_selector_input_port())
 
-    # The tool aims at the debris points (the planar ones at the stowed tool's height).
-    points = scene.debris_points(plant)
-    targets = {task.id: point for task, point in zip(scenario.tasks, points)}
+    # The tool aims at the debris points (the planar ones at the stowed tool's height): the
+    # debris system's own, computed once by the scene.
+    targets = {task.id: point for task, point in zip(scenario.tasks, debris.task_points)}
     sequencer = builder.AddNamedSystem(
         CAPTURE_SEQUENCER,
         ArmCaptureSequencer(scenario, GraspPlanner(vehicle, arm), targets),

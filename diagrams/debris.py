@@ -118,6 +118,7 @@ class DebrisPoses(LeafSystem):
         names = list(names)
         if len(names) != len(points):
             raise ValueError(f"{len(points)} task points but {len(names)} names")
+        self.task_points = points  # (M, 3) [m], in carrier order
         self._X_W_task = [RigidTransform(p) for p in points]
         self._slots = [RigidTransform(X) for X in hold_slots]
         if tool_frame is not None:

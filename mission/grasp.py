@@ -122,6 +122,9 @@ class GraspPlanner:
         self.plant = self.diagram.plant()
         self.diagram_context = self.diagram.CreateDefaultContext()
         self.context = self.plant.GetMyMutableContextFromRoot(self.diagram_context)
+        # One context for every IK solve (made once; each solve overwrites its positions).
+        self._ik_root = self.diagram.CreateDefaultContext()
+        self.ik_context = self.plant.GetMyMutableContextFromRoot(self._ik_root)
         vehicle.prepare_context(self.plant, self.context, lock_arm=False)
         self.base_index = np.asarray(vehicle.plant_indices(self.plant), int)
         self.arm_index = np.asarray(vehicle.arm_indices(self.plant), int)
@@ -179,8 +182,7 @@ class GraspPlanner:
         return best
 
     def _solve_from(self, positions, p_WT, u, seed) -> GraspSolution:
-        root = self.diagram.CreateDefaultContext()  # the IK's own: it writes q while solving
-        context = self.plant.GetMyMutableContextFromRoot(root)
+        context = self.ik_context  # the IK's own: it writes q while solving
         ik = InverseKinematics(self.plant, context, with_joint_limits=True)
         q, prog, world = ik.q(), ik.prog(), self.plant.world_frame()
         base = positions[self.base_index]
