@@ -171,7 +171,11 @@ def _violation(scenario, mass, leg) -> float:
     the independent check and inf otherwise."""
     if scenario.vehicle == "spatial":
         plain = scenario.to_dict()
-        return 0.0 if not check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target) else float("inf")
+        return (
+            0.0
+            if not check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target)
+            else float("inf")
+        )
     return violation(scenario, mass, leg)
 
 
@@ -304,7 +308,9 @@ def print_summary(scenario, s, args) -> None:
     )
     print(f"mean TOA             {s['toa_mean_s']:.3f} s")
     if "independent_passed" in s:
-        print(f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.leg_check)")
+        print(
+            f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.leg_check)"
+        )
     if "tight_checked" in s:
         print(
             f"cost vs tight solve  max rel diff {s['tight_max_relative_difference']:.2e}, median"

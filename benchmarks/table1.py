@@ -60,30 +60,54 @@ def compare_workers(scenario, serial, serial_wall: float) -> None:
     from mission.executor import DaskExecutor, PoolExecutor
 
     print("\ntargets (issue 9): exhaustive tensor on 2 workers >= 1.7x faster than serial")
-    for label, make in (("pool, 2 processes", lambda: PoolExecutor(2)),
-                        ("dask local:2", lambda: DaskExecutor(None, 2))):
+    for label, make in (
+        ("pool, 2 processes", lambda: PoolExecutor(2)),
+        ("dask local:2", lambda: DaskExecutor(None, 2)),
+    ):
         print(f"running tensor on {label} ...", file=sys.stderr, flush=True)
         started = time.perf_counter()
         executor = make()
         try:
-            plan = MissionPlanner(scenario, method="tensor", progress=True,
-                                  executor=executor).plan()
+            plan = MissionPlanner(
+                scenario, method="tensor", progress=True, executor=executor
+            ).plan()
         finally:
             executor.close()
         wall = time.perf_counter() - started
         same = plan.sequence == serial.sequence and plan.fine_reward == serial.fine_reward
-        check(f"tensor on {label}", serial_wall / wall >= 1.7 and same,
-              f"serial {serial_wall:.1f} s, {label} {wall:.1f} s: {serial_wall / wall:.2f}x; "
-              f"same plan and fine reward (bit for bit): {same} ({plan.fine_reward:.6f}, "
-              f"{plan.solves} solves)")
+        check(
+            f"tensor on {label}",
+            serial_wall / wall >= 1.7 and same,
+            f"serial {serial_wall:.1f} s, {label} {wall:.1f} s: {serial_wall / wall:.2f}x; "
+            f"same plan and fine reward (bit for bit): {same} ({plan.fine_reward:.6f}, "
+            f"{plan.solves} solves)",
+        )
 
 
 def start_memory_run(scenario: str, order: int) -> tuple[subprocess.Popen, float]:
     """Starts `mission plan --method evolution --order K` under /usr/bin/time -v."""
-    command = ["/usr/bin/time", "-v", sys.executable, "-m", "mission", "plan", "--scenario",
-               scenario, "--method", "evolution", "--order", str(order), "--no-progress"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               cwd=Path(__file__).resolve().parent.parent)
+    command = [
+        "/usr/bin/time",
+        "-v",
+        sys.executable,
+        "-m",
+        "mission",
+        "plan",
+        "--scenario",
+        scenario,
+        "--method",
+        "evolution",
+        "--order",
+        str(order),
+        "--no-progress",
+    ]
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=Path(__file__).resolve().parent.parent,
+    )
     return process, time.perf_counter()
 
 
@@ -107,25 +131,35 @@ def main() -> int:
     parser.add_argument("--skip-orders", action="store_true", help="skip the K = 8, 10 memory runs")
     parser.add_argument("--skip-tensor", action="store_true", help="skip the exhaustive tensor")
     parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor runs")
-    parser.add_argument("--tensor-only", action="store_true",
-                        help="only the exhaustive tensor: serial, then on 2 workers")
+    parser.add_argument(
+        "--tensor-only",
+        action="store_true",
+        help="only the exhaustive tensor: serial, then on 2 workers",
+    )
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
-    scenario = scenario.replace(planner=dataclasses.replace(
-        scenario.planner, order=args.order, workers=args.workers))
+    scenario = scenario.replace(
+        planner=dataclasses.replace(scenario.planner, order=args.order, workers=args.workers)
+    )
     if args.tensor_only:
         serial_scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, workers=1))
         started = time.perf_counter()
         serial = MissionPlanner(serial_scenario, method="tensor", progress=True).plan()
-        print(f"tensor, serial: {time.perf_counter() - started:.1f} s, {serial.solves} solves, "
-              f"fine reward {serial.fine_reward:.3f}")
+        print(
+            f"tensor, serial: {time.perf_counter() - started:.1f} s, {serial.solves} solves, "
+            f"fine reward {serial.fine_reward:.3f}"
+        )
         compare_workers(serial_scenario, serial, time.perf_counter() - started)
         return 0
 
-    memory_runs = {} if args.skip_orders else {
-        order: start_memory_run(args.scenario, order) for order in (8, 10)}
-    methods = ("nontensor", "evolution") if args.skip_tensor else (
-        "nontensor", "tensor", "evolution")
+    memory_runs = (
+        {}
+        if args.skip_orders
+        else {order: start_memory_run(args.scenario, order) for order in (8, 10)}
+    )
+    methods = (
+        ("nontensor", "evolution") if args.skip_tensor else ("nontensor", "tensor", "evolution")
+    )
     plans = {}
     for method in methods:
         print(f"running {method} ...", file=sys.stderr, flush=True)
@@ -142,43 +176,62 @@ def main() -> int:
     print(format_history(evo))
     fine = sum(r.fine_solves for r in evo.history)
     requested = sum(r.request_solves for r in evo.history)
-    print(f"evolution solves: {fine} fine planning, {requested} requested entries "
-          f"and refinements, {evo.solves} in all")
+    print(
+        f"evolution solves: {fine} fine planning, {requested} requested entries "
+        f"and refinements, {evo.solves} in all"
+    )
 
     if scenario.name == "table1":
         print("\ntargets (issue 10):")
-        check(f"evolution fine reward >= {REWARD_TARGET}", evo.fine_reward >= REWARD_TARGET,
-              f"{evo.fine_reward:.3f}")
+        check(
+            f"evolution fine reward >= {REWARD_TARGET}",
+            evo.fine_reward >= REWARD_TARGET,
+            f"{evo.fine_reward:.3f}",
+        )
         solves_target = SOLVES_TARGET
     else:
         print(f"\ntargets ({scenario.name}):")
         if ten is not None:
-            check(f"evolution fine reward >= {100 * RELATIVE_REWARD_TARGET:.0f} % of tensor",
-                  evo.fine_reward >= RELATIVE_REWARD_TARGET * ten.fine_reward,
-                  f"{evo.fine_reward:.3f} / {ten.fine_reward:.3f} = "
-                  f"{100 * evo.fine_reward / ten.fine_reward:.1f} %")
+            check(
+                f"evolution fine reward >= {100 * RELATIVE_REWARD_TARGET:.0f} % of tensor",
+                evo.fine_reward >= RELATIVE_REWARD_TARGET * ten.fine_reward,
+                f"{evo.fine_reward:.3f} / {ten.fine_reward:.3f} = "
+                f"{100 * evo.fine_reward / ten.fine_reward:.1f} %",
+            )
         solves_target = OTHER_SOLVES_TARGET
-    check(f"evolution solves <= {100 * solves_target:.0f} % of {of}",
-          evo.solves <= solves_target * tensor_solves,
-          f"{evo.solves} / {tensor_solves} = {100 * evo.solves / tensor_solves:.1f} %")
-    check(f"evolution wall <= {WALL_TARGET:g}x nontensor", evo.wall_s <= WALL_TARGET * non.wall_s,
-          f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x")
+    check(
+        f"evolution solves <= {100 * solves_target:.0f} % of {of}",
+        evo.solves <= solves_target * tensor_solves,
+        f"{evo.solves} / {tensor_solves} = {100 * evo.solves / tensor_solves:.1f} %",
+    )
+    check(
+        f"evolution wall <= {WALL_TARGET:g}x nontensor",
+        evo.wall_s <= WALL_TARGET * non.wall_s,
+        f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x",
+    )
     if ten is not None:
-        check("evolution >= tensor reward", evo.fine_reward >= ten.fine_reward - 1e-9,
-              f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}")
+        check(
+            "evolution >= tensor reward",
+            evo.fine_reward >= ten.fine_reward - 1e-9,
+            f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}",
+        )
     for method in [m for m in ("nontensor", "tensor") if m in plans]:
         dp = dynamic_programming(plans[method].reward_tensor)  # the W the GA ordered on
         ga = plans[method].sequencer
-        check(f"{method}: GA plan = DP optimum on its predictions",
-              abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
-              f"GA {ga.reward:.6f} ({' '.join(map(str, ga.sequence))}), "
-              f"DP {dp.reward:.6f} ({' '.join(map(str, dp.sequence))})")
+        check(
+            f"{method}: GA plan = DP optimum on its predictions",
+            abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
+            f"GA {ga.reward:.6f} ({' '.join(map(str, ga.sequence))}), "
+            f"DP {dp.reward:.6f} ({' '.join(map(str, dp.sequence))})",
+        )
     for order, (process, started) in memory_runs.items():
         print(f"waiting for evolution --order {order} ...", file=sys.stderr, flush=True)
         peak, summary = peak_memory(process, started)
-        check(f"evolution --order {order} peak memory < 1 GB",
-              peak is not None and peak < MEMORY_TARGET_KB,
-              f"{'failed' if peak is None else f'{peak / 1024:.0f} MB'} ({summary.strip()})")
+        check(
+            f"evolution --order {order} peak memory < 1 GB",
+            peak is not None and peak < MEMORY_TARGET_KB,
+            f"{'failed' if peak is None else f'{peak / 1024:.0f} MB'} ({summary.strip()})",
+        )
 
     if not args.skip_workers and ten is not None:
         if scenario.planner.workers > 1:  # the run above already spread the tensor

@@ -208,15 +208,20 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
         saved = scenario_from_dict(report["scenario"])
         methods = dict(report["methods"])
     except (OSError, ValueError, KeyError, TypeError) as error:
-        raise ScenarioError(f"--plan {path}: not a `mission plan --report` file "
-                            f"({type(error).__name__}: {error})") from None
+        raise ScenarioError(
+            f"--plan {path}: not a `mission plan --report` file ({type(error).__name__}: {error})"
+        ) from None
     if method not in methods:
-        raise ScenarioError(f"--plan {path}: has no {method!r} plan (it has: "
-                            f"{', '.join(methods) or 'none'}); choose one with --method")
+        raise ScenarioError(
+            f"--plan {path}: has no {method!r} plan (it has: "
+            f"{', '.join(methods) or 'none'}); choose one with --method"
+        )
     entry = methods[method]
     if scenario is not None and _plan_relevant(scenario) != _plan_relevant(saved):
-        raise ScenarioError(f"--plan {path}: planned for another scenario ({saved.name!r}: "
-                            "its tasks, start or leg problem differ from --scenario's)")
+        raise ScenarioError(
+            f"--plan {path}: planned for another scenario ({saved.name!r}: "
+            "its tasks, start or leg problem differ from --scenario's)"
+        )
     scenario = scenario or saved
     try:
         legs = [_leg_from_report(scenario, leg) for leg in entry["legs"]]
@@ -236,10 +241,16 @@ def _leg_from_report(scenario: Scenario, data: dict):
 
     arrays = {key: np.asarray(data[key], dtype=float) for key in ("t", "q", "v", "u")}
     return LegResult(
-        success=bool(data["success"]), status=str(data["status"]),
-        iterations=int(data["iterations"]), toa=float(data["toa"]), cost=float(data["cost"]),
-        reward=float(data["reward"]), wall_s=float(data["wall_s"]), attempts=1,
-        target=np.asarray(scenario.task(int(data["to"])).position, dtype=float), **arrays,
+        success=bool(data["success"]),
+        status=str(data["status"]),
+        iterations=int(data["iterations"]),
+        toa=float(data["toa"]),
+        cost=float(data["cost"]),
+        reward=float(data["reward"]),
+        wall_s=float(data["wall_s"]),
+        attempts=1,
+        target=np.asarray(scenario.task(int(data["to"])).position, dtype=float),
+        **arrays,
     )
 
 
@@ -255,11 +266,16 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
             raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
         state = leg.arrival_state
     return MissionPlan(
-        method=method, order=int(entry["order"]), sequence=sequence, legs=legs,
+        method=method,
+        order=int(entry["order"]),
+        sequence=sequence,
+        legs=legs,
         predicted_reward=float(entry["predicted_reward"]),
         fine_reward=float(entry["fine_reward"]),
-        predicted_states=[leg.arrival_state for leg in legs], solves=int(entry["solves"]),
-        iterations=int(entry["iterations"]), wall_s=float(entry["wall_s"]),
+        predicted_states=[leg.arrival_state for leg in legs],
+        solves=int(entry["solves"]),
+        iterations=int(entry["iterations"]),
+        wall_s=float(entry["wall_s"]),
     )
 
 

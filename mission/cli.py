@@ -42,8 +42,12 @@ SUBCOMMANDS = (
         "simulate", "diagrams.cli_simulate", "simulate a mission (see README, Simulation)", True
     ),
     Subcommand("scenario", "mission.cli_campaign", "write scenarios (random layouts)", True),
-    Subcommand("campaign", "mission.cli_campaign:campaign",
-               "the planning methods on many random layouts (see README, Campaigns)", True),
+    Subcommand(
+        "campaign",
+        "mission.cli_campaign:campaign",
+        "the planning methods on many random layouts (see README, Campaigns)",
+        True,
+    ),
 )
 
 
@@ -121,19 +125,28 @@ def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
     """`--store PATH` and `--no-store`, the same for every subcommand that solves legs."""
     from mission.store import default_store_path
 
-    subparser.add_argument("--store", metavar="PATH",
-                           help=f"persistent leg store (default {default_store_path()})")
-    subparser.add_argument("--no-store", action="store_true",
-                           help="neither read nor write the leg store")
+    subparser.add_argument(
+        "--store", metavar="PATH", help=f"persistent leg store (default {default_store_path()})"
+    )
+    subparser.add_argument(
+        "--no-store", action="store_true", help="neither read nor write the leg store"
+    )
 
 
 def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> None:
     """`--workers N` and `--dask local[:N] | tcp://HOST:PORT`."""
-    subparser.add_argument("--workers", type=int, metavar="N",
-                           help=f"local processes for {what} (default 1: this process)")
-    subparser.add_argument("--dask", metavar="SPEC",
-                           help=f"run {what} on Dask: local[:N] starts a LocalCluster of N "
-                           "workers (2 by default), tcp://HOST:PORT joins a running scheduler")
+    subparser.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help=f"local processes for {what} (default 1: this process)",
+    )
+    subparser.add_argument(
+        "--dask",
+        metavar="SPEC",
+        help=f"run {what} on Dask: local[:N] starts a LocalCluster of N "
+        "workers (2 by default), tcp://HOST:PORT joins a running scheduler",
+    )
 
 
 def open_store(args: argparse.Namespace, scenario):
@@ -208,8 +221,10 @@ def run(args: argparse.Namespace) -> int:
         state = leg.arrival_state
     _print_totals(legs, len(chain))
     if store is not None:
-        print(f"leg store {store.root}: {cache.store_hits} of {len(legs)} legs read, "
-              f"{cache.solves - cache.store_hits} solved")
+        print(
+            f"leg store {store.root}: {cache.store_hits} of {len(legs)} legs read, "
+            f"{cache.solves - cache.store_hits} solved"
+        )
     if args.json:
         data = {"scenario": scenario.to_dict(), "chain": chain, "legs": legs}
         path = write_json_atomic(args.json, data)

@@ -76,7 +76,11 @@ def random_layout(
 def _free_box(workspace: Workspace, spacecraft: Spacecraft) -> np.ndarray:
     """(dims, 2) bounds of the body centre: the table less the body radius."""
     r = spacecraft.body_radius
-    extents = [getattr(workspace, axis) for axis in ("x", "y", "z") if getattr(workspace, axis, None) is not None]
+    extents = [
+        getattr(workspace, axis)
+        for axis in ("x", "y", "z")
+        if getattr(workspace, axis, None) is not None
+    ]
     return np.array([[lo + r, hi - r] for lo, hi in extents])
 
 

@@ -53,7 +53,9 @@ def add_sdf_model(parser: Parser, url: str, *, collision: bool = True):
     for link in tree.getroot().iter("link"):
         for element in link.findall("collision"):
             link.remove(element)
-    return parser.AddModelsFromString(ElementTree.tostring(tree.getroot(), encoding="unicode"), "sdf")
+    return parser.AddModelsFromString(
+        ElementTree.tostring(tree.getroot(), encoding="unicode"), "sdf"
+    )
 
 
 def configure_parser(parser: Parser) -> Parser:

@@ -127,7 +127,9 @@ class PlanarVehicle(Vehicle):
             p_BLcm = X_BL @ M_LLo_L.get_com()
             arm_mass += M_LLo_L.get_mass()
             arm_moment += M_LLo_L.get_mass() * p_BLcm[:2]
-            izz_cm = M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
+            izz_cm = (
+                M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
+            )
             arm_izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
         body_mass = self.mass - arm_mass
         if body_mass <= 0:
@@ -216,4 +218,3 @@ class PlanarVehicle(Vehicle):
         reach = self.mount_offset + self.capture_distance
         direction = np.array([math.cos(heading), math.sin(heading)])
         return np.array([*(np.asarray(p_WT) - reach * direction), heading])
-

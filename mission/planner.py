@@ -78,9 +78,18 @@ class MissionPlanner:
         store: the persistent LegStore of a new cache (`mission.store`).
     """
 
-    def __init__(self, scenario: Scenario, *, method: str = "evolution", order: int | None = None,
-                 progress: bool | None = None, workers: int | None = None,
-                 cache: LegCache | None = None, executor=None, store=None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        method: str = "evolution",
+        order: int | None = None,
+        progress: bool | None = None,
+        workers: int | None = None,
+        cache: LegCache | None = None,
+        executor=None,
+        store=None,
+    ):
         if method not in METHODS:
             raise ValueError(f"method: unknown {method!r} (expected one of {', '.join(METHODS)})")
         self.scenario = scenario
@@ -140,7 +149,9 @@ class MissionPlanner:
     def _run_method(self, *, start_state, task_ids) -> MissionPlan:
         started = time.perf_counter()
         order = 1 if self.method == "nontensor" else min(self.order, len(task_ids))
-        tensors = EffectivenessTensors(self.cache, order, start_state=start_state, task_ids=task_ids)
+        tensors = EffectivenessTensors(
+            self.cache, order, start_state=start_state, task_ids=task_ids
+        )
         self.tensors = tensors
         if self.method == "nontensor":
             plan = self._plan_once(tensors, iterations=1)
@@ -181,10 +192,14 @@ class MissionPlanner:
             return dynamic_programming(tensors.reward_tensor())
         ga = self.scenario.planner.ga
         return genetic_algorithm(
-            tensors, population=ga.population, generations=ga.generations,
+            tensors,
+            population=ga.population,
+            generations=ga.generations,
             crossover_probability=ga.crossover_probability,
-            mutation_probability=ga.mutation_probability, tournament_size=ga.tournament_size,
-            elite_count=ga.elite_count, stall_generations=ga.stall_generations,
+            mutation_probability=ga.mutation_probability,
+            tournament_size=ga.tournament_size,
+            elite_count=ga.elite_count,
+            stall_generations=ga.stall_generations,
             seed=self.scenario.planner.seed,
         )
 
@@ -230,4 +245,3 @@ class MissionPlanner:
             sources=[p.source for p in predictions],
             sequencer=result,
         )
-

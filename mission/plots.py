@@ -28,15 +28,26 @@ def draw_scene(ax, scenario: Scenario) -> None:
     ax.add_patch(patches.Rectangle((x_lo, y_lo), x_hi - x_lo, y_hi - y_lo, fill=False, lw=1.5))
     for i, obstacle in enumerate(scenario.obstacles):
         ax.add_patch(patches.Circle(obstacle.center, obstacle.radius, color="tab:red", alpha=0.6))
-        ax.add_patch(patches.Circle(obstacle.center, scenario.keep_out_radius(obstacle),
-                                    color="tab:red", fill=False, ls="--", lw=0.8))
+        ax.add_patch(
+            patches.Circle(
+                obstacle.center,
+                scenario.keep_out_radius(obstacle),
+                color="tab:red",
+                fill=False,
+                ls="--",
+                lw=0.8,
+            )
+        )
         ax.annotate(f"O{i}", obstacle.center, ha="center", va="center", fontsize=7, color="white")
     for task in scenario.tasks:
         ax.plot(*task.position, marker="*", color="tab:green", ms=9)
-        ax.annotate(str(task.id), task.position, xytext=(4, 4), textcoords="offset points", fontsize=8)
+        ax.annotate(
+            str(task.id), task.position, xytext=(4, 4), textcoords="offset points", fontsize=8
+        )
     ax.plot(*scenario.start.position, marker="s", color="black", ms=6)
-    ax.annotate("start", scenario.start.position, xytext=(4, -10), textcoords="offset points",
-                fontsize=8)
+    ax.annotate(
+        "start", scenario.start.position, xytext=(4, -10), textcoords="offset points", fontsize=8
+    )
     ax.set_aspect("equal")
     ax.set_xlim(x_lo - 0.1, x_hi + 0.1)
     ax.set_ylim(y_lo - 0.1, y_hi + 0.1)
@@ -69,8 +80,10 @@ def planar_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) 
         ax = fig.add_subplot(grid[0, i])
         draw_scene(ax, scenario)
         draw_plan(ax, plan, METHOD_COLOURS.get(name, "tab:purple"))
-        ax.set_title(f"{name}: {' '.join(map(str, plan.sequence))}\nfine reward {plan.fine_reward:.2f}",
-                     fontsize=9)
+        ax.set_title(
+            f"{name}: {' '.join(map(str, plan.sequence))}\nfine reward {plan.fine_reward:.2f}",
+            fontsize=9,
+        )
 
 
 def spatial_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
@@ -102,8 +115,11 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
     fig = plt.figure(figsize=(5.2 * len(names), height), constrained_layout=True)
     grid = fig.add_gridspec(len(ratios) + 1, max(len(names), 3), height_ratios=[*ratios, 1])
     draw_panels(fig, grid, scenario, plans)
-    bars = (("fine reward", lambda p: p.fine_reward), ("trajectory solves", lambda p: p.solves),
-            ("planning time [s]", lambda p: p.wall_s))
+    bars = (
+        ("fine reward", lambda p: p.fine_reward),
+        ("trajectory solves", lambda p: p.solves),
+        ("planning time [s]", lambda p: p.wall_s),
+    )
     for i, (label, value) in enumerate(bars):
         ax = fig.add_subplot(grid[-1, i])
         values = [value(plans[n]) for n in names]
@@ -111,8 +127,10 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
         for x, v in enumerate(values):
             ax.annotate(f"{v:.3g}", (x, v), ha="center", va="bottom", fontsize=8)
         ax.set_title(label, fontsize=9)
-    fig.suptitle(f"scenario {scenario.name}: planning methods compared (order K = "
-                 f"{max(p.order for p in plans.values())})")
+    fig.suptitle(
+        f"scenario {scenario.name}: planning methods compared (order K = "
+        f"{max(p.order for p in plans.values())})"
+    )
     return save_figure_atomic(fig, path)
 
 
@@ -137,27 +155,56 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
 
     history = plan.history
     iterations = [r.iteration for r in history]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
-    top.plot(iterations, [r.predicted_reward for r in history], "o-", color="tab:orange",
-             label="predicted (GA objective)")
+    fig, (top, bottom) = plt.subplots(
+        2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True
+    )
+    top.plot(
+        iterations,
+        [r.predicted_reward for r in history],
+        "o-",
+        color="tab:orange",
+        label="predicted (GA objective)",
+    )
     fine = [(r.iteration, r.fine_reward) for r in history if r.fine_reward is not None]
     if fine:
-        top.plot(*zip(*fine), "s", color="tab:green", ms=8, label="fine (plan fine-planned to its end)")
-    top.axhline(plan.fine_reward, color="tab:green", ls=":", lw=1,
-                label=f"evolution's plan: {plan.fine_reward:.2f}")
+        top.plot(
+            *zip(*fine), "s", color="tab:green", ms=8, label="fine (plan fine-planned to its end)"
+        )
+    top.axhline(
+        plan.fine_reward,
+        color="tab:green",
+        ls=":",
+        lw=1,
+        label=f"evolution's plan: {plan.fine_reward:.2f}",
+    )
     if tensor is not None:
-        top.axhline(tensor.fine_reward, color="tab:blue", ls="--",
-                    label=f"exhaustive tensor: {tensor.fine_reward:.2f} ({tensor.solves} solves)")
+        top.axhline(
+            tensor.fine_reward,
+            color="tab:blue",
+            ls="--",
+            label=f"exhaustive tensor: {tensor.fine_reward:.2f} ({tensor.solves} solves)",
+        )
     top.set_ylabel("mission reward")
     top.legend(fontsize=8)
     top.grid(alpha=0.3)
-    top.set_title(f"tensor evolution, K = {plan.order}: {' '.join(map(str, plan.sequence))}",
-                  fontsize=10)
+    top.set_title(
+        f"tensor evolution, K = {plan.order}: {' '.join(map(str, plan.sequence))}", fontsize=10
+    )
     width = 0.4
-    bottom.bar([i - width / 2 for i in iterations], [r.fine_solves for r in history], width,
-               color="tab:green", label="fine-planning solves")
-    bottom.bar([i + width / 2 for i in iterations], [r.request_solves for r in history], width,
-               color="tab:purple", label="requested-entry solves")
+    bottom.bar(
+        [i - width / 2 for i in iterations],
+        [r.fine_solves for r in history],
+        width,
+        color="tab:green",
+        label="fine-planning solves",
+    )
+    bottom.bar(
+        [i + width / 2 for i in iterations],
+        [r.request_solves for r in history],
+        width,
+        color="tab:purple",
+        label="requested-entry solves",
+    )
     twin = bottom.twinx()
     twin.plot(iterations, [r.cumulative_solves for r in history], "k.-", label="cumulative solves")
     twin.set_ylabel("cumulative solves")
@@ -166,6 +213,13 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
     bottom.set_xticks(iterations)
     handles = bottom.get_legend_handles_labels()
     extra = twin.get_legend_handles_labels()
-    bottom.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=8, ncol=3,
-                  loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    bottom.legend(
+        handles[0] + extra[0],
+        handles[1] + extra[1],
+        fontsize=8,
+        ncol=3,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        frameon=False,
+    )
     return save_figure_atomic(fig, path)

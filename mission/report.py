@@ -92,8 +92,10 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
 
 def format_history(plan: MissionPlan) -> str:
     """The evolution's iterations as a table (one row per iteration, `mission plan -v`)."""
-    header = (f"{'iter':>4} {'predicted':>10} {'fine':>9} {'legs':>4} {'>xi':>3} {'req':>3} "
-              f"{'ref':>3} {'new':>4} {'(req':>4} {'fine)':>5} {'total':>5} {'wall [s]':>8}  sequence")
+    header = (
+        f"{'iter':>4} {'predicted':>10} {'fine':>9} {'legs':>4} {'>xi':>3} {'req':>3} "
+        f"{'ref':>3} {'new':>4} {'(req':>4} {'fine)':>5} {'total':>5} {'wall [s]':>8}  sequence"
+    )
     lines = [header, "-" * len(header)]
     for r in plan.history:
         fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"

@@ -173,8 +173,12 @@ class InverseDynamicsResidual(_Residual):
         qm = 0.5 * (q[:-1] + q[1:]) + h / 8 * (V[:-1] - V[1:])
         Vm = 0.5 * (V[:-1] + V[1:]) + h / 8 * (A[:-1] - A[1:])
         Um = 0.5 * (U[:-1] + U[1:])
-        return (np.concatenate([q[:P], qm]), np.concatenate([V[:P], Vm]),
-                np.concatenate([A[:P], Am]), np.concatenate([U[:P], Um]))
+        return (
+            np.concatenate([q[:P], qm]),
+            np.concatenate([V[:P], Vm]),
+            np.concatenate([A[:P], Am]),
+            np.concatenate([U[:P], Um]),
+        )
 
     def values_and_jacobian(self, z):
         n, K, h = self.n, self.K, self.h

@@ -119,7 +119,9 @@ class Arm:
     ik_position_tol: float = 0.001  # IK: tool point within this of the target (box half-width) [m]
     natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
     damping_ratio: float = 1.0  # ArmController damping
-    grasp_timeout: float = 3.0  # after the last reach ends, wait at most this long for the grasp [s]
+    grasp_timeout: float = (
+        3.0  # after the last reach ends, wait at most this long for the grasp [s]
+    )
     corrections: int = 2  # corrective reaches when a reach ends beyond grasp_distance
     correction_time: float = 2.0  # duration of a corrective reach [s]
     # The base floats free only once the thrusters have nulled the arrival's residual motion
@@ -389,8 +391,11 @@ def _validate(s: Scenario) -> None:
     for key in ("force", "torque", "speed", "angular_rate"):
         _positive(getattr(s.bounds, key), f"bounds.{key}")
     if s.vehicle == "spatial" and not 0 < s.bounds.tilt_deg < 90:
-        _fail("bounds.tilt_deg", f"must be in (0, 90) deg, away from the pitch = 90 deg "
-              f"singularity of roll-pitch-yaw, got {s.bounds.tilt_deg}")
+        _fail(
+            "bounds.tilt_deg",
+            f"must be in (0, 90) deg, away from the pitch = 90 deg "
+            f"singularity of roll-pitch-yaw, got {s.bounds.tilt_deg}",
+        )
     _interval(s.bounds.duration, "bounds.duration", positive=True)
     _interval(s.workspace.x, "workspace.x")
     _interval(s.workspace.y, "workspace.y")
@@ -402,9 +407,15 @@ def _validate(s: Scenario) -> None:
         _fail("workspace.z", "the planar vehicle has no z extent; remove it")
     _positive(s.capture.distance, "capture.distance")
     if not 0 < s.capture.cone_half_angle_deg < 90:
-        _fail("capture.cone_half_angle_deg", f"must be in (0, 90), got {s.capture.cone_half_angle_deg}")
+        _fail(
+            "capture.cone_half_angle_deg",
+            f"must be in (0, 90), got {s.capture.cone_half_angle_deg}",
+        )
     if not 0 <= s.capture.final_approach_fraction <= 1:
-        _fail("capture.final_approach_fraction", f"must be in [0, 1], got {s.capture.final_approach_fraction}")
+        _fail(
+            "capture.final_approach_fraction",
+            f"must be in [0, 1], got {s.capture.final_approach_fraction}",
+        )
     _positive(s.reward.R, "reward.R")
     if s.reward.alpha < 0:
         _fail("reward.alpha", f"must be >= 0, got {s.reward.alpha}")
@@ -430,14 +441,30 @@ def validate_arm(arm: Arm) -> None:
 def validate_simulation(sim: Simulation) -> None:
     """Numeric fields of the closed-loop simulation (the integrator's name is checked by the
     diagram builder, which has pydrake's list of schemes)."""
-    for key in ("position_gain", "velocity_gain", "capture_position_gain", "capture_velocity_gain",
-                "attitude_gain", "angular_rate_gain", "capture_distance_tol",
-                "capture_angle_tol_deg", "capture_speed_tol", "disturbance",
-                "disturbance_torque_arm"):
+    for key in (
+        "position_gain",
+        "velocity_gain",
+        "capture_position_gain",
+        "capture_velocity_gain",
+        "attitude_gain",
+        "angular_rate_gain",
+        "capture_distance_tol",
+        "capture_angle_tol_deg",
+        "capture_speed_tol",
+        "disturbance",
+        "disturbance_torque_arm",
+    ):
         if getattr(sim, key) < 0:
             _fail(f"simulation.{key}", f"must be >= 0, got {getattr(sim, key)}")
-    for key in ("disturbance_period", "settle_timeout", "supervisor_period", "publish_period",
-                "max_step", "accuracy", "replan_interval"):
+    for key in (
+        "disturbance_period",
+        "settle_timeout",
+        "supervisor_period",
+        "publish_period",
+        "max_step",
+        "accuracy",
+        "replan_interval",
+    ):
         _positive(getattr(sim, key), f"simulation.{key}")
     if sim.max_replans < 0:
         _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
@@ -478,8 +505,11 @@ def _validate_spacecraft(s: Scenario) -> None:
     else:
         for key in ("mass", "inertia"):
             if getattr(craft, key) is not None:
-                _fail(f"spacecraft.{key}", f"the spatial vehicle's {key} comes from its model "
-                      f"({craft.model}, base and stowed arm); remove it")
+                _fail(
+                    f"spacecraft.{key}",
+                    f"the spatial vehicle's {key} comes from its model "
+                    f"({craft.model}, base and stowed arm); remove it",
+                )
     if not craft.model.endswith(".sdf") or "/" in craft.model or ".." in craft.model:
         _fail("spacecraft.model", f"expected an SDF file name in sdf_models/, got {craft.model!r}")
     from mission.models import models_dir  # local: models imports no pydrake, but keep it lazy
@@ -488,11 +518,16 @@ def _validate_spacecraft(s: Scenario) -> None:
         _fail("spacecraft.model", f"{craft.model!r} is not in {models_dir()}")
     joints = 3  # both vehicles' arms have three joints
     if len(craft.stowed_joints_deg) != joints:
-        _fail("spacecraft.stowed_joints_deg",
-              f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}")
+        _fail(
+            "spacecraft.stowed_joints_deg",
+            f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}",
+        )
     for i, angle in enumerate(craft.stowed_joints_deg):
         if abs(angle) > 170.0:
-            _fail(f"spacecraft.stowed_joints_deg[{i}]", f"{angle} deg is beyond the joint limit of 170 deg")
+            _fail(
+                f"spacecraft.stowed_joints_deg[{i}]",
+                f"{angle} deg is beyond the joint limit of 170 deg",
+            )
 
 
 def _dims(s: Scenario) -> int:
@@ -507,10 +542,15 @@ def _validate_geometry(s: Scenario) -> None:
     dims, names = _dims(s), _coordinates(s)
     for i, obstacle in enumerate(s.obstacles):
         if len(obstacle.center) != dims:
-            _fail(f"obstacles[{i}].center", f"must be {names} for the {s.vehicle} vehicle, got {obstacle.center}")
+            _fail(
+                f"obstacles[{i}].center",
+                f"must be {names} for the {s.vehicle} vehicle, got {obstacle.center}",
+            )
         _positive(obstacle.radius, f"obstacles[{i}].radius")
     if len(s.start.position) != dims:
-        _fail("start.position", f"must be {names} for the {s.vehicle} vehicle, got {s.start.position}")
+        _fail(
+            "start.position", f"must be {names} for the {s.vehicle} vehicle, got {s.start.position}"
+        )
     _validate_attitude(s)
     _check_free_point(s, s.start.position, "start.position")
     if not s.tasks:
@@ -523,7 +563,10 @@ def _validate_geometry(s: Scenario) -> None:
             _fail(f"tasks[{i}].id", f"duplicate task id {task.id}")
         seen.add(task.id)
         if len(task.position) != dims:
-            _fail(f"tasks[{i}].position", f"must be {names} for the {s.vehicle} vehicle, got {task.position}")
+            _fail(
+                f"tasks[{i}].position",
+                f"must be {names} for the {s.vehicle} vehicle, got {task.position}",
+            )
         _check_free_point(s, task.position, f"tasks[{i}].position")
 
 
@@ -534,11 +577,17 @@ def _validate_attitude(s: Scenario) -> None:
             _fail("start.attitude", f"must be theta [rad] for the planar vehicle, got {attitude}")
         return
     if not isinstance(attitude, list) or len(attitude) != 3:
-        _fail("start.attitude", f"must be [roll, pitch, yaw] [rad] for the spatial vehicle, got {attitude}")
+        _fail(
+            "start.attitude",
+            f"must be [roll, pitch, yaw] [rad] for the spatial vehicle, got {attitude}",
+        )
     tilt = math.radians(s.bounds.tilt_deg)
     for i, name in enumerate(("roll", "pitch")):
         if abs(attitude[i]) > tilt:
-            _fail(f"start.attitude[{i}]", f"{name} {attitude[i]} rad is beyond bounds.tilt_deg = {s.bounds.tilt_deg}")
+            _fail(
+                f"start.attitude[{i}]",
+                f"{name} {attitude[i]} rad is beyond bounds.tilt_deg = {s.bounds.tilt_deg}",
+            )
     if abs(attitude[2]) > 2 * math.pi:
         _fail("start.attitude[2]", f"yaw {attitude[2]} rad is outside [-2 pi, 2 pi]")
 
@@ -560,7 +609,9 @@ def _check_free_point(s: Scenario, p: list[float], path: str) -> None:
 
 def _validate_planner(planner: Planner, num_tasks: int) -> None:
     if not 1 <= planner.order <= num_tasks:
-        _fail("planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}")
+        _fail(
+            "planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}"
+        )
     _positive(planner.xi, "planner.xi")
     _positive(planner.mean_speed, "planner.mean_speed")
     if planner.sequencer not in ("ga", "dp"):
@@ -571,8 +622,11 @@ def _validate_planner(planner: Planner, num_tasks: int) -> None:
         _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
     if planner.workers < 1:
         _fail("planner.workers", f"must be >= 1, got {planner.workers}")
-    if isinstance(planner.max_solves, bool) or not isinstance(planner.max_solves, int) \
-            or planner.max_solves < 1:
+    if (
+        isinstance(planner.max_solves, bool)
+        or not isinstance(planner.max_solves, int)
+        or planner.max_solves < 1
+    ):
         _fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
     ga = planner.ga
     if ga.population < 2:

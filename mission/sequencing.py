@@ -159,8 +159,9 @@ def _greedy_sequence(W, tasks: int, order: int) -> np.ndarray:
     sequence: list[int] = []
     for _ in range(tasks):
         candidates = np.array([t for t in range(1, tasks + 1) if t not in sequence], np.intp)
-        partial = np.column_stack([np.tile(np.array(sequence, np.intp), (len(candidates), 1)),
-                                   candidates])
+        partial = np.column_stack(
+            [np.tile(np.array(sequence, np.intp), (len(candidates), 1)), candidates]
+        )
         sequence.append(int(candidates[np.argmax(W.leg_rewards(partial)[:, -1])]))
     return np.array(sequence, dtype=np.intp)
 
@@ -366,8 +367,16 @@ def genetic_algorithm(
         ValueError: If ``W`` or an option is invalid.
     """
     W, tasks, order = _validate_weights(W)
-    _validate_ga_options(population, generations, crossover_probability, mutation_probability,
-                         tournament_size, elite_count, stall_generations, local_search_fraction)
+    _validate_ga_options(
+        population,
+        generations,
+        crossover_probability,
+        mutation_probability,
+        tournament_size,
+        elite_count,
+        stall_generations,
+        local_search_fraction,
+    )
     if tasks == 1:
         return SequenceResult((1,), float(_rewards(W, np.ones((1, 1), np.intp), order)[0]), 1, 0)
     rng = np.random.default_rng(seed)

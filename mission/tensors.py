@@ -84,7 +84,9 @@ class EffectivenessTensors:
         if not 1 <= order <= self.num_tasks:
             raise ValueError(f"order {order} must be in [1, {self.num_tasks}]")
         self.start_state = (
-            np.asarray(start_state, float) if start_state is not None else cache.solver.start_state()
+            np.asarray(start_state, float)
+            if start_state is not None
+            else cache.solver.start_state()
         )
         self.positions = np.array(
             [cache.solver.vehicle.position(self.start_state)]

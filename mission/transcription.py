@@ -148,20 +148,28 @@ class InverseDynamics:
         leg.a_mid = prog.NewContinuousVariables(n, leg.knots - 1, "Am")
         kinematics = self._kinematic_defects(n, h)
         for k in range(leg.knots - 1):
-            z = np.concatenate([
-                leg.x[:n, k], leg.x[n:, k], leg.x[:n, k + 1], leg.x[n:, k + 1],
-                leg.a[:, k], leg.a[:, k + 1], leg.a_mid[:, k],
-            ])
+            z = np.concatenate(
+                [
+                    leg.x[:n, k],
+                    leg.x[n:, k],
+                    leg.x[:n, k + 1],
+                    leg.x[n:, k + 1],
+                    leg.a[:, k],
+                    leg.a[:, k + 1],
+                    leg.a_mid[:, k],
+                ]
+            )
             leg.prog.AddLinearEqualityConstraint(kinematics, np.zeros(2 * n), z)
         intervals = leg.knots - 1
         for first in range(0, intervals, self.INTERVALS_PER_BINDING):
             last = min(first + self.INTERVALS_PER_BINDING, intervals)
-            residual = InverseDynamicsResidual(
-                self.model, h, last - first, final=last == intervals
-            )
+            residual = InverseDynamicsResidual(self.model, h, last - first, final=last == intervals)
             knots = range(first, last + 1)
             z = np.concatenate(
-                [np.concatenate([leg.x[:n, j], leg.x[n:, j], leg.a[:, j], leg.u[:, j]]) for j in knots]
+                [
+                    np.concatenate([leg.x[:n, j], leg.x[n:, j], leg.a[:, j], leg.u[:, j]])
+                    for j in knots
+                ]
                 + [leg.a_mid[:, j] for j in range(first, last)]
             )
             zeros = np.zeros(residual.num_values)
@@ -216,8 +224,15 @@ class HermiteSimpson:
     physical values of a solution.
     """
 
-    def __init__(self, dynamics, knots: int, nominal_duration: float, duration_bounds, *,
-                 position_dims: int = 2):
+    def __init__(
+        self,
+        dynamics,
+        knots: int,
+        nominal_duration: float,
+        duration_bounds,
+        *,
+        position_dims: int = 2,
+    ):
         self.dynamics, self.knots = dynamics, knots
         self.nx, self.nu = dynamics.num_states, dynamics.num_inputs
         self.nq = self.nx // 2

@@ -192,8 +192,12 @@ class TransferSolver:
             status = _status_name(result)
             if not result.is_success():
                 return _Outcome(leg, result, False, status, iterations)
-            start = (leg.sample_times(result), leg.states(result), leg.inputs(result),
-                     leg.accelerations(result))
+            start = (
+                leg.sample_times(result),
+                leg.states(result),
+                leg.inputs(result),
+                leg.accelerations(result),
+            )
             missing = self._missing(*start[:3], active)
             if not missing:
                 return _Outcome(leg, result, True, status, iterations)
@@ -296,7 +300,10 @@ class TransferSolver:
         if active is None:
             active = self._everything()
         leg = HermiteSimpson(
-            self.dynamics, knots, nominal_duration, s.bounds.duration,
+            self.dynamics,
+            knots,
+            nominal_duration,
+            s.bounds.duration,
             position_dims=vehicle.position_dims,
         )
         leg.add_initial_state(x0)

@@ -16,5 +16,10 @@ def run_mission(*args: str, cwd: Path, timeout: float = 300) -> subprocess.Compl
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in path if p)}
     return subprocess.run(
         [sys.executable, "-m", "mission", *args],
-        cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout, check=False,
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
     )

@@ -355,7 +355,14 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
         assert f"report: {path}" in capsys.readouterr().out
     arm, pose = (json.loads(path.read_text()) for path in paths.values())
     assert set(arm) == {
-        "scenario", "capture", "method", "plan", "captures", "replans", "arm_aborts", "totals"
+        "scenario",
+        "capture",
+        "method",
+        "plan",
+        "captures",
+        "replans",
+        "arm_aborts",
+        "totals",
     }
     assert arm["scenario"]["name"] == "one_task" and arm["capture"] == "arm"
     (capture,) = arm["captures"]

@@ -87,14 +87,18 @@ def test_stowed_arm_is_inside_the_body_radius_and_capture_inside_the_reach(plant
         for corner in ([0.0, 0.02, 0.0], [0.0, -0.02, 0.0], [0.09, 0.02, 0.0], [0.09, -0.02, 0.0]):
             points.append(X_WL @ np.array(corner))
     reach = sum(  # shoulder -> elbow -> wrist -> tool at full stretch
-        np.linalg.norm(plant.GetFrameByName(b).CalcPose(context, plant.GetFrameByName(a)).translation()[:2])
+        np.linalg.norm(
+            plant.GetFrameByName(b).CalcPose(context, plant.GetFrameByName(a)).translation()[:2]
+        )
         for a, b in (("upper_arm", "forearm"), ("forearm", "gripper"), ("gripper", "tool"))
     )
     tool = plant.GetFrameByName("tool").CalcPoseInWorld(context).translation()
     assert max(np.hypot(p[0], p[1]) for p in [*points, tool]) < r_body - 0.02
     assert reach == pytest.approx(0.21)
     assert 0.6 * reach < d_cap < 0.8 * reach  # well inside the reach, not at full stretch
-    assert np.hypot(*plant.GetFrameByName("upper_arm").CalcPoseInWorld(context).translation()[:2]) == pytest.approx(r_c)
+    assert np.hypot(
+        *plant.GetFrameByName("upper_arm").CalcPoseInWorld(context).translation()[:2]
+    ) == pytest.approx(r_c)
 
 
 def test_total_mass_is_method_value(plant):

@@ -49,8 +49,21 @@ class StubSolver:
         t = np.linspace(0.0, toa, 5)
         q = np.linspace(x0[:3], q_end, 5)
         v = np.zeros((5, 3))
-        return LegResult(True, "Stub", 1, toa, 0.01 * toa, self.reward(toa), t, q, v,
-                         np.zeros((5, 3)), 0.0, 1, target)
+        return LegResult(
+            True,
+            "Stub",
+            1,
+            toa,
+            0.01 * toa,
+            self.reward(toa),
+            t,
+            q,
+            v,
+            np.zeros((5, 3)),
+            0.0,
+            1,
+            target,
+        )
 
 
 def small_scenario(num_tasks: int = 4, **planner):
@@ -153,7 +166,9 @@ def test_methods_report_chained_legs_with_consistent_rewards_and_solve_counts(me
         np.testing.assert_allclose(after.start_state, before.arrival_state)
     # Fine reward is R exp(-alpha TOA) summed over the legs.
     R, alpha = scenario.reward.R, scenario.reward.alpha
-    assert plan.fine_reward == pytest.approx(sum(R * math.exp(-alpha * leg.toa) for leg in plan.legs))
+    assert plan.fine_reward == pytest.approx(
+        sum(R * math.exp(-alpha * leg.toa) for leg in plan.legs)
+    )
     # Solves counted = distinct (start state, target) pairs the solver was actually called with.
     calls = cache.solver.calls
     assert len(calls) == len(set(calls)) == plan.solves
@@ -162,8 +177,9 @@ def test_methods_report_chained_legs_with_consistent_rewards_and_solve_counts(me
 def test_solve_counts_of_the_methods_are_ordered_as_in_the_paper():
     scenario = small_scenario(5)
     solves = {
-        method: MissionPlanner(scenario, method=method, progress=False,
-                               cache=make_cache(scenario)).plan().solves
+        method: MissionPlanner(scenario, method=method, progress=False, cache=make_cache(scenario))
+        .plan()
+        .solves
         for method in ("nontensor", "tensor", "evolution")
     }
     assert solves["nontensor"] == 5  # fine planning only
@@ -173,8 +189,9 @@ def test_solve_counts_of_the_methods_are_ordered_as_in_the_paper():
 
 def test_evolution_stops_with_predictions_within_xi_or_at_the_cap():
     scenario = small_scenario(5, max_iterations=30)
-    plan = MissionPlanner(scenario, method="evolution", progress=False,
-                          cache=make_cache(scenario)).plan()
+    plan = MissionPlanner(
+        scenario, method="evolution", progress=False, cache=make_cache(scenario)
+    ).plan()
     assert plan.iterations == len(plan.history) < 30
     last = plan.history[-1]  # the loop stopped on a fully fine-planned plan within xi
     assert last.beyond_xi == 0 and last.fine_legs == len(plan.sequence)
@@ -182,17 +199,20 @@ def test_evolution_stops_with_predictions_within_xi_or_at_the_cap():
     fine = [r.fine_reward for r in plan.history if r.fine_reward is not None]
     assert plan.fine_reward == max(fine) >= last.fine_reward
     capped = small_scenario(5, max_iterations=1)
-    plan = MissionPlanner(capped, method="evolution", progress=False,
-                          cache=make_cache(capped)).plan()
+    plan = MissionPlanner(
+        capped, method="evolution", progress=False, cache=make_cache(capped)
+    ).plan()
     assert plan.iterations == 1
 
 
 def test_evolution_matches_exhaustive_tensor_reward_with_fewer_solves():
     scenario = small_scenario(6)
-    tensor = MissionPlanner(scenario, method="tensor", progress=False,
-                            cache=make_cache(scenario)).plan()
-    evolution = MissionPlanner(scenario, method="evolution", progress=False,
-                               cache=make_cache(scenario)).plan()
+    tensor = MissionPlanner(
+        scenario, method="tensor", progress=False, cache=make_cache(scenario)
+    ).plan()
+    evolution = MissionPlanner(
+        scenario, method="evolution", progress=False, cache=make_cache(scenario)
+    ).plan()
     assert evolution.fine_reward >= 0.99 * tensor.fine_reward
     assert evolution.solves < 0.5 * tensor.solves
 

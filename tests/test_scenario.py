@@ -198,12 +198,21 @@ REJECTED = {
     "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
     "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),
     "zero grasp distance": (lambda d: set_path(d, "arm.grasp_distance", 0.0), "arm.grasp_distance"),
-    "negative IK tolerance": (lambda d: set_path(d, "arm.ik_position_tol", -1e-3), "arm.ik_position_tol"),
-    "zero arm bandwidth": (lambda d: set_path(d, "arm.natural_frequency", 0.0), "arm.natural_frequency"),
+    "negative IK tolerance": (
+        lambda d: set_path(d, "arm.ik_position_tol", -1e-3),
+        "arm.ik_position_tol",
+    ),
+    "zero arm bandwidth": (
+        lambda d: set_path(d, "arm.natural_frequency", 0.0),
+        "arm.natural_frequency",
+    ),
     "zero arm damping": (lambda d: set_path(d, "arm.damping_ratio", 0.0), "arm.damping_ratio"),
     "zero grasp timeout": (lambda d: set_path(d, "arm.grasp_timeout", 0.0), "arm.grasp_timeout"),
     "unknown arm key": (lambda d: set_path(d, "arm.reach", 5.0), "arm.reach"),
-    "planar: no stowed angles": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", []), "spacecraft.stowed_joints_deg"),
+    "planar: no stowed angles": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", []),
+        "spacecraft.stowed_joints_deg",
+    ),
     "planar: stowed beyond the limit": (
         lambda d: set_path(d, "spacecraft.stowed_joints_deg", [160.0, -171.0, 160.0]),
         "spacecraft.stowed_joints_deg[1]",
@@ -297,7 +306,12 @@ def test_debris3d_is_the_spatial_problem():
     assert s.keep_out_radius(s.obstacles[0]) == pytest.approx(0.40 + 0.50)
     assert (s.spacecraft.mass, s.spacecraft.inertia) == (None, None)  # from the model
     assert (s.spacecraft.mount_offset, s.capture.distance) == (0.20, 0.40)
-    assert (s.bounds.force, s.bounds.torque, s.bounds.speed, s.bounds.angular_rate) == (1.0, 0.10, 0.2, 0.3)
+    assert (s.bounds.force, s.bounds.torque, s.bounds.speed, s.bounds.angular_rate) == (
+        1.0,
+        0.10,
+        0.2,
+        0.3,
+    )
     assert s.bounds.tilt_deg == 60.0
     assert (s.workspace.x, s.workspace.y, s.workspace.z) == ([-4.0, 4.0], [-4.0, 4.0], [-2.0, 2.0])
     assert s.spacecraft.stowed_joints_deg == [0.0, -80.0, 170.0]
@@ -307,26 +321,49 @@ def test_spatial_defaults_apply_under_the_files_values(tmp_path):
     data = spatial_data()
     data["bounds"] = {"force": 0.8}
     s = load_scenario(write(tmp_path, data))
-    assert s.bounds.force == 0.8 and s.bounds.torque == 0.10  # the sibling keeps the spatial default
+    assert (
+        s.bounds.force == 0.8 and s.bounds.torque == 0.10
+    )  # the sibling keeps the spatial default
 
 
 SPATIAL_REJECTED = {
     "2-D task": (lambda d: set_path(d, "tasks[1].position", [0.5, 0.5]), "tasks[1].position"),
     "2-D start": (lambda d: set_path(d, "start.position", [0.0, 0.0]), "start.position"),
-    "2-D obstacle": (lambda d: set_path(d, "obstacles[0].center", [1.0, 1.0]), "obstacles[0].center"),
+    "2-D obstacle": (
+        lambda d: set_path(d, "obstacles[0].center", [1.0, 1.0]),
+        "obstacles[0].center",
+    ),
     "scalar attitude": (lambda d: set_path(d, "start.attitude", 0.0), "start.attitude"),
-    "start pitched beyond the tilt": (lambda d: set_path(d, "start.attitude", [0.0, 1.2, 0.0]), "start.attitude[1]"),
+    "start pitched beyond the tilt": (
+        lambda d: set_path(d, "start.attitude", [0.0, 1.2, 0.0]),
+        "start.attitude[1]",
+    ),
     "task inside a keep-out sphere": (
         lambda d: set_path(d, "tasks[0].position", [-1.63, 0.0, 0.9]),  # 0.74 m < 0.90 m
         "tasks[0].position",
     ),
-    "task above the workspace": (lambda d: set_path(d, "tasks[0].position", [0.0, 1.0, 1.7]), "tasks[0].position"),
+    "task above the workspace": (
+        lambda d: set_path(d, "tasks[0].position", [0.0, 1.0, 1.7]),
+        "tasks[0].position",
+    ),
     "pitch bound at 90 deg": (lambda d: set_path(d, "bounds.tilt_deg", 90.0), "bounds.tilt_deg"),
     "mass given": (lambda d: set_path(d, "spacecraft.mass", 19.7), "spacecraft.mass"),
-    "no z extent": (lambda d: set_path(d, "workspace", {"x": [-4, 4], "y": [-4, 4], "z": None}), "workspace.z"),
-    "two stowed angles": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, 10.0]), "spacecraft.stowed_joints_deg"),
-    "stowed beyond the limit": (lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, -80.0, 175.0]), "spacecraft.stowed_joints_deg[2]"),
-    "model path": (lambda d: set_path(d, "spacecraft.model", "../elsewhere.sdf"), "spacecraft.model"),
+    "no z extent": (
+        lambda d: set_path(d, "workspace", {"x": [-4, 4], "y": [-4, 4], "z": None}),
+        "workspace.z",
+    ),
+    "two stowed angles": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, 10.0]),
+        "spacecraft.stowed_joints_deg",
+    ),
+    "stowed beyond the limit": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, -80.0, 175.0]),
+        "spacecraft.stowed_joints_deg[2]",
+    ),
+    "model path": (
+        lambda d: set_path(d, "spacecraft.model", "../elsewhere.sdf"),
+        "spacecraft.model",
+    ),
 }
 
 
@@ -343,7 +380,9 @@ def test_spatial_rejected_with_one_line_naming_the_field(tmp_path, case):
 
 def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
     data = set_path(minimal_data(), "tasks[0].position", [1.11, 0.65, 0.0])
-    with pytest.raises(ScenarioError, match=r"tasks\[0\]\.position: must be \[x, y\] for the planar"):
+    with pytest.raises(
+        ScenarioError, match=r"tasks\[0\]\.position: must be \[x, y\] for the planar"
+    ):
         load_scenario(write(tmp_path, data))
     data = set_path(minimal_data(), "workspace.z", [-1.0, 1.0])
     with pytest.raises(ScenarioError, match=r"workspace\.z: the planar vehicle has no z extent"):
@@ -352,5 +391,7 @@ def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
 
 def test_a_missing_model_file_is_rejected(tmp_path):
     data = set_path(spatial_data(), "spacecraft.model", "no_such_spacecraft.sdf")
-    with pytest.raises(ScenarioError, match=r"spacecraft\.model: 'no_such_spacecraft\.sdf' is not in"):
+    with pytest.raises(
+        ScenarioError, match=r"spacecraft\.model: 'no_such_spacecraft\.sdf' is not in"
+    ):
         load_scenario(write(tmp_path, data))

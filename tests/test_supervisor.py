@@ -525,5 +525,9 @@ def test_pose_capture_has_no_arm_ports(scenario):
     assert supervisor.arm_status_port is None
     assert not supervisor.HasOutputPort("thrusters")
     with pytest.raises(ValueError, match="capture"):
-        MissionSupervisor(scenario, supervisor.get_progress(
-            supervisor.CreateDefaultContext()).plan, FakePlanner(scenario), capture="hand")
+        MissionSupervisor(
+            scenario,
+            supervisor.get_progress(supervisor.CreateDefaultContext()).plan,
+            FakePlanner(scenario),
+            capture="hand",
+        )
