@@ -17,8 +17,8 @@ import sys
 
 import numpy as np
 
-from mission.campaign import CampaignSpec, format_summary, plot_campaign, run_campaign
-from mission.executor import make_executor
+from mission.execution.campaign import CampaignSpec, format_summary, plot_campaign, run_campaign
+from mission.execution.executor import make_executor
 
 
 def check(label: str, ok: bool, detail: str) -> None:

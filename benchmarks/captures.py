@@ -26,8 +26,8 @@ import numpy as np
 
 from diagrams.sim_report import simulation_report
 from diagrams.simulate import simulate_mission
-from mission.planner import MissionPlanner
-from mission.scenario import load_scenario
+from mission.planning.planner import MissionPlanner
+from mission.scenario.loading import load_scenario
 
 REWARD_TOLERANCE = 0.05
 WALL_RATIO_TARGET = 5.0
@@ -151,7 +151,7 @@ def main(argv=None) -> int:
         all_ok &= ok
         data.append(entry)
     if args.json:
-        from mission.report_io import write_text_atomic
+        from mission.reporting.files import write_text_atomic
 
         write_text_atomic(args.json, json.dumps(data, indent=2) + "\n")
     print("\nall targets met" if all_ok else "\nsome targets missed")

@@ -1,6 +1,6 @@
 """The spatial vehicle's transfer dynamics against the MultibodyPlant: agreement and speed.
 
-Prints, over random states within the bounds, the largest difference between mission.rigid_body
+Prints, over random states within the bounds, the largest difference between mission.vehicles.rigid_body
 and Drake (CalcMassMatrix, CalcBiasTerm, and the AutoDiffXd plant for the Jacobians), the time of
 one batched evaluation of u and its Jacobians at the 49 collocation points of a leg against the
 same with the AutoDiffXd plant point by point, and the drift of a torque-free tumble of the plant
@@ -18,9 +18,9 @@ import time
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from mission.leg_check import SpatialPlant
-from mission.scenario import load_scenario
-from mission.vehicle import make_vehicle
+from mission.legs.check import SpatialPlant
+from mission.scenario.loading import load_scenario
+from mission.vehicles.registry import make_vehicle
 
 
 def random_states(count, rng):

@@ -11,7 +11,7 @@ per leg goes to stderr.
     python benchmarks/legs.py --solver knots=21 --warm-start     # measure a variant
 
 For the spatial vehicle every leg also goes through the independent re-check against the plant
-(mission.leg_check: RK4 of the plant under the planned inputs, capture, cone, clearance, bounds,
+(mission.legs.check: RK4 of the plant under the planned inputs, capture, cone, clearance, bounds,
 cost), and the tight references are judged feasible by that check.
 
 Wall times are of this process on a shared machine: compare runs by their medians.
@@ -29,9 +29,10 @@ import time
 
 import numpy as np
 
-from mission.leg_check import SpatialPlant, check_spatial_leg
-from mission.scenario import Solver, load_scenario
-from mission.transfer import TransferSolver
+from mission.legs.check import SpatialPlant, check_spatial_leg
+from mission.legs.solver import TransferSolver
+from mission.scenario.loading import load_scenario
+from mission.scenario.types import Solver
 
 # Tight re-solves: tol 1e-8 with acceptable-point termination off (acceptable_iter never reached),
 # one attempt. With its quasi-Newton Hessian IPOPT usually cannot push the dual error to 1e-8 and
@@ -149,7 +150,7 @@ def _nearest_to_target(legs, target, start):
 
 
 def independent_checks(scenario, legs) -> dict:
-    """The spatial legs through mission.leg_check (the planar ones are re-checked by
+    """The spatial legs through mission.legs.check (the planar ones are re-checked by
     tests/test_transfer.py on every test run); {} for a planar scenario."""
     if scenario.vehicle != "spatial":
         return {}
@@ -309,7 +310,7 @@ def print_summary(scenario, s, args) -> None:
     print(f"mean TOA             {s['toa_mean_s']:.3f} s")
     if "independent_passed" in s:
         print(
-            f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.leg_check)"
+            f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.legs.check)"
         )
     if "tight_checked" in s:
         print(

@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from mission.layouts import random_layout
-from mission.planner import MissionPlanner
-from mission.report_io import atomic_path, write_json_atomic
+from mission.planning.planner import MissionPlanner
+from mission.reporting.files import atomic_path, write_json_atomic
+from mission.scenario.layouts import random_layout
 
 METHODS = ("nontensor", "evolution", "tensor")
 COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}

@@ -33,12 +33,12 @@ import sys
 import time
 from pathlib import Path
 
-from mission.planner import MissionPlanner
-from mission.report import format_history, format_table, make_report
-from mission.report_io import write_json_atomic
-from mission.scenario import load_scenario
-from mission.sequencing import dynamic_programming
-from mission.tensors import exhaustive_chain_count
+from mission.planning.exact import dynamic_programming
+from mission.planning.planner import MissionPlanner
+from mission.planning.tensors import exhaustive_chain_count
+from mission.reporting.files import write_json_atomic
+from mission.reporting.report import format_history, format_table, make_report
+from mission.scenario.loading import load_scenario
 
 REWARD_TARGET = 446.3  # 99 % of the best plan known, 10 7 5 8 6 2 3 4 1 9 (449.2 with these legs)
 SOLVES_TARGET = 0.12  # of the exhaustive tensor's solves
@@ -57,7 +57,7 @@ def check(label: str, ok: bool, detail: str) -> bool:
 
 def compare_workers(scenario, serial, serial_wall: float) -> None:
     """The exhaustive tensor on 2 local processes and on a Dask LocalCluster of 2 workers."""
-    from mission.executor import DaskExecutor, PoolExecutor
+    from mission.execution.executor import DaskExecutor, PoolExecutor
 
     print("\ntargets (issue 9): exhaustive tensor on 2 workers >= 1.7x faster than serial")
     for label, make in (
@@ -241,7 +241,7 @@ def main() -> int:
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
     if args.plot:
-        from mission.plots import convergence_path, plot_convergence, plot_planning
+        from mission.reporting.plots import convergence_path, plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
         print(f"wrote {plot_convergence(evo, convergence_path(args.plot), ten)}")

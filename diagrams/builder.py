@@ -48,9 +48,11 @@ from diagrams.scene import make_scene
 from diagrams.supervisor import CAPTURE_MODES, MissionSupervisor
 from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
-from mission.models import configure_parser
-from mission.scenario import Scenario, ScenarioError, validate_simulation
-from mission.vehicle import make_vehicle
+from mission.errors import ScenarioError
+from mission.scenario.types import Scenario
+from mission.scenario.validation import validate_simulation
+from mission.vehicles.models import configure_parser
+from mission.vehicles.registry import make_vehicle
 
 # System names, so that callers find them with diagram.GetSubsystemByName(...).
 PLANT, SCENE_GRAPH, TRACKER, SUPERVISOR = "plant", "scene_graph", "tracker", "supervisor"
@@ -117,7 +119,7 @@ def make_mission_diagram(
     if not (math.isfinite(sigma) and sigma >= 0):
         raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
     if planner is None:
-        from mission.planner import MissionPlanner  # the planner is heavy; import when needed
+        from mission.planning.planner import MissionPlanner
 
         planner = MissionPlanner(scenario)
     if plan is None:
@@ -133,7 +135,7 @@ def make_mission_diagram(
     parser = configure_parser(Parser(plant))
     vehicle = make_vehicle(scenario)
     # No contact is modelled (free space; the grasp IK keeps the arm off the base on its own
-    # plant), so the simulation plant carries no collision geometry (mission.models).
+    # plant), so the simulation plant carries no collision geometry (mission.vehicles.models).
     vehicle.add_model(plant, parser, collision=False)
     scene = make_scene(scenario)
     scene.add_geometry(plant, parser)
@@ -224,7 +226,7 @@ def make_mission_diagram(
 def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port):
     """The arm's loop (see the module); returns (the switched thruster command, the arm torques,
     the debris carrier port, the ArmController)."""
-    from mission.grasp import GraspPlanner  # IK and its plant: only for arm captures
+    from mission.vehicles.grasp import GraspPlanner
 
     arm = scenario.arm
     switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)

@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from diagrams.capture_sequencer import base_displacement
-from mission.vehicle import make_vehicle
+from mission.vehicles.registry import make_vehicle
 
 # Drake's SpatialMomentum coefficients: angular about the point, then linear.
 MOMENTUM_NAMES = ("h_x [kg m^2/s]", "h_y [kg m^2/s]", "h_z [kg m^2/s]", "l_x [kg m/s]",

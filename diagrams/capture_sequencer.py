@@ -2,7 +2,7 @@
 
 The mission supervisor asks for a capture (`capture_request` = the task id) once the base has
 arrived at the task and its thrusters are off; this system then
-1. reach: plans the grasp configuration by inverse kinematics (mission.grasp.GraspPlanner: tool
+1. reach: plans the grasp configuration by inverse kinematics (mission.vehicles.grasp.GraspPlanner: tool
    point on the target, gripper axis as close to the line of sight as the arm allows, joint
    limits, no collision with the base) at the base pose the arm's reaction will have carried the
    base to by the end of the reach (free-floating prediction), and outputs the minimum-jerk joint
@@ -39,8 +39,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from mission.grasp import GraspPlanner, JointMotion
-from mission.vehicle import make_vehicle
+from mission.vehicles.grasp import GraspPlanner, JointMotion
+from mission.vehicles.registry import make_vehicle
 
 AT_TASK, IN_GRIPPER, HOLD_SLOT_0 = 0, 1, 2  # carrier codes (diagrams.debris)
 
@@ -243,7 +243,7 @@ class ArmCaptureSequencer(LeafSystem):
 
     def _reach(self, progress, positions, velocities, duration: float, time: float):
         """Plans a reach from the true state (the base's residual motion included in the
-        prediction, mission.grasp) and starts it; aborts when there is no grasp configuration."""
+        prediction, mission.vehicles.grasp) and starts it; aborts when there is no grasp configuration."""
         solution, motion = self.planner.plan_reach(
             positions, self.targets[progress.task], duration, velocities
         )

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from mission.vehicle import Vehicle
+from mission.vehicles.base import Vehicle
 
 
 def _indices(vehicle: Vehicle, plant: MultibodyPlant) -> np.ndarray:

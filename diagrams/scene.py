@@ -30,8 +30,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from diagrams.debris import DebrisPoses, debris_frame_name, hold_slot_poses
-from mission.scenario import Scenario
-from mission.vehicle import make_vehicle
+from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 OBSTACLE_HEIGHT = 0.3  # [m], a column standing on the table
 OBSTACLE_COLOR = np.array([0.55, 0.15, 0.12, 1.0])

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mission.report_io import write_text_atomic
+from mission.reporting.files import write_text_atomic
 
 
 def simulation_report(result, scenario) -> dict:

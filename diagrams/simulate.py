@@ -25,9 +25,11 @@ from diagrams.capture_sequencer import ArmAbortRecord, ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import CAPTURE_MODES, CaptureRecord, MissionStatus, ReplanRecord
-from mission.report_io import write_text_atomic
-from mission.scenario import Scenario, ScenarioError
-from mission.vehicle import make_vehicle
+from mission.errors import ScenarioError
+from mission.legs.result import LegResult
+from mission.reporting.files import write_text_atomic
+from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 METHODS = ("nontensor", "tensor", "evolution")
 CHUNK = 1.0  # simulated seconds between progress-bar updates [s]
@@ -112,7 +114,7 @@ def simulate_mission(
         raise ValueError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
     started = time.perf_counter()
     if planner is None:
-        from mission.planner import MissionPlanner
+        from mission.planning.planner import MissionPlanner
 
         planner = MissionPlanner(scenario, method=method, progress=progress)
     if plan is None:
@@ -200,7 +202,7 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     """
     import json
 
-    from mission.executor import scenario_from_dict
+    from mission.execution.executor import scenario_from_dict
 
     path = Path(path)
     try:
@@ -224,7 +226,10 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
         )
     scenario = scenario or saved
     try:
-        legs = [_leg_from_report(scenario, leg) for leg in entry["legs"]]
+        legs = [
+            LegResult.from_dict(leg, scenario.task(int(leg["to"])).position)
+            for leg in entry["legs"]
+        ]
         plan = _saved_plan(scenario, method, entry, legs)
     except (KeyError, TypeError, ValueError) as error:
         raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
@@ -236,26 +241,8 @@ def _plan_relevant(scenario: Scenario) -> dict:
     return {key: value for key, value in data.items() if key not in ("name", "simulation")}
 
 
-def _leg_from_report(scenario: Scenario, data: dict):
-    from mission.transfer import LegResult
-
-    arrays = {key: np.asarray(data[key], dtype=float) for key in ("t", "q", "v", "u")}
-    return LegResult(
-        success=bool(data["success"]),
-        status=str(data["status"]),
-        iterations=int(data["iterations"]),
-        toa=float(data["toa"]),
-        cost=float(data["cost"]),
-        reward=float(data["reward"]),
-        wall_s=float(data["wall_s"]),
-        attempts=1,
-        target=np.asarray(scenario.task(int(data["to"])).position, dtype=float),
-        **arrays,
-    )
-
-
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
-    from mission.planner import MissionPlan
+    from mission.planning.planner import MissionPlan
 
     sequence = [int(task) for task in entry["sequence"]]
     if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):

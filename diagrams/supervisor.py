@@ -68,8 +68,8 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
-from mission.scenario import Scenario
-from mission.vehicle import make_vehicle
+from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 CAPTURE_MODES = ("pose", "arm")
 
@@ -128,7 +128,7 @@ class ActiveLeg:
     """A planned leg being flown: the task it captures, the leg, and its trajectories from t0."""
 
     task: int
-    leg: object  # mission.transfer.LegResult
+    leg: object  # mission.legs.solver.LegResult
     start_time: float  # simulation time at which tau = 0 [s]
     q: PiecewisePolynomial  # cubic Hermite through (t, q, v)
     v: PiecewisePolynomial  # its derivative

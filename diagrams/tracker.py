@@ -25,8 +25,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from mission.scenario import Scenario
-from mission.vehicle import make_vehicle
+from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 
 def wrap_to_pi(angle):

@@ -1,58 +1,51 @@
 """Multi-target spacecraft mission planning by task effectiveness evaluation tensor evolution.
 
-Public API (imported lazily, so `mission` loads without pydrake until one of these is used):
+The package is laid out by concept (docs/architecture.md):
 
-    load_scenario, Scenario, ScenarioError          scenarios (mission.scenario)
-    make_vehicle, Vehicle                           the vehicle interface (mission.vehicle)
-    PlanarVehicle, SpatialVehicle                   the two vehicles (.planar_vehicle, .spatial_vehicle)
-    RigidBodyModel                                  the spatial transfer dynamics (mission.rigid_body)
-    check_spatial_leg                               independent re-check of a spatial leg (mission.leg_check)
-    TransferSolver, LegResult                       one leg, Hermite-Simpson + IPOPT (mission.transfer)
-    LegCache                                        counted, never-repeated solves (mission.legs)
-    EffectivenessTensors                            EASPT_K, ETUPT_K, Lambda_K (mission.tensors)
-    ChainStore                                      sparse entries by chain (mission.chain_store)
-    genetic_algorithm, dynamic_programming          sequencing (mission.sequencing)
-    DenseLegRewards                                 a dense W as a leg-reward model (sequencing)
-    MissionPlanner, MissionPlan, METHODS            the three planning methods (mission.planner)
-    IterationRecord                                 one evolution iteration (mission.evolution)
-    make_report, plot_planning, plot_convergence    report and figures (mission.report, .plots)
+    mission.scenario    scenarios: typed dataclasses, loading, validation, random layouts
+    mission.vehicles    the vehicle interface, the planar and spatial vehicles, SDF models, grasps
+    mission.legs        one leg: result, solver, transcription, residuals, guesses, check, cache, store
+    mission.planning    tensors, chain store, tensor evolution, planner, sequencing (GA, exact)
+    mission.execution   where legs and layouts run (serial, process pool, Dask), campaigns
+    mission.reporting   reports, atomic files, plots, progress bars
+    mission.cli         the `mission` command line, one module per subcommand
+
+The names below are the most used ones, imported lazily (so `import mission` loads no pydrake).
 """
 
-from __future__ import annotations
+from mission._exports import lazy_exports
 
-import importlib
-
-_EXPORTS = {
-    "load_scenario": "mission.scenario",
-    "Scenario": "mission.scenario",
-    "ScenarioError": "mission.scenario",
-    "make_vehicle": "mission.vehicle",
-    "Vehicle": "mission.vehicle",
-    "PlanarVehicle": "mission.planar_vehicle",
-    "SpatialVehicle": "mission.spatial_vehicle",
-    "RigidBodyModel": "mission.rigid_body",
-    "check_spatial_leg": "mission.leg_check",
-    "TransferSolver": "mission.transfer",
-    "LegResult": "mission.transfer",
-    "LegCache": "mission.legs",
-    "EffectivenessTensors": "mission.tensors",
-    "ChainStore": "mission.chain_store",
-    "DenseLegRewards": "mission.sequencing",
-    "IterationRecord": "mission.evolution",
-    "plot_convergence": "mission.plots",
-    "genetic_algorithm": "mission.sequencing",
-    "dynamic_programming": "mission.sequencing",
-    "MissionPlanner": "mission.planner",
-    "MissionPlan": "mission.planner",
-    "METHODS": "mission.planner",
-    "make_report": "mission.report",
-    "plot_planning": "mission.plots",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'mission' has no attribute {name!r}")
+__getattr__, __dir__, __all__ = lazy_exports(
+    __name__,
+    {
+        "MissionError": "mission.errors",
+        "ScenarioError": "mission.errors",
+        "load_scenario": "mission.scenario.loading",
+        "Scenario": "mission.scenario.types",
+        "random_layout": "mission.scenario.layouts",
+        "make_vehicle": "mission.vehicles.registry",
+        "Vehicle": "mission.vehicles.base",
+        "PlanarVehicle": "mission.vehicles.planar",
+        "SpatialVehicle": "mission.vehicles.spatial",
+        "RigidBodyModel": "mission.vehicles.rigid_body",
+        "LegResult": "mission.legs.result",
+        "TransferSolver": "mission.legs.solver",
+        "LegCache": "mission.legs.cache",
+        "LegStore": "mission.legs.store",
+        "check_spatial_leg": "mission.legs.check",
+        "METHODS": "mission.planning.methods",
+        "MissionPlanner": "mission.planning.planner",
+        "MissionPlan": "mission.planning.planner",
+        "EffectivenessTensors": "mission.planning.tensors",
+        "ChainStore": "mission.planning.chain_store",
+        "IterationRecord": "mission.planning.evolution",
+        "genetic_algorithm": "mission.planning.genetic",
+        "dynamic_programming": "mission.planning.exact",
+        "DenseLegRewards": "mission.planning.rewards",
+        "make_executor": "mission.execution.executor",
+        "run_campaign": "mission.execution.campaign",
+        "make_report": "mission.reporting.report",
+        "plot_planning": "mission.reporting.plots",
+        "plot_convergence": "mission.reporting.plots",
+    },
+)

@@ -1,5 +1,5 @@
 """`python -m mission ...` runs the `mission` command line."""
 
-from mission.cli import main
+from mission.cli.main import main
 
 raise SystemExit(main())

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from mission.transfer import LegResult
-from mission.vehicle import make_vehicle
+from mission.legs.result import LegResult
+from mission.vehicles.registry import make_vehicle
 
 
 def rest_to_rest_leg(scenario, x0, task_id: int, duration: float, knots: int = 21) -> LegResult:

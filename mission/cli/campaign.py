@@ -1,0 +1,110 @@
+"""`mission campaign`: the planning methods on many random layouts.
+
+    mission campaign --tasks 10 --obstacles 3 --count 20 --seed 0 --dask local:2 \\
+        --out out/campaign.json --plot out/campaign.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from mission.cli.common import (
+    add_executor_arguments,
+    add_layout_arguments,
+    add_store_arguments,
+    fail,
+    open_executor,
+    open_store,
+)
+from mission.planning.methods import METHODS
+from mission.reporting.files import ensure_writable
+
+
+# --- mission campaign ----------------------------------------------------------------------------
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+
+    add_layout_arguments(subparser)
+    subparser.add_argument("--count", type=int, default=20, help="layouts (default 20)")
+    subparser.add_argument(
+        "--seed", type=int, default=0, help="layout i has seed SEED + i (default 0)"
+    )
+    subparser.add_argument(
+        "--methods",
+        nargs="+",
+        choices=METHODS,
+        default=list(METHODS),
+        help="methods run on every layout (default: all three)",
+    )
+    subparser.add_argument(
+        "--out",
+        required=True,
+        metavar="PATH",
+        help="campaign JSON, rewritten after each layout; resumed if present",
+    )
+    subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
+    subparser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_arguments(subparser, what="the layouts (one layout per job)")
+    add_store_arguments(subparser)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.execution.campaign import (
+        CampaignSpec,
+        format_summary,
+        layout_scenario,
+        run_campaign,
+    )
+    from mission.scenario.layouts import LayoutError
+
+    if args.count < 1:
+        fail(f"--count: must be >= 1, got {args.count}")
+    for path in (args.out, args.plot):
+        if path:
+            ensure_writable(path)
+    if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
+        fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+    methods = tuple(m for m in METHODS if m in args.methods)
+    spec = CampaignSpec(
+        tasks=args.tasks,
+        obstacles=args.obstacles,
+        count=args.count,
+        seed=args.seed,
+        methods=methods,
+    )
+    try:
+        first = layout_scenario(spec, 0)  # bad counts fail here, before any worker starts
+    except LayoutError as error:
+        fail(str(error))
+    store = open_store(args, first)
+    executor = open_executor(args)
+    try:
+        print(
+            f"campaign: {spec.count} layouts of {spec.tasks} tasks and {spec.obstacles} "
+            f"obstacles (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
+            f"{', '.join(methods)}, on {executor.description}",
+            flush=True,
+        )
+        data = run_campaign(
+            spec,
+            args.out,
+            executor=executor,
+            store_root=None if store is None else store.root,
+            progress=not args.no_progress and sys.stderr.isatty(),
+        )
+    except KeyboardInterrupt:
+        print(
+            f"interrupted; the layouts finished are in {args.out}: rerun the same command to go on",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        executor.close()
+    print(format_summary(data))
+    print(f"wrote {args.out}")
+    if args.plot:
+        from mission.execution.campaign import plot_campaign
+
+        print(f"wrote {plot_campaign(data, args.plot)}")
+    failed = any(not m["success"] for lay in data["layouts"] for m in lay["methods"].values())
+    return 1 if failed else 0

@@ -1,0 +1,103 @@
+"""What the subcommands share: the user-error type of the command line, and the arguments and
+set-up of the scenario, the leg store and the executor, the same for every subcommand."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from mission.errors import MissionError
+from mission.scenario.validation import VEHICLES
+
+
+class CliError(MissionError):
+    """A bad command-line argument; the message is one line naming the argument at fault."""
+
+
+def fail(message: str):
+    """Raises CliError(message): the command prints `mission: error: <message>` and exits 2."""
+    raise CliError(message)
+
+
+def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
+    """`--scenario NAME|PATH`, the same for every subcommand."""
+    subparser.add_argument(
+        "--scenario",
+        default="table1",
+        metavar="NAME|PATH",
+        help="built-in scenario name or YAML file (default: table1)",
+    )
+
+
+def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
+    """`--store PATH` and `--no-store`, the same for every subcommand that solves legs."""
+    from mission.legs.store import default_store_path
+
+    subparser.add_argument(
+        "--store", metavar="PATH", help=f"persistent leg store (default {default_store_path()})"
+    )
+    subparser.add_argument(
+        "--no-store", action="store_true", help="neither read nor write the leg store"
+    )
+
+
+def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> None:
+    """`--workers N` and `--dask local[:N] | tcp://HOST:PORT`."""
+    subparser.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help=f"local processes for {what} (default 1: this process)",
+    )
+    subparser.add_argument(
+        "--dask",
+        metavar="SPEC",
+        help=f"run {what} on Dask: local[:N] starts a LocalCluster of N "
+        "workers (2 by default), tcp://HOST:PORT joins a running scheduler",
+    )
+
+
+def open_store(args: argparse.Namespace, scenario):
+    """The LegStore the flags ask for, or None with --no-store."""
+    from mission.legs.store import LegStore, default_store_path
+
+    if args.no_store:
+        if args.store:
+            fail("--store and --no-store: give one of them")
+        return None
+    root = args.store or default_store_path()
+    if os.path.exists(root) and not os.path.isdir(root):
+        fail(f"--store {root}: is a file, expected a folder")
+    return LegStore(root, scenario)
+
+
+def open_executor(args: argparse.Namespace):
+    """The executor the flags ask for (serial, a local pool or Dask); close it when done."""
+    from mission.execution.executor import make_executor, parse_dask
+
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        fail(f"--workers: must be >= 1, got {workers}")
+    if args.dask is not None:
+        try:
+            address, _ = parse_dask(args.dask)
+        except ValueError as error:
+            fail(str(error))
+        try:
+            return make_executor(workers=workers or 1, dask=args.dask)
+        except (OSError, TimeoutError) as error:
+            fail(f"--dask {address}: cannot connect ({error})")
+    return make_executor(workers=workers or 1)
+
+
+def add_layout_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--tasks", type=int, default=10, metavar="M", help="tasks (default 10)")
+    parser.add_argument(
+        "--obstacles", type=int, default=3, metavar="N", help="obstacles (default 3)"
+    )
+    parser.add_argument(
+        "--vehicle",
+        default="planar",
+        choices=VEHICLES,
+        help="vehicle (default planar; random spatial layouts are not available yet)",
+    )

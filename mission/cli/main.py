@@ -1,0 +1,67 @@
+"""The `mission` command line (also `python -m mission`).
+
+Each subcommand is a module of `mission.cli` that defines `add_arguments(subparser)` and
+`run(args) -> int`, registered in `SUBCOMMANDS`:
+
+    mission leg --scenario table1 --chain 5 3 --json out/legs.json
+    mission plan --scenario table1 --method all --report out/report.json
+    mission simulate --scenario table1 --record out/mission.html
+    mission scenario random --tasks 10 --seed 0 -o out/random.yaml
+    mission campaign --tasks 10 --count 20 --out out/campaign.json
+
+User errors (a bad scenario, an unknown task id, an unwritable path: any `MissionError`) print one
+line `mission: error: ...` to stderr and exit with status 2; a failed leg or run exits with status
+1 after everything has been printed and written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from mission.errors import MissionError
+
+PROG = "mission"
+
+# (name, module, help); the modules are imported when the parser is built, and import pydrake
+# only inside `run`, after the cheap checks of the arguments.
+SUBCOMMANDS = (
+    ("leg", "mission.cli.leg", "solve a chain of transfers (legs) from the start state"),
+    ("plan", "mission.cli.plan", "plan the task order (see README, Planning)"),
+    ("simulate", "mission.cli.simulate", "simulate a mission (see README, Simulation)"),
+    ("scenario", "mission.cli.scenario", "write scenarios (random layouts)"),
+    (
+        "campaign",
+        "mission.cli.campaign",
+        "the planning methods on many random layouts (see README, Campaigns)",
+    ),
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args))
+    except MissionError as error:
+        print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
+        return 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Multi-target spacecraft mission planning with Drake."
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, module_name, help_text in SUBCOMMANDS:
+        module = importlib.import_module(module_name)
+        subparser = subparsers.add_parser(name, help=help_text, description=help_text)
+        module.add_arguments(subparser)
+        subparser.set_defaults(run=module.run)
+    return parser
+
+
+def one_line(error: Exception) -> str:
+    return " ".join(str(error).split())

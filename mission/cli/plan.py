@@ -1,0 +1,151 @@
+"""`mission plan`: plan a scenario with one or all methods and print the paper's comparison.
+
+mission plan --scenario table1 --method all --report out/report.json --plot out/plan.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from mission.cli.common import fail
+from mission.reporting.files import ensure_writable, write_json_atomic
+from mission.scenario.loading import load_scenario
+
+METHOD_CHOICES = ("nontensor", "tensor", "evolution", "all")
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    from mission.cli.common import add_scenario_argument
+
+    add_scenario_argument(subparser)
+    subparser.add_argument(
+        "--method",
+        default="all",
+        choices=METHOD_CHOICES,
+        help="planning method, or all three in turn (default: all)",
+    )
+    subparser.add_argument("--report", metavar="PATH", help="write the JSON report here")
+    subparser.add_argument("--plot", metavar="PATH", help="write the trajectories and bars (PNG)")
+    subparser.add_argument(
+        "--order", type=int, metavar="K", help="tensor order (scenario's default)"
+    )
+    subparser.add_argument("--seed", type=int, metavar="N", help="GA seed (scenario's default)")
+    subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
+    from mission.cli.common import add_executor_arguments, add_store_arguments
+
+    add_executor_arguments(subparser, what="batches of independent legs")
+    add_store_arguments(subparser)
+    subparser.add_argument(
+        "--max-solves",
+        type=int,
+        metavar="N",
+        help="refuse an exhaustive tensor above N solves (scenario's default)",
+    )
+    subparser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="print the evolution's history, one row per iteration",
+    )
+    subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _scenario_with_overrides(args):
+    scenario = load_scenario(args.scenario)
+    planner = scenario.planner
+    changes = {
+        k: v
+        for k, v in (
+            ("order", args.order),
+            ("seed", args.seed),
+            ("sequencer", args.sequencer),
+            ("workers", args.workers),
+            ("max_solves", args.max_solves),
+        )
+        if v is not None
+    }
+    if changes:
+        scenario = scenario.replace(planner=dataclasses.replace(planner, **changes))
+    return scenario
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = _scenario_with_overrides(args)
+    for path in (args.report, args.plot):
+        if path:
+            ensure_writable(path)
+    if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
+        fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+
+    from mission.cli.common import open_executor, open_store
+
+    store = open_store(args, scenario)
+    executor = open_executor(args)
+    try:
+        return _plan(args, scenario, executor, store)
+    finally:
+        executor.close()
+
+
+def _plan(args, scenario, executor, store) -> int:
+    from mission.planning.planner import MissionPlanner
+    from mission.reporting.report import format_history, format_table, make_report
+
+    methods = ("nontensor", "tensor", "evolution") if args.method == "all" else (args.method,)
+    planners = {
+        m: MissionPlanner(
+            scenario,
+            method=m,
+            progress=not args.no_progress and None,
+            executor=executor,
+            store=store,
+        )
+        for m in methods
+    }
+    if "tensor" in planners:  # state its solve count, and refuse it, before anything runs
+        print(
+            f"tensor: {planners['tensor'].exhaustive_solves()} entries to solve up front "
+            f"(max_solves {scenario.planner.max_solves})",
+            flush=True,
+        )
+        try:
+            planners["tensor"].check_budget()
+        except ValueError as error:
+            fail(str(error))
+    print(
+        f"scenario {scenario.name}: {len(scenario.tasks)} tasks, order K = "
+        f"{scenario.planner.order}, xi = {scenario.planner.xi} m, "
+        f"sequencer {scenario.planner.sequencer}",
+        flush=True,
+    )
+    plans = {}
+    for method, planner in planners.items():
+        try:
+            plan = planner.plan()
+        except ValueError as error:  # a dense view that does not fit (the DP sequencer)
+            fail(f"{method}: {error}")
+        plans[method] = plan
+        stored = f" ({plan.store_hits} from the store)" if store is not None else ""
+        print(
+            f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves{stored}, "
+            f"{plan.wall_s:.1f} s",
+            flush=True,
+        )
+    print()
+    print(format_table(plans))
+    if args.verbose and "evolution" in plans:
+        print(
+            f"\nevolution history (K = {plans['evolution'].order}, xi = {scenario.planner.xi} m):"
+        )
+        print(format_history(plans["evolution"]))
+    if args.report:
+        print(f"wrote {write_json_atomic(args.report, make_report(scenario, plans))}")
+    if args.plot:
+        from mission.reporting.plots import convergence_path, plot_convergence, plot_planning
+
+        print(f"wrote {plot_planning(scenario, plans, args.plot)}")
+        if "evolution" in plans:
+            path = convergence_path(args.plot)
+            print(f"wrote {plot_convergence(plans['evolution'], path, plans.get('tensor'))}")
+    return 0 if all(plan.success for plan in plans.values()) else 1

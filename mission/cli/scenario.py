@@ -1,0 +1,40 @@
+"""`mission scenario random`: a seeded random layout, written as a scenario file.
+
+mission scenario random --tasks 10 --obstacles 3 --seed 0 -o out/random.yaml
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mission.cli.common import add_layout_arguments, fail
+from mission.reporting.files import ensure_writable, write_text_atomic
+
+
+# --- mission scenario random ---------------------------------------------------------------------
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    actions = subparser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    random = actions.add_parser(
+        "random", help="write a seeded random layout (valid by construction)"
+    )
+    add_layout_arguments(random)
+    random.add_argument("--seed", type=int, default=0, help="layout seed (default 0)")
+    random.add_argument("-o", "--output", required=True, metavar="PATH", help="the YAML to write")
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.scenario.layouts import LayoutError, random_layout
+
+    ensure_writable(args.output)
+    try:
+        scenario, text = random_layout(
+            tasks=args.tasks, obstacles=args.obstacles, seed=args.seed, vehicle=args.vehicle
+        )
+    except LayoutError as error:
+        fail(str(error))
+    path = write_text_atomic(args.output, text)
+    print(
+        f"wrote {path}: {scenario.name}, {len(scenario.tasks)} tasks, "
+        f"{len(scenario.obstacles)} obstacles"
+    )
+    return 0

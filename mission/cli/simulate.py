@@ -1,0 +1,186 @@
+"""`mission simulate`: fly a planned mission in closed loop and print its captures.
+
+    mission simulate --scenario table1 [--method evolution] [--disturbance SIGMA] [--record out/mission.html]
+    mission simulate --plan out/report.json [--method evolution]    # fly a saved plan
+    mission simulate --scenario debris3d --record out/d3d.html --report out/d3d.json
+    mission simulate --capture pose            # the base's capture pose counts as the capture
+
+Works for either vehicle (the Diagram is built from the scenario's). By default the manipulator
+captures (`--capture arm`, docs/method.md section 11): at each task the base floats free while the
+arm reaches, grasps and stows the debris. Prints each capture (task, time, reward; with the arm
+also reach time, grasp error and the base's drift) and the total. `--record` writes Meshcat's
+standalone HTML replay (no server needed to open it) and `--report` the JSON report
+(diagrams/sim_report.py), both atomically; Meshcat binds to localhost on a free port.
+Exit status: 0 when every task is captured, 1 when the mission failed (the reason is printed),
+2 for a user error (one line `mission: error: ...` on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from mission.cli.common import (
+    add_executor_arguments,
+    add_scenario_argument,
+    add_store_arguments,
+    fail,
+    open_executor,
+    open_store,
+)
+from mission.errors import OutputError
+from mission.planning.methods import METHODS
+from mission.reporting.files import ensure_writable
+from mission.scenario.loading import load_scenario
+from mission.scenario.validation import CAPTURE_MODES
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    add_scenario_argument(subparser)
+    subparser.set_defaults(scenario=None)  # table1, or the report's scenario with --plan
+    subparser.add_argument(
+        "--method",
+        default="evolution",
+        choices=METHODS,
+        help="how the task order is planned (default: evolution)",
+    )
+    subparser.add_argument(
+        "--disturbance",
+        type=float,
+        metavar="SIGMA",
+        help="random force on the spacecraft: sigma [N] on each force coordinate (Fx, Fy; Fz in "
+        "3-D), torque sigma = SIGMA x simulation.disturbance_torque_arm on each attitude "
+        "coordinate, held for simulation.disturbance_period seconds (default: the scenario's "
+        "simulation.disturbance, 0 in table1 and debris3d)",
+    )
+    subparser.add_argument(
+        "--capture",
+        default="arm",
+        choices=CAPTURE_MODES,
+        help="arm: the manipulator reaches, grasps and stows each piece of debris while the base "
+        "floats free; pose: a capture is the base reaching its capture pose (default: arm)",
+    )
+    subparser.add_argument(
+        "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
+    )
+    subparser.add_argument(
+        "--report", metavar="PATH", help="write the run's JSON report (captures, replans, totals)"
+    )
+    subparser.add_argument(
+        "--plan",
+        metavar="REPORT",
+        help="fly the --method's plan saved by `mission plan --report REPORT` instead of planning "
+        "(the report's scenario unless --scenario is given; replans still solve legs)",
+    )
+    add_executor_arguments(subparser, what="batches of independent legs")
+    add_store_arguments(subparser)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        name = args.scenario or (None if args.plan else "table1")  # --plan: the report's
+        scenario = load_scenario(name) if name else None
+        if args.disturbance is not None and not (
+            math.isfinite(args.disturbance) and args.disturbance >= 0
+        ):
+            fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
+        for path in (args.record, args.report):
+            if path:
+                ensure_writable(path)
+        scenario, result = _simulate(args, scenario)
+        _print(result)
+        if args.report:
+            from diagrams.sim_report import write_simulation_report
+
+            print(f"report: {write_simulation_report(args.report, result, scenario)}")
+    except OSError as error:  # Meshcat's recording is written by Drake
+        raise OutputError(
+            f"{error.filename or args.record}: cannot write ({error.strerror or error})"
+        ) from None
+    return 0 if result.complete else 1
+
+
+def _simulate(args: argparse.Namespace, scenario):
+    """Plans (or loads the saved plan) and flies it; the executor is closed at the end."""
+    from diagrams.simulate import load_plan, simulate_mission  # pydrake: after the checks
+    from mission.planning.planner import MissionPlanner
+
+    plan = None
+    if args.plan is not None:
+        scenario, plan = load_plan(args.plan, args.method, scenario=scenario)
+    store = open_store(args, scenario)
+    executor = open_executor(args)
+    try:
+        planner = MissionPlanner(
+            scenario,
+            method=args.method,
+            progress=sys.stderr.isatty(),
+            executor=executor,
+            store=store,
+        )
+        result = simulate_mission(
+            scenario,
+            method=args.method,
+            disturbance=args.disturbance,
+            record=args.record,
+            progress=sys.stderr.isatty(),
+            planner=planner,
+            plan=plan,
+            capture=args.capture,
+        )
+        return scenario, result
+    finally:
+        executor.close()
+
+
+def _print(result) -> None:
+    plan = result.plan
+    print(
+        f"plan ({result.method}, K = {plan.order}): {' '.join(map(str, plan.sequence))}; "
+        f"fine reward {plan.fine_reward:.3f}; planning {result.planning_wall_s:.1f} s"
+    )
+    arm = {record.task: record for record in result.arm_captures}
+    header = f"{'task':>4}  {'time [s]':>9}  {'leg [s]':>8}  {'reward':>8}"
+    if result.capture == "arm":
+        header += (
+            f"  {'reach [s]':>9}  {'grasp [mm]':>10}  {'drift [mm]':>10}  {'turn [deg]':>10}"
+            f"  {'phase drift [mm]':>16}"
+        )
+    print(header)
+    for capture in result.captures:
+        line = f"{capture.task:>4}  {capture.time:>9.2f}  {capture.leg_time:>8.2f}  {capture.reward:>8.3f}"
+        record = arm.get(capture.task)
+        if record is not None:
+            line += (
+                f"  {record.reach_s:>9.2f}  {1e3 * record.grasp_error:>10.2f}"
+                f"  {1e3 * record.drift_position:>10.2f}"
+                f"  {math.degrees(record.drift_attitude):>10.3f}"
+                f"  {1e3 * record.phase_drift_position:>16.2f}"
+            )
+        print(line)
+    captured, total = len(result.captures), len(plan.sequence)
+    print(f"total reward {result.total_reward:.3f} ({captured}/{total} captures)")
+    replans = [r for r in result.replans if r.succeeded]
+    failed = len(result.replans) - len(replans)
+    print(
+        f"replans {len(replans)}"
+        + (f" ({failed} failed)" if failed else "")
+        + f"; trajectory solves {result.solves}; disturbance sigma {result.disturbance:g} N"
+    )
+    for record in result.replans:
+        outcome = (
+            " ".join(map(str, record.sequence)) if record.succeeded else f"failed: {record.failure}"
+        )
+        print(
+            f"  t = {record.time:7.2f} s  {record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}"
+        )
+    for abort in result.arm_aborts:
+        print(f"  t = {abort.time:7.2f} s  arm abort: {abort.reason}")
+    capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
+    phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
+    print(f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall")
+    if result.recording is not None:
+        print(f"recording: {result.recording}")
+    if not result.complete:
+        print(f"mission failed: {result.failure}")

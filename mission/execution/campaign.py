@@ -1,0 +1,263 @@
+"""Campaigns: the planning methods on many seeded random layouts, resumable, on any executor.
+
+    result = run_campaign(CampaignSpec(tasks=10, obstacles=3, count=20, seed=0), "campaign.json")
+
+Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i)`, the same as
+`mission scenario random --seed S+i`. Each layout is one job on the executor (a worker runs every
+method on it, its legs one after another, and returns plain numbers), so the layouts of a campaign
+run side by side. After each layout the output JSON is rewritten atomically: a killed campaign
+loses only the layouts it was running, and a rerun with the same output runs only the layouts not
+in it yet.
+
+    {"campaign": {"tasks", "obstacles", "seed", "methods", "overrides"},
+     "layouts": [{"index", "seed", "name", "methods": {method: {"fine_reward", "relative_reward",
+                  "predicted_reward", "solves", "store_hits", "iterations", "wall_s", "sequence",
+                  "success", "failed_statuses"}}}, ...],
+     "summary": {method: {...distributions...}}}
+
+A method's `relative_reward` is its fine reward over the best fine reward of the layout's methods.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mission.cli.common import CliError
+from mission.reporting.files import write_json_atomic
+from mission.reporting.progress import progress_bar
+
+METHOD_ORDER = ("nontensor", "tensor", "evolution")
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    tasks: int = 10
+    obstacles: int = 3
+    count: int = 20
+    seed: int = 0
+    methods: tuple[str, ...] = METHOD_ORDER
+    overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
+
+    def header(self) -> dict:
+        """What identifies a campaign's results (the count may grow between runs)."""
+        return {
+            "tasks": self.tasks,
+            "obstacles": self.obstacles,
+            "seed": self.seed,
+            "methods": list(self.methods),
+            "overrides": self.overrides,
+        }
+
+
+def layout_scenario(spec: CampaignSpec, index: int):
+    """The validated Scenario of layout `index` (seed spec.seed + index), overrides applied."""
+    import dataclasses
+
+    from mission.scenario.layouts import random_layout
+
+    scenario, _ = random_layout(tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index)
+    changes = {}
+    for name, values in spec.overrides.items():
+        changes[name] = dataclasses.replace(getattr(scenario, name), **values)
+    return scenario.replace(**changes) if changes else scenario
+
+
+def run_layout(spec: CampaignSpec, index: int, store_root: str | None) -> dict:
+    """Plans layout `index` with every method of the spec (in a worker); returns plain data."""
+    from mission.legs.store import LegStore
+    from mission.planning.planner import MissionPlanner
+
+    scenario = layout_scenario(spec, index)
+    store = LegStore(store_root, scenario) if store_root else None
+    methods = {}
+    for method in spec.methods:
+        plan = MissionPlanner(
+            scenario, method=method, progress=False, workers=1, store=store
+        ).plan()
+        methods[method] = {
+            "fine_reward": plan.fine_reward,
+            "predicted_reward": plan.predicted_reward,
+            "solves": plan.solves,
+            "store_hits": plan.store_hits,
+            "iterations": plan.iterations,
+            "wall_s": plan.wall_s,
+            "sequence": list(plan.sequence),
+            "success": plan.success,
+            "failed_statuses": sorted({leg.status for leg in plan.legs if not leg.success}),
+        }
+    best = max(result["fine_reward"] for result in methods.values())
+    for result in methods.values():
+        result["relative_reward"] = result["fine_reward"] / best if best > 0 else 0.0
+    return {"index": index, "seed": spec.seed + index, "name": scenario.name, "methods": methods}
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    out: str | Path,
+    *,
+    executor=None,
+    store_root=None,
+    progress: bool = False,
+    on_layout=None,
+) -> dict:
+    """Runs the layouts of `spec` not yet in `out`, rewriting `out` after each one.
+
+    Args:
+        spec: the campaign.
+        out: the output JSON; resumed when it holds layouts of the same campaign.
+        executor: runs the layouts (`mission.execution.executor`; in this process when None).
+        store_root: the leg store's folder, or None for no store.
+        progress: a tqdm bar on stderr.
+        on_layout: optional callback(layout) after each layout is written.
+
+    Returns:
+        The campaign's data, as written.
+
+    Raises:
+        CliError: `out` holds another campaign's results, or cannot be read or written.
+    """
+    from mission.execution.executor import SerialExecutor
+
+    executor = executor or SerialExecutor()
+    done = {layout["index"]: layout for layout in _resume(out, spec)}
+    todo = [i for i in range(spec.count) if i not in done]
+    bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
+    bar.update(spec.count - len(todo))
+    data = _data(spec, done)
+    jobs = [(spec, index, None if store_root is None else str(store_root)) for index in todo]
+    for _, layout in executor.map(run_layout, jobs):
+        done[layout["index"]] = layout
+        data = _data(spec, done)
+        write_json_atomic(out, data)
+        bar.update(1)
+        bar.set_postfix_str(f"layout {layout['index']} ({layout['name']})")
+        if on_layout is not None:
+            on_layout(layout)
+    bar.close()
+    if not todo:
+        write_json_atomic(out, data)
+    return data
+
+
+def _resume(out, spec: CampaignSpec) -> list[dict]:
+    path = Path(out)
+    if not path.exists():
+        return []
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise CliError(f"--out {path}: cannot resume from it ({error})") from None
+    if not isinstance(data, dict) or data.get("campaign") != spec.header():
+        raise CliError(
+            f"--out {path}: holds a campaign with other settings "
+            f"({data.get('campaign') if isinstance(data, dict) else '?'}); use another file"
+        )
+    return [layout for layout in data.get("layouts", []) if layout["index"] < spec.count]
+
+
+def _data(spec: CampaignSpec, done: dict) -> dict:
+    layouts = [done[index] for index in sorted(done)]
+    return {"campaign": spec.header(), "layouts": layouts, "summary": summarise(layouts)}
+
+
+def summarise(layouts: list[dict]) -> dict:
+    """Per method: relative reward, solves and wall time over the layouts (median, min, max);
+    with both evolution and tensor, the evolution's reward and solves relative to the tensor's."""
+    methods = [m for m in METHOD_ORDER if layouts and m in layouts[0]["methods"]]
+    summary = {}
+    for method in methods:
+        rows = [layout["methods"][method] for layout in layouts]
+        summary[method] = {
+            key: _distribution([row[key] for row in rows])
+            for key in ("relative_reward", "fine_reward", "solves", "wall_s")
+        }
+        summary[method]["failed_layouts"] = sum(not row["success"] for row in rows)
+    if "evolution" in methods and "tensor" in methods:
+        pairs = [(lay["methods"]["evolution"], lay["methods"]["tensor"]) for lay in layouts]
+        summary["evolution_vs_tensor"] = {
+            "reward": _distribution([e["fine_reward"] / t["fine_reward"] for e, t in pairs]),
+            "solves": _distribution([e["solves"] / t["solves"] for e, t in pairs]),
+        }
+    return summary
+
+
+def _distribution(values) -> dict:
+    values = np.asarray(values, dtype=float)
+    return {
+        "median": float(np.median(values)),
+        "min": float(values.min()),
+        "max": float(values.max()),
+        "mean": float(values.mean()),
+    }
+
+
+def format_summary(data: dict) -> str:
+    """The campaign's table: per method the distributions of relative reward, solves and wall."""
+    summary, count = data["summary"], len(data["layouts"])
+    header = (
+        f"{'method':<10} {'rel. reward: median':>20} {'min':>7} {'max':>7}  "
+        f"{'solves: median':>14} {'min':>5} {'max':>5}  {'wall [s]: median':>16} {'max':>7}"
+        f"  failed"
+    )
+    lines = [f"{count} layouts", header, "-" * len(header)]
+    for method in (m for m in METHOD_ORDER if m in summary):
+        s = summary[method]
+        r, n, w = s["relative_reward"], s["solves"], s["wall_s"]
+        lines.append(
+            f"{method:<10} {r['median']:>20.4f} {r['min']:>7.4f} {r['max']:>7.4f}  "
+            f"{n['median']:>14.0f} {n['min']:>5.0f} {n['max']:>5.0f}  {w['median']:>16.1f} "
+            f"{w['max']:>7.1f}  {s['failed_layouts']:>6d}"
+        )
+    if "evolution_vs_tensor" in summary:
+        r, n = summary["evolution_vs_tensor"]["reward"], summary["evolution_vs_tensor"]["solves"]
+        lines.append(
+            f"evolution / tensor: fine reward median {100 * r['median']:.2f} %, min "
+            f"{100 * r['min']:.2f} %; solves median {100 * n['median']:.1f} %, max "
+            f"{100 * n['max']:.1f} %"
+        )
+    return "\n".join(lines)
+
+
+def plot_campaign(data: dict, path) -> Path:
+    """Box plots per method of relative fine reward, solves and wall time; written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mission.reporting.files import save_figure_atomic
+
+    colours = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
+    layouts = data["layouts"]
+    methods = [m for m in METHOD_ORDER if layouts and m in layouts[0]["methods"]]
+    panels = (
+        ("fine reward / best method's", "relative_reward", False),
+        ("trajectory solves", "solves", True),
+        ("planning wall time [s]", "wall_s", True),
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+    rng = np.random.default_rng(0)  # jitter of the dots only
+    for ax, (title, key, log) in zip(axes, panels):
+        values = [[lay["methods"][m][key] for lay in layouts] for m in methods]
+        boxes = ax.boxplot(values, patch_artist=True, widths=0.5)
+        ax.set_xticks(range(1, len(methods) + 1), methods)
+        for patch, method in zip(boxes["boxes"], methods):
+            patch.set_facecolor(colours[method])
+            patch.set_alpha(0.4)
+        for x, column in enumerate(values, start=1):
+            ax.plot(x + rng.uniform(-0.12, 0.12, len(column)), column, ".", color="black", ms=4)
+        if log:
+            ax.set_yscale("log")
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3)
+    spec = data["campaign"]
+    fig.suptitle(
+        f"campaign: {len(layouts)} random layouts, {spec['tasks']} tasks, "
+        f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
+        fontsize=10,
+    )
+    return save_figure_atomic(fig, path)

@@ -1,0 +1,81 @@
+"""A solved (or failed) leg, and its one plain-data form, which reports, the leg store and saved
+plans share (`LegResult.to_dict` / `LegResult.from_dict`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# The scalar fields of a leg in a report, in the report's order (then the knot arrays).
+REPORT_FIELDS = ("toa", "cost", "reward", "status", "iterations", "wall_s")
+ARRAY_FIELDS = ("t", "q", "v", "u")
+
+
+@dataclass(frozen=True)
+class LegResult:
+    """A solved (or failed) transfer: knots of q, v = q', u (first-order hold) in the vehicle's
+    coordinates, e.g. planar q [m, m, rad], u [N, N, N m]; spatial q [m x3, rad x3], u [N x3, N m x3]."""
+
+    success: bool
+    status: str  # the solver's status of the last attempt, e.g. "Solve_Succeeded"
+    iterations: int  # IPOPT iterations, summed over attempts
+    toa: float  # time of arrival = duration of the leg
+    cost: float  # J = int (u'u + w_T) dt
+    reward: float  # R exp(-alpha TOA); 0 when the leg failed
+    t: np.ndarray  # (N,) knot times from 0
+    q: np.ndarray  # (N, n)
+    v: np.ndarray  # (N, n)
+    u: np.ndarray  # (N, n), first-order hold between knots
+    wall_s: float  # wall time of all attempts
+    attempts: int
+    target: np.ndarray = field(repr=False)  # p_WT [m]
+
+    @property
+    def start_state(self) -> np.ndarray:
+        return np.concatenate([self.q[0], self.v[0]])
+
+    @property
+    def arrival_state(self) -> np.ndarray:
+        return np.concatenate([self.q[-1], self.v[-1]])
+
+    def to_dict(self, fields: tuple[str, ...] = REPORT_FIELDS) -> dict:
+        """Plain JSON-ready data: `fields` (the report's by default), then t, q, v, u as lists."""
+        data = {name: getattr(self, name) for name in fields}
+        data.update({name: getattr(self, name).tolist() for name in ARRAY_FIELDS})
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict, target) -> LegResult:
+        """The leg that `to_dict` wrote (a report's or a leg store's), for the target p_WT [m].
+
+        A missing `reward` reads as 0.0 (the leg store keeps none: its reader recomputes it from
+        its own scenario), a missing `attempts` (a report's leg) as 1.
+
+        Raises:
+            KeyError, TypeError, ValueError: naming the field that is missing or malformed.
+        """
+        t = np.asarray(data["t"], dtype=float)
+        if t.ndim != 1 or len(t) < 2:
+            raise ValueError(f"t has shape {t.shape}")
+        arrays = {name: np.asarray(data[name], dtype=float) for name in ("q", "v", "u")}
+        dofs = arrays["q"].shape[-1] if arrays["q"].ndim == 2 else -1
+        for name, array in arrays.items():
+            if array.shape != (len(t), dofs):
+                raise ValueError(f"{name} has shape {array.shape}, expected {(len(t), dofs)}")
+        success, status = data["success"], data["status"]
+        if not isinstance(success, bool) or not isinstance(status, str):
+            raise TypeError("success must be a bool and status a string")
+        return cls(
+            success=success,
+            status=status,
+            iterations=int(data["iterations"]),
+            toa=float(data["toa"]),
+            cost=float(data["cost"]),
+            reward=float(data.get("reward", 0.0)),
+            t=t,
+            **arrays,
+            wall_s=float(data["wall_s"]),
+            attempts=int(data.get("attempts", 1)),
+            target=np.asarray(target, dtype=float),
+        )

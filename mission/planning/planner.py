@@ -1,0 +1,249 @@
+"""Mission planning by tensor evolution (docs/method.md, section 5) and the two methods it is
+compared with.
+
+    nontensor  TOA from straight-line distance over a mean speed; GA; fine planning.
+    tensor     Lambda = 1: every order-K tensor entry solved up front (refused above
+               planner.max_solves); GA; fine planning.
+    evolution  Lambda = 0: GA on the best predictions available; fine-plan the plan; compare each
+               predicted arrival with the fine one; recompute only the entries off by more than xi
+               (refining an already computed entry with one more predecessor); repeat until every
+               deviation is within xi or the iteration cap is reached (mission.planning.evolution).
+
+Every method ends with fine planning of its plan, and the fine reward is the one reported. All
+trajectory solves go through one LegCache per planner, which counts them and never repeats a leg.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mission.legs.cache import LegCache
+from mission.legs.result import LegResult
+from mission.planning.evolution import IterationRecord, evolve, leg_deviation
+from mission.planning.exact import dynamic_programming
+from mission.planning.genetic import genetic_algorithm
+from mission.planning.rewards import SequenceResult
+from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
+from mission.reporting.progress import progress_bar
+from mission.scenario.types import Scenario
+
+METHODS = ("nontensor", "tensor", "evolution")
+
+
+class SolveBudgetError(ValueError):
+    """The exhaustive tensor would need more solves than planner.max_solves allows."""
+
+
+@dataclass
+class MissionPlan:
+    """A plan and its fine planning. Rewards are sums of R exp(-alpha TOA) over the legs."""
+
+    method: str
+    order: int
+    sequence: list[int]  # task ids in visiting order
+    legs: list[LegResult]  # fine legs; legs[0] starts at the plan's start state
+    predicted_reward: float  # what the method's predictions promised for this sequence
+    fine_reward: float  # what fine planning delivered (the reward that counts)
+    predicted_states: list[np.ndarray]  # predicted arrival state (6,) of each leg
+    solves: int  # distinct legs solved by this planner so far
+    iterations: int  # evolution iterations (1 for the other methods)
+    wall_s: float
+    deviations: list[float] = field(default_factory=list)  # ||p_predicted - p_fine|| [m], inf
+    # where the prediction was a geometric estimate (no state prediction)
+    sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
+    sequencer: SequenceResult | None = None
+    store_hits: int = 0  # of the solves, legs read from the persistent leg store
+    reward_tensor: np.ndarray | None = None  # dense order-K predictions W when they fit
+    history: list[IterationRecord] = field(default_factory=list)  # evolution iterations
+
+    @property
+    def success(self) -> bool:
+        return all(leg.success for leg in self.legs)
+
+
+class MissionPlanner:
+    """Plans a scenario's mission with one method; `replan` re-plans from any state (closed loop).
+
+    Args:
+        scenario: the mission.
+        method: "nontensor", "tensor" or "evolution".
+        order: K (the scenario's planner.order when None).
+        progress: show progress bars on stderr (default: when stderr is a terminal).
+        workers: local processes for batches of independent legs (scenario's default), when
+            neither `cache` nor `executor` is given.
+        cache: the LegCache to solve through (a new one when None).
+        executor: where a new cache solves batches of legs (`mission.execution.executor`).
+        store: the persistent LegStore of a new cache (`mission.legs.store`).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        method: str = "evolution",
+        order: int | None = None,
+        progress: bool | None = None,
+        workers: int | None = None,
+        cache: LegCache | None = None,
+        executor=None,
+        store=None,
+    ):
+        if method not in METHODS:
+            raise ValueError(f"method: unknown {method!r} (expected one of {', '.join(METHODS)})")
+        self.scenario = scenario
+        self.method = method
+        self.order = order if order is not None else scenario.planner.order
+        if not 1 <= self.order <= len(scenario.tasks):
+            raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order}")
+        self.progress = sys.stderr.isatty() if progress is None else progress
+        self.workers = workers if workers is not None else scenario.planner.workers
+        self._own_executor = None  # a pool made here is shut down after each plan
+        if cache is None and executor is None and self.workers > 1:
+            from mission.execution.executor import PoolExecutor
+
+            executor = self._own_executor = PoolExecutor(self.workers)
+        self.cache = cache or LegCache(scenario, executor=executor, store=store)
+        self.tensors: EffectivenessTensors | None = None
+
+    @property
+    def solves(self) -> int:
+        return self.cache.solves
+
+    def exhaustive_solves(self, num_tasks: int | None = None) -> int:
+        """Solves the exhaustive tensor's entries take (before fine planning's longer chains)."""
+        tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
+        return exhaustive_chain_count(tasks, min(self.order, tasks))
+
+    def check_budget(self, num_tasks: int | None = None) -> None:
+        """Raises SolveBudgetError if the exhaustive tensor would exceed planner.max_solves."""
+        needed, limit = self.exhaustive_solves(num_tasks), self.scenario.planner.max_solves
+        if self.method == "tensor" and needed > limit:
+            tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
+            raise SolveBudgetError(
+                f"planner.max_solves: the exhaustive tensor (M = {tasks}, K = {self.order}) needs "
+                f"{needed} solves, above max_solves = {limit}; lower the order or raise --max-solves"
+            )
+
+    def plan(self) -> MissionPlan:
+        """Plans every task of the scenario from its start state."""
+        return self._run(start_state=None, task_ids=self.scenario.task_ids)
+
+    def replan(self, state, done: list[int], remaining: list[int]) -> MissionPlan:
+        """Plans the `remaining` tasks from `state` (e.g. the true state in closed loop).
+
+        Every leg already solved from the same state to the same target is reused.
+        """
+        del done  # the past legs are flown; only the state they led to matters
+        return self._run(start_state=np.asarray(state, float), task_ids=list(remaining))
+
+    # --- the three methods -------------------------------------------------------------------
+    def _run(self, *, start_state, task_ids) -> MissionPlan:
+        try:
+            return self._run_method(start_state=start_state, task_ids=task_ids)
+        finally:
+            if self._own_executor is not None:
+                self._own_executor.close()  # restarted on the next batch, if any
+
+    def _run_method(self, *, start_state, task_ids) -> MissionPlan:
+        started = time.perf_counter()
+        order = 1 if self.method == "nontensor" else min(self.order, len(task_ids))
+        tensors = EffectivenessTensors(
+            self.cache, order, start_state=start_state, task_ids=task_ids
+        )
+        self.tensors = tensors
+        if self.method == "nontensor":
+            plan = self._plan_once(tensors, iterations=1)
+        elif self.method == "tensor":
+            self.check_budget(len(task_ids))
+            tensors.mark_all()
+            self._compute_marked(tensors)
+            plan = self._plan_once(tensors, iterations=1)
+        else:
+            bar = progress_bar(self.progress, "evolution", total=None)
+            plan, plan.history = evolve(self, tensors, bar)
+            bar.close()
+        plan.wall_s = time.perf_counter() - started
+        return plan
+
+    def _plan_once(self, tensors, *, iterations: int) -> MissionPlan:
+        """Sequence on the current predictions, then fine-plan that sequence."""
+        try:  # the dense order-K predictions the sequencer orders on, kept for checks
+            W = tensors.reward_tensor()
+        except ValueError:
+            W = None
+        result = self.sequence(tensors)
+        if self.method == "nontensor":  # its predictions are the geometric estimates only
+            predict = lambda j: tensors.geometric(tensors.chain_for(result.sequence, j, depth=1))  # noqa: E731
+        else:
+            predict = lambda j: tensors.predict_in_plan(result.sequence, j)  # noqa: E731
+        predictions = [predict(j) for j in range(len(result.sequence))]
+        legs = self._fine_plan(tensors, result.sequence)
+        plan = self.make_plan(tensors, result, predictions, legs, iterations)
+        plan.reward_tensor = W
+        return plan
+
+    # --- pieces ------------------------------------------------------------------------------
+    def sequence(self, tensors: EffectivenessTensors) -> SequenceResult:
+        """Orders the tasks on the tensors' current predictions (GA on the sparse entries; the
+        DP needs the dense order-K view and raises DenseTensorTooLarge where it does not fit)."""
+        if self.scenario.planner.sequencer == "dp":
+            return dynamic_programming(tensors.reward_tensor())
+        ga = self.scenario.planner.ga
+        return genetic_algorithm(
+            tensors,
+            population=ga.population,
+            generations=ga.generations,
+            crossover_probability=ga.crossover_probability,
+            mutation_probability=ga.mutation_probability,
+            tournament_size=ga.tournament_size,
+            elite_count=ga.elite_count,
+            stall_generations=ga.stall_generations,
+            seed=self.scenario.planner.seed,
+        )
+
+    def _fine_plan(self, tensors, sequence) -> list[LegResult]:
+        """Each leg of the sequence solved from the true arrival state of the previous one."""
+        return [tensors.compute(tuple(sequence[: j + 1])) for j in range(len(sequence))]
+
+    def _compute_marked(self, tensors, *, show: bool = True) -> None:
+        """Computes the marked chains level by level (chain length): given the shorter chains,
+        the legs of one level are independent, so each level is one `cache.solve_many` batch."""
+        chains = tensors.marked_chains()
+        bar = progress_bar(self.progress and show, f"{self.method} tensor", total=len(chains))
+        for length in sorted({len(chain) for chain in chains}):
+            level = [chain for chain in chains if len(chain) == length]
+            requests = [(tensors.state_of(c[:-1]), tensors.task_ids[c[-1] - 1]) for c in level]
+            previous, self.cache.on_solve = self.cache.on_solve, lambda leg: bar.update(1)
+            try:
+                self.cache.solve_many(requests)
+            finally:
+                self.cache.on_solve = previous
+            for chain in level:
+                tensors.compute(chain)  # every leg is in the cache now
+        bar.close()
+        tensors.clear_marks()
+
+    def make_plan(self, tensors, result, predictions, legs, iterations) -> MissionPlan:
+        """A MissionPlan of a fully fine-planned sequence and the predictions it was chosen on."""
+        ids = [tensors.task_ids[i - 1] for i in result.sequence]
+        deviations = [leg_deviation(p, leg) for p, leg in zip(predictions, legs)]
+        return MissionPlan(
+            method=self.method,
+            order=tensors.order,
+            sequence=ids,
+            legs=legs,
+            predicted_reward=float(sum(p.reward for p in predictions)),
+            fine_reward=float(sum(leg.reward for leg in legs)),
+            predicted_states=[p.state for p in predictions],
+            solves=self.solves,
+            store_hits=self.cache.store_hits,
+            iterations=iterations,
+            wall_s=0.0,
+            deviations=deviations,
+            sources=[p.source for p in predictions],
+            sequencer=result,
+        )

@@ -1,0 +1,153 @@
+"""Writing the files a user asks for: whole or not at all.
+
+`write_json_atomic` writes a JSON file so that a reader never sees half of it: the data go to a
+temporary file in the same folder, which then replaces the target in one `os.replace`. A run that is
+interrupted leaves either the previous file or the new one, never a truncated one. A path that
+cannot be written raises `mission.errors.OutputError`, one line naming the path and the reason.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from mission.errors import OutputError
+
+
+def ensure_writable(path: str | Path) -> Path:
+    """Checks, before any long computation, that `path` can be written; creates its folder.
+
+    Returns:
+        The path, as a Path.
+
+    Raises:
+        OutputError: the folder cannot be created or written, or the path is a folder.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, expected a file path")
+    folder = path.parent
+    existing = next(p for p in (folder, *folder.parents) if p.exists() or p == p.parent)
+    if existing.exists() and not existing.is_dir():
+        raise OutputError(f"{path}: cannot write there ({existing} is a file, not a folder)")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise OutputError(f"{path}: cannot write there ({error.strerror or error})") from None
+    return path
+
+
+def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path:
+    """Writes `data` as JSON to `path` atomically, creating the folder.
+
+    NumPy arrays and scalars become lists and numbers; non-finite floats (NaN, inf) become null,
+    so the file is strict JSON. Mappings are indented by `indent`; a list of numbers or strings
+    stays on one line (a knot's [x, y, theta]), so trajectories remain readable.
+
+    Returns:
+        The path written, as a Path.
+
+    Raises:
+        OutputError: the file cannot be written (the message names the path and the reason).
+    """
+    return write_text_atomic(path, dumps(to_json_ready(data), indent=indent) + "\n")
+
+
+def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
+    """Saves a matplotlib figure to `path` atomically, in the format its suffix names (PNG by
+    default), and closes the figure; returns the path."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Writes `text` to `path` atomically (see `atomic_path`); returns the path."""
+    with atomic_path(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path):
+    """A temporary path next to `path` to write to; on success it replaces `path` in one
+    os.replace (fsynced, usual permissions), on any error it is removed and `path` is untouched.
+
+    Raises:
+        OutputError: the folder or file cannot be written (naming the path and the reason).
+    """
+    path = Path(path)
+    temporary = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, name = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix
+        )
+        os.close(handle)
+        temporary = Path(name)
+        yield temporary
+        with open(temporary, "rb+") as written:
+            os.fsync(written.fileno())
+        os.chmod(temporary, 0o666 & ~_umask())
+        os.replace(temporary, path)
+        temporary = None
+    except OSError as error:
+        raise OutputError(f"{path}: cannot write ({error.strerror or error})") from None
+    finally:
+        if temporary is not None:
+            temporary.unlink(missing_ok=True)
+
+
+def to_json_ready(value):
+    """Plain JSON data from nested dicts, lists, tuples, NumPy arrays and scalars."""
+    if isinstance(value, dict):
+        return {str(key): to_json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_json_ready(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return to_json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        return to_json_ready(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def dumps(value, *, indent: int | None = 2, level: int = 0) -> str:
+    """JSON text of plain data, indented, with lists of scalars on one line."""
+    if indent is None or not isinstance(value, (dict, list)) or _is_flat(value):
+        return json.dumps(value, allow_nan=False, separators=(", ", ": "))
+    inner, outer = " " * (indent * (level + 1)), " " * (indent * level)
+    if isinstance(value, dict):
+        items = [
+            f"{inner}{json.dumps(key)}: {dumps(item, indent=indent, level=level + 1)}"
+            for key, item in value.items()
+        ]
+        return "{\n" + ",\n".join(items) + f"\n{outer}}}" if items else "{}"
+    items = [f"{inner}{dumps(item, indent=indent, level=level + 1)}" for item in value]
+    return "[\n" + ",\n".join(items) + f"\n{outer}]"
+
+
+def _is_flat(value) -> bool:
+    if isinstance(value, dict):
+        return not value
+    return all(not isinstance(item, (dict, list)) for item in value)
+
+
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current

@@ -1,0 +1,108 @@
+"""The planning report: every parameter in force, and per method its plan, numbers and fine legs.
+
+    {"scenario": {...},
+     "methods": {"nontensor" | "tensor" | "evolution": {
+         "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
+         "wall_s",
+         "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...],
+         "history": [{"iteration", "sequence", "predicted_reward", "fine_reward", "fine_legs",
+                      "beyond_xi", "requested", "refinements", "new_solves", "request_solves",
+                      "fine_solves", "cumulative_solves", "wall_s"}, ...]  (evolution only)}},
+     "comparison": {...evolution / tensor ratios...}}
+
+Wall times are the only fields that differ between two runs of the same scenario and seed.
+"""
+
+from __future__ import annotations
+
+from mission.planning.planner import MissionPlan
+from mission.scenario.types import Scenario
+
+
+def plan_to_dict(plan: MissionPlan) -> dict:
+    origins = [0, *plan.sequence[:-1]]
+    legs = [
+        {"from": origin, "to": target, "success": leg.success, **leg.to_dict()}
+        for origin, target, leg in zip(origins, plan.sequence, plan.legs)
+    ]
+    return {
+        "order": plan.order,
+        "sequence": list(plan.sequence),
+        "fine_reward": plan.fine_reward,
+        "predicted_reward": plan.predicted_reward,
+        "solves": plan.solves,
+        "store_hits": plan.store_hits,
+        "iterations": plan.iterations,
+        "wall_s": plan.wall_s,
+        "deviations": plan.deviations,
+        "prediction_sources": plan.sources,
+        "legs": legs,
+        **({"history": [record.to_dict() for record in plan.history]} if plan.history else {}),
+    }
+
+
+def comparison(plans: dict[str, MissionPlan]) -> dict:
+    """Evolution's reward and solves as fractions of the exhaustive tensor's, when both ran."""
+    out = {}
+    if "evolution" in plans and "tensor" in plans:
+        evolution, tensor = plans["evolution"], plans["tensor"]
+        out["evolution_reward_fraction"] = evolution.fine_reward / tensor.fine_reward
+        out["evolution_solves_fraction"] = evolution.solves / tensor.solves
+    if "evolution" in plans and "nontensor" in plans:
+        out["evolution_time_ratio_to_nontensor"] = (
+            plans["evolution"].wall_s / plans["nontensor"].wall_s
+        )
+    return out
+
+
+def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
+    return {
+        "scenario": scenario.to_dict(),
+        "methods": {name: plan_to_dict(plan) for name, plan in plans.items()},
+        "comparison": comparison(plans),
+    }
+
+
+def format_table(plans: dict[str, MissionPlan]) -> str:
+    """The paper's table: method, fine reward, predicted reward, solves, iterations, wall time."""
+    header = f"{'method':<10} {'fine reward':>12} {'predicted':>10} {'solves':>7} {'iter':>5} {'wall [s]':>9}  sequence"
+    lines = [header, "-" * len(header)]
+    for name, plan in plans.items():
+        sequence = " ".join(map(str, plan.sequence))
+        lines.append(
+            f"{name:<10} {plan.fine_reward:>12.3f} {plan.predicted_reward:>10.3f} "
+            f"{plan.solves:>7d} {plan.iterations:>5d} {plan.wall_s:>9.1f}  {sequence}"
+        )
+    ratios = comparison(plans)
+    if "evolution_reward_fraction" in ratios:
+        lines.append(
+            f"evolution / tensor: reward {100 * ratios['evolution_reward_fraction']:.1f} %, "
+            f"solves {100 * ratios['evolution_solves_fraction']:.1f} %"
+        )
+    if "evolution_time_ratio_to_nontensor" in ratios:
+        lines.append(
+            f"evolution / nontensor wall time: {ratios['evolution_time_ratio_to_nontensor']:.2f}x"
+        )
+    for name, plan in plans.items():
+        for origin, target, leg in zip([0, *plan.sequence[:-1]], plan.sequence, plan.legs):
+            if not leg.success:
+                lines.append(f"warning: {name} leg {origin} -> {target} failed ({leg.status})")
+    return "\n".join(lines)
+
+
+def format_history(plan: MissionPlan) -> str:
+    """The evolution's iterations as a table (one row per iteration, `mission plan -v`)."""
+    header = (
+        f"{'iter':>4} {'predicted':>10} {'fine':>9} {'legs':>4} {'>xi':>3} {'req':>3} "
+        f"{'ref':>3} {'new':>4} {'(req':>4} {'fine)':>5} {'total':>5} {'wall [s]':>8}  sequence"
+    )
+    lines = [header, "-" * len(header)]
+    for r in plan.history:
+        fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"
+        lines.append(
+            f"{r.iteration:>4d} {r.predicted_reward:>10.3f} {fine} {r.fine_legs:>4d} "
+            f"{r.beyond_xi:>3d} {r.requested:>3d} {r.refinements:>3d} {r.new_solves:>4d} "
+            f"{r.request_solves:>4d} {r.fine_solves:>5d} {r.cumulative_solves:>5d} "
+            f"{r.wall_s:>8.1f}  {' '.join(map(str, r.sequence))}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,107 @@
+"""Reading scenarios: built-in names or YAML files, into the typed dataclasses of
+`mission.scenario.types` (with the vehicle's defaults under the file's values), validated once.
+
+Every error is a `ScenarioError` naming the file, the field and the value.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from mission.errors import ScenarioError
+from mission.scenario.schema import SchemaError, from_plain
+from mission.scenario.types import VEHICLE_DEFAULTS, Scenario
+from mission.scenario.validation import validate
+
+BUILTIN_PACKAGE = "mission.scenario"  # the built-in scenarios are its builtin/*.yaml
+
+
+def builtin_names() -> list[str]:
+    folder = resources.files(BUILTIN_PACKAGE) / "builtin"
+    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Loads a built-in scenario by name, or a YAML file by path, and validates it.
+
+    Raises:
+        ScenarioError: naming the file, the field and the value at fault.
+    """
+    text, source = _read(str(name_or_path))
+    return parse_scenario(text, source=source)
+
+
+def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
+    import yaml  # local: only needed when reading files
+
+    try:
+        data = yaml.load(text, Loader=_unique_key_loader())
+    except _DuplicateKey as error:
+        raise ScenarioError(f"{source}: {error}") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "?"
+        raise ScenarioError(f"{source}: not valid YAML ({where})") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
+    try:
+        scenario = from_plain(Scenario, with_vehicle_defaults(data))
+    except SchemaError as error:
+        raise ScenarioError(f"{source}: {error}") from None
+    validate(scenario, source=source)
+    return scenario
+
+
+def with_vehicle_defaults(data: dict) -> dict:
+    """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
+    defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
+    return _merge(defaults, data)
+
+
+def _merge(base: dict, top: dict) -> dict:
+    merged = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = _merge(base[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _unique_key_loader():
+    """A SafeLoader that rejects a key given twice in one mapping (yaml keeps the last silently)."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                if key in seen:
+                    line = key_node.start_mark.line + 1
+                    raise _DuplicateKey(f"{key}: given twice (line {line})")
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
+
+
+def _read(name_or_path: str) -> tuple[str, str]:
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        try:
+            return path.read_text(), path.name
+        except OSError as error:
+            raise ScenarioError(f"{name_or_path}: cannot read ({error.strerror})") from None
+    if name_or_path in builtin_names():
+        resource = resources.files(BUILTIN_PACKAGE) / "builtin" / f"{name_or_path}.yaml"
+        return resource.read_text(), f"{name_or_path}.yaml"
+    raise ScenarioError(
+        f"{name_or_path}: no such scenario file, and not a built-in "
+        f"(built-ins: {', '.join(builtin_names())})"
+    )

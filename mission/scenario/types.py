@@ -1,0 +1,253 @@
+"""Mission scenarios: typed dataclasses read from YAML, validated once at load time.
+
+A scenario holds every number the planner and the simulator use (docs/method.md, sections 2, 3, 7
+and 10); defaults live here and only here: the dataclass defaults are the planar vehicle's, and
+VEHICLE_DEFAULTS holds the values that differ for the spatial vehicle (applied under the file's
+own values). Load one with `load_scenario("table1")` (a built-in name) or
+`load_scenario("path/to/file.yaml")`. Every invalid input raises `ScenarioError` whose message names
+the file, the field and the value, e.g. `table1.yaml: tasks[3].position: inside obstacle 2 keep-out`.
+
+Positions are in metres in the world frame W ([x, y] planar, [x, y, z] spatial); angles in radians
+unless the field name says `_deg`; times in seconds; forces in newtons; torques in newton metres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from mission.scenario.schema import to_plain
+from mission.scenario.validation import validate
+
+# Values that differ from the (planar) dataclass defaults, by vehicle; a file's own values win.
+VEHICLE_DEFAULTS: dict[str, dict] = {
+    "planar": {},
+    "spatial": {
+        "start": {"attitude": [0.0, 0.0, 0.0]},
+        "workspace": {"x": [-4.0, 4.0], "y": [-4.0, 4.0], "z": [-2.0, 2.0]},
+        "spacecraft": {
+            "mass": None,
+            "inertia": None,
+            "body_radius": 0.45,
+            "margin": 0.05,
+            "mount_offset": 0.20,
+            "model": "spatial_spacecraft.sdf",
+            "stowed_joints_deg": [0.0, -80.0, 170.0],
+        },
+        "capture": {"distance": 0.40},
+        "bounds": {"force": 1.0, "torque": 0.10, "speed": 0.2, "angular_rate": 0.3},
+        # The rigid body's nonlinear dynamics rows keep quasi-Newton IPOPT bouncing between 1e-6
+        # and 1e-4 of violation for dozens of iterations; accepting 1e-5 saves about a quarter of
+        # the iterations for costs within 0.3 % (measured on 7 legs of debris3d).
+        "solver": {"spral_nemin": 4, "constraint_tol": 1e-5},
+    },
+}
+
+
+@dataclass
+class Start:
+    position: list[float]  # p_WB at t = 0 [m], [x, y] (planar) or [x, y, z] (spatial)
+    # at t = 0, at rest: theta [rad] (planar) or [roll, pitch, yaw] [rad] (spatial)
+    attitude: float | list[float] = 0.0
+
+
+@dataclass
+class Task:
+    id: int  # task id, >= 1 and unique (0 is the start)
+    position: list[float]  # p_WT, the task (debris) point [m]
+
+
+@dataclass
+class Obstacle:
+    center: list[float]  # p_WO [m]
+    radius: float  # r_obs [m]; keep-out radius is r_obs + body_radius + margin
+
+
+@dataclass
+class Reward:
+    R: float = 100.0  # reward of an immediate arrival, Phi = R exp(-alpha TOA)
+    alpha: float = 0.05  # decay rate [1/s]
+
+
+@dataclass
+class Workspace:
+    """Extent of the free space; the body centre keeps body_radius inside it."""
+
+    x: list[float] = field(default_factory=lambda: [-3.0, 3.0])  # table extent [m]
+    y: list[float] = field(default_factory=lambda: [-1.5, 1.5])  # table extent [m]
+    z: list[float] | None = None  # [m], spatial only
+
+
+@dataclass
+class Spacecraft:
+    # Planar: the composite's mass and Izz, which the model's body takes up. Spatial: null, the
+    # composite (base + stowed arm) mass properties come from the SDF model itself.
+    mass: float | None = 12.731  # composite mass, body + arm [kg]
+    inertia: float | None = 0.085  # composite Izz about the bearing axis [kg m^2]
+    body_radius: float = 0.15  # bounding radius r_body (base with stowed arm) [m]
+    margin: float = 0.05  # obstacle clearance margin [m]
+    mount_offset: float = 0.10  # r_c = p_BM along body +x, the manipulator mount [m]
+    model: str = "planar_spacecraft.sdf"  # SDF file in sdf_models/
+    # arm joint angles held during transfers [deg]: planar shoulder, elbow, wrist (a Z-fold over
+    # the hull, inside r_body and 10 deg off the joint limits); spatial shoulder yaw, shoulder
+    # pitch, elbow pitch (VEHICLE_DEFAULTS)
+    stowed_joints_deg: list[float] = field(default_factory=lambda: [160.0, -160.0, 160.0])
+
+
+@dataclass
+class Capture:
+    distance: float = 0.15  # d_cap = ||r_ct|| at arrival [m]
+    cone_half_angle_deg: float = 4.0  # phi_max, line-of-sight cone half angle [deg]
+    final_approach_fraction: float = 0.3  # f_fov, cone enforced over this last share of a leg
+
+
+@dataclass
+class Arm:
+    """The capture phase's arm motion (docs/method.md, section 11)."""
+
+    reach_time: float = 5.0  # T_reach, stowed -> grasp [s]
+    stow_time: float = 5.0  # grasp -> stowed [s]
+    grasp_distance: float = 0.02  # tool point to target at grasp [m]
+    ik_position_tol: float = 0.001  # IK: tool point within this of the target (box half-width) [m]
+    natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
+    damping_ratio: float = 1.0  # ArmController damping
+    grasp_timeout: float = (
+        3.0  # after the last reach ends, wait at most this long for the grasp [s]
+    )
+    corrections: int = 2  # corrective reaches when a reach ends beyond grasp_distance
+    correction_time: float = 2.0  # duration of a corrective reach [s]
+    # The base floats free only once the thrusters have nulled the arrival's residual motion
+    # (capture allows up to simulation.capture_speed_tol, which would carry the tool away).
+    release_speed: float = 0.001  # body speed below which the base is released [m/s]
+    release_rate: float = 0.002  # attitude rates below which the base is released [rad/s]
+    release_timeout: float = 5.0  # station keeping before the release lasts at most this [s]
+
+
+@dataclass
+class Bounds:
+    force: float = 0.5  # |Fx|, |Fy| [N]
+    torque: float = 0.05  # |tau| [N m]
+    speed: float = 0.2  # |vx|, |vy| [m/s]
+    angular_rate: float = 0.5  # |omega| [rad/s]; spatial: |roll'|, |pitch'|, |yaw'| each
+    duration: list[float] = field(default_factory=lambda: [1.0, 120.0])  # leg duration [s]
+    tilt_deg: float = 60.0  # spatial: |roll|, |pitch| <= this, away from pitch = 90 deg [deg]
+
+
+@dataclass
+class Cost:
+    time_weight: float = 0.01  # w_T in J = int (u'u + w_T) dt [N^2]
+
+
+@dataclass
+class Solver:
+    knots: int = 25  # collocation knots per leg (Hermite-Simpson)
+    tol: float = 1e-5  # IPOPT tol
+    acceptable_tol: float = 1e-3  # IPOPT acceptable_tol
+    acceptable_iter: int = 2  # IPOPT acceptable_iter (2: costs within 0.1 % of tight solves)
+    constraint_tol: float = 1e-6  # IPOPT (acceptable_)constr_viol_tol, unscaled residuals
+    max_iter: int = 1000  # IPOPT max_iter per solve (successful legs take < 400)
+    attempts: int = 3  # initial guesses tried before a leg is declared failed
+    subsamples: int = 3  # clearance checks per interval besides knots and midpoints
+    mu_strategy: str = "monotone"  # IPOPT mu_strategy; the guess is near-optimal, so start low
+    mu_init: float = 1e-4  # IPOPT mu_init, initial barrier parameter [dimensionless]
+    clearance_inflation: float = 0.001  # [m] added to keep-out radii at the clearance samples
+    # SPRAL's supernode amalgamation size (IPOPT's spral_nemin, default 32); the spatial legs'
+    # larger KKT systems factorise about 30 % faster with small supernodes (VEHICLE_DEFAULTS)
+    spral_nemin: int = 32
+
+
+@dataclass
+class GeneticAlgorithm:
+    population: int = 100
+    generations: int = 300
+    crossover_probability: float = 0.9
+    mutation_probability: float = 0.3
+    tournament_size: int = 3
+    elite_count: int = 2
+    stall_generations: int = 60  # stop after this many generations without improvement
+
+
+@dataclass
+class Planner:
+    order: int = 2  # K, order of the effectiveness tensors
+    xi: float = 0.1  # evolution threshold on arrival position deviation [m]
+    seed: int = 0  # random seed of the genetic algorithm
+    sequencer: str = "ga"  # "ga" (the paper) or "dp" (exact dynamic programming, M <= 12)
+    mean_speed: float = 0.06  # non-tensor baseline's TOA = distance / mean_speed [m/s]
+    max_iterations: int = 20  # cap on tensor-evolution iterations
+    workers: int = 1  # processes computing independent tensor entries
+    max_solves: int = 10_000  # the exhaustive tensor refuses to start above this many solves
+    # the calibrated geometric estimate's TOA is lowered until this share of the computed legs
+    # was faster than it (docs/method.md, section 4.3): smaller keeps it more optimistic
+    estimate_quantile: float = 0.1
+    ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
+
+
+@dataclass
+class Simulation:
+    """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
+
+    position_gain: float = 1.0  # Kp on position error during transfers [N/m]
+    velocity_gain: float = 5.0  # Kd on velocity error during transfers [N s/m]
+    capture_position_gain: float = 8.0  # Kp while holding a pose at rest (capture) [N/m]
+    capture_velocity_gain: float = 16.0  # Kd while holding a pose at rest (capture) [N s/m]
+    attitude_gain: float = 0.2  # Kp on attitude error [N m/rad]
+    angular_rate_gain: float = 0.3  # Kd on angular-rate error [N m s/rad]
+    capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]
+    capture_angle_tol_deg: float = 1.0  # allowed beyond phi_max at capture [deg]
+    capture_speed_tol: float = 0.01  # body speed at capture [m/s]
+    disturbance: float = 0.0  # standard deviation of the random disturbance force [N]
+    disturbance_period: float = 2.0  # the disturbance is held constant this long [s]
+    disturbance_torque_arm: float = 0.1  # torque sigma = disturbance x this arm [m]
+    disturbance_seed: int = 0
+    settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
+    supervisor_period: float = 0.1  # capture / deviation checks of the supervisor [s]
+    max_replans: int = 20  # a mission needing more replan attempts is declared failed
+    replan_interval: float = 5.0  # minimum time between two tracking-triggered replans [s]
+    publish_period: float = 0.05  # Meshcat publish and logging period [s]
+    integrator: str = "runge_kutta3"  # Drake integration scheme of the continuous plant
+    max_step: float = 0.1  # integrator maximum step [s]
+    accuracy: float = 1e-4  # integrator error-control accuracy (relative)
+
+
+@dataclass
+class Scenario:
+    name: str
+    vehicle: str  # "planar" (3-DOF air-bearing) or "spatial" (6-DOF)
+    start: Start
+    tasks: list[Task]
+    obstacles: list[Obstacle] = field(default_factory=list)
+    reward: Reward = field(default_factory=Reward)
+    workspace: Workspace = field(default_factory=Workspace)
+    spacecraft: Spacecraft = field(default_factory=Spacecraft)
+    capture: Capture = field(default_factory=Capture)
+    bounds: Bounds = field(default_factory=Bounds)
+    cost: Cost = field(default_factory=Cost)
+    solver: Solver = field(default_factory=Solver)
+    planner: Planner = field(default_factory=Planner)
+    simulation: Simulation = field(default_factory=Simulation)
+    arm: Arm = field(default_factory=Arm)
+
+    @property
+    def task_ids(self) -> list[int]:
+        return [task.id for task in self.tasks]
+
+    def task(self, task_id: int) -> Task:
+        for task in self.tasks:
+            if task.id == task_id:
+                return task
+        raise KeyError(f"scenario {self.name!r} has no task {task_id}")
+
+    def keep_out_radius(self, obstacle: Obstacle) -> float:
+        """Minimum distance of the body centre from the obstacle centre [m]."""
+        return obstacle.radius + self.spacecraft.body_radius + self.spacecraft.margin
+
+    def to_dict(self) -> dict:
+        """Every parameter in force, as plain JSON-ready data."""
+        return to_plain(self)
+
+    def replace(self, **changes) -> Scenario:
+        """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`)."""
+        copy = dataclasses.replace(self, **changes)
+        validate(copy, source=f"{self.name} (modified)")
+        return copy

@@ -1,0 +1,318 @@
+"""The semantic rules of a scenario, checked once at load time (`validate`): every rule that
+fails raises `ScenarioError` naming the field and the value, e.g.
+`tasks[3].position: [0.4, 0.6] is inside obstacle 0 keep-out (...)`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from mission.errors import ScenarioError
+from mission.vehicles.models import models_dir
+
+VEHICLES = ("planar", "spatial")
+# How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
+# stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
+CAPTURE_MODES = ("arm", "pose")
+
+
+def validate(scenario, *, source: str) -> None:
+    """Checks every semantic rule of a `mission.scenario.types.Scenario` (typed by duck: the types
+    module validates its copies with this one); raises ScenarioError naming the first field at
+    fault, prefixed by `source`."""
+    try:
+        _validate(scenario)
+    except ScenarioError as error:
+        raise ScenarioError(f"{source}: {error}") from None
+
+
+def _fail(path: str, message: str):
+    raise ScenarioError(f"{path}: {message}")
+
+
+def _check_finite(value, path: str) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        _fail(path, f"must be finite, got {value}")
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            _check_finite(getattr(value, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            _check_finite(item, f"{path}[{i}]")
+
+
+def _positive(value: float, path: str) -> None:
+    if not value > 0:
+        _fail(path, f"must be > 0, got {value}")
+
+
+def _validate(s) -> None:
+    _check_finite(s, "")
+    if s.vehicle not in VEHICLES:
+        _fail("vehicle", f"unknown vehicle {s.vehicle!r} (expected one of {', '.join(VEHICLES)})")
+    if not s.name:
+        _fail("name", "must not be empty")
+    _validate_spacecraft(s)
+    if s.spacecraft.margin < 0:
+        _fail("spacecraft.margin", f"must be >= 0, got {s.spacecraft.margin}")
+    for key in ("force", "torque", "speed", "angular_rate"):
+        _positive(getattr(s.bounds, key), f"bounds.{key}")
+    if s.vehicle == "spatial" and not 0 < s.bounds.tilt_deg < 90:
+        _fail(
+            "bounds.tilt_deg",
+            f"must be in (0, 90) deg, away from the pitch = 90 deg "
+            f"singularity of roll-pitch-yaw, got {s.bounds.tilt_deg}",
+        )
+    _interval(s.bounds.duration, "bounds.duration", positive=True)
+    _interval(s.workspace.x, "workspace.x")
+    _interval(s.workspace.y, "workspace.y")
+    if s.vehicle == "spatial":
+        if s.workspace.z is None:
+            _fail("workspace.z", "required for the spatial vehicle ([lower, upper] in m)")
+        _interval(s.workspace.z, "workspace.z")
+    elif s.workspace.z is not None:
+        _fail("workspace.z", "the planar vehicle has no z extent; remove it")
+    _positive(s.capture.distance, "capture.distance")
+    if not 0 < s.capture.cone_half_angle_deg < 90:
+        _fail(
+            "capture.cone_half_angle_deg",
+            f"must be in (0, 90), got {s.capture.cone_half_angle_deg}",
+        )
+    if not 0 <= s.capture.final_approach_fraction <= 1:
+        _fail(
+            "capture.final_approach_fraction",
+            f"must be in [0, 1], got {s.capture.final_approach_fraction}",
+        )
+    _positive(s.reward.R, "reward.R")
+    if s.reward.alpha < 0:
+        _fail("reward.alpha", f"must be >= 0, got {s.reward.alpha}")
+    if s.cost.time_weight < 0:
+        _fail("cost.time_weight", f"must be >= 0, got {s.cost.time_weight}")
+    _validate_solver(s.solver)
+    _validate_geometry(s)
+    _validate_planner(s.planner, len(s.tasks))
+    validate_simulation(s.simulation)
+    validate_arm(s.arm)
+
+
+def validate_arm(arm) -> None:
+    """The arm block: times, tolerances and controller gains are all > 0; corrections >= 0."""
+    for f in dataclasses.fields(arm):
+        if f.name == "corrections":
+            if arm.corrections < 0:
+                _fail("arm.corrections", f"must be >= 0, got {arm.corrections}")
+            continue
+        _positive(getattr(arm, f.name), f"arm.{f.name}")
+
+
+def validate_simulation(sim) -> None:
+    """Numeric fields of the closed-loop simulation (the integrator's name is checked by the
+    diagram builder, which has pydrake's list of schemes)."""
+    for key in (
+        "position_gain",
+        "velocity_gain",
+        "capture_position_gain",
+        "capture_velocity_gain",
+        "attitude_gain",
+        "angular_rate_gain",
+        "capture_distance_tol",
+        "capture_angle_tol_deg",
+        "capture_speed_tol",
+        "disturbance",
+        "disturbance_torque_arm",
+    ):
+        if getattr(sim, key) < 0:
+            _fail(f"simulation.{key}", f"must be >= 0, got {getattr(sim, key)}")
+    for key in (
+        "disturbance_period",
+        "settle_timeout",
+        "supervisor_period",
+        "publish_period",
+        "max_step",
+        "accuracy",
+        "replan_interval",
+    ):
+        _positive(getattr(sim, key), f"simulation.{key}")
+    if sim.max_replans < 0:
+        _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
+
+
+def _interval(values: list[float], path: str, *, positive: bool = False) -> None:
+    if len(values) != 2:
+        _fail(path, f"must be [lower, upper], got {values}")
+    if not values[0] < values[1]:
+        _fail(path, f"lower must be < upper, got {values}")
+    if positive and not values[0] > 0:
+        _fail(path, f"lower must be > 0, got {values[0]}")
+
+
+def _validate_solver(solver) -> None:
+    if solver.knots < 5:
+        _fail("solver.knots", f"must be >= 5, got {solver.knots}")
+    for key in ("tol", "acceptable_tol", "constraint_tol"):
+        _positive(getattr(solver, key), f"solver.{key}")
+    for key in ("acceptable_iter", "max_iter", "attempts"):
+        if getattr(solver, key) < 1:
+            _fail(f"solver.{key}", f"must be >= 1, got {getattr(solver, key)}")
+    if solver.spral_nemin < 1:
+        _fail("solver.spral_nemin", f"must be >= 1, got {solver.spral_nemin}")
+    if solver.subsamples < 0:
+        _fail("solver.subsamples", f"must be >= 0, got {solver.subsamples}")
+
+
+def _validate_spacecraft(s) -> None:
+    craft = s.spacecraft
+    for key in ("body_radius", "mount_offset"):
+        _positive(getattr(craft, key), f"spacecraft.{key}")
+    if s.vehicle == "planar":
+        for key in ("mass", "inertia"):
+            if getattr(craft, key) is None:
+                _fail(f"spacecraft.{key}", "required for the planar vehicle")
+            _positive(getattr(craft, key), f"spacecraft.{key}")
+    else:
+        for key in ("mass", "inertia"):
+            if getattr(craft, key) is not None:
+                _fail(
+                    f"spacecraft.{key}",
+                    f"the spatial vehicle's {key} comes from its model "
+                    f"({craft.model}, base and stowed arm); remove it",
+                )
+    if not craft.model.endswith(".sdf") or "/" in craft.model or ".." in craft.model:
+        _fail("spacecraft.model", f"expected an SDF file name in sdf_models/, got {craft.model!r}")
+
+    if not (models_dir() / craft.model).exists():
+        _fail("spacecraft.model", f"{craft.model!r} is not in {models_dir()}")
+    joints = 3  # both vehicles' arms have three joints
+    if len(craft.stowed_joints_deg) != joints:
+        _fail(
+            "spacecraft.stowed_joints_deg",
+            f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}",
+        )
+    for i, angle in enumerate(craft.stowed_joints_deg):
+        if abs(angle) > 170.0:
+            _fail(
+                f"spacecraft.stowed_joints_deg[{i}]",
+                f"{angle} deg is beyond the joint limit of 170 deg",
+            )
+
+
+def _dims(s) -> int:
+    return 3 if s.vehicle == "spatial" else 2
+
+
+def _coordinates(s) -> str:
+    return "[x, y, z]" if s.vehicle == "spatial" else "[x, y]"
+
+
+def _validate_geometry(s) -> None:
+    dims, names = _dims(s), _coordinates(s)
+    for i, obstacle in enumerate(s.obstacles):
+        if len(obstacle.center) != dims:
+            _fail(
+                f"obstacles[{i}].center",
+                f"must be {names} for the {s.vehicle} vehicle, got {obstacle.center}",
+            )
+        _positive(obstacle.radius, f"obstacles[{i}].radius")
+    if len(s.start.position) != dims:
+        _fail(
+            "start.position", f"must be {names} for the {s.vehicle} vehicle, got {s.start.position}"
+        )
+    _validate_attitude(s)
+    _check_free_point(s, s.start.position, "start.position")
+    if not s.tasks:
+        _fail("tasks", "at least one task is required")
+    seen: set[int] = set()
+    for i, task in enumerate(s.tasks):
+        if task.id < 1:
+            _fail(f"tasks[{i}].id", f"must be >= 1 (0 is the start), got {task.id}")
+        if task.id in seen:
+            _fail(f"tasks[{i}].id", f"duplicate task id {task.id}")
+        seen.add(task.id)
+        if len(task.position) != dims:
+            _fail(
+                f"tasks[{i}].position",
+                f"must be {names} for the {s.vehicle} vehicle, got {task.position}",
+            )
+        _check_free_point(s, task.position, f"tasks[{i}].position")
+
+
+def _validate_attitude(s) -> None:
+    attitude = s.start.attitude
+    if s.vehicle == "planar":
+        if isinstance(attitude, list):
+            _fail("start.attitude", f"must be theta [rad] for the planar vehicle, got {attitude}")
+        return
+    if not isinstance(attitude, list) or len(attitude) != 3:
+        _fail(
+            "start.attitude",
+            f"must be [roll, pitch, yaw] [rad] for the spatial vehicle, got {attitude}",
+        )
+    tilt = math.radians(s.bounds.tilt_deg)
+    for i, name in enumerate(("roll", "pitch")):
+        if abs(attitude[i]) > tilt:
+            _fail(
+                f"start.attitude[{i}]",
+                f"{name} {attitude[i]} rad is beyond bounds.tilt_deg = {s.bounds.tilt_deg}",
+            )
+    if abs(attitude[2]) > 2 * math.pi:
+        _fail("start.attitude[2]", f"yaw {attitude[2]} rad is outside [-2 pi, 2 pi]")
+
+
+def _check_free_point(s, p: list[float], path: str) -> None:
+    r = s.spacecraft.body_radius
+    extents = [s.workspace.x, s.workspace.y, s.workspace.z][: _dims(s)]
+    if not all(lo + r <= value <= hi - r for value, (lo, hi) in zip(p, extents)):
+        _fail(path, f"{p} is outside the workspace (less body radius {r} m)")
+    for j, obstacle in enumerate(s.obstacles):
+        distance = math.dist(p, obstacle.center)
+        if distance < s.keep_out_radius(obstacle):
+            _fail(
+                path,
+                f"{p} is inside obstacle {j} keep-out "
+                f"({distance:.3f} m < {s.keep_out_radius(obstacle):.3f} m)",
+            )
+
+
+def _validate_planner(planner, num_tasks: int) -> None:
+    if not 1 <= planner.order <= num_tasks:
+        _fail(
+            "planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}"
+        )
+    _positive(planner.xi, "planner.xi")
+    _positive(planner.mean_speed, "planner.mean_speed")
+    if planner.sequencer not in ("ga", "dp"):
+        _fail("planner.sequencer", f"must be 'ga' or 'dp', got {planner.sequencer!r}")
+    if not 0 <= planner.estimate_quantile <= 1:
+        _fail("planner.estimate_quantile", f"must be in [0, 1], got {planner.estimate_quantile}")
+    if planner.max_iterations < 1:
+        _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
+    if planner.workers < 1:
+        _fail("planner.workers", f"must be >= 1, got {planner.workers}")
+    if (
+        isinstance(planner.max_solves, bool)
+        or not isinstance(planner.max_solves, int)
+        or planner.max_solves < 1
+    ):
+        _fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
+    ga = planner.ga
+    if ga.population < 2:
+        _fail("planner.ga.population", f"must be >= 2, got {ga.population}")
+    if ga.generations < 1:
+        _fail("planner.ga.generations", f"must be >= 1, got {ga.generations}")
+    for key in ("crossover_probability", "mutation_probability"):
+        if not 0 <= getattr(ga, key) <= 1:
+            _fail(f"planner.ga.{key}", f"must be in [0, 1], got {getattr(ga, key)}")
+    if not 1 <= ga.tournament_size <= ga.population:
+        _fail("planner.ga.tournament_size", f"must be in [1, population], got {ga.tournament_size}")
+    if not 0 <= ga.elite_count < ga.population:
+        _fail("planner.ga.elite_count", f"must be in [0, population), got {ga.elite_count}")
+    if ga.stall_generations < 1:
+        _fail("planner.ga.stall_generations", f"must be >= 1, got {ga.stall_generations}")
+
+
+def validate_capture(capture: str) -> str:
+    """`capture` if it is one of CAPTURE_MODES; raises ScenarioError otherwise."""
+    if capture not in CAPTURE_MODES:
+        raise ScenarioError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
+    return capture

@@ -1,0 +1,156 @@
+"""The vehicle interface: everything that is specific to a vehicle, behind one set of methods.
+
+The transfer solver, the planner and the diagrams ask the vehicle object for its model, state
+layout, bounds, dynamics and capture geometry, so the two vehicles (docs/method.md, sections 2 and 10) slot in
+without `if planar:` anywhere else:
+
+    PlanarVehicle   mission/vehicles/planar.py    3-DOF air-bearing table, q = [x, y, theta]
+    SpatialVehicle  mission/vehicles/spatial.py   6-DOF free flyer, q = [x, y, z, roll, pitch, yaw]
+
+`make_vehicle(scenario)` (mission/vehicles/registry.py) builds the scenario's vehicle.
+
+For both, v = q' and u are the generalized forces of q; the manipulator mount M sits at p_BM on
+the body +x axis, v_c = body +x is the line of sight, and for a target T
+    r_ct = p_WT - (p_WB + R_WB p_BM),
+with capture at ||r_ct|| = d_cap and angle(v_c, r_ct) <= phi_max.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+
+import numpy as np
+
+
+def wrap_angle(angle: float) -> float:
+    """Wraps to (-pi, pi]."""
+    return -((-angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+class Vehicle(abc.ABC):
+    """What the solver, planner and diagrams need of a vehicle. Implementations are frozen
+    dataclasses built from a scenario (`from_scenario`)."""
+
+    num_positions: int
+    num_velocities: int
+    num_inputs: int
+    position_dims: int  # 2 (planar) or 3: p_WB = q[:position_dims]
+    attitude_indices: tuple[int, ...]  # where the attitude sits in q
+    # the components of Drake's spatial momentum [h, l] (about a world point, in W) that the
+    # base conserves when it floats free (no thrust): what the arm's torques cannot change
+    free_momentum_indices: tuple[int, ...]
+    body_name: str  # the base body in the SDF model
+    model_url: str
+    arm_joints: tuple[str, ...]  # the arm's revolute joints, proximal first (= actuation order)
+    stowed_joints: tuple[float, ...]  # the arm's angles during transfers [rad]
+    tool_frame_name = "tool"  # the gripper's tool point; its +x axis is the gripper axis
+
+    # --- model and dynamics ------------------------------------------------------------------
+    @abc.abstractmethod
+    def add_model(self, plant, parser=None, *, collision: bool = True):
+        """Adds the spacecraft to `plant` (before Finalize); returns its model instance. Without
+        `collision` its collision geometry is left out (mission.vehicles.models.add_sdf_model)."""
+
+    @abc.abstractmethod
+    def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:
+        """Puts the vehicle's context into its transfer configuration: mass properties (planar) and
+        the arm at its stowed angles, locked when `lock_arm` (transfers, the pose-capture
+        simulation), free otherwise (the arm-capture simulation)."""
+
+    def stow_arm(self, plant, context, *, lock_arm: bool = True) -> None:
+        """Sets the arm joints to the stowed angles; locks or unlocks them."""
+        for name, angle in zip(self.arm_joints, self.stowed_joints, strict=True):
+            joint = plant.GetJointByName(name)
+            joint.set_angle(context, angle)
+            if lock_arm:
+                joint.Lock(context)
+            else:
+                joint.Unlock(context)
+
+    def arm_indices(self, plant) -> np.ndarray:
+        """Indices of the arm joints' angles in the plant's positions (= in its velocities)."""
+        return np.array([plant.GetJointByName(name).position_start() for name in self.arm_joints])
+
+    def joint_torque_limits(self, plant) -> np.ndarray:
+        """|tau_j| bound per arm joint [N m], the actuators' effort limits (from the SDF).
+
+        Raises:
+            ValueError: if the plant's actuators are not the arm joints in `arm_joints` order (the
+                actuation input port's order, which the arm controller relies on).
+        """
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        names = tuple(actuator.joint().name() for actuator in actuators)
+        if names != tuple(self.arm_joints):
+            raise ValueError(f"actuated joints {names} are not the arm joints {self.arm_joints}")
+        return np.array([actuator.effort_limit() for actuator in actuators])
+
+    def make_transfer_plant(self):
+        """A continuous MultibodyPlant of the vehicle alone and a context in its transfer
+        configuration; the transcription's dynamics are read off it."""
+        from pydrake.multibody.plant import MultibodyPlant
+
+        plant = MultibodyPlant(time_step=0.0)
+        self.add_model(plant)
+        plant.Finalize()
+        context = plant.CreateDefaultContext()
+        self.prepare_context(plant, context)
+        return plant, context
+
+    @abc.abstractmethod
+    def transfer_dynamics(self, plant, context):
+        """The transcription's dynamics strategy (mission.legs.transcription) for this plant."""
+
+    @abc.abstractmethod
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """u = D(q) a + C(q, v) v for knot arrays of shape (n, N)."""
+
+    def plant_indices(self, plant) -> np.ndarray:
+        """Indices of q's coordinates in the plant's positions, which are also the indices of v's
+        in the plant's velocities and of u's in its generalized forces (the base joints are
+        one-coordinate joints, or the planar joint whose q' = v). Identity by default; the plant
+        may have more coordinates (a locked arm), which the vehicle's u leaves at zero."""
+        del plant
+        return np.arange(self.num_positions)
+
+    # --- states and bounds -------------------------------------------------------------------
+    @abc.abstractmethod
+    def rest_state(self, position, attitude) -> np.ndarray:
+        """The state at rest at `position` with `attitude` (the scenario's start format)."""
+
+    def position(self, state: np.ndarray) -> np.ndarray:
+        """p_WB of a state or of an (N, n) array of states or configurations."""
+        return np.asarray(state)[..., : self.position_dims]
+
+    @abc.abstractmethod
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of the state at every knot."""
+
+    @abc.abstractmethod
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of u."""
+
+    # --- capture geometry --------------------------------------------------------------------
+    @abc.abstractmethod
+    def sight(self, q, p_WT) -> tuple[float, float]:
+        """||r_ct|| [m] and angle(v_c, r_ct) [rad] at one configuration q."""
+
+    @abc.abstractmethod
+    def arrival_residual(self, p_WT, count: int):
+        """The capture-and-cone residual (mission.legs.residuals) over the last `count` knots."""
+
+    @abc.abstractmethod
+    def heading_towards(self, p_from, p_WT):
+        """The arrival heading that looks at p_WT from p_from (capture_pose's `heading`)."""
+
+    @abc.abstractmethod
+    def candidate_headings(self, p_from, p_WT, turn: int = 0):
+        """Arrival headings to try, the first one chosen by the retry index `turn`."""
+
+    @abc.abstractmethod
+    def attitude_change(self, q_from, heading) -> np.ndarray:
+        """Change of q's attitude coordinates from q_from to the capture pose's heading [rad]."""
+
+    @abc.abstractmethod
+    def capture_pose(self, p_WT, heading) -> np.ndarray:
+        """q at capture with the line of sight along `heading`, at d_cap from the target."""

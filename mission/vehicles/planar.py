@@ -1,0 +1,220 @@
+"""The planar vehicle: the 3-DOF air-bearing spacecraft of the paper's experiment.
+
+Planar vehicle (docs/method.md, section 2): q = [x, y, theta] of the body frame B in the world W, v = q',
+u = [Fx, Fy, tau] generalized forces in W. The manipulator mount M sits at p_BM = [r_c, 0] and the
+line-of-sight axis v_c is the body +x axis. For a target point T,
+    r_ct = p_WT - (p_WB + R_WB(theta) p_BM)
+is the line of sight; capture requires ||r_ct|| = d_cap and angle(v_c, r_ct) <= phi_max.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+from mission.scenario.types import Scenario
+from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.models import add_sdf_model, model_url
+
+PlanarState = namedview("PlanarState", ["x", "y", "theta", "vx", "vy", "omega"])
+PlanarInput = namedview("PlanarInput", ["fx", "fy", "tau"])
+
+BASE_JOINT = "planar_base"  # its coordinates are q = [x, y, theta]
+ARM_JOINTS = ("shoulder", "elbow", "wrist")
+
+
+@dataclass(frozen=True)
+class PlanarVehicle(Vehicle):
+    """The 3-DOF air-bearing spacecraft; its three-joint arm is held stowed during transfers."""
+
+    mass: float  # composite [kg]
+    inertia: float  # composite Izz about the bearing axis [kg m^2]
+    mount_offset: float  # r_c [m]
+    capture_distance: float  # d_cap [m]
+    cone_half_angle: float  # phi_max [rad]
+    body_radius: float  # r_body [m]
+    max_force: float  # [N]
+    max_torque: float  # [N m]
+    max_speed: float  # per axis [m/s]
+    max_angular_rate: float  # [rad/s]
+    workspace: tuple[tuple[float, float], tuple[float, float]]  # table x and y extents [m]
+    model_url: str  # package:// URL of the SDF model
+    stowed_joints: tuple[float, ...]  # shoulder, elbow, wrist during transfers [rad]
+
+    arm_joints = ARM_JOINTS
+
+    num_positions = 3
+    num_velocities = 3
+    num_inputs = 3
+    position_dims = 2
+    attitude_indices = (2,)
+    # Drake's spatial momentum [h_x, h_y, h_z, l_x, l_y, l_z]: the air bearing carries the
+    # out-of-plane components, so a free-floating base conserves h_z, l_x and l_y only.
+    free_momentum_indices = (2, 3, 4)
+    State = PlanarState
+    Input = PlanarInput
+    body_name = "body"
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> PlanarVehicle:
+        s, b = scenario.spacecraft, scenario.bounds
+        return cls(
+            mass=s.mass,
+            inertia=s.inertia,
+            mount_offset=s.mount_offset,
+            capture_distance=scenario.capture.distance,
+            cone_half_angle=math.radians(scenario.capture.cone_half_angle_deg),
+            body_radius=s.body_radius,
+            max_force=b.force,
+            max_torque=b.torque,
+            max_speed=b.speed,
+            max_angular_rate=b.angular_rate,
+            workspace=(tuple(scenario.workspace.x), tuple(scenario.workspace.y)),
+            model_url=model_url(s.model),
+            stowed_joints=tuple(math.radians(a) for a in s.stowed_joints_deg),
+        )
+
+    # --- model -------------------------------------------------------------------------------
+    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
+        """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
+        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
+        return instance
+
+    def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:
+        """The arm at its stowed angles (locked unless `lock_arm` is False) and the scenario's
+        composite mass properties in that configuration (`set_mass_properties`)."""
+        self.stow_arm(plant, context, lock_arm=lock_arm)
+        self.set_mass_properties(plant, context)
+
+    def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
+        """Indices of q = [x, y, theta] in the plant's positions: the planar joint's coordinates."""
+        return plant.GetJointByName(BASE_JOINT).position_start() + np.arange(3)
+
+    def transfer_dynamics(self, plant: MultibodyPlant, context):
+        """x' = A x + B u of the base coordinates, read off the plant with the arm locked stowed:
+        the linear, time-scaled transcription applies."""
+        from mission.legs.transcription import LinearDynamics, plant_linear_dynamics
+
+        return LinearDynamics(*plant_linear_dynamics(plant, context, self.plant_indices(plant)))
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """u = D a (n, N) for knot arrays (n, N): D is constant and diagonal, C = 0."""
+        return self.generalized_inertia[:, None] * np.asarray(a)
+
+    def set_mass_properties(self, plant: MultibodyPlant, context) -> None:
+        """Sets the body's inertia in `context` so the composite has the scenario's mass and Izz.
+
+        The arm links keep their SDF values and sit where `context` puts them (prepare_context: the
+        stowed angles); the body's mass, centre-of-mass offset (which keeps the composite centre of
+        mass on the bearing axis) and Izz take up the rest.
+        """
+        body = plant.GetBodyByName(self.body_name)
+        arm = [
+            plant.get_body(index)
+            for index in plant.GetBodyIndices(body.model_instance())
+            if index != body.index() and plant.get_body(index).name() != "anchor"
+        ]
+        arm_mass, arm_moment, arm_izz = 0.0, np.zeros(2), 0.0
+        for link in arm:
+            X_BL = plant.CalcRelativeTransform(context, body.body_frame(), link.body_frame())
+            M_LLo_L = link.default_spatial_inertia()
+            p_BLcm = X_BL @ M_LLo_L.get_com()
+            arm_mass += M_LLo_L.get_mass()
+            arm_moment += M_LLo_L.get_mass() * p_BLcm[:2]
+            izz_cm = (
+                M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
+            )
+            arm_izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
+        body_mass = self.mass - arm_mass
+        if body_mass <= 0:
+            raise ValueError(f"spacecraft.mass {self.mass} kg is not above the arm's {arm_mass} kg")
+        p_BBcm = np.array([*(-arm_moment / body_mass), 0.0])
+        izz_cm = self.inertia - arm_izz - body_mass * float(p_BBcm @ p_BBcm)
+        if izz_cm <= 0:
+            raise ValueError(f"spacecraft.inertia {self.inertia} kg m^2 is below the arm's share")
+        old = body.default_rotational_inertia().CopyToFullMatrix3()
+        ixx, iyy = max(old[0, 0], izz_cm / 2), max(old[1, 1], izz_cm / 2)
+        unit = UnitInertia(ixx / body_mass, iyy / body_mass, izz_cm / body_mass)
+        M_BBcm = SpatialInertia(body_mass, np.zeros(3), unit)
+        body.SetSpatialInertiaInBodyFrame(context, M_BBcm.Shift(-p_BBcm))
+
+    @property
+    def generalized_inertia(self) -> np.ndarray:
+        """diag(D) for q = [x, y, theta]: the composite is balanced, so D is constant and diagonal."""
+        return np.array([self.mass, self.mass, self.inertia])
+
+    # --- states ------------------------------------------------------------------------------
+    def rest_state(self, position, attitude: float) -> np.ndarray:
+        return np.array([position[0], position[1], attitude, 0.0, 0.0, 0.0])
+
+    @staticmethod
+    def position(state: np.ndarray) -> np.ndarray:
+        """p_WB, the body position, of a state or of an (N, 6) array of states."""
+        return np.asarray(state)[..., :2]
+
+    @property
+    def guess_inertia(self) -> float:
+        """The rotational inertia the initial guess sizes its turns with [kg m^2]."""
+        return self.inertia
+
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of the state at every knot (workspace less r_body, speeds)."""
+        (x_lo, x_hi), (y_lo, y_hi) = self.workspace
+        r = self.body_radius
+        vmax, wmax = self.max_speed, self.max_angular_rate
+        lower = np.array([x_lo + r, y_lo + r, -np.inf, -vmax, -vmax, -wmax])
+        upper = np.array([x_hi - r, y_hi - r, np.inf, vmax, vmax, wmax])
+        return lower, upper
+
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        upper = np.array([self.max_force, self.max_force, self.max_torque])
+        return -upper, upper
+
+    # --- capture geometry --------------------------------------------------------------------
+    def line_of_sight(self, q: np.ndarray, p_WT: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Components of r_ct along v_c (a) and along the body +y axis (b), for q of shape (..., 3).
+
+        angle(v_c, r_ct) <= phi_max  <=>  a >= 0 and |b| <= a tan(phi_max).
+        """
+        q = np.asarray(q)
+        c, s = np.cos(q[..., 2]), np.sin(q[..., 2])
+        dx, dy = p_WT[0] - q[..., 0], p_WT[1] - q[..., 1]
+        along = c * dx + s * dy - self.mount_offset
+        lateral = -s * dx + c * dy
+        return along, lateral
+
+    def sight(self, q: np.ndarray, p_WT: np.ndarray) -> tuple[float, float]:
+        """||r_ct|| [m] and angle(v_c, r_ct) [rad] at one configuration q."""
+        along, lateral = self.line_of_sight(np.asarray(q)[:3], np.asarray(p_WT)[:2])
+        return math.hypot(along, lateral), abs(math.atan2(lateral, along))
+
+    def arrival_residual(self, p_WT: np.ndarray, count: int):
+        from mission.legs.residuals import ArrivalResidual
+
+        return ArrivalResidual(self, p_WT, count)
+
+    def heading_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> float:
+        return math.atan2(p_WT[1] - p_from[1], p_WT[0] - p_from[0])
+
+    def candidate_headings(self, p_from, p_WT, turn: int = 0):
+        """The heading towards the target rotated by turn x 30 deg, then the other 30-deg turns."""
+        base = self.heading_towards(p_from, p_WT)
+        offsets = [turn * 30.0] + [sign * k * 30.0 for k in range(1, 7) for sign in (1, -1)]
+        for offset in offsets:
+            yield wrap_angle(base + math.radians(offset))
+
+    def attitude_change(self, q_from: np.ndarray, heading: float) -> np.ndarray:
+        """The turn [rad] from q_from's attitude to the heading, wrapped to (-pi, pi]."""
+        return np.array([wrap_angle(heading - q_from[2])])
+
+    def capture_pose(self, p_WT: np.ndarray, heading: float) -> np.ndarray:
+        """q at capture when approaching along `heading`: v_c = r_ct / d_cap points at the target."""
+        reach = self.mount_offset + self.capture_distance
+        direction = np.array([math.cos(heading), math.sin(heading)])
+        return np.array([*(np.asarray(p_WT) - reach * direction), heading])

@@ -1,0 +1,221 @@
+"""The spatial vehicle: a 6-DOF free-flying base with a three-joint arm, stowed during transfers.
+
+q = [x, y, z, roll, pitch, yaw] of the base frame B in W, v = q', u = the generalized forces of q
+(docs/method.md, section 10). The SDF model (sdf_models/spatial_spacecraft.sdf) builds the base
+coordinates from three prismatic and three revolute joints, so the plant's velocities are these
+rates; the plant orders them by its chain, and `plant_indices` maps between the two orders by joint
+name. Transfers hold the arm at `stowed_joints` (the context's arm joints are set and locked), so the
+transfer dynamics are those of the composite rigid body (mission.vehicles.rigid_body), whose mass, centre of
+mass and inertia are read off the plant.
+
+Attitude R_WB = Rz(yaw) Ry(pitch) Rx(roll) is singular at pitch = +-90 deg; the bounds keep
+|roll|, |pitch| <= tilt (60 deg by default) and yaw within [-2 pi, 2 pi].
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from mission.scenario.types import Scenario
+from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.models import add_sdf_model, model_url
+from mission.vehicles.rigid_body import RigidBodyModel, rotation
+
+SpatialState = namedview(
+    "SpatialState",
+    [
+        "x",
+        "y",
+        "z",
+        "roll",
+        "pitch",
+        "yaw",
+        "vx",
+        "vy",
+        "vz",
+        "roll_rate",
+        "pitch_rate",
+        "yaw_rate",
+    ],
+)
+SpatialInput = namedview("SpatialInput", ["fx", "fy", "fz", "tau_roll", "tau_pitch", "tau_yaw"])
+
+BASE_JOINTS = ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
+ARM_JOINTS = ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")
+HEADING_STEP = math.radians(30.0)  # alternatives for retries and blocked capture poses
+PITCH_MARGIN = math.radians(5.0)  # headings keep this far inside the tilt bound
+
+
+@dataclass(frozen=True)
+class SpatialVehicle(Vehicle):
+    mount_offset: float  # |p_BM| along body +x [m]
+    capture_distance: float  # d_cap [m]
+    cone_half_angle: float  # phi_max [rad]
+    body_radius: float  # r_body (base with stowed arm) [m]
+    max_force: float  # per axis [N]
+    max_torque: float  # per rotational coordinate [N m]
+    max_speed: float  # per axis [m/s]
+    max_angular_rate: float  # per rotational coordinate [rad/s]
+    tilt: float  # |roll|, |pitch| bound [rad]
+    workspace: tuple[tuple[float, float], ...]  # x, y, z extents [m]
+    model_url: str
+    stowed_joints: tuple[float, ...]  # shoulder yaw, shoulder pitch, elbow pitch [rad]
+
+    arm_joints = ARM_JOINTS
+
+    num_positions = 6
+    num_velocities = 6
+    num_inputs = 6
+    position_dims = 3
+    attitude_indices = (3, 4, 5)
+    free_momentum_indices = (0, 1, 2, 3, 4, 5)  # free space: all of [h, l] is conserved
+    State = SpatialState
+    Input = SpatialInput
+    body_name = "base"
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> SpatialVehicle:
+        s, b, w = scenario.spacecraft, scenario.bounds, scenario.workspace
+        return cls(
+            mount_offset=s.mount_offset,
+            capture_distance=scenario.capture.distance,
+            cone_half_angle=math.radians(scenario.capture.cone_half_angle_deg),
+            body_radius=s.body_radius,
+            max_force=b.force,
+            max_torque=b.torque,
+            max_speed=b.speed,
+            max_angular_rate=b.angular_rate,
+            tilt=math.radians(b.tilt_deg),
+            workspace=(tuple(w.x), tuple(w.y), tuple(w.z)),
+            model_url=model_url(s.model),
+            stowed_joints=tuple(math.radians(a) for a in s.stowed_joints_deg),
+        )
+
+    # --- model and dynamics ------------------------------------------------------------------
+    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
+        """Adds the spacecraft, and sets the plant's gravity to zero: it flies in free space."""
+        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
+        plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
+        return instance
+
+    def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:
+        """Sets the arm to its stowed angles, locked (held during transfers) unless `lock_arm` is
+        False (the arm-capture simulation drives it)."""
+        self.stow_arm(plant, context, lock_arm=lock_arm)
+
+    def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
+        """Indices of q = [x, y, z, roll, pitch, yaw] in the plant's positions (and velocities)."""
+        return np.array([plant.GetJointByName(name).position_start() for name in BASE_JOINTS])
+
+    def transfer_dynamics(self, plant: MultibodyPlant, context):
+        from mission.legs.transcription import InverseDynamics
+
+        model = self.composite(plant, context)
+        self.__dict__.setdefault("rigid_body", model)  # the guesses' model too: no second plant
+        return InverseDynamics(model)
+
+    def composite(self, plant: MultibodyPlant, context) -> RigidBodyModel:
+        """Mass properties of base + stowed arm about the composite centre of mass, in B."""
+        base = plant.GetBodyByName(self.body_name)
+        bodies = plant.GetBodyIndices(base.model_instance())
+        return RigidBodyModel.from_plant(plant, context, base.body_frame(), bodies)
+
+    @functools.cached_property
+    def rigid_body(self) -> RigidBodyModel:
+        """The composite model of this vehicle's own transfer plant (built once, on first use)."""
+        plant, context = self.make_transfer_plant()
+        return self.composite(plant, context)
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        q, v, a = (np.asarray(x, float).T for x in (q, v, a))
+        return self.rigid_body.inverse_dynamics(q, v, a).T
+
+    @property
+    def mass(self) -> float:
+        return self.rigid_body.mass
+
+    @property
+    def guess_inertia(self) -> float:
+        """The largest rotational entry of D at zero attitude [kg m^2] (sizes the guess's turns)."""
+        return float(np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].max())
+
+    # --- states and bounds -------------------------------------------------------------------
+    def rest_state(self, position, attitude) -> np.ndarray:
+        return np.concatenate(
+            [np.asarray(position, float), np.asarray(attitude, float), np.zeros(6)]
+        )
+
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        r = self.body_radius
+        lower_p = [lo + r for lo, _ in self.workspace]
+        upper_p = [hi - r for _, hi in self.workspace]
+        angles = [self.tilt, self.tilt, 2 * math.pi]
+        rates = [self.max_speed] * 3 + [self.max_angular_rate] * 3
+        lower = np.array([*lower_p, *(-a for a in angles), *(-x for x in rates)])
+        upper = np.array([*upper_p, *angles, *rates])
+        return lower, upper
+
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        upper = np.array([self.max_force] * 3 + [self.max_torque] * 3)
+        return -upper, upper
+
+    # --- capture geometry --------------------------------------------------------------------
+    def line_of_sight_in_body(self, q: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        """r_ct expressed in B (..., 3) for q of shape (..., 6): [along v_c, lateral y, lateral z]."""
+        q = np.asarray(q)
+        offset = np.asarray(p_WT) - q[..., :3]
+        R = rotation(q[..., 3:6])
+        return np.einsum("...ji,...j->...i", R, offset) - np.array([self.mount_offset, 0.0, 0.0])
+
+    def sight(self, q, p_WT) -> tuple[float, float]:
+        r_B = self.line_of_sight_in_body(np.asarray(q, float)[:6], p_WT)
+        return float(np.linalg.norm(r_B)), math.atan2(math.hypot(r_B[1], r_B[2]), r_B[0])
+
+    def arrival_residual(self, p_WT, count: int):
+        from mission.legs.residuals import SpatialArrivalResidual
+
+        return SpatialArrivalResidual(self, p_WT, count)
+
+    def heading_towards(self, p_from, p_WT) -> tuple[float, float]:
+        """(yaw, pitch) of the line of sight from p_from to p_WT, pitch kept inside the tilt bound."""
+        d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:3]
+        yaw = math.atan2(d[1], d[0])
+        pitch = -math.atan2(d[2], math.hypot(d[0], d[1]))
+        limit = self.tilt - PITCH_MARGIN
+        return yaw, float(np.clip(pitch, -limit, limit))
+
+    def candidate_headings(self, p_from, p_WT, turn: int = 0):
+        """The line of sight turned by `turn` x 30 deg in yaw, then other yaw turns, then pitched."""
+        yaw, pitch = self.heading_towards(p_from, p_WT)
+        limit = self.tilt - PITCH_MARGIN
+        yaw_offsets = [turn] + [sign * k for k in range(1, 7) for sign in (1, -1)]
+        for pitch_offset in (0, 1, -1):
+            tilted = float(np.clip(pitch + pitch_offset * HEADING_STEP, -limit, limit))
+            for k in yaw_offsets:
+                yield wrap_angle(yaw + k * HEADING_STEP), tilted
+
+    def attitude_change(self, q_from, heading) -> np.ndarray:
+        """From q_from's [roll, pitch, yaw] to [0, pitch, yaw] of the heading, the shorter way round
+        in yaw (kept within [-2 pi, 2 pi])."""
+        yaw, pitch = heading
+        roll0, pitch0, yaw0 = np.asarray(q_from, float)[3:6]
+        turn = wrap_angle(yaw - yaw0)
+        if abs(yaw0 + turn) > 2 * math.pi:
+            turn -= math.copysign(2 * math.pi, turn)
+        return np.array([-roll0, pitch - pitch0, turn])
+
+    def capture_pose(self, p_WT, heading) -> np.ndarray:
+        """q with v_c along the heading (roll 0), the mount d_cap short of the target."""
+        yaw, pitch = heading
+        direction = np.array(
+            [math.cos(yaw) * math.cos(pitch), math.sin(yaw) * math.cos(pitch), -math.sin(pitch)]
+        )
+        reach = self.mount_offset + self.capture_distance
+        return np.array([*(np.asarray(p_WT, float) - reach * direction), 0.0, pitch, yaw])

@@ -1,0 +1,146 @@
+"""`mission leg`: the printed table, the JSON leg format, exit statuses, subcommand registration."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import types
+
+import pytest
+import yaml
+
+from mission.cli import common
+from mission.cli import main as cli
+from mission.scenario.loading import load_scenario
+from tests.cli_helpers import run_mission  # noqa: E402
+
+LEG_KEYS = {
+    "from",
+    "to",
+    "toa",
+    "cost",
+    "reward",
+    "status",
+    "iterations",
+    "wall_s",
+    "t",
+    "q",
+    "v",
+    "u",
+}
+
+
+def assert_user_error(completed: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert completed.returncode == 2, completed.stdout + completed.stderr
+    lines = completed.stderr.splitlines()
+    assert len(lines) == 1, completed.stderr
+    assert lines[0].startswith("mission: error: ")
+    for fragment in fragments:
+        assert fragment in lines[0]
+    assert "Traceback" not in completed.stdout + completed.stderr
+
+
+@pytest.fixture(scope="module")
+def solved_leg(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("leg")
+    completed = run_mission(
+        "leg", "--scenario", "table1", "--chain", "5", "--json", "out/out.json", cwd=folder
+    )
+    return completed, folder / "out" / "out.json"
+
+
+def test_leg_exits_0_and_prints_a_table(solved_leg):
+    completed, _ = solved_leg
+    assert completed.returncode == 0, completed.stderr
+    lines = completed.stdout.splitlines()
+    assert lines[0].startswith("scenario table1: chain 0 -> 5")
+    assert lines[1].split()[:2] == ["from", "to"]
+    row = lines[2].split()
+    assert row[:2] == ["0", "5"]
+    assert float(row[2]) > 0  # TOA [s]
+    assert any(line.startswith("total: 1/1 legs solved") for line in lines)
+
+
+def test_leg_json_has_the_issue_shape(solved_leg):
+    _, path = solved_leg
+    data = json.loads(path.read_text())
+    scenario = load_scenario("table1")
+    assert data["scenario"] == json.loads(json.dumps(scenario.to_dict()))  # every parameter
+    (leg,) = data["legs"]
+    assert LEG_KEYS <= set(leg)
+    assert (leg["from"], leg["to"]) == (0, 5)
+    assert leg["status"] and isinstance(leg["iterations"], int) and leg["wall_s"] > 0
+    t, q, v, u = (leg[key] for key in "tqvu")
+    assert t[0] == 0.0
+    assert all(b > a for a, b in zip(t, t[1:]))
+    assert leg["toa"] == pytest.approx(t[-1])
+    assert len(q) == len(v) == len(u) == len(t)
+    assert all(len(row) == 3 for rows in (q, v, u) for row in rows)
+    assert q[0] == pytest.approx([*scenario.start.position, scenario.start.attitude])
+    assert v[-1] == pytest.approx([0.0, 0.0, 0.0], abs=1e-6)  # soft capture: at rest
+    R, alpha = scenario.reward.R, scenario.reward.alpha
+    assert leg["reward"] == pytest.approx(R * math.exp(-alpha * leg["toa"]))
+    assert not list(path.parent.glob(".*.tmp")), "the temporary file was left behind"
+
+
+def test_unknown_task_id_exits_2_with_one_line(tmp_path):
+    completed = run_mission("leg", "--scenario", "table1", "--chain", "5", "42", cwd=tmp_path)
+    assert_user_error(completed, "--chain", "42")
+
+
+def test_repeated_task_id_exits_2_with_one_line(tmp_path):
+    completed = run_mission("leg", "--chain", "5", "3", "5", cwd=tmp_path)
+    assert_user_error(completed, "--chain", "repeated")
+
+
+def test_unwritable_json_path_exits_2_before_solving(tmp_path):
+    (tmp_path / "a_file").write_text("")
+    completed = run_mission("leg", "--chain", "5", "--json", "a_file/legs.json", cwd=tmp_path)
+    assert_user_error(completed, "a_file/legs.json")
+    assert completed.stdout == ""  # nothing was solved
+
+
+def test_failed_leg_exits_1_and_still_writes_the_json(tmp_path):
+    scenario = load_scenario("table1").to_dict()
+    scenario["tasks"] = [{"id": 1, "position": [1.80, 0.0]}, {"id": 2, "position": [0.0, 1.0]}]
+    scenario["obstacles"] = []
+    scenario["planner"]["order"] = 1
+    scenario["bounds"]["duration"] = [1.0, 3.0]  # 3.6 m in 3 s at 0.2 m/s: unreachable
+    scenario["solver"].update(max_iter=50, attempts=1)
+    (tmp_path / "unreachable.yaml").write_text(yaml.safe_dump(scenario))
+    completed = run_mission(
+        "leg",
+        "--scenario",
+        "unreachable.yaml",
+        "--chain",
+        "1",
+        "2",
+        "--json",
+        "legs.json",
+        cwd=tmp_path,
+    )
+    assert completed.returncode == 1, completed.stdout + completed.stderr
+    assert "Traceback" not in completed.stderr
+    assert "leg 0 -> 1 failed" in completed.stdout
+    data = json.loads((tmp_path / "legs.json").read_text())
+    (leg,) = data["legs"]  # the chain stops at the failed leg
+    assert (leg["from"], leg["to"], leg["success"]) == (0, 1, False)
+    assert leg["status"] and leg["reward"] == 0.0
+
+
+def test_subcommands_run_from_their_modules_and_user_errors_are_one_line(monkeypatch, capsys):
+    calls = []
+    plugin = types.ModuleType("mission.cli.plan")
+    plugin.add_arguments = lambda parser: parser.add_argument("--method", default="all")
+    plugin.run = lambda args: calls.append(args.method) or 0
+    failing = types.ModuleType("mission.cli.simulate")
+    failing.add_arguments = lambda parser: None
+    failing.run = lambda args: common.fail("--record: cannot write there")
+    monkeypatch.setitem(sys.modules, "mission.cli.plan", plugin)
+    monkeypatch.setitem(sys.modules, "mission.cli.simulate", failing)
+    assert cli.main(["plan", "--method", "tensor"]) == 0
+    assert calls == ["tensor"]
+    assert cli.main(["simulate"]) == 2
+    assert capsys.readouterr().err == "mission: error: --record: cannot write there\n"

@@ -1,0 +1,100 @@
+"""`mission plan` as a user runs it: the refused exhaustive tensor, the evolution's history, and
+bit-identical reports from two separate processes (the determinism contract, docs/method.md 9)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+from tests.cli_helpers import ROOT, run_mission
+
+TABLE1 = ROOT / "mission" / "scenario" / "builtin" / "table1.yaml"
+
+
+def _three_tasks(folder: Path) -> Path:
+    """table1 with its first three tasks only (a few dozen solves for all three methods)."""
+    text = TABLE1.read_text()
+    text = re.sub(r"^  - \{id: (?:[4-9]|10), position: .*\n", "", text, flags=re.MULTILINE)
+    path = folder / "three.yaml"
+    path.write_text(text)
+    return path
+
+
+WALL_TIMED = ("wall_s", "workers", "evolution_time_ratio_to_nontensor")
+
+
+def _without_wall_times(data):
+    if isinstance(data, dict):
+        return {k: _without_wall_times(v) for k, v in data.items() if k not in WALL_TIMED}
+    if isinstance(data, list):
+        return [_without_wall_times(v) for v in data]
+    return data
+
+
+def test_exhaustive_tensor_states_and_refuses_a_count_above_max_solves(tmp_path):
+    result = run_mission(
+        "plan",
+        "--scenario",
+        "table1",
+        "--method",
+        "tensor",
+        "--order",
+        "4",
+        "--no-progress",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 2
+    assert "tensor: 36100 entries to solve up front (max_solves 10000)" in result.stdout
+    assert result.stderr.strip().splitlines() == [
+        "mission: error: planner.max_solves: the exhaustive tensor (M = 10, K = 4) needs 36100 "
+        "solves, above max_solves = 10000; lower the order or raise --max-solves"
+    ]
+
+
+def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
+    result = run_mission("plan", "--scenario", "table1", "--max-solves", "0", cwd=tmp_path)
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert (
+        result.stderr.count("\n") == 1
+        and "planner.max_solves: must be an integer >= 1, got 0" in result.stderr
+    )
+
+
+def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, monkeypatch):
+    """Different hash seeds, OpenMP thread counts and worker counts: the same report."""
+    scenario = _three_tasks(tmp_path)
+    reports = []
+    for run, (hash_seed, threads, workers) in enumerate((("0", "1", "1"), ("4711", "2", "2"))):
+        report = tmp_path / f"report{run}.json"
+        monkeypatch.setenv("PYTHONHASHSEED", hash_seed)  # run_mission passes os.environ on
+        monkeypatch.setenv("OMP_NUM_THREADS", threads)
+        args = [
+            "plan",
+            "--scenario",
+            str(scenario),
+            "--method",
+            "all",
+            "--workers",
+            workers,
+            "--report",
+            str(report),
+            "--no-progress",
+            "--no-store",  # both processes solve every leg: the determinism of the solves
+        ]
+        if run == 0:
+            args += ["-v", "--plot", str(tmp_path / "plan.png")]
+        result = run_mission(*args, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        reports.append(json.loads(report.read_text()))
+        if run == 0:
+            assert "evolution history (K = 2, xi = 0.1 m):" in result.stdout
+            assert (tmp_path / "plan_convergence.png").stat().st_size > 10_000
+    history = reports[0]["methods"]["evolution"]["history"]
+    assert (
+        history and history[-1]["cumulative_solves"] == reports[0]["methods"]["evolution"]["solves"]
+    )
+    assert sum(r["new_solves"] for r in history) == history[-1]["cumulative_solves"]
+    assert all(r["new_solves"] == r["request_solves"] + r["fine_solves"] for r in history)
+    assert _without_wall_times(reports[0]) == _without_wall_times(reports[1])

@@ -1,0 +1,134 @@
+"""`mission simulate --plan report.json`: a saved plan is flown as saved, without re-planning."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.simulate import load_plan, simulate_mission
+from mission.cli.main import main
+from mission.errors import ScenarioError
+from mission.planning.planner import MissionPlanner
+from mission.reporting.files import write_json_atomic
+from mission.reporting.report import make_report
+from mission.scenario.loading import load_scenario
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    table1 = load_scenario("table1")
+    scenario = table1.replace(tasks=[table1.task(i) for i in (5, 3)])
+    plan = MissionPlanner(scenario, method="evolution", progress=False).plan()
+    path = tmp_path_factory.mktemp("report") / "report.json"
+    write_json_atomic(path, make_report(scenario, {"evolution": plan}))
+    return scenario, plan, path
+
+
+def test_the_saved_plan_is_flown_without_solving(saved):
+    scenario, plan, path = saved
+    loaded_scenario, loaded = load_plan(path, "evolution")
+    assert loaded_scenario.to_dict() == scenario.to_dict()
+    assert loaded.sequence == plan.sequence and loaded.fine_reward == plan.fine_reward
+    for leg, expected in zip(loaded.legs, plan.legs):
+        assert np.array_equal(leg.u, expected.u) and np.array_equal(leg.q, expected.q)
+    planner = MissionPlanner(scenario, method="evolution", progress=False)
+    planner.cache.solver.solve = None  # any solve would fail
+    result = simulate_mission(scenario, planner=planner, plan=loaded, progress=False)
+    assert result.complete, result.failure
+    assert result.sequence == plan.sequence and result.solves == 0
+
+
+def test_a_report_without_the_method_or_of_another_scenario_is_refused(saved, tmp_path, capsys):
+    _, _, path = saved
+    with pytest.raises(ScenarioError, match="has no 'tensor' plan"):
+        load_plan(path, "tensor")
+    with pytest.raises(ScenarioError, match="planned for another scenario"):
+        load_plan(path, "evolution", scenario=load_scenario("table1"))
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"scenario": ')
+    assert main(["simulate", "--plan", str(bad), "--no-store"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"mission: error: --plan {bad}: not a `mission plan --report` file")
+
+
+# --- the command line -----------------------------------------------------------------------------
+ONE_TASK_YAML = """
+name: one_task
+vehicle: planar
+start: {position: [-1.80, 0.00], attitude: 0.0}
+tasks:
+  - {id: 5, position: [-1.76, -0.14]}
+obstacles:
+  - {center: [-1.05, -0.25], radius: 0.15}
+planner: {order: 1, xi: 0.1, seed: 0}
+"""
+
+
+def run_cli(argv):
+    return main(["simulate", *argv])
+
+
+def test_cli_prints_the_captures_and_writes_the_recording(tmp_path, capsys):
+    scenario_file = tmp_path / "one_task.yaml"
+    scenario_file.write_text(ONE_TASK_YAML)
+    record = tmp_path / "out" / "mission.html"
+    assert run_cli(["--scenario", str(scenario_file), "--record", str(record)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    header = lines.index(next(line for line in lines if line.split()[:2] == ["task", "time"]))
+    task, time_s, _, reward, reach, grasp_mm = lines[header + 1].split()[:6]
+    assert task == "5" and float(time_s) > 0 and 0 < float(reward) <= 100
+    assert float(reach) >= 5.0 and 0 <= float(grasp_mm) <= 20.0  # the arm captured it
+    assert "total reward" in out and f"recording: {record}" in out
+    assert record.exists() and record.stat().st_size > 100_000
+
+
+def test_cli_writes_the_simulation_report(tmp_path, capsys):
+    scenario_file = tmp_path / "one_task.yaml"
+    scenario_file.write_text(ONE_TASK_YAML)
+    paths = {capture: tmp_path / f"{capture}.json" for capture in ("arm", "pose")}
+    for capture, path in paths.items():
+        argv = ["--scenario", str(scenario_file), "--capture", capture, "--report", str(path)]
+        assert run_cli(argv) == 0
+        assert f"report: {path}" in capsys.readouterr().out
+    arm, pose = (json.loads(path.read_text()) for path in paths.values())
+    assert set(arm) == {
+        "scenario",
+        "capture",
+        "method",
+        "plan",
+        "captures",
+        "replans",
+        "arm_aborts",
+        "totals",
+    }
+    assert arm["scenario"]["name"] == "one_task" and arm["capture"] == "arm"
+    (capture,) = arm["captures"]
+    assert capture["task"] == 5 and capture["replanned"] is False
+    assert 0 <= capture["grasp_error"] <= 0.02 and capture["reach_s"] >= 5.0
+    # the floating base reacts to the arm: it moves and turns, by millimetres and a few degrees
+    assert 0 < capture["drift_position"] < 0.02
+    assert 0 < capture["drift_attitude"] < math.radians(5)
+    assert arm["totals"]["complete"] and arm["totals"]["captures"] == 1
+    assert arm["totals"]["capture_phase_time"] >= 10.0  # reach and stow
+    (pose_capture,) = pose["captures"]
+    assert pose_capture["reach_s"] is None and pose_capture["grasp_error"] is None
+    # The same plan flown: the leg's reward is its TOA's either way.
+    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=0.05)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scenario", "no_such_scenario"], "no_such_scenario"),
+        (["--disturbance", "-0.1"], "--disturbance"),
+        (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
+        (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
+    ],
+)
+def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):
+    assert run_cli(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mission: error: ") and message in err
+    assert err.count("\n") == 1 and "Traceback" not in err

@@ -1,0 +1,245 @@
+"""ArmController: computed torque on the free-floating arm; saturation, hold, momentum, ports."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from diagrams.arm_controller import ArmController
+from mission.scenario.loading import load_scenario
+from mission.vehicles.models import configure_parser
+from mission.vehicles.registry import make_vehicle
+from mission.vehicles.spatial import ARM_JOINTS
+
+WN, ZETA = 4.0, 1.0
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return make_vehicle(load_scenario("debris3d"))
+
+
+def make_plant(vehicle):
+    """The spatial model, continuous, no gravity; arm joints free (nothing locked)."""
+    plant = MultibodyPlant(time_step=0.0)
+    vehicle.add_model(plant, configure_parser(Parser(plant)))
+    plant.Finalize()
+    return plant
+
+
+def arm_indices(plant):
+    return np.array([plant.GetJointByName(name).position_start() for name in ARM_JOINTS])
+
+
+def torque_limits(plant):
+    return np.array(
+        [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
+    )
+
+
+def make_controller(plant):
+    return ArmController(plant, arm_indices(plant), torque_limits(plant), WN, ZETA)
+
+
+def plant_state(vehicle, plant, arm, arm_rates=(0.0, 0.0, 0.0), base=None, base_rates=None):
+    """A plant state with the arm at `arm` (rad) and the base at `base` (plant order)."""
+    q, v = np.zeros(plant.num_positions()), np.zeros(plant.num_velocities())
+    indices = arm_indices(plant)
+    q[indices], v[indices] = arm, arm_rates
+    base_indices = vehicle.plant_indices(plant)
+    if base is not None:
+        q[base_indices] = base
+    if base_rates is not None:
+        v[base_indices] = base_rates
+    return np.concatenate([q, v])
+
+
+def evaluate(controller, state, reference, applied=None):
+    context = controller.CreateDefaultContext()
+    controller.state_port.FixValue(context, np.asarray(state, float))
+    controller.arm_reference_port.FixValue(context, np.asarray(reference, float))
+    if applied is not None:
+        controller.applied_force_port.FixValue(context, np.asarray(applied, float))
+    return controller.arm_torque_port.Eval(context)
+
+
+def arm_acceleration(plant, state, torque, applied=None):
+    """v_a' of the free-floating plant under these arm torques (and applied generalized force)."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, state)
+    plant.get_actuation_input_port().FixValue(context, torque)
+    if applied is not None:
+        plant.get_applied_generalized_force_input_port().FixValue(context, applied)
+    derivatives = plant.EvalTimeDerivatives(context).CopyToVector()
+    return derivatives[plant.num_positions() :][arm_indices(plant)]
+
+
+def test_ports(vehicle):
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    assert controller.state_port.get_name() == "state" and controller.state_port.size() == 18
+    assert controller.arm_reference_port.get_name() == "arm_reference"
+    assert controller.arm_reference_port.size() == 9
+    assert controller.applied_force_port.get_name() == "applied_generalized_force"
+    assert controller.applied_force_port.size() == 9
+    assert controller.arm_torque_port.get_name() == "arm_torque"
+    assert controller.arm_torque_port.size() == 3
+    assert controller.kp == WN**2 and controller.kd == 2 * ZETA * WN
+
+
+def test_the_arm_accelerates_as_commanded_on_the_floating_base(vehicle):
+    """The torque makes the plant's own arm acceleration a_ref + K_p e + K_d e' (unsaturated):
+    the reduced inertia carries the base's recoil, the bias its Coriolis terms."""
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    state = plant_state(
+        vehicle,
+        plant,
+        arm=[0.3, -1.2, 2.0],
+        arm_rates=[0.05, -0.02, 0.04],
+        base=[0.5, -0.3, 1.0, 0.1, -0.2, 0.7],
+        base_rates=[0.01, 0.02, -0.01, 0.03, -0.02, 0.05],
+    )
+    q_ref, v_ref, a_ref = [0.32, -1.19, 1.99], [0.04, -0.01, 0.05], [0.01, -0.02, 0.015]
+    torque = evaluate(controller, state, q_ref + v_ref + a_ref)
+    assert np.all(np.abs(torque) < torque_limits(plant))  # this case is not saturated
+    q, v = state[:9][arm_indices(plant)], state[9:][arm_indices(plant)]
+    expected = np.array(a_ref) + WN**2 * (q_ref - q) + 2 * ZETA * WN * (v_ref - v)
+    np.testing.assert_allclose(arm_acceleration(plant, state, torque), expected, atol=1e-9)
+    # The fixed-base law (M_aa alone) would get it wrong: the base's reaction matters.
+    H, _ = controller.reduced_dynamics(state)
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, state)
+    M_aa = plant.CalcMassMatrix(context)[np.ix_(arm_indices(plant), arm_indices(plant))]
+    assert np.linalg.norm(M_aa - H) > 0.1 * np.linalg.norm(H)
+
+
+def test_thruster_force_on_the_base_is_compensated(vehicle):
+    """With the base's applied force on the optional input, the arm still accelerates as
+    commanded: here it holds the stowed pose at rest while the thrusters push at their bounds."""
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    state = plant_state(vehicle, plant, arm=vehicle.stowed_joints)
+    applied = np.zeros(9)
+    applied[vehicle.plant_indices(plant)] = [1.0, -1.0, 0.5, 0.1, -0.1, 0.1]
+    hold = [*vehicle.stowed_joints, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    torque = evaluate(controller, state, hold, applied)
+    assert np.any(np.abs(torque) > 1e-4)  # it pushes back against the base's acceleration
+    np.testing.assert_allclose(arm_acceleration(plant, state, torque, applied), 0.0, atol=1e-9)
+    # Unconnected, the input counts as zero: at rest and on target, no torque.
+    np.testing.assert_allclose(evaluate(controller, state, hold), 0.0, atol=1e-12)
+
+
+def test_saturates_to_the_torque_limits(vehicle):
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    state = plant_state(vehicle, plant, arm=vehicle.stowed_joints)
+    # Far off and told to accelerate hard (the folded arm's yaw inertia is small: 0.0025 kg m^2).
+    far = [2.5, 1.5, -2.0, 0.0, 0.0, 0.0, 300.0, 300.0, -300.0]
+    torque = evaluate(controller, state, far)
+    np.testing.assert_allclose(np.abs(torque), torque_limits(plant))
+    np.testing.assert_array_equal(
+        np.sign(torque), np.sign(np.subtract(far[:3], vehicle.stowed_joints))
+    )
+
+
+def test_rejects_a_plant_whose_actuators_are_not_the_arm_joints(vehicle):
+    plant = make_plant(vehicle)
+    with pytest.raises(ValueError, match="actuators must be the arm joints"):
+        ArmController(plant, arm_indices(plant)[::-1], torque_limits(plant), WN, ZETA)
+    with pytest.raises(ValueError, match="actuators must be the arm joints"):
+        ArmController(plant, arm_indices(plant)[:2], [0.5, 0.5], WN, ZETA)
+    with pytest.raises(ValueError, match="torque_limits"):
+        ArmController(plant, arm_indices(plant), [0.5, 0.5], WN, ZETA)
+    with pytest.raises(ValueError, match="natural_frequency"):
+        ArmController(plant, arm_indices(plant), torque_limits(plant), 0.0, ZETA)
+
+
+class MinimumJerkReference(LeafSystem):
+    """[q, v, a] of a quintic rest-to-rest joint motion from `start` to `end` over `duration`."""
+
+    def __init__(self, start, end, duration):
+        super().__init__()
+        self.start, self.end, self.duration = np.asarray(start), np.asarray(end), duration
+        self.DeclareVectorOutputPort("arm_reference", BasicVector(3 * len(start)), self._calc)
+
+    def _calc(self, context, output):
+        T = self.duration
+        s = min(max(context.get_time() / T, 0.0), 1.0)
+        delta = self.end - self.start
+        p = 10 * s**3 - 15 * s**4 + 6 * s**5
+        dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+        ddp = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        output.SetFromVector(np.concatenate([self.start + p * delta, dp * delta, ddp * delta]))
+
+
+def simulate_free_floating(vehicle, reference, arm_start, duration, accuracy):
+    """Plant (base free, no thruster force) + controller + `reference`; returns the plant, its
+    context, the torque log and the simulator after `duration` s."""
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(make_plant(vehicle))
+    controller = builder.AddSystem(make_controller(plant))
+    source = builder.AddSystem(reference)
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_velocities())))
+    builder.Connect(plant.get_state_output_port(), controller.state_port)
+    builder.Connect(source.get_output_port(), controller.arm_reference_port)
+    builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
+    builder.Connect(zero.get_output_port(), plant.get_applied_generalized_force_input_port())
+    builder.Connect(zero.get_output_port(), controller.applied_force_port)
+    torque_log = LogVectorOutput(controller.arm_torque_port, builder, 0.01)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    integrator = simulator.get_mutable_integrator()
+    integrator.set_target_accuracy(accuracy)
+    context = simulator.get_mutable_context()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositionsAndVelocities(plant_context, plant_state(vehicle, plant, arm_start))
+    momenta = []
+
+    def monitor(root):
+        plant_root = plant.GetMyContextFromRoot(root)
+        momenta.append(
+            plant.CalcSpatialMomentumInWorldAboutPoint(plant_root, np.zeros(3)).get_coeffs()
+        )
+
+    simulator.set_monitor(monitor)
+    simulator.AdvanceTo(duration)
+    return plant, plant_context, torque_log.FindLog(context), np.array(momenta)
+
+
+def test_holds_a_joint_target_against_the_free_floating_base(vehicle):
+    target = np.array(vehicle.stowed_joints)
+    start = target + np.array([0.3, -0.3, 0.3])
+    reference = ConstantVectorSource(np.concatenate([target, np.zeros(6)]))
+    plant, context, torques, _ = simulate_free_floating(vehicle, reference, start, 6.0, 1e-6)
+    q = plant.GetPositions(context)[arm_indices(plant)]
+    v = plant.GetVelocities(context)[arm_indices(plant)]
+    # e(t) = e0 (1 + wn t) exp(-wn t) when unsaturated: 0.3 rad -> 2e-10 rad after 6 s.
+    np.testing.assert_allclose(q, target, atol=1e-4)
+    np.testing.assert_allclose(v, 0.0, atol=1e-4)
+    limits = torque_limits(plant)[:, None]
+    assert np.all(np.abs(torques.data()) <= limits + 1e-12)
+    assert np.abs(torques.data()).max() > 0.01  # it did work to get there
+    base = plant.GetPositions(context)[vehicle.plant_indices(plant)]
+    assert np.abs(base[3:]).max() > 1e-3  # the base turned in reaction: it floats
+
+
+def test_momentum_is_conserved_during_a_free_floating_reach(vehicle):
+    stowed = np.array(vehicle.stowed_joints)
+    reach = np.array([0.4, -0.3, 0.9])  # swung out in yaw and unfolded
+    reference = MinimumJerkReference(stowed, reach, 5.0)
+    plant, context, torques, momenta = simulate_free_floating(vehicle, reference, stowed, 6.0, 1e-6)
+    assert len(momenta) > 50
+    # Internal torques only: the spatial momentum of base + arm about the world origin stays zero.
+    assert np.abs(momenta).max() < 1e-6, np.abs(momenta).max()
+    assert np.all(np.abs(torques.data()) <= torque_limits(plant)[:, None] + 1e-12)
+    q = plant.GetPositions(context)
+    np.testing.assert_allclose(q[arm_indices(plant)], reach, atol=1e-3)
+    base = q[vehicle.plant_indices(plant)]
+    assert np.linalg.norm(base[:3]) > 5e-3, base  # the base recoiled by millimetres or more
+    assert np.abs(base[3:]).max() > math.radians(0.5), base

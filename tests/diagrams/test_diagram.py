@@ -1,0 +1,421 @@
+"""The mission Diagram: structure and names, and whole missions run to completion.
+
+The structure tests and the recording use hand-made legs (fast); one test per vehicle flies a
+two-task mission planned by the real MissionPlanner and solved by IPOPT, with arm captures (the
+default). Tests about tracking and disturbances fly pose captures, where nothing but the base moves.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+
+from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
+from diagrams import builder as names
+from diagrams.coordinates import set_vehicle_state
+from mission.errors import ScenarioError
+from mission.legs.result import LegResult
+from mission.scenario.loading import load_scenario
+from mission.vehicles.registry import make_vehicle
+from tests.fake_legs import FakePlanner
+
+TASKS = (5, 3)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    table1 = load_scenario("table1")
+    return table1.replace(tasks=[table1.task(i) for i in TASKS])
+
+
+class CubicPlan:
+    """Cubic Hermite legs along straight lines from x0 (its velocity too) to rest at the capture
+    pose, slow enough for the input bounds. They ignore obstacles: fine for testing the wiring."""
+
+    method = "fake"
+    order = 1
+
+    def __init__(self, scenario, x0, sequence):
+        vehicle = make_vehicle(scenario)
+        mass = np.array([vehicle.mass, vehicle.mass, vehicle.inertia])
+        self.sequence, self.legs = list(sequence), []
+        x0 = np.asarray(x0, float)
+        for task in sequence:
+            p_WT = np.asarray(scenario.task(task).position, float)
+            heading = math.atan2(p_WT[1] - x0[1], p_WT[0] - x0[0])
+            q0, v0, q1 = x0[:3], x0[3:], vehicle.capture_pose(p_WT, heading)
+            length = float(np.linalg.norm(q1[:2] - q0[:2]))
+            T = max(10.0, 1.5 * math.sqrt(6 * length * vehicle.mass / 0.3), 1.5 * length / 0.1)
+            s = np.linspace(0.0, 1.0, 21)[:, None]
+            q = (
+                (2 * s**3 - 3 * s**2 + 1) * q0
+                + (s**3 - 2 * s**2 + s) * T * v0
+                + (3 * s**2 - 2 * s**3) * q1
+            )
+            v = (
+                (6 * s**2 - 6 * s) * q0 + (3 * s**2 - 4 * s + 1) * T * v0 + (6 * s - 6 * s**2) * q1
+            ) / T
+            a = ((12 * s - 6) * q0 + (6 * s - 4) * T * v0 + (6 - 12 * s) * q1) / T**2
+            leg = LegResult(
+                success=True,
+                status="fake",
+                iterations=0,
+                toa=T,
+                cost=0.0,
+                reward=100 * math.exp(-0.05 * T),
+                t=s[:, 0] * T,
+                q=q,
+                v=v,
+                u=a * mass,
+                wall_s=0.0,
+                attempts=1,
+                target=p_WT,
+            )
+            self.legs.append(leg)
+            x0 = leg.arrival_state
+        self.predicted_states = [leg.arrival_state for leg in self.legs]
+        self.fine_reward = sum(leg.reward for leg in self.legs)
+
+
+class CubicPlanner:
+    def __init__(self, scenario):
+        self.scenario, self.calls = scenario, []
+
+    def plan(self):
+        start = self.scenario.start
+        return CubicPlan(
+            self.scenario,
+            make_vehicle(self.scenario).rest_state(start.position, start.attitude),
+            TASKS,
+        )
+
+    def replan(self, state, done, remaining):
+        self.calls.append((np.array(state), list(done), list(remaining)))
+        return CubicPlan(self.scenario, np.asarray(state, float), remaining)
+
+    @property
+    def solves(self):
+        return 0
+
+
+def build(scenario, **options):
+    planner = CubicPlanner(scenario)
+    return make_mission_diagram(scenario, plan=planner.plan(), planner=planner, **options)
+
+
+def test_systems_and_ports_are_named(scenario):
+    diagram = build(scenario, capture="pose")
+    assert diagram.get_name() == "mission_table1"
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {
+        names.PLANT,
+        names.SCENE_GRAPH,
+        names.TRACKER,
+        names.SUPERVISOR,
+        names.STATE_LOGGER,
+        names.COMMAND_LOGGER,
+        names.STATUS_LOGGER,
+        names.DEBRIS,
+        names.DEBRIS_CARRIER,
+    } <= systems
+    assert names.DISTURBANCE not in systems and names.VISUALIZER not in systems
+    outputs = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
+    assert outputs == {"state", "reference", "command", "status", "generalized_force"}
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.time_step() == 0.0  # continuous
+    # The debris is its own geometry source (diagrams/debris.py), one frame per task, fed by the
+    # plant's body poses; the carrier is constant zero for now (each debris at its task point).
+    debris = diagram.GetSubsystemByName(names.DEBRIS)
+    inspector = diagram.GetSubsystemByName(names.SCENE_GRAPH).model_inspector()
+    assert [inspector.GetName(frame) for frame in debris.frame_ids] == [
+        f"debris_task_{task}" for task in TASKS
+    ]
+    context = diagram.CreateDefaultContext()
+    carrier = diagram.GetSubsystemByName(names.DEBRIS_CARRIER)
+    np.testing.assert_array_equal(
+        carrier.get_output_port().Eval(carrier.GetMyContextFromRoot(context)), np.zeros(len(TASKS))
+    )
+    poses = debris.geometry_pose_port.Eval(debris.GetMyContextFromRoot(context))
+    for task, frame in zip(TASKS, debris.frame_ids):
+        np.testing.assert_allclose(
+            poses.value(frame).translation()[:2], scenario.task(task).position
+        )
+    assert not plant.HasModelInstanceNamed(f"debris_task_{TASKS[0]}")  # no longer welded
+
+
+def test_arm_captures_add_the_arm_loop(scenario):
+    diagram = build(scenario)  # capture="arm", the default
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.CAPTURE_SEQUENCER, names.ARM_CONTROLLER, names.THRUSTER_SWITCH} <= systems
+    assert names.DEBRIS_CARRIER not in systems and names.ARM_ACTUATION not in systems
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.num_actuators() == 3  # the arm's joints; the thrusters are generalized forces
+    with pytest.raises(ScenarioError, match="capture"):
+        build(scenario, capture="hand")
+
+
+def test_disturbance_and_visualizer_are_added_when_asked(scenario):
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    diagram = build(scenario, disturbance=0.05, meshcat=meshcat)
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.DISTURBANCE, names.FORCE_ADDER, names.VISUALIZER} <= systems
+    assert meshcat.HasPath("/mission/planned_path")
+
+
+def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
+    with pytest.raises(ScenarioError, match="disturbance"):
+        build(scenario, disturbance=-0.1)
+    # Rejected when the scenario is made (load or replace), before any diagram is built.
+    with pytest.raises(ScenarioError, match="simulation.supervisor_period"):
+        bad = scenario.replace(
+            simulation=dataclasses.replace(scenario.simulation, supervisor_period=0.0)
+        )
+        build(bad)
+
+
+def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
+    planner = CubicPlanner(scenario)
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
+    start = scenario.start
+    np.testing.assert_allclose(result.logs.state[0], [*start.position, start.attitude, 0, 0, 0])
+    # Exact feed-forward on the right mass: the flown path stays on the cubic.
+    assert result.logs.status[:, 6].max() < 0.02
+    assert result.complete and result.sequence == list(TASKS)
+
+
+def test_a_disturbed_mission_differs_and_still_completes(scenario):
+    planner = CubicPlanner(scenario)
+    calm = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
+    windy = simulate_mission(
+        scenario,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.05,
+        progress=False,
+        capture="pose",
+    )
+    assert windy.complete, windy.failure
+    n = min(len(calm.logs.t), len(windy.logs.t))
+    assert np.abs(windy.logs.state[:n, :2] - calm.logs.state[:n, :2]).max() > 1e-3
+
+
+def test_a_strong_disturbance_replans_and_still_completes(scenario):
+    planner = CubicPlanner(scenario)
+    result = simulate_mission(
+        scenario,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.2,
+        progress=False,
+        capture="pose",
+    )
+    assert result.replans and all(r.reason == "tracking" for r in result.replans)
+    assert planner.calls, "the planner was asked to replan"
+    assert result.complete, result.failure
+
+
+def test_recording_is_written(scenario, tmp_path):
+    planner = CubicPlanner(scenario)
+    path = tmp_path / "nested" / "mission.html"
+    result = simulate_mission(
+        scenario, planner=planner, plan=planner.plan(), record=path, progress=False
+    )
+    assert result.recording == path and path.exists()
+    text = path.read_text()
+    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:1000].lower()
+    assert len(text) > 100_000
+    assert not list(path.parent.glob(".*.tmp"))  # the temporary file was renamed away
+
+
+def check_arm_captures(result, scenario):
+    """Every task grasped by the arm within grasp_distance; the controller never saturated (so
+    the torques are its law's, within the bounds); while the base floated free the arm's
+    reaction moved it by millimetres and the momentum it conserves stayed put."""
+    assert [record.task for record in result.arm_captures] == result.sequence
+    for record in result.arm_captures:
+        assert record.grasp_error <= scenario.arm.grasp_distance, record
+        assert record.reach_s >= scenario.arm.reach_time, record
+        # The base reacted (a held one would move by micrometres): millimetres, degrees.
+        assert record.drift_position > 2e-4 and record.drift_attitude > 2e-3, record
+    torque = np.abs(result.logs.arm_torque)
+    assert torque.size and np.any(torque > 0)
+    assert np.all(torque < result.torque_limits), torque.max(axis=0)
+    vehicle = make_vehicle(scenario)
+    plant = MultibodyPlant(time_step=0.0)
+    vehicle.add_model(plant, collision=False)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    vehicle.prepare_context(plant, context, lock_arm=False)
+    conserved = list(vehicle.free_momentum_indices)
+    for record in result.arm_captures:
+        # Thrusters off from the reach start to the end of the stow (no disturbance here).
+        window = (result.logs.t >= record.start_time) & (result.logs.t <= record.end_time)
+        momenta = []
+        for x in result.logs.plant_state[window]:
+            plant.SetPositionsAndVelocities(context, x)
+            h = plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3)).get_coeffs()
+            momenta.append(h[conserved])
+        momenta = np.array(momenta)
+        assert len(momenta) > 100 and np.abs(momenta - momenta[0]).max() < 1e-6, record
+
+
+def test_two_task_mission_with_the_real_planner_completes(scenario):
+    result = simulate_mission(scenario, method="evolution", progress=False)
+    assert result.complete, result.failure
+    assert sorted(result.sequence) == sorted(TASKS)
+    assert result.sequence == result.plan.sequence
+    assert result.replans == []
+    check_arm_captures(result, scenario)
+    # Captured within the tolerances where the plan arrives, about when it arrives (each leg's
+    # TOA counts from the end of the previous capture phase).
+    planned = np.array([leg.toa for leg in result.plan.legs])
+    flown = np.array([capture.leg_time for capture in result.captures])
+    assert np.all(flown <= planned + scenario.simulation.settle_timeout)
+    assert np.all(flown >= planned - 3.0)
+    R, alpha = scenario.reward.R, scenario.reward.alpha
+    expected = sum(R * math.exp(-alpha * c.leg_time) for c in result.captures)
+    assert result.total_reward == pytest.approx(expected)
+    # The flown path keeps clear of the obstacles (contact at r_obs + r_body).
+    for obstacle in scenario.obstacles:
+        distance = np.linalg.norm(result.logs.state[:, :2] - obstacle.center, axis=1).min()
+        assert distance > obstacle.radius + scenario.spacecraft.body_radius
+
+
+def test_simulator_runs_the_diagram_directly(scenario):
+    diagram = build(scenario)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    vehicle = make_vehicle(scenario)
+    # Mass properties, the arm stowed and free (arm captures: the ArmController holds it).
+    vehicle.prepare_context(plant, plant_context, lock_arm=False)
+    start = scenario.start
+    set_vehicle_state(
+        vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude)
+    )
+    simulator.AdvanceTo(1.0)
+    status = diagram.GetOutputPort("status").Eval(context)
+    assert status[0] == TASKS[0] and status[1] == 0
+
+
+# --- the spatial vehicle --------------------------------------------------------------------------
+
+SPATIAL_TASKS = (6, 1)
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    scenario = load_scenario("debris3d")
+    planner = dataclasses.replace(scenario.planner, order=1)
+    return scenario.replace(tasks=[scenario.task(i) for i in SPATIAL_TASKS], planner=planner)
+
+
+def test_spatial_diagram_maps_the_plant_to_the_vehicle_coordinates(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    assert plant.num_positions() == 9  # base chain and the three arm joints
+    assert diagram.GetOutputPort("state").size() == 12
+    assert diagram.GetOutputPort("command").size() == 6
+    systems = {system.get_name() for system in diagram.GetSystems()}
+    assert {names.STATE_SELECTOR, names.FORCE_SELECTOR} <= systems
+
+
+def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    plan = planner.plan()
+    result = simulate_mission(debris3d, planner=planner, plan=plan, progress=False, capture="pose")
+    assert result.complete, result.failure
+    assert result.sequence == list(SPATIAL_TASKS) and result.replans == []
+    logs, worst = result.logs, np.zeros(6)
+    starts = [0.0] + [capture.time for capture in result.captures[:-1]]
+    for task, leg, start, capture in zip(plan.sequence, plan.legs, starts, result.captures):
+        active = ActiveLeg.start(task, leg, start)
+        # Until the capture: the next leg starts there (captures come a little before the TOA).
+        during = (logs.t >= start) & (logs.t < min(start + leg.toa, capture.time))
+        reference = np.array([active.reference(t)[:6] for t in logs.t[during]])
+        worst = np.maximum(worst, np.abs(logs.state[during, :6] - reference).max(axis=0))
+    assert np.all(worst[:3] < 0.03), worst  # [m]
+    assert np.all(worst[3:] < 0.02), worst  # [rad]
+    # Every coordinate moved: the legs turn in yaw and pitch and climb or sink in z.
+    assert np.ptp(logs.state[:, 2]) > 0.5 and np.ptp(logs.state[:, 5]) > 0.5
+
+
+def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner, capture="pose")
+    simulator, context = simulate._make_simulator(debris3d, diagram, "pose")
+    simulator.AdvanceTo(5.0)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyContextFromRoot(context)
+    vehicle = make_vehicle(debris3d)
+    for name, angle in zip(
+        ("shoulder_yaw", "shoulder_pitch", "elbow_pitch"), vehicle.stowed_joints
+    ):
+        joint = plant.GetJointByName(name)
+        assert joint.is_locked(plant_context)
+        assert joint.get_angle(plant_context) == pytest.approx(angle, abs=1e-12)
+    assert np.linalg.norm(diagram.GetOutputPort("state").Eval(context)[6:9]) > 1e-3  # moving
+
+
+def test_spatial_free_arm_is_held_stowed_while_the_thrusters_push(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
+    diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
+    simulator, context = simulate._make_simulator(debris3d, diagram, "arm")
+    simulator.AdvanceTo(5.0)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant_context = plant.GetMyContextFromRoot(context)
+    vehicle = make_vehicle(debris3d)
+    arm = vehicle.arm_indices(plant)
+    assert not any(
+        plant.GetJointByName(name).is_locked(plant_context) for name in vehicle.arm_joints
+    )
+    # The controller puts the thrusters' force into the arm's bias: the arm does not lag.
+    np.testing.assert_allclose(
+        plant.GetPositions(plant_context)[arm], vehicle.stowed_joints, atol=1e-6
+    )
+    assert np.linalg.norm(diagram.GetOutputPort("state").Eval(context)[6:9]) > 1e-3  # moving
+
+
+def test_two_task_spatial_mission_with_the_real_planner_completes(debris3d):
+    result = simulate_mission(debris3d, method="evolution", progress=False)
+    assert result.complete, result.failure
+    assert sorted(result.sequence) == sorted(SPATIAL_TASKS)
+    assert result.sequence == result.plan.sequence and result.replans == []
+    check_arm_captures(result, debris3d)
+    # Each leg captured about when its plan arrives (within the capture tolerances a little
+    # early: the final approach creeps in).
+    planned = np.array([leg.toa for leg in result.plan.legs])
+    flown = np.array([capture.leg_time for capture in result.captures])
+    assert np.all(flown <= planned + debris3d.simulation.settle_timeout)
+    assert np.all(flown >= planned - 3.0), (flown, planned)
+    for obstacle in debris3d.obstacles:  # contact at r_obs + r_body
+        distance = np.linalg.norm(result.logs.state[:, :3] - obstacle.center, axis=1).min()
+        assert distance > obstacle.radius + debris3d.spacecraft.body_radius
+
+
+def test_a_disturbed_spatial_mission_is_pushed_off_and_still_completes(debris3d):
+    planner = FakePlanner(debris3d, SPATIAL_TASKS)
+    calm = simulate_mission(
+        debris3d, planner=planner, plan=planner.plan(), progress=False, capture="pose"
+    )
+    windy = simulate_mission(
+        debris3d,
+        planner=planner,
+        plan=planner.plan(),
+        disturbance=0.1,
+        progress=False,
+        capture="pose",
+    )
+    assert windy.complete, windy.failure
+    n = min(len(calm.logs.t), len(windy.logs.t))
+    assert np.abs(windy.logs.state[:n, 2] - calm.logs.state[:n, 2]).max() > 1e-3  # z too

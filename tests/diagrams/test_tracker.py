@@ -1,0 +1,156 @@
+"""TrajectoryTracker: feed-forward plus PD feedback, attitude wrap, gain schedule, saturation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.tracker import TrajectoryTracker, wrap_to_pi
+from mission.scenario.loading import load_scenario
+
+KP, KD = [0.5, 0.5, 0.2], [4.0, 4.0, 0.3]
+KP_HOLD, KD_HOLD = [8.0, 8.0, 0.2], [16.0, 16.0, 0.3]
+U_MAX = np.array([0.5, 0.5, 0.05])
+
+
+@pytest.fixture
+def tracker():
+    return TrajectoryTracker(
+        KP, KD, -U_MAX, U_MAX, attitude_indices=[2], kp_hold=KP_HOLD, kd_hold=KD_HOLD
+    )
+
+
+def evaluate(tracker, reference, state):
+    context = tracker.CreateDefaultContext()
+    tracker.reference_port.FixValue(context, np.asarray(reference, float))
+    tracker.state_port.FixValue(context, np.asarray(state, float))
+    return tracker.generalized_force_port.Eval(context)
+
+
+def test_ports(tracker):
+    assert tracker.reference_port.get_name() == "reference" and tracker.reference_port.size() == 9
+    assert tracker.state_port.get_name() == "state" and tracker.state_port.size() == 6
+    assert tracker.generalized_force_port.get_name() == "generalized_force"
+    assert tracker.generalized_force_port.size() == 3
+
+
+def test_feed_forward_plus_feedback(tracker):
+    reference = [1.0, 2.0, 0.5, 0.1, -0.1, 0.05, 0.02, -0.03, 0.004]
+    state = [0.9, 2.05, 0.45, 0.12, -0.1, 0.0]
+    # By hand: u = u_ff + kp (q_ref - q) + kd (v_ref - v), per axis.
+    expected = [
+        0.02 + 0.5 * 0.1 + 4.0 * (-0.02),
+        -0.03 + 0.5 * (-0.05) + 4.0 * 0.0,
+        0.004 + 0.2 * 0.05 + 0.3 * 0.05,
+    ]
+    np.testing.assert_allclose(evaluate(tracker, reference, state), expected, atol=1e-15)
+
+
+def test_zero_error_gives_the_feed_forward(tracker):
+    reference = [0.3, -0.2, 1.0, 0.05, 0.02, 0.1, 0.1, 0.2, -0.01]
+    np.testing.assert_allclose(
+        evaluate(tracker, reference, reference[:6]), reference[6:], atol=1e-15
+    )
+
+
+def test_attitude_error_is_wrapped(tracker):
+    reference = [0, 0, math.pi - 0.1, 0, 0, 0.01, 0, 0, 0]  # moving: transfer gains
+    state = [0, 0, -math.pi + 0.1, 0, 0, 0.01]  # 0.2 rad away across the cut, not 2 pi - 0.2
+    u = evaluate(tracker, reference, state)
+    assert u[2] == pytest.approx(0.2 * (-0.2))
+    assert wrap_to_pi(math.pi) == pytest.approx(math.pi)
+    assert wrap_to_pi(-math.pi) == pytest.approx(math.pi)
+    np.testing.assert_allclose(wrap_to_pi(np.array([3 * math.pi / 2, -0.3])), [-math.pi / 2, -0.3])
+
+
+def test_a_reference_at_rest_uses_the_station_keeping_gains(tracker):
+    hold = [1.0, 1.0, 0.0, 0, 0, 0, 0, 0, 0]
+    state = [0.99, 1.0, 0.0, 0.001, 0.0, 0.0]
+    u = evaluate(tracker, hold, state)
+    assert u[0] == pytest.approx(8.0 * 0.01 + 16.0 * (-0.001))
+    moving = [1.0, 1.0, 0.0, 0, 0, 0, 1e-9, 0, 0]  # any feed-forward: transfer gains
+    u = evaluate(tracker, moving, state)
+    assert u[0] == pytest.approx(1e-9 + 0.5 * 0.01 + 4.0 * (-0.001))
+
+
+def test_saturates_per_axis(tracker):
+    reference = [10.0, -10.0, 3.0, 0, 0, 0, 0.1, 0, 0]
+    state = np.zeros(6)
+    np.testing.assert_allclose(evaluate(tracker, reference, state), [0.5, -0.5, 0.05])
+    reference = [0.0, 0.0, 0.0, 0, 0.01, 0, 0.0, 0.4, 0.0]  # only y saturates
+    u = evaluate(tracker, reference, [0.0, -0.3, 0.0, 0.0, 0.0, 0.0])  # 0.4 + 0.15 + 0.04
+    assert u[1] == 0.5 and u[0] == 0.0 and u[2] == 0.0
+
+
+def test_gains_and_bounds_come_from_the_scenario():
+    scenario = load_scenario("table1")
+    tracker = TrajectoryTracker.from_scenario(scenario)
+    sim = scenario.simulation
+    np.testing.assert_array_equal(
+        tracker.kp, [sim.position_gain, sim.position_gain, sim.attitude_gain]
+    )
+    np.testing.assert_array_equal(
+        tracker.kd_hold, [sim.capture_velocity_gain] * 2 + [sim.angular_rate_gain]
+    )
+    np.testing.assert_array_equal(
+        tracker.u_max, [scenario.bounds.force] * 2 + [scenario.bounds.torque]
+    )
+
+
+def test_rejects_negative_gains():
+    with pytest.raises(ValueError):
+        TrajectoryTracker([-1, 0, 0], KD, -U_MAX, U_MAX, attitude_indices=[2])
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    return load_scenario("debris3d")
+
+
+def test_spatial_tracker_speaks_the_six_coordinates(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    assert tracker.reference_port.size() == 18 and tracker.state_port.size() == 12
+    assert tracker.generalized_force_port.size() == 6
+    sim, bounds = debris3d.simulation, debris3d.bounds
+    np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + [sim.attitude_gain] * 3)
+    np.testing.assert_array_equal(
+        tracker.kd_hold, [sim.capture_velocity_gain] * 3 + [sim.angular_rate_gain] * 3
+    )
+    np.testing.assert_array_equal(tracker.u_max, [bounds.force] * 3 + [bounds.torque] * 3)
+    np.testing.assert_array_equal(tracker.attitude_indices, [3, 4, 5])
+
+
+def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    sim = debris3d.simulation
+    kp, kd = sim.position_gain, sim.velocity_gain
+    ka, kw = sim.attitude_gain, sim.angular_rate_gain
+    q_ref = [1.0, 2.0, -0.5, 0.1, -0.2, math.pi - 0.05]
+    v_ref = [0.05, 0.0, -0.02, 0.01, 0.0, 0.02]
+    u_ff = [0.1, -0.2, 0.05, 0.01, -0.02, 0.005]
+    q = [0.98, 2.01, -0.47, 0.12, -0.25, -math.pi + 0.05]  # yaw 0.1 rad away across the cut
+    v = [0.04, 0.01, -0.02, 0.0, 0.01, 0.0]
+    expected = [
+        0.1 + kp * 0.02 + kd * 0.01,
+        -0.2 + kp * (-0.01) + kd * (-0.01),
+        0.05 + kp * (-0.03) + kd * 0.0,
+        0.01 + ka * (-0.02) + kw * 0.01,
+        -0.02 + ka * 0.05 + kw * (-0.01),
+        0.005 + ka * (-0.1) + kw * 0.02,
+    ]
+    u = evaluate(tracker, q_ref + v_ref + u_ff, q + v)
+    np.testing.assert_allclose(u, expected, atol=1e-12)
+
+
+def test_spatial_hold_gains_and_saturation(debris3d):
+    tracker = TrajectoryTracker.from_scenario(debris3d)
+    sim, bounds = debris3d.simulation, debris3d.bounds
+    hold = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 12  # a pose at rest: station keeping
+    u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
+    assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
+    assert u[5] == pytest.approx(sim.attitude_gain * (-0.01))
+    far = [10.0, -10.0, 10.0, 1.0, -1.0, 3.0] + [0.0] * 6 + [0.01] + [0.0] * 5
+    np.testing.assert_allclose(
+        evaluate(tracker, far, np.zeros(12)),
+        [bounds.force, -bounds.force, bounds.force, bounds.torque, -bounds.torque, bounds.torque],
+    )

@@ -1,0 +1,84 @@
+"""Campaigns: an interrupted campaign, restarted, ends with the results of an uninterrupted one;
+the output is never half-written; a file of another campaign is refused."""
+
+import json
+
+import pytest
+
+from mission.cli.common import CliError
+from mission.cli.main import main
+from mission.execution.campaign import CampaignSpec, format_summary, plot_campaign, run_campaign
+
+SPEC = CampaignSpec(
+    tasks=3,
+    obstacles=1,
+    count=3,
+    seed=5,
+    methods=("nontensor", "evolution"),
+    overrides={"solver": {"knots": 15}},
+)
+
+
+def _without_times(data):
+    layouts = json.loads(json.dumps(data["layouts"]))
+    for layout in layouts:
+        for result in layout["methods"].values():
+            del result["wall_s"]
+    return layouts
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    return run_campaign(SPEC, tmp_path_factory.mktemp("whole") / "campaign.json")
+
+
+def test_an_interrupted_campaign_resumes_to_the_same_results(uninterrupted, tmp_path):
+    out = tmp_path / "campaign.json"
+    seen = []
+
+    def interrupt(layout):
+        seen.append(layout["index"])
+        raise KeyboardInterrupt  # as Ctrl-C after the first layout was written
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(SPEC, out, on_layout=interrupt)
+    saved = json.loads(out.read_text())
+    assert [layout["index"] for layout in saved["layouts"]] == seen == [0]
+
+    ran = []
+    resumed = run_campaign(SPEC, out, on_layout=lambda layout: ran.append(layout["index"]))
+    assert ran == [1, 2]  # layout 0 was not run again
+    assert _without_times(resumed) == _without_times(uninterrupted)
+    assert json.loads(out.read_text()) == resumed
+    assert run_campaign(SPEC, out, on_layout=lambda layout: ran.append(-1)) == resumed
+    assert ran == [1, 2]
+
+
+def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):
+    for layout in uninterrupted["layouts"]:
+        rewards = {m: r["fine_reward"] for m, r in layout["methods"].items()}
+        best = max(rewards.values())
+        for method, result in layout["methods"].items():
+            assert result["relative_reward"] == pytest.approx(rewards[method] / best)
+        assert max(r["relative_reward"] for r in layout["methods"].values()) == 1.0
+    table = format_summary(uninterrupted)
+    assert "3 layouts" in table and "nontensor" in table and "evolution" in table
+    path = plot_campaign(uninterrupted, tmp_path / "campaign.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_output_of_another_campaign_is_refused(uninterrupted, tmp_path):
+    out = tmp_path / "campaign.json"
+    out.write_text(json.dumps(uninterrupted))
+    with pytest.raises(CliError, match="other settings"):
+        run_campaign(CampaignSpec(tasks=3, obstacles=1, count=3, seed=6), out)
+
+
+def test_cli_rejects_bad_arguments_in_one_line(tmp_path, capsys):
+    out = str(tmp_path / "c.json")
+    assert main(["campaign", "--count", "0", "--out", out]) == 2
+    assert main(["campaign", "--tasks", "500", "--out", out]) == 2
+    assert main(["campaign", "--dask", "nowhere", "--out", out, "--no-store"]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert [line.split(":")[1].strip() for line in lines] == ["error"] * 3
+    assert "--count" in lines[0] and "--tasks 500" in lines[1] and "--dask nowhere" in lines[2]

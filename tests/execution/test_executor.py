@@ -1,0 +1,143 @@
+"""Executors: a process pool and a Dask LocalCluster give the same tensors and plans as solving in
+this process, and the legs of a worker that dies are not lost."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mission.execution.executor import (
+    DaskExecutor,
+    PoolExecutor,
+    SerialExecutor,
+    make_executor,
+    parse_dask,
+    solve_leg,
+)
+from mission.legs.cache import LegCache
+from mission.legs.store import problem_hash
+from mission.planning.planner import MissionPlanner
+from mission.scenario.layouts import random_layout
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return random_layout(tasks=3, obstacles=1, seed=3)[0]
+
+
+@pytest.fixture(scope="module")
+def serial(scenario):
+    planner = MissionPlanner(scenario, method="tensor", progress=False)
+    plan = planner.plan()
+    return plan, planner.tensors
+
+
+def check_same_as_serial(serial, planner, plan):
+    serial_plan, serial_tensors = serial
+    assert plan.sequence == serial_plan.sequence
+    assert plan.fine_reward == serial_plan.fine_reward  # bit for bit
+    assert plan.solves == serial_plan.solves
+    assert np.array_equal(planner.tensors.reward_tensor(), serial_tensors.reward_tensor())
+    assert np.array_equal(planner.tensors.state_tensor(), serial_tensors.state_tensor())
+    for leg, expected in zip(plan.legs, serial_plan.legs):
+        assert np.array_equal(leg.u, expected.u)
+
+
+def test_pool_gives_the_serial_tensors_and_plan(scenario, serial):
+    executor = PoolExecutor(2)
+    try:
+        planner = MissionPlanner(scenario, method="tensor", progress=False, executor=executor)
+        check_same_as_serial(serial, planner, planner.plan())
+    finally:
+        executor.close()
+
+
+def test_dask_local_cluster_gives_the_serial_tensors_and_plan(scenario, serial):
+    executor = DaskExecutor(None, 2)
+    try:
+        assert executor.workers == 2
+        planner = MissionPlanner(scenario, method="tensor", progress=False, executor=executor)
+        check_same_as_serial(serial, planner, planner.plan())
+    finally:
+        executor.close()
+
+
+def test_a_batch_is_solved_once_per_distinct_leg(scenario):
+    class Counting(SerialExecutor):
+        remote = True  # batches go through map
+        items = 0
+
+        def map(self, function, items):
+            items = list(items)
+            Counting.items += len(items)
+            return super().map(function, items)
+
+    cache = LegCache(scenario, executor=Counting())
+    start = cache.solver.start_state()
+    legs = cache.solve_many([(start, 1), (start, 2), (start, 1)])
+    assert Counting.items == 2 and cache.solves == 2
+    assert legs[0] is legs[2]
+    assert cache.solve_many([(start, 2)])[0] is legs[1] and Counting.items == 2
+
+
+def _die_once(marker: str, value: int) -> int:
+    """Kills its worker process the first time any worker runs it (marker file absent)."""
+    path = Path(marker)
+    if not path.exists():
+        path.write_text("died")
+        os._exit(1)
+    return value * value
+
+
+def test_pool_resubmits_the_items_of_a_worker_that_died(tmp_path):
+    executor = PoolExecutor(2)
+    try:
+        marker = str(tmp_path / "died")
+        results = dict(executor.map(_die_once, [(marker, i) for i in range(6)]))
+        assert results == {i: i * i for i in range(6)}
+        assert executor.restarts >= 1
+    finally:
+        executor.close()
+
+
+def test_workers_rebuild_their_solver_from_plain_data(scenario):
+    start = LegCache(scenario).solver.start_state()
+    target = scenario.task(1).position
+    here = LegCache(scenario).solve(start, 1)
+    there = solve_leg(scenario.to_dict(), problem_hash(scenario), start, target)
+    assert np.array_equal(here.q, there.q) and here.toa == there.toa
+
+
+@pytest.mark.parametrize(
+    "spec, expected",
+    [
+        ("local", (None, 2)),
+        ("local:3", (None, 3)),
+        ("tcp://10.0.0.1:8786", ("tcp://10.0.0.1:8786", 0)),
+    ],
+)
+def test_parse_dask(spec, expected):
+    assert parse_dask(spec) == expected
+
+
+@pytest.mark.parametrize("spec", ["local:0", "local:x", "tcp://host", "10.0.0.1:8786", "remote"])
+def test_parse_dask_rejects_bad_specs(spec):
+    with pytest.raises(ValueError, match="--dask"):
+        parse_dask(spec)
+
+
+def test_make_executor_defaults_to_serial():
+    assert isinstance(make_executor(), SerialExecutor)
+    assert isinstance(make_executor(workers=2), PoolExecutor)
+
+
+def test_dask_reschedules_the_tasks_of_a_worker_that_died(tmp_path):
+    executor = DaskExecutor(None, 2)
+    try:
+        marker = str(tmp_path / "died")
+        results = dict(executor.map(_die_once, [(marker, i) for i in range(6)]))
+        assert results == {i: i * i for i in range(6)}
+        assert Path(marker).exists()  # a worker did die
+    finally:
+        executor.close()

@@ -1,0 +1,273 @@
+"""Independent re-check of solved legs (issue 2, item 6).
+
+Nothing here reuses the solver's constraint code (no mission.legs.residuals, .transcription or .guess):
+the dynamics come from the SDF's MultibodyPlant (its mass matrix), integrated here with a fixed-step
+RK4 under first-order-hold inputs, and every constraint of docs/method.md section 2 is re-evaluated from the
+leg's knots with formulas written out below.
+
+Tolerances and why:
+- dynamics: Hermite-Simpson with first-order-hold inputs is EXACT for this plant (a double
+  integrator with a constant mass matrix: on each interval the acceleration is linear, v quadratic
+  and q cubic, which Simpson's rule and the Hermite midpoint reproduce exactly), and RK4 integrates
+  such polynomials exactly too. So integrated and knot states differ only by how well IPOPT met the
+  defect rows (linear equalities, met to round-off: measured 1e-14) and by round-off. 1e-5 m, rad,
+  m/s is 10 x IPOPT's constraint tolerance of 1e-6, while a 1 % error in the mass or in the knot
+  times shows up as more than 1e-3;
+- clearance: on the knots' cubic Hermite path 50 points per interval, >= keep-out radius - 1e-6 m
+  (the solver's constraint tolerance); on the integrated path, within the dynamics tolerance;
+- cone at knots with t >= 0.7 TOA: <= 4 deg + 1e-3 deg; capture distance within 1e-4 m; zero
+  arrival velocity within 1e-9; bounds within 1e-6; cost within 1e-6 relative.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from mission.legs import check as leg_check
+from mission.legs import solver as transfer
+from mission.legs.solver import TransferSolver
+from mission.scenario.loading import load_scenario
+from mission.scenario.types import Bounds, Obstacle, Task
+from mission.vehicles.registry import make_vehicle
+
+SUBSTEPS = 20  # RK4 steps per knot interval
+FINE = 50  # clearance points per interval
+TOL_Q = np.array([1e-5, 1e-5, 1e-5])  # [m, m, rad]
+TOL_V = 1e-5  # [m/s, rad/s]
+TOL_CONSTRAINT = 1e-6
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("table1")
+
+
+@pytest.fixture(scope="module")
+def solver(scenario):
+    return TransferSolver(scenario)
+
+
+@pytest.fixture(scope="module")
+def mass_matrix(scenario):
+    vehicle = make_vehicle(scenario)
+    plant, context = vehicle.make_transfer_plant()
+    index = vehicle.plant_indices(plant)  # the base block: the arm is locked stowed
+    return plant.CalcMassMatrix(context)[np.ix_(index, index)]
+
+
+@pytest.fixture(scope="module")
+def start_legs(scenario, solver):
+    x0 = solver.start_state()
+    return {m: solver.solve(x0, scenario.task(m).position) for m in scenario.task_ids}
+
+
+# --- the independent check --------------------------------------------------------------------
+def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
+    """RK4 of x' = [v, M^-1 u(t)], u linear between knots (the independent checker's integrator,
+    mission.legs.check). Returns knot states (N, 6) and the states at every substep
+    (N-1, substeps + 1, 6)."""
+    M_inv = np.linalg.inv(mass_matrix)
+    return leg_check.integrate_foh(
+        lambda x, force: np.concatenate([x[3:], M_inv @ force]), t, x0, u, substeps
+    )
+
+
+def hermite_path(t, q, v, points=FINE):
+    """Positions (N-1, points + 1, 2) on the cubic Hermite of (p, v) between knots (the
+    independent checker's own, mission.legs.check, shared by the planar and spatial checks)."""
+    return leg_check.hermite_path(t, q[:, :2], v[:, :2], points)
+
+
+def keep_out(scenario):
+    return [(np.array(o.center), scenario.keep_out_radius(o)) for o in scenario.obstacles]
+
+
+def check_leg(scenario, mass_matrix, leg, x0, target) -> list[str]:
+    """Every violated requirement of docs/method.md section 2, as messages (empty: the leg passes)."""
+    failures = []
+    t, q, v, u = leg.t, leg.q, leg.v, leg.u
+    x = np.hstack([q, v])
+    target = np.asarray(target, float)
+    b, cap = scenario.bounds, scenario.capture
+    if not np.allclose(x[0], x0, rtol=0, atol=1e-12):
+        failures.append(f"start state {x[0]} != {x0}")
+    # Dynamics: integrate from the first knot with first-order-hold inputs.
+    integrated, path = integrate_foh(mass_matrix, t, x[0], u)
+    dq = np.abs(integrated[:, :3] - q).max(axis=0)
+    dv = np.abs(integrated[:, 3:] - v).max()
+    if np.any(dq > TOL_Q) or dv > TOL_V:
+        failures.append(f"dynamics: integrated vs knots differ by q {dq}, v {dv:.2e}")
+    # Obstacle clearance between knots, on the Hermite path and on the integrated path.
+    for j, (center, radius) in enumerate(keep_out(scenario)):
+        fine = np.linalg.norm(hermite_path(t, q, v) - center, axis=-1).min()
+        if fine < radius - TOL_CONSTRAINT:
+            failures.append(f"obstacle {j}: Hermite path at {fine:.6f} m < {radius:.6f} m")
+        flown = np.linalg.norm(path[..., :2] - center, axis=-1).min()
+        if flown < radius - TOL_Q[0]:
+            failures.append(f"obstacle {j}: integrated path at {flown:.6f} m < {radius:.6f} m")
+    # Line of sight r_ct from the mount at r_c along body +x; cone over the final approach.
+    c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
+    axis = np.stack([c, s], axis=1)
+    r_ct = target - (q[:, :2] + scenario.spacecraft.mount_offset * axis)
+    distance = np.linalg.norm(r_ct, axis=1)
+    angle = np.degrees(np.arccos(np.clip(np.sum(axis * r_ct, 1) / distance, -1, 1)))
+    final = t >= (1 - cap.final_approach_fraction) * t[-1] - 1e-12
+    if angle[final].max() > cap.cone_half_angle_deg + 1e-3:
+        failures.append(f"cone: {angle[final].max():.4f} deg > {cap.cone_half_angle_deg} deg")
+    if abs(distance[-1] - cap.distance) > 1e-4:
+        failures.append(f"capture distance {distance[-1]:.6f} m != {cap.distance} m")
+    if np.abs(v[-1]).max() > 1e-9:
+        failures.append(f"arrival velocity {v[-1]}")
+    # Bounds at the knots.
+    limits_u = np.array([b.force, b.force, b.torque])
+    limits_v = np.array([b.speed, b.speed, b.angular_rate])
+    if np.any(np.abs(u) > limits_u + TOL_CONSTRAINT):
+        failures.append(f"input bound: max |u| {np.abs(u).max(0)}")
+    if np.any(np.abs(v) > limits_v + TOL_CONSTRAINT):
+        failures.append(f"velocity bound: max |v| {np.abs(v).max(0)}")
+    r = scenario.spacecraft.body_radius
+    (x_lo, x_hi), (y_lo, y_hi) = scenario.workspace.x, scenario.workspace.y
+    if not (
+        np.all(q[:, 0] >= x_lo + r - 1e-9)
+        and np.all(q[:, 0] <= x_hi - r + 1e-9)
+        and np.all(q[:, 1] >= y_lo + r - 1e-9)
+        and np.all(q[:, 1] <= y_hi - r + 1e-9)
+    ):
+        failures.append("workspace bound")
+    # Duration, reward, cost (exact integral of u'u under first-order hold, plus w_T T).
+    if not b.duration[0] - 1e-9 <= leg.toa <= b.duration[1] + 1e-9 or leg.toa != t[-1]:
+        failures.append(f"TOA {leg.toa} outside {b.duration} or != t[-1]")
+    reward = scenario.reward.R * math.exp(-scenario.reward.alpha * leg.toa)
+    if not math.isclose(leg.reward, reward, rel_tol=1e-12):
+        failures.append(f"reward {leg.reward} != {reward}")
+    h = np.diff(t)
+    energy = np.sum(
+        h / 3 * (np.sum(u[:-1] ** 2, 1) + np.sum(u[:-1] * u[1:], 1) + np.sum(u[1:] ** 2, 1))
+    )
+    cost = energy + scenario.cost.time_weight * t[-1]
+    if not math.isclose(leg.cost, cost, rel_tol=1e-6):
+        failures.append(f"cost {leg.cost} != exact FOH integral {cost}")
+    return failures
+
+
+# --- tests ------------------------------------------------------------------------------------
+def test_the_check_catches_a_wrong_leg(scenario, solver, mass_matrix, start_legs):
+    """The check is not vacuous: perturbed legs fail it."""
+    leg = start_legs[3]
+    x0 = solver.start_state()
+    target = scenario.task(3).position
+    assert check_leg(scenario, mass_matrix, leg, x0, target) == []
+    heavier = mass_matrix * 1.01
+    assert any("dynamics" in f for f in check_leg(scenario, heavier, leg, x0, target))
+    late = dataclasses.replace(leg, t=leg.t * 1.01, toa=leg.toa * 1.01)
+    assert check_leg(scenario, mass_matrix, late, x0, target)
+    turned = dataclasses.replace(leg, q=leg.q + np.array([0.0, 0.0, 0.1]))
+    assert any("cone" in f for f in check_leg(scenario, mass_matrix, turned, x0, target))
+
+
+@pytest.mark.parametrize("task_id", range(1, 11))
+def test_start_legs_succeed_and_pass_the_independent_check(
+    scenario, solver, mass_matrix, start_legs, task_id
+):
+    leg = start_legs[task_id]
+    assert leg.success, leg.status
+    assert leg.q.shape == (scenario.solver.knots, 3) and leg.u.shape == leg.v.shape == leg.q.shape
+    failures = check_leg(
+        scenario, mass_matrix, leg, solver.start_state(), scenario.task(task_id).position
+    )
+    assert failures == []
+
+
+def test_chain_0_5_3_starts_each_leg_at_the_previous_arrival(
+    scenario, solver, mass_matrix, start_legs
+):
+    first = start_legs[5]
+    second = solver.solve(first.arrival_state, scenario.task(3).position)
+    assert second.success, second.status
+    assert np.array_equal(second.start_state, first.arrival_state)
+    assert (
+        check_leg(scenario, mass_matrix, second, first.arrival_state, scenario.task(3).position)
+        == []
+    )
+
+
+def test_warm_start_from_a_nearby_leg_to_the_same_target(
+    scenario, solver, mass_matrix, start_legs, monkeypatch
+):
+    used = []
+    shifted = solver._shifted_guess
+    monkeypatch.setattr(solver, "_shifted_guess", lambda *a: used.append(1) or shifted(*a))
+    start = solver.start_state() + np.array([0.03, -0.02, 0.1, 0.0, 0.0, 0.0])
+    target = scenario.task(3).position
+    leg = solver.solve(start, target, warm_start=start_legs[3])
+    assert used and leg.success, leg.status
+    assert check_leg(scenario, mass_matrix, leg, start, target) == []
+    cold = solver.solve(start, target)
+    assert leg.cost == pytest.approx(cold.cost, rel=5e-3)
+    # A hint from far away is a worse guess than a fresh route: it is not used.
+    far = start_legs[3].arrival_state
+    solver.solve(far, scenario.task(5).position, warm_start=start_legs[5])
+    assert len(used) == 1
+
+
+def test_same_leg_twice_gives_identical_results(scenario, solver):
+    x0 = solver.start_state()
+    a = solver.solve(x0, scenario.task(7).position)
+    b = solver.solve(x0, scenario.task(7).position)
+    for name in ("t", "q", "v", "u"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert (a.cost, a.toa, a.status, a.iterations) == (b.cost, b.toa, b.status, b.iterations)
+
+
+def test_lazily_added_constraints_still_hold(scenario, mass_matrix, monkeypatch):
+    """With no obstacle or bound in the first program, the re-solves must add what binds."""
+    monkeypatch.setattr(transfer, "PRUNE_BAND", -math.inf)
+    monkeypatch.setattr(transfer, "BOUND_SHARE", math.inf)
+    solver = TransferSolver(scenario)
+    added = []
+    missing = solver._missing
+
+    def record(*args):
+        items = missing(*args)
+        added.extend(items)
+        return items
+
+    monkeypatch.setattr(solver, "_missing", record)
+    x0 = solver.start_state()
+    for task_id in (1, 9):  # unconstrained, they cross obstacle 0 (task 1), 0 and 1 (task 9)
+        leg = solver.solve(x0, scenario.task(task_id).position)
+        assert leg.success, leg.status
+        assert check_leg(scenario, mass_matrix, leg, x0, scenario.task(task_id).position) == []
+    assert ("obstacle", 0) in added and ("obstacle", 1) in added
+
+
+def test_target_out_of_reach_within_the_duration_bound_fails_cleanly(scenario):
+    short = scenario.replace(bounds=Bounds(duration=[1.0, 3.0]))
+    solver = TransferSolver(short)
+    leg = solver.solve(solver.start_state(), short.task(1).position)  # 2.9 m away, 0.2 m/s
+    assert not leg.success
+    assert isinstance(leg.status, str) and leg.status
+    assert leg.reward == 0.0
+
+
+def test_walled_in_target_fails_cleanly(scenario):
+    """Six obstacles 0.51 m around a task, keep-out radius 0.5 m: every capture pose (0.25 m from the
+    task) is inside one of them."""
+    task = np.array([0.0, 0.0])
+    ring = [
+        Obstacle(center=(task + 0.51 * np.array([math.cos(a), math.sin(a)])).tolist(), radius=0.3)
+        for a in np.radians(np.arange(0, 360, 60))
+    ]
+    walled = scenario.replace(
+        tasks=[Task(id=1, position=task.tolist())],
+        obstacles=ring,
+        planner=dataclasses.replace(scenario.planner, order=1),
+    )
+    solver = TransferSolver(walled)
+    leg = solver.solve(solver.start_state(), task)
+    assert not leg.success
+    assert isinstance(leg.status, str) and leg.status

@@ -1,0 +1,251 @@
+"""Tests for mission.planning.rewards: reward evaluation, exact optimisers and the GA."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from mission.planning.exact import brute_force, dynamic_programming
+from mission.planning.genetic import genetic_algorithm
+from mission.planning.rewards import SequenceResult, leg_indices, sequence_rewards
+
+
+def random_weights(tasks: int, order: int, seed: int) -> np.ndarray:
+    """Uniform rewards in [10, 100] of shape (M + 1,) * (K + 1)."""
+    return np.random.default_rng(seed).uniform(10.0, 100.0, size=(tasks + 1,) * (order + 1))
+
+
+def turning_weights(tasks: int, seed: int, turn_bonus: float = 15.0) -> np.ndarray:
+    """K = 2 instance with predecessor coupling: task value minus distance plus
+    ``turn_bonus`` times the cosine of the turn angle at ``a``."""
+    rng = np.random.default_rng(seed)
+    points = np.vstack([[0.0, 0.0], rng.uniform(-10.0, 10.0, size=(tasks, 2))])
+    value = np.concatenate([[0.0], rng.uniform(20.0, 40.0, size=tasks)])
+    side = tasks + 1
+    W = np.zeros((side,) * 3)
+    for c, a, b in itertools.product(range(side), repeat=3):
+        incoming, outgoing = points[a] - points[c], points[b] - points[a]
+        norms = np.linalg.norm(incoming) * np.linalg.norm(outgoing)
+        straight = incoming @ outgoing / norms if norms > 0 else 0.0
+        W[c, a, b] = value[b] - np.linalg.norm(outgoing) + turn_bonus * straight
+    return W
+
+
+def is_permutation(sequence: tuple[int, ...], tasks: int) -> bool:
+    return sorted(sequence) == list(range(1, tasks + 1))
+
+
+# --- sequence_rewards / leg_indices -------------------------------------------------
+
+
+def test_sequence_rewards_matches_hand_sum_order_2():
+    W = np.zeros((4, 4, 4))
+    W[0, 0, 1], W[0, 1, 2], W[1, 2, 3] = 1.0, 10.0, 100.0  # 1 -> 2 -> 3
+    W[0, 0, 3], W[0, 3, 2], W[3, 2, 1] = 2.0, 20.0, 200.0  # 3 -> 2 -> 1
+    W[2, 1, 3] = 5000.0  # context (2, 1) read only by sequences ... 2, 1, 3
+    W[0, 2, 1] = 7.0
+    W[0, 0, 2] = 3.0
+    rewards = sequence_rewards(W, np.array([[1, 2, 3], [3, 2, 1], [2, 1, 3]]))
+    np.testing.assert_allclose(rewards, [111.0, 222.0, 3.0 + 7.0 + 5000.0])
+    assert leg_indices((1, 2, 3), order=2) == [(0, 0, 1), (0, 1, 2), (1, 2, 3)]
+
+
+def test_sequence_rewards_matches_hand_sum_order_1():
+    W = np.arange(16, dtype=float).reshape(4, 4)  # W[a, b] = 4 a + b
+    rewards = sequence_rewards(W, np.array([[1, 2, 3], [3, 1, 2]]))
+    np.testing.assert_allclose(rewards, [W[0, 1] + W[1, 2] + W[2, 3], W[0, 3] + W[3, 1] + W[1, 2]])
+    assert leg_indices([3, 1, 2], order=1) == [(0, 3), (3, 1), (1, 2)]
+
+
+def test_vectorised_rewards_equal_per_leg_sum_order_3():
+    tasks, order = 5, 3
+    W = random_weights(tasks, order, seed=4)
+    rng = np.random.default_rng(5)
+    population = np.array([rng.permutation(np.arange(1, tasks + 1)) for _ in range(40)])
+    expected = [sum(W[index] for index in leg_indices(row, order=order)) for row in population]
+    np.testing.assert_allclose(sequence_rewards(W, population), expected, rtol=0, atol=1e-12)
+
+
+def test_sequence_rewards_rejects_non_permutations():
+    W = random_weights(3, 2, seed=0)
+    with pytest.raises(ValueError, match="permutation"):
+        sequence_rewards(W, np.array([[1, 1, 2]]))
+    with pytest.raises(ValueError, match="shape"):
+        sequence_rewards(W, np.array([1, 2, 3]))
+
+
+# --- exact optimisers -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_dynamic_programming_equals_brute_force(order, seed):
+    W = random_weights(6, order, seed)
+    exact, enumerated = dynamic_programming(W), brute_force(W)
+    assert exact.reward == pytest.approx(enumerated.reward, abs=1e-9)
+    assert sequence_rewards(W, np.array([exact.sequence]))[0] == pytest.approx(
+        enumerated.reward, abs=1e-9
+    )
+    assert exact.sequence == enumerated.sequence
+    assert enumerated.evaluations == 720 and exact.generations == enumerated.generations == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dynamic_programming_equals_brute_force_with_turn_coupling(seed):
+    W = turning_weights(6, seed)
+    exact, enumerated = dynamic_programming(W), brute_force(W)
+    assert exact.reward == pytest.approx(enumerated.reward, abs=1e-9)
+    assert exact.sequence == enumerated.sequence
+    # The coupling is not vacuous: without the turn bonus the optimum plan is different.
+    assert dynamic_programming(turning_weights(6, seed, turn_bonus=0.0)).sequence != exact.sequence
+
+
+def test_exact_optimisers_break_ties_lexicographically():
+    W = np.random.default_rng(3).integers(0, 3, size=(7,) * 3).astype(float)  # many ties
+    assert dynamic_programming(W).sequence == brute_force(W).sequence
+    flat = np.ones((6, 6, 6))
+    assert dynamic_programming(flat).sequence == brute_force(flat).sequence == (1, 2, 3, 4, 5)
+
+
+def test_order_larger_than_task_count_is_padding_only():
+    W = random_weights(2, 4, seed=7)
+    expected = max(W[0, 0, 0, 0, 1] + W[0, 0, 0, 1, 2], W[0, 0, 0, 0, 2] + W[0, 0, 0, 2, 1])
+    assert dynamic_programming(W).reward == pytest.approx(expected)
+    assert brute_force(W).reward == pytest.approx(expected)
+
+
+def test_dont_care_entries_are_never_read():
+    tasks, order = 6, 2
+    clean = random_weights(tasks, order, seed=21)
+    read = np.zeros(clean.shape, dtype=bool)  # (0, ..., 0, t_1, ..., t_j), distinct t >= 1
+    for index in itertools.product(range(tasks + 1), repeat=order + 1):
+        tail = index[len(index) - len(np.trim_zeros(index, "f")) :]
+        read[index] = len(tail) >= 1 and 0 not in tail and len(set(tail)) == len(tail)
+    garbage = np.where(read, clean, 1e9)
+    for solver in (dynamic_programming, brute_force, genetic_algorithm):
+        assert solver(garbage) == solver(clean)
+
+
+def test_exact_optimiser_size_limits():
+    with pytest.raises(ValueError, match="M = 15"):
+        dynamic_programming(np.zeros((16, 16)))
+    with pytest.raises(ValueError, match="M = 10"):
+        brute_force(np.zeros((11, 11)))
+
+
+# --- genetic algorithm ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_genetic_algorithm_finds_dp_optimum(seed):
+    W = random_weights(8, 2, seed=100 + seed)
+    result = genetic_algorithm(W)
+    assert is_permutation(result.sequence, 8)
+    assert result.reward == pytest.approx(dynamic_programming(W).reward, abs=1e-9)
+    assert result.reward == pytest.approx(sequence_rewards(W, np.array([result.sequence]))[0])
+
+
+def test_genetic_algorithm_finds_optimum_with_turn_coupling():
+    W = turning_weights(8, seed=3)
+    assert genetic_algorithm(W).reward == pytest.approx(dynamic_programming(W).reward, abs=1e-9)
+
+
+def test_genetic_algorithm_is_deterministic_for_a_seed():
+    W = random_weights(9, 2, seed=11)
+    assert genetic_algorithm(W, seed=5) == genetic_algorithm(W, seed=5)
+    plain = {"local_search_fraction": 0.0, "seed": 6}
+    assert genetic_algorithm(W, **plain) == genetic_algorithm(W, **plain)
+
+
+def test_plain_genetic_algorithm_stops_on_stall_and_counts_evaluations():
+    flat = np.ones((8, 8, 8))  # every sequence ties, so the best never improves
+    result = genetic_algorithm(
+        flat, population=20, elite_count=3, stall_generations=7, local_search_fraction=0.0
+    )
+    assert result.generations == 7
+    assert result.evaluations == 20 + 7 * (20 - 3)
+    assert result.reward == pytest.approx(7.0)
+
+
+def test_genetic_algorithm_respects_generation_cap_and_tiny_population():
+    W = random_weights(7, 1, seed=2)
+    result = genetic_algorithm(W, population=2, tournament_size=1, elite_count=1, generations=3)
+    assert result.generations == 3 and is_permutation(result.sequence, 7)
+    assert result.reward == pytest.approx(sequence_rewards(W, np.array([result.sequence]))[0])
+
+
+# --- small M -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_single_task(order):
+    W = random_weights(1, order, seed=1)
+    expected = W[(0,) * order + (1,)]
+    for solver in (dynamic_programming, brute_force, genetic_algorithm):
+        result = solver(W)
+        assert isinstance(result, SequenceResult)
+        assert result.sequence == (1,) and result.reward == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_two_tasks(order):
+    W = random_weights(2, order, seed=order)
+    pad = (0,) * (order - 1)
+    rewards = {(1, 2): W[pad + (0, 1)] + W[pad + (1, 2)], (2, 1): W[pad + (0, 2)] + W[pad + (2, 1)]}
+    best = max(rewards, key=rewards.get)
+    for solver in (dynamic_programming, brute_force, genetic_algorithm):
+        result = solver(W)
+        assert result.sequence == best and result.reward == pytest.approx(rewards[best])
+
+
+# --- validation -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("W", "message"),
+    [
+        (np.zeros((3, 4)), "equal dimensions"),
+        (np.zeros(4), "ndim"),
+        (np.zeros((1, 1)), "at least one task"),
+        (np.full((3, 3, 3), np.nan), "non-finite"),
+        (np.array([["a", "b"], ["c", "d"]]), "numeric"),
+    ],
+)
+def test_invalid_weights_raise(W, message):
+    for solver in (dynamic_programming, brute_force, genetic_algorithm):
+        with pytest.raises(ValueError, match=message):
+            solver(W)
+    with pytest.raises(ValueError, match=message):
+        sequence_rewards(W, np.array([[1, 2]]))
+
+
+def test_single_infinite_entry_is_rejected():
+    W = random_weights(4, 2, seed=0)
+    W[1, 1, 1] = np.inf  # a don't-care entry, still must be finite
+    with pytest.raises(ValueError, match="1 non-finite"):
+        dynamic_programming(W)
+
+
+@pytest.mark.parametrize(
+    ("options", "name"),
+    [
+        ({"population": 1}, "population"),
+        ({"population": 10.5}, "population"),
+        ({"generations": 0}, "generations"),
+        ({"crossover_probability": 1.5}, "crossover_probability"),
+        ({"mutation_probability": -0.1}, "mutation_probability"),
+        ({"tournament_size": 0}, "tournament_size"),
+        ({"population": 5, "tournament_size": 6}, "tournament_size"),
+        ({"population": 5, "elite_count": 5}, "elite_count"),
+        ({"stall_generations": 0}, "stall_generations"),
+        ({"local_search_fraction": 2.0}, "local_search_fraction"),
+    ],
+)
+def test_invalid_ga_options_raise(options, name):
+    with pytest.raises(ValueError, match=name):
+        genetic_algorithm(random_weights(4, 1, seed=0), **options)
+
+
+def test_leg_indices_rejects_bad_order():
+    with pytest.raises(ValueError, match="order"):
+        leg_indices((1, 2), order=0)

@@ -1,0 +1,58 @@
+"""Planning figures: the vehicle's trajectory panels (planar top view, spatial three views)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from mission.reporting.plots import TRAJECTORY_PANELS, plot_planning
+from mission.scenario.loading import load_scenario
+from tests.fake_legs import FakePlanner  # noqa: E402
+
+
+def fake_plans(scenario, sequences):
+    plans = {}
+    for method, sequence in sequences.items():
+        plan = FakePlanner(scenario, sequence).plan()
+        plan.solves, plan.wall_s, plan.order = 4, 1.0, 1
+        plans[method] = plan
+    return plans
+
+
+@pytest.fixture(scope="module")
+def debris3d():
+    return load_scenario("debris3d")
+
+
+def test_spatial_panels_are_three_orthographic_views_per_method(debris3d):
+    plans = fake_plans(debris3d, {"nontensor": [6, 1], "evolution": [7, 2]})
+    draw, ratios, height = TRAJECTORY_PANELS["spatial"]
+    fig = plt.figure(figsize=(10, height))
+    grid = fig.add_gridspec(len(ratios) + 1, 3, height_ratios=[*ratios, 1])
+    draw(fig, grid, debris3d, plans)
+    axes = fig.axes
+    assert len(axes) == 3 * len(plans)
+    labels = [(ax.get_xlabel(), ax.get_ylabel()) for ax in axes]
+    assert labels.count(("x [m]", "y [m]")) == labels.count(("x [m]", "z [m]")) == 2
+    assert labels.count(("y [m]", "z [m]")) == 2
+    keep_out = debris3d.keep_out_radius(debris3d.obstacles[2])
+    for ax in axes:
+        radii = sorted({round(p.get_radius(), 6) for p in ax.patches if hasattr(p, "get_radius")})
+        assert round(keep_out, 6) in radii and round(debris3d.obstacles[2].radius, 6) in radii
+    # The x-z view of the first method draws its first leg at the leg's own x and z.
+    leg = plans["nontensor"].legs[0]
+    x_z = next(ax for ax in axes if ax.get_ylabel() == "z [m]" and ax.get_xlabel() == "x [m]")
+    line = x_z.lines[-len(plans["nontensor"].legs)]
+    np.testing.assert_allclose(line.get_xydata()[-1], leg.q[-1, [0, 2]])
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("scenario_name, sequence", [("debris3d", [6, 1]), ("table1", [5, 3])])
+def test_plot_planning_writes_the_figure_for_either_vehicle(scenario_name, sequence, tmp_path):
+    scenario = load_scenario(scenario_name)
+    plans = fake_plans(scenario, {"tensor": sequence, "evolution": sequence[::-1]})
+    path = plot_planning(scenario, plans, tmp_path / "plan.png")
+    assert path.exists() and path.stat().st_size > 20_000

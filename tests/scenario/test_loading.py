@@ -1,0 +1,399 @@
+"""Scenario files: docs/method.md defaults, the built-in table1, overrides and every rejection."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mission.errors import ScenarioError
+from mission.scenario.loading import load_scenario, parse_scenario
+from mission.scenario.types import Scenario
+from tests.cli_helpers import ROOT, run_mission  # noqa: E402
+
+# The issue's minimal file (issue 2, item 3): everything else defaults to docs/method.md, section 7.
+MINIMAL_YAML = """\
+name: table1
+vehicle: planar            # planar | spatial
+start: {position: [-1.80, 0.00], attitude: 0.0}
+tasks:
+  - {id: 1, position: [1.11, 0.65]}
+  - {id: 2, position: [0.43, -1.05]}
+obstacles:
+  - {center: [0.40, 0.60], radius: 0.15}
+reward: {R: 100.0, alpha: 0.05}
+planner: {order: 2, xi: 0.1, seed: 0}
+"""
+
+# docs/method.md sections 2, 3.1 and 7, field by field: this test is the contract check of the defaults.
+METHOD_DEFAULTS = {
+    ("spacecraft", "mass"): 12.731,  # kg
+    ("spacecraft", "inertia"): 0.085,  # kg m^2
+    ("spacecraft", "body_radius"): 0.15,  # m
+    ("spacecraft", "margin"): 0.05,  # m
+    ("spacecraft", "mount_offset"): 0.10,  # r_c [m]
+    ("capture", "distance"): 0.15,  # d_cap [m]
+    ("capture", "cone_half_angle_deg"): 4.0,  # phi_max [deg]
+    ("capture", "final_approach_fraction"): 0.30,  # f_fov
+    ("bounds", "force"): 0.5,  # N
+    ("bounds", "torque"): 0.05,  # N m
+    ("bounds", "speed"): 0.2,  # m/s
+    ("bounds", "angular_rate"): 0.5,  # rad/s
+    ("bounds", "duration"): [1.0, 120.0],  # s
+    ("workspace", "x"): [-3.0, 3.0],  # m
+    ("workspace", "y"): [-1.5, 1.5],  # m
+    ("cost", "time_weight"): 0.01,  # w_T
+    ("reward", "R"): 100.0,
+    ("reward", "alpha"): 0.05,  # 1/s
+    ("planner", "order"): 2,  # K
+    ("planner", "xi"): 0.1,  # m
+}
+
+# docs/method.md, section 3.2 (the paper's Table 1 and this project's obstacles).
+TABLE1_START = [-1.80, 0.00]
+TABLE1_TASKS = {
+    1: [1.11, 0.65], 2: [0.43, -1.05], 3: [0.12, -0.82], 4: [1.19, 1.16], 5: [-1.76, -0.14],
+    6: [-0.65, 0.39], 7: [-1.53, -0.79], 8: [-0.12, 0.06], 9: [1.64, 0.85], 10: [-1.77, 0.17],
+}  # fmt: skip
+TABLE1_OBSTACLES = [([0.40, 0.60], 0.15), ([-1.05, -0.25], 0.15), ([0.75, -0.25], 0.15)]
+
+
+def minimal_data() -> dict:
+    return yaml.safe_load(MINIMAL_YAML)
+
+
+def write(tmp_path: Path, data, name: str = "scenario.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def field_value(scenario: Scenario, keys: tuple[str, ...]):
+    value = scenario
+    for key in keys:
+        value = getattr(value, key)
+    return value
+
+
+def test_minimal_file_loads_with_method_defaults(tmp_path):
+    scenario = load_scenario(write(tmp_path, MINIMAL_YAML))
+    assert scenario.name == "table1"
+    assert scenario.vehicle == "planar"
+    assert scenario.start.position == [-1.80, 0.00]
+    assert scenario.start.attitude == 0.0
+    assert scenario.task_ids == [1, 2]
+    assert scenario.task(2).position == [0.43, -1.05]
+    assert [(o.center, o.radius) for o in scenario.obstacles] == [([0.40, 0.60], 0.15)]
+    assert scenario.planner.seed == 0
+    for keys, expected in METHOD_DEFAULTS.items():
+        assert field_value(scenario, keys) == pytest.approx(expected), ".".join(keys)
+
+
+def test_table1_is_method_section_1_3():
+    scenario = load_scenario("table1")
+    assert scenario.start.position == pytest.approx(TABLE1_START)
+    assert scenario.start.attitude == 0.0
+    assert {task.id: task.position for task in scenario.tasks} == TABLE1_TASKS
+    assert [(o.center, o.radius) for o in scenario.obstacles] == TABLE1_OBSTACLES
+    for keys, expected in METHOD_DEFAULTS.items():
+        assert field_value(scenario, keys) == pytest.approx(expected), ".".join(keys)
+
+
+def test_table1_loads_by_path_as_by_name():
+    by_path = load_scenario(ROOT / "mission" / "scenario" / "builtin" / "table1.yaml")
+    assert by_path == load_scenario("table1")
+
+
+def test_to_dict_round_trips_every_parameter(tmp_path):
+    scenario = load_scenario("table1")
+    plain = scenario.to_dict()
+    assert set(plain) == {f.name for f in dataclasses.fields(Scenario)}
+    assert load_scenario(write(tmp_path, plain)) == scenario
+
+
+def test_nested_override_keeps_sibling_defaults(tmp_path):
+    data = minimal_data()
+    data["bounds"] = {"force": 0.4}
+    data["planner"] = {"order": 1, "xi": 0.2, "seed": 3, "ga": {"population": 50}}
+    scenario = load_scenario(write(tmp_path, data))
+    assert scenario.bounds.force == 0.4
+    assert scenario.bounds.torque == METHOD_DEFAULTS[("bounds", "torque")]
+    assert (scenario.planner.order, scenario.planner.xi, scenario.planner.seed) == (1, 0.2, 3)
+    assert scenario.planner.ga.population == 50
+    default = load_scenario(write(tmp_path, MINIMAL_YAML, "default.yaml"))
+    assert scenario.planner.ga.generations == default.planner.ga.generations
+
+
+def set_path(data: dict, dotted: str, value) -> dict:
+    """Sets `a.b[1].c` in nested plain data."""
+    target, keys = data, dotted.replace("[", ".").replace("]", "").split(".")
+    for key in keys[:-1]:
+        key = int(key) if key.isdigit() else key
+        if not isinstance(key, int) and key not in target:
+            target[key] = {}
+        target = target[key]
+    last = keys[-1]
+    target[int(last) if last.isdigit() else last] = value
+    return data
+
+
+def drop(data: dict, key: str) -> dict:
+    del data[key]
+    return data
+
+
+REJECTED = {
+    # id: (modified plain data, field named in the message)
+    "missing name": (lambda d: drop(d, "name"), "name"),
+    "missing tasks": (lambda d: drop(d, "tasks"), "tasks"),
+    "missing task position": (lambda d: set_path(d, "tasks", [{"id": 1}]), "tasks[0].position"),
+    "unknown top-level key": (lambda d: set_path(d, "planer", {"order": 2}), "planer"),
+    "unknown nested key": (lambda d: set_path(d, "reward", {"R": 1, "alhpa": 2}), "reward.alhpa"),
+    "unknown deep key": (lambda d: set_path(d, "planner.ga.popultion", 5), "planner.ga.popultion"),
+    "order: two": (lambda d: set_path(d, "planner.order", "two"), "planner.order"),
+    "position: abc": (lambda d: set_path(d, "tasks[1].position", "abc"), "tasks[1].position"),
+    "id: 1.5": (lambda d: set_path(d, "tasks[0].id", 1.5), "tasks[0].id"),
+    "mass: true": (lambda d: set_path(d, "spacecraft.mass", True), "spacecraft.mass"),
+    "start: list": (lambda d: set_path(d, "start", [0, 0]), "start"),
+    "NaN": (lambda d: set_path(d, "planner.xi", float("nan")), "planner.xi"),
+    "inf": (lambda d: set_path(d, "tasks[0].position[1]", float("inf")), "tasks[0].position[1]"),
+    "-inf mass": (lambda d: set_path(d, "spacecraft.mass", float("-inf")), "spacecraft.mass"),
+    "zero radius": (lambda d: set_path(d, "obstacles[0].radius", 0.0), "obstacles[0].radius"),
+    "negative radius": (lambda d: set_path(d, "obstacles[0].radius", -0.1), "obstacles[0].radius"),
+    "zero mass": (lambda d: set_path(d, "spacecraft.mass", 0.0), "spacecraft.mass"),
+    "negative inertia": (lambda d: set_path(d, "spacecraft.inertia", -1.0), "spacecraft.inertia"),
+    "zero force bound": (lambda d: set_path(d, "bounds.force", 0.0), "bounds.force"),
+    "negative speed bound": (lambda d: set_path(d, "bounds.speed", -0.2), "bounds.speed"),
+    "zero duration bound": (
+        lambda d: set_path(d, "bounds.duration", [0.0, 10.0]),
+        "bounds.duration",
+    ),
+    "task outside workspace": (
+        lambda d: set_path(d, "tasks[1].position", [3.5, 0.0]),
+        "tasks[1].position",
+    ),
+    "task on the table edge": (
+        lambda d: set_path(d, "tasks[0].position", [2.9, 0.0]),  # within r_body of the edge
+        "tasks[0].position",
+    ),
+    "start outside workspace": (
+        lambda d: set_path(d, "start.position", [0.0, -1.6]),
+        "start.position",
+    ),
+    "start inside keep-out": (
+        lambda d: set_path(d, "start.position", [0.40, 0.90]),  # 0.30 m < 0.15 + 0.20 m
+        "start.position",
+    ),
+    "task inside keep-out": (
+        lambda d: set_path(d, "tasks[0].position", [0.70, 0.60]),
+        "tasks[0].position",
+    ),
+    "duplicate task ids": (lambda d: set_path(d, "tasks[1].id", 1), "tasks[1].id"),
+    "no tasks": (lambda d: set_path(d, "tasks", []), "tasks"),
+    "order < 1": (lambda d: set_path(d, "planner.order", 0), "planner.order"),
+    "order > tasks": (lambda d: set_path(d, "planner.order", 3), "planner.order"),
+    "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
+    "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
+    "unknown vehicle": (lambda d: set_path(d, "vehicle", "rover"), "vehicle"),
+    "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
+    "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),
+    "zero grasp distance": (lambda d: set_path(d, "arm.grasp_distance", 0.0), "arm.grasp_distance"),
+    "negative IK tolerance": (
+        lambda d: set_path(d, "arm.ik_position_tol", -1e-3),
+        "arm.ik_position_tol",
+    ),
+    "zero arm bandwidth": (
+        lambda d: set_path(d, "arm.natural_frequency", 0.0),
+        "arm.natural_frequency",
+    ),
+    "zero arm damping": (lambda d: set_path(d, "arm.damping_ratio", 0.0), "arm.damping_ratio"),
+    "zero grasp timeout": (lambda d: set_path(d, "arm.grasp_timeout", 0.0), "arm.grasp_timeout"),
+    "unknown arm key": (lambda d: set_path(d, "arm.reach", 5.0), "arm.reach"),
+    "planar: no stowed angles": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", []),
+        "spacecraft.stowed_joints_deg",
+    ),
+    "planar: stowed beyond the limit": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [160.0, -171.0, 160.0]),
+        "spacecraft.stowed_joints_deg[1]",
+    ),
+}
+
+# The issue's capture phase (contract issue 8): the arm block's defaults.
+ARM_DEFAULTS = {
+    "reach_time": 5.0, "stow_time": 5.0, "grasp_distance": 0.02, "ik_position_tol": 0.001,
+    "natural_frequency": 4.0, "damping_ratio": 1.0, "grasp_timeout": 3.0, "corrections": 2, "correction_time": 2.0,
+    "release_speed": 0.001, "release_rate": 0.002, "release_timeout": 5.0,
+}  # fmt: skip
+
+
+def test_arm_block_defaults_and_planar_stowed_pose():
+    for name in ("table1", "debris3d"):
+        scenario = load_scenario(name)
+        assert dataclasses.asdict(scenario.arm) == ARM_DEFAULTS, name
+    assert load_scenario("table1").spacecraft.stowed_joints_deg == [160.0, -160.0, 160.0]
+
+
+def test_arm_block_overrides_keep_sibling_defaults(tmp_path):
+    data = set_path(minimal_data(), "arm", {"reach_time": 8.0})
+    scenario = load_scenario(write(tmp_path, data))
+    assert scenario.arm.reach_time == 8.0 and scenario.arm.stow_time == 5.0
+
+
+@pytest.mark.parametrize("case", list(REJECTED))
+def test_rejected_with_one_line_naming_the_field(tmp_path, case):
+    modify, field_path = REJECTED[case]
+    path = write(tmp_path, modify(minimal_data()))
+    with pytest.raises(ScenarioError) as raised:
+        load_scenario(path)
+    message = str(raised.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path.name}: {field_path}:"), message
+
+
+@pytest.mark.parametrize("text", [".nan", ".inf", "-.inf", ".NaN"])
+def test_yaml_non_finite_spellings_are_rejected(text):
+    with pytest.raises(ScenarioError, match=r"^x\.yaml: reward\.alpha: must be finite"):
+        parse_scenario(MINIMAL_YAML.replace("alpha: 0.05", f"alpha: {text}"), source="x.yaml")
+
+
+def test_not_yaml_and_not_a_mapping_are_rejected():
+    with pytest.raises(ScenarioError, match=r"^x\.yaml: not valid YAML"):
+        parse_scenario("name: [unclosed", source="x.yaml")
+    with pytest.raises(ScenarioError, match=r"^x\.yaml: expected a mapping"):
+        parse_scenario("- just a list", source="x.yaml")
+
+
+def test_unknown_builtin_and_missing_file_are_rejected(tmp_path):
+    with pytest.raises(ScenarioError, match="not a built-in"):
+        load_scenario("no_such_scenario")
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario(tmp_path / "missing.yaml")
+
+
+def test_cli_rejects_a_bad_scenario_with_one_line_and_status_2(tmp_path):
+    write(tmp_path, minimal_data() | {"planer": {"order": 2}}, "bad.yaml")
+    completed = run_mission("leg", "--scenario", "bad.yaml", "--chain", "1", cwd=tmp_path)
+    assert completed.returncode == 2
+    lines = completed.stderr.splitlines()
+    assert len(lines) == 1, completed.stderr
+    assert lines[0].startswith("mission: error: bad.yaml: planer: unknown field")
+    assert "Traceback" not in completed.stderr + completed.stdout
+
+
+# --- the spatial vehicle (docs/method.md, section 10) ---------------------------------------
+DEBRIS3D_TASKS = {
+    1: [-1.10, -2.46, -0.65], 2: [-2.85, 2.03, -0.07], 3: [-2.24, 1.44, -0.61],
+    4: [-2.44, -2.89, -0.41], 5: [2.87, 2.65, -0.32], 6: [-0.38, -1.11, 0.49],
+    7: [-1.53, 2.07, 0.48], 8: [1.69, 2.57, -0.70], 9: [1.72, 2.37, 0.52], 10: [-2.79, -0.84, -0.67],
+}  # fmt: skip
+DEBRIS3D_OBSTACLES = [[-1.63, 0.00, 0.16], [1.39, 0.22, 0.77], [0.84, -1.96, -0.75]]
+
+
+def spatial_data() -> dict:
+    data = yaml.safe_load((ROOT / "mission" / "scenario" / "builtin" / "debris3d.yaml").read_text())
+    data["tasks"] = data["tasks"][:3]
+    return data
+
+
+def test_debris3d_is_the_spatial_problem():
+    s = load_scenario("debris3d")
+    assert s.vehicle == "spatial"
+    assert s.start.position == [0.0, 0.0, 0.0] and s.start.attitude == [0.0, 0.0, 0.0]
+    assert {t.id: t.position for t in s.tasks} == DEBRIS3D_TASKS
+    assert [o.center for o in s.obstacles] == DEBRIS3D_OBSTACLES
+    assert all(o.radius == 0.40 for o in s.obstacles)
+    assert s.keep_out_radius(s.obstacles[0]) == pytest.approx(0.40 + 0.50)
+    assert (s.spacecraft.mass, s.spacecraft.inertia) == (None, None)  # from the model
+    assert (s.spacecraft.mount_offset, s.capture.distance) == (0.20, 0.40)
+    assert (s.bounds.force, s.bounds.torque, s.bounds.speed, s.bounds.angular_rate) == (
+        1.0,
+        0.10,
+        0.2,
+        0.3,
+    )
+    assert s.bounds.tilt_deg == 60.0
+    assert (s.workspace.x, s.workspace.y, s.workspace.z) == ([-4.0, 4.0], [-4.0, 4.0], [-2.0, 2.0])
+    assert s.spacecraft.stowed_joints_deg == [0.0, -80.0, 170.0]
+
+
+def test_spatial_defaults_apply_under_the_files_values(tmp_path):
+    data = spatial_data()
+    data["bounds"] = {"force": 0.8}
+    s = load_scenario(write(tmp_path, data))
+    assert (
+        s.bounds.force == 0.8 and s.bounds.torque == 0.10
+    )  # the sibling keeps the spatial default
+
+
+SPATIAL_REJECTED = {
+    "2-D task": (lambda d: set_path(d, "tasks[1].position", [0.5, 0.5]), "tasks[1].position"),
+    "2-D start": (lambda d: set_path(d, "start.position", [0.0, 0.0]), "start.position"),
+    "2-D obstacle": (
+        lambda d: set_path(d, "obstacles[0].center", [1.0, 1.0]),
+        "obstacles[0].center",
+    ),
+    "scalar attitude": (lambda d: set_path(d, "start.attitude", 0.0), "start.attitude"),
+    "start pitched beyond the tilt": (
+        lambda d: set_path(d, "start.attitude", [0.0, 1.2, 0.0]),
+        "start.attitude[1]",
+    ),
+    "task inside a keep-out sphere": (
+        lambda d: set_path(d, "tasks[0].position", [-1.63, 0.0, 0.9]),  # 0.74 m < 0.90 m
+        "tasks[0].position",
+    ),
+    "task above the workspace": (
+        lambda d: set_path(d, "tasks[0].position", [0.0, 1.0, 1.7]),
+        "tasks[0].position",
+    ),
+    "pitch bound at 90 deg": (lambda d: set_path(d, "bounds.tilt_deg", 90.0), "bounds.tilt_deg"),
+    "mass given": (lambda d: set_path(d, "spacecraft.mass", 19.7), "spacecraft.mass"),
+    "no z extent": (
+        lambda d: set_path(d, "workspace", {"x": [-4, 4], "y": [-4, 4], "z": None}),
+        "workspace.z",
+    ),
+    "two stowed angles": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, 10.0]),
+        "spacecraft.stowed_joints_deg",
+    ),
+    "stowed beyond the limit": (
+        lambda d: set_path(d, "spacecraft.stowed_joints_deg", [0.0, -80.0, 175.0]),
+        "spacecraft.stowed_joints_deg[2]",
+    ),
+    "model path": (
+        lambda d: set_path(d, "spacecraft.model", "../elsewhere.sdf"),
+        "spacecraft.model",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(SPATIAL_REJECTED))
+def test_spatial_rejected_with_one_line_naming_the_field(tmp_path, case):
+    modify, field_path = SPATIAL_REJECTED[case]
+    path = write(tmp_path, modify(spatial_data()))
+    with pytest.raises(ScenarioError) as raised:
+        load_scenario(path)
+    message = str(raised.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path.name}: {field_path}:"), message
+
+
+def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
+    data = set_path(minimal_data(), "tasks[0].position", [1.11, 0.65, 0.0])
+    with pytest.raises(
+        ScenarioError, match=r"tasks\[0\]\.position: must be \[x, y\] for the planar"
+    ):
+        load_scenario(write(tmp_path, data))
+    data = set_path(minimal_data(), "workspace.z", [-1.0, 1.0])
+    with pytest.raises(ScenarioError, match=r"workspace\.z: the planar vehicle has no z extent"):
+        load_scenario(write(tmp_path, data))
+
+
+def test_a_missing_model_file_is_rejected(tmp_path):
+    data = set_path(spatial_data(), "spacecraft.model", "no_such_spacecraft.sdf")
+    with pytest.raises(
+        ScenarioError, match=r"spacecraft\.model: 'no_such_spacecraft\.sdf' is not in"
+    ):
+        load_scenario(write(tmp_path, data))
