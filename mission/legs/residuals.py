@@ -1,145 +1,17 @@
-"""Constraint residuals of the transfer problem, vectorised, with analytic Jacobians.
-
-Each residual class maps a flat vector z of decision variables to values that must be >= 0 (or = 0
-for capture) and gives the Jacobian d(values)/dz with its sparsity pattern. `autodiff` is the
-callback handed to MathematicalProgram: IPOPT calls it with AutoDiffXd inputs, and one numpy
-evaluation per family replaces hundreds of per-knot Python calls.
-
-Values are scaled to be dimensionless and O(1) near activity (distances over their limit), so one
-constraint tolerance means the same for every family.
+"""The leg transcription's residuals (`mission.autodiff.Residual`s, vectorised, with analytic or
+complex-step Jacobians): the rigid body's inverse dynamics at the knots and midpoints, the
+energy-time cost, and the cubic Hermite path between knots that the clearance constraints and
+checks sample. The vehicles' own capture constraints are `mission.vehicles.constraints`.
 """
 
 from __future__ import annotations
 
-import abc
-import math
-
 import numpy as np
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from mission.vehicles.rigid_body import COMPLEX_STEP
-
-
-class _Residual(abc.ABC):
-    num_values: int
-    num_variables: int
-
-    @abc.abstractmethod
-    def values_and_jacobian(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Values (num_values,) and Jacobian (num_values, num_variables) at z."""
-
-    def values(self, z) -> np.ndarray:
-        return self.values_and_jacobian(np.asarray(z, float))[0]
-
-    def autodiff(self, z):
-        if z.dtype != object:
-            return self.values(z)
-        value, jacobian = self.values_and_jacobian(ExtractValue(z).ravel())
-        gradient = ExtractGradient(z)
-        # Solvers seed a binding's variables with the identity: then the chain rule is a no-op
-        # (and a BLAS product of this size, threaded, costs more than the residual itself).
-        if not _is_identity(gradient):
-            jacobian = jacobian @ gradient
-        return InitializeAutoDiff(value, jacobian).ravel()
-
-    def scalar_autodiff(self, z):
-        """`autodiff` for a one-value family used as a cost (MathematicalProgram wants a scalar)."""
-        return self.autodiff(z)[0]
-
-    def sparsity(self) -> list[tuple[int, int]]:
-        """(row, column) pairs of the Jacobian's structural nonzeros."""
-        rows, cols = np.nonzero(self._pattern())
-        return list(zip(rows.tolist(), cols.tolist()))
-
-    def _pattern(self) -> np.ndarray:
-        probe = np.random.default_rng(0).uniform(0.3, 0.7, self.num_variables)
-        return self.values_and_jacobian(probe)[1] != 0
+from mission.autodiff import Residual
 
 
-def _is_identity(matrix: np.ndarray) -> bool:
-    n = matrix.shape[0]
-    return matrix.shape == (n, n) and np.array_equal(matrix, np.eye(n))
-
-
-class ArrivalResidual(_Residual):
-    """Capture and line-of-sight cone over the final approach, on poses z = [q_0, q_1, ...].
-
-    values[0] = ||r_ct||^2 / d_cap^2 - 1 at the last pose (= 0, capture distance);
-    then for every pose a tan(phi) - b >= 0 and a tan(phi) + b >= 0, scaled by 1 / d_cap, where
-    a, b are r_ct in body axes (along v_c, lateral): |b| <= a tan(phi) is angle(v_c, r_ct) <= phi
-    with a >= 0.
-    """
-
-    def __init__(self, vehicle, p_WT, count: int):
-        self.p_WT = np.asarray(p_WT, float)
-        self.r_c = vehicle.mount_offset
-        self.d_cap = vehicle.capture_distance
-        self.tan_phi = math.tan(vehicle.cone_half_angle)
-        self.count = count
-        self.num_variables = 3 * count
-        self.num_values = 1 + 2 * count
-
-    def values_and_jacobian(self, z):
-        q = z.reshape(self.count, 3)
-        c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-        dx, dy = self.p_WT[0] - q[:, 0], self.p_WT[1] - q[:, 1]
-        a = c * dx + s * dy - self.r_c
-        b = -s * dx + c * dy
-        da = np.stack([-c, -s, b], axis=1)  # d a / d(x, y, theta)
-        db = np.stack([s, -c, -(a + self.r_c)], axis=1)
-        t, scale = self.tan_phi, 1.0 / self.d_cap
-        values = np.empty(self.num_values)
-        jacobian = np.zeros((self.num_values, self.num_variables))
-        # Capture: ||r_ct||^2 = a^2 + b^2 at the last pose.
-        values[0] = (a[-1] ** 2 + b[-1] ** 2) / self.d_cap**2 - 1.0
-        jacobian[0, -3:] = 2 * (a[-1] * da[-1] + b[-1] * db[-1]) / self.d_cap**2
-        values[1::2] = (a * t - b) * scale
-        values[2::2] = (a * t + b) * scale
-        for k in range(self.count):
-            jacobian[1 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] - db[k]) * scale
-            jacobian[2 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] + db[k]) * scale
-        return values, jacobian
-
-
-class SpatialArrivalResidual(_Residual):
-    """Capture and line-of-sight cone of the spatial vehicle, on poses z = [q_0, q_1, ...] (6 each).
-
-    With r = r_ct in body axes (a along v_c, b = the two lateral components):
-    values[0] = ||r||^2 / d_cap^2 - 1 at the last pose (= 0, capture distance);
-    then for every pose a / d_cap >= 0 and (a^2 tan^2(phi) - |b|^2) / d_cap^2 >= 0, which together
-    are angle(v_c, r_ct) <= phi. Jacobians by the complex step (mission.vehicles.rigid_body), exact to rounding.
-    """
-
-    def __init__(self, vehicle, p_WT, count: int):
-        self.vehicle = vehicle
-        self.p_WT = np.asarray(p_WT, float)
-        self.d_cap = vehicle.capture_distance
-        self.tan_phi = math.tan(vehicle.cone_half_angle)
-        self.count = count
-        self.num_variables = 6 * count
-        self.num_values = 1 + 2 * count
-
-    def _values(self, q):
-        """Values (..., num_values) for poses q (..., count, 6) (complex-safe)."""
-        r = self.vehicle.line_of_sight_in_body(q, self.p_WT)
-        a, b1, b2 = r[..., 0], r[..., 1], r[..., 2]
-        d2 = self.d_cap**2
-        capture = (a[..., -1] ** 2 + b1[..., -1] ** 2 + b2[..., -1] ** 2) / d2 - 1.0
-        cone = (a**2 * self.tan_phi**2 - b1**2 - b2**2) / d2
-        pairs = np.stack([a / self.d_cap, cone], -1).reshape(*a.shape[:-1], 2 * self.count)
-        return np.concatenate([capture[..., None], pairs], -1)
-
-    def values_and_jacobian(self, z):
-        q = z.reshape(self.count, 6)
-        values = self._values(q)
-        # One complex-step direction per variable, all evaluated at once.
-        n = self.num_variables
-        probes = np.broadcast_to(z, (n, n)).astype(complex) + 1j * COMPLEX_STEP * np.eye(n)
-        jacobian = (self._values(probes.reshape(n, self.count, 6)).imag / COMPLEX_STEP).T
-        return values, jacobian
-
-
-class InverseDynamicsResidual(_Residual):
+class InverseDynamicsResidual(Residual):
     """D(q) A + C(q, V) V - U = 0 at the knots and midpoints of `intervals` consecutive intervals.
 
     z = [q_j, V_j, A_j, U_j for the intervals' knots j (n each, 4n per knot)] + [Am_j per interval].
@@ -217,7 +89,7 @@ class InverseDynamicsResidual(_Residual):
         return values, jacobian
 
 
-class EnergyTimeCost(_Residual):
+class EnergyTimeCost(Residual):
     """J = int (u'u + w_T) dt of a time-scaled leg (transcription.py), z = [s, U_0, ..., U_N-1].
 
     With T = s T0, u = U / s^2 and first-order hold, on each interval

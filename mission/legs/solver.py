@@ -34,7 +34,7 @@ from pydrake.solvers import IpoptSolver, SolverOptions
 from mission.legs import residuals
 from mission.legs.guess import Guess, consistent_trajectory, make_guess
 from mission.legs.result import LegResult
-from mission.legs.transcription import PSD, HermiteSimpson
+from mission.legs.transcription import PSD, HermiteSimpson, dynamics_strategy
 from mission.scenario.types import Scenario
 from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
@@ -64,7 +64,8 @@ class TransferSolver:
         self.scenario = scenario
         self.vehicle = make_vehicle(scenario)
         self.plant, self.plant_context = self.vehicle.make_transfer_plant()
-        self.dynamics = self.vehicle.transfer_dynamics(self.plant, self.plant_context)
+        self.model = self.vehicle.transfer_model(self.plant, self.plant_context)
+        self.dynamics = dynamics_strategy(self.model)
         self.circles = [
             (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
         ]

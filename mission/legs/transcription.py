@@ -15,78 +15,28 @@ nonlinear is small and well scaled, which is what a quasi-Newton IPOPT needs:
   variables, so obstacle clearance there is a convex quadratic form >= 1 (transfer._add_clearance).
 
 The dynamics D(q) q'' + C(q, q') q' = u enter through a strategy object:
-- `LinearDynamics` (the planar vehicle: a double integrator with a constant mass matrix, read off
-  the plant by `plant_linear_dynamics`): the defects are linear equalities in (x, U);
+- `LinearDynamics` (the planar vehicle: a double integrator with a constant mass matrix,
+  `mission.vehicles.double_integrator`): the defects are linear equalities in (x, U);
 - `InverseDynamics` (the spatial vehicle, a rigid body in roll-pitch-yaw coordinates): the
   accelerations at the knots and midpoints are variables, the Hermite-Simpson defects of
   q' = V, V' = A are linear, and D(q) A + C(q, V) V = U holds at every knot and midpoint (the
   inverse dynamics is homogeneous of degree 2 in the time derivatives, so the scaling leaves it
   unchanged), as a few vectorised residual bindings with complex-step Jacobians.
+`dynamics_strategy(model)` picks the strategy for the vehicle's transfer model.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, QuadraticConstraint
 
 from mission.legs.residuals import InverseDynamicsResidual, hermite_basis
+from mission.vehicles.double_integrator import DoubleIntegrator
+from mission.vehicles.rigid_body import RigidBodyModel
 
 PSD = QuadraticConstraint.HessianType.kPositiveSemidefinite
-
-
-def plant_linear_dynamics(plant, context, indices=None, *, samples: int = 5, seed: int = 0):
-    """(A, B) of x' = A x + B u for the plant's applied generalized forces u, read off the plant.
-
-    Args:
-        indices: the coordinates x = [q, v] and u are taken at, in the plant's positions (which
-            must equal its velocities); all of them when None. The other coordinates keep their
-            values in `context` (e.g. an arm locked stowed) and must not move.
-
-    Raises:
-        ValueError: if the plant is not a double integrator with a constant mass matrix (the
-            time-scaled transcription needs q' = v, v' = M^-1 u exactly: no bias, damping or
-            configuration-dependent inertia).
-    """
-    rng = np.random.default_rng(seed)
-    context = context.Clone()
-    nq, nv = plant.num_positions(), plant.num_velocities()
-    if nq != nv:
-        raise ValueError("linear transcription needs q' = v (num_positions == num_velocities)")
-    index = np.arange(nq) if indices is None else np.asarray(indices, int)
-    n = len(index)
-    rows = np.concatenate([index, nq + index])  # the derivatives of [q, v] at `index`
-    others = np.setdiff1d(np.arange(nq + nv), rows)
-    port = plant.get_applied_generalized_force_input_port()
-    q, v = plant.GetPositions(context).copy(), np.zeros(nv)
-
-    def derivatives(force):
-        full = np.zeros(nv)
-        full[index] = force
-        port.FixValue(context, full)
-        xdot = plant.EvalTimeDerivatives(context).CopyToVector()
-        if np.abs(xdot[others]).max(initial=0.0) > 0:
-            raise ValueError("coordinates outside `indices` move; lock them")
-        return xdot[rows]
-
-    B_ref = None
-    for _ in range(samples):
-        q[index], v[index] = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
-        plant.SetPositions(context, q)
-        plant.SetVelocities(context, v)
-        drift = derivatives(np.zeros(n))
-        columns = [derivatives(np.eye(n)[j]) - drift for j in range(n)]
-        B = np.array(columns).T
-        B[np.abs(B) < 1e-12 * np.abs(B).max()] = 0.0  # round-off of the O(n) articulated-body solve
-        if not np.allclose(drift, np.concatenate([v[index], np.zeros(n)]), rtol=0, atol=1e-12):
-            raise ValueError("plant has bias or damping terms: x' = [v, 0] fails at u = 0")
-        if B_ref is not None and not np.allclose(B, B_ref, rtol=1e-9, atol=0):
-            raise ValueError("plant mass matrix varies with the configuration; not linear")
-        B_ref = B
-    if np.abs(B_ref[:n]).max() > 0:
-        raise ValueError("inputs act on q' directly; not a double integrator")
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    return A, B_ref
 
 
 class LinearDynamics:
@@ -202,6 +152,27 @@ class InverseDynamics:
         """Physical accelerations (knots (n, N), midpoints (n, N - 1)) of a solution."""
         s2 = leg.scale(result) ** 2
         return result.GetSolution(leg.a) / s2, result.GetSolution(leg.a_mid) / s2
+
+
+@functools.singledispatch
+def dynamics_strategy(model):
+    """The transcription's dynamics strategy for a vehicle's transfer model
+    (`Vehicle.transfer_model`): linear defects for a double integrator, inverse dynamics with the
+    accelerations as variables for a rigid body. A new kind of model registers its strategy here
+    (`@dynamics_strategy.register`)."""
+    raise TypeError(
+        f"no transcription strategy for a transfer model of type {type(model).__name__}"
+    )
+
+
+@dynamics_strategy.register
+def _(model: DoubleIntegrator):
+    return LinearDynamics(model.A, model.B)
+
+
+@dynamics_strategy.register
+def _(model: RigidBodyModel):
+    return InverseDynamics(model)
 
 
 def hermite_accelerations(t, q, v):

@@ -98,8 +98,10 @@ class Vehicle(abc.ABC):
         return plant, context
 
     @abc.abstractmethod
-    def transfer_dynamics(self, plant, context):
-        """The transcription's dynamics strategy (mission.legs.transcription) for this plant."""
+    def transfer_model(self, plant, context):
+        """The model of the transfer dynamics read off `plant` in its transfer configuration
+        (e.g. `DoubleIntegrator`, `RigidBodyModel`); the leg solver picks its transcription's
+        dynamics strategy for it (`mission.legs.transcription.dynamics_strategy`)."""
 
     @abc.abstractmethod
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
@@ -137,7 +139,8 @@ class Vehicle(abc.ABC):
 
     @abc.abstractmethod
     def arrival_residual(self, p_WT, count: int):
-        """The capture-and-cone residual (mission.legs.residuals) over the last `count` knots."""
+        """The capture-and-cone residual (mission.vehicles.constraints) over the last `count`
+        poses."""
 
     @abc.abstractmethod
     def heading_towards(self, p_from, p_WT):

@@ -20,6 +20,8 @@ from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from mission.scenario.types import Scenario
 from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.constraints import ArrivalResidual
+from mission.vehicles.double_integrator import DoubleIntegrator
 from mission.vehicles.models import add_sdf_model, model_url
 
 PlanarState = namedview("PlanarState", ["x", "y", "theta", "vx", "vy", "omega"])
@@ -96,12 +98,9 @@ class PlanarVehicle(Vehicle):
         """Indices of q = [x, y, theta] in the plant's positions: the planar joint's coordinates."""
         return plant.GetJointByName(BASE_JOINT).position_start() + np.arange(3)
 
-    def transfer_dynamics(self, plant: MultibodyPlant, context):
-        """x' = A x + B u of the base coordinates, read off the plant with the arm locked stowed:
-        the linear, time-scaled transcription applies."""
-        from mission.legs.transcription import LinearDynamics, plant_linear_dynamics
-
-        return LinearDynamics(*plant_linear_dynamics(plant, context, self.plant_indices(plant)))
+    def transfer_model(self, plant: MultibodyPlant, context) -> DoubleIntegrator:
+        """x' = A x + B u of the base coordinates, read off the plant with the arm locked stowed."""
+        return DoubleIntegrator.from_plant(plant, context, self.plant_indices(plant))
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """u = D a (n, N) for knot arrays (n, N): D is constant and diagonal, C = 0."""
@@ -195,8 +194,6 @@ class PlanarVehicle(Vehicle):
         return math.hypot(along, lateral), abs(math.atan2(lateral, along))
 
     def arrival_residual(self, p_WT: np.ndarray, count: int):
-        from mission.legs.residuals import ArrivalResidual
-
         return ArrivalResidual(self, p_WT, count)
 
     def heading_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> float:

@@ -25,6 +25,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from mission.scenario.types import Scenario
 from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.constraints import SpatialArrivalResidual
 from mission.vehicles.models import add_sdf_model, model_url
 from mission.vehicles.rigid_body import RigidBodyModel, rotation
 
@@ -114,12 +115,11 @@ class SpatialVehicle(Vehicle):
         """Indices of q = [x, y, z, roll, pitch, yaw] in the plant's positions (and velocities)."""
         return np.array([plant.GetJointByName(name).position_start() for name in BASE_JOINTS])
 
-    def transfer_dynamics(self, plant: MultibodyPlant, context):
-        from mission.legs.transcription import InverseDynamics
-
+    def transfer_model(self, plant: MultibodyPlant, context) -> RigidBodyModel:
+        """The composite rigid body (base and stowed arm) of the transfer plant."""
         model = self.composite(plant, context)
         self.__dict__.setdefault("rigid_body", model)  # the guesses' model too: no second plant
-        return InverseDynamics(model)
+        return model
 
     def composite(self, plant: MultibodyPlant, context) -> RigidBodyModel:
         """Mass properties of base + stowed arm about the composite centre of mass, in B."""
@@ -179,8 +179,6 @@ class SpatialVehicle(Vehicle):
         return float(np.linalg.norm(r_B)), math.atan2(math.hypot(r_B[1], r_B[2]), r_B[0])
 
     def arrival_residual(self, p_WT, count: int):
-        from mission.legs.residuals import SpatialArrivalResidual
-
         return SpatialArrivalResidual(self, p_WT, count)
 
     def heading_towards(self, p_from, p_WT) -> tuple[float, float]:

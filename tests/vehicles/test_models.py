@@ -16,6 +16,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder
 
+from mission.legs.transcription import dynamics_strategy
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import configure_parser, model_url
 from mission.vehicles.registry import make_vehicle
@@ -156,7 +157,9 @@ def test_default_vehicle_transfer_plant_matches_method():
     assert all(plant.GetJointByName(name).is_locked(context) for name in vehicle.arm_joints)
     expected = np.diag([METHOD_MASS, METHOD_MASS, METHOD_IZZ])
     np.testing.assert_allclose(plant.CalcMassMatrix(context)[:3, :3], expected, atol=1e-12)
-    dynamics = vehicle.transfer_dynamics(plant, context)  # the 3 base coordinates only
+    dynamics = dynamics_strategy(
+        vehicle.transfer_model(plant, context)
+    )  # the 3 base coordinates only
     np.testing.assert_allclose(dynamics.B[3:], np.diag(1 / np.diag(expected)), rtol=1e-14)
 
 
