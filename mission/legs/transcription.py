@@ -12,7 +12,7 @@ nonlinear is small and well scaled, which is what a quasi-Newton IPOPT needs:
 - cost int (u'u + w_T) dt = (h0 / 3) sum_k (U_k'U_k + U_k'U_k+1 + U_k+1'U_k+1) / s^3 + w_T T0 s,
   exact for first-order-hold inputs (residuals.EnergyTimeCost);
 - positions between knots follow the cubic Hermite of (q_k, h0 V_k, q_k+1, h0 V_k+1), linear in the
-  variables, so obstacle clearance there is a convex quadratic form >= 1 (transfer._add_clearance).
+  variables, so obstacle clearance there is a convex quadratic form >= 1 (mission.legs.program).
 
 The dynamics D(q) q'' + C(q, q') q' = u enter through a strategy object:
 - `LinearDynamics` (the planar vehicle: a double integrator with a constant mass matrix,

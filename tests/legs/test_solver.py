@@ -27,8 +27,8 @@ import math
 import numpy as np
 import pytest
 
+from mission.legs import active_set
 from mission.legs import check as leg_check
-from mission.legs import solver as transfer
 from mission.legs.solver import TransferSolver
 from mission.scenario.loading import load_scenario
 from mission.scenario.types import Bounds, Obstacle, Task
@@ -225,18 +225,18 @@ def test_same_leg_twice_gives_identical_results(scenario, solver):
 
 def test_lazily_added_constraints_still_hold(scenario, mass_matrix, monkeypatch):
     """With no obstacle or bound in the first program, the re-solves must add what binds."""
-    monkeypatch.setattr(transfer, "PRUNE_BAND", -math.inf)
-    monkeypatch.setattr(transfer, "BOUND_SHARE", math.inf)
+    monkeypatch.setattr(active_set, "PRUNE_BAND", -math.inf)
+    monkeypatch.setattr(active_set, "BOUND_SHARE", math.inf)
     solver = TransferSolver(scenario)
     added = []
-    missing = solver._missing
+    missing = solver.active_set.violated
 
     def record(*args):
         items = missing(*args)
         added.extend(items)
         return items
 
-    monkeypatch.setattr(solver, "_missing", record)
+    monkeypatch.setattr(solver.active_set, "violated", record)
     x0 = solver.start_state()
     for task_id in (1, 9):  # unconstrained, they cross obstacle 0 (task 1), 0 and 1 (task 9)
         leg = solver.solve(x0, scenario.task(task_id).position)

@@ -1,0 +1,99 @@
+"""The lazy constraint set of a leg solve.
+
+IPOPT's time per iteration grows with the number of constraint rows, and most rows of a leg are
+far from active: velocity and input bounds bind in about 2 legs of 100, and a leg passes near one
+obstacle or none. So a solve starts with the constraint families that the initial guess comes
+near (`ActiveSet.initial`), then checks the solution against EVERY constraint
+(`ActiveSet.violated`): a violated family is added and the leg re-solved from the violating
+solution, until nothing is violated. The answer therefore satisfies every constraint whether or
+not it was in the program; pruning only decides how fast it gets there. The same check samples
+the path between the clearance samples (FINE_SAMPLES per interval) and adds a clearance sample
+where it dips.
+
+Items of a set: ("obstacle", j), ("v", i), ("u", i) and ("sample", k, tau, j) (one clearance
+sample of obstacle j at fraction tau of interval k).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mission.legs import residuals
+
+PRUNE_BAND = 0.3  # [m] obstacles whose keep-out circle the guess path passes within this are in
+BOUND_SHARE = 0.8  # bound families the guess uses more than this share of are in
+FINE_SAMPLES = 50  # path samples per interval for the clearance check between the samples
+FINE_TAUS = np.linspace(0.0, 1.0, FINE_SAMPLES + 1)
+
+
+def velocity_and_input_limits(vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """The symmetric bounds |v_i| <= v_limit[i] and |u_i| <= u_limit[i] of a vehicle."""
+    nq = vehicle.num_positions
+    return vehicle.state_bounds()[1][nq:], vehicle.input_bounds()[1]
+
+
+class ActiveSet:
+    """Chooses and grows the constraint families of a leg's program.
+
+    Args:
+        vehicle: the vehicle (state layout, bounds).
+        circles: [(centre, keep-out radius), ...] of the obstacles.
+        solver: the scenario's `solver` block (constraint_tol, subsamples).
+    """
+
+    def __init__(self, vehicle, circles, solver):
+        self.vehicle, self.circles, self.solver = vehicle, circles, solver
+
+    def initial(self, guess) -> frozenset:
+        """The families the guess comes near: obstacles within PRUNE_BAND of its path, bounds above
+        BOUND_SHARE of their limit."""
+        step, nq = guess.t[1] - guess.t[0], self.vehicle.num_positions
+        path = self._hermite_positions(guess.x, step, FINE_TAUS)
+        active = set()
+        if self.circles:
+            gaps = self._gaps(path)
+            active |= _over(-gaps.min(axis=(0, 1)), -PRUNE_BAND, "obstacle")
+        v_limit, u_limit = velocity_and_input_limits(self.vehicle)
+        active |= _over(np.abs(guess.x[nq:]).max(1), BOUND_SHARE * v_limit, "v")
+        active |= _over(np.abs(guess.u).max(1), BOUND_SHARE * u_limit, "u")
+        return frozenset(active)
+
+    def violated(self, t, x, u, active) -> frozenset:
+        """Items to add because the solution (t, x, u) violates a constraint they would enforce."""
+        tol, nq = self.solver.constraint_tol, self.vehicle.num_positions
+        v_limit, u_limit = velocity_and_input_limits(self.vehicle)
+        missing = _over(np.abs(x[nq:]).max(1), v_limit + tol, "v")
+        missing |= _over(np.abs(u).max(1), u_limit + tol, "u")
+        if not self.circles:
+            return frozenset(missing - active)
+        step = t[1] - t[0]
+        taus = residuals.clearance_fractions(self.solver.subsamples)
+        samples = self._gaps(self._hermite_positions(x, step, taus))
+        fine = self._gaps(self._hermite_positions(x, step, FINE_TAUS))
+        for j in range(len(self.circles)):
+            if ("obstacle", j) not in active:
+                if min(samples[..., j].min(), fine[..., j].min()) < -tol:
+                    missing.add(("obstacle", j))
+                continue
+            # An enforced obstacle: where the path dips between its samples, the lowest point of
+            # that interval becomes a sample too.
+            for k in np.flatnonzero(fine[:, :, j].min(axis=1) < -tol):
+                missing.add(("sample", int(k), float(FINE_TAUS[np.argmin(fine[k, :, j])]), j))
+        return frozenset(missing - active)
+
+    def _hermite_positions(self, x, step, taus) -> np.ndarray:
+        """Body positions (N - 1, J, d) between the knots of states x (2n, N)."""
+        nq = self.vehicle.num_positions
+        return residuals.hermite_positions(
+            x[:nq].T, x[nq:].T, step, taus, dims=self.vehicle.position_dims
+        )
+
+    def _gaps(self, positions) -> np.ndarray:
+        """Distance beyond each keep-out radius [m], (..., obstacles); negative inside."""
+        radii = np.array([r for _, r in self.circles])
+        return (residuals.clearance_ratios(positions, self.circles) - 1.0) * radii
+
+
+def _over(values, limits, kind: str) -> set:
+    """{(kind, i)} for the indices i where values exceed limits."""
+    return {(kind, int(i)) for i in np.flatnonzero(np.asarray(values) > limits)}

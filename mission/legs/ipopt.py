@@ -1,0 +1,71 @@
+"""IPOPT as the leg solver runs it: every option set explicitly from the scenario's `solver`
+block, one solve with its iteration count (which reaches Python only through IPOPT's output
+file), and the solver's status by name."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+from pydrake.solvers import IpoptSolver, SolverOptions
+
+
+def make_ipopt() -> IpoptSolver:
+    """Drake's IPOPT; raises RuntimeError when this Drake build lacks it (it is required)."""
+    ipopt = IpoptSolver()
+    if not ipopt.available() or not ipopt.enabled():
+        raise RuntimeError("IPOPT is not available in this Drake build; it is required")
+    return ipopt
+
+
+def ipopt_options(ipopt: IpoptSolver, solver) -> SolverOptions:
+    """IPOPT's options from a `mission.scenario.types.Solver` block."""
+    options = SolverOptions()
+    name = ipopt.solver_id()
+    options.SetOption(name, "tol", solver.tol)
+    options.SetOption(name, "acceptable_tol", solver.acceptable_tol)
+    options.SetOption(name, "acceptable_iter", solver.acceptable_iter)
+    options.SetOption(name, "max_iter", solver.max_iter)
+    options.SetOption(name, "constr_viol_tol", solver.constraint_tol)
+    options.SetOption(name, "acceptable_constr_viol_tol", solver.constraint_tol)
+    options.SetOption(name, "mu_strategy", solver.mu_strategy)
+    options.SetOption(name, "mu_init", solver.mu_init)
+    # SPRAL's default "matching" scaling is a matching-based ORDERING that depends on the
+    # matrix values, so SPRAL re-ran its symbolic analysis at every iteration (about 40 % of
+    # the linear-algebra time). A METIS ordering of the structure is analysed once; unscaled,
+    # this well-scaled system factorises as accurately.
+    options.SetOption(name, "spral_order", "metis")
+    options.SetOption(name, "spral_scaling", "none")
+    options.SetOption(name, "spral_nemin", solver.spral_nemin)
+    options.SetOption(name, "print_level", 0)
+    return options
+
+
+def run_ipopt(ipopt: IpoptSolver, prog, solver):
+    """(MathematicalProgramResult, IPOPT iterations) of one solve of `prog` with the options of
+    the `solver` block."""
+    with tempfile.TemporaryDirectory(prefix="ipopt-") as folder:
+        log = os.path.join(folder, "ipopt.out")
+        options = ipopt_options(ipopt, solver)
+        options.SetOption(ipopt.solver_id(), "output_file", log)
+        options.SetOption(ipopt.solver_id(), "file_print_level", 3)
+        result = ipopt.Solve(prog, None, options)
+        return result, _read_iterations(log)
+
+
+def status_name(result) -> str:
+    """IPOPT's status, e.g. "Solve_Succeeded" (Drake's result code where IPOPT gives none)."""
+    name = result.get_solver_details().ConvertStatusToString()
+    return name.replace(" ", "_") if name else result.get_solution_result().name
+
+
+def _read_iterations(log: str) -> int:
+    """IPOPT's "Number of Iterations" from its output file (0 when it stopped before iterating)."""
+    try:
+        with open(log) as lines:
+            for line in lines:
+                if line.startswith("Number of Iterations"):
+                    return int(line.split(":")[1])
+    except OSError:
+        pass
+    return 0

@@ -1,0 +1,112 @@
+"""Assembling one leg's MathematicalProgram (docs/method.md, sections 2 and 10.3): the
+transcription with the vehicle's dynamics strategy, the initial state and the final rest, the
+position, velocity and input bounds, the energy-time cost, the capture and the line-of-sight cone
+over the final approach, and obstacle clearance at the knots and between them, for the
+constraint families of the lazy active set (`mission.legs.active_set`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mission.legs import residuals
+from mission.legs.active_set import velocity_and_input_limits
+from mission.legs.transcription import PSD, HermiteSimpson
+
+
+def cone_first_knot(knots: int, fraction: float) -> int:
+    """First knot of the final approach: with equal steps, every knot at t >= (1 - f) T is covered."""
+    return int(math.floor((1.0 - fraction) * (knots - 1)))
+
+
+class LegProgramBuilder:
+    """Builds the programs of one scenario's legs.
+
+    Args:
+        scenario: the mission (bounds, cost, capture and solver settings).
+        vehicle: its vehicle (state layout, bounds, capture constraints).
+        dynamics: the transcription's dynamics strategy for the vehicle's transfer model.
+        circles: [(centre, keep-out radius), ...] of the obstacles.
+    """
+
+    def __init__(self, scenario, vehicle, dynamics, circles):
+        self.scenario, self.vehicle, self.dynamics, self.circles = (
+            scenario,
+            vehicle,
+            dynamics,
+            circles,
+        )
+
+    def build(self, x0, p_WT, nominal_duration: float, active: frozenset) -> HermiteSimpson:
+        """The leg from state x0 to the capture of p_WT with the constraint items `active`."""
+        s, vehicle = self.scenario, self.vehicle
+        knots = s.solver.knots
+        leg = HermiteSimpson(
+            self.dynamics,
+            knots,
+            nominal_duration,
+            s.bounds.duration,
+            position_dims=vehicle.position_dims,
+        )
+        leg.add_initial_state(x0)
+        leg.add_final_rest()
+        nq = vehicle.num_positions
+        x_lo, x_hi = vehicle.state_bounds()
+        leg.add_position_bounds(x_lo[:nq], x_hi[:nq])
+        v_limit, u_limit = velocity_and_input_limits(vehicle)
+        for kind, add, limits in (
+            ("v", leg.add_velocity_bound, v_limit),
+            ("u", leg.add_input_bound, u_limit),
+        ):
+            for i in range(len(limits)):
+                if (kind, i) in active:
+                    for k in range(knots):
+                        add(k, i, limits[i])
+        cost = residuals.EnergyTimeCost(
+            knots, nominal_duration, s.cost.time_weight, num_inputs=vehicle.num_inputs
+        )
+        binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
+        binding.evaluator().set_description("energy-time cost")
+        self._add_capture(leg, p_WT)
+        self._add_clearance(leg, active)
+        return leg
+
+    def _add_capture(self, leg, p_WT) -> None:
+        s, knots = self.scenario, self.scenario.solver.knots
+        first = cone_first_knot(knots, s.capture.final_approach_fraction)
+        poses = np.concatenate([leg.positions(k) for k in range(first, knots)])
+        arrival = self.vehicle.arrival_residual(p_WT, knots - first)
+        lower = np.zeros(arrival.num_values)
+        upper = np.full(arrival.num_values, np.inf)
+        upper[0] = 0.0  # capture distance is an equality
+        binding = leg.prog.AddConstraint(arrival.autodiff, lower, upper, poses)
+        binding.evaluator().set_description("capture distance and line-of-sight cone")
+        binding.evaluator().SetGradientSparsityPattern(arrival.sparsity())
+
+    def _add_clearance(self, leg, active) -> None:
+        """Clearance at the sampled fractions of every interval for the active obstacles, and at
+        the single samples added where the path dipped between them."""
+        knots = self.scenario.solver.knots
+        taus = residuals.clearance_fractions(self.scenario.solver.subsamples)
+        obstacles = sorted(j for kind, j, *_ in active if kind == "obstacle")
+        for k in range(knots - 1):
+            for tau in np.append(taus, 1.0) if k == knots - 2 else taus:
+                for j in obstacles:
+                    self._add_clearance_sample(leg, k, tau, j)
+        for item in sorted(a for a in active if a[0] == "sample"):
+            self._add_clearance_sample(leg, *item[1:])
+
+    def _add_clearance_sample(self, leg, k: int, tau: float, j: int) -> None:
+        """||p(tau) - c|| >= R + inflation on interval k, as the convex form 0.5 z'Qz + b'z >= lb.
+
+        The inflation keeps the path between samples clear of R itself (checked by the active
+        set's `violated`)."""
+        center, radius = self.circles[j]
+        radius = radius + self.scenario.solver.clearance_inflation
+        P, z = leg.position_terms(k, tau)
+        keep = np.flatnonzero(np.abs(P).sum(0) > 0)
+        P, z = P[:, keep], z[keep]
+        Q = 2 * P.T @ P / radius**2
+        b = -2 * P.T @ center / radius**2
+        leg.prog.AddQuadraticConstraint(Q, b, 1 - center @ center / radius**2, np.inf, z, PSD)
