@@ -202,12 +202,10 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     """
     import json
 
-    from mission.execution.executor import scenario_from_dict
-
     path = Path(path)
     try:
         report = json.loads(path.read_text(encoding="utf-8"))
-        saved = scenario_from_dict(report["scenario"])
+        saved = Scenario.from_dict(report["scenario"], source=f"--plan {path}: scenario")
         methods = dict(report["methods"])
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ScenarioError(

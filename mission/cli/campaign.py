@@ -19,6 +19,7 @@ from mission.cli.common import (
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable
+from mission.scenario.layouts import LayoutError
 
 
 # --- mission campaign ----------------------------------------------------------------------------
@@ -55,7 +56,6 @@ def run(args: argparse.Namespace) -> int:
         layout_scenario,
         run_campaign,
     )
-    from mission.scenario.layouts import LayoutError
 
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")

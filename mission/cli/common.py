@@ -7,6 +7,8 @@ import argparse
 import os
 
 from mission.errors import MissionError
+from mission.execution.executor import make_executor, parse_dask
+from mission.legs.store import LegStore, default_store_path
 from mission.scenario.validation import VEHICLES
 
 
@@ -31,8 +33,6 @@ def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
 
 def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
     """`--store PATH` and `--no-store`, the same for every subcommand that solves legs."""
-    from mission.legs.store import default_store_path
-
     subparser.add_argument(
         "--store", metavar="PATH", help=f"persistent leg store (default {default_store_path()})"
     )
@@ -59,8 +59,6 @@ def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> 
 
 def open_store(args: argparse.Namespace, scenario):
     """The LegStore the flags ask for, or None with --no-store."""
-    from mission.legs.store import LegStore, default_store_path
-
     if args.no_store:
         if args.store:
             fail("--store and --no-store: give one of them")
@@ -73,8 +71,6 @@ def open_store(args: argparse.Namespace, scenario):
 
 def open_executor(args: argparse.Namespace):
     """The executor the flags ask for (serial, a local pool or Dask); close it when done."""
-    from mission.execution.executor import make_executor, parse_dask
-
     workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")

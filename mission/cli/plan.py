@@ -8,16 +8,22 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from mission.cli.common import fail
+from mission.cli.common import (
+    add_executor_arguments,
+    add_scenario_argument,
+    add_store_arguments,
+    fail,
+    open_executor,
+    open_store,
+)
+from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
 
-METHOD_CHOICES = ("nontensor", "tensor", "evolution", "all")
+METHOD_CHOICES = (*METHODS, "all")
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
-    from mission.cli.common import add_scenario_argument
-
     add_scenario_argument(subparser)
     subparser.add_argument(
         "--method",
@@ -32,8 +38,6 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     )
     subparser.add_argument("--seed", type=int, metavar="N", help="GA seed (scenario's default)")
     subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
-    from mission.cli.common import add_executor_arguments, add_store_arguments
-
     add_executor_arguments(subparser, what="batches of independent legs")
     add_store_arguments(subparser)
     subparser.add_argument(
@@ -78,8 +82,6 @@ def run(args: argparse.Namespace) -> int:
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
 
-    from mission.cli.common import open_executor, open_store
-
     store = open_store(args, scenario)
     executor = open_executor(args)
     try:
@@ -92,7 +94,7 @@ def _plan(args, scenario, executor, store) -> int:
     from mission.planning.planner import MissionPlanner
     from mission.reporting.report import format_history, format_table, make_report
 
-    methods = ("nontensor", "tensor", "evolution") if args.method == "all" else (args.method,)
+    methods = METHODS if args.method == "all" else (args.method,)
     planners = {
         m: MissionPlanner(
             scenario,

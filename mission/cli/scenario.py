@@ -9,6 +9,7 @@ import argparse
 
 from mission.cli.common import add_layout_arguments, fail
 from mission.reporting.files import ensure_writable, write_text_atomic
+from mission.scenario.layouts import LayoutError, random_layout
 
 
 # --- mission scenario random ---------------------------------------------------------------------
@@ -23,8 +24,6 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mission.scenario.layouts import LayoutError, random_layout
-
     ensure_writable(args.output)
     try:
         scenario, text = random_layout(

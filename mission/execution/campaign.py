@@ -20,15 +20,20 @@ A method's `relative_reward` is its fine reward over the best fine reward of the
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mission.cli.common import CliError
-from mission.reporting.files import write_json_atomic
+from mission.errors import MissionError
+from mission.execution.executor import SerialExecutor
+from mission.legs.store import LegStore
+from mission.planning.planner import MissionPlanner
+from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
+from mission.scenario.layouts import random_layout
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
 
@@ -53,12 +58,12 @@ class CampaignSpec:
         }
 
 
+class CampaignError(MissionError):
+    """A campaign's output cannot be resumed (another campaign's, or unreadable)."""
+
+
 def layout_scenario(spec: CampaignSpec, index: int):
     """The validated Scenario of layout `index` (seed spec.seed + index), overrides applied."""
-    import dataclasses
-
-    from mission.scenario.layouts import random_layout
-
     scenario, _ = random_layout(tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index)
     changes = {}
     for name, values in spec.overrides.items():
@@ -68,9 +73,6 @@ def layout_scenario(spec: CampaignSpec, index: int):
 
 def run_layout(spec: CampaignSpec, index: int, store_root: str | None) -> dict:
     """Plans layout `index` with every method of the spec (in a worker); returns plain data."""
-    from mission.legs.store import LegStore
-    from mission.planning.planner import MissionPlanner
-
     scenario = layout_scenario(spec, index)
     store = LegStore(store_root, scenario) if store_root else None
     methods = {}
@@ -118,10 +120,9 @@ def run_campaign(
         The campaign's data, as written.
 
     Raises:
-        CliError: `out` holds another campaign's results, or cannot be read or written.
+        CampaignError: `out` holds another campaign's results or cannot be read.
+        OutputError: `out` cannot be written.
     """
-    from mission.execution.executor import SerialExecutor
-
     executor = executor or SerialExecutor()
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
@@ -150,9 +151,9 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise CliError(f"--out {path}: cannot resume from it ({error})") from None
+        raise CampaignError(f"--out {path}: cannot resume from it ({error})") from None
     if not isinstance(data, dict) or data.get("campaign") != spec.header():
-        raise CliError(
+        raise CampaignError(
             f"--out {path}: holds a campaign with other settings "
             f"({data.get('campaign') if isinstance(data, dict) else '?'}); use another file"
         )
@@ -228,8 +229,6 @@ def plot_campaign(data: dict, path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from mission.reporting.files import save_figure_atomic
 
     colours = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
     layouts = data["layouts"]

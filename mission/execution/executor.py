@@ -9,7 +9,8 @@ Every executor has the same two calls:
 `function` must be a module-level function (it is sent by reference) and its arguments and result
 plain, picklable data. Drake objects never cross a process boundary (a MathematicalProgram cannot
 be pickled): a leg is sent as the scenario's plain data and the leg's (start state, target), and
-each worker process rebuilds and keeps one TransferSolver per leg problem (`solve_leg`).
+each worker process rebuilds and keeps one TransferSolver per leg problem
+(`mission.legs.worker.solve_leg`).
 
     SerialExecutor()                 in this process, one item after another
     PoolExecutor(workers)            a spawn-context process pool; a worker that dies is replaced
@@ -31,54 +32,11 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
-from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 RETRIES = 2  # extra tries of an item whose worker died (pool) or whose task failed (Dask)
-SOLVERS_PER_WORKER = 4  # leg problems a worker keeps a solver for (a campaign has many)
-
-_solvers: OrderedDict = OrderedDict()  # problem hash -> TransferSolver, in each worker process
-
-
-def solve_leg(scenario_data: dict, problem: str, start_state, target):
-    """Solves one leg in this process with its cached solver for the scenario's leg problem.
-
-    Args:
-        scenario_data: `Scenario.to_dict()` of the scenario (plain data).
-        problem: the scenario's leg-problem hash (`mission.legs.store.problem_hash`), the solver's key.
-        start_state: x0 (6,) [m, m, rad, m/s, m/s, rad/s].
-        target: p_WT (2,) [m].
-
-    Returns:
-        The LegResult (a dataclass of NumPy arrays and numbers: plain data to pickle).
-    """
-    solver = _solvers.get(problem)
-    if solver is None:
-        from mission.legs.solver import TransferSolver
-
-        solver = TransferSolver(scenario_from_dict(scenario_data))
-        _solvers[problem] = solver
-        while len(_solvers) > SOLVERS_PER_WORKER:
-            _solvers.popitem(last=False)
-    _solvers.move_to_end(problem)
-    return solver.solve(start_state, target)
-
-
-def scenario_from_dict(data: dict):
-    """A validated Scenario from `Scenario.to_dict()` data (what workers receive)."""
-    from mission.errors import ScenarioError
-    from mission.scenario.schema import SchemaError, from_plain
-    from mission.scenario.types import Scenario
-    from mission.scenario.validation import validate
-
-    try:
-        scenario = from_plain(Scenario, data)
-    except SchemaError as error:
-        raise ScenarioError(f"scenario data: {error}") from None
-    validate(scenario, source=f"{scenario.name} (scenario data)")
-    return scenario
 
 
 class SerialExecutor:

@@ -14,6 +14,8 @@ import numpy as np
 
 from mission.legs.result import LegResult
 from mission.legs.solver import TransferSolver
+from mission.legs.store import problem_hash
+from mission.legs.worker import solve_leg
 from mission.scenario.types import Scenario
 
 STATE_DECIMALS = 9  # start states equal to 1e-9 are the same start state
@@ -118,9 +120,6 @@ class LegCache:
             for key, (start, target) in jobs:
                 yield key, self.solver.solve(start, self._target(target))
             return
-        from mission.execution.executor import solve_leg
-        from mission.legs.store import problem_hash
-
         if self._problem is None:
             self._problem = problem_hash(self.scenario)
         data = self.scenario.to_dict()

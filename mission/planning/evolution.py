@@ -83,32 +83,10 @@ def evolve(planner, tensors, bar):
     for iteration in range(1, cap + 1):
         before = cache.solves
         tensors.calibrate_geometric()
-        result = planner.sequence(tensors)
-        while True:  # solve only the requests this plan reads; re-sequence on what they teach
-            needed = [c for c in pending if _reads(tensors, result.sequence, c)]
-            if not needed:
-                break
-            for chain in needed:
-                tensors.mark(chain)
-                del pending[chain]
-            tensors.compute_many(tensors.marked_chains())
-            tensors.clear_marks()
-            result = planner.sequence(tensors)
+        result = _sequence_on_read_requests(planner, tensors, pending)
         request_solves = cache.solves - before
         sequence = result.sequence
-        predictions, legs, deviations = [], [], []
-        for j in range(len(sequence)):
-            prediction = tensors.predict_in_plan(sequence, j)
-            leg = tensors.compute(sequence[: j + 1])
-            predictions.append(prediction)
-            legs.append(leg)
-            deviations.append(leg_deviation(prediction, leg))
-            if prediction.source != "geometric" and deviations[-1] > xi:
-                break  # mispredicted: the legs after it start from a state nobody predicted
-            if best is not None and j + 1 < len(sequence):
-                now = float(tensors.leg_rewards(np.array([sequence]))[0].sum())
-                if now < best.fine_reward:
-                    break  # the GA would now prefer the best fine-planned plan: re-sequence
+        predictions, legs, deviations = _fine_plan(tensors, sequence, best, xi)
         beyond = [j for j, d in enumerate(deviations) if d > xi]
         complete = len(legs) == len(sequence)
         plan = None
@@ -142,17 +120,61 @@ def evolve(planner, tensors, bar):
         if not beyond:
             break
     if not complete:  # the cap stopped the loop inside a plan: fine-plan the rest of it
-        before = cache.solves
-        predictions = [tensors.predict_in_plan(sequence, j) for j in range(len(sequence))]
-        legs = [tensors.compute(sequence[: j + 1]) for j in range(len(sequence))]
-        plan = planner.make_plan(tensors, result, predictions, legs, iteration)
-        record = history[-1]
-        record.fine_reward, record.fine_legs = plan.fine_reward, len(legs)
-        record.fine_solves += cache.solves - before
-        record.new_solves += cache.solves - before
-        record.cumulative_solves = cache.solves
-        record.wall_s = time.perf_counter() - started
+        plan = _finish(planner, tensors, result, history, started)
         if best is None or plan.fine_reward > best.fine_reward:
             best = plan
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     return best, history
+
+
+def _sequence_on_read_requests(planner, tensors, pending: dict):
+    """The GA's plan once it reads no unsolved request: the requests a plan reads are solved
+    (each chain length one batch) and the tasks re-sequenced on what they teach; the others wait
+    in `pending`."""
+    result = planner.sequence(tensors)
+    while True:
+        needed = [c for c in pending if _reads(tensors, result.sequence, c)]
+        if not needed:
+            return result
+        for chain in needed:
+            tensors.mark(chain)
+            del pending[chain]
+        tensors.compute_many(tensors.marked_chains())
+        tensors.clear_marks()
+        result = planner.sequence(tensors)
+
+
+def _fine_plan(tensors, sequence, best, xi: float):
+    """Fine-plans `sequence` leg by leg: (predictions, legs, deviations) of the legs solved,
+    stopping after the first leg whose predicted state is beyond xi, or once the plan scores
+    below the best fully fine-planned plan."""
+    predictions, legs, deviations = [], [], []
+    for j in range(len(sequence)):
+        prediction = tensors.predict_in_plan(sequence, j)
+        leg = tensors.compute(sequence[: j + 1])
+        predictions.append(prediction)
+        legs.append(leg)
+        deviations.append(leg_deviation(prediction, leg))
+        if prediction.source != "geometric" and deviations[-1] > xi:
+            break  # mispredicted: the legs after it start from a state nobody predicted
+        if best is not None and j + 1 < len(sequence):
+            now = float(tensors.leg_rewards(np.array([sequence]))[0].sum())
+            if now < best.fine_reward:
+                break  # the GA would now prefer the best fine-planned plan: re-sequence
+    return predictions, legs, deviations
+
+
+def _finish(planner, tensors, result, history, started):
+    """The last iteration's plan fine-planned to its end (the cap stopped the loop inside it);
+    its solves are added to the last history record."""
+    cache, sequence, before = tensors.cache, result.sequence, tensors.cache.solves
+    predictions = [tensors.predict_in_plan(sequence, j) for j in range(len(sequence))]
+    legs = [tensors.compute(sequence[: j + 1]) for j in range(len(sequence))]
+    plan = planner.make_plan(tensors, result, predictions, legs, history[-1].iteration)
+    record = history[-1]
+    record.fine_reward, record.fine_legs = plan.fine_reward, len(legs)
+    record.fine_solves += cache.solves - before
+    record.new_solves += cache.solves - before
+    record.cumulative_solves = cache.solves
+    record.wall_s = time.perf_counter() - started
+    return plan

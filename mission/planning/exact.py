@@ -84,7 +84,7 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
         sequence.append(task)
         state = (state % rest) * (tasks + 1) + task
         mask |= 1 << (task - 1)
-    reward = total_rewards(W, np.array([sequence], dtype=np.intp), order)[0]
+    reward = total_rewards(W, np.array([sequence], dtype=np.intp))[0]
     return SequenceResult(tuple(sequence), float(reward), 1, 0)
 
 
@@ -101,13 +101,13 @@ def brute_force(W) -> SequenceResult:
     Raises:
         ValueError: If ``W`` is invalid or ``M > 9``.
     """
-    W, tasks, order = leg_reward_model(W)
+    W, tasks, _ = leg_reward_model(W)
     if tasks > MAX_BRUTE_FORCE_TASKS:
         raise ValueError(
             f"brute_force supports M <= {MAX_BRUTE_FORCE_TASKS} tasks, got M = {tasks}"
         )
     candidates = np.array(list(itertools.permutations(range(1, tasks + 1))), dtype=np.intp)
-    rewards = total_rewards(W, candidates, order)
+    rewards = total_rewards(W, candidates)
     best = int(np.argmax(rewards))
     return SequenceResult(
         tuple(int(task) for task in candidates[best]), float(rewards[best]), len(candidates), 0

@@ -7,16 +7,16 @@ hill climb of a share of each generation's children. It orders on any leg-reward
 from __future__ import annotations
 
 import itertools
-import numbers
 
 import numpy as np
 
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
+from mission.scenario.types import GeneticAlgorithm
+from mission.scenario.validation import validate_ga
 
 
-def _greedy_sequence(W, tasks: int, order: int) -> np.ndarray:
+def _greedy_sequence(W, tasks: int) -> np.ndarray:
     """Best-next-leg construction; ties go to the smallest task id."""
-    del order
     sequence: list[int] = []
     for _ in range(tasks):
         candidates = np.array([t for t in range(1, tasks + 1) if t not in sequence], np.intp)
@@ -27,36 +27,33 @@ def _greedy_sequence(W, tasks: int, order: int) -> np.ndarray:
     return np.array(sequence, dtype=np.intp)
 
 
-def _check_int(name: str, value: object, low: int, high: float = np.inf) -> None:
-    """Raises ValueError unless ``value`` is an int in ``[low, high]``."""
-    integral = isinstance(value, numbers.Integral) and not isinstance(value, bool)
-    if not integral or not low <= value <= high:
-        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
-
-
-def _validate_ga_options(
-    population: int,
-    generations: int,
-    crossover_probability: float,
-    mutation_probability: float,
-    tournament_size: int,
-    elite_count: int,
-    stall_generations: int,
-    local_search_fraction: float,
-) -> None:
-    """Raises ValueError naming the first invalid genetic-algorithm option."""
-    _check_int("population", population, 2)
-    _check_int("generations", generations, 1)
-    _check_int("tournament_size", tournament_size, 1, population)
-    _check_int("elite_count", elite_count, 0, population - 1)
-    _check_int("stall_generations", stall_generations, 1)
-    for name, value in (
-        ("crossover_probability", crossover_probability),
-        ("mutation_probability", mutation_probability),
-        ("local_search_fraction", local_search_fraction),
-    ):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= 1:
-            raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+def _options(
+    population,
+    generations,
+    crossover_probability,
+    mutation_probability,
+    tournament_size,
+    elite_count,
+    stall_generations,
+    local_search_fraction,
+):
+    """The options as the scenario's `GeneticAlgorithm` block, validated by the scenario's rules
+    (`validate_ga`); the local-search share, which no scenario sets, is checked here."""
+    options = GeneticAlgorithm(
+        population=population,
+        generations=generations,
+        crossover_probability=crossover_probability,
+        mutation_probability=mutation_probability,
+        tournament_size=tournament_size,
+        elite_count=elite_count,
+        stall_generations=stall_generations,
+    )
+    validate_ga(options, path="genetic_algorithm")
+    if isinstance(local_search_fraction, bool) or not 0 <= local_search_fraction <= 1:
+        raise ValueError(
+            f"genetic_algorithm.local_search_fraction: must be in [0, 1], got {local_search_fraction!r}"
+        )
+    return options
 
 
 def _order_crossover(first: np.ndarray, second: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -114,14 +111,14 @@ def _neighbourhood_moves(tasks: int) -> np.ndarray:
 
 
 def _local_search(
-    W, order: int, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
+    W, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
     sequences, fitness = sequences.copy(), fitness.copy()
     active, evaluations = np.arange(len(sequences)), 0
     while active.size:
         neighbours = sequences[active][:, moves]
-        scores = total_rewards(W, neighbours.reshape(-1, sequences.shape[1]), order)
+        scores = total_rewards(W, neighbours.reshape(-1, sequences.shape[1]))
         scores = scores.reshape(active.size, len(moves))
         evaluations += scores.size
         best_move = np.argmax(scores, axis=1)
@@ -161,7 +158,6 @@ def _breed(
 
 def _score_children(
     W,
-    order: int,
     children: np.ndarray,
     moves: np.ndarray | None,
     fraction: float,
@@ -169,13 +165,13 @@ def _score_children(
 ) -> tuple[np.ndarray, int]:
     """Rewards of ``children`` (a random ``fraction`` hill-climbed in place) and the
     number of evaluations used. Climbs run in batches of about 2**16 neighbours."""
-    fitness, evaluations = total_rewards(W, children, order), len(children)
+    fitness, evaluations = total_rewards(W, children), len(children)
     if moves is None:
         return fitness, evaluations
     chosen = np.flatnonzero(rng.random(len(children)) < fraction)
     for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(moves) // 2**16))):
         children[batch], fitness[batch], used = _local_search(
-            W, order, children[batch], fitness[batch], moves
+            W, children[batch], fitness[batch], moves
         )
         evaluations += used
     return fitness, evaluations
@@ -227,8 +223,8 @@ def genetic_algorithm(
     Raises:
         ValueError: If ``W`` or an option is invalid.
     """
-    W, tasks, order = leg_reward_model(W)
-    _validate_ga_options(
+    W, tasks, _ = leg_reward_model(W)
+    ga = _options(
         population,
         generations,
         crossover_probability,
@@ -239,24 +235,31 @@ def genetic_algorithm(
         local_search_fraction,
     )
     if tasks == 1:
-        return SequenceResult(
-            (1,), float(total_rewards(W, np.ones((1, 1), np.intp), order)[0]), 1, 0
-        )
+        return SequenceResult((1,), float(total_rewards(W, np.ones((1, 1), np.intp))[0]), 1, 0)
     rng = np.random.default_rng(seed)
     moves = _neighbourhood_moves(tasks) if local_search_fraction > 0 else None
-    pool = np.tile(np.arange(1, tasks + 1, dtype=np.intp), (population, 1))
-    pool[1:] = rng.permuted(pool[1:], axis=1)
-    pool[0] = _greedy_sequence(W, tasks, order)
-    fitness = total_rewards(W, pool, order)
-    evaluations, stall, generation, best = population, 0, 0, int(np.argmax(fitness))
+    pool = _initial_pool(W, tasks, ga.population, rng)
+    return _generations(W, pool, ga, moves, local_search_fraction, rng)
+
+
+def _generations(W, pool, ga, moves, local_search_fraction: float, rng) -> SequenceResult:
+    """Runs the generations from `pool` until the cap or the stall; returns the best seen."""
+    fitness = total_rewards(W, pool)
+    evaluations, stall, generation, best = len(pool), 0, 0, int(np.argmax(fitness))
     best_sequence, best_reward = pool[best].copy(), fitness[best]
-    while generation < generations and stall < stall_generations:
+    while generation < ga.generations and stall < ga.stall_generations:
         generation, stall = generation + 1, stall + 1
-        elites = np.argsort(-fitness, kind="stable")[:elite_count]
+        elites = np.argsort(-fitness, kind="stable")[: ga.elite_count]
         children = _breed(
-            pool, fitness, elites, tournament_size, crossover_probability, mutation_probability, rng
+            pool,
+            fitness,
+            elites,
+            ga.tournament_size,
+            ga.crossover_probability,
+            ga.mutation_probability,
+            rng,
         )
-        child_fitness, used = _score_children(W, order, children, moves, local_search_fraction, rng)
+        child_fitness, used = _score_children(W, children, moves, local_search_fraction, rng)
         evaluations += used
         pool = np.concatenate([pool[elites], children])
         fitness = np.concatenate([fitness[elites], child_fitness])
@@ -266,3 +269,11 @@ def genetic_algorithm(
     return SequenceResult(
         tuple(int(task) for task in best_sequence), float(best_reward), evaluations, generation
     )
+
+
+def _initial_pool(W, tasks: int, population: int, rng: np.random.Generator) -> np.ndarray:
+    """The greedy best-next-leg individual, then random permutations."""
+    pool = np.tile(np.arange(1, tasks + 1, dtype=np.intp), (population, 1))
+    pool[1:] = rng.permuted(pool[1:], axis=1)
+    pool[0] = _greedy_sequence(W, tasks)
+    return pool

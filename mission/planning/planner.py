@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mission.execution.executor import PoolExecutor
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
 from mission.planning.evolution import IterationRecord, evolve, leg_deviation
@@ -103,8 +104,6 @@ class MissionPlanner:
         self.workers = workers if workers is not None else scenario.planner.workers
         self._own_executor = None  # a pool made here is shut down after each plan
         if cache is None and executor is None and self.workers > 1:
-            from mission.execution.executor import PoolExecutor
-
             executor = self._own_executor = PoolExecutor(self.workers)
         self.cache = cache or LegCache(scenario, executor=executor, store=store)
         self.tensors: EffectivenessTensors | None = None

@@ -98,9 +98,8 @@ def leg_reward_model(W) -> tuple:
     return model, model.num_tasks, model.order
 
 
-def total_rewards(W, sequences: np.ndarray, order: int) -> np.ndarray:
+def total_rewards(W, sequences: np.ndarray) -> np.ndarray:
     """Unchecked vectorised total reward of each row of ``sequences`` (legs in flight order)."""
-    del order  # the model knows its order
     legs = W.leg_rewards(sequences)
     total = np.zeros(len(sequences))
     for leg in range(sequences.shape[1]):
@@ -121,7 +120,7 @@ def sequence_rewards(W, sequences: np.ndarray) -> np.ndarray:
     Raises:
         ValueError: If ``W`` is invalid or a row is not a permutation of ``1..M``.
     """
-    W, tasks, order = leg_reward_model(W)
+    W, tasks, _ = leg_reward_model(W)
     array = np.asarray(sequences)
     if array.ndim != 2 or array.shape[1] != tasks:
         raise ValueError(f"sequences must have shape (P, {tasks}), got {array.shape}")
@@ -130,7 +129,7 @@ def sequence_rewards(W, sequences: np.ndarray) -> np.ndarray:
     array = array.astype(np.intp, copy=False)
     if np.any(np.sort(array, axis=1) != np.arange(1, tasks + 1)):
         raise ValueError(f"every row of sequences must be a permutation of 1..{tasks}")
-    return total_rewards(W, array, order)
+    return total_rewards(W, array)
 
 
 def leg_indices(sequence: Sequence[int], order: int) -> list[tuple[int, ...]]:

@@ -15,6 +15,7 @@ import numpy as np
 from mission.legs.residuals import hermite_positions
 from mission.planning.planner import MissionPlan
 from mission.reporting.files import save_figure_atomic
+from mission.reporting.plots_spatial import trajectory_panels
 from mission.scenario.types import Scenario
 
 METHOD_COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
@@ -88,7 +89,6 @@ def planar_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) 
 
 def spatial_panels(fig, grid, scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
     """Three orthographic views (x-y, x-z, y-z) per method, in rows 0-2 of `grid`."""
-    from mission.reporting.plots_spatial import trajectory_panels
 
     def path_of(leg, samples_per_interval: int = 8):
         return hermite_path(leg.t, leg.q[:, :3], leg.v[:, :3], samples_per_interval)
@@ -153,11 +153,18 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    history = plan.history
-    iterations = [r.iteration for r in history]
     fig, (top, bottom) = plt.subplots(
         2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True
     )
+    _draw_convergence_rewards(top, plan, tensor)
+    _draw_convergence_solves(bottom, plan.history)
+    return save_figure_atomic(fig, path)
+
+
+def _draw_convergence_rewards(top, plan: MissionPlan, tensor: MissionPlan | None) -> None:
+    """Predicted and fine reward per iteration, and the reference lines."""
+    history = plan.history
+    iterations = [r.iteration for r in history]
     top.plot(
         iterations,
         [r.predicted_reward for r in history],
@@ -190,6 +197,11 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
     top.set_title(
         f"tensor evolution, K = {plan.order}: {' '.join(map(str, plan.sequence))}", fontsize=10
     )
+
+
+def _draw_convergence_solves(bottom, history) -> None:
+    """The solves of each iteration (fine planning, requests) and the cumulative count."""
+    iterations = [r.iteration for r in history]
     width = 0.4
     bottom.bar(
         [i - width / 2 for i in iterations],
@@ -222,4 +234,3 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
         bbox_to_anchor=(0.5, 1.0),
         frameon=False,
     )
-    return save_figure_atomic(fig, path)

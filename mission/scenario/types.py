@@ -16,7 +16,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from mission.scenario.schema import to_plain
+from mission.errors import ScenarioError
+from mission.scenario.schema import SchemaError, from_plain, to_plain
 from mission.scenario.validation import validate
 
 # Values that differ from the (planar) dataclass defaults, by vehicle; a file's own values win.
@@ -245,6 +246,20 @@ class Scenario:
     def to_dict(self) -> dict:
         """Every parameter in force, as plain JSON-ready data."""
         return to_plain(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, *, source: str = "scenario data") -> Scenario:
+        """The validated Scenario of `to_dict()` data (a report's, or what workers receive).
+
+        Raises:
+            ScenarioError: naming `source`, the field and the value at fault.
+        """
+        try:
+            scenario = from_plain(cls, data)
+        except SchemaError as error:
+            raise ScenarioError(f"{source}: {error}") from None
+        validate(scenario, source=source)
+        return scenario
 
     def replace(self, **changes) -> Scenario:
         """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`)."""

@@ -295,20 +295,32 @@ def _validate_planner(planner, num_tasks: int) -> None:
         or planner.max_solves < 1
     ):
         _fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
-    ga = planner.ga
-    if ga.population < 2:
-        _fail("planner.ga.population", f"must be >= 2, got {ga.population}")
-    if ga.generations < 1:
-        _fail("planner.ga.generations", f"must be >= 1, got {ga.generations}")
+    validate_ga(planner.ga)
+
+
+def validate_ga(ga, path: str = "planner.ga") -> None:
+    """The genetic algorithm's options (a `mission.scenario.types.GeneticAlgorithm`), the one set
+    of rules for scenarios and for `mission.planning.genetic.genetic_algorithm`; raises
+    ScenarioError naming `path`.<field>."""
+    _integer(ga.population, f"{path}.population", 2)
+    _integer(ga.generations, f"{path}.generations", 1)
+    _integer(ga.tournament_size, f"{path}.tournament_size", 1, ga.population, "population")
+    _integer(ga.elite_count, f"{path}.elite_count", 0, ga.population - 1, "population - 1")
+    _integer(ga.stall_generations, f"{path}.stall_generations", 1)
     for key in ("crossover_probability", "mutation_probability"):
-        if not 0 <= getattr(ga, key) <= 1:
-            _fail(f"planner.ga.{key}", f"must be in [0, 1], got {getattr(ga, key)}")
-    if not 1 <= ga.tournament_size <= ga.population:
-        _fail("planner.ga.tournament_size", f"must be in [1, population], got {ga.tournament_size}")
-    if not 0 <= ga.elite_count < ga.population:
-        _fail("planner.ga.elite_count", f"must be in [0, population), got {ga.elite_count}")
-    if ga.stall_generations < 1:
-        _fail("planner.ga.stall_generations", f"must be >= 1, got {ga.stall_generations}")
+        _fraction(getattr(ga, key), f"{path}.{key}")
+
+
+def _integer(value, path: str, low: int, high: float = math.inf, high_name: str = "") -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        bound = f"[{low}, {high_name or high}]" if high < math.inf else f">= {low}"
+        _fail(path, f"must be an integer {'in ' if high < math.inf else ''}{bound}, got {value!r}")
+
+
+def _fraction(value, path: str) -> None:
+    """A probability or share: a number in [0, 1]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+        _fail(path, f"must be in [0, 1], got {value!r}")
 
 
 def validate_capture(capture: str) -> str:

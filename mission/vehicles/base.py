@@ -107,13 +107,12 @@ class Vehicle(abc.ABC):
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """u = D(q) a + C(q, v) v for knot arrays of shape (n, N)."""
 
+    @abc.abstractmethod
     def plant_indices(self, plant) -> np.ndarray:
         """Indices of q's coordinates in the plant's positions, which are also the indices of v's
         in the plant's velocities and of u's in its generalized forces (the base joints are
-        one-coordinate joints, or the planar joint whose q' = v). Identity by default; the plant
-        may have more coordinates (a locked arm), which the vehicle's u leaves at zero."""
-        del plant
-        return np.arange(self.num_positions)
+        one-coordinate joints, or the planar joint whose q' = v). The plant has more coordinates
+        (the arm), which the vehicle's u leaves at zero."""
 
     # --- states and bounds -------------------------------------------------------------------
     @abc.abstractmethod

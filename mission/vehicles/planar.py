@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.containers import namedview
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
@@ -23,9 +22,6 @@ from mission.vehicles.base import Vehicle, wrap_angle
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
 from mission.vehicles.models import add_sdf_model, model_url
-
-PlanarState = namedview("PlanarState", ["x", "y", "theta", "vx", "vy", "omega"])
-PlanarInput = namedview("PlanarInput", ["fx", "fy", "tau"])
 
 BASE_JOINT = "planar_base"  # its coordinates are q = [x, y, theta]
 ARM_JOINTS = ("shoulder", "elbow", "wrist")
@@ -59,8 +55,6 @@ class PlanarVehicle(Vehicle):
     # Drake's spatial momentum [h_x, h_y, h_z, l_x, l_y, l_z]: the air bearing carries the
     # out-of-plane components, so a free-floating base conserves h_z, l_x and l_y only.
     free_momentum_indices = (2, 3, 4)
-    State = PlanarState
-    Input = PlanarInput
     body_name = "body"
 
     @classmethod

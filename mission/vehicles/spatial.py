@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.containers import namedview
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -28,25 +27,6 @@ from mission.vehicles.base import Vehicle, wrap_angle
 from mission.vehicles.constraints import SpatialArrivalResidual
 from mission.vehicles.models import add_sdf_model, model_url
 from mission.vehicles.rigid_body import RigidBodyModel, rotation
-
-SpatialState = namedview(
-    "SpatialState",
-    [
-        "x",
-        "y",
-        "z",
-        "roll",
-        "pitch",
-        "yaw",
-        "vx",
-        "vy",
-        "vz",
-        "roll_rate",
-        "pitch_rate",
-        "yaw_rate",
-    ],
-)
-SpatialInput = namedview("SpatialInput", ["fx", "fy", "fz", "tau_roll", "tau_pitch", "tau_yaw"])
 
 BASE_JOINTS = ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
 ARM_JOINTS = ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")
@@ -77,8 +57,6 @@ class SpatialVehicle(Vehicle):
     position_dims = 3
     attitude_indices = (3, 4, 5)
     free_momentum_indices = (0, 1, 2, 3, 4, 5)  # free space: all of [h, l] is conserved
-    State = SpatialState
-    Input = SpatialInput
     body_name = "base"
 
     @classmethod

@@ -5,9 +5,14 @@ import json
 
 import pytest
 
-from mission.cli.common import CliError
 from mission.cli.main import main
-from mission.execution.campaign import CampaignSpec, format_summary, plot_campaign, run_campaign
+from mission.execution.campaign import (
+    CampaignError,
+    CampaignSpec,
+    format_summary,
+    plot_campaign,
+    run_campaign,
+)
 
 SPEC = CampaignSpec(
     tasks=3,
@@ -70,7 +75,7 @@ def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):
 def test_an_output_of_another_campaign_is_refused(uninterrupted, tmp_path):
     out = tmp_path / "campaign.json"
     out.write_text(json.dumps(uninterrupted))
-    with pytest.raises(CliError, match="other settings"):
+    with pytest.raises(CampaignError, match="other settings"):
         run_campaign(CampaignSpec(tasks=3, obstacles=1, count=3, seed=6), out)
 
 

@@ -13,10 +13,10 @@ from mission.execution.executor import (
     SerialExecutor,
     make_executor,
     parse_dask,
-    solve_leg,
 )
 from mission.legs.cache import LegCache
 from mission.legs.store import problem_hash
+from mission.legs.worker import solve_leg
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
 

@@ -1,0 +1,35 @@
+"""Solving legs in a worker process (a process pool's or Dask's): the function an executor runs
+for a leg, with plain data in and out, and one solver kept per leg problem in each process."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+from mission.legs.solver import TransferSolver
+from mission.scenario.types import Scenario
+
+SOLVERS_PER_WORKER = 4  # leg problems a worker keeps a solver for (a campaign has many)
+
+_solvers: OrderedDict = OrderedDict()  # problem hash -> TransferSolver, in each worker process
+
+
+def solve_leg(scenario_data: dict, problem: str, start_state, target):
+    """Solves one leg in this process with its cached solver for the scenario's leg problem.
+
+    Args:
+        scenario_data: `Scenario.to_dict()` of the scenario (plain data).
+        problem: the scenario's leg-problem hash (`mission.legs.store.problem_hash`), the solver's key.
+        start_state: x0 (6,) [m, m, rad, m/s, m/s, rad/s].
+        target: p_WT (2,) [m].
+
+    Returns:
+        The LegResult (a dataclass of NumPy arrays and numbers: plain data to pickle).
+    """
+    solver = _solvers.get(problem)
+    if solver is None:
+        solver = TransferSolver(Scenario.from_dict(scenario_data))
+        _solvers[problem] = solver
+        while len(_solvers) > SOLVERS_PER_WORKER:
+            _solvers.popitem(last=False)
+    _solvers.move_to_end(problem)
+    return solver.solve(start_state, target)
