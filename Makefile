@@ -1,4 +1,4 @@
-# make demo | make test | make bench | make lint | make clean
+# make demo | make test | make bench | make lint | make format | make clean
 # Each target creates the virtual environment $(VENV) when it is missing and installs the project
 # into it (editable, with the test extra); the stamp file re-runs the install when pyproject.toml
 # changes.
@@ -39,13 +39,12 @@ bench: $(STAMP)
 	if [ -f benchmarks/table1.py ]; then $(PYTHON) benchmarks/table1.py; fi
 	$(PYTHON) benchmarks/captures.py
 
+# ruff is pinned in the test extra (pyproject.toml), so CI and every checkout lint alike.
 lint: $(STAMP)
-	test -x $(VENV)/bin/ruff || $(PYTHON) -m pip install --quiet ruff
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
 format: $(STAMP)
-	test -x $(VENV)/bin/ruff || $(PYTHON) -m pip install --quiet ruff
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
