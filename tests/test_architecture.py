@@ -161,7 +161,7 @@ def _circle_through(graph, first: str, members: set[str]) -> list[str]:
                     path = [node]
                     while path[-1] != first:
                         path.append(parents[path[-1]])
-                    return [first, *reversed(path[:-1]), first] if node != first else [first] * 2
+                    return [*reversed(path), first]
                 if child not in parents:
                     parents[child] = node
                     following.append(child)
