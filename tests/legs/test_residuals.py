@@ -145,11 +145,12 @@ def test_jacobian_matches_central_differences(residual_points):
 
 
 def test_values_alone_equal_the_values_with_the_jacobian(residual_points):
-    """Solvers ask for the values alone in line searches; some residuals compute them apart."""
+    """Solvers ask for the values alone (`autodiff` on doubles) in line searches; some residuals
+    compute them apart from the Jacobian."""
     residual, points = residual_points
     for z in points:
         np.testing.assert_allclose(
-            residual.values(z), residual.values_and_jacobian(z)[0], rtol=1e-14, atol=1e-14
+            residual.autodiff(z), residual.values_and_jacobian(z)[0], rtol=1e-14, atol=1e-14
         )
 
 
@@ -187,31 +188,34 @@ def test_autodiff_applies_the_chain_rule_to_the_seed_gradient(residual_points):
             )
         identity = ExtractGradient(residual.autodiff(InitializeAutoDiff(z)))
         np.testing.assert_allclose(identity, jacobian, rtol=1e-14, atol=0)
-        np.testing.assert_allclose(residual.autodiff(z), values, rtol=1e-14, atol=1e-14)
 
 
 # --- what the arrival values mean ------------------------------------------------------------
+
+
+def values_at(residual, z) -> np.ndarray:
+    return residual.values_and_jacobian(np.asarray(z, float))[0]
 
 
 def test_planar_arrival_is_zero_at_the_capture_pose_and_negative_outside_the_cone(planar):
     heading = 0.7
     capture = planar.capture_pose(P_WT_PLANAR, heading)
     residual = ArrivalResidual(planar, P_WT_PLANAR, 1)
-    values = residual.values(capture)
+    values = values_at(residual, capture)
     tan_phi = math.tan(planar.cone_half_angle)
     np.testing.assert_allclose(values, [0.0, tan_phi, tan_phi], atol=1e-12)
     for sign in (1, -1):  # turned by 1.5 phi_max about the mount: one cone side is violated
         turned = capture.copy()
         turned[2] += sign * 1.5 * planar.cone_half_angle
-        assert min(residual.values(turned)[1:]) < 0
+        assert min(values_at(residual, turned)[1:]) < 0
 
 
 def test_spatial_arrival_is_zero_at_the_capture_pose_and_negative_outside_the_cone(spatial):
     capture = spatial.capture_pose(P_WT_SPATIAL, (0.4, -0.3))
     residual = SpatialArrivalResidual(spatial, P_WT_SPATIAL, 1)
     tan_phi = math.tan(spatial.cone_half_angle)
-    np.testing.assert_allclose(residual.values(capture), [0.0, 1.0, tan_phi**2], atol=1e-12)
+    np.testing.assert_allclose(values_at(residual, capture), [0.0, 1.0, tan_phi**2], atol=1e-12)
     for axis in (4, 5):  # pitch, yaw by 1.5 phi_max
         turned = capture.copy()
         turned[axis] += 1.5 * spatial.cone_half_angle
-        assert residual.values(turned)[2] < 0
+        assert values_at(residual, turned)[2] < 0
