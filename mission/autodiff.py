@@ -54,8 +54,16 @@ class Residual(abc.ABC):
         return list(zip(rows.tolist(), cols.tolist()))
 
     def _pattern(self) -> np.ndarray:
-        probe = np.random.default_rng(0).uniform(0.3, 0.7, self.num_variables)
-        return self.values_and_jacobian(probe)[1] != 0
+        """The Jacobian's nonzeros at three seeded probes: one probe could meet a true derivative
+        that happens to vanish there, and a pattern that drops it would zero it in the solver.
+        Beyond the first probe, entries below 1e-12 of the largest count as rounding (the complex
+        step leaves ~1e-16 at structural zeros)."""
+        rng = np.random.default_rng(0)
+        pattern = self.values_and_jacobian(rng.uniform(0.3, 0.7, self.num_variables))[1] != 0
+        for _ in range(2):
+            jacobian = self.values_and_jacobian(rng.uniform(-1.0, 1.0, self.num_variables))[1]
+            pattern |= np.abs(jacobian) > 1e-12 * max(1.0, float(np.abs(jacobian).max()))
+        return pattern
 
 
 def _is_identity(matrix: np.ndarray) -> bool:

@@ -53,18 +53,10 @@ class InverseDynamicsResidual(Residual):
         )
 
     def values_and_jacobian(self, z):
-        n, K, h = self.n, self.K, self.h
-        knots = z[: 4 * n * self.num_knots].reshape(self.num_knots, 4, n)
-        q, V, A, U = knots[:, 0], knots[:, 1], knots[:, 2], knots[:, 3]
-        Am = z[4 * n * self.num_knots :].reshape(K, n)
-        qm = 0.5 * (q[:-1] + q[1:]) + h / 8 * (V[:-1] - V[1:])
-        Vm = 0.5 * (V[:-1] + V[1:]) + h / 8 * (A[:-1] - A[1:])
-        Um = 0.5 * (U[:-1] + U[1:])
-        P = self.knot_points
-        u, Jq, Jv, Ja = self.jacobians(
-            np.concatenate([q[:P], qm]), np.concatenate([V[:P], Vm]), np.concatenate([A[:P], Am])
-        )
-        values = (u - np.concatenate([U[:P], Um])).ravel()
+        n, K, h, P = self.n, self.K, self.h, self.knot_points
+        q, V, A, U = self._points(np.asarray(z, float))
+        u, Jq, Jv, Ja = self.jacobians(q, V, A)
+        values = (u - U).ravel()
         jacobian = np.zeros((self.num_values, self.num_variables))
         eye = np.eye(n)
 
