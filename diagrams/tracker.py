@@ -20,18 +20,12 @@ disturbances.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from mission.scenario.types import Scenario
+from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
-
-
-def wrap_to_pi(angle):
-    """Wraps angles [rad] to (-pi, pi]; works elementwise on arrays."""
-    return -np.remainder(-np.asarray(angle) + math.pi, 2 * math.pi) + math.pi
 
 
 class TrajectoryTracker(LeafSystem):
@@ -103,7 +97,7 @@ class TrajectoryTracker(LeafSystem):
         reference, state = np.asarray(reference, float), np.asarray(state, float)
         n = self.num_coordinates
         q_error = reference[:n] - state[:n]
-        q_error[self.attitude_indices] = wrap_to_pi(q_error[self.attitude_indices])
+        q_error[self.attitude_indices] = wrap_angle(q_error[self.attitude_indices])
         v_error = reference[n : 2 * n] - state[n:]
         kp, kd = self.gains(reference)
         u = reference[2 * n :] + kp * q_error + kd * v_error

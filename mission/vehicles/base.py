@@ -23,8 +23,8 @@ import math
 import numpy as np
 
 
-def wrap_angle(angle: float) -> float:
-    """Wraps to (-pi, pi]."""
+def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
+    """Wraps angles [rad] to (-pi, pi]: a float, or a NumPy array elementwise."""
     return -((-angle + math.pi) % (2 * math.pi) - math.pi)
 
 

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.tracker import TrajectoryTracker, wrap_to_pi
+from diagrams.tracker import TrajectoryTracker
 from mission.scenario.loading import load_scenario
+from mission.vehicles.base import wrap_angle
 
 KP, KD = [0.5, 0.5, 0.2], [4.0, 4.0, 0.3]
 KP_HOLD, KD_HOLD = [8.0, 8.0, 0.2], [16.0, 16.0, 0.3]
@@ -58,9 +59,12 @@ def test_attitude_error_is_wrapped(tracker):
     state = [0, 0, -math.pi + 0.1, 0, 0, 0.01]  # 0.2 rad away across the cut, not 2 pi - 0.2
     u = evaluate(tracker, reference, state)
     assert u[2] == pytest.approx(0.2 * (-0.2))
-    assert wrap_to_pi(math.pi) == pytest.approx(math.pi)
-    assert wrap_to_pi(-math.pi) == pytest.approx(math.pi)
-    np.testing.assert_allclose(wrap_to_pi(np.array([3 * math.pi / 2, -0.3])), [-math.pi / 2, -0.3])
+    # The tracker wraps arrays with the vehicles' wrap_angle, elementwise as it does a float.
+    angles = np.array([math.pi, -math.pi, 3 * math.pi / 2, -0.3, 7.0])
+    np.testing.assert_array_equal(wrap_angle(angles), [wrap_angle(float(a)) for a in angles])
+    np.testing.assert_allclose(
+        wrap_angle(angles), [math.pi, math.pi, -math.pi / 2, -0.3, 7.0 - 2 * math.pi]
+    )
 
 
 def test_a_reference_at_rest_uses_the_station_keeping_gains(tracker):
