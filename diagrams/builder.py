@@ -45,12 +45,12 @@ from diagrams.capture_sequencer import ArmCaptureSequencer
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
 from diagrams.scene import make_scene
-from diagrams.supervisor import CAPTURE_MODES, MissionSupervisor
+from diagrams.supervisor import MissionSupervisor
 from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.scenario.types import Scenario
-from mission.scenario.validation import validate_simulation
+from mission.scenario.validation import validate_capture, validate_simulation
 from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
 
@@ -112,8 +112,7 @@ def make_mission_diagram(
         both.
     """
     check_simulation(scenario)
-    if capture not in CAPTURE_MODES:
-        raise ScenarioError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
+    validate_capture(capture)
     sim = scenario.simulation
     sigma = sim.disturbance if disturbance is None else float(disturbance)
     if not (math.isfinite(sigma) and sigma >= 0):

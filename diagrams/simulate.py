@@ -24,14 +24,15 @@ from diagrams.builder import make_mission_diagram
 from diagrams.capture_sequencer import ArmAbortRecord, ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
 from diagrams.scene import FLOWN_COLOR, make_scene
-from diagrams.supervisor import CAPTURE_MODES, CaptureRecord, MissionStatus, ReplanRecord
+from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
+from mission.planning.methods import METHODS
 from mission.reporting.files import write_text_atomic
 from mission.scenario.types import Scenario
+from mission.scenario.validation import validate_capture
 from mission.vehicles.registry import make_vehicle
 
-METHODS = ("nontensor", "tensor", "evolution")
 CHUNK = 1.0  # simulated seconds between progress-bar updates [s]
 
 
@@ -110,8 +111,7 @@ def simulate_mission(
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
-    if capture not in CAPTURE_MODES:
-        raise ValueError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
+    validate_capture(capture)
     started = time.perf_counter()
     if planner is None:
         from mission.planning.planner import MissionPlanner

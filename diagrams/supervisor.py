@@ -69,9 +69,8 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
 from mission.scenario.types import Scenario
+from mission.scenario.validation import validate_capture
 from mission.vehicles.registry import make_vehicle
-
-CAPTURE_MODES = ("pose", "arm")
 
 MissionStatus = namedview(
     "MissionStatus",
@@ -227,9 +226,7 @@ class MissionSupervisor(LeafSystem):
                 arm captures: thrusters off until the `arm_status` input reports it done).
         """
         super().__init__()
-        if capture not in CAPTURE_MODES:
-            raise ValueError(f"capture: must be one of {', '.join(CAPTURE_MODES)}, got {capture!r}")
-        self.capture = capture
+        self.capture = validate_capture(capture)
         sim = scenario.simulation
         self.vehicle = make_vehicle(scenario)
         self.keep_out = [

@@ -154,7 +154,7 @@ def test_arm_captures_add_the_arm_loop(scenario):
     assert names.DEBRIS_CARRIER not in systems and names.ARM_ACTUATION not in systems
     plant = diagram.GetSubsystemByName(names.PLANT)
     assert plant.num_actuators() == 3  # the arm's joints; the thrusters are generalized forces
-    with pytest.raises(ScenarioError, match="capture"):
+    with pytest.raises(ScenarioError, match="capture: must be one of arm, pose"):
         build(scenario, capture="hand")
 
 

@@ -13,6 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.supervisor import MissionProgress, MissionStatus, MissionSupervisor
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
+from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
@@ -524,7 +525,7 @@ def test_pose_capture_has_no_arm_ports(scenario):
     supervisor, _, _, _ = make(scenario)
     assert supervisor.arm_status_port is None
     assert not supervisor.HasOutputPort("thrusters")
-    with pytest.raises(ValueError, match="capture"):
+    with pytest.raises(ScenarioError, match="capture: must be one of arm, pose"):
         MissionSupervisor(
             scenario,
             supervisor.get_progress(supervisor.CreateDefaultContext()).plan,
