@@ -19,8 +19,8 @@ spatial); the plant has more (the arm's joints, stowed by `vehicle.prepare_conte
 pose captures, free for the arm's) and, spatial, in another order. Two MatrixGain selectors built
 from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
 debris is a geometry source of its own (diagrams/debris.py, `DebrisPoses`), following the plant's
-body poses by one carrier code per task (the capture sequencer's; a constant zero with pose
-captures: every debris stays at its task point).
+body poses by one carrier code per task (diagrams/carrier.py: the capture sequencer's, or all
+`Carrier.AT_TASK` with pose captures).
 
 Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, debris, selectors,
 controller, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
@@ -42,6 +42,7 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOut
 
 from diagrams.arm_controller import ArmController
 from diagrams.capture_sequencer import ArmCaptureSequencer
+from diagrams.carrier import Carrier
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
 from diagrams.scene import make_scene
@@ -268,5 +269,7 @@ def _hold_arm(builder, plant, tasks: int):
             ARM_ACTUATION, ConstantVectorSource(np.zeros(plant.num_actuators()))
         )
         builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
-    carrier = builder.AddNamedSystem(DEBRIS_CARRIER, ConstantVectorSource(np.zeros(tasks)))
+    carrier = builder.AddNamedSystem(
+        DEBRIS_CARRIER, ConstantVectorSource(np.full(tasks, float(Carrier.AT_TASK)))
+    )
     return carrier.get_output_port()

@@ -25,8 +25,8 @@ against the base's accelerations). State: one immutable `ArmProgress` in abstrac
 a periodic unrestricted update every `simulation.supervisor_period` seconds.
 
 Inputs: `plant_state` (the simulation plant's [q, v]), `capture_request` (1: task id, 0 none).
-Outputs: `arm_reference` (3 na: q, v, a of the arm joints), `carrier` (one code per task, see
-diagrams.debris), `arm_status` (2: [captures completed, attempts aborted]).
+Outputs: `arm_reference` (3 na: q, v, a of the arm joints), `carrier` (a `Carrier` code per task,
+diagrams/carrier.py), `arm_status` (2: [captures completed, attempts aborted]).
 """
 
 from __future__ import annotations
@@ -39,10 +39,9 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from diagrams.carrier import Carrier, hold_slot_code
 from mission.vehicles.grasp import GraspPlanner, JointMotion
 from mission.vehicles.registry import make_vehicle
-
-AT_TASK, IN_GRIPPER, HOLD_SLOT_0 = 0, 1, 2  # carrier codes (diagrams.debris)
 
 
 @dataclass(frozen=True)
@@ -81,7 +80,7 @@ class ArmAbortRecord:
 class ArmProgress:
     """Where the capture phases stand. Immutable: updates make new values."""
 
-    carrier: tuple[int, ...]  # per task in the scenario's order
+    carrier: tuple[int, ...]  # a `Carrier` code per task, in the scenario's order
     hold: np.ndarray  # joint angles held when no motion is active [rad]
     phase: str = "idle"  # idle | reach | grasp | stow | abort (stowing without the debris)
     task: int = 0  # the task being captured (0 when idle)
@@ -143,7 +142,9 @@ class ArmCaptureSequencer(LeafSystem):
             "plant_state", plant.num_positions() + plant.num_velocities()
         )
         self.request_port = self.DeclareVectorInputPort("capture_request", 1)
-        initial = ArmProgress(carrier=(AT_TASK,) * len(self.task_ids), hold=self.stowed.copy())
+        initial = ArmProgress(
+            carrier=(Carrier.AT_TASK,) * len(self.task_ids), hold=self.stowed.copy()
+        )
         self._progress_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.arm_reference_port = self.DeclareVectorOutputPort(
             "arm_reference",
@@ -284,7 +285,7 @@ class ArmCaptureSequencer(LeafSystem):
 
     def _grasp(self, progress, positions, distance: float, time: float) -> ArmProgress:
         carrier = list(progress.carrier)
-        carrier[self.task_ids.index(progress.task)] = IN_GRIPPER
+        carrier[self.task_ids.index(progress.task)] = Carrier.IN_GRIPPER
         # Stow from where the reference stands (the reach's end, at rest): no step in it.
         grasp_joints = progress.motion.end
         stow = JointMotion(start=grasp_joints, end=self.stowed, duration=self.stow_time)
@@ -302,7 +303,7 @@ class ArmCaptureSequencer(LeafSystem):
 
     def _stowed(self, progress, positions, time: float) -> ArmProgress:
         carrier = list(progress.carrier)
-        carrier[self.task_ids.index(progress.task)] = HOLD_SLOT_0 + progress.completed
+        carrier[self.task_ids.index(progress.task)] = hold_slot_code(progress.completed)
         reaction = base_displacement(progress.base_start, progress.base_grasp)
         phase = base_displacement(progress.base_start, self.base_pose(positions))
         record = ArmCaptureRecord(

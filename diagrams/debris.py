@@ -5,12 +5,13 @@ The debris used to be a model welded to the world at each task point; with arm c
 `DebrisPoses` registers one SceneGraph frame per task (named `debris_task_<id>`, so a Meshcat
 recording shows it under that name) carrying the debris shapes (`DEBRIS_SHAPES`, illustration
 role: visual only, no mass, no contact), and outputs the frames' poses from the plant's body
-poses and one carrier code per task:
+poses and one carrier code per task (diagrams/carrier.py):
 
-    0      at its task point p_WT (world-aligned)
-    1      held: the debris frame is the gripper's tool frame (the point the capture aims at sits
-           on the tool point; the debris turns with the gripper)
-    2 + k  stowed in hold slot k: a fixed pose X_BS_k on the base body, moving with the base
+    Carrier.AT_TASK     at its task point p_WT (world-aligned)
+    Carrier.IN_GRIPPER  held: the debris frame is the gripper's tool frame (the point the capture
+                        aims at sits on the tool point; the debris turns with the gripper)
+    hold_slot_code(k)   stowed in hold slot k: a fixed pose X_BS_k on the base body, moving with
+                        the base
 
 The debris frame's origin is the point the capture aims at. At the grasp it jumps onto the tool
 point (by at most the grasp distance, 2 cm) and takes the tool's orientation: the system has no
@@ -40,7 +41,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
-AT_TASK, HELD, FIRST_SLOT = 0, 1, 2  # carrier codes; slot k is FIRST_SLOT + k
+from diagrams.carrier import Carrier, hold_slot_code
 
 # The debris shapes in its frame D (origin: the point the capture aims at): a tumbling-looking
 # cluster a few centimetres across. (name, X_DG, shape, rgba)
@@ -153,17 +154,18 @@ class DebrisPoses(LeafSystem):
         """X_WD of each debris for these body poses (by body index) and carrier codes."""
         carrier = np.asarray(carrier, float)
         poses = []
+        end = hold_slot_code(len(self._slots))  # one past the last hold slot's code
         for i, (code, X_W_task) in enumerate(zip(carrier, self._X_W_task)):
-            slot = code - FIRST_SLOT
+            slot = code - Carrier.HOLD_SLOT_0
             # (A NaN fails the range test.)
-            if not AT_TASK <= code < FIRST_SLOT + len(self._slots) or code != round(code):
+            if not Carrier.AT_TASK <= code < end or code != round(code):
                 raise ValueError(
                     f"DebrisPoses: carrier[{i}] = {code} is not a carrier code (0 at the task, "
-                    f"1 in the gripper, 2..{FIRST_SLOT + len(self._slots) - 1} a hold slot)"
+                    f"1 in the gripper, 2..{end - 1} a hold slot)"
                 )
-            if code == AT_TASK:
+            if code == Carrier.AT_TASK:
                 poses.append(X_W_task)
-            elif code == HELD:
+            elif code == Carrier.IN_GRIPPER:
                 if self._tool_body is None:
                     raise ValueError(f"DebrisPoses: carrier[{i}] = 1, but there is no tool frame")
                 poses.append(body_poses[self._tool_body] @ self._X_B_tool)

@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.capture_sequencer import HOLD_SLOT_0, IN_GRIPPER, ArmCaptureSequencer
+from diagrams.capture_sequencer import ArmCaptureSequencer
+from diagrams.carrier import Carrier, hold_slot_code
 from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import GraspPlanner
 from mission.vehicles.registry import make_vehicle
@@ -96,14 +97,14 @@ def test_grasps_within_the_grasp_distance_then_stows_and_records(setup):
     at_target = plant_state(arrived, velocities, sequencer, joints=grasp)
     progress = sequencer.step(progress, at_target, TASKS[0], 15.1)
     assert progress.phase == "stow" and progress.reaches == 1
-    assert progress.carrier == (IN_GRIPPER, 0)
+    assert progress.carrier == (Carrier.IN_GRIPPER, Carrier.AT_TASK)
     assert progress.grasp_error < scenario.arm.ik_position_tol
     np.testing.assert_allclose(progress.motion.end, vehicle.stowed_joints)
     # Stowed again, the base moved 3 cm and turned 0.02 rad: the record says so.
     drifted = plant_state(positions, velocities, sequencer, base_shift=[0.03, 0.0, 0.02])
     progress = sequencer.step(progress, drifted, TASKS[0], 15.1 + scenario.arm.stow_time)
     assert progress.phase == "idle" and progress.completed == 1
-    assert progress.carrier == (HOLD_SLOT_0, 0)
+    assert progress.carrier == (hold_slot_code(0), Carrier.AT_TASK)
     (record,) = progress.records
     assert record.task == TASKS[0] and record.reach_s == pytest.approx(5.1)
     # The arm's reaction: start -> grasp; the phase's: start -> stowed.

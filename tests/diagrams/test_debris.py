@@ -7,6 +7,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+from diagrams.carrier import Carrier, hold_slot_code
 from diagrams.debris import (
     DEBRIS_HALF_HEIGHT,
     DEBRIS_SHAPES,
@@ -91,33 +92,36 @@ def test_one_frame_of_debris_shapes_per_task(setup):
             assert inspector.GetProximityProperties(geometry) is None
 
 
-def test_at_the_task_points_with_carrier_zero(setup):
+AT_TASK, IN_GRIPPER = Carrier.AT_TASK, Carrier.IN_GRIPPER
+
+
+def test_at_their_task_points(setup):
     setup.set_base([1.0, 2.0, 0.5, 0.1, 0.2, 0.3])  # wherever the spacecraft is
-    for task, X_WD in zip(setup.tasks, setup.poses([0, 0, 0])):
+    for task, X_WD in zip(setup.tasks, setup.poses([AT_TASK, AT_TASK, AT_TASK])):
         np.testing.assert_allclose(X_WD.translation(), task.position)
         np.testing.assert_allclose(X_WD.rotation().matrix(), np.eye(3))
 
 
-def test_follows_the_tool_frame_with_carrier_one(setup):
+def test_follows_the_tool_frame_in_the_gripper(setup):
     tool = setup.plant.GetFrameByName("tool")
     setup.set_base([0.3, -0.2, 0.1, 0.0, 0.1, 0.5])
-    held = setup.poses([0, 1, 0])[1]
+    held = setup.poses([AT_TASK, IN_GRIPPER, AT_TASK])[1]
     assert held.IsNearlyEqualTo(setup.world_pose(tool), 1e-12)
     before = held.translation()
     setup.set_arm([0.5, -0.4, 0.8])  # the arm moves: the held debris goes with it
-    held = setup.poses([0, 1, 0])[1]
+    held = setup.poses([AT_TASK, IN_GRIPPER, AT_TASK])[1]
     assert held.IsNearlyEqualTo(setup.world_pose(tool), 1e-12)
     assert np.linalg.norm(held.translation() - before) > 0.1
-    others = setup.poses([0, 1, 0])
+    others = setup.poses([AT_TASK, IN_GRIPPER, AT_TASK])
     np.testing.assert_allclose(others[0].translation(), setup.tasks[0].position)
 
 
-def test_in_its_hold_slot_with_carrier_two_plus_k_moving_with_the_base(setup):
+def test_in_its_hold_slot_moving_with_the_base(setup):
     base = setup.plant.GetBodyByName("base")
     for q in ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [1.0, -0.5, 0.3, 0.2, -0.3, 1.2]):
         setup.set_base(q)
         X_WB = setup.world_pose(base.body_frame())
-        poses = setup.poses([2, 4, 0])  # task 0 in slot 0, task 1 in slot 2
+        poses = setup.poses([hold_slot_code(0), hold_slot_code(2), AT_TASK])
         for X_WD, slot in ((poses[0], 0), (poses[1], 2)):
             X_BD = X_WB.inverse() @ X_WD
             # On the cube's top face (0.40 m hull: z = 0.20), inside its footprint.
@@ -132,7 +136,7 @@ def test_in_its_hold_slot_with_carrier_two_plus_k_moving_with_the_base(setup):
 @pytest.mark.parametrize("code", [-1, 0.5, 5, np.nan])
 def test_a_bad_carrier_code_is_a_clear_error(setup, code):
     with pytest.raises(ValueError, match=r"carrier\[2\] = .* is not a carrier code"):
-        setup.poses([0, 0, code])  # 3 tasks: slots 2, 3, 4
+        setup.poses([AT_TASK, AT_TASK, code])  # 3 tasks: slot codes 2, 3, 4
 
 
 def test_held_without_a_tool_frame_is_an_error(setup):
@@ -148,9 +152,9 @@ def test_held_without_a_tool_frame_is_an_error(setup):
         source_name="lone_debris",
     )
     body_poses = [RigidTransform()] * plant.num_bodies()
-    assert debris.poses(body_poses, [0])[0].IsExactlyIdentity()
+    assert debris.poses(body_poses, [AT_TASK])[0].IsExactlyIdentity()
     with pytest.raises(ValueError, match="no tool frame"):
-        debris.poses(body_poses, [1])
+        debris.poses(body_poses, [IN_GRIPPER])
     with pytest.raises(ValueError, match="task_points"):
         DebrisPoses(
             setup.scene_graph,
