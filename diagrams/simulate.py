@@ -23,8 +23,10 @@ from diagrams import builder as names
 from diagrams.builder import make_mission_diagram
 from diagrams.capture_sequencer import ArmAbortRecord, ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
+from diagrams.mission_logic import mission_horizon
+from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
-from diagrams.supervisor import CaptureRecord, MissionStatus, ReplanRecord
+from diagrams.supervisor import MissionStatus
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.planning.methods import METHODS
@@ -264,23 +266,6 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
         iterations=int(entry["iterations"]),
         wall_s=float(entry["wall_s"]),
     )
-
-
-def mission_horizon(scenario: Scenario, plan, capture: str = "pose") -> float:
-    """An upper bound on the simulated time of a mission [s].
-
-    Every leg ends in a capture or in failure by TOA + settle_timeout, there are at most
-    (tasks + max_replans) legs, and none lasts longer than the duration bound; with arm captures
-    each leg may be followed by a capture phase (station keeping for at most arm.release_timeout,
-    then the arm's phases, bounded by the supervisor's capture timeout).
-    """
-    sim, arm = scenario.simulation, scenario.arm
-    legs = len(plan.sequence) + sim.max_replans
-    per_leg = scenario.bounds.duration[1] + sim.settle_timeout + sim.supervisor_period
-    if capture == "arm":
-        per_leg += arm.release_timeout + arm.reach_time + arm.corrections * arm.correction_time
-        per_leg += arm.grasp_timeout + arm.stow_time + 11 * sim.supervisor_period
-    return legs * per_leg
 
 
 def _make_simulator(scenario: Scenario, diagram, capture: str):

@@ -1,0 +1,140 @@
+"""Where the mission stands: immutable values, no Drake framework (diagrams/mission_logic.py moves
+them on, diagrams/supervisor.py holds the current one in a Diagram's abstract state).
+
+Everything is in the vehicle's coordinates (docs/method.md): a state x = [q, v] has 2 n entries,
+n = 3 (planar: x, y, theta) or 6 (spatial: x, y, z, roll, pitch, yaw); positions in m and angles in
+rad in the world frame W, times in s of simulation time.
+
+- `CaptureRecord`, `ReplanRecord`: what happened (one per capture, one per replan attempt).
+- `ActiveLeg`: a planned leg being flown, its trajectories built once as PiecewisePolynomials.
+- `MissionProgress`: the plan followed, the active leg, the captures and replans so far, the arm's
+  capture phase (thrusters off, the arm asked), a failure message.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+
+@dataclass(frozen=True)
+class CaptureRecord:
+    """One capture (the base's arrival at the task's capture pose)."""
+
+    task: int
+    time: float  # simulation time of the capture (the base's arrival) [s]
+    reward: float  # R exp(-alpha leg_time)
+    leg_time: float  # the leg's time of arrival: since the previous capture phase ended [s]
+
+
+@dataclass(frozen=True)
+class ReplanRecord:
+    """One replan attempt of the remaining tasks from the true state."""
+
+    time: float  # [s]
+    # "arrival" (capture off the plan's next start) | "tracking" (deviation mid-leg) |
+    # "regrasp" (the arm gave an attempt up: the base flies back to the capture pose)
+    reason: str
+    deviation: float  # the deviation that triggered it [m]
+    sequence: tuple[int, ...]  # the new order of the remaining tasks (the old one if it failed)
+    failure: str = ""  # why the replan failed; "" when it succeeded
+
+    @property
+    def succeeded(self) -> bool:
+        return not self.failure
+
+
+@dataclass(frozen=True)
+class ActiveLeg:
+    """A planned leg being flown: the task it captures, the leg, and its trajectories from
+    `start_time` (tau = time - start_time)."""
+
+    task: int
+    leg: object  # mission.legs.result.LegResult
+    start_time: float  # simulation time at which tau = 0 [s]
+    q: PiecewisePolynomial  # cubic Hermite through the knots' (t, q, v)
+    v: PiecewisePolynomial  # its derivative
+    u: PiecewisePolynomial  # first-order hold through the knots' (t, u)
+
+    @classmethod
+    def start(cls, task: int, leg, start_time: float) -> ActiveLeg:
+        """The leg to `task` flown from simulation time `start_time` [s]."""
+        t = np.asarray(leg.t, float)
+        q_traj = PiecewisePolynomial.CubicHermite(t, np.asarray(leg.q).T, np.asarray(leg.v).T)
+        u_traj = PiecewisePolynomial.FirstOrderHold(t, np.asarray(leg.u).T)
+        return cls(task, leg, float(start_time), q_traj, q_traj.derivative(1), u_traj)
+
+    def reference(self, time: float) -> np.ndarray:
+        """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]; the arrival at rest after the TOA."""
+        tau = time - self.start_time
+        if tau >= self.leg.toa:
+            q_arrival = np.asarray(self.leg.q[-1], float)
+            return np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
+        tau = max(tau, 0.0)
+        return np.concatenate(
+            [self.q.value(tau).ravel(), self.v.value(tau).ravel(), self.u.value(tau).ravel()]
+        )
+
+
+@dataclass(frozen=True)
+class MissionProgress:
+    """Where the mission stands. Immutable: transitions make new values with
+    `dataclasses.replace` (so copying a Drake context that holds one costs nothing)."""
+
+    plan: object  # the MissionPlan being followed (its legs[0] started at the last (re)plan)
+    leg_index: int  # index of the active leg in plan.legs / plan.sequence
+    active: ActiveLeg | None  # None once complete or failed
+    hold: np.ndarray  # (2 n) reference state [q, v = 0] while no leg is active
+    done: tuple[int, ...] = ()
+    captures: tuple[CaptureRecord, ...] = ()
+    replans: tuple[ReplanRecord, ...] = ()  # attempts, failed ones included
+    failure: str = ""  # why the mission failed; "" when it has not
+    replan_after: float = -math.inf  # no tracking replan before this time [s]
+    leg_started: float = 0.0  # when the approach to the active task began (its TOA clock) [s]
+    capturing: int = 0  # the task the arm is capturing (arm captures); 0 if none
+    capture_started: float = 0.0  # the base's arrival; from the release on, the release [s]
+    released: bool = False  # the base, at rest, floats free (thrusters off) and the arm is asked
+    arm_aborts: int = 0  # the sequencer's aborted attempts handled so far
+
+    def __deepcopy__(self, memo):
+        return self  # immutable
+
+    @property
+    def remaining(self) -> list[int]:
+        """Tasks not captured yet, the active one first, in the plan's order."""
+        if self.active is None:
+            return []
+        return list(self.plan.sequence[self.leg_index :])
+
+    @property
+    def complete(self) -> bool:
+        return self.active is None and not self.failure
+
+    @property
+    def thrusters_on(self) -> bool:
+        """False only while the base floats free for the arm's capture."""
+        return not (self.capturing and self.released)
+
+    @property
+    def capture_request(self) -> int:
+        """The task the arm should capture now (0: none)."""
+        return self.capturing if self.released else 0
+
+    @property
+    def reward(self) -> float:
+        return float(sum(capture.reward for capture in self.captures))
+
+    @property
+    def successful_replans(self) -> int:
+        return sum(record.succeeded for record in self.replans)
+
+    def reference(self, time: float) -> np.ndarray:
+        """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]: the active leg's, or the hold pose
+        at rest while no leg is flown (a capture phase, the mission over)."""
+        if self.active is None or self.capturing:
+            n = len(self.hold) // 2
+            return np.concatenate([self.hold[:n], np.zeros(2 * n)])
+        return self.active.reference(time)
