@@ -19,7 +19,7 @@ import math
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from diagrams.capture_sequencer import base_displacement
+from diagrams.arm_logic import base_displacement
 from mission.vehicles.registry import make_vehicle
 
 # Drake's SpatialMomentum coefficients: angular about the point, then linear.

@@ -20,8 +20,8 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import EventStatus
 
 from diagrams import builder as names
+from diagrams.arm_logic import ArmAbortRecord, ArmCaptureRecord
 from diagrams.builder import make_mission_diagram
-from diagrams.capture_sequencer import ArmAbortRecord, ArmCaptureRecord
 from diagrams.coordinates import set_vehicle_state
 from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
