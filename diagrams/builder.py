@@ -17,13 +17,14 @@ With pose captures the arm is locked stowed and its actuation is a constant zero
 The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
 spatial); the plant has more (the arm's joints, stowed by `vehicle.prepare_context`: locked for
 pose captures, free for the arm's) and, spatial, in another order. Two MatrixGain selectors built
-from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The static scene is the vehicle's own (diagrams/scene.py, `make_scene`); the
-debris is a geometry source of its own (diagrams/debris.py, `DebrisPoses`), following the plant's
-body poses by one carrier code per task (diagrams/carrier.py: the capture sequencer's, or all
-`Carrier.AT_TASK` with pose captures).
+from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The static scene is the vehicle's own
+(diagrams/scene.py, `make_scene`); the debris is a geometry source of its own (diagrams/debris.py,
+`DebrisPoses`), following the plant's body poses by one carrier code per task (diagrams/carrier.py;
+the capture sequencer's, or all `Carrier.AT_TASK` with pose captures).
 
+The builder only builds: the caller plans and passes the plan and the planner that replans.
 Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, debris, selectors,
-controller, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
+controllers, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
 coordinates: `state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on
 the vehicle: command plus disturbance).
 """
@@ -52,6 +53,7 @@ from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture, validate_simulation
+from mission.vehicles.grasp import GraspPlanner
 from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
 
@@ -85,21 +87,31 @@ def check_simulation(scenario: Scenario) -> None:
         )
 
 
+def disturbance_sigma(scenario: Scenario, disturbance: float | None) -> float:
+    """The random force's sigma [N]: `disturbance`, or `scenario.simulation.disturbance` when
+    None; raises ScenarioError unless it is finite and >= 0."""
+    sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
+    if not (math.isfinite(sigma) and sigma >= 0):
+        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
+    return sigma
+
+
 def make_mission_diagram(
     scenario: Scenario,
     *,
-    plan=None,
-    planner=None,
+    plan,
+    planner,
     meshcat: Meshcat | None = None,
     disturbance: float | None = None,
     capture: str = "arm",
 ) -> Diagram:
-    """Builds the closed-loop mission.
+    """Builds the closed-loop mission; plans nothing (the caller plans, `simulate_mission` does).
 
     Args:
         scenario: the mission (tasks, obstacles, bounds, simulation gains and tolerances).
-        plan: the MissionPlan to fly; planned with `planner.plan()` when None.
-        planner: the MissionPlanner that replans; a default `MissionPlanner(scenario)` when None.
+        plan: the MissionPlan to fly (e.g. `planner.plan()`).
+        planner: what the supervisor replans with in closed loop (a MissionPlanner: it needs
+            `replan(state, done, remaining)`).
         meshcat: when given, a MeshcatVisualizer is added and the planned path is drawn.
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None;
             0 adds no disturbance source.
@@ -114,87 +126,23 @@ def make_mission_diagram(
     """
     check_simulation(scenario)
     validate_capture(capture)
-    sim = scenario.simulation
-    sigma = sim.disturbance if disturbance is None else float(disturbance)
-    if not (math.isfinite(sigma) and sigma >= 0):
-        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
-    if planner is None:
-        from mission.planning.planner import MissionPlanner
-
-        planner = MissionPlanner(scenario)
-    if plan is None:
-        plan = planner.plan()
-
+    sigma = disturbance_sigma(scenario, disturbance)
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    plant.set_name(PLANT)
-    # Free space (docs/method.md): no gravity. On the planar table the bearing carries the weight,
-    # which acts along z and so is no generalized force of x, y, theta either way.
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    scene_graph.set_name(SCENE_GRAPH)
-    parser = configure_parser(Parser(plant))
     vehicle = make_vehicle(scenario)
-    # No contact is modelled (free space; the grasp IK keeps the arm off the base on its own
-    # plant), so the simulation plant carries no collision geometry (mission.vehicles.models).
-    vehicle.add_model(plant, parser, collision=False)
-    scene = make_scene(scenario)
-    scene.add_geometry(plant, parser)
-    plant.Finalize()
-
-    debris = builder.AddNamedSystem(DEBRIS, scene.make_debris(plant, scene_graph))
-    builder.Connect(plant.get_body_poses_output_port(), debris.body_poses_port)
-    builder.Connect(debris.geometry_pose_port, scene_graph.get_source_pose_port(debris.source_id))
-
-    state_selector = builder.AddNamedSystem(
-        STATE_SELECTOR, MatrixGain(vehicle_state_selector(vehicle, plant))
+    plant, scene_graph, scene, debris = _add_plant_scene_and_debris(builder, scenario, vehicle)
+    vehicle_state, force_selector = _add_selectors(builder, vehicle, plant)
+    supervisor, command_port = _add_tracking(
+        builder, scenario, plan, planner, capture, vehicle_state
     )
-    force_selector = builder.AddNamedSystem(
-        FORCE_SELECTOR, MatrixGain(vehicle_force_selector(vehicle, plant))
-    )
-    builder.Connect(plant.get_state_output_port(), state_selector.get_input_port())
-    vehicle_state = state_selector.get_output_port()
-
-    tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
-    supervisor = builder.AddNamedSystem(
-        SUPERVISOR, MissionSupervisor(scenario, plan, planner, capture=capture)
-    )
-    builder.Connect(vehicle_state, tracker.state_port)
-    builder.Connect(vehicle_state, supervisor.state_port)
-    builder.Connect(supervisor.reference_port, tracker.reference_port)
-
-    command_port = tracker.generalized_force_port
     if capture == "arm":
-        command_port, arm_torque_port, carrier_port, controller = _add_arm(
-            builder, scenario, plant, vehicle, debris, supervisor, command_port
+        command_port, arm_torque_port = _add_arm(
+            builder, scenario, plant, vehicle, debris, supervisor, command_port, force_selector
         )
     else:
-        arm_torque_port, controller = None, None
-        carrier_port = _hold_arm(builder, plant, len(scenario.tasks))
-    builder.Connect(carrier_port, debris.carrier_port)
-
-    force_port = command_port
-    if sigma > 0:
-        source = builder.AddNamedSystem(
-            DISTURBANCE,
-            RandomForceDisturbance(
-                sigma,
-                period=sim.disturbance_period,
-                torque_arm=sim.disturbance_torque_arm,
-                seed=sim.disturbance_seed,
-                force_dims=vehicle.position_dims,
-                torque_dims=len(vehicle.attitude_indices),
-            ),
-        )
-        adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, vehicle.num_inputs))
-        builder.Connect(command_port, adder.get_input_port(0))
-        builder.Connect(source.generalized_force_port, adder.get_input_port(1))
-        force_port = adder.get_output_port()
+        arm_torque_port = None
+        _hold_arm(builder, plant, debris)
+    force_port = _add_disturbance(builder, scenario, vehicle, sigma, command_port)
     builder.Connect(force_port, force_selector.get_input_port())
-    builder.Connect(
-        force_selector.get_output_port(), plant.get_applied_generalized_force_input_port()
-    )
-    if controller is not None:  # the thrusters' force in the arm's bias: the stowed arm holds
-        builder.Connect(force_selector.get_output_port(), controller.applied_force_port)
 
     loggers = [
         (STATE_LOGGER, vehicle_state),
@@ -205,13 +153,9 @@ def make_mission_diagram(
     if arm_torque_port is not None:
         loggers.append((ARM_TORQUE_LOGGER, arm_torque_port))
     for name, port in loggers:
-        LogVectorOutput(port, builder, sim.publish_period).set_name(name)
-
+        LogVectorOutput(port, builder, scenario.simulation.publish_period).set_name(name)
     if meshcat is not None:
-        params = MeshcatVisualizerParams(publish_period=sim.publish_period, prefix="visualizer")
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
-        scene.configure_view(meshcat)
-        scene.draw_plan(meshcat, plan)
+        _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan)
 
     builder.ExportOutput(vehicle_state, "state")
     builder.ExportOutput(supervisor.reference_port, "reference")
@@ -223,11 +167,93 @@ def make_mission_diagram(
     return diagram
 
 
-def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port):
-    """The arm's loop (see the module); returns (the switched thruster command, the arm torques,
-    the debris carrier port, the ArmController)."""
-    from mission.vehicles.grasp import GraspPlanner
+def _add_plant_scene_and_debris(builder, scenario, vehicle):
+    """The continuous plant of the vehicle (no gravity, no collision geometry), the static scene
+    in SceneGraph, Finalize, then the debris geometry following the plant's body poses; returns
+    (plant, scene_graph, scene, debris)."""
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    plant.set_name(PLANT)
+    # Free space (docs/method.md): no gravity. On the planar table the bearing carries the weight,
+    # which acts along z and so is no generalized force of x, y, theta either way.
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    scene_graph.set_name(SCENE_GRAPH)
+    parser = configure_parser(Parser(plant))
+    # No contact is modelled (free space; the grasp IK keeps the arm off the base on its own
+    # plant), so the simulation plant carries no collision geometry (mission.vehicles.models).
+    vehicle.add_model(plant, parser, collision=False)
+    scene = make_scene(scenario)
+    scene.add_geometry(plant, parser)
+    plant.Finalize()
+    debris = builder.AddNamedSystem(DEBRIS, scene.make_debris(plant, scene_graph))
+    builder.Connect(plant.get_body_poses_output_port(), debris.body_poses_port)
+    builder.Connect(debris.geometry_pose_port, scene_graph.get_source_pose_port(debris.source_id))
+    return plant, scene_graph, scene, debris
 
+
+def _add_selectors(builder, vehicle, plant):
+    """The MatrixGains between the plant's state and generalized force and the vehicle's
+    (diagrams/coordinates.py), the force selector feeding the plant; returns (the vehicle state
+    port, the force selector)."""
+    state_selector = builder.AddNamedSystem(
+        STATE_SELECTOR, MatrixGain(vehicle_state_selector(vehicle, plant))
+    )
+    force_selector = builder.AddNamedSystem(
+        FORCE_SELECTOR, MatrixGain(vehicle_force_selector(vehicle, plant))
+    )
+    builder.Connect(plant.get_state_output_port(), state_selector.get_input_port())
+    builder.Connect(
+        force_selector.get_output_port(), plant.get_applied_generalized_force_input_port()
+    )
+    return state_selector.get_output_port(), force_selector
+
+
+def _add_tracking(builder, scenario, plan, planner, capture, vehicle_state):
+    """The tracker and the supervisor, on the vehicle's state; returns (the supervisor, the
+    tracker's command port)."""
+    tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
+    supervisor = builder.AddNamedSystem(
+        SUPERVISOR, MissionSupervisor(scenario, plan, planner, capture=capture)
+    )
+    builder.Connect(vehicle_state, tracker.state_port)
+    builder.Connect(vehicle_state, supervisor.state_port)
+    builder.Connect(supervisor.reference_port, tracker.reference_port)
+    return supervisor, tracker.generalized_force_port
+
+
+def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
+    """The random force summed into the command when sigma > 0; returns the total force port."""
+    if sigma == 0:
+        return command_port
+    sim = scenario.simulation
+    source = builder.AddNamedSystem(
+        DISTURBANCE,
+        RandomForceDisturbance(
+            sigma,
+            period=sim.disturbance_period,
+            torque_arm=sim.disturbance_torque_arm,
+            seed=sim.disturbance_seed,
+            force_dims=vehicle.position_dims,
+            torque_dims=len(vehicle.attitude_indices),
+        ),
+    )
+    adder = builder.AddNamedSystem(FORCE_ADDER, Adder(2, vehicle.num_inputs))
+    builder.Connect(command_port, adder.get_input_port(0))
+    builder.Connect(source.generalized_force_port, adder.get_input_port(1))
+    return adder.get_output_port()
+
+
+def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> None:
+    params = MeshcatVisualizerParams(
+        publish_period=scenario.simulation.publish_period, prefix="visualizer"
+    )
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
+    scene.configure_view(meshcat)
+    scene.draw_plan(meshcat, plan)
+
+
+def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port, force_selector):
+    """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
+    switched thruster command port, the arm torque port)."""
     arm = scenario.arm
     switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
     builder.Connect(command_port, switch.GetInputPort("on"))
@@ -258,18 +284,22 @@ def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port
     builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
     builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
     builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
-    return switch.get_output_port(), controller.arm_torque_port, sequencer.carrier_port, controller
+    builder.Connect(sequencer.carrier_port, debris.carrier_port)
+    # The thrusters' force in the arm's bias: the stowed arm holds while they push.
+    builder.Connect(force_selector.get_output_port(), controller.applied_force_port)
+    return switch.get_output_port(), controller.arm_torque_port
 
 
-def _hold_arm(builder, plant, tasks: int):
+def _hold_arm(builder, plant, debris) -> None:
     """Pose captures: the arm is locked, its actuators get zero (an actuated plant needs an
-    actuation input) and every debris stays at its task point. Returns the carrier port."""
+    actuation input) and every debris stays at its task point."""
     if plant.num_actuators():
         zero = builder.AddNamedSystem(
             ARM_ACTUATION, ConstantVectorSource(np.zeros(plant.num_actuators()))
         )
         builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
+    tasks = debris.carrier_port.size()
     carrier = builder.AddNamedSystem(
         DEBRIS_CARRIER, ConstantVectorSource(np.full(tasks, float(Carrier.AT_TASK)))
     )
-    return carrier.get_output_port()
+    builder.Connect(carrier.get_output_port(), debris.carrier_port)

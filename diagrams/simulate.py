@@ -1,4 +1,5 @@
-"""Runs a whole mission in closed loop: plan, build the Diagram, simulate, optionally record.
+"""Runs a whole mission in closed loop: plan (once), build the Diagram, simulate, optionally
+record; and reads a saved plan (`load_plan`) to fly it without planning.
 
 result = simulate_mission(load_scenario("table1"), record="out/mission.html")
 for capture in result.captures:
@@ -19,9 +20,21 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import EventStatus
 
-from diagrams import builder as names
 from diagrams.arm_logic import ArmAbortRecord, ArmCaptureRecord
-from diagrams.builder import make_mission_diagram
+from diagrams.builder import (
+    ARM_CONTROLLER,
+    ARM_TORQUE_LOGGER,
+    CAPTURE_SEQUENCER,
+    COMMAND_LOGGER,
+    PLANT,
+    PLANT_STATE_LOGGER,
+    STATE_LOGGER,
+    STATUS_LOGGER,
+    SUPERVISOR,
+    VISUALIZER,
+    disturbance_sigma,
+    make_mission_diagram,
+)
 from diagrams.coordinates import set_vehicle_state
 from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
@@ -55,6 +68,8 @@ class SimulationLogs:
 
 @dataclass
 class SimulationResult:
+    """What `simulate_mission` returns: the plan, what happened, the wall times and the logs."""
+
     scenario: str
     method: str
     plan: object  # the MissionPlan flown first
@@ -92,20 +107,22 @@ def simulate_mission(
     plan=None,
     capture: str = "arm",
 ) -> SimulationResult:
-    """Plans `scenario` with `method`, then flies the plan in closed loop until it ends.
+    """Plans `scenario` (at most once), then flies the plan in closed loop until it ends.
 
     Args:
         scenario: the mission.
         method: "nontensor" | "tensor" | "evolution" (ignored when `planner` is given).
-        capture: "arm": at each task the manipulator reaches, grasps and stows the debris while
-            the base floats free (docs/method.md, section 11); "pose": a capture is the base
-            reaching the capture pose (the arm stays locked stowed).
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None.
         record: write Meshcat's standalone HTML replay of the run to this path (atomically).
         meshcat: the Meshcat to draw in and publish the run's replay to; one on localhost and a
             free port is made for `record` when None.
         progress: show progress bars (stderr).
-        planner, plan: use these instead of a new MissionPlanner(scenario, method=method).
+        planner: the MissionPlanner that plans (when `plan` is None) and replans in closed loop;
+            a new MissionPlanner(scenario, method=method) when None.
+        plan: the MissionPlan to fly; `planner.plan()` when None.
+        capture: "arm": at each task the manipulator reaches, grasps and stows the debris while
+            the base floats free (docs/method.md, section 11); "pose": a capture is the base
+            reaching the capture pose (the arm stays locked stowed).
 
     Returns:
         The SimulationResult. A mission that fails (a task not captured in time, a failed replan)
@@ -114,55 +131,20 @@ def simulate_mission(
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     validate_capture(capture)
-    started = time.perf_counter()
-    if planner is None:
-        from mission.planning.planner import MissionPlanner
-
-        planner = MissionPlanner(scenario, method=method, progress=progress)
-    if plan is None:
-        plan = planner.plan()
-    planning_wall = time.perf_counter() - started
-
+    sigma = disturbance_sigma(scenario, disturbance)
+    planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
     diagram = make_mission_diagram(
-        scenario,
-        plan=plan,
-        planner=planner,
-        meshcat=meshcat,
-        disturbance=disturbance,
-        capture=capture,
+        scenario, plan=plan, planner=planner, meshcat=meshcat, disturbance=sigma, capture=capture
     )
     simulator, context = _make_simulator(scenario, diagram, capture)
-    supervisor = diagram.GetSubsystemByName(names.SUPERVISOR)
-    visualizer = diagram.GetSubsystemByName(names.VISUALIZER) if meshcat is not None else None
-
-    started = time.perf_counter()
-    if visualizer is not None:
-        visualizer.StartRecording(set_transforms_while_recording=False)
-    _run(simulator, diagram, supervisor, scenario, plan, progress, capture)
-    wall = time.perf_counter() - started
-
-    logs = _logs(diagram, context)
-    if meshcat is not None:
-        flown = make_vehicle(scenario).position(logs.state)
-        make_scene(scenario).draw_path(meshcat, "flown_path", flown, FLOWN_COLOR)
-    recording = None
-    if visualizer is not None:
-        visualizer.StopRecording()
-        visualizer.PublishRecording()  # the replay, in the live Meshcat too
-        if record is not None:
-            recording = write_text_atomic(record, meshcat.StaticHtml())
-
+    wall, logs, recording = _fly(
+        simulator, diagram, scenario, plan, progress, capture, meshcat, record
+    )
+    supervisor = diagram.GetSubsystemByName(SUPERVISOR)
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
-    arm_captures, arm_aborts, torque_limits = [], [], None
-    if capture == "arm":
-        sequencer = diagram.GetSubsystemByName(names.CAPTURE_SEQUENCER)
-        arm = sequencer.get_progress(sequencer.GetMyContextFromRoot(context))
-        arm_captures, arm_aborts = list(arm.records), list(arm.aborts)
-        controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
-        torque_limits = np.asarray(controller.torque_limits, float)
-    sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
+    arm_captures, arm_aborts, torque_limits = _arm_records(diagram, context, capture)
     return SimulationResult(
         scenario=scenario.name,
         method=getattr(plan, "method", method),
@@ -184,6 +166,51 @@ def simulate_mission(
         arm_aborts=arm_aborts,
         torque_limits=torque_limits,
     )
+
+
+def _plan_once(scenario, method: str, progress: bool, planner, plan):
+    """(planner, plan, wall time [s]): a new MissionPlanner only when none is given, a plan only
+    when none is given."""
+    started = time.perf_counter()
+    if planner is None:
+        from mission.planning.planner import MissionPlanner
+
+        planner = MissionPlanner(scenario, method=method, progress=progress)
+    if plan is None:
+        plan = planner.plan()
+    return planner, plan, time.perf_counter() - started
+
+
+def _fly(simulator, diagram, scenario, plan, progress: bool, capture: str, meshcat, record):
+    """Runs the simulation, recorded in `meshcat` when given (and written to `record`); returns
+    (its wall time [s], the logs, the recording's path or None)."""
+    visualizer = diagram.GetSubsystemByName(VISUALIZER) if meshcat is not None else None
+    started = time.perf_counter()
+    if visualizer is not None:
+        visualizer.StartRecording(set_transforms_while_recording=False)
+    _run(simulator, diagram, scenario, plan, progress, capture)
+    wall = time.perf_counter() - started
+    logs = _logs(diagram, simulator.get_context())
+    recording = None
+    if visualizer is not None:
+        flown = make_vehicle(scenario).position(logs.state)
+        make_scene(scenario).draw_path(meshcat, "flown_path", flown, FLOWN_COLOR)
+        visualizer.StopRecording()
+        visualizer.PublishRecording()  # the replay, in the live Meshcat too
+        if record is not None:
+            recording = write_text_atomic(record, meshcat.StaticHtml())
+    return wall, logs, recording
+
+
+def _arm_records(diagram, context, capture: str):
+    """(the arm's capture records, its aborts, the joint torque limits [N m]) of a finished run;
+    empty and None with pose captures."""
+    if capture != "arm":
+        return [], [], None
+    sequencer = diagram.GetSubsystemByName(CAPTURE_SEQUENCER)
+    arm = sequencer.get_progress(sequencer.GetMyContextFromRoot(context))
+    limits = np.asarray(diagram.GetSubsystemByName(ARM_CONTROLLER).torque_limits, float)
+    return list(arm.records), list(arm.aborts), limits
 
 
 def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None):
@@ -279,7 +306,7 @@ def _make_simulator(scenario: Scenario, diagram, capture: str):
     )
     ApplySimulatorConfig(config, simulator)
     context = simulator.get_mutable_context()
-    plant = diagram.GetSubsystemByName(names.PLANT)
+    plant = diagram.GetSubsystemByName(PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
     vehicle = make_vehicle(scenario)
     # Mass properties and the arm stowed; locked for pose captures, free for the arm's.
@@ -291,8 +318,10 @@ def _make_simulator(scenario: Scenario, diagram, capture: str):
     return simulator, context
 
 
-def _run(simulator, diagram, supervisor, scenario, plan, progress: bool, capture: str) -> None:
-    """Advances until the supervisor reports the mission complete or failed."""
+def _run(simulator, diagram, scenario, plan, progress: bool, capture: str) -> None:
+    """Advances until the supervisor reports the mission complete or failed (or, at the latest,
+    to the mission's horizon)."""
+    supervisor = diagram.GetSubsystemByName(SUPERVISOR)
 
     def monitor(root_context):
         mission = supervisor.get_progress(supervisor.GetMyContextFromRoot(root_context))
@@ -337,12 +366,12 @@ def _logs(diagram, context) -> SimulationLogs:
         log = diagram.GetSubsystemByName(name).FindLog(context)
         return np.asarray(log.sample_times()), np.asarray(log.data()).T
 
-    t, state = read(names.STATE_LOGGER)
-    _, command = read(names.COMMAND_LOGGER)
-    _, status = read(names.STATUS_LOGGER)
-    _, plant_state = read(names.PLANT_STATE_LOGGER)
-    if diagram.HasSubsystemNamed(names.ARM_TORQUE_LOGGER):
-        _, arm_torque = read(names.ARM_TORQUE_LOGGER)
+    t, state = read(STATE_LOGGER)
+    _, command = read(COMMAND_LOGGER)
+    _, status = read(STATUS_LOGGER)
+    _, plant_state = read(PLANT_STATE_LOGGER)
+    if diagram.HasSubsystemNamed(ARM_TORQUE_LOGGER):
+        _, arm_torque = read(ARM_TORQUE_LOGGER)
     else:
         arm_torque = np.zeros((len(t), 0))
     n = min(len(t), len(command), len(status), len(plant_state), len(arm_torque))

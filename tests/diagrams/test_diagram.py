@@ -14,9 +14,12 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
-from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
 from diagrams import builder as names
+from diagrams import simulate
+from diagrams.builder import make_mission_diagram
 from diagrams.coordinates import set_vehicle_state
+from diagrams.mission_progress import ActiveLeg
+from diagrams.simulate import simulate_mission
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
@@ -83,9 +86,10 @@ class CubicPlan:
 
 class CubicPlanner:
     def __init__(self, scenario):
-        self.scenario, self.calls = scenario, []
+        self.scenario, self.calls, self.plans = scenario, [], 0
 
     def plan(self):
+        self.plans += 1
         start = self.scenario.start
         return CubicPlan(
             self.scenario,
@@ -156,6 +160,19 @@ def test_arm_captures_add_the_arm_loop(scenario):
     assert plant.num_actuators() == 3  # the arm's joints; the thrusters are generalized forces
     with pytest.raises(ScenarioError, match="capture: must be one of arm, pose"):
         build(scenario, capture="hand")
+
+
+def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    make_mission_diagram(scenario, plan=plan, planner=planner, capture="pose")
+    assert planner.plans == 1 and planner.calls == []
+    with pytest.raises(TypeError, match="plan"):
+        make_mission_diagram(scenario, planner=planner)  # the caller plans
+    result = simulate_mission(scenario, planner=planner, progress=False, capture="pose")
+    assert planner.plans == 2 and result.complete  # one plan for the one mission
+    simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
+    assert planner.plans == 2  # a plan given: none made
 
 
 def test_disturbance_and_visualizer_are_added_when_asked(scenario):
