@@ -12,13 +12,13 @@ v_b' = -M_bb^-1 (M_ba v_a' + C_b), and the arm joints feel
     H v_a' + c = tau,    H = M_aa - M_ab M_bb^-1 M_ba,    c = C_a - M_ab M_bb^-1 C_b,
 
 so the base's reaction to the arm (it recoils as the arm swings) is inside H and c. The law is
-computed torque on these reduced dynamics, saturated to the actuators' effort limits:
+computed torque on these reduced dynamics:
 
-    tau = clip(H (a_ref + K_p e + K_d e') + c, -tau_max, tau_max),   e = q_ref - q_a,
-    K_p = wn^2, K_d = 2 zeta wn,
+    tau = H (a_ref + K_p e + K_d e') + c,   e = q_ref - q_a,   K_p = wn^2, K_d = 2 zeta wn,
 
 which makes every joint's error a critically damped (zeta = 1) second-order system of bandwidth
-wn while the torque stays inside the bounds. Using M_aa alone (the fixed-base law) would mistake
+wn. The mission Diagram saturates tau to the actuators' effort limits with Drake's `Saturation`
+after this system (diagrams/builder.py). Using M_aa alone (the fixed-base law) would mistake
 the arm's inertia: H < M_aa, as part of each joint's torque goes into moving the base.
 
 With the thrusters on (a transfer, the arm held stowed) the base's generalized force u_b enters
@@ -35,8 +35,9 @@ vehicle's composite mass properties, which `vehicle.prepare_context` writes into
 The plant's actuators must be exactly the arm joints, in `arm_indices` order: the output feeds
 the plant's actuation input port.
 
-Cost: `control` takes about 23 us on the spatial model and 30 us on the planar one (median,
-this project's 2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices:
+Cost, measured when `control` still clipped its output (the Diagram's Saturation, in C++, does
+that now): about 23 us on the spatial model and 30 us on the planar one (median, this project's
+2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices:
 one permutation and one vector solve with M_bb), plus about 11 us for the port evaluation,
 against 10 us for the plant's own time derivatives. The output is cached per context (it
 depends on the inputs only), so each integrator stage evaluates it once.
@@ -54,14 +55,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 class ArmController(LeafSystem):
     """Inputs `state` (nq + nv, the plant's state), `arm_reference` (3 na = [q_ref, v_ref, a_ref]
     of the arm joints) and, optional, `applied_generalized_force` (nv, what the plant's port of
-    that name receives: thrusters, disturbance); output `arm_torque` (na), for the plant's
-    actuation input."""
+    that name receives: thrusters, disturbance); output `arm_torque` (na, unsaturated), for the
+    plant's actuation input."""
 
     def __init__(
         self,
         plant: MultibodyPlant,
         arm_indices,
-        torque_limits,
         natural_frequency: float,
         damping_ratio: float,
         *,
@@ -73,7 +73,6 @@ class ArmController(LeafSystem):
                 controller only reads it through its own context).
             arm_indices: the arm joints' indices in the plant's positions (= velocities), in the
                 plant's actuator order.
-            torque_limits: |tau_j| bound per arm joint [N m] (na).
             natural_frequency: wn [rad/s] > 0.
             damping_ratio: zeta > 0.
             configure_context: called once as `configure_context(plant, context)` on the
@@ -88,9 +87,6 @@ class ArmController(LeafSystem):
         if na == 0 or len(set(arm.tolist())) != na or arm.min() < 0 or arm.max() >= nv:
             raise ValueError(f"arm_indices must be distinct velocity indices (< {nv}), got {arm}")
         self._check_actuators(plant, arm)
-        limits = np.asarray(torque_limits, float).ravel()
-        if limits.shape != (na,) or not np.all(limits > 0):
-            raise ValueError(f"torque_limits must be {na} bounds > 0 [N m], got {torque_limits}")
         if not (natural_frequency > 0 and damping_ratio > 0):
             raise ValueError(
                 f"natural_frequency and damping_ratio must be > 0, got {natural_frequency}, "
@@ -106,7 +102,6 @@ class ArmController(LeafSystem):
         self._nb = nv - na
         # No gravity in free space: skip its (small) cost then, keep it for a general plant.
         self._gravity = bool(np.any(plant.gravity_field().gravity_vector()))
-        self.torque_limits = limits
         self._arm_q = arm.copy()  # the arm's positions and velocities in the plant state
         self._arm_v = plant.num_positions() + arm
         self.kp = float(natural_frequency) ** 2
@@ -167,7 +162,7 @@ class ArmController(LeafSystem):
         return H, c
 
     def control(self, state, arm_reference, applied_force=None) -> np.ndarray:
-        """The saturated arm torque (na) for one plant state, [q_ref, v_ref, a_ref] and applied
+        """The arm torque (na) [N m] for one plant state, [q_ref, v_ref, a_ref] and applied
         generalized force (nv; zero when None)."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
@@ -183,8 +178,7 @@ class ArmController(LeafSystem):
         nb = self._nb
         M, bias = self._dynamics(state, applied_force)
         y = np.linalg.solve(M[:nb, :nb], M[:nb, nb:] @ acceleration + bias[:nb])
-        tau = M[nb:, nb:] @ acceleration + bias[nb:] - M[nb:, :nb] @ y
-        return np.minimum(np.maximum(tau, -self.torque_limits), self.torque_limits)
+        return M[nb:, nb:] @ acceleration + bias[nb:] - M[nb:, :nb] @ y
 
     def _calc_arm_torque(self, context, output) -> None:
         applied = self.applied_force_port

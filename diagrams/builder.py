@@ -1,7 +1,7 @@
 """The mission Diagram: plant and scene, tracker, supervisor, arm, disturbance, loggers, visualizer.
 
-    supervisor.reference -> tracker -> thruster_switch -> (+ disturbance) -> force_selector
-        -> plant.applied_generalized_force
+    supervisor.reference -> tracker -> thrust_saturation -> thruster_switch -> (+ disturbance)
+        -> force_selector -> plant.applied_generalized_force
     plant.state -> state_selector -> tracker.state, supervisor.state, state logger
 
 With arm captures (`capture="arm"`, the default; docs/method.md, section 11) the arm joints are
@@ -9,7 +9,7 @@ free in the simulation plant and three more systems close the arm's loop:
 
     supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
     supervisor.thrusters -> thruster_switch (PortSwitch: tracker or zero; the base floats free)
-    capture_sequencer.arm_reference -> arm_controller -> plant.actuation
+    capture_sequencer.arm_reference -> arm_controller -> arm_torque_saturation -> plant.actuation
     plant.state -> capture_sequencer.plant_state, arm_controller.state
 
 With pose captures the arm is locked stowed and its actuation is a constant zero.
@@ -17,7 +17,9 @@ With pose captures the arm is locked stowed and its actuation is a constant zero
 The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
 spatial); the plant has more (the arm's joints, stowed by `vehicle.prepare_context`: locked for
 pose captures, free for the arm's) and, spatial, in another order. Two MatrixGain selectors built
-from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The static scene is the vehicle's own
+from `vehicle.plant_indices(plant)` map between them (diagrams/coordinates.py). The thrusters'
+command and the arm's torques are clipped to their bounds by Drake `Saturation` systems (the
+vehicle's input bounds, the arm joints' effort limits). The static scene is the vehicle's own
 (diagrams/scene.py, `make_scene`); the debris is a geometry source of its own (diagrams/debris.py,
 `DebrisPoses`), following the plant's body poses by one carrier code per task (diagrams/carrier.py;
 the capture sequencer's, or all `Carrier.AT_TASK` with pose captures).
@@ -39,7 +41,13 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LogVectorOutput,
+    MatrixGain,
+    Saturation,
+)
 
 from diagrams.arm_controller import ArmController
 from diagrams.capture_sequencer import ArmCaptureSequencer
@@ -73,6 +81,7 @@ ARM_ACTUATION, PLANT_STATE_LOGGER, ARM_TORQUE_LOGGER = (
     "plant_state_logger",
     "arm_torque_logger",
 )
+THRUST_SATURATION, ARM_TORQUE_SATURATION = "thrust_saturation", "arm_torque_saturation"
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -132,7 +141,7 @@ def make_mission_diagram(
     plant, scene_graph, scene, debris = _add_plant_scene_and_debris(builder, scenario, vehicle)
     vehicle_state, force_selector = _add_selectors(builder, vehicle, plant)
     supervisor, command_port = _add_tracking(
-        builder, scenario, plan, planner, capture, vehicle_state
+        builder, scenario, vehicle, plan, planner, capture, vehicle_state
     )
     if capture == "arm":
         command_port, arm_torque_port = _add_arm(
@@ -207,17 +216,20 @@ def _add_selectors(builder, vehicle, plant):
     return state_selector.get_output_port(), force_selector
 
 
-def _add_tracking(builder, scenario, plan, planner, capture, vehicle_state):
-    """The tracker and the supervisor, on the vehicle's state; returns (the supervisor, the
-    tracker's command port)."""
+def _add_tracking(builder, scenario, vehicle, plan, planner, capture, vehicle_state):
+    """The tracker, its saturation to the vehicle's input bounds and the supervisor, on the
+    vehicle's state; returns (the supervisor, the saturated command port)."""
     tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
     supervisor = builder.AddNamedSystem(
         SUPERVISOR, MissionSupervisor(scenario, plan, planner, capture=capture)
     )
+    u_min, u_max = vehicle.input_bounds()
+    saturation = builder.AddNamedSystem(THRUST_SATURATION, Saturation(u_min, u_max))
     builder.Connect(vehicle_state, tracker.state_port)
     builder.Connect(vehicle_state, supervisor.state_port)
     builder.Connect(supervisor.reference_port, tracker.reference_port)
-    return supervisor, tracker.generalized_force_port
+    builder.Connect(tracker.generalized_force_port, saturation.get_input_port())
+    return supervisor, saturation.get_output_port()
 
 
 def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
@@ -253,7 +265,7 @@ def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> Non
 
 def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port, force_selector):
     """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
-    switched thruster command port, the arm torque port)."""
+    switched thruster command port, the saturated arm torque port)."""
     arm = scenario.arm
     switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
     builder.Connect(command_port, switch.GetInputPort("on"))
@@ -271,23 +283,25 @@ def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port
         ArmController(
             plant,
             vehicle.arm_indices(plant),
-            vehicle.joint_torque_limits(plant),
             arm.natural_frequency,
             arm.damping_ratio,
             # The controller's own context gets the simulation's mass properties (planar).
             configure_context=lambda p, c: vehicle.prepare_context(p, c, lock_arm=False),
         ),
     )
+    limits = np.asarray(vehicle.joint_torque_limits(plant), float)
+    saturation = builder.AddNamedSystem(ARM_TORQUE_SATURATION, Saturation(-limits, limits))
     builder.Connect(plant.get_state_output_port(), sequencer.state_port)
     builder.Connect(plant.get_state_output_port(), controller.state_port)
     builder.Connect(supervisor.capture_request_port, sequencer.request_port)
     builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
     builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
-    builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
+    builder.Connect(controller.arm_torque_port, saturation.get_input_port())
+    builder.Connect(saturation.get_output_port(), plant.get_actuation_input_port())
     builder.Connect(sequencer.carrier_port, debris.carrier_port)
     # The thrusters' force in the arm's bias: the stowed arm holds while they push.
     builder.Connect(force_selector.get_output_port(), controller.applied_force_port)
-    return switch.get_output_port(), controller.arm_torque_port
+    return switch.get_output_port(), saturation.get_output_port()
 
 
 def _hold_arm(builder, plant, debris) -> None:

@@ -22,7 +22,6 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams.arm_logic import ArmAbortRecord, ArmCaptureRecord
 from diagrams.builder import (
-    ARM_CONTROLLER,
     ARM_TORQUE_LOGGER,
     CAPTURE_SEQUENCER,
     COMMAND_LOGGER,
@@ -58,12 +57,14 @@ class SimulationLogs:
 
     t: np.ndarray  # (N,) [s]
     state: np.ndarray  # (N, 2 n) [q, v], e.g. planar [x, y, theta, vx, vy, omega]
-    # (N, n) the thrusters' u, e.g. planar [Fx, Fy, tau]: the tracker's output, zero while an
-    # arm capture has them off (before the disturbance)
+    # (N, n) the thrusters' u, e.g. planar [Fx, Fy, tau]: the tracker's output saturated to the
+    # input bounds, zero while an arm capture has them off (before the disturbance)
     command: np.ndarray
     status: np.ndarray  # (N, len(MissionStatus fields)), see diagrams.supervisor.MissionStatus
     plant_state: np.ndarray  # (N, nq + nv) the simulation plant's [q, v] (base and arm joints)
-    arm_torque: np.ndarray  # (N, na) the ArmController's joint torques [N m]; (N, 0) pose captures
+    # (N, na) the ArmController's joint torques saturated to the effort limits [N m]; (N, 0)
+    # with pose captures
+    arm_torque: np.ndarray
 
 
 @dataclass
@@ -144,7 +145,7 @@ def simulate_mission(
     )
     supervisor = diagram.GetSubsystemByName(SUPERVISOR)
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
-    arm_captures, arm_aborts, torque_limits = _arm_records(diagram, context, capture)
+    arm_captures, arm_aborts, torque_limits = _arm_records(scenario, diagram, context, capture)
     return SimulationResult(
         scenario=scenario.name,
         method=getattr(plan, "method", method),
@@ -202,14 +203,15 @@ def _fly(simulator, diagram, scenario, plan, progress: bool, capture: str, meshc
     return wall, logs, recording
 
 
-def _arm_records(diagram, context, capture: str):
+def _arm_records(scenario, diagram, context, capture: str):
     """(the arm's capture records, its aborts, the joint torque limits [N m]) of a finished run;
     empty and None with pose captures."""
     if capture != "arm":
         return [], [], None
     sequencer = diagram.GetSubsystemByName(CAPTURE_SEQUENCER)
     arm = sequencer.get_progress(sequencer.GetMyContextFromRoot(context))
-    limits = np.asarray(diagram.GetSubsystemByName(ARM_CONTROLLER).torque_limits, float)
+    plant = diagram.GetSubsystemByName(PLANT)
+    limits = np.asarray(make_vehicle(scenario).joint_torque_limits(plant), float)
     return list(arm.records), list(arm.aborts), limits
 
 

@@ -1,14 +1,16 @@
-"""Trajectory tracking: feed-forward input plus PD feedback, saturated to the input bounds.
+"""Trajectory tracking: feed-forward input plus PD feedback.
 
-    u = clip(u_ff + K_p (q_ref - q) + K_d (v_ref - v), u_min, u_max)
+    u = u_ff + K_p (q_ref - q) + K_d (v_ref - v)
 
-per coordinate of the vehicle (docs/method.md, sections 2 and 10): q = [x, y, theta] planar or [x, y, z, roll, pitch,
-yaw] spatial, v = q', u the generalized forces of q, the attitude errors wrapped to (-pi, pi].
-Gains come per coordinate group, translation and attitude. Planar, D = diag(m, m, Izz) has no
-Coriolis term, so a PD loop per axis around the planned feed-forward tracks the transcribed
-trajectory up to its transcription error. Spatial, D(q) couples the coordinates (attitude
-kinematics, offset centre of mass); the feed-forward is the plan's own D(q) q'' + C q', exact on
-the plan, and the per-coordinate PD closes the small errors around it.
+per coordinate of the vehicle (docs/method.md, sections 2 and 10): q = [x, y, theta] planar or
+[x, y, z, roll, pitch, yaw] spatial, v = q', u the generalized forces of q, the attitude errors
+wrapped to (-pi, pi]. The mission Diagram saturates u to the vehicle's input bounds with Drake's
+`Saturation` after this system (diagrams/builder.py). Gains come per coordinate group, translation
+and attitude. Planar, D = diag(m, m, Izz) has no Coriolis term, so a PD loop per axis around the
+planned feed-forward tracks the transcribed trajectory up to its transcription error. Spatial, D(q)
+couples the coordinates (attitude kinematics, offset centre of mass); the feed-forward is the
+plan's own D(q) q'' + C q', exact on the plan, and the per-coordinate PD closes the small errors
+around it.
 
 Two gain sets: transfer gains while the reference moves, and stiffer station-keeping ("capture")
 gains on the translation while it holds a pose at rest (v_ref = 0 and u_ff = 0 exactly: what the
@@ -30,14 +32,14 @@ from mission.vehicles.registry import make_vehicle
 
 class TrajectoryTracker(LeafSystem):
     """Inputs `reference` (3 n) = [q_ref, v_ref, u_ff] and `state` (2 n) = [q, v]; output
-    `generalized_force` (n), for a vehicle with n coordinates (3 planar, 6 spatial)."""
+    `generalized_force` (n, unsaturated), for a vehicle with n coordinates (3 planar, 6
+    spatial)."""
 
-    def __init__(self, kp, kd, u_min, u_max, *, attitude_indices, kp_hold=None, kd_hold=None):
+    def __init__(self, kp, kd, *, attitude_indices, kp_hold=None, kd_hold=None):
         """
         Args:
             kp: transfer position gains per coordinate (n) [N/m or N m/rad].
             kd: transfer velocity gains per coordinate (n) [N s/m or N m s/rad].
-            u_min, u_max: saturation per coordinate (n) [N or N m].
             attitude_indices: the angle coordinates of q, whose errors are wrapped.
             kp_hold, kd_hold: station-keeping gains (n each), used while the reference is at rest;
                 the transfer gains when None.
@@ -48,12 +50,10 @@ class TrajectoryTracker(LeafSystem):
         self.kd = np.asarray(kd, float).reshape(n)
         self.kp_hold = self.kp if kp_hold is None else np.asarray(kp_hold, float).reshape(n)
         self.kd_hold = self.kd if kd_hold is None else np.asarray(kd_hold, float).reshape(n)
-        self.u_min = np.asarray(u_min, float).reshape(n)
-        self.u_max = np.asarray(u_max, float).reshape(n)
         self.attitude_indices = np.asarray(attitude_indices, int).ravel()
         gains = np.concatenate([self.kp, self.kd, self.kp_hold, self.kd_hold])
-        if np.any(gains < 0) or np.any(self.u_min > self.u_max):
-            raise ValueError("TrajectoryTracker needs gains >= 0 and u_min <= u_max")
+        if np.any(gains < 0):
+            raise ValueError(f"TrajectoryTracker needs gains >= 0, got {gains}")
         if np.any((self.attitude_indices < 0) | (self.attitude_indices >= n)):
             raise ValueError(f"attitude_indices {attitude_indices} are not coordinates of q ({n})")
         self.reference_port = self.DeclareVectorInputPort("reference", 3 * n)
@@ -65,8 +65,7 @@ class TrajectoryTracker(LeafSystem):
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> TrajectoryTracker:
         """Gains per group from `scenario.simulation` (translation: position/velocity gains,
-        capture gains while holding; attitude: attitude/angular-rate gains throughout),
-        saturation from the vehicle's input bounds."""
+        capture gains while holding; attitude: attitude/angular-rate gains throughout)."""
         sim = scenario.simulation
         vehicle = make_vehicle(scenario)
         attitude = list(vehicle.attitude_indices)
@@ -76,12 +75,9 @@ class TrajectoryTracker(LeafSystem):
             gains[attitude] = rotation
             return gains
 
-        u_min, u_max = vehicle.input_bounds()
         return cls(
             per_coordinate(sim.position_gain, sim.attitude_gain),
             per_coordinate(sim.velocity_gain, sim.angular_rate_gain),
-            u_min,
-            u_max,
             attitude_indices=attitude,
             kp_hold=per_coordinate(sim.capture_position_gain, sim.attitude_gain),
             kd_hold=per_coordinate(sim.capture_velocity_gain, sim.angular_rate_gain),
@@ -93,15 +89,14 @@ class TrajectoryTracker(LeafSystem):
         return (self.kp_hold, self.kd_hold) if at_rest else (self.kp, self.kd)
 
     def control(self, reference: np.ndarray, state: np.ndarray) -> np.ndarray:
-        """The saturated command for one reference [q_ref, v_ref, u_ff] and state [q, v]."""
+        """The command u (n) for one reference [q_ref, v_ref, u_ff] and state [q, v]."""
         reference, state = np.asarray(reference, float), np.asarray(state, float)
         n = self.num_coordinates
         q_error = reference[:n] - state[:n]
         q_error[self.attitude_indices] = wrap_angle(q_error[self.attitude_indices])
         v_error = reference[n : 2 * n] - state[n:]
         kp, kd = self.gains(reference)
-        u = reference[2 * n :] + kp * q_error + kd * v_error
-        return np.clip(u, self.u_min, self.u_max)
+        return reference[2 * n :] + kp * q_error + kd * v_error
 
     def _calc_generalized_force(self, context, output) -> None:
         reference = self.reference_port.Eval(context)

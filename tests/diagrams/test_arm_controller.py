@@ -1,4 +1,5 @@
-"""ArmController: computed torque on the free-floating arm; saturation, hold, momentum, ports."""
+"""ArmController: computed torque on the free-floating arm; hold, momentum, ports. (Its torques
+are saturated by the Diagram's `arm_torque_saturation`: tests/diagrams/test_diagram.py.)"""
 
 import math
 
@@ -43,7 +44,7 @@ def torque_limits(plant):
 
 
 def make_controller(plant):
-    return ArmController(plant, arm_indices(plant), torque_limits(plant), WN, ZETA)
+    return ArmController(plant, arm_indices(plant), WN, ZETA)
 
 
 def plant_state(vehicle, plant, arm, arm_rates=(0.0, 0.0, 0.0), base=None, base_rates=None):
@@ -135,29 +136,14 @@ def test_thruster_force_on_the_base_is_compensated(vehicle):
     np.testing.assert_allclose(evaluate(controller, state, hold), 0.0, atol=1e-12)
 
 
-def test_saturates_to_the_torque_limits(vehicle):
-    plant = make_plant(vehicle)
-    controller = make_controller(plant)
-    state = plant_state(vehicle, plant, arm=vehicle.stowed_joints)
-    # Far off and told to accelerate hard (the folded arm's yaw inertia is small: 0.0025 kg m^2).
-    far = [2.5, 1.5, -2.0, 0.0, 0.0, 0.0, 300.0, 300.0, -300.0]
-    torque = evaluate(controller, state, far)
-    np.testing.assert_allclose(np.abs(torque), torque_limits(plant))
-    np.testing.assert_array_equal(
-        np.sign(torque), np.sign(np.subtract(far[:3], vehicle.stowed_joints))
-    )
-
-
 def test_rejects_a_plant_whose_actuators_are_not_the_arm_joints(vehicle):
     plant = make_plant(vehicle)
     with pytest.raises(ValueError, match="actuators must be the arm joints"):
-        ArmController(plant, arm_indices(plant)[::-1], torque_limits(plant), WN, ZETA)
+        ArmController(plant, arm_indices(plant)[::-1], WN, ZETA)
     with pytest.raises(ValueError, match="actuators must be the arm joints"):
-        ArmController(plant, arm_indices(plant)[:2], [0.5, 0.5], WN, ZETA)
-    with pytest.raises(ValueError, match="torque_limits"):
-        ArmController(plant, arm_indices(plant), [0.5, 0.5], WN, ZETA)
+        ArmController(plant, arm_indices(plant)[:2], WN, ZETA)
     with pytest.raises(ValueError, match="natural_frequency"):
-        ArmController(plant, arm_indices(plant), torque_limits(plant), 0.0, ZETA)
+        ArmController(plant, arm_indices(plant), 0.0, ZETA)
 
 
 class MinimumJerkReference(LeafSystem):
@@ -219,7 +205,8 @@ def test_holds_a_joint_target_against_the_free_floating_base(vehicle):
     plant, context, torques, _ = simulate_free_floating(vehicle, reference, start, 6.0, 1e-6)
     q = plant.GetPositions(context)[arm_indices(plant)]
     v = plant.GetVelocities(context)[arm_indices(plant)]
-    # e(t) = e0 (1 + wn t) exp(-wn t) when unsaturated: 0.3 rad -> 2e-10 rad after 6 s.
+    # e(t) = e0 (1 + wn t) exp(-wn t) when unsaturated: 0.3 rad -> 2e-10 rad after 6 s. The
+    # torques stay inside the effort limits: in the mission the Saturation would not act.
     np.testing.assert_allclose(q, target, atol=1e-4)
     np.testing.assert_allclose(v, 0.0, atol=1e-4)
     limits = torque_limits(plant)[:, None]

@@ -162,6 +162,40 @@ def test_arm_captures_add_the_arm_loop(scenario):
         build(scenario, capture="hand")
 
 
+def saturate(diagram, name, u):
+    saturation = diagram.GetSubsystemByName(name)
+    context = saturation.CreateDefaultContext()
+    saturation.get_input_port().FixValue(context, np.asarray(u, float))
+    return saturation.get_output_port().Eval(context)
+
+
+@pytest.mark.parametrize("capture", ["arm", "pose"])
+def test_commands_are_saturated_to_the_vehicles_bounds(scenario, capture):
+    diagram = build(scenario, capture=capture)
+    u_min, u_max = make_vehicle(scenario).input_bounds()
+    np.testing.assert_array_equal(
+        saturate(diagram, names.THRUST_SATURATION, [1, -1, 1]), [u_max[0], u_min[1], u_max[2]]
+    )
+    np.testing.assert_array_equal(
+        saturate(diagram, names.THRUST_SATURATION, [0.01, 0, -1e-3]), [0.01, 0, -1e-3]
+    )
+    tracker = diagram.GetSubsystemByName(names.TRACKER)
+    saturation = diagram.GetSubsystemByName(names.THRUST_SATURATION)
+    assert diagram.AreConnected(tracker.generalized_force_port, saturation.get_input_port())
+
+
+def test_arm_torques_are_saturated_to_the_joints_effort_limits(scenario):
+    diagram = build(scenario)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    limits = make_vehicle(scenario).joint_torque_limits(plant)
+    torque = saturate(diagram, names.ARM_TORQUE_SATURATION, [10.0, -10.0, 1e-4])
+    np.testing.assert_array_equal(torque, [limits[0], -limits[1], 1e-4])
+    controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
+    saturation = diagram.GetSubsystemByName(names.ARM_TORQUE_SATURATION)
+    assert diagram.AreConnected(controller.arm_torque_port, saturation.get_input_port())
+    assert diagram.AreConnected(saturation.get_output_port(), plant.get_actuation_input_port())
+
+
 def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
     planner = CubicPlanner(scenario)
     plan = planner.plan()

@@ -1,4 +1,5 @@
-"""TrajectoryTracker: feed-forward plus PD feedback, attitude wrap, gain schedule, saturation."""
+"""TrajectoryTracker: feed-forward plus PD feedback, attitude wrap, gain schedule. (Its command is
+saturated by the Diagram's `thrust_saturation`: tests/diagrams/test_diagram.py.)"""
 
 import math
 
@@ -11,14 +12,11 @@ from mission.vehicles.base import wrap_angle
 
 KP, KD = [0.5, 0.5, 0.2], [4.0, 4.0, 0.3]
 KP_HOLD, KD_HOLD = [8.0, 8.0, 0.2], [16.0, 16.0, 0.3]
-U_MAX = np.array([0.5, 0.5, 0.05])
 
 
 @pytest.fixture
 def tracker():
-    return TrajectoryTracker(
-        KP, KD, -U_MAX, U_MAX, attitude_indices=[2], kp_hold=KP_HOLD, kd_hold=KD_HOLD
-    )
+    return TrajectoryTracker(KP, KD, attitude_indices=[2], kp_hold=KP_HOLD, kd_hold=KD_HOLD)
 
 
 def evaluate(tracker, reference, state):
@@ -77,16 +75,7 @@ def test_a_reference_at_rest_uses_the_station_keeping_gains(tracker):
     assert u[0] == pytest.approx(1e-9 + 0.5 * 0.01 + 4.0 * (-0.001))
 
 
-def test_saturates_per_axis(tracker):
-    reference = [10.0, -10.0, 3.0, 0, 0, 0, 0.1, 0, 0]
-    state = np.zeros(6)
-    np.testing.assert_allclose(evaluate(tracker, reference, state), [0.5, -0.5, 0.05])
-    reference = [0.0, 0.0, 0.0, 0, 0.01, 0, 0.0, 0.4, 0.0]  # only y saturates
-    u = evaluate(tracker, reference, [0.0, -0.3, 0.0, 0.0, 0.0, 0.0])  # 0.4 + 0.15 + 0.04
-    assert u[1] == 0.5 and u[0] == 0.0 and u[2] == 0.0
-
-
-def test_gains_and_bounds_come_from_the_scenario():
+def test_gains_come_from_the_scenario():
     scenario = load_scenario("table1")
     tracker = TrajectoryTracker.from_scenario(scenario)
     sim = scenario.simulation
@@ -96,14 +85,11 @@ def test_gains_and_bounds_come_from_the_scenario():
     np.testing.assert_array_equal(
         tracker.kd_hold, [sim.capture_velocity_gain] * 2 + [sim.angular_rate_gain]
     )
-    np.testing.assert_array_equal(
-        tracker.u_max, [scenario.bounds.force] * 2 + [scenario.bounds.torque]
-    )
 
 
 def test_rejects_negative_gains():
     with pytest.raises(ValueError):
-        TrajectoryTracker([-1, 0, 0], KD, -U_MAX, U_MAX, attitude_indices=[2])
+        TrajectoryTracker([-1, 0, 0], KD, attitude_indices=[2])
 
 
 @pytest.fixture(scope="module")
@@ -115,12 +101,11 @@ def test_spatial_tracker_speaks_the_six_coordinates(debris3d):
     tracker = TrajectoryTracker.from_scenario(debris3d)
     assert tracker.reference_port.size() == 18 and tracker.state_port.size() == 12
     assert tracker.generalized_force_port.size() == 6
-    sim, bounds = debris3d.simulation, debris3d.bounds
+    sim = debris3d.simulation
     np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + [sim.attitude_gain] * 3)
     np.testing.assert_array_equal(
         tracker.kd_hold, [sim.capture_velocity_gain] * 3 + [sim.angular_rate_gain] * 3
     )
-    np.testing.assert_array_equal(tracker.u_max, [bounds.force] * 3 + [bounds.torque] * 3)
     np.testing.assert_array_equal(tracker.attitude_indices, [3, 4, 5])
 
 
@@ -146,15 +131,10 @@ def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3
     np.testing.assert_allclose(u, expected, atol=1e-12)
 
 
-def test_spatial_hold_gains_and_saturation(debris3d):
+def test_spatial_hold_gains(debris3d):
     tracker = TrajectoryTracker.from_scenario(debris3d)
-    sim, bounds = debris3d.simulation, debris3d.bounds
+    sim = debris3d.simulation
     hold = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 12  # a pose at rest: station keeping
     u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
     assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
     assert u[5] == pytest.approx(sim.attitude_gain * (-0.01))
-    far = [10.0, -10.0, 10.0, 1.0, -1.0, 3.0] + [0.0] * 6 + [0.01] + [0.0] * 5
-    np.testing.assert_allclose(
-        evaluate(tracker, far, np.zeros(12)),
-        [bounds.force, -bounds.force, bounds.force, bounds.torque, -bounds.torque, bounds.torque],
-    )
