@@ -14,9 +14,12 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
-from diagrams import ActiveLeg, make_mission_diagram, simulate, simulate_mission
 from diagrams import builder as names
+from diagrams import simulate
+from diagrams.builder import make_mission_diagram
 from diagrams.coordinates import set_vehicle_state
+from diagrams.mission_progress import ActiveLeg
+from diagrams.simulate import simulate_mission
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
@@ -83,9 +86,10 @@ class CubicPlan:
 
 class CubicPlanner:
     def __init__(self, scenario):
-        self.scenario, self.calls = scenario, []
+        self.scenario, self.calls, self.plans = scenario, [], 0
 
     def plan(self):
+        self.plans += 1
         start = self.scenario.start
         return CubicPlan(
             self.scenario,
@@ -154,8 +158,55 @@ def test_arm_captures_add_the_arm_loop(scenario):
     assert names.DEBRIS_CARRIER not in systems and names.ARM_ACTUATION not in systems
     plant = diagram.GetSubsystemByName(names.PLANT)
     assert plant.num_actuators() == 3  # the arm's joints; the thrusters are generalized forces
-    with pytest.raises(ScenarioError, match="capture"):
+    with pytest.raises(ScenarioError, match="capture: must be one of arm, pose"):
         build(scenario, capture="hand")
+
+
+def saturate(diagram, name, u):
+    saturation = diagram.GetSubsystemByName(name)
+    context = saturation.CreateDefaultContext()
+    saturation.get_input_port().FixValue(context, np.asarray(u, float))
+    return saturation.get_output_port().Eval(context)
+
+
+@pytest.mark.parametrize("capture", ["arm", "pose"])
+def test_commands_are_saturated_to_the_vehicles_bounds(scenario, capture):
+    diagram = build(scenario, capture=capture)
+    u_min, u_max = make_vehicle(scenario).input_bounds()
+    np.testing.assert_array_equal(
+        saturate(diagram, names.THRUST_SATURATION, [1, -1, 1]), [u_max[0], u_min[1], u_max[2]]
+    )
+    np.testing.assert_array_equal(
+        saturate(diagram, names.THRUST_SATURATION, [0.01, 0, -1e-3]), [0.01, 0, -1e-3]
+    )
+    tracker = diagram.GetSubsystemByName(names.TRACKER)
+    saturation = diagram.GetSubsystemByName(names.THRUST_SATURATION)
+    assert diagram.AreConnected(tracker.generalized_force_port, saturation.get_input_port())
+
+
+def test_arm_torques_are_saturated_to_the_joints_effort_limits(scenario):
+    diagram = build(scenario)
+    plant = diagram.GetSubsystemByName(names.PLANT)
+    limits = make_vehicle(scenario).joint_torque_limits(plant)
+    torque = saturate(diagram, names.ARM_TORQUE_SATURATION, [10.0, -10.0, 1e-4])
+    np.testing.assert_array_equal(torque, [limits[0], -limits[1], 1e-4])
+    controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
+    saturation = diagram.GetSubsystemByName(names.ARM_TORQUE_SATURATION)
+    assert diagram.AreConnected(controller.arm_torque_port, saturation.get_input_port())
+    assert diagram.AreConnected(saturation.get_output_port(), plant.get_actuation_input_port())
+
+
+def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    make_mission_diagram(scenario, plan=plan, planner=planner, capture="pose")
+    assert planner.plans == 1 and planner.calls == []
+    with pytest.raises(TypeError, match="plan"):
+        make_mission_diagram(scenario, planner=planner)  # the caller plans
+    result = simulate_mission(scenario, planner=planner, progress=False, capture="pose")
+    assert planner.plans == 2 and result.complete  # one plan for the one mission
+    simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
+    assert planner.plans == 2  # a plan given: none made
 
 
 def test_disturbance_and_visualizer_are_added_when_asked(scenario):
