@@ -10,7 +10,7 @@ The mission's and the arm's rules are plain Python (`mission_progress`, `mission
 `import diagrams.mission_logic` loads no Diagram plumbing).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,
@@ -47,7 +47,6 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "make_mission_diagram": "diagrams.builder",
         "SimulationLogs": "diagrams.simulate",
         "SimulationResult": "diagrams.simulate",
-        "load_plan": "diagrams.simulate",
         "simulate_mission": "diagrams.simulate",
     },
 )

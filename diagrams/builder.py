@@ -191,7 +191,7 @@ def _add_plant_scene_and_debris(builder, scenario, vehicle):
     # plant), so the simulation plant carries no collision geometry (mission.vehicles.models).
     vehicle.add_model(plant, parser, collision=False)
     scene = make_scene(scenario)
-    scene.add_geometry(plant, parser)
+    scene.add_geometry(plant)
     plant.Finalize()
     debris = builder.AddNamedSystem(DEBRIS, scene.make_debris(plant, scene_graph))
     builder.Connect(plant.get_body_poses_output_port(), debris.body_poses_port)

@@ -303,7 +303,7 @@ class MissionLogic:
             )
         plan, failure = None, ""
         try:
-            plan = planner.replan(self.planning_state(state), list(progress.done), list(remaining))
+            plan = planner.replan(self.planning_state(state), list(remaining))
         except (RuntimeError, ValueError) as error:
             failure = f"{type(error).__name__}: {error}"
         if plan is not None and not all(leg.success for leg in plan.legs):

@@ -26,7 +26,6 @@ import abc
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Meshcat, Rgba, SceneGraph, Sphere
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from diagrams.debris import DebrisPoses, debris_frame_name, hold_slot_poses
@@ -76,9 +75,8 @@ class Scene(abc.ABC):
         self.vehicle = make_vehicle(scenario)
 
     # --- geometry (before Finalize) -------------------------------------------------------------
-    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
+    def add_geometry(self, plant: MultibodyPlant) -> None:
         """Everything static; call before `plant.Finalize()`. (The debris is `make_debris`'s.)"""
-        del parser  # nothing static is parsed from a file any more
         self.add_obstacles(plant)
 
     @abc.abstractmethod
@@ -170,9 +168,9 @@ class Scene(abc.ABC):
 class PlanarScene(Scene):
     """The air-bearing table with obstacle columns and keep-out rings; paths at table height."""
 
-    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
+    def add_geometry(self, plant: MultibodyPlant) -> None:
         self.add_table(plant)
-        super().add_geometry(plant, parser)
+        super().add_geometry(plant)
 
     def point(self, position) -> np.ndarray:
         return np.array([position[0], position[1], 0.0])
@@ -257,8 +255,8 @@ class SpatialScene(Scene):
     def path_vertices(self, positions) -> np.ndarray:
         return np.asarray(positions, float).reshape(-1, 3).T
 
-    def add_geometry(self, plant: MultibodyPlant, parser: Parser) -> None:
-        super().add_geometry(plant, parser)
+    def add_geometry(self, plant: MultibodyPlant) -> None:
+        super().add_geometry(plant)
         self.add_task_markers(plant)
 
     def add_task_markers(self, plant: MultibodyPlant) -> None:

@@ -1,5 +1,5 @@
-"""Runs a whole mission in closed loop: plan (once), build the Diagram, simulate, optionally
-record; and reads a saved plan (`load_plan`) to fly it without planning.
+"""Runs a whole mission in closed loop: plan (once, unless a plan is given: a saved one comes from
+`mission.reporting.saved_plan.load_plan`), build the Diagram, simulate, optionally record.
 
 result = simulate_mission(load_scenario("table1"), record="out/mission.html")
 for capture in result.captures:
@@ -39,8 +39,6 @@ from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
-from mission.errors import ScenarioError
-from mission.legs.result import LegResult
 from mission.planning.methods import METHODS
 from mission.reporting.files import write_text_atomic
 from mission.scenario.types import Scenario
@@ -213,86 +211,6 @@ def _arm_records(scenario, diagram, context, capture: str):
     plant = diagram.GetSubsystemByName(PLANT)
     limits = np.asarray(make_vehicle(scenario).joint_torque_limits(plant), float)
     return list(arm.records), list(arm.aborts), limits
-
-
-def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None):
-    """The scenario and the `method`'s plan saved in a `mission plan --report` JSON file.
-
-    Args:
-        path: the report.
-        method: which of its methods' plans.
-        scenario: when given, it must have the report's tasks and leg problem (the simulation
-            settings may differ); the report's own scenario is used when None.
-
-    Returns:
-        (scenario, MissionPlan) with the report's fine legs, ready to fly without re-planning.
-
-    Raises:
-        ScenarioError: the file is not such a report, lacks the method, or its legs do not chain
-            from the start state through the sequence (one line naming the file and the field).
-    """
-    import json
-
-    path = Path(path)
-    try:
-        report = json.loads(path.read_text(encoding="utf-8"))
-        saved = Scenario.from_dict(report["scenario"], source=f"--plan {path}: scenario")
-        methods = dict(report["methods"])
-    except (OSError, ValueError, KeyError, TypeError) as error:
-        raise ScenarioError(
-            f"--plan {path}: not a `mission plan --report` file ({type(error).__name__}: {error})"
-        ) from None
-    if method not in methods:
-        raise ScenarioError(
-            f"--plan {path}: has no {method!r} plan (it has: "
-            f"{', '.join(methods) or 'none'}); choose one with --method"
-        )
-    entry = methods[method]
-    if scenario is not None and _plan_relevant(scenario) != _plan_relevant(saved):
-        raise ScenarioError(
-            f"--plan {path}: planned for another scenario ({saved.name!r}: "
-            "its tasks, start or leg problem differ from --scenario's)"
-        )
-    scenario = scenario or saved
-    try:
-        legs = [
-            LegResult.from_dict(leg, scenario.task(int(leg["to"])).position)
-            for leg in entry["legs"]
-        ]
-        plan = _saved_plan(scenario, method, entry, legs)
-    except (KeyError, TypeError, ValueError) as error:
-        raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
-    return scenario, plan
-
-
-def _plan_relevant(scenario: Scenario) -> dict:
-    data = scenario.to_dict()
-    return {key: value for key, value in data.items() if key not in ("name", "simulation")}
-
-
-def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
-    from mission.planning.planner import MissionPlan
-
-    sequence = [int(task) for task in entry["sequence"]]
-    if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
-        raise ValueError("its sequence and legs do not visit every task of the scenario once")
-    state = make_vehicle(scenario).rest_state(scenario.start.position, scenario.start.attitude)
-    for j, leg in enumerate(legs):
-        if not np.allclose(leg.start_state, state, atol=1e-6):
-            raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
-        state = leg.arrival_state
-    return MissionPlan(
-        method=method,
-        order=int(entry["order"]),
-        sequence=sequence,
-        legs=legs,
-        predicted_reward=float(entry["predicted_reward"]),
-        fine_reward=float(entry["fine_reward"]),
-        predicted_states=[leg.arrival_state for leg in legs],
-        solves=int(entry["solves"]),
-        iterations=int(entry["iterations"]),
-        wall_s=float(entry["wall_s"]),
-    )
 
 
 def _make_simulator(scenario: Scenario, diagram, capture: str):

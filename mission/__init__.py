@@ -13,7 +13,7 @@ The package is laid out by concept (docs/architecture.md):
 The names below are the most used ones, imported lazily (so `import mission` loads no pydrake).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

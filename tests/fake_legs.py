@@ -83,8 +83,8 @@ class FakePlanner:
         x0 = make_vehicle(self.scenario).rest_state(start.position, start.attitude)
         return FakePlan(self.scenario, x0, self.sequence)
 
-    def replan(self, state, done, remaining):
-        self.calls.append((np.array(state), list(done), list(remaining)))
+    def replan(self, state, remaining):
+        self.calls.append((np.array(state), list(remaining)))
         return FakePlan(self.scenario, state, remaining)
 
     @property

@@ -103,8 +103,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _simulate(args: argparse.Namespace, scenario):
     """Plans (or loads the saved plan) and flies it; the executor is closed at the end."""
-    from diagrams.simulate import load_plan, simulate_mission  # pydrake: after the checks
+    from diagrams.simulate import simulate_mission  # pydrake: after the checks
     from mission.planning.planner import MissionPlanner
+    from mission.reporting.saved_plan import load_plan
 
     plan = None
     if args.plan is not None:

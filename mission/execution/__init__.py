@@ -3,7 +3,7 @@ this process, a local process pool, Dask) and campaigns of the methods on many r
 (`campaign`).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

@@ -4,7 +4,7 @@ initial guesses (`guess`), the independent re-check against the plant (`check`),
 that counts solves (`cache`) and the persistent leg store (`store`).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

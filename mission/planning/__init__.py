@@ -4,7 +4,7 @@ method (`planner`), and sequencing on leg-reward models (`rewards`, the genetic 
 `genetic`, the exact `exact`).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

@@ -131,12 +131,12 @@ class MissionPlanner:
         """Plans every task of the scenario from its start state."""
         return self._run(start_state=None, task_ids=self.scenario.task_ids)
 
-    def replan(self, state, done: list[int], remaining: list[int]) -> MissionPlan:
-        """Plans the `remaining` tasks from `state` (e.g. the true state in closed loop).
+    def replan(self, state, remaining: list[int]) -> MissionPlan:
+        """Plans the `remaining` tasks from `state` (e.g. the true state in closed loop; the tasks
+        already done are flown, only the state they led to matters).
 
         Every leg already solved from the same state to the same target is reused.
         """
-        del done  # the past legs are flown; only the state they led to matters
         return self._run(start_state=np.asarray(state, float), task_ids=list(remaining))
 
     # --- the three methods -------------------------------------------------------------------

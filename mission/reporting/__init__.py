@@ -1,8 +1,9 @@
 """What a run tells its user: the JSON report and printed tables (`report`), files written
-atomically (`files`), the figures (`plots`, `plots_spatial`) and progress bars (`progress`).
+atomically (`files`), the figures (`plots`, `plots_spatial`), progress bars (`progress`), and
+saved plans read back from a report (`saved_plan`).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,
@@ -15,5 +16,6 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "write_json_atomic": "mission.reporting.files",
         "write_text_atomic": "mission.reporting.files",
         "progress_bar": "mission.reporting.progress",
+        "load_plan": "mission.reporting.saved_plan",
     },
 )

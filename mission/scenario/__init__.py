@@ -4,7 +4,7 @@ the plain-data schema (`schema`), seeded random layouts (`layouts`) and the buil
 (`builtin/`).
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

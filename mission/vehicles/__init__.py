@@ -4,7 +4,7 @@ dynamics (`rigid_body`), the SDF models (`models`), the registry by name (`regis
 grasp planning (`grasp`). The vehicles never import the leg solver: the solver asks them.
 """
 
-from mission._exports import lazy_exports
+from mission.exports import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(
     __name__,

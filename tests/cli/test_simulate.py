@@ -6,12 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.simulate import load_plan, simulate_mission
+from diagrams.simulate import simulate_mission
 from mission.cli.main import main
 from mission.errors import ScenarioError
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.reporting.report import make_report
+from mission.reporting.saved_plan import load_plan
 from mission.scenario.loading import load_scenario
 
 

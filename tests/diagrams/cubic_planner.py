@@ -78,8 +78,8 @@ class FakePlanner:
         x0 = make_vehicle(self.scenario).rest_state(start.position, start.attitude)
         return self.chain(x0, list(TASKS), offset=self.offset)
 
-    def replan(self, state, done, remaining):
-        self.calls.append((np.array(state), list(done), list(remaining)))
+    def replan(self, state, remaining):
+        self.calls.append((np.array(state), list(remaining)))
         plan = self.chain(np.asarray(state, float), remaining)
         if self.fail_replans:
             plan.legs[0] = LegResult(

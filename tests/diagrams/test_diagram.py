@@ -97,8 +97,8 @@ class CubicPlanner:
             TASKS,
         )
 
-    def replan(self, state, done, remaining):
-        self.calls.append((np.array(state), list(done), list(remaining)))
+    def replan(self, state, remaining):
+        self.calls.append((np.array(state), list(remaining)))
         return CubicPlan(self.scenario, np.asarray(state, float), remaining)
 
     @property

@@ -120,9 +120,9 @@ def test_an_arrival_beyond_xi_of_the_next_start_replans_from_the_true_state(scen
     logic, planner, plan, progress = make(scenario, offset=offset)
     arrival = plan.legs[0].arrival_state
     progress = logic.step(progress, planner, arrival, plan.legs[0].toa)
-    ((state, done, remaining),) = planner.calls
+    ((state, remaining),) = planner.calls
     np.testing.assert_allclose(state, arrival)
-    assert done == [TASKS[0]] and remaining == [TASKS[1]]
+    assert remaining == [TASKS[1]] and progress.done == (TASKS[0],)
     (record,) = progress.replans
     assert record.reason == "arrival" and record.deviation == pytest.approx(0.2)
     assert record.succeeded and record.sequence == (TASKS[1],)
@@ -135,9 +135,9 @@ def test_a_tracking_deviation_beyond_xi_replans_every_remaining_task(scenario):
     logic, planner, plan, progress = make(scenario)
     off = shifted(plan.legs[0].start_state, 0.0, 0.15)  # 0.15 m off at the leg's start
     progress = logic.step(progress, planner, off, 0.0)
-    ((state, done, remaining),) = planner.calls
+    ((state, remaining),) = planner.calls
     np.testing.assert_allclose(state, off)
-    assert done == [] and remaining == list(TASKS)
+    assert remaining == list(TASKS) and progress.done == ()
     (record,) = progress.replans
     assert record.reason == "tracking" and record.deviation == pytest.approx(0.15)
     assert progress.replan_after == scenario.simulation.replan_interval
@@ -269,7 +269,7 @@ def test_an_arm_capture_that_left_the_base_beyond_xi_replans(scenario):
     progress = logic.step(progress, planner, drifted, 18.5, [1, 0])
     assert [r.reason for r in progress.replans] == ["arrival"]
     np.testing.assert_allclose(planner.calls[0][0], drifted)
-    assert planner.calls[0][2] == [TASKS[1]]
+    assert planner.calls[0][1] == [TASKS[1]]
 
 
 def test_an_aborted_grasp_undoes_the_capture_and_flies_back(scenario):
@@ -282,7 +282,7 @@ def test_an_aborted_grasp_undoes_the_capture_and_flies_back(scenario):
     (replan,) = progress.replans
     assert replan.reason == "regrasp" and replan.succeeded
     np.testing.assert_allclose(planner.calls[0][0], pushed)
-    assert planner.calls[0][2] == list(TASKS)  # this task again first
+    assert planner.calls[0][1] == list(TASKS)  # this task again first
     assert progress.active.task == TASKS[0] and progress.active.start_time == 25.0
     # The task's TOA clock kept running: captured again at 40 s, its leg took 40 s.
     progress = logic.step(progress, planner, progress.active.leg.arrival_state, 40.0, [0, 1])

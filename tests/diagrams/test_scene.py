@@ -28,7 +28,7 @@ def build_with_debris(scenario):
     parser = configure_parser(Parser(plant))
     make_vehicle(scenario).add_model(plant, parser)
     scene = make_scene(scenario)
-    scene.add_geometry(plant, parser)
+    scene.add_geometry(plant)
     plant.Finalize()
     debris = scene.make_debris(plant, scene_graph)
     inspector = scene_graph.model_inspector()

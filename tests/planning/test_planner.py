@@ -224,7 +224,7 @@ def test_replan_from_a_new_state_reuses_legs_and_plans_only_the_remaining_tasks(
     first = planner.plan()
     done = first.sequence[:1]
     state = first.legs[0].arrival_state
-    replanned = planner.replan(state, done, [t for t in scenario.task_ids if t not in done])
+    replanned = planner.replan(state, [t for t in scenario.task_ids if t not in done])
     assert sorted(replanned.sequence) == sorted(set(scenario.task_ids) - set(done))
     np.testing.assert_allclose(replanned.legs[0].start_state, state)
     calls = cache.solver.calls
