@@ -40,6 +40,7 @@ from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
 from mission.planning.methods import METHODS
+from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_text_atomic
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
@@ -172,8 +173,6 @@ def _plan_once(scenario, method: str, progress: bool, planner, plan):
     when none is given."""
     started = time.perf_counter()
     if planner is None:
-        from mission.planning.planner import MissionPlanner
-
         planner = MissionPlanner(scenario, method=method, progress=progress)
     if plan is None:
         plan = planner.plan()

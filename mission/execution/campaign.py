@@ -33,6 +33,7 @@ from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
+from mission.reporting.report import plan_summary
 from mission.scenario.layouts import random_layout
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
@@ -81,13 +82,7 @@ def run_layout(spec: CampaignSpec, index: int, store_root: str | None) -> dict:
             scenario, method=method, progress=False, workers=1, store=store
         ).plan()
         methods[method] = {
-            "fine_reward": plan.fine_reward,
-            "predicted_reward": plan.predicted_reward,
-            "solves": plan.solves,
-            "store_hits": plan.store_hits,
-            "iterations": plan.iterations,
-            "wall_s": plan.wall_s,
-            "sequence": list(plan.sequence),
+            **plan_summary(plan),
             "success": plan.success,
             "failed_statuses": sorted({leg.status for leg in plan.legs if not leg.success}),
         }

@@ -27,27 +27,9 @@ def _greedy_sequence(W, tasks: int) -> np.ndarray:
     return np.array(sequence, dtype=np.intp)
 
 
-def _options(
-    population,
-    generations,
-    crossover_probability,
-    mutation_probability,
-    tournament_size,
-    elite_count,
-    stall_generations,
-    local_search_fraction,
-):
-    """The options as the scenario's `GeneticAlgorithm` block, validated by the scenario's rules
-    (`validate_ga`); the local-search share, which no scenario sets, is checked here."""
-    options = GeneticAlgorithm(
-        population=population,
-        generations=generations,
-        crossover_probability=crossover_probability,
-        mutation_probability=mutation_probability,
-        tournament_size=tournament_size,
-        elite_count=elite_count,
-        stall_generations=stall_generations,
-    )
+def _validated(options: GeneticAlgorithm, local_search_fraction) -> GeneticAlgorithm:
+    """The options, validated by the scenario's rules (`validate_ga`); the local-search share,
+    which no scenario sets, is checked here."""
     validate_ga(options, path="genetic_algorithm")
     if isinstance(local_search_fraction, bool) or not 0 <= local_search_fraction <= 1:
         raise ValueError(
@@ -224,16 +206,16 @@ def genetic_algorithm(
         ValueError: If ``W`` or an option is invalid.
     """
     W, tasks, _ = leg_reward_model(W)
-    ga = _options(
-        population,
-        generations,
-        crossover_probability,
-        mutation_probability,
-        tournament_size,
-        elite_count,
-        stall_generations,
-        local_search_fraction,
+    options = GeneticAlgorithm(
+        population=population,
+        generations=generations,
+        crossover_probability=crossover_probability,
+        mutation_probability=mutation_probability,
+        tournament_size=tournament_size,
+        elite_count=elite_count,
+        stall_generations=stall_generations,
     )
+    ga = _validated(options, local_search_fraction)
     if tasks == 1:
         return SequenceResult((1,), float(total_rewards(W, np.ones((1, 1), np.intp))[0]), 1, 0)
     rng = np.random.default_rng(seed)

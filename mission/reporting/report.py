@@ -19,14 +19,10 @@ from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
 
 
-def plan_to_dict(plan: MissionPlan) -> dict:
-    origins = [0, *plan.sequence[:-1]]
-    legs = [
-        {"from": origin, "to": target, "success": leg.success, **leg.to_dict()}
-        for origin, target, leg in zip(origins, plan.sequence, plan.legs)
-    ]
+def plan_summary(plan: MissionPlan) -> dict:
+    """A plan's sequence and figures (rewards, solves, iterations, wall time), as in reports and
+    campaigns."""
     return {
-        "order": plan.order,
         "sequence": list(plan.sequence),
         "fine_reward": plan.fine_reward,
         "predicted_reward": plan.predicted_reward,
@@ -34,6 +30,20 @@ def plan_to_dict(plan: MissionPlan) -> dict:
         "store_hits": plan.store_hits,
         "iterations": plan.iterations,
         "wall_s": plan.wall_s,
+    }
+
+
+def plan_to_dict(plan: MissionPlan) -> dict:
+    """A plan in full: its summary, the predictions' deviations and sources, the fine legs and,
+    for the evolution, its history."""
+    origins = [0, *plan.sequence[:-1]]
+    legs = [
+        {"from": origin, "to": target, "success": leg.success, **leg.to_dict()}
+        for origin, target, leg in zip(origins, plan.sequence, plan.legs)
+    ]
+    return {
+        "order": plan.order,
+        **plan_summary(plan),
         "deviations": plan.deviations,
         "prediction_sources": plan.sources,
         "legs": legs,
