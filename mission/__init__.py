@@ -4,7 +4,7 @@ The package is laid out by concept (docs/architecture.md):
 
     mission.scenario    scenarios: typed dataclasses, loading, validation, random layouts
     mission.vehicles    the vehicle interface, the planar and spatial vehicles, SDF models, grasps
-    mission.legs        one leg: result, solver, transcription, residuals, guesses, check, cache, store
+    mission.legs        one leg: result, solver, transcriptions, residuals, guesses, check, cache, store
     mission.planning    tensors, chain store, tensor evolution, planner, sequencing (GA, exact)
     mission.execution   where legs and layouts run (serial, process pool, Dask), campaigns
     mission.reporting   reports, atomic files, plots, progress bars
@@ -32,7 +32,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "TransferSolver": "mission.legs.solver",
         "LegCache": "mission.legs.cache",
         "LegStore": "mission.legs.store",
-        "check_spatial_leg": "mission.legs.check",
+        "check_leg": "mission.legs.check",
         "METHODS": "mission.planning.methods",
         "MissionPlanner": "mission.planning.planner",
         "MissionPlan": "mission.planning.planner",

@@ -11,7 +11,8 @@ the path between the clearance samples (FINE_SAMPLES per interval) and adds a cl
 where it dips.
 
 Items of a set: ("obstacle", j), ("v", i), ("u", i) and ("sample", k, tau, j) (one clearance
-sample of obstacle j at fraction tau of interval k).
+sample of obstacle j at fraction tau of node interval k; samples belong to one mesh and are dropped
+when the mesh is refined, `ActiveSet.families`).
 """
 
 from __future__ import annotations
@@ -45,12 +46,15 @@ class ActiveSet:
         self.vehicle, self.circles, self.solver = vehicle, circles, solver
 
     def initial(self, guess) -> frozenset:
-        """The families the guess comes near: obstacles within PRUNE_BAND of its path, bounds above
-        BOUND_SHARE of their limit."""
-        step, nq = guess.t[1] - guess.t[0], self.vehicle.num_positions
-        path = self._hermite_positions(guess.x, step, FINE_TAUS)
+        """The families the guess comes near: obstacles within PRUNE_BAND of its path (the cubic
+        Hermite of its knots), bounds above BOUND_SHARE of their limit."""
+        nq, dims = self.vehicle.num_positions, self.vehicle.position_dims
         active = set()
         if self.circles:
+            x = guess.x
+            path = residuals.hermite_positions(
+                x[:nq].T, x[nq:].T, np.diff(guess.t), FINE_TAUS, dims=dims
+            )
             gaps = self._gaps(path)
             active |= _over(-gaps.min(axis=(0, 1)), -PRUNE_BAND, "obstacle")
         v_limit, u_limit = velocity_and_input_limits(self.vehicle)
@@ -58,18 +62,19 @@ class ActiveSet:
         active |= _over(np.abs(guess.u).max(1), BOUND_SHARE * u_limit, "u")
         return frozenset(active)
 
-    def violated(self, t, x, u, active) -> frozenset:
-        """Items to add because the solution (t, x, u) violates a constraint they would enforce."""
+    def violated(self, x, u, active, path) -> frozenset:
+        """Items to add because the solution (states x and inputs u at its nodes, and
+        `path(taus)`: its body positions (intervals, J, d) at fractions taus of every node
+        interval) violates a constraint they would enforce."""
         tol, nq = self.solver.constraint_tol, self.vehicle.num_positions
         v_limit, u_limit = velocity_and_input_limits(self.vehicle)
         missing = _over(np.abs(x[nq:]).max(1), v_limit + tol, "v")
         missing |= _over(np.abs(u).max(1), u_limit + tol, "u")
         if not self.circles:
             return frozenset(missing - active)
-        step = t[1] - t[0]
         taus = residuals.clearance_fractions(self.solver.subsamples)
-        samples = self._gaps(self._hermite_positions(x, step, taus))
-        fine = self._gaps(self._hermite_positions(x, step, FINE_TAUS))
+        samples = self._gaps(path(taus))
+        fine = self._gaps(path(FINE_TAUS))
         for j in range(len(self.circles)):
             if ("obstacle", j) not in active:
                 if min(samples[..., j].min(), fine[..., j].min()) < -tol:
@@ -81,17 +86,15 @@ class ActiveSet:
                 missing.add(("sample", int(k), float(FINE_TAUS[np.argmin(fine[k, :, j])]), j))
         return frozenset(missing - active)
 
-    def _hermite_positions(self, x, step, taus) -> np.ndarray:
-        """Body positions (N - 1, J, d) between the knots of states x (2n, N)."""
-        nq = self.vehicle.num_positions
-        return residuals.hermite_positions(
-            x[:nq].T, x[nq:].T, step, taus, dims=self.vehicle.position_dims
-        )
-
     def _gaps(self, positions) -> np.ndarray:
         """Distance beyond each keep-out radius [m], (..., obstacles); negative inside."""
         radii = np.array([r for _, r in self.circles])
         return (residuals.clearance_ratios(positions, self.circles) - 1.0) * radii
+
+
+def families(active) -> frozenset:
+    """The items of `active` that hold on any mesh (all but the clearance samples)."""
+    return frozenset(item for item in active if item[0] != "sample")
 
 
 def _over(values, limits, kind: str) -> set:

@@ -2,19 +2,30 @@
 never repeated for the same start state and target.
 
 Behind `solve` and `solve_many` a leg comes from, in order: this cache (solved earlier in the
-run), the persistent leg store (`mission.legs.store`, solved by an earlier run), or a solve: here for
-a single leg, on the executor (`mission.execution.executor`: a process pool or Dask) for a batch.
+run), the persistent leg store (`mission.legs.store`, solved by an earlier run from the same
+warm start), or a solve: here for a single leg, on the executor (`mission.execution.executor`: a
+process pool or Dask) for a batch.
+
+Warm starts (docs/method.md, section 12.3). Each new leg of a batch starts from the nearest
+successful leg this cache held when the batch was submitted (`mission.legs.warm.nearest`, within
+`solver.warm_radius`), never from a leg of the same batch, and the chosen leg travels with the job
+as plain data. So a leg is a pure function of its start state, its target and the legs solved
+before its batch, which are the same in every process and for every executor: results stay
+bit-identical across worker counts. The leg store keys a leg by its warm start too (its content
+hash), so a store hit is exactly the leg this run would have solved.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 
-from mission.legs.result import LegResult
+from mission.legs.result import ARRAY_FIELDS, LegResult
 from mission.legs.solver import TransferSolver
 from mission.legs.store import problem_hash
+from mission.legs.warm import nearest, warm_distances
 from mission.legs.worker import solve_leg
 from mission.scenario.types import Scenario
 
@@ -52,6 +63,7 @@ class LegCache:
         self.store_hits = 0
         self.on_solve = None  # optional callback(leg) after each new leg (progress bars)
         self._problem = None  # leg-problem hash, for the executor's workers
+        self._candidates: list[tuple[tuple[bytes, int], LegResult]] = []  # successful legs
 
     @property
     def solves(self) -> int:
@@ -82,22 +94,42 @@ class LegCache:
         for key, request in zip(keys, requests):
             if key not in self._legs and key not in missing:
                 missing[key] = request
+        # Warm starts from the legs known now: before any leg of this batch is added.
+        warm = {key: self.warm_start(*request) for key, request in missing.items()}
         if self.store is not None:
             for key in list(missing):
-                leg = self._from_store(*missing[key])
+                leg = self._from_store(*missing[key], warm[key])
                 if leg is not None:
                     self.store_hits += 1
-                    self._add(key, leg)
+                    self._add(key, leg, warm=warm[key])
                     del missing[key]
-        for key, leg in self._solve_new(list(missing.items())):
-            self._add(key, leg, solved=True)
+        jobs = [(key, request, warm[key]) for key, request in missing.items()]
+        for key, leg in self._solve_new(jobs):
+            self._add(key, leg, solved=True, warm=warm[key])
         return [self._legs[key] for key in keys]
 
-    def add(self, start_state, target_id: int, leg: LegResult) -> None:
-        """Stores a leg solved elsewhere as if solved here."""
+    def warm_start(self, start_state, target_id: int) -> LegResult | None:
+        """The successful leg held now that is nearest to the leg from `start_state` to the task
+        (mission.legs.warm), within `solver.warm_radius`; None when warm starts are off."""
+        settings = self.scenario.solver
+        if not settings.warm_starts or not self._candidates:
+            return None
+        legs = [leg for _, leg in self._candidates]
+        distances = warm_distances(
+            self.solver.vehicle,
+            np.array([leg.start_state for leg in legs]),
+            np.array([leg.target for leg in legs]),
+            start_state,
+            self._target(target_id),
+        )
+        index = nearest(distances, [key for key, _ in self._candidates], settings.warm_radius)
+        return None if index is None else legs[index]
+
+    def add(self, start_state, target_id: int, leg: LegResult, warm_start=None) -> None:
+        """Stores a leg solved elsewhere (from `warm_start`, a leg or None) as if solved here."""
         key = self.key(start_state, target_id)
         if key not in self._legs:
-            self._add(key, leg, solved=True)
+            self._add(key, leg, solved=True, warm=warm_start)
 
     # --- pieces ------------------------------------------------------------------------------
     def _target(self, target_id: int) -> np.ndarray:
@@ -107,34 +139,50 @@ class LegCache:
         rounded = np.round(np.asarray(start_state, float), STATE_DECIMALS) + 0.0
         return rounded.tolist(), self._target(target_id).tolist()
 
-    def _from_store(self, start_state, target_id: int) -> LegResult | None:
-        leg = self.store.load(*self._store_key(start_state, target_id))
+    def _from_store(self, start_state, target_id: int, warm) -> LegResult | None:
+        leg = self.store.load(*self._store_key(start_state, target_id), warm=leg_id(warm))
         if leg is None:
             return None
         reward = self.solver.reward(leg.toa) if leg.success else 0.0  # this scenario's R, alpha
         return dataclasses.replace(leg, reward=reward)
 
     def _solve_new(self, jobs):
-        """Yields (key, leg) for [(key, (start, target id)), ...], on the executor if a batch."""
+        """Yields (key, leg) for [(key, (start, target id), warm start), ...], on the executor if
+        a batch."""
         if len(jobs) <= 1 or not getattr(self.executor, "remote", False):
-            for key, (start, target) in jobs:
-                yield key, self.solver.solve(start, self._target(target))
+            for key, (start, target), warm in jobs:
+                yield key, self.solver.solve(start, self._target(target), warm_start=warm)
             return
         if self._problem is None:
             self._problem = problem_hash(self.scenario)
         data = self.scenario.to_dict()
-        arguments = [(data, self._problem, start, self._target(t)) for _, (start, t) in jobs]
+        arguments = [
+            (data, self._problem, start, self._target(t), warm) for _, (start, t), warm in jobs
+        ]
         for index, leg in self.executor.map(solve_leg, arguments):  # as they complete
             yield jobs[index][0], leg
 
-    def _add(self, key, leg: LegResult, *, solved: bool = False) -> None:
+    def _add(self, key, leg: LegResult, *, solved: bool = False, warm=None) -> None:
         self._legs[key] = leg
         if solved:
             self.solve_wall_s += leg.wall_s
             if self.store is not None:
                 start = np.frombuffer(key[0], dtype=float)
-                self.store.save(*self._store_key(start, key[1]), leg)
-        if not leg.success:
+                self.store.save(*self._store_key(start, key[1]), leg, warm=leg_id(warm))
+        if leg.success:
+            self._candidates.append((key, leg))
+        else:
             self.failures.append(leg)
         if self.on_solve is not None:
             self.on_solve(leg)
+
+
+def leg_id(leg: LegResult | None) -> str:
+    """A content hash of a leg (its target and samples), "cold" for no leg: what a warm-started
+    leg depends on besides its start state and target."""
+    if leg is None:
+        return "cold"
+    digest = hashlib.sha256(np.asarray(leg.target, float).tobytes())
+    for name in ARRAY_FIELDS:
+        digest.update(np.ascontiguousarray(getattr(leg, name), dtype=float).tobytes())
+    return digest.hexdigest()

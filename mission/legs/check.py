@@ -1,216 +1,320 @@
-"""An independent re-check of spatial legs against the MultibodyPlant, from plain data only.
+"""The independent check of a leg against the vehicle's MultibodyPlant, from plain data only.
 
-Given the `scenario` block and one `legs[i]` record of a leg JSON (`mission leg --json`), this
-rebuilds the plant from the model file and stowed joint angles the scenario names, and checks the
-leg with nothing from the solver (no mission.legs.solver, .transcription, .residuals, .guess or the
-vehicle classes): the plant's own time derivatives integrated by RK4 under the first-order-hold
-inputs, the mount frame and base orientation from the plant's kinematics, the keep-out spheres on
-the knots' cubic Hermite path and on the integrated path, every bound, the cost and the reward
-(docs/method.md, section 10). `check_spatial_leg` returns the violated requirements as
-messages; an empty list means the leg passes.
+Given the `scenario` block and one `legs[i]` record of a leg JSON (`mission leg --json`, a plan
+report's legs), this builds the vehicle's plant in its transfer configuration (the model file and
+stowed arm angles the scenario names, the arm locked; `load_transfer_plant`) and checks the leg
+with nothing of the solver (no mission.legs.solver, .program, .transcriptions, .residuals, .guess,
+and not the vehicles' constraint residuals or rigid-body model):
+- dynamics: the plant's own time derivatives integrated by RK4 from the start state under the
+  leg's inputs, first-order hold between its samples; the integrated body positions and
+  attitudes at the samples within `solver.check_position_tol` [m] and `check_attitude_tol` [rad];
+- capture and cone on the planned samples (from the plant's kinematics: the mount at
+  `mount_offset` along the body +x axis, the line of sight along it) and on the integrated path:
+  its arrival within check_position_tol of d_cap, its final approach within phi_max plus the angle
+  those tolerances allow (check_attitude_tol + check_position_tol / d_cap);
+- clearance of the keep-out zones on the samples' cubic Hermite path (FINE points per interval)
+  and on the integrated path;
+- every bound at the samples, the duration, the cost (the exact first-order-hold integral) and
+  the reward.
 
-Tolerances and why. Hermite-Simpson is exact for the planar double integrator but not for the
-rigid body's nonlinear dynamics; its error with 25 knots is far below 1e-3 m and 1e-3 rad, which
-are what the comparison of integrated and knot states uses. Bounds and clearance are checked to
-the scenario's own `solver.constraint_tol` (the violation the solver accepts, 1e-5 for the spatial
-vehicle), clearance between knots on 50 points per interval; capture distance to 1e-4 m and the
-cone to 1e-3 deg beyond phi_max.
+The solver runs this check after every solve (mission.legs.solver) and refines the mesh of a leg
+that fails it; `check_leg` is the same check for a leg record read back from a file.
+
+Integration. RK4 with steps of at most SUBSTEP seconds, aligned with the samples (the input's
+kinks): its error on these legs is about 1e-6 m and rad (checked against 20 steps per interval and
+Drake's RK3 at accuracy 1e-10, which agree to 5e-10), three orders below the tolerances. The
+integrated path between steps is the cubic Hermite of the step states and their derivatives.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
 
-from mission.vehicles.models import configure_parser, model_url
-
-BASE_JOINTS = ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
-ARM_JOINTS = ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")
-SUBSTEPS = 20  # RK4 steps per knot interval
-FINE = 50  # clearance points per interval
-TOL_POSITION = 1e-3  # [m] integrated vs knot positions
-TOL_ATTITUDE = 1e-3  # [rad] integrated vs knot attitudes
-TOL_CAPTURE = 1e-4  # [m] on ||r_ct|| - d_cap
-TOL_CONE_DEG = 1e-3
+SUBSTEP = 0.5  # [s] longest RK4 step
+FLOWN_POINTS = 8  # points per RK4 step on the integrated path (clearance)
+FINE = 50  # points per sample interval on the planned path (clearance)
+TOL_CAPTURE = 1e-4  # [m] | ||r_ct|| - d_cap | at the planned arrival
+TOL_CONE_DEG = 1e-3  # [deg] beyond phi_max on the planned final approach
+TOL_REST = 1e-9  # [m/s, rad/s] planned arrival velocity
+DEFAULT_TOLERANCES = (1e-3, 1e-3)  # [m, rad] when a scenario block names none
 
 
-class SpatialPlant:
-    """The spacecraft's continuous plant with the arm locked at its stowed angles."""
+def load_transfer_plant(scenario: dict):
+    """The vehicle of a scenario block (plain data) and its continuous plant and context in the
+    transfer configuration (arm stowed and locked; the planar composite's mass properties)."""
+    from mission.scenario.types import Scenario
+    from mission.vehicles.registry import make_vehicle
+
+    vehicle = make_vehicle(Scenario.from_dict(scenario, source="the leg's scenario block"))
+    plant, context = vehicle.make_transfer_plant()
+    return vehicle, plant, context
+
+
+@dataclass(frozen=True)
+class LegCheck:
+    """The check's figures and the requirements a leg violates (none: it passes)."""
+
+    position_error: float  # [m] largest |integrated - planned| body position coordinate
+    attitude_error: float  # [rad] largest |integrated - planned| attitude coordinate
+    arrival_error: float  # [m] | ||r_ct|| - d_cap | at the integrated arrival
+    arrival_cone_deg: float  # largest line-of-sight angle on the integrated final approach [deg]
+    flown_clearance: float  # [m] smallest margin of the integrated path to a keep-out zone
+    failures: tuple[str, ...]
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures
+
+    def to_dict(self) -> dict:
+        """Plain data for reports and the leg store (an infinite clearance as None)."""
+        figures = {
+            name: getattr(self, name)
+            for name in ("position_error", "attitude_error", "arrival_error", "arrival_cone_deg")
+        }
+        clearance = self.flown_clearance
+        figures["flown_clearance"] = clearance if math.isfinite(clearance) else None
+        return {**figures, "passed": self.passed, "failures": list(self.failures)}
+
+
+class TransferPlant:
+    """The vehicle's plant for the check: x' of the base state under generalized forces, poses.
+
+    Args:
+        scenario: a scenario block (plain data, `Scenario.to_dict()`).
+    """
 
     def __init__(self, scenario: dict):
-        craft = scenario["spacecraft"]
-        self.plant = MultibodyPlant(time_step=0.0)
-        (instance,) = configure_parser(Parser(self.plant)).AddModels(url=model_url(craft["model"]))
-        self.plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))  # free space
-        self.plant.Finalize()
-        self.context = self.plant.CreateDefaultContext()
-        for name, angle in zip(ARM_JOINTS, craft["stowed_joints_deg"]):
-            joint = self.plant.GetJointByName(name)
-            joint.set_angle(self.context, math.radians(angle))
-            joint.Lock(self.context)
-        self.index = np.array([self.plant.GetJointByName(n).position_start() for n in BASE_JOINTS])
-        self.base = self.plant.GetBodyByName("base", instance)
-        self.port = self.plant.get_applied_generalized_force_input_port()
-        self.mount = craft["mount_offset"]
+        self.scenario = scenario
+        self.vehicle, self.plant, self.context = load_transfer_plant(scenario)
+        plant, context = self.plant, self.context
+        self.index = np.asarray(self.vehicle.plant_indices(plant))
+        self.n = len(self.index)
+        self.dims = len(scenario["start"]["position"])  # p_WB = q[:dims]
+        self.base = plant.GetBodyByName(self.vehicle.body_name)
+        self.mount = scenario["spacecraft"]["mount_offset"]
+        self._x = plant.GetPositionsAndVelocities(context).copy()  # the locked arm stays put
+        self._force = np.zeros(plant.num_velocities())
+        port = plant.get_applied_generalized_force_input_port()
+        self._input = port.FixValue(context, self._force)
+        self._rows = np.concatenate([self.index, plant.num_positions() + self.index])
 
     def derivatives(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """x' for the base state x = [q, v] (12) under generalized forces u (6)."""
-        nq, nv = self.plant.num_positions(), self.plant.num_velocities()
-        q, v, force = self.plant.GetPositions(self.context), np.zeros(nv), np.zeros(nv)
-        q[self.index], v[self.index], force[self.index] = x[:6], x[6:], u
-        self.plant.SetPositions(self.context, q)
-        self.plant.SetVelocities(self.context, v)
-        self.port.FixValue(self.context, force)
-        derivative = self.plant.EvalTimeDerivatives(self.context).CopyToVector()
-        return np.concatenate([derivative[:nq][self.index], derivative[nq:][self.index]])
+        """x' for the base state x = [q, v] (2n) under the generalized forces u (n)."""
+        self._x[self._rows] = x
+        self.plant.SetPositionsAndVelocities(self.context, self._x)
+        self._force[self.index] = u
+        self._input.GetMutableData().get_mutable_value().SetFromVector(self._force)
+        derivative = self.plant.EvalTimeDerivatives(self.context).get_vector().CopyToVector()
+        return derivative[self._rows]
 
     def base_pose(self, q: np.ndarray):
         """(p_WB, R_WB, p_WM) at base configuration q, from the plant's kinematics."""
-        positions = self.plant.GetPositions(self.context)
-        positions[self.index] = q
-        self.plant.SetPositions(self.context, positions)
+        self._x[self.index] = q
+        self.plant.SetPositionsAndVelocities(self.context, self._x)
         X_WB = self.plant.EvalBodyPoseInWorld(self.context, self.base)
         R = X_WB.rotation().matrix()
         return X_WB.translation(), R, X_WB.translation() + R @ np.array([self.mount, 0.0, 0.0])
 
+    def sight(self, q, target) -> tuple[float, float]:
+        """||r_ct|| [m] and angle(body +x, r_ct) [deg] at configuration q, in the vehicle's
+        position dimensions (the plane for the planar vehicle)."""
+        _, R, p_WM = self.base_pose(q)
+        d = self.dims
+        sight = np.asarray(target, float)[:d] - p_WM[:d]
+        distance = float(np.linalg.norm(sight))
+        cosine = float(R[:d, 0] @ sight) / (float(np.linalg.norm(R[:d, 0])) * distance)
+        return distance, math.degrees(math.acos(min(1.0, max(-1.0, cosine))))
 
-def integrate_foh(derivatives, t, x0, u, substeps: int = SUBSTEPS):
-    """RK4 of x' = derivatives(x, u(t)) with u linear between knots (e.g. SpatialPlant.derivatives):
-    knot states (N, n) and the states at every substep (N-1, substeps + 1, n)."""
+
+SpatialPlant = TransferPlant  # its name while it served the spatial vehicle only
+
+
+def integrate_foh(derivatives, t, x0, u, substep: float = SUBSTEP):
+    """RK4 of x' = derivatives(x, u(t)) with u linear between the samples t, in steps of at most
+    `substep` aligned with the samples. Returns the states at the samples (N, m), and the step
+    times, states and derivatives (S,), (S, m), (S, m) of the whole path."""
+    t, u = np.asarray(t, float), np.asarray(u, float)
     x = np.array(x0, float)
-    knots, path = [x.copy()], []
+    samples, times, states, rates = [x.copy()], [t[0]], [x.copy()], []
     for k in range(len(t) - 1):
-        h = (t[k + 1] - t[k]) / substeps
-        segment = [x.copy()]
-        for j in range(substeps):
-
-            def force(fraction, k=k):
-                return u[k] + (u[k + 1] - u[k]) * fraction
-
-            a, mid, b = j / substeps, (j + 0.5) / substeps, (j + 1) / substeps
-            k1 = derivatives(x, force(a))
-            k2 = derivatives(x + h / 2 * k1, force(mid))
-            k3 = derivatives(x + h / 2 * k2, force(mid))
-            k4 = derivatives(x + h * k3, force(b))
+        steps = max(1, math.ceil((t[k + 1] - t[k]) / substep - 1e-9))
+        h = (t[k + 1] - t[k]) / steps
+        for j in range(steps):
+            a, b = j / steps, (j + 1) / steps
+            u_a, u_m, u_b = (u[k] + (u[k + 1] - u[k]) * f for f in (a, 0.5 * (a + b), b))
+            k1 = derivatives(x, u_a)
+            k2 = derivatives(x + h / 2 * k1, u_m)
+            k3 = derivatives(x + h / 2 * k2, u_m)
+            k4 = derivatives(x + h * k3, u_b)
+            rates.append(k1)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            segment.append(x.copy())
-        knots.append(x.copy())
-        path.append(segment)
-    return np.array(knots), np.array(path)
+            times.append(t[k] + b * (t[k + 1] - t[k]))
+            states.append(x.copy())
+        samples.append(x.copy())
+    rates.append(derivatives(x, u[-1]))
+    return np.array(samples), np.array(times), np.array(states), np.array(rates)
 
 
 def hermite_path(t, p, w, points: int = FINE) -> np.ndarray:
-    """Positions (N-1, points + 1, 3) on the cubic Hermite of positions p and rates w."""
-    s = np.linspace(0.0, 1.0, points + 1)[:, None]
-    h00, h10, h01, h11 = (
-        2 * s**3 - 3 * s**2 + 1,
-        s**3 - 2 * s**2 + s,
-        -2 * s**3 + 3 * s**2,
-        s**3 - s**2,
+    """Positions (N-1, points + 1, d) on the cubic Hermite of positions p and rates w at t."""
+    s = np.linspace(0.0, 1.0, points + 1)[None, :, None]
+    h = np.diff(np.asarray(t, float))[:, None, None]
+    p, w = np.asarray(p, float)[:, None, :], np.asarray(w, float)[:, None, :]
+    return (
+        (2 * s**3 - 3 * s**2 + 1) * p[:-1]
+        + (s**3 - 2 * s**2 + s) * h * w[:-1]
+        + (-2 * s**3 + 3 * s**2) * p[1:]
+        + (s**3 - s**2) * h * w[1:]
     )
-    segments = []
-    for k in range(len(t) - 1):
-        h = t[k + 1] - t[k]
-        segments.append(h00 * p[k] + h10 * h * w[k] + h01 * p[k + 1] + h11 * h * w[k + 1])
-    return np.array(segments)
 
 
-def check_spatial_leg(scenario: dict, leg: dict, start_state, target, plant=None) -> list[str]:
-    """Violated requirements of a spatial leg (empty: it passes). `scenario` and `leg` are the
-    plain records of a leg JSON; `plant` a SpatialPlant to reuse across legs."""
-    plant = plant or SpatialPlant(scenario)
-    t, q, v, u = (np.asarray(leg[key], float) for key in ("t", "q", "v", "u"))
-    target = np.asarray(target, float)
-    failures = []
-    # One integration from the start state serves the knot comparison and the flown clearance.
-    knots, flown = integrate_foh(plant.derivatives, t, np.asarray(start_state, float), u)
-    failures += _check_dynamics(knots, q, v, start_state)
-    failures += _check_capture(scenario, plant, t, q, v, target)
-    failures += _check_clearance(scenario, t, q, v, flown)
-    failures += _check_bounds(scenario, t, q, v, u)
-    failures += _check_cost_and_reward(scenario, leg, t, u)
-    return failures
+class LegChecker:
+    """The independent check of one scenario's legs (one plant, reused).
+
+    Args:
+        scenario: a scenario block (plain data, `Scenario.to_dict()`).
+    """
+
+    def __init__(self, scenario: dict):
+        self.scenario = scenario
+        self.plant = TransferPlant(scenario)
+        solver = scenario.get("solver", {})
+        self.tol_position = solver.get("check_position_tol", DEFAULT_TOLERANCES[0])
+        self.tol_attitude = solver.get("check_attitude_tol", DEFAULT_TOLERANCES[1])
+        craft = scenario["spacecraft"]
+        self.keep_out = [
+            (np.asarray(o["center"], float), o["radius"] + craft["body_radius"] + craft["margin"])
+            for o in scenario["obstacles"]
+        ]
+
+    def check(self, leg: dict, start_state, target) -> LegCheck:
+        """The figures and violated requirements of a leg record (t, q, v, u, toa, cost, reward)
+        flown from `start_state` to the capture of `target` (p_WT)."""
+        t, q, v, u = (np.asarray(leg[key], float) for key in ("t", "q", "v", "u"))
+        start, target = np.asarray(start_state, float), np.asarray(target, float)
+        samples, times, states, rates = integrate_foh(self.plant.derivatives, t, start, u)
+        failures: list[str] = []
+        errors = self._dynamics(samples, q, v, start, failures)
+        arrival = self._flown_capture(t, samples, target, failures)
+        self._planned_capture(t, q, v, target, failures)
+        flown_clearance = self._clearance(t, q, v, times, states, rates, failures)
+        failures += _bounds(self.scenario, self.plant, t, q, v, u)
+        failures += _cost_and_reward(self.scenario, leg, t, u)
+        return LegCheck(*errors, *arrival, flown_clearance, tuple(failures))
+
+    def local_defects(self, t, q, v, u) -> np.ndarray:
+        """Per sample interval, how far the plant flown over that interval alone (from the planned
+        state at its start) ends from the planned state at its end, in units of the tolerances:
+        where the transcription's error is made (mesh refinement's measure)."""
+        t, u = np.asarray(t, float), np.asarray(u, float)
+        x = np.hstack([np.asarray(q, float), np.asarray(v, float)])
+        d, n = self.plant.dims, self.plant.n
+        defects = np.empty(len(t) - 1)
+        for k in range(len(t) - 1):
+            end = integrate_foh(self.plant.derivatives, t[k : k + 2], x[k], u[k : k + 2])[0][-1]
+            error = np.abs(end[:n] - x[k + 1, :n])
+            defects[k] = max(
+                error[:d].max() / self.tol_position, error[d:].max(initial=0.0) / self.tol_attitude
+            )
+        return defects
+
+    # --- the requirements --------------------------------------------------------------------
+    def _dynamics(self, samples, q, v, start, failures):
+        d, n = self.plant.dims, self.plant.n
+        if np.abs(np.concatenate([q[0], v[0]]) - start).max() > 1e-9:
+            failures.append("the first sample is not the start state")
+        position = float(np.abs(samples[:, :d] - q[:, :d]).max())
+        attitude = float(np.abs(samples[:, d:n] - q[:, d:]).max(initial=0.0))
+        if position > self.tol_position:
+            failures.append(f"integrated positions differ from the samples by {position:.2e} m")
+        if attitude > self.tol_attitude:
+            failures.append(f"integrated attitudes differ from the samples by {attitude:.2e} rad")
+        return position, attitude
+
+    def _final_approach(self, t) -> np.ndarray:
+        fraction = self.scenario["capture"]["final_approach_fraction"]
+        return np.flatnonzero(t >= (1.0 - fraction) * t[-1] - 1e-9)
+
+    def _flown_capture(self, t, samples, target, failures):
+        capture, n = self.scenario["capture"], self.plant.n
+        distance, _ = self.plant.sight(samples[-1, :n], target)
+        error = abs(distance - capture["distance"])
+        if error > self.tol_position:
+            failures.append(f"integrated arrival {distance:.5f} m from the target, not d_cap")
+        angles = [self.plant.sight(samples[k, :n], target)[1] for k in self._final_approach(t)]
+        cone = max(angles)
+        allowance = math.degrees(self.tol_attitude + self.tol_position / capture["distance"])
+        if cone > capture["cone_half_angle_deg"] + allowance:
+            failures.append(f"integrated final approach {cone:.3f} deg off the line of sight")
+        return error, cone
+
+    def _planned_capture(self, t, q, v, target, failures) -> None:
+        capture = self.scenario["capture"]
+        distance, _ = self.plant.sight(q[-1], target)
+        if abs(distance - capture["distance"]) > TOL_CAPTURE:
+            failures.append(f"capture distance {distance:.5f} m, expected {capture['distance']} m")
+        if np.abs(v[-1]).max() > TOL_REST:
+            failures.append(f"arrival velocity {np.abs(v[-1]).max():.2e}, expected rest")
+        limit = capture["cone_half_angle_deg"] + TOL_CONE_DEG
+        for k in self._final_approach(t):
+            angle = self.plant.sight(q[k], target)[1]
+            if angle > limit:
+                failures.append(
+                    f"line of sight {angle:.3f} deg off v_c at sample {k} ({t[k]:.2f} s)"
+                )
+
+    def _clearance(self, t, q, v, times, states, rates, failures) -> float:
+        if not self.keep_out:
+            return math.inf
+        d = self.plant.dims
+        planned = hermite_path(t, q[:, :d], v[:, :d]).reshape(-1, d)
+        flown = hermite_path(times, states[:, :d], rates[:, :d], FLOWN_POINTS).reshape(-1, d)
+        tol = self.scenario["solver"]["constraint_tol"]
+        margins = []
+        for j, (center, radius) in enumerate(self.keep_out):
+            gap = float(np.linalg.norm(planned - center, axis=1).min() - radius)
+            if gap < -tol:
+                failures.append(f"planned path enters obstacle {j} keep-out by {-gap:.2e} m")
+            flown_gap = float(np.linalg.norm(flown - center, axis=1).min() - radius)
+            if flown_gap < -self.tol_position:
+                failures.append(
+                    f"integrated path enters obstacle {j} keep-out by {-flown_gap:.2e} m"
+                )
+            margins.append(flown_gap)
+        return min(margins)
 
 
-def _check_dynamics(knots, q, v, start_state) -> list[str]:
-    failures = []
-    start = np.asarray(start_state, float)
-    if np.abs(np.concatenate([q[0], v[0]]) - start).max() > 1e-9:
-        failures.append("the first knot is not the start state")
-    position_error = float(np.abs(knots[:, :3] - q[:, :3]).max())
-    attitude_error = float(np.abs(knots[:, 3:6] - q[:, 3:6]).max())
-    if position_error > TOL_POSITION:
-        failures.append(f"integrated positions differ from the knots by {position_error:.2e} m")
-    if attitude_error > TOL_ATTITUDE:
-        failures.append(f"integrated attitudes differ from the knots by {attitude_error:.2e} rad")
-    return failures
+def check_leg(scenario: dict, leg: dict, start_state, target, checker=None) -> list[str]:
+    """The requirements a leg record violates (empty: it passes). `scenario` and `leg` are the
+    plain records of a leg JSON or a plan report; `checker` a LegChecker to reuse across legs."""
+    checker = checker or LegChecker(scenario)
+    return list(checker.check(leg, start_state, target).failures)
 
 
-def _check_capture(scenario, plant, t, q, v, target) -> list[str]:
-    failures = []
-    capture = scenario["capture"]
-    _, R, p_WM = plant.base_pose(q[-1])
-    distance = float(np.linalg.norm(target - p_WM))
-    if abs(distance - capture["distance"]) > TOL_CAPTURE:
-        failures.append(f"capture distance {distance:.5f} m, expected {capture['distance']} m")
-    if np.abs(v[-1]).max() > 1e-9:
-        failures.append(f"arrival velocity {np.abs(v[-1]).max():.2e}, expected rest")
-    limit = capture["cone_half_angle_deg"] + TOL_CONE_DEG
-    approach = t >= (1.0 - capture["final_approach_fraction"]) * t[-1] - 1e-9
-    for k in np.flatnonzero(approach):
-        _, R, p_WM = plant.base_pose(q[k])
-        sight = target - p_WM
-        cosine = float(R[:, 0] @ sight / np.linalg.norm(sight))
-        angle = math.degrees(math.acos(min(1.0, cosine)))
-        if angle > limit:
-            failures.append(f"line of sight {angle:.3f} deg off v_c at knot {k} (t = {t[k]:.2f} s)")
-    return failures
-
-
-def _check_clearance(scenario, t, q, v, flown) -> list[str]:
-    failures = []
-    craft = scenario["spacecraft"]
-    spheres = [
-        (np.asarray(o["center"]), o["radius"] + craft["body_radius"] + craft["margin"])
-        for o in scenario["obstacles"]
-    ]
-    path = hermite_path(t, q[:, :3], v[:, :3]).reshape(-1, 3)
-    flown = flown[..., :3].reshape(-1, 3)
-    tol = scenario["solver"]["constraint_tol"]
-    for j, (center, radius) in enumerate(spheres):
-        gap = float(np.linalg.norm(path - center, axis=1).min() - radius)
-        if gap < -tol:
-            failures.append(f"Hermite path enters obstacle {j} keep-out by {-gap:.2e} m")
-        flown_gap = float(np.linalg.norm(flown - center, axis=1).min() - radius)
-        if flown_gap < -TOL_POSITION:
-            failures.append(f"integrated path enters obstacle {j} keep-out by {-flown_gap:.2e} m")
-    return failures
-
-
-def _check_bounds(scenario, t, q, v, u) -> list[str]:
+def _bounds(scenario, plant: TransferPlant, t, q, v, u) -> list[str]:
+    """Workspace, attitude, speed, rate, force, torque and duration bounds at the samples: the
+    scenario's values (the attitude bounds are the vehicle's own, `Vehicle.state_bounds`)."""
     failures = []
     bounds, workspace = scenario["bounds"], scenario["workspace"]
-    r = scenario["spacecraft"]["body_radius"]
-    tol = scenario["solver"]["constraint_tol"]
-    for axis, name in enumerate("xyz"):
+    r, tol = scenario["spacecraft"]["body_radius"], scenario["solver"]["constraint_tol"]
+    d = plant.dims
+    for axis, name in enumerate("xyz"[:d]):
         lo, hi = workspace[name]
         if q[:, axis].min() < lo + r - tol or q[:, axis].max() > hi - r + tol:
             failures.append(f"{name} leaves the workspace less the body radius")
-    tilt = math.radians(bounds["tilt_deg"])
-    if np.abs(q[:, 3:5]).max() > tilt + tol:
-        failures.append(
-            f"roll or pitch {math.degrees(np.abs(q[:, 3:5]).max()):.2f} deg beyond the tilt bound"
-        )
-    if np.abs(q[:, 5]).max() > 2 * math.pi + tol:
-        failures.append("yaw outside [-2 pi, 2 pi]")
+    lower, upper = plant.vehicle.state_bounds()
+    n = q.shape[1]
+    beyond = np.maximum(lower[d:n] - q[:, d:], q[:, d:] - upper[d:n]).max(initial=-np.inf)
+    if beyond > tol:
+        failures.append(f"an attitude is {beyond:.2e} rad beyond its bound")
     limits = [
-        (v[:, :3], bounds["speed"], "speed"),
-        (v[:, 3:], bounds["angular_rate"], "rate"),
-        (u[:, :3], bounds["force"], "force"),
-        (u[:, 3:], bounds["torque"], "torque"),
+        (v[:, :d], bounds["speed"], "speed"),
+        (v[:, d:], bounds["angular_rate"], "rate"),
+        (u[:, :d], bounds["force"], "force"),
+        (u[:, d:], bounds["torque"], "torque"),
     ]
     for values, limit, name in limits:
         if np.abs(values).max() > limit * (1 + tol) + tol:
@@ -221,7 +325,7 @@ def _check_bounds(scenario, t, q, v, u) -> list[str]:
     return failures
 
 
-def _check_cost_and_reward(scenario, leg, t, u) -> list[str]:
+def _cost_and_reward(scenario, leg, t, u) -> list[str]:
     failures = []
     h = np.diff(t)
     energy = float(np.sum(h / 3 * np.sum(u[:-1] ** 2 + u[:-1] * u[1:] + u[1:] ** 2, axis=1)))
@@ -229,8 +333,8 @@ def _check_cost_and_reward(scenario, leg, t, u) -> list[str]:
     if abs(cost - leg["cost"]) > 1e-6 * max(1.0, abs(cost)):
         failures.append(f"cost {leg['cost']:.8f} differs from the integral {cost:.8f}")
     if abs(leg["toa"] - t[-1]) > 1e-9:
-        failures.append("TOA is not the last knot time")
+        failures.append("TOA is not the last sample time")
     reward = scenario["reward"]["R"] * math.exp(-scenario["reward"]["alpha"] * leg["toa"])
-    if abs(reward - leg["reward"]) > 1e-9 * reward:
+    if leg.get("success", True) and abs(reward - leg["reward"]) > 1e-9 * reward:
         failures.append(f"reward {leg['reward']} is not R exp(-alpha TOA) = {reward}")
     return failures

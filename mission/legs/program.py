@@ -1,23 +1,22 @@
-"""Assembling one leg's MathematicalProgram (docs/method.md, sections 2 and 10.3): the
-transcription with the vehicle's dynamics strategy, the initial state and the final rest, the
-position, velocity and input bounds, the energy-time cost, the capture and the line-of-sight cone
-over the final approach, and obstacle clearance at the knots and between them, for the
-constraint families of the lazy active set (`mission.legs.active_set`)."""
+"""Assembling one leg's MathematicalProgram (docs/method.md, sections 2, 10.3 and 12): the
+scenario's transcription on a mesh with the vehicle's dynamics strategy, the initial state and the
+final rest, the position, velocity and input bounds, the energy-time cost, the capture and the
+line-of-sight cone over the final approach, and obstacle clearance at the nodes and between them,
+for the constraint families of the lazy active set (`mission.legs.active_set`)."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from mission.legs import residuals
 from mission.legs.active_set import velocity_and_input_limits
-from mission.legs.transcription import PSD, HermiteSimpson
+from mission.legs.transcriptions.base import PSD, Transcription
+from mission.legs.transcriptions.mesh import cone_first_node
 
 
 def cone_first_knot(knots: int, fraction: float) -> int:
-    """First knot of the final approach: with equal steps, every knot at t >= (1 - f) T is covered."""
-    return int(math.floor((1.0 - fraction) * (knots - 1)))
+    """First knot of the final approach of equal-step knots (`cone_first_node` of any nodes)."""
+    return cone_first_node(np.linspace(0.0, 1.0, knots), fraction)
 
 
 class LegProgramBuilder:
@@ -26,25 +25,22 @@ class LegProgramBuilder:
     Args:
         scenario: the mission (bounds, cost, capture and solver settings).
         vehicle: its vehicle (state layout, bounds, capture constraints).
-        dynamics: the transcription's dynamics strategy for the vehicle's transfer model.
+        transcription: the Transcription subclass (mission.legs.transcriptions).
+        dynamics: that transcription's dynamics strategy for the vehicle's transfer model.
         circles: [(centre, keep-out radius), ...] of the obstacles.
     """
 
-    def __init__(self, scenario, vehicle, dynamics, circles):
-        self.scenario, self.vehicle, self.dynamics, self.circles = (
-            scenario,
-            vehicle,
-            dynamics,
-            circles,
-        )
+    def __init__(self, scenario, vehicle, transcription, dynamics, circles):
+        self.scenario, self.vehicle, self.circles = scenario, vehicle, circles
+        self.transcription, self.dynamics = transcription, dynamics
 
-    def build(self, x0, p_WT, nominal_duration: float, active: frozenset) -> HermiteSimpson:
-        """The leg from state x0 to the capture of p_WT with the constraint items `active`."""
+    def build(self, x0, p_WT, nominal_duration: float, active: frozenset, mesh) -> Transcription:
+        """The leg from state x0 to the capture of p_WT on `mesh` with the constraint items
+        `active`."""
         s, vehicle = self.scenario, self.vehicle
-        knots = s.solver.knots
-        leg = HermiteSimpson(
+        leg = self.transcription(
             self.dynamics,
-            knots,
+            mesh,
             nominal_duration,
             s.bounds.duration,
             position_dims=vehicle.position_dims,
@@ -56,15 +52,17 @@ class LegProgramBuilder:
         leg.add_position_bounds(x_lo[:nq], x_hi[:nq])
         v_limit, u_limit = velocity_and_input_limits(vehicle)
         for kind, add, limits in (
-            ("v", leg.add_velocity_bound, v_limit),
-            ("u", leg.add_input_bound, u_limit),
+            ("v", leg.add_velocity_bounds, v_limit),
+            ("u", leg.add_input_bounds, u_limit),
         ):
             for i in range(len(limits)):
                 if (kind, i) in active:
-                    for k in range(knots):
-                        add(k, i, limits[i])
+                    add(i, limits[i])
         cost = residuals.EnergyTimeCost(
-            knots, nominal_duration, s.cost.time_weight, num_inputs=vehicle.num_inputs
+            leg.energy_weights(),
+            nominal_duration,
+            s.cost.time_weight,
+            num_inputs=vehicle.num_inputs,
         )
         binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
         binding.evaluator().set_description("energy-time cost")
@@ -73,10 +71,10 @@ class LegProgramBuilder:
         return leg
 
     def _add_capture(self, leg, p_WT) -> None:
-        s, knots = self.scenario, self.scenario.solver.knots
-        first = cone_first_knot(knots, s.capture.final_approach_fraction)
-        poses = np.concatenate([leg.positions(k) for k in range(first, knots)])
-        arrival = self.vehicle.arrival_residual(p_WT, knots - first)
+        nodes = leg.num_nodes
+        first = cone_first_node(leg.fractions, self.scenario.capture.final_approach_fraction)
+        poses = np.concatenate([leg.positions(k) for k in range(first, nodes)])
+        arrival = self.vehicle.arrival_residual(p_WT, nodes - first)
         lower = np.zeros(arrival.num_values)
         upper = np.full(arrival.num_values, np.inf)
         upper[0] = 0.0  # capture distance is an equality
@@ -87,11 +85,11 @@ class LegProgramBuilder:
     def _add_clearance(self, leg, active) -> None:
         """Clearance at the sampled fractions of every interval for the active obstacles, and at
         the single samples added where the path dipped between them."""
-        knots = self.scenario.solver.knots
+        intervals = leg.num_nodes - 1
         taus = residuals.clearance_fractions(self.scenario.solver.subsamples)
         obstacles = sorted(j for kind, j, *_ in active if kind == "obstacle")
-        for k in range(knots - 1):
-            for tau in np.append(taus, 1.0) if k == knots - 2 else taus:
+        for k in range(intervals):
+            for tau in np.append(taus, 1.0) if k == intervals - 1 else taus:
                 for j in obstacles:
                     self._add_clearance_sample(leg, k, tau, j)
         for item in sorted(a for a in active if a[0] == "sample"):

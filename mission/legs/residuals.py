@@ -1,6 +1,6 @@
-"""The leg transcription's residuals (`mission.autodiff.Residual`s, vectorised, with analytic or
-complex-step Jacobians): the rigid body's inverse dynamics at the knots and midpoints, the
-energy-time cost, and the cubic Hermite path between knots that the clearance constraints and
+"""The leg transcriptions' residuals (`mission.autodiff.Residual`s, vectorised, with analytic or
+complex-step Jacobians): the rigid body's inverse dynamics at collocation points, the energy-time
+cost, and the cubic Hermite path between knots that Hermite-Simpson's clearance constraints and
 checks sample. The vehicles' own capture constraints are `mission.vehicles.constraints`.
 """
 
@@ -12,102 +12,80 @@ from mission.autodiff import Residual
 
 
 class InverseDynamicsResidual(Residual):
-    """D(q) A + C(q, V) V - U = 0 at the knots and midpoints of `intervals` consecutive intervals.
+    """D(q) A + C(q, V) V - U = 0 at P points, each point's (q, V, A, U) a linear map of the
+    binding's variables.
 
-    z = [q_j, V_j, A_j, U_j for the intervals' knots j (n each, 4n per knot)] + [Am_j per interval].
-    The midpoint state is the transcription's Hermite midpoint, a linear map of the knot values:
-    qm = (q_j + q_j+1) / 2 + h0 / 8 (V_j - V_j+1), Vm = (V_j + V_j+1) / 2 + h0 / 8 (A_j - A_j+1),
-    Um = (U_j + U_j+1) / 2 (first-order hold). The last knot's residual is included only when
-    `final` (otherwise the next binding owns that knot). `model` is a RigidBodyModel (its
-    inverse dynamics and their Jacobians at P points).
+    z holds S slots of n values each (e.g. a knot's q, V, A or U, or a midpoint's A), slot-major;
+    `weights` W (4 P, S) gives point p's q, V, A and U (rows 4 p .. 4 p + 3) as combinations of the
+    slots, e.g. the identity for the collocation points' own variables or the Hermite-Simpson
+    midpoint maps (mission.legs.transcriptions.hermite_simpson.midpoint_weights). `model` is a
+    RigidBodyModel (its inverse dynamics and their Jacobians at P points). The Jacobian is one
+    contraction of the per-point Jacobians with W.
     """
 
-    def __init__(self, model, step: float, intervals: int, *, final: bool, n: int = 6):
+    _patterns: dict = {}  # sparsity patterns by (model, the structure of W): computed once
+
+    def __init__(self, model, weights, n: int = 6):
+        self.model = model
         self.inverse_dynamics = model.inverse_dynamics
         self.jacobians = model.inverse_dynamics_jacobians
-        self.h, self.K, self.final, self.n = step, intervals, final, n
-        self.num_knots = intervals + 1
-        self.knot_points = self.num_knots if final else intervals
-        self.num_variables = 4 * n * self.num_knots + n * intervals
-        self.num_values = n * (self.knot_points + intervals)
+        self.W = np.asarray(weights, float)
+        self.points, self.slots, self.n = self.W.shape[0] // 4, self.W.shape[1], n
+        self.W3 = self.W.reshape(self.points, 4, self.slots)
+        self.num_variables = n * self.slots
+        self.num_values = n * self.points
+        self._minus_eye = np.broadcast_to(-np.eye(n), (self.points, n, n))
+
+    def _points(self, z):
+        """(q, V, A, U) at the points, each (P, n)."""
+        values = (self.W @ np.asarray(z, float).reshape(self.slots, self.n)).reshape(
+            self.points, 4, self.n
+        )
+        return values[:, 0], values[:, 1], values[:, 2], values[:, 3]
 
     def values(self, z) -> np.ndarray:
         """The residual alone (solvers ask for it without the Jacobian in line searches)."""
-        points = self._points(np.asarray(z, float))
-        return (self.inverse_dynamics(*points[:3]) - points[3]).ravel()
-
-    def _points(self, z):
-        """(q, V, A, U) at the residual's knots then midpoints, each (points, n)."""
-        n, K, h, P = self.n, self.K, self.h, self.knot_points
-        knots = z[: 4 * n * self.num_knots].reshape(self.num_knots, 4, n)
-        q, V, A, U = knots[:, 0], knots[:, 1], knots[:, 2], knots[:, 3]
-        Am = z[4 * n * self.num_knots :].reshape(K, n)
-        qm = 0.5 * (q[:-1] + q[1:]) + h / 8 * (V[:-1] - V[1:])
-        Vm = 0.5 * (V[:-1] + V[1:]) + h / 8 * (A[:-1] - A[1:])
-        Um = 0.5 * (U[:-1] + U[1:])
-        return (
-            np.concatenate([q[:P], qm]),
-            np.concatenate([V[:P], Vm]),
-            np.concatenate([A[:P], Am]),
-            np.concatenate([U[:P], Um]),
-        )
+        q, V, A, U = self._points(z)
+        return (self.inverse_dynamics(q, V, A) - U).ravel()
 
     def values_and_jacobian(self, z):
-        n, K, h, P = self.n, self.K, self.h, self.knot_points
-        q, V, A, U = self._points(np.asarray(z, float))
+        q, V, A, U = self._points(z)
         u, Jq, Jv, Ja = self.jacobians(q, V, A)
-        values = (u - U).ravel()
-        jacobian = np.zeros((self.num_values, self.num_variables))
-        eye = np.eye(n)
+        per_point = np.stack([Jq, Jv, Ja, self._minus_eye], axis=1)  # (P, 4, n, n)
+        jacobian = np.einsum("pks,pkij->pisj", self.W3, per_point, optimize=False)
+        return (u - U).ravel(), jacobian.reshape(self.num_values, self.num_variables)
 
-        def block(row_point, knot, which):  # the columns of knot `knot`'s q, V, A or U
-            rows = slice(n * row_point, n * row_point + n)
-            start = 4 * n * knot + n * which
-            return rows, slice(start, start + n)
-
-        for j in range(P):  # knot residuals
-            for which, J in enumerate((Jq[j], Jv[j], Ja[j], -eye)):
-                jacobian[block(j, j, which)] = J
-        for j in range(K):  # midpoint residuals, through the linear midpoint maps
-            p = P + j
-            for knot, sign in ((j, 1.0), (j + 1, -1.0)):
-                rows, cols = block(p, knot, 0)
-                jacobian[rows, cols] += 0.5 * Jq[p]
-                jacobian[block(p, knot, 1)] += sign * h / 8 * Jq[p] + 0.5 * Jv[p]
-                jacobian[block(p, knot, 2)] += sign * h / 8 * Jv[p]
-                jacobian[block(p, knot, 3)] += -0.5 * eye
-            start = 4 * n * self.num_knots + n * j
-            jacobian[n * p : n * p + n, start : start + n] = Ja[p]
-        return values, jacobian
+    def sparsity(self) -> list[tuple[int, int]]:
+        model = self.model
+        key = (
+            self.W.shape,
+            (self.W != 0).tobytes(),
+            model.mass,
+            np.asarray(model.com).tobytes(),
+            np.asarray(model.inertia).tobytes(),
+        )
+        pattern = self._patterns.get(key)
+        if pattern is None:
+            pattern = self._patterns[key] = super().sparsity()
+        return pattern
 
 
 class EnergyTimeCost(Residual):
-    """J = int (u'u + w_T) dt of a time-scaled leg (transcription.py), z = [s, U_0, ..., U_N-1].
+    """J = int (u'u + w_T) dt of a time-scaled leg (mission.legs.transcriptions.base),
+    z = [s, U_0, ..., U_P-1] (the node inputs, node-major).
 
-    With T = s T0, u = U / s^2 and first-order hold, on each interval
-    int u'u dt = h0 / (3 s^3) (U_k'U_k + U_k'U_k+1 + U_k+1'U_k+1), exactly; h0 = T0 / (N - 1).
+    With T = s T0 and u = U / s^2, J = U' G U / s^3 + w_T T0 s, where G = kron(W, I) and W (P, P)
+    is the transcription's `energy_weights` (the exact integral of the first-order hold between
+    the nodes, in nominal time).
     """
 
     num_values = 1
 
-    def __init__(
-        self, knots: int, nominal_duration: float, time_weight: float, num_inputs: int = 3
-    ):
-        self.knots, self.T0, self.time_weight, self.nu = (
-            knots,
-            nominal_duration,
-            time_weight,
-            num_inputs,
-        )
-        self.num_variables = 1 + knots * num_inputs
-        # G with U'GU = h0 / 3 sum over intervals of (U_k'U_k + U_k'U_k+1 + U_k+1'U_k+1).
-        weights = np.zeros((knots, knots))
-        for k in range(knots - 1):
-            weights[k, k] += 1
-            weights[k + 1, k + 1] += 1
-            weights[k, k + 1] += 0.5
-            weights[k + 1, k] += 0.5
-        self.G = np.kron(weights, np.eye(num_inputs)) * nominal_duration / (3 * (knots - 1))
+    def __init__(self, weights, nominal_duration: float, time_weight: float, num_inputs: int = 3):
+        weights = np.asarray(weights, float)
+        self.T0, self.time_weight, self.nu = nominal_duration, time_weight, num_inputs
+        self.num_variables = 1 + weights.shape[0] * num_inputs
+        self.G = np.kron(weights, np.eye(num_inputs))
 
     def values_and_jacobian(self, z):
         s, u = z[0], z[1:]
@@ -132,16 +110,16 @@ def hermite_basis(tau: np.ndarray) -> np.ndarray:
     return np.stack([2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, -2 * t3 + 3 * t2, t3 - t2])
 
 
-def hermite_positions(
-    q: np.ndarray, v: np.ndarray, step: float, taus: np.ndarray, *, dims: int = 2
-) -> np.ndarray:
+def hermite_positions(q: np.ndarray, v: np.ndarray, step, taus: np.ndarray, *, dims: int = 2):
     """Positions (N - 1, J, dims) at fractions taus of every interval of knots q, v (N, >= dims).
 
-    The transcription's path between knots: the cubic Hermite of (p_k, h v_k, p_k+1, h v_k+1).
+    The Hermite-Simpson path between knots: the cubic Hermite of (p_k, h_k v_k, p_k+1, h_k v_k+1);
+    `step` is h, one for every interval or (N - 1,) of them (np.diff(t)).
     """
     H00, H10, H01, H11 = (b[None, :, None] for b in hermite_basis(np.asarray(taus, float)))
-    p, w = q[:, None, :dims], step * v[:, None, :dims]
-    return H00 * p[:-1] + H10 * w[:-1] + H01 * p[1:] + H11 * w[1:]
+    h = np.broadcast_to(np.asarray(step, float), (len(q) - 1,))[:, None, None]
+    p, v = q[:, None, :dims], v[:, None, :dims]
+    return H00 * p[:-1] + H10 * (h * v[:-1]) + H01 * p[1:] + H11 * (h * v[1:])
 
 
 def clearance_ratios(positions: np.ndarray, circles) -> np.ndarray:

@@ -7,29 +7,45 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# The scalar fields of a leg in a report, in the report's order (then the knot arrays).
-REPORT_FIELDS = ("toa", "cost", "reward", "status", "iterations", "wall_s")
+# The scalar fields of a leg in a report, in the report's order (then the sample arrays).
+REPORT_FIELDS = (
+    "toa",
+    "cost",
+    "reward",
+    "status",
+    "iterations",
+    "wall_s",
+    "guess",
+    "refinements",
+    "check",
+)
 ARRAY_FIELDS = ("t", "q", "v", "u")
 
 
 @dataclass(frozen=True)
 class LegResult:
-    """A solved (or failed) transfer: knots of q, v = q', u (first-order hold) in the vehicle's
-    coordinates, e.g. planar q [m, m, rad], u [N, N, N m]; spatial q [m x3, rad x3], u [N x3, N m x3]."""
+    """A solved (or failed) transfer: samples of q, v = q', u (first-order hold between them) in
+    the vehicle's coordinates, e.g. planar q [m, m, rad], u [N, N, N m]; spatial q [m x3, rad x3],
+    u [N x3, N m x3]. A successful leg has passed the independent check (mission.legs.check)."""
 
     success: bool
-    status: str  # the solver's status of the last attempt, e.g. "Solve_Succeeded"
+    # the solver's status of the last attempt, e.g. "Solve_Succeeded", or the independent check's
+    # ("Independent_check_failed: ...") when the plant misses the leg after every refinement
+    status: str
     iterations: int  # IPOPT iterations, summed over attempts
     toa: float  # time of arrival = duration of the leg
     cost: float  # J = int (u'u + w_T) dt
     reward: float  # R exp(-alpha TOA); 0 when the leg failed
-    t: np.ndarray  # (N,) knot times from 0
+    t: np.ndarray  # (N,) sample times from 0 (the transcription's nodes)
     q: np.ndarray  # (N, n)
     v: np.ndarray  # (N, n)
     u: np.ndarray  # (N, n), first-order hold between knots
     wall_s: float  # wall time of all attempts
     attempts: int
     target: np.ndarray = field(repr=False)  # p_WT [m]
+    guess: str = "cold"  # the accepted attempt's start: "cold" (a route) or "warm" (a solved leg)
+    refinements: int = 0  # mesh refinements after the first solve until the check passed
+    check: dict = field(default_factory=dict)  # the independent check's figures (LegCheck.to_dict)
 
     @property
     def start_state(self) -> np.ndarray:
@@ -50,7 +66,8 @@ class LegResult:
         """The leg that `to_dict` wrote (a report's or a leg store's), for the target p_WT [m].
 
         A missing `reward` reads as 0.0 (the leg store keeps none: its reader recomputes it from
-        its own scenario), a missing `attempts` (a report's leg) as 1.
+        its own scenario), a missing `attempts` (a report's leg) as 1, a missing `guess`,
+        `refinements` or `check` (a report written before they existed) as "cold", 0 and {}.
 
         Raises:
             KeyError, TypeError, ValueError: naming the field that is missing or malformed.
@@ -66,6 +83,9 @@ class LegResult:
         success, status = data["success"], data["status"]
         if not isinstance(success, bool) or not isinstance(status, str):
             raise TypeError("success must be a bool and status a string")
+        check = data.get("check", {})
+        if not isinstance(check, dict):
+            raise TypeError("check must be an object")
         return cls(
             success=success,
             status=status,
@@ -78,4 +98,7 @@ class LegResult:
             wall_s=float(data["wall_s"]),
             attempts=int(data.get("attempts", 1)),
             target=np.asarray(target, dtype=float),
+            guess=str(data.get("guess", "cold")),
+            refinements=int(data.get("refinements", 0)),
+            check=check,
         )

@@ -6,6 +6,8 @@ A leg is keyed by
       start, the reward or the planner, GA and simulation settings),
     - its start state, rounded as LegCache rounds it (mission.legs.cache.STATE_DECIMALS),
     - its target position p_WT [m],
+    - its warm start: "cold", or the content hash of the solved leg it started from
+      (mission.legs.cache.leg_id), so that a store hit is the leg a solve would give,
 and kept as one JSON file `<root>/<problem[:16]>/<key[:2]>/<key>.json` holding the key's parts
 and the leg (floats written with repr, so they read back bit for bit). Files are written
 atomically (temporary file, fsync, os.replace): a killed run leaves whole entries or none.
@@ -30,7 +32,7 @@ from mission.errors import OutputError
 from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
 
-FORMAT = 1  # bump when the entry layout or the leg solver's results change
+FORMAT = 2  # bump when the entry layout or the leg solver's results change
 LEG_PROBLEM_FIELDS = (
     "vehicle",
     "spacecraft",
@@ -42,7 +44,18 @@ LEG_PROBLEM_FIELDS = (
     "workspace",
 )
 # the leg's scalar fields an entry holds (not the reward: see the module docstring)
-STORED_FIELDS = ("success", "status", "iterations", "toa", "cost", "wall_s", "attempts")
+STORED_FIELDS = (
+    "success",
+    "status",
+    "iterations",
+    "toa",
+    "cost",
+    "wall_s",
+    "attempts",
+    "guess",
+    "refinements",
+    "check",
+)
 
 
 def leg_problem(scenario) -> dict:
@@ -80,17 +93,18 @@ class LegStore:
         self.problem = problem_hash(scenario)
         self.ignored: list[Path] = []
 
-    def path(self, start_key: list[float], target: list[float]) -> Path:
-        text = json.dumps([self.problem, start_key, target], separators=(",", ":"))
+    def path(self, start_key: list[float], target: list[float], warm: str = "cold") -> Path:
+        text = json.dumps([self.problem, start_key, target, warm], separators=(",", ":"))
         key = hashlib.sha256(text.encode()).hexdigest()
         return self.root / self.problem[:16] / key[:2] / f"{key}.json"
 
-    def load(self, start_key: list[float], target: list[float]):
-        """The stored LegResult for (rounded start state, target), or None (absent or ignored).
+    def load(self, start_key: list[float], target: list[float], *, warm: str = "cold"):
+        """The stored LegResult for (rounded start state, target, warm start id), or None (absent
+        or ignored).
 
         Its `reward` is a placeholder (0.0): the caller recomputes it from its own scenario.
         """
-        path = self.path(start_key, target)
+        path = self.path(start_key, target, warm)
         try:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
@@ -104,10 +118,11 @@ class LegStore:
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             found = data.get("format") if isinstance(data, dict) else None
             return self._ignore(path, f"format version {found!r}, expected {FORMAT}")
-        if (data.get("problem"), data.get("start"), data.get("target")) != (
+        if (data.get("problem"), data.get("start"), data.get("target"), data.get("warm")) != (
             self.problem,
             start_key,
             target,
+            warm,
         ):
             return self._ignore(path, "foreign entry (its key does not match its name)")
         try:
@@ -120,14 +135,15 @@ class LegStore:
             return self._ignore(path, f"corrupt entry ({type(error).__name__}: {error})")
         return leg
 
-    def save(self, start_key: list[float], target: list[float], leg) -> None:
+    def save(self, start_key: list[float], target: list[float], leg, *, warm: str = "cold") -> None:
         """Writes the leg atomically; a store that cannot be written is reported, not fatal."""
-        path = self.path(start_key, target)
+        path = self.path(start_key, target, warm)
         data = {
             "format": FORMAT,
             "problem": self.problem,
             "start": start_key,
             "target": target,
+            "warm": warm,
             "leg": leg.to_dict(STORED_FIELDS),
         }
         try:

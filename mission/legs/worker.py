@@ -13,14 +13,15 @@ SOLVERS_PER_WORKER = 4  # leg problems a worker keeps a solver for (a campaign h
 _solvers: OrderedDict = OrderedDict()  # problem hash -> TransferSolver, in each worker process
 
 
-def solve_leg(scenario_data: dict, problem: str, start_state, target):
+def solve_leg(scenario_data: dict, problem: str, start_state, target, warm_start=None):
     """Solves one leg in this process with its cached solver for the scenario's leg problem.
 
     Args:
         scenario_data: `Scenario.to_dict()` of the scenario (plain data).
         problem: the scenario's leg-problem hash (`mission.legs.store.problem_hash`), the solver's key.
-        start_state: x0 (6,) [m, m, rad, m/s, m/s, rad/s].
-        target: p_WT (2,) [m].
+        start_state: x0 (2n,), the vehicle's [q, v].
+        target: p_WT [m].
+        warm_start: the solved LegResult to start from (chosen by the cache), or None.
 
     Returns:
         The LegResult (a dataclass of NumPy arrays and numbers: plain data to pickle).
@@ -32,4 +33,4 @@ def solve_leg(scenario_data: dict, problem: str, start_state, target):
         while len(_solvers) > SOLVERS_PER_WORKER:
             _solvers.popitem(last=False)
     _solvers.move_to_end(problem)
-    return solver.solve(start_state, target)
+    return solver.solve(start_state, target, warm_start=warm_start)

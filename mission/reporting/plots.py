@@ -66,12 +66,13 @@ def draw_plan(ax, plan: MissionPlan, colour: str, samples_per_interval: int = 8)
 
 
 def hermite_path(t, p, v, samples: int) -> np.ndarray:
-    """Positions on the cubic Hermite through equal-step knots (t, p, v), `samples` per interval:
-    the transcription's own path between knots (mission.legs.residuals.hermite_positions)."""
+    """Positions on the cubic Hermite through the samples (t, p, v), `samples` per interval: the
+    leg's path between its samples (mission.legs.residuals.hermite_positions; a refined leg's
+    steps are unequal)."""
     p = np.asarray(p)
     dims = p.shape[1]
     tau = np.linspace(0.0, 1.0, samples, endpoint=False)
-    inner = hermite_positions(p, np.asarray(v), float(t[1] - t[0]), tau, dims=dims)
+    inner = hermite_positions(p, np.asarray(v), np.diff(np.asarray(t, float)), tau, dims=dims)
     return np.vstack([inner.reshape(-1, dims), p[-1:, :dims]])
 
 

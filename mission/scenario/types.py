@@ -141,7 +141,20 @@ class Cost:
 
 @dataclass
 class Solver:
-    knots: int = 25  # collocation knots per leg (Hermite-Simpson)
+    # how a leg is transcribed (docs/method.md, section 12): "hermite_simpson" (knots) or "radau"
+    # (Legendre-Gauss-Radau collocation in segments)
+    transcription: str = "hermite_simpson"
+    knots: int = 25  # Hermite-Simpson knots per leg before refinement; also the guesses' knots
+    segments: int = 8  # Radau segments per leg before refinement
+    degree: int = 3  # Radau collocation points per segment (LGR points, the segment start included)
+    # After each solve the leg is integrated against the plant (mission.legs.check); a leg whose
+    # samples the plant misses by more than these is re-solved on a refined mesh.
+    check_position_tol: float = 1e-3  # [m] integrated vs planned body positions at the samples
+    check_attitude_tol: float = 1e-3  # [rad] integrated vs planned attitudes at the samples
+    refinements: int = 3  # mesh refinements before a leg that still misses is declared failed
+    warm_starts: bool = True  # a new leg starts from the nearest leg already solved (section 12.3)
+    # ... when that leg is within this distance of it (starts, targets, attitudes, velocities) [m]
+    warm_radius: float = 0.5
     tol: float = 1e-5  # IPOPT tol
     acceptable_tol: float = 1e-3  # IPOPT acceptable_tol
     acceptable_iter: int = 2  # IPOPT acceptable_iter (2: costs within 0.1 % of tight solves)

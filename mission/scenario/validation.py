@@ -12,6 +12,9 @@ from mission.errors import ScenarioError
 from mission.vehicles.models import models_dir
 
 VEHICLES = ("planar", "spatial")
+# How a leg is transcribed (docs/method.md, section 12; classes in mission.legs.transcriptions).
+TRANSCRIPTIONS = ("hermite_simpson", "radau")
+MAX_DEGREE = 10  # Radau collocation points per segment
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
 # stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
 CAPTURE_MODES = ("arm", "pose")
@@ -148,8 +151,21 @@ def _interval(values: list[float], path: str, *, positive: bool = False) -> None
 
 
 def _validate_solver(solver) -> None:
+    if solver.transcription not in TRANSCRIPTIONS:
+        _fail(
+            "solver.transcription",
+            f"unknown {solver.transcription!r} (expected one of {', '.join(TRANSCRIPTIONS)})",
+        )
     if solver.knots < 5:
         _fail("solver.knots", f"must be >= 5, got {solver.knots}")
+    if solver.segments < 2:
+        _fail("solver.segments", f"must be >= 2, got {solver.segments}")
+    if not 3 <= solver.degree <= MAX_DEGREE:  # 3: a segment's polynomial holds a cubic path
+        _fail("solver.degree", f"must be in [3, {MAX_DEGREE}], got {solver.degree}")
+    for key in ("check_position_tol", "check_attitude_tol", "warm_radius"):
+        _positive(getattr(solver, key), f"solver.{key}")
+    if solver.refinements < 0:
+        _fail("solver.refinements", f"must be >= 0, got {solver.refinements}")
     for key in ("tol", "acceptable_tol", "constraint_tol"):
         _positive(getattr(solver, key), f"solver.{key}")
     for key in ("acceptable_iter", "max_iter", "attempts"):

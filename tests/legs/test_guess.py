@@ -20,7 +20,9 @@ import pytest
 from mission.legs.guess import make_guess
 from mission.legs.residuals import clearance_ratios, hermite_positions
 from mission.legs.solver import TransferSolver
-from mission.legs.transcription import HermiteSimpson, hermite_accelerations
+from mission.legs.transcriptions.base import HermiteSamples
+from mission.legs.transcriptions.hermite_simpson import HermiteSimpson
+from mission.legs.transcriptions.mesh import Mesh
 from mission.scenario.loading import load_scenario
 
 KNOTS = 25
@@ -122,7 +124,7 @@ def test_guess_inputs_are_the_inverse_dynamics_of_its_c2_spline(setting, side, t
         right = (-6 * slope + 2 * v[:, :-1] + 4 * v[:, 1:]) / h  # and at its end
         scale = np.abs(left).max()
         np.testing.assert_allclose(right[:, :-1], left[:, 1:], rtol=0, atol=1e-9 * scale)
-        accelerations = hermite_accelerations(guess.t, q, v)[0]
+        accelerations = HermiteSamples(guess.t, guess.x, guess.u).accelerations(guess.t)
         expected = vehicle.inverse_dynamics(q, v, accelerations)
         np.testing.assert_allclose(guess.u, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
@@ -152,7 +154,7 @@ def test_guess_satisfies_the_transcription_defects(setting, side):
     guess = guess_for(setting, 1, side=side)
     leg = HermiteSimpson(
         solver.dynamics,
-        KNOTS,
+        Mesh.uniform(KNOTS - 1),
         guess.duration,
         scenario.bounds.duration,
         position_dims=vehicle.position_dims,

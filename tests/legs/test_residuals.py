@@ -22,6 +22,8 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 
 from mission.legs.residuals import EnergyTimeCost, InverseDynamicsResidual
 from mission.legs.solver import TransferSolver
+from mission.legs.transcriptions.base import foh_energy_weights
+from mission.legs.transcriptions.hermite_simpson import midpoint_weights
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
 
@@ -79,19 +81,33 @@ def spatial_arrival(spatial, rng):
 
 
 def inverse_dynamics(rigid_body, rng, *, final: bool):
-    """Three intervals of knot values [q, V, A, U] and midpoint accelerations, all in [-1, 1]
-    (attitudes within 57 deg, rates and forces of a leg's size)."""
-    residual = InverseDynamicsResidual(rigid_body, 1.7, 3, final=final)
+    """Hermite-Simpson: three intervals (unequal steps) of knot values [q, V, A, U] and midpoint
+    accelerations, all in [-1, 1] (attitudes within 57 deg, rates and forces of a leg's size)."""
+    weights = midpoint_weights([1.7, 2.3, 1.1], final=final)
+    residual = InverseDynamicsResidual(rigid_body, weights)
+    return residual, rng.uniform(-1, 1, residual.num_variables)
+
+
+def collocation_inverse_dynamics(rigid_body, rng):
+    """Radau: five collocation points, each with its own [q, V, A, U]."""
+    residual = InverseDynamicsResidual(rigid_body, np.eye(4 * 5))
     return residual, rng.uniform(-1, 1, residual.num_variables)
 
 
 def energy_time(rng):
-    residual = EnergyTimeCost(7, 25.0, 0.01, num_inputs=6)
+    residual = EnergyTimeCost(foh_energy_weights(np.full(6, 25.0 / 6)), 25.0, 0.01, num_inputs=6)
     z = np.concatenate([[rng.uniform(0.5, 2.0)], rng.uniform(-1, 1, 7 * 6)])
     return residual, z
 
 
-CASES = ["planar arrival", "spatial arrival", "inverse dynamics", "inverse dynamics final", "cost"]
+CASES = [
+    "planar arrival",
+    "spatial arrival",
+    "inverse dynamics",
+    "inverse dynamics final",
+    "collocation inverse dynamics",
+    "cost",
+]
 
 
 @pytest.fixture(params=CASES)
@@ -103,6 +119,7 @@ def residual_points(request, planar, spatial, rigid_body):
         "spatial arrival": lambda: spatial_arrival(spatial, rng),
         "inverse dynamics": lambda: inverse_dynamics(rigid_body, rng, final=False),
         "inverse dynamics final": lambda: inverse_dynamics(rigid_body, rng, final=True),
+        "collocation inverse dynamics": lambda: collocation_inverse_dynamics(rigid_body, rng),
         "cost": lambda: energy_time(rng),
     }[request.param]
     pairs = [make() for _ in range(POINTS)]

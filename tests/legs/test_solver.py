@@ -68,12 +68,14 @@ def start_legs(scenario, solver):
 # --- the independent check --------------------------------------------------------------------
 def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
     """RK4 of x' = [v, M^-1 u(t)], u linear between knots (the independent checker's integrator,
-    mission.legs.check). Returns knot states (N, 6) and the states at every substep
-    (N-1, substeps + 1, 6)."""
+    mission.legs.check), `substeps` steps per interval. Returns the knot states (N, 6) and the
+    states at every step (S, 6)."""
     M_inv = np.linalg.inv(mass_matrix)
-    return leg_check.integrate_foh(
-        lambda x, force: np.concatenate([x[3:], M_inv @ force]), t, x0, u, substeps
+    step = float(np.diff(t).min()) / substeps
+    samples, _, states, _ = leg_check.integrate_foh(
+        lambda x, force: np.concatenate([x[3:], M_inv @ force]), t, x0, u, step
     )
+    return samples, states
 
 
 def hermite_path(t, q, v, points=FINE):
@@ -175,7 +177,9 @@ def test_start_legs_succeed_and_pass_the_independent_check(
 ):
     leg = start_legs[task_id]
     assert leg.success, leg.status
-    assert leg.q.shape == (scenario.solver.knots, 3) and leg.u.shape == leg.v.shape == leg.q.shape
+    assert leg.q.shape[1] == 3 and leg.u.shape == leg.v.shape == leg.q.shape
+    assert len(leg.t) == scenario.solver.knots and leg.refinements == 0  # exact: none needed
+    assert leg.check["passed"] and leg.check["position_error"] < 1e-9
     failures = check_leg(
         scenario, mass_matrix, leg, solver.start_state(), scenario.task(task_id).position
     )
@@ -195,23 +199,18 @@ def test_chain_0_5_3_starts_each_leg_at_the_previous_arrival(
     )
 
 
-def test_warm_start_from_a_nearby_leg_to_the_same_target(
-    scenario, solver, mass_matrix, start_legs, monkeypatch
-):
-    used = []
-    shifted = solver._shifted_guess
-    monkeypatch.setattr(solver, "_shifted_guess", lambda *a: used.append(1) or shifted(*a))
+def test_warm_start_from_a_nearby_leg_to_the_same_target(scenario, solver, mass_matrix, start_legs):
+    """A solved leg moved to a nearby start: the warm attempt is the one accepted, it passes the
+    check, and it reaches the cold solve's cost."""
     start = solver.start_state() + np.array([0.03, -0.02, 0.1, 0.0, 0.0, 0.0])
     target = scenario.task(3).position
     leg = solver.solve(start, target, warm_start=start_legs[3])
-    assert used and leg.success, leg.status
+    assert leg.success and leg.guess == "warm", leg.status
     assert check_leg(scenario, mass_matrix, leg, start, target) == []
     cold = solver.solve(start, target)
+    assert cold.guess == "cold"
     assert leg.cost == pytest.approx(cold.cost, rel=5e-3)
-    # A hint from far away is a worse guess than a fresh route: it is not used.
-    far = start_legs[3].arrival_state
-    solver.solve(far, scenario.task(5).position, warm_start=start_legs[5])
-    assert len(used) == 1
+    assert leg.iterations < cold.iterations
 
 
 def test_same_leg_twice_gives_identical_results(scenario, solver):

@@ -1,17 +1,20 @@
-"""The time-scaled Hermite-Simpson transcription is exact where it should be (mission.legs.transcription).
+"""The time-scaled transcriptions are exact where they should be (mission.legs.transcriptions).
 
-Hermite-Simpson represents a cubic q(t) exactly: its midpoint interpolant and Simpson's rule are
-exact for the cubic q, the quadratic v = q' and the linear a = q''. So a cubic trajectory set as the
-program's guess must satisfy every defect binding to rounding, at the nominal duration (s = 1) and
-at a stretched one (s != 1, where the scaling V = s v, A = s^2 a, U = s^2 u is what makes it
-exact), while a perturbed or quartic trajectory must not.
+Both transcriptions represent a cubic q(t) with a first-order-hold input exactly:
+- Hermite-Simpson: its midpoint interpolant and Simpson's rule are exact for the cubic q, the
+  quadratic v = q' and the linear a = q'';
+- Radau (degree >= 3): the segment polynomial holds the cubic q and the quadratic v, and the input
+  is linear on each segment, which a globally linear u = D q'' is.
+So a cubic trajectory set as the program's guess must satisfy every defect binding to rounding, at
+the nominal duration (s = 1) and at a stretched one (s != 1, where the scaling V = s v,
+A = s^2 a, U = s^2 u is what makes it exact), on equal and on refined (unequal) meshes, while a
+perturbed or quartic trajectory must not.
 
-- Linear strategy (planar, x' = A x + B u with the plant's A, B): u = D q'' is linear in t, so
-  its first-order hold is exact too and the linear equalities vanish.
+- Linear strategy (planar, x' = A x + B u with the plant's A, B): the linear equalities vanish.
 - Inverse-dynamics strategy (spatial): the kinematic defects of q' = V, V' = A vanish for any
-  cubic; the inverse-dynamics rows vanish at the knots, and at the midpoints they are what the
-  first-order hold of u misses, which is zero when u(t) is linear in t (a fixed, tilted attitude
-  with a cubic translation) and the exact mismatch otherwise.
+  cubic; the inverse-dynamics rows vanish at the knots (Hermite-Simpson) and collocation points
+  (Radau), and Hermite-Simpson's midpoint rows are what the first-order hold of u misses, which is
+  zero when u(t) is linear in t (a fixed, tilted attitude with a cubic translation).
 """
 
 from __future__ import annotations
@@ -20,32 +23,33 @@ import numpy as np
 import pytest
 
 from mission.legs.solver import TransferSolver
-from mission.legs.transcription import (
-    HermiteSimpson,
-    InverseDynamics,
-    LinearDynamics,
-    hermite_accelerations,
-)
+from mission.legs.transcriptions import hermite_simpson, radau
+from mission.legs.transcriptions.mesh import Mesh, cone_first_node
+from mission.legs.transcriptions.radau import differentiation_matrix, lgr_points, support_points
 from mission.scenario.loading import load_scenario
 
-KNOTS = 10  # 9 intervals: the spatial residual bindings group 4 + 4 + 1 (a partial last group)
 NOMINAL = 30.0  # T0 [s]
 BOUNDS = (1.0, 120.0)
 EXACT = 1e-10  # relative
 STRETCHES = [1.0, 1.25]  # s = T / T0
+# 9 Hermite-Simpson intervals (the spatial residual bindings group 4 + 4 + 1), one split twice as
+# a refinement would; 3 Radau segments of degree 3 and 4 with one split.
+MESHES = {
+    "hermite_simpson": [Mesh.uniform(9), Mesh.uniform(9).split([2, 7]).split([3])],
+    "radau": [Mesh.uniform(3, 3), Mesh.uniform(3, 4).split([1])],
+}
+CASES = [(name, mesh) for name, meshes in MESHES.items() for mesh in meshes]
+MODULES = {"hermite_simpson": hermite_simpson, "radau": radau}
 
 
 @pytest.fixture(scope="module")
-def planar_dynamics():
-    dynamics = TransferSolver(load_scenario("table1")).dynamics
-    return LinearDynamics(dynamics.A, dynamics.B)
+def planar_model():
+    return TransferSolver(load_scenario("table1")).model
 
 
 @pytest.fixture(scope="module")
 def rigid_body():
-    solver = TransferSolver(load_scenario("debris3d"))
-    model = getattr(solver.dynamics, "model", None)
-    return model if model is not None else solver.vehicle.rigid_body
+    return TransferSolver(load_scenario("debris3d")).model
 
 
 def polynomial(coefficients, t):
@@ -64,12 +68,12 @@ def random_coefficients(rng, n: int, degree: int, duration: float, scale: float 
     )
 
 
-def guess_vector(leg: HermiteSimpson) -> np.ndarray:
+def guess_vector(leg) -> np.ndarray:
     prog = leg.prog
     return prog.GetInitialGuess(prog.decision_variables())
 
 
-def relative_defects(leg: HermiteSimpson, z: np.ndarray) -> np.ndarray:
+def relative_defects(leg, z: np.ndarray) -> np.ndarray:
     """Every linear-equality row's |A z - b| over |A| |z| (the size of its terms)."""
     prog, out = leg.prog, []
     for binding in prog.linear_equality_constraints():
@@ -81,25 +85,57 @@ def relative_defects(leg: HermiteSimpson, z: np.ndarray) -> np.ndarray:
     return np.concatenate(out)
 
 
+def make_leg(name, mesh, dynamics, position_dims=2):
+    cls = {"hermite_simpson": hermite_simpson.HermiteSimpson, "radau": radau.Radau}[name]
+    return cls(dynamics, mesh, NOMINAL, BOUNDS, position_dims=position_dims)
+
+
+# --- the Radau node set -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("degree", [3, 4, 5, 7])
+def test_lgr_points_and_differentiation_matrix(degree):
+    points = lgr_points(degree)
+    assert points[0] == -1.0 and np.all(np.diff(points) > 0) and points[-1] < 1.0
+    # the roots of P_d-1 + P_d
+    values = np.polynomial.legendre.legval(points, [0.0] * (degree - 1) + [1.0, 1.0])
+    np.testing.assert_allclose(values, 0.0, atol=1e-12)
+    D, x = differentiation_matrix(degree), support_points(degree)
+    for power in range(degree + 1):  # exact for every polynomial of the segment's degree
+        expected = power * x[:degree] ** (power - 1) if power else np.zeros(degree)
+        np.testing.assert_allclose(D @ x**power, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_nodes_and_the_cone_start_follow_the_mesh(name, mesh, planar_model):
+    leg = make_leg(name, mesh, MODULES[name].dynamics_strategy(planar_model))
+    fractions = leg.fractions
+    assert fractions[0] == 0.0 and fractions[-1] == 1.0 and np.all(np.diff(fractions) > 0)
+    expected = mesh.intervals + 1 if name == "hermite_simpson" else mesh.intervals * mesh.degree + 1
+    assert leg.num_nodes == expected == leg.x.shape[1] == leg.u.shape[1]
+    first = cone_first_node(fractions, 0.3)
+    assert fractions[first] <= 0.7 < fractions[first + 1]
+
+
 # --- linear strategy (planar) ---------------------------------------------------------------
 
 
-def planar_leg(dynamics, coefficients, stretch: float):
-    """The program with the polynomial trajectory (u = D q'') as its guess, and that guess."""
-    leg = HermiteSimpson(dynamics, KNOTS, NOMINAL, BOUNDS)
-    t = np.linspace(0.0, stretch * NOMINAL, KNOTS)
+def planar_leg(name, mesh, model, coefficients, stretch: float):
+    """The program with the polynomial trajectory (u = D q'') as its guess."""
+    leg = make_leg(name, mesh, MODULES[name].dynamics_strategy(model))
+    t = leg.fractions * stretch * NOMINAL
     q, v, a = polynomial(coefficients, t)
-    D = np.linalg.inv(dynamics.B[leg.nq :])  # B = [0; D^-1]
+    D = np.linalg.inv(model.B[leg.nq :])  # B = [0; D^-1]
     leg.set_initial_guess(t, np.vstack([q, v]), D @ a)
     return leg
 
 
 @pytest.mark.parametrize("stretch", STRETCHES)
-def test_linear_defects_vanish_on_a_cubic_with_first_order_hold_inputs(planar_dynamics, stretch):
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_linear_defects_vanish_on_a_cubic(name, mesh, planar_model, stretch):
     rng = np.random.default_rng(1)
     coefficients = random_coefficients(rng, 3, 3, stretch * NOMINAL)
-    leg = planar_leg(planar_dynamics, coefficients, stretch)
-    assert len(leg.prog.linear_equality_constraints()) == KNOTS - 1  # one defect per interval
+    leg = planar_leg(name, mesh, planar_model, coefficients, stretch)
     z = guess_vector(leg)
     assert not np.isnan(z).any()  # the guess sets every variable
     assert relative_defects(leg, z).max() < EXACT
@@ -108,40 +144,40 @@ def test_linear_defects_vanish_on_a_cubic_with_first_order_hold_inputs(planar_dy
 
 
 @pytest.mark.parametrize("stretch", STRETCHES)
-def test_linear_defects_detect_a_perturbed_or_quartic_trajectory(planar_dynamics, stretch):
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_linear_defects_detect_a_perturbed_or_quartic_trajectory(name, mesh, planar_model, stretch):
     rng = np.random.default_rng(2)
     duration = stretch * NOMINAL
-    leg = planar_leg(planar_dynamics, random_coefficients(rng, 3, 3, duration), stretch)
+    leg = planar_leg(name, mesh, planar_model, random_coefficients(rng, 3, 3, duration), stretch)
     z = guess_vector(leg)
-    prog = leg.prog
     perturbed = z.copy()
-    index = prog.FindDecisionVariableIndex(leg.x[4, KNOTS // 2])  # one knot's y velocity
+    index = leg.prog.FindDecisionVariableIndex(leg.x[4, leg.num_nodes // 2])  # a y velocity
     perturbed[index] += 1e-4 * stretch
     assert relative_defects(leg, perturbed).max() > 1e-6
     # A quartic is not representable: its u = D q'' is quadratic, not first-order hold.
-    quartic = planar_leg(planar_dynamics, random_coefficients(rng, 3, 4, duration), stretch)
+    quartic = planar_leg(
+        name, mesh, planar_model, random_coefficients(rng, 3, 4, duration), stretch
+    )
     assert relative_defects(quartic, guess_vector(quartic)).max() > 1e-4
 
 
 # --- inverse-dynamics strategy (spatial) ----------------------------------------------------
 
 
-def spatial_leg(model, coefficients, stretch: float):
-    """The program with the polynomial trajectory as its guess: the accelerations from
-    `hermite_accelerations` (the strategy's default), u = the rigid body's inverse dynamics at the
-    knots. Returns the leg and the physical (t, q, v, a, u)."""
-    leg = HermiteSimpson(InverseDynamics(model), KNOTS, NOMINAL, BOUNDS, position_dims=3)
-    t = np.linspace(0.0, stretch * NOMINAL, KNOTS)
+def spatial_leg(name, mesh, model, coefficients, stretch: float):
+    """The program with the polynomial trajectory as its guess (accelerations from the samples'
+    cubic Hermite, exact for a cubic; u = the rigid body's inverse dynamics at the nodes)."""
+    leg = make_leg(name, mesh, MODULES[name].dynamics_strategy(model), position_dims=3)
+    t = leg.fractions * stretch * NOMINAL
     q, v, a = polynomial(coefficients, t)
     u = model.inverse_dynamics(q.T, v.T, a.T).T
     leg.set_initial_guess(t, np.vstack([q, v]), u)
     return leg, (t, q, v, a, u)
 
 
-def inverse_dynamics_values(leg: HermiteSimpson, z: np.ndarray) -> np.ndarray:
+def inverse_dynamics_values(leg, z: np.ndarray) -> np.ndarray:
     prog = leg.prog
     bindings = prog.generic_constraints()
-    assert len(bindings) == 3  # intervals 0-3, 4-7, 8 (INTERVALS_PER_BINDING = 4)
     for binding in bindings:
         evaluator = binding.evaluator()
         assert np.all(evaluator.lower_bound() == 0) and np.all(evaluator.upper_bound() == 0)
@@ -156,46 +192,35 @@ def cubic_with_fixed_attitude(rng, duration):
     return coefficients
 
 
-def test_hermite_accelerations_are_exact_for_a_cubic():
-    rng = np.random.default_rng(3)
-    t = np.linspace(0.0, 12.0, KNOTS)
-    coefficients = random_coefficients(rng, 6, 3, 12.0)
-    q, v, a = polynomial(coefficients, t)
-    knots, mids = hermite_accelerations(t, q, v)
-    mid_times = 0.5 * (t[:-1] + t[1:])
-    np.testing.assert_allclose(knots, a, rtol=0, atol=1e-12 * np.abs(a).max())
-    expected_mids = polynomial(coefficients, mid_times)[2]
-    np.testing.assert_allclose(mids, expected_mids, rtol=0, atol=1e-12 * np.abs(a).max())
-
-
 @pytest.mark.parametrize("stretch", STRETCHES)
-def test_inverse_dynamics_rows_and_kinematic_defects_vanish_when_u_is_linear_in_time(
-    rigid_body, stretch
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_inverse_dynamics_rows_and_defects_vanish_when_u_is_linear_in_time(
+    name, mesh, rigid_body, stretch
 ):
     rng = np.random.default_rng(4)
     duration = stretch * NOMINAL
-    leg, (*_, u) = spatial_leg(rigid_body, cubic_with_fixed_attitude(rng, duration), stretch)
+    leg, (*_, u) = spatial_leg(
+        name, mesh, rigid_body, cubic_with_fixed_attitude(rng, duration), stretch
+    )
     assert np.abs(u[3:]).max() > 1e-3 * np.abs(u[:3]).max()  # c x f couples in the torques
     z = guess_vector(leg)
     assert not np.isnan(z).any()
-    assert len(leg.prog.linear_equality_constraints()) == KNOTS - 1
     assert relative_defects(leg, z).max() < EXACT
     values = inverse_dynamics_values(leg, z)
-    assert values.shape == (6 * (2 * KNOTS - 1),)  # every knot and every midpoint
+    points = 2 * leg.num_nodes - 1 if name == "hermite_simpson" else leg.num_nodes - 1
+    assert values.shape == (6 * points,)  # knots and midpoints, or the collocation points
     assert np.abs(values).max() < EXACT * stretch**2 * np.abs(u).max()
 
 
 @pytest.mark.parametrize("stretch", STRETCHES)
-def test_inverse_dynamics_rows_are_the_first_order_hold_mismatch_on_a_turning_cubic(
-    rigid_body, stretch
-):
+def test_hermite_simpson_midpoint_rows_are_the_first_order_hold_mismatch(rigid_body, stretch):
     """Every coordinate moving: knot rows vanish, midpoint rows are s^2 (u(t_m) - mean of the two
     knots' u), u(t_m) the inverse dynamics of the exact midpoint state. A wrong midpoint map or
-    time scaling changes them."""
+    time scaling changes them (on unequal steps too)."""
     rng = np.random.default_rng(5)
-    duration = stretch * NOMINAL
-    coefficients = random_coefficients(rng, 6, 3, duration)
-    leg, (t, q, v, a, u) = spatial_leg(rigid_body, coefficients, stretch)
+    coefficients = random_coefficients(rng, 6, 3, stretch * NOMINAL)
+    mesh = MESHES["hermite_simpson"][1]
+    leg, (t, q, v, a, u) = spatial_leg("hermite_simpson", mesh, rigid_body, coefficients, stretch)
     z = guess_vector(leg)
     assert relative_defects(leg, z).max() < EXACT  # kinematics are exact for any cubic
     mid_times = 0.5 * (t[:-1] + t[1:])
@@ -211,15 +236,60 @@ def test_inverse_dynamics_rows_are_the_first_order_hold_mismatch_on_a_turning_cu
     np.testing.assert_allclose(np.sort(values), np.sort(expected), rtol=0, atol=EXACT * scale)
 
 
-def test_inverse_dynamics_rows_detect_a_wrong_input_or_acceleration(rigid_body):
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_inverse_dynamics_rows_detect_a_wrong_input_or_acceleration(name, mesh, rigid_body):
     rng = np.random.default_rng(6)
-    leg, (*_, u) = spatial_leg(rigid_body, cubic_with_fixed_attitude(rng, NOMINAL), 1.0)
+    leg, (*_, u) = spatial_leg(name, mesh, rigid_body, cubic_with_fixed_attitude(rng, NOMINAL), 1)
     z = guess_vector(leg)
     prog, scale = leg.prog, np.abs(u).max()
-    for variable in (leg.u[4, 3], leg.a[0, 6], leg.a_mid[2, 8]):
+    for variable in (leg.u[4, 3], leg.a[0, 6]):
         perturbed = z.copy()
         perturbed[prog.FindDecisionVariableIndex(variable)] += 1e-3 * scale
         assert np.abs(inverse_dynamics_values(leg, perturbed)).max() > 1e-6 * scale
     perturbed = z.copy()
     perturbed[prog.FindDecisionVariableIndex(leg.a[1, 4])] += 1e-4
     assert relative_defects(leg, perturbed).max() > 1e-6  # V' = A no longer holds there
+
+
+# --- the path between nodes, the clearance terms and the cost -------------------------------
+
+
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_path_and_clearance_terms_reproduce_a_cubic_between_the_nodes(name, mesh, planar_model):
+    """The path the active set samples (`path_positions`, from physical nodes) and the linear map
+    the clearance constraints use (`position_terms`, on the scaled variables) are the same cubic."""
+    rng = np.random.default_rng(8)
+    stretch = 1.25
+    coefficients = random_coefficients(rng, 3, 3, stretch * NOMINAL)
+    leg = planar_leg(name, mesh, planar_model, coefficients, stretch)
+    t = leg.fractions * stretch * NOMINAL
+    q, v, _ = polynomial(coefficients, t)
+    taus = np.array([0.0, 0.3, 0.5, 0.9])
+    path = leg.path_positions(mesh, t, np.vstack([q, v]), taus, dims=2)
+    between = t[:-1, None] + taus[None, :] * np.diff(t)[:, None]
+    exact = polynomial(coefficients, between.ravel())[0][:2].T.reshape(path.shape)
+    np.testing.assert_allclose(path, exact, atol=1e-12)
+    for k in (0, leg.num_nodes // 2, leg.num_nodes - 2):
+        terms, variables = leg.position_terms(k, 0.3)
+        np.testing.assert_allclose(terms @ leg.prog.GetInitialGuess(variables), exact[k, 1])
+
+
+@pytest.mark.parametrize("name, mesh", CASES)
+def test_energy_weights_integrate_a_first_order_hold_exactly(name, mesh, planar_model):
+    leg = make_leg(name, mesh, MODULES[name].dynamics_strategy(planar_model))
+    t = leg.fractions * NOMINAL
+    u = np.sin(t / 7.0)  # any node values: the hold between them is what is integrated
+    fine = np.linspace(0.0, NOMINAL, 200_001)
+    held = np.interp(fine, t, u)
+    expected = np.sum((held[1:] ** 2 + held[:-1] ** 2) / 2 * np.diff(fine))
+    assert u @ leg.energy_weights() @ u == pytest.approx(expected, rel=1e-8)
+
+
+def test_mesh_refinement_splits_the_worst_intervals():
+    mesh = Mesh.uniform(4, 3)
+    refined = mesh.refined([0.1, 1.0, 0.3, 0.2])
+    np.testing.assert_allclose(refined.breaks, [0.0, 0.25, 0.375, 0.5, 0.625, 0.75, 1.0])
+    assert refined.degree == 3
+    # Radau refines segments from their node intervals' defects (degree 3: three per segment).
+    segments = radau.Radau.refined_mesh(mesh, np.repeat([0.0, 0.0, 0.0, 2.0], 3))
+    np.testing.assert_allclose(segments.breaks, [0.0, 0.25, 0.5, 0.75, 0.875, 1.0])

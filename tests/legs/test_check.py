@@ -1,0 +1,99 @@
+"""The independent check (mission.legs.check) and the refinement it drives (mission.legs.solver).
+
+The check shares no code with the solver's transcriptions or constraints: it integrates the
+vehicle's own MultibodyPlant under the leg's first-order-hold inputs. Here, for both vehicles:
+a solved leg passes it from its plain record; a leg with 5 % more thrust, a moved target or a
+shortened duration fails it; its RK4 is converged far below the tolerances; a leg on too coarse a
+mesh is refined until it passes, and with no refinement allowed it is reported failed with the
+check's finding, never returned as a success.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mission.legs.check import LegChecker, check_leg, integrate_foh
+from mission.legs.solver import CHECK_FAILED, TransferSolver
+from mission.scenario.loading import load_scenario
+
+TASK = {"table1": 5, "debris3d": 6}  # short legs: 0 -> 5 (table1), 0 -> 6 (debris3d)
+
+
+@pytest.fixture(scope="module", params=["table1", "debris3d"])
+def solved(request):
+    """(scenario, checker, leg) of one solved leg per vehicle."""
+    scenario = load_scenario(request.param)
+    solver = TransferSolver(scenario)
+    leg = solver.solve(solver.start_state(), scenario.task(TASK[scenario.name]).position)
+    assert leg.success, leg.status
+    return scenario, solver.checker, leg
+
+
+def test_a_solved_leg_passes_from_its_record(solved):
+    scenario, checker, leg = solved
+    target = scenario.task(TASK[scenario.name]).position
+    assert check_leg(scenario.to_dict(), leg.to_dict(), leg.start_state, target, checker) == []
+    assert leg.check["passed"] and leg.check["failures"] == []
+    assert leg.check["position_error"] <= scenario.solver.check_position_tol
+    assert leg.check["attitude_error"] <= scenario.solver.check_attitude_tol
+    cone = scenario.capture.cone_half_angle_deg
+    assert leg.check["arrival_cone_deg"] <= cone + 0.5
+
+
+def test_the_check_fails_perturbed_legs(solved):
+    """The check can fail: 5 % more thrust, a moved target, a shortened duration."""
+    scenario, checker, leg = solved
+    plain, record = scenario.to_dict(), leg.to_dict()
+    target = np.asarray(scenario.task(TASK[scenario.name]).position, float)
+    stronger = dict(record, u=(np.asarray(record["u"]) * 1.05).tolist())
+    failures = check_leg(plain, stronger, leg.start_state, target, checker)
+    assert any("integrated" in f for f in failures), failures
+    moved = check_leg(plain, record, leg.start_state, target + 0.05, checker)
+    assert any("capture distance" in f or "line of sight" in f for f in moved), moved
+    faster = dict(record, t=(np.asarray(record["t"]) * 0.98).tolist())
+    assert check_leg(plain, faster, leg.start_state, target, checker) != []
+
+
+def test_the_integration_is_converged(solved):
+    """RK4 in steps of at most SUBSTEP against steps eight times shorter."""
+    _, checker, leg = solved
+    derivatives = checker.plant.derivatives
+    coarse = integrate_foh(derivatives, leg.t, leg.start_state, leg.u)[0]
+    fine = integrate_foh(derivatives, leg.t, leg.start_state, leg.u, substep=0.0625)[0]
+    assert np.abs(coarse - fine).max() < 1e-3 * min(checker.tol_position, checker.tol_attitude)
+
+
+def coarse(scenario, **solver):
+    return scenario.replace(solver=dataclasses.replace(scenario.solver, knots=7, **solver))
+
+
+def test_a_leg_on_a_coarse_mesh_is_refined_until_it_passes():
+    """Seven Hermite-Simpson knots miss the spatial plant on 0 -> 6 by 2e-3 rad: refined where its
+    defect is largest, the leg passes with more knots (unequally spaced)."""
+    scenario = coarse(load_scenario("debris3d"))
+    solver = TransferSolver(scenario)
+    leg = solver.solve(solver.start_state(), scenario.task(6).position)
+    assert leg.success and leg.refinements >= 1, leg.status
+    assert len(leg.t) > 7 and np.ptp(np.diff(leg.t)) > 1e-6
+    assert leg.check["passed"] and leg.check["attitude_error"] <= 1e-3
+    plain = scenario.to_dict()
+    assert check_leg(plain, leg.to_dict(), leg.start_state, scenario.task(6).position) == []
+
+
+def test_a_leg_that_keeps_missing_is_reported_failed():
+    scenario = coarse(load_scenario("debris3d"), refinements=0, attempts=1)
+    solver = TransferSolver(scenario)
+    leg = solver.solve(solver.start_state(), scenario.task(6).position)
+    assert not leg.success and leg.reward == 0.0
+    assert leg.status.startswith(f"{CHECK_FAILED}: integrated attitudes differ"), leg.status
+    assert leg.check["passed"] is False and leg.check["attitude_error"] > 1e-3
+
+
+def test_the_checker_needs_only_plain_data():
+    plain = load_scenario("debris3d").to_dict()
+    checker = LegChecker(plain)
+    assert checker.plant.dims == 3 and checker.plant.n == 6
+    assert (checker.tol_position, checker.tol_attitude) == (1e-3, 1e-3)
