@@ -1,20 +1,26 @@
-"""Benchmark of the leg solver on the order-1 legs of a scenario (issue 2, item 7).
+"""Benchmark of the leg solver on the order-1 legs of a scenario (docs/method.md, section 12).
 
 The order-1 legs: start -> m for every task m, then from each of those arrival states to every
-other task (10 + 90 = 100 legs for table1). Prints successes, median / p90 / max wall time per leg,
-median IPOPT iterations, mean TOA, and the agreement of the costs with tight-tolerance re-solves
-(tol 1e-8, acceptable termination off) of a deterministic subset of the legs. One progress line
-per leg goes to stderr.
+other task (10 + 90 = 100 legs for table1 and debris3d), solved one after another through a leg
+cache (no store), so each leg is warm-started from the nearest leg solved before it, as the
+planner's legs are (`--no-warm-starts`: every leg from the cold guesses). Every leg is verified
+by the solver against the plant (mission.legs.check) and refined where it misses; the benchmark
+re-checks each successful leg from its plain record. Prints successes, checks passed,
+refinements, warm starts, median / p90 / max wall and CPU time per leg, median IPOPT iterations,
+mean TOA, and the agreement of the costs with tight-tolerance re-solves (tol 1e-8, acceptable
+termination off) of a deterministic subset of the legs. One progress line per leg goes to stderr.
 
     python benchmarks/legs.py --scenario table1 --json out/legs-bench.json
-    python benchmarks/legs.py --scenario debris3d               # the spatial vehicle
-    python benchmarks/legs.py --solver knots=21 --warm-start     # measure a variant
+    python benchmarks/legs.py --scenario debris3d --transcription radau
+    python benchmarks/legs.py --scenario debris3d --compare      # both transcriptions, side by side
+    python benchmarks/legs.py --solver knots=21 --no-warm-starts  # measure a variant
 
-For the spatial vehicle every leg also goes through the independent re-check against the plant
-(mission.legs.check: RK4 of the plant under the planned inputs, capture, cone, clearance, bounds,
-cost), and the tight references are judged feasible by that check.
+`--compare` solves the legs in Hermite-Simpson, then in Radau (each chain from its own arrivals)
+and prints the side-by-side table: successes, checks, iterations, wall, and the cost and TOA
+differences (median, max, legs beyond 1 %, each of those listed).
 
-Wall times are of this process on a shared machine: compare runs by their medians.
+Wall times are of this process on a shared machine: compare runs by their medians, in one
+sitting, and quote the load average.
 """
 
 from __future__ import annotations
@@ -29,19 +35,20 @@ import time
 
 import numpy as np
 
-from mission.legs.check import SpatialPlant, check_spatial_leg
+from mission.legs.cache import LegCache
+from mission.legs.check import LegChecker
 from mission.legs.solver import TransferSolver
 from mission.scenario.loading import load_scenario
 from mission.scenario.types import Solver
+from mission.scenario.validation import TRANSCRIPTIONS
 
 # Tight re-solves: tol 1e-8 with acceptable-point termination off (acceptable_iter never reached),
-# one attempt. With its quasi-Newton Hessian IPOPT usually cannot push the dual error to 1e-8 and
-# ends "Error_in_step_computation" or similar after ~500-3000 iterations; the point it stops at is
-# still far more converged than a production solve, so its cost is used once its feasibility is
-# checked here (`violation`) instead of trusting the status. Two tight solves per leg: from the same
-# first guess as the production solve, and from the production solution itself; the reference is
-# the lower-cost feasible one (the same local optimum, polished further).
-# acceptable_tol 1e-6 only labels such a stop "Stop_at_acceptable_point" when it is that close.
+# one attempt, no warm start. With its quasi-Newton Hessian IPOPT usually cannot push the dual
+# error to 1e-8 and ends "Error_in_step_computation" or similar after ~500-3000 iterations; the
+# point it stops at is still far more converged than a production solve, so its cost is used once
+# the independent check passes it instead of trusting the status. Two tight solves per leg: from
+# the same first guess as the production solve, and from the production solution itself; the
+# reference is the lower-cost one that passes (the same local optimum, polished further).
 TIGHT = {
     "tol": 1e-8,
     "acceptable_tol": 1e-6,
@@ -49,42 +56,43 @@ TIGHT = {
     "max_iter": 3000,
     "attempts": 1,
 }
-FEASIBLE = 1e-6  # [m, m/s, rad, N]: a tight end point violating more is not a reference
+BEYOND = 0.01  # a cost difference between transcriptions above this is listed and explained
 
 
 def main(argv=None) -> int:
     args = _parse(argv)
     scenario = load_scenario(args.scenario)
-    if args.solver:
-        scenario = scenario.replace(solver=dataclasses.replace(scenario.solver, **args.solver))
-    solver = TransferSolver(scenario)
-    started = time.perf_counter()
-    legs = solve_order1(scenario, solver, warm=args.warm_start)
-    independent = independent_checks(scenario, legs)
-    checks = tight_checks(scenario, legs, args.tight)
-    summary = summarise(legs, checks)
-    summary.update(independent)
-    summary["total_wall_s"] = time.perf_counter() - started
-    print_summary(scenario, summary, args)
+    overrides = dict(args.solver, warm_starts=not args.no_warm_starts)
+    if args.transcription:
+        overrides["transcription"] = args.transcription
+    scenario = scenario.replace(solver=dataclasses.replace(scenario.solver, **overrides))
+    names = TRANSCRIPTIONS if args.compare else (scenario.solver.transcription,)
+    runs = {}
+    for name in names:
+        variant = scenario.replace(solver=dataclasses.replace(scenario.solver, transcription=name))
+        runs[name] = run(variant, args)
+        print_summary(variant, runs[name]["summary"], args)
+    if args.compare:
+        print_comparison(scenario, runs)
     if args.json:
         report = {
             "scenario": scenario.name,
-            "solver": dataclasses.asdict(scenario.solver),
-            "warm_start": args.warm_start,
             "machine": platform.platform(),
-            "summary": summary,
-            "legs": [_record(key, leg) for key, leg in legs.items()],
-            "tight_checks": checks,
+            "runs": runs,
+            **({"comparison": compare(runs)} if args.compare else {}),
         }
         with open(args.json, "w") as out:
             json.dump(report, out, indent=1)
-    return 0 if summary["successes"] == summary["legs"] else 1
+    ok = all(r["summary"]["passed"] == r["summary"]["legs"] for r in runs.values())
+    return 0 if ok else 1
 
 
 def _parse(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="table1", help="built-in name or YAML path")
     parser.add_argument("--json", metavar="PATH", help="write per-leg results and the summary")
+    parser.add_argument("--transcription", choices=TRANSCRIPTIONS, help="the scenario's if absent")
+    parser.add_argument("--compare", action="store_true", help="both transcriptions side by side")
     parser.add_argument(
         "--tight",
         type=int,
@@ -93,9 +101,7 @@ def _parse(argv):
         help="legs re-solved at tight tolerance (every k-th leg; 0 = none)",
     )
     parser.add_argument(
-        "--warm-start",
-        action="store_true",
-        help="warm-start each leg from the nearest solved leg to the same target",
+        "--no-warm-starts", action="store_true", help="every leg from the cold guesses"
     )
     parser.add_argument(
         "--solver",
@@ -112,81 +118,74 @@ def _parse(argv):
 
 def _key_value(text: str):
     key, _, value = text.partition("=")
-    return key, type(getattr(Solver(), key))(value)
+    kind = type(getattr(Solver(), key))
+    if kind is bool:
+        return key, value.lower() in ("1", "true", "yes")
+    return key, kind(value)
 
 
-CPU_S: dict = {}  # process CPU time of each leg's solve [s]: on a loaded machine, wall time is not
+def run(scenario, args) -> dict:
+    started = time.perf_counter()
+    legs, cpu = solve_order1(scenario)
+    rechecked = recheck(scenario, legs)
+    checks = tight_checks(scenario, legs, args.tight)
+    summary = summarise(legs, cpu, rechecked, checks)
+    summary["total_wall_s"] = time.perf_counter() - started
+    return {
+        "solver": dataclasses.asdict(scenario.solver),
+        "summary": summary,
+        "legs": [_record(key, leg, cpu[key]) for key, leg in legs.items()],
+        "tight_checks": checks,
+    }
 
 
-def solve_order1(scenario, solver, *, warm: bool) -> dict:
-    """{(from, to): LegResult} for start -> m, then m's arrival -> n, in a fixed order."""
+def solve_order1(scenario):
+    """({(from, to): LegResult}, {(from, to): CPU s}) for start -> m, then m's arrival -> n, in a
+    fixed order, through one leg cache (so the warm starts are the planner's)."""
+    cache = LegCache(scenario, TransferSolver(scenario))
     ids = scenario.task_ids
-    x0 = solver.start_state()
+    x0 = cache.solver.start_state()
     plan = [(0, m) for m in ids] + [(m, n) for m in ids for n in ids if n != m]
-    legs = {}
+    legs, cpu = {}, {}
+    name = scenario.solver.transcription
     for index, (a, b) in enumerate(plan, start=1):
         start = x0 if a == 0 else legs[(0, a)].arrival_state
-        hint = _nearest_to_target(legs, b, start) if warm else None
-        cpu = time.process_time()
-        leg = solver.solve(start, scenario.task(b).position, warm_start=hint)
-        CPU_S[(a, b)] = time.process_time() - cpu
+        clock = time.process_time()
+        leg = cache.solve(start, b)
+        cpu[(a, b)] = time.process_time() - clock
         legs[(a, b)] = leg
         print(
-            f"[{index:3d}/{len(plan)}] {a:2d} -> {b:2d}  {leg.status:26s} it {leg.iterations:4d}"
-            f"  TOA {leg.toa:7.3f} s  J {leg.cost:.6f}  {leg.wall_s:5.2f} s",
+            f"{name} [{index:3d}/{len(plan)}] {a:2d} -> {b:2d}  {leg.status[:26]:26s} "
+            f"it {leg.iterations:4d} {leg.guess} ref {leg.refinements}  TOA {leg.toa:7.3f} s  "
+            f"J {leg.cost:.6f}  {leg.wall_s:5.2f} s",
             file=sys.stderr,
             flush=True,
         )
-    return legs
+    return legs, cpu
 
 
-def _nearest_to_target(legs, target, start):
-    """The solved leg to `target` whose start position is nearest to `start`, or None."""
-    candidates = [leg for (_, b), leg in legs.items() if b == target and leg.success]
-    if not candidates:
-        return None
-    d = len(candidates[0].target)
-    return min(candidates, key=lambda leg: float(np.linalg.norm(leg.q[0, :d] - start[:d])))
-
-
-def independent_checks(scenario, legs) -> dict:
-    """The spatial legs through mission.legs.check (the planar ones are re-checked by
-    tests/test_transfer.py on every test run); {} for a planar scenario."""
-    if scenario.vehicle != "spatial":
-        return {}
+def recheck(scenario, legs) -> dict:
+    """Every successful leg through mission.legs.check again, from its plain record alone."""
     plain, failed = scenario.to_dict(), {}
-    plant = SpatialPlant(plain)
+    checker = LegChecker(plain)
     for key, leg in legs.items():
         if not leg.success:
             continue
-        failures = check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target, plant)
+        failures = checker.check(leg.to_dict(), leg.start_state, leg.target).failures
         if failures:
-            failed[f"{key[0]}->{key[1]}"] = failures
-            print(f"independent check {key[0]:2d} -> {key[1]:2d}: {failures}", file=sys.stderr)
-    solved = sum(leg.success for leg in legs.values())
-    return {"independent_passed": solved - len(failed), "independent_failures": failed}
-
-
-def _violation(scenario, mass, leg) -> float:
-    """Largest constraint violation of a tight reference; for the spatial vehicle 0 when it passes
-    the independent check and inf otherwise."""
-    if scenario.vehicle == "spatial":
-        plain = scenario.to_dict()
-        return (
-            0.0
-            if not check_spatial_leg(plain, leg.to_dict(), leg.start_state, leg.target)
-            else float("inf")
-        )
-    return violation(scenario, mass, leg)
+            failed[f"{key[0]}->{key[1]}"] = list(failures)
+            print(f"re-check {key[0]:2d} -> {key[1]:2d}: {failures}", file=sys.stderr)
+    return failed
 
 
 def tight_checks(scenario, legs, count: int) -> list[dict]:
     """Re-solves every k-th leg (k = len / count) with tight tolerances; compares the costs."""
     if count <= 0:
         return []
-    tight = TransferSolver(scenario.replace(solver=dataclasses.replace(scenario.solver, **TIGHT)))
-    index = tight.vehicle.plant_indices(tight.plant)  # the base block: the arm is locked stowed
-    mass = tight.plant.CalcMassMatrix(tight.plant_context)[np.ix_(index, index)]
+    tight_scenario = scenario.replace(
+        solver=dataclasses.replace(scenario.solver, warm_starts=False, **TIGHT)
+    )
+    tight = TransferSolver(tight_scenario)
     keys = list(legs)[:: max(1, len(legs) // count)][:count]
     checks = []
     for key in keys:
@@ -194,16 +193,15 @@ def tight_checks(scenario, legs, count: int) -> list[dict]:
         candidates = []
         for origin, hint in (("guess", None), ("solution", leg)):
             ref = tight.solve(leg.start_state, leg.target, warm_start=hint)
-            worst = _violation(scenario, mass, ref)
-            candidates.append((worst > FEASIBLE, ref.cost, origin, ref, worst))
+            passes = ref.success or bool(ref.check.get("passed"))
+            candidates.append((not passes, ref.cost, origin, ref))
             print(
-                f"tight {key[0]:2d} -> {key[1]:2d} from {origin:8s} {ref.status:26s}"
-                f" it {ref.iterations:5d}  J {ref.cost:.6f}  violation {worst:.1e}",
+                f"tight {key[0]:2d} -> {key[1]:2d} from {origin:8s} {ref.status[:26]:26s}"
+                f" it {ref.iterations:5d}  J {ref.cost:.6f}  check {'passes' if passes else 'fails'}",
                 file=sys.stderr,
                 flush=True,
             )
-        infeasible, cost, origin, reference, worst = min(candidates, key=lambda c: c[:2])
-        difference = abs(leg.cost - cost) / abs(cost)
+        infeasible, cost, origin, reference = min(candidates, key=lambda c: c[:2])
         checks.append(
             {
                 "from": key[0],
@@ -213,124 +211,151 @@ def tight_checks(scenario, legs, count: int) -> list[dict]:
                 "tight_from": origin,
                 "tight_status": reference.status,
                 "tight_iterations": reference.iterations,
-                "tight_violation": worst,
                 "tight_feasible": not infeasible,
-                "relative_difference": difference,
+                "relative_difference": abs(leg.cost - cost) / abs(cost),
                 "toa": leg.toa,
                 "tight_toa": reference.toa,
             }
         )
-        print(f"      rel diff {difference:.2e} (reference from {origin})", file=sys.stderr)
     return checks
 
 
-def violation(scenario, mass_matrix, leg) -> float:
-    """Largest violation of a leg's constraints [m, m/s, rad or N]: exact first-order-hold
-    propagation of M v' = u between knots, capture distance, cone tangent, arrival velocity,
-    clearance of the cubic path (50 points per interval), input and velocity bounds."""
-    t, q, v, u = leg.t, leg.q, leg.v, leg.u
-    h = np.diff(t)[:, None]
-    a = u @ np.linalg.inv(mass_matrix).T
-    q_next = q[:-1] + h * v[:-1] + h**2 / 6 * (2 * a[:-1] + a[1:])
-    v_next = v[:-1] + h / 2 * (a[:-1] + a[1:])
-    worst = [np.abs(q_next - q[1:]).max(), np.abs(v_next - v[1:]).max(), np.abs(v[-1]).max()]
-    axis = np.stack([np.cos(q[:, 2]), np.sin(q[:, 2])], axis=1)
-    r_ct = leg.target - (q[:, :2] + scenario.spacecraft.mount_offset * axis)
-    along, lateral = np.sum(axis * r_ct, 1), axis[:, 0] * r_ct[:, 1] - axis[:, 1] * r_ct[:, 0]
-    final = t >= (1 - scenario.capture.final_approach_fraction) * t[-1]
-    tan_phi = np.tan(np.radians(scenario.capture.cone_half_angle_deg))
-    worst += [
-        abs(np.linalg.norm(r_ct[-1]) - scenario.capture.distance),
-        max(0.0, (np.abs(lateral) - tan_phi * along)[final].max()),
-    ]
-    s = np.linspace(0, 1, 51)[None, :, None]
-    w0, w1 = h[:, :, None] * v[:-1, None, :2], h[:, :, None] * v[1:, None, :2]
-    path = (
-        (2 * s**3 - 3 * s**2 + 1) * q[:-1, None, :2]
-        + (s**3 - 2 * s**2 + s) * w0
-        + (-2 * s**3 + 3 * s**2) * q[1:, None, :2]
-        + (s**3 - s**2) * w1
-    )
-    for obstacle in scenario.obstacles:
-        gap = np.linalg.norm(path - obstacle.center, axis=-1).min() - scenario.keep_out_radius(
-            obstacle
-        )
-        worst.append(max(0.0, -gap))
-    b = scenario.bounds
-    worst.append(max(0.0, (np.abs(u) - [b.force, b.force, b.torque]).max()))
-    worst.append(max(0.0, (np.abs(v) - [b.speed, b.speed, b.angular_rate]).max()))
-    return float(max(worst))
-
-
-def summarise(legs, checks) -> dict:
+def summarise(legs, cpu, rechecked, checks) -> dict:
     wall = np.array([leg.wall_s for leg in legs.values()])
+    cpu_s = np.array(list(cpu.values()))
     ok = [leg for leg in legs.values() if leg.success]
     summary = {
         "legs": len(legs),
         "successes": len(ok),
+        "passed": len(ok) - len(rechecked),
+        "recheck_failures": rechecked,
+        "refined": sum(leg.refinements > 0 for leg in legs.values()),
+        "refinements_max": max(leg.refinements for leg in legs.values()),
+        "warm": sum(leg.guess == "warm" for leg in legs.values()),
         "wall_median_s": float(np.median(wall)),
         "wall_p90_s": float(np.percentile(wall, 90)),
         "wall_max_s": float(wall.max()),
-        "cpu_median_s": float(np.median(list(CPU_S.values()))) if CPU_S else float("nan"),
-        "cpu_p90_s": float(np.percentile(list(CPU_S.values()), 90)) if CPU_S else float("nan"),
         "wall_sum_s": float(wall.sum()),
+        "cpu_median_s": float(np.median(cpu_s)),
+        "cpu_p90_s": float(np.percentile(cpu_s, 90)),
         "iterations_median": float(np.median([leg.iterations for leg in legs.values()])),
         "attempts_max": max(leg.attempts for leg in legs.values()),
         "toa_mean_s": float(np.mean([leg.toa for leg in ok])) if ok else float("nan"),
+        "position_error_max": max((leg.check.get("position_error", 0.0) for leg in ok), default=0),
+        "attitude_error_max": max((leg.check.get("attitude_error", 0.0) for leg in ok), default=0),
     }
     if checks:
         differences = [c["relative_difference"] for c in checks]
         summary["tight_checked"] = len(checks)
         summary["tight_max_relative_difference"] = float(max(differences))
         summary["tight_median_relative_difference"] = float(np.median(differences))
-        summary["tight_max_violation"] = float(max(c["tight_violation"] for c in checks))
         summary["tight_infeasible"] = sum(not c["tight_feasible"] for c in checks)
-        summary["tight_statuses"] = sorted({c["tight_status"] for c in checks})
     return summary
 
 
 def print_summary(scenario, s, args) -> None:
     variant = ", ".join(f"{k}={v}" for k, v in args.solver.items()) or "defaults"
+    warm = "no warm starts" if args.no_warm_starts else f"{s['warm']} legs warm-started"
     print(
-        f"scenario {scenario.name}: {s['legs']} order-1 legs, solver {variant}"
-        f"{', warm starts' if args.warm_start else ''}"
+        f"scenario {scenario.name}: {s['legs']} order-1 legs, {scenario.solver.transcription}, "
+        f"solver {variant}, {warm}"
     )
     print(f"successes            {s['successes']}/{s['legs']}")
     print(
-        f"wall per leg         median {s['wall_median_s']:.2f} s, p90 {s['wall_p90_s']:.2f} s,"
+        f"independent check    {s['passed']}/{s['legs']} pass (max error {s['position_error_max']:.1e} m, "
+        f"{s['attitude_error_max']:.1e} rad); {s['refined']} legs refined (at most "
+        f"{s['refinements_max']} times)"
+    )
+    print(
+        f"wall per leg         median {s['wall_median_s']:.3f} s, p90 {s['wall_p90_s']:.3f} s,"
         f" max {s['wall_max_s']:.2f} s (sum {s['wall_sum_s']:.1f} s)"
     )
     print(
-        f"CPU per leg          median {s['cpu_median_s']:.2f} s, p90 {s['cpu_p90_s']:.2f} s"
-        f" (process time; load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
+        f"CPU per leg          median {s['cpu_median_s']:.3f} s, p90 {s['cpu_p90_s']:.3f} s"
+        f" (load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
     )
     print(
         f"IPOPT iterations     median {s['iterations_median']:.0f}; attempts max {s['attempts_max']}"
     )
     print(f"mean TOA             {s['toa_mean_s']:.3f} s")
-    if "independent_passed" in s:
-        print(
-            f"independent check    {s['independent_passed']}/{s['legs']} legs pass (mission.legs.check)"
-        )
     if "tight_checked" in s:
         print(
             f"cost vs tight solve  max rel diff {s['tight_max_relative_difference']:.2e}, median"
             f" {s['tight_median_relative_difference']:.2e} over {s['tight_checked']} legs"
-        )
-        print(
-            f"tight references     statuses {', '.join(s['tight_statuses'])};"
-            f" max constraint violation {s['tight_max_violation']:.1e}"
-            f" ({s['tight_infeasible']} above {FEASIBLE:g})"
+            f" ({s['tight_infeasible']} references failing the check)"
         )
     print(f"total wall           {s['total_wall_s']:.1f} s")
 
 
-def _record(key, leg) -> dict:
+def compare(runs) -> dict:
+    """Per-leg cost and TOA differences of the second transcription from the first."""
+    (first, a), (second, b) = runs.items()
+    pairs = [
+        (x, y)
+        for x, y in zip(a["legs"], b["legs"])
+        if x["success"] and y["success"] and (x["from"], x["to"]) == (y["from"], y["to"])
+    ]
+    cost = np.array([(y["cost"] - x["cost"]) / x["cost"] for x, y in pairs])
+    toa = np.array([(y["toa"] - x["toa"]) / x["toa"] for x, y in pairs])
+    beyond = [
+        {
+            "from": x["from"],
+            "to": x["to"],
+            f"{first}_cost": x["cost"],
+            f"{second}_cost": y["cost"],
+            f"{first}_toa": x["toa"],
+            f"{second}_toa": y["toa"],
+        }
+        for (x, y), c in zip(pairs, cost)
+        if abs(c) > BEYOND
+    ]
+    return {
+        "pairs": len(pairs),
+        "cost_median": float(np.median(np.abs(cost))),
+        "cost_max": float(np.abs(cost).max()),
+        "cost_median_signed": float(np.median(cost)),
+        "toa_median": float(np.median(np.abs(toa))),
+        "toa_max": float(np.abs(toa).max()),
+        "beyond": beyond,
+    }
+
+
+def print_comparison(scenario, runs) -> None:
+    c = compare(runs)
+    rows = [
+        ("successes", lambda s: f"{s['successes']}/{s['legs']}"),
+        ("pass the check", lambda s: f"{s['passed']}/{s['legs']}"),
+        ("legs refined", lambda s: f"{s['refined']}"),
+        ("warm-started", lambda s: f"{s['warm']}"),
+        ("iterations (median)", lambda s: f"{s['iterations_median']:.0f}"),
+        ("wall median [s]", lambda s: f"{s['wall_median_s']:.3f}"),
+        ("wall p90 [s]", lambda s: f"{s['wall_p90_s']:.3f}"),
+        ("wall max [s]", lambda s: f"{s['wall_max_s']:.2f}"),
+        ("CPU median [s]", lambda s: f"{s['cpu_median_s']:.3f}"),
+    ]
+    names = list(runs)
+    print(f"\n{scenario.name}: " + " vs ".join(names))
+    print(f"{'':22s}" + "".join(f"{name:>18s}" for name in names))
+    for label, cell in rows:
+        print(f"{label:22s}" + "".join(f"{cell(runs[n]['summary']):>18s}" for n in names))
+    print(
+        f"cost difference        median {100 * c['cost_median']:.3f} %, max {100 * c['cost_max']:.3f} %"
+        f" (signed median {100 * c['cost_median_signed']:+.3f} %) over {c['pairs']} legs"
+    )
+    print(
+        f"TOA difference         median {100 * c['toa_median']:.3f} %, max {100 * c['toa_max']:.3f} %"
+    )
+    for leg in c["beyond"]:
+        print(f"beyond {100 * BEYOND:.0f} %: {leg}")
+
+
+def _record(key, leg, cpu) -> dict:
     return {
         "from": key[0],
         "to": key[1],
         "success": leg.success,
         "attempts": leg.attempts,
+        "cpu_s": cpu,
         **leg.to_dict(),
     }
 

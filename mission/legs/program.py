@@ -58,13 +58,8 @@ class LegProgramBuilder:
             for i in range(len(limits)):
                 if (kind, i) in active:
                     add(i, limits[i])
-        cost = residuals.EnergyTimeCost(
-            leg.energy_weights(),
-            nominal_duration,
-            s.cost.time_weight,
-            num_inputs=vehicle.num_inputs,
-        )
-        binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
+        cost = residuals.EnergyTimeCost(nominal_duration, s.cost.time_weight)
+        binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.energy]))
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
         self._add_clearance(leg, active)

@@ -81,6 +81,10 @@ class SpatialArrivalResidual(Residual):
         pairs = np.stack([a / self.d_cap, cone], -1).reshape(*a.shape[:-1], 2 * self.count)
         return np.concatenate([capture[..., None], pairs], -1)
 
+    def values(self, z) -> np.ndarray:
+        """The values alone (solvers ask for them in line searches): no complex step."""
+        return self._values(np.asarray(z, float).reshape(self.count, 6))
+
     def values_and_jacobian(self, z):
         q = z.reshape(self.count, 6)
         values = self._values(q)
