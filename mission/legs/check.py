@@ -1,7 +1,8 @@
 """An independent re-check of spatial legs against the MultibodyPlant, from plain data only.
 
 Given the `scenario` block and one `legs[i]` record of a leg JSON (`mission leg --json`), this
-rebuilds the plant from the model file and stowed joint angles the scenario names, and checks the
+rebuilds the plant from the model file, base body, arm joints and stowed angles the scenario names
+(`load_model`), and checks the
 leg with nothing from the solver (no mission.legs.solver, .transcription, .residuals, .guess or the
 vehicle classes): the plant's own time derivatives integrated by RK4 under the first-order-hold
 inputs, the mount frame and base orientation from the plant's kinematics, the keep-out spheres on
@@ -22,13 +23,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from mission.vehicles.models import configure_parser, model_url
+from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
-BASE_JOINTS = ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
-ARM_JOINTS = ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")
 SUBSTEPS = 20  # RK4 steps per knot interval
 FINE = 50  # clearance points per interval
 TOL_POSITION = 1e-3  # [m] integrated vs knot positions
@@ -42,17 +40,7 @@ class SpatialPlant:
 
     def __init__(self, scenario: dict):
         craft = scenario["spacecraft"]
-        self.plant = MultibodyPlant(time_step=0.0)
-        (instance,) = configure_parser(Parser(self.plant)).AddModels(url=model_url(craft["model"]))
-        self.plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))  # free space
-        self.plant.Finalize()
-        self.context = self.plant.CreateDefaultContext()
-        for name, angle in zip(ARM_JOINTS, craft["stowed_joints_deg"]):
-            joint = self.plant.GetJointByName(name)
-            joint.set_angle(self.context, math.radians(angle))
-            joint.Lock(self.context)
-        self.index = np.array([self.plant.GetJointByName(n).position_start() for n in BASE_JOINTS])
-        self.base = self.plant.GetBodyByName("base", instance)
+        self.plant, self.context, self.base, self.index = load_model(scenario)
         self.port = self.plant.get_applied_generalized_force_input_port()
         self.mount = craft["mount_offset"]
 
@@ -75,6 +63,26 @@ class SpatialPlant:
         X_WB = self.plant.EvalBodyPoseInWorld(self.context, self.base)
         R = X_WB.rotation().matrix()
         return X_WB.translation(), R, X_WB.translation() + R @ np.array([self.mount, 0.0, 0.0])
+
+
+def load_model(scenario: dict):
+    """The continuous plant of the spacecraft the scenario block names (its model file, base body
+    and arm joints; the base joints added where the base floats free), without gravity, and its
+    context with the arm locked at the stowed angles: (plant, context, base body, the base
+    coordinates' indices in the plant's positions, in q order)."""
+    craft = scenario["spacecraft"]
+    plant = MultibodyPlant(time_step=0.0)
+    model = add_spacecraft_model(plant, ModelSpec.from_plain(scenario["vehicle"], craft))
+    plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))  # free space
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    for name, angle in zip(craft["arm_joints"], craft["stowed_joints_deg"], strict=True):
+        joint = plant.GetJointByName(name, model.instance)
+        joint.set_angle(context, math.radians(angle))
+        joint.Lock(context)
+    index = np.array([plant.GetJointByName(name).position_start() for name in model.base_joints])
+    base = plant.GetBodyByName(craft["base_body"], model.instance)
+    return plant, context, base, index
 
 
 def integrate_foh(derivatives, t, x0, u, substeps: int = SUBSTEPS):

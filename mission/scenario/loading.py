@@ -11,8 +11,9 @@ from pathlib import Path
 
 from mission.errors import ScenarioError
 from mission.scenario.schema import SchemaError, from_plain
-from mission.scenario.types import VEHICLE_DEFAULTS, Scenario
+from mission.scenario.types import OWN_MODEL_FIELDS, VEHICLE_DEFAULTS, Scenario, builtin_model
 from mission.scenario.validation import validate
+from mission.vehicles.models import model_file, resolve_packages, resolve_reference
 
 BUILTIN_PACKAGE = "mission.scenario"  # the built-in scenarios are its builtin/*.yaml
 
@@ -29,10 +30,13 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         ScenarioError: naming the file, the field and the value at fault.
     """
     text, source = _read(str(name_or_path))
-    return parse_scenario(text, source=source)
+    return parse_scenario(text, source=source, folder=_folder(str(name_or_path)))
 
 
-def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
+def parse_scenario(text: str, *, source: str = "<string>", folder: Path | None = None) -> Scenario:
+    """The validated Scenario of YAML `text`; its relative paths (spacecraft.model and
+    spacecraft.packages) start from `folder` (the scenario file's; the current directory when
+    None)."""
     import yaml  # local: only needed when reading files
 
     try:
@@ -45,6 +49,7 @@ def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
         raise ScenarioError(f"{source}: not valid YAML ({where})") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
+    data = _with_model_paths(data, folder, source)
     try:
         scenario = from_plain(Scenario, with_vehicle_defaults(data))
     except SchemaError as error:
@@ -57,6 +62,43 @@ def with_vehicle_defaults(data: dict) -> dict:
     """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
     defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
     return _merge(defaults, data)
+
+
+def _with_model_paths(data: dict, folder: Path | None, source: str) -> dict:
+    """`data` with spacecraft.model and spacecraft.packages resolved against `folder`
+    (mission.vehicles.models.resolve_reference). A model other than the vehicle's own must come
+    with the fields that describe it (OWN_MODEL_FIELDS, and mount_offset or mount_frame): nothing
+    of the built-in model is assumed of it; given only a mount_frame, the mount offset is the
+    frame's (mount_offset null, filled in by validation)."""
+    craft = data.get("spacecraft")
+    if not isinstance(craft, dict):
+        return data
+    craft = dict(craft)
+    packages = craft.get("packages", {})
+    if not (isinstance(packages, dict) and all(isinstance(p, str) for p in packages.values())):
+        return data  # not a mapping of folders: the schema says so
+    if packages:
+        packages = craft["packages"] = resolve_packages(packages, folder)
+    if not isinstance(craft.get("model"), str):
+        return {**data, "spacecraft": craft}
+    craft["model"] = resolve_reference(craft["model"], folder)
+    try:  # a model that is not there says so before any field it would need
+        model_file(craft["model"], packages)
+    except ScenarioError as error:
+        raise ScenarioError(f"{source}: {error}") from None
+    vehicle = data.get("vehicle")
+    if vehicle in OWN_MODEL_FIELDS and craft["model"] != builtin_model(vehicle):
+        required = OWN_MODEL_FIELDS[vehicle]
+        missing = [key for key in required if key not in craft]
+        if "mount_offset" not in craft and "mount_frame" not in craft:
+            missing.append("mount_offset")
+        if missing:
+            raise ScenarioError(
+                f"{source}: spacecraft.{missing[0]}: required with a model of your own "
+                f"({craft['model']}): give {', '.join(required)} and mount_offset or mount_frame"
+            )
+        craft.setdefault("mount_offset", None)
+    return {**data, "spacecraft": craft}
 
 
 def _merge(base: dict, top: dict) -> dict:
@@ -89,6 +131,15 @@ def _unique_key_loader():
             return super().construct_mapping(node, deep=deep)
 
     return UniqueKeyLoader
+
+
+def _folder(name_or_path: str) -> Path:
+    """Where the relative paths of the scenario `_read` reads start from: its file's folder, or
+    the built-in scenarios' folder."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        return path.resolve().parent
+    return Path(str(resources.files(BUILTIN_PACKAGE) / "builtin"))
 
 
 def _read(name_or_path: str) -> tuple[str, str]:

@@ -17,7 +17,7 @@ class SchemaError(ValueError):
 
 
 def from_plain(cls: type, data, path: str = ""):
-    """Builds `cls` (a dataclass, list[...], float, int, str or bool) from plain data.
+    """Builds `cls` (a dataclass, list[...], dict[str, ...], float, int, str or bool) from plain data.
 
     Unknown keys, missing required fields and wrong types raise SchemaError naming the field.
     """
@@ -26,6 +26,8 @@ def from_plain(cls: type, data, path: str = ""):
         return _union_from_plain(cls, data, path)
     if dataclasses.is_dataclass(cls):
         return _dataclass_from_plain(cls, data, path)
+    if origin is dict:
+        return _dict_from_plain(cls, data, path)
     if origin is list:
         (item_type,) = typing.get_args(cls)
         if not isinstance(data, list):
@@ -71,6 +73,21 @@ def _dataclass_from_plain(cls: type, data, path: str):
     return cls(**values)
 
 
+def _dict_from_plain(cls, data, path: str) -> dict:
+    """dict[str, X]: a mapping with string keys, each value an X (its path `path.key`)."""
+    key_type, value_type = typing.get_args(cls)
+    if key_type is not str:
+        raise TypeError(f"unsupported schema type {cls!r} at {path}: keys must be str")
+    if not isinstance(data, dict):
+        raise SchemaError(f"{path}: expected a mapping, got {_describe(data)}")
+    result = {}
+    for key, value in data.items():
+        if not isinstance(key, str):
+            raise SchemaError(f"{path}: keys must be strings, got {key!r}")
+        result[key] = from_plain(value_type, value, f"{path}.{key}")
+    return result
+
+
 def _union_from_plain(cls, data, path: str):
     """`X | None` takes None (YAML `null`) or an X; `X | Y` the first alternative that fits."""
     options = typing.get_args(cls)
@@ -93,6 +110,8 @@ def _union_from_plain(cls, data, path: str):
 def _type_name(hint) -> str:
     if typing.get_origin(hint) is list:
         return f"a list of {_type_name(typing.get_args(hint)[0])}s"
+    if typing.get_origin(hint) is dict:
+        return "a mapping"
     return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(
         hint, getattr(hint, "__name__", str(hint))
     )
@@ -110,4 +129,6 @@ def to_plain(value):
         return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, (list, tuple)):
         return [to_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {key: to_plain(v) for key, v in value.items()}
     return value

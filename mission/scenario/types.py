@@ -32,7 +32,9 @@ VEHICLE_DEFAULTS: dict[str, dict] = {
             "body_radius": 0.45,
             "margin": 0.05,
             "mount_offset": 0.20,
-            "model": "spatial_spacecraft.sdf",
+            "model": "package://spacecraft_missions/spatial_spacecraft.sdf",
+            "base_body": "base",
+            "arm_joints": ["shoulder_yaw", "shoulder_pitch", "elbow_pitch"],
             "stowed_joints_deg": [0.0, -80.0, 170.0],
         },
         "capture": {"distance": 0.40},
@@ -81,18 +83,54 @@ class Workspace:
 
 @dataclass
 class Spacecraft:
-    # Planar: the composite's mass and Izz, which the model's body takes up. Spatial: null, the
-    # composite (base + stowed arm) mass properties come from the SDF model itself.
+    """The spacecraft and its model file (docs/method.md, sections 2, 10 and 12). The defaults are
+    the planar vehicle's own model's (VEHICLE_DEFAULTS: the spatial one's); a scenario naming a
+    model of its own gives the fields that describe it (OWN_MODEL_FIELDS)."""
+
+    # Planar: the composite's mass and Izz, which the model's base body takes up. Spatial: null, the
+    # composite (base + stowed arm) mass properties come from the model itself.
     mass: float | None = 12.731  # composite mass, body + arm [kg]
     inertia: float | None = 0.085  # composite Izz about the bearing axis [kg m^2]
     body_radius: float = 0.15  # bounding radius r_body (base with stowed arm) [m]
     margin: float = 0.05  # obstacle clearance margin [m]
-    mount_offset: float = 0.10  # r_c = p_BM along body +x, the manipulator mount [m]
-    model: str = "planar_spacecraft.sdf"  # SDF file in sdf_models/
-    # arm joint angles held during transfers [deg]: planar shoulder, elbow, wrist (a Z-fold over
-    # the hull, inside r_body and 10 deg off the joint limits); spatial shoulder yaw, shoulder
-    # pitch, elbow pitch (VEHICLE_DEFAULTS)
+    # The model, an SDF or URDF file: a path relative to the scenario file, or a URL
+    # package://<package>/<path> (this project's models are package://spacecraft_missions/...).
+    # Kept resolved once loaded: an absolute path, or the URL.
+    model: str = "package://spacecraft_missions/planar_spacecraft.sdf"
+    # package name -> its folder (relative to the scenario file), for the model's package:// URLs
+    packages: dict[str, str] = field(default_factory=dict)
+    # the body the vehicle's coordinates place: on its planar joint (planar) or its six-joint chain
+    # (spatial), which the vehicle adds when the body floats free in the model
+    base_body: str = "body"
+    # the arm's revolute joints, proximal first (their order is the actuation order)
+    arm_joints: list[str] = field(default_factory=lambda: ["shoulder", "elbow", "wrist"])
+    tool_frame: str = "tool"  # the gripper's tool point; its +x axis is the gripper axis
+    # the model's frame at the manipulator mount M, on the base's +x axis: when given,
+    # mount_offset is its distance from the base origin (derived when mount_offset is null)
+    mount_frame: str | None = None
+    mount_offset: float | None = 0.10  # r_c = p_BM along body +x, the manipulator mount [m]
+    # arm joint angles held during transfers, one per arm joint [deg]: planar shoulder, elbow,
+    # wrist (a Z-fold over the hull, inside r_body and 10 deg off the joint limits); spatial
+    # shoulder yaw, shoulder pitch, elbow pitch (VEHICLE_DEFAULTS)
     stowed_joints_deg: list[float] = field(default_factory=lambda: [160.0, -160.0, 160.0])
+    # [lower, upper] per arm joint [deg]; null: the model's position limits
+    joint_limits_deg: list[list[float]] | None = None
+    # |tau_j| bound per arm joint [N m]; null: the model's effort limits (required where it has none)
+    joint_torques: list[float] | None = None
+
+
+# What a scenario naming a model other than its vehicle's own must give in `spacecraft` (besides
+# mount_offset or mount_frame): nothing of the built-in model is assumed of another one.
+OWN_MODEL_FIELDS: dict[str, tuple[str, ...]] = {
+    "planar": ("mass", "inertia", "body_radius", "base_body", "arm_joints", "stowed_joints_deg"),
+    "spatial": ("body_radius", "base_body", "arm_joints", "stowed_joints_deg"),
+}
+
+
+def builtin_model(vehicle: str) -> str:
+    """The vehicle's own model (`spacecraft.model` by default)."""
+    defaults = VEHICLE_DEFAULTS.get(vehicle, {}).get("spacecraft", {})
+    return defaults.get("model", Spacecraft.model)
 
 
 @dataclass

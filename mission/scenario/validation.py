@@ -9,12 +9,15 @@ import dataclasses
 import math
 
 from mission.errors import ScenarioError
-from mission.vehicles.models import models_dir
+from mission.vehicles.models import check_packages, model_file
 
 VEHICLES = ("planar", "spatial")
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
 # stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
 CAPTURE_MODES = ("arm", "pose")
+# [rad] a stowed angle may sit this far beyond a joint limit: model files give limits rounded
+# (this project's 170 deg is 2.967059728 rad, 4e-10 rad short of it)
+LIMIT_TOL = 1e-9
 
 
 def validate(scenario, *, source: str) -> None:
@@ -94,6 +97,7 @@ def _validate(s) -> None:
     _validate_planner(s.planner, len(s.tasks))
     validate_simulation(s.simulation)
     validate_arm(s.arm)
+    _validate_model(s)  # last: it parses the model file (once per model and content)
 
 
 def validate_arm(arm) -> None:
@@ -162,9 +166,13 @@ def _validate_solver(solver) -> None:
 
 
 def _validate_spacecraft(s) -> None:
+    """The spacecraft block's own rules; the model file itself is `_validate_model`'s."""
     craft = s.spacecraft
-    for key in ("body_radius", "mount_offset"):
-        _positive(getattr(craft, key), f"spacecraft.{key}")
+    _positive(craft.body_radius, "spacecraft.body_radius")
+    if craft.mount_offset is not None:
+        _positive(craft.mount_offset, "spacecraft.mount_offset")
+    elif craft.mount_frame is None:
+        _fail("spacecraft.mount_offset", "required, or spacecraft.mount_frame (the model's frame)")
     if s.vehicle == "planar":
         for key in ("mass", "inertia"):
             if getattr(craft, key) is None:
@@ -178,23 +186,67 @@ def _validate_spacecraft(s) -> None:
                     f"the spatial vehicle's {key} comes from its model "
                     f"({craft.model}, base and stowed arm); remove it",
                 )
-    if not craft.model.endswith(".sdf") or "/" in craft.model or ".." in craft.model:
-        _fail("spacecraft.model", f"expected an SDF file name in sdf_models/, got {craft.model!r}")
+    check_packages(craft.packages)
+    model_file(craft.model, craft.packages)
+    _validate_arm_fields(craft)
 
-    if not (models_dir() / craft.model).exists():
-        _fail("spacecraft.model", f"{craft.model!r} is not in {models_dir()}")
-    joints = 3  # both vehicles' arms have three joints
-    if len(craft.stowed_joints_deg) != joints:
+
+def _validate_arm_fields(craft) -> None:
+    """One stowed angle, joint limit and torque bound (when given) per arm joint."""
+    names = craft.arm_joints
+    if not names:
+        _fail("spacecraft.arm_joints", "at least one arm joint is required")
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            _fail(f"spacecraft.arm_joints[{i}]", f"'{name}' is named twice")
+    per_joint = f"one per arm joint ({', '.join(names)})"
+    if len(craft.stowed_joints_deg) != len(names):
         _fail(
             "spacecraft.stowed_joints_deg",
-            f"expected {joints} joint angles for the {s.vehicle} vehicle, got {craft.stowed_joints_deg}",
+            f"expected {len(names)} angles, {per_joint}, got {craft.stowed_joints_deg}",
         )
-    for i, angle in enumerate(craft.stowed_joints_deg):
-        if abs(angle) > 170.0:
+    if craft.joint_limits_deg is not None:
+        if len(craft.joint_limits_deg) != len(names):
+            _fail(
+                "spacecraft.joint_limits_deg", f"expected {len(names)} [lower, upper], {per_joint}"
+            )
+        for i, limits in enumerate(craft.joint_limits_deg):
+            _interval(limits, f"spacecraft.joint_limits_deg[{i}]")
+    if craft.joint_torques is not None:
+        if len(craft.joint_torques) != len(names):
+            _fail("spacecraft.joint_torques", f"expected {len(names)} bounds [N m], {per_joint}")
+        for i, torque in enumerate(craft.joint_torques):
+            _positive(torque, f"spacecraft.joint_torques[{i}]")
+
+
+def _validate_model(s) -> None:
+    """The model file against the spacecraft block (mission.vehicles.model_inspection: its
+    parts, base joints, arm chain and torque bounds), then the stowed angles within the joint
+    limits in force and the mount offset against the mount frame; a null mount_offset becomes
+    the mount frame's."""
+    from mission.vehicles.model_inspection import inspect_model
+    from mission.vehicles.spacecraft_model import ModelSpec
+
+    craft = s.spacecraft
+    spec = ModelSpec.from_scenario(s)
+    info = inspect_model(spec)
+    for i, (angle, (lower, upper)) in enumerate(zip(craft.stowed_joints_deg, info.joint_limits)):
+        if not lower - LIMIT_TOL <= math.radians(angle) <= upper + LIMIT_TOL:
             _fail(
                 f"spacecraft.stowed_joints_deg[{i}]",
-                f"{angle} deg is beyond the joint limit of 170 deg",
+                f"{angle} deg is beyond the limits of '{craft.arm_joints[i]}' in {spec.name} "
+                f"[{math.degrees(lower):g}, {math.degrees(upper):g}] deg",
             )
+    if info.mount_offset is None:
+        return
+    if craft.mount_offset is None:
+        craft.mount_offset = info.mount_offset
+    elif abs(craft.mount_offset - info.mount_offset) > 1e-9:
+        _fail(
+            "spacecraft.mount_offset",
+            f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
+            f"is {info.mount_offset:.6g} m along the base's +x axis",
+        )
 
 
 def _dims(s) -> int:

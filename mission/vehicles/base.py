@@ -7,7 +7,10 @@ without `if planar:` anywhere else:
     PlanarVehicle   mission/vehicles/planar.py    3-DOF air-bearing table, q = [x, y, theta]
     SpatialVehicle  mission/vehicles/spatial.py   6-DOF free flyer, q = [x, y, z, roll, pitch, yaw]
 
-`make_vehicle(scenario)` (mission/vehicles/registry.py) builds the scenario's vehicle.
+`make_vehicle(scenario)` (mission/vehicles/registry.py) builds the scenario's vehicle. Both take
+their model from the scenario (`spacecraft.model` and the parts it names, docs/method.md, section
+12; mission/vehicles/spacecraft_model.py): this project's two models by default, or a user's SDF or
+URDF file.
 
 For both, v = q' and u are the generalized forces of q; the manipulator mount M sits at p_BM on
 the body +x axis, v_c = body +x is the line of sight, and for a target T
@@ -21,6 +24,9 @@ import abc
 import math
 
 import numpy as np
+
+from mission.vehicles.base_coordinates import BASES
+from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
@@ -40,17 +46,20 @@ class Vehicle(abc.ABC):
     # the components of Drake's spatial momentum [h, l] (about a world point, in W) that the
     # base conserves when it floats free (no thrust): what the arm's torques cannot change
     free_momentum_indices: tuple[int, ...]
-    body_name: str  # the base body in the SDF model
-    model_url: str
+    # What the scenario names of the model (spacecraft_model.ModelSpec): the fields below repeat
+    # the parts everything else reads by name.
+    model: ModelSpec
+    body_name: str  # the base body, which the vehicle's coordinates place
     arm_joints: tuple[str, ...]  # the arm's revolute joints, proximal first (= actuation order)
     stowed_joints: tuple[float, ...]  # the arm's angles during transfers [rad]
-    tool_frame_name = "tool"  # the gripper's tool point; its +x axis is the gripper axis
+    tool_frame_name: str  # the gripper's tool point; its +x axis is the gripper axis
 
     # --- model and dynamics ------------------------------------------------------------------
-    @abc.abstractmethod
     def add_model(self, plant, parser=None, *, collision: bool = True):
-        """Adds the spacecraft to `plant` (before Finalize); returns its model instance. Without
-        `collision` its collision geometry is left out (mission.vehicles.models.add_sdf_model)."""
+        """Adds the spacecraft to `plant` (before Finalize) with its base coordinates and its arm
+        joints as the actuators (mission.vehicles.spacecraft_model); returns its model instance.
+        Without `collision` its collision geometry is left out."""
+        return add_spacecraft_model(plant, self.model, parser, collision=collision).instance
 
     @abc.abstractmethod
     def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:
@@ -107,12 +116,16 @@ class Vehicle(abc.ABC):
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """u = D(q) a + C(q, v) v for knot arrays of shape (n, N)."""
 
-    @abc.abstractmethod
     def plant_indices(self, plant) -> np.ndarray:
         """Indices of q's coordinates in the plant's positions, which are also the indices of v's
         in the plant's velocities and of u's in its generalized forces (the base joints are
-        one-coordinate joints, or the planar joint whose q' = v). The plant has more coordinates
-        (the arm), which the vehicle's u leaves at zero."""
+        one-coordinate joints, or the planar joint whose q' = v; found by their types and axes,
+        mission.vehicles.base_coordinates). The plant has more coordinates (the arm), which the
+        vehicle's u leaves at zero."""
+        coordinates = BASES[self.model.vehicle]
+        base = plant.GetBodyByName(self.body_name)
+        names = coordinates.joint_names(plant, base, self.model.name)
+        return coordinates.position_indices(plant, names)
 
     # --- states and bounds -------------------------------------------------------------------
     @abc.abstractmethod

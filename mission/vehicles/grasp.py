@@ -27,7 +27,11 @@ a grasp (docs/method.md, section 11):
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
   (REACH_ITERATIONS times), so the tool ends on the target despite the base's reaction.
 
-IK solves use IPOPT (never SNOPT), seeded with an elbow pattern towards the target and its mirror.
+IK solves use IPOPT (never SNOPT). Their seeds come from the arm's geometry, for any number of
+joints (`canonical_grasps`): at every capture the base sits so that the target lies d_cap along
+the body +x axis from the mount, so the grasps of that one point in the base frame, found once per
+planner from sampled arm configurations, start every solve (the base has drifted by millimetres or
+centimetres and turned by degrees since).
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
+from mission.errors import ScenarioError
+
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
 AXIS_TOL = math.radians(0.5)  # the planar arm's axis constraint (the cost takes it to ~0)
@@ -50,6 +56,11 @@ PREDICT_STEPS = 20  # RK4 steps of predict_base over a motion (5e-8 m, rad from 
 # solve -> predict rounds of plan_reach; each shrinks the miss about a hundredfold (table1: 8.4 mm
 # with the base assumed fixed, 0.08 mm after three rounds; debris3d 12.4 mm, 0.05 mm)
 REACH_ITERATIONS = 3
+SEED_SAMPLES = 1000  # arm configurations sampled within the joint limits (the same every time)
+SEED_CANDIDATES = 6  # samples near the canonical point that an IK starts from ...
+SEED_SPREAD = 1.0  # [rad] ... each this far from the others in some joint (other elbow branches)
+MAX_SEEDS = 3  # distinct canonical grasps kept as seeds, the shortest reach from stowed first
+DISTINCT = 0.2  # [rad] grasps closer than this in every joint are one
 
 
 @dataclass(frozen=True)
@@ -83,27 +94,6 @@ class GraspSolution:
     base: np.ndarray  # the plant positions of the base coordinates the errors refer to
 
 
-# Seeds per arm (by joint names), from the line of sight's azimuth and elevation in the body frame:
-# an elbow pattern that reaches the target, then its mirror.
-def _planar_seeds(azimuth: float, elevation: float):
-    del elevation  # the planar arm works in the plane
-    return [np.array([azimuth + 0.8, -1.75, 0.95]), np.array([azimuth - 0.8, 1.75, -0.95])]
-
-
-def _spatial_seeds(azimuth: float, elevation: float):
-    # upper arm 68 deg off the mount -> tool line, elbow bent 112 deg: the 0.30/0.40/0.40 triangle
-    return [
-        np.array([azimuth, -elevation - 1.19, 1.95]),
-        np.array([azimuth, -elevation + 1.19, -1.95]),
-    ]
-
-
-ARM_SEEDS = {
-    ("shoulder", "elbow", "wrist"): (_planar_seeds, True),  # (seeds, axis alignment attainable)
-    ("shoulder_yaw", "shoulder_pitch", "elbow_pitch"): (_spatial_seeds, False),
-}
-
-
 class GraspPlanner:
     """The grasp IK and the reach's base prediction on the vehicle's own plant and SceneGraph.
 
@@ -130,8 +120,9 @@ class GraspPlanner:
         self.arm_index = np.asarray(vehicle.arm_indices(self.plant), int)
         self.tool = self.plant.GetFrameByName(vehicle.tool_frame_name)
         self.body = self.plant.GetBodyByName(vehicle.body_name)
-        self.seeds, self.axis_attainable = ARM_SEEDS[tuple(vehicle.arm_joints)]
         self.ipopt = IpoptSolver()
+        self.axis_attainable = False  # canonical_grasps finds out
+        self.seeds, self.axis_attainable = self.canonical_grasps()
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -161,16 +152,14 @@ class GraspPlanner:
         """The arm angles that put the tool on p_WT with the base fixed at `plant_positions`'s.
 
         Tries `initial` (arm angles, e.g. the previous round's grasp) first when given, then each
-        seed of the arm (ARM_SEEDS), until IPOPT succeeds; returns the first success, or the
+        canonical grasp (`seeds`), until IPOPT succeeds; returns the first success, or the
         failure with the smallest tool error.
         """
         positions = np.array(plant_positions, float)
         p_WT = np.asarray(p_WT, float)
         u = self.line_of_sight(positions, p_WT)
-        u_B = self.body.EvalPoseInWorld(self.context).rotation().inverse() @ u
-        azimuth, elevation = math.atan2(u_B[1], u_B[0]), math.asin(float(np.clip(u_B[2], -1, 1)))
         best = None
-        seeds = list(self.seeds(azimuth, elevation))
+        seeds = list(self.seeds)
         if initial is not None:
             seeds.insert(0, np.asarray(initial, float))
         for seed in seeds:
@@ -181,7 +170,9 @@ class GraspPlanner:
                 best = solution
         return best
 
-    def _solve_from(self, positions, p_WT, u, seed) -> GraspSolution:
+    def _solve_from(self, positions, p_WT, u, seed, *, axis: bool = True) -> GraspSolution:
+        """One IK from `seed` (see `solve`); without `axis`, the tool point alone (no cost or
+        constraint on the gripper axis: the fast first stage of `canonical_grasps`)."""
         context = self.ik_context  # the IK's own: it writes q while solving
         ik = InverseKinematics(self.plant, context, with_joint_limits=True)
         q, prog, world = ik.q(), ik.prog(), self.plant.world_frame()
@@ -196,8 +187,9 @@ class GraspPlanner:
         weight = np.diag([POSITION_WEIGHT] * dims + [0.0] * (3 - dims))
         ik.AddPositionCost(world, p_WT, self.tool, np.zeros(3), weight)
         x_axis = np.array([1.0, 0.0, 0.0])
-        ik.AddAngleBetweenVectorsCost(world, u, self.tool, x_axis, 1.0)
-        if self.axis_attainable:
+        if axis:
+            ik.AddAngleBetweenVectorsCost(world, u, self.tool, x_axis, 1.0)
+        if axis and self.axis_attainable:
             ik.AddAngleBetweenVectorsConstraint(world, u, self.tool, x_axis, 0.0, AXIS_TOL)
         ik.AddMinimumDistanceLowerBoundConstraint(MIN_DISTANCE, INFLUENCE)
         guess = positions.copy()
@@ -214,6 +206,78 @@ class GraspPlanner:
             axis_angle=angle,
             base=base,
         )
+
+    def canonical_grasps(self) -> tuple[list[np.ndarray], bool]:
+        """The grasps of the canonical capture point and whether the gripper axis can lie along
+        the line of sight there (then `solve` constrains it to AXIS_TOL).
+
+        The canonical point is p_BT = p_BM + d_cap x_B, where the capture pose puts every target.
+        With the base at the origin and the arm free, SEED_SAMPLES arm configurations are drawn
+        within the joint limits (a fixed seed; unlimited joints within +-pi); from SEED_CANDIDATES
+        of them whose tool point is near it, an IK puts the tool on the point (no axis term: fast);
+        from each distinct reach (SEED_SPREAD apart, at most MAX_SEEDS, nearest the stowed angles
+        first: the shortest reach) the full IK, with the axis cost, gives a grasp. When the best grasp aligns
+        the axis to AXIS_TOL, the aligned ones are kept and `solve` constrains the axis.
+
+        Raises:
+            ScenarioError: naming capture.distance, when the arm reaches no grasp of that point.
+        """
+        positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
+        p_WM = self.plant.EvalBodyPoseInWorld(self.context, self.body) @ np.array(
+            [self.vehicle.mount_offset, 0.0, 0.0]
+        )
+        p_WT = p_WM + np.array([self.vehicle.capture_distance, 0.0, 0.0])
+        if self.vehicle.position_dims == 2:  # the planar target at the stowed tool's height
+            p_WT[2] = self.tool_pose(positions).translation()[2]
+        candidates = self._nearest_samples(positions, p_WT)
+        u = self.line_of_sight(positions, p_WT)
+        reaches = [self._solve_from(positions, p_WT, u, c, axis=False) for c in candidates]
+        reaches = [reach for reach in reaches if reach.success]
+        reaches = self._distinct(reaches, SEED_SPREAD)[:MAX_SEEDS]
+        grasps = [self._solve_from(positions, p_WT, u, reach.joints) for reach in reaches]
+        self.plant.SetPositions(self.context, positions)  # as prepare_context left it
+        grasps = [grasp for grasp in grasps if grasp.success]
+        if not grasps:
+            raise ScenarioError(
+                f"capture.distance: the arm of {self.vehicle.model.name} reaches no grasp of the "
+                f"point {self.vehicle.capture_distance} m in front of its mount (IK from "
+                f"{len(candidates)} sampled configurations)"
+            )
+        attainable = min(grasp.axis_angle for grasp in grasps) <= AXIS_TOL
+        if attainable:
+            grasps = [grasp for grasp in grasps if grasp.axis_angle <= AXIS_TOL]
+        return [grasp.joints for grasp in self._distinct(grasps, DISTINCT)], attainable
+
+    def _distinct(self, solutions: list[GraspSolution], spread: float) -> list[GraspSolution]:
+        """`solutions` nearest the stowed angles first, without those within `spread` [rad] (in
+        every joint) of one kept before."""
+        stowed = np.asarray(self.vehicle.stowed_joints, float)
+        kept: list[GraspSolution] = []
+        for solution in sorted(solutions, key=lambda s: float(np.linalg.norm(s.joints - stowed))):
+            if all(np.abs(solution.joints - other.joints).max() > spread for other in kept):
+                kept.append(solution)
+        return kept
+
+    def _nearest_samples(self, positions, p_WT) -> list[np.ndarray]:
+        """SEED_CANDIDATES sampled arm configurations whose tool point is near p_WT: the nearest,
+        then the next nearest at least SEED_SPREAD from those chosen in some joint."""
+        lower = np.clip(self.plant.GetPositionLowerLimits()[self.arm_index], -math.pi, math.pi)
+        upper = np.clip(self.plant.GetPositionUpperLimits()[self.arm_index], -math.pi, math.pi)
+        samples = np.random.default_rng(0).uniform(lower, upper, (SEED_SAMPLES, len(lower)))
+        dims = self.vehicle.position_dims
+        sample_positions = positions.copy()
+        distances = np.empty(SEED_SAMPLES)
+        for k, arm in enumerate(samples):
+            sample_positions[self.arm_index] = arm
+            offset = p_WT - self.tool_pose(sample_positions).translation()
+            distances[k] = float(np.linalg.norm(offset[:dims]))
+        chosen: list[np.ndarray] = []
+        for k in np.argsort(distances, kind="stable"):
+            if all(np.abs(samples[k] - other).max() > SEED_SPREAD for other in chosen):
+                chosen.append(samples[k])
+            if len(chosen) == SEED_CANDIDATES:
+                break
+        return chosen
 
     # --- the free-floating base --------------------------------------------------------------
     def base_rates(self, plant_positions, arm_rates, base_momentum=None) -> np.ndarray:

@@ -1,26 +1,42 @@
-"""Loading the SDF models of `sdf_models/` through `package://spacecraft_missions/...` URIs."""
+"""Finding and parsing spacecraft model files: SDF or URDF, by path or by `package://` URL.
+
+This project's own models live in `sdf_models/`, the package `spacecraft_missions`, which every
+parser here knows (`package://spacecraft_missions/spatial_spacecraft.sdf`). A scenario names its
+own model with `spacecraft.model`: a file path, which the loader makes absolute against the
+scenario file's folder (`resolve_reference`), or a `package://<name>/<path>` URL whose package
+folder `spacecraft.packages` gives (`{name: folder}`, also relative to the scenario file). A
+scenario therefore keeps its model in one canonical form, an absolute path or a package URL, and a
+report's scenario block names the very file its legs were solved with.
+
+Finding a file needs no pydrake (scenario validation uses this module); parsing does.
+"""
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # pydrake is not needed to find the files (scenario validation uses this module)
+from mission.errors import ScenarioError
+
+if TYPE_CHECKING:  # pydrake is not needed to find the files
     from pydrake.multibody.parsing import Parser
 
 PACKAGE_NAME = "spacecraft_missions"
 MODELS_DIR = Path(__file__).resolve().parents[2] / "sdf_models"
 DRAKE_NAMESPACE = "http://drake.mit.edu"  # the models' xmlns:drake
+PACKAGE_SCHEME = "package://"
+MODEL_FORMATS = {".sdf": "sdf", ".urdf": "urdf"}  # file suffix -> Drake's parser format
 
 
 def model_url(file_name: str) -> str:
-    """The package:// URL of an SDF file in sdf_models/ (e.g. "spatial_spacecraft.sdf")."""
-    return f"package://{PACKAGE_NAME}/{file_name}"
+    """The package:// URL of a file in sdf_models/ (e.g. "spatial_spacecraft.sdf")."""
+    return f"{PACKAGE_SCHEME}{PACKAGE_NAME}/{file_name}"
 
 
 def models_dir() -> Path:
-    """The folder holding `package.xml` and the SDF files (source tree or installed copy)."""
+    """The folder holding `package.xml` and the models (source tree or installed copy)."""
     if (MODELS_DIR / "package.xml").exists():
         return MODELS_DIR
     for installed in (
@@ -32,35 +48,130 @@ def models_dir() -> Path:
     raise FileNotFoundError(f"sdf_models/package.xml not found next to {Path(__file__).parent}")
 
 
-def add_sdf_model(parser: Parser, url: str, *, collision: bool = True):
-    """Adds the SDF model at the package `url`; returns its model instances.
+# --- references: what a scenario's spacecraft.model and spacecraft.packages hold --------------
+def resolve_reference(reference: str, folder: Path | None) -> str:
+    """The canonical form of a `spacecraft.model` value: a package URL as given; a path made
+    absolute against `folder` (the scenario file's; the current directory when None). A bare file
+    name that is not there but is one of this project's models (e.g. "spatial_spacecraft.sdf", as
+    scenarios and reports named them before) becomes that model's package URL."""
+    if reference.startswith(PACKAGE_SCHEME):
+        return reference
+    path = Path(reference).expanduser()
+    absolute = path if path.is_absolute() else Path(folder or Path.cwd()) / path
+    if not absolute.exists() and path.name == reference and (models_dir() / reference).is_file():
+        return model_url(reference)
+    return str(absolute.resolve())
 
-    With collision=False its <collision> elements are left out (parsed from a string, so the
-    file must not refer to meshes or includes by relative path: this project's models are made
-    of primitives only). The mission's simulation plant
-    models no contact (free space; the grasp IK keeps the arm clear of the base with its own
-    plant), and a continuous plant with collision geometry evaluates SceneGraph's geometry query
-    at every derivative, which pulls every geometry source's poses (the debris' included).
+
+def resolve_packages(packages: Mapping[str, str], folder: Path | None) -> dict[str, str]:
+    """`spacecraft.packages` with each folder made absolute against `folder`."""
+    base = Path(folder or Path.cwd())
+    return {
+        name: str((base / Path(path).expanduser()).resolve()) for name, path in packages.items()
+    }
+
+
+def model_file(reference: str, packages: Mapping[str, str]) -> Path:
+    """The file a resolved `spacecraft.model` names (a package URL through `packages` or this
+    project's package).
+
+    Raises:
+        ScenarioError: naming `spacecraft.model`: an unknown package, a missing file, or a file
+            that is neither SDF nor URDF.
     """
-    parser = configure_parser(parser)
-    if collision:
-        return parser.AddModels(url=url)
-    import xml.etree.ElementTree as ElementTree
+    if reference.startswith(PACKAGE_SCHEME):
+        name, _, inner = reference[len(PACKAGE_SCHEME) :].partition("/")
+        folders = {PACKAGE_NAME: str(models_dir()), **packages}
+        if name not in folders:
+            known = ", ".join(sorted(folders))
+            raise ScenarioError(
+                f"spacecraft.model: {reference} names the package {name!r}, which "
+                f"spacecraft.packages does not give (known packages: {known})"
+            )
+        path = Path(folders[name]) / inner
+    else:
+        path = Path(reference)
+    if path.suffix.lower() not in MODEL_FORMATS:
+        raise ScenarioError(
+            f"spacecraft.model: {reference} is neither an SDF (.sdf) nor a URDF (.urdf) file"
+        )
+    if not path.is_file():
+        raise ScenarioError(f"spacecraft.model: no such file {path}")
+    return path
 
-    path = parser.package_map().ResolveUrl(url)
-    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
-    tree = ElementTree.parse(path)
-    for link in tree.getroot().iter("link"):
-        for element in link.findall("collision"):
-            link.remove(element)
-    return parser.AddModelsFromString(
-        ElementTree.tostring(tree.getroot(), encoding="unicode"), "sdf"
-    )
+
+def check_packages(packages: Mapping[str, str]) -> None:
+    """Each `spacecraft.packages` entry names a folder that exists, under a name of its own."""
+    for name, folder in packages.items():
+        if name == PACKAGE_NAME:
+            raise ScenarioError(
+                f"spacecraft.packages.{name}: this project's own package; choose another name"
+            )
+        if not name or "/" in name:
+            raise ScenarioError(f"spacecraft.packages: {name!r} is not a package name")
+        if not Path(folder).is_dir():
+            raise ScenarioError(f"spacecraft.packages.{name}: no such folder {folder}")
 
 
-def configure_parser(parser: Parser) -> Parser:
-    """Registers this project's package so `package://spacecraft_missions/...` URIs resolve."""
+# --- parsing ---------------------------------------------------------------------------------
+def configure_parser(parser: Parser, packages: Iterable[tuple[str, str]] = ()) -> Parser:
+    """Registers this project's package and `packages` ((name, folder) pairs) on `parser`, so
+    their `package://` URLs resolve."""
     package_map = parser.package_map()
     if not package_map.Contains(PACKAGE_NAME):
         package_map.AddPackageXml(str(models_dir() / "package.xml"))
+    for name, folder in packages:
+        if not package_map.Contains(name):
+            package_map.Add(name, folder)
     return parser
+
+
+def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], *, collision=True):
+    """Adds the models of the SDF or URDF file `reference` names; returns their instances.
+
+    With collision=False the links' <collision> elements are left out: the file is read as XML,
+    stripped, its relative file references (SDF <uri>, URDF filename=) made absolute against its
+    folder, and parsed from the string. The mission's simulation plant models no contact (free
+    space; the grasp IK keeps the arm clear of the base with its own plant), and a continuous
+    plant with collision geometry evaluates SceneGraph's geometry query at every derivative.
+
+    Raises:
+        RuntimeError: Drake's parser's, for a file it cannot parse.
+    """
+    path = model_file(reference, packages)
+    if collision:
+        if reference.startswith(PACKAGE_SCHEME):
+            return parser.AddModels(url=reference)
+        return parser.AddModels(str(path))
+    text = _without_collision(path)
+    return parser.AddModelsFromString(text, MODEL_FORMATS[path.suffix.lower()])
+
+
+def _without_collision(path: Path) -> str:
+    """The XML of the model file at `path` without <collision> elements, with its relative file
+    references made absolute. Raises RuntimeError for text that is not XML (as Drake would)."""
+    import xml.etree.ElementTree as ElementTree
+
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
+    try:
+        tree = ElementTree.parse(path)
+    except (ElementTree.ParseError, UnicodeDecodeError) as error:
+        raise RuntimeError(f"{path}: not valid XML ({error})") from None
+    for link in tree.getroot().iter("link"):
+        for element in link.findall("collision"):
+            link.remove(element)
+    folder = path.parent
+    for element in tree.getroot().iter():
+        if element.tag == "uri" and element.text:
+            element.text = _absolute(element.text.strip(), folder)
+        if "filename" in element.attrib:
+            element.set("filename", _absolute(element.get("filename"), folder))
+    return ElementTree.tostring(tree.getroot(), encoding="unicode")
+
+
+def _absolute(reference: str, folder: Path) -> str:
+    """A file reference inside a model made absolute against the model's folder, unless it is a
+    URL (package://, file://, model://) or already absolute."""
+    if "://" in reference or Path(reference).is_absolute():
+        return reference
+    return str((folder / reference).resolve())

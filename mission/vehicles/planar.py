@@ -13,23 +13,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from mission.scenario.types import Scenario
 from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.base_coordinates import joints_between
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.models import add_sdf_model, model_url
-
-BASE_JOINT = "planar_base"  # its coordinates are q = [x, y, theta]
-ARM_JOINTS = ("shoulder", "elbow", "wrist")
+from mission.vehicles.spacecraft_model import ModelSpec
 
 
 @dataclass(frozen=True)
 class PlanarVehicle(Vehicle):
-    """The 3-DOF air-bearing spacecraft; its three-joint arm is held stowed during transfers."""
+    """The 3-DOF air-bearing spacecraft; its arm is held stowed during transfers."""
 
     mass: float  # composite [kg]
     inertia: float  # composite Izz about the bearing axis [kg m^2]
@@ -42,10 +39,11 @@ class PlanarVehicle(Vehicle):
     max_speed: float  # per axis [m/s]
     max_angular_rate: float  # [rad/s]
     workspace: tuple[tuple[float, float], tuple[float, float]]  # table x and y extents [m]
-    model_url: str  # package:// URL of the SDF model
-    stowed_joints: tuple[float, ...]  # shoulder, elbow, wrist during transfers [rad]
-
-    arm_joints = ARM_JOINTS
+    model: ModelSpec  # the model file and the parts the scenario names
+    body_name: str  # the base body, on the planar joint
+    arm_joints: tuple[str, ...]  # proximal first
+    stowed_joints: tuple[float, ...]  # one per arm joint during transfers [rad]
+    tool_frame_name: str
 
     num_positions = 3
     num_velocities = 3
@@ -55,7 +53,6 @@ class PlanarVehicle(Vehicle):
     # Drake's spatial momentum [h_x, h_y, h_z, l_x, l_y, l_z]: the air bearing carries the
     # out-of-plane components, so a free-floating base conserves h_z, l_x and l_y only.
     free_momentum_indices = (2, 3, 4)
-    body_name = "body"
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> PlanarVehicle:
@@ -72,25 +69,19 @@ class PlanarVehicle(Vehicle):
             max_speed=b.speed,
             max_angular_rate=b.angular_rate,
             workspace=(tuple(scenario.workspace.x), tuple(scenario.workspace.y)),
-            model_url=model_url(s.model),
+            model=ModelSpec.from_scenario(scenario),
+            body_name=s.base_body,
+            arm_joints=tuple(s.arm_joints),
             stowed_joints=tuple(math.radians(a) for a in s.stowed_joints_deg),
+            tool_frame_name=s.tool_frame,
         )
 
     # --- model -------------------------------------------------------------------------------
-    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
-        """Adds the spacecraft to `plant` (before Finalize); returns its model instance."""
-        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
-        return instance
-
     def prepare_context(self, plant: MultibodyPlant, context, *, lock_arm: bool = True) -> None:
         """The arm at its stowed angles (locked unless `lock_arm` is False) and the scenario's
         composite mass properties in that configuration (`set_mass_properties`)."""
         self.stow_arm(plant, context, lock_arm=lock_arm)
         self.set_mass_properties(plant, context)
-
-    def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
-        """Indices of q = [x, y, theta] in the plant's positions: the planar joint's coordinates."""
-        return plant.GetJointByName(BASE_JOINT).position_start() + np.arange(3)
 
     def transfer_model(self, plant: MultibodyPlant, context) -> DoubleIntegrator:
         """x' = A x + B u of the base coordinates, read off the plant with the arm locked stowed."""
@@ -103,15 +94,16 @@ class PlanarVehicle(Vehicle):
     def set_mass_properties(self, plant: MultibodyPlant, context) -> None:
         """Sets the body's inertia in `context` so the composite has the scenario's mass and Izz.
 
-        The arm links keep their SDF values and sit where `context` puts them (prepare_context: the
-        stowed angles); the body's mass, centre-of-mass offset (which keeps the composite centre of
-        mass on the bearing axis) and Izz take up the rest.
+        The bodies the base carries (the arm's links, and any welded to the base) keep their model's
+        values and sit where `context` puts them (prepare_context: the stowed angles); the body's
+        mass, centre-of-mass offset (which keeps the composite centre of mass on the bearing axis)
+        and Izz take up the rest.
         """
         body = plant.GetBodyByName(self.body_name)
         arm = [
             plant.get_body(index)
             for index in plant.GetBodyIndices(body.model_instance())
-            if index != body.index() and plant.get_body(index).name() != "anchor"
+            if index != body.index() and joints_between(plant, plant.get_body(index), body)
         ]
         arm_mass, arm_moment, arm_izz = 0.0, np.zeros(2), 0.0
         for link in arm:

@@ -1,10 +1,10 @@
-"""The spatial vehicle: a 6-DOF free-flying base with a three-joint arm, stowed during transfers.
+"""The spatial vehicle: a 6-DOF free-flying base with an arm, stowed during transfers.
 
 q = [x, y, z, roll, pitch, yaw] of the base frame B in W, v = q', u = the generalized forces of q
-(docs/method.md, section 10). The SDF model (sdf_models/spatial_spacecraft.sdf) builds the base
-coordinates from three prismatic and three revolute joints, so the plant's velocities are these
-rates; the plant orders them by its chain, and `plant_indices` maps between the two orders by joint
-name. Transfers hold the arm at `stowed_joints` (the context's arm joints are set and locked), so the
+(docs/method.md, section 10). The base coordinates are three prismatic and three revolute joints
+(the model's, as in sdf_models/spatial_spacecraft.sdf, or added when the model's base floats free:
+mission/vehicles/base_coordinates.py), so the plant's velocities are these rates; the plant orders
+them by its chain, and `plant_indices` maps between the two orders. Transfers hold the arm at `stowed_joints` (the context's arm joints are set and locked), so the
 transfer dynamics are those of the composite rigid body (mission.vehicles.rigid_body), whose mass, centre of
 mass and inertia are read off the plant.
 
@@ -19,17 +19,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from mission.scenario.types import Scenario
+from mission.scenario.types import VEHICLE_DEFAULTS, Scenario
 from mission.vehicles.base import Vehicle, wrap_angle
 from mission.vehicles.constraints import SpatialArrivalResidual
-from mission.vehicles.models import add_sdf_model, model_url
 from mission.vehicles.rigid_body import RigidBodyModel, rotation
+from mission.vehicles.spacecraft_model import ModelSpec
 
-BASE_JOINTS = ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
-ARM_JOINTS = ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")
+# The arm joints of this project's spatial model (sdf_models/spatial_spacecraft.sdf)
+ARM_JOINTS = tuple(VEHICLE_DEFAULTS["spatial"]["spacecraft"]["arm_joints"])
 HEADING_STEP = math.radians(30.0)  # alternatives for retries and blocked capture poses
 PITCH_MARGIN = math.radians(5.0)  # headings keep this far inside the tilt bound
 
@@ -46,10 +45,11 @@ class SpatialVehicle(Vehicle):
     max_angular_rate: float  # per rotational coordinate [rad/s]
     tilt: float  # |roll|, |pitch| bound [rad]
     workspace: tuple[tuple[float, float], ...]  # x, y, z extents [m]
-    model_url: str
-    stowed_joints: tuple[float, ...]  # shoulder yaw, shoulder pitch, elbow pitch [rad]
-
-    arm_joints = ARM_JOINTS
+    model: ModelSpec  # the model file and the parts the scenario names
+    body_name: str  # the base body, on its six-joint chain
+    arm_joints: tuple[str, ...]  # proximal first
+    stowed_joints: tuple[float, ...]  # one per arm joint during transfers [rad]
+    tool_frame_name: str
 
     num_positions = 6
     num_velocities = 6
@@ -57,7 +57,6 @@ class SpatialVehicle(Vehicle):
     position_dims = 3
     attitude_indices = (3, 4, 5)
     free_momentum_indices = (0, 1, 2, 3, 4, 5)  # free space: all of [h, l] is conserved
-    body_name = "base"
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> SpatialVehicle:
@@ -73,14 +72,18 @@ class SpatialVehicle(Vehicle):
             max_angular_rate=b.angular_rate,
             tilt=math.radians(b.tilt_deg),
             workspace=(tuple(w.x), tuple(w.y), tuple(w.z)),
-            model_url=model_url(s.model),
+            model=ModelSpec.from_scenario(scenario),
+            body_name=s.base_body,
+            arm_joints=tuple(s.arm_joints),
             stowed_joints=tuple(math.radians(a) for a in s.stowed_joints_deg),
+            tool_frame_name=s.tool_frame,
         )
 
     # --- model and dynamics ------------------------------------------------------------------
-    def add_model(self, plant: MultibodyPlant, parser: Parser | None = None, *, collision=True):
-        """Adds the spacecraft, and sets the plant's gravity to zero: it flies in free space."""
-        (instance,) = add_sdf_model(parser or Parser(plant), self.model_url, collision=collision)
+    def add_model(self, plant: MultibodyPlant, parser=None, *, collision=True):
+        """Adds the spacecraft (Vehicle.add_model), and sets the plant's gravity to zero: it flies
+        in free space."""
+        instance = super().add_model(plant, parser, collision=collision)
         plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
         return instance
 
@@ -88,10 +91,6 @@ class SpatialVehicle(Vehicle):
         """Sets the arm to its stowed angles, locked (held during transfers) unless `lock_arm` is
         False (the arm-capture simulation drives it)."""
         self.stow_arm(plant, context, lock_arm=lock_arm)
-
-    def plant_indices(self, plant: MultibodyPlant) -> np.ndarray:
-        """Indices of q = [x, y, z, roll, pitch, yaw] in the plant's positions (and velocities)."""
-        return np.array([plant.GetJointByName(name).position_start() for name in BASE_JOINTS])
 
     def transfer_model(self, plant: MultibodyPlant, context) -> RigidBodyModel:
         """The composite rigid body (base and stowed arm) of the transfer plant."""

@@ -15,6 +15,7 @@ from mission.legs.check import SpatialPlant, check_spatial_leg
 from mission.legs.solver import TransferSolver
 from mission.planning.planner import MissionPlanner
 from mission.scenario.loading import load_scenario
+from mission.vehicles.models import model_url
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +83,7 @@ def test_leg_json_is_enough_to_recheck(tmp_path, capsys):
     path = tmp_path / "legs.json"
     assert main(["leg", "--scenario", "debris3d", "--chain", "10", "--json", str(path)]) == 0
     report = json.loads(path.read_text())
-    assert report["scenario"]["spacecraft"]["model"] == "spatial_spacecraft.sdf"
+    assert report["scenario"]["spacecraft"]["model"] == model_url("spatial_spacecraft.sdf")
     assert report["scenario"]["spacecraft"]["stowed_joints_deg"] == [0.0, -80.0, 170.0]
     (leg,) = report["legs"]
     start = np.concatenate(

@@ -393,7 +393,6 @@ def test_planar_rejects_3d_positions_and_a_z_extent(tmp_path):
 
 def test_a_missing_model_file_is_rejected(tmp_path):
     data = set_path(spatial_data(), "spacecraft.model", "no_such_spacecraft.sdf")
-    with pytest.raises(
-        ScenarioError, match=r"spacecraft\.model: 'no_such_spacecraft\.sdf' is not in"
-    ):
+    missing = tmp_path / "no_such_spacecraft.sdf"  # relative to the scenario file
+    with pytest.raises(ScenarioError, match=rf"spacecraft\.model: no such file {missing}$"):
         load_scenario(write(tmp_path, data))

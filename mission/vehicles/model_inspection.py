@@ -1,0 +1,163 @@
+"""The checks of a spacecraft model on its finalized plant, once per model: `inspect_model`.
+
+Scenario validation calls `inspect_model(ModelSpec.from_scenario(scenario))`, so every missing,
+misnamed or inconsistent part of a model is refused at load time with a one-line `ScenarioError`
+naming the scenario field and the model file (those found while adding the model are
+`mission.vehicles.spacecraft_model`'s):
+
+- the base joints give exactly the vehicle's coordinates (`BaseCoordinates.check`);
+- the tool frame exists and is carried by the arm; the arm joints are the movable joints between
+  the base and the tool frame, proximal first; no other joint of the model moves;
+- the mount frame, when named, is fixed to the base on its +x axis (it gives the mount offset);
+- every arm joint has a torque bound (the model's effort limit or `spacecraft.joint_torques`).
+
+The result (`ModelInfo`: the base joints, the joint limits and torque bounds in force, the mount
+offset) is cached per model, keyed by the spec and the file's SHA-256: a campaign's many layouts
+or a worker's many scenarios parse a model once, and an edited file is parsed again.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from mission.errors import ScenarioError
+from mission.vehicles.base_coordinates import BASES, joints_between
+from mission.vehicles.models import model_file
+from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model, names_of
+
+MOUNT_TOL = 1e-6  # [m] the mount frame's distance off the base's +x axis
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What validation and the vehicles read off a checked model."""
+
+    base_joints: tuple[str, ...]  # the base coordinates' joints, in q order
+    joint_limits: tuple[tuple[float, float], ...]  # [rad] per arm joint, in force
+    joint_torques: tuple[float, ...]  # [N m] per arm joint, in force
+    mount_offset: float | None  # [m] p_BM along base +x from spacecraft.mount_frame, if named
+
+
+def inspect_model(spec: ModelSpec) -> ModelInfo:
+    """Checks the model `spec` names (see the module); cached per spec and file content.
+
+    Raises:
+        ScenarioError: one line naming the scenario field and the model file at fault.
+    """
+    path = model_file(spec.model, dict(spec.packages))
+    return _inspect(spec, hashlib.sha256(path.read_bytes()).hexdigest())
+
+
+@functools.lru_cache(maxsize=32)
+def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
+    del digest  # part of the cache key only
+    plant = MultibodyPlant(time_step=0.0)
+    loaded = add_spacecraft_model(plant, spec)
+    tool = _frame(plant, loaded.instance, spec.tool_frame, "tool_frame", spec)
+    mount = None
+    if spec.mount_frame is not None:
+        mount = _frame(plant, loaded.instance, spec.mount_frame, "mount_frame", spec)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    base = plant.GetBodyByName(spec.base_body, loaded.instance)
+    BASES[spec.vehicle].check(plant, context, base, loaded.base_joints, spec.name)
+    _check_arm_chain(plant, base, tool, spec)
+    _check_other_joints(plant, loaded, spec)
+    arm = [plant.GetJointByName(name, loaded.instance) for name in spec.arm_joints]
+    limits = tuple(
+        (float(j.position_lower_limits()[0]), float(j.position_upper_limits()[0])) for j in arm
+    )
+    return ModelInfo(
+        base_joints=loaded.base_joints,
+        joint_limits=limits,
+        joint_torques=_torques(plant, spec),
+        mount_offset=None if mount is None else _mount_offset(plant, context, base, mount, spec),
+    )
+
+
+def _frame(plant, instance, name: str, field: str, spec: ModelSpec):
+    if not plant.HasFrameNamed(name, instance):
+        frames = [plant.get_frame(i) for i in plant.GetFrameIndices(instance)]
+        raise ScenarioError(
+            f"spacecraft.{field}: no frame '{name}' in {spec.name} (its frames: {names_of(frames)})"
+        )
+    return plant.GetFrameByName(name, instance)
+
+
+def _check_arm_chain(plant, base, tool, spec: ModelSpec) -> None:
+    """The movable joints from the base out to the tool frame's body are the arm joints, in
+    order (proximal first)."""
+    outboard = joints_between(plant, tool.body(), base)
+    if outboard is None:
+        raise ScenarioError(
+            f"spacecraft.tool_frame: '{spec.tool_frame}' is on '{tool.body().name()}', which "
+            f"the base '{spec.base_body}' does not carry in {spec.name}"
+        )
+    chain = [j.name() for j in reversed(outboard) if j.num_positions() > 0]
+    for i, name in enumerate(spec.arm_joints):
+        if name not in chain:
+            raise ScenarioError(
+                f"spacecraft.arm_joints[{i}]: '{name}' is not between the base "
+                f"'{spec.base_body}' and the tool frame '{spec.tool_frame}' in {spec.name}"
+            )
+    for name in chain:
+        if name not in spec.arm_joints:
+            raise ScenarioError(
+                f"spacecraft.arm_joints: the joint '{name}' between the base and the tool frame "
+                f"in {spec.name} is not named; the arm's joints are {', '.join(chain)}"
+            )
+    if tuple(chain) != spec.arm_joints:
+        raise ScenarioError(
+            f"spacecraft.arm_joints: must run from the base to the tool (proximal first); in "
+            f"{spec.name} that is {', '.join(chain)}"
+        )
+
+
+def _check_other_joints(plant, loaded, spec: ModelSpec) -> None:
+    """No joint of the model moves but the base's and the arm's: transfers hold the arm stowed
+    and the capture moves only the arm, so any other joint would flap freely."""
+    known = set(loaded.base_joints) | set(spec.arm_joints)
+    for index in plant.GetJointIndices(loaded.instance):
+        joint = plant.get_joint(index)
+        if joint.num_positions() > 0 and joint.name() not in known:
+            raise ScenarioError(
+                f"spacecraft.arm_joints: the {joint.type_name()} joint '{joint.name()}' of "
+                f"{spec.name} is neither a base nor an arm joint; make it fixed"
+            )
+
+
+def _torques(plant, spec: ModelSpec) -> tuple[float, ...]:
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+    torques = []
+    for actuator in actuators:
+        limit = float(actuator.effort_limit())
+        if not (math.isfinite(limit) and limit > 0):
+            raise ScenarioError(
+                f"spacecraft.joint_torques: the arm joint '{actuator.joint().name()}' has no "
+                f"effort limit in {spec.name}; give the arm's torque bounds [N m]"
+            )
+        torques.append(limit)
+    return tuple(torques)
+
+
+def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
+    """|p_BM| of a mount frame fixed to the base on its +x axis [m]."""
+    carried = joints_between(plant, mount.body(), base)
+    if carried is None or any(j.num_positions() > 0 for j in carried):
+        raise ScenarioError(
+            f"spacecraft.mount_frame: '{spec.mount_frame}' is on '{mount.body().name()}', which "
+            f"is not fixed to the base '{spec.base_body}' in {spec.name}"
+        )
+    p_BM = mount.CalcPose(context, base.body_frame()).translation()
+    if np.abs(p_BM[1:]).max() > MOUNT_TOL or p_BM[0] <= 0:
+        raise ScenarioError(
+            f"spacecraft.mount_frame: '{spec.mount_frame}' is at {np.round(p_BM, 6).tolist()} m "
+            f"in the base frame of {spec.name}; the mount must lie on the base's +x axis"
+        )
+    return float(p_BM[0])

@@ -1,0 +1,171 @@
+"""The spacecraft model a scenario names, added to a plant the way the vehicle needs it.
+
+`ModelSpec` is what the vehicle needs from its model file, as the scenario's `spacecraft` block
+names it (docs/method.md, section 12): the file (SDF or URDF) and the packages it refers to, the
+base body, the arm joints (any number, proximal first), the tool and mount frames, and the
+scenario's overrides of the arm's joint limits and torque bounds.
+
+`add_spacecraft_model(plant, spec)` parses the file and, before Finalize,
+- gives the base the coordinates its vehicle plans in (mission.vehicles.base_coordinates: the
+  model's own joints, or added when the base floats free);
+- checks that every arm joint exists and is revolute, and applies the overrides;
+- makes the arm joints the plant's actuators, in `arm_joints` order (the actuation input port's
+  order, which the arm controller relies on): a model whose actuators are exactly those, in that
+  order, keeps them; otherwise its actuators are replaced (the base takes generalized forces, so
+  an actuator anywhere else has no use), each arm joint keeping its model's effort limit.
+Every missing, misnamed or inconsistent part raises a one-line `ScenarioError` naming the
+scenario field and the model file. `mission.vehicles.model_inspection` checks the rest on the
+finalized plant, once per model (scenario validation calls it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import PurePosixPath
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+
+from mission.errors import ScenarioError
+from mission.vehicles.base_coordinates import BASES
+from mission.vehicles.models import add_model_file, configure_parser
+
+LISTED = 12  # names listed in an error message at most
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """What a vehicle needs from its model file (the scenario's spacecraft block)."""
+
+    vehicle: str  # "planar" or "spatial": which base coordinates (base_coordinates.BASES)
+    model: str  # an absolute path or a package:// URL (mission.vehicles.models)
+    packages: tuple[tuple[str, str], ...]  # (package name, absolute folder), sorted
+    base_body: str
+    arm_joints: tuple[str, ...]  # revolute, proximal first: the actuation order
+    tool_frame: str  # the gripper's tool point; its +x axis is the gripper axis
+    mount_frame: str | None  # the manipulator mount M, on the base's +x axis
+    joint_limits: tuple[tuple[float, float], ...] | None  # [rad] per arm joint; None: the model's
+    joint_torques: tuple[float, ...] | None  # [N m] per arm joint; None: the model's
+
+    @classmethod
+    def from_plain(cls, vehicle: str, craft: Mapping) -> ModelSpec:
+        """From a scenario's `spacecraft` block as plain data (a report's, or `to_dict()`'s)."""
+        limits = craft.get("joint_limits_deg")
+        torques = craft.get("joint_torques")
+        return cls(
+            vehicle=vehicle,
+            model=craft["model"],
+            packages=tuple(sorted((craft.get("packages") or {}).items())),
+            base_body=craft["base_body"],
+            arm_joints=tuple(craft["arm_joints"]),
+            tool_frame=craft["tool_frame"],
+            mount_frame=craft.get("mount_frame"),
+            joint_limits=None
+            if limits is None
+            else tuple((math.radians(lo), math.radians(hi)) for lo, hi in limits),
+            joint_torques=None if torques is None else tuple(float(t) for t in torques),
+        )
+
+    @classmethod
+    def from_scenario(cls, scenario) -> ModelSpec:
+        """From a `mission.scenario.types.Scenario`."""
+        return cls.from_plain(scenario.vehicle, dataclasses.asdict(scenario.spacecraft))
+
+    @property
+    def name(self) -> str:
+        """The model file's name, for messages."""
+        return PurePosixPath(self.model).name
+
+
+@dataclass(frozen=True)
+class LoadedModel:
+    instance: object  # the ModelInstanceIndex of the spacecraft
+    base_joints: tuple[str, ...]  # the base coordinates' joints, in q order
+
+
+def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True) -> LoadedModel:
+    """Adds the spacecraft of `spec` to `plant` (before Finalize), as the module says.
+
+    Without `collision` its collision geometry is left out (mission.vehicles.models.add_model_file).
+
+    Raises:
+        ScenarioError: one line naming the scenario field and the model file at fault.
+    """
+    parser = configure_parser(parser or Parser(plant), spec.packages)
+    try:
+        instances = add_model_file(parser, spec.model, dict(spec.packages), collision=collision)
+    except RuntimeError as error:
+        lines = str(error).strip().splitlines() or ["no message"]
+        raise ScenarioError(
+            f"spacecraft.model: {spec.name} does not parse ({lines[0].strip()})"
+        ) from None
+    if len(instances) != 1:
+        raise ScenarioError(
+            f"spacecraft.model: {spec.name} holds {len(instances)} models; expected one spacecraft"
+        )
+    (instance,) = instances
+    base = _base_body(plant, instance, spec)
+    base_joints = BASES[spec.vehicle].attach(plant, base, spec.name)
+    arm = [_arm_joint(plant, instance, spec, i) for i in range(len(spec.arm_joints))]
+    if spec.joint_limits is not None:
+        for joint, (lower, upper) in zip(arm, spec.joint_limits, strict=True):
+            joint.set_position_limits(np.array([lower]), np.array([upper]))
+    _actuate_arm(plant, instance, arm, spec.joint_torques)
+    return LoadedModel(instance, base_joints)
+
+
+def names_of(items) -> str:
+    """Up to LISTED names, for an error message."""
+    names = [item.name() for item in items]
+    more = f", ... ({len(names)} in all)" if len(names) > LISTED else ""
+    return ", ".join(names[:LISTED]) + more
+
+
+def _base_body(plant, instance, spec: ModelSpec):
+    if not plant.HasBodyNamed(spec.base_body, instance):
+        bodies = [plant.get_body(i) for i in plant.GetBodyIndices(instance)]
+        raise ScenarioError(
+            f"spacecraft.base_body: no body '{spec.base_body}' in {spec.name} "
+            f"(its bodies: {names_of(bodies)})"
+        )
+    return plant.GetBodyByName(spec.base_body, instance)
+
+
+def _arm_joint(plant, instance, spec: ModelSpec, i: int):
+    name = spec.arm_joints[i]
+    if not plant.HasJointNamed(name, instance):
+        joints = [plant.get_joint(j) for j in plant.GetJointIndices(instance)]
+        raise ScenarioError(
+            f"spacecraft.arm_joints[{i}]: no joint '{name}' in {spec.name} "
+            f"(its joints: {names_of(joints)})"
+        )
+    joint = plant.GetJointByName(name, instance)
+    if joint.type_name() != "revolute":
+        raise ScenarioError(
+            f"spacecraft.arm_joints[{i}]: '{name}' is a {joint.type_name()} joint in "
+            f"{spec.name}; the arm's joints must be revolute"
+        )
+    return joint
+
+
+def _actuate_arm(plant, instance, arm, torques) -> None:
+    """The arm joints as the plant's only actuators, in arm order; `torques` override the
+    effort limits (an arm joint without an actuator gets an unlimited one, which the model
+    inspection refuses unless `torques` bounds it)."""
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+    if [a.joint().index() for a in actuators] != [joint.index() for joint in arm]:
+        effort = {a.joint().index(): a.effort_limit() for a in actuators}
+        for actuator in actuators:
+            plant.RemoveJointActuator(actuator)
+        actuators = [
+            plant.AddJointActuator(
+                f"{joint.name()}_arm", joint, effort.get(joint.index(), math.inf)
+            )
+            for joint in arm
+        ]
+    if torques is not None:
+        for actuator, limit in zip(actuators, torques, strict=True):
+            actuator.set_effort_limit(limit)
