@@ -209,7 +209,7 @@ class SpatialBase(BaseCoordinates):
                 else plant.AddRigidBody(f"{name}_link", instance, SpatialInertia.Zero())
             )
             kind = PrismaticJoint if k < 3 else RevoluteJoint
-            plant.AddJoint(kind(name, parent.body_frame(), child.body_frame(), axis, 0.0))
+            plant.AddJoint(kind(name, parent.body_frame(), child.body_frame(), axis, damping=0.0))
             parent = child
 
     def joint_names(self, plant, base, model: str) -> tuple[str, ...]:

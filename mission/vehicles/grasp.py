@@ -25,7 +25,8 @@ a grasp (docs/method.md, section 11):
   rotation) and, for roll and pitch, off by dT/dq integrated over the motion, second order in
   the residual rates (~1e-3 rad/s).
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
-  (REACH_ITERATIONS times), so the tool ends on the target despite the base's reaction.
+  (REACH_ITERATIONS times, more while the predicted miss exceeds arm.ik_position_tol, at most
+  MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction.
 
 IK solves use IPOPT (never SNOPT). Their seeds come from the arm's geometry, for any number of
 joints (`canonical_grasps`): at every capture the base sits so that the target lies d_cap along
@@ -56,6 +57,10 @@ PREDICT_STEPS = 20  # RK4 steps of predict_base over a motion (5e-8 m, rad from 
 # solve -> predict rounds of plan_reach; each shrinks the miss about a hundredfold (table1: 8.4 mm
 # with the base assumed fixed, 0.08 mm after three rounds; debris3d 12.4 mm, 0.05 mm)
 REACH_ITERATIONS = 3
+# ... and more, up to this, while the predicted miss exceeds arm.ik_position_tol: an arm whose
+# reach turns its base far converges more slowly (inspector4's turns it 18 deg in pitch; its
+# miss shrinks fourfold per round: 9.7 mm after three rounds, 0.55 mm after five)
+MAX_REACH_ITERATIONS = 10
 SEED_SAMPLES = 1000  # arm configurations sampled within the joint limits (the same every time)
 SEED_CANDIDATES = 6  # samples near the canonical point that an IK starts from ...
 SEED_SPREAD = 1.0  # [rad] ... each this far from the others in some joint (other elbow branches)
@@ -197,6 +202,16 @@ class GraspPlanner:
         result = self.ipopt.Solve(prog, guess, None)
         solved = positions.copy()
         solved[self.arm_index] = result.GetSolution(q)[self.arm_index]
+        if not np.all(np.isfinite(solved)):  # IPOPT refused to start: keep the seed
+            solved[self.arm_index] = seed
+            return GraspSolution(
+                joints=solved[self.arm_index],
+                success=False,
+                status=result.get_solution_result().name,
+                tool_error=math.inf,
+                axis_angle=math.pi,
+                base=base,
+            )
         error, angle = self.errors(solved, p_WT)
         return GraspSolution(
             joints=solved[self.arm_index],
@@ -332,8 +347,9 @@ class GraspPlanner:
         self, plant_positions, p_WT, duration, plant_velocities=None
     ) -> tuple[GraspSolution, JointMotion]:
         """The grasp and the reach motion from the current arm angles, iterated on the predicted
-        final base (REACH_ITERATIONS solves), so the tool ends on p_WT despite the base's reaction
-        (and its residual motion, when `plant_velocities` are given).
+        final base (REACH_ITERATIONS solves, and more while the predicted miss exceeds
+        arm.ik_position_tol, at most MAX_REACH_ITERATIONS), so the tool ends on p_WT despite the
+        base's reaction (and its residual motion, when `plant_velocities` are given).
 
         The returned solution's tool_error, axis_angle and base are those at the predicted final
         base of its own motion.
@@ -341,12 +357,16 @@ class GraspPlanner:
         positions = np.array(plant_positions, float)
         start = positions[self.arm_index].copy()
         final, grasp = positions.copy(), None
-        for _ in range(REACH_ITERATIONS):
+        for round in range(1, MAX_REACH_ITERATIONS + 1):
             # From the second round on the base has moved a few millimetres: the previous
             # round's grasp is an excellent start (about half the IPOPT iterations).
             grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
             final = self.predict_base(positions, motion, plant_velocities)
+            if round >= REACH_ITERATIONS and (
+                self.errors(final, p_WT)[0] <= self.settings.ik_position_tol
+            ):
+                break
         error, angle = self.errors(final, p_WT)
         grasp = dataclasses.replace(
             grasp, tool_error=error, axis_angle=angle, base=final[self.base_index]
