@@ -27,7 +27,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from mission.errors import ScenarioError
-from mission.vehicles.base_coordinates import BASES, joints_between
+from mission.vehicles.base_coordinates import BASES, CHAIN_JOINTS, joints_between
 from mission.vehicles.models import model_file
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model, names_of
 
@@ -83,7 +83,12 @@ def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
 
 def _frame(plant, instance, name: str, field: str, spec: ModelSpec):
     if not plant.HasFrameNamed(name, instance):
+        # the model's own frames: not the joints' frames that Drake adds, nor the base chain's
+        joints = [plant.get_joint(i).name() for i in plant.GetJointIndices(instance)]
+        added = {f"{j}_{side}" for j in joints for side in ("parent", "child")}
+        added |= {f"{j}_link" for j in CHAIN_JOINTS}
         frames = [plant.get_frame(i) for i in plant.GetFrameIndices(instance)]
+        frames = [frame for frame in frames if frame.name() not in added]
         raise ScenarioError(
             f"spacecraft.{field}: no frame '{name}' in {spec.name} (its frames: {names_of(frames)})"
         )

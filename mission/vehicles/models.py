@@ -130,7 +130,7 @@ def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], 
     """Adds the models of the SDF or URDF file `reference` names; returns their instances.
 
     With collision=False the links' <collision> elements are left out: the file is read as XML,
-    stripped, its relative file references (SDF <uri>, URDF filename=) made absolute against its
+    stripped, its file references (SDF <uri>, URDF filename=) made file:// URLs against its
     folder, and parsed from the string. The mission's simulation plant models no contact (free
     space; the grasp IK keeps the arm clear of the base with its own plant), and a continuous
     plant with collision geometry evaluates SceneGraph's geometry query at every derivative.
@@ -149,7 +149,7 @@ def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], 
 
 def _without_collision(path: Path) -> str:
     """The XML of the model file at `path` without <collision> elements, with its relative file
-    references made absolute. Raises RuntimeError for text that is not XML (as Drake would)."""
+    references made file:// URLs. Raises RuntimeError for text that is not XML (as Drake would)."""
     import xml.etree.ElementTree as ElementTree
 
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
@@ -170,8 +170,9 @@ def _without_collision(path: Path) -> str:
 
 
 def _absolute(reference: str, folder: Path) -> str:
-    """A file reference inside a model made absolute against the model's folder, unless it is a
-    URL (package://, file://, model://) or already absolute."""
-    if "://" in reference or Path(reference).is_absolute():
+    """A file reference inside a model as a file:// URL against the model's folder (Drake takes
+    no plain path in a model parsed from a string), unless it is a URL already (package://,
+    file://, model://)."""
+    if "://" in reference:
         return reference
-    return str((folder / reference).resolve())
+    return (folder / reference).resolve().as_uri()

@@ -108,8 +108,8 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
         )
     (instance,) = instances
     base = _base_body(plant, instance, spec)
-    base_joints = BASES[spec.vehicle].attach(plant, base, spec.name)
     arm = [_arm_joint(plant, instance, spec, i) for i in range(len(spec.arm_joints))]
+    base_joints = BASES[spec.vehicle].attach(plant, base, spec.name)
     if spec.joint_limits is not None:
         for joint, (lower, upper) in zip(arm, spec.joint_limits, strict=True):
             joint.set_position_limits(np.array([lower]), np.array([upper]))
