@@ -24,8 +24,9 @@
 
   Stowed pose (spacecraft.stowed_joints_deg [0, -90, -90, 0]): the upper arm straight up from the
   mount, the forearm and hand folded back over the top deck, 7 cm above it; the tool point at
-  [-0.04, 0, 0.22] m in the hub frame. Every part stays within 0.38 m of the hub centre (the upper
-  arm's top 0.372 m, the hub's corners 0.343 m): the scenario's bounding radius is 0.40 m.
+  [-0.04, 0, 0.22] m in the hub frame. Every part stays within 0.377 m of the hub centre (the
+  elbow housing's outer edge; the hub's corners are 0.343 m out): the scenario's bounding radius
+  is 0.40 m.
 
   Collision geometry (the grasp IK's self-collision check): the hull, the pedestal, the shoulder
   housing, the upper arm from 6 cm out, the elbow housing and the forearm from 3 cm out, one box

@@ -50,7 +50,7 @@ def capture_setup(name: str):
     return vehicle, planner, positions, p_WT
 
 
-@pytest.fixture(scope="module", params=["table1", "debris3d"])
+@pytest.fixture(scope="module", params=["table1", "debris3d", "inspector4"])
 def setup(request):
     return capture_setup(request.param)
 
@@ -102,11 +102,41 @@ def test_ik_puts_the_tool_on_the_target_without_collision(setup):
     assert min_distance(planner, solved) >= MIN_DISTANCE - 1e-6
     limit = math.radians(170.0)
     assert np.all(np.abs(solution.joints) <= limit + 1e-9)
-    if vehicle.position_dims == 2:
-        assert solution.axis_angle < math.radians(1.0)  # three planar joints: exact alignment
+    if planner.axis_attainable:  # three planar joints, or the inspector's wrist: aligned
+        assert solution.axis_angle < math.radians(1.0)
     else:  # the gripper is rigid with the forearm: the triangle's angle is the attainable minimum
         assert solution.axis_angle < math.radians(50.0)
         assert solution.axis_angle == pytest.approx(SPATIAL_AXIS_LIMIT, abs=math.radians(0.5))
+
+
+# Which arms can lie along the line of sight (docs/method.md, section 11.2): found from the arms'
+# own canonical grasps, not told
+AXIS_ATTAINABLE = {
+    "planar_spacecraft.sdf": True,
+    "spatial_spacecraft.sdf": False,
+    "inspector_spacecraft.urdf": True,
+}
+
+
+def test_the_seeds_are_grasps_of_the_canonical_capture_point(setup):
+    """Every seed is a grasp of the point d_cap in front of the mount, with the base where the
+    capture pose puts it; the shortest reach from the stowed angles comes first."""
+    vehicle, planner, positions, _ = setup
+    assert planner.axis_attainable == AXIS_ATTAINABLE[vehicle.model.name]
+    assert 2 <= len(planner.seeds) <= 3  # each arm's elbow up and elbow down
+    base = positions.copy()
+    planner.tool_pose(base)  # puts the base where the capture pose does
+    X_WB = planner.plant.EvalBodyPoseInWorld(planner.context, planner.body)
+    p_WT = X_WB @ np.array([vehicle.mount_offset + vehicle.capture_distance, 0.0, 0.0])
+    stowed = np.asarray(vehicle.stowed_joints)
+    reach = [float(np.linalg.norm(seed - stowed)) for seed in planner.seeds]
+    assert reach == sorted(reach)
+    for seed in planner.seeds:
+        grasp = base.copy()
+        grasp[planner.arm_index] = seed
+        tool = planner.tool_pose(grasp).translation()
+        dims = vehicle.position_dims
+        assert np.linalg.norm((tool - p_WT)[:dims]) < 1e-3
 
 
 def test_the_stowed_arm_is_collision_free(setup):

@@ -14,7 +14,7 @@ spacecraft:
   tool_frame: tool           # the gripper's tool point (its +x is the gripper axis)
   mount_frame: mount         # the mount offset, 0.28 m along the hub's +x axis, is this frame's
   stowed_joints_deg: [0.0, -90.0, -90.0, 0.0]   # upper arm up, forearm and hand over the top deck
-  body_radius: 0.40          # [m] the hub with the arm stowed (its farthest point: 0.372 m)
+  body_radius: 0.40          # [m] the hub with the arm stowed (its farthest point: 0.377 m)
 start: {position: [0.0, 0.0, 0.0], attitude: [0.0, 0.0, 0.0]}   # [m], [roll, pitch, yaw] rad
 tasks:                       # debris points p_WT [m]
   - {id: 1, position: [1.90, 0.80, 0.30]}

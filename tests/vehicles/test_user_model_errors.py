@@ -1,0 +1,311 @@
+"""Every missing, misnamed or inconsistent part of a user's model is refused when the scenario
+loads, with one line naming the scenario file, the field and (for a part of the model) the model
+file, never a Drake traceback (docs/method.md, section 12.3).
+
+Each case breaks the probe of tests/vehicles/user_models.py in one place: `modify(folder, data)`
+writes the model files it needs and returns the scenario data.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from mission.errors import ScenarioError
+from mission.scenario.loading import load_scenario
+from mission.vehicles.models import MODELS_DIR
+from tests.cli_helpers import run_mission
+from tests.vehicles.user_models import (
+    PROBE_SDF,
+    PROBE_URDF,
+    planar_scenario,
+    spatial_scenario,
+    write_model,
+    write_scenario,
+)
+
+WORLD_WELD = '<joint name="bolted" type="fixed"><parent link="world"/><child link="hub"/></joint>'
+SPIN = (
+    '<joint name="spin" type="continuous"><parent link="world"/><child link="hub"/>'
+    '<axis xyz="0 0 1"/></joint>'
+)
+ANTENNA = """<link name="antenna"><inertial><mass value="0.1"/><inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="antenna_slide" type="prismatic"><parent link="hub"/><child link="antenna"/><axis xyz="0 0 1"/><limit lower="0" upper="0.2" effort="1" velocity="1"/></joint>
+"""
+
+
+def probe(text: str = PROBE_URDF, name: str = "probe.urdf", **spacecraft):
+    """A case's `modify`: the probe (or `text`) as `name`, the scenario with `spacecraft`."""
+
+    def modify(folder):
+        write_model(folder, name, text)
+        return spatial_scenario(name, **spacecraft)
+
+    return modify
+
+
+def edited(old: str, new: str, **spacecraft):
+    assert old in PROBE_URDF
+    return probe(PROBE_URDF.replace(old, new, 1), **spacecraft)
+
+
+def with_tail(tail: str, **spacecraft):
+    return edited("</robot>", tail + "\n</robot>", **spacecraft)
+
+
+def without(key: str):
+    def modify(folder):
+        write_model(folder, "probe.urdf", PROBE_URDF)
+        data = spatial_scenario()
+        del data["spacecraft"][key]
+        return data
+
+    return modify
+
+
+def spatial_chain_offset(folder):
+    """This project's spatial SDF with the base 5 cm off the end of its own chain."""
+    text = (MODELS_DIR / "spatial_spacecraft.sdf").read_text()
+    text = text.replace(
+        '<link name="base">', '<link name="base">\n      <pose>0.05 0 0 0 0 0</pose>'
+    )
+    write_model(folder, "offset.sdf", text)
+    return spatial_scenario(
+        "offset.sdf",
+        base_body="base",
+        arm_joints=["shoulder_yaw", "shoulder_pitch", "elbow_pitch"],
+        mount_frame=None,
+        mount_offset=0.2,
+        stowed_joints_deg=[0.0, -80.0, 170.0],
+    )
+
+
+def planar_revolute_base(folder):
+    text = PROBE_SDF.replace(
+        '<link name="link_a">',
+        '<joint name="pivot" type="revolute"><parent>world</parent><child>deck</child>'
+        '<axis><xyz>0 0 1</xyz></axis></joint>\n    <link name="link_a">',
+    )
+    write_model(folder, "probe.sdf", text)
+    return planar_scenario()
+
+
+def two_models(folder):
+    body = PROBE_SDF.split('<sdf version="1.9">')[1].split("</sdf>")[0]
+    world = f'<?xml version="1.0"?><sdf version="1.9"><world name="w">{body}{body.replace("planar_probe", "second")}</world></sdf>'
+    write_model(folder, "probe.sdf", world)
+    return planar_scenario()
+
+
+# case: (modify, field, a fragment of the message, whether it names the model file)
+CASES = {
+    "model file missing": (
+        lambda folder: spatial_scenario("no_such_probe.urdf"),
+        "spacecraft.model",
+        "no such file",
+        True,
+    ),
+    "model neither SDF nor URDF": (
+        probe(name="probe.xml"),
+        "spacecraft.model",
+        "neither an SDF",
+        True,
+    ),
+    "model does not parse": (
+        probe('<robot name="x"><link name="hub"><inertial></link></robot>'),
+        "spacecraft.model",
+        "probe.urdf does not parse",
+        True,
+    ),
+    "unknown package": (
+        lambda folder: spatial_scenario("package://nowhere/probe.urdf"),
+        "spacecraft.model",
+        "names the package 'nowhere'",
+        False,
+    ),
+    "package folder missing": (
+        probe(packages={"vendor": "no_such_folder"}),
+        "spacecraft.packages.vendor",
+        "no such folder",
+        False,
+    ),
+    "no such base body": (probe(base_body="core"), "spacecraft.base_body", "no body 'core'", True),
+    "base welded to the world": (
+        with_tail(WORLD_WELD),
+        "spacecraft.base_body",
+        "welded to the world",
+        True,
+    ),
+    "base on one revolute joint": (
+        with_tail(SPIN),
+        "spacecraft.base_body",
+        "'spin' (revolute) from 'world'",
+        True,
+    ),
+    "base hangs from another body": (
+        probe(base_body="lower", mount_frame=None, mount_offset=0.1),
+        "spacecraft.base_body",
+        "hangs from 'hub'",
+        True,
+    ),
+    "base chain misplaced": (spatial_chain_offset, "spacecraft.base_body", "do not place", True),
+    "planar base on a revolute joint": (
+        planar_revolute_base,
+        "spacecraft.base_body",
+        "'pivot' (revolute)",
+        True,
+    ),
+    "two models in one file": (two_models, "spacecraft.model", "holds 2 models", True),
+    "no such arm joint": (
+        probe(arm_joints=["yaw", "elbow"]),
+        "spacecraft.arm_joints[1]",
+        "no joint 'elbow'",
+        True,
+    ),
+    "arm joint not revolute": (
+        edited('name="pitch" type="revolute"', 'name="pitch" type="prismatic"'),
+        "spacecraft.arm_joints[1]",
+        "'pitch' is a prismatic joint",
+        True,
+    ),
+    "arm joint named twice": (
+        probe(arm_joints=["yaw", "yaw"]),
+        "spacecraft.arm_joints[1]",
+        "named twice",
+        False,
+    ),
+    "arm joints distal first": (
+        probe(arm_joints=["pitch", "yaw"]),
+        "spacecraft.arm_joints",
+        "proximal first",
+        True,
+    ),
+    "arm joint left out": (
+        probe(arm_joints=["yaw"], stowed_joints_deg=[0.0]),
+        "spacecraft.arm_joints",
+        "'pitch' between the base and the tool frame",
+        True,
+    ),
+    "arm joint off the tool's chain": (
+        probe(tool_frame="upper"),
+        "spacecraft.arm_joints[1]",
+        "not between the base 'hub' and the tool frame 'upper'",
+        True,
+    ),
+    "a joint neither base nor arm": (
+        with_tail(ANTENNA),
+        "spacecraft.arm_joints",
+        "'antenna_slide' of probe.urdf is neither a base nor an arm joint",
+        True,
+    ),
+    "no such tool frame": (
+        probe(tool_frame="gripper"),
+        "spacecraft.tool_frame",
+        "no frame 'gripper'",
+        True,
+    ),
+    "no such mount frame": (
+        probe(mount_frame="shoulder"),
+        "spacecraft.mount_frame",
+        "no frame 'shoulder'",
+        True,
+    ),
+    "mount frame off the +x axis": (
+        edited('<origin xyz="0.15 0 0"/>', '<origin xyz="0.15 0.05 0"/>'),
+        "spacecraft.mount_frame",
+        "must lie on the base's +x axis",
+        True,
+    ),
+    "mount frame on the arm": (
+        probe(mount_frame="lower"),
+        "spacecraft.mount_frame",
+        "not fixed to the base 'hub'",
+        True,
+    ),
+    "mount offset against the mount frame": (
+        probe(mount_offset=0.2),
+        "spacecraft.mount_offset",
+        "the mount frame 'mount' of probe.urdf is 0.15 m",
+        True,
+    ),
+    "stowed angles of the wrong count": (
+        probe(stowed_joints_deg=[0.0]),
+        "spacecraft.stowed_joints_deg",
+        "expected 2 angles",
+        False,
+    ),
+    "stowed beyond the model's limit": (
+        probe(stowed_joints_deg=[0.0, 165.0]),
+        "spacecraft.stowed_joints_deg[1]",
+        "beyond the limits of 'pitch' in probe.urdf [-160.428, 160.428] deg",
+        True,
+    ),
+    "stowed beyond an overridden limit": (
+        probe(joint_limits_deg=[[-90, 90], [-80, 80]]),
+        "spacecraft.stowed_joints_deg[1]",
+        "-90.0 deg is beyond the limits of 'pitch'",
+        True,
+    ),
+    "limits of the wrong count": (
+        probe(joint_limits_deg=[[-90, 90]]),
+        "spacecraft.joint_limits_deg",
+        "expected 2 [lower, upper]",
+        False,
+    ),
+    "no torque bound": (
+        probe(PROBE_URDF[: PROBE_URDF.index("<transmission")] + "</robot>"),
+        "spacecraft.joint_torques",
+        "no effort limit in probe.urdf",
+        True,
+    ),
+    "a torque bound not positive": (
+        probe(joint_torques=[0.2, 0.0]),
+        "spacecraft.joint_torques[1]",
+        "must be > 0",
+        False,
+    ),
+    "own model without its base body": (
+        without("base_body"),
+        "spacecraft.base_body",
+        "required with a model of your own",
+        True,
+    ),
+    "own model without a mount": (
+        without("mount_frame"),
+        "spacecraft.mount_offset",
+        "required with a model of your own",
+        True,
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_a_bad_part_is_one_line_naming_the_field_and_the_model(tmp_path, case):
+    modify, field, fragment, names_model = CASES[case]
+    path = write_scenario(tmp_path, modify(tmp_path))
+    with pytest.raises(ScenarioError) as raised:
+        load_scenario(path)
+    message = str(raised.value)
+    assert "\n" not in message, message
+    assert message.startswith(f"{path.name}: {field}: "), message
+    assert fragment in message, message
+    if names_model:
+        assert re.search(r"(probe|offset)\.(urdf|sdf|xml)", message), message
+
+
+def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
+    text = PROBE_URDF.replace('name="yaw" type="revolute"', 'name="yaw" type="fixed"')
+    write_model(tmp_path, "probe.urdf", text)
+    write_scenario(tmp_path, spatial_scenario(), "bad.yaml")
+    completed = run_mission(
+        "leg", "--scenario", "bad.yaml", "--no-store", "--chain", "1", cwd=tmp_path
+    )
+    assert completed.returncode == 2, completed.stderr
+    # Drake's own parser warnings (here: the yaw transmission skipped) may come first
+    lines = [x for x in completed.stderr.splitlines() if not x.startswith("WARNING:drake:")]
+    assert lines == [
+        "mission: error: bad.yaml: spacecraft.arm_joints[0]: 'yaw' is a weld joint in "
+        "probe.urdf; the arm's joints must be revolute"
+    ]
+    assert completed.stdout == ""
