@@ -11,7 +11,12 @@ from pathlib import Path
 
 from mission.errors import ScenarioError
 from mission.scenario.schema import SchemaError, from_plain
-from mission.scenario.types import OWN_MODEL_FIELDS, VEHICLE_DEFAULTS, Scenario, builtin_model
+from mission.scenario.types import (
+    OWN_MODEL_FIELDS,
+    Scenario,
+    builtin_model,
+    with_vehicle_defaults,
+)
 from mission.scenario.validation import validate
 from mission.vehicles.models import model_file, resolve_packages, resolve_reference
 
@@ -58,12 +63,6 @@ def parse_scenario(text: str, *, source: str = "<string>", folder: Path | None =
     return scenario
 
 
-def with_vehicle_defaults(data: dict) -> dict:
-    """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
-    defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
-    return _merge(defaults, data)
-
-
 def _with_model_paths(data: dict, folder: Path | None, source: str) -> dict:
     """`data` with spacecraft.model and spacecraft.packages resolved against `folder`
     (mission.vehicles.models.resolve_reference). A model other than the vehicle's own must come
@@ -99,16 +98,6 @@ def _with_model_paths(data: dict, folder: Path | None, source: str) -> dict:
             )
         craft.setdefault("mount_offset", None)
     return {**data, "spacecraft": craft}
-
-
-def _merge(base: dict, top: dict) -> dict:
-    merged = dict(base)
-    for key, value in top.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            merged[key] = _merge(base[key], value)
-        else:
-            merged[key] = value
-    return merged
 
 
 class _DuplicateKey(ValueError):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from mission.errors import ScenarioError
 from mission.scenario.schema import SchemaError, from_plain, to_plain
 from mission.scenario.validation import validate
+from mission.vehicles.models import resolve_packages, resolve_reference
 
 # Values that differ from the (planar) dataclass defaults, by vehicle; a file's own values win.
 VEHICLE_DEFAULTS: dict[str, dict] = {
@@ -131,6 +132,36 @@ def builtin_model(vehicle: str) -> str:
     """The vehicle's own model (`spacecraft.model` by default)."""
     defaults = VEHICLE_DEFAULTS.get(vehicle, {}).get("spacecraft", {})
     return defaults.get("model", Spacecraft.model)
+
+
+def with_vehicle_defaults(data: dict) -> dict:
+    """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
+    defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
+    return _merge(defaults, data)
+
+
+def _merge(base: dict, top: dict) -> dict:
+    merged = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = _merge(base[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _with_resolved_model(data: dict) -> dict:
+    """Plain scenario data whose spacecraft.model and packages are resolved (a report's or a
+    worker's are already; one written before models took paths names this project's by their
+    bare file names, mission.vehicles.models.resolve_reference)."""
+    craft = data.get("spacecraft")
+    if not isinstance(craft, dict) or not isinstance(craft.get("model"), str):
+        return data
+    craft = dict(craft, model=resolve_reference(craft["model"], None))
+    packages = craft.get("packages")
+    if isinstance(packages, dict) and all(isinstance(p, str) for p in packages.values()):
+        craft["packages"] = resolve_packages(packages, None)
+    return {**data, "spacecraft": craft}
 
 
 @dataclass
@@ -287,11 +318,15 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: dict, *, source: str = "scenario data") -> Scenario:
-        """The validated Scenario of `to_dict()` data (a report's, or what workers receive).
+        """The validated Scenario of `to_dict()` data (a report's, or what workers receive); data
+        written before a field existed takes its vehicle's default (VEHICLE_DEFAULTS), and a
+        relative model path starts from the current directory.
 
         Raises:
             ScenarioError: naming `source`, the field and the value at fault.
         """
+        if isinstance(data, dict):  # anything else: from_plain says what is wrong
+            data = _with_resolved_model(with_vehicle_defaults(data))
         try:
             scenario = from_plain(cls, data)
         except SchemaError as error:

@@ -98,3 +98,15 @@ def test_the_resolved_scenario_round_trips_through_plain_data(tmp_path):
     again = Scenario.from_dict(scenario.to_dict(), source="report")
     assert again == scenario
     assert again.spacecraft.mount_offset == pytest.approx(0.28, abs=1e-12)
+
+
+def test_a_report_written_before_the_model_fields_still_loads():
+    """A scenario block of a report from before (bare model name, no base body or arm joints)
+    is the same scenario: `mission simulate --plan old_report.json` flies it."""
+    debris3d = load_scenario("debris3d")
+    old = debris3d.to_dict()
+    for key in ("packages", "base_body", "arm_joints", "tool_frame", "mount_frame"):
+        del old["spacecraft"][key]
+    del old["spacecraft"]["joint_limits_deg"], old["spacecraft"]["joint_torques"]
+    old["spacecraft"]["model"] = "spatial_spacecraft.sdf"
+    assert Scenario.from_dict(old, source="old report") == debris3d
