@@ -20,6 +20,8 @@ naming `spacecraft.base_body` and the model.
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.tree import PlanarJoint, PrismaticJoint, RevoluteJoint, SpatialInertia
@@ -79,9 +81,10 @@ def _axis_index(axis) -> int | None:
     return None
 
 
-class BaseCoordinates:
+class BaseCoordinates(abc.ABC):
     """Finds, adds and checks a vehicle's base joints (one subclass per vehicle)."""
 
+    vehicle = ""  # the vehicle's name, for error messages
     expected = ""  # what the joints must be, for error messages
 
     def attach(self, plant, base, model: str) -> tuple[str, ...]:
@@ -136,19 +139,23 @@ class BaseCoordinates:
                     f"their frames must be aligned with the world's, at its origin"
                 )
 
+    @abc.abstractmethod
     def position_indices(self, plant, names) -> np.ndarray:
         """q's indices in the plant's positions."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def pose(self, q) -> tuple[np.ndarray, np.ndarray]:
         """(p_WB, R_WB) the coordinates q say; NaN where p_WB is free (the planar height)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def add(self, plant, base, model: str) -> None:
-        raise NotImplementedError
+        """Adds the vehicle's joints between the world and a free-floating `base` (before
+        Finalize)."""
 
+    @abc.abstractmethod
     def joint_names(self, plant, base, model: str) -> tuple[str, ...]:
-        raise NotImplementedError
+        """The names of the joints from the world to `base`, in q order; ScenarioError when they
+        are not the vehicle's kind."""
 
 
 class PlanarBase(BaseCoordinates):

@@ -113,7 +113,7 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
     if spec.joint_limits is not None:
         for joint, (lower, upper) in zip(arm, spec.joint_limits, strict=True):
             joint.set_position_limits(np.array([lower]), np.array([upper]))
-    _actuate_arm(plant, instance, arm, spec.joint_torques)
+    _actuate_arm(plant, arm, spec.joint_torques)
     return LoadedModel(instance, base_joints)
 
 
@@ -151,7 +151,7 @@ def _arm_joint(plant, instance, spec: ModelSpec, i: int):
     return joint
 
 
-def _actuate_arm(plant, instance, arm, torques) -> None:
+def _actuate_arm(plant, arm, torques) -> None:
     """The arm joints as the plant's only actuators, in arm order; `torques` override the
     effort limits (an arm joint without an actuator gets an unlimited one, which the model
     inspection refuses unless `torques` bounds it)."""
