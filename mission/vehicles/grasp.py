@@ -8,10 +8,11 @@ a grasp (docs/method.md, section 11):
   of the target p_WT (planar: z free, the problem is 2-D), the joints within their limits, no arm
   link within MIN_DISTANCE of the base or of another link (Drake filters adjacent bodies), and the
   gripper axis (tool +x) as close as attainable to the line of sight u = (p_WT - p_WM) / ||.||
-  from the mount M: a cost on the angle, and for the planar arm (three joints in the plane, so the
-  angle is free) also a constraint. The spatial arm cannot align it: its gripper is rigid with the
-  forearm, so the tool axis is the elbow -> tool line of the triangle mount-elbow-tool with sides
-  0.30, 0.40, 0.40 m, whose angle at the tool is acos(0.71875) = 44 deg (`axis_angle` reports it).
+  from the mount M: a cost on the angle, and for an arm that can align it (found by
+  `canonical_grasps`: the planar arm, three joints in the plane; the inspector's, with a wrist)
+  also a constraint. This project's spatial arm cannot: its gripper is rigid with the forearm, so
+  the tool axis is the elbow -> tool line of the triangle mount-elbow-tool with sides 0.30, 0.40,
+  0.40 m, whose angle at the tool is acos(0.71875) = 44 deg (`axis_angle` reports it).
 - `JointMotion`: the quintic minimum-jerk motion between two joint vectors, at rest at both ends.
 - `GraspPlanner.predict_base`: the base's drift during a motion. No external force acts, so the
   system's spatial momentum is constant; from rest it stays zero, and so does the base coordinates'
@@ -25,9 +26,14 @@ a grasp (docs/method.md, section 11):
   rotation) and, for roll and pitch, off by dT/dq integrated over the motion, second order in
   the residual rates (~1e-3 rad/s).
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
-  (REACH_ITERATIONS times), so the tool ends on the target despite the base's reaction.
+  (REACH_ITERATIONS times, more while the predicted miss exceeds arm.ik_position_tol, at most
+  MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction.
 
-IK solves use IPOPT (never SNOPT), seeded with an elbow pattern towards the target and its mirror.
+IK solves use IPOPT (never SNOPT). Their seeds come from the arm's geometry, for any number of
+joints (`canonical_grasps`): at every capture the base sits so that the target lies d_cap along
+the body +x axis from the mount, so the grasps of that one point in the base frame, found once per
+planner from sampled arm configurations, start every solve (the base has drifted by millimetres or
+centimetres and turned by degrees since).
 """
 
 from __future__ import annotations
@@ -42,6 +48,8 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
+from mission.errors import ScenarioError
+
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
 AXIS_TOL = math.radians(0.5)  # the planar arm's axis constraint (the cost takes it to ~0)
@@ -50,6 +58,15 @@ PREDICT_STEPS = 20  # RK4 steps of predict_base over a motion (5e-8 m, rad from 
 # solve -> predict rounds of plan_reach; each shrinks the miss about a hundredfold (table1: 8.4 mm
 # with the base assumed fixed, 0.08 mm after three rounds; debris3d 12.4 mm, 0.05 mm)
 REACH_ITERATIONS = 3
+# ... and more, up to this, while the predicted miss exceeds arm.ik_position_tol: an arm whose
+# reach turns its base far converges more slowly (inspector4's turns it 18 deg in pitch; its
+# miss shrinks fourfold per round: 9.7 mm after three rounds, 0.55 mm after five)
+MAX_REACH_ITERATIONS = 10
+SEED_SAMPLES = 1000  # arm configurations sampled within the joint limits (the same every time)
+SEED_CANDIDATES = 6  # samples near the canonical point that an IK starts from ...
+SEED_SPREAD = 1.0  # [rad] ... each this far from the others in some joint (other elbow branches)
+MAX_SEEDS = 3  # distinct canonical grasps kept as seeds, the shortest reach from stowed first
+DISTINCT = 0.2  # [rad] grasps closer than this in every joint are one
 
 
 @dataclass(frozen=True)
@@ -83,27 +100,6 @@ class GraspSolution:
     base: np.ndarray  # the plant positions of the base coordinates the errors refer to
 
 
-# Seeds per arm (by joint names), from the line of sight's azimuth and elevation in the body frame:
-# an elbow pattern that reaches the target, then its mirror.
-def _planar_seeds(azimuth: float, elevation: float):
-    del elevation  # the planar arm works in the plane
-    return [np.array([azimuth + 0.8, -1.75, 0.95]), np.array([azimuth - 0.8, 1.75, -0.95])]
-
-
-def _spatial_seeds(azimuth: float, elevation: float):
-    # upper arm 68 deg off the mount -> tool line, elbow bent 112 deg: the 0.30/0.40/0.40 triangle
-    return [
-        np.array([azimuth, -elevation - 1.19, 1.95]),
-        np.array([azimuth, -elevation + 1.19, -1.95]),
-    ]
-
-
-ARM_SEEDS = {
-    ("shoulder", "elbow", "wrist"): (_planar_seeds, True),  # (seeds, axis alignment attainable)
-    ("shoulder_yaw", "shoulder_pitch", "elbow_pitch"): (_spatial_seeds, False),
-}
-
-
 class GraspPlanner:
     """The grasp IK and the reach's base prediction on the vehicle's own plant and SceneGraph.
 
@@ -130,8 +126,9 @@ class GraspPlanner:
         self.arm_index = np.asarray(vehicle.arm_indices(self.plant), int)
         self.tool = self.plant.GetFrameByName(vehicle.tool_frame_name)
         self.body = self.plant.GetBodyByName(vehicle.body_name)
-        self.seeds, self.axis_attainable = ARM_SEEDS[tuple(vehicle.arm_joints)]
         self.ipopt = IpoptSolver()
+        self.axis_attainable = False  # canonical_grasps finds out
+        self.seeds, self.axis_attainable = self.canonical_grasps()
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -161,16 +158,14 @@ class GraspPlanner:
         """The arm angles that put the tool on p_WT with the base fixed at `plant_positions`'s.
 
         Tries `initial` (arm angles, e.g. the previous round's grasp) first when given, then each
-        seed of the arm (ARM_SEEDS), until IPOPT succeeds; returns the first success, or the
+        canonical grasp (`seeds`), until IPOPT succeeds; returns the first success, or the
         failure with the smallest tool error.
         """
         positions = np.array(plant_positions, float)
         p_WT = np.asarray(p_WT, float)
         u = self.line_of_sight(positions, p_WT)
-        u_B = self.body.EvalPoseInWorld(self.context).rotation().inverse() @ u
-        azimuth, elevation = math.atan2(u_B[1], u_B[0]), math.asin(float(np.clip(u_B[2], -1, 1)))
         best = None
-        seeds = list(self.seeds(azimuth, elevation))
+        seeds = list(self.seeds)
         if initial is not None:
             seeds.insert(0, np.asarray(initial, float))
         for seed in seeds:
@@ -181,7 +176,9 @@ class GraspPlanner:
                 best = solution
         return best
 
-    def _solve_from(self, positions, p_WT, u, seed) -> GraspSolution:
+    def _solve_from(self, positions, p_WT, u, seed, *, axis: bool = True) -> GraspSolution:
+        """One IK from `seed` (see `solve`); without `axis`, the tool point alone (no cost or
+        constraint on the gripper axis: the fast first stage of `canonical_grasps`)."""
         context = self.ik_context  # the IK's own: it writes q while solving
         ik = InverseKinematics(self.plant, context, with_joint_limits=True)
         q, prog, world = ik.q(), ik.prog(), self.plant.world_frame()
@@ -196,8 +193,9 @@ class GraspPlanner:
         weight = np.diag([POSITION_WEIGHT] * dims + [0.0] * (3 - dims))
         ik.AddPositionCost(world, p_WT, self.tool, np.zeros(3), weight)
         x_axis = np.array([1.0, 0.0, 0.0])
-        ik.AddAngleBetweenVectorsCost(world, u, self.tool, x_axis, 1.0)
-        if self.axis_attainable:
+        if axis:
+            ik.AddAngleBetweenVectorsCost(world, u, self.tool, x_axis, 1.0)
+        if axis and self.axis_attainable:
             ik.AddAngleBetweenVectorsConstraint(world, u, self.tool, x_axis, 0.0, AXIS_TOL)
         ik.AddMinimumDistanceLowerBoundConstraint(MIN_DISTANCE, INFLUENCE)
         guess = positions.copy()
@@ -205,6 +203,16 @@ class GraspPlanner:
         result = self.ipopt.Solve(prog, guess, None)
         solved = positions.copy()
         solved[self.arm_index] = result.GetSolution(q)[self.arm_index]
+        if not np.all(np.isfinite(solved)):  # IPOPT refused to start: keep the seed
+            solved[self.arm_index] = seed
+            return GraspSolution(
+                joints=solved[self.arm_index],
+                success=False,
+                status=result.get_solution_result().name,
+                tool_error=math.inf,
+                axis_angle=math.pi,
+                base=base,
+            )
         error, angle = self.errors(solved, p_WT)
         return GraspSolution(
             joints=solved[self.arm_index],
@@ -214,6 +222,78 @@ class GraspPlanner:
             axis_angle=angle,
             base=base,
         )
+
+    def canonical_grasps(self) -> tuple[list[np.ndarray], bool]:
+        """The grasps of the canonical capture point and whether the gripper axis can lie along
+        the line of sight there (then `solve` constrains it to AXIS_TOL).
+
+        The canonical point is p_BT = p_BM + d_cap x_B, where the capture pose puts every target.
+        With the base at the origin and the arm free, SEED_SAMPLES arm configurations are drawn
+        within the joint limits (a fixed seed; unlimited joints within +-pi); from SEED_CANDIDATES
+        of them whose tool point is near it, an IK puts the tool on the point (no axis term: fast);
+        from each distinct reach (SEED_SPREAD apart, at most MAX_SEEDS, nearest the stowed angles
+        first: the shortest reach) the full IK, with the axis cost, gives a grasp. When the best grasp aligns
+        the axis to AXIS_TOL, the aligned ones are kept and `solve` constrains the axis.
+
+        Raises:
+            ScenarioError: naming capture.distance, when the arm reaches no grasp of that point.
+        """
+        positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
+        p_WM = self.plant.EvalBodyPoseInWorld(self.context, self.body) @ np.array(
+            [self.vehicle.mount_offset, 0.0, 0.0]
+        )
+        p_WT = p_WM + np.array([self.vehicle.capture_distance, 0.0, 0.0])
+        if self.vehicle.position_dims == 2:  # the planar target at the stowed tool's height
+            p_WT[2] = self.tool_pose(positions).translation()[2]
+        candidates = self._nearest_samples(positions, p_WT)
+        u = self.line_of_sight(positions, p_WT)
+        reaches = [self._solve_from(positions, p_WT, u, c, axis=False) for c in candidates]
+        reaches = [reach for reach in reaches if reach.success]
+        reaches = self._distinct(reaches, SEED_SPREAD)[:MAX_SEEDS]
+        grasps = [self._solve_from(positions, p_WT, u, reach.joints) for reach in reaches]
+        self.plant.SetPositions(self.context, positions)  # as prepare_context left it
+        grasps = [grasp for grasp in grasps if grasp.success]
+        if not grasps:
+            raise ScenarioError(
+                f"capture.distance: the arm of {self.vehicle.model.name} reaches no grasp of the "
+                f"point {self.vehicle.capture_distance} m in front of its mount (IK from "
+                f"{len(candidates)} sampled configurations)"
+            )
+        attainable = min(grasp.axis_angle for grasp in grasps) <= AXIS_TOL
+        if attainable:
+            grasps = [grasp for grasp in grasps if grasp.axis_angle <= AXIS_TOL]
+        return [grasp.joints for grasp in self._distinct(grasps, DISTINCT)], attainable
+
+    def _distinct(self, solutions: list[GraspSolution], spread: float) -> list[GraspSolution]:
+        """`solutions` nearest the stowed angles first, without those within `spread` [rad] (in
+        every joint) of one kept before."""
+        stowed = np.asarray(self.vehicle.stowed_joints, float)
+        kept: list[GraspSolution] = []
+        for solution in sorted(solutions, key=lambda s: float(np.linalg.norm(s.joints - stowed))):
+            if all(np.abs(solution.joints - other.joints).max() > spread for other in kept):
+                kept.append(solution)
+        return kept
+
+    def _nearest_samples(self, positions, p_WT) -> list[np.ndarray]:
+        """SEED_CANDIDATES sampled arm configurations whose tool point is near p_WT: the nearest,
+        then the next nearest at least SEED_SPREAD from those chosen in some joint."""
+        lower = np.clip(self.plant.GetPositionLowerLimits()[self.arm_index], -math.pi, math.pi)
+        upper = np.clip(self.plant.GetPositionUpperLimits()[self.arm_index], -math.pi, math.pi)
+        samples = np.random.default_rng(0).uniform(lower, upper, (SEED_SAMPLES, len(lower)))
+        dims = self.vehicle.position_dims
+        sample_positions = positions.copy()
+        distances = np.empty(SEED_SAMPLES)
+        for k, arm in enumerate(samples):
+            sample_positions[self.arm_index] = arm
+            offset = p_WT - self.tool_pose(sample_positions).translation()
+            distances[k] = float(np.linalg.norm(offset[:dims]))
+        chosen: list[np.ndarray] = []
+        for k in np.argsort(distances, kind="stable"):
+            if all(np.abs(samples[k] - other).max() > SEED_SPREAD for other in chosen):
+                chosen.append(samples[k])
+            if len(chosen) == SEED_CANDIDATES:
+                break
+        return chosen
 
     # --- the free-floating base --------------------------------------------------------------
     def base_rates(self, plant_positions, arm_rates, base_momentum=None) -> np.ndarray:
@@ -268,8 +348,9 @@ class GraspPlanner:
         self, plant_positions, p_WT, duration, plant_velocities=None
     ) -> tuple[GraspSolution, JointMotion]:
         """The grasp and the reach motion from the current arm angles, iterated on the predicted
-        final base (REACH_ITERATIONS solves), so the tool ends on p_WT despite the base's reaction
-        (and its residual motion, when `plant_velocities` are given).
+        final base (REACH_ITERATIONS solves, and more while the predicted miss exceeds
+        arm.ik_position_tol, at most MAX_REACH_ITERATIONS), so the tool ends on p_WT despite the
+        base's reaction (and its residual motion, when `plant_velocities` are given).
 
         The returned solution's tool_error, axis_angle and base are those at the predicted final
         base of its own motion.
@@ -277,12 +358,16 @@ class GraspPlanner:
         positions = np.array(plant_positions, float)
         start = positions[self.arm_index].copy()
         final, grasp = positions.copy(), None
-        for _ in range(REACH_ITERATIONS):
+        for round in range(1, MAX_REACH_ITERATIONS + 1):
             # From the second round on the base has moved a few millimetres: the previous
             # round's grasp is an excellent start (about half the IPOPT iterations).
             grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
             final = self.predict_base(positions, motion, plant_velocities)
+            if round >= REACH_ITERATIONS and (
+                self.errors(final, p_WT)[0] <= self.settings.ik_position_tol
+            ):
+                break
         error, angle = self.errors(final, p_WT)
         grasp = dataclasses.replace(
             grasp, tool_error=error, axis_angle=angle, base=final[self.base_index]
