@@ -27,7 +27,9 @@ the arm's side as M_ab M_bb^-1 u_b. Left out, it is a disturbance the PD terms r
 shoulder yaw at the 1 N force bound with wn = 4 rad/s (the folded arm's yaw inertia H is small). So the law
 reads the plant's applied generalized force (optional input `applied_generalized_force`, nv; zero
 when unconnected) and puts it into the bias, c = (C_a - u_a) - M_ab M_bb^-1 (C_b - u_b): the arm's
-acceleration is then the commanded one whatever the thrusters do, and the stowed pose holds.
+acceleration is then the commanded one whatever the thrusters do, and the stowed pose holds. The
+mission Diagram feeds it the thrusters' command of the same control step (what the flight
+computer knows), not the disturbance.
 
 M and C are evaluated in the controller's own context of the plant (created once, so no
 allocation per step), with its parameters set once by `configure_context` (e.g. the planar
@@ -35,12 +37,12 @@ vehicle's composite mass properties, which `vehicle.prepare_context` writes into
 The plant's actuators must be exactly the arm joints, in `arm_indices` order: the output feeds
 the plant's actuation input port.
 
-Cost, measured when `control` still clipped its output (the Diagram's Saturation, in C++, does
-that now): about 23 us on the spatial model and 30 us on the planar one (median, this project's
-2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices:
-one permutation and one vector solve with M_bb), plus about 11 us for the port evaluation,
-against 10 us for the plant's own time derivatives. The output is cached per context (it
-depends on the inputs only), so each integrator stage evaluates it once.
+The law is a function of its inputs only (no state of its own): the mission Diagram makes it
+digital by sampling its output with a ZeroOrderHold every `simulation.control_period`
+(diagrams/builder.py), so it runs once per control step, not at every derivative of the plant.
+Cost per evaluation: about 23 us on the spatial model and 30 us on the planar one (median, this
+project's 2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices: one
+permutation and one vector solve with M_bb), plus about 11 us for the port evaluation.
 """
 
 from __future__ import annotations

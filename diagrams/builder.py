@@ -1,7 +1,7 @@
 """The mission Diagram: plant and scene, tracker, supervisor, arm, disturbance, loggers, visualizer.
 
-    supervisor.reference -> tracker -> thrust_saturation -> thruster_switch -> (+ disturbance)
-        -> force_selector -> plant.applied_generalized_force
+    supervisor.reference -> tracker -> thrust_saturation -> thruster_switch -> thrust_hold
+        -> (+ disturbance) -> force_selector -> plant.applied_generalized_force
     plant.state -> state_selector -> tracker.state, supervisor.state, state logger
 
 With arm captures (`capture="arm"`, the default; docs/method.md, section 11) the arm joints are
@@ -9,10 +9,21 @@ free in the simulation plant and three more systems close the arm's loop:
 
     supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
     supervisor.thrusters -> thruster_switch (PortSwitch: tracker or zero; the base floats free)
-    capture_sequencer.arm_reference -> arm_controller -> arm_torque_saturation -> plant.actuation
+    capture_sequencer.arm_reference -> arm_controller -> arm_torque_saturation -> arm_torque_hold
+        -> plant.actuation
     plant.state -> capture_sequencer.plant_state, arm_controller.state
+    thruster_switch -> commanded_force_selector -> arm_controller.applied_generalized_force
 
-With pose captures the arm is locked stowed and its actuation is a constant zero.
+With pose captures the arm is locked stowed and its actuation is a constant zero (and there is no
+thruster switch).
+
+The controllers are digital (docs/method.md, section 11.6): the two holds (`thrust_hold`,
+`arm_torque_hold`, Drake ZeroOrderHolds of period `simulation.control_period`) sample the
+tracker's and the arm controller's outputs, and so the supervisor's and the sequencer's
+references, once per control step and hold them until the next; between two steps the
+integrator sees the plant and C++ systems only. The arm controller's bias takes the thrusters'
+command of the same step (before its hold: what the hold applies over the step), not the
+disturbance, which no controller knows.
 
 The supervisor and the tracker speak the vehicle's coordinates (q, v, u with n = 3 planar, 6
 spatial); the plant has more (the arm's joints, stowed by `vehicle.prepare_context`: locked for
@@ -25,8 +36,9 @@ vehicle's input bounds, the arm joints' effort limits). The static scene is the 
 the capture sequencer's, or all `Carrier.AT_TASK` with pose captures).
 
 The builder only builds: the caller plans and passes the plan and the planner that replans.
-Built in checklist order (STYLE.md): plant and SceneGraph, models, Finalize, debris, selectors,
-controllers, supervisor, disturbance, loggers, visualizer. Exported ports, all in the vehicle's
+Built in checklist order: plant and SceneGraph, models, Finalize, debris, selectors, controllers
+and their holds, supervisor, disturbance, loggers, visualizer. `initialize_holds` sets the holds
+to their first sample at the start (else they hold zero until their first update). Exported ports, all in the vehicle's
 coordinates: `state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on
 the vehicle: command plus disturbance).
 """
@@ -47,6 +59,7 @@ from pydrake.systems.primitives import (
     LogVectorOutput,
     MatrixGain,
     Saturation,
+    ZeroOrderHold,
 )
 
 from diagrams.arm_controller import ArmController
@@ -82,6 +95,9 @@ ARM_ACTUATION, PLANT_STATE_LOGGER, ARM_TORQUE_LOGGER = (
     "arm_torque_logger",
 )
 THRUST_SATURATION, ARM_TORQUE_SATURATION = "thrust_saturation", "arm_torque_saturation"
+THRUST_HOLD, ARM_TORQUE_HOLD = "thrust_hold", "arm_torque_hold"
+COMMANDED_FORCE_SELECTOR = "commanded_force_selector"
+HOLDS = (THRUST_HOLD, ARM_TORQUE_HOLD)  # the ZeroOrderHolds at the control rate
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -145,11 +161,12 @@ def make_mission_diagram(
     )
     if capture == "arm":
         command_port, arm_torque_port = _add_arm(
-            builder, scenario, plant, vehicle, debris, supervisor, command_port, force_selector
+            builder, scenario, plant, vehicle, debris, supervisor, command_port
         )
     else:
         arm_torque_port = None
         _hold_arm(builder, plant, debris)
+    command_port = _add_hold(builder, THRUST_HOLD, scenario, command_port)
     force_port = _add_disturbance(builder, scenario, vehicle, sigma, command_port)
     builder.Connect(force_port, force_selector.get_input_port())
 
@@ -232,6 +249,27 @@ def _add_tracking(builder, scenario, vehicle, plan, planner, capture, vehicle_st
     return supervisor, saturation.get_output_port()
 
 
+def _add_hold(builder, name: str, scenario, port):
+    """A ZeroOrderHold named `name` sampling `port` every `simulation.control_period`; returns
+    its output port."""
+    hold = builder.AddNamedSystem(
+        name, ZeroOrderHold(scenario.simulation.control_period, port.size())
+    )
+    builder.Connect(port, hold.get_input_port())
+    return hold.get_output_port()
+
+
+def initialize_holds(diagram: Diagram, context) -> None:
+    """Sets each hold of the Diagram to its input at `context` (the controllers' first sample),
+    so that what is logged and applied before their first update is the controllers' command at
+    the start, not zero. Call it once the start state is set."""
+    for name in HOLDS:
+        if diagram.HasSubsystemNamed(name):
+            hold = diagram.GetSubsystemByName(name)
+            hold_context = hold.GetMyMutableContextFromRoot(context)
+            hold.SetVectorState(hold_context, hold.get_input_port().Eval(hold_context))
+
+
 def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
     """The random force summed into the command when sigma > 0; returns the total force port."""
     if sigma == 0:
@@ -263,9 +301,9 @@ def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> Non
     scene.draw_plan(meshcat, plan)
 
 
-def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port, force_selector):
+def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port):
     """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
-    switched thruster command port, the saturated arm torque port)."""
+    switched thruster command port, before its hold; the held, saturated arm torque port)."""
     arm = scenario.arm
     switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
     builder.Connect(command_port, switch.GetInputPort("on"))
@@ -297,11 +335,17 @@ def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port
     builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
     builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
     builder.Connect(controller.arm_torque_port, saturation.get_input_port())
-    builder.Connect(saturation.get_output_port(), plant.get_actuation_input_port())
+    arm_torque = _add_hold(builder, ARM_TORQUE_HOLD, scenario, saturation.get_output_port())
+    builder.Connect(arm_torque, plant.get_actuation_input_port())
     builder.Connect(sequencer.carrier_port, debris.carrier_port)
-    # The thrusters' force in the arm's bias: the stowed arm holds while they push.
-    builder.Connect(force_selector.get_output_port(), controller.applied_force_port)
-    return switch.get_output_port(), saturation.get_output_port()
+    # The thrusters' command of this control step in the arm's bias (the thrust hold applies it
+    # over the step): the stowed arm holds while they push.
+    commanded_force = builder.AddNamedSystem(
+        COMMANDED_FORCE_SELECTOR, MatrixGain(vehicle_force_selector(vehicle, plant))
+    )
+    builder.Connect(switch.get_output_port(), commanded_force.get_input_port())
+    builder.Connect(commanded_force.get_output_port(), controller.applied_force_port)
+    return switch.get_output_port(), arm_torque
 
 
 def _hold_arm(builder, plant, debris) -> None:

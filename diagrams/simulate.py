@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-from pydrake.systems.framework import EventStatus
 
 from diagrams.arm_logic import ArmAbortRecord, ArmCaptureRecord
 from diagrams.builder import (
@@ -32,6 +31,7 @@ from diagrams.builder import (
     SUPERVISOR,
     VISUALIZER,
     disturbance_sigma,
+    initialize_holds,
     make_mission_diagram,
 )
 from diagrams.coordinates import set_vehicle_state
@@ -232,21 +232,14 @@ def _make_simulator(scenario: Scenario, diagram, capture: str):
     set_vehicle_state(
         vehicle, plant, plant_context, vehicle.rest_state(start.position, start.attitude)
     )
+    initialize_holds(diagram, context)
     return simulator, context
 
 
 def _run(simulator, diagram, scenario, plan, progress: bool, capture: str) -> None:
-    """Advances until the supervisor reports the mission complete or failed (or, at the latest,
-    to the mission's horizon)."""
+    """Advances until the supervisor ends the mission, complete or failed (its update returns
+    ReachedTermination), or at the latest to the mission's horizon."""
     supervisor = diagram.GetSubsystemByName(SUPERVISOR)
-
-    def monitor(root_context):
-        mission = supervisor.get_progress(supervisor.GetMyContextFromRoot(root_context))
-        if mission.active is None:
-            return EventStatus.ReachedTermination(diagram, "mission over")
-        return EventStatus.DidNothing()
-
-    simulator.set_monitor(monitor)
     context = simulator.get_context()
     horizon = mission_horizon(scenario, plan, capture)
     bar = _bar(progress, total=sum(leg.toa for leg in plan.legs))

@@ -18,11 +18,14 @@ leg's TOA the arrival at rest with zero feed-forward) and `status` (`MissionStat
 add the input `arm_status` (the capture sequencer's [captures completed, attempts aborted]) and the
 outputs `thrusters` (the thruster switch's selector: THRUSTERS_OFF while the base floats free) and
 `capture_request` (1: the task the arm should capture, 0 none).
+
+Once the mission is over (complete or failed) the update returns
+`EventStatus.ReachedTermination`: a Simulator's AdvanceTo stops there (diagrams/simulate.py needs
+no per-step monitor).
 """
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
@@ -47,6 +50,9 @@ MissionStatus = namedview(
         "capturing",  # id of the task the arm is capturing (thrusters off); 0 when none is
     ],
 )
+
+
+STATUS_FIELDS = MissionStatus.get_fields()
 
 
 class SharedHandle:
@@ -133,7 +139,7 @@ class MissionSupervisor(LeafSystem):
     def _update(self, context, state):
         progress = self.get_progress(context)
         if progress.active is None:
-            return EventStatus.DidNothing()
+            return self._over(progress)
         arm_status = None if self.arm_status_port is None else self.arm_status_port.Eval(context)
         new = self.logic.step(
             progress,
@@ -145,24 +151,32 @@ class MissionSupervisor(LeafSystem):
         if new is progress:
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._progress_index).set_value(new)
-        return EventStatus.Succeeded()
+        return EventStatus.Succeeded() if new.active is not None else self._over(new)
+
+    def _over(self, progress: MissionProgress):
+        """The mission is over: the simulation may stop."""
+        reason = f"mission failed: {progress.failure}" if progress.failure else "mission complete"
+        return EventStatus.ReachedTermination(self, reason)
 
     def _calc_reference(self, context, output) -> None:
         output.SetFromVector(self.get_progress(context).reference(context.get_time()))
 
     def _calc_status(self, context, output) -> None:
+        # Logged every publish period: the fields by name, into the vector in one call (a
+        # namedview's attribute writes cost more than the rest of this).
         progress = self.get_progress(context)
-        time = context.get_time()
-        state = self.state_port.Eval(context)
-        status = MissionStatus(np.zeros(len(MissionStatus.get_fields())))
-        status.task = progress.active.task if progress.active else 0
-        status.tasks_done = len(progress.done)
-        status.reward = progress.reward
-        status.replans = progress.successful_replans
-        status.complete = float(progress.complete)
-        status.failed = float(bool(progress.failure))
-        status.tracking_error = self.logic.deviation(state, progress.reference(time))
-        status.leg_time = time - progress.active.start_time if progress.active else 0.0
-        status.solves = getattr(self.get_planner(context), "solves", 0)
-        status.capturing = progress.capturing
-        output.SetFromVector(status[:])
+        active = progress.active
+        reference = self.reference_port.Eval(context)  # cached: the tracker's sample read it
+        status = {
+            "task": active.task if active else 0,
+            "tasks_done": len(progress.done),
+            "reward": progress.reward,
+            "replans": progress.successful_replans,
+            "complete": float(progress.complete),
+            "failed": float(bool(progress.failure)),
+            "tracking_error": self.logic.deviation(self.state_port.Eval(context), reference),
+            "leg_time": context.get_time() - active.start_time if active else 0.0,
+            "solves": getattr(self.get_planner(context), "solves", 0),
+            "capturing": progress.capturing,
+        }
+        output.SetFromVector([status[field] for field in STATUS_FIELDS])

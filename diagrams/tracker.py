@@ -5,7 +5,9 @@
 per coordinate of the vehicle (docs/method.md, sections 2 and 10): q = [x, y, theta] planar or
 [x, y, z, roll, pitch, yaw] spatial, v = q', u the generalized forces of q, the attitude errors
 wrapped to (-pi, pi]. The mission Diagram saturates u to the vehicle's input bounds with Drake's
-`Saturation` after this system (diagrams/builder.py). Gains come per coordinate group, translation
+`Saturation` after this system and samples it with a ZeroOrderHold every
+`simulation.control_period` (diagrams/builder.py): the law, a function of its inputs only, runs
+once per control step. Gains come per coordinate group, translation
 and attitude. Planar, D = diag(m, m, Izz) has no Coriolis term, so a PD loop per axis around the
 planned feed-forward tracks the transcribed trajectory up to its transcription error. Spatial, D(q)
 couples the coordinates (attitude kinematics, offset centre of mass); the feed-forward is the
@@ -85,7 +87,7 @@ class TrajectoryTracker(LeafSystem):
 
     def gains(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_p, K_d) for this reference: station keeping when it is a pose at rest."""
-        at_rest = not np.any(np.asarray(reference)[self.num_coordinates :])
+        at_rest = not np.asarray(reference)[self.num_coordinates :].any()
         return (self.kp_hold, self.kd_hold) if at_rest else (self.kp, self.kd)
 
     def control(self, reference: np.ndarray, state: np.ndarray) -> np.ndarray:

@@ -203,6 +203,9 @@ class Simulation:
     disturbance_seed: int = 0
     settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
     supervisor_period: float = 0.1  # capture / deviation checks of the supervisor [s]
+    # The tracker and the arm controller sample the state every control_period and hold their
+    # outputs until the next sample (zero-order hold; docs/method.md, section 11.6) [s]
+    control_period: float = 0.05
     max_replans: int = 20  # a mission needing more replan attempts is declared failed
     replan_interval: float = 5.0  # minimum time between two tracking-triggered replans [s]
     publish_period: float = 0.05  # Meshcat publish and logging period [s]

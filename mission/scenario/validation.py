@@ -128,6 +128,7 @@ def validate_simulation(sim) -> None:
         "disturbance_period",
         "settle_timeout",
         "supervisor_period",
+        "control_period",
         "publish_period",
         "max_step",
         "accuracy",

@@ -9,7 +9,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
 from diagrams.arm_controller import ArmController
 from mission.scenario.loading import load_scenario
@@ -164,9 +164,11 @@ class MinimumJerkReference(LeafSystem):
         output.SetFromVector(np.concatenate([self.start + p * delta, dp * delta, ddp * delta]))
 
 
-def simulate_free_floating(vehicle, reference, arm_start, duration, accuracy):
-    """Plant (base free, no thruster force) + controller + `reference`; returns the plant, its
-    context, the torque log and the simulator after `duration` s."""
+def simulate_free_floating(vehicle, reference, arm_start, duration, accuracy, period=None):
+    """Plant (base free, no thruster force) + controller + `reference`, the controller digital
+    (its torque sampled and held every `period` s, as in the mission Diagram) when a period is
+    given; returns the plant, its context, the torque log and the momenta at every step after
+    `duration` s."""
     builder = DiagramBuilder()
     plant = builder.AddSystem(make_plant(vehicle))
     controller = builder.AddSystem(make_controller(plant))
@@ -174,10 +176,15 @@ def simulate_free_floating(vehicle, reference, arm_start, duration, accuracy):
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_velocities())))
     builder.Connect(plant.get_state_output_port(), controller.state_port)
     builder.Connect(source.get_output_port(), controller.arm_reference_port)
-    builder.Connect(controller.arm_torque_port, plant.get_actuation_input_port())
+    torque = controller.arm_torque_port
+    if period is not None:
+        hold = builder.AddSystem(ZeroOrderHold(period, torque.size()))
+        builder.Connect(torque, hold.get_input_port())
+        torque = hold.get_output_port()
+    builder.Connect(torque, plant.get_actuation_input_port())
     builder.Connect(zero.get_output_port(), plant.get_applied_generalized_force_input_port())
     builder.Connect(zero.get_output_port(), controller.applied_force_port)
-    torque_log = LogVectorOutput(controller.arm_torque_port, builder, 0.01)
+    torque_log = LogVectorOutput(torque, builder, 0.01)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     integrator = simulator.get_mutable_integrator()
@@ -230,3 +237,29 @@ def test_momentum_is_conserved_during_a_free_floating_reach(vehicle):
     base = q[vehicle.plant_indices(plant)]
     assert np.linalg.norm(base[:3]) > 5e-3, base  # the base recoiled by millimetres or more
     assert np.abs(base[3:]).max() > math.radians(0.5), base
+
+
+def test_held_at_the_control_period_the_reach_ends_where_the_continuous_law_does(vehicle):
+    """The mission's digital controller (torque sampled and held every control_period): the
+    free-floating reach ends on its target as the continuous law's does (the difference, the
+    hold's, is far below the grasp distance at the tool), and the held torques, internal, still
+    conserve the momentum."""
+    period = load_scenario("debris3d").simulation.control_period
+    stowed = np.array(vehicle.stowed_joints)
+    reach = np.array([0.4, -0.3, 0.9])
+    runs = {}
+    for label, hold in (("continuous", None), ("held", period)):
+        reference = MinimumJerkReference(stowed, reach, 5.0)
+        runs[label] = simulate_free_floating(vehicle, reference, stowed, 6.0, 1e-6, hold)
+    plant, context, torques, momenta = runs["held"]
+    assert np.abs(momenta).max() < 1e-6, np.abs(momenta).max()
+    assert np.all(np.abs(torques.data()) <= torque_limits(plant)[:, None] + 1e-12)
+    # Piecewise constant: logged every 0.01 s, the torque changes at most once per control step.
+    changes = np.count_nonzero(np.any(np.diff(torques.data(), axis=1) != 0, axis=0))
+    assert 0 < changes <= round(6.0 / period), changes
+    q_held = plant.GetPositions(context)
+    q_continuous = runs["continuous"][0].GetPositions(runs["continuous"][1])
+    # 1 s after the reach: 0.09 mrad from the target and from the continuous law's configuration
+    # (base included) at the default 0.05 s, about proportional to the period.
+    np.testing.assert_allclose(q_held[arm_indices(plant)], reach, atol=3e-4)
+    np.testing.assert_allclose(q_held, q_continuous, atol=3e-4)

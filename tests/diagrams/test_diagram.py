@@ -16,10 +16,12 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams import builder as names
 from diagrams import simulate
+from diagrams.arm_controller import ArmController
 from diagrams.builder import make_mission_diagram
 from diagrams.coordinates import set_vehicle_state
 from diagrams.mission_progress import ActiveLeg
 from diagrams.simulate import simulate_mission
+from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
@@ -192,8 +194,73 @@ def test_arm_torques_are_saturated_to_the_joints_effort_limits(scenario):
     np.testing.assert_array_equal(torque, [limits[0], -limits[1], 1e-4])
     controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
     saturation = diagram.GetSubsystemByName(names.ARM_TORQUE_SATURATION)
+    hold = diagram.GetSubsystemByName(names.ARM_TORQUE_HOLD)
     assert diagram.AreConnected(controller.arm_torque_port, saturation.get_input_port())
-    assert diagram.AreConnected(saturation.get_output_port(), plant.get_actuation_input_port())
+    assert diagram.AreConnected(saturation.get_output_port(), hold.get_input_port())
+    assert diagram.AreConnected(hold.get_output_port(), plant.get_actuation_input_port())
+
+
+@pytest.mark.parametrize("capture", ["arm", "pose"])
+def test_the_controllers_are_held_at_the_control_period(scenario, capture):
+    """The thrusters' command and the arm torques reach the plant through ZeroOrderHolds of
+    period simulation.control_period, after their saturations (and the thruster switch)."""
+    diagram = build(scenario, capture=capture)
+    period = scenario.simulation.control_period
+    holds = [names.THRUST_HOLD] + ([names.ARM_TORQUE_HOLD] if capture == "arm" else [])
+    for name in holds:
+        hold = diagram.GetSubsystemByName(name)
+        assert hold.period() == period and hold.offset() == 0.0
+    thrust_hold = diagram.GetSubsystemByName(names.THRUST_HOLD)
+    before = names.THRUSTER_SWITCH if capture == "arm" else names.THRUST_SATURATION
+    assert diagram.AreConnected(
+        diagram.GetSubsystemByName(before).get_output_port(), thrust_hold.get_input_port()
+    )
+    force_selector = diagram.GetSubsystemByName(names.FORCE_SELECTOR)
+    assert diagram.AreConnected(thrust_hold.get_output_port(), force_selector.get_input_port())
+    if capture == "arm":
+        # The arm's bias takes the thrusters' command of the same step, before its hold.
+        controller = diagram.GetSubsystemByName(names.ARM_CONTROLLER)
+        commanded = diagram.GetSubsystemByName(names.COMMANDED_FORCE_SELECTOR)
+        switch = diagram.GetSubsystemByName(names.THRUSTER_SWITCH)
+        assert diagram.AreConnected(switch.get_output_port(), commanded.get_input_port())
+        assert diagram.AreConnected(commanded.get_output_port(), controller.applied_force_port)
+
+
+def test_python_runs_once_per_control_step_not_per_derivative(scenario, monkeypatch):
+    """Between two control steps the integrator evaluates the plant and C++ systems only: the
+    tracker's and the arm controller's laws (and the references they read) run once per step."""
+    calls = {"tracker": 0, "arm": 0}
+
+    def counting(name, law):
+        def wrapper(*args, **kwargs):
+            calls[name] += 1
+            return law(*args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(
+        TrajectoryTracker, "control", counting("tracker", TrajectoryTracker.control)
+    )
+    monkeypatch.setattr(ArmController, "control", counting("arm", ArmController.control))
+    diagram = build(scenario)
+    simulator, context = simulate._make_simulator(scenario, diagram, "arm")
+    duration, period = 2.0, scenario.simulation.control_period
+    simulator.AdvanceTo(duration)
+    steps = round(duration / period)  # updates at 0, T, ..., duration - T
+    assert steps <= calls["tracker"] <= steps + 1 and steps <= calls["arm"] <= steps + 1, calls
+    derivatives = simulator.get_integrator().get_num_derivative_evaluations()
+    assert derivatives >= 2 * steps, derivatives  # the plant's were many more
+
+
+def test_the_first_command_is_the_controllers_not_zero(scenario):
+    """The holds start from the controllers' first sample: the command logged at t = 0 is the
+    plan's feed-forward (the leg starts accelerating), not the hold's default zero."""
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    result = simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
+    assert result.logs.t[0] == 0.0
+    np.testing.assert_allclose(result.logs.command[0], plan.legs[0].u[0], atol=1e-12)
+    assert np.linalg.norm(plan.legs[0].u[0]) > 1e-3
 
 
 def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
@@ -221,11 +288,12 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
     with pytest.raises(ScenarioError, match="disturbance"):
         build(scenario, disturbance=-0.1)
     # Rejected when the scenario is made (load or replace), before any diagram is built.
-    with pytest.raises(ScenarioError, match="simulation.supervisor_period"):
-        bad = scenario.replace(
-            simulation=dataclasses.replace(scenario.simulation, supervisor_period=0.0)
-        )
-        build(bad)
+    for field in ("supervisor_period", "control_period"):
+        with pytest.raises(ScenarioError, match=f"simulation.{field}: must be > 0"):
+            bad = scenario.replace(
+                simulation=dataclasses.replace(scenario.simulation, **{field: 0.0})
+            )
+            build(bad)
 
 
 def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
