@@ -3,34 +3,49 @@
 For each scenario (table1 and debris3d by default) one evolution plan is made, then the same plan
 is flown in closed loop with pose captures and with arm captures (no disturbance), alternating,
 `--repeats` times each, so both wall times come from one run on one loaded machine (medians
-quoted). Prints the arm run's per-capture table (reach time, grasp error, base drift and turn,
-replan, the largest joint torque against its bound) and checks:
+quoted, with the load average). Prints the arm run's per-capture table (reach time, grasp error,
+base drift and turn, replan), the tracking error of the transfers in both modes, the share of the
+arm run's wall spent planning reaches (inverse kinematics and the base's prediction,
+`GraspPlanner.plan_reach`), and checks:
 
 - every capture flown with the arm, each grasp within arm.grasp_distance (0.02 m);
 - joint torques within their bounds;
 - mission reward within 5 % of the pose-capture run;
-- table1: arm-capture simulation wall time <= 5x the pose-capture one.
+- table1: arm-capture simulation wall time <= 2x the pose-capture one.
 
-    python benchmarks/captures.py [--scenario table1 debris3d] [--repeats 3] [--json out.json]
+`--compare BEFORE.json` (the `--json` of an earlier run, e.g. of older code) also prints, per
+scenario and mode, the rewards, capture times, worst grasp and tracking errors against it and
+checks the rewards within 1 %; its walls come from another sitting, so their ratio is printed,
+not checked.
+
+    python benchmarks/captures.py [--scenario table1 debris3d] [--repeats 5] [--json out.json]
+                                  [--compare before.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import statistics
 import sys
+import time
 
 import numpy as np
 
 from diagrams.sim_report import simulation_report
 from diagrams.simulate import simulate_mission
+from diagrams.supervisor import STATUS_FIELDS
 from mission.planning.planner import MissionPlanner
 from mission.scenario.loading import load_scenario
+from mission.vehicles.grasp import GraspPlanner
 
-REWARD_TOLERANCE = 0.05
-WALL_RATIO_TARGET = 5.0
+REWARD_TOLERANCE = 0.05  # arm against pose captures
+COMPARE_TOLERANCE = 0.01  # the same mode against an earlier run
+WALL_RATIO_TARGET = 2.0
+MODES = ("pose", "arm")
 
 
 def check(ok: bool, label: str, detail: str) -> bool:
@@ -38,8 +53,37 @@ def check(ok: bool, label: str, detail: str) -> bool:
     return ok
 
 
-def fly(scenario, planner, plan, capture: str):
-    return simulate_mission(scenario, planner=planner, plan=plan, capture=capture, progress=False)
+def load_average() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+@contextlib.contextmanager
+def timed_reach_planning(walls: list[float]):
+    """Appends the wall time [s] of every GraspPlanner.plan_reach call made inside to `walls`."""
+    original = GraspPlanner.plan_reach
+
+    def timed(self, *args, **kwargs):
+        started = time.perf_counter()
+        try:
+            return original(self, *args, **kwargs)
+        finally:
+            walls.append(time.perf_counter() - started)
+
+    GraspPlanner.plan_reach = timed
+    try:
+        yield
+    finally:
+        GraspPlanner.plan_reach = original
+
+
+def tracking_errors(result) -> tuple[float, float]:
+    """(max, mean) of ||p - p_ref|| [m] over the logged samples of the transfers (a leg active,
+    no arm capture under way)."""
+    status = result.logs.status
+    column = {field: i for i, field in enumerate(STATUS_FIELDS)}
+    transfer = (status[:, column["task"]] != 0) & (status[:, column["capturing"]] == 0)
+    errors = status[transfer, column["tracking_error"]]
+    return (float(errors.max()), float(errors.mean())) if errors.size else (math.nan, math.nan)
 
 
 def capture_table(result) -> None:
@@ -67,36 +111,78 @@ def capture_table(result) -> None:
         )
 
 
+def fly_alternating(scenario, planner, plan, repeats: int):
+    """Flies `plan` in both modes, alternating; returns (the last result per mode, the walls per
+    mode [s], the reach-planning walls of the arm runs [s])."""
+    walls = {capture: [] for capture in MODES}
+    reach_walls, results = [], {}
+    for _ in range(repeats):
+        for capture in MODES:
+            planning: list[float] = []
+            with timed_reach_planning(planning):
+                result = simulate_mission(
+                    scenario, planner=planner, plan=plan, capture=capture, progress=False
+                )
+            walls[capture].append(result.simulation_wall_s)
+            if capture == "arm":
+                reach_walls.append(sum(planning))
+            results[capture] = result
+    return results, walls, reach_walls
+
+
+def summary(name: str, result, wall: float, walls: list[float], tasks: int) -> None:
+    worst, mean = tracking_errors(result)
+    print(
+        f"{name} captures: reward {result.total_reward:.3f}, {len(result.captures)}/{tasks}, "
+        f"simulated {result.final_time:.1f} s, wall median {wall:.2f} s "
+        f"{[round(w, 2) for w in walls]}; tracking error max {1e3 * worst:.2f} mm, "
+        f"mean {1e3 * mean:.2f} mm"
+    )
+
+
 def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
     scenario = load_scenario(name)
     print(f"\n== {name}: planning (evolution) ...", flush=True)
     planner = MissionPlanner(scenario, method="evolution", progress=sys.stderr.isatty())
     plan = planner.plan()
     print(f"plan {' '.join(map(str, plan.sequence))}; fine reward {plan.fine_reward:.3f}")
-    walls = {"pose": [], "arm": []}
-    results = {}
-    for _ in range(repeats):
-        for capture in ("pose", "arm"):
-            result = fly(scenario, planner, plan, capture)
-            walls[capture].append(result.simulation_wall_s)
-            results[capture] = result
+    print(
+        f"control period {scenario.simulation.control_period} s, integrator "
+        f"{scenario.simulation.integrator} (accuracy {scenario.simulation.accuracy}, max step "
+        f"{scenario.simulation.max_step} s); load average before: {load_average()}"
+    )
+    results, walls, reach_walls = fly_alternating(scenario, planner, plan, repeats)
+    print(f"load average after: {load_average()}")
     pose, arm = results["pose"], results["arm"]
     wall = {capture: statistics.median(values) for capture, values in walls.items()}
+    tasks = len(plan.sequence)
+    summary("pose", pose, wall["pose"], walls["pose"], tasks)
+    summary("arm ", arm, wall["arm"], walls["arm"], tasks)
+    reach_wall = statistics.median(reach_walls)
     print(
-        f"pose captures: reward {pose.total_reward:.3f}, {len(pose.captures)}/{len(plan.sequence)}, "
-        f"simulated {pose.final_time:.1f} s, wall median {wall['pose']:.2f} s {walls['pose']}"
-    )
-    print(
-        f"arm captures:  reward {arm.total_reward:.3f}, {len(arm.captures)}/{len(plan.sequence)}, "
-        f"simulated {arm.final_time:.1f} s, wall median {wall['arm']:.2f} s {walls['arm']}"
+        f"arm run: reach planning (IK and prediction, {len(arm.arm_captures)} reaches) "
+        f"{reach_wall:.2f} s of {wall['arm']:.2f} s (medians); the rest "
+        f"{wall['arm'] - reach_wall:.2f} s"
     )
     if arm.failure:
         print(f"arm mission failed: {arm.failure}")
     for abort in arm.arm_aborts:
         print(f"arm abort at {abort.time:.1f} s: {abort.reason}")
     capture_table(arm)
+    ok = check_targets(name, scenario, tasks, pose, arm, wall, repeats)
+    data = {
+        "scenario": name,
+        "pose": simulation_report(pose, scenario),
+        "arm": simulation_report(arm, scenario),
+        "walls": walls,
+        "reach_planning_walls": reach_walls,
+        "wall_ratio": wall["arm"] / wall["pose"],
+        "tracking_errors": {capture: tracking_errors(results[capture]) for capture in MODES},
+    }
+    return ok, data
 
-    tasks = len(plan.sequence)
+
+def check_targets(name, scenario, tasks, pose, arm, wall, repeats) -> bool:
     grasps = [record.grasp_error for record in arm.arm_captures]
     limit = scenario.arm.grasp_distance
     torque = np.abs(arm.logs.arm_torque).max(axis=0) if arm.logs.arm_torque.size else np.zeros(0)
@@ -119,22 +205,49 @@ def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
         "reward within 5 % of pose captures",
         f"{arm.total_reward:.3f} vs {pose.total_reward:.3f} ({100 * (1 - loss):.2f} %)",
     )
+    detail = f"{ratio:.2f}x ({wall['arm']:.2f} s vs {wall['pose']:.2f} s, medians of {repeats})"
     if name == "table1":
         ok &= check(
-            ratio <= WALL_RATIO_TARGET,
-            f"simulation wall <= {WALL_RATIO_TARGET:g}x pose captures",
-            f"{ratio:.2f}x ({wall['arm']:.2f} s vs {wall['pose']:.2f} s, medians of {repeats})",
+            ratio <= WALL_RATIO_TARGET, f"simulation wall <= {WALL_RATIO_TARGET:g}x pose", detail
         )
     else:
-        print(f"  [info] simulation wall ratio {ratio:.2f}x")
-    data = {
-        "scenario": name,
-        "pose": simulation_report(pose, scenario),
-        "arm": simulation_report(arm, scenario),
-        "walls": walls,
-        "wall_ratio": ratio,
-    }
-    return ok, data
+        print(f"  [info] simulation wall ratio {detail}")
+    return ok
+
+
+def compare(entry: dict, before: dict) -> bool:
+    """Prints this run against an earlier one of the same scenario; checks the rewards."""
+    print(f"\n== {entry['scenario']} against the earlier run")
+    ok = True
+    for capture in MODES:
+        now, then = entry[capture], before[capture]
+        reward, earlier = now["totals"]["reward"], then["totals"]["reward"]
+        times = [c["time"] for c in now["captures"]]
+        shift = max((abs(a - c["time"]) for a, c in zip(times, then["captures"])), default=math.nan)
+        grasp = now["totals"]["max_grasp_error"], then["totals"]["max_grasp_error"]
+        if capture == "arm":
+            print(f"  arm: worst grasp {grasp[0]:.2e} m, earlier {grasp[1]:.2e} m")
+        if "tracking_errors" in before:
+            now_max, then_max = (
+                entry["tracking_errors"][capture][0],
+                before["tracking_errors"][capture][0],
+            )
+            print(
+                f"  {capture}: tracking error max {1e3 * now_max:.2f} mm, earlier {1e3 * then_max:.2f} mm"
+            )
+        wall_now = statistics.median(entry["walls"][capture])
+        wall_then = statistics.median(before["walls"][capture])
+        print(
+            f"  {capture}: capture times within {shift:.2f} s of the earlier run's; wall median "
+            f"{wall_now:.2f} s, earlier {wall_then:.2f} s ({wall_then / wall_now:.2f}x faster; "
+            "another sitting: indicative only)"
+        )
+        ok &= check(
+            abs(reward / earlier - 1.0) <= COMPARE_TOLERANCE,
+            f"{capture} reward within 1 % of the earlier run",
+            f"{reward:.3f} vs {earlier:.3f} ({100 * reward / earlier:.2f} %)",
+        )
+    return ok
 
 
 def main(argv=None) -> int:
@@ -142,14 +255,25 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario", nargs="+", default=["table1", "debris3d"])
     parser.add_argument("--repeats", type=int, default=3, help="runs of each mode (median wall)")
     parser.add_argument("--json", metavar="PATH", help="also write both runs' reports here")
+    parser.add_argument("--compare", metavar="PATH", help="an earlier run's --json to compare")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats: must be >= 1, got {args.repeats}")
+    earlier = {}
+    if args.compare:
+        try:
+            with open(args.compare, encoding="utf-8") as file:
+                earlier = {entry["scenario"]: entry for entry in json.load(file)}
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            parser.error(f"--compare: {args.compare}: not a captures.py --json ({error})")
     all_ok, data = True, []
     for name in args.scenario:
         ok, entry = run_scenario(name, args.repeats)
         all_ok &= ok
         data.append(entry)
+    for entry in data:
+        if entry["scenario"] in earlier:
+            all_ok &= compare(entry, earlier[entry["scenario"]])
     if args.json:
         from mission.reporting.files import write_text_atomic
 

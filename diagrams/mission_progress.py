@@ -6,7 +6,7 @@ n = 3 (planar: x, y, theta) or 6 (spatial: x, y, z, roll, pitch, yaw); positions
 rad in the world frame W, times in s of simulation time.
 
 - `CaptureRecord`, `ReplanRecord`: what happened (one per capture, one per replan attempt).
-- `ActiveLeg`: a planned leg being flown, its trajectories built once as PiecewisePolynomials.
+- `ActiveLeg`: a planned leg being flown, its reference built once as a PiecewisePolynomial.
 - `MissionProgress`: the plan followed, the active leg, the captures and replans so far, the arm's
   capture phase (thrusters off, the arm asked), a failure message.
 """
@@ -49,23 +49,30 @@ class ReplanRecord:
 
 @dataclass(frozen=True)
 class ActiveLeg:
-    """A planned leg being flown: the task it captures, the leg, and its trajectories from
-    `start_time` (tau = time - start_time)."""
+    """A planned leg being flown: the task it captures, the leg, and its reference trajectory
+    from `start_time` (tau = time - start_time)."""
 
     task: int
     leg: object  # mission.legs.result.LegResult
     start_time: float  # simulation time at which tau = 0 [s]
-    q: PiecewisePolynomial  # cubic Hermite through the knots' (t, q, v)
-    v: PiecewisePolynomial  # its derivative
-    u: PiecewisePolynomial  # first-order hold through the knots' (t, u)
+    # [q; v; u] (3 n rows): q the cubic Hermite through the knots' (t, q, v), v its derivative,
+    # u the first-order hold through the knots' (t, u); stacked segment by segment so that the
+    # reference is one evaluation per control step
+    trajectory: PiecewisePolynomial
 
     @classmethod
     def start(cls, task: int, leg, start_time: float) -> ActiveLeg:
         """The leg to `task` flown from simulation time `start_time` [s]."""
         t = np.asarray(leg.t, float)
-        q_traj = PiecewisePolynomial.CubicHermite(t, np.asarray(leg.q).T, np.asarray(leg.v).T)
-        u_traj = PiecewisePolynomial.FirstOrderHold(t, np.asarray(leg.u).T)
-        return cls(task, leg, float(start_time), q_traj, q_traj.derivative(1), u_traj)
+        q = PiecewisePolynomial.CubicHermite(t, np.asarray(leg.q).T, np.asarray(leg.v).T)
+        v = q.derivative(1)
+        u = PiecewisePolynomial.FirstOrderHold(t, np.asarray(leg.u).T)
+        segments = [
+            np.vstack([trajectory.getPolynomialMatrix(i) for trajectory in (q, v, u)])
+            for i in range(q.get_number_of_segments())
+        ]
+        stacked = PiecewisePolynomial(segments, q.get_segment_times())
+        return cls(task, leg, float(start_time), stacked)
 
     def reference(self, time: float) -> np.ndarray:
         """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]; the arrival at rest after the TOA."""
@@ -73,10 +80,7 @@ class ActiveLeg:
         if tau >= self.leg.toa:
             q_arrival = np.asarray(self.leg.q[-1], float)
             return np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
-        tau = max(tau, 0.0)
-        return np.concatenate(
-            [self.q.value(tau).ravel(), self.v.value(tau).ravel(), self.u.value(tau).ravel()]
-        )
+        return self.trajectory.value(max(tau, 0.0)).ravel()
 
 
 @dataclass(frozen=True)
