@@ -3,6 +3,7 @@ plans share (`LegResult.to_dict` / `LegResult.from_dict`)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,15 +51,19 @@ class LegResult:
         """The leg that `to_dict` wrote (a report's or a leg store's), for the target p_WT [m].
 
         A missing `reward` reads as 0.0 (the leg store keeps none: its reader recomputes it from
-        its own scenario), a missing `attempts` (a report's leg) as 1.
+        its own scenario), a missing `attempts` (a report's leg) as 1. Every number must be
+        finite and of its type (a count an integer, not a string or a bool), the knot times
+        must increase from 0, and q, v and u must have one row per knot and equal widths.
 
         Raises:
             KeyError, TypeError, ValueError: naming the field that is missing or malformed.
         """
-        t = np.asarray(data["t"], dtype=float)
+        t = _finite_array(data, "t")
         if t.ndim != 1 or len(t) < 2:
             raise ValueError(f"t has shape {t.shape}")
-        arrays = {name: np.asarray(data[name], dtype=float) for name in ("q", "v", "u")}
+        if t[0] != 0.0 or not np.all(np.diff(t) > 0):
+            raise ValueError("t does not increase from 0")
+        arrays = {name: _finite_array(data, name) for name in ("q", "v", "u")}
         dofs = arrays["q"].shape[-1] if arrays["q"].ndim == 2 else -1
         for name, array in arrays.items():
             if array.shape != (len(t), dofs):
@@ -69,13 +74,47 @@ class LegResult:
         return cls(
             success=success,
             status=status,
-            iterations=int(data["iterations"]),
-            toa=float(data["toa"]),
-            cost=float(data["cost"]),
-            reward=float(data.get("reward", 0.0)),
+            iterations=_count(data, "iterations"),
+            toa=_finite_number(data, "toa"),
+            cost=_finite_number(data, "cost"),
+            reward=_finite_number(data, "reward", 0.0),
             t=t,
             **arrays,
-            wall_s=float(data["wall_s"]),
-            attempts=int(data.get("attempts", 1)),
+            wall_s=_finite_number(data, "wall_s"),
+            attempts=_count(data, "attempts", 1),
             target=np.asarray(target, dtype=float),
         )
+
+
+_MISSING = object()
+
+
+def _finite_number(data: dict, name: str, default=_MISSING) -> float:
+    value = data[name] if default is _MISSING else data.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+    number = float(value) if isinstance(value, float) or abs(value) < 2**1023 else math.inf
+    if not math.isfinite(number):
+        raise ValueError(f"{name} is {value!r:.40}, not a finite number")
+    return number
+
+
+def _count(data: dict, name: str, default=_MISSING) -> int:
+    value = data[name] if default is _MISSING else data.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise TypeError(f"{name} must be an integer >= 0, got {value!r:.40}")
+    return value
+
+
+def _finite_array(data: dict, name: str) -> np.ndarray:
+    """data[name] as a float array: nested lists of numbers only, every one finite."""
+    try:
+        array = np.asarray(data[name])
+    except ValueError as error:  # ragged lists
+        raise ValueError(f"{name}: {error}") from None
+    if array.dtype.kind not in "iuf":  # not strings, bools, None or mixed objects
+        raise TypeError(f"{name} must hold numbers only")
+    array = array.astype(float)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} holds a non-finite number")
+    return array

@@ -8,12 +8,18 @@ A leg is keyed by
     - its target position p_WT [m],
 and kept as one JSON file `<root>/<problem[:16]>/<key[:2]>/<key>.json` holding the key's parts
 and the leg (floats written with repr, so they read back bit for bit). Files are written
-atomically (temporary file, fsync, os.replace): a killed run leaves whole entries or none.
+atomically (a temporary file of a unique name in the entry's folder, fsync, os.replace): a killed
+run leaves whole entries or none, and any number of processes (two `mission plan` runs, a Dask
+campaign's workers) can read and write one store at the same time; a reader sees an entry whole
+or not at all, and two writers of one entry write the same leg (the solver is deterministic).
 
 The reward is not stored: it is recomputed from the reading scenario's R and alpha, which are not
-part of the key. An entry that cannot be read, is truncated, has another format version or a key
-that does not match its name is reported in one warning line on stderr and ignored (the leg is
-solved again and the entry rewritten), never trusted.
+part of the key. An entry that cannot be used is reported in one warning line on stderr and
+ignored (the leg is solved again and the entry rewritten), never trusted: one that cannot be read,
+is not UTF-8, not strict JSON (truncated, or holding NaN or Infinity) or larger than any entry,
+has another format version or a key that does not match its name, or whose leg has a missing
+field, a wrong type, a wrong shape, a non-finite number (`LegResult.from_dict`) or a first knot
+that is not the key's start state. A leg whose own numbers are not finite is not stored.
 
 The default root is `$XDG_CACHE_HOME/spacecraft-missions/legs` (`~/.cache/...` without it).
 """
@@ -25,6 +31,8 @@ import json
 import os
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from mission.errors import OutputError
 from mission.legs.result import LegResult
@@ -41,6 +49,8 @@ LEG_PROBLEM_FIELDS = (
     "obstacles",
     "workspace",
 )
+MAX_ENTRY_BYTES = 16 * 2**20  # an entry is tens of kB; a larger file is not one
+START_TOLERANCE = 1e-6  # an entry's first knot is within this of its key's start state
 # the leg's scalar fields an entry holds (not the reward: see the module docstring)
 STORED_FIELDS = ("success", "status", "iterations", "toa", "cost", "wall_s", "attempts")
 
@@ -88,41 +98,30 @@ class LegStore:
     def load(self, start_key: list[float], target: list[float]):
         """The stored LegResult for (rounded start state, target), or None (absent or ignored).
 
-        Its `reward` is a placeholder (0.0): the caller recomputes it from its own scenario.
+        Its `reward` is a placeholder (0.0): the caller recomputes it from its own scenario. An
+        entry that cannot be used is reported in one warning line and ignored (None).
         """
         path = self.path(start_key, target)
         try:
-            text = path.read_text(encoding="utf-8")
+            data = read_entry(path)
+            self._check_key(data, start_key, target)
+            return entry_leg(data, start_key, target)
         except FileNotFoundError:
             return None
-        except OSError as error:
-            return self._ignore(path, f"cannot read ({error.strerror or error})")
-        try:
-            data = json.loads(text)
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            return self._ignore(path, "corrupt or truncated (not valid JSON)")
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            found = data.get("format") if isinstance(data, dict) else None
-            return self._ignore(path, f"format version {found!r}, expected {FORMAT}")
-        if (data.get("problem"), data.get("start"), data.get("target")) != (
-            self.problem,
-            start_key,
-            target,
-        ):
-            return self._ignore(path, "foreign entry (its key does not match its name)")
-        try:
-            leg = LegResult.from_dict(data["leg"], target)
-            if leg.q.shape[1] != len(start_key) // 2:
-                raise ValueError(
-                    f"q has {leg.q.shape[1]} columns, the start state {len(start_key)}"
-                )
-        except (KeyError, TypeError, ValueError) as error:
-            return self._ignore(path, f"corrupt entry ({type(error).__name__}: {error})")
-        return leg
+        except UnusableEntry as reason:
+            return self._ignore(path, str(reason))
+
+    def _check_key(self, data: dict, start_key: list[float], target: list[float]) -> None:
+        if data.get("format") != FORMAT:
+            raise UnusableEntry(f"format version {data.get('format')!r:.40}, expected {FORMAT}")
+        key = (data.get("problem"), data.get("start"), data.get("target"))
+        if key != (self.problem, start_key, target):
+            raise UnusableEntry("foreign entry (its key does not match its name)")
 
     def save(self, start_key: list[float], target: list[float], leg) -> None:
-        """Writes the leg atomically; a store that cannot be written is reported, not fatal."""
-        path = self.path(start_key, target)
+        """Writes the leg atomically (a unique temporary file renamed over the entry, so that
+        concurrent writers and readers never meet a partial entry); a store that cannot be
+        written is reported, not fatal. A leg with a non-finite number is not stored."""
         data = {
             "format": FORMAT,
             "problem": self.problem,
@@ -131,8 +130,12 @@ class LegStore:
             "leg": leg.to_dict(STORED_FIELDS),
         }
         try:
-            with atomic_path(path) as temporary:
-                temporary.write_text(json.dumps(data), encoding="utf-8")
+            text = json.dumps(data, allow_nan=False)
+        except ValueError:  # NaN or inf in a failed solve's numbers: it would never read back
+            return
+        try:
+            with atomic_path(self.path(start_key, target)) as temporary:
+                temporary.write_text(text, encoding="utf-8")
         except OutputError as error:
             _warn(f"leg store: {error}; leg not stored")
 
@@ -140,6 +143,63 @@ class LegStore:
         self.ignored.append(path)
         _warn(f"leg store: {path}: {reason}; ignored")
         return None
+
+
+class UnusableEntry(ValueError):
+    """A store entry that cannot be used; the message says why (one line)."""
+
+
+def read_entry(path: Path) -> dict:
+    """The JSON object of an entry file: strict UTF-8 and strict JSON (no NaN or Infinity).
+
+    Raises:
+        FileNotFoundError: there is no entry.
+        UnusableEntry: it cannot be read, is not UTF-8, not JSON (e.g. truncated) or not an object.
+    """
+    try:
+        with open(path, "rb") as file:
+            raw = file.read(MAX_ENTRY_BYTES + 1)
+    except FileNotFoundError:
+        raise
+    except OSError as error:
+        raise UnusableEntry(f"cannot read ({error.strerror or error})") from None
+    if len(raw) > MAX_ENTRY_BYTES:
+        raise UnusableEntry(f"corrupt entry (larger than {MAX_ENTRY_BYTES} bytes)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise UnusableEntry(f"not UTF-8 text (byte {error.start})") from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except (json.JSONDecodeError, RecursionError):
+        raise UnusableEntry("corrupt or truncated (not valid JSON)") from None
+    if not isinstance(data, dict):
+        raise UnusableEntry(f"corrupt entry (a JSON {type(data).__name__}, not an object)")
+    return data
+
+
+def entry_leg(data: dict, start_key: list[float], target: list[float]) -> LegResult:
+    """The leg of an entry whose key matched: shapes, types and numbers checked, and its first
+    knot at the key's start state.
+
+    Raises:
+        UnusableEntry: naming the field at fault.
+    """
+    try:
+        leg = LegResult.from_dict(data["leg"], target)
+    except (KeyError, TypeError, ValueError) as error:
+        raise UnusableEntry(f"corrupt entry ({type(error).__name__}: {error})") from None
+    if leg.q.shape[1] != len(start_key) // 2:
+        raise UnusableEntry(
+            f"corrupt entry (q has {leg.q.shape[1]} columns, the start state {len(start_key)})"
+        )
+    if not np.allclose(leg.start_state, start_key, rtol=0.0, atol=START_TOLERANCE):
+        raise UnusableEntry("corrupt entry (its first knot is not the key's start state)")
+    return leg
+
+
+def _reject_constant(name: str):
+    raise UnusableEntry(f"corrupt entry (non-finite number {name})")
 
 
 def _warn(message: str) -> None:

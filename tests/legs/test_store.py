@@ -3,6 +3,7 @@ reported on stderr and ignored; the key holds the leg problem only."""
 
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from mission.legs.cache import LegCache
 from mission.legs.store import FORMAT, LegStore, default_store_path, problem_hash
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
+from tests.cli_helpers import run_mission
+from tests.processes import Running
 
 
 @pytest.fixture(scope="module")
@@ -64,30 +67,86 @@ def test_a_truncated_entry_is_reported_once_and_solved_again(scenario, tmp_path,
     json.loads(victim.read_text())  # rewritten whole
 
 
-@pytest.mark.parametrize(
-    "change, reason",
-    [
-        (lambda data: data.update(format=FORMAT + 1), "format version"),
-        (lambda data: data.update(problem="0" * 64), "foreign"),
-        (lambda data: data.update(target=[9.0, 9.0]), "foreign"),
-        (lambda data: data["leg"].update(q=[[0.0, 0.0]]), "corrupt"),
-        (lambda data: data["leg"].pop("status"), "corrupt"),
-    ],
-)
-def test_foreign_and_corrupt_entries_are_ignored(scenario, tmp_path, capsys, change, reason):
+def _text(change):
+    """A corruption of an entry's JSON data, written back as JSON text."""
+
+    def corrupt(text: str) -> bytes:
+        data = json.loads(text)
+        change(data)
+        return json.dumps(data).encode()
+
+    return corrupt
+
+
+def _set_knot(name, value):
+    def change(data):
+        data["leg"][name][3][1] = value
+
+    return change
+
+
+def _first_number(array: str, literal: str):
+    """The first number of the entry's `array` replaced by the JSON text `literal`."""
+    pattern = re.compile(rf'("{array}": \[\[)[-+0-9.eE]+')
+    return lambda text: pattern.sub(rf"\g<1>{literal}", text, count=1).encode()
+
+
+CORRUPTIONS = {  # name: (entry text -> bytes written, words of the warning)
+    "not UTF-8": (lambda text: b"\xff\xfe" + text.encode(), "not UTF-8"),
+    "binary": (lambda text: bytes(range(256)) * 4, "not UTF-8"),
+    "empty": (lambda text: b"", "truncated"),
+    "a list": (lambda text: b"[1, 2, 3]", "not an object"),
+    "NaN in q": (_first_number("q", "NaN"), "non-finite number NaN"),
+    "Infinity in v": (_first_number("v", "-Infinity"), "non-finite number -Infinity"),
+    "1e999 in u": (_first_number("u", "1e999"), "u holds a non-finite number"),
+    "other format": (_text(lambda data: data.update(format=FORMAT + 1)), "format version"),
+    "no format": (_text(lambda data: data.pop("format")), "format version"),
+    "other problem": (_text(lambda data: data.update(problem="0" * 64)), "foreign"),
+    "other target": (_text(lambda data: data.update(target=[9.0, 9.0])), "foreign"),
+    "other start": (_text(lambda data: data["start"].__setitem__(0, 1.0)), "foreign"),
+    "q of one knot": (_text(lambda data: data["leg"].update(q=[[0.0, 0.0, 0.0]])), "shape"),
+    "v too wide": (_text(lambda data: [row.append(0.0) for row in data["leg"]["v"]]), "shape"),
+    "ragged u": (_text(lambda data: data["leg"]["u"][2].pop()), "corrupt"),
+    "no status": (_text(lambda data: data["leg"].pop("status")), "status"),
+    "toa a string": (_text(lambda data: data["leg"].update(toa="25.0")), "toa must be a number"),
+    "iterations a float": (_text(lambda data: data["leg"].update(iterations=3.5)), "iterations"),
+    "success a string": (_text(lambda data: data["leg"].update(success="true")), "bool"),
+    "q of strings": (_text(_set_knot("q", "0.5")), "numbers only"),
+    "t not increasing": (_text(lambda data: data["leg"]["t"].reverse()), "does not increase"),
+    "moved start": (_text(lambda data: data["leg"]["q"][0].__setitem__(0, 5.0)), "start state"),
+}
+
+
+@pytest.mark.parametrize("corruption", CORRUPTIONS, ids=str)
+def test_an_unusable_entry_gives_one_warning_and_is_solved_again(
+    scenario, tmp_path, capsys, corruption
+):
+    """Whatever an entry holds: one warning naming it, the leg solved again, the entry rewritten."""
+    corrupt, reason = CORRUPTIONS[corruption]
     cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
     start = cache.solver.start_state()
     leg = cache.solve(start, 1)
     (path,) = _entries(tmp_path)
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data))
+    path.write_bytes(corrupt(path.read_text()))
     again = LegCache(scenario, store=LegStore(tmp_path, scenario))
     capsys.readouterr()
     assert np.array_equal(again.solve(start, 1).q, leg.q)
-    assert again.store_hits == 0
+    assert again.store_hits == 0 and again.store.ignored == [path]
     (line,) = capsys.readouterr().err.splitlines()
-    assert line.startswith("mission: warning: leg store:") and reason in line
+    assert line.startswith(f"mission: warning: leg store: {path}: ") and reason in line, line
+    third = LegCache(scenario, store=LegStore(tmp_path, scenario))  # rewritten, whole
+    assert np.array_equal(third.solve(start, 1).q, leg.q) and third.store_hits == 1
+    assert capsys.readouterr().err == ""
+
+
+def test_a_leg_with_non_finite_numbers_is_not_stored(scenario, tmp_path):
+    store, cache = LegStore(tmp_path, scenario), LegCache(scenario)
+    leg = cache.solve(cache.solver.start_state(), 1)
+    store.save(leg.start_state.tolist(), leg.target.tolist(), leg)
+    assert len(_entries(tmp_path)) == 1
+    broken = dataclasses.replace(leg, success=False, cost=float("nan"))
+    store.save(leg.start_state.tolist(), [0.0, 0.0], broken)
+    assert len(_entries(tmp_path)) == 1  # the NaN leg was not stored
 
 
 def test_the_key_is_the_leg_problem_only(scenario):
@@ -149,3 +208,58 @@ def test_cli_plan_reruns_from_the_store(tmp_path):
     first, second = reports
     assert first["store_hits"] == 0 and second["store_hits"] == second["solves"] == first["solves"]
     assert second["fine_reward"] == first["fine_reward"]
+
+
+# --- several processes on one store -------------------------------------------------------------
+def _without(data, keys=("wall_s", "store_hits", "evolution_time_ratio_to_nontensor")):
+    if isinstance(data, dict):
+        return {k: _without(v, keys) for k, v in data.items() if k not in keys}
+    if isinstance(data, list):
+        return [_without(v, keys) for v in data]
+    return data
+
+
+def _stored(root) -> dict:
+    """{entry path relative to the store: its data without the wall time}."""
+    return {str(p.relative_to(root)): _without(json.loads(p.read_text())) for p in _entries(root)}
+
+
+def test_two_plans_at_once_on_one_store_lose_nothing(scenario, tmp_path):
+    path = tmp_path / "layout.yaml"
+    path.write_text(random_layout(tasks=3, obstacles=1, seed=3)[1])
+
+    def args(store, report):
+        return ["plan", "--scenario", str(path), "--method", "all", "--no-progress",
+                "--store", str(tmp_path / store), "--report", str(tmp_path / report)]  # fmt: skip
+
+    alone = run_mission(*args("alone", "alone.json"), cwd=tmp_path)
+    assert alone.returncode == 0, alone.stderr
+    runs = [Running(*args("shared", f"{name}.json"), cwd=tmp_path) for name in ("a", "b")]
+    for run in runs:
+        assert run.finish(timeout=600) == 0, run.stderr
+        assert "warning" not in run.stderr, run.stderr  # no partial entry was ever read
+    reports = {n: json.loads((tmp_path / f"{n}.json").read_text()) for n in ("alone", "a", "b")}
+    assert _without(reports["a"]) == _without(reports["b"]) == _without(reports["alone"])
+    assert _stored(tmp_path / "shared") == _stored(tmp_path / "alone")
+    third = run_mission(*args("shared", "third.json"), cwd=tmp_path)
+    assert third.returncode == 0, third.stderr
+    for result in json.loads((tmp_path / "third.json").read_text())["methods"].values():
+        assert result["store_hits"] == result["solves"]  # every leg was kept
+
+
+def test_a_dask_campaigns_workers_share_one_store(tmp_path):
+    def campaign(name, *extra):
+        args = ["campaign", "--tasks", "3", "--obstacles", "1", "--count", "2", "--seed", "5",
+                "--methods", "nontensor", "evolution", "--no-progress",
+                "--out", str(tmp_path / f"{name}.json"), *extra]  # fmt: skip
+        result = run_mission(*args, cwd=tmp_path)
+        assert result.returncode == 0 and "warning" not in result.stderr, result.stderr
+        return json.loads((tmp_path / f"{name}.json").read_text())["layouts"]
+
+    store = str(tmp_path / "store")
+    serial = campaign("serial", "--no-store")
+    on_dask = campaign("dask", "--dask", "local:2", "--store", store)
+    assert _without(on_dask) == _without(serial)
+    for layout in campaign("again", "--store", store):  # from the store alone
+        for result in layout["methods"].values():
+            assert result["store_hits"] == result["solves"]
