@@ -92,13 +92,7 @@ def run(args: argparse.Namespace) -> int:
             store_root=None if store is None else store.root,
             progress=not args.no_progress and sys.stderr.isatty(),
         )
-    except KeyboardInterrupt:
-        print(
-            f"interrupted; the layouts finished are in {args.out}: rerun the same command to go on",
-            file=sys.stderr,
-        )
-        return 130
-    finally:
+    finally:  # an interrupt (mission.cli.interrupts) stops the workers here
         executor.close()
     print(format_summary(data))
     print(f"wrote {args.out}")

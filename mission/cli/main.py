@@ -11,7 +11,8 @@ Each subcommand is a module of `mission.cli` that defines `add_arguments(subpars
 
 User errors (a bad scenario, an unknown task id, an unwritable path: any `MissionError`) print one
 line `mission: error: ...` to stderr and exit with status 2; a failed leg or run exits with status
-1 after everything has been printed and written.
+1 after everything has been printed and written. Ctrl-C or SIGTERM prints one line
+`mission: interrupted` and exits with status 130 or 143 (`mission.cli.interrupts`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import argparse
 import importlib
 import sys
 
+from mission.cli.interrupts import MESSAGE, interrupt_status, signals_as_interrupts
 from mission.errors import MissionError
 
 PROG = "mission"
@@ -40,14 +42,30 @@ SUBCOMMANDS = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.run(args))
-    except MissionError as error:
-        print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
-        return 2
+    """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error,
+    130 or 143 interrupted (SIGINT, SIGTERM)."""
+    with signals_as_interrupts() as received:
+        try:
+            args = build_parser().parse_args(argv)
+            status = int(args.run(args))
+        except BaseException as error:  # the subcommand's clean-up has run
+            interrupted = interrupt_status(error, received)
+            if interrupted is not None:
+                return _interrupted(interrupted)
+            if isinstance(error, MissionError):
+                print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
+                return 2
+            raise
+        interrupted = interrupt_status(None, received)
+        return status if interrupted is None else _interrupted(interrupted)
+
+
+def _interrupted(status: int) -> int:
+    from mission.reporting.progress import close_bars
+
+    close_bars()
+    print(MESSAGE, file=sys.stderr, flush=True)
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:

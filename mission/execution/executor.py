@@ -6,6 +6,15 @@ Every executor has the same two calls:
     executor.close()
     executor.workers, executor.remote (whether items run in other processes), executor.description
 
+and is a context manager (`with make_executor(workers=2) as executor: ...` closes it).
+
+`close()` after a `map` that was consumed to its end shuts the workers down; after one that was
+left early (Ctrl-C, SIGTERM, an error in the caller), the items still queued are cancelled and the
+workers still busy are terminated at once, not waited for: a campaign's layout may run for
+minutes. The pool's and the LocalCluster's worker processes ignore SIGINT: Ctrl-C in a terminal
+reaches the whole process group, and the process that started the workers stops them (no worker
+prints a traceback, none is left behind).
+
 `function` must be a module-level function (it is sent by reference) and its arguments and result
 plain, picklable data. Drake objects never cross a process boundary (a MathematicalProgram cannot
 be pickled): a leg is sent as the scenario's plain data and the leg's (start state, target), and
@@ -32,14 +41,28 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 RETRIES = 2  # extra tries of an item whose worker died (pool) or whose task failed (Dask)
+STOP_TIMEOUT = 5.0  # a terminated worker gets this long to exit before it is killed [s]
+BUSY_TIMEOUT = 1.0  # a Dask worker still running a task we no longer want gets this long [s]
 
 
-class SerialExecutor:
+class _Closing:
+    """`with executor:` closes it on leaving the block."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+
+class SerialExecutor(_Closing):
     """Runs every item in this process, in order."""
 
     workers = 1
@@ -54,7 +77,7 @@ class SerialExecutor:
         pass
 
 
-class PoolExecutor:
+class PoolExecutor(_Closing):
     """A local pool of `workers` spawned processes, started on first use and kept until close.
 
     A worker that dies (killed, out of memory) breaks the pool; the pool is then restarted and
@@ -68,14 +91,20 @@ class PoolExecutor:
         self.remote = True
         self.description = f"{workers} local processes"
         self._pool: ProcessPoolExecutor | None = None
+        self._futures: dict = {}  # of the running map: future -> index, until yielded
         self.restarts = 0  # pools replaced after a worker died
 
     def map(self, function: Callable, items: Iterable[tuple]) -> Iterator[tuple[int, object]]:
+        if self._futures:  # a map left early (a notebook cell interrupted): its work goes first
+            self._futures = {}
+            self._terminate()
         pending = dict(enumerate(items))
         breaks = 0
         while pending:
             try:
-                futures = {self._submit(function, args): i for i, args in pending.items()}
+                futures = self._futures = {}
+                for i, args in pending.items():
+                    futures[self._submit(function, args)] = i
                 while futures:
                     done, _ = wait(futures, return_when=FIRST_COMPLETED)
                     for future in done:
@@ -101,18 +130,61 @@ class PoolExecutor:
             self._pool = None
 
     def close(self) -> None:
+        """Shuts the workers down; terminates them when a map was left with items unfinished."""
+        if self._futures:
+            self._futures = {}
+            self._terminate()
         self._shutdown()
+
+    def _terminate(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            _terminate_pool(pool)
 
 
 def _spawn_pool(workers: int) -> ProcessPoolExecutor:
     # spawn, not fork: IPOPT's linear solver uses OpenMP, whose runtime does not survive a fork.
     context = multiprocessing.get_context("spawn")
-    with _environment(OMP_NUM_THREADS="1"):  # read by each worker's OpenMP runtime at start
+    # OMP_NUM_THREADS is read by each worker's OpenMP runtime at its start.
+    with _environment(OMP_NUM_THREADS="1"), _children_ignore_sigint():
         pool = ProcessPoolExecutor(workers, mp_context=context)
-        # Start the workers now, inside the environment (the pool spawns them lazily otherwise).
-        for future in [pool.submit(os.getpid) for _ in range(workers)]:
-            future.result()
+        try:  # start the workers now, inside the environment (the pool starts them lazily)
+            for future in [pool.submit(os.getpid) for _ in range(workers)]:
+                future.result()
+        except BaseException:  # interrupted while they start
+            _terminate_pool(pool)
+            raise
     return pool
+
+
+def _terminate_pool(pool: ProcessPoolExecutor) -> None:
+    """Stops the pool's workers now: SIGTERM, then SIGKILL after STOP_TIMEOUT."""
+    # ProcessPoolExecutor has no public way to stop busy workers before Python 3.14.
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)  # its manager thread sees the workers gone
+    for process in processes:
+        process.join(STOP_TIMEOUT)
+        if process.is_alive():
+            process.kill()
+            process.join()
+
+
+@contextlib.contextmanager
+def _children_ignore_sigint():
+    """Processes started within the block ignore SIGINT (they inherit SIG_IGN); a SIGINT that
+    arrives meanwhile waits, blocked, for this process's own handler after the block."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 @contextlib.contextmanager
@@ -129,7 +201,7 @@ def _environment(**values: str):
                 os.environ[key] = value
 
 
-class DaskExecutor:
+class DaskExecutor(_Closing):
     """Dask distributed: a LocalCluster of `workers` processes, or a running scheduler's workers.
 
     Args:
@@ -144,17 +216,23 @@ class DaskExecutor:
         from distributed import Client, LocalCluster
 
         self._cluster = None
+        self._futures: list = []  # of the running map, until yielded
         self.remote = True
         if address is None:
-            self._cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",  # scheduler and workers on localhost only
-                dashboard_address="127.0.0.1:0",  # its HTTP server on a free local port
-                silence_logs=logging.ERROR,
-            )
-            self._client = Client(self._cluster)
+            with _children_ignore_sigint():  # its worker processes: Ctrl-C is for this one
+                self._cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",  # scheduler and workers on localhost only
+                    dashboard_address="127.0.0.1:0",  # its HTTP server on a free local port
+                    silence_logs=logging.ERROR,
+                )
+            try:
+                self._client = Client(self._cluster)
+            except BaseException:  # interrupted, or the scheduler unreachable: no orphans
+                self._cluster.close(timeout=STOP_TIMEOUT)
+                raise
             self.description = f"Dask LocalCluster, {workers} workers"
         else:
             self._client = Client(address, timeout=10)
@@ -168,21 +246,42 @@ class DaskExecutor:
     def map(self, function: Callable, items: Iterable[tuple]) -> Iterator[tuple[int, object]]:
         from distributed import as_completed
 
+        if self._futures:  # a map left early: its tasks are not wanted any more
+            self._client.cancel(self._futures, force=True)
         items = list(items)
         if not items:
             return
-        futures = [
+        futures = self._futures = [
             self._client.submit(function, *arguments, pure=False, retries=RETRIES)
             for arguments in items
         ]
         index_of = {future.key: index for index, future in enumerate(futures)}
-        for future, result in as_completed(futures, with_results=True):
+        for count, (future, result) in enumerate(as_completed(futures, with_results=True), 1):
+            if count == len(futures):
+                self._futures = []
             yield index_of[future.key], result
 
     def close(self) -> None:
+        """Closes the client, and the LocalCluster this executor started (its workers stop, busy
+        or not); the tasks of a map left early are cancelled first."""
+        left_early, self._futures = self._futures, []
+        if left_early:
+            self._client.cancel(left_early, force=True)
+            if self._cluster is not None:  # its busy workers: terminated after BUSY_TIMEOUT
+                nannies = list(self._cluster.workers.values())
+                self._cluster.sync(_close_nannies, nannies, BUSY_TIMEOUT)
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+async def _close_nannies(nannies, timeout: float) -> None:
+    """Closes a LocalCluster's nannies, each terminating its worker process after `timeout`."""
+    import asyncio
+
+    await asyncio.gather(
+        *(nanny.close(timeout=timeout) for nanny in nannies), return_exceptions=True
+    )
 
 
 def parse_dask(spec: str) -> tuple[str | None, int]:

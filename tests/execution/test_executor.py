@@ -1,7 +1,9 @@
 """Executors: a process pool and a Dask LocalCluster give the same tensors and plans as solving in
-this process, and the legs of a worker that dies are not lost."""
+this process, the legs of a worker that dies are not lost, and closing an executor whose results
+are no longer read (an interrupt) stops its busy workers at once."""
 
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +21,7 @@ from mission.legs.store import problem_hash
 from mission.legs.worker import solve_leg
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
+from tests.processes import alive, descendants
 
 
 @pytest.fixture(scope="module")
@@ -141,3 +144,28 @@ def test_dask_reschedules_the_tasks_of_a_worker_that_died(tmp_path):
         assert Path(marker).exists()  # a worker did die
     finally:
         executor.close()
+
+
+def _resource_tracker() -> int | None:
+    """multiprocessing's resource tracker: a helper process that lives as long as this one."""
+    from multiprocessing import resource_tracker
+
+    return getattr(resource_tracker._resource_tracker, "_pid", None)
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+@pytest.mark.parametrize("make", [lambda: PoolExecutor(2), lambda: DaskExecutor(None, 2)])
+def test_closing_after_a_map_left_early_stops_the_busy_workers_at_once(make):
+    """As after Ctrl-C: the caller stops reading results while the workers are busy."""
+    with make() as executor:
+        results = executor.map(_sleep, [(0.0,), (600.0,), (600.0,)])
+        assert next(results) == (0, 0.0)
+        workers = descendants(os.getpid()) - {_resource_tracker()}
+        assert workers
+        started = time.monotonic()
+    assert time.monotonic() - started < 30  # not the 600 s the busy workers had left
+    assert not alive(workers)

@@ -1,0 +1,73 @@
+"""Ctrl-C and SIGTERM for every subcommand: one line `mission: interrupted`, exit 130 or 143.
+
+`signals_as_interrupts()` turns the first SIGINT or SIGTERM into an `Interrupted` exception (a
+KeyboardInterrupt, so no `except Exception` in the library swallows it) raised where the main
+thread is. The exception unwinds through the subcommand's `finally` blocks, which close the
+executor (terminating the pool or Dask workers still busy, `mission.execution.executor`); every
+leg solved before it is already in the leg store, and every output is written atomically, so a
+file is either its previous version or complete. The clean-up is bounded (workers are terminated,
+not waited for); a second signal during it is ignored (Ctrl-C pressed twice), a third exits at
+once, without it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import threading
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+MESSAGE = "mission: interrupted"
+
+
+class Interrupted(KeyboardInterrupt):
+    """The command received `signum` (SIGINT or SIGTERM)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def interrupt_status(error: BaseException | None, received: list[int]) -> int | None:
+    """The exit status of a command that ended with `error` (None: it returned) after the signals
+    `received`: 128 + the first signal's number (130 SIGINT, 143 SIGTERM), or None when it was
+    not interrupted.
+
+    Once a signal has arrived, whatever exception ends the command counts as the interrupt: the
+    exception raised in the handler can reach the command changed (pybind11 turns one raised while
+    it converts a call's arguments into a TypeError), and a command that finished regardless was
+    still asked to stop."""
+    if received:
+        return 128 + received[0]
+    if isinstance(error, KeyboardInterrupt):  # not through the handler (e.g. raised by hand)
+        return 128 + getattr(error, "signum", signal.SIGINT)
+    return None
+
+
+@contextlib.contextmanager
+def signals_as_interrupts():
+    """Within the block the first SIGINT or SIGTERM raises Interrupted, a second is ignored and a
+    third exits at once (status 128 + its number). Yields the list of the signals received; the
+    previous handlers are restored on leaving."""
+    received: list[int] = []
+
+    def handler(signum, frame):
+        received.append(signum)
+        if len(received) == 1:
+            raise Interrupted(signum)
+        if len(received) == 2:
+            return  # the clean-up of the first one is running
+        os.write(sys.stderr.fileno(), f"{MESSAGE} (again: stopped without cleaning up)\n".encode())
+        os._exit(128 + signum)
+
+    if threading.current_thread() is not threading.main_thread():  # only it can take signals
+        yield received
+        return
+    previous = {signum: signal.signal(signum, handler) for signum in SIGNALS}
+    try:
+        yield received
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)

@@ -1,0 +1,184 @@
+"""Ctrl-C and SIGTERM during `leg`, `plan`, `simulate` and `campaign`, sent to a real subprocess
+once it has solved a leg or two: one line `mission: interrupted`, exit status 130 (SIGINT) or 143
+(SIGTERM), no traceback, no pool or Dask worker left running, every leg solved so far in the store
+(whole), every output file its previous version or complete, and the same command, run again,
+resumes from the store (a campaign from its output).
+
+Ctrl-C is sent as a terminal sends it, to the whole process group (the workers get it too);
+SIGTERM to the command's process only, as `kill PID` does.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from mission.legs.store import entry_leg, read_entry
+from mission.planning.planner import MissionPlanner
+from mission.reporting.files import write_json_atomic
+from mission.reporting.report import make_report
+from mission.scenario.loading import load_scenario
+from tests.cli_helpers import run_mission
+from tests.processes import Running, alive, descendants, in_session
+
+pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+
+# table1's start, three of its tasks and one obstacle, 15 knots: legs of a fraction of a second.
+SMALL_YAML = """
+name: small
+vehicle: planar
+start: {position: [-1.80, 0.00], attitude: 0.0}
+tasks:
+  - {id: 5, position: [-1.76, -0.14]}
+  - {id: 7, position: [-1.53, -0.79]}
+  - {id: 6, position: [-0.65, 0.39]}
+obstacles:
+  - {center: [-1.05, -0.25], radius: 0.15}
+solver: {knots: 15}
+"""
+PREVIOUS = '{"previous": "version"}\n'
+CTRL_C = (signal.SIGINT, True, 130)  # (signal, to the whole group, exit status)
+SIGTERM = (signal.SIGTERM, False, 143)
+
+
+@pytest.fixture
+def small(tmp_path):
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL_YAML)
+    return path
+
+
+def entries(store) -> list:
+    """The store's entries (not the temporary files an entry is written to before its rename)."""
+    return sorted(p for p in store.rglob("[!.]*.json")) if store.exists() else []
+
+
+def assert_whole_entries(store, *, killed_writers: bool = False) -> None:
+    """Every entry is whole and usable. No other file is left, except, after worker processes
+    were killed while writing (a campaign's), the temporary they wrote to (never read)."""
+    others = sorted(p for p in store.rglob("*") if p.is_file() and p not in entries(store))
+    if killed_writers:
+        others = [p for p in others if not p.name.startswith(".")]
+    assert not others, f"stray files in the store: {others}"
+    for path in entries(store):
+        data = read_entry(path)
+        entry_leg(data, data["start"], data["target"])
+
+
+def interrupted(run: Running, signum: int, group: bool) -> int:
+    """Sends the signal; returns the exit status once the command has ended, after checking that
+    nothing it started is still running."""
+    started = descendants(run.process.pid)
+    run.interrupt(signum, group=group)
+    status = run.finish()
+    deadline = time.monotonic() + 10  # helpers (multiprocessing's resource tracker) exit last
+    while (left := alive(started) + in_session(run.process.pid)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not left, f"processes the command started still run: {left}"
+    assert run.stderr.splitlines()[-1:] == ["mission: interrupted"], run.stderr
+    assert "Traceback" not in run.stderr, run.stderr
+    return status
+
+
+@pytest.mark.parametrize("signum, group, status", [CTRL_C, SIGTERM])
+def test_leg_keeps_the_legs_solved_and_resumes(small, tmp_path, signum, group, status):
+    store, out = tmp_path / "store", tmp_path / "legs.json"
+    out.write_text(PREVIOUS)
+    args = ["leg", "--scenario", str(small), "--chain", "5", "7", "6"]
+    args += ["--store", str(store), "--json", str(out)]
+    run = Running(*args, cwd=tmp_path)
+    run.wait_for(lambda: entries(store), "a stored leg")
+    assert interrupted(run, signum, group) == status
+    assert run.stderr == "mission: interrupted\n"
+    assert out.read_text() == PREVIOUS  # not half-written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["legs.json", "small.yaml", "store"]
+    assert_whole_entries(store)
+    kept = len(entries(store))
+    assert 1 <= kept <= 3
+    again = run_mission(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert f"{kept} of 3 legs read, {3 - kept} solved" in again.stdout
+    assert len(json.loads(out.read_text())["legs"]) == 3
+
+
+@pytest.mark.parametrize("signum, group, status", [CTRL_C, SIGTERM])
+def test_plan_on_a_pool_stops_its_workers_and_resumes(small, tmp_path, signum, group, status):
+    store, report = tmp_path / "store", tmp_path / "report.json"
+    report.write_text(PREVIOUS)
+    args = ["plan", "--scenario", str(small), "--method", "tensor", "--workers", "2"]
+    args += ["--store", str(store), "--report", str(report), "--no-progress"]
+    run = Running(*args, cwd=tmp_path)
+    run.wait_for(lambda: len(entries(store)) >= 2, "two stored legs")
+    assert len(descendants(run.process.pid)) >= 2  # the pool's workers
+    assert interrupted(run, signum, group) == status
+    assert report.read_text() == PREVIOUS
+    assert_whole_entries(store)
+    kept = len(entries(store))
+    again = run_mission(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    tensor = json.loads(report.read_text())["methods"]["tensor"]
+    assert tensor["store_hits"] >= kept and tensor["solves"] == len(entries(store))
+
+
+@pytest.fixture
+def saved_plan(small, tmp_path):
+    scenario = load_scenario(str(small))
+    plan = MissionPlanner(scenario, method="evolution", progress=False).plan()
+    return write_json_atomic(tmp_path / "plan.json", make_report(scenario, {"evolution": plan}))
+
+
+def test_simulate_stops_in_the_closed_loop_and_runs_again(small, saved_plan, tmp_path):
+    report = tmp_path / "sim.json"
+    report.write_text(PREVIOUS)
+    args = ["simulate", "--scenario", str(small), "--plan", str(saved_plan), "--no-store"]
+    args += ["--report", str(report)]
+    run = Running(*args, cwd=tmp_path, tty_stderr=True)  # a terminal: the progress bar shows
+    run.wait_for(lambda: "simulating" in run.stderr, "the simulation's progress bar")
+    assert interrupted(run, *SIGTERM[:2]) == SIGTERM[2]
+    assert report.read_text() == PREVIOUS
+    again = run_mission(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(report.read_text())["totals"]["complete"]
+
+
+def test_simulate_stops_while_planning_on_a_pool(small, tmp_path):
+    store = tmp_path / "store"
+    args = ["simulate", "--scenario", str(small), "--method", "tensor", "--workers", "2"]
+    args += ["--store", str(store), "--capture", "pose"]
+    run = Running(*args, cwd=tmp_path)
+    run.wait_for(lambda: len(entries(store)) >= 2, "two stored legs")
+    assert interrupted(run, *CTRL_C[:2]) == CTRL_C[2]
+    assert_whole_entries(store)
+
+
+@pytest.mark.parametrize(
+    "signum, group, status, executor",
+    [(*CTRL_C, ["--dask", "local:2"]), (*SIGTERM, ["--workers", "2"])],
+)
+def test_campaign_stops_its_workers_and_resumes_from_its_output(
+    tmp_path, signum, group, status, executor
+):
+    store, out = tmp_path / "store", tmp_path / "campaign.json"
+    args = ["campaign", "--tasks", "3", "--obstacles", "1", "--count", "4", "--seed", "5"]
+    args += ["--methods", "nontensor", "evolution", "--out", str(out), "--store", str(store)]
+    args += ["--no-progress", *executor]
+
+    def layouts() -> list:
+        return json.loads(out.read_text())["layouts"] if out.exists() else []
+
+    run = Running(*args, cwd=tmp_path)
+    run.wait_for(lambda: layouts(), "a finished layout")
+    assert interrupted(run, signum, group) == status
+    finished = layouts()  # whole JSON, the layouts done before the signal
+    assert 1 <= len(finished) <= 4
+    assert_whole_entries(store, killed_writers=True)
+    again = run_mission(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    resumed = layouts()
+    assert [layout["index"] for layout in resumed] == [0, 1, 2, 3]
+    for layout in finished:  # not run again: the same record, wall times included
+        assert resumed[layout["index"]] == layout
