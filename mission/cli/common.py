@@ -47,7 +47,8 @@ def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> 
         "--workers",
         type=int,
         metavar="N",
-        help=f"local processes for {what} (default 1: this process)",
+        help=f"local processes for {what} (default: the scenario's planner.workers, 1: this "
+        "process)",
     )
     subparser.add_argument(
         "--dask",
@@ -69,11 +70,17 @@ def open_store(args: argparse.Namespace, scenario):
     return LegStore(root, scenario)
 
 
-def open_executor(args: argparse.Namespace):
-    """The executor the flags ask for (serial, a local pool or Dask); close it when done."""
+def open_executor(args: argparse.Namespace, scenario=None):
+    """The executor the flags ask for (serial, a local pool or Dask); close it when done.
+
+    `--workers` defaults to the scenario's planner.workers. The workers are an execution
+    setting: they change neither the plan nor the report's scenario (docs/method.md, section 9).
+    """
     workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")
+    if workers is None and scenario is not None:
+        workers = scenario.planner.workers
     if args.dask is not None:
         try:
             address, _ = parse_dask(args.dask)

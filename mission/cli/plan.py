@@ -64,7 +64,6 @@ def _scenario_with_overrides(args):
             ("order", args.order),
             ("seed", args.seed),
             ("sequencer", args.sequencer),
-            ("workers", args.workers),
             ("max_solves", args.max_solves),
         )
         if v is not None
@@ -83,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
 
     store = open_store(args, scenario)
-    executor = open_executor(args)
+    executor = open_executor(args, scenario)
     try:
         return _plan(args, scenario, executor, store)
     finally:

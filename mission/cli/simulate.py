@@ -111,7 +111,7 @@ def _simulate(args: argparse.Namespace, scenario):
     if args.plan is not None:
         scenario, plan = load_plan(args.plan, args.method, scenario=scenario)
     store = open_store(args, scenario)
-    executor = open_executor(args)
+    executor = open_executor(args, scenario)
     try:
         planner = MissionPlanner(
             scenario,

@@ -46,11 +46,14 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
             f"{', '.join(methods) or 'none'}); choose one with --method"
         )
     entry = methods[method]
-    if scenario is not None and _plan_relevant(scenario) != _plan_relevant(saved):
-        raise ScenarioError(
-            f"--plan {path}: planned for another scenario ({saved.name!r}: "
-            "its tasks, start or leg problem differ from --scenario's)"
-        )
+    if scenario is not None:
+        difference = _first_difference(_plan_relevant(saved), _plan_relevant(scenario))
+        if difference is not None:
+            field, planned, given = difference
+            raise ScenarioError(
+                f"--plan {path}: planned for another scenario ({saved.name!r}: {field} is "
+                f"{_short(planned)} there, {_short(given)} in --scenario's)"
+            )
     scenario = scenario or saved
     try:
         legs = [
@@ -63,9 +66,45 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     return scenario, plan
 
 
+# What does not make a plan another plan: the name, the closed loop's settings, and how the
+# planning ran (its processes, its solve budget). Workers, Dask, the leg store and progress bars
+# never change a plan (docs/method.md, section 9); only planner.workers is a scenario field.
+NOT_PLAN_IDENTITY = {"name": None, "simulation": None, "planner": ("workers", "max_solves")}
+
+
 def _plan_relevant(scenario: Scenario) -> dict:
+    """The scenario's plain data that a saved plan depends on: tasks, start, leg problem,
+    reward and the planner's settings (not those of NOT_PLAN_IDENTITY)."""
     data = scenario.to_dict()
-    return {key: value for key, value in data.items() if key not in ("name", "simulation")}
+    for key, fields in NOT_PLAN_IDENTITY.items():
+        if fields is None:
+            data.pop(key, None)
+        elif isinstance(data.get(key), dict):
+            data[key] = {k: v for k, v in data[key].items() if k not in fields}
+    return data
+
+
+def _first_difference(a, b, path: str = ""):
+    """(dotted path, a's value, b's value) of the first place where plain data a and b differ,
+    or None when they are equal."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b), key=str):
+            found = _first_difference(a.get(key), b.get(key), f"{path}.{key}" if path else key)
+            if found is not None:
+                return found
+        return None
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            found = _first_difference(x, y, f"{path}[{i}]")
+            if found is not None:
+                return found
+        return None
+    return None if a == b else (path, a, b)
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):

@@ -176,7 +176,8 @@ class Planner:
     sequencer: str = "ga"  # "ga" (the paper) or "dp" (exact dynamic programming, M <= 12)
     mean_speed: float = 0.06  # non-tensor baseline's TOA = distance / mean_speed [m/s]
     max_iterations: int = 20  # cap on tensor-evolution iterations
-    workers: int = 1  # processes computing independent tensor entries
+    workers: int = 1  # default of --workers: processes for batches of independent legs; an
+    # execution setting, never part of a plan or of a saved plan's identity (docs/method.md, 9)
     max_solves: int = 10_000  # the exhaustive tensor refuses to start above this many solves
     # the calibrated geometric estimate's TOA is lowered until this share of the computed legs
     # was faster than it (docs/method.md, section 4.3): smaller keeps it more optimistic

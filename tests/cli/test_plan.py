@@ -21,7 +21,7 @@ def _three_tasks(folder: Path) -> Path:
     return path
 
 
-WALL_TIMED = ("wall_s", "workers", "evolution_time_ratio_to_nontensor")
+WALL_TIMED = ("wall_s", "evolution_time_ratio_to_nontensor")
 
 
 def _without_wall_times(data):
@@ -63,7 +63,8 @@ def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
 
 
 def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, monkeypatch):
-    """Different hash seeds, OpenMP thread counts and worker counts: the same report."""
+    """Different hash seeds, OpenMP thread counts and worker counts: the same report (the
+    scenario block included: the workers are an execution setting), whose plan then flies."""
     scenario = _three_tasks(tmp_path)
     reports = []
     for run, (hash_seed, threads, workers) in enumerate((("0", "1", "1"), ("4711", "2", "2"))):
@@ -98,3 +99,18 @@ def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, mon
     assert sum(r["new_solves"] for r in history) == history[-1]["cumulative_solves"]
     assert all(r["new_solves"] == r["request_solves"] + r["fine_solves"] for r in history)
     assert _without_wall_times(reports[0]) == _without_wall_times(reports[1])
+    # As `make demo` then `mission simulate --scenario table1 --plan out/report.json`: the plan
+    # made on 2 workers is the scenario's plan.
+    flown = run_mission(
+        "simulate",
+        "--scenario",
+        str(scenario),
+        "--plan",
+        str(tmp_path / "report1.json"),
+        "--capture",
+        "pose",
+        "--no-store",
+        cwd=tmp_path,
+    )
+    assert flown.returncode == 0, flown.stderr
+    assert "trajectory solves 0" in flown.stdout

@@ -1,5 +1,6 @@
 """`mission simulate --plan report.json`: a saved plan is flown as saved, without re-planning."""
 
+import dataclasses
 import json
 import math
 
@@ -51,6 +52,16 @@ def test_a_report_without_the_method_or_of_another_scenario_is_refused(saved, tm
     assert main(["simulate", "--plan", str(bad), "--no-store"]) == 2
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith(f"mission: error: --plan {bad}: not a `mission plan --report` file")
+
+
+def test_execution_settings_do_not_make_another_plan(saved):
+    scenario, plan, path = saved
+    execution = dataclasses.replace(scenario.planner, workers=2, max_solves=50)
+    same, loaded = load_plan(path, "evolution", scenario=scenario.replace(planner=execution))
+    assert loaded.sequence == plan.sequence and same.planner.workers == 2
+    other = dataclasses.replace(scenario.planner, order=1)
+    with pytest.raises(ScenarioError, match=r"planner\.order is 2 there, 1 in --scenario's"):
+        load_plan(path, "evolution", scenario=scenario.replace(planner=other))
 
 
 # --- the command line -----------------------------------------------------------------------------
