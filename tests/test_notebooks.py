@@ -6,7 +6,8 @@ traceback. Then each notebook's printed lines are read back and checked against 
 told to look for: the leg is solved and meets its capture, cone and clearance; the three methods
 each produce a plan over the same tasks; the evolution plan is flown to the end with every grasp
 within the grasp distance and the rewards adding up; momentum is conserved while the base floats
-free; and every figure cell draws its figure (matplotlib's inline backend, as in Jupyter).
+free; every figure cell draws its figure (matplotlib's inline backend, as in Jupyter); and the
+cells that plan or simulate a mission show a progress bar (tqdm's widget, or its text bar).
 """
 
 import math
@@ -78,6 +79,25 @@ def figures(notebook) -> list[int]:
         for index, cell in enumerate(notebook.cells)
         for output in cell.get("outputs", [])
         if output.output_type == "display_data" and "image/png" in output.get("data", {})
+    ]
+
+
+def shows_progress(cell) -> bool:
+    """Whether a cell's outputs hold a progress bar: tqdm's widget, or its text bar on stderr."""
+    for output in cell.get("outputs", []):
+        if "application/vnd.jupyter.widget-view+json" in output.get("data", {}):
+            return True
+        if output.output_type == "stream" and output.name == "stderr" and "/s" in output.text:
+            return True  # a rate: "3.2it/s", "15.6s/s" (simulated seconds per second)
+    return False
+
+
+def long_cells(notebook) -> list[int]:
+    """The code cells that plan or simulate a mission (MissionPlanner(...).plan, simulate_mission)."""
+    return [
+        index
+        for index, cell in enumerate(notebook.cells)
+        if cell.cell_type == "code" and re.search(r"\.plan\(\)|simulate_mission\(", cell.source)
     ]
 
 
@@ -189,6 +209,11 @@ def test_notebook_runs_and_shows_its_results(name, monkeypatch):
     expected = figure_cells(notebook)
     assert expected, "every notebook draws something"
     assert figures(notebook) == expected, "a figure cell displayed no figure (or more than one)"
+    if name != "leg_solver.ipynb":  # one leg: no bar
+        cells = long_cells(notebook)
+        assert len(cells) == 2, "the planning cell and the simulation cell"
+        silent = [index for index in cells if not shows_progress(notebook.cells[index])]
+        assert not silent, f"cells {silent} plan or simulate without a progress bar"
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -182,8 +182,8 @@ def _children_ignore_sigint():
     handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         yield
-    finally:
-        signal.signal(signal.SIGINT, handler)
+    finally:  # (None: a handler installed outside Python; Python's own is the best guess)
+        signal.signal(signal.SIGINT, signal.default_int_handler if handler is None else handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 

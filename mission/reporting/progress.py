@@ -1,4 +1,11 @@
-"""Progress bars on stderr (tqdm), or a silent stand-in when progress is off."""
+"""Progress bars: tqdm's text bar on stderr in a terminal, its widget in Jupyter, or a silent
+stand-in when progress is off.
+
+In a Jupyter kernel (an IPython kernel) the bar is `tqdm.notebook`'s widget when ipywidgets is
+installed, else the text bar, which Jupyter also draws in place; a terminal gets the text bar on
+stderr. `progress_default()` is what "show progress unless told otherwise" means: on a terminal
+or in a notebook.
+"""
 
 from __future__ import annotations
 
@@ -19,9 +26,45 @@ class NoProgress:
 
 
 def progress_bar(enabled: bool, description: str, total):
-    """A tqdm bar on stderr when `enabled`, else a NoProgress."""
+    """A tqdm bar when `enabled` (the notebook's widget in Jupyter, text on stderr otherwise),
+    else a NoProgress."""
     if not enabled:
         return NoProgress()
+    if in_notebook() and _has_widgets():
+        from tqdm.notebook import tqdm
+
+        return tqdm(total=total, desc=description, leave=False, unit="it")
     from tqdm import tqdm
 
     return tqdm(total=total, desc=description, file=sys.stderr, leave=False, unit="it")
+
+
+def progress_default() -> bool:
+    """Whether to show progress when the caller does not say: on a terminal or in a notebook."""
+    return sys.stderr.isatty() or in_notebook()
+
+
+def in_notebook() -> bool:
+    """Whether this process is a Jupyter (IPython) kernel."""
+    shell = sys.modules.get("IPython")
+    if shell is None:
+        return False
+    ipython = shell.get_ipython()
+    return ipython is not None and "IPKernelApp" in getattr(ipython, "config", {})
+
+
+def close_bars() -> None:
+    """Closes every tqdm bar still open (an interrupted run's), so the next line starts clean."""
+    tqdm = sys.modules.get("tqdm")
+    if tqdm is None:
+        return
+    for bar in list(getattr(tqdm.tqdm, "_instances", ())):
+        bar.close()
+
+
+def _has_widgets() -> bool:
+    try:
+        import ipywidgets  # noqa: F401
+    except ImportError:
+        return False
+    return True
