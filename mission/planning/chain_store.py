@@ -29,6 +29,18 @@ def leg_value(leg: LegResult) -> float:
     return float(leg.reward) if leg.success else 0.0
 
 
+WINDOW_TABLE_CELLS = 2**21  # the largest dense table of window values kept (16 MB)
+
+
+def _codes(windows: np.ndarray, side: int) -> np.ndarray:
+    """Each row of `windows` (N, L) as one integer, base `side` (the first column most
+    significant)."""
+    codes = np.zeros(len(windows), dtype=np.int64)
+    for column in windows.T:
+        codes = codes * side + column
+    return codes
+
+
 class ChainStore:
     """Computed entries by chain; `leg_rewards` scores plans from them without dense arrays.
 
@@ -44,7 +56,10 @@ class ChainStore:
         self.geometric = np.asarray(geometric, float)
         self.entries: dict[tuple[int, ...], LegResult] = {}
         self.deepest: dict[tuple[int, ...], tuple[int, ...]] = {}  # suffix -> longest chain
-        self._trie: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._trie: tuple[np.ndarray, ...] | None = None
+        self._window_table: np.ndarray | None = None  # window_rewards of every window
+        self._context_codes: np.ndarray | None = None  # for context_flags
+        self.longest = 0  # the longest stored chain's length
 
     def __len__(self) -> int:
         return len(self.entries)
@@ -56,15 +71,17 @@ class ChainStore:
         """Stores a chain's entry; the first chain of the greatest length supplies "deeper"."""
         chain = tuple(chain)
         self.entries[chain] = leg
+        self.longest = max(self.longest, len(chain))
         for length in range(2, len(chain)):  # a length-1 suffix (b,) is the leg X0 -> b: not
             suffix = chain[-length:]  # the last leg of a longer chain ending with b
             if len(self.deepest.get(suffix, ())) < len(chain):
                 self.deepest[suffix] = chain
-        self._trie = None
+        self._trie = self._window_table = self._context_codes = None
 
     def set_geometric(self, geometric: np.ndarray) -> None:
         """Replaces the geometric estimates (M+1, M+1)."""
         self.geometric = np.asarray(geometric, float)
+        self._window_table = None
 
     # --- vectorised scoring ------------------------------------------------------------------
     def _build_trie(self) -> tuple[np.ndarray, ...]:
@@ -99,8 +116,70 @@ class ChainStore:
             )
         return child, entry, window, lower
 
+    def _arrays(self) -> tuple[np.ndarray, ...]:
+        if self._trie is None:
+            self._trie = self._build_trie()
+        return self._trie
+
+    def _walk(self, columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Walks suffixes back through the trie: `columns` (L, N) holds N task rows by column, the
+        last task in columns[-1], 0 = padding (at the front). Returns (node, alive): the deepest
+        stored suffix reached and whether every task of the row was found."""
+        child = self._arrays()[0]
+        links, side, sink = child.ravel(), child.shape[1], child.shape[0] - 1
+        node = np.zeros(columns.shape[1], dtype=np.intp)
+        alive = np.ones(columns.shape[1], dtype=bool)
+        for task in columns[::-1]:
+            step = links[node * side + task]
+            ok = alive & (step != sink)  # padding: child[node, 0] is the sink, a non-step
+            node = np.where(ok, step, node)
+            alive = ok | (alive & (task == 0))
+        return node, alive
+
+    def _window_values(self, columns, node, alive) -> np.ndarray:
+        _, _, window_value, lower_value = self._arrays()
+        value = np.where(alive, window_value[node], lower_value[node])
+        geometric = self.geometric[columns[-2], columns[-1]]
+        return np.where(np.isnan(value), geometric, value)
+
+    def window_rewards(self, windows: np.ndarray) -> np.ndarray:
+        """Rules 2-4 for legs read by their window alone: (N,) values of (N, K + 1) windows, the
+        last K + 1 tasks of a prefix (zero-padded at the front when the prefix is shorter).
+        Read from a dense table of every window where it has at most WINDOW_TABLE_CELLS cells."""
+        windows = np.asarray(windows, dtype=np.intp)
+        side = self.num_tasks + 1
+        if side ** (self.order + 1) <= WINDOW_TABLE_CELLS:
+            if self._window_table is None:
+                every = np.indices((side,) * (self.order + 1)).reshape(self.order + 1, -1)
+                self._window_table = self._window_values(every, *self._walk(every))
+            return self._window_table[_codes(windows, side)]
+        columns = np.ascontiguousarray(windows.T)
+        return self._window_values(columns, *self._walk(columns))
+
+    def context_flags(self, windows: np.ndarray) -> np.ndarray:
+        """(N,) True where a leg whose last K + 2 tasks are the row of `windows` (N, K + 2) may be
+        scored by rule 1 from a chain longer than its window: the row is a suffix of a stored
+        chain. Where False, the leg's value is `window_rewards` of its last K + 1 tasks. None
+        when no stored chain is longer than K + 1 (then no leg reads beyond its window)."""
+        if self.longest <= self.order + 1:
+            return None
+        windows = np.asarray(windows, dtype=np.intp)
+        side = self.num_tasks + 1
+        if float(side) ** (self.order + 2) < 2.0**62:
+            if self._context_codes is None:  # the suffixes of K + 2 tasks in the trie, coded
+                long = [c[-self.order - 2 :] for c in self.entries if len(c) > self.order + 1]
+                self._context_codes = np.unique(_codes(np.array(long, dtype=np.intp), side))
+            codes, found = _codes(windows, side), self._context_codes
+            place = np.minimum(np.searchsorted(found, codes), len(found) - 1)
+            return (found[place] == codes) & (windows[:, 0] != 0)
+        _, alive = self._walk(np.ascontiguousarray(windows.T))
+        return alive & (windows[:, 0] != 0)
+
     def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
         """Predicted reward of every leg of every (partial) plan, by the module's rule.
+
+        Each leg's window (rules 2-4) is one walk of K + 1 steps; rule 1 then walks on only the
+        legs whose suffix is still in the trie, so the cost follows the context actually stored.
 
         Args:
             sequences: (P, n) task indices, each row distinct tasks in visiting order, n <= M.
@@ -108,34 +187,35 @@ class ChainStore:
         Returns:
             (P, n) predicted leg rewards; column j is the leg into sequences[:, j].
         """
-        if self._trie is None:
-            self._trie = self._build_trie()
-        child, entry, window_value, lower_value = self._trie
         sequences = np.asarray(sequences, dtype=np.intp)
         count, n = sequences.shape
-        K, sink = self.order, len(entry) - 1
-        previous = np.zeros_like(sequences)
-        previous[:, 1:] = sequences[:, :-1]
-        result = self.geometric[previous, sequences].T  # work leg-major: (n, P), rows contiguous
-        tasks = np.ascontiguousarray(sequences.T)
-        links, side = child.ravel(), self.num_tasks + 1
-        node = np.zeros((n, count), dtype=np.intp)  # deepest stored suffix reached so far
-        alive = np.ones((n, count), dtype=bool)  # the walk is still inside the trie
-        window = np.full((n, count), np.nan)  # rules 2 and 3
-        longer = np.full((n, count), np.nan)  # rule 1
-        for d in range(n):  # suffix length d + 1 for legs j >= d: prepend task s_(j-d)
-            step = links[node[d:] * side + tasks[: n - d]]
-            ok = alive[d:] & (step != sink)
-            node[d:] = np.where(ok, step, node[d:])
-            alive[d:] = ok
-            if d <= K:  # the window of leg j has length min(j, K) + 1: legs d (d < K), d.. (d = K)
-                rows = slice(d, d + 1) if d < K else slice(d, n)
-                here = node[rows]
-                window[rows] = np.where(alive[rows], window_value[here], lower_value[here])
-            if d >= K:
-                if not ok.any():
-                    break
-                value = entry[node[d:]]
-                longer[d:] = np.where(ok & ~np.isnan(value), value, longer[d:])
-        result = np.where(np.isnan(window), result, window)
-        return np.where(np.isnan(longer), result, longer).T
+        K = self.order
+        padded = np.zeros((n + K, count), dtype=np.intp)  # leg-major: rows contiguous
+        padded[K:] = sequences.T
+        columns = np.stack([padded[i : i + n].ravel() for i in range(K + 1)])  # (K+1, n P)
+        node, alive = self._walk(columns)
+        values = self._window_values(columns, node, alive).reshape(n, count)
+        if self.longest > K + 1 and n > K + 1:
+            shape = (n, count)
+            self._longer_chains(padded[K:], node.reshape(shape), alive.reshape(shape), values)
+        return values.T
+
+    def _longer_chains(self, tasks, node, alive, values) -> None:
+        """Rule 1 beyond the window, in place on the leg-major (n, P) arrays: walks on from each
+        leg's full window, prepending earlier tasks (`tasks`, (n, P)) while the suffix is stored,
+        and takes the longest stored chain met."""
+        child, entry = self._arrays()[:2]
+        links, side, sink = child.ravel(), child.shape[1], child.shape[0] - 1
+        K = self.order
+        legs, rows = np.nonzero(alive[K + 1 :])
+        legs = legs + K + 1
+        node, back = node[legs, rows], legs - (K + 1)  # the next task to prepend is at `back`
+        while rows.size:
+            step = links[node * side + tasks[back, rows]]
+            ok = step != sink
+            rows, legs, node, back = rows[ok], legs[ok], step[ok], back[ok]
+            value = entry[node]
+            hit = ~np.isnan(value)
+            values[legs[hit], rows[hit]] = value[hit]
+            more = back > 0
+            rows, legs, node, back = rows[more], legs[more], node[more], back[more] - 1

@@ -6,11 +6,15 @@ hill climb of a share of each generation's children. It orders on any leg-reward
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
-from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
+from mission.planning.moves import neighbour_scores, neighbourhood
+from mission.planning.rewards import (
+    SequenceResult,
+    has_windows,
+    leg_reward_model,
+    total_rewards,
+)
 from mission.scenario.types import GeneticAlgorithm
 from mission.scenario.validation import validate_ga
 
@@ -76,40 +80,62 @@ def _mutate(children: np.ndarray, probability: float, rng: np.random.Generator) 
     return np.take_along_axis(children, index, axis=1)
 
 
-def _neighbourhood_moves(tasks: int) -> np.ndarray:
-    """Position permutations for every swap, inversion and insertion move."""
-    base = list(range(tasks))
-    moves = []
-    for first, second in itertools.permutations(range(tasks), 2):
-        low, high = min(first, second), max(first, second)
-        moves.append(base[:low] + base[low : high + 1][::-1] + base[high + 1 :])  # inversion
-        swapped = base.copy()
-        swapped[low], swapped[high] = high, low
-        moves.append(swapped)
-        inserted = base.copy()
-        inserted.insert(second, inserted.pop(first))
-        moves.append(inserted)
-    return np.unique(np.array(moves, dtype=np.intp).reshape(-1, tasks), axis=0)
-
-
 def _local_search(
     W, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
+    """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations).
+
+    Every step takes the best of all moves (the first in `moves` order among equals) while it
+    strictly improves. On a model with windows (`rewards.has_windows`) the moves are scored
+    incrementally (`moves.neighbour_scores`) and only those that may be the best are scored in
+    full, so the choices are those of scoring every neighbour in full."""
     sequences, fitness = sequences.copy(), fitness.copy()
     active, evaluations = np.arange(len(sequences)), 0
+    score = _incremental_scores if has_windows(W) else _full_scores
     while active.size:
-        neighbours = sequences[active][:, moves]
-        scores = total_rewards(W, neighbours.reshape(-1, sequences.shape[1]))
-        scores = scores.reshape(active.size, len(moves))
-        evaluations += scores.size
-        best_move = np.argmax(scores, axis=1)
-        best_score = scores[np.arange(active.size), best_move]
+        rows = sequences[active]
+        best_move, best_score = score(W, rows, fitness[active], moves)
+        evaluations += active.size * len(moves)
         better = best_score > fitness[active]
-        sequences[active[better]] = neighbours[better, best_move[better]]
+        sequences[active[better]] = np.take_along_axis(
+            rows[better], moves[best_move[better]], axis=1
+        )
         fitness[active[better]] = best_score[better]
         active = active[better]
     return sequences, fitness, evaluations
+
+
+def _full_scores(W, rows, fitness, moves) -> tuple[np.ndarray, np.ndarray]:
+    """The best move of each row and its score, every neighbour scored in full."""
+    scores = total_rewards(W, rows[:, moves].reshape(-1, rows.shape[1]))
+    scores = scores.reshape(len(rows), len(moves))
+    best_move = np.argmax(scores, axis=1)
+    return best_move, scores[np.arange(len(rows)), best_move]
+
+
+def _incremental_scores(W, rows, fitness, moves) -> tuple[np.ndarray, np.ndarray]:
+    """As `_full_scores`, from incremental scores: the neighbours whose score is unknown, and
+    those within rounding of the best, are scored in full; the best of those is the best move."""
+    legs = W.leg_rewards(rows)
+    scores, unknown, tolerance = neighbour_scores(W, rows, fitness, legs)
+    exact = np.full(scores.shape, -np.inf)
+    where = np.nonzero(unknown)
+    exact[where] = scores[where] = _rescore(W, rows, moves, where)
+    top = scores.max(axis=1)
+    hopeful = top + tolerance > fitness  # else no move can improve the row
+    near = (scores >= (top - tolerance)[:, None]) & hopeful[:, None] & ~unknown
+    where = np.nonzero(near)
+    exact[where] = _rescore(W, rows, moves, where)
+    best_move = np.argmax(exact, axis=1)
+    return best_move, np.where(hopeful, exact[np.arange(len(rows)), best_move], -np.inf)
+
+
+def _rescore(W, rows, moves, where) -> np.ndarray:
+    """Full scores of the neighbours (row, move) in `where`."""
+    row, move = where
+    if not row.size:
+        return np.zeros(0)
+    return total_rewards(W, np.take_along_axis(rows[row], moves[move], axis=1))
 
 
 def _breed(
@@ -219,7 +245,7 @@ def genetic_algorithm(
     if tasks == 1:
         return SequenceResult((1,), float(total_rewards(W, np.ones((1, 1), np.intp))[0]), 1, 0)
     rng = np.random.default_rng(seed)
-    moves = _neighbourhood_moves(tasks) if local_search_fraction > 0 else None
+    moves = neighbourhood(tasks) if local_search_fraction > 0 else None
     pool = _initial_pool(W, tasks, ga.population, rng)
     return _generations(W, pool, ga, moves, local_search_fraction, rng)
 

@@ -82,8 +82,22 @@ class DenseLegRewards:
         ]
         return np.stack(columns, axis=1) if columns else np.zeros((count, 0))
 
+    def window_rewards(self, windows: np.ndarray) -> np.ndarray:
+        """(N,) rewards of legs with the (N, K + 1) windows (zero-padded), W at the window."""
+        return self.W[tuple(np.asarray(windows, dtype=np.intp).T)]
+
+    def context_flags(self, windows: np.ndarray) -> None:
+        """None: a dense W reads nothing beyond the window."""
+        return None
+
     def dense(self) -> np.ndarray:
         return self.W
+
+
+def has_windows(model) -> bool:
+    """Whether a leg-reward model declares its legs' windows (`window_rewards` and
+    `context_flags`), which lets the GA's local search score moves incrementally."""
+    return hasattr(model, "window_rewards") and hasattr(model, "context_flags")
 
 
 def leg_reward_model(W) -> tuple:

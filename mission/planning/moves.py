@@ -1,0 +1,194 @@
+"""The memetic GA's neighbourhood (every swap, inversion and insertion move) and its incremental
+evaluation (docs/method.md, section 7).
+
+A move changes the tasks at positions lo..hi of a plan, so on a model whose leg values depend only
+on each leg's window (its last K + 1 tasks) it changes the values of the legs lo..hi + K alone, and
+most of those read a window that the plan already has, forwards (an insertion shifts a block) or
+backwards (an inversion reverses one). Per plan, the window values F (forwards) and R (backwards)
+are computed once, with their prefix sums; a move's new score is then the plan's score plus a few
+range sums and the values of the at most 2 K + 2 windows that straddle its ends. For every move,
+which legs it changes, and which of them read a forward range, a backward range or a new window,
+depends only on the move and M, so it is worked out once per (M, window width)
+(`MoveTable`), and a climb step costs O(K) per move instead of O(M).
+
+The models (`mission.planning.rewards`) say where that is exact: `context_flags` marks the legs
+whose last K + 2 tasks may be read by a longer chain (the chain store's rule 1, docs/method.md 4.3);
+a move whose new plan has such a leg at or after its first change is scored in full instead. The
+local search re-scores the best moves in full before choosing, so it makes the same choices as
+scoring every neighbour in full (`genetic.py`).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@functools.lru_cache(maxsize=16)
+def neighbourhood(tasks: int) -> np.ndarray:
+    """Position permutations of every swap, inversion and insertion move, distinct, sorted (the
+    order in which ties between equally good moves are broken)."""
+    base = list(range(tasks))
+    moves = []
+    for first, second in itertools.permutations(range(tasks), 2):
+        low, high = min(first, second), max(first, second)
+        moves.append(base[:low] + base[low : high + 1][::-1] + base[high + 1 :])  # inversion
+        swapped = base.copy()
+        swapped[low], swapped[high] = high, low
+        moves.append(swapped)
+        inserted = base.copy()
+        inserted.insert(second, inserted.pop(first))
+        moves.append(inserted)
+    moves = np.unique(np.array(moves, dtype=np.intp).reshape(-1, tasks), axis=0)
+    moves.flags.writeable = False
+    return moves
+
+
+@dataclass(frozen=True)
+class MoveTable:
+    """What each move does to the windows of width w of a plan of M tasks.
+
+    Leg p's window is the tasks at positions p - w + 1 .. p (positions < 0 are padding, M in the
+    tables). After the move, leg p reads the positions moves[:, p - w + 1 .. p] of the old plan.
+    Its new window is then an old leg's window (F, forwards), an old window reversed (R: R[q] is
+    the window of positions q + w - 1, ..., q), or neither ("explicit").
+
+    Attributes:
+        first: (moves,) the first position the move changes.
+        forward: runs (starts, stops, signs), each (moves, r), of the F values the move adds
+            (+1: a new leg reads F[q]) or removes (-1: leg p's window changes, F[p] leaves), as
+            [start, stop) ranges of F's prefix sums.
+        backward: runs of the R values the new legs read (R[q] for q in [start, stop)).
+        windows: (n, w) positions of the other new windows, each once.
+        explicit: (moves, e) the move's other new windows, as rows of `windows` (n: none).
+    """
+
+    first: np.ndarray
+    forward: tuple[np.ndarray, np.ndarray, np.ndarray]
+    backward: tuple[np.ndarray, np.ndarray, np.ndarray]
+    windows: np.ndarray
+    explicit: np.ndarray
+
+
+@functools.lru_cache(maxsize=16)
+def move_table(tasks: int, width: int) -> MoveTable:
+    moves = neighbourhood(tasks)
+    count = len(moves)
+    pad = np.full((count, width - 1), -1, dtype=np.intp)
+    extended = np.concatenate([pad, moves], axis=1)
+    view = np.lib.stride_tricks.sliding_window_view(extended, width, axis=1)  # (moves, M, w)
+    identity = np.arange(tasks)[:, None] - np.arange(width - 1, -1, -1)[None, :]
+    identity = np.where(identity < 0, -1, identity)
+    changed = np.any(view != identity[None], axis=2)
+    unpadded = (np.arange(tasks) >= width - 1)[None, :]
+    steps = np.diff(view, axis=2)
+    forward = changed & unpadded & np.all(steps == 1, axis=2)
+    backward = changed & unpadded & np.all(steps == -1, axis=2)
+    explicit = changed & ~forward & ~backward
+    last = view[..., -1]
+    forward_sign = -changed.astype(np.int8)
+    rows, legs = np.nonzero(forward)
+    forward_sign[rows, last[rows, legs]] += 1
+    backward_sign = np.zeros((count, max(0, tasks - width + 1)), dtype=np.int8)
+    rows, legs = np.nonzero(backward)
+    backward_sign[rows, last[rows, legs]] = 1
+    rows, legs = np.nonzero(explicit)
+    positions = view[rows, legs]
+    windows, which = np.unique(
+        np.where(positions < 0, tasks, positions), axis=0, return_inverse=True
+    )
+    per_move = np.bincount(rows, minlength=count)
+    rank = np.arange(len(rows)) - np.repeat(np.cumsum(per_move) - per_move, per_move)
+    index = np.full((count, max(1, int(per_move.max(initial=0)))), len(windows), dtype=np.intp)
+    index[rows, rank] = which.ravel()
+    first = np.argmax(moves != np.arange(tasks)[None, :], axis=1)
+    return MoveTable(first, _runs(forward_sign), _runs(backward_sign), windows, index)
+
+
+def _runs(signs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs of equal nonzero entries of each row of `signs` (moves, L): (starts, stops,
+    signs), each (moves, r), [start, stop) ranges, rows with fewer runs padded by (0, 0, 0)."""
+    count = len(signs)
+    padded = np.pad(signs, ((0, 0), (1, 1)))
+    edges = padded[:, 1:] != padded[:, :-1]  # a run starts or ends between two entries
+    rows, cuts = np.nonzero(edges)
+    begins = padded[rows, cuts + 1] != 0  # the entry after the cut is inside a run
+    rows, starts = rows[begins], cuts[begins]
+    per_move = np.bincount(rows, minlength=count)
+    size = max(1, int(per_move.max(initial=0)))
+    rank = np.arange(len(rows)) - np.repeat(np.cumsum(per_move) - per_move, per_move)
+    ends = np.nonzero(edges & (padded[:, :-1] != 0))  # cuts after a run's last entry
+    table = np.zeros((3, count, size), dtype=np.intp)
+    table[0, rows, rank] = starts
+    table[1, rows, rank] = ends[1]
+    table[2, rows, rank] = signs[rows, starts]
+    return table[0], table[1], table[2]
+
+
+def _changes(values, sequences, table: MoveTable, width: int):
+    """Per row of `sequences` (rows, M): the forward window values F (rows, M) under `values` (a
+    function of (N, width) windows), the change of the summed window values by each move
+    (rows, moves), and the largest magnitude summed (rows,), for the rounding bound."""
+    rows, tasks = sequences.shape
+    padded = np.concatenate([sequences, np.zeros((rows, 1), dtype=np.intp)], axis=1)  # M: pad
+    legs = np.arange(tasks)[:, None] - np.arange(width - 1, -1, -1)[None, :]
+    forward = values(padded[:, np.where(legs < 0, tasks, legs)].reshape(-1, width))
+    forward = forward.reshape(rows, tasks)
+    starts = np.arange(max(0, tasks - width + 1))[:, None] + np.arange(width - 1, -1, -1)[None, :]
+    backward = values(padded[:, starts].reshape(-1, width)).reshape(rows, len(starts))
+    new = values(padded[:, table.windows].reshape(-1, width)).reshape(rows, len(table.windows))
+    explicit = np.concatenate([new, np.zeros((rows, 1))], axis=1)[:, table.explicit]
+    change = explicit.sum(axis=2) + _run_sums(forward, table.forward)
+    change += _run_sums(backward, table.backward)
+    scale = np.abs(forward).sum(axis=1) + np.abs(backward).sum(axis=1)
+    return forward, change, scale + np.abs(explicit).sum(axis=2).max(axis=1)
+
+
+def _run_sums(values: np.ndarray, runs) -> np.ndarray:
+    """(rows, moves) signed sums of `values` (rows, L) over each move's runs."""
+    starts, stops, signs = runs
+    prefix = np.concatenate([np.zeros((len(values), 1)), np.cumsum(values, axis=1)], axis=1)
+    return ((prefix[:, stops] - prefix[:, starts]) * signs).sum(axis=2)
+
+
+def _tail_sums(values: np.ndarray) -> np.ndarray:
+    """(rows, M + 1) sums of values[:, p:] for p = 0..M."""
+    tails = np.cumsum(values[:, ::-1], axis=1)[:, ::-1]
+    return np.concatenate([tails, np.zeros((len(values), 1))], axis=1)
+
+
+def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.ndarray]:
+    """Scores of every move of `neighbourhood(M)` applied to each row of `sequences`.
+
+    Args:
+        model: a leg-reward model with `window_rewards` and `context_flags`.
+        sequences: (rows, M) plans; `fitness` (rows,) their scores; `legs` (rows, M) their legs'
+            values (model.leg_rewards).
+
+    Returns:
+        (scores, unknown, tolerance): (rows, moves) scores, off the full score of the new plan by
+        less than `tolerance` (rows,) (rounding) except where `unknown` (rows, moves) is True (a
+        leg of the new plan may read a longer chain: score it in full).
+    """
+    tasks, width = sequences.shape[1], model.order + 1
+    table = move_table(tasks, width)
+    forward, change, scale = _changes(model.window_rewards, sequences, table, width)
+    corrections = _tail_sums(legs - forward)  # rule 1 in the plan's legs, from `first` on
+    scores = fitness[:, None] + change - corrections[:, table.first]
+    if model.context_flags(np.zeros((0, width + 1), dtype=np.intp)) is None:
+        unknown = np.zeros(scores.shape, dtype=bool)  # no leg reads beyond its window
+    else:
+        unknown = _context_flags(model, sequences, move_table(tasks, width + 1), width + 1)
+    scale += np.abs(fitness) + np.abs(corrections).max(axis=1)
+    return scores, unknown, 1e-9 * (1.0 + scale)
+
+
+def _context_flags(model, sequences, table: MoveTable, width: int) -> np.ndarray:
+    """(rows, moves) True where the new plan has a leg at or after the move's first change whose
+    last K + 2 tasks `model.context_flags` marks (its value may not be its window's)."""
+    flag = lambda windows: model.context_flags(windows).astype(float)  # noqa: E731
+    forward, change, _ = _changes(flag, sequences, table, width)
+    return (_tail_sums(forward)[:, table.first] + change) > 0.5
