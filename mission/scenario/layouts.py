@@ -1,18 +1,23 @@
 """Seeded random layouts: tasks, obstacles and a start that make a valid, reachable scenario.
 
     scenario, text = random_layout(tasks=10, obstacles=3, seed=0)   # text: the scenario's YAML
+    scenario, text = random_layout(tasks=8, obstacles=3, seed=0, vehicle="spatial")
 
-Rules (on top of the validation every scenario file gets, which the layout is run through):
-    - obstacles: radius uniform in OBSTACLE_RADIUS [m]; each keep-out circle stays a body
-      diameter away from the table's edges (less the body radius) and from every other keep-out,
-      so the free space is connected and every point of it can be reached;
-    - start and tasks: inside the table less the body radius, outside every keep-out, at least
-      MIN_SPACING apart;
-    - every task has room for a capture pose: some approach heading puts the body's centre (at
-      mount offset + capture distance from the task) inside the table and outside every keep-out.
-
-The dimension comes from the scenario's workspace (x, y for the planar vehicle); only the planar
-vehicle's transfers exist today, so `vehicle="spatial"` is rejected by the scenario validation.
+Rules (on top of the validation every scenario file gets, which the layout is run through), in the
+vehicle's own workspace and dimension (planar: the 6 m x 3 m table; spatial: the free space
+[-4, 4] x [-4, 4] x [-2, 2] m), with the vehicle's body radius, margin, mount offset and capture
+distance (`mission.scenario.types`, VEHICLE_DEFAULTS):
+    - obstacles (circles / spheres): radius uniform in the vehicle's `LayoutRules.obstacle_radius`;
+      each keep-out (radius + body radius + margin, about the body centre) stays `gap` away from
+      every face of the body's box (the workspace less the body radius) and from every other
+      keep-out, so the keep-outs are disjoint and inside the box: the free space is connected and
+      every point of it can be reached;
+    - start and tasks: inside the body's box, outside every keep-out, at least `spacing` apart;
+    - every task has room for a capture pose: some approach direction puts the body's centre (at
+      mount offset + capture distance from the task) inside the box and outside every keep-out;
+      the spatial directions have roll 0 and |pitch| <= bounds.tilt_deg - PITCH_MARGIN_DEG (the
+      margin the spatial vehicle keeps its headings inside the tilt bound), so the pose is
+      reachable within the tilt limits.
 Coordinates are rounded to the millimetre before the checks, so the written file is what was
 checked.
 """
@@ -20,23 +25,53 @@ checked.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from mission.errors import ScenarioError
-from mission.scenario.loading import parse_scenario
-from mission.scenario.types import Capture, Scenario, Spacecraft, Workspace
+from mission.scenario.loading import parse_scenario, with_vehicle_defaults
+from mission.scenario.schema import from_plain
+from mission.scenario.types import Scenario
 from mission.scenario.validation import VEHICLES
 
-OBSTACLE_RADIUS = (0.10, 0.20)  # [m]
-MIN_SPACING = 0.30  # between tasks and the start [m]
-HEADINGS = 72  # approach headings tried for a capture pose (planar)
+
+@dataclass(frozen=True)
+class LayoutRules:
+    obstacle_radius: tuple[float, float]  # radius drawn uniformly in this range [m]
+    gap: float  # free channel between keep-outs, and between a keep-out and the box faces [m]
+    spacing: float  # least distance between two tasks, or a task and the start [m]
+
+
+RULES = {
+    # a body diameter (2 x 0.15 m) between keep-outs; tasks a body diameter apart
+    "planar": LayoutRules(obstacle_radius=(0.10, 0.20), gap=0.30, spacing=0.30),
+    # debris3d's spheres have radius 0.40 m; keep-outs of 0.80-1.00 m leave room for three of
+    # them in the 3.1 m of the body's z range; tasks a reach (mount 0.20 + capture 0.40 m) apart
+    "spatial": LayoutRules(obstacle_radius=(0.30, 0.50), gap=0.30, spacing=0.60),
+}
+HEADINGS = 72  # approach directions tried in the plane (planar), yaws tried (spatial)
+PITCHES = 11  # spatial: pitches tried, evenly over [-limit, limit]
+PITCH_MARGIN_DEG = 5.0  # spatial: capture pitch kept this far inside bounds.tilt_deg [deg]
 TRIES = 2000  # samples per object before the layout is declared impossible
 DECIMALS = 3  # [m] millimetres
 
 
 class LayoutError(ValueError):
-    """No valid layout could be drawn (too many objects for the table); one line."""
+    """No valid layout could be drawn (too many objects for the workspace); one line."""
+
+
+def vehicle_defaults(vehicle: str) -> Scenario:
+    """A scenario of `vehicle` with every default (VEHICLE_DEFAULTS applied), not validated:
+    the workspace, spacecraft, capture and bounds a layout is drawn for."""
+    dims = 3 if vehicle == "spatial" else 2
+    data = {
+        "name": "defaults",
+        "vehicle": vehicle,
+        "start": {"position": [0.0] * dims},
+        "tasks": [{"id": 1, "position": [0.0] * dims}],
+    }
+    return from_plain(Scenario, with_vehicle_defaults(data))
 
 
 def random_layout(
@@ -45,37 +80,33 @@ def random_layout(
     """Draws a valid layout and returns it as a validated Scenario and its YAML text.
 
     Raises:
-        LayoutError: a count is out of range, or the objects do not fit on the table.
-        ScenarioError: the layout fails the scenario validation (e.g. an unavailable vehicle).
+        LayoutError: a count or the vehicle is out of range, or the objects do not fit.
+        ScenarioError: the layout fails the scenario validation.
     """
     if vehicle not in VEHICLES:
         raise LayoutError(f"--vehicle: unknown {vehicle!r} (expected one of {', '.join(VEHICLES)})")
-    if vehicle != "planar":
-        raise LayoutError(
-            f"--vehicle {vehicle}: random layouts are not available yet (planar only)"
-        )
     if tasks < 1:
         raise LayoutError(f"--tasks: must be >= 1, got {tasks}")
     if obstacles < 0:
         raise LayoutError(f"--obstacles: must be >= 0, got {obstacles}")
     rng = np.random.default_rng(seed)
-    box = _free_box(Workspace(), Spacecraft())
-    placed = _place_obstacles(rng, box, obstacles)
-    keep_outs = [(c, r + Spacecraft().body_radius + Spacecraft().margin) for c, r in placed]
-    points = _place_points(rng, box, keep_outs, tasks + 1)
-    name = f"random-m{tasks}-o{obstacles}-s{seed}"
+    defaults, rules = vehicle_defaults(vehicle), RULES[vehicle]
+    box = _free_box(defaults)
+    placed = _place_obstacles(rng, box, obstacles, defaults, rules)
+    extra = defaults.spacecraft.body_radius + defaults.spacecraft.margin
+    keep_outs = [(c, r + extra) for c, r in placed]
+    directions = _capture_offsets(defaults)
+    points = _place_points(rng, box, keep_outs, tasks + 1, rules.spacing, directions)
+    name = f"random-m{tasks}-o{obstacles}-s{seed}" + ("" if vehicle == "planar" else f"-{vehicle}")
     text = _yaml(name, vehicle, points[0], points[1:], placed, (tasks, obstacles, seed))
     return parse_scenario(text, source=f"{name}.yaml"), text
 
 
-def _free_box(workspace: Workspace, spacecraft: Spacecraft) -> np.ndarray:
-    """(dims, 2) bounds of the body centre: the table less the body radius."""
-    r = spacecraft.body_radius
-    extents = [
-        getattr(workspace, axis)
-        for axis in ("x", "y", "z")
-        if getattr(workspace, axis, None) is not None
-    ]
+def _free_box(defaults: Scenario) -> np.ndarray:
+    """(dims, 2) bounds of the body centre: the workspace less the body radius."""
+    r = defaults.spacecraft.body_radius
+    workspace = defaults.workspace
+    extents = [e for e in (workspace.x, workspace.y, workspace.z) if e is not None]
     return np.array([[lo + r, hi - r] for lo, hi in extents])
 
 
@@ -83,18 +114,17 @@ def _uniform(rng, box) -> np.ndarray:
     return np.round(rng.uniform(box[:, 0], box[:, 1]), DECIMALS)
 
 
-def _place_obstacles(rng, box, count: int) -> list[tuple[np.ndarray, float]]:
-    spacecraft = Spacecraft()
-    gap = 2 * spacecraft.body_radius  # a body diameter between keep-outs and from the edges
-    extra = spacecraft.body_radius + spacecraft.margin
+def _place_obstacles(rng, box, count: int, defaults, rules) -> list[tuple[np.ndarray, float]]:
+    gap = rules.gap
+    extra = defaults.spacecraft.body_radius + defaults.spacecraft.margin
     placed: list[tuple[np.ndarray, float]] = []
     for index in range(count):
         for _ in range(TRIES):
-            radius = round(float(rng.uniform(*OBSTACLE_RADIUS)), DECIMALS)
+            radius = round(float(rng.uniform(*rules.obstacle_radius)), DECIMALS)
             keep_out = radius + extra
             inner = box + np.array([keep_out + gap, -(keep_out + gap)])
             if np.any(inner[:, 0] >= inner[:, 1]):
-                raise LayoutError(f"--obstacles: obstacle {index} does not fit on the table")
+                raise LayoutError(f"--obstacles: obstacle {index} does not fit in the workspace")
             center = _uniform(rng, inner)
             if all(math.dist(center, c) >= keep_out + r + extra + gap for c, r in placed):
                 placed.append((center, radius))
@@ -104,7 +134,7 @@ def _place_obstacles(rng, box, count: int) -> list[tuple[np.ndarray, float]]:
     return placed
 
 
-def _place_points(rng, box, keep_outs, count: int) -> list[np.ndarray]:
+def _place_points(rng, box, keep_outs, count: int, spacing, offsets) -> list[np.ndarray]:
     """The start, then the tasks: free points with room for a capture pose."""
     points: list[np.ndarray] = []
     for index in range(count):
@@ -112,9 +142,9 @@ def _place_points(rng, box, keep_outs, count: int) -> list[np.ndarray]:
             p = _uniform(rng, box)
             if not _free(p, box, keep_outs):
                 continue
-            if any(math.dist(p, q) < MIN_SPACING for q in points):
+            if any(math.dist(p, q) < spacing for q in points):
                 continue
-            if index > 0 and not _has_capture_pose(p, box, keep_outs):
+            if index > 0 and not any(_free(p - offset, box, keep_outs) for offset in offsets):
                 continue
             points.append(p)
             break
@@ -131,13 +161,19 @@ def _free(p, box, keep_outs) -> bool:
     return inside and all(math.dist(p, c) >= r for c, r in keep_outs)
 
 
-def _has_capture_pose(p, box, keep_outs) -> bool:
-    reach = Spacecraft().mount_offset + Capture().distance
-    for angle in np.linspace(0.0, 2 * math.pi, HEADINGS, endpoint=False):
-        body = p - reach * np.array([math.cos(angle), math.sin(angle)])  # approaching along angle
-        if _free(body, box, keep_outs):
-            return True
-    return False
+def _capture_offsets(defaults: Scenario) -> list[np.ndarray]:
+    """Task minus body centre of the capture poses tried: the reach (mount offset + capture
+    distance) along each approach direction (spatial: roll 0, pitch within the tilt limits)."""
+    reach = defaults.spacecraft.mount_offset + defaults.capture.distance
+    yaws = np.linspace(0.0, 2 * math.pi, HEADINGS, endpoint=False)
+    if defaults.vehicle == "planar":
+        return [reach * np.array([math.cos(yaw), math.sin(yaw)]) for yaw in yaws]
+    limit = math.radians(defaults.bounds.tilt_deg - PITCH_MARGIN_DEG)
+    return [
+        reach * np.array([math.cos(y) * math.cos(p), math.sin(y) * math.cos(p), -math.sin(p)])
+        for p in np.linspace(-limit, limit, PITCHES)
+        for y in yaws[::2]
+    ]
 
 
 def _yaml(name, vehicle, start, tasks, obstacles, recipe) -> str:
@@ -145,13 +181,14 @@ def _yaml(name, vehicle, start, tasks, obstacles, recipe) -> str:
         return "[" + ", ".join(f"{float(x):.3f}" for x in p) + "]"
 
     count, holes, seed = recipe
+    attitude = "0.0}   # [m], [rad]" if vehicle == "planar" else "[0.0, 0.0, 0.0]}   # [m], [rad]"
     lines = [
         f"# Random layout: mission scenario random --tasks {count} --obstacles {holes} "
         f"--seed {seed} --vehicle {vehicle}",
         "# Every parameter not listed takes its default from mission/scenario/types.py.",
         f"name: {name}",
         f"vehicle: {vehicle}",
-        f"start: {{position: {point(start)}, attitude: 0.0}}   # [m], [rad]; at rest",
+        f"start: {{position: {point(start)}, attitude: {attitude}; at rest",
         "tasks:                     # task points [m]",
         *[f"  - {{id: {i}, position: {point(p)}}}" for i, p in enumerate(tasks, start=1)],
     ]
@@ -161,4 +198,4 @@ def _yaml(name, vehicle, start, tasks, obstacles, recipe) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["LayoutError", "ScenarioError", "random_layout"]
+__all__ = ["LayoutError", "LayoutRules", "RULES", "ScenarioError", "random_layout"]
