@@ -30,6 +30,7 @@ def leg_value(leg: LegResult) -> float:
 
 
 WINDOW_TABLE_CELLS = 2**21  # the largest dense table of window values kept (16 MB)
+CONTEXT_TABLE_CELLS = 2**24  # the largest dense table of context flags kept (16 MB)
 
 
 def _codes(windows: np.ndarray, side: int) -> np.ndarray:
@@ -58,7 +59,7 @@ class ChainStore:
         self.deepest: dict[tuple[int, ...], tuple[int, ...]] = {}  # suffix -> longest chain
         self._trie: tuple[np.ndarray, ...] | None = None
         self._window_table: np.ndarray | None = None  # window_rewards of every window
-        self._context_codes: np.ndarray | None = None  # for context_flags
+        self._context_table: np.ndarray | None = None  # context_flags of every window
         self.longest = 0  # the longest stored chain's length
 
     def __len__(self) -> int:
@@ -76,7 +77,7 @@ class ChainStore:
             suffix = chain[-length:]  # the last leg of a longer chain ending with b
             if len(self.deepest.get(suffix, ())) < len(chain):
                 self.deepest[suffix] = chain
-        self._trie = self._window_table = self._context_codes = None
+        self._trie = self._window_table = self._context_table = None
 
     def set_geometric(self, geometric: np.ndarray) -> None:
         """Replaces the geometric estimates (M+1, M+1)."""
@@ -165,13 +166,12 @@ class ChainStore:
             return None
         windows = np.asarray(windows, dtype=np.intp)
         side = self.num_tasks + 1
-        if float(side) ** (self.order + 2) < 2.0**62:
-            if self._context_codes is None:  # the suffixes of K + 2 tasks in the trie, coded
+        if side ** (self.order + 2) <= CONTEXT_TABLE_CELLS:
+            if self._context_table is None:  # True at the suffixes of K + 2 tasks in the trie
                 long = [c[-self.order - 2 :] for c in self.entries if len(c) > self.order + 1]
-                self._context_codes = np.unique(_codes(np.array(long, dtype=np.intp), side))
-            codes, found = _codes(windows, side), self._context_codes
-            place = np.minimum(np.searchsorted(found, codes), len(found) - 1)
-            return (found[place] == codes) & (windows[:, 0] != 0)
+                self._context_table = np.zeros(side ** (self.order + 2), dtype=bool)
+                self._context_table[_codes(np.array(long, dtype=np.intp), side)] = True
+            return self._context_table[_codes(windows, side)] & (windows[:, 0] != 0)
         _, alive = self._walk(np.ascontiguousarray(windows.T))
         return alive & (windows[:, 0] != 0)
 

@@ -8,13 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from mission.planning.moves import neighbour_scores, neighbourhood
-from mission.planning.rewards import (
-    SequenceResult,
-    has_windows,
-    leg_reward_model,
-    total_rewards,
-)
+from mission.planning.local_search import Climbs
+from mission.planning.moves import neighbourhood
+from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
 from mission.scenario.types import GeneticAlgorithm
 from mission.scenario.validation import validate_ga
 
@@ -80,64 +76,6 @@ def _mutate(children: np.ndarray, probability: float, rng: np.random.Generator) 
     return np.take_along_axis(children, index, axis=1)
 
 
-def _local_search(
-    W, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations).
-
-    Every step takes the best of all moves (the first in `moves` order among equals) while it
-    strictly improves. On a model with windows (`rewards.has_windows`) the moves are scored
-    incrementally (`moves.neighbour_scores`) and only those that may be the best are scored in
-    full, so the choices are those of scoring every neighbour in full."""
-    sequences, fitness = sequences.copy(), fitness.copy()
-    active, evaluations = np.arange(len(sequences)), 0
-    score = _incremental_scores if has_windows(W) else _full_scores
-    while active.size:
-        rows = sequences[active]
-        best_move, best_score = score(W, rows, fitness[active], moves)
-        evaluations += active.size * len(moves)
-        better = best_score > fitness[active]
-        sequences[active[better]] = np.take_along_axis(
-            rows[better], moves[best_move[better]], axis=1
-        )
-        fitness[active[better]] = best_score[better]
-        active = active[better]
-    return sequences, fitness, evaluations
-
-
-def _full_scores(W, rows, fitness, moves) -> tuple[np.ndarray, np.ndarray]:
-    """The best move of each row and its score, every neighbour scored in full."""
-    scores = total_rewards(W, rows[:, moves].reshape(-1, rows.shape[1]))
-    scores = scores.reshape(len(rows), len(moves))
-    best_move = np.argmax(scores, axis=1)
-    return best_move, scores[np.arange(len(rows)), best_move]
-
-
-def _incremental_scores(W, rows, fitness, moves) -> tuple[np.ndarray, np.ndarray]:
-    """As `_full_scores`, from incremental scores: the neighbours whose score is unknown, and
-    those within rounding of the best, are scored in full; the best of those is the best move."""
-    legs = W.leg_rewards(rows)
-    scores, unknown, tolerance = neighbour_scores(W, rows, fitness, legs)
-    exact = np.full(scores.shape, -np.inf)
-    where = np.nonzero(unknown)
-    exact[where] = scores[where] = _rescore(W, rows, moves, where)
-    top = scores.max(axis=1)
-    hopeful = top + tolerance > fitness  # else no move can improve the row
-    near = (scores >= (top - tolerance)[:, None]) & hopeful[:, None] & ~unknown
-    where = np.nonzero(near)
-    exact[where] = _rescore(W, rows, moves, where)
-    best_move = np.argmax(exact, axis=1)
-    return best_move, np.where(hopeful, exact[np.arange(len(rows)), best_move], -np.inf)
-
-
-def _rescore(W, rows, moves, where) -> np.ndarray:
-    """Full scores of the neighbours (row, move) in `where`."""
-    row, move = where
-    if not row.size:
-        return np.zeros(0)
-    return total_rewards(W, np.take_along_axis(rows[row], moves[move], axis=1))
-
-
 def _breed(
     pool: np.ndarray,
     fitness: np.ndarray,
@@ -167,20 +105,18 @@ def _breed(
 def _score_children(
     W,
     children: np.ndarray,
-    moves: np.ndarray | None,
+    climbs: Climbs | None,
     fraction: float,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, int]:
     """Rewards of ``children`` (a random ``fraction`` hill-climbed in place) and the
     number of evaluations used. Climbs run in batches of about 2**16 neighbours."""
     fitness, evaluations = total_rewards(W, children), len(children)
-    if moves is None:
+    if climbs is None:
         return fitness, evaluations
     chosen = np.flatnonzero(rng.random(len(children)) < fraction)
-    for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(moves) // 2**16))):
-        children[batch], fitness[batch], used = _local_search(
-            W, children[batch], fitness[batch], moves
-        )
+    for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(climbs.moves) // 2**16))):
+        children[batch], fitness[batch], used = climbs.climb(children[batch], fitness[batch])
         evaluations += used
     return fitness, evaluations
 
@@ -197,6 +133,7 @@ def genetic_algorithm(
     stall_generations: int = 60,
     seed: int = 0,
     local_search_fraction: float = 0.1,
+    initial_population=None,
 ) -> SequenceResult:
     """Permutation genetic algorithm over task orders (optionally memetic).
 
@@ -223,6 +160,10 @@ def genetic_algorithm(
         stall_generations: Generations without improvement before stopping, >= 1.
         seed: Seed for ``numpy.random.default_rng``; equal seeds give equal results.
         local_search_fraction: Probability in ``[0, 1]`` that a child is hill-climbed.
+        initial_population: Optional ``(P0, M)`` permutations of ``1..M`` (e.g. the
+            ``population`` of an earlier run on similar predictions) that start the first
+            generation in place of the greedy individual and the first random ones (the first
+            ``population`` of them if there are more).
 
     Returns:
         The best sequence found; ``evaluations`` includes local-search neighbours.
@@ -245,12 +186,28 @@ def genetic_algorithm(
     if tasks == 1:
         return SequenceResult((1,), float(total_rewards(W, np.ones((1, 1), np.intp))[0]), 1, 0)
     rng = np.random.default_rng(seed)
-    moves = neighbourhood(tasks) if local_search_fraction > 0 else None
+    climbs = Climbs(W, neighbourhood(tasks)) if local_search_fraction > 0 else None
     pool = _initial_pool(W, tasks, ga.population, rng)
-    return _generations(W, pool, ga, moves, local_search_fraction, rng)
+    if initial_population is not None:
+        given = _permutations(initial_population, tasks)[: ga.population]
+        pool[: len(given)] = given
+    return _generations(W, pool, ga, climbs, local_search_fraction, rng)
 
 
-def _generations(W, pool, ga, moves, local_search_fraction: float, rng) -> SequenceResult:
+def _permutations(rows, tasks: int) -> np.ndarray:
+    """`rows` as a (P, M) integer array of permutations of 1..M; ValueError naming it if not."""
+    array = np.asarray(rows)
+    name = "genetic_algorithm.initial_population"
+    if array.ndim != 2 or array.shape[1] != tasks or not array.shape[0]:
+        raise ValueError(f"{name}: must have shape (P, {tasks}), P >= 1, got {array.shape}")
+    if not np.issubdtype(array.dtype, np.integer) or np.any(
+        np.sort(array, axis=1) != np.arange(1, tasks + 1)
+    ):
+        raise ValueError(f"{name}: every row must be a permutation of 1..{tasks}")
+    return array.astype(np.intp)
+
+
+def _generations(W, pool, ga, climbs, local_search_fraction: float, rng) -> SequenceResult:
     """Runs the generations from `pool` until the cap or the stall; returns the best seen."""
     fitness = total_rewards(W, pool)
     evaluations, stall, generation, best = len(pool), 0, 0, int(np.argmax(fitness))
@@ -267,15 +224,21 @@ def _generations(W, pool, ga, moves, local_search_fraction: float, rng) -> Seque
             ga.mutation_probability,
             rng,
         )
-        child_fitness, used = _score_children(W, children, moves, local_search_fraction, rng)
+        child_fitness, used = _score_children(W, children, climbs, local_search_fraction, rng)
         evaluations += used
         pool = np.concatenate([pool[elites], children])
         fitness = np.concatenate([fitness[elites], child_fitness])
         best = int(np.argmax(fitness))
         if fitness[best] > best_reward:
             best_sequence, best_reward, stall = pool[best].copy(), fitness[best], 0
+    population = pool[np.argsort(-fitness, kind="stable")]
+    population.flags.writeable = False
     return SequenceResult(
-        tuple(int(task) for task in best_sequence), float(best_reward), evaluations, generation
+        tuple(int(task) for task in best_sequence),
+        float(best_reward),
+        evaluations,
+        generation,
+        population,
     )
 
 

@@ -62,14 +62,17 @@ class MoveTable:
             (+1: a new leg reads F[q]) or removes (-1: leg p's window changes, F[p] leaves), as
             [start, stop) ranges of F's prefix sums.
         backward: runs of the R values the new legs read (R[q] for q in [start, stop)).
-        windows: (n, w) positions of the other new windows, each once.
-        explicit: (moves, e) the move's other new windows, as rows of `windows` (n: none).
+        positions: (M + (M - w + 1) + n, w) the windows to evaluate per plan: F's, R's, then
+            the n other new windows (each once), rows [backward_end, ...).
+        explicit: (moves, e) each move's other new windows, as rows of positions[backward_end:]
+            (n: none).
     """
 
     first: np.ndarray
     forward: tuple[np.ndarray, np.ndarray, np.ndarray]
     backward: tuple[np.ndarray, np.ndarray, np.ndarray]
-    windows: np.ndarray
+    positions: np.ndarray
+    backward_end: int
     explicit: np.ndarray
 
 
@@ -105,7 +108,10 @@ def move_table(tasks: int, width: int) -> MoveTable:
     index = np.full((count, max(1, int(per_move.max(initial=0)))), len(windows), dtype=np.intp)
     index[rows, rank] = which.ravel()
     first = np.argmax(moves != np.arange(tasks)[None, :], axis=1)
-    return MoveTable(first, _runs(forward_sign), _runs(backward_sign), windows, index)
+    reverse = np.arange(max(0, tasks - width + 1))[:, None] + np.arange(width - 1, -1, -1)
+    positions = np.concatenate([np.where(identity < 0, tasks, identity), reverse, windows])
+    runs = _runs(forward_sign), _runs(backward_sign)
+    return MoveTable(first, *runs, positions, tasks + len(reverse), index)
 
 
 def _runs(signs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,27 +137,27 @@ def _runs(signs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _changes(values, sequences, table: MoveTable, width: int):
     """Per row of `sequences` (rows, M): the forward window values F (rows, M) under `values` (a
     function of (N, width) windows), the change of the summed window values by each move
-    (rows, moves), and the largest magnitude summed (rows,), for the rounding bound."""
+    (rows, moves), and a bound on the magnitudes summed (rows,), for the rounding bound."""
     rows, tasks = sequences.shape
     padded = np.concatenate([sequences, np.zeros((rows, 1), dtype=np.intp)], axis=1)  # M: pad
-    legs = np.arange(tasks)[:, None] - np.arange(width - 1, -1, -1)[None, :]
-    forward = values(padded[:, np.where(legs < 0, tasks, legs)].reshape(-1, width))
-    forward = forward.reshape(rows, tasks)
-    starts = np.arange(max(0, tasks - width + 1))[:, None] + np.arange(width - 1, -1, -1)[None, :]
-    backward = values(padded[:, starts].reshape(-1, width)).reshape(rows, len(starts))
-    new = values(padded[:, table.windows].reshape(-1, width)).reshape(rows, len(table.windows))
-    explicit = np.concatenate([new, np.zeros((rows, 1))], axis=1)[:, table.explicit]
-    change = explicit.sum(axis=2) + _run_sums(forward, table.forward)
-    change += _run_sums(backward, table.backward)
-    scale = np.abs(forward).sum(axis=1) + np.abs(backward).sum(axis=1)
-    return forward, change, scale + np.abs(explicit).sum(axis=2).max(axis=1)
+    every = values(padded[:, table.positions].reshape(-1, width)).reshape(rows, -1)
+    forward, backward = every[:, :tasks], every[:, tasks : table.backward_end]
+    explicit = np.concatenate([every[:, table.backward_end :], np.zeros((rows, 1))], axis=1)
+    change = _run_sums(forward, table.forward) + _run_sums(backward, table.backward)
+    for column in table.explicit.T:  # a few columns: faster than a reduction over them
+        change += explicit[:, column]
+    bound = np.abs(every).max(axis=1) * (2 * tasks + table.explicit.shape[1])
+    return forward, change, bound
 
 
 def _run_sums(values: np.ndarray, runs) -> np.ndarray:
     """(rows, moves) signed sums of `values` (rows, L) over each move's runs."""
     starts, stops, signs = runs
     prefix = np.concatenate([np.zeros((len(values), 1)), np.cumsum(values, axis=1)], axis=1)
-    return ((prefix[:, stops] - prefix[:, starts]) * signs).sum(axis=2)
+    total = np.zeros((len(values), len(starts)))
+    for start, stop, sign in zip(starts.T, stops.T, signs.T):
+        total += (prefix[:, stop] - prefix[:, start]) * sign
+    return total
 
 
 def _tail_sums(values: np.ndarray) -> np.ndarray:

@@ -36,12 +36,16 @@ class SequenceResult:
             :func:`sequence_rewards`).
         evaluations: Number of complete-sequence fitness evaluations performed.
         generations: Genetic-algorithm generations run (``0`` for DP / brute force).
+        population: The GA's last population, best first ((P, M) read-only array), to start a
+            later run from (`genetic_algorithm(..., initial_population=...)`); None for DP and
+            brute force. Not compared.
     """
 
     sequence: tuple[int, ...]
     reward: float
     evaluations: int
     generations: int
+    population: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
 class DenseLegRewards:

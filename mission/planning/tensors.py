@@ -192,6 +192,15 @@ class EffectivenessTensors:
         """(P, n) predicted rewards of the legs of (P, n) partial plans, as `predict_in_plan`."""
         return self.store.leg_rewards(sequences)
 
+    def window_rewards(self, windows: np.ndarray) -> np.ndarray:
+        """Rules 2-4 of the legs read by their window alone (`ChainStore.window_rewards`): with
+        `context_flags`, what lets the GA score its moves incrementally (rewards.has_windows)."""
+        return self.store.window_rewards(windows)
+
+    def context_flags(self, windows: np.ndarray) -> np.ndarray | None:
+        """Where a leg may read more than its window (`ChainStore.context_flags`)."""
+        return self.store.context_flags(windows)
+
     def _geometric_rewards(self) -> np.ndarray:
         side = self.num_tasks + 1
         geometric = np.zeros((side, side))

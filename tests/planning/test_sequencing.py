@@ -1,13 +1,23 @@
 """Tests for mission.planning.rewards: reward evaluation, exact optimisers and the GA."""
 
+import dataclasses
 import itertools
 
 import numpy as np
 import pytest
 
+from mission.planning import local_search
+from mission.planning.chain_store import ChainStore
 from mission.planning.exact import brute_force, dynamic_programming
 from mission.planning.genetic import genetic_algorithm
-from mission.planning.rewards import SequenceResult, leg_indices, sequence_rewards
+from mission.planning.moves import neighbour_scores, neighbourhood
+from mission.planning.rewards import (
+    DenseLegRewards,
+    SequenceResult,
+    leg_indices,
+    sequence_rewards,
+    total_rewards,
+)
 
 
 def random_weights(tasks: int, order: int, seed: int) -> np.ndarray:
@@ -249,3 +259,132 @@ def test_invalid_ga_options_raise(options, name):
 def test_leg_indices_rejects_bad_order():
     with pytest.raises(ValueError, match="order"):
         leg_indices((1, 2), order=0)
+
+
+# --- incremental local search ---------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class StoredLeg:
+    """What the chain store reads of a solved leg."""
+
+    success: bool
+    reward: float
+
+
+def random_store(tasks: int, order: int, seed: int, plans: int = 6) -> ChainStore:
+    """A chain store as the evolution leaves it: every leg from X0, random order-K chains with
+    their prefixes, some failed, and whole fine-planned plans with every prefix (long chains)."""
+    rng = np.random.default_rng(seed)
+    store = ChainStore(tasks, order, rng.uniform(20.0, 90.0, (tasks + 1, tasks + 1)))
+    chains = [tuple(int(t) + 1 for t in rng.permutation(tasks)[: order + 1]) for _ in range(tasks)]
+    chains += [tuple(int(t) + 1 for t in rng.permutation(tasks)) for _ in range(plans)]
+    chains += [(t,) for t in range(1, tasks + 1)]
+    for chain in chains:
+        for length in range(1, len(chain) + 1):
+            if chain[:length] not in store:
+                leg = StoredLeg(bool(rng.random() > 0.1), float(rng.uniform(10.0, 80.0)))
+                store.add(chain[:length], leg)
+    return store
+
+
+def near_plans(store: ChainStore, rng, count: int) -> np.ndarray:
+    """Random plans, and stored plans with a few tasks swapped (their legs read long chains)."""
+    tasks = store.num_tasks
+    plans = [rng.permutation(tasks) + 1 for _ in range(count)]
+    stored = [np.array(c) for c in store.entries if len(c) == tasks]
+    for plan in stored:
+        swapped = plan.copy()
+        a, b = rng.choice(tasks, 2, replace=False)
+        swapped[[a, b]] = swapped[[b, a]]
+        plans += [plan, swapped]
+    return np.array(plans, dtype=np.intp)
+
+
+@pytest.mark.parametrize(
+    ("order", "kind"), [(1, "dense"), (2, "dense"), (3, "dense"), (1, "store"), (2, "store")]
+)
+def test_incremental_move_scores_are_the_full_scores(order, kind):
+    """Every move's incremental score is within its tolerance of scoring the new plan in full,
+    except the moves flagged unknown (a longer stored chain may be read); on the stores, some
+    moves are flagged and far more are not."""
+    tasks, rng = 9, np.random.default_rng(order)
+    if kind == "dense":
+        model = DenseLegRewards(random_weights(tasks, order, seed=order))
+        plans = np.array([rng.permutation(tasks) + 1 for _ in range(12)])
+    else:
+        model = random_store(tasks, order, seed=order)
+        plans = near_plans(model, rng, 12)
+    moves = neighbourhood(tasks)
+    legs = model.leg_rewards(plans)
+    scores, unknown, tolerance = neighbour_scores(model, plans, legs.sum(axis=1), legs)
+    full = total_rewards(model, plans[:, moves].reshape(-1, tasks)).reshape(scores.shape)
+    error = np.where(unknown, 0.0, np.abs(scores - full))
+    assert np.all(error <= tolerance[:, None]), error.max()
+    assert 0 < tolerance.max() < 1e-4
+    if kind == "store":
+        assert unknown.any() and not unknown.all()
+        wrong = np.abs(scores - full) > tolerance[:, None]
+        assert wrong.any() and np.all(unknown[wrong])  # the flags catch every long-chain read
+    else:
+        assert not unknown.any()
+
+
+def reference_climb(model, plan: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """Best improvement over every move, each neighbour scored in full, ties to the first move."""
+    moves, evaluations = neighbourhood(len(plan)), 0
+    score = total_rewards(model, plan[None])[0]
+    while True:
+        neighbours = plan[moves]
+        scores = total_rewards(model, neighbours)
+        evaluations += len(moves)
+        best = int(np.argmax(scores))
+        if not scores[best] > score:
+            return plan, score, evaluations
+        plan, score = neighbours[best], scores[best]
+
+
+@pytest.mark.parametrize("kind", ["dense", "store"])
+def test_climbs_make_the_reference_climbs_choices_and_remember_them(kind, monkeypatch):
+    monkeypatch.setattr(local_search, "INCREMENTAL_WORK", 0)  # every step incremental
+    tasks, rng = 10, np.random.default_rng(9)
+    if kind == "dense":
+        model = DenseLegRewards(random_weights(tasks, 2, seed=9))
+        plans = np.array([rng.permutation(tasks) + 1 for _ in range(6)])
+    else:
+        model = random_store(tasks, 2, seed=9)
+        plans = near_plans(model, rng, 4)
+    climbs = local_search.Climbs(model, neighbourhood(tasks))
+    expected = [reference_climb(model, plan) for plan in plans]
+    for _ in range(2):  # the second time every climb is remembered
+        climbed, rewards, evaluations = climbs.climb(plans, total_rewards(model, plans))
+        np.testing.assert_array_equal(climbed, [plan for plan, _, _ in expected])
+        np.testing.assert_array_equal(rewards, [reward for _, reward, _ in expected])
+        assert evaluations == sum(count for _, _, count in expected)
+    assert len(climbs.memo) >= len(plans)
+
+
+@pytest.mark.parametrize("kind", ["dense", "store"])
+def test_the_ga_gives_the_same_result_with_incremental_and_full_scoring(kind, monkeypatch):
+    model = (
+        DenseLegRewards(random_weights(12, 2, seed=4))
+        if kind == "dense"
+        else random_store(12, 2, 4)
+    )
+    monkeypatch.setattr(local_search, "INCREMENTAL_WORK", 0)
+    incremental = genetic_algorithm(model, seed=2, generations=40)
+    monkeypatch.setattr(local_search, "INCREMENTAL_WORK", np.inf)
+    assert genetic_algorithm(model, seed=2, generations=40) == incremental
+
+
+def test_a_run_continues_from_an_earlier_population():
+    W = random_weights(9, 2, seed=12)
+    first = genetic_algorithm(W, seed=1, generations=3)
+    assert first.population.shape == (100, 9) and tuple(first.population[0]) == first.sequence
+    again = genetic_algorithm(W, seed=1, generations=3, initial_population=first.population)
+    assert again.reward >= first.reward  # the best of the first run is in the first generation
+    assert again == genetic_algorithm(W, seed=1, generations=3, initial_population=first.population)
+    with pytest.raises(ValueError, match="initial_population: every row must be a permutation"):
+        genetic_algorithm(W, initial_population=[[1] * 9])
+    with pytest.raises(ValueError, match=r"initial_population: must have shape \(P, 9\)"):
+        genetic_algorithm(W, initial_population=np.arange(1, 9)[None])
