@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         count=args.count,
         seed=args.seed,
         methods=methods,
+        vehicle=args.vehicle,
     )
     try:
         first = layout_scenario(spec, 0)  # bad counts fail here, before any worker starts
@@ -80,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     executor = open_executor(args)
     try:
         print(
-            f"campaign: {spec.count} layouts of {spec.tasks} tasks and {spec.obstacles} "
+            f"campaign: {spec.count} {spec.vehicle} layouts of {spec.tasks} tasks and "
+            f"{spec.obstacles} "
             f"obstacles (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
             f"{', '.join(methods)}, on {executor.description}",
             flush=True,

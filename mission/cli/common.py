@@ -95,5 +95,5 @@ def add_layout_arguments(parser: argparse.ArgumentParser) -> None:
         "--vehicle",
         default="planar",
         choices=VEHICLES,
-        help="vehicle (default planar; random spatial layouts are not available yet)",
+        help="vehicle of the layouts (default planar)",
     )

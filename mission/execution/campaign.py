@@ -2,14 +2,14 @@
 
     result = run_campaign(CampaignSpec(tasks=10, obstacles=3, count=20, seed=0), "campaign.json")
 
-Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i)`, the same as
-`mission scenario random --seed S+i`. Each layout is one job on the executor (a worker runs every
+Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i, vehicle=...)`,
+the same as `mission scenario random --seed S+i --vehicle V` (planar or spatial: one code path). Each layout is one job on the executor (a worker runs every
 method on it, its legs one after another, and returns plain numbers), so the layouts of a campaign
 run side by side. After each layout the output JSON is rewritten atomically: a killed campaign
 loses only the layouts it was running, and a rerun with the same output runs only the layouts not
 in it yet.
 
-    {"campaign": {"tasks", "obstacles", "seed", "methods", "overrides"},
+    {"campaign": {"vehicle", "tasks", "obstacles", "seed", "methods", "overrides"},
      "layouts": [{"index", "seed", "name", "methods": {method: {"fine_reward", "relative_reward",
                   "predicted_reward", "solves", "store_hits", "iterations", "wall_s", "sequence",
                   "success", "failed_statuses"}}}, ...],
@@ -47,10 +47,12 @@ class CampaignSpec:
     seed: int = 0
     methods: tuple[str, ...] = METHOD_ORDER
     overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
+    vehicle: str = "planar"  # the layouts' vehicle: "planar" or "spatial"
 
     def header(self) -> dict:
         """What identifies a campaign's results (the count may grow between runs)."""
         return {
+            "vehicle": self.vehicle,
             "tasks": self.tasks,
             "obstacles": self.obstacles,
             "seed": self.seed,
@@ -65,7 +67,9 @@ class CampaignError(MissionError):
 
 def layout_scenario(spec: CampaignSpec, index: int):
     """The validated Scenario of layout `index` (seed spec.seed + index), overrides applied."""
-    scenario, _ = random_layout(tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index)
+    scenario, _ = random_layout(
+        tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index, vehicle=spec.vehicle
+    )
     changes = {}
     for name, values in spec.overrides.items():
         changes[name] = dataclasses.replace(getattr(scenario, name), **values)
@@ -194,12 +198,18 @@ def _distribution(values) -> dict:
 def format_summary(data: dict) -> str:
     """The campaign's table: per method the distributions of relative reward, solves and wall."""
     summary, count = data["summary"], len(data["layouts"])
+    spec = data["campaign"]
     header = (
         f"{'method':<10} {'rel. reward: median':>20} {'min':>7} {'max':>7}  "
         f"{'solves: median':>14} {'min':>5} {'max':>5}  {'wall [s]: median':>16} {'max':>7}"
         f"  failed"
     )
-    lines = [f"{count} layouts", header, "-" * len(header)]
+    lines = [
+        f"{count} layouts ({spec.get('vehicle', 'planar')}, {spec['tasks']} tasks, "
+        f"{spec['obstacles']} obstacles)",
+        header,
+        "-" * len(header),
+    ]
     for method in (m for m in METHOD_ORDER if m in summary):
         s = summary[method]
         r, n, w = s["relative_reward"], s["solves"], s["wall_s"]
@@ -250,7 +260,8 @@ def plot_campaign(data: dict, path) -> Path:
         ax.grid(alpha=0.3)
     spec = data["campaign"]
     fig.suptitle(
-        f"campaign: {len(layouts)} random layouts, {spec['tasks']} tasks, "
+        f"campaign: {len(layouts)} random {spec.get('vehicle', 'planar')} layouts, "
+        f"{spec['tasks']} tasks, "
         f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
         fontsize=10,
     )

@@ -87,3 +87,18 @@ def test_cli_rejects_bad_arguments_in_one_line(tmp_path, capsys):
     lines = capsys.readouterr().err.splitlines()
     assert [line.split(":")[1].strip() for line in lines] == ["error"] * 3
     assert "--count" in lines[0] and "--tasks 500" in lines[1] and "--dask nowhere" in lines[2]
+
+
+def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_path):
+    spatial = CampaignSpec(
+        tasks=2, obstacles=1, count=1, seed=3, methods=("nontensor", "evolution"), vehicle="spatial"
+    )
+    out = tmp_path / "spatial.json"
+    data = run_campaign(spatial, out)
+    (layout,) = data["layouts"]
+    assert data["campaign"]["vehicle"] == "spatial" and layout["name"].endswith("-spatial")
+    assert all(result["success"] for result in layout["methods"].values())
+    assert format_summary(data).startswith("1 layouts (spatial, 2 tasks, 1 obstacles)")
+    planar = CampaignSpec(tasks=2, obstacles=1, count=1, seed=3, methods=spatial.methods)
+    with pytest.raises(CampaignError, match="other settings"):
+        run_campaign(planar, out)  # the same numbers on the other vehicle: another campaign

@@ -1,5 +1,6 @@
 """Random layouts: valid by the same validation as scenario files, reachable, seeded."""
 
+import itertools
 import math
 
 import numpy as np
@@ -7,8 +8,9 @@ import pytest
 
 from mission.cli.main import main
 from mission.legs.cache import LegCache
-from mission.scenario.layouts import LayoutError, random_layout
+from mission.scenario.layouts import RULES, LayoutError, random_layout
 from mission.scenario.loading import load_scenario
+from mission.vehicles.registry import make_vehicle
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -59,7 +61,8 @@ def test_every_task_of_a_layout_is_reached_from_the_start():
         ({"tasks": 400, "obstacles": 1}, "no room for task"),
         ({"tasks": 3, "obstacles": 40}, "no room for obstacle"),
         ({"tasks": 0, "obstacles": 1}, "--tasks: must be >= 1"),
-        ({"tasks": 3, "obstacles": 1, "vehicle": "spatial"}, "not available yet"),
+        ({"tasks": 3, "obstacles": 9, "vehicle": "spatial"}, "no room for obstacle"),
+        ({"tasks": 3, "obstacles": 1, "vehicle": "boat"}, "--vehicle: unknown 'boat'"),
     ],
 )
 def test_impossible_layouts_are_rejected(kwargs, message):
@@ -91,3 +94,60 @@ def test_cli_writes_a_layout_and_rejects_bad_counts(tmp_path, capsys):
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith("mission: error: --tasks 400: no room")
     assert not (tmp_path / "x.yaml").exists()
+
+
+def body_box(scenario) -> np.ndarray:
+    r = scenario.spacecraft.body_radius
+    w = scenario.workspace
+    return np.array([[lo + r, hi - r] for lo, hi in (w.x, w.y, w.z)])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_spatial_layouts_keep_the_planar_guarantees_in_3d(seed, tmp_path):
+    scenario, text = random_layout(tasks=8, obstacles=3, seed=seed, vehicle="spatial")
+    path = tmp_path / "layout.yaml"
+    path.write_text(text)
+    assert load_scenario(path).to_dict() == scenario.to_dict()  # validated as a hand-written file
+    assert scenario.vehicle == "spatial" and scenario.workspace.z == [-2.0, 2.0]
+    box, rules = body_box(scenario), RULES["spatial"]
+    shells = [(np.array(o.center), scenario.keep_out_radius(o)) for o in scenario.obstacles]
+    for (center, shell), obstacle in zip(shells, scenario.obstacles):
+        assert rules.obstacle_radius[0] <= obstacle.radius <= rules.obstacle_radius[1]
+        # the keep-out shell is inside the body's box with the gap to every face
+        assert np.all(center - shell - rules.gap >= box[:, 0] - 1e-9), (center, shell)
+        assert np.all(center + shell + rules.gap <= box[:, 1] + 1e-9), (center, shell)
+    for (a, ra), (b, rb) in itertools.combinations(shells, 2):  # disjoint, a gap apart
+        assert np.linalg.norm(a - b) >= ra + rb + rules.gap - 1e-9
+    points = [np.array(scenario.start.position)] + [np.array(t.position) for t in scenario.tasks]
+    for p, q in itertools.combinations(points, 2):
+        assert np.linalg.norm(p - q) >= rules.spacing - 1e-9
+    vehicle = make_vehicle(scenario)
+    limit = math.radians(scenario.bounds.tilt_deg - 5.0)
+    headings = [
+        (y, p) for y in np.linspace(-math.pi, math.pi, 36) for p in np.linspace(-limit, limit, 9)
+    ]
+    for task in scenario.tasks:  # some capture pose of the vehicle's own is free and within tilt
+        free = False
+        for heading in headings:
+            q = vehicle.capture_pose(task.position, heading)
+            assert abs(q[4]) <= limit + 1e-12 and q[3] == 0.0
+            inside = np.all((box[:, 0] <= q[:3]) & (q[:3] <= box[:, 1]))
+            clear = all(np.linalg.norm(q[:3] - c) >= r for c, r in shells)
+            free |= bool(inside and clear)
+        assert free, task
+
+
+def test_spatial_layout_tasks_are_reached_from_the_start():
+    scenario, _ = random_layout(tasks=3, obstacles=3, seed=2, vehicle="spatial")
+    cache = LegCache(scenario)
+    start = cache.solver.start_state()
+    legs = cache.solve_many([(start, task_id) for task_id in scenario.task_ids])
+    assert all(leg.success for leg in legs), [leg.status for leg in legs]
+
+
+def test_cli_writes_a_spatial_layout(tmp_path):
+    out = tmp_path / "spatial.yaml"
+    arguments = ["scenario", "random", "--vehicle", "spatial", "--tasks", "5", "--seed", "1"]
+    assert main([*arguments, "-o", str(out)]) == 0
+    scenario = load_scenario(out)
+    assert scenario.name == "random-m5-o3-s1-spatial" and len(scenario.tasks[0].position) == 3
