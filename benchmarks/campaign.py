@@ -1,84 +1,198 @@
-"""Campaign benchmark (issue 9): the three methods on 20 random 10-task layouts, targets checked.
+"""Campaign benchmark (issue 15): the three methods on seeded random layouts, the targets' figures.
 
-    python benchmarks/campaign.py [--count 20] [--dask local:2] --out out/campaign.json [--plot P]
+    python benchmarks/campaign.py [--vehicle planar|spatial] [--tasks 10] [--count 20] [--seed 0]
+        [--planner-workers 2 | --dask local:2] [--speedup N] --out out/campaign.json [--plot P]
 
-Runs (or resumes: layouts already in --out are not run again, so the output of
-`mission campaign --tasks 10 --obstacles 3 --count 20 --seed 0 --no-store --out F` serves) the
-campaign without a leg store, prints its table and checks, over the layouts finished:
-    - evolution fine reward >= the exhaustive tensor's on the median layout,
-    - evolution fine reward >= 98 % of the tensor's on every layout,
-    - evolution solves <= 15 % of the tensor's on the median layout.
+Runs (or resumes: layouts already in --out are not run again) the campaign without a leg store,
+cold, K = 2, and prints, over the layouts finished:
+    - per layout: evolution / exhaustive-tensor fine reward and solves, the three methods' walls
+      and the evolution's wall over the non-tensor method's;
+    - the distributions (min / median / max) and the layouts below 0.99 of the tensor;
+    - with --speedup N: the first N layouts' evolution re-planned cold on 1 and on 2 local
+      workers, one after the other, and the wall ratio (the worker speed-up);
+    - the targets of issue 15 for the vehicle, PASS or MISS.
+`--planner-workers 2` (the targets' setting) runs the layouts one after another, each planner on
+2 local processes; `--dask local:2` runs two layouts side by side instead, each planner serial
+(faster for a campaign, but the walls are then of one core each).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 
 import numpy as np
 
-from mission.execution.campaign import CampaignSpec, format_summary, plot_campaign, run_campaign
+from mission.execution.campaign import (
+    CampaignSpec,
+    format_summary,
+    layout_scenario,
+    plot_campaign,
+    run_campaign,
+)
 from mission.execution.executor import make_executor
+from mission.planning.planner import MissionPlanner
+
+TARGETS = {  # issue 15, K = 2, --workers 2
+    "planar": {"every": 0.99, "median": 1.00, "solves": 0.08},
+    "spatial": {"every": 0.99, "median": None, "solves": 0.10},
+}
+WALL_RATIO = 3.0  # evolution wall <= 3x the non-tensor method's (M = 10, cold)
+SPEEDUP = 1.6  # evolution at least 1.6x shorter on 2 workers than on 1
+
+
+def load() -> str:
+    return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def check(label: str, ok: bool, detail: str) -> None:
     print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
 
 
-def targets(data: dict) -> None:
-    pairs = [(lay["methods"]["evolution"], lay["methods"]["tensor"]) for lay in data["layouts"]]
-    reward = np.array([e["fine_reward"] / t["fine_reward"] for e, t in pairs])
-    solves = np.array([e["solves"] / t["solves"] for e, t in pairs])
-    print(f"\ntargets (issue 9), over {len(pairs)} layouts:")
-    check(
-        "evolution reward >= tensor's on the median layout",
-        np.median(reward) >= 1.0,
-        f"median {100 * np.median(reward):.2f} %",
+def ratios(data: dict) -> dict:
+    """Per layout: evolution / tensor reward and solves, evolution / non-tensor wall."""
+    rows = {"index": [], "reward": [], "solves": [], "wall": []}
+    for lay in data["layouts"]:
+        m = lay["methods"]
+        rows["index"].append(lay["index"])
+        if "tensor" in m and "evolution" in m:
+            rows["reward"].append(m["evolution"]["fine_reward"] / m["tensor"]["fine_reward"])
+            rows["solves"].append(m["evolution"]["solves"] / m["tensor"]["solves"])
+        if "nontensor" in m and "evolution" in m:
+            rows["wall"].append(m["evolution"]["wall_s"] / m["nontensor"]["wall_s"])
+    return {key: np.array(value) for key, value in rows.items()}
+
+
+def per_layout_table(data: dict) -> None:
+    methods = [
+        m for m in ("nontensor", "tensor", "evolution") if m in data["layouts"][0]["methods"]
+    ]
+    header = f"{'layout':>6} {'seed':>6} {'evo/tensor reward':>18} {'solves':>8} "
+    header += "".join(f"{m + ' wall':>16}" for m in methods) + f"{'evo/nontensor wall':>20}"
+    print(header)
+    for lay in data["layouts"]:
+        m = lay["methods"]
+        reward = solves = wall = "-"
+        if "tensor" in m and "evolution" in m:
+            reward = f"{m['evolution']['fine_reward'] / m['tensor']['fine_reward']:.4f}"
+            solves = f"{100 * m['evolution']['solves'] / m['tensor']['solves']:.1f} %"
+        if "nontensor" in m and "evolution" in m:
+            wall = f"{m['evolution']['wall_s'] / m['nontensor']['wall_s']:.2f}"
+        walls = "".join(f"{m[name]['wall_s']:>14.1f} s" for name in methods)
+        print(f"{lay['index']:>6} {lay['seed']:>6} {reward:>18} {solves:>8} {walls}{wall:>20}")
+
+
+def distributions(values: np.ndarray, unit: str = "") -> str:
+    if not values.size:
+        return "-"
+    return (
+        f"min {values.min():.4f}{unit}, median {np.median(values):.4f}{unit}, "
+        f"max {values.max():.4f}{unit}"
     )
-    worst = int(np.argmin(reward))
-    check(
-        "evolution reward >= 98 % of tensor's on every layout",
-        reward.min() >= 0.98,
-        f"min {100 * reward.min():.2f} % (layout {data['layouts'][worst]['index']}); "
-        f"{int((reward < 0.98).sum())} layouts below 98 %",
-    )
-    check(
-        "evolution solves <= 15 % of tensor's (median)",
-        np.median(solves) <= 0.15,
-        f"median {100 * np.median(solves):.1f} %, max {100 * solves.max():.1f} %",
-    )
-    print(
-        "  per layout (index: evolution/tensor reward %, solves %): "
-        + ", ".join(
-            f"{lay['index']}: {100 * r:.1f}/{100 * s:.1f}"
-            for lay, r, s in zip(data["layouts"], reward, solves)
+
+
+def targets(data: dict, vehicle: str, speedups: list[float]) -> None:
+    r, goal = ratios(data), TARGETS[vehicle]
+    print(f"\ntargets (issue 15, {vehicle}), over {len(data['layouts'])} layouts:")
+    if r["reward"].size:
+        below = [int(i) for i, x in zip(r["index"], r["reward"]) if x < goal["every"]]
+        check(
+            f"evolution >= {goal['every']} of the tensor's fine reward on every layout",
+            r["reward"].min() >= goal["every"],
+            f"{distributions(r['reward'])}; layouts below {goal['every']}: {below or 'none'}",
         )
-    )
+        if goal["median"] is not None:
+            check(
+                f"median >= {goal['median']:.2f}",
+                np.median(r["reward"]) >= goal["median"],
+                f"median {np.median(r['reward']):.4f}",
+            )
+        check(
+            f"median solves <= {100 * goal['solves']:.0f} % of the tensor's",
+            np.median(r["solves"]) <= goal["solves"],
+            distributions(100 * r["solves"], " %"),
+        )
+    if r["wall"].size:
+        check(
+            f"evolution wall <= {WALL_RATIO:.0f}x the non-tensor method's (median)",
+            np.median(r["wall"]) <= WALL_RATIO,
+            distributions(r["wall"], "x"),
+        )
+    if speedups:
+        check(
+            f"evolution >= {SPEEDUP}x shorter on 2 workers than on 1",
+            min(speedups) >= SPEEDUP,
+            ", ".join(f"{x:.2f}x" for x in speedups),
+        )
+
+
+def speedup(spec: CampaignSpec, count: int) -> list[float]:
+    """The evolution of the first `count` layouts planned cold on 1 and 2 workers, alternating."""
+    measured = []
+    for index in range(min(count, spec.count)):
+        scenario, walls = layout_scenario(spec, index), {}
+        for workers in (1, 2):
+            started = time.perf_counter()
+            planner = MissionPlanner(scenario, method="evolution", progress=False, workers=workers)
+            plan = planner.plan()
+            walls[workers] = time.perf_counter() - started
+        measured.append(walls[1] / walls[2])
+        print(
+            f"speed-up layout {index}: 1 worker {walls[1]:.1f} s, 2 workers {walls[2]:.1f} s "
+            f"= {walls[1] / walls[2]:.2f}x ({plan.solves} solves; {load()})",
+            flush=True,
+        )
+    return measured
+
+
+def report(data: dict, vehicle: str, speedups: list[float]) -> None:
+    print(format_summary(data))
+    print()
+    per_layout_table(data)
+    targets(data, vehicle, speedups)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--vehicle", default="planar", choices=tuple(TARGETS))
     parser.add_argument("--tasks", type=int, default=10)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--count", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--dask", default="local:2", help="Dask spec (default local:2)")
+    parser.add_argument("--planner-workers", type=int, default=1)
+    parser.add_argument("--dask", help="run the layouts on Dask (e.g. local:2)")
+    parser.add_argument("--speedup", type=int, default=0, metavar="N")
     parser.add_argument("--out", required=True, help="campaign JSON (resumed if present)")
     parser.add_argument("--plot", help="box plots (PNG)")
     args = parser.parse_args(argv)
     spec = CampaignSpec(
-        tasks=args.tasks, obstacles=args.obstacles, count=args.count, seed=args.seed
+        tasks=args.tasks,
+        obstacles=args.obstacles,
+        count=args.count,
+        seed=args.seed,
+        vehicle=args.vehicle,
     )
-    executor = make_executor(dask=args.dask)
-    try:
-        data = run_campaign(spec, args.out, executor=executor, progress=True)
-    finally:
-        executor.close()
-    print(format_summary(data))
-    targets(data)
+    print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
+    data = run(spec, args)
+    speedups = speedup(spec, args.speedup) if args.speedup else []
+    print(f"finished, {load()}")
+    report(data, args.vehicle, speedups)
     if args.plot:
         print(f"wrote {plot_campaign(data, args.plot)}")
     return 0
+
+
+def run(spec: CampaignSpec, args) -> dict:
+    executor = make_executor(dask=args.dask) if args.dask else None
+    try:
+        return run_campaign(
+            spec, args.out, executor=executor, progress=True, planner_workers=args.planner_workers
+        )
+    finally:
+        if executor is not None:
+            executor.close()
 
 
 if __name__ == "__main__":

@@ -1,143 +1,274 @@
-"""Scaling study: solves and wall time of the planning methods against the number of tasks M.
+"""Scaling study: solves, wall time and reward of the planning methods against the number of tasks.
 
-    python benchmarks/scaling.py [--sizes 5 10 15 20 30] [--obstacles 3] [--seed 0]
-                                 [--budget 900] [--json out/scaling.json] [--plot out/scaling.png]
+    python benchmarks/scaling.py [--sizes 5 10 15 20 30 40 50] [--spatial-sizes 5 10 15 20]
+        [--obstacles 3] [--seed 0] [--workers 2] [--budget 900] [--spatial-budget 400]
+        [--no-reference] [--reference-iterations 100] [--json out/scaling.json]
+        [--plot out/scaling.png]
 
-Each M is a seeded random layout (`mission scenario random --tasks M --obstacles 3 --seed S`).
-Non-tensor and evolution run at every M; the exhaustive tensor only where its solve count, known
-before it starts (every chain of up to K + 1 distinct tasks, plus the fine legs), is within
-`--budget`: the others are listed as skipped with their count. Solves are in this process, one
-after another, with no leg store (every leg is solved). The fitted exponent p of solves ~ M^p and
-wall ~ M^p is a least-squares line in log-log; the plot shows the points and the fits.
+Each M is a seeded random layout (`mission scenario random --tasks M --obstacles 3 --seed S`,
+planar, and `--vehicle spatial` for the spatial series), planned cold (no leg store), K = 2, each
+planner on `--workers` local processes. Per M:
+    - non-tensor and evolution always;
+    - the exhaustive tensor where its solve count, known before it starts (every chain of 1 to
+      K + 1 distinct tasks; fine planning adds at most M), is within the budget; above it the
+      count is printed and the tensor skipped, so the run never starts what it cannot finish;
+    - where the tensor is skipped, a reference plan from a much larger budget: the evolution again
+      with planner.max_iterations = --reference-iterations (100, five times the default) and a GA
+      of population 200, 600 generations, stall 120, on the same leg cache (the legs of the first
+      evolution are not solved again; its extra solves are counted apart). The reference reward is
+      the best fine reward of every plan made at that M (non-tensor, evolution, reference).
+The fitted exponent p of solves ~ M^p and wall ~ M^p is a least-squares line in log-log over the
+sizes M >= 10 (all sizes if fewer than two); the plot shows the points and the fits. The load
+average is printed with every timing; the peak memory is the planning process's (the workers'
+apart).
 
-Target (issue 9): evolution solves grow at most linearly in M, <= 6 M up to M = 30.
+Targets (issue 15, planar, K = 2, --workers 2): evolution solves <= 5 M at every M from 10 to 50,
+fitted exponent <= 1.2; M = 30 in <= 5 min and M = 50 in <= 15 min wall, each ahead of the
+non-tensor plan by more than +1.3 %.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import dataclasses
+import os
+import resource
 import sys
 import time
 
 import numpy as np
 
 from mission.planning.planner import MissionPlanner
-from mission.reporting.files import atomic_path, write_json_atomic
+from mission.planning.tensors import exhaustive_chain_count
+from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.scenario.layouts import random_layout
 
-METHODS = ("nontensor", "evolution", "tensor")
-COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
+METHODS = ("nontensor", "evolution", "tensor", "reference")
+COLOURS = {
+    "nontensor": "tab:gray",
+    "tensor": "tab:blue",
+    "evolution": "tab:orange",
+    "reference": "tab:green",
+}
+SOLVES_PER_TASK, EXPONENT = 5.0, 1.2  # targets: solves <= 5 M, exponent <= 1.2
+WALL_TARGETS = {30: 300.0, 50: 900.0}  # [s]
+AHEAD = 0.013  # ahead of the non-tensor plan by more than this at M = 30 and 50
 
 
-def tensor_solves(tasks: int, order: int) -> int:
-    """Legs the exhaustive tensor solves before fine planning: chains of 1..K+1 distinct tasks."""
-    return sum(math.perm(tasks, length) for length in range(1, order + 2))
+def load() -> str:
+    return "load " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def run(args) -> dict:
-    rows = []
-    for tasks in args.sizes:
-        scenario, _ = random_layout(tasks=tasks, obstacles=args.obstacles, seed=args.seed)
-        order = scenario.planner.order
-        expected = tensor_solves(tasks, order)
+def reference_scenario(scenario, iterations: int):
+    """The scenario with the reference's larger budget (docstring)."""
+    planner = scenario.planner
+    ga = dataclasses.replace(planner.ga, population=200, generations=600, stall_generations=120)
+    return scenario.replace(planner=dataclasses.replace(planner, max_iterations=iterations, ga=ga))
+
+
+def plan_row(vehicle, tasks, method, planner) -> dict:
+    before = planner.cache.solves
+    started = time.perf_counter()
+    plan = planner.plan()
+    wall = time.perf_counter() - started
+    return {
+        "vehicle": vehicle,
+        "tasks": tasks,
+        "method": method,
+        "skipped": False,
+        "solves": plan.solves - before,
+        "wall_s": wall,
+        "iterations": plan.iterations,
+        "fine_reward": plan.fine_reward,
+        "success": plan.success,
+        "sequence": plan.sequence,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "load": list(os.getloadavg()),
+    }
+
+
+def print_row(row: dict) -> None:
+    if row["skipped"]:
         print(
-            f"M = {tasks}: {scenario.name}; exhaustive tensor (K = {order}) needs {expected} "
-            f"solves + fine legs",
+            f"  {row['method']:<10} skipped: {row['expected_solves']} solves > budget "
+            f"{row['budget']}",
             flush=True,
         )
-        for method in METHODS:
-            if method == "tensor" and expected > args.budget:
-                print(f"  tensor     skipped: {expected} solves > budget {args.budget}", flush=True)
-                rows.append(
-                    {"tasks": tasks, "method": method, "skipped": True, "expected_solves": expected}
-                )
-                continue
-            started = time.perf_counter()
-            plan = MissionPlanner(scenario, method=method, progress=False).plan()
-            wall = time.perf_counter() - started
-            rows.append(
-                {
-                    "tasks": tasks,
-                    "method": method,
-                    "skipped": False,
-                    "solves": plan.solves,
-                    "wall_s": wall,
-                    "iterations": plan.iterations,
-                    "fine_reward": plan.fine_reward,
-                    "success": plan.success,
-                    "expected_solves": expected if method == "tensor" else None,
-                }
-            )
-            print(
-                f"  {method:<10} {plan.solves:>6d} solves ({plan.solves / tasks:5.2f} M)  "
-                f"{wall:8.1f} s  {plan.iterations:>3d} iterations  fine reward "
-                f"{plan.fine_reward:9.3f}{'' if plan.success else '  FAILED LEGS'}",
-                flush=True,
-            )
+        return
+    m = row["tasks"]
+    print(
+        f"  {row['method']:<10} {row['solves']:>6d} solves ({row['solves'] / m:5.2f} M) "
+        f"{row['wall_s']:8.1f} s {row['iterations']:>4d} it. fine reward "
+        f"{row['fine_reward']:9.3f}  peak {row['peak_rss_mb']:.0f} MB  ({load()})"
+        f"{'' if row['success'] else '  FAILED LEGS'}",
+        flush=True,
+    )
+
+
+def run_size(vehicle: str, tasks: int, args) -> list[dict]:
+    scenario, _ = random_layout(
+        tasks=tasks, obstacles=args.obstacles, seed=args.seed, vehicle=vehicle
+    )
+    order = scenario.planner.order
+    expected = exhaustive_chain_count(tasks, order)
+    budget = args.budget if vehicle == "planar" else args.spatial_budget
+    print(
+        f"{vehicle} M = {tasks}: {scenario.name}; the exhaustive tensor (K = {order}) needs "
+        f"{expected} solves + at most {tasks} fine legs",
+        flush=True,
+    )
+    rows, workers = [], args.workers
+    for method in ("nontensor", "evolution"):
+        planner = MissionPlanner(scenario, method=method, progress=False, workers=workers)
+        rows.append(plan_row(vehicle, tasks, method, planner))
+        print_row(rows[-1])
+        if method == "evolution":
+            evolution_cache = planner.cache
+    if expected + tasks <= budget:
+        planner = MissionPlanner(scenario, method="tensor", progress=False, workers=workers)
+        rows.append(plan_row(vehicle, tasks, "tensor", planner))
+    else:
+        rows.append(_skipped(vehicle, tasks, "tensor", expected, budget))
+    print_row(rows[-1])
+    if rows[-1]["skipped"] and args.reference:
+        reference = reference_scenario(scenario, args.reference_iterations)
+        planner = MissionPlanner(  # on the evolution's leg cache: its legs are not solved again
+            reference, method="evolution", progress=False, cache=evolution_cache
+        )
+        rows.append(plan_row(vehicle, tasks, "reference", planner))
+        print_row(rows[-1])
+    if evolution_cache.executor is not None:
+        evolution_cache.executor.close()
+    return rows
+
+
+def _skipped(vehicle, tasks, method, expected, budget) -> dict:
     return {
-        "sizes": list(args.sizes),
-        "obstacles": args.obstacles,
-        "seed": args.seed,
-        "budget": args.budget,
-        "rows": rows,
-        "fits": fits(rows),
+        "vehicle": vehicle,
+        "tasks": tasks,
+        "method": method,
+        "skipped": True,
+        "expected_solves": expected,
+        "budget": budget,
     }
 
 
 def fits(rows: list[dict]) -> dict:
-    """Per method, the exponents p of solves ~ c M^p and wall ~ c M^p (least squares, log-log)."""
+    """Per vehicle and method, the exponents p of solves ~ c M^p and wall ~ c M^p (least squares
+    in log-log over M >= 10, or over every size if fewer than two are >= 10)."""
     out = {}
-    for method in METHODS:
-        done = [row for row in rows if row["method"] == method and not row["skipped"]]
-        if len(done) < 2:
-            continue
-        m = np.log([row["tasks"] for row in done])
-        out[method] = {
-            key: float(np.polyfit(m, np.log([row[key] for row in done]), 1)[0])
-            for key in ("solves", "wall_s")
-        }
+    for vehicle in sorted({row["vehicle"] for row in rows}):
+        for method in METHODS:
+            done = [
+                r
+                for r in rows
+                if (r["vehicle"], r["method"]) == (vehicle, method) and not r["skipped"]
+            ]
+            large = [r for r in done if r["tasks"] >= 10]
+            done = large if len(large) >= 2 else done
+            if len(done) < 2 or method == "reference":
+                continue
+            m = np.log([r["tasks"] for r in done])
+            out[f"{vehicle}/{method}"] = {
+                "sizes": [r["tasks"] for r in done],
+                **{
+                    key: float(np.polyfit(m, np.log([max(r[key], 1e-9) for r in done]), 1)[0])
+                    for key in ("solves", "wall_s")
+                },
+            }
     return out
 
 
+def find(rows, vehicle, tasks, method):
+    for row in rows:
+        if (row["vehicle"], row["tasks"], row["method"]) == (vehicle, tasks, method):
+            return row
+    return None
+
+
 def print_summary(data: dict) -> None:
-    print("\nM      " + "".join(f"{method + ' solves':>18}{'wall [s]':>10}" for method in METHODS))
-    for tasks in data["sizes"]:
-        cells = []
-        for method in METHODS:
-            (row,) = [r for r in data["rows"] if r["tasks"] == tasks and r["method"] == method]
-            if row["skipped"]:
-                cells.append(f"{'(' + str(row['expected_solves']) + ' skipped)':>18}{'-':>10}")
-            else:
-                cells.append(f"{row['solves']:>18d}{row['wall_s']:>10.1f}")
-        print(f"{tasks:<7}" + "".join(cells))
-    for method, fit in data["fits"].items():
-        print(f"fit {method:<10} solves ~ M^{fit['solves']:.2f}, wall ~ M^{fit['wall_s']:.2f}")
-    evolution = [r for r in data["rows"] if r["method"] == "evolution"]
-    worst = max(r["solves"] / r["tasks"] for r in evolution)
-    ok = all(r["solves"] <= 6 * r["tasks"] for r in evolution)
-    print(
-        f"\ntarget: evolution solves <= 6 M at every M: [{'PASS' if ok else 'MISS'}] "
-        f"(largest {worst:.2f} M)"
-    )
-    affordable = [r["tasks"] for r in data["rows"] if r["method"] == "tensor" and not r["skipped"]]
-    skipped = [
-        (r["tasks"], r["expected_solves"])
-        for r in data["rows"]
-        if r["method"] == "tensor" and r["skipped"]
-    ]
-    tensor = [r for r in data["rows"] if r["method"] == "tensor" and not r["skipped"]]
-    per_leg = sum(r["wall_s"] for r in tensor) / max(1, sum(r["solves"] for r in tensor))
-    print(
-        f"exhaustive tensor within the budget of {data['budget']} solves at M = "
-        f"{', '.join(map(str, affordable)) or 'none'}; beyond it"
-        + (f" (at the {per_leg:.2f} s per solve it took here)" if tensor else "")
-        + ": "
-        + ", ".join(
-            f"M = {m} needs {n} solves" + (f", about {n * per_leg / 3600:.1f} h" if tensor else "")
-            for m, n in skipped
+    rows = data["rows"]
+    for vehicle in ("planar", "spatial"):
+        sizes = sorted({r["tasks"] for r in rows if r["vehicle"] == vehicle})
+        if not sizes:
+            continue
+        print(f"\n{vehicle}")
+        print(
+            f"{'M':>4} {'nontensor':>10} {'evolution':>10} {'evo/M':>6} {'tensor':>18} "
+            f"{'evo wall':>9} {'nt wall':>8} {'evo/nt':>8} {'evo/tensor':>10} "
+            f"{'evo/reference':>13} {'peak MB':>8}"
         )
+        for m in sizes:
+            print(_summary_line(rows, vehicle, m))
+        for name, fit in data["fits"].items():
+            if name.startswith(vehicle + "/"):
+                print(
+                    f"fit {name:<20} over M = {fit['sizes']}: solves ~ M^{fit['solves']:.2f}, "
+                    f"wall ~ M^{fit['wall_s']:.2f}"
+                )
+    print_targets(data)
+
+
+def _summary_line(rows, vehicle, m) -> str:
+    nt, evo = find(rows, vehicle, m, "nontensor"), find(rows, vehicle, m, "evolution")
+    tensor, ref = find(rows, vehicle, m, "tensor"), find(rows, vehicle, m, "reference")
+    if tensor["skipped"]:
+        tensor_cell = f"({tensor['expected_solves']} skipped)"
+        versus = "-"
+    else:
+        tensor_cell = f"{tensor['solves']}"
+        versus = f"{evo['fine_reward'] / tensor['fine_reward']:.4f}"
+    best = max(r["fine_reward"] for r in (nt, evo, tensor, ref) if r and not r["skipped"])
+    return (
+        f"{m:>4} {nt['solves']:>10d} {evo['solves']:>10d} {evo['solves'] / m:>6.2f} "
+        f"{tensor_cell:>18} {evo['wall_s']:>8.1f}s {nt['wall_s']:>7.1f}s "
+        f"{evo['fine_reward'] / nt['fine_reward'] - 1:>+8.2%} {versus:>10} "
+        f"{evo['fine_reward'] / best:>13.4f} {evo['peak_rss_mb']:>8.0f}"
     )
+
+
+def print_targets(data: dict) -> None:
+    rows = data["rows"]
+    evolution = [
+        r
+        for r in rows
+        if (r["vehicle"], r["method"]) == ("planar", "evolution") and r["tasks"] >= 10
+    ]
+    if not evolution:
+        return
+    print("\ntargets (issue 15, planar):")
+    worst = max(evolution, key=lambda r: r["solves"] / r["tasks"])
+    check(
+        f"evolution solves <= {SOLVES_PER_TASK:.0f} M at every M >= 10",
+        all(r["solves"] <= SOLVES_PER_TASK * r["tasks"] for r in evolution),
+        f"largest {worst['solves'] / worst['tasks']:.2f} M (M = {worst['tasks']})",
+    )
+    fit = data["fits"].get("planar/evolution")
+    if fit:
+        check(
+            f"fitted exponent of solves <= {EXPONENT}",
+            fit["solves"] <= EXPONENT,
+            f"M^{fit['solves']:.2f}",
+        )
+    for m, limit in WALL_TARGETS.items():
+        evo, nt = find(rows, "planar", m, "evolution"), find(rows, "planar", m, "nontensor")
+        if evo is None:
+            continue
+        ahead = evo["fine_reward"] / nt["fine_reward"] - 1
+        check(
+            f"M = {m} plans in <= {limit / 60:.0f} min",
+            evo["wall_s"] <= limit,
+            f"{evo['wall_s']:.0f} s",
+        )
+        check(
+            f"M = {m} ahead of the non-tensor plan by > {AHEAD:+.1%}",
+            ahead > AHEAD,
+            f"{ahead:+.2%}",
+        )
+
+
+def check(label: str, ok: bool, detail: str) -> None:
+    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
 
 
 def plot(data: dict, path) -> None:
@@ -146,66 +277,81 @@ def plot(data: dict, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3), constrained_layout=True)
-    sizes = np.array(data["sizes"], dtype=float)
-    for ax, key, label in (
-        (axes[0], "solves", "trajectory solves"),
-        (axes[1], "wall_s", "planning wall time [s]"),
-    ):
-        for method in METHODS:
-            done = [r for r in data["rows"] if r["method"] == method and not r["skipped"]]
-            if not done:
-                continue
-            m = np.array([r["tasks"] for r in done], dtype=float)
-            y = np.array([r[key] for r in done], dtype=float)
-            fit = data["fits"].get(method, {}).get(key)
-            name = method + (f" (~M^{fit:.2f})" if fit is not None else "")
-            ax.loglog(m, y, "o-", color=COLOURS[method], label=name)
-        if key == "solves":
-            expected = [tensor_solves(int(m), 2) for m in sizes]
-            ax.loglog(
-                sizes,
-                expected,
-                "--",
-                color=COLOURS["tensor"],
-                alpha=0.6,
-                label="exhaustive tensor, counted (K = 2)",
-            )
-            ax.loglog(sizes, 6 * sizes, ":", color="black", label="6 M")
-            ax.axhline(data["budget"], color="tab:red", lw=0.8, label=f"budget {data['budget']}")
-        ax.set_xticks(sizes, [str(int(m)) for m in sizes])
-        ax.minorticks_off()
-        ax.set_xlabel("tasks M")
-        ax.set_title(label)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+    vehicles = [v for v in ("planar", "spatial") if any(r["vehicle"] == v for r in data["rows"])]
+    fig, axes = plt.subplots(len(vehicles), 2, figsize=(11, 4.3 * len(vehicles)), squeeze=False)
+    for row_axes, vehicle in zip(axes, vehicles):
+        rows = [r for r in data["rows"] if r["vehicle"] == vehicle and not r["skipped"]]
+        sizes = np.array(sorted({r["tasks"] for r in data["rows"] if r["vehicle"] == vehicle}))
+        for ax, key, label in zip(row_axes, ("solves", "wall_s"), ("solves", "wall time [s]")):
+            for method in METHODS:
+                done = [r for r in rows if r["method"] == method]
+                if not done:
+                    continue
+                fit = data["fits"].get(f"{vehicle}/{method}", {}).get(key)
+                name = method + (f" (~M^{fit:.2f})" if fit is not None else "")
+                ax.loglog(
+                    [r["tasks"] for r in done],
+                    [r[key] for r in done],
+                    "o-",
+                    color=COLOURS[method],
+                    label=name,
+                )
+            if key == "solves":
+                ax.loglog(
+                    sizes,
+                    [exhaustive_chain_count(int(m), 2) for m in sizes],
+                    "--",
+                    color=COLOURS["tensor"],
+                    alpha=0.6,
+                    label="exhaustive tensor, counted",
+                )
+                ax.loglog(sizes, SOLVES_PER_TASK * sizes, ":", color="black", label="5 M")
+            ax.set_xticks(sizes, [str(int(m)) for m in sizes])
+            ax.minorticks_off()
+            ax.set_xlabel("tasks M")
+            ax.set_title(f"{vehicle}: {label}")
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=8)
     fig.suptitle(
-        f"scaling on seeded random layouts ({data['obstacles']} obstacles, seed {data['seed']})"
+        f"scaling on seeded random layouts ({data['obstacles']} obstacles, "
+        f"seed {data['seed']}, {data['workers']} workers)"
     )
-    try:
-        with atomic_path(path) as temporary:
-            fig.savefig(temporary, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    print(f"wrote {path}")
+    fig.tight_layout()
+    print(f"wrote {save_figure_atomic(fig, path)}")
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 15, 20, 30])
+    parser.add_argument("--sizes", type=int, nargs="*", default=[5, 10, 15, 20, 30, 40, 50])
+    parser.add_argument("--spatial-sizes", type=int, nargs="*", default=[5, 10, 15, 20])
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--budget",
-        type=int,
-        default=900,
-        help="largest exhaustive-tensor solve count run (default 900)",
-    )
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--budget", type=int, default=900, help="planar tensor solves (900)")
+    parser.add_argument("--spatial-budget", type=int, default=400, help="spatial (400)")
+    parser.add_argument("--no-reference", dest="reference", action="store_false")
+    parser.add_argument("--reference-iterations", type=int, default=100)
     parser.add_argument("--json", help="write the measurements here")
     parser.add_argument("--plot", help="write the log-log figure here (PNG)")
     args = parser.parse_args(argv)
-    data = run(args)
+    print(f"scaling benchmark, {args.workers} workers per planner, {load()}", flush=True)
+    rows = []
+    for vehicle, sizes in (("planar", args.sizes), ("spatial", args.spatial_sizes)):
+        for tasks in sizes:
+            rows += run_size(vehicle, tasks, args)
+    data = {
+        "sizes": args.sizes,
+        "spatial_sizes": args.spatial_sizes,
+        "obstacles": args.obstacles,
+        "seed": args.seed,
+        "workers": args.workers,
+        "budget": args.budget,
+        "spatial_budget": args.spatial_budget,
+        "rows": rows,
+        "fits": fits(rows),
+    }
     print_summary(data)
+    print(f"finished, {load()}")
     if args.json:
         print(f"wrote {write_json_atomic(args.json, data)}")
     if args.plot:

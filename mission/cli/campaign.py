@@ -46,6 +46,13 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
     subparser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_executor_arguments(subparser, what="the layouts (one layout per job)")
+    subparser.add_argument(
+        "--planner-workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="local processes of each planner, the layouts one after another (default 1)",
+    )
     add_store_arguments(subparser)
 
 
@@ -59,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")
+    _check_planner_workers(args)
     for path in (args.out, args.plot):
         if path:
             ensure_writable(path)
@@ -93,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
             executor=executor,
             store_root=None if store is None else store.root,
             progress=not args.no_progress and sys.stderr.isatty(),
+            planner_workers=args.planner_workers,
         )
     except KeyboardInterrupt:
         print(
@@ -110,3 +119,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {plot_campaign(data, args.plot)}")
     failed = any(not m["success"] for lay in data["layouts"] for m in lay["methods"].values())
     return 1 if failed else 0
+
+
+def _check_planner_workers(args: argparse.Namespace) -> None:
+    if args.planner_workers < 1:
+        fail(f"--planner-workers: must be >= 1, got {args.planner_workers}")
+    if args.planner_workers > 1 and (args.workers or args.dask):
+        fail("--planner-workers: the layouts then run one after another; drop --workers / --dask")

@@ -76,14 +76,16 @@ def layout_scenario(spec: CampaignSpec, index: int):
     return scenario.replace(**changes) if changes else scenario
 
 
-def run_layout(spec: CampaignSpec, index: int, store_root: str | None) -> dict:
-    """Plans layout `index` with every method of the spec (in a worker); returns plain data."""
+def run_layout(spec: CampaignSpec, index: int, store_root: str | None, workers: int = 1) -> dict:
+    """Plans layout `index` with every method of the spec (in a worker); returns plain data.
+    `workers` > 1: each planner solves its batches of legs on that many local processes (only
+    where the layout runs in this process: a pool worker cannot start a pool)."""
     scenario = layout_scenario(spec, index)
     store = LegStore(store_root, scenario) if store_root else None
     methods = {}
     for method in spec.methods:
         plan = MissionPlanner(
-            scenario, method=method, progress=False, workers=1, store=store
+            scenario, method=method, progress=False, workers=workers, store=store
         ).plan()
         methods[method] = {
             **plan_summary(plan),
@@ -104,6 +106,7 @@ def run_campaign(
     store_root=None,
     progress: bool = False,
     on_layout=None,
+    planner_workers: int = 1,
 ) -> dict:
     """Runs the layouts of `spec` not yet in `out`, rewriting `out` after each one.
 
@@ -114,6 +117,8 @@ def run_campaign(
         store_root: the leg store's folder, or None for no store.
         progress: a tqdm bar on stderr.
         on_layout: optional callback(layout) after each layout is written.
+        planner_workers: local processes of each planner (layouts one after another in this
+            process, each planner's legs in parallel: the executor must then be serial).
 
     Returns:
         The campaign's data, as written.
@@ -123,12 +128,18 @@ def run_campaign(
         OutputError: `out` cannot be written.
     """
     executor = executor or SerialExecutor()
+    if planner_workers > 1 and not isinstance(executor, SerialExecutor):
+        raise CampaignError(
+            f"planner workers ({planner_workers}) run the layouts one after another: "
+            f"give no layout executor ({executor.description})"
+        )
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
     bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
     bar.update(spec.count - len(todo))
     data = _data(spec, done)
-    jobs = [(spec, index, None if store_root is None else str(store_root)) for index in todo]
+    root = None if store_root is None else str(store_root)
+    jobs = [(spec, index, root, planner_workers) for index in todo]
     for _, layout in executor.map(run_layout, jobs):
         done[layout["index"]] = layout
         data = _data(spec, done)

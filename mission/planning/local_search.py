@@ -19,6 +19,7 @@ from mission.planning.moves import neighbour_scores
 from mission.planning.rewards import has_windows, total_rewards
 
 INCREMENTAL_WORK = 40_000  # legs that full scoring would score, above which a step is incremental
+REMEMBER = True  # keep the climbs of a GA run (False: every climb from its start; for timing)
 
 
 class Climbs:
@@ -56,7 +57,7 @@ class Climbs:
             )
             fitness[active[better]] = best_score[better]
             active = active[better]
-        for row, path in enumerate(paths):
+        for row, path in enumerate(paths if REMEMBER else ()):
             for done, key in enumerate(path):
                 self.memo[key] = (
                     sequences[row].copy(),
@@ -71,7 +72,7 @@ class Climbs:
         going = []
         for row in active:
             key = _key(sequences[row])
-            known = self.memo.get(key)
+            known = self.memo.get(key) if REMEMBER else None
             if known is None:
                 paths[row].append(key)
                 going.append(row)

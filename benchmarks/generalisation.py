@@ -1,0 +1,71 @@
+"""Generalisation benchmark (issue 15): every method on seeded layouts chosen before any tuning.
+
+    python benchmarks/generalisation.py --out-dir out/generalisation [--planner-workers 2]
+        [--planar-seed 7001 --planar-count 20 --planar-tasks 10]
+        [--spatial-seed 7101 --spatial-count 8 --spatial-tasks 8] [--obstacles 3] [--speedup N]
+
+The defaults are the held-out layouts: planar seeds 7001-7020 with M = 10 and spatial seeds
+7101-7108 with M = 8, three obstacles each. They were fixed before the planner was tuned and must
+never be used for tuning (nor run while tuning: develop on other seeds, e.g. --planar-seed 0).
+Each part is a campaign (`mission.execution.campaign`, resumable: `<out-dir>/planar.json`,
+`<out-dir>/spatial.json`) of the non-tensor method, the exhaustive tensor and the evolution,
+K = 2, cold (no leg store). For each vehicle it prints the campaign's distributions, the per-layout
+evolution / tensor reward and solve ratios and walls, and the issue's targets
+(benchmarks/campaign.py); a count of 0 skips that vehicle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from campaign import load, report, run, speedup
+
+from mission.execution.campaign import CampaignSpec
+
+HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, tasks
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for vehicle, (seed, count, tasks) in HELD_OUT.items():
+        parser.add_argument(f"--{vehicle}-seed", type=int, default=seed)
+        parser.add_argument(f"--{vehicle}-count", type=int, default=count)
+        parser.add_argument(f"--{vehicle}-tasks", type=int, default=tasks)
+    parser.add_argument("--obstacles", type=int, default=3)
+    parser.add_argument("--planner-workers", type=int, default=1)
+    parser.add_argument("--dask", help="run the layouts on Dask (e.g. local:2)")
+    parser.add_argument("--speedup", type=int, default=0, metavar="N")
+    parser.add_argument("--out-dir", required=True, help="campaign JSONs (resumed if present)")
+    args = parser.parse_args(argv)
+    specs = {
+        vehicle: CampaignSpec(
+            tasks=getattr(args, f"{vehicle}_tasks"),
+            obstacles=args.obstacles,
+            count=getattr(args, f"{vehicle}_count"),
+            seed=getattr(args, f"{vehicle}_seed"),
+            vehicle=vehicle,
+        )
+        for vehicle in HELD_OUT
+    }
+    Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    for vehicle, spec in specs.items():
+        if spec.count < 1:
+            continue
+        held_out = (spec.seed, spec.count, spec.tasks) == HELD_OUT[vehicle]
+        print(
+            f"\n=== {vehicle}: seeds {spec.seed}..{spec.seed + spec.count - 1}, M = "
+            f"{spec.tasks}{' (the held-out set)' if held_out else ''}; {load()}",
+            flush=True,
+        )
+        args.out = str(Path(args.out_dir) / f"{vehicle}.json")
+        data = run(spec, args)
+        speedups = speedup(spec, args.speedup) if args.speedup else []
+        print(f"finished {vehicle}, {load()}")
+        report(data, vehicle, speedups)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
