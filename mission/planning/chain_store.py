@@ -29,6 +29,7 @@ def leg_value(leg: LegResult) -> float:
     return float(leg.reward) if leg.success else 0.0
 
 
+SINK = 1  # the trie node of suffixes no stored chain has
 WINDOW_TABLE_CELLS = 2**21  # the largest dense table of window values kept (16 MB)
 CONTEXT_TABLE_CELLS = 2**24  # the largest dense table of context flags kept (16 MB)
 
@@ -57,10 +58,16 @@ class ChainStore:
         self.geometric = np.asarray(geometric, float)
         self.entries: dict[tuple[int, ...], LegResult] = {}
         self.deepest: dict[tuple[int, ...], tuple[int, ...]] = {}  # suffix -> longest chain
-        self._trie: tuple[np.ndarray, ...] | None = None
+        self.longest = 0  # the longest stored chain's length
+        # the suffix trie, grown by `add`: node 0 is the empty suffix, node SINK has none
+        self._links: dict[tuple[int, int], int] = {}  # (node, task in front) -> node
+        self._child = np.full((64, num_tasks + 1), SINK, dtype=np.int32)
+        self._parent, self._depth = [0, SINK], [0, 0]
+        self._entry = [np.nan, np.nan]  # the node's own entry value
+        self._deepest = [-1, -1]  # node of the deepest chain ending with it (suffixes >= 2)
+        self._trie: tuple[np.ndarray, ...] | None = None  # (child, entry, window, lower)
         self._window_table: np.ndarray | None = None  # window_rewards of every window
         self._context_table: np.ndarray | None = None  # context_flags of every window
-        self.longest = 0  # the longest stored chain's length
 
     def __len__(self) -> int:
         return len(self.entries)
@@ -69,7 +76,8 @@ class ChainStore:
         return tuple(chain) in self.entries
 
     def add(self, chain: tuple[int, ...], leg: LegResult) -> None:
-        """Stores a chain's entry; the first chain of the greatest length supplies "deeper"."""
+        """Stores a chain's entry; the first chain of the greatest length supplies "deeper".
+        The trie grows by the chain's new suffixes: O(length) work, not a rebuild."""
         chain = tuple(chain)
         self.entries[chain] = leg
         self.longest = max(self.longest, len(chain))
@@ -77,7 +85,34 @@ class ChainStore:
             suffix = chain[-length:]  # the last leg of a longer chain ending with b
             if len(self.deepest.get(suffix, ())) < len(chain):
                 self.deepest[suffix] = chain
+        nodes = self._suffix_nodes(chain)
+        self._entry[nodes[-1]] = leg_value(leg)
+        for length in range(2, len(chain)):
+            node = nodes[length - 1]
+            if self._deepest[node] < 0 or self._depth[self._deepest[node]] < len(chain):
+                self._deepest[node] = nodes[-1]
         self._trie = self._window_table = self._context_table = None
+
+    def _suffix_nodes(self, chain: tuple[int, ...]) -> list[int]:
+        """The trie nodes of the suffixes of length 1..n of `chain`, created where missing."""
+        node, nodes = 0, []
+        for task in reversed(chain):
+            found = self._links.get((node, task))
+            if found is None:
+                found = len(self._parent)
+                if found >= len(self._child):
+                    grown = np.full((2 * len(self._child), self.num_tasks + 1), SINK, np.int32)
+                    grown[: len(self._child)] = self._child
+                    self._child = grown
+                self._links[(node, task)] = found
+                self._child[node, task] = found
+                self._parent.append(node)
+                self._depth.append(self._depth[node] + 1)
+                self._entry.append(np.nan)
+                self._deepest.append(-1)
+            node = found
+            nodes.append(node)
+        return nodes
 
     def set_geometric(self, geometric: np.ndarray) -> None:
         """Replaces the geometric estimates (M+1, M+1)."""
@@ -88,34 +123,22 @@ class ChainStore:
     def _build_trie(self) -> tuple[np.ndarray, ...]:
         """Per suffix node: child links, its entry's value, and the value of rules 2-3 for a window
         ending at this node ("window") or for a longer window that this node is the deepest stored
-        suffix of ("lower"). NaN where a rule has nothing."""
-        ids: dict[tuple[int, ...], int] = {(): 0}
-        for chain in self.entries:
-            for length in range(1, len(chain) + 1):
-                ids.setdefault(chain[-length:], len(ids))
-        sink = len(ids)  # no stored chain has this suffix
-        child = np.full((sink + 1, self.num_tasks + 1), sink, dtype=np.int32)
-        entry = np.full(sink + 1, np.nan)
-        window = np.full(sink + 1, np.nan)
-        lower = np.full(sink + 1, np.nan)  # longest suffix of length >= 2 (this node included)
-        for suffix, node in sorted(ids.items(), key=lambda item: len(item[0])):
-            if not suffix:
-                continue
-            parent = ids[suffix[1:]]
-            child[parent, suffix[0]] = node
-            if suffix in self.entries:
-                entry[node] = leg_value(self.entries[suffix])
-            deeper = self.deepest.get(suffix)
-            if not np.isnan(entry[node]):
-                window[node] = entry[node]
-            elif deeper is not None:
-                window[node] = leg_value(self.entries[deeper])
-            else:
-                window[node] = lower[parent]
-            lower[node] = (
-                entry[node] if len(suffix) >= 2 and suffix in self.entries else lower[parent]
-            )
-        return child, entry, window, lower
+        suffix of ("lower"). NaN where a rule has nothing. One vectorised pass per depth."""
+        count = len(self._parent)
+        parent, depth = np.array(self._parent), np.array(self._depth)
+        entry, deepest = np.array(self._entry), np.array(self._deepest)
+        window, lower = np.full(count, np.nan), np.full(count, np.nan)
+        deeper = np.where(deepest >= 0, entry[np.maximum(deepest, 0)], np.nan)
+        order = np.argsort(depth, kind="stable")
+        bounds = np.searchsorted(depth[order], np.arange(1, depth.max(initial=0) + 2))
+        for level, (first, last) in enumerate(zip(bounds[:-1], bounds[1:]), start=1):
+            nodes = order[first:last]
+            nodes = nodes[nodes != SINK]
+            own, above = entry[nodes], lower[parent[nodes]]
+            has = ~np.isnan(own)
+            window[nodes] = np.where(has, own, np.where(deepest[nodes] >= 0, deeper[nodes], above))
+            lower[nodes] = np.where(has & (level >= 2), own, above)
+        return self._child[:count], entry, window, lower
 
     def _arrays(self) -> tuple[np.ndarray, ...]:
         if self._trie is None:
@@ -127,7 +150,7 @@ class ChainStore:
         last task in columns[-1], 0 = padding (at the front). Returns (node, alive): the deepest
         stored suffix reached and whether every task of the row was found."""
         child = self._arrays()[0]
-        links, side, sink = child.ravel(), child.shape[1], child.shape[0] - 1
+        links, side, sink = child.ravel(), child.shape[1], SINK
         node = np.zeros(columns.shape[1], dtype=np.intp)
         alive = np.ones(columns.shape[1], dtype=bool)
         for task in columns[::-1]:
@@ -146,10 +169,14 @@ class ChainStore:
     def window_rewards(self, windows: np.ndarray) -> np.ndarray:
         """Rules 2-4 for legs read by their window alone: (N,) values of (N, K + 1) windows, the
         last K + 1 tasks of a prefix (zero-padded at the front when the prefix is shorter).
-        Read from a dense table of every window where it has at most WINDOW_TABLE_CELLS cells."""
+        Read from a dense table of every window where it has at most WINDOW_TABLE_CELLS cells
+        (built once the windows asked for are a quarter of its cells: the GA's climbs)."""
         windows = np.asarray(windows, dtype=np.intp)
         side = self.num_tasks + 1
-        if side ** (self.order + 1) <= WINDOW_TABLE_CELLS:
+        cells = side ** (self.order + 1)
+        if cells <= WINDOW_TABLE_CELLS and (
+            self._window_table is not None or len(windows) * 4 >= cells
+        ):
             if self._window_table is None:
                 every = np.indices((side,) * (self.order + 1)).reshape(self.order + 1, -1)
                 self._window_table = self._window_values(every, *self._walk(every))
@@ -205,7 +232,7 @@ class ChainStore:
         leg's full window, prepending earlier tasks (`tasks`, (n, P)) while the suffix is stored,
         and takes the longest stored chain met."""
         child, entry = self._arrays()[:2]
-        links, side, sink = child.ravel(), child.shape[1], child.shape[0] - 1
+        links, side, sink = child.ravel(), child.shape[1], SINK
         K = self.order
         legs, rows = np.nonzero(alive[K + 1 :])
         legs = legs + K + 1
