@@ -84,13 +84,13 @@ def per_layout_table(data: dict) -> None:
         print(f"{lay['index']:>6} {lay['seed']:>6} {reward:>18} {solves:>8} {walls}{wall:>20}")
 
 
-def distributions(values: np.ndarray, unit: str = "") -> str:
+def distributions(values: np.ndarray, unit: str = "", digits: int = 4) -> str:
     if not values.size:
         return "-"
-    return (
-        f"min {values.min():.4f}{unit}, median {np.median(values):.4f}{unit}, "
-        f"max {values.max():.4f}{unit}"
+    low, middle, high = (
+        f"{x:.{digits}f}{unit}" for x in (values.min(), np.median(values), values.max())
     )
+    return f"min {low}, median {middle}, max {high}"
 
 
 def targets(data: dict, vehicle: str, speedups: list[float]) -> None:
@@ -112,13 +112,13 @@ def targets(data: dict, vehicle: str, speedups: list[float]) -> None:
         check(
             f"median solves <= {100 * goal['solves']:.0f} % of the tensor's",
             np.median(r["solves"]) <= goal["solves"],
-            distributions(100 * r["solves"], " %"),
+            distributions(100 * r["solves"], " %", 1),
         )
     if r["wall"].size:
         check(
             f"evolution wall <= {WALL_RATIO:.0f}x the non-tensor method's (median)",
             np.median(r["wall"]) <= WALL_RATIO,
-            distributions(r["wall"], "x"),
+            distributions(r["wall"], "x", 2),
         )
     if speedups:
         check(
