@@ -1,5 +1,5 @@
 """The memetic GA's neighbourhood (every swap, inversion and insertion move) and its incremental
-evaluation (docs/method.md, section 7).
+evaluation (docs/method.md, sections 7 and 12.3).
 
 A move changes the tasks at positions lo..hi of a plan, so on a model whose leg values depend only
 on each leg's window (its last K + 1 tasks) it changes the values of the legs lo..hi + K alone, and
@@ -14,8 +14,8 @@ depends only on the move and M, so it is worked out once per (M, window width)
 The models (`mission.planning.rewards`) say where that is exact: `context_flags` marks the legs
 whose last K + 2 tasks may be read by a longer chain (the chain store's rule 1, docs/method.md 4.3);
 a move whose new plan has such a leg at or after its first change is scored in full instead. The
-local search re-scores the best moves in full before choosing, so it makes the same choices as
-scoring every neighbour in full (`genetic.py`).
+hill climb re-scores the best moves in full before choosing, so it makes the same choices as
+scoring every neighbour in full (`mission.planning.local_search`).
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ def _tail_sums(values: np.ndarray) -> np.ndarray:
     return np.concatenate([tails, np.zeros((len(values), 1))], axis=1)
 
 
-def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.ndarray]:
+def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Scores of every move of `neighbourhood(M)` applied to each row of `sequences`.
 
     Args:
