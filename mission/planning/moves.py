@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,16 +186,26 @@ def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.nd
     corrections = _tail_sums(legs - forward)  # rule 1 in the plan's legs, from `first` on
     scores = fitness[:, None] + change - corrections[:, table.first]
     if model.context_flags(np.zeros((0, width + 1), dtype=np.intp)) is None:
-        unknown = np.zeros(scores.shape, dtype=bool)  # no leg reads beyond its window
+        unknown, flagged = np.zeros(scores.shape, dtype=bool), np.zeros(legs.shape, dtype=bool)
     else:
-        unknown = _context_flags(model, sequences, move_table(tasks, width + 1), width + 1)
+        unknown, flagged = _context_flags(model, sequences, move_table(tasks, width + 1), width + 1)
+    inconsistent = np.any((legs != forward) & ~flagged, axis=1)  # the model's windows are wrong
+    if inconsistent.any():
+        warnings.warn(
+            "leg-reward model: window_rewards disagrees with leg_rewards on legs it does not "
+            "flag; those plans' moves are scored in full",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        unknown[inconsistent] = True
     scale += np.abs(fitness) + np.abs(corrections).max(axis=1)
     return scores, unknown, 1e-9 * (1.0 + scale)
 
 
-def _context_flags(model, sequences, table: MoveTable, width: int) -> np.ndarray:
+def _context_flags(model, sequences, table: MoveTable, width: int):
     """(rows, moves) True where the new plan has a leg at or after the move's first change whose
-    last K + 2 tasks `model.context_flags` marks (its value may not be its window's)."""
+    last K + 2 tasks `model.context_flags` marks (its value may not be its window's), and
+    (rows, M) the plans' own marked legs."""
     flag = lambda windows: model.context_flags(windows).astype(float)  # noqa: E731
     forward, change, _ = _changes(flag, sequences, table, width)
-    return (_tail_sums(forward)[:, table.first] + change) > 0.5
+    return (_tail_sums(forward)[:, table.first] + change) > 0.5, forward > 0.5

@@ -388,3 +388,19 @@ def test_a_run_continues_from_an_earlier_population():
         genetic_algorithm(W, initial_population=[[1] * 9])
     with pytest.raises(ValueError, match=r"initial_population: must have shape \(P, 9\)"):
         genetic_algorithm(W, initial_population=np.arange(1, 9)[None])
+
+
+class MisdeclaredWindows(DenseLegRewards):
+    """A model whose declared windows are not what its legs read."""
+
+    def window_rewards(self, windows):
+        return super().window_rewards(windows) + 1.0
+
+
+def test_a_model_whose_windows_disagree_with_its_legs_is_scored_in_full(monkeypatch):
+    model = MisdeclaredWindows(random_weights(10, 2, seed=5))
+    monkeypatch.setattr(local_search, "INCREMENTAL_WORK", np.inf)
+    full = genetic_algorithm(model, seed=1, generations=20)
+    monkeypatch.setattr(local_search, "INCREMENTAL_WORK", 0)
+    with pytest.warns(RuntimeWarning, match="window_rewards disagrees with leg_rewards"):
+        assert genetic_algorithm(model, seed=1, generations=20) == full
