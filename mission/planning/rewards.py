@@ -12,6 +12,14 @@ with ``num_tasks`` (M), ``order`` (K) and ``leg_rewards(sequences) -> (P, n)`` g
 reward of every leg of every (partial) plan in a ``(P, n)`` array (the planner passes its
 sparse tensors this way, so any K works). :class:`DenseLegRewards` wraps a dense ``W``.
 
+A model may also declare its legs' *windows*, which lets the GA's hill climb score its moves
+incrementally (`mission.planning.moves`, docs/method.md 12.3): ``window_rewards(windows) -> (N,)``,
+the reward of a leg whose last K + 1 tasks are a row of ``windows`` (N, K + 1) (zero-padded at the
+front for the first K legs), and ``context_flags(windows) -> (N,) bool | None``, True where a leg
+whose last K + 2 tasks are a row of ``windows`` (N, K + 2) may be worth something else (None: no
+leg ever is). Where a leg is not flagged, ``leg_rewards`` must give its window's value; the climb
+checks this on every plan it scores and falls back to full scoring where it does not hold.
+
 The optimisers that use these models: `mission.planning.genetic` (a permutation genetic
 algorithm, any ``M``) and `mission.planning.exact` (dynamic programming, ``M <= 14``, and
 brute-force enumeration, ``M <= 9``).
