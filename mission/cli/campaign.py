@@ -59,6 +59,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from mission.execution.campaign import (
         CampaignSpec,
+        check_budget,
         format_summary,
         layout_scenario,
         run_campaign,
@@ -85,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         first = layout_scenario(spec, 0)  # bad counts fail here, before any worker starts
     except LayoutError as error:
         fail(str(error))
+    check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)
     try:

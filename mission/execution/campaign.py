@@ -31,6 +31,7 @@ from mission.errors import MissionError
 from mission.execution.executor import SerialExecutor
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
+from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
@@ -74,6 +75,25 @@ def layout_scenario(spec: CampaignSpec, index: int):
     for name, values in spec.overrides.items():
         changes[name] = dataclasses.replace(getattr(scenario, name), **values)
     return scenario.replace(**changes) if changes else scenario
+
+
+def check_budget(spec: CampaignSpec, scenario) -> None:
+    """Refuses up front a campaign whose exhaustive tensor would exceed planner.max_solves on
+    its layouts (every layout of a spec has the same count).
+
+    Raises:
+        CampaignError: naming the count and the limit.
+    """
+    if "tensor" not in spec.methods:
+        return
+    order, limit = min(scenario.planner.order, spec.tasks), scenario.planner.max_solves
+    needed = exhaustive_chain_count(spec.tasks, order)
+    if needed > limit:
+        raise CampaignError(
+            f"--tasks {spec.tasks}: the exhaustive tensor (K = {order}) needs {needed} solves per "
+            f"layout, above planner.max_solves = {limit}; use fewer tasks or leave out the tensor "
+            f"(--methods nontensor evolution)"
+        )
 
 
 def run_layout(spec: CampaignSpec, index: int, store_root: str | None, workers: int = 1) -> dict:
@@ -124,9 +144,11 @@ def run_campaign(
         The campaign's data, as written.
 
     Raises:
-        CampaignError: `out` holds another campaign's results or cannot be read.
+        CampaignError: `out` holds another campaign's results or cannot be read, or the
+            exhaustive tensor would exceed planner.max_solves.
         OutputError: `out` cannot be written.
     """
+    check_budget(spec, layout_scenario(spec, 0))
     executor = executor or SerialExecutor()
     if planner_workers > 1 and not isinstance(executor, SerialExecutor):
         raise CampaignError(
