@@ -46,12 +46,20 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
     subparser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_executor_arguments(subparser, what="the layouts (one layout per job)")
+    subparser.add_argument(
+        "--planner-workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="local processes of each planner, the layouts one after another (default 1)",
+    )
     add_store_arguments(subparser)
 
 
 def run(args: argparse.Namespace) -> int:
     from mission.execution.campaign import (
         CampaignSpec,
+        check_budget,
         format_summary,
         layout_scenario,
         run_campaign,
@@ -59,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")
+    _check_planner_workers(args)
     for path in (args.out, args.plot):
         if path:
             ensure_writable(path)
@@ -71,16 +80,19 @@ def run(args: argparse.Namespace) -> int:
         count=args.count,
         seed=args.seed,
         methods=methods,
+        vehicle=args.vehicle,
     )
     try:
         first = layout_scenario(spec, 0)  # bad counts fail here, before any worker starts
     except LayoutError as error:
         fail(str(error))
+    check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)
     try:
         print(
-            f"campaign: {spec.count} layouts of {spec.tasks} tasks and {spec.obstacles} "
+            f"campaign: {spec.count} {spec.vehicle} layouts of {spec.tasks} tasks and "
+            f"{spec.obstacles} "
             f"obstacles (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
             f"{', '.join(methods)}, on {executor.description}",
             flush=True,
@@ -91,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
             executor=executor,
             store_root=None if store is None else store.root,
             progress=not args.no_progress and sys.stderr.isatty(),
+            planner_workers=args.planner_workers,
         )
     finally:  # an interrupt (mission.cli.interrupts) stops the workers here
         executor.close()
@@ -102,3 +115,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {plot_campaign(data, args.plot)}")
     failed = any(not m["success"] for lay in data["layouts"] for m in lay["methods"].values())
     return 1 if failed else 0
+
+
+def _check_planner_workers(args: argparse.Namespace) -> None:
+    if args.planner_workers < 1:
+        fail(f"--planner-workers: must be >= 1, got {args.planner_workers}")
+    if args.planner_workers > 1 and (args.workers or args.dask):
+        fail("--planner-workers: the layouts then run one after another; drop --workers / --dask")

@@ -2,14 +2,14 @@
 
     result = run_campaign(CampaignSpec(tasks=10, obstacles=3, count=20, seed=0), "campaign.json")
 
-Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i)`, the same as
-`mission scenario random --seed S+i`. Each layout is one job on the executor (a worker runs every
+Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i, vehicle=...)`,
+the same as `mission scenario random --seed S+i --vehicle V` (planar or spatial: one code path). Each layout is one job on the executor (a worker runs every
 method on it, its legs one after another, and returns plain numbers), so the layouts of a campaign
 run side by side. After each layout the output JSON is rewritten atomically: a killed campaign
 loses only the layouts it was running, and a rerun with the same output runs only the layouts not
 in it yet.
 
-    {"campaign": {"tasks", "obstacles", "seed", "methods", "overrides"},
+    {"campaign": {"vehicle", "tasks", "obstacles", "seed", "methods", "overrides"},
      "layouts": [{"index", "seed", "name", "methods": {method: {"fine_reward", "relative_reward",
                   "predicted_reward", "solves", "store_hits", "iterations", "wall_s", "sequence",
                   "success", "failed_statuses"}}}, ...],
@@ -31,6 +31,7 @@ from mission.errors import MissionError
 from mission.execution.executor import SerialExecutor
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
+from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
@@ -47,10 +48,12 @@ class CampaignSpec:
     seed: int = 0
     methods: tuple[str, ...] = METHOD_ORDER
     overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
+    vehicle: str = "planar"  # the layouts' vehicle: "planar" or "spatial"
 
     def header(self) -> dict:
         """What identifies a campaign's results (the count may grow between runs)."""
         return {
+            "vehicle": self.vehicle,
             "tasks": self.tasks,
             "obstacles": self.obstacles,
             "seed": self.seed,
@@ -65,21 +68,44 @@ class CampaignError(MissionError):
 
 def layout_scenario(spec: CampaignSpec, index: int):
     """The validated Scenario of layout `index` (seed spec.seed + index), overrides applied."""
-    scenario, _ = random_layout(tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index)
+    scenario, _ = random_layout(
+        tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index, vehicle=spec.vehicle
+    )
     changes = {}
     for name, values in spec.overrides.items():
         changes[name] = dataclasses.replace(getattr(scenario, name), **values)
     return scenario.replace(**changes) if changes else scenario
 
 
-def run_layout(spec: CampaignSpec, index: int, store_root: str | None) -> dict:
-    """Plans layout `index` with every method of the spec (in a worker); returns plain data."""
+def check_budget(spec: CampaignSpec, scenario) -> None:
+    """Refuses up front a campaign whose exhaustive tensor would exceed planner.max_solves on
+    its layouts (every layout of a spec has the same count).
+
+    Raises:
+        CampaignError: naming the count and the limit.
+    """
+    if "tensor" not in spec.methods:
+        return
+    order, limit = min(scenario.planner.order, spec.tasks), scenario.planner.max_solves
+    needed = exhaustive_chain_count(spec.tasks, order)
+    if needed > limit:
+        raise CampaignError(
+            f"--tasks {spec.tasks}: the exhaustive tensor (K = {order}) needs {needed} solves per "
+            f"layout, above planner.max_solves = {limit}; use fewer tasks or leave out the tensor "
+            f"(--methods nontensor evolution)"
+        )
+
+
+def run_layout(spec: CampaignSpec, index: int, store_root: str | None, workers: int = 1) -> dict:
+    """Plans layout `index` with every method of the spec (in a worker); returns plain data.
+    `workers` > 1: each planner solves its batches of legs on that many local processes (only
+    where the layout runs in this process: a pool worker cannot start a pool)."""
     scenario = layout_scenario(spec, index)
     store = LegStore(store_root, scenario) if store_root else None
     methods = {}
     for method in spec.methods:
         plan = MissionPlanner(
-            scenario, method=method, progress=False, workers=1, store=store
+            scenario, method=method, progress=False, workers=workers, store=store
         ).plan()
         methods[method] = {
             **plan_summary(plan),
@@ -100,6 +126,7 @@ def run_campaign(
     store_root=None,
     progress: bool = False,
     on_layout=None,
+    planner_workers: int = 1,
 ) -> dict:
     """Runs the layouts of `spec` not yet in `out`, rewriting `out` after each one.
 
@@ -110,21 +137,31 @@ def run_campaign(
         store_root: the leg store's folder, or None for no store.
         progress: a tqdm bar on stderr.
         on_layout: optional callback(layout) after each layout is written.
+        planner_workers: local processes of each planner (layouts one after another in this
+            process, each planner's legs in parallel: the executor must then be serial).
 
     Returns:
         The campaign's data, as written.
 
     Raises:
-        CampaignError: `out` holds another campaign's results or cannot be read.
+        CampaignError: `out` holds another campaign's results or cannot be read, or the
+            exhaustive tensor would exceed planner.max_solves.
         OutputError: `out` cannot be written.
     """
+    check_budget(spec, layout_scenario(spec, 0))
     executor = executor or SerialExecutor()
+    if planner_workers > 1 and not isinstance(executor, SerialExecutor):
+        raise CampaignError(
+            f"planner workers ({planner_workers}) run the layouts one after another: "
+            f"give no layout executor ({executor.description})"
+        )
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
     bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
     bar.update(spec.count - len(todo))
     data = _data(spec, done)
-    jobs = [(spec, index, None if store_root is None else str(store_root)) for index in todo]
+    root = None if store_root is None else str(store_root)
+    jobs = [(spec, index, root, planner_workers) for index in todo]
     for _, layout in executor.map(run_layout, jobs):
         done[layout["index"]] = layout
         data = _data(spec, done)
@@ -194,12 +231,18 @@ def _distribution(values) -> dict:
 def format_summary(data: dict) -> str:
     """The campaign's table: per method the distributions of relative reward, solves and wall."""
     summary, count = data["summary"], len(data["layouts"])
+    spec = data["campaign"]
     header = (
         f"{'method':<10} {'rel. reward: median':>20} {'min':>7} {'max':>7}  "
         f"{'solves: median':>14} {'min':>5} {'max':>5}  {'wall [s]: median':>16} {'max':>7}"
         f"  failed"
     )
-    lines = [f"{count} layouts", header, "-" * len(header)]
+    lines = [
+        f"{count} layouts ({spec.get('vehicle', 'planar')}, {spec['tasks']} tasks, "
+        f"{spec['obstacles']} obstacles)",
+        header,
+        "-" * len(header),
+    ]
     for method in (m for m in METHOD_ORDER if m in summary):
         s = summary[method]
         r, n, w = s["relative_reward"], s["solves"], s["wall_s"]
@@ -250,7 +293,8 @@ def plot_campaign(data: dict, path) -> Path:
         ax.grid(alpha=0.3)
     spec = data["campaign"]
     fig.suptitle(
-        f"campaign: {len(layouts)} random layouts, {spec['tasks']} tasks, "
+        f"campaign: {len(layouts)} random {spec.get('vehicle', 'planar')} layouts, "
+        f"{spec['tasks']} tasks, "
         f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
         fontsize=10,
     )

@@ -6,10 +6,10 @@ hill climb of a share of each generation's children. It orders on any leg-reward
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
+from mission.planning.local_search import Climbs
+from mission.planning.moves import neighbourhood
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
 from mission.scenario.types import GeneticAlgorithm
 from mission.scenario.validation import validate_ga
@@ -76,42 +76,6 @@ def _mutate(children: np.ndarray, probability: float, rng: np.random.Generator) 
     return np.take_along_axis(children, index, axis=1)
 
 
-def _neighbourhood_moves(tasks: int) -> np.ndarray:
-    """Position permutations for every swap, inversion and insertion move."""
-    base = list(range(tasks))
-    moves = []
-    for first, second in itertools.permutations(range(tasks), 2):
-        low, high = min(first, second), max(first, second)
-        moves.append(base[:low] + base[low : high + 1][::-1] + base[high + 1 :])  # inversion
-        swapped = base.copy()
-        swapped[low], swapped[high] = high, low
-        moves.append(swapped)
-        inserted = base.copy()
-        inserted.insert(second, inserted.pop(first))
-        moves.append(inserted)
-    return np.unique(np.array(moves, dtype=np.intp).reshape(-1, tasks), axis=0)
-
-
-def _local_search(
-    W, sequences: np.ndarray, fitness: np.ndarray, moves: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Best-improvement hill climb of each row; returns (sequences, rewards, evaluations)."""
-    sequences, fitness = sequences.copy(), fitness.copy()
-    active, evaluations = np.arange(len(sequences)), 0
-    while active.size:
-        neighbours = sequences[active][:, moves]
-        scores = total_rewards(W, neighbours.reshape(-1, sequences.shape[1]))
-        scores = scores.reshape(active.size, len(moves))
-        evaluations += scores.size
-        best_move = np.argmax(scores, axis=1)
-        best_score = scores[np.arange(active.size), best_move]
-        better = best_score > fitness[active]
-        sequences[active[better]] = neighbours[better, best_move[better]]
-        fitness[active[better]] = best_score[better]
-        active = active[better]
-    return sequences, fitness, evaluations
-
-
 def _breed(
     pool: np.ndarray,
     fitness: np.ndarray,
@@ -141,20 +105,18 @@ def _breed(
 def _score_children(
     W,
     children: np.ndarray,
-    moves: np.ndarray | None,
+    climbs: Climbs | None,
     fraction: float,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, int]:
     """Rewards of ``children`` (a random ``fraction`` hill-climbed in place) and the
     number of evaluations used. Climbs run in batches of about 2**16 neighbours."""
     fitness, evaluations = total_rewards(W, children), len(children)
-    if moves is None:
+    if climbs is None:
         return fitness, evaluations
     chosen = np.flatnonzero(rng.random(len(children)) < fraction)
-    for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(moves) // 2**16))):
-        children[batch], fitness[batch], used = _local_search(
-            W, children[batch], fitness[batch], moves
-        )
+    for batch in np.array_split(chosen, max(1, -(-len(chosen) * len(climbs.moves) // 2**16))):
+        children[batch], fitness[batch], used = climbs.climb(children[batch], fitness[batch])
         evaluations += used
     return fitness, evaluations
 
@@ -171,6 +133,7 @@ def genetic_algorithm(
     stall_generations: int = 60,
     seed: int = 0,
     local_search_fraction: float = 0.1,
+    initial_population=None,
 ) -> SequenceResult:
     """Permutation genetic algorithm over task orders (optionally memetic).
 
@@ -197,6 +160,10 @@ def genetic_algorithm(
         stall_generations: Generations without improvement before stopping, >= 1.
         seed: Seed for ``numpy.random.default_rng``; equal seeds give equal results.
         local_search_fraction: Probability in ``[0, 1]`` that a child is hill-climbed.
+        initial_population: Optional ``(P0, M)`` permutations of ``1..M`` (e.g. the
+            ``population`` of an earlier run on similar predictions) that start the first
+            generation in place of the greedy individual and the first random ones (the first
+            ``population`` of them if there are more).
 
     Returns:
         The best sequence found; ``evaluations`` includes local-search neighbours.
@@ -219,12 +186,28 @@ def genetic_algorithm(
     if tasks == 1:
         return SequenceResult((1,), float(total_rewards(W, np.ones((1, 1), np.intp))[0]), 1, 0)
     rng = np.random.default_rng(seed)
-    moves = _neighbourhood_moves(tasks) if local_search_fraction > 0 else None
+    climbs = Climbs(W, neighbourhood(tasks)) if local_search_fraction > 0 else None
     pool = _initial_pool(W, tasks, ga.population, rng)
-    return _generations(W, pool, ga, moves, local_search_fraction, rng)
+    if initial_population is not None:
+        given = _permutations(initial_population, tasks)[: ga.population]
+        pool[: len(given)] = given
+    return _generations(W, pool, ga, climbs, local_search_fraction, rng)
 
 
-def _generations(W, pool, ga, moves, local_search_fraction: float, rng) -> SequenceResult:
+def _permutations(rows, tasks: int) -> np.ndarray:
+    """`rows` as a (P, M) integer array of permutations of 1..M; ValueError naming it if not."""
+    array = np.asarray(rows)
+    name = "genetic_algorithm.initial_population"
+    if array.ndim != 2 or array.shape[1] != tasks or not array.shape[0]:
+        raise ValueError(f"{name}: must have shape (P, {tasks}), P >= 1, got {array.shape}")
+    if not np.issubdtype(array.dtype, np.integer) or np.any(
+        np.sort(array, axis=1) != np.arange(1, tasks + 1)
+    ):
+        raise ValueError(f"{name}: every row must be a permutation of 1..{tasks}")
+    return array.astype(np.intp)
+
+
+def _generations(W, pool, ga, climbs, local_search_fraction: float, rng) -> SequenceResult:
     """Runs the generations from `pool` until the cap or the stall; returns the best seen."""
     fitness = total_rewards(W, pool)
     evaluations, stall, generation, best = len(pool), 0, 0, int(np.argmax(fitness))
@@ -241,15 +224,21 @@ def _generations(W, pool, ga, moves, local_search_fraction: float, rng) -> Seque
             ga.mutation_probability,
             rng,
         )
-        child_fitness, used = _score_children(W, children, moves, local_search_fraction, rng)
+        child_fitness, used = _score_children(W, children, climbs, local_search_fraction, rng)
         evaluations += used
         pool = np.concatenate([pool[elites], children])
         fitness = np.concatenate([fitness[elites], child_fitness])
         best = int(np.argmax(fitness))
         if fitness[best] > best_reward:
             best_sequence, best_reward, stall = pool[best].copy(), fitness[best], 0
+    population = pool[np.argsort(-fitness, kind="stable")]
+    population.flags.writeable = False
     return SequenceResult(
-        tuple(int(task) for task in best_sequence), float(best_reward), evaluations, generation
+        tuple(int(task) for task in best_sequence),
+        float(best_reward),
+        evaluations,
+        generation,
+        population,
     )
 
 

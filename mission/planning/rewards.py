@@ -12,6 +12,14 @@ with ``num_tasks`` (M), ``order`` (K) and ``leg_rewards(sequences) -> (P, n)`` g
 reward of every leg of every (partial) plan in a ``(P, n)`` array (the planner passes its
 sparse tensors this way, so any K works). :class:`DenseLegRewards` wraps a dense ``W``.
 
+A model may also declare its legs' *windows*, which lets the GA's hill climb score its moves
+incrementally (`mission.planning.moves`, docs/method.md 13.3): ``window_rewards(windows) -> (N,)``,
+the reward of a leg whose last K + 1 tasks are a row of ``windows`` (N, K + 1) (zero-padded at the
+front for the first K legs), and ``context_flags(windows) -> (N,) bool | None``, True where a leg
+whose last K + 2 tasks are a row of ``windows`` (N, K + 2) may be worth something else (None: no
+leg ever is). Where a leg is not flagged, ``leg_rewards`` must give its window's value; the climb
+checks this on every plan it scores and falls back to full scoring where it does not hold.
+
 The optimisers that use these models: `mission.planning.genetic` (a permutation genetic
 algorithm, any ``M``) and `mission.planning.exact` (dynamic programming, ``M <= 14``, and
 brute-force enumeration, ``M <= 9``).
@@ -36,12 +44,16 @@ class SequenceResult:
             :func:`sequence_rewards`).
         evaluations: Number of complete-sequence fitness evaluations performed.
         generations: Genetic-algorithm generations run (``0`` for DP / brute force).
+        population: The GA's last population, best first ((P, M) read-only array), to start a
+            later run from (`genetic_algorithm(..., initial_population=...)`); None for DP and
+            brute force. Not compared.
     """
 
     sequence: tuple[int, ...]
     reward: float
     evaluations: int
     generations: int
+    population: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
 class DenseLegRewards:
@@ -82,8 +94,22 @@ class DenseLegRewards:
         ]
         return np.stack(columns, axis=1) if columns else np.zeros((count, 0))
 
+    def window_rewards(self, windows: np.ndarray) -> np.ndarray:
+        """(N,) rewards of legs with the (N, K + 1) windows (zero-padded), W at the window."""
+        return self.W[tuple(np.asarray(windows, dtype=np.intp).T)]
+
+    def context_flags(self, windows: np.ndarray) -> None:
+        """None: a dense W reads nothing beyond the window."""
+        return None
+
     def dense(self) -> np.ndarray:
         return self.W
+
+
+def has_windows(model) -> bool:
+    """Whether a leg-reward model declares its legs' windows (`window_rewards` and
+    `context_flags`), which lets the GA's local search score moves incrementally."""
+    return hasattr(model, "window_rewards") and hasattr(model, "context_flags")
 
 
 def leg_reward_model(W) -> tuple:
