@@ -1,7 +1,7 @@
 """Tensor evolution (docs/method.md, section 5): the loop, its cuts of wasted solves, and its history.
 
 Each iteration:
-    1. refit the geometric estimate to the legs computed so far (tensors.calibrate_geometric);
+    1. refit the geometric estimate to the legs computed so far (tensors.refit_estimate);
     2. order the tasks with the GA (or DP) on the predictions of the sparse tensors;
     3. solve the requested entries (Lambda = 1) that this plan reads, each chain length as one batch
        of independent legs through `LegCache.solve_many`, and re-sequence; repeat until the plan
@@ -42,6 +42,11 @@ class IterationRecord:
     fine_solves: int  # of which for fine planning
     cumulative_solves: int
     wall_s: float  # wall time since the evolution started [s]
+    # guided evolution (planner.estimate = learned, docs/method.md section 5.6) only:
+    optimistic_reward: float | None = None  # the optimistic plan's value (the stopping bound)
+    candidates: int = 0  # plans fine-planned to their end in this iteration
+    model_legs: int = 0  # legs the learned model was fitted on in this iteration
+    stop: str = ""  # why the loop stopped after this iteration: "bound", "budget", "cap" or ""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -82,7 +87,7 @@ def evolve(planner, tensors, bar):
     pending: dict[tuple[int, ...], str] = {}  # requested chains not solved yet -> kind
     for iteration in range(1, cap + 1):
         before = cache.solves
-        tensors.calibrate_geometric()
+        tensors.refit_estimate()
         result = _sequence_on_read_requests(planner, tensors, pending)
         request_solves = cache.solves - before
         sequence = result.sequence

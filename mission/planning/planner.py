@@ -27,6 +27,7 @@ from mission.legs.result import LegResult
 from mission.planning.evolution import IterationRecord, evolve, leg_deviation
 from mission.planning.exact import dynamic_programming
 from mission.planning.genetic import genetic_algorithm
+from mission.planning.guided_evolution import evolve_guided
 from mission.planning.rewards import SequenceResult
 from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
 from mission.reporting.progress import progress_bar
@@ -150,8 +151,9 @@ class MissionPlanner:
     def _run_method(self, *, start_state, task_ids) -> MissionPlan:
         started = time.perf_counter()
         order = 1 if self.method == "nontensor" else min(self.order, len(task_ids))
+        estimate = self.scenario.planner.estimate if self.method == "evolution" else "geometric"
         tensors = EffectivenessTensors(
-            self.cache, order, start_state=start_state, task_ids=task_ids
+            self.cache, order, start_state=start_state, task_ids=task_ids, estimate=estimate
         )
         self.tensors = tensors
         if self.method == "nontensor":
@@ -163,7 +165,8 @@ class MissionPlanner:
             plan = self._plan_once(tensors, iterations=1)
         else:
             bar = progress_bar(self.progress, "evolution", total=None)
-            plan, plan.history = evolve(self, tensors, bar)
+            loop = evolve_guided if tensors.estimate.carries_state else evolve
+            plan, plan.history = loop(self, tensors, bar)
             bar.close()
         plan.wall_s = time.perf_counter() - started
         return plan

@@ -31,13 +31,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
 from mission.planning.chain_store import ChainStore, leg_value
+from mission.planning.estimates import GeometricEstimate, LearnedEstimate, Prediction
 
 DENSE_CELLS_LIMIT = 20_000_000  # largest dense view built: 160 MB of float64 rewards
 
@@ -53,15 +53,6 @@ def exhaustive_chain_count(num_tasks: int, order: int) -> int:
     return sum(math.perm(num_tasks, n) for n in range(1, min(order + 1, num_tasks) + 1))
 
 
-@dataclass(frozen=True)
-class Prediction:
-    state: np.ndarray  # predicted arrival state (6,)
-    reward: float  # predicted reward of the leg
-    toa: float  # predicted TOA [s]
-    source: str  # "computed", "deeper", "lower" or "geometric"
-    chain: tuple[int, ...]  # the chain that supplied it (the asked-for chain for "geometric")
-
-
 class EffectivenessTensors:
     """EASPT_K, ETUPT_K and Lambda_K over one start state and one set of tasks, stored sparsely.
 
@@ -75,7 +66,9 @@ class EffectivenessTensors:
         task_ids: the tasks planned over (default: all of the scenario's, in order).
     """
 
-    def __init__(self, cache: LegCache, order: int, *, start_state=None, task_ids=None):
+    def __init__(
+        self, cache: LegCache, order: int, *, start_state=None, task_ids=None, estimate="geometric"
+    ):
         self.cache = cache
         self.scenario = cache.scenario
         self.order = order
@@ -92,8 +85,14 @@ class EffectivenessTensors:
             [cache.solver.vehicle.position(self.start_state)]
             + [self.scenario.task(i).position for i in self.task_ids]
         )
-        self.toa_model = (0.0, 1.0 / self.scenario.planner.mean_speed)  # TOA = a + b distance
-        self.store = ChainStore(self.num_tasks, order, self._geometric_rewards())
+        self.plain = GeometricEstimate(self)  # distance over the mean speed, never refitted
+        if estimate == "learned":
+            self.estimate = LearnedEstimate(self, self.scenario.planner.optimism)
+            fallback = np.full((self.num_tasks + 1,) * 2, np.nan)  # filled from the estimate
+        else:
+            self.estimate = GeometricEstimate(self)
+            fallback = self.estimate.table()
+        self.store = ChainStore(self.num_tasks, order, fallback)
         self.marked: dict[tuple[int, ...], None] = {}  # Lambda_K = 1, in marking order
 
     @property
@@ -176,7 +175,7 @@ class EffectivenessTensors:
             shorter = chain[-length:]
             if shorter in entries:
                 return self._from_leg(entries[shorter], "lower", shorter)
-        return self.geometric(chain)
+        return self.estimate.predict(chain)
 
     def predict_in_plan(self, sequence: tuple[int, ...], j: int) -> Prediction:
         """Prediction for leg j of a plan: the longest computed chain that ends the plan's prefix
@@ -190,49 +189,23 @@ class EffectivenessTensors:
 
     def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
         """(P, n) predicted rewards of the legs of (P, n) partial plans, as `predict_in_plan`."""
-        return self.store.leg_rewards(sequences)
+        rewards = self.store.leg_rewards(sequences)
+        if self.estimate.carries_state:  # the learned estimate's legs, where the store has none
+            self.estimate.sync()
+            cells = self.estimate.cells(sequences)
+            rewards = np.where(np.isnan(rewards), self.estimate.mean.ravel()[cells], rewards)
+        return rewards
 
-    def _geometric_rewards(self) -> np.ndarray:
-        side = self.num_tasks + 1
-        geometric = np.zeros((side, side))
-        for a in range(side):
-            for b in range(1, side):
-                if a != b:
-                    geometric[a, b] = self.geometric((a, b) if a else (b,)).reward
-        return geometric
-
-    def calibrate_geometric(self) -> None:
-        """Refits the geometric estimate's TOA = a + b distance to the computed legs (once there
-        are at least 2 M of them, over three distances or more), lowered so that a share
-        `planner.estimate_quantile` of them was faster:
-        the estimate stays optimistic, which keeps the evolution exploring, but no longer by the
-        mean speed's wide margin. Before that, TOA = distance / planner.mean_speed."""
-        d, toa = [], []
-        for chain, leg in self.store.entries.items():
-            if leg.success:
-                a = chain[-2] if len(chain) > 1 else 0
-                d.append(float(np.linalg.norm(self.positions[chain[-1]] - self.positions[a])))
-                toa.append(leg.toa)
-        if len(d) < 2 * self.num_tasks or len(set(d)) < 3:
-            return  # too few legs to tell a fit from noise: keep the optimistic mean speed
-        slope, intercept = np.polyfit(d, toa, 1)
-        if slope <= 0:
-            return
-        residuals = np.asarray(toa) - (intercept + slope * np.asarray(d))
-        intercept += float(np.quantile(residuals, self.scenario.planner.estimate_quantile))
-        self.toa_model = (max(float(intercept), 0.0), float(slope))
-        self.store.set_geometric(self._geometric_rewards())
+    def refit_estimate(self) -> None:
+        """Refits the estimate to the legs computed so far (the evolution calls it once per
+        iteration): the geometric line (docs/method.md, section 4.3), or the learned model."""
+        if self.estimate.refit() and not self.estimate.carries_state:
+            self.store.set_geometric(self.estimate.table())
 
     def geometric(self, chain: tuple[int, ...]) -> Prediction:
-        a = chain[-2] if len(chain) > 1 else 0
-        b = chain[-1]
-        p_a, p_b = self.positions[a], self.positions[b]
-        distance = float(np.linalg.norm(p_b - p_a))
-        toa = self.toa_model[0] + self.toa_model[1] * distance
-        vehicle = self.cache.solver.vehicle
-        q = vehicle.capture_pose(p_b, vehicle.heading_towards(p_a, p_b))
-        state = np.concatenate([q, np.zeros(vehicle.num_velocities)])
-        return Prediction(state, self.cache.solver.reward(toa), toa, "geometric", chain)
+        """The plain geometric estimate of a chain's last leg: distance over the mean speed (the
+        non-tensor method's prediction)."""
+        return self.plain.predict(chain)
 
     def _from_leg(self, leg: LegResult, source: str, chain) -> Prediction:
         # an unreachable leg is worth nothing; keep its last state

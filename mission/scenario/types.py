@@ -181,6 +181,19 @@ class Planner:
     # the calibrated geometric estimate's TOA is lowered until this share of the computed legs
     # was faster than it (docs/method.md, section 4.3): smaller keeps it more optimistic
     estimate_quantile: float = 0.1
+    # what the evolution predicts unsolved legs with (docs/method.md, sections 4.4 and 5.6):
+    # "learned" (the leg model fitted to the legs solved so far, guided evolution) or "geometric"
+    # (the paper's distance estimate and xi-driven loop, section 5.1)
+    estimate: str = "learned"
+    # guided evolution: optimistic TOA = predicted TOA less this many standard deviations [-]
+    optimism: float = 1.0
+    # guided evolution: stop once no plan's optimistic reward beats the best fine-planned plan's
+    # by more than this share of it [-]
+    tolerance: float = 0.002
+    # guided evolution: at most this many solves per task (budget = ceil(value x M)) [solves]
+    solves_per_task: float = 5.0
+    # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
+    candidates: int = 2
     ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
 
 

@@ -15,6 +15,8 @@ VEHICLES = ("planar", "spatial")
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
 # stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
 CAPTURE_MODES = ("arm", "pose")
+# What the evolution predicts unsolved legs with (docs/method.md, sections 4.3 and 4.4).
+ESTIMATES = ("learned", "geometric")
 
 
 def validate(scenario, *, source: str) -> None:
@@ -287,6 +289,16 @@ def _validate_planner(planner, num_tasks: int) -> None:
         _fail("planner.estimate_quantile", f"must be in [0, 1], got {planner.estimate_quantile}")
     if planner.max_iterations < 1:
         _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
+    if planner.estimate not in ESTIMATES:
+        _fail(
+            "planner.estimate", f"must be one of {', '.join(ESTIMATES)}, got {planner.estimate!r}"
+        )
+    for key in ("optimism", "tolerance"):
+        value = getattr(planner, key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            _fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
+    _positive(planner.solves_per_task, "planner.solves_per_task")
+    _integer(planner.candidates, "planner.candidates", 1)
     if planner.workers < 1:
         _fail("planner.workers", f"must be >= 1, got {planner.workers}")
     if (

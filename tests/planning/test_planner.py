@@ -188,7 +188,7 @@ def test_solve_counts_of_the_methods_are_ordered_as_in_the_paper():
 
 
 def test_evolution_stops_with_predictions_within_xi_or_at_the_cap():
-    scenario = small_scenario(5, max_iterations=30)
+    scenario = small_scenario(5, max_iterations=30, estimate="geometric")
     plan = MissionPlanner(
         scenario, method="evolution", progress=False, cache=make_cache(scenario)
     ).plan()
@@ -198,7 +198,7 @@ def test_evolution_stops_with_predictions_within_xi_or_at_the_cap():
     # The plan returned is the best fully fine-planned one seen, the last one included.
     fine = [r.fine_reward for r in plan.history if r.fine_reward is not None]
     assert plan.fine_reward == max(fine) >= last.fine_reward
-    capped = small_scenario(5, max_iterations=1)
+    capped = small_scenario(5, max_iterations=1, estimate="geometric")
     plan = MissionPlanner(
         capped, method="evolution", progress=False, cache=make_cache(capped)
     ).plan()

@@ -1,0 +1,187 @@
+"""Tuning harness of the evolution: plans the tuning layouts with a leg store and prints the
+distribution of evolution / exhaustive-tensor reward and solves (issue 15).
+
+    python benchmarks/evolution_tuning.py --store /work/stores/NAME \\
+        [--seeds 0-19] [--scenarios table1 debris3d] [--set optimism=1.5 candidates=1]
+        [--reference out/ref.json] [--workers 1] [--json out/tuning.json]
+
+The tuning layouts are `mission scenario random --tasks 10 --obstacles 3 --seed S` (S in
+--seeds) and the built-in scenarios named by --scenarios. Each is planned by the evolution with the
+scenario's planner block overridden by --set (planner fields; `ga.FIELD=` for the GA's), and
+compared with the exhaustive tensor's plan: read from --reference (a campaign JSON with the tensor
+method, e.g. `mission campaign ... --methods tensor --out F`, or this script's own --json), else
+planned here through the store (the first time, all of its 820+ legs are solved: compute it once
+with a campaign under nice). With the store, every leg the evolution shares with the tensor (or
+with an earlier run) is read, not solved, and still counts as a solve in the plan's figures, so
+tuning iterations take minutes and the solve counts stay honest; wall times are only meaningful
+with cold runs (--no-store in `mission plan`), not here.
+
+Never run it on the held-out layouts (seeds above 1000): those are for the generalisation
+benchmark only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mission.legs.store import LegStore
+from mission.planning.planner import MissionPlanner
+from mission.reporting.files import write_json_atomic
+from mission.scenario.layouts import random_layout
+from mission.scenario.loading import load_scenario
+
+HELD_OUT_FROM = 1000  # seeds from here on are never used for tuning
+
+
+def seeds(text: str) -> list[int]:
+    """"0-19" or "0,3,5-7" -> the seeds."""
+    out = []
+    for part in text.split(","):
+        low, _, high = part.partition("-")
+        out.extend(range(int(low), int(high or low) + 1))
+    if any(seed >= HELD_OUT_FROM for seed in out):
+        raise SystemExit(f"--seeds: seeds >= {HELD_OUT_FROM} are held out, never tuned on")
+    return out
+
+
+def overrides(pairs: list[str]) -> dict:
+    """["optimism=1.5", "ga.population=50"] -> {"optimism": 1.5, "ga": {"population": 50}}."""
+    out: dict = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        parsed = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+        if key.startswith("ga."):
+            out.setdefault("ga", {})[key[3:]] = parsed
+        else:
+            out[key] = parsed
+    return out
+
+
+def with_planner(scenario, changes: dict):
+    if not changes:
+        return scenario
+    ga = dataclasses.replace(scenario.planner.ga, **changes.get("ga", {}))
+    fields = {k: v for k, v in changes.items() if k != "ga"}
+    return scenario.replace(planner=dataclasses.replace(scenario.planner, ga=ga, **fields))
+
+
+def tuning_scenarios(args) -> list[tuple[str, object]]:
+    out = [
+        (f"seed {s}", random_layout(tasks=10, obstacles=3, seed=s)[0]) for s in seeds(args.seeds)
+    ]
+    return out + [(name, load_scenario(name)) for name in args.scenarios]
+
+
+def reference(args, label: str, scenario, store) -> dict:
+    """The exhaustive tensor's fine reward and solves on this layout."""
+    for source in args.loaded:
+        if label in source:
+            return source[label]
+    plan = MissionPlanner(
+        scenario, method="tensor", progress=False, workers=args.workers, store=store
+    ).plan()
+    return {"fine_reward": plan.fine_reward, "solves": plan.solves}
+
+
+def load_references(paths: list[str]) -> list[dict]:
+    """Tensor figures by label from campaign JSONs (layout seed) or this script's JSON."""
+    out = []
+    for path in paths:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        if "layouts" in data:  # a campaign
+            out.append(
+                {
+                    f"seed {lay['seed']}": lay["methods"]["tensor"]
+                    for lay in data["layouts"]
+                    if "tensor" in lay["methods"]
+                }
+            )
+        else:
+            out.append({row["label"]: row["tensor"] for row in data["rows"]})
+    return out
+
+
+def run(args) -> dict:
+    changes = overrides(args.set)
+    rows = []
+    for label, scenario in tuning_scenarios(args):
+        scenario = with_planner(scenario, changes)
+        store = LegStore(args.store, scenario)
+        tensor = reference(args, label, scenario, store)
+        started = time.perf_counter()
+        plan = MissionPlanner(
+            scenario, method="evolution", progress=False, workers=args.workers, store=store
+        ).plan()
+        wall = time.perf_counter() - started
+        stops = [r.stop for r in plan.history if getattr(r, "stop", "")]
+        row = {
+            "label": label,
+            "tensor": {"fine_reward": tensor["fine_reward"], "solves": tensor["solves"]},
+            "fine_reward": plan.fine_reward,
+            "solves": plan.solves,
+            "iterations": plan.iterations,
+            "wall_s": wall,
+            "stop": stops[-1] if stops else "",
+            "reward_fraction": plan.fine_reward / tensor["fine_reward"],
+            "solves_fraction": plan.solves / tensor["solves"],
+            "sequence": plan.sequence,
+        }
+        rows.append(row)
+        print(
+            f"{label:>10}: reward {100 * row['reward_fraction']:7.2f} %  solves "
+            f"{plan.solves:4d} ({100 * row['solves_fraction']:5.1f} %)  iter {plan.iterations:3d}"
+            f"  stop {row['stop'] or '-':>6}  wall {wall:6.1f} s",
+            flush=True,
+        )
+    return {"overrides": changes, "rows": rows}
+
+
+def summary(data: dict) -> str:
+    rows = [r for r in data["rows"] if r["label"].startswith("seed")]
+    lines = [f"overrides: {data['overrides'] or 'none (defaults)'}"]
+    if rows:
+        reward = np.array([r["reward_fraction"] for r in rows])
+        solves = np.array([r["solves_fraction"] for r in rows])
+        below = [f"{r['label']} ({100 * r['reward_fraction']:.2f} %)" for r in rows if r["reward_fraction"] < 0.99]
+        lines += [
+            f"random layouts ({len(rows)}): evolution / tensor reward min {100 * reward.min():.2f} %, "
+            f"median {100 * np.median(reward):.2f} %; below 99 %: {', '.join(below) or 'none'}",
+            f"  solves / tensor median {100 * np.median(solves):.1f} %, max {100 * solves.max():.1f} %;"
+            f" solves median {np.median([r['solves'] for r in rows]):.0f}",
+        ]
+    for r in data["rows"]:
+        if not r["label"].startswith("seed"):
+            lines.append(
+                f"{r['label']}: reward {r['fine_reward']:.3f} ({100 * r['reward_fraction']:.2f} % of "
+                f"the tensor's {r['tensor']['fine_reward']:.3f}), solves {r['solves']} "
+                f"({100 * r['solves_fraction']:.1f} %)"
+            )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--store", required=True, help="leg store folder (yours alone)")
+    parser.add_argument("--seeds", default="0-19", help="random layout seeds (default 0-19)")
+    parser.add_argument("--scenarios", nargs="*", default=[], help="built-in scenarios too")
+    parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
+    parser.add_argument("--reference", nargs="*", default=[], help="JSONs with the tensor's plans")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--json", help="write the rows here")
+    args = parser.parse_args(argv)
+    args.loaded = load_references(args.reference)
+    data = run(args)
+    print(summary(data))
+    if args.json:
+        write_json_atomic(args.json, data)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,204 @@
+"""Guided tensor evolution (docs/method.md, section 5.6): the evolution with the learned estimate.
+
+Each iteration:
+    1. refit the learned leg model to every leg solved so far (tensors.refit_estimate);
+    2. order the tasks with the GA on the optimistic predictions (the exact legs of computed
+       prefixes, the others at their TOA lowered by planner.optimism standard deviations): its
+       plan's value bounds what any plan could still earn; stop if it does not beat the best
+       fine-planned plan by more than planner.tolerance of it;
+    3. take up to planner.candidates distinct plans: the optimistic plan and the plan the GA
+       orders on the predicted (mean) rewards;
+    4. fine-plan them side by side: their next legs are independent and go to
+       `LegCache.solve_many` as one batch; a candidate is left once its predicted value (legs
+       solved so far plus the predictions of the rest) falls below the best fine-planned plan.
+The loop also stops when the solve budget (planner.solves_per_task x M) is spent or at
+planner.max_iterations. The plan returned is the best fully fine-planned plan; if none was
+finished, the last optimistic plan is fine-planned to its end (those solves count too).
+
+Every leg solved while a learned prediction stood for it is compared with that prediction, before
+the model sees it: the history's online (held-out) error of the model.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from mission.planning.evolution import IterationRecord, leg_deviation
+from mission.planning.plan_values import OptimisticRewards, PrefixIndex
+
+
+class _Candidate:
+    """A plan being fine-planned: its sequencing result and each leg's prediction when solved."""
+
+    def __init__(self, result, tensors, prefixes):
+        self.result = result
+        self.sequence = tuple(result.sequence)
+        self.done = int(prefixes.exact_legs(np.array([self.sequence]))[0])
+        self.predictions = [tensors.predict_in_plan(self.sequence, j) for j in range(self.done)]
+
+    @property
+    def complete(self) -> bool:
+        return self.done == len(self.sequence)
+
+
+def evolve_guided(planner, tensors, bar):
+    """Runs the loop; returns (plan, history). `planner` supplies sequencing and plan records."""
+    settings = planner.scenario.planner
+    cache = tensors.cache
+    budget = cache.solves + math.ceil(settings.solves_per_task * tensors.num_tasks)
+    prefixes = PrefixIndex(tensors)
+    optimistic = OptimisticRewards(tensors, prefixes)
+    started, history, best, errors = time.perf_counter(), [], None, []
+    for iteration in range(1, settings.max_iterations + 1):
+        before = cache.solves
+        tensors.refit_estimate()
+        bound = planner.sequence(optimistic)
+        predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
+        stop = _stop(best, bound, cache.solves, budget, settings.tolerance)
+        if stop:
+            history.append(
+                _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
+            )
+            break
+        candidates = _candidates(planner, tensors, prefixes, bound, settings.candidates)
+        finished, fine_legs, beyond = _fine_plan(
+            optimistic, candidates, best, budget, settings.tolerance, settings.xi, errors
+        )
+        for candidate in finished:
+            plan = planner.make_plan(
+                tensors,
+                candidate.result,
+                candidate.predictions,
+                _legs(tensors, candidate),
+                iteration,
+            )
+            if best is None or plan.fine_reward > best.fine_reward:
+                best = plan
+        stop = "cap" if iteration == settings.max_iterations else ""
+        history.append(
+            _record(
+                iteration,
+                tensors,
+                bound,
+                predicted,
+                finished,
+                fine_legs,
+                beyond,
+                before,
+                started,
+                stop,
+            )
+        )
+        bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
+        bar.update(1)
+    if best is None:  # nothing finished within the budget: fine-plan the optimistic plan
+        candidate = _Candidate(bound, tensors, prefixes)
+        _fine_plan(optimistic, [candidate], None, math.inf, 0.0, settings.xi, errors)
+        best = planner.make_plan(
+            tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
+        )
+    best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
+    return best, history
+
+
+def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
+    """Why the loop stops here: "bound" (no plan's optimistic value beats the best fine-planned
+    plan by more than the tolerance), "budget" (the solves are spent), or "" (go on)."""
+    if best is not None and bound.reward <= best.fine_reward * (1 + tolerance):
+        return "bound"
+    return "budget" if solves >= budget else ""
+
+
+def _candidates(planner, tensors, prefixes, bound, count: int) -> list[_Candidate]:
+    """The optimistic plan and, if there is room, the GA's plan on the predicted rewards, when
+    that one is distinct and not solved to its end yet."""
+    candidates = [_Candidate(bound, tensors, prefixes)]
+    if count > 1:
+        mean = _Candidate(planner.sequence(tensors), tensors, prefixes)
+        if mean.sequence != candidates[0].sequence and not mean.complete:
+            candidates.append(mean)
+    return candidates
+
+
+def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float, errors):
+    """Fine-plans the candidates side by side, one batch per depth step; returns (the finished
+    candidates, the legs fine-planned, the legs whose predicted arrival was beyond xi). A candidate
+    is left once it cannot win (`_can_win`) or the budget is spent. Each leg's prediction is kept
+    on its candidate, and for learned predictions its error on `errors`."""
+    tensors = optimistic.tensors
+    cache = tensors.cache
+    active, finished, fine_legs, beyond = list(candidates), [], 0, 0
+    while active:
+        for candidate in active:
+            if candidate.complete:
+                finished.append(candidate)
+        active = [
+            c
+            for c in active
+            if not c.complete and _can_win(optimistic, c, best, finished, tolerance)
+        ]
+        if not active or cache.solves >= budget:
+            break
+        chains = {c.sequence[: c.done + 1]: c for c in active}
+        predictions = {
+            chain: tensors.predict_in_plan(c.sequence, c.done) for chain, c in chains.items()
+        }
+        tensors.compute_many(list(chains))
+        for chain, prediction in predictions.items():
+            leg = tensors.entries[chain]
+            _note_error(errors, prediction, leg)
+            beyond += leg_deviation(prediction, leg) > xi
+            fine_legs += 1
+        for candidate in active:
+            candidate.predictions.append(predictions[candidate.sequence[: candidate.done + 1]])
+            candidate.done += 1
+    return finished, fine_legs, beyond
+
+
+def _can_win(optimistic, candidate, best, finished, tolerance: float) -> bool:
+    """Whether the candidate's optimistic value (solved legs exact, the rest optimistic) still
+    beats the best fine-planned plan's (this iteration's finished candidates included) by more
+    than the tolerance: the test the loop stops on, so the optimistic plan always gets a leg."""
+    rewards = [best.fine_reward] if best is not None else []
+    rewards += [sum(leg.reward for leg in _legs(optimistic.tensors, c)) for c in finished]
+    if not rewards:
+        return True
+    return optimistic.value(candidate.sequence) > max(rewards) * (1 + tolerance)
+
+
+def _legs(tensors, candidate) -> list:
+    return [tensors.entries[candidate.sequence[: j + 1]] for j in range(len(candidate.sequence))]
+
+
+def _note_error(errors: list, prediction, leg) -> None:
+    if prediction.source == "learned" and leg.success:
+        errors.append((prediction.toa - leg.toa, prediction.toa_std))
+
+
+def _record(
+    iteration, tensors, bound, predicted, finished, fine_legs, beyond, before, started, stop
+):
+    cache = tensors.cache
+    fine = [sum(leg.reward for leg in _legs(tensors, c)) for c in finished]
+    return IterationRecord(
+        iteration=iteration,
+        sequence=[tensors.task_ids[i - 1] for i in bound.sequence],
+        predicted_reward=predicted,
+        fine_reward=max(fine) if fine else None,
+        fine_legs=fine_legs,
+        beyond_xi=beyond,
+        requested=0,
+        refinements=0,
+        new_solves=cache.solves - before,
+        request_solves=0,
+        fine_solves=cache.solves - before,
+        cumulative_solves=cache.solves,
+        wall_s=time.perf_counter() - started,
+        optimistic_reward=float(bound.reward),
+        candidates=len(finished),
+        model_legs=tensors.estimate.model.legs,
+        stop=stop,
+    )
