@@ -40,7 +40,7 @@ HELD_OUT_FROM = 1000  # seeds from here on are never used for tuning
 
 
 def seeds(text: str) -> list[int]:
-    """"0-19" or "0,3,5-7" -> the seeds."""
+    """ "0-19" or "0,3,5-7" -> the seeds."""
     out = []
     for part in text.split(","):
         low, _, high = part.partition("-")
@@ -148,7 +148,11 @@ def summary(data: dict) -> str:
     if rows:
         reward = np.array([r["reward_fraction"] for r in rows])
         solves = np.array([r["solves_fraction"] for r in rows])
-        below = [f"{r['label']} ({100 * r['reward_fraction']:.2f} %)" for r in rows if r["reward_fraction"] < 0.99]
+        below = [
+            f"{r['label']} ({100 * r['reward_fraction']:.2f} %)"
+            for r in rows
+            if r["reward_fraction"] < 0.99
+        ]
         lines += [
             f"random layouts ({len(rows)}): evolution / tensor reward min {100 * reward.min():.2f} %, "
             f"median {100 * np.median(reward):.2f} %; below 99 %: {', '.join(below) or 'none'}",

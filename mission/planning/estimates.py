@@ -22,7 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mission.planning.leg_model import FEATURES, LegModel
+from mission.planning.chain_store import leg_value
+from mission.planning.leg_model import LegModel
+from mission.planning.plan_values import PrefixIndex
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,10 @@ class Prediction:
     source: str  # "computed", "deeper", "lower", "geometric" or "learned"
     chain: tuple[int, ...]  # the chain that supplied it (the asked-for chain for an estimate)
     toa_std: float = 0.0  # the learned estimate's standard deviation of the TOA [s]
+
+
+MIN_CALIBRATION = 5  # errors observed (of one kind) before they rescale its uncertainty
+COVERAGE = 0.683  # share of the errors observed within one (rescaled) standard deviation
 
 
 class GeometricEstimate:
@@ -91,11 +97,11 @@ class GeometricEstimate:
 
 
 class LearnedEstimate:
-    """The learned leg model's predictions over the [p, a, b] table (module docstring).
+    """The learned leg model's predictions of every leg of every plan (module docstring).
 
     Args:
         tensors: the EffectivenessTensors whose computed legs it learns from.
-        optimism: k, the optimistic table's TOA is the mean less k standard deviations.
+        optimism: k, the optimistic rewards' TOA is the mean less k standard deviations.
     """
 
     name = "learned"
@@ -106,21 +112,23 @@ class LearnedEstimate:
         self.optimism = optimism
         self.model = LegModel.of(tensors.scenario, tensors.cache.solver.vehicle)
         self.geometric = GeometricEstimate(tensors)  # until the model has legs to learn from
+        self.prefixes = PrefixIndex(tensors)
         side = tensors.num_tasks + 1
         self.rows = [(0, 0)] + [(p, a) for a in range(1, side) for p in range(side) if p != a]
-        self._synced = 0  # computed entries the rows' start states account for
-        self._features = np.zeros((side, side, side, len(FEATURES)))
-        self._arrivals = np.zeros((side, side, side, tensors.start_state.size))
-        self.mean = np.zeros((side, side, side))  # predicted rewards [p, a, b]
-        self.bonus = np.zeros((side, side, side))  # optimistic minus predicted reward
-        self.toa = np.zeros((side, side, side))
-        self.toa_std = np.zeros((side, side, side))
-        self.fitted_on = -1  # computed entries the tables were built from
-        self._fill_geometric()
+        self.table = _Legs((side * side, side), tensors.start_state.size)  # rows p * side + a
+        self.after = _Legs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
+        self._synced = 0  # computed entries the table's start states account for
+        self.fitted_on = -1  # computed entries the model was fitted to
+        self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
+        # the model's standard deviations are scaled by these, by kind of prediction (observe)
+        self.scales = {"learned": 1.0, "context": 1.0}
+        geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
+        self.table.mean[:] = np.tile(geometric, (side, 1))
+        self.after.mean[0] = geometric[0]
 
-    # --- the tables --------------------------------------------------------------------------
+    # --- fitting -----------------------------------------------------------------------------
     def refit(self) -> bool:
-        """Refits the model to the computed legs and rebuilds the tables; returns whether
+        """Refits the model to the computed legs and re-predicts every leg; returns whether
         anything changed (False when no leg was computed since the last refit)."""
         entries = self.tensors.entries
         if len(entries) == self.fitted_on:
@@ -129,20 +137,61 @@ class LearnedEstimate:
         self.model.fit(list(entries.values()))
         if not self.model.fitted:
             return False
-        self._update_features(self._dirty_rows())
-        self._predict_rows(self.rows)
+        self._synced = 0  # every row again: the model changed
+        self.sync(nodes=range(len(self.prefixes.chains)))
         return True
 
-    def sync(self) -> None:
-        """Re-predicts, with the model as fitted, the rows whose start state became known since
-        (legs computed after the last refit or sync); cheap: a few rows of M legs."""
-        if self.model.fitted and len(self.tensors.entries) != self._synced:
-            changed = self._dirty_rows()
-            self._update_features(changed)
-            self._predict_rows(changed)
+    def sync(self, nodes=None) -> None:
+        """Predicts, with the model as fitted, the legs whose start state became known since the
+        last call (legs computed after the last refit): from each new computed chain's arrival,
+        and the table rows whose start state it changes. A few rows of M legs each."""
+        new = self.prefixes.update()
+        if self.after.mean.shape[0] < len(self.prefixes.chains):
+            self.after.grow(len(self.prefixes.chains))
+        if not self.model.fitted:  # the geometric estimate of the legs from the new chains
+            for node in new:
+                self.after.mean[node] = self.table.mean[self.prefixes.chains[node][-1]]
+            return
+        nodes = list(nodes) if nodes is not None else new
+        side = self.tensors.num_tasks + 1
+        if nodes:
+            entries = self.tensors.entries
+            chains = [self.prefixes.chains[n] for n in nodes]
+            starts = [entries[c].arrival_state if c else self.tensors.start_state for c in chains]
+            self._predict(self.after, nodes, np.array(starts), self.scales["learned"])
+        if len(self.tensors.entries) != self._synced or self._synced == 0:
+            rows = self._dirty_rows()
+            if rows:
+                rows_index = [p * side + a for p, a in rows]
+                self._predict(
+                    self.table, rows_index, self._row_starts(rows), self.scales["context"]
+                )
+
+    def _predict(self, legs: _Legs, rows, starts: np.ndarray, scale: float = 1.0) -> None:
+        """Predicts the legs from `starts` (one per row) to every task into `legs`' rows, their
+        standard deviations scaled by `scale`."""
+        side = self.tensors.num_tasks + 1
+        targets = np.tile(self.tensors.positions[1:], (len(rows), 1))
+        prediction = self.model.predict(np.repeat(starts, side - 1, axis=0), targets)
+        shape = (len(rows), side - 1)
+        toa, std = prediction.toa.reshape(shape), scale * prediction.toa_std.reshape(shape)
+        reward = self.tensors.scenario.reward
+        mean = reward.R * np.exp(-reward.alpha * toa)
+        rows = np.asarray(rows)
+        legs.toa[rows, 1:], legs.std[rows, 1:] = toa, std
+        legs.mean[rows, 1:], legs.bonus[rows, 1:] = mean, self._bonus(toa, std, mean)
+        legs.arrival[rows, 1:] = prediction.arrival.reshape(len(rows), side - 1, -1)
+
+    def _bonus(self, toa: np.ndarray, std: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        """Optimistic minus predicted reward: the TOA lowered by `optimism` deviations."""
+        scenario = self.tensors.scenario
+        optimistic = scenario.reward.R * np.exp(
+            -scenario.reward.alpha * np.maximum(toa - self.optimism * std, 0.0)
+        )
+        return np.where(mean > 0, optimistic - mean, 0.0)
 
     def _dirty_rows(self) -> list[tuple[int, int]]:
-        """The rows whose start state may have changed since the last update: a new chain
+        """The table rows whose start state may have changed since the last update: a new chain
         ending with (p, a) changes row (p, a); a new leg X0 -> p every row (p, a)."""
         entries = self.tensors.entries
         if self._synced == 0:
@@ -157,43 +206,7 @@ class LearnedEstimate:
         self._synced = len(entries)
         return sorted(dirty)
 
-    def _update_features(self, rows) -> None:
-        """Recomputes the features (and predicted arrivals) of the legs from these rows' starts."""
-        if not rows:
-            return
-        side = self.tensors.num_tasks + 1
-        starts = self._row_starts(rows)
-        targets = np.tile(self.tensors.positions[1:], (len(rows), 1))
-        features, arrivals = self.model.features(np.repeat(starts, side - 1, axis=0), targets)
-        index = np.array(rows)
-        self._features[index[:, 0], index[:, 1], 1:] = features.reshape(len(rows), side - 1, -1)
-        self._arrivals[index[:, 0], index[:, 1], 1:] = arrivals.reshape(len(rows), side - 1, -1)
-
-    def _predict_rows(self, rows) -> None:
-        side = self.tensors.num_tasks + 1
-        index = np.array(rows)
-        features = self._features[index[:, 0], index[:, 1], 1:].reshape(
-            -1, self._features.shape[-1]
-        )
-        prediction = self.model.toa.predict(features)
-        toa = prediction.mean.reshape(len(rows), side - 1)
-        std = prediction.std.reshape(len(rows), side - 1)
-        solver = self.tensors.cache.solver
-        R, alpha = solver.scenario.reward.R, solver.scenario.reward.alpha
-        mean = R * np.exp(-alpha * toa)
-        optimistic = R * np.exp(-alpha * np.maximum(toa - self.optimism * std, 0.0))
-        p, a = index[:, 0], index[:, 1]
-        self.toa[p, a, 1:], self.toa_std[p, a, 1:] = toa, std
-        self.mean[p, a, 1:], self.bonus[p, a, 1:] = mean, optimistic - mean
-
-    def _fill_geometric(self) -> None:
-        """Before the model has legs: the geometric estimate, no bonus (nothing to be uncertain
-        about yet: the first plan is the non-tensor plan)."""
-        table = self.geometric.table()  # [a, b]
-        self.mean[:] = table[None, :, :]
-        self.bonus[:] = 0.0
-
-    # --- start states ------------------------------------------------------------------------
+    # --- start states of the table's rows ----------------------------------------------------
     def _row_starts(self, rows) -> np.ndarray:
         """The state a plan is in at task a when it came from p, for each row (p, a): X0 for
         (0, 0), a computed arrival where a chain ending with (p, a) is known, else the predicted
@@ -227,8 +240,7 @@ class LearnedEstimate:
         missing = [p for p in tasks if p not in states]
         if missing:
             origin = np.tile(tensors.start_state, (len(missing), 1))
-            arrivals = self.model.features(origin, tensors.positions[missing])[1]
-            states.update(zip(missing, arrivals))
+            states.update(zip(missing, self.model.features(origin, tensors.positions[missing])[1]))
         return states
 
     def _known_chain(self, p: int, a: int):
@@ -239,22 +251,111 @@ class LearnedEstimate:
             return (p, a)
         return deepest.get((p, a))
 
-    def cells(self, sequences: np.ndarray) -> np.ndarray:
-        """(P, n) flat indices into the [p, a, b] tables of the legs of (P, n) partial plans."""
+    # --- online calibration ------------------------------------------------------------------
+    def observe(self, prediction, leg) -> None:
+        """Notes how far a learned prediction was from the leg then solved (held out: the model
+        had not seen the leg), and rescales the standard deviations of that kind of prediction
+        so that COVERAGE of the errors observed fall within one of them: "learned" predictions
+        (from a solved start state) and "context" ones (from a table row, whose start state is
+        guessed from the last two tasks and may differ from the plan's true one)."""
+        if prediction.source not in self.scales or not leg.success:
+            return
+        kind = prediction.source
+        model_std = prediction.toa_std / self.scales[kind]  # as the model stated it
+        self.errors.append((kind, prediction.toa - leg.toa, model_std))
+        z = [abs(e) / max(std, 1e-6) for k, e, std in self.errors if k == kind]
+        if len(z) < MIN_CALIBRATION:
+            return
+        scale = max(1.0, float(np.quantile(z, COVERAGE)))
+        if scale != self.scales[kind]:
+            legs = self.after if kind == "learned" else self.table
+            legs.std *= scale / self.scales[kind]
+            legs.bonus = self._bonus(legs.toa, legs.std, legs.mean)
+            self.scales[kind] = scale
+
+    def error_summary(self) -> dict:
+        """The online (held-out) errors of the learned predictions, by kind: "learned" (from a
+        solved start state) and "context" (from a table row's guessed start); the shares within
+        one and two of the model's own standard deviations, before `observe` rescales them."""
+        out = {}
+        for kind in ("learned", "context"):
+            rows = [(e, s) for k, e, s in self.errors if k == kind]
+            if rows:
+                error, std = np.array(rows).T
+                out[kind] = {
+                    "legs": len(rows),
+                    "toa_mae": float(np.mean(np.abs(error))),
+                    "within_1_sigma": float(np.mean(np.abs(error) <= std)),
+                    "within_2_sigma": float(np.mean(np.abs(error) <= 2 * std)),
+                }
+        out["scales"] = dict(self.scales)
+        return out
+
+    # --- plans -------------------------------------------------------------------------------
+    def leg_rewards(self, sequences: np.ndarray, *, optimistic: bool = False) -> np.ndarray:
+        """(P, n) rewards of the legs of (P, n) partial plans: exact along the computed prefix,
+        the model's from the prefix's arrival for the next leg, the table's after that; with
+        `optimistic`, the unsolved legs at their optimistic rewards."""
+        self.sync()
         sequences = np.asarray(sequences, dtype=np.intp)
+        count, n = sequences.shape
+        exact, node, values = self.prefixes.walk(sequences)
         side = self.tensors.num_tasks + 1
         cells = sequences.copy()
         cells[:, 1:] += side * sequences[:, :-1]
         cells[:, 2:] += side * side * sequences[:, :-2]
-        return cells
+        rewards = self.table.rewards(optimistic).ravel()[cells]
+        rows = np.flatnonzero(exact < n)
+        if rows.size:
+            first = self.after.rewards(optimistic)
+            rewards[rows, exact[rows]] = first[node[rows], sequences[rows, exact[rows]]]
+        return np.where(np.arange(n)[None, :] < exact[:, None], values, rewards)
 
-    # --- single legs -------------------------------------------------------------------------
-    def predict(self, chain: tuple[int, ...]):
-        """The prediction of a chain's last leg from the table (its arrival state included)."""
+    def predict_in_plan(self, sequence, j: int):
+        """The prediction of leg j of a plan, by the rule `leg_rewards` scores it with."""
+        sequence = tuple(sequence)
+        exact, node, _ = self.prefixes.walk(np.array([sequence]))
+        chain = sequence[: j + 1]
+        if j < exact[0]:
+            leg = self.tensors.entries[chain]
+            return Prediction(leg.arrival_state, leg_value(leg), leg.toa, "computed", chain)
         if not self.model.fitted:
             return self.geometric.predict(chain)
-        p, a, b = (0, 0, *chain)[-3:]
-        self.sync()
-        state = self._arrivals[p, a, b]
-        reward, toa, std = self.mean[p, a, b], self.toa[p, a, b], self.toa_std[p, a, b]
-        return Prediction(state, float(reward), float(toa), "learned", chain, float(std))
+        if j == exact[0]:
+            legs, row = self.after, int(node[0])
+        else:
+            side = self.tensors.num_tasks + 1
+            legs, row = self.table, (sequence[j - 2] if j >= 2 else 0) * side + sequence[j - 1]
+        b = sequence[j]
+        return Prediction(
+            legs.arrival[row, b],
+            float(legs.mean[row, b]),
+            float(legs.toa[row, b]),
+            "learned" if legs is self.after else "context",
+            chain,
+            float(legs.std[row, b]),
+        )
+
+    def predict(self, chain: tuple[int, ...]):
+        """A chain's last leg as the plan `chain` would score it (its prefix as flown)."""
+        return self.predict_in_plan(chain, len(chain) - 1)
+
+
+class _Legs:
+    """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival."""
+
+    def __init__(self, shape: tuple[int, int], state_size: int):
+        self.mean = np.zeros(shape)  # predicted rewards
+        self.bonus = np.zeros(shape)  # optimistic minus predicted reward
+        self.toa = np.zeros(shape)  # [s]
+        self.std = np.zeros(shape)  # [s]
+        self.arrival = np.zeros(shape + (state_size,))
+
+    def rewards(self, optimistic: bool) -> np.ndarray:
+        return self.mean + self.bonus if optimistic else self.mean
+
+    def grow(self, rows: int) -> None:
+        extra = rows - self.mean.shape[0]
+        for name in ("mean", "bonus", "toa", "std", "arrival"):
+            array = getattr(self, name)
+            setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))

@@ -15,8 +15,9 @@ The loop also stops when the solve budget (planner.solves_per_task x M) is spent
 planner.max_iterations. The plan returned is the best fully fine-planned plan; if none was
 finished, the last optimistic plan is fine-planned to its end (those solves count too).
 
-Every leg solved while a learned prediction stood for it is compared with that prediction, before
-the model sees it: the history's online (held-out) error of the model.
+Every leg solved while a learned prediction stood for it is compared with that prediction before
+the model sees it (`LearnedEstimate.observe`): the online, held-out error of the model, which
+also calibrates the uncertainty of the predictions made from a guessed start state.
 """
 
 from __future__ import annotations
@@ -27,17 +28,38 @@ import time
 import numpy as np
 
 from mission.planning.evolution import IterationRecord, leg_deviation
-from mission.planning.plan_values import OptimisticRewards, PrefixIndex
+
+
+class OptimisticRewards:
+    """The leg-reward model the GA bounds the plans with: exact legs along computed prefixes,
+    every other leg at the learned estimate's optimistic reward (TOA lowered by
+    planner.optimism standard deviations)."""
+
+    def __init__(self, tensors):
+        self.tensors = tensors
+        self.num_tasks = tensors.num_tasks
+        self.order = tensors.order
+
+    def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
+        return self.tensors.estimate.leg_rewards(sequences, optimistic=True)
+
+    def value(self, sequence) -> float:
+        """The optimistic reward of one (partial) plan."""
+        return float(self.leg_rewards(np.array([sequence]))[0].sum())
 
 
 class _Candidate:
     """A plan being fine-planned: its sequencing result and each leg's prediction when solved."""
 
-    def __init__(self, result, tensors, prefixes):
+    def __init__(self, result, tensors):
         self.result = result
         self.sequence = tuple(result.sequence)
-        self.done = int(prefixes.exact_legs(np.array([self.sequence]))[0])
+        self.done = int(tensors.estimate.prefixes.walk(np.array([self.sequence]))[0][0])
         self.predictions = [tensors.predict_in_plan(self.sequence, j) for j in range(self.done)]
+        # what the plan was chosen on: its legs' predictions before any of them was solved
+        self.planned = [
+            tensors.predict_in_plan(self.sequence, j) for j in range(len(self.sequence))
+        ]
 
     @property
     def complete(self) -> bool:
@@ -49,9 +71,8 @@ def evolve_guided(planner, tensors, bar):
     settings = planner.scenario.planner
     cache = tensors.cache
     budget = cache.solves + math.ceil(settings.solves_per_task * tensors.num_tasks)
-    prefixes = PrefixIndex(tensors)
-    optimistic = OptimisticRewards(tensors, prefixes)
-    started, history, best, errors = time.perf_counter(), [], None, []
+    optimistic = OptimisticRewards(tensors)
+    started, history, best = time.perf_counter(), [], None
     for iteration in range(1, settings.max_iterations + 1):
         before = cache.solves
         tensors.refit_estimate()
@@ -63,9 +84,9 @@ def evolve_guided(planner, tensors, bar):
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
             )
             break
-        candidates = _candidates(planner, tensors, prefixes, bound, settings.candidates)
+        candidates = _candidates(planner, tensors, bound, settings.candidates)
         finished, fine_legs, beyond = _fine_plan(
-            optimistic, candidates, best, budget, settings.tolerance, settings.xi, errors
+            optimistic, candidates, best, budget, settings.tolerance, settings.xi
         )
         for candidate in finished:
             plan = planner.make_plan(
@@ -95,8 +116,8 @@ def evolve_guided(planner, tensors, bar):
         bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
         bar.update(1)
     if best is None:  # nothing finished within the budget: fine-plan the optimistic plan
-        candidate = _Candidate(bound, tensors, prefixes)
-        _fine_plan(optimistic, [candidate], None, math.inf, 0.0, settings.xi, errors)
+        candidate = _Candidate(bound, tensors)
+        _fine_plan(optimistic, [candidate], None, math.inf, 0.0, settings.xi)
         best = planner.make_plan(
             tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
         )
@@ -112,22 +133,23 @@ def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
     return "budget" if solves >= budget else ""
 
 
-def _candidates(planner, tensors, prefixes, bound, count: int) -> list[_Candidate]:
+def _candidates(planner, tensors, bound, count: int) -> list[_Candidate]:
     """The optimistic plan and, if there is room, the GA's plan on the predicted rewards, when
     that one is distinct and not solved to its end yet."""
-    candidates = [_Candidate(bound, tensors, prefixes)]
+    candidates = [_Candidate(bound, tensors)]
     if count > 1:
-        mean = _Candidate(planner.sequence(tensors), tensors, prefixes)
+        mean = _Candidate(planner.sequence(tensors), tensors)
         if mean.sequence != candidates[0].sequence and not mean.complete:
             candidates.append(mean)
     return candidates
 
 
-def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float, errors):
+def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float):
     """Fine-plans the candidates side by side, one batch per depth step; returns (the finished
     candidates, the legs fine-planned, the legs whose predicted arrival was beyond xi). A candidate
     is left once it cannot win (`_can_win`) or the budget is spent. Each leg's prediction is kept
-    on its candidate, and for learned predictions its error on `errors`."""
+    on its candidate, and the learned estimate sees how far the prediction the plan was chosen on
+    was off (`LearnedEstimate.observe`)."""
     tensors = optimistic.tensors
     cache = tensors.cache
     active, finished, fine_legs, beyond = list(candidates), [], 0, 0
@@ -149,7 +171,7 @@ def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi
         tensors.compute_many(list(chains))
         for chain, prediction in predictions.items():
             leg = tensors.entries[chain]
-            _note_error(errors, prediction, leg)
+            tensors.estimate.observe(chains[chain].planned[len(chain) - 1], leg)
             beyond += leg_deviation(prediction, leg) > xi
             fine_legs += 1
         for candidate in active:
@@ -171,11 +193,6 @@ def _can_win(optimistic, candidate, best, finished, tolerance: float) -> bool:
 
 def _legs(tensors, candidate) -> list:
     return [tensors.entries[candidate.sequence[: j + 1]] for j in range(len(candidate.sequence))]
-
-
-def _note_error(errors: list, prediction, leg) -> None:
-    if prediction.source == "learned" and leg.success:
-        errors.append((prediction.toa - leg.toa, prediction.toa_std))
 
 
 def _record(

@@ -147,8 +147,15 @@ class TOAModel:
         self.cov_beta = self.noise * np.linalg.pinv(H.T @ H)
 
     def _use(self, Z, fit: _GPFit) -> None:
-        self.length_scale, self.ratio, self.signal = fit.length_scale, fit.ratio, fit.signal
-        self.noise = fit.signal * fit.ratio
+        self.length_scale, self.ratio = fit.length_scale, fit.ratio
+        # Leave-one-out check of the stated uncertainty (closed form for a GP: residual
+        # alpha_i / [K^-1]_ii, variance signal / [K^-1]_ii): where the legs left out miss by more
+        # than their standard deviations say, the variance is scaled up to match them.
+        diagonal = (fit.L_inv**2).sum(axis=0)
+        z2 = fit.alpha**2 / (diagonal * fit.signal)
+        self.calibration = max(1.0, float(np.mean(z2)))
+        self.signal = fit.signal * self.calibration
+        self.noise = self.signal * fit.ratio
         self.Z, self.L_inv, self.Ki_H = Z, fit.L_inv, fit.Ki_H
         self.A_inv, self.beta, self.alpha = np.linalg.inv(fit.A), fit.beta, fit.alpha
 

@@ -1,79 +1,83 @@
-"""What the guided evolution knows of a plan (docs/method.md, section 5.6): how much of it is
-solved exactly, and its optimistic value.
+"""What the learned estimate knows of a plan (docs/method.md, section 4.4): how much of it is
+solved exactly, and the state its first unsolved leg starts from.
 
 A plan's leg j is *exact* when its whole prefix (s_1, ..., s_j) is a computed chain: its reward is
 the fine reward. Computed chains are prefix-closed (a chain is computed after its prefixes), so a
-plan's exact legs are a leading run, found by walking a prefix trie of the computed chains.
-
-The optimistic leg-reward model scores a plan's exact legs by their rewards and every other leg by
-the tensors' prediction plus the learned estimate's bonus (the reward at the TOA lowered by
-planner.optimism standard deviations, less the predicted reward), so that its GA optimum bounds,
-at that confidence, what any plan could still earn.
+plan's exact legs are a leading run, found by walking a prefix trie of the computed chains: one
+numpy gather per leg for a whole GA population, stopping once every plan has left the trie.
+The trie's node of a plan's exact prefix also names the state its next leg starts from (that
+chain's arrival), which the learned estimate predicts the next leg from.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from mission.planning.chain_store import leg_value
+
 
 class PrefixIndex:
-    """The computed chains of some tensors as a prefix trie, rebuilt when chains are added."""
+    """The computed chains of some tensors as a prefix trie, extended as chains are computed.
+
+    Node 0 is the empty prefix (the start state X0); node i > 0 is the chain `chains[i]`.
+    """
 
     def __init__(self, tensors):
         self.tensors = tensors
-        self._built_on = -1
-        self._child = np.zeros((1, tensors.num_tasks + 1), dtype=np.intp)
+        self.chains: list[tuple[int, ...]] = [()]
+        self.ids: dict[tuple[int, ...], int] = {(): 0}
+        self.values = np.zeros(1)  # the exact reward of each node's last leg
+        self._child = np.zeros((2, tensors.num_tasks + 1), dtype=np.intp)
+        self._child[:] = 1  # the sink (row 1 until nodes are added)
+        self._seen = 0
 
-    def exact_legs(self, sequences: np.ndarray) -> np.ndarray:
-        """(P,) the number of leading legs of each (partial) plan whose prefix is computed."""
-        child = self._trie()
-        sequences = np.asarray(sequences, dtype=np.intp)
-        sink = len(child) - 1
-        node = np.zeros(len(sequences), dtype=np.intp)
-        exact = np.zeros(len(sequences), dtype=np.intp)
-        for j in range(sequences.shape[1]):
-            node = child[node, sequences[:, j]]  # the sink's row leads to the sink
-            inside = node != sink
-            if not inside.any():
-                break
-            exact += inside
-        return exact
+    @property
+    def sink(self) -> int:
+        return len(self._child) - 1
 
-    def _trie(self) -> np.ndarray:
+    def update(self) -> list[int]:
+        """Adds the chains computed since the last update; returns their node ids."""
         entries = self.tensors.entries
-        if len(entries) != self._built_on:
-            ids = {(): 0}
-            for chain in sorted(entries, key=len):
-                if chain[:-1] in ids:
-                    ids[chain] = len(ids)
-            sink = len(ids)
-            child = np.full((sink + 1, self.tensors.num_tasks + 1), sink, dtype=np.intp)
-            for chain, node in ids.items():
-                if chain:
-                    child[ids[chain[:-1]], chain[-1]] = node
-            self._child, self._built_on = child, len(entries)
-        return self._child
+        if len(entries) == self._seen:
+            return []
+        new = []
+        for chain in list(entries)[self._seen :]:
+            if chain[:-1] in self.ids and chain not in self.ids:
+                self.ids[chain] = len(self.chains)
+                self.chains.append(chain)
+                new.append(self.ids[chain])
+        self._seen = len(entries)
+        if new:
+            self._rebuild()
+        return new
 
+    def _rebuild(self) -> None:
+        count = len(self.chains)
+        child = np.full((count + 1, self.tensors.num_tasks + 1), count, dtype=np.intp)
+        for chain, node in self.ids.items():
+            if chain:
+                child[self.ids[chain[:-1]], chain[-1]] = node
+        self._child = child
+        entries = self.tensors.entries
+        self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]])
 
-class OptimisticRewards:
-    """The optimistic leg-reward model of tensors with a learned estimate (module docstring)."""
-
-    def __init__(self, tensors, prefixes: PrefixIndex):
-        self.tensors = tensors
-        self.prefixes = prefixes
-        self.num_tasks = tensors.num_tasks
-        self.order = tensors.order
-
-    def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
+    def walk(self, sequences: np.ndarray):
+        """For (P, n) plans: (exact (P,) leading legs whose prefix is computed, node (P,) of that
+        prefix, values (P, n) the exact rewards of those legs, 0 elsewhere)."""
+        self.update()
         sequences = np.asarray(sequences, dtype=np.intp)
-        rewards = self.tensors.leg_rewards(sequences)
-        estimate = self.tensors.estimate
-        bonus = estimate.bonus.ravel()[estimate.cells(sequences)]
-        exact = (
-            np.arange(sequences.shape[1])[None, :] < self.prefixes.exact_legs(sequences)[:, None]
-        )
-        return rewards + np.where(exact, 0.0, bonus)
-
-    def value(self, sequence) -> float:
-        """The optimistic reward of one (partial) plan."""
-        return float(self.leg_rewards(np.array([sequence]))[0].sum())
+        count, n = sequences.shape
+        node = np.zeros(count, dtype=np.intp)
+        exact = np.zeros(count, dtype=np.intp)
+        values = np.zeros((count, n))
+        sink, child = self.sink, self._child
+        alive = np.ones(count, dtype=bool)
+        for j in range(n):
+            step = child[node, sequences[:, j]]
+            alive &= step != sink
+            if not alive.any():
+                break
+            node = np.where(alive, step, node)
+            values[:, j] = np.where(alive, self.values[np.minimum(step, sink - 1)], 0.0)
+            exact += alive
+        return exact, node, values

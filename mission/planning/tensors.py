@@ -88,7 +88,7 @@ class EffectivenessTensors:
         self.plain = GeometricEstimate(self)  # distance over the mean speed, never refitted
         if estimate == "learned":
             self.estimate = LearnedEstimate(self, self.scenario.planner.optimism)
-            fallback = np.full((self.num_tasks + 1,) * 2, np.nan)  # filled from the estimate
+            fallback = np.zeros((self.num_tasks + 1,) * 2)  # unused: the estimate scores plans
         else:
             self.estimate = GeometricEstimate(self)
             fallback = self.estimate.table()
@@ -168,6 +168,8 @@ class EffectivenessTensors:
         entries = self.store.entries
         if chain in entries:
             return self._from_leg(entries[chain], "computed", chain)
+        if self.estimate.carries_state:  # the learned estimate: the model, from the chain's
+            return self.estimate.predict(chain)  # prefix as flown (docs/method.md, 4.4)
         if chain in self.store.deepest:
             best = self.store.deepest[chain]
             return self._from_leg(entries[best], "deeper", best)
@@ -180,7 +182,10 @@ class EffectivenessTensors:
     def predict_in_plan(self, sequence: tuple[int, ...], j: int) -> Prediction:
         """Prediction for leg j of a plan: the longest computed chain that ends the plan's prefix
         (s_1..s_j), if it is at least order K; else the order-K chain's best prediction. This is
-        the rule `leg_rewards` scores plans by."""
+        the rule `leg_rewards` scores plans by. With the learned estimate: the computed prefix,
+        then the model (docs/method.md, section 4.4)."""
+        if self.estimate.carries_state:
+            return self.estimate.predict_in_plan(sequence, j)
         for length in range(j + 1, self.order, -1):
             chain = self.chain_for(sequence, j, depth=length - 1)
             if chain in self.store.entries:
@@ -189,12 +194,9 @@ class EffectivenessTensors:
 
     def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
         """(P, n) predicted rewards of the legs of (P, n) partial plans, as `predict_in_plan`."""
-        rewards = self.store.leg_rewards(sequences)
-        if self.estimate.carries_state:  # the learned estimate's legs, where the store has none
-            self.estimate.sync()
-            cells = self.estimate.cells(sequences)
-            rewards = np.where(np.isnan(rewards), self.estimate.mean.ravel()[cells], rewards)
-        return rewards
+        if self.estimate.carries_state:  # the learned estimate predicts every unsolved leg
+            return self.estimate.leg_rewards(sequences)
+        return self.store.leg_rewards(sequences)
 
     def refit_estimate(self) -> None:
         """Refits the estimate to the legs computed so far (the evolution calls it once per
