@@ -1,0 +1,77 @@
+"""The guided evolution (planner.estimate = learned) on the stub leg solver: its scores are its
+predictions leg by leg, exact along computed prefixes; it stops on its bound or its budget with a
+fully fine-planned plan; and it matches the exhaustive tensor with fewer solves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mission.planning.guided_evolution import OptimisticRewards
+from mission.planning.planner import MissionPlanner
+from mission.planning.tensors import EffectivenessTensors
+from tests.planning.test_planner import make_cache, small_scenario
+
+
+def _learned_tensors(num_tasks: int, computed: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    tensors = EffectivenessTensors(make_cache(small_scenario(num_tasks)), 2, estimate="learned")
+    for _ in range(computed):
+        chain = tuple(
+            int(t) + 1 for t in rng.permutation(num_tasks)[: rng.integers(1, num_tasks + 1)]
+        )
+        tensors.compute(chain)
+    tensors.refit_estimate()
+    return tensors
+
+
+@pytest.mark.parametrize("computed", [0, 3, 12])
+def test_scores_are_the_predictions_leg_by_leg_and_exact_along_computed_prefixes(computed):
+    tensors = _learned_tensors(6, computed)
+    rng = np.random.default_rng(1)
+    plans = np.array([rng.permutation(6) + 1 for _ in range(100)])
+    scores = tensors.leg_rewards(plans)
+    optimistic = OptimisticRewards(tensors).leg_rewards(plans)
+    for plan, row, bound in zip(plans, scores, optimistic):
+        plan = tuple(int(t) for t in plan)
+        predictions = [tensors.predict_in_plan(plan, j) for j in range(6)]
+        np.testing.assert_allclose(row, [p.reward for p in predictions], rtol=0, atol=1e-12)
+        for j, p in enumerate(predictions):
+            if plan[: j + 1] in tensors.entries:  # the prefix as flown: the fine reward
+                assert p.source == "computed"
+                assert row[j] == tensors.entries[plan[: j + 1]].reward == bound[j]
+            else:
+                assert bound[j] >= row[j]
+
+
+def test_it_stops_on_its_bound_with_a_fine_planned_plan():
+    scenario = small_scenario(6, solves_per_task=20.0)
+    plan = MissionPlanner(
+        scenario, method="evolution", progress=False, cache=make_cache(scenario)
+    ).plan()
+    last = plan.history[-1]
+    assert last.stop == "bound"
+    assert last.optimistic_reward <= plan.fine_reward * (1 + scenario.planner.tolerance)
+    assert plan.fine_reward == max(r.fine_reward for r in plan.history if r.fine_reward)
+    assert len(plan.legs) == 6 and plan.iterations == len(plan.history)
+
+
+def test_it_keeps_to_its_solve_budget():
+    scenario = small_scenario(6, solves_per_task=2.0, tolerance=0.0)
+    cache = make_cache(scenario)
+    plan = MissionPlanner(scenario, method="evolution", progress=False, cache=cache).plan()
+    # the budget (12) stops the search; the last candidate may finish its legs (at most M more)
+    assert plan.solves <= 12 + 6
+    assert len(plan.legs) == 6
+
+
+def test_it_is_deterministic_and_matches_the_exhaustive_tensor_with_fewer_solves():
+    scenario = small_scenario(7)
+    runs = [
+        MissionPlanner(scenario, method=m, progress=False, cache=make_cache(scenario)).plan()
+        for m in ("evolution", "evolution", "tensor")
+    ]
+    assert runs[0].sequence == runs[1].sequence
+    assert runs[0].fine_reward == runs[1].fine_reward and runs[0].solves == runs[1].solves
+    assert runs[0].fine_reward >= 0.99 * runs[2].fine_reward
+    assert runs[0].solves <= 0.2 * runs[2].solves
