@@ -122,6 +122,7 @@ def evolve_guided(planner, tensors, bar):
             tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
         )
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
+    best.model_error = tensors.estimate.error_summary()
     return best, history
 
 

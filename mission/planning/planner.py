@@ -61,6 +61,8 @@ class MissionPlan:
     store_hits: int = 0  # of the solves, legs read from the persistent leg store
     reward_tensor: np.ndarray | None = None  # dense order-K predictions W when they fit
     history: list[IterationRecord] = field(default_factory=list)  # evolution iterations
+    # guided evolution: the learned model's online (held-out) errors (LearnedEstimate.error_summary)
+    model_error: dict | None = None
 
     @property
     def success(self) -> bool:

@@ -172,6 +172,9 @@ def _draw_convergence_rewards(top, plan: MissionPlan, tensor: MissionPlan | None
         color="tab:orange",
         label="predicted (GA objective)",
     )
+    bound = [(r.iteration, r.optimistic_reward) for r in history if r.optimistic_reward]
+    if bound:  # the guided evolution: the optimistic bound it stops on
+        top.plot(*zip(*bound), "v--", color="tab:purple", label="optimistic bound (stop test)")
     fine = [(r.iteration, r.fine_reward) for r in history if r.fine_reward is not None]
     if fine:
         top.plot(

@@ -48,6 +48,7 @@ def plan_to_dict(plan: MissionPlan) -> dict:
         "prediction_sources": plan.sources,
         "legs": legs,
         **({"history": [record.to_dict() for record in plan.history]} if plan.history else {}),
+        **({"model_error": plan.model_error} if plan.model_error else {}),
     }
 
 
@@ -101,7 +102,10 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
 
 
 def format_history(plan: MissionPlan) -> str:
-    """The evolution's iterations as a table (one row per iteration, `mission plan -v`)."""
+    """The evolution's iterations as a table (one row per iteration, `mission plan -v`): the
+    paper's loop with its requests, or the guided loop with its optimistic bound and stop."""
+    if plan.model_error is not None:
+        return _format_guided_history(plan)
     header = (
         f"{'iter':>4} {'predicted':>10} {'fine':>9} {'legs':>4} {'>xi':>3} {'req':>3} "
         f"{'ref':>3} {'new':>4} {'(req':>4} {'fine)':>5} {'total':>5} {'wall [s]':>8}  sequence"
@@ -115,4 +119,28 @@ def format_history(plan: MissionPlan) -> str:
             f"{r.request_solves:>4d} {r.fine_solves:>5d} {r.cumulative_solves:>5d} "
             f"{r.wall_s:>8.1f}  {' '.join(map(str, r.sequence))}"
         )
+    return "\n".join(lines)
+
+
+def _format_guided_history(plan: MissionPlan) -> str:
+    header = (
+        f"{'iter':>4} {'bound':>9} {'predicted':>10} {'fine':>9} {'plans':>5} {'legs':>4} "
+        f"{'>xi':>3} {'new':>4} {'total':>5} {'model':>5} {'wall [s]':>8} {'stop':>6}  sequence"
+    )
+    lines = [header, "-" * len(header)]
+    for r in plan.history:
+        fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"
+        lines.append(
+            f"{r.iteration:>4d} {r.optimistic_reward:>9.3f} {r.predicted_reward:>10.3f} {fine} "
+            f"{r.candidates:>5d} {r.fine_legs:>4d} {r.beyond_xi:>3d} {r.new_solves:>4d} "
+            f"{r.cumulative_solves:>5d} {r.model_legs:>5d} {r.wall_s:>8.1f} {r.stop or '-':>6}  "
+            f"{' '.join(map(str, r.sequence))}"
+        )
+    for kind, errors in plan.model_error.items():
+        if kind != "scales":
+            lines.append(
+                f"model, {kind} predictions: {errors['legs']} legs held out, TOA error "
+                f"{errors['toa_mae']:.3f} s (mean abs), {100 * errors['within_1_sigma']:.0f} % "
+                f"within 1 sigma, {100 * errors['within_2_sigma']:.0f} % within 2"
+            )
     return "\n".join(lines)
