@@ -1,0 +1,83 @@
+"""What the learned estimate knows of a plan (docs/method.md, section 4.4): how much of it is
+solved exactly, and the state its first unsolved leg starts from.
+
+A plan's leg j is *exact* when its whole prefix (s_1, ..., s_j) is a computed chain: its reward is
+the fine reward. Computed chains are prefix-closed (a chain is computed after its prefixes), so a
+plan's exact legs are a leading run, found by walking a prefix trie of the computed chains: one
+numpy gather per leg for a whole GA population, stopping once every plan has left the trie.
+The trie's node of a plan's exact prefix also names the state its next leg starts from (that
+chain's arrival), which the learned estimate predicts the next leg from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mission.planning.chain_store import leg_value
+
+
+class PrefixIndex:
+    """The computed chains of some tensors as a prefix trie, extended as chains are computed.
+
+    Node 0 is the empty prefix (the start state X0); node i > 0 is the chain `chains[i]`.
+    """
+
+    def __init__(self, tensors):
+        self.tensors = tensors
+        self.chains: list[tuple[int, ...]] = [()]
+        self.ids: dict[tuple[int, ...], int] = {(): 0}
+        self.values = np.zeros(1)  # the exact reward of each node's last leg
+        self._child = np.zeros((2, tensors.num_tasks + 1), dtype=np.intp)
+        self._child[:] = 1  # the sink (row 1 until nodes are added)
+        self._seen = 0
+
+    @property
+    def sink(self) -> int:
+        return len(self._child) - 1
+
+    def update(self) -> list[int]:
+        """Adds the chains computed since the last update; returns their node ids."""
+        entries = self.tensors.entries
+        if len(entries) == self._seen:
+            return []
+        new = []
+        for chain in list(entries)[self._seen :]:
+            if chain[:-1] in self.ids and chain not in self.ids:
+                self.ids[chain] = len(self.chains)
+                self.chains.append(chain)
+                new.append(self.ids[chain])
+        self._seen = len(entries)
+        if new:
+            self._rebuild()
+        return new
+
+    def _rebuild(self) -> None:
+        count = len(self.chains)
+        child = np.full((count + 1, self.tensors.num_tasks + 1), count, dtype=np.intp)
+        for chain, node in self.ids.items():
+            if chain:
+                child[self.ids[chain[:-1]], chain[-1]] = node
+        self._child = child
+        entries = self.tensors.entries
+        self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]])
+
+    def walk(self, sequences: np.ndarray):
+        """For (P, n) plans: (exact (P,) leading legs whose prefix is computed, node (P,) of that
+        prefix, values (P, n) the exact rewards of those legs, 0 elsewhere)."""
+        self.update()
+        sequences = np.asarray(sequences, dtype=np.intp)
+        count, n = sequences.shape
+        node = np.zeros(count, dtype=np.intp)
+        exact = np.zeros(count, dtype=np.intp)
+        values = np.zeros((count, n))
+        sink, child = self.sink, self._child
+        alive = np.ones(count, dtype=bool)
+        for j in range(n):
+            step = child[node, sequences[:, j]]
+            alive &= step != sink
+            if not alive.any():
+                break
+            node = np.where(alive, step, node)
+            values[:, j] = np.where(alive, self.values[np.minimum(step, sink - 1)], 0.0)
+            exact += alive
+        return exact, node, values
