@@ -1,4 +1,4 @@
-"""Benchmark of the leg solver on the order-1 legs of a scenario (docs/method.md, section 12).
+"""Benchmark of the leg solver on the order-1 legs of a scenario (docs/method.md, section 14).
 
 The order-1 legs: start -> m for every task m, then from each of those arrival states to every
 other task (10 + 90 = 100 legs for table1 and debris3d), solved one after another through a leg

@@ -244,7 +244,7 @@ def test_the_tree_is_parsed():
     } <= set(modules)
     assert len(modules) > 60 and len(found) > 200
     graph = import_graph(modules, found)
-    assert "mission.legs.transcription" in graph["mission.legs.solver"]
+    assert "mission.legs.transcriptions" in graph["mission.legs.solver"]
     assert "mission.vehicles.registry" in graph["mission.legs.solver"]
 
 

@@ -6,7 +6,7 @@ run), the persistent leg store (`mission.legs.store`, solved by an earlier run f
 warm start), or a solve: here for a single leg, on the executor (`mission.execution.executor`: a
 process pool or Dask) for a batch.
 
-Warm starts (docs/method.md, section 12.3). Each new leg of a batch starts from the nearest
+Warm starts (docs/method.md, section 14.3). Each new leg of a batch starts from the nearest
 successful leg this cache held when the batch was submitted (`mission.legs.warm.nearest`, within
 `solver.warm_radius`), never from a leg of the same batch, and the chosen leg travels with the job
 as plain data. So a leg is a pure function of its start state, its target and the legs solved

@@ -1,4 +1,4 @@
-"""Assembling one leg's MathematicalProgram (docs/method.md, sections 2, 10.3 and 12): the
+"""Assembling one leg's MathematicalProgram (docs/method.md, sections 2, 10.3 and 14.1): the
 scenario's transcription on a mesh with the vehicle's dynamics strategy, the initial state and the
 final rest, the position, velocity and input bounds, the energy-time cost, the capture and the
 line-of-sight cone over the final approach, and obstacle clearance at the nodes and between them,
@@ -58,8 +58,13 @@ class LegProgramBuilder:
             for i in range(len(limits)):
                 if (kind, i) in active:
                     add(i, limits[i])
-        cost = residuals.EnergyTimeCost(nominal_duration, s.cost.time_weight)
-        binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.energy]))
+        cost = residuals.EnergyTimeCost(
+            leg.energy_weights(),
+            nominal_duration,
+            s.cost.time_weight,
+            num_inputs=vehicle.num_inputs,
+        )
+        binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
         self._add_clearance(leg, active)

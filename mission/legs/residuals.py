@@ -71,23 +71,30 @@ class InverseDynamicsResidual(Residual):
 
 
 class EnergyTimeCost(Residual):
-    """J = int (u'u + w_T) dt of a time-scaled leg (mission.legs.transcriptions.base), z = [s, E].
+    """J = int (u'u + w_T) dt of a time-scaled leg (mission.legs.transcriptions.base),
+    z = [s, U_0, ..., U_P-1] (the node inputs, node-major).
 
-    With T = s T0 and u = U / s^2, J = E / s^3 + w_T T0 s, where E = U' kron(W, I) U is the
-    energy in nominal time, a variable that the transcription ties to its node inputs by one
-    quadratic equality (evaluated by Drake, not here): this callback sees two variables, not the
-    P nu inputs, so it costs IPOPT nothing to call.
+    With T = s T0 and u = U / s^2, J = U' G U / s^3 + w_T T0 s, where G = kron(W, I) and W (P, P)
+    is the transcription's `energy_weights` (the exact integral of the first-order hold between
+    the nodes, in nominal time).
     """
 
-    num_values, num_variables = 1, 2
+    num_values = 1
 
-    def __init__(self, nominal_duration: float, time_weight: float):
-        self.T0, self.time_weight = nominal_duration, time_weight
+    def __init__(self, weights, nominal_duration: float, time_weight: float, num_inputs: int = 3):
+        weights = np.asarray(weights, float)
+        self.T0, self.time_weight, self.nu = nominal_duration, time_weight, num_inputs
+        self.num_variables = 1 + weights.shape[0] * num_inputs
+        self.G = np.kron(weights, np.eye(num_inputs))
 
     def values_and_jacobian(self, z):
-        s, energy = z[0], z[1]
+        s, u = z[0], z[1:]
+        Gu = self.G @ u
+        energy = float(u @ Gu)
         value = np.array([energy / s**3 + self.time_weight * self.T0 * s])
-        jacobian = np.array([[-3 * energy / s**4 + self.time_weight * self.T0, 1.0 / s**3]])
+        jacobian = np.empty((1, self.num_variables))
+        jacobian[0, 0] = -3 * energy / s**4 + self.time_weight * self.T0
+        jacobian[0, 1:] = 2 * Gu / s**3
         return value, jacobian
 
 

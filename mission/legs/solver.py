@@ -11,7 +11,7 @@ Build, solve, verify and extract are kept apart: the program is assembled by
 Simpson or Radau, with the dynamics strategy of the vehicle's transfer model), its constraint
 families are chosen and grown lazily by `mission.legs.active_set`, IPOPT runs through
 `mission.legs.ipopt`, every solution is checked against the plant by `mission.legs.check` and
-re-solved on a refined mesh where the plant misses it (section 12.2), and `_extract` makes the
+re-solved on a refined mesh where the plant misses it (section 14.2), and `_extract` makes the
 `LegResult`. This module holds the retries: a warm start from a solved leg when one is given
 (`mission.legs.warm`), then the initial guesses of RETRY_VARIANTS (`mission.legs.guess`).
 Everything specific to a vehicle comes from the vehicle object (`mission.vehicles.base`).

@@ -1,4 +1,4 @@
-"""Warm starts (docs/method.md, section 12.3): a new leg's initial guess from the nearest leg
+"""Warm starts (docs/method.md, section 14.3): a new leg's initial guess from the nearest leg
 already solved, moved to the new start and target.
 
 The distance between a solved leg (start x_c, target T_c) and a new one (x0, T) is

@@ -11,8 +11,8 @@ import numpy as np
 from mission.planning.local_search import Climbs
 from mission.planning.moves import neighbourhood
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
+from mission.scenario.planner_rules import validate_ga
 from mission.scenario.types import GeneticAlgorithm
-from mission.scenario.validation import validate_ga
 
 
 def _greedy_sequence(W, tasks: int) -> np.ndarray:

@@ -210,7 +210,7 @@ class Cost:
 
 @dataclass
 class Solver:
-    # how a leg is transcribed (docs/method.md, section 12): "hermite_simpson" (knots) or "radau"
+    # how a leg is transcribed (docs/method.md, section 14.1): "hermite_simpson" (knots) or "radau"
     # (Legendre-Gauss-Radau collocation in segments)
     transcription: str = "hermite_simpson"
     knots: int = 25  # Hermite-Simpson knots per leg before refinement; also the guesses' knots
@@ -221,7 +221,7 @@ class Solver:
     check_position_tol: float = 1e-3  # [m] integrated vs planned body positions at the samples
     check_attitude_tol: float = 1e-3  # [rad] integrated vs planned attitudes at the samples
     refinements: int = 3  # mesh refinements before a leg that still misses is declared failed
-    warm_starts: bool = True  # a new leg starts from the nearest leg already solved (section 12.3)
+    warm_starts: bool = True  # a new leg starts from the nearest leg already solved (section 14.3)
     # ... when that leg is within this distance of it (starts, targets, attitudes, velocities) [m]
     warm_radius: float = 0.5
     tol: float = 1e-5  # IPOPT tol

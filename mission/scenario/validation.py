@@ -9,10 +9,13 @@ import dataclasses
 import math
 
 from mission.errors import ScenarioError
+from mission.scenario.planner_rules import fail as _fail
+from mission.scenario.planner_rules import positive as _positive
+from mission.scenario.planner_rules import validate_planner
 from mission.vehicles.models import check_packages, model_file
 
 VEHICLES = ("planar", "spatial")
-# How a leg is transcribed (docs/method.md, section 12; classes in mission.legs.transcriptions).
+# How a leg is transcribed (docs/method.md, section 14.1; classes in mission.legs.transcriptions).
 TRANSCRIPTIONS = ("hermite_simpson", "radau")
 MAX_DEGREE = 10  # Radau collocation points per segment
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
@@ -21,8 +24,6 @@ CAPTURE_MODES = ("arm", "pose")
 # [rad] a stowed angle may sit this far beyond a joint limit: model files give limits rounded
 # (this project's 170 deg is 2.967059728 rad, 4e-10 rad short of it)
 LIMIT_TOL = 1e-9
-# What the evolution predicts unsolved legs with (docs/method.md, sections 4.3 and 4.4).
-ESTIMATES = ("learned", "geometric")
 
 
 def validate(scenario, *, source: str) -> None:
@@ -35,10 +36,6 @@ def validate(scenario, *, source: str) -> None:
         raise ScenarioError(f"{source}: {error}") from None
 
 
-def _fail(path: str, message: str):
-    raise ScenarioError(f"{path}: {message}")
-
-
 def _check_finite(value, path: str) -> None:
     if isinstance(value, float) and not math.isfinite(value):
         _fail(path, f"must be finite, got {value}")
@@ -48,11 +45,6 @@ def _check_finite(value, path: str) -> None:
     elif isinstance(value, list):
         for i, item in enumerate(value):
             _check_finite(item, f"{path}[{i}]")
-
-
-def _positive(value: float, path: str) -> None:
-    if not value > 0:
-        _fail(path, f"must be > 0, got {value}")
 
 
 def _validate(s) -> None:
@@ -99,7 +91,7 @@ def _validate(s) -> None:
         _fail("cost.time_weight", f"must be >= 0, got {s.cost.time_weight}")
     _validate_solver(s.solver)
     _validate_geometry(s)
-    _validate_planner(s.planner, len(s.tasks))
+    validate_planner(s.planner, len(s.tasks))
     validate_simulation(s.simulation)
     validate_arm(s.arm)
     _validate_model(s)  # last: it parses the model file (once per model and content)
@@ -343,65 +335,6 @@ def _check_free_point(s, p: list[float], path: str) -> None:
                 f"{p} is inside obstacle {j} keep-out "
                 f"({distance:.3f} m < {s.keep_out_radius(obstacle):.3f} m)",
             )
-
-
-def _validate_planner(planner, num_tasks: int) -> None:
-    if not 1 <= planner.order <= num_tasks:
-        _fail(
-            "planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}"
-        )
-    _positive(planner.xi, "planner.xi")
-    _positive(planner.mean_speed, "planner.mean_speed")
-    if planner.sequencer not in ("ga", "dp"):
-        _fail("planner.sequencer", f"must be 'ga' or 'dp', got {planner.sequencer!r}")
-    if not 0 <= planner.estimate_quantile <= 1:
-        _fail("planner.estimate_quantile", f"must be in [0, 1], got {planner.estimate_quantile}")
-    if planner.max_iterations < 1:
-        _fail("planner.max_iterations", f"must be >= 1, got {planner.max_iterations}")
-    if planner.estimate not in ESTIMATES:
-        _fail(
-            "planner.estimate", f"must be one of {', '.join(ESTIMATES)}, got {planner.estimate!r}"
-        )
-    for key in ("optimism", "tolerance"):
-        value = getattr(planner, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-            _fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
-    _positive(planner.solves_per_task, "planner.solves_per_task")
-    _integer(planner.candidates, "planner.candidates", 1)
-    if planner.workers < 1:
-        _fail("planner.workers", f"must be >= 1, got {planner.workers}")
-    if (
-        isinstance(planner.max_solves, bool)
-        or not isinstance(planner.max_solves, int)
-        or planner.max_solves < 1
-    ):
-        _fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
-    validate_ga(planner.ga)
-
-
-def validate_ga(ga, path: str = "planner.ga") -> None:
-    """The genetic algorithm's options (a `mission.scenario.types.GeneticAlgorithm`), the one set
-    of rules for scenarios and for `mission.planning.genetic.genetic_algorithm`; raises
-    ScenarioError naming `path`.<field>."""
-    _integer(ga.population, f"{path}.population", 2)
-    _integer(ga.generations, f"{path}.generations", 1)
-    _integer(ga.tournament_size, f"{path}.tournament_size", 1, ga.population, "population")
-    _integer(ga.elite_count, f"{path}.elite_count", 0, ga.population - 1, "population - 1")
-    _integer(ga.stall_generations, f"{path}.stall_generations", 1)
-    for key in ("crossover_probability", "mutation_probability"):
-        _fraction(getattr(ga, key), f"{path}.{key}")
-
-
-def _integer(value, path: str, low: int, high: float = math.inf, high_name: str = "") -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        bound = f"[{low}, {high_name or high}]" if high < math.inf else f">= {low}"
-        _fail(path, f"must be an integer {'in ' if high < math.inf else ''}{bound}, got {value!r}")
-
-
-def _fraction(value, path: str) -> None:
-    """A probability or share: a number in [0, 1]."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
-        _fail(path, f"must be in [0, 1], got {value!r}")
 
 
 def validate_capture(capture: str) -> str:

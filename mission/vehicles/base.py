@@ -110,7 +110,7 @@ class Vehicle(abc.ABC):
     def transfer_model(self, plant, context):
         """The model of the transfer dynamics read off `plant` in its transfer configuration
         (e.g. `DoubleIntegrator`, `RigidBodyModel`); the leg solver picks its transcription's
-        dynamics strategy for it (`mission.legs.transcription.dynamics_strategy`)."""
+        dynamics strategy for it (`dynamics_strategy` of each transcription in `mission.legs.transcriptions`)."""
 
     @abc.abstractmethod
     def inverse_dynamics(self, q, v, a) -> np.ndarray:

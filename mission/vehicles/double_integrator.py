@@ -1,6 +1,6 @@
 """A vehicle whose transfer dynamics are a double integrator with a constant mass matrix,
 x' = A x + B u (the planar vehicle: D = diag(m, m, Izz), C = 0), read off its MultibodyPlant.
-The leg transcription turns such a model into linear defects (`mission.legs.transcription`).
+The leg transcription turns such a model into linear defects (`mission.legs.transcriptions`).
 """
 
 from __future__ import annotations

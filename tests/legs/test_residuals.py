@@ -22,6 +22,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 
 from mission.legs.residuals import EnergyTimeCost, InverseDynamicsResidual
 from mission.legs.solver import TransferSolver
+from mission.legs.transcriptions.base import foh_energy_weights
 from mission.legs.transcriptions.hermite_simpson import midpoint_weights
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
@@ -94,8 +95,9 @@ def collocation_inverse_dynamics(rigid_body, rng):
 
 
 def energy_time(rng):
-    residual = EnergyTimeCost(25.0, 0.01)
-    return residual, np.array([rng.uniform(0.5, 2.0), rng.uniform(0.0, 3.0)])
+    residual = EnergyTimeCost(foh_energy_weights(np.full(6, 25.0 / 6)), 25.0, 0.01, num_inputs=6)
+    z = np.concatenate([[rng.uniform(0.5, 2.0)], rng.uniform(-1, 1, 7 * 6)])
+    return residual, z
 
 
 CASES = [

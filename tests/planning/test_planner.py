@@ -38,7 +38,7 @@ class StubSolver:
     def reward(self, toa):
         return self.scenario.reward.R * math.exp(-self.scenario.reward.alpha * toa)
 
-    def solve(self, x0, target):
+    def solve(self, x0, target, warm_start=None):  # closed form: a warm start changes nothing
         x0, target = np.asarray(x0, float), np.asarray(target, float)
         self.calls.append((np.round(x0, 9).tobytes(), tuple(target)))
         heading = math.atan2(target[1] - x0[1], target[0] - x0[0])

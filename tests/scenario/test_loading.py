@@ -196,6 +196,10 @@ REJECTED = {
     "order > tasks": (lambda d: set_path(d, "planner.order", 3), "planner.order"),
     "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
     "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
+    "dp with the learned estimate": (
+        lambda d: set_path(d, "planner.sequencer", "dp"),
+        "planner.sequencer",
+    ),
     "unknown vehicle": (lambda d: set_path(d, "vehicle", "rover"), "vehicle"),
     "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
     "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),

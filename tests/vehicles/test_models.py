@@ -16,7 +16,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder
 
-from mission.legs.transcription import dynamics_strategy
+from mission.legs.transcriptions.hermite_simpson import dynamics_strategy
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import configure_parser, model_url
 from mission.vehicles.registry import make_vehicle

@@ -12,9 +12,8 @@ unscaling the node values are those of the plain transcription. What is left non
 and well scaled, which is what a quasi-Newton IPOPT needs:
 - |v| <= v_max becomes |V| <= v_max s (linear); |u| <= u_max becomes |U| <= u_max S with the one
   quadratic equality S = s^2;
-- the cost int (u'u + w_T) dt = E / s^3 + w_T T0 s with the energy E = U' G U in nominal time
-  (G the exact first-order-hold integral over the nodes, `energy_weights`) a variable tied to the
-  inputs by one quadratic equality (residuals.EnergyTimeCost);
+- the cost int (u'u + w_T) dt = U' G U / s^3 + w_T T0 s, G the exact first-order-hold integral
+  over the nodes (residuals.EnergyTimeCost, `energy_weights`);
 - positions between nodes are linear in the node variables (`position_terms`), so obstacle
   clearance there is a convex quadratic form >= 1 (mission.legs.program).
 
@@ -78,7 +77,6 @@ class Transcription(abc.ABC):
             np.diag([2.0, 0.0]), [0.0, -1.0], 0.0, 0.0, [self.s[0], self.S[0]], PSD
         )
         dynamics.add_defects(self)
-        self.energy = self._add_energy()
 
     # --- what a transcription defines ---------------------------------------------------------
     @classmethod
@@ -111,21 +109,6 @@ class Transcription(abc.ABC):
     @abc.abstractmethod
     def energy_weights(self) -> np.ndarray:
         """W (P, P) with int u'u dt = (U' kron(W, I) U) / s^3 for the node inputs U, nominal time."""
-
-    def _add_energy(self):
-        """E = U' kron(W, I) U (`energy_weights`), the energy in nominal time, as a variable and
-        one quadratic equality, which Drake evaluates; the cost reads E (residuals.EnergyTimeCost)."""
-        energy = self.prog.NewContinuousVariables(1, "E")
-        G = np.kron(self.energy_weights(), np.eye(self.nu))
-        count = G.shape[0]
-        Q = np.zeros((count + 1, count + 1))
-        Q[:count, :count] = 2 * G
-        b = np.zeros(count + 1)
-        b[-1] = -1.0
-        variables = np.append(self.u.T.ravel(), energy)
-        self.prog.AddQuadraticConstraint(Q, b, 0.0, 0.0, variables, PSD)
-        self._energy_matrix = G
-        return energy
 
     # --- accessors -----------------------------------------------------------------------------
     def positions(self, k: int) -> np.ndarray:
@@ -188,10 +171,7 @@ class Transcription(abc.ABC):
         self.prog.SetInitialGuess(self.s, [s])
         self.prog.SetInitialGuess(self.S, [s * s])
         self.prog.SetInitialGuess(self.x, x_nodes)
-        U = s * s * u_nodes
-        self.prog.SetInitialGuess(self.u, U)
-        U = U.T.ravel()
-        self.prog.SetInitialGuess(self.energy, [U @ self._energy_matrix @ U])
+        self.prog.SetInitialGuess(self.u, s * s * u_nodes)
 
     def recorded_cost(self, result, t, u, time_weight: float) -> float:
         """J of the solution as recorded (samples t (P,), u (P, nu), first-order hold): the
