@@ -3,7 +3,9 @@
 A leg is keyed by
     - the scenario's leg-problem hash: vehicle, spacecraft, capture, bounds, cost, solver,
       obstacles and workspace (everything the trajectory optimisation reads; not the tasks, the
-      start, the reward or the planner, GA and simulation settings),
+      start, the reward or the planner, GA and simulation settings), and the SHA-256 of the
+      spacecraft's model file, so that a store kept for months never serves the legs of a model
+      file since edited,
     - its start state, rounded as LegCache rounds it (mission.legs.cache.STATE_DECIMALS),
     - its target position p_WT [m],
     - its warm start: "cold", or the content hash of the solved leg it started from
@@ -39,6 +41,7 @@ import numpy as np
 from mission.errors import OutputError
 from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
+from mission.vehicles.models import model_digest
 
 FORMAT = 2  # bump when the entry layout or the leg solver's results change
 LEG_PROBLEM_FIELDS = (
@@ -69,9 +72,13 @@ STORED_FIELDS = (
 
 
 def leg_problem(scenario) -> dict:
-    """The scenario's parameters that a leg's trajectory depends on, as plain data."""
+    """The scenario's parameters that a leg's trajectory depends on, as plain data, and the
+    SHA-256 of the spacecraft's model file (the scenario names it by path or URL only)."""
     data = scenario.to_dict()
-    return {name: data[name] for name in LEG_PROBLEM_FIELDS}
+    problem = {name: data[name] for name in LEG_PROBLEM_FIELDS}
+    craft = scenario.spacecraft
+    problem["model_sha256"] = model_digest(craft.model, dict(craft.packages))
+    return problem
 
 
 def problem_hash(scenario) -> str:

@@ -13,6 +13,7 @@ Finding a file needs no pydrake (scenario validation uses this module); parsing 
 
 from __future__ import annotations
 
+import hashlib
 import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -69,6 +70,13 @@ def resolve_packages(packages: Mapping[str, str], folder: Path | None) -> dict[s
     return {
         name: str((base / Path(path).expanduser()).resolve()) for name, path in packages.items()
     }
+
+
+def model_digest(reference: str, packages: Mapping[str, str]) -> str:
+    """SHA-256 (hex) of the model file a resolved `spacecraft.model` names: what the legs of a
+    model depend on beyond its name (the leg store keys by it, so an edited file is not read as
+    the old one)."""
+    return hashlib.sha256(model_file(reference, packages).read_bytes()).hexdigest()
 
 
 def model_file(reference: str, packages: Mapping[str, str]) -> Path:

@@ -13,6 +13,7 @@ from mission.legs.cache import LegCache
 from mission.legs.store import FORMAT, LegStore, default_store_path, problem_hash
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
+from mission.vehicles.models import model_file
 from tests.cli_helpers import run_mission
 from tests.processes import Running
 
@@ -158,6 +159,18 @@ def test_the_key_is_the_leg_problem_only(scenario):
     assert problem_hash(other) != problem_hash(scenario)
     knots = scenario.replace(solver=dataclasses.replace(scenario.solver, knots=21))
     assert problem_hash(knots) != problem_hash(scenario)
+
+
+def test_an_edited_model_file_is_another_leg_problem(scenario, tmp_path):
+    """A store kept for months must not serve the legs of a model file edited since: the key holds
+    the file's content, not only its path."""
+    model = tmp_path / "craft.sdf"
+    model.write_bytes(model_file(scenario.spacecraft.model, {}).read_bytes())
+    own = scenario.replace(spacecraft=dataclasses.replace(scenario.spacecraft, model=str(model)))
+    before = problem_hash(own)
+    assert problem_hash(own) == before  # the same file, the same problem
+    model.write_text(model.read_text().replace("<sdf", "<!-- edited -->\n<sdf", 1))
+    assert problem_hash(own) != before
 
 
 def test_a_stored_leg_takes_the_reading_scenarios_reward(scenario, tmp_path):
