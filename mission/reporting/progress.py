@@ -3,8 +3,7 @@ stand-in when progress is off.
 
 In a Jupyter kernel (an IPython kernel) the bar is `tqdm.notebook`'s widget when ipywidgets is
 installed, else the text bar, which Jupyter also draws in place; a terminal gets the text bar on
-stderr. `progress_default()` is what "show progress unless told otherwise" means: on a terminal
-or in a notebook.
+stderr.
 """
 
 from __future__ import annotations
@@ -37,11 +36,6 @@ def progress_bar(enabled: bool, description: str, total):
     from tqdm import tqdm
 
     return tqdm(total=total, desc=description, file=sys.stderr, leave=False, unit="it")
-
-
-def progress_default() -> bool:
-    """Whether to show progress when the caller does not say: on a terminal or in a notebook."""
-    return sys.stderr.isatty() or in_notebook()
 
 
 def in_notebook() -> bool:
