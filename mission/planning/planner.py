@@ -197,11 +197,8 @@ class MissionPlanner:
         if self.scenario.planner.sequencer == "dp":
             return dynamic_programming(tensors.reward_tensor())
         ga = self.scenario.planner.ga
-        # the tensors' own model for the GA (mission.planning.tensors.reward_model); any other
-        # leg-reward model (the guided loop's optimistic bound) as it is
-        model = tensors.reward_model() if hasattr(tensors, "reward_model") else tensors
         return genetic_algorithm(
-            model,
+            tensors,
             population=ga.population,
             generations=ga.generations,
             crossover_probability=ga.crossover_probability,

@@ -108,8 +108,13 @@ class DenseLegRewards:
 
 def has_windows(model) -> bool:
     """Whether a leg-reward model declares its legs' windows (`window_rewards` and
-    `context_flags`), which lets the GA's local search score moves incrementally."""
-    return hasattr(model, "window_rewards") and hasattr(model, "context_flags")
+    `context_flags`), which lets the GA's local search score moves incrementally. A model whose
+    legs may read more than any window (e.g. the whole prefix) says so with `windowed` False."""
+    return (
+        hasattr(model, "window_rewards")
+        and hasattr(model, "context_flags")
+        and getattr(model, "windowed", True)
+    )
 
 
 def leg_reward_model(W) -> tuple:

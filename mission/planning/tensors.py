@@ -198,12 +198,12 @@ class EffectivenessTensors:
             return self.estimate.leg_rewards(sequences)
         return self.store.leg_rewards(sequences)
 
-    def reward_model(self):
-        """What the GA scores plans with. With the geometric estimate, these tensors: a leg reads
-        its window (with rule 1 flagged), so the GA scores its moves incrementally. With the
-        learned estimate a leg reads its whole prefix (the arrival it predicts from), so the GA
-        gets a view without windows and scores every move in full."""
-        return PrefixRewards(self) if self.estimate.carries_state else self
+    @property
+    def windowed(self) -> bool:
+        """Whether each leg reads its window only (rules 2-4, rule 1 flagged by `context_flags`):
+        so with the geometric estimate; the learned estimate's legs read their whole prefix (the
+        arrival it predicts from), so the GA scores every move in full (rewards.has_windows)."""
+        return not self.estimate.carries_state
 
     def window_rewards(self, windows: np.ndarray) -> np.ndarray:
         """Rules 2-4 of the legs read by their window alone (`ChainStore.window_rewards`): with
@@ -289,12 +289,3 @@ class EffectivenessTensors:
 
     def clear_marks(self) -> None:
         self.marked.clear()
-
-
-class PrefixRewards:
-    """The leg-reward model of tensors whose legs read their whole prefix (the learned
-    estimate): `leg_rewards` only, no windows (mission.planning.rewards.has_windows)."""
-
-    def __init__(self, tensors: EffectivenessTensors):
-        self.num_tasks, self.order = tensors.num_tasks, tensors.order
-        self.leg_rewards = tensors.leg_rewards

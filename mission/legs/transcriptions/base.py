@@ -29,11 +29,14 @@ strategies it has for each transfer model.
 from __future__ import annotations
 
 import abc
+import functools
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, QuadraticConstraint
 
 from mission.legs.transcriptions.mesh import Mesh
+from mission.vehicles.double_integrator import DoubleIntegrator
+from mission.vehicles.rigid_body import RigidBodyModel
 
 PSD = QuadraticConstraint.HessianType.kPositiveSemidefinite
 
@@ -275,3 +278,20 @@ def foh_energy_weights(steps) -> np.ndarray:
     W[k, k + 1] += steps / 6
     W[k + 1, k] += steps / 6
     return W
+
+
+def strategy_dispatch(transcription: str, linear, inverse):
+    """A transcription's `dynamics_strategy(model)` for a vehicle's transfer model
+    (`Vehicle.transfer_model`): `linear(A, B)` for a double integrator, `inverse(model)` for a
+    rigid body. A `functools.singledispatch`: a new kind of model registers its strategy on it
+    (`@dynamics_strategy.register`)."""
+
+    @functools.singledispatch
+    def dynamics_strategy(model):
+        raise TypeError(
+            f"no {transcription} strategy for a transfer model of type {type(model).__name__}"
+        )
+
+    dynamics_strategy.register(DoubleIntegrator, lambda model: linear(model.A, model.B))
+    dynamics_strategy.register(RigidBodyModel, inverse)
+    return dynamics_strategy

@@ -19,15 +19,15 @@ The dynamics D(q) q'' + C(q, q') q' = u enter through a strategy object:
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from mission.legs.residuals import InverseDynamicsResidual, hermite_basis, hermite_positions
-from mission.legs.transcriptions.base import Transcription, foh_energy_weights
+from mission.legs.transcriptions.base import (
+    Transcription,
+    foh_energy_weights,
+    strategy_dispatch,
+)
 from mission.legs.transcriptions.mesh import Mesh
-from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.rigid_body import RigidBodyModel
 
 
 class HermiteSimpson(Transcription):
@@ -206,25 +206,7 @@ def midpoint_weights(steps, *, final: bool) -> np.ndarray:
     return W
 
 
-@functools.singledispatch
-def dynamics_strategy(model):
-    """The Hermite-Simpson dynamics strategy for a vehicle's transfer model
-    (`Vehicle.transfer_model`): linear defects for a double integrator, inverse dynamics with the
-    accelerations as variables for a rigid body. A new kind of model registers its strategy here
-    (`@dynamics_strategy.register`)."""
-    raise TypeError(
-        f"no Hermite-Simpson strategy for a transfer model of type {type(model).__name__}"
-    )
-
-
-@dynamics_strategy.register
-def _(model: DoubleIntegrator):
-    return LinearDynamics(model.A, model.B)
-
-
-@dynamics_strategy.register
-def _(model: RigidBodyModel):
-    return InverseDynamics(model)
-
-
+# Linear defects for a double integrator; inverse dynamics with the accelerations as variables
+# for a rigid body (mission.legs.transcriptions.base.strategy_dispatch).
+dynamics_strategy = strategy_dispatch("Hermite-Simpson", LinearDynamics, InverseDynamics)
 HermiteSimpson.dynamics_strategy = staticmethod(dynamics_strategy)

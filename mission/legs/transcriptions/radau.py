@@ -38,10 +38,12 @@ import numpy as np
 from numpy.polynomial import legendre
 
 from mission.legs.residuals import InverseDynamicsResidual
-from mission.legs.transcriptions.base import Transcription, foh_energy_weights
+from mission.legs.transcriptions.base import (
+    Transcription,
+    foh_energy_weights,
+    strategy_dispatch,
+)
 from mission.legs.transcriptions.mesh import Mesh
-from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.rigid_body import RigidBodyModel
 
 
 @functools.cache
@@ -267,21 +269,7 @@ class InverseDynamics:
         leg.prog.SetInitialGuess(leg.a, s * s * samples.accelerations(times))
 
 
-@functools.singledispatch
-def dynamics_strategy(model):
-    """The Radau dynamics strategy for a vehicle's transfer model; a new kind of model registers
-    its strategy here (`@dynamics_strategy.register`)."""
-    raise TypeError(f"no Radau strategy for a transfer model of type {type(model).__name__}")
-
-
-@dynamics_strategy.register
-def _(model: DoubleIntegrator):
-    return LinearDynamics(model.A, model.B)
-
-
-@dynamics_strategy.register
-def _(model: RigidBodyModel):
-    return InverseDynamics(model)
-
-
+# Linear defects for a double integrator; inverse dynamics with the accelerations as variables
+# for a rigid body (mission.legs.transcriptions.base.strategy_dispatch).
+dynamics_strategy = strategy_dispatch("Radau", LinearDynamics, InverseDynamics)
 Radau.dynamics_strategy = staticmethod(dynamics_strategy)
