@@ -18,7 +18,7 @@ import time
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from mission.legs.check import SpatialPlant
+from mission.legs.check import TransferPlant
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
 
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
         f"{theirs * 1e3:.1f} ms with the AutoDiffXd plant point by point"
     )
 
-    check = SpatialPlant(scenario.to_dict())
+    check = TransferPlant(scenario.to_dict())
     minor = np.linalg.eigh(model.inertia)[1][:, 0]
     x = np.concatenate(
         [[0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.02, -0.01, 0.03], 0.3 * minor + [0.0, 0.03, 0.02]]

@@ -129,9 +129,6 @@ class TransferPlant:
         return distance, math.degrees(math.acos(min(1.0, max(-1.0, cosine))))
 
 
-SpatialPlant = TransferPlant  # its name while it served the spatial vehicle only
-
-
 def integrate_foh(derivatives, t, x0, u, substep: float = SUBSTEP):
     """RK4 of x' = derivatives(x, u(t)) with u linear between the samples t, in steps of at most
     `substep` aligned with the samples. Returns the states at the samples (N, m), and the step

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from mission.legs.check import SpatialPlant
+from mission.legs.check import TransferPlant
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
 
@@ -126,7 +126,7 @@ def rk4(f, x, h, steps):
 def test_torque_free_tumbling_conserves_momentum_and_energy(scenario, vehicle):
     """The plant's base, free of forces, tumbles for 100 s: its kinetic energy and its linear and
     angular momentum (about the world origin) stay at their initial values to 1e-8."""
-    plant = SpatialPlant(scenario.to_dict())
+    plant = TransferPlant(scenario.to_dict())
     zero = np.zeros(6)
     # Spin about the composite's minor principal axis (stable; at zero attitude the rates are the
     # body angular velocity), perturbed about the others so it nutates: pitch stays below 80 deg.
@@ -147,7 +147,7 @@ def test_torque_free_tumbling_conserves_momentum_and_energy(scenario, vehicle):
     assert np.abs(linear - linear[0]).max() < 1e-8
     assert np.abs(angular - angular[0]).max() < 1e-8
     # The model's momentum is the plant's (Drake's spatial momentum about the world origin).
-    check = SpatialPlant(scenario.to_dict())
+    check = TransferPlant(scenario.to_dict())
     x = states[-1]
     set_base_state(check.plant, check.context, check.index, x[:6], x[6:])
     L_WS_W = check.plant.CalcSpatialMomentumInWorldAboutPoint(check.context, np.zeros(3))
