@@ -67,8 +67,21 @@ class LegProgramBuilder:
         binding = leg.prog.AddCost(cost.scalar_autodiff, np.concatenate([leg.s, leg.u.T.ravel()]))
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
-        self._add_clearance(leg, active)
+        self._add_clearance(leg, active, self.sample_radii(x0))
         return leg
+
+    def sample_radii(self, x0) -> list[float]:
+        """Each obstacle's radius at the clearance samples of a leg from x0: its keep-out radius
+        plus `solver.clearance_inflation`, but no more than the start's distance from it (never
+        less than the keep-out radius). A start validated outside a keep-out can lie inside the
+        inflation band (a random layout's start 0.2 mm from a keep-out did, at 1 mm inflation):
+        the inflated samples near t = 0 were then unreachable and the leg Local_infeasibility."""
+        position = np.asarray(x0, float)[: self.vehicle.position_dims]
+        inflation = self.scenario.solver.clearance_inflation
+        return [
+            max(radius, min(radius + inflation, float(np.linalg.norm(position - center))))
+            for center, radius in self.circles
+        ]
 
     def _add_capture(self, leg, p_WT) -> None:
         nodes = leg.num_nodes
@@ -82,7 +95,7 @@ class LegProgramBuilder:
         binding.evaluator().set_description("capture distance and line-of-sight cone")
         binding.evaluator().SetGradientSparsityPattern(arrival.sparsity())
 
-    def _add_clearance(self, leg, active) -> None:
+    def _add_clearance(self, leg, active, radii) -> None:
         """Clearance at the sampled fractions of every interval for the active obstacles, and at
         the single samples added where the path dipped between them."""
         intervals = leg.num_nodes - 1
@@ -91,17 +104,16 @@ class LegProgramBuilder:
         for k in range(intervals):
             for tau in np.append(taus, 1.0) if k == intervals - 1 else taus:
                 for j in obstacles:
-                    self._add_clearance_sample(leg, k, tau, j)
+                    self._add_clearance_sample(leg, k, tau, j, radii[j])
         for item in sorted(a for a in active if a[0] == "sample"):
-            self._add_clearance_sample(leg, *item[1:])
+            self._add_clearance_sample(leg, *item[1:], radii[item[3]])
 
-    def _add_clearance_sample(self, leg, k: int, tau: float, j: int) -> None:
-        """||p(tau) - c|| >= R + inflation on interval k, as the convex form 0.5 z'Qz + b'z >= lb.
+    def _add_clearance_sample(self, leg, k: int, tau: float, j: int, radius: float) -> None:
+        """||p(tau) - c_j|| >= radius on interval k, as the convex form 0.5 z'Qz + b'z >= lb.
 
-        The inflation keeps the path between samples clear of R itself (checked by the active
-        set's `violated`)."""
-        center, radius = self.circles[j]
-        radius = radius + self.scenario.solver.clearance_inflation
+        `radius` is inflated above the keep-out (`sample_radii`) so that the path between samples
+        stays clear of the keep-out itself (checked by the active set's `violated`)."""
+        center = self.circles[j][0]
         P, z = leg.position_terms(k, tau)
         keep = np.flatnonzero(np.abs(P).sum(0) > 0)
         P, z = P[:, keep], z[keep]

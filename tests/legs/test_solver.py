@@ -270,3 +270,25 @@ def test_walled_in_target_fails_cleanly(scenario):
     leg = solver.solve(solver.start_state(), task)
     assert not leg.success
     assert isinstance(leg.status, str) and leg.status
+
+
+def test_a_start_inside_the_clearance_inflation_band_still_solves(scenario, mass_matrix):
+    """The start 0.2 mm outside a keep-out (valid), closer than `solver.clearance_inflation` (1 mm)
+    added at the clearance samples: the geometry of a random layout whose first leg was
+    Local_infeasibility while the samples next to the start asked for the inflated radius."""
+    obstacle = Obstacle(center=[0.710, -0.414], radius=0.133)
+    keep_out = scenario.keep_out_radius(obstacle)
+    start = np.array([0.710, -0.414]) + (keep_out + 2e-4) * np.array([0.888, -0.459]) / np.hypot(
+        0.888, 0.459
+    )
+    near = scenario.replace(
+        start=dataclasses.replace(scenario.start, position=start.tolist(), attitude=0.0),
+        tasks=[Task(id=1, position=[1.461, -0.848])],
+        obstacles=[obstacle],
+        planner=dataclasses.replace(scenario.planner, order=1),
+    )
+    solver = TransferSolver(near)
+    x0 = solver.start_state()
+    leg = solver.solve(x0, near.task(1).position)
+    assert leg.success, leg.status
+    assert check_leg(near, mass_matrix, leg, x0, near.task(1).position) == []
