@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from mission.cli.interrupts import run_interruptibly
 from mission.execution.campaign import (
     CampaignSpec,
     format_summary,
@@ -196,4 +197,4 @@ def run(spec: CampaignSpec, args) -> dict:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

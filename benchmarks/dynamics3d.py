@@ -18,6 +18,7 @@ import time
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
+from mission.cli.interrupts import run_interruptibly
 from mission.legs.check import TransferPlant
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
@@ -119,4 +120,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

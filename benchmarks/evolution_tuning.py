@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mission.cli.interrupts import run_interruptibly
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
@@ -188,4 +189,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_interruptibly(main))

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from campaign import load, report, run, speedup
 
+from mission.cli.interrupts import run_interruptibly
 from mission.execution.campaign import CampaignSpec
 
 HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, tasks
@@ -68,4 +69,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

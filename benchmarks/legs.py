@@ -35,6 +35,7 @@ import time
 
 import numpy as np
 
+from mission.cli.interrupts import run_interruptibly
 from mission.legs.cache import LegCache
 from mission.legs.check import LegChecker
 from mission.legs.solver import TransferSolver
@@ -361,4 +362,4 @@ def _record(key, leg, cpu) -> dict:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

@@ -38,6 +38,7 @@ import time
 
 import numpy as np
 
+from mission.cli.interrupts import run_interruptibly
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
@@ -360,4 +361,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mission.cli.interrupts import run_interruptibly
 from mission.planning import local_search
 from mission.planning.chain_store import ChainStore
 from mission.planning.exact import dynamic_programming
@@ -93,4 +94,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

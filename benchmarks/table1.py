@@ -33,6 +33,7 @@ import sys
 import time
 from pathlib import Path
 
+from mission.cli.interrupts import run_interruptibly
 from mission.planning.exact import dynamic_programming
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
@@ -249,4 +250,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_interruptibly(main))

@@ -22,11 +22,11 @@ POLL = 0.05  # s between checks of a condition
 
 
 class Running:
-    """`python -m mission ARGS` started in `cwd`, in its own session (a process group of its own,
-    as a terminal's foreground job). With `tty_stderr` its stderr is a pseudo-terminal, so that
-    it draws its progress bars."""
+    """`python -m mission ARGS` (or `python SCRIPT ARGS`) started in `cwd`, in its own session (a
+    process group of its own, as a terminal's foreground job). With `tty_stderr` its stderr is a
+    pseudo-terminal, so that it draws its progress bars."""
 
-    def __init__(self, *args: str, cwd: Path, tty_stderr: bool = False):
+    def __init__(self, *args: str, cwd: Path, tty_stderr: bool = False, script: Path | None = None):
         path = [str(ROOT), os.environ.get("PYTHONPATH", "")]
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in path if p)}
         self._tty = None
@@ -36,7 +36,7 @@ class Running:
             size = struct.pack("HHHH", 24, 100, 0, 0)  # rows, columns: tqdm draws nothing in 0
             fcntl.ioctl(stderr, termios.TIOCSWINSZ, size)
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "mission", *args],
+            [sys.executable, *([str(script)] if script else ["-m", "mission"]), *args],
             cwd=cwd,
             env=env,
             stdout=subprocess.PIPE,

@@ -71,3 +71,29 @@ def signals_as_interrupts():
     finally:
         for signum, old in previous.items():
             signal.signal(signum, old)
+
+
+def run_interruptibly(main, *args) -> int:
+    """`main(*args)`'s exit status with SIGINT and SIGTERM handled as the `mission` command handles
+    them: the one line `mission: interrupted` and 130 or 143, after `main`'s `finally` blocks have
+    closed its executors. The benchmarks run through it, so a killed benchmark leaves no pool or
+    Dask workers behind."""
+    with signals_as_interrupts() as received:
+        try:
+            status = main(*args)
+        except BaseException as error:
+            interrupted = interrupt_status(error, received)
+            if interrupted is None:
+                raise
+            return report_interrupted(interrupted)
+        interrupted = interrupt_status(None, received)
+        return int(status or 0) if interrupted is None else report_interrupted(interrupted)
+
+
+def report_interrupted(status: int) -> int:
+    """Closes the progress bars, prints the one line; returns `status`."""
+    from mission.reporting.progress import close_bars
+
+    close_bars()
+    print(MESSAGE, file=sys.stderr, flush=True)
+    return status

@@ -21,7 +21,7 @@ import argparse
 import importlib
 import sys
 
-from mission.cli.interrupts import MESSAGE, interrupt_status, signals_as_interrupts
+from mission.cli.interrupts import interrupt_status, report_interrupted, signals_as_interrupts
 from mission.errors import MissionError
 
 PROG = "mission"
@@ -51,21 +51,13 @@ def main(argv: list[str] | None = None) -> int:
         except BaseException as error:  # the subcommand's clean-up has run
             interrupted = interrupt_status(error, received)
             if interrupted is not None:
-                return _interrupted(interrupted)
+                return report_interrupted(interrupted)
             if isinstance(error, MissionError):
                 print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
                 return 2
             raise
         interrupted = interrupt_status(None, received)
-        return status if interrupted is None else _interrupted(interrupted)
-
-
-def _interrupted(status: int) -> int:
-    from mission.reporting.progress import close_bars
-
-    close_bars()
-    print(MESSAGE, file=sys.stderr, flush=True)
-    return status
+        return status if interrupted is None else report_interrupted(interrupted)
 
 
 def build_parser() -> argparse.ArgumentParser:

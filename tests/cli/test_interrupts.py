@@ -22,7 +22,7 @@ from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.reporting.report import make_report
 from mission.scenario.loading import load_scenario
-from tests.cli_helpers import run_mission
+from tests.cli_helpers import ROOT, run_mission
 from tests.processes import Running, alive, descendants, in_session
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
@@ -182,3 +182,16 @@ def test_campaign_stops_its_workers_and_resumes_from_its_output(
     assert [layout["index"] for layout in resumed] == [0, 1, 2, 3]
     for layout in finished:  # not run again: the same record, wall times included
         assert resumed[layout["index"]] == layout
+
+
+def test_a_benchmark_stops_its_planner_workers(tmp_path):
+    """benchmarks/campaign.py on two planner workers, as the generalisation benchmark runs it:
+    SIGTERM gives the one line and 143 and leaves no pool worker behind (before, the default
+    SIGTERM ended the main process without its clean-up and orphaned the pool)."""
+    out = tmp_path / "campaign.json"
+    args = ["--tasks", "3", "--obstacles", "1", "--count", "4", "--seed", "5"]
+    args += ["--planner-workers", "2", "--out", str(out)]
+    run = Running(*args, cwd=tmp_path, script=ROOT / "benchmarks" / "campaign.py")
+    run.wait_for(lambda: out.exists(), "a finished layout")
+    assert interrupted(run, *SIGTERM[:2]) == SIGTERM[2]
+    assert 1 <= len(json.loads(out.read_text())["layouts"]) <= 4  # whole, as written last
