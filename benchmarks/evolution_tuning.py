@@ -3,7 +3,7 @@ distribution of evolution / exhaustive-tensor reward and solves (issue 15).
 
     python benchmarks/evolution_tuning.py --store /work/stores/NAME \\
         [--seeds 0-19] [--scenarios table1 debris3d] [--set optimism=1.5 candidates=1]
-        [--reference out/ref.json] [--workers 1] [--json out/tuning.json]
+        [--reference out/ref.json] [--workers 1] [--json out/tuning.json] [--budgets 4 5 6]
 
 The tuning layouts are `mission scenario random --tasks 10 --obstacles 3 --seed S` (S in
 --seeds) and the built-in scenarios named by --scenarios. Each is planned by the evolution with the
@@ -16,6 +16,11 @@ with an earlier run) is read, not solved, and still counts as a solve in the pla
 tuning iterations take minutes and the solve counts stay honest; wall times are only meaningful
 with cold runs (--no-store in `mission plan`), not here.
 
+With --budgets, a run with a large planner.solves_per_task also prints what each smaller budget
+would have given: the run is deterministic and the budget only stops it, so a smaller budget's
+run is this one cut where its solves reach that budget (the best plan finished in the iterations
+that ended by then).
+
 Never run it on the held-out layouts (seeds above 1000): those are for the generalisation
 benchmark only.
 """
@@ -25,6 +30,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import time
 from pathlib import Path
 
@@ -132,6 +138,9 @@ def run(args) -> dict:
             "reward_fraction": plan.fine_reward / tensor["fine_reward"],
             "solves_fraction": plan.solves / tensor["solves"],
             "sequence": plan.sequence,
+            # (cumulative solves, best fine reward so far) after each iteration: what a smaller
+            # budget would have returned (`budget_table`)
+            "curve": best_so_far(plan.history),
         }
         rows.append(row)
         print(
@@ -141,6 +150,44 @@ def run(args) -> dict:
             flush=True,
         )
     return {"overrides": changes, "rows": rows}
+
+
+def best_so_far(history) -> list[list[float]]:
+    """[[cumulative solves, best fine reward of the plans finished by then]] per iteration."""
+    out, best = [], None
+    for record in history:
+        if record.fine_reward is not None:
+            best = record.fine_reward if best is None else max(best, record.fine_reward)
+        out.append([record.cumulative_solves, best])
+    return out
+
+
+def at_budget(row: dict, per_task: float, tasks: int) -> float | None:
+    """The reward fraction the run would have had with planner.solves_per_task = per_task: the
+    best plan finished in the iterations that ended within that many solves (the run with the
+    smaller budget is this one stopped there, so this is its reward, or a little below when that
+    run would have finished a plan inside its last iteration). None: no plan finished by then."""
+    budget = math.ceil(per_task * tasks)
+    best = [reward for solves, reward in row["curve"] if solves <= budget and reward is not None]
+    return max(best) / row["tensor"]["fine_reward"] if best else None
+
+
+def budget_table(data: dict, budgets: list[float], tasks: int = 10) -> str:
+    """Per budget (solves per task): min / median reward fraction over the random layouts, the
+    layouts below 0.99, and the median solves fraction."""
+    rows = [r for r in data["rows"] if r["label"].startswith("seed") and r.get("curve")]
+    lines = ["budget  min [%]  median [%]  below 99 %  unfinished  median solves [%]"]
+    for per_task in budgets:
+        fractions = [at_budget(r, per_task, tasks) for r in rows]
+        done = [f for f in fractions if f is not None]
+        used = [min(r["solves"], math.ceil(per_task * tasks)) / r["tensor"]["solves"] for r in rows]
+        lines.append(
+            f"{per_task:6.1f}  {100 * min(done, default=0):7.2f}  "
+            f"{100 * float(np.median(done)) if done else 0:10.2f}  "
+            f"{sum(f < 0.99 for f in done):10d}  {len(fractions) - len(done):10d}  "
+            f"{100 * float(np.median(used)):17.1f}"
+        )
+    return "\n".join(lines)
 
 
 def summary(data: dict) -> str:
@@ -179,10 +226,19 @@ def main(argv=None) -> int:
     parser.add_argument("--reference", nargs="*", default=[], help="JSONs with the tensor's plans")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--json", help="write the rows here")
+    parser.add_argument(
+        "--budgets",
+        nargs="*",
+        type=float,
+        default=[],
+        help="also print what these solves_per_task would have given (run with a larger one)",
+    )
     args = parser.parse_args(argv)
     args.loaded = load_references(args.reference)
     data = run(args)
     print(summary(data))
+    if args.budgets:
+        print(budget_table(data, args.budgets))
     if args.json:
         write_json_atomic(args.json, data)
     return 0
