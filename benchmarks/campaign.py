@@ -11,7 +11,9 @@ cold, K = 2, and prints, over the layouts finished:
     - with --speedup N: the first N layouts' evolution re-planned cold on 1 and on 2 local
       workers, one after the other, and the wall ratio (the worker speed-up);
     - the targets of issue 15 for the vehicle, PASS or MISS.
-`--planner-workers 2` (the targets' setting) runs the layouts one after another, each planner on
+`--reference R` takes the exhaustive tensor's plans from the campaign JSON R (e.g. `mission
+campaign --methods tensor --store S --out R`, computed once, with any executor) and runs only the
+other two methods, cold, here. `--planner-workers 2` (the targets' setting) runs the layouts one after another, each planner on
 2 local processes; `--dask local:2` runs two layouts side by side instead, each planner serial
 (faster for a campaign, but the walls are then of one core each).
 """
@@ -19,14 +21,18 @@ cold, K = 2, and prints, over the layouts finished:
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from mission.cli.interrupts import run_interruptibly
 from mission.execution.campaign import (
+    METHOD_ORDER,
     CampaignSpec,
     format_summary,
     layout_scenario,
@@ -167,6 +173,7 @@ def main(argv=None) -> int:
     parser.add_argument("--speedup", type=int, default=0, metavar="N")
     parser.add_argument("--out", required=True, help="campaign JSON (resumed if present)")
     parser.add_argument("--plot", help="box plots (PNG)")
+    parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
     args = parser.parse_args(argv)
     spec = CampaignSpec(
         tasks=args.tasks,
@@ -186,14 +193,46 @@ def main(argv=None) -> int:
 
 
 def run(spec: CampaignSpec, args) -> dict:
+    """The campaign (resumed from args.out); with args.reference, the methods other than the
+    tensor, and the tensor's plans read from the reference (`with_reference`)."""
+    reference = getattr(args, "reference", None)
+    if reference:
+        spec = dataclasses.replace(spec, methods=tuple(m for m in spec.methods if m != "tensor"))
     executor = make_executor(dask=args.dask) if args.dask else None
     try:
-        return run_campaign(
+        data = run_campaign(
             spec, args.out, executor=executor, progress=True, planner_workers=args.planner_workers
         )
     finally:
         if executor is not None:
             executor.close()
+    return with_reference(data, reference) if reference else data
+
+
+def with_reference(data: dict, path: str) -> dict:
+    """`data`'s layouts with the exhaustive tensor's plan of each taken from the campaign JSON at
+    `path` (e.g. `mission campaign --methods tensor --store S --out PATH`: the tensor is the
+    expensive reference, its wall is no target, and a leg store serves it as well as a cold run).
+    Exits with one line when the reference is another campaign's or lacks a layout."""
+    try:
+        ref = json.loads(Path(path).read_text(encoding="utf-8"))
+        tensors = {lay["seed"]: lay["methods"]["tensor"] for lay in ref["layouts"]}
+        header = ref["campaign"]
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise SystemExit(
+            f"--reference {path}: not a campaign with the tensor method ({error})"
+        ) from None
+    mine = data["campaign"]
+    for key in ("vehicle", "tasks", "obstacles"):
+        if header.get(key) != mine[key]:
+            raise SystemExit(f"--reference {path}: {key} {header.get(key)!r}, not {mine[key]!r}")
+    missing = [lay["seed"] for lay in data["layouts"] if lay["seed"] not in tensors]
+    if missing:
+        raise SystemExit(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
+    for lay in data["layouts"]:
+        methods = {**lay["methods"], "tensor": tensors[lay["seed"]]}
+        lay["methods"] = {m: methods[m] for m in METHOD_ORDER if m in methods}
+    return data
 
 
 if __name__ == "__main__":

@@ -34,6 +34,9 @@ def main(argv=None) -> int:
         parser.add_argument(f"--{vehicle}-seed", type=int, default=seed)
         parser.add_argument(f"--{vehicle}-count", type=int, default=count)
         parser.add_argument(f"--{vehicle}-tasks", type=int, default=tasks)
+        parser.add_argument(
+            f"--{vehicle}-reference", help="campaign JSON with the tensor's plans (not re-run)"
+        )
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--planner-workers", type=int, default=1)
     parser.add_argument("--dask", help="run the layouts on Dask (e.g. local:2)")
@@ -61,6 +64,7 @@ def main(argv=None) -> int:
             flush=True,
         )
         args.out = str(Path(args.out_dir) / f"{vehicle}.json")
+        args.reference = getattr(args, f"{vehicle}_reference")
         data = run(spec, args)
         speedups = speedup(spec, args.speedup) if args.speedup else []
         print(f"finished {vehicle}, {load()}")
