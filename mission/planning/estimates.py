@@ -37,6 +37,7 @@ class Prediction:
     source: str  # "computed", "deeper", "lower", "geometric" or "learned"
     chain: tuple[int, ...]  # the chain that supplied it (the asked-for chain for an estimate)
     toa_std: float = 0.0  # the learned estimate's standard deviation of the TOA [s]
+    scale: float = 1.0  # the calibration factor toa_std includes (LearnedEstimate.observe)
 
 
 MIN_CALIBRATION = 5  # errors observed (of one kind) before they rescale its uncertainty
@@ -119,7 +120,9 @@ class LearnedEstimate:
         self.after = _Legs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
-        self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
+        # (kind, predicted - solved TOA, the model's std, the fit that predicted it)
+        self.errors: list[tuple[str, float, float, int]] = []
+        self.fits = 0  # refits so far
         # the model's standard deviations are scaled by these, by kind of prediction (observe)
         self.scales = {"learned": 1.0, "context": 1.0}
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
@@ -137,6 +140,10 @@ class LearnedEstimate:
         self.model.fit(list(entries.values()))
         if not self.model.fitted:
             return False
+        # a new fit starts from its own deviations: the errors of earlier fits, whose deviations
+        # were other, do not say how far off this one is (observe)
+        self.fits += 1
+        self.scales = dict.fromkeys(self.scales, 1.0)
         self._synced = 0  # every row again: the model changed
         self.sync(nodes=range(len(self.prefixes.chains)))
         return True
@@ -261,9 +268,13 @@ class LearnedEstimate:
         if prediction.source not in self.scales or not leg.success:
             return
         kind = prediction.source
-        model_std = prediction.toa_std / self.scales[kind]  # as the model stated it
-        self.errors.append((kind, prediction.toa - leg.toa, model_std))
-        z = [abs(e) / max(std, 1e-6) for k, e, std in self.errors if k == kind]
+        model_std = prediction.toa_std / prediction.scale  # as the model stated it
+        self.errors.append((kind, prediction.toa - leg.toa, model_std, self.fits))
+        z = [
+            abs(e) / max(std, 1e-6)
+            for k, e, std, fit in self.errors
+            if k == kind and fit == self.fits
+        ]
         if len(z) < MIN_CALIBRATION:
             return
         scale = max(1.0, float(np.quantile(z, COVERAGE)))
@@ -279,7 +290,7 @@ class LearnedEstimate:
         one and two of the model's own standard deviations, before `observe` rescales them."""
         out = {}
         for kind in ("learned", "context"):
-            rows = [(e, s) for k, e, s in self.errors if k == kind]
+            rows = [(e, s) for k, e, s, _ in self.errors if k == kind]
             if rows:
                 error, std = np.array(rows).T
                 out[kind] = {
@@ -327,13 +338,15 @@ class LearnedEstimate:
             side = self.tensors.num_tasks + 1
             legs, row = self.table, (sequence[j - 2] if j >= 2 else 0) * side + sequence[j - 1]
         b = sequence[j]
+        kind = "learned" if legs is self.after else "context"
         return Prediction(
             legs.arrival[row, b],
             float(legs.mean[row, b]),
             float(legs.toa[row, b]),
-            "learned" if legs is self.after else "context",
+            kind,
             chain,
             float(legs.std[row, b]),
+            self.scales[kind],
         )
 
     def predict(self, chain: tuple[int, ...]):

@@ -75,3 +75,31 @@ def test_it_is_deterministic_and_matches_the_exhaustive_tensor_with_fewer_solves
     assert runs[0].fine_reward == runs[1].fine_reward and runs[0].solves == runs[1].solves
     assert runs[0].fine_reward >= 0.99 * runs[2].fine_reward
     assert runs[0].solves <= 0.2 * runs[2].solves
+
+
+def test_the_uncertainty_is_calibrated_on_the_errors_of_the_model_as_fitted_now():
+    """An early, overconfident fit's errors (50 of its standard deviations) must not inflate the
+    next fit's: a layout's context uncertainty was scaled 57x that way, so that the optimistic
+    rewards of most legs were the reward's maximum and the evolution fine-planned plans bound at
+    twice their worth. Each refit starts from the model's own uncertainty, rescaled on its errors."""
+    from mission.planning.estimates import MIN_CALIBRATION, Prediction
+
+    tensors = _learned_tensors(6, 12)
+    estimate = tensors.estimate
+    legs = [leg for leg in tensors.entries.values() if leg.success]
+
+    def observe(z: float) -> None:
+        for leg in legs[:MIN_CALIBRATION]:
+            scale = estimate.scales["context"]  # the model states 0.1 s, scaled by this
+            toa = leg.toa + z * 0.1
+            guess = Prediction(leg.arrival_state, 0.0, toa, "context", (1,), 0.1 * scale, scale)
+            estimate.observe(guess, leg)
+
+    observe(50.0)
+    assert estimate.scales["context"] == pytest.approx(50.0)
+    new = next(c for c in ((6, 5, 3), (6, 4), (6, 3)) if c not in tensors.entries)
+    tensors.compute(new)  # one more leg: the next refit is another fit
+    tensors.refit_estimate()
+    assert estimate.scales["context"] == 1.0
+    observe(2.0)
+    assert estimate.scales["context"] == pytest.approx(2.0)
