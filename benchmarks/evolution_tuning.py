@@ -58,13 +58,15 @@ def seeds(text: str) -> list[int]:
 
 
 def overrides(pairs: list[str]) -> dict:
-    """["optimism=1.5", "ga.population=50"] -> {"optimism": 1.5, "ga": {"population": 50}}."""
+    """["optimism=1.5", "ga.population=50", "solver.warm_starts=false"] -> {"optimism": 1.5,
+    "ga": {"population": 50}, "solver": {"warm_starts": False}}."""
     out: dict = {}
     for pair in pairs:
         key, _, value = pair.partition("=")
         parsed = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
-        if key.startswith("ga."):
-            out.setdefault("ga", {})[key[3:]] = parsed
+        if key.startswith(("ga.", "solver.")):
+            block, _, name = key.partition(".")
+            out.setdefault(block, {})[name] = parsed
         else:
             out[key] = parsed
     return out
@@ -74,8 +76,10 @@ def with_planner(scenario, changes: dict):
     if not changes:
         return scenario
     ga = dataclasses.replace(scenario.planner.ga, **changes.get("ga", {}))
-    fields = {k: v for k, v in changes.items() if k != "ga"}
-    return scenario.replace(planner=dataclasses.replace(scenario.planner, ga=ga, **fields))
+    solver = dataclasses.replace(scenario.solver, **changes.get("solver", {}))
+    fields = {k: v for k, v in changes.items() if k not in ("ga", "solver")}
+    planner = dataclasses.replace(scenario.planner, ga=ga, **fields)
+    return scenario.replace(planner=planner, solver=solver)
 
 
 def tuning_scenarios(args) -> list[tuple[str, object]]:
