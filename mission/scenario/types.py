@@ -221,7 +221,9 @@ class Solver:
     check_position_tol: float = 1e-3  # [m] integrated vs planned body positions at the samples
     check_attitude_tol: float = 1e-3  # [rad] integrated vs planned attitudes at the samples
     refinements: int = 3  # mesh refinements before a leg that still misses is declared failed
-    warm_starts: bool = True  # a new leg starts from the nearest leg already solved (section 14.3)
+    # a new leg starts from the nearest leg already solved (section 14.3); off: no fewer
+    # iterations, and a warm start can end in a worse local optimum (section 14.5)
+    warm_starts: bool = False
     # ... when that leg is within this distance of it (starts, targets, attitudes, velocities) [m]
     warm_radius: float = 0.5
     tol: float = 1e-5  # IPOPT tol
