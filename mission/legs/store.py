@@ -43,7 +43,7 @@ from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
 from mission.vehicles.models import model_digest
 
-FORMAT = 2  # bump when the entry layout or the leg solver's results change
+FORMAT = 3  # bump when the entry layout or the leg solver's results change
 LEG_PROBLEM_FIELDS = (
     "vehicle",
     "spacecraft",
