@@ -38,6 +38,7 @@ from mission.execution.campaign import (
     layout_scenario,
     plot_campaign,
     run_campaign,
+    tensor_plans,
 )
 from mission.execution.executor import make_executor
 from mission.planning.planner import MissionPlanner
@@ -195,7 +196,7 @@ def main(argv=None) -> int:
 def run(spec: CampaignSpec, args) -> dict:
     """The campaign (resumed from args.out); with args.reference, the methods other than the
     tensor, and the tensor's plans read from the reference (`with_reference`)."""
-    reference = getattr(args, "reference", None)
+    reference = args.reference
     if reference:
         spec = dataclasses.replace(spec, methods=tuple(m for m in spec.methods if m != "tensor"))
     executor = make_executor(dask=args.dask) if args.dask else None
@@ -216,8 +217,7 @@ def with_reference(data: dict, path: str) -> dict:
     Exits with one line when the reference is another campaign's or lacks a layout."""
     try:
         ref = json.loads(Path(path).read_text(encoding="utf-8"))
-        tensors = {lay["seed"]: lay["methods"]["tensor"] for lay in ref["layouts"]}
-        header = ref["campaign"]
+        tensors, header = tensor_plans(ref), ref["campaign"]
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise SystemExit(
             f"--reference {path}: not a campaign with the tensor method ({error})"

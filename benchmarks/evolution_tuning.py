@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from mission.cli.interrupts import run_interruptibly
+from mission.execution.campaign import tensor_plans
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
@@ -106,13 +107,7 @@ def load_references(paths: list[str]) -> list[dict]:
     for path in paths:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         if "layouts" in data:  # a campaign
-            out.append(
-                {
-                    f"seed {lay['seed']}": lay["methods"]["tensor"]
-                    for lay in data["layouts"]
-                    if "tensor" in lay["methods"]
-                }
-            )
+            out.append({f"seed {seed}": plan for seed, plan in tensor_plans(data).items()})
         else:
             out.append({row["label"]: row["tensor"] for row in data["rows"]})
     return out
@@ -166,25 +161,28 @@ def best_so_far(history) -> list[list[float]]:
     return out
 
 
-def at_budget(row: dict, per_task: float, tasks: int) -> float | None:
+def at_budget(row: dict, per_task: float) -> float | None:
     """The reward fraction the run would have had with planner.solves_per_task = per_task: the
     best plan finished in the iterations that ended within that many solves (the run with the
     smaller budget is this one stopped there, so this is its reward, or a little below when that
     run would have finished a plan inside its last iteration). None: no plan finished by then."""
-    budget = math.ceil(per_task * tasks)
+    budget = math.ceil(per_task * len(row["sequence"]))
     best = [reward for solves, reward in row["curve"] if solves <= budget and reward is not None]
     return max(best) / row["tensor"]["fine_reward"] if best else None
 
 
-def budget_table(data: dict, budgets: list[float], tasks: int = 10) -> str:
+def budget_table(data: dict, budgets: list[float]) -> str:
     """Per budget (solves per task): min / median reward fraction over the random layouts, the
     layouts below 0.99, and the median solves fraction."""
     rows = [r for r in data["rows"] if r["label"].startswith("seed") and r.get("curve")]
     lines = ["budget  min [%]  median [%]  below 99 %  unfinished  median solves [%]"]
     for per_task in budgets:
-        fractions = [at_budget(r, per_task, tasks) for r in rows]
+        fractions = [at_budget(r, per_task) for r in rows]
         done = [f for f in fractions if f is not None]
-        used = [min(r["solves"], math.ceil(per_task * tasks)) / r["tensor"]["solves"] for r in rows]
+        used = [
+            min(r["solves"], math.ceil(per_task * len(r["sequence"]))) / r["tensor"]["solves"]
+            for r in rows
+        ]
         lines.append(
             f"{per_task:6.1f}  {100 * min(done, default=0):7.2f}  "
             f"{100 * float(np.median(done)) if done else 0:10.2f}  "

@@ -73,19 +73,24 @@ def signals_as_interrupts():
             signal.signal(signum, old)
 
 
-def run_interruptibly(main, *args) -> int:
-    """`main(*args)`'s exit status with SIGINT and SIGTERM handled as the `mission` command handles
-    them: the one line `mission: interrupted` and 130 or 143, after `main`'s `finally` blocks have
-    closed its executors. The benchmarks run through it, so a killed benchmark leaves no pool or
-    Dask workers behind."""
+def run_interruptibly(main, *args, on_error=None) -> int:
+    """`main(*args)`'s exit status with SIGINT and SIGTERM handled as every entry point handles
+    them (the `mission` command, the benchmarks): the one line `mission: interrupted` and 130 or
+    143, after `main`'s `finally` blocks have closed its executors, so nothing it started is left
+    running. Once a signal has arrived, whatever ends `main` counts as the interrupt
+    (`interrupt_status`); any other exception goes to `on_error(error)`, which returns an exit
+    status or None to let it propagate."""
     with signals_as_interrupts() as received:
         try:
             status = main(*args)
         except BaseException as error:
             interrupted = interrupt_status(error, received)
-            if interrupted is None:
+            if interrupted is not None:
+                return report_interrupted(interrupted)
+            handled = on_error(error) if on_error is not None else None
+            if handled is None:
                 raise
-            return report_interrupted(interrupted)
+            return handled
         interrupted = interrupt_status(None, received)
         return int(status or 0) if interrupted is None else report_interrupted(interrupted)
 

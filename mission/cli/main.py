@@ -21,7 +21,7 @@ import argparse
 import importlib
 import sys
 
-from mission.cli.interrupts import interrupt_status, report_interrupted, signals_as_interrupts
+from mission.cli.interrupts import run_interruptibly
 from mission.errors import MissionError
 
 PROG = "mission"
@@ -44,20 +44,21 @@ SUBCOMMANDS = (
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error,
     130 or 143 interrupted (SIGINT, SIGTERM)."""
-    with signals_as_interrupts() as received:
-        try:
-            args = build_parser().parse_args(argv)
-            status = int(args.run(args))
-        except BaseException as error:  # the subcommand's clean-up has run
-            interrupted = interrupt_status(error, received)
-            if interrupted is not None:
-                return report_interrupted(interrupted)
-            if isinstance(error, MissionError):
-                print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
-                return 2
-            raise
-        interrupted = interrupt_status(None, received)
-        return status if interrupted is None else report_interrupted(interrupted)
+    return run_interruptibly(_run, argv, on_error=_user_error)
+
+
+def _run(argv) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.run(args))
+
+
+def _user_error(error: BaseException) -> int | None:
+    """A MissionError is the user's: its one line and status 2 (the subcommand's clean-up has
+    run); anything else propagates."""
+    if isinstance(error, MissionError):
+        print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
+        return 2
+    return None
 
 
 def build_parser() -> argparse.ArgumentParser:

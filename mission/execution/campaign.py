@@ -176,6 +176,16 @@ def run_campaign(
     return data
 
 
+def tensor_plans(data: dict) -> dict[int, dict]:
+    """The exhaustive tensor's plan record of each layout of campaign `data`, by layout seed (the
+    reference a benchmark compares the other methods with, computed once)."""
+    return {
+        lay["seed"]: lay["methods"]["tensor"]
+        for lay in data["layouts"]
+        if "tensor" in lay["methods"]
+    }
+
+
 def _resume(out, spec: CampaignSpec) -> list[dict]:
     path = Path(out)
     if not path.exists():

@@ -120,11 +120,11 @@ class LearnedEstimate:
         self.after = _Legs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
-        # (kind, predicted - solved TOA, the model's std, the fit that predicted it)
-        self.errors: list[tuple[str, float, float, int]] = []
-        self.fits = 0  # refits so far
-        # the model's standard deviations are scaled by these, by kind of prediction (observe)
+        self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
+        # the model's standard deviations are scaled by these, by kind of prediction (observe),
+        # calibrated on the errors of the model as fitted now, in its own deviations (z)
         self.scales = {"learned": 1.0, "context": 1.0}
+        self._z: dict[str, list[float]] = {kind: [] for kind in self.scales}
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
         self.table.mean[:] = np.tile(geometric, (side, 1))
         self.after.mean[0] = geometric[0]
@@ -142,8 +142,8 @@ class LearnedEstimate:
             return False
         # a new fit starts from its own deviations: the errors of earlier fits, whose deviations
         # were other, do not say how far off this one is (observe)
-        self.fits += 1
         self.scales = dict.fromkeys(self.scales, 1.0)
+        self._z = {kind: [] for kind in self.scales}
         self._synced = 0  # every row again: the model changed
         self.sync(nodes=range(len(self.prefixes.chains)))
         return True
@@ -269,12 +269,10 @@ class LearnedEstimate:
             return
         kind = prediction.source
         model_std = prediction.toa_std / prediction.scale  # as the model stated it
-        self.errors.append((kind, prediction.toa - leg.toa, model_std, self.fits))
-        z = [
-            abs(e) / max(std, 1e-6)
-            for k, e, std, fit in self.errors
-            if k == kind and fit == self.fits
-        ]
+        error = prediction.toa - leg.toa
+        self.errors.append((kind, error, model_std))
+        z = self._z[kind]
+        z.append(abs(error) / max(model_std, 1e-6))
         if len(z) < MIN_CALIBRATION:
             return
         scale = max(1.0, float(np.quantile(z, COVERAGE)))
@@ -290,7 +288,7 @@ class LearnedEstimate:
         one and two of the model's own standard deviations, before `observe` rescales them."""
         out = {}
         for kind in ("learned", "context"):
-            rows = [(e, s) for k, e, s, _ in self.errors if k == kind]
+            rows = [(e, s) for k, e, s in self.errors if k == kind]
             if rows:
                 error, std = np.array(rows).T
                 out[kind] = {
