@@ -7,10 +7,15 @@ Each iteration:
        plan's value bounds what any plan could still earn; stop if it does not beat the best
        fine-planned plan by more than planner.tolerance of it;
     3. take up to planner.candidates distinct plans: the optimistic plan and the plan the GA
-       orders on the predicted (mean) rewards;
+       orders on the predicted (mean) rewards; then, until the candidates' next legs number
+       planner.batch_legs, the best plans of the optimistic GA's last population whose next leg
+       is none of theirs;
     4. fine-plan them side by side: their next legs are independent and go to
-       `LegCache.solve_many` as one batch; a candidate is left once its predicted value (legs
-       solved so far plus the predictions of the rest) falls below the best fine-planned plan.
+       `LegCache.solve_many` as one batch (the executor's workers solve them at once); a
+       candidate is left once its optimistic value (legs solved so far exact, the rest
+       optimistic) no longer beats the best fine-planned plan.
+From the second iteration on, each GA starts from its own last population (the predictions have
+changed by a few legs) and stops after planner.ga.restart_stall_generations without gain.
 The loop also stops when the solve budget (planner.solves_per_task x M) is spent or at
 planner.max_iterations. The plan returned is the best fully fine-planned plan; if none was
 finished, the last optimistic plan is fine-planned to its end (those solves count too).
@@ -28,6 +33,7 @@ import time
 import numpy as np
 
 from mission.planning.evolution import IterationRecord, leg_deviation
+from mission.planning.rewards import SequenceResult
 
 
 class OptimisticRewards:
@@ -65,6 +71,10 @@ class _Candidate:
     def complete(self) -> bool:
         return self.done == len(self.sequence)
 
+    @property
+    def next_chain(self) -> tuple[int, ...]:
+        return self.sequence[: self.done + 1]
+
 
 def evolve_guided(planner, tensors, bar):
     """Runs the loop; returns (plan, history). `planner` supplies sequencing and plan records."""
@@ -73,10 +83,12 @@ def evolve_guided(planner, tensors, bar):
     budget = cache.solves + math.ceil(settings.solves_per_task * tensors.num_tasks)
     optimistic = OptimisticRewards(tensors)
     started, history, best = time.perf_counter(), [], None
+    populations = {"optimistic": None, "mean": None}  # each GA's last population
     for iteration in range(1, settings.max_iterations + 1):
         before = cache.solves
         tensors.refit_estimate()
-        bound = planner.sequence(optimistic)
+        bound = planner.sequence(optimistic, populations["optimistic"])
+        populations["optimistic"] = bound.population
         predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
         stop = _stop(best, bound, cache.solves, budget, settings.tolerance)
         if stop:
@@ -84,7 +96,7 @@ def evolve_guided(planner, tensors, bar):
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
             )
             break
-        candidates = _candidates(planner, tensors, bound, settings.candidates)
+        candidates = _candidates(planner, tensors, bound, populations)
         finished, fine_legs, beyond = _fine_plan(
             optimistic, candidates, best, budget, settings.tolerance, settings.xi
         )
@@ -134,15 +146,47 @@ def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
     return "budget" if solves >= budget else ""
 
 
-def _candidates(planner, tensors, bound, count: int) -> list[_Candidate]:
-    """The optimistic plan and, if there is room, the GA's plan on the predicted rewards, when
-    that one is distinct and not solved to its end yet."""
+def _candidates(planner, tensors, bound, populations: dict) -> list[_Candidate]:
+    """The optimistic plan; if planner.candidates > 1, the GA's plan on the predicted rewards
+    when that one is distinct and not solved to its end yet; then alternatives (`_alternatives`)
+    until the candidates' next legs number planner.batch_legs."""
+    settings = planner.scenario.planner
     candidates = [_Candidate(bound, tensors)]
-    if count > 1:
-        mean = _Candidate(planner.sequence(tensors), tensors)
+    if settings.candidates > 1:
+        result = planner.sequence(tensors, populations["mean"])
+        populations["mean"] = result.population
+        mean = _Candidate(result, tensors)
         if mean.sequence != candidates[0].sequence and not mean.complete:
             candidates.append(mean)
-    return candidates
+    if bound.population is None:  # the DP's plan comes without one
+        return candidates
+    return candidates + _alternatives(bound.population, tensors, candidates, settings.batch_legs)
+
+
+def _alternatives(population, tensors, chosen, count: int) -> list[_Candidate]:
+    """The best plans of the optimistic GA's last population (best first) whose next leg is
+    neither solved to their end nor the next leg of a plan already chosen, until the chosen
+    plans' next legs number `count`: the next legs of one batch, independent of each other."""
+    legs = {c.next_chain for c in chosen}
+    if len(legs) >= count:
+        return []
+    done = tensors.estimate.prefixes.walk(population)[0]
+    out = []
+    for sequence, solved in zip(population, done):
+        chain = tuple(int(task) for task in sequence[: solved + 1])
+        if solved == len(sequence) or chain in legs:
+            continue
+        value = optimistic_value(tensors, sequence)
+        result = SequenceResult(tuple(int(task) for task in sequence), value, 0, 0)
+        out.append(_Candidate(result, tensors))
+        legs.add(chain)
+        if len(legs) == count:
+            break
+    return out
+
+
+def optimistic_value(tensors, sequence) -> float:
+    return float(tensors.estimate.leg_rewards(np.array([sequence]), optimistic=True)[0].sum())
 
 
 def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float):

@@ -191,12 +191,15 @@ class MissionPlanner:
         return plan
 
     # --- pieces ------------------------------------------------------------------------------
-    def sequence(self, tensors: EffectivenessTensors) -> SequenceResult:
+    def sequence(self, tensors: EffectivenessTensors, initial_population=None) -> SequenceResult:
         """Orders the tasks on the tensors' current predictions (GA on the sparse entries; the
-        DP needs the dense order-K view and raises DenseTensorTooLarge where it does not fit)."""
+        DP needs the dense order-K view and raises DenseTensorTooLarge where it does not fit).
+        A GA started from `initial_population` (an earlier run's `population`) stops after
+        planner.ga.restart_stall_generations generations without gain."""
         if self.scenario.planner.sequencer == "dp":
             return dynamic_programming(tensors.reward_tensor())
         ga = self.scenario.planner.ga
+        restarted = initial_population is not None
         return genetic_algorithm(
             tensors,
             population=ga.population,
@@ -205,8 +208,9 @@ class MissionPlanner:
             mutation_probability=ga.mutation_probability,
             tournament_size=ga.tournament_size,
             elite_count=ga.elite_count,
-            stall_generations=ga.stall_generations,
+            stall_generations=ga.restart_stall_generations if restarted else ga.stall_generations,
             seed=self.scenario.planner.seed,
+            initial_population=initial_population,
         )
 
     def _fine_plan(self, tensors, sequence) -> list[LegResult]:

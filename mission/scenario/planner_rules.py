@@ -48,6 +48,7 @@ def validate_planner(planner, num_tasks: int) -> None:
             fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
     positive(planner.solves_per_task, "planner.solves_per_task")
     integer(planner.candidates, "planner.candidates", 1)
+    integer(planner.batch_legs, "planner.batch_legs", 1)
     if planner.workers < 1:
         fail("planner.workers", f"must be >= 1, got {planner.workers}")
     if (
@@ -68,6 +69,7 @@ def validate_ga(ga, path: str = "planner.ga") -> None:
     integer(ga.tournament_size, f"{path}.tournament_size", 1, ga.population, "population")
     integer(ga.elite_count, f"{path}.elite_count", 0, ga.population - 1, "population - 1")
     integer(ga.stall_generations, f"{path}.stall_generations", 1)
+    integer(ga.restart_stall_generations, f"{path}.restart_stall_generations", 1)
     for key in ("crossover_probability", "mutation_probability"):
         fraction(getattr(ga, key), f"{path}.{key}")
 

@@ -250,6 +250,9 @@ class GeneticAlgorithm:
     tournament_size: int = 3
     elite_count: int = 2
     stall_generations: int = 60  # stop after this many generations without improvement
+    # a run started from an earlier run's last population (the guided evolution's iterations
+    # after the first, docs/method.md 5.6) stops after this many generations without improvement
+    restart_stall_generations: int = 20
 
 
 @dataclass
@@ -279,6 +282,10 @@ class Planner:
     solves_per_task: float = 5.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
     candidates: int = 2
+    # guided evolution: at least this many distinct legs per fine-planning batch, the missing
+    # ones from the next best plans of the GA's population; above 1 it trades solves for wall
+    # time on several workers (docs/method.md, 5.6 and 13.4)
+    batch_legs: int = 1
     ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
 
 

@@ -103,3 +103,40 @@ def test_the_uncertainty_is_calibrated_on_the_errors_of_the_model_as_fitted_now(
     assert estimate.scales["context"] == 1.0
     observe(2.0)
     assert estimate.scales["context"] == pytest.approx(2.0)
+
+
+def test_a_wider_batch_fine_plans_distinct_legs_side_by_side(monkeypatch):
+    """planner.batch_legs = 2: every fine-planning step solves at least two distinct legs while
+    two candidates can still win, so that two workers have work; the plan is still complete."""
+    scenario = small_scenario(6, batch_legs=2, solves_per_task=20.0)
+    batches = []
+    compute_many = EffectivenessTensors.compute_many
+
+    def recording(self, chains):
+        batches.append(list(chains))
+        return compute_many(self, chains)
+
+    monkeypatch.setattr(EffectivenessTensors, "compute_many", recording)
+    plan = MissionPlanner(
+        scenario, method="evolution", progress=False, cache=make_cache(scenario)
+    ).plan()
+    assert len(plan.legs) == 6 and sorted(plan.sequence) == sorted(scenario.task_ids)
+    assert len(batches[0]) == 2 and len(set(batches[0])) == 2
+    assert batches[0][0][:-1] == batches[0][1][:-1] == ()  # both from the start: independent
+    assert all(len(set(batch)) == len(batch) for batch in batches)
+
+
+def test_a_restarted_ga_stops_sooner_on_the_same_predictions():
+    """From the second iteration on, each GA starts from its last population and stops after
+    planner.ga.restart_stall_generations without gain: on unchanged predictions it keeps its
+    plan and runs fewer generations."""
+    scenario = small_scenario(7)
+    planner = MissionPlanner(
+        scenario, method="evolution", progress=False, cache=make_cache(scenario)
+    )
+    tensors = _learned_tensors(7, 12)
+    first = planner.sequence(tensors)
+    again = planner.sequence(tensors, first.population)
+    assert again.reward >= first.reward
+    assert again.generations < first.generations
+    assert scenario.planner.ga.restart_stall_generations <= again.generations

@@ -196,6 +196,11 @@ REJECTED = {
     "order > tasks": (lambda d: set_path(d, "planner.order", 3), "planner.order"),
     "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
     "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
+    "batch of no legs": (lambda d: set_path(d, "planner.batch_legs", 0), "planner.batch_legs"),
+    "restart stall 0": (
+        lambda d: set_path(d, "planner.ga.restart_stall_generations", 0),
+        "planner.ga.restart_stall_generations",
+    ),
     "dp with the learned estimate": (
         lambda d: set_path(d, "planner.sequencer", "dp"),
         "planner.sequencer",
