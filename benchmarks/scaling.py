@@ -2,7 +2,8 @@
 
     python benchmarks/scaling.py [--sizes 5 10 15 20 30 40 50] [--spatial-sizes 5 10 15 20]
         [--obstacles 3] [--seed 0] [--workers 2] [--budget 900] [--spatial-budget 400]
-        [--no-reference] [--reference-iterations 100] [--json out/scaling.json]
+        [--no-reference] [--reference-iterations 100] [--reference-budget 20]
+        [--json out/scaling.json]
         [--plot out/scaling.png]
 
 Each M is a seeded random layout (`mission scenario random --tasks M --obstacles 3 --seed S`,
@@ -13,10 +14,12 @@ planner on `--workers` local processes. Per M:
       K + 1 distinct tasks; fine planning adds at most M), is within the budget; above it the
       count is printed and the tensor skipped, so the run never starts what it cannot finish;
     - where the tensor is skipped, a reference plan from a much larger budget: the evolution again
-      with planner.max_iterations = --reference-iterations (100, five times the default) and a GA
-      of population 200, 600 generations, stall 120, on the same leg cache (the legs of the first
-      evolution are not solved again; its extra solves are counted apart). The reference reward is
-      the best fine reward of every plan made at that M (non-tensor, evolution, reference).
+      with planner.max_iterations = --reference-iterations (100, five times the default),
+      planner.solves_per_task = --reference-budget (20, four times the default) and a GA of
+      population 200, 600 generations, stall 120 (restarts 60), on the same leg cache (the legs
+      of the first evolution are not solved again; its extra solves are counted apart). The
+      reference reward is the best fine reward of every plan made at that M (non-tensor,
+      evolution, reference).
 The fitted exponent p of solves ~ M^p and wall ~ M^p is a least-squares line in log-log over the
 sizes M >= 10 (all sizes if fewer than two); the plot shows the points and the fits. The load
 average is printed with every timing; the peak memory is the planning process's (the workers'
@@ -60,11 +63,20 @@ def load() -> str:
     return "load " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def reference_scenario(scenario, iterations: int):
+def reference_scenario(scenario, iterations: int, solves_per_task: float):
     """The scenario with the reference's larger budget (docstring)."""
     planner = scenario.planner
-    ga = dataclasses.replace(planner.ga, population=200, generations=600, stall_generations=120)
-    return scenario.replace(planner=dataclasses.replace(planner, max_iterations=iterations, ga=ga))
+    ga = dataclasses.replace(
+        planner.ga,
+        population=200,
+        generations=600,
+        stall_generations=120,
+        restart_stall_generations=60,
+    )
+    larger = dataclasses.replace(
+        planner, max_iterations=iterations, solves_per_task=solves_per_task, ga=ga
+    )
+    return scenario.replace(planner=larger)
 
 
 def plan_row(vehicle, tasks, method, planner) -> dict:
@@ -132,7 +144,7 @@ def run_size(vehicle: str, tasks: int, args) -> list[dict]:
         rows.append(_skipped(vehicle, tasks, "tensor", expected, budget))
     print_row(rows[-1])
     if rows[-1]["skipped"] and args.reference:
-        reference = reference_scenario(scenario, args.reference_iterations)
+        reference = reference_scenario(scenario, args.reference_iterations, args.reference_budget)
         planner = MissionPlanner(  # on the evolution's leg cache: its legs are not solved again
             reference, method="evolution", progress=False, cache=evolution_cache
         )
@@ -332,6 +344,7 @@ def main(argv=None) -> int:
     parser.add_argument("--spatial-budget", type=int, default=400, help="spatial (400)")
     parser.add_argument("--no-reference", dest="reference", action="store_false")
     parser.add_argument("--reference-iterations", type=int, default=100)
+    parser.add_argument("--reference-budget", type=float, default=20.0, help="solves per task")
     parser.add_argument("--json", help="write the measurements here")
     parser.add_argument("--plot", help="write the log-log figure here (PNG)")
     args = parser.parse_args(argv)
