@@ -159,7 +159,34 @@ def report(data: dict, vehicle: str, speedups: list[float]) -> None:
     print(format_summary(data))
     print()
     per_layout_table(data)
+    print(model_errors(data))
     targets(data, vehicle, speedups)
+
+
+def model_errors(data: dict) -> str:
+    """The evolution's learned model on the legs it predicted before solving them, pooled over
+    the layouts by kind: legs, TOA mean absolute error, and the shares within one and two of the
+    model's standard deviations."""
+    lines = ["\nlearned model, online (held-out) errors over the layouts:"]
+    for kind in ("learned", "context"):
+        rows = [
+            lay["methods"]["evolution"]["model_error"][kind]
+            for lay in data["layouts"]
+            if kind in lay["methods"].get("evolution", {}).get("model_error", {})
+        ]
+        legs = np.array([r["legs"] for r in rows], float)
+        if not legs.sum():
+            continue
+        pooled = {
+            key: float(np.dot(legs, [r[key] for r in rows]) / legs.sum())
+            for key in ("toa_mae", "within_1_sigma", "within_2_sigma")
+        }
+        lines.append(
+            f"  {kind:>8}: {int(legs.sum())} legs, TOA error {pooled['toa_mae']:.3f} s (mean abs), "
+            f"{100 * pooled['within_1_sigma']:.0f} % within 1 sigma, "
+            f"{100 * pooled['within_2_sigma']:.0f} % within 2"
+        )
+    return "\n".join(lines) if len(lines) > 1 else ""
 
 
 def main(argv=None) -> int:

@@ -12,10 +12,12 @@ in it yet.
     {"campaign": {"vehicle", "tasks", "obstacles", "seed", "methods", "overrides"},
      "layouts": [{"index", "seed", "name", "methods": {method: {"fine_reward", "relative_reward",
                   "predicted_reward", "solves", "store_hits", "iterations", "wall_s", "sequence",
-                  "success", "failed_statuses"}}}, ...],
+                  "success", "failed_statuses"[, "model_error"]}}}, ...],
      "summary": {method: {...distributions...}}}
 
 A method's `relative_reward` is its fine reward over the best fine reward of the layout's methods.
+The guided evolution's `model_error` is its learned model's online error on the legs it solved
+after predicting them (`LearnedEstimate.error_summary`).
 """
 
 from __future__ import annotations
@@ -111,6 +113,7 @@ def run_layout(spec: CampaignSpec, index: int, store_root: str | None, workers: 
             **plan_summary(plan),
             "success": plan.success,
             "failed_statuses": sorted({leg.status for leg in plan.legs if not leg.success}),
+            **({"model_error": plan.model_error} if plan.model_error else {}),
         }
     best = max(result["fine_reward"] for result in methods.values())
     for result in methods.values():

@@ -72,6 +72,23 @@ def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_evolution_records_its_models_online_error(tmp_path):
+    """Each layout keeps the learned model's error on the legs it predicted before solving them:
+    what the campaign benchmark pools into the model's held-out error."""
+    spec = CampaignSpec(
+        tasks=5, obstacles=1, count=1, seed=5, methods=SPEC.methods, overrides=SPEC.overrides
+    )
+    for layout in run_campaign(spec, tmp_path / "campaign.json")["layouts"]:
+        evolution = layout["methods"]["evolution"]
+        errors = {k: v for k, v in evolution["model_error"].items() if k != "scales"}
+        assert errors, layout["name"]
+        assert sum(e["legs"] for e in errors.values()) <= evolution["solves"]
+        for e in errors.values():
+            assert e["legs"] >= 1 and e["toa_mae"] >= 0.0
+            assert 0.0 <= e["within_1_sigma"] <= e["within_2_sigma"] <= 1.0
+        assert "model_error" not in layout["methods"]["nontensor"]
+
+
 def test_an_output_of_another_campaign_is_refused(uninterrupted, tmp_path):
     out = tmp_path / "campaign.json"
     out.write_text(json.dumps(uninterrupted))
