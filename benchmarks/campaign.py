@@ -2,6 +2,7 @@
 
     python benchmarks/campaign.py [--vehicle planar|spatial] [--tasks 10] [--count 20] [--seed 0]
         [--planner-workers 2 | --dask local:2] [--speedup N] --out out/campaign.json [--plot P]
+        [--reference R] [--set planner.FIELD=VALUE ...]
 
 Runs (or resumes: layouts already in --out are not run again) the campaign without a leg store,
 cold, K = 2, and prints, over the layouts finished:
@@ -15,7 +16,9 @@ cold, K = 2, and prints, over the layouts finished:
 campaign --methods tensor --store S --out R`, computed once, with any executor) and runs only the
 other two methods, cold, here. `--planner-workers 2` (the targets' setting) runs the layouts one after another, each planner on
 2 local processes; `--dask local:2` runs two layouts side by side instead, each planner serial
-(faster for a campaign, but the walls are then of one core each).
+(faster for a campaign, but the walls are then of one core each). `--set planner.FIELD=VALUE`
+changes the planner block of every layout (e.g. `planner.batch_legs=2`); the campaign JSON
+records it, so a campaign is never resumed with other settings.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from mission.cli.interrupts import run_interruptibly
+from mission.errors import MissionError
 from mission.execution.campaign import (
     METHOD_ORDER,
     CampaignSpec,
@@ -202,6 +206,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", required=True, help="campaign JSON (resumed if present)")
     parser.add_argument("--plot", help="box plots (PNG)")
     parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
+    parser.add_argument("--set", nargs="*", default=[], metavar="planner.FIELD=VALUE")
     args = parser.parse_args(argv)
     spec = CampaignSpec(
         tasks=args.tasks,
@@ -209,7 +214,12 @@ def main(argv=None) -> int:
         count=args.count,
         seed=args.seed,
         vehicle=args.vehicle,
+        overrides=planner_overrides(args.set, args.reference),
     )
+    try:  # the overrides validated up front, with the scenario's one-line errors
+        layout_scenario(spec, 0)
+    except MissionError as error:
+        raise SystemExit(f"--set: {error}") from None
     print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
     data = run(spec, args)
     speedups = speedup(spec, args.speedup) if args.speedup else []
@@ -218,6 +228,27 @@ def main(argv=None) -> int:
     if args.plot:
         print(f"wrote {plot_campaign(data, args.plot)}")
     return 0
+
+
+def planner_overrides(pairs: list[str], reference: str | None) -> dict:
+    """["planner.batch_legs=2"] -> {"planner": {"batch_legs": 2}}; exits with one line on a pair
+    that is not a planner field, or on planner.order with --reference (the reference's tensor
+    is of the default order)."""
+    from mission.scenario.types import Planner
+
+    fields = {f.name for f in dataclasses.fields(Planner)} - {"ga"}
+    out = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        block, _, name = key.partition(".")
+        if block != "planner" or name not in fields or not value:
+            raise SystemExit(
+                f"--set {pair}: expected planner.FIELD=VALUE, FIELD one of {', '.join(sorted(fields))}"
+            )
+        if name == "order" and reference:
+            raise SystemExit(f"--set {pair}: --reference holds the tensor of the default order")
+        out[name] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+    return {"planner": out} if out else {}
 
 
 def run(spec: CampaignSpec, args) -> dict:
