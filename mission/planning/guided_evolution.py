@@ -164,9 +164,9 @@ def _candidates(planner, tensors, bound, populations: dict) -> list[_Candidate]:
 
 
 def _alternatives(population, tensors, chosen, count: int) -> list[_Candidate]:
-    """The best plans of the optimistic GA's last population (best first) whose next leg is
-    neither solved to their end nor the next leg of a plan already chosen, until the chosen
-    plans' next legs number `count`: the next legs of one batch, independent of each other."""
+    """The best plans of the optimistic GA's last population (best first) that are not solved to
+    their end and whose next leg is no chosen plan's next leg, until the chosen plans' next legs
+    number `count`: the legs of one batch, independent of each other."""
     legs = {c.next_chain for c in chosen}
     if len(legs) >= count:
         return []
@@ -176,17 +176,13 @@ def _alternatives(population, tensors, chosen, count: int) -> list[_Candidate]:
         chain = tuple(int(task) for task in sequence[: solved + 1])
         if solved == len(sequence) or chain in legs:
             continue
-        value = optimistic_value(tensors, sequence)
-        result = SequenceResult(tuple(int(task) for task in sequence), value, 0, 0)
+        plan = tuple(int(task) for task in sequence)
+        result = SequenceResult(plan, OptimisticRewards(tensors).value(plan), 0, 0)
         out.append(_Candidate(result, tensors))
         legs.add(chain)
         if len(legs) == count:
             break
     return out
-
-
-def optimistic_value(tensors, sequence) -> float:
-    return float(tensors.estimate.leg_rewards(np.array([sequence]), optimistic=True)[0].sum())
 
 
 def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float):
