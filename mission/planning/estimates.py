@@ -142,7 +142,6 @@ class LearnedEstimate:
             return False
         # a new fit starts from its own deviations: the errors of earlier fits, whose deviations
         # were other, do not say how far off this one is (observe)
-        self.scales = dict.fromkeys(self.scales, 1.0)
         self._z = {kind: [] for kind in self.scales}
         self._synced = 0  # every row again: the model changed
         self.sync(nodes=range(len(self.prefixes.chains)))
@@ -322,6 +321,7 @@ class LearnedEstimate:
 
     def predict_in_plan(self, sequence, j: int):
         """The prediction of leg j of a plan, by the rule `leg_rewards` scores it with."""
+        self.sync()  # the legs from chains computed since the last read
         sequence = tuple(sequence)
         exact, node, _ = self.prefixes.walk(np.array([sequence]))
         chain = sequence[: j + 1]

@@ -133,9 +133,26 @@ def evolve_guided(planner, tensors, bar):
         best = planner.make_plan(
             tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
         )
+    elif history[-1].stop == "budget":
+        best = _finish_predicted(planner, tensors, optimistic, best, len(history))
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     best.model_error = tensors.estimate.error_summary()
     return best, history
+
+
+def _finish_predicted(planner, tensors, optimistic, best, iterations: int):
+    """The budget stopped the loop: the GA's plan on the predicted rewards (solved legs exact),
+    fine-planned to its end if it predicts more than the best plan; the better of the two."""
+    result = planner.sequence(tensors)
+    predicted = float(tensors.leg_rewards(np.array([result.sequence]))[0].sum())
+    if predicted <= best.fine_reward:
+        return best
+    candidate = _Candidate(result, tensors)
+    _fine_plan(optimistic, [candidate], None, math.inf, 0.0, planner.scenario.planner.xi)
+    plan = planner.make_plan(
+        tensors, result, candidate.predictions, _legs(tensors, candidate), iterations
+    )
+    return plan if plan.fine_reward > best.fine_reward else best
 
 
 def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:

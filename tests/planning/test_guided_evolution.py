@@ -78,10 +78,10 @@ def test_it_is_deterministic_and_matches_the_exhaustive_tensor_with_fewer_solves
 
 
 def test_the_uncertainty_is_calibrated_on_the_errors_of_the_model_as_fitted_now():
-    """An early, overconfident fit's errors (50 of its standard deviations) must not inflate the
-    next fit's: a layout's context uncertainty was scaled 57x that way, so that the optimistic
-    rewards of most legs were the reward's maximum and the evolution fine-planned plans bound at
-    twice their worth. Each refit starts from the model's own uncertainty, rescaled on its errors."""
+    """An early, overconfident fit's errors (50 of its standard deviations) must not stay in the
+    next fit's calibration: a layout's context uncertainty was scaled 57x that way for the whole
+    run. A refit keeps the last scale only until its own predictions have MIN_CALIBRATION errors
+    (so the next bound is not on deviations known to be too narrow); then its errors alone count."""
     from mission.planning.estimates import MIN_CALIBRATION, Prediction
 
     tensors = _learned_tensors(6, 12)
@@ -100,7 +100,7 @@ def test_the_uncertainty_is_calibrated_on_the_errors_of_the_model_as_fitted_now(
     new = next(c for c in ((6, 5, 3), (6, 4), (6, 3)) if c not in tensors.entries)
     tensors.compute(new)  # one more leg: the next refit is another fit
     tensors.refit_estimate()
-    assert estimate.scales["context"] == 1.0
+    assert estimate.scales["context"] == pytest.approx(50.0)  # until the new fit has errors
     observe(2.0)
     assert estimate.scales["context"] == pytest.approx(2.0)
 
@@ -140,3 +140,28 @@ def test_a_restarted_ga_stops_sooner_on_the_same_predictions():
     assert again.reward >= first.reward
     assert again.generations < first.generations
     assert scenario.planner.ga.restart_stall_generations <= again.generations
+
+
+def test_on_the_budget_the_plan_predicted_best_is_finished_when_it_beats_the_best():
+    """When the budget stops the loop, the GA's plan on the predicted rewards is fine-planned to
+    its end if it predicts more than the best finished plan (a plan the loop found but could not
+    finish is not lost), and left alone if it does not (no solve spent)."""
+    import dataclasses
+
+    from mission.planning.guided_evolution import OptimisticRewards, _finish_predicted
+
+    tensors = _learned_tensors(6, 12)
+    planner = MissionPlanner(
+        small_scenario(6), method="evolution", progress=False, cache=tensors.cache
+    )
+    order = (1, 2, 3, 4, 5, 6)
+    predictions = [tensors.predict_in_plan(order, j) for j in range(6)]
+    legs = [tensors.compute(order[: j + 1]) for j in range(6)]
+    finished = planner.make_plan(tensors, planner.sequence(tensors), predictions, legs, 1)
+    poor = dataclasses.replace(finished, fine_reward=1e-3)
+    plan = _finish_predicted(planner, tensors, OptimisticRewards(tensors), poor, 3)
+    assert plan is not poor and plan.fine_reward > poor.fine_reward
+    assert len(plan.legs) == 6 and all(leg.success for leg in plan.legs)
+    rich, solves = dataclasses.replace(finished, fine_reward=1e9), tensors.cache.solves
+    assert _finish_predicted(planner, tensors, OptimisticRewards(tensors), rich, 3) is rich
+    assert tensors.cache.solves == solves
