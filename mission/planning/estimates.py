@@ -140,8 +140,9 @@ class LearnedEstimate:
         self.model.fit(list(entries.values()))
         if not self.model.fitted:
             return False
-        # a new fit starts from its own deviations: the errors of earlier fits, whose deviations
-        # were other, do not say how far off this one is (observe)
+        # a new fit is rescaled on its own errors only (observe): an earlier fit's, in other
+        # deviations, do not say how far off this one is; until it has MIN_CALIBRATION of a kind,
+        # the last fit's scale stands (the next bound is computed right now, docs/method.md 4.4)
         self._z = {kind: [] for kind in self.scales}
         self._synced = 0  # every row again: the model changed
         self.sync(nodes=range(len(self.prefixes.chains)))

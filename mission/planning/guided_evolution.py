@@ -18,7 +18,9 @@ From the second iteration on, each GA starts from its own last population (the p
 changed by a few legs) and stops after planner.ga.restart_stall_generations without gain.
 The loop also stops when the solve budget (planner.solves_per_task x M) is spent or at
 planner.max_iterations. The plan returned is the best fully fine-planned plan; if none was
-finished, the last optimistic plan is fine-planned to its end (those solves count too).
+finished, the last optimistic plan is fine-planned to its end; if the budget stopped the loop, the
+GA's plan on the predicted rewards is fine-planned to its end when it predicts more than the best
+(`_finish_predicted`). Those solves count too, in the last iteration's record.
 
 Every leg solved while a learned prediction stood for it is compared with that prediction before
 the model sees it (`LearnedEstimate.observe`): the online, held-out error of the model, which
@@ -134,7 +136,12 @@ def evolve_guided(planner, tensors, bar):
             tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
         )
     elif history[-1].stop == "budget":
+        before = cache.solves
         best = _finish_predicted(planner, tensors, optimistic, best, len(history))
+        record = history[-1]
+        record.new_solves += cache.solves - before
+        record.fine_solves += cache.solves - before
+        record.cumulative_solves = cache.solves
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     best.model_error = tensors.estimate.error_summary()
     return best, history
