@@ -46,6 +46,7 @@ from mission.execution.campaign import (
 )
 from mission.execution.executor import make_executor
 from mission.planning.planner import MissionPlanner
+from mission.scenario.types import Planner
 
 TARGETS = {  # issue 15, K = 2, --workers 2
     "planar": {"every": 0.99, "median": 1.00, "solves": 0.08},
@@ -230,24 +231,29 @@ def main(argv=None) -> int:
     return 0
 
 
+def setting(pair: str) -> tuple[str, object]:
+    """ "KEY=VALUE" -> (KEY, VALUE), VALUE read as JSON where it looks like a number, a list, an
+    object, true, false or null, else kept as text (the --set of this and the tuning benchmark)."""
+    key, _, value = pair.partition("=")
+    return key, json.loads(value) if value and value[0] in "0123456789-[{tfn" else value
+
+
 def planner_overrides(pairs: list[str], reference: str | None) -> dict:
     """["planner.batch_legs=2"] -> {"planner": {"batch_legs": 2}}; exits with one line on a pair
     that is not a planner field, or on planner.order with --reference (the reference's tensor
     is of the default order)."""
-    from mission.scenario.types import Planner
-
     fields = {f.name for f in dataclasses.fields(Planner)} - {"ga"}
     out = {}
     for pair in pairs:
-        key, _, value = pair.partition("=")
+        key, value = setting(pair)
         block, _, name = key.partition(".")
-        if block != "planner" or name not in fields or not value:
+        if block != "planner" or name not in fields or "=" not in pair or value == "":
             raise SystemExit(
                 f"--set {pair}: expected planner.FIELD=VALUE, FIELD one of {', '.join(sorted(fields))}"
             )
         if name == "order" and reference:
             raise SystemExit(f"--set {pair}: --reference holds the tensor of the default order")
-        out[name] = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+        out[name] = value
     return {"planner": out} if out else {}
 
 

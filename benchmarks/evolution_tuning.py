@@ -35,6 +35,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from campaign import setting
 
 from mission.cli.interrupts import run_interruptibly
 from mission.execution.campaign import tensor_plans
@@ -63,8 +64,7 @@ def overrides(pairs: list[str]) -> dict:
     "ga": {"population": 50}, "solver": {"warm_starts": False}}."""
     out: dict = {}
     for pair in pairs:
-        key, _, value = pair.partition("=")
-        parsed = json.loads(value) if value[:1] in "0123456789-[{tfn" else value
+        key, parsed = setting(pair)
         if key.startswith(("ga.", "solver.")):
             block, _, name = key.partition(".")
             out.setdefault(block, {})[name] = parsed

@@ -51,6 +51,14 @@ class IterationRecord:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def add_final_solves(self, solves: int, cumulative: int, wall_s: float) -> None:
+        """Counts in this, the last record, the solves of a plan fine-planned to its end after
+        the loop stopped (both loops' fall-backs)."""
+        self.fine_solves += solves
+        self.new_solves += solves
+        self.cumulative_solves = cumulative
+        self.wall_s = wall_s
+
 
 def leg_deviation(prediction, leg) -> float:
     """||p_predicted - p_fine|| [m]; infinite for a geometric estimate, which predicts a reward
@@ -178,8 +186,5 @@ def _finish(planner, tensors, result, history, started):
     plan = planner.make_plan(tensors, result, predictions, legs, history[-1].iteration)
     record = history[-1]
     record.fine_reward, record.fine_legs = plan.fine_reward, len(legs)
-    record.fine_solves += cache.solves - before
-    record.new_solves += cache.solves - before
-    record.cumulative_solves = cache.solves
-    record.wall_s = time.perf_counter() - started
+    record.add_final_solves(cache.solves - before, cache.solves, time.perf_counter() - started)
     return plan

@@ -98,7 +98,7 @@ def evolve_guided(planner, tensors, bar):
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
             )
             break
-        candidates = _candidates(planner, tensors, bound, populations)
+        candidates = _candidates(planner, optimistic, bound, populations)
         finished, fine_legs, beyond = _fine_plan(
             optimistic, candidates, best, budget, settings.tolerance, settings.xi
         )
@@ -129,37 +129,39 @@ def evolve_guided(planner, tensors, bar):
         )
         bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
         bar.update(1)
+    before = cache.solves
     if best is None:  # nothing finished within the budget: fine-plan the optimistic plan
-        candidate = _Candidate(bound, tensors)
-        _fine_plan(optimistic, [candidate], None, math.inf, 0.0, settings.xi)
-        best = planner.make_plan(
-            tensors, bound, candidate.predictions, _legs(tensors, candidate), len(history)
-        )
+        best = _fine_plan_to_end(planner, optimistic, bound, len(history))
     elif history[-1].stop == "budget":
-        before = cache.solves
-        best = _finish_predicted(planner, tensors, optimistic, best, len(history))
-        record = history[-1]
-        record.new_solves += cache.solves - before
-        record.fine_solves += cache.solves - before
-        record.cumulative_solves = cache.solves
+        best = _finish_predicted(planner, optimistic, best, len(history))
+    if cache.solves > before:
+        elapsed = time.perf_counter() - started
+        history[-1].add_final_solves(cache.solves - before, cache.solves, elapsed)
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     best.model_error = tensors.estimate.error_summary()
     return best, history
 
 
-def _finish_predicted(planner, tensors, optimistic, best, iterations: int):
+def _finish_predicted(planner, optimistic, best, iterations: int):
     """The budget stopped the loop: the GA's plan on the predicted rewards (solved legs exact),
     fine-planned to its end if it predicts more than the best plan; the better of the two."""
+    tensors = optimistic.tensors
     result = planner.sequence(tensors)
     predicted = float(tensors.leg_rewards(np.array([result.sequence]))[0].sum())
     if predicted <= best.fine_reward:
         return best
+    plan = _fine_plan_to_end(planner, optimistic, result, iterations)
+    return plan if plan.fine_reward > best.fine_reward else best
+
+
+def _fine_plan_to_end(planner, optimistic, result, iterations: int):
+    """The plan of sequencing `result` fine-planned to its end, whatever the budget."""
+    tensors = optimistic.tensors
     candidate = _Candidate(result, tensors)
     _fine_plan(optimistic, [candidate], None, math.inf, 0.0, planner.scenario.planner.xi)
-    plan = planner.make_plan(
+    return planner.make_plan(
         tensors, result, candidate.predictions, _legs(tensors, candidate), iterations
     )
-    return plan if plan.fine_reward > best.fine_reward else best
 
 
 def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
@@ -170,11 +172,12 @@ def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
     return "budget" if solves >= budget else ""
 
 
-def _candidates(planner, tensors, bound, populations: dict) -> list[_Candidate]:
+def _candidates(planner, optimistic, bound, populations: dict) -> list[_Candidate]:
     """The optimistic plan; if planner.candidates > 1, the GA's plan on the predicted rewards
     when that one is distinct and not solved to its end yet; then alternatives (`_alternatives`)
-    until the candidates' next legs number planner.batch_legs."""
-    settings = planner.scenario.planner
+    until the candidates' next legs number planner.batch_legs. (The guided loop always runs the
+    GA: the scenario rules refuse the DP with the learned estimate.)"""
+    settings, tensors = planner.scenario.planner, optimistic.tensors
     candidates = [_Candidate(bound, tensors)]
     if settings.candidates > 1:
         result = planner.sequence(tensors, populations["mean"])
@@ -182,18 +185,17 @@ def _candidates(planner, tensors, bound, populations: dict) -> list[_Candidate]:
         mean = _Candidate(result, tensors)
         if mean.sequence != candidates[0].sequence and not mean.complete:
             candidates.append(mean)
-    if bound.population is None:  # the DP's plan comes without one
-        return candidates
-    return candidates + _alternatives(bound.population, tensors, candidates, settings.batch_legs)
+    return candidates + _alternatives(bound.population, optimistic, candidates, settings.batch_legs)
 
 
-def _alternatives(population, tensors, chosen, count: int) -> list[_Candidate]:
+def _alternatives(population, optimistic, chosen, count: int) -> list[_Candidate]:
     """The best plans of the optimistic GA's last population (best first) that are not solved to
     their end and whose next leg is no chosen plan's next leg, until the chosen plans' next legs
     number `count`: the legs of one batch, independent of each other."""
     legs = {c.next_chain for c in chosen}
     if len(legs) >= count:
         return []
+    tensors = optimistic.tensors
     done = tensors.estimate.prefixes.walk(population)[0]
     out = []
     for sequence, solved in zip(population, done):
@@ -201,8 +203,7 @@ def _alternatives(population, tensors, chosen, count: int) -> list[_Candidate]:
         if solved == len(sequence) or chain in legs:
             continue
         plan = tuple(int(task) for task in sequence)
-        result = SequenceResult(plan, OptimisticRewards(tensors).value(plan), 0, 0)
-        out.append(_Candidate(result, tensors))
+        out.append(_Candidate(SequenceResult(plan, optimistic.value(plan), 0, 0), tensors))
         legs.add(chain)
         if len(legs) == count:
             break

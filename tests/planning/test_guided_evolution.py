@@ -160,9 +160,9 @@ def test_on_the_budget_the_plan_predicted_best_is_finished_when_it_beats_the_bes
     legs = [tensors.compute(order[: j + 1]) for j in range(6)]
     finished = planner.make_plan(tensors, planner.sequence(tensors), predictions, legs, 1)
     poor = dataclasses.replace(finished, fine_reward=1e-3)
-    plan = _finish_predicted(planner, tensors, OptimisticRewards(tensors), poor, 3)
+    plan = _finish_predicted(planner, OptimisticRewards(tensors), poor, 3)
     assert plan is not poor and plan.fine_reward > poor.fine_reward
     assert len(plan.legs) == 6 and all(leg.success for leg in plan.legs)
     rich, solves = dataclasses.replace(finished, fine_reward=1e9), tensors.cache.solves
-    assert _finish_predicted(planner, tensors, OptimisticRewards(tensors), rich, 3) is rich
+    assert _finish_predicted(planner, OptimisticRewards(tensors), rich, 3) is rich
     assert tensors.cache.solves == solves
