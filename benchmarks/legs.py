@@ -2,8 +2,9 @@
 
 The order-1 legs: start -> m for every task m, then from each of those arrival states to every
 other task (10 + 90 = 100 legs for table1 and debris3d), solved one after another through a leg
-cache (no store), so each leg is warm-started from the nearest leg solved before it, as the
-planner's legs are (`--no-warm-starts`: every leg from the cold guesses). Every leg is verified
+cache (no store), with the scenario's `solver.warm_starts` (off by default: every leg from the
+cold guesses, as the planner's legs are; `--warm-starts` starts each leg from the nearest leg
+solved before it). Every leg is verified
 by the solver against the plant (mission.legs.check) and refined where it misses; the benchmark
 re-checks each successful leg from its plain record. Prints successes, checks passed,
 refinements, warm starts, median / p90 / max wall and CPU time per leg, median IPOPT iterations,
@@ -13,7 +14,7 @@ termination off) of a deterministic subset of the legs. One progress line per le
     python benchmarks/legs.py --scenario table1 --json out/legs-bench.json
     python benchmarks/legs.py --scenario debris3d --transcription radau
     python benchmarks/legs.py --scenario debris3d --compare      # both transcriptions, side by side
-    python benchmarks/legs.py --solver knots=21 --no-warm-starts  # measure a variant
+    python benchmarks/legs.py --solver knots=21 --warm-starts  # measure a variant
 
 `--compare` solves the legs in Hermite-Simpson, then in Radau (each chain from its own arrivals)
 and prints the side-by-side table: successes, checks, iterations, wall, and the cost and TOA
@@ -63,7 +64,9 @@ BEYOND = 0.01  # a cost difference between transcriptions above this is listed a
 def main(argv=None) -> int:
     args = _parse(argv)
     scenario = load_scenario(args.scenario)
-    overrides = dict(args.solver, warm_starts=not args.no_warm_starts)
+    overrides = dict(args.solver)
+    if args.warm_starts is not None:
+        overrides["warm_starts"] = args.warm_starts
     if args.transcription:
         overrides["transcription"] = args.transcription
     scenario = scenario.replace(solver=dataclasses.replace(scenario.solver, **overrides))
@@ -102,7 +105,9 @@ def _parse(argv):
         help="legs re-solved at tight tolerance (every k-th leg; 0 = none)",
     )
     parser.add_argument(
-        "--no-warm-starts", action="store_true", help="every leg from the cold guesses"
+        "--warm-starts",
+        action=argparse.BooleanOptionalAction,
+        help="start each leg from the nearest solved one (default: the scenario's solver.warm_starts)",
     )
     parser.add_argument(
         "--solver",
@@ -256,7 +261,7 @@ def summarise(legs, cpu, rechecked, checks) -> dict:
 
 def print_summary(scenario, s, args) -> None:
     variant = ", ".join(f"{k}={v}" for k, v in args.solver.items()) or "defaults"
-    warm = "no warm starts" if args.no_warm_starts else f"{s['warm']} legs warm-started"
+    warm = f"{s['warm']} legs warm-started" if scenario.solver.warm_starts else "no warm starts"
     print(
         f"scenario {scenario.name}: {s['legs']} order-1 legs, {scenario.solver.transcription}, "
         f"solver {variant}, {warm}"

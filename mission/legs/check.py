@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SUBSTEP = 0.5  # [s] longest RK4 step
+SUBSTEP = 0.4  # [s] longest RK4 step (0.5 s left 1.5e-6 m on a debris3d leg)
 FLOWN_POINTS = 8  # points per RK4 step on the integrated path (clearance)
 FINE = 50  # points per sample interval on the planned path (clearance)
 TOL_CAPTURE = 1e-4  # [m] | ||r_ct|| - d_cap | at the planned arrival

@@ -43,7 +43,7 @@ VEHICLE_DEFAULTS: dict[str, dict] = {
         # The rigid body's nonlinear dynamics rows keep quasi-Newton IPOPT bouncing between 1e-6
         # and 1e-4 of violation for dozens of iterations; accepting 1e-5 saves about a quarter of
         # the iterations for costs within 0.3 % (measured on 7 legs of debris3d).
-        "solver": {"spral_nemin": 4, "constraint_tol": 1e-5},
+        "solver": {"constraint_tol": 1e-5},
     },
 }
 
@@ -236,9 +236,14 @@ class Solver:
     mu_strategy: str = "monotone"  # IPOPT mu_strategy; the guess is near-optimal, so start low
     mu_init: float = 1e-4  # IPOPT mu_init, initial barrier parameter [dimensionless]
     clearance_inflation: float = 0.001  # [m] added to keep-out radii at the clearance samples
-    # SPRAL's supernode amalgamation size (IPOPT's spral_nemin, default 32); the spatial legs'
-    # larger KKT systems factorise about 30 % faster with small supernodes (VEHICLE_DEFAULTS)
-    spral_nemin: int = 32
+    # SPRAL's supernode amalgamation size (IPOPT's spral_nemin, its default 32): a leg's KKT
+    # system is small and sparse, and small supernodes factorise it 1.5x faster, planar and
+    # spatial, in the same iterations (docs/method.md, section 14.4)
+    spral_nemin: int = 4
+    # IPOPT's limited_memory_max_history (its default 6): the quasi-Newton pairs kept. Each pair
+    # costs two back-solves per iteration, and two pairs take no more iterations on these legs
+    # (spatial: fewer), costs within 0.3 % (section 14.4)
+    limited_memory_max_history: int = 2
 
 
 @dataclass

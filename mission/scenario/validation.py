@@ -172,6 +172,11 @@ def _validate_solver(solver) -> None:
             _fail(f"solver.{key}", f"must be >= 1, got {getattr(solver, key)}")
     if solver.spral_nemin < 1:
         _fail("solver.spral_nemin", f"must be >= 1, got {solver.spral_nemin}")
+    if solver.limited_memory_max_history < 1:
+        _fail(
+            "solver.limited_memory_max_history",
+            f"must be >= 1, got {solver.limited_memory_max_history}",
+        )
     if solver.subsamples < 0:
         _fail("solver.subsamples", f"must be >= 0, got {solver.subsamples}")
 

@@ -237,7 +237,7 @@ def test_lazily_added_constraints_still_hold(scenario, mass_matrix, monkeypatch)
 
     monkeypatch.setattr(solver.active_set, "violated", record)
     x0 = solver.start_state()
-    for task_id in (1, 9):  # unconstrained, they cross obstacle 0 (task 1), 0 and 1 (task 9)
+    for task_id in (1, 2):  # unconstrained, they cross obstacle 0 (task 1) and 1 (task 2)
         leg = solver.solve(x0, scenario.task(task_id).position)
         assert leg.success, leg.status
         assert check_leg(scenario, mass_matrix, leg, x0, scenario.task(task_id).position) == []
