@@ -240,10 +240,11 @@ class Solver:
     # system is small and sparse, and small supernodes factorise it 1.5x faster, planar and
     # spatial, in the same iterations (docs/method.md, section 14.4)
     spral_nemin: int = 4
-    # IPOPT's limited_memory_max_history (its default 6): the quasi-Newton pairs kept. Each pair
-    # costs two back-solves per iteration, and two pairs take no more iterations on these legs
-    # (spatial: fewer), costs within 0.3 % (section 14.4)
-    limited_memory_max_history: int = 2
+    # IPOPT's limited_memory_max_history (IPOPT's default 6): the quasi-Newton pairs kept. Each
+    # pair costs two back-solves per iteration; 2 pairs are faster (spatial legs 1.45x) but stop
+    # short legs farther from their optimum (TOA within 4e-3 of a tight solve, not 1.3e-3), so
+    # the default stays 6 (section 14.4)
+    limited_memory_max_history: int = 6
 
 
 @dataclass
