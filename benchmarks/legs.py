@@ -4,12 +4,12 @@ The order-1 legs: start -> m for every task m, then from each of those arrival s
 other task (10 + 90 = 100 legs for table1 and debris3d), solved one after another through a leg
 cache (no store), with the scenario's `solver.warm_starts` (off by default: every leg from the
 cold guesses, as the planner's legs are; `--warm-starts` starts each leg from the nearest leg
-solved before it). Every leg is verified
-by the solver against the plant (mission.legs.check) and refined where it misses; the benchmark
-re-checks each successful leg from its plain record. Prints successes, checks passed,
-refinements, warm starts, median / p90 / max wall and CPU time per leg, median IPOPT iterations,
-mean TOA, and the agreement of the costs with tight-tolerance re-solves (tol 1e-8, acceptable
-termination off) of a deterministic subset of the legs. One progress line per leg goes to stderr.
+solved before it). Every leg is verified by the solver against the plant (mission.legs.check)
+and refined where it misses; the benchmark re-checks each successful leg from its plain record.
+Prints successes, checks passed, refinements, warm starts, median / p90 / max wall and CPU time
+per leg, median IPOPT iterations, mean TOA, and the agreement of the costs with tight-tolerance
+re-solves (tol 1e-8, acceptable termination off) of a deterministic subset of the legs. One
+progress line per leg goes to stderr.
 
     python benchmarks/legs.py --scenario table1 --json out/legs-bench.json
     python benchmarks/legs.py --scenario debris3d --transcription radau

@@ -237,8 +237,8 @@ class Solver:
     mu_init: float = 1e-4  # IPOPT mu_init, initial barrier parameter [dimensionless]
     clearance_inflation: float = 0.001  # [m] added to keep-out radii at the clearance samples
     # SPRAL's supernode amalgamation size (IPOPT's spral_nemin, its default 32): a leg's KKT
-    # system is small and sparse, and small supernodes factorise it 1.5x faster, planar and
-    # spatial, in the same iterations (docs/method.md, section 14.4)
+    # system is small and sparse; with 4 the planar legs take the same iterations to the same
+    # point 1.6x faster (the spatial ones already had 4; docs/method.md, section 14.4)
     spral_nemin: int = 4
     # IPOPT's limited_memory_max_history (IPOPT's default 6): the quasi-Newton pairs kept. Each
     # pair costs two back-solves per iteration; 2 pairs are faster (spatial legs 1.45x) but stop

@@ -167,16 +167,16 @@ def _validate_solver(solver) -> None:
         _fail("solver.refinements", f"must be >= 0, got {solver.refinements}")
     for key in ("tol", "acceptable_tol", "constraint_tol"):
         _positive(getattr(solver, key), f"solver.{key}")
-    for key in ("acceptable_iter", "max_iter", "attempts"):
+    counts = (
+        "acceptable_iter",
+        "max_iter",
+        "attempts",
+        "spral_nemin",
+        "limited_memory_max_history",
+    )
+    for key in counts:
         if getattr(solver, key) < 1:
             _fail(f"solver.{key}", f"must be >= 1, got {getattr(solver, key)}")
-    if solver.spral_nemin < 1:
-        _fail("solver.spral_nemin", f"must be >= 1, got {solver.spral_nemin}")
-    if solver.limited_memory_max_history < 1:
-        _fail(
-            "solver.limited_memory_max_history",
-            f"must be >= 1, got {solver.limited_memory_max_history}",
-        )
     if solver.subsamples < 0:
         _fail("solver.subsamples", f"must be >= 0, got {solver.subsamples}")
 
