@@ -18,6 +18,9 @@ VEHICLES = ("planar", "spatial")
 # How a leg is transcribed (docs/method.md, section 14.1; classes in mission.legs.transcriptions).
 TRANSCRIPTIONS = ("hermite_simpson", "radau")
 MAX_DEGREE = 10  # Radau collocation points per segment
+# IPOPT's barrier-parameter strategies (solver.mu_strategy): an unknown one is refused here, by
+# name, rather than by IPOPT at every leg's solve
+MU_STRATEGIES = ("monotone", "adaptive")
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
 # stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
 CAPTURE_MODES = ("arm", "pose")
@@ -165,8 +168,13 @@ def _validate_solver(solver) -> None:
         _positive(getattr(solver, key), f"solver.{key}")
     if solver.refinements < 0:
         _fail("solver.refinements", f"must be >= 0, got {solver.refinements}")
-    for key in ("tol", "acceptable_tol", "constraint_tol"):
+    for key in ("tol", "acceptable_tol", "constraint_tol", "mu_init"):
         _positive(getattr(solver, key), f"solver.{key}")
+    if solver.mu_strategy not in MU_STRATEGIES:
+        _fail(
+            "solver.mu_strategy",
+            f"unknown {solver.mu_strategy!r} (expected one of {', '.join(MU_STRATEGIES)})",
+        )
     counts = (
         "acceptable_iter",
         "max_iter",

@@ -206,6 +206,11 @@ REJECTED = {
         "planner.sequencer",
     ),
     "unknown vehicle": (lambda d: set_path(d, "vehicle", "rover"), "vehicle"),
+    "unknown barrier strategy": (
+        lambda d: set_path(d, "solver.mu_strategy", "fast"),
+        "solver.mu_strategy",
+    ),
+    "zero initial barrier": (lambda d: set_path(d, "solver.mu_init", 0.0), "solver.mu_init"),
     "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
     "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),
     "zero grasp distance": (lambda d: set_path(d, "arm.grasp_distance", 0.0), "arm.grasp_distance"),
