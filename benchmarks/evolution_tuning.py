@@ -17,9 +17,10 @@ tuning iterations take minutes and the solve counts stay honest; wall times are 
 with cold runs (--no-store in `mission plan`), not here.
 
 With --budgets, a run with a large planner.solves_per_task also prints what each smaller budget
-would have given: the run is deterministic and the budget only stops it, so a smaller budget's
-run is this one cut where its solves reach that budget (the best plan finished in the iterations
-that ended by then).
+would have given: the best plan finished in the iterations that ended within that many solves.
+It is an estimate: a run with the smaller budget also keeps the solves to finish its reserved
+plan (docs/method.md 5.6), so it stops a little earlier and then finishes a plan; run it with
+`--set solves_per_task=...` for the exact figure.
 
 Never run it on the held-out layouts (seeds above 1000): those are for the generalisation
 benchmark only.

@@ -16,11 +16,13 @@ Each iteration:
        optimistic) no longer beats the best fine-planned plan.
 From the second iteration on, each GA starts from its own last population (the predictions have
 changed by a few legs) and stops after planner.ga.restart_stall_generations without gain.
-The loop also stops when the solve budget (planner.solves_per_task x M) is spent or at
-planner.max_iterations. The plan returned is the best fully fine-planned plan; if none was
-finished, the last optimistic plan is fine-planned to its end; if the budget stopped the loop, the
-GA's plan on the predicted rewards is fine-planned to its end when it predicts more than the best
-(`_finish_predicted`). Those solves count too, in the last iteration's record.
+The loop also stops at planner.max_iterations, or on its solve budget, ceil(planner.solves_per_task
+x M) solves in all, the finish's included (`_Budget`): the loop spends only what leaves the solves
+to finish the reserved plan, the GA's plan on the predicted rewards (solved legs exact) as of the
+last iteration whose finish still fitted. The plan returned is the best fully fine-planned plan; if
+the budget stopped the loop, or none was finished, the GA's plan on the predicted rewards (or,
+when its finish no longer fits, the reserved plan) is fine-planned to its end when it predicts
+more than the best (`_finish`). Those solves count too, in the last iteration's record.
 
 Every leg solved while a learned prediction stood for it is compared with that prediction before
 the model sees it (`LearnedEstimate.observe`): the online, held-out error of the model, which
@@ -82,7 +84,7 @@ def evolve_guided(planner, tensors, bar):
     """Runs the loop; returns (plan, history). `planner` supplies sequencing and plan records."""
     settings = planner.scenario.planner
     cache = tensors.cache
-    budget = cache.solves + math.ceil(settings.solves_per_task * tensors.num_tasks)
+    budget = _Budget(tensors, math.ceil(settings.solves_per_task * tensors.num_tasks))
     optimistic = OptimisticRewards(tensors)
     started, history, best = time.perf_counter(), [], None
     populations = {"optimistic": None, "mean": None}  # each GA's last population
@@ -91,14 +93,17 @@ def evolve_guided(planner, tensors, bar):
         tensors.refit_estimate()
         bound = planner.sequence(optimistic, populations["optimistic"])
         populations["optimistic"] = bound.population
+        mean = planner.sequence(tensors, populations["mean"])  # the plan on the predictions
+        populations["mean"] = mean.population
+        budget.reserve(mean)
         predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
-        stop = _stop(best, bound, cache.solves, budget, settings.tolerance)
+        stop = _stop(best, bound, budget, settings.tolerance)
         if stop:
             history.append(
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
             )
             break
-        candidates = _candidates(planner, optimistic, bound, populations)
+        candidates = _candidates(planner, optimistic, bound, mean)
         finished, fine_legs, beyond = _fine_plan(
             optimistic, candidates, best, budget, settings.tolerance, settings.xi
         )
@@ -130,10 +135,8 @@ def evolve_guided(planner, tensors, bar):
         bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
         bar.update(1)
     before = cache.solves
-    if best is None:  # nothing finished within the budget: fine-plan the optimistic plan
-        best = _fine_plan_to_end(planner, optimistic, bound, len(history))
-    elif history[-1].stop == "budget":
-        best = _finish_predicted(planner, optimistic, best, len(history))
+    if best is None or history[-1].stop == "budget":
+        best = _finish(planner, optimistic, best, budget, len(history))
     if cache.solves > before:
         elapsed = time.perf_counter() - started
         history[-1].add_final_solves(cache.solves - before, cache.solves, elapsed)
@@ -142,37 +145,75 @@ def evolve_guided(planner, tensors, bar):
     return best, history
 
 
-def _finish_predicted(planner, optimistic, best, iterations: int):
-    """The budget stopped the loop: the GA's plan on the predicted rewards (solved legs exact),
-    fine-planned to its end if it predicts more than the best plan; the better of the two."""
+class _Budget:
+    """The loop's solves: `limit` more than the cache held at the start, the finish's included.
+    The plan reserved is the one the finish can complete: the loop spends a solve only if the
+    reserved plan's unsolved legs still fit beside it."""
+
+    def __init__(self, tensors, limit: int):
+        self.tensors = tensors
+        self.limit = tensors.cache.solves + limit
+        self.reserved = None  # a SequenceResult
+
+    def unsolved(self, result) -> int:
+        """Legs of `result`'s plan whose prefix is not computed: what finishing it solves."""
+        done = self.tensors.estimate.prefixes.walk(np.array([result.sequence]))[0][0]
+        return len(result.sequence) - int(done)
+
+    def reserve(self, result) -> None:
+        """Reserves the solves to finish `result` when they fit beside those spent; otherwise the
+        plan reserved before stands (its unsolved legs only become fewer)."""
+        fits = self.tensors.cache.solves + self.unsolved(result) <= self.limit
+        if fits or self.reserved is None:
+            self.reserved = result
+
+    def affords(self, solves: int) -> bool:
+        """Whether `solves` more leave the reserved plan's finish within the budget."""
+        return self.affordable(solves) == solves
+
+    def affordable(self, solves: int) -> int:
+        """How many of `solves` more leave the reserved plan's finish within the budget."""
+        if self.reserved is None:
+            return solves
+        left = self.limit - self.tensors.cache.solves - self.unsolved(self.reserved)
+        return max(0, min(solves, left))
+
+
+def _finish(planner, optimistic, best, budget: _Budget, iterations: int):
+    """The budget stopped the loop, or no plan was finished: the GA's plan on the predicted
+    rewards (solved legs exact), or the reserved plan when that one's finish no longer fits the
+    budget, fine-planned to its end if it predicts more than the best plan (always when there is
+    none); the better of the two."""
     tensors = optimistic.tensors
-    result = planner.sequence(tensors)
+    budget.reserve(planner.sequence(tensors))
+    result = budget.reserved
     predicted = float(tensors.leg_rewards(np.array([result.sequence]))[0].sum())
-    if predicted <= best.fine_reward:
+    if best is not None and predicted <= best.fine_reward:
         return best
     plan = _fine_plan_to_end(planner, optimistic, result, iterations)
-    return plan if plan.fine_reward > best.fine_reward else best
+    return plan if best is None or plan.fine_reward > best.fine_reward else best
 
 
 def _fine_plan_to_end(planner, optimistic, result, iterations: int):
     """The plan of sequencing `result` fine-planned to its end, whatever the budget."""
     tensors = optimistic.tensors
     candidate = _Candidate(result, tensors)
-    _fine_plan(optimistic, [candidate], None, math.inf, 0.0, planner.scenario.planner.xi)
+    _fine_plan(optimistic, [candidate], None, None, 0.0, planner.scenario.planner.xi)
     return planner.make_plan(
         tensors, result, candidate.predictions, _legs(tensors, candidate), iterations
     )
 
 
-def _stop(best, bound, solves: int, budget: int, tolerance: float) -> str:
+def _stop(best, bound, budget: _Budget, tolerance: float) -> str:
     """Why the loop stops here: "bound" (no plan's optimistic value beats the best fine-planned
-    plan by more than the tolerance), "budget" (the solves are spent), or "" (go on)."""
+    plan by more than the tolerance), "budget" (no solve left beside the reserved plan's finish),
+    or "" (go on)."""
     if best is not None and bound.reward <= best.fine_reward * (1 + tolerance):
         return "bound"
-    return "budget" if solves >= budget else ""
+    return "" if budget.affords(1) else "budget"
 
 
-def _candidates(planner, optimistic, bound, populations: dict) -> list[_Candidate]:
+def _candidates(planner, optimistic, bound, mean) -> list[_Candidate]:
     """The optimistic plan; if planner.candidates > 1, the GA's plan on the predicted rewards
     when that one is distinct and not solved to its end yet; then alternatives (`_alternatives`)
     until the candidates' next legs number planner.batch_legs. (The guided loop always runs the
@@ -180,9 +221,7 @@ def _candidates(planner, optimistic, bound, populations: dict) -> list[_Candidat
     settings, tensors = planner.scenario.planner, optimistic.tensors
     candidates = [_Candidate(bound, tensors)]
     if settings.candidates > 1:
-        result = planner.sequence(tensors, populations["mean"])
-        populations["mean"] = result.population
-        mean = _Candidate(result, tensors)
+        mean = _Candidate(mean, tensors)
         if mean.sequence != candidates[0].sequence and not mean.complete:
             candidates.append(mean)
     return candidates + _alternatives(bound.population, optimistic, candidates, settings.batch_legs)
@@ -210,14 +249,14 @@ def _alternatives(population, optimistic, chosen, count: int) -> list[_Candidate
     return out
 
 
-def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi: float):
+def _fine_plan(optimistic, candidates, best, budget, tolerance: float, xi: float):
     """Fine-plans the candidates side by side, one batch per depth step; returns (the finished
     candidates, the legs fine-planned, the legs whose predicted arrival was beyond xi). A candidate
-    is left once it cannot win (`_can_win`) or the budget is spent. Each leg's prediction is kept
+    is left once it cannot win (`_can_win`), or when its next leg does not fit the `_Budget` (None:
+    no limit) beside those of the candidates before it. Each leg's prediction is kept
     on its candidate, and the learned estimate sees how far the prediction the plan was chosen on
     was off (`LearnedEstimate.observe`)."""
     tensors = optimistic.tensors
-    cache = tensors.cache
     active, finished, fine_legs, beyond = list(candidates), [], 0, 0
     while active:
         for candidate in active:
@@ -228,9 +267,14 @@ def _fine_plan(optimistic, candidates, best, budget: float, tolerance: float, xi
             for c in active
             if not c.complete and _can_win(optimistic, c, best, finished, tolerance)
         ]
-        if not active or cache.solves >= budget:
+        if not active:
             break
         chains = {c.sequence[: c.done + 1]: c for c in active}
+        if budget is not None:  # the first candidates' legs (the optimistic plan's first) that fit
+            chains = dict(list(chains.items())[: budget.affordable(len(chains))])
+            active = [c for c in active if c.sequence[: c.done + 1] in chains]
+            if not active:
+                break
         predictions = {
             chain: tensors.predict_in_plan(c.sequence, c.done) for chain, c in chains.items()
         }

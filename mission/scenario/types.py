@@ -284,8 +284,9 @@ class Planner:
     # guided evolution: stop once no plan's optimistic reward beats the best fine-planned plan's
     # by more than this share of it [-]
     tolerance: float = 0.002
-    # guided evolution: at most this many solves per task (budget = ceil(value x M)) [solves]
-    solves_per_task: float = 5.0
+    # guided evolution: at most this many solves per task, the finish's included (budget =
+    # ceil(value x M); 6 keeps every tuning layout's reward, 5 loses one: docs/method.md 13.4)
+    solves_per_task: float = 6.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
     candidates: int = 2
     # guided evolution: at least this many distinct legs per fine-planning batch, the missing

@@ -4,6 +4,8 @@ fully fine-planned plan; and it matches the exhaustive tensor with fewer solves.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -57,12 +59,13 @@ def test_it_stops_on_its_bound_with_a_fine_planned_plan():
 
 
 def test_it_keeps_to_its_solve_budget():
-    scenario = small_scenario(6, solves_per_task=2.0, tolerance=0.0)
+    scenario = small_scenario(6, solves_per_task=1.5, tolerance=0.0)
     cache = make_cache(scenario)
     plan = MissionPlanner(scenario, method="evolution", progress=False, cache=cache).plan()
-    # the budget (12) stops the search; the last candidate may finish its legs (at most M more)
-    assert plan.solves <= 12 + 6
-    assert len(plan.legs) == 6
+    # the budget (9) holds the finish's solves too: the loop stops while they still fit
+    assert plan.solves <= 9
+    assert len(plan.legs) == 6 and all(leg.success for leg in plan.legs)
+    assert plan.history[-1].stop == "budget"
     assert plan.history[-1].cumulative_solves == plan.solves  # a finish's solves recorded too
 
 
@@ -147,9 +150,7 @@ def test_on_the_budget_the_plan_predicted_best_is_finished_when_it_beats_the_bes
     """When the budget stops the loop, the GA's plan on the predicted rewards is fine-planned to
     its end if it predicts more than the best finished plan (a plan the loop found but could not
     finish is not lost), and left alone if it does not (no solve spent)."""
-    import dataclasses
-
-    from mission.planning.guided_evolution import OptimisticRewards, _finish_predicted
+    from mission.planning.guided_evolution import _Budget, _finish
 
     tensors = _learned_tensors(6, 12)
     planner = MissionPlanner(
@@ -160,9 +161,34 @@ def test_on_the_budget_the_plan_predicted_best_is_finished_when_it_beats_the_bes
     legs = [tensors.compute(order[: j + 1]) for j in range(6)]
     finished = planner.make_plan(tensors, planner.sequence(tensors), predictions, legs, 1)
     poor = dataclasses.replace(finished, fine_reward=1e-3)
-    plan = _finish_predicted(planner, OptimisticRewards(tensors), poor, 3)
+    plan = _finish(planner, OptimisticRewards(tensors), poor, _Budget(tensors, 6), 3)
     assert plan is not poor and plan.fine_reward > poor.fine_reward
     assert len(plan.legs) == 6 and all(leg.success for leg in plan.legs)
     rich, solves = dataclasses.replace(finished, fine_reward=1e9), tensors.cache.solves
-    assert _finish_predicted(planner, OptimisticRewards(tensors), rich, 3) is rich
+    assert _finish(planner, OptimisticRewards(tensors), rich, _Budget(tensors, 6), 3) is rich
     assert tensors.cache.solves == solves
+
+
+def test_the_finish_keeps_to_the_plan_reserved_when_a_new_one_no_longer_fits():
+    """The budget reserves the solves to finish one plan; a plan predicted later that needs more
+    than the budget has left does not take the reserve: the reserved plan is finished instead,
+    and the budget holds."""
+    from mission.planning.guided_evolution import _Budget
+
+    tensors = _learned_tensors(6, 0)
+    planner = MissionPlanner(
+        small_scenario(6), method="evolution", progress=False, cache=tensors.cache
+    )
+    budget = _Budget(tensors, 7)
+    first = planner.sequence(tensors)
+    budget.reserve(first)
+    assert budget.reserved is first and budget.unsolved(first) == 6
+    assert budget.affords(1) and not budget.affords(2)
+    tensors.compute((6,))  # two legs of another plan (more than the budget allowed: a test)
+    tensors.compute((6, 5))
+    other = dataclasses.replace(first, sequence=(6, 5, 1, 2, 3, 4))
+    budget.reserve(other)  # 2 spent and its 4 unsolved legs fit in 7
+    assert budget.reserved is other and budget.unsolved(other) == 4
+    late = dataclasses.replace(first, sequence=(1, 2, 3, 4, 5, 6))  # 2 + 6 > 7
+    budget.reserve(late)
+    assert budget.reserved is other and budget.affords(1) and not budget.affords(2)
