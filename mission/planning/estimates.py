@@ -18,7 +18,6 @@ planner.optimism standard deviations, which the guided evolution searches and st
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,8 +125,6 @@ class LearnedEstimate:
         # calibrated on the errors of the model as fitted now, in its own deviations (z)
         self.scales = {"learned": 1.0, "context": 1.0}
         self._z: dict[str, list[float]] = {kind: [] for kind in self.scales}
-        # [s] the TOA spread a context prediction's guessed start leaves (`_context_spread`)
-        self.context_spread = 0.0
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
         self.table.mean[:] = np.tile(geometric, (side, 1))
         self.after.mean[0] = geometric[0]
@@ -143,7 +140,6 @@ class LearnedEstimate:
         self.model.fit(list(entries.values()))
         if not self.model.fitted:
             return False
-        self.context_spread = _context_spread(entries)
         # a new fit is rescaled on its own errors only (observe): an earlier fit's, in other
         # deviations, do not say how far off this one is; until it has MIN_CALIBRATION of a kind,
         # the last fit's scale stands (the next bound is computed right now, docs/method.md 4.4)
@@ -175,25 +171,17 @@ class LearnedEstimate:
             if rows:
                 rows_index = [p * side + a for p, a in rows]
                 self._predict(
-                    self.table,
-                    rows_index,
-                    self._row_starts(rows),
-                    self.scales["context"],
-                    spread=self.context_spread,
+                    self.table, rows_index, self._row_starts(rows), self.scales["context"]
                 )
 
-    def _predict(
-        self, legs: _Legs, rows, starts: np.ndarray, scale: float = 1.0, spread: float = 0.0
-    ) -> None:
-        """Predicts the legs from `starts` (one per row) to every task into `legs`' rows; their
-        standard deviations are the model's and `spread` (independent: in quadrature), scaled by
-        `scale`."""
+    def _predict(self, legs: _Legs, rows, starts: np.ndarray, scale: float = 1.0) -> None:
+        """Predicts the legs from `starts` (one per row) to every task into `legs`' rows, their
+        standard deviations scaled by `scale`."""
         side = self.tensors.num_tasks + 1
         targets = np.tile(self.tensors.positions[1:], (len(rows), 1))
         prediction = self.model.predict(np.repeat(starts, side - 1, axis=0), targets)
         shape = (len(rows), side - 1)
-        toa = prediction.toa.reshape(shape)
-        std = scale * np.hypot(prediction.toa_std.reshape(shape), spread)
+        toa, std = prediction.toa.reshape(shape), scale * prediction.toa_std.reshape(shape)
         reward = self.tensors.scenario.reward
         mean = reward.R * np.exp(-reward.alpha * toa)
         rows = np.asarray(rows)
@@ -363,25 +351,6 @@ class LearnedEstimate:
     def predict(self, chain: tuple[int, ...]):
         """A chain's last leg as the plan `chain` would score it (its prefix as flown)."""
         return self.predict_in_plan(chain, len(chain) - 1)
-
-
-def _context_spread(entries) -> float:
-    """[s] The standard deviation of a leg's TOA over the histories that lead to its context:
-    pooled over the computed legs that share their last three tasks (p, a -> b) and differ
-    before them. A context prediction starts from one such history's arrival at a (or a guess
-    of it), while the plan's own arrival at a may differ; its uncertainty must hold that spread,
-    which the model cannot see from the one start state it is given. 0 until some (p, a, b) was
-    computed after two histories."""
-    groups: dict[tuple[int, ...], list[float]] = {}
-    for chain, leg in entries.items():
-        if len(chain) >= 3 and leg.success:
-            groups.setdefault(chain[-3:], []).append(leg.toa)
-    squares, dof = 0.0, 0
-    for toas in groups.values():
-        if len(toas) > 1:
-            squares += float(np.sum((np.asarray(toas) - np.mean(toas)) ** 2))
-            dof += len(toas) - 1
-    return math.sqrt(squares / dof) if dof else 0.0
 
 
 class _Legs:

@@ -192,30 +192,3 @@ def test_the_finish_keeps_to_the_plan_reserved_when_a_new_one_no_longer_fits():
     late = dataclasses.replace(first, sequence=(1, 2, 3, 4, 5, 6))  # 2 + 6 > 7
     budget.reserve(late)
     assert budget.reserved is other and budget.affords(1) and not budget.affords(2)
-
-
-def test_context_predictions_carry_the_spread_their_guessed_start_leaves():
-    """A context prediction starts from one history's arrival at its task, not the plan's own:
-    its standard deviation holds the TOA spread of the legs that share their last three tasks
-    and differ before them (pooled), so that a leg the model has seen from another history is not
-    predicted as exact (tuning layout 16: 0.05 s stated, 4.2 s off; docs/method.md 4.4)."""
-    from types import SimpleNamespace
-
-    from mission.planning.estimates import _context_spread
-
-    def leg(toa, success=True):
-        return SimpleNamespace(toa=toa, success=success)
-
-    entries = {(1, 2, 3): leg(10.0), (4, 1, 2, 3): leg(12.0), (5, 4, 1, 2, 3): leg(14.0)}
-    entries.update({(2, 3, 4): leg(20.0), (1, 2, 3, 4): leg(21.0), (9, 3, 4): leg(99.0)})
-    entries[(6, 2, 3, 4)] = leg(500.0, success=False)  # a failed leg says nothing of the spread
-    # groups (1, 2, 3): 10, 12, 14 (squares 8, 2 dof); (2, 3, 4): 20, 21 (0.5, 1 dof)
-    assert _context_spread(entries) == pytest.approx(np.sqrt(8.5 / 3))
-    assert _context_spread({(1, 2): leg(5.0), (3, 1, 2): leg(9.0)}) == 0.0  # no shared (p, a, b)
-
-    tensors = _learned_tensors(6, 40)
-    estimate = tensors.estimate
-    assert estimate.context_spread == pytest.approx(_context_spread(tensors.entries))
-    assert estimate.context_spread > 0
-    rows = [r for r in range(estimate.table.std.shape[0]) if estimate.table.std[r, 1:].any()]
-    assert np.all(estimate.table.std[rows, 1:] >= estimate.context_spread - 1e-12)
