@@ -64,7 +64,7 @@ class _Candidate:
     def __init__(self, result, tensors):
         self.result = result
         self.sequence = tuple(result.sequence)
-        self.done = int(tensors.estimate.prefixes.walk(np.array([self.sequence]))[0][0])
+        self.done = _solved_legs(tensors, self.sequence)
         self.predictions = [tensors.predict_in_plan(self.sequence, j) for j in range(self.done)]
         # what the plan was chosen on: its legs' predictions before any of them was solved
         self.planned = [
@@ -93,11 +93,13 @@ def evolve_guided(planner, tensors, bar):
         tensors.refit_estimate()
         bound = planner.sequence(optimistic, populations["optimistic"])
         populations["optimistic"] = bound.population
-        mean = planner.sequence(tensors, populations["mean"])  # the plan on the predictions
-        populations["mean"] = mean.population
-        budget.reserve(mean)
         predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
-        stop = _stop(best, bound, budget, settings.tolerance)
+        stop = _bound_reached(best, bound, settings.tolerance)
+        if not stop:  # the plan on the predictions: a candidate, and the plan the budget keeps
+            mean = planner.sequence(tensors, populations["mean"])
+            populations["mean"] = mean.population
+            budget.reserve(mean)
+            stop = "" if budget.affords(1) else "budget"
         if stop:
             history.append(
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
@@ -157,8 +159,7 @@ class _Budget:
 
     def unsolved(self, result) -> int:
         """Legs of `result`'s plan whose prefix is not computed: what finishing it solves."""
-        done = self.tensors.estimate.prefixes.walk(np.array([result.sequence]))[0][0]
-        return len(result.sequence) - int(done)
+        return len(result.sequence) - _solved_legs(self.tensors, result.sequence)
 
     def reserve(self, result) -> None:
         """Reserves the solves to finish `result` when they fit beside those spent; otherwise the
@@ -204,13 +205,17 @@ def _fine_plan_to_end(planner, optimistic, result, iterations: int):
     )
 
 
-def _stop(best, bound, budget: _Budget, tolerance: float) -> str:
-    """Why the loop stops here: "bound" (no plan's optimistic value beats the best fine-planned
-    plan by more than the tolerance), "budget" (no solve left beside the reserved plan's finish),
-    or "" (go on)."""
+def _bound_reached(best, bound, tolerance: float) -> str:
+    """ "bound" when no plan's optimistic value beats the best fine-planned plan by more than the
+    tolerance (the loop stops before it sequences the predictions), else ""."""
     if best is not None and bound.reward <= best.fine_reward * (1 + tolerance):
         return "bound"
-    return "" if budget.affords(1) else "budget"
+    return ""
+
+
+def _solved_legs(tensors, sequence) -> int:
+    """The plan's leading legs whose prefix is computed (exact, no solve needed)."""
+    return int(tensors.estimate.prefixes.walk(np.array([sequence]))[0][0])
 
 
 def _candidates(planner, optimistic, bound, mean) -> list[_Candidate]:

@@ -21,6 +21,11 @@ def positive(value: float, path: str) -> None:
         fail(path, f"must be > 0, got {value}")
 
 
+def one_of(value, names, path: str) -> None:
+    if value not in names:
+        fail(path, f"unknown {value!r} (expected one of {', '.join(names)})")
+
+
 def validate_planner(planner, num_tasks: int) -> None:
     """The `planner` block's rules (a `mission.scenario.types.Planner`, for `num_tasks` tasks)."""
     if not 1 <= planner.order <= num_tasks:

@@ -10,6 +10,7 @@ import math
 
 from mission.errors import ScenarioError
 from mission.scenario.planner_rules import fail as _fail
+from mission.scenario.planner_rules import one_of as _one_of
 from mission.scenario.planner_rules import positive as _positive
 from mission.scenario.planner_rules import validate_planner
 from mission.vehicles.models import check_packages, model_file
@@ -153,11 +154,7 @@ def _interval(values: list[float], path: str, *, positive: bool = False) -> None
 
 
 def _validate_solver(solver) -> None:
-    if solver.transcription not in TRANSCRIPTIONS:
-        _fail(
-            "solver.transcription",
-            f"unknown {solver.transcription!r} (expected one of {', '.join(TRANSCRIPTIONS)})",
-        )
+    _one_of(solver.transcription, TRANSCRIPTIONS, "solver.transcription")
     if solver.knots < 5:
         _fail("solver.knots", f"must be >= 5, got {solver.knots}")
     if solver.segments < 2:
@@ -170,11 +167,7 @@ def _validate_solver(solver) -> None:
         _fail("solver.refinements", f"must be >= 0, got {solver.refinements}")
     for key in ("tol", "acceptable_tol", "constraint_tol", "mu_init"):
         _positive(getattr(solver, key), f"solver.{key}")
-    if solver.mu_strategy not in MU_STRATEGIES:
-        _fail(
-            "solver.mu_strategy",
-            f"unknown {solver.mu_strategy!r} (expected one of {', '.join(MU_STRATEGIES)})",
-        )
+    _one_of(solver.mu_strategy, MU_STRATEGIES, "solver.mu_strategy")
     counts = (
         "acceptable_iter",
         "max_iter",
