@@ -18,6 +18,7 @@ planner.optimism standard deviations, which the guided evolution searches and st
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,6 +126,9 @@ class LearnedEstimate:
         # calibrated on the errors of the model as fitted now, in its own deviations (z)
         self.scales = {"learned": 1.0, "context": 1.0}
         self._z: dict[str, list[float]] = {kind: [] for kind in self.scales}
+        # [s] the TOA spread a context prediction's start state leaves (`context_spread`): the
+        # wide optimistic rewards hold it, the stop test's second look (guided_evolution)
+        self.context_spread = 0.0
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
         self.table.mean[:] = np.tile(geometric, (side, 1))
         self.after.mean[0] = geometric[0]
@@ -140,6 +144,7 @@ class LearnedEstimate:
         self.model.fit(list(entries.values()))
         if not self.model.fitted:
             return False
+        self.context_spread = context_spread(entries)
         # a new fit is rescaled on its own errors only (observe): an earlier fit's, in other
         # deviations, do not say how far off this one is; until it has MIN_CALIBRATION of a kind,
         # the last fit's scale stands (the next bound is computed right now, docs/method.md 4.4)
@@ -187,6 +192,7 @@ class LearnedEstimate:
         rows = np.asarray(rows)
         legs.toa[rows, 1:], legs.std[rows, 1:] = toa, std
         legs.mean[rows, 1:], legs.bonus[rows, 1:] = mean, self._bonus(toa, std, mean)
+        legs.wide_bonus[rows, 1:] = self._wide_bonus(legs, toa, std, mean)
         legs.arrival[rows, 1:] = prediction.arrival.reshape(len(rows), side - 1, -1)
 
     def _bonus(self, toa: np.ndarray, std: np.ndarray, mean: np.ndarray) -> np.ndarray:
@@ -196,6 +202,13 @@ class LearnedEstimate:
             -scenario.reward.alpha * np.maximum(toa - self.optimism * std, 0.0)
         )
         return np.where(mean > 0, optimistic - mean, 0.0)
+
+    def _wide_bonus(self, legs, toa, std, mean) -> np.ndarray:
+        """The bonus with the context spread beside the deviation (in quadrature): the table's
+        legs only, whose start state is another history's arrival or a guess."""
+        if legs is not self.table:
+            return self._bonus(toa, std, mean)
+        return self._bonus(toa, np.hypot(std, self.context_spread), mean)
 
     def _dirty_rows(self) -> list[tuple[int, int]]:
         """The table rows whose start state may have changed since the last update: a new chain
@@ -280,6 +293,7 @@ class LearnedEstimate:
             legs = self.after if kind == "learned" else self.table
             legs.std *= scale / self.scales[kind]
             legs.bonus = self._bonus(legs.toa, legs.std, legs.mean)
+            legs.wide_bonus = self._wide_bonus(legs, legs.toa, legs.std, legs.mean)
             self.scales[kind] = scale
 
     def error_summary(self) -> dict:
@@ -301,7 +315,9 @@ class LearnedEstimate:
         return out
 
     # --- plans -------------------------------------------------------------------------------
-    def leg_rewards(self, sequences: np.ndarray, *, optimistic: bool = False) -> np.ndarray:
+    def leg_rewards(
+        self, sequences: np.ndarray, *, optimistic: bool = False, wide: bool = False
+    ) -> np.ndarray:
         """(P, n) rewards of the legs of (P, n) partial plans: exact along the computed prefix,
         the model's from the prefix's arrival for the next leg, the table's after that; with
         `optimistic`, the unsolved legs at their optimistic rewards."""
@@ -313,10 +329,10 @@ class LearnedEstimate:
         cells = sequences.copy()
         cells[:, 1:] += side * sequences[:, :-1]
         cells[:, 2:] += side * side * sequences[:, :-2]
-        rewards = self.table.rewards(optimistic).ravel()[cells]
+        rewards = self.table.rewards(optimistic, wide).ravel()[cells]
         rows = np.flatnonzero(exact < n)
         if rows.size:
-            first = self.after.rewards(optimistic)
+            first = self.after.rewards(optimistic, wide)
             rewards[rows, exact[rows]] = first[node[rows], sequences[rows, exact[rows]]]
         return np.where(np.arange(n)[None, :] < exact[:, None], values, rewards)
 
@@ -353,21 +369,42 @@ class LearnedEstimate:
         return self.predict_in_plan(chain, len(chain) - 1)
 
 
+def context_spread(entries) -> float:
+    """[s] The standard deviation of a leg's TOA over the histories that lead to its context:
+    pooled over the computed legs that share their last three tasks (p, a -> b) and differ
+    before them. A context prediction starts from one history's arrival at a (or a guess of it);
+    the plan's own arrival at a may differ, and the model, given one start state, cannot see by
+    how much. 0 until some (p, a, b) was computed after two histories."""
+    groups: dict[tuple[int, ...], list[float]] = {}
+    for chain, leg in entries.items():
+        if len(chain) >= 3 and leg.success:
+            groups.setdefault(chain[-3:], []).append(leg.toa)
+    squares, dof = 0.0, 0
+    for toas in groups.values():
+        if len(toas) > 1:
+            squares += float(np.sum((np.asarray(toas) - np.mean(toas)) ** 2))
+            dof += len(toas) - 1
+    return math.sqrt(squares / dof) if dof else 0.0
+
+
 class _Legs:
     """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival."""
 
     def __init__(self, shape: tuple[int, int], state_size: int):
         self.mean = np.zeros(shape)  # predicted rewards
         self.bonus = np.zeros(shape)  # optimistic minus predicted reward
+        self.wide_bonus = np.zeros(shape)  # the same with the context spread (LearnedEstimate)
         self.toa = np.zeros(shape)  # [s]
         self.std = np.zeros(shape)  # [s]
         self.arrival = np.zeros(shape + (state_size,))
 
-    def rewards(self, optimistic: bool) -> np.ndarray:
-        return self.mean + self.bonus if optimistic else self.mean
+    def rewards(self, optimistic: bool, wide: bool = False) -> np.ndarray:
+        if not optimistic:
+            return self.mean
+        return self.mean + (self.wide_bonus if wide else self.bonus)
 
     def grow(self, rows: int) -> None:
         extra = rows - self.mean.shape[0]
-        for name in ("mean", "bonus", "toa", "std", "arrival"):
+        for name in ("mean", "bonus", "wide_bonus", "toa", "std", "arrival"):
             array = getattr(self, name)
             setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))

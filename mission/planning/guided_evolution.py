@@ -4,8 +4,9 @@ Each iteration:
     1. refit the learned leg model to every leg solved so far (tensors.refit_estimate);
     2. order the tasks with the GA on the optimistic predictions (the exact legs of computed
        prefixes, the others at their TOA lowered by planner.optimism standard deviations): its
-       plan's value bounds what any plan could still earn; stop if it does not beat the best
-       fine-planned plan by more than planner.tolerance of it;
+       plan's value bounds what any plan could still earn; where it does not beat the best
+       fine-planned plan by more than planner.tolerance of it, look again with the context legs
+       widened by the TOA spread across histories (`_Bounds`), and stop if that bound agrees;
     3. take up to planner.candidates distinct plans: the optimistic plan and the plan the GA
        orders on the predicted (mean) rewards; then, until the candidates' next legs number
        planner.batch_legs, the best plans of the optimistic GA's last population whose next leg
@@ -45,13 +46,14 @@ class OptimisticRewards:
     every other leg at the learned estimate's optimistic reward (TOA lowered by
     planner.optimism standard deviations)."""
 
-    def __init__(self, tensors):
+    def __init__(self, tensors, wide: bool = False):
         self.tensors = tensors
         self.num_tasks = tensors.num_tasks
         self.order = tensors.order
+        self.wide = wide  # context legs with the TOA spread across histories (the second look)
 
     def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
-        return self.tensors.estimate.leg_rewards(sequences, optimistic=True)
+        return self.tensors.estimate.leg_rewards(sequences, optimistic=True, wide=self.wide)
 
     def value(self, sequence) -> float:
         """The optimistic reward of one (partial) plan."""
@@ -85,25 +87,24 @@ def evolve_guided(planner, tensors, bar):
     settings = planner.scenario.planner
     cache = tensors.cache
     budget = _Budget(tensors, math.ceil(settings.solves_per_task * tensors.num_tasks))
-    optimistic = OptimisticRewards(tensors)
+    bounds = _Bounds(planner, tensors)
     started, history, best = time.perf_counter(), [], None
-    populations = {"optimistic": None, "mean": None}  # each GA's last population
+    mean_population = None  # the mean GA's last (_Bounds keeps the optimistic GAs')
     for iteration in range(1, settings.max_iterations + 1):
         before = cache.solves
         tensors.refit_estimate()
-        bound = planner.sequence(optimistic, populations["optimistic"])
-        populations["optimistic"] = bound.population
+        optimistic, bound, stop = bounds.look(best, settings.tolerance)
         predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
-        stop = _bound_reached(best, bound, settings.tolerance)
         if not stop:  # the plan on the predictions: a candidate, and the plan the budget keeps
-            mean = planner.sequence(tensors, populations["mean"])
-            populations["mean"] = mean.population
+            mean = planner.sequence(tensors, mean_population)
+            mean_population = mean.population
             budget.reserve(mean)
             stop = "" if budget.affords(1) else "budget"
         if stop:
             history.append(
                 _record(iteration, tensors, bound, predicted, [], 0, 0, before, started, stop)
             )
+            history[-1].wide_bound = optimistic.wide
             break
         candidates = _candidates(planner, optimistic, bound, mean)
         finished, fine_legs, beyond = _fine_plan(
@@ -134,17 +135,48 @@ def evolve_guided(planner, tensors, bar):
                 stop,
             )
         )
+        history[-1].wide_bound = optimistic.wide
         bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
         bar.update(1)
     before = cache.solves
     if best is None or history[-1].stop == "budget":
-        best = _finish(planner, optimistic, best, budget, len(history))
+        best = _finish(planner, bounds.narrow, best, budget, len(history))
     if cache.solves > before:
         elapsed = time.perf_counter() - started
         history[-1].add_final_solves(cache.solves - before, cache.solves, elapsed)
     best.solves, best.store_hits, best.iterations = cache.solves, cache.store_hits, len(history)
     best.model_error = tensors.estimate.error_summary()
     return best, history
+
+
+class _Bounds:
+    """The bound's two looks (docs/method.md 5.6): the optimistic GA on the model's calibrated
+    deviations (narrow); where that one is reached, a second GA whose context legs also hold the
+    TOA spread across histories (wide), which the loop stops on only if it is reached too. The
+    narrow look steers the search: it is the calibrated one, and a wide search spends the
+    budget on spatial layouts' uncertain legs before it finds the plan (4.4). Each GA restarts
+    from its own last population."""
+
+    def __init__(self, planner, tensors):
+        self.planner, self.tensors = planner, tensors
+        self.narrow = OptimisticRewards(tensors)
+        self.wide = OptimisticRewards(tensors, wide=True)
+        self.populations = {False: None, True: None}
+
+    def look(self, best, tolerance: float):
+        """(the optimistic rewards looked with, their GA's plan, "bound" or "")."""
+        optimistic, bound, stop = self._look(self.narrow, best, tolerance)
+        if stop and self.tensors.estimate.context_spread > 0:
+            optimistic, bound, stop = self._look(self.wide, best, tolerance)
+        return optimistic, bound, stop
+
+    def _look(self, optimistic, best, tolerance: float):
+        start = self.populations[optimistic.wide]
+        if start is None and optimistic.wide:  # the narrow GA's last plans are good starts
+            start = self.populations[False]
+        bound = self.planner.sequence(optimistic, start)
+        self.populations[optimistic.wide] = bound.population
+        return optimistic, bound, _bound_reached(best, bound, tolerance)
 
 
 class _Budget:

@@ -130,11 +130,17 @@ def _format_guided_history(plan: MissionPlan) -> str:
     lines = [header, "-" * len(header)]
     for r in plan.history:
         fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"
+        bound = f"{r.optimistic_reward:.3f}" + ("*" if r.wide_bound else "")
         lines.append(
-            f"{r.iteration:>4d} {r.optimistic_reward:>9.3f} {r.predicted_reward:>10.3f} {fine} "
+            f"{r.iteration:>4d} {bound:>9} {r.predicted_reward:>10.3f} {fine} "
             f"{r.candidates:>5d} {r.fine_legs:>4d} {r.beyond_xi:>3d} {r.new_solves:>4d} "
             f"{r.cumulative_solves:>5d} {r.model_legs:>5d} {r.wall_s:>8.1f} {r.stop or '-':>6}  "
             f"{' '.join(map(str, r.sequence))}"
+        )
+    if any(r.wide_bound for r in plan.history):
+        lines.append(
+            "* the wide bound (context legs with the TOA spread across histories): the narrow "
+            "one was reached (docs/method.md 5.6)"
         )
     for kind, errors in plan.model_error.items():
         if kind != "scales":

@@ -192,3 +192,61 @@ def test_the_finish_keeps_to_the_plan_reserved_when_a_new_one_no_longer_fits():
     late = dataclasses.replace(first, sequence=(1, 2, 3, 4, 5, 6))  # 2 + 6 > 7
     budget.reserve(late)
     assert budget.reserved is other and budget.affords(1) and not budget.affords(2)
+
+
+def test_the_context_spread_pools_the_toa_spread_across_histories():
+    """A context prediction starts from one history's arrival at its task, not the plan's own:
+    the spread is the pooled TOA deviation of the legs that share their last three tasks and
+    differ before them (docs/method.md 4.4); failed legs say nothing of it."""
+    from types import SimpleNamespace
+
+    from mission.planning.estimates import context_spread
+
+    def leg(toa, success=True):
+        return SimpleNamespace(toa=toa, success=success)
+
+    entries = {(1, 2, 3): leg(10.0), (4, 1, 2, 3): leg(12.0), (5, 4, 1, 2, 3): leg(14.0)}
+    entries.update({(2, 3, 4): leg(20.0), (1, 2, 3, 4): leg(21.0), (9, 3, 4): leg(99.0)})
+    entries[(6, 2, 3, 4)] = leg(500.0, success=False)
+    # groups (1, 2, 3): 10, 12, 14 (squares 8, 2 dof); (2, 3, 4): 20, 21 (0.5, 1 dof)
+    assert context_spread(entries) == pytest.approx(np.sqrt(8.5 / 3))
+    assert context_spread({(1, 2): leg(5.0), (3, 1, 2): leg(9.0)}) == 0.0  # no shared (p, a, b)
+
+
+def test_the_wide_bound_widens_the_context_legs_only():
+    """The wide optimistic rewards hold the spread on the table's (context) legs: never below
+    the narrow ones, equal on exact legs and on the first leg after them (from a solved arrival),
+    above them somewhere once the spread is known."""
+    tensors = _learned_tensors(6, 40)
+    assert tensors.estimate.context_spread > 0
+    rng = np.random.default_rng(2)
+    plans = np.array([rng.permutation(6) + 1 for _ in range(200)])
+    narrow = OptimisticRewards(tensors).leg_rewards(plans)
+    wide = OptimisticRewards(tensors, wide=True).leg_rewards(plans)
+    assert np.all(wide >= narrow - 1e-12)
+    for plan, n, w in zip(plans, narrow, wide):
+        exact = tensors.estimate.prefixes.walk(plan[None])[0][0]
+        np.testing.assert_array_equal(w[: exact + 1], n[: exact + 1])
+    assert np.any(wide > narrow + 1e-9)
+
+
+def test_the_loop_stops_on_its_bound_only_when_the_wide_look_agrees(monkeypatch):
+    """Where the narrow bound is reached the loop looks again with the context spread and goes
+    on if that bound is not reached: the plan is never worse than with the narrow look alone,
+    and a stop on the bound is a stop on the wide bound once the spread is known."""
+    from mission.planning import estimates
+
+    scenario = small_scenario(7, solves_per_task=20.0)
+
+    def plan():
+        return MissionPlanner(
+            scenario, method="evolution", progress=False, cache=make_cache(scenario)
+        ).plan()
+
+    both = plan()
+    monkeypatch.setattr(estimates, "context_spread", lambda entries: 0.0)
+    narrow_only = plan()
+    assert both.fine_reward >= narrow_only.fine_reward
+    assert both.solves >= narrow_only.solves
+    assert not any(r.wide_bound for r in narrow_only.history)
+    assert both.history[-1].stop == "bound" and both.history[-1].wide_bound
