@@ -4,6 +4,7 @@ distribution of evolution / exhaustive-tensor reward and solves (issue 15).
     python benchmarks/evolution_tuning.py --store /work/stores/NAME \\
         [--seeds 0-19] [--scenarios table1 debris3d] [--set optimism=1.5 candidates=1]
         [--reference out/ref.json] [--workers 1] [--json out/tuning.json] [--budgets 4 5 6]
+        [--vehicle spatial --tasks 8] [--no-tensor --against out/before.json]
 
 The tuning layouts are `mission scenario random --tasks 10 --obstacles 3 --seed S` (S in
 --seeds) and the built-in scenarios named by --scenarios. Each is planned by the evolution with the
@@ -21,6 +22,11 @@ would have given: the best plan finished in the iterations that ended within tha
 It is an estimate: a run with the smaller budget also keeps the solves to finish its reserved
 plan (docs/method.md 5.6), so it stops a little earlier and then finishes a plan; run it with
 `--set solves_per_task=...` for the exact figure.
+
+--vehicle spatial (with --tasks 8, as in the spatial campaigns) tunes on spatial layouts, whose
+exhaustive tensors cost 10-15 minutes each: --no-tensor leaves the tensor out and compares each
+layout's evolution reward with --against (an earlier run's --json, e.g. of the defaults), its
+solves with the count of the tensor's (K+1)-chains, sum of M!/(M-k)! for k = 1..K+1 (400 at M = 8).
 
 Never run it on the held-out layouts (seeds above 1000): those are for the generalisation
 benchmark only.
@@ -86,13 +92,18 @@ def with_planner(scenario, changes: dict):
 
 def tuning_scenarios(args) -> list[tuple[str, object]]:
     out = [
-        (f"seed {s}", random_layout(tasks=10, obstacles=3, seed=s)[0]) for s in seeds(args.seeds)
+        (f"seed {s}", random_layout(tasks=args.tasks, obstacles=3, seed=s, vehicle=args.vehicle)[0])
+        for s in seeds(args.seeds)
     ]
     return out + [(name, load_scenario(name)) for name in args.scenarios]
 
 
 def reference(args, label: str, scenario, store) -> dict:
-    """The exhaustive tensor's fine reward and solves on this layout."""
+    """The exhaustive tensor's fine reward and solves on this layout (with --no-tensor: no
+    reward, and the count of its (K+1)-chains)."""
+    if args.no_tensor:
+        m, k = len(scenario.tasks), scenario.planner.order
+        return {"fine_reward": None, "solves": sum(math.perm(m, j) for j in range(1, k + 2))}
     for source in args.loaded:
         if label in source:
             return source[label]
@@ -112,6 +123,14 @@ def load_references(paths: list[str]) -> list[dict]:
         else:
             out.append({row["label"]: row["tensor"] for row in data["rows"]})
     return out
+
+
+def against(path: str | None) -> dict[str, float]:
+    """Fine rewards by label of an earlier run of this script (--json), or {}."""
+    if not path:
+        return {}
+    rows = json.loads(Path(path).read_text(encoding="utf-8"))["rows"]
+    return {row["label"]: row["fine_reward"] for row in rows}
 
 
 def run(args) -> dict:
@@ -135,7 +154,9 @@ def run(args) -> dict:
             "iterations": plan.iterations,
             "wall_s": wall,
             "stop": stops[-1] if stops else "",
-            "reward_fraction": plan.fine_reward / tensor["fine_reward"],
+            "reward_fraction": plan.fine_reward / tensor["fine_reward"]
+            if tensor["fine_reward"]
+            else None,
             "solves_fraction": plan.solves / tensor["solves"],
             "sequence": plan.sequence,
             # (cumulative solves, best fine reward so far) after each iteration: what a smaller
@@ -143,8 +164,14 @@ def run(args) -> dict:
             "curve": best_so_far(plan.history),
         }
         rows.append(row)
+        if row["reward_fraction"] is None:  # --no-tensor
+            before = args.against.get(label)
+            change = f" ({plan.fine_reward / before:.4f} of before)" if before else ""
+            reward = f"reward {plan.fine_reward:8.3f}{change}"
+        else:
+            reward = f"reward {100 * row['reward_fraction']:7.2f} %"
         print(
-            f"{label:>10}: reward {100 * row['reward_fraction']:7.2f} %  solves "
+            f"{label:>10}: {reward}  solves "
             f"{plan.solves:4d} ({100 * row['solves_fraction']:5.1f} %)  iter {plan.iterations:3d}"
             f"  stop {row['stop'] or '-':>6}  wall {wall:6.1f} s",
             flush=True,
@@ -196,7 +223,14 @@ def budget_table(data: dict, budgets: list[float]) -> str:
 def summary(data: dict) -> str:
     rows = [r for r in data["rows"] if r["label"].startswith("seed")]
     lines = [f"overrides: {data['overrides'] or 'none (defaults)'}"]
-    if rows:
+    if rows and rows[0]["reward_fraction"] is None:  # --no-tensor
+        solves = np.array([r["solves_fraction"] for r in rows])
+        lines.append(
+            f"random layouts ({len(rows)}): solves / the tensor's chains median "
+            f"{100 * np.median(solves):.1f} %, max {100 * solves.max():.1f} %; solves median "
+            f"{np.median([r['solves'] for r in rows]):.1f}"
+        )
+    elif rows:
         reward = np.array([r["reward_fraction"] for r in rows])
         solves = np.array([r["solves_fraction"] for r in rows])
         below = [
@@ -224,6 +258,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", required=True, help="leg store folder (yours alone)")
     parser.add_argument("--seeds", default="0-19", help="random layout seeds (default 0-19)")
+    parser.add_argument("--vehicle", choices=("planar", "spatial"), default="planar")
+    parser.add_argument("--tasks", type=int, default=10, help="tasks per layout (default 10)")
+    parser.add_argument(
+        "--no-tensor", action="store_true", help="no tensor reference (see --against)"
+    )
+    parser.add_argument("--against", help="an earlier --json: each layout's reward against it")
     parser.add_argument("--scenarios", nargs="*", default=[], help="built-in scenarios too")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
     parser.add_argument("--reference", nargs="*", default=[], help="JSONs with the tensor's plans")
@@ -238,6 +278,7 @@ def main(argv=None) -> int:
     )
     args = parser.parse_args(argv)
     args.loaded = load_references(args.reference)
+    args.against = against(args.against)
     data = run(args)
     print(summary(data))
     if args.budgets:

@@ -15,7 +15,7 @@ planner on `--workers` local processes. Per M:
       count is printed and the tensor skipped, so the run never starts what it cannot finish;
     - where the tensor is skipped, a reference plan from a much larger budget: the evolution again
       with planner.max_iterations = --reference-iterations (100, five times the default),
-      planner.solves_per_task = --reference-budget (20, 3.3 times the default) and a GA of
+      planner.solves_per_task = --reference-budget (20, 2.9 times the default) and a GA of
       population 200, 600 generations, stall 120 (restarts 60), on the same leg cache (the legs
       of the first evolution are not solved again; its extra solves are counted apart). The
       reference reward is the best fine reward of every plan made at that M (non-tensor,

@@ -285,8 +285,9 @@ class Planner:
     # by more than this share of it [-]
     tolerance: float = 0.002
     # guided evolution: at most this many solves per task, the finish's included (budget =
-    # ceil(value x M); 6 keeps every tuning layout's reward, 5 loses one: docs/method.md 13.4)
-    solves_per_task: float = 6.0
+    # ceil(value x M); 7 lifts the three tuning layouts 6 left on the budget, spatial ones gain
+    # nothing from 7 or 8, 5 loses a layout: docs/method.md 13.4)
+    solves_per_task: float = 7.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
     candidates: int = 2
     # guided evolution: at least this many distinct legs per fine-planning batch, the missing
