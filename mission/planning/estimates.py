@@ -26,6 +26,7 @@ import numpy as np
 from mission.planning.chain_store import leg_value
 from mission.planning.leg_model import LegModel
 from mission.planning.plan_values import PrefixIndex
+from mission.planning.predicted_legs import PredictedLegs
 
 
 @dataclass(frozen=True)
@@ -117,8 +118,10 @@ class LearnedEstimate:
         self.prefixes = PrefixIndex(tensors)
         side = tensors.num_tasks + 1
         self.rows = [(0, 0)] + [(p, a) for a in range(1, side) for p in range(side) if p != a]
-        self.table = _Legs((side * side, side), tensors.start_state.size)  # rows p * side + a
-        self.after = _Legs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
+        self.table = PredictedLegs(
+            (side * side, side), tensors.start_state.size
+        )  # rows p * side + a
+        self.after = PredictedLegs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
         self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
@@ -179,7 +182,7 @@ class LearnedEstimate:
                     self.table, rows_index, self._row_starts(rows), self.scales["context"]
                 )
 
-    def _predict(self, legs: _Legs, rows, starts: np.ndarray, scale: float = 1.0) -> None:
+    def _predict(self, legs: PredictedLegs, rows, starts: np.ndarray, scale: float = 1.0) -> None:
         """Predicts the legs from `starts` (one per row) to every task into `legs`' rows, their
         standard deviations scaled by `scale`."""
         side = self.tensors.num_tasks + 1
@@ -385,26 +388,3 @@ def context_spread(entries) -> float:
             squares += float(np.sum((np.asarray(toas) - np.mean(toas)) ** 2))
             dof += len(toas) - 1
     return math.sqrt(squares / dof) if dof else 0.0
-
-
-class _Legs:
-    """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival."""
-
-    def __init__(self, shape: tuple[int, int], state_size: int):
-        self.mean = np.zeros(shape)  # predicted rewards
-        self.bonus = np.zeros(shape)  # optimistic minus predicted reward
-        self.wide_bonus = np.zeros(shape)  # the same with the context spread (LearnedEstimate)
-        self.toa = np.zeros(shape)  # [s]
-        self.std = np.zeros(shape)  # [s]
-        self.arrival = np.zeros(shape + (state_size,))
-
-    def rewards(self, optimistic: bool, wide: bool = False) -> np.ndarray:
-        if not optimistic:
-            return self.mean
-        return self.mean + (self.wide_bonus if wide else self.bonus)
-
-    def grow(self, rows: int) -> None:
-        extra = rows - self.mean.shape[0]
-        for name in ("mean", "bonus", "wide_bonus", "toa", "std", "arrival"):
-            array = getattr(self, name)
-            setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))

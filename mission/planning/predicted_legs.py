@@ -1,0 +1,31 @@
+"""The learned estimate's table of predicted legs (docs/method.md, section 4.4): per row (a start
+state: a table row (p, a) or a prefix-trie node) and target task, the predicted reward, the
+optimistic bonus (narrow and wide), the TOA with its standard deviation, and the arrival state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class PredictedLegs:
+    """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival."""
+
+    def __init__(self, shape: tuple[int, int], state_size: int):
+        self.mean = np.zeros(shape)  # predicted rewards
+        self.bonus = np.zeros(shape)  # optimistic minus predicted reward
+        self.wide_bonus = np.zeros(shape)  # the same with the context spread (LearnedEstimate)
+        self.toa = np.zeros(shape)  # [s]
+        self.std = np.zeros(shape)  # [s]
+        self.arrival = np.zeros(shape + (state_size,))
+
+    def rewards(self, optimistic: bool, wide: bool = False) -> np.ndarray:
+        if not optimistic:
+            return self.mean
+        return self.mean + (self.wide_bonus if wide else self.bonus)
+
+    def grow(self, rows: int) -> None:
+        extra = rows - self.mean.shape[0]
+        for name in ("mean", "bonus", "wide_bonus", "toa", "std", "arrival"):
+            array = getattr(self, name)
+            setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))
