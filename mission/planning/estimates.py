@@ -11,7 +11,8 @@ An estimate supplies the reward table the GA falls back to where no computed ent
 flown from the state the plan arrives at a in when it came from p, so the table is indexed
 [p, a, b] (row [0, 0, b] is the leg X0 -> b, row [0, a, b] the leg a -> b after X0 -> a). That start
 state is the arrival of a computed chain ending with (p, a) where there is one, else the model's
-predicted arrival at a from the state at p (itself a computed arrival at p, or predicted from X0).
+predicted arrival at a from the state at p (the arrival of the deepest computed chain ending at p,
+else the leg X0 -> p's, computed or predicted).
 The learned estimate also supplies an optimistic table, the reward at the TOA lowered by
 planner.optimism standard deviations, which the guided evolution searches and stops on.
 """
@@ -124,6 +125,9 @@ class LearnedEstimate:
         self.after = PredictedLegs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
+        # the deepest computed chain (of 2 tasks or more) ending at each task, the first of its
+        # length: the state at p of a table row (p, a) without a chain ending with (p, a)
+        self.deepest_at: dict[int, tuple[int, ...]] = {}
         self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
         # the model's standard deviations are scaled by these, by kind of prediction (observe),
         # calibrated on the errors of the model as fitted now, in its own deviations (z)
@@ -215,17 +219,21 @@ class LearnedEstimate:
 
     def _dirty_rows(self) -> list[tuple[int, int]]:
         """The table rows whose start state may have changed since the last update: a new chain
-        ending with (p, a) changes row (p, a); a new leg X0 -> p every row (p, a)."""
+        ending with (p, a) changes row (p, a); a new leg X0 -> p, or a new deepest chain ending
+        at p (`deepest_at`), every row (p, a)."""
         entries = self.tensors.entries
+        side = self.tensors.num_tasks + 1
         if self._synced == 0:
-            dirty = set(self.rows)
-        else:
-            dirty = set()
-            side = self.tensors.num_tasks + 1
-            for chain in list(entries)[self._synced :]:
-                dirty.add((0, chain[0]) if len(chain) == 1 else chain[-2:])
-                if len(chain) == 1:
-                    dirty.update((chain[0], a) for a in range(1, side) if a != chain[0])
+            self.deepest_at = {}
+        dirty = set(self.rows) if self._synced == 0 else set()
+        for chain in list(entries)[self._synced :]:
+            p = chain[-1]
+            dirty.add((0, chain[0]) if len(chain) == 1 else chain[-2:])
+            deeper = len(chain) > max(1, len(self.deepest_at.get(p, ())))
+            if deeper:
+                self.deepest_at[p] = chain
+            if len(chain) == 1 or deeper:
+                dirty.update((p, a) for a in range(1, side) if a != p)
         self._synced = len(entries)
         return sorted(dirty)
 
@@ -253,13 +261,18 @@ class LearnedEstimate:
         return starts
 
     def _states_at(self, tasks) -> dict[int, np.ndarray]:
-        """A state at each task p with no context: X0 for p = 0, else the leg X0 -> p's arrival,
-        computed or predicted."""
+        """A state at each task p with no context of its own: X0 for p = 0, else the arrival of
+        the deepest computed chain ending at p (the first of that length: a plan reaches p after
+        other tasks, as that chain did, not from the rest start), else the leg X0 -> p's arrival,
+        computed or predicted. Tuning layout 39: from X0 -> 2's arrival the leg 6 -> 5 after 2
+        was predicted 2.8 s slow, and the loop stopped on its bound at 98.27 %."""
         tensors = self.tensors
         states = {p: tensors.start_state for p in tasks if p == 0}
         states.update(
             {p: tensors.entries[(p,)].arrival_state for p in tasks if (p,) in tensors.entries}
         )
+        deepest = self.deepest_at
+        states.update({p: tensors.entries[deepest[p]].arrival_state for p in tasks if p in deepest})
         missing = [p for p in tasks if p not in states]
         if missing:
             origin = np.tile(tensors.start_state, (len(missing), 1))

@@ -59,11 +59,11 @@ def test_it_stops_on_its_bound_with_a_fine_planned_plan():
 
 
 def test_it_keeps_to_its_solve_budget():
-    scenario = small_scenario(6, solves_per_task=1.5, tolerance=0.0)
+    scenario = small_scenario(6, solves_per_task=1.2, tolerance=0.0)
     cache = make_cache(scenario)
     plan = MissionPlanner(scenario, method="evolution", progress=False, cache=cache).plan()
-    # the budget (9) holds the finish's solves too: the loop stops while they still fit
-    assert plan.solves <= 9
+    # the budget (8) holds the finish's solves too: the loop stops while they still fit
+    assert plan.solves <= 8
     assert len(plan.legs) == 6 and all(leg.success for leg in plan.legs)
     assert plan.history[-1].stop == "budget"
     assert plan.history[-1].cumulative_solves == plan.solves  # a finish's solves recorded too
@@ -250,3 +250,27 @@ def test_the_loop_stops_on_its_bound_only_when_the_wide_look_agrees(monkeypatch)
     assert both.solves >= narrow_only.solves
     assert not any(r.wide_bound for r in narrow_only.history)
     assert both.history[-1].stop == "bound" and both.history[-1].wide_bound
+
+
+def test_a_context_row_starts_from_the_deepest_chain_ending_at_its_first_task():
+    """A table row (p, a) with no computed chain ending with (p, a) starts from the model's
+    arrival at a predicted from the state at p: the arrival of the deepest computed chain ending
+    at p (the first of that length), not the leg from the rest start X0 (docs/method.md 4.4)."""
+    tensors = _learned_tensors(7, 12, seed=3)
+    estimate = tensors.estimate
+    entries = list(tensors.entries)
+    for p, chain in estimate.deepest_at.items():
+        longest = max(len(c) for c in entries if c[-1] == p and len(c) > 1)
+        assert chain == next(c for c in entries if c[-1] == p and len(c) == longest)
+    rows = [
+        (p, a)
+        for p in estimate.deepest_at
+        for a in range(1, 8)
+        if a != p and estimate._known_chain(p, a) is None
+    ]
+    assert rows
+    starts = estimate._row_starts(rows)
+    for (p, a), start in zip(rows, starts):
+        origin = tensors.entries[estimate.deepest_at[p]].arrival_state
+        expected = estimate.model.features(origin[None], tensors.positions[[a]])[1][0]
+        np.testing.assert_allclose(start, expected)
