@@ -119,14 +119,13 @@ class LearnedEstimate:
         self.prefixes = PrefixIndex(tensors)
         side = tensors.num_tasks + 1
         self.rows = [(0, 0)] + [(p, a) for a in range(1, side) for p in range(side) if p != a]
-        self.table = PredictedLegs(
-            (side * side, side), tensors.start_state.size
-        )  # rows p * side + a
-        self.after = PredictedLegs((1, side), tensors.start_state.size)  # rows: prefix-trie nodes
+        # rows p * side + a, and prefix-trie nodes
+        self.table = PredictedLegs((side * side, side), tensors.start_state.size)
+        self.after = PredictedLegs((1, side), tensors.start_state.size)
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
-        # the deepest computed chain (of 2 tasks or more) ending at each task, the first of its
-        # length: the state at p of a table row (p, a) without a chain ending with (p, a)
+        # the deepest computed chain (of 2 tasks or more, its leg solved) ending at each task, the
+        # first of its length: the state at p of a table row (p, a) without a chain ending with (p, a)
         self.deepest_at: dict[int, tuple[int, ...]] = {}
         self.errors: list[tuple[str, float, float]] = []  # (kind, predicted - solved TOA, std)
         # the model's standard deviations are scaled by these, by kind of prediction (observe),
@@ -229,7 +228,7 @@ class LearnedEstimate:
         for chain in list(entries)[self._synced :]:
             p = chain[-1]
             dirty.add((0, chain[0]) if len(chain) == 1 else chain[-2:])
-            deeper = len(chain) > max(1, len(self.deepest_at.get(p, ())))
+            deeper = entries[chain].success and len(chain) > max(1, len(self.deepest_at.get(p, ())))
             if deeper:
                 self.deepest_at[p] = chain
             if len(chain) == 1 or deeper:
