@@ -132,8 +132,7 @@ class LearnedEstimate:
         # calibrated on the errors of the model as fitted now, in its own deviations (z)
         self.scales = {"learned": 1.0, "context": 1.0}
         self._z: dict[str, list[float]] = {kind: [] for kind in self.scales}
-        # [s] the TOA spread a context prediction's start state leaves (`context_spread`): the
-        # wide optimistic rewards hold it, the stop test's second look (guided_evolution)
+        # [s] the TOA spread across histories (`context_spread`), in the wide optimistic rewards
         self.context_spread = 0.0
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
         self.table.mean[:] = np.tile(geometric, (side, 1))
@@ -263,8 +262,7 @@ class LearnedEstimate:
         """A state at each task p with no context of its own: X0 for p = 0, else the arrival of
         the deepest computed chain ending at p (the first of that length: a plan reaches p after
         other tasks, as that chain did, not from the rest start), else the leg X0 -> p's arrival,
-        computed or predicted. Tuning layout 39: from X0 -> 2's arrival the leg 6 -> 5 after 2
-        was predicted 2.8 s slow, and the loop stopped on its bound at 98.27 %."""
+        computed or predicted (docs/method.md 4.4: tuning layout 39)."""
         tensors = self.tensors
         states = {p: tensors.start_state for p in tasks if p == 0}
         states.update(
