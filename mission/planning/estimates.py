@@ -119,9 +119,8 @@ class LearnedEstimate:
         self.prefixes = PrefixIndex(tensors)
         side = tensors.num_tasks + 1
         self.rows = [(0, 0)] + [(p, a) for a in range(1, side) for p in range(side) if p != a]
-        # rows p * side + a, and prefix-trie nodes
-        self.table = PredictedLegs((side * side, side), tensors.start_state.size)
-        self.after = PredictedLegs((1, side), tensors.start_state.size)
+        self.table = PredictedLegs((side * side, side), tensors.start_state.size)  # p * side + a
+        self.after = PredictedLegs((1, side), tensors.start_state.size)  # rows: trie nodes
         self._synced = 0  # computed entries the table's start states account for
         self.fitted_on = -1  # computed entries the model was fitted to
         # the deepest computed chain (of 2 tasks or more, its leg solved) ending at each task, the
