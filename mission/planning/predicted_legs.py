@@ -1,11 +1,27 @@
-"""The learned estimate's table of predicted legs (docs/method.md, section 4.4): per row (a start
-state: a table row (p, a) or a prefix-trie node) and target task, the predicted reward, the
-optimistic bonus (narrow and wide), the TOA with its standard deviation, and the arrival state.
+"""Predicted legs (docs/method.md, sections 4.3 and 4.4): one leg's `Prediction`, and the learned
+estimate's table of them (`PredictedLegs`): per row (a start state: a table row (p, a) or a
+prefix-trie node) and target task, the predicted reward, the optimistic bonus (narrow and wide),
+the TOA with its standard deviation, and the arrival state.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The prediction of a chain's last leg."""
+
+    state: np.ndarray  # predicted arrival state (nx,)
+    reward: float  # predicted reward of the leg
+    toa: float  # predicted TOA [s]
+    source: str  # "computed", "deeper", "lower", "geometric" or "learned"
+    chain: tuple[int, ...]  # the chain that supplied it (the asked-for chain for an estimate)
+    toa_std: float = 0.0  # the learned estimate's standard deviation of the TOA [s]
+    scale: float = 1.0  # the calibration factor toa_std includes (LearnedEstimate.observe)
 
 
 class PredictedLegs:

@@ -37,7 +37,9 @@ import numpy as np
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
 from mission.planning.chain_store import ChainStore, leg_value
-from mission.planning.estimates import GeometricEstimate, LearnedEstimate, Prediction
+from mission.planning.estimates import LearnedEstimate
+from mission.planning.geometric_estimate import GeometricEstimate
+from mission.planning.predicted_legs import Prediction
 
 DENSE_CELLS_LIMIT = 20_000_000  # largest dense view built: 160 MB of float64 rewards
 

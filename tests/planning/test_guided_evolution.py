@@ -86,7 +86,8 @@ def test_the_uncertainty_is_calibrated_on_the_errors_of_the_model_as_fitted_now(
     next fit's calibration: a layout's context uncertainty was scaled 57x that way for the whole
     run. A refit keeps the last scale only until its own predictions have MIN_CALIBRATION errors
     (so the next bound is not on deviations known to be too narrow); then its errors alone count."""
-    from mission.planning.estimates import MIN_CALIBRATION, Prediction
+    from mission.planning.estimates import MIN_CALIBRATION
+    from mission.planning.predicted_legs import Prediction
 
     tensors = _learned_tensors(6, 12)
     estimate = tensors.estimate
