@@ -281,6 +281,40 @@ class LearnedEstimate:
             rewards[rows, exact[rows]] = first[node[rows], sequences[rows, exact[rows]]]
         return np.where(np.arange(n)[None, :] < exact[:, None], values, rewards)
 
+    # --- the GA's incremental move scores (mission.planning.rewards, moves) ------------------
+    @property
+    def windowed(self) -> bool:
+        """The legs after a plan's first unsolved one read the table [p, a, b], their last three
+        tasks: a window when K >= 2 (K = 1 windows are two tasks)."""
+        return self.tensors.order >= 2
+
+    def window_rewards(self, windows, *, optimistic: bool = False, wide: bool = False):
+        """(N,) the table's rewards of legs whose last K + 1 tasks are the rows of `windows`."""
+        self.sync()
+        side = self.tensors.num_tasks + 1
+        windows = np.asarray(windows, dtype=np.intp)[:, -3:]
+        cells = (windows[:, 0] * side + windows[:, 1]) * side + windows[:, 2]
+        return self.table.rewards(optimistic, wide).ravel()[cells]
+
+    def context_flags(self, windows) -> None:
+        """None: no leg after the leading ones reads more than its window (`prefix_legs`)."""
+        return None
+
+    def prefix_legs(self, sequences) -> np.ndarray:
+        """(P,) each plan's leading legs that read more than their window: the exact ones and
+        the first unsolved one (predicted from the exact prefix's arrival)."""
+        exact = self.prefixes.walk(sequences)[0]
+        return np.minimum(exact + 1, np.shape(sequences)[1])
+
+    def leading_legs(self, sequences, rows, positions, tasks, **rewards) -> np.ndarray:
+        """The first unsolved leg of a plan that keeps the first `positions` tasks of
+        `sequences[rows]` and then flies to `tasks` (`PrefixIndex.leading_legs`)."""
+        self.sync()
+        first_legs = self.after.rewards(
+            rewards.get("optimistic", False), rewards.get("wide", False)
+        )
+        return self.prefixes.leading_legs(sequences, rows, positions, tasks, first_legs)
+
     def predict_in_plan(self, sequence, j: int):
         """The prediction of leg j of a plan, by the rule `leg_rewards` scores it with."""
         self.sync()  # the legs from chains computed since the last read

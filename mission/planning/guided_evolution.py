@@ -55,6 +55,26 @@ class OptimisticRewards:
     def leg_rewards(self, sequences: np.ndarray) -> np.ndarray:
         return self.tensors.estimate.leg_rewards(sequences, optimistic=True, wide=self.wide)
 
+    # the learned estimate's windows at the optimistic rewards (the GA's incremental move scores)
+    @property
+    def windowed(self) -> bool:
+        return self.tensors.estimate.windowed
+
+    def window_rewards(self, windows: np.ndarray) -> np.ndarray:
+        return self.tensors.estimate.window_rewards(windows, optimistic=True, wide=self.wide)
+
+    def context_flags(self, windows: np.ndarray) -> None:
+        return None
+
+    def prefix_legs(self, sequences: np.ndarray) -> np.ndarray:
+        return self.tensors.estimate.prefix_legs(sequences)
+
+    def leading_legs(self, sequences, rows, positions, tasks) -> np.ndarray:
+        estimate = self.tensors.estimate
+        return estimate.leading_legs(
+            sequences, rows, positions, tasks, optimistic=True, wide=self.wide
+        )
+
     def value(self, sequence) -> float:
         """The optimistic reward of one (partial) plan."""
         return float(self.leg_rewards(np.array([sequence]))[0].sum())

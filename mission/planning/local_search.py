@@ -5,7 +5,8 @@ Every step takes the best of all moves (the first in `neighbourhood` order among
 strictly improves. Two things make it cheaper without changing a choice:
     - on a model with windows (`rewards.has_windows`) a step with enough work scores the moves
       incrementally (`moves.neighbour_scores`) and scores in full only the moves whose score is
-      unknown (a longer stored chain may be read) or within rounding of the best;
+      unknown (a longer stored chain, or a computed prefix, may be read) or within rounding of
+      the best;
     - a climb is deterministic, so one GA run keeps every plan a climb passed through with the
       local optimum it led to (`Climbs`): a later climb reaching such a plan jumps to the end,
       and counts the evaluations the climb would have made.

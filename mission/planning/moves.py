@@ -189,6 +189,10 @@ def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.nd
         unknown, flagged = np.zeros(scores.shape, dtype=bool), np.zeros(legs.shape, dtype=bool)
     else:
         unknown, flagged = _context_flags(model, sequences, move_table(tasks, width + 1), width + 1)
+    reach = model.prefix_legs(sequences) if hasattr(model, "prefix_legs") else None
+    if reach is not None:
+        _leading_legs(model, sequences, reach, table, width, scores, unknown)
+        flagged = flagged | (np.arange(tasks)[None, :] < reach[:, None])
     inconsistent = np.any((legs != forward) & ~flagged, axis=1)  # the model's windows are wrong
     if inconsistent.any():
         warnings.warn(
@@ -209,3 +213,22 @@ def _context_flags(model, sequences, table: MoveTable, width: int):
     flag = lambda windows: model.context_flags(windows).astype(float)  # noqa: E731
     forward, change, _ = _changes(flag, sequences, table, width)
     return (_tail_sums(forward)[:, table.first] + change) > 0.5, forward > 0.5
+
+
+def _leading_legs(model, sequences, reach, table: MoveTable, width: int, scores, unknown) -> None:
+    """In place, the moves whose first change falls among a plan's `reach` leading legs (those
+    that read more than their window, `prefix_legs`): the legs before the change are the plan's,
+    the new leg there is `model.leading_legs` instead of its window's value, and the legs after
+    it read their windows; unknown where `leading_legs` is NaN (later legs may read more)."""
+    row, move = np.nonzero(table.first[None, :] < reach[:, None])
+    if not row.size:
+        return
+    tasks = sequences.shape[1]
+    first = table.first[move]
+    span = first[:, None] + np.arange(1 - width, 1)[None, :]  # the new window's positions
+    old = neighbourhood(tasks)[move[:, None], np.maximum(span, 0)]  # ... in the old plan
+    padded = np.concatenate([sequences, np.zeros((len(sequences), 1), dtype=np.intp)], axis=1)
+    windows = padded[row[:, None], np.where(span >= 0, old, tasks)]
+    value = model.leading_legs(sequences, row, first, windows[:, -1])
+    scores[row, move] += value - model.window_rewards(windows)
+    unknown[row, move] |= np.isnan(value)

@@ -61,9 +61,11 @@ class PrefixIndex:
         entries = self.tensors.entries
         self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]])
 
-    def walk(self, sequences: np.ndarray):
+    def walk(self, sequences: np.ndarray, *, nodes: bool = False):
         """For (P, n) plans: (exact (P,) leading legs whose prefix is computed, node (P,) of that
-        prefix, values (P, n) the exact rewards of those legs, 0 elsewhere)."""
+        prefix, values (P, n) the exact rewards of those legs, 0 elsewhere); with `nodes`, node
+        is (P, n + 1) instead: the node of each plan's prefix of every length up to `exact`
+        (the sink beyond)."""
         self.update()
         sequences = np.asarray(sequences, dtype=np.intp)
         count, n = sequences.shape
@@ -71,6 +73,9 @@ class PrefixIndex:
         exact = np.zeros(count, dtype=np.intp)
         values = np.zeros((count, n))
         sink, child = self.sink, self._child
+        path = np.full((count, n + 1), sink, dtype=np.intp) if nodes else None
+        if nodes:
+            path[:, 0] = 0
         alive = np.ones(count, dtype=bool)
         for j in range(n):
             step = child[node, sequences[:, j]]
@@ -80,4 +85,17 @@ class PrefixIndex:
             node = np.where(alive, step, node)
             values[:, j] = np.where(alive, self.values[np.minimum(step, sink - 1)], 0.0)
             exact += alive
-        return exact, node, values
+            if nodes:
+                path[:, j + 1] = np.where(alive, step, sink)
+        return exact, (path if nodes else node), values
+
+    def leading_legs(self, sequences, rows, positions, tasks, first_legs: np.ndarray):
+        """The learned estimate's value of a leg to `tasks[i]` at `positions[i]` of plan
+        `sequences[rows[i]]` after that plan's first `positions[i]` tasks, a computed prefix
+        (positions[i] <= its exact legs): `first_legs[node, task]`, the leg predicted from the
+        prefix's arrival; NaN where the prefix through the new task is computed too (later legs
+        may then be exact: score that plan in full)."""
+        _, path, _ = self.walk(sequences, nodes=True)
+        node = path[rows, positions]
+        values = first_legs[node, tasks]
+        return np.where(self._child[node, tasks] == self.sink, values, np.nan)

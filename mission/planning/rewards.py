@@ -17,8 +17,12 @@ incrementally (`mission.planning.moves`, docs/method.md 13.3): ``window_rewards(
 the reward of a leg whose last K + 1 tasks are a row of ``windows`` (N, K + 1) (zero-padded at the
 front for the first K legs), and ``context_flags(windows) -> (N,) bool | None``, True where a leg
 whose last K + 2 tasks are a row of ``windows`` (N, K + 2) may be worth something else (None: no
-leg ever is). Where a leg is not flagged, ``leg_rewards`` must give its window's value; the climb
-checks this on every plan it scores and falls back to full scoring where it does not hold.
+leg ever is). A model whose first legs read the whole prefix (the learned estimate, from the
+arrival it predicts) adds ``prefix_legs(sequences) -> (P,)``, how many leading legs of each plan do,
+and ``leading_legs(sequences, rows, positions, tasks) -> (N,)``, the leg to ``tasks[i]`` after the
+first ``positions[i]`` tasks of plan ``rows[i]`` (NaN: unknown). Where a leg is not flagged,
+``leg_rewards`` must give its window's value; the climb checks this on every plan it scores and
+falls back to full scoring where it does not hold.
 
 The optimisers that use these models: `mission.planning.genetic` (a permutation genetic
 algorithm, any ``M``) and `mission.planning.exact` (dynamic programming, ``M <= 14``, and

@@ -200,21 +200,30 @@ class EffectivenessTensors:
             return self.estimate.leg_rewards(sequences)
         return self.store.leg_rewards(sequences)
 
+    # The legs' windows, for the GA's incremental move scores (rewards.has_windows, moves): the
+    # chain store's rules 2-4 (rule 1 flagged by `context_flags`) with the geometric estimate;
+    # with the learned one, its table beyond each plan's leading legs (`prefix_legs`).
+    @property
+    def _windows(self):
+        return self.estimate if self.estimate.carries_state else self.store
+
     @property
     def windowed(self) -> bool:
-        """Whether each leg reads its window only (rules 2-4, rule 1 flagged by `context_flags`):
-        so with the geometric estimate; the learned estimate's legs read their whole prefix (the
-        arrival it predicts from), so the GA scores every move in full (rewards.has_windows)."""
-        return not self.estimate.carries_state
+        return getattr(self._windows, "windowed", True)
 
     def window_rewards(self, windows: np.ndarray) -> np.ndarray:
-        """Rules 2-4 of the legs read by their window alone (`ChainStore.window_rewards`): with
-        `context_flags`, what lets the GA score its moves incrementally (rewards.has_windows)."""
-        return self.store.window_rewards(windows)
+        return self._windows.window_rewards(windows)
 
     def context_flags(self, windows: np.ndarray) -> np.ndarray | None:
-        """Where a leg may read more than its window (`ChainStore.context_flags`)."""
-        return self.store.context_flags(windows)
+        return self._windows.context_flags(windows)
+
+    def prefix_legs(self, sequences: np.ndarray) -> np.ndarray | None:
+        """(P,) leading legs of each plan that read more than their window (None: none)."""
+        windows = self._windows
+        return windows.prefix_legs(sequences) if hasattr(windows, "prefix_legs") else None
+
+    def leading_legs(self, sequences, rows, positions, tasks) -> np.ndarray:
+        return self.estimate.leading_legs(sequences, rows, positions, tasks)
 
     def refit_estimate(self) -> None:
         """Refits the estimate to the legs computed so far (the evolution calls it once per

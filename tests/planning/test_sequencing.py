@@ -10,6 +10,7 @@ from mission.planning import local_search
 from mission.planning.chain_store import ChainStore
 from mission.planning.exact import brute_force, dynamic_programming
 from mission.planning.genetic import genetic_algorithm
+from mission.planning.guided_evolution import OptimisticRewards
 from mission.planning.moves import neighbour_scores, neighbourhood
 from mission.planning.rewards import (
     DenseLegRewards,
@@ -18,6 +19,7 @@ from mission.planning.rewards import (
     sequence_rewards,
     total_rewards,
 )
+from tests.planning.test_guided_evolution import _learned_tensors
 
 
 def random_weights(tasks: int, order: int, seed: int) -> np.ndarray:
@@ -301,20 +303,49 @@ def near_plans(store: ChainStore, rng, count: int) -> np.ndarray:
     return np.array(plans, dtype=np.intp)
 
 
+def learned_plans(tensors, rng, count: int) -> np.ndarray:
+    """Random plans, and every longest computed chain completed at random (plans whose leading
+    legs read their computed prefix: the moves there read more than their window)."""
+    tasks = tensors.num_tasks
+    plans = [rng.permutation(tasks) + 1 for _ in range(count)]
+    chains = tensors.entries
+    for chain in [c for c in chains if not any(d[: len(c)] == c != d for d in chains)]:
+        rest = [t for t in rng.permutation(tasks) + 1 if t not in chain]
+        plans.append(np.array(list(chain) + rest))
+    return np.array(plans, dtype=np.intp)
+
+
+def model_and_plans(kind: str, tasks: int, order: int, seed: int, count: int):
+    """A leg-reward model of each kind the GA scores incrementally, and plans to move from:
+    dense weights, a chain store, the learned estimate (as the evolution's tensors) and its
+    optimistic bound (narrow and wide, as the guided evolution's GA runs)."""
+    rng = np.random.default_rng(seed)
+    if kind == "dense":
+        model = DenseLegRewards(random_weights(tasks, order, seed=seed))
+        return model, np.array([rng.permutation(tasks) + 1 for _ in range(count)])
+    if kind == "store":
+        model = random_store(tasks, order, seed=seed)
+        return model, near_plans(model, rng, count)
+    tensors = _learned_tensors(tasks, computed=tasks + 5, seed=seed)  # order 2
+    model = {
+        "learned": tensors,
+        "optimistic": OptimisticRewards(tensors),
+        "wide": OptimisticRewards(tensors, wide=True),
+    }[kind]
+    return model, learned_plans(tensors, rng, count)
+
+
 @pytest.mark.parametrize(
-    ("order", "kind"), [(1, "dense"), (2, "dense"), (3, "dense"), (1, "store"), (2, "store")]
+    ("order", "kind"),
+    [(1, "dense"), (2, "dense"), (3, "dense"), (1, "store"), (2, "store")]
+    + [(2, "learned"), (2, "optimistic"), (2, "wide")],
 )
 def test_incremental_move_scores_are_the_full_scores(order, kind):
     """Every move's incremental score is within its tolerance of scoring the new plan in full,
-    except the moves flagged unknown (a longer stored chain may be read); on the stores, some
-    moves are flagged and far more are not."""
-    tasks, rng = 9, np.random.default_rng(order)
-    if kind == "dense":
-        model = DenseLegRewards(random_weights(tasks, order, seed=order))
-        plans = np.array([rng.permutation(tasks) + 1 for _ in range(12)])
-    else:
-        model = random_store(tasks, order, seed=order)
-        plans = near_plans(model, rng, 12)
+    except the moves flagged unknown (a longer stored chain, or a computed prefix, may be read);
+    on the stores and the learned estimate some moves are flagged and far more are not."""
+    tasks = 9
+    model, plans = model_and_plans(kind, tasks, order, seed=order, count=12)
     moves = neighbourhood(tasks)
     legs = model.leg_rewards(plans)
     scores, unknown, tolerance = neighbour_scores(model, plans, legs.sum(axis=1), legs)
@@ -322,12 +353,13 @@ def test_incremental_move_scores_are_the_full_scores(order, kind):
     error = np.where(unknown, 0.0, np.abs(scores - full))
     assert np.all(error <= tolerance[:, None]), error.max()
     assert 0 < tolerance.max() < 1e-4
-    if kind == "store":
+    if kind == "dense":
+        assert not unknown.any()
+    else:
         assert unknown.any() and not unknown.all()
+    if kind == "store":
         wrong = np.abs(scores - full) > tolerance[:, None]
         assert wrong.any() and np.all(unknown[wrong])  # the flags catch every long-chain read
-    else:
-        assert not unknown.any()
 
 
 def reference_climb(model, plan: np.ndarray) -> tuple[np.ndarray, float, int]:
@@ -344,16 +376,11 @@ def reference_climb(model, plan: np.ndarray) -> tuple[np.ndarray, float, int]:
         plan, score = neighbours[best], scores[best]
 
 
-@pytest.mark.parametrize("kind", ["dense", "store"])
+@pytest.mark.parametrize("kind", ["dense", "store", "learned", "optimistic", "wide"])
 def test_climbs_make_the_reference_climbs_choices_and_remember_them(kind, monkeypatch):
     monkeypatch.setattr(local_search, "INCREMENTAL_WORK", 0)  # every step incremental
-    tasks, rng = 10, np.random.default_rng(9)
-    if kind == "dense":
-        model = DenseLegRewards(random_weights(tasks, 2, seed=9))
-        plans = np.array([rng.permutation(tasks) + 1 for _ in range(6)])
-    else:
-        model = random_store(tasks, 2, seed=9)
-        plans = near_plans(model, rng, 4)
+    tasks = 10
+    model, plans = model_and_plans(kind, tasks, 2, seed=9, count=6)
     climbs = local_search.Climbs(model, neighbourhood(tasks))
     expected = [reference_climb(model, plan) for plan in plans]
     for _ in range(2):  # the second time every climb is remembered
@@ -364,13 +391,10 @@ def test_climbs_make_the_reference_climbs_choices_and_remember_them(kind, monkey
     assert len(climbs.memo) >= len(plans)
 
 
-@pytest.mark.parametrize("kind", ["dense", "store"])
+@pytest.mark.parametrize("kind", ["dense", "store", "learned", "wide"])
 def test_the_ga_gives_the_same_result_with_incremental_and_full_scoring(kind, monkeypatch):
-    model = (
-        DenseLegRewards(random_weights(12, 2, seed=4))
-        if kind == "dense"
-        else random_store(12, 2, 4)
-    )
+    tasks = 12 if kind in ("dense", "store") else 10  # the learned estimate on table1's 10 tasks
+    model, _ = model_and_plans(kind, tasks, 2, seed=4, count=0)
     monkeypatch.setattr(local_search, "INCREMENTAL_WORK", 0)
     incremental = genetic_algorithm(model, seed=2, generations=40)
     monkeypatch.setattr(local_search, "INCREMENTAL_WORK", np.inf)
