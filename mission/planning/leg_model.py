@@ -3,7 +3,7 @@ and its arrival state, predicted from the legs solved so far in the planning run
 
 Features of a leg (start state x0 -> capture of target p_WT), all in the frame of the straight
 line from the start to the capture point, asked of the vehicle where the vehicles differ
-(`heading_towards`, `capture_pose`, `attitude_change`, `position`):
+(`headings_towards`, `capture_poses`, `attitude_changes`, `position`, for all legs at once):
     sqrt(L)      L the length of the path around the keep-outs (mission.planning.leg_geometry);
                  the energy-time optimum of a rest-to-rest transfer has TOA ~ sqrt(L)
     detour       L minus the straight length
@@ -56,14 +56,14 @@ class LegFeatures:
         targets = np.atleast_2d(np.asarray(targets, float))
         nq = vehicle.num_positions
         p0 = vehicle.position(starts)
-        aim = self._capture_points(p0, targets)
-        first = keep_out_paths(p0, aim, self.keep_outs)
-        headings = [vehicle.heading_towards(w, t) for w, t in zip(first.waypoint, targets)]
-        q_arrival = np.array([vehicle.capture_pose(t, h) for t, h in zip(targets, headings)])
-        paths = keep_out_paths(p0, vehicle.position(q_arrival), self.keep_outs)
-        turn = np.array(
-            [np.linalg.norm(vehicle.attitude_change(x[:nq], h)) for x, h in zip(starts, headings)]
+        aim = vehicle.position(
+            vehicle.capture_poses(targets, vehicle.headings_towards(p0, targets))
         )
+        first = keep_out_paths(p0, aim, self.keep_outs)
+        headings = vehicle.headings_towards(first.waypoint, targets)
+        q_arrival = vehicle.capture_poses(targets, headings)
+        paths = keep_out_paths(p0, vehicle.position(q_arrival), self.keep_outs)
+        turn = np.linalg.norm(vehicle.attitude_changes(starts[:, :nq], headings), axis=1)
         line = vehicle.position(q_arrival) - p0
         direction = line / np.maximum(np.linalg.norm(line, axis=1), 1e-9)[:, None]
         velocity = starts[:, nq : nq + vehicle.position_dims]
@@ -83,13 +83,6 @@ class LegFeatures:
         )
         arrival = np.hstack([q_arrival, np.zeros((len(starts), vehicle.num_velocities))])
         return features, arrival
-
-    def _capture_points(self, p0: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        vehicle = self.vehicle
-        poses = [
-            vehicle.capture_pose(t, vehicle.heading_towards(p, t)) for p, t in zip(p0, targets)
-        ]
-        return vehicle.position(np.array(poses))
 
 
 @dataclass(frozen=True)

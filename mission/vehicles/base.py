@@ -169,3 +169,17 @@ class Vehicle(abc.ABC):
     @abc.abstractmethod
     def capture_pose(self, p_WT, heading) -> np.ndarray:
         """q at capture with the line of sight along `heading`, at d_cap from the target."""
+
+    # The same three for N legs at once, headings as (N, h) arrays (the learned leg model
+    # featurises every leg of its table at each refit); each row equals the one-leg method's.
+    @abc.abstractmethod
+    def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        """(N, h) `heading_towards` of the rows of (N, d) p_from and p_WT."""
+
+    @abc.abstractmethod
+    def attitude_changes(self, q_from: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, a) `attitude_change` of the rows of (N, nq) q_from and (N, h) headings."""
+
+    @abc.abstractmethod
+    def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, nq) `capture_pose` of the rows of (N, d) p_WT and (N, h) headings."""

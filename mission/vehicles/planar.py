@@ -201,3 +201,16 @@ class PlanarVehicle(Vehicle):
         reach = self.mount_offset + self.capture_distance
         direction = np.array([math.cos(heading), math.sin(heading)])
         return np.array([*(np.asarray(p_WT) - reach * direction), heading])
+
+    def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:, :2]
+        return np.arctan2(d[:, 1], d[:, 0])[:, None]
+
+    def attitude_changes(self, q_from: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        return wrap_angle(headings[:, :1] - np.asarray(q_from, float)[:, 2:3])
+
+    def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        reach = self.mount_offset + self.capture_distance
+        heading = headings[:, 0]
+        direction = np.column_stack([np.cos(heading), np.sin(heading)])
+        return np.column_stack([np.asarray(p_WT, float) - reach * direction, heading])

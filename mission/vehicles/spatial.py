@@ -194,3 +194,28 @@ class SpatialVehicle(Vehicle):
         )
         reach = self.mount_offset + self.capture_distance
         return np.array([*(np.asarray(p_WT, float) - reach * direction), 0.0, pitch, yaw])
+
+    def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:, :3]
+        across = np.fromiter(map(math.hypot, d[:, 0], d[:, 1]), float, len(d))  # as rounded above
+        limit = self.tilt - PITCH_MARGIN
+        pitch = np.clip(-np.arctan2(d[:, 2], across), -limit, limit)
+        return np.column_stack([np.arctan2(d[:, 1], d[:, 0]), pitch])
+
+    def attitude_changes(self, q_from: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        yaw, pitch = headings[:, 0], headings[:, 1]
+        roll0, pitch0, yaw0 = np.asarray(q_from, float)[:, 3:6].T
+        turn = wrap_angle(yaw - yaw0)
+        turn = np.where(
+            np.abs(yaw0 + turn) > 2 * math.pi, turn - np.copysign(2 * math.pi, turn), turn
+        )
+        return np.column_stack([-roll0, pitch - pitch0, turn])
+
+    def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        yaw, pitch = headings[:, 0], headings[:, 1]
+        direction = np.column_stack(
+            [np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)]
+        )
+        reach = self.mount_offset + self.capture_distance
+        p = np.asarray(p_WT, float) - reach * direction
+        return np.column_stack([p, np.zeros(len(p)), pitch, yaw])
