@@ -67,8 +67,9 @@ class LearnedEstimate:
         # [s] the TOA spread across histories (`context_spread`), in the wide optimistic rewards
         self.context_spread = 0.0
         geometric = self.geometric.table()  # [a, b], the first plan's (the non-tensor plan)
-        self.table.mean[:] = np.tile(geometric, (side, 1))
-        self.after.mean[0] = geometric[0]
+        with self.table.writing(), self.after.writing():
+            self.table.mean[:] = np.tile(geometric, (side, 1))
+            self.after.mean[0] = geometric[0]
 
     # --- fitting -----------------------------------------------------------------------------
     def refit(self) -> bool:
@@ -98,8 +99,9 @@ class LearnedEstimate:
         if self.after.mean.shape[0] < len(self.prefixes.chains):
             self.after.grow(len(self.prefixes.chains))
         if not self.model.fitted:  # the geometric estimate of the legs from the new chains
-            for node in new:
-                self.after.mean[node] = self.table.mean[self.prefixes.chains[node][-1]]
+            with self.after.writing():
+                for node in new:
+                    self.after.mean[node] = self.table.mean[self.prefixes.chains[node][-1]]
             return
         nodes = list(nodes) if nodes is not None else new
         side = self.tensors.num_tasks + 1
@@ -127,10 +129,11 @@ class LearnedEstimate:
         reward = self.tensors.scenario.reward
         mean = reward.R * np.exp(-reward.alpha * toa)
         rows = np.asarray(rows)
-        legs.toa[rows, 1:], legs.std[rows, 1:] = toa, std
-        legs.mean[rows, 1:], legs.bonus[rows, 1:] = mean, self._bonus(toa, std, mean)
-        legs.wide_bonus[rows, 1:] = self._wide_bonus(legs, toa, std, mean)
-        legs.arrival[rows, 1:] = prediction.arrival.reshape(len(rows), side - 1, -1)
+        with legs.writing():
+            legs.toa[rows, 1:], legs.std[rows, 1:] = toa, std
+            legs.mean[rows, 1:], legs.bonus[rows, 1:] = mean, self._bonus(toa, std, mean)
+            legs.wide_bonus[rows, 1:] = self._wide_bonus(legs, toa, std, mean)
+            legs.arrival[rows, 1:] = prediction.arrival.reshape(len(rows), side - 1, -1)
 
     def _bonus(self, toa: np.ndarray, std: np.ndarray, mean: np.ndarray) -> np.ndarray:
         """Optimistic minus predicted reward: the TOA lowered by `optimism` deviations."""
@@ -236,9 +239,10 @@ class LearnedEstimate:
         scale = max(1.0, float(np.quantile(z, COVERAGE)))
         if scale != self.scales[kind]:
             legs = self.after if kind == "learned" else self.table
-            legs.std *= scale / self.scales[kind]
-            legs.bonus = self._bonus(legs.toa, legs.std, legs.mean)
-            legs.wide_bonus = self._wide_bonus(legs, legs.toa, legs.std, legs.mean)
+            with legs.writing():
+                legs.std *= scale / self.scales[kind]
+                legs.bonus = self._bonus(legs.toa, legs.std, legs.mean)
+                legs.wide_bonus = self._wide_bonus(legs, legs.toa, legs.std, legs.mean)
             self.scales[kind] = scale
 
     def error_summary(self) -> dict:

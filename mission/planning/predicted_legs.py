@@ -6,9 +6,12 @@ the TOA with its standard deviation, and the arrival state.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
+
+FIELDS = ("mean", "bonus", "wide_bonus", "toa", "std", "arrival")
 
 
 @dataclass(frozen=True)
@@ -25,7 +28,10 @@ class Prediction:
 
 
 class PredictedLegs:
-    """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival."""
+    """Predicted legs by row (a start state) and target: rewards, bonus, TOA, arrival.
+
+    The arrays are read-only outside `writing()`, so that the optimistic rewards the GA reads at
+    every climb step (`rewards`) are summed once per change, not once per read."""
 
     def __init__(self, shape: tuple[int, int], state_size: int):
         self.mean = np.zeros(shape)  # predicted rewards
@@ -34,14 +40,36 @@ class PredictedLegs:
         self.toa = np.zeros(shape)  # [s]
         self.std = np.zeros(shape)  # [s]
         self.arrival = np.zeros(shape + (state_size,))
+        self._optimistic: dict[bool, np.ndarray] = {}  # wide -> mean + bonus
+        self._lock()
 
     def rewards(self, optimistic: bool, wide: bool = False) -> np.ndarray:
         if not optimistic:
             return self.mean
-        return self.mean + (self.wide_bonus if wide else self.bonus)
+        if wide not in self._optimistic:
+            total = self.mean + (self.wide_bonus if wide else self.bonus)
+            total.flags.writeable = False
+            self._optimistic[wide] = total
+        return self._optimistic[wide]
+
+    @contextlib.contextmanager
+    def writing(self):
+        """The arrays writable (or replaceable) inside the block; the sums recomputed after."""
+        for name in FIELDS:
+            getattr(self, name).flags.writeable = True
+        try:
+            yield self
+        finally:
+            self._optimistic.clear()
+            self._lock()
+
+    def _lock(self) -> None:
+        for name in FIELDS:
+            getattr(self, name).flags.writeable = False
 
     def grow(self, rows: int) -> None:
         extra = rows - self.mean.shape[0]
-        for name in ("mean", "bonus", "wide_bonus", "toa", "std", "arrival"):
-            array = getattr(self, name)
-            setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))
+        with self.writing():
+            for name in FIELDS:
+                array = getattr(self, name)
+                setattr(self, name, np.concatenate([array, np.zeros((extra,) + array.shape[1:])]))
