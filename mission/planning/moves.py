@@ -141,12 +141,14 @@ def _changes(values, sequences, table: MoveTable, width: int):
     (rows, moves), and a bound on the magnitudes summed (rows,), for the rounding bound."""
     rows, tasks = sequences.shape
     padded = np.concatenate([sequences, np.zeros((rows, 1), dtype=np.intp)], axis=1)  # M: pad
-    every = values(padded[:, table.positions].reshape(-1, width)).reshape(rows, -1)
+    # `take` on flat or axis-1 indices: the same values as fancy indexing, several times faster
+    flat = (np.arange(rows)[:, None] * (tasks + 1) + table.positions.ravel()[None, :]).ravel()
+    every = values(padded.ravel().take(flat).reshape(-1, width)).reshape(rows, -1)
     forward, backward = every[:, :tasks], every[:, tasks : table.backward_end]
     explicit = np.concatenate([every[:, table.backward_end :], np.zeros((rows, 1))], axis=1)
     change = _run_sums(forward, table.forward) + _run_sums(backward, table.backward)
     for column in table.explicit.T:  # a few columns: faster than a reduction over them
-        change += explicit[:, column]
+        change += explicit.take(column, axis=1)
     bound = np.abs(every).max(axis=1) * (2 * tasks + table.explicit.shape[1])
     return forward, change, bound
 
@@ -157,7 +159,7 @@ def _run_sums(values: np.ndarray, runs) -> np.ndarray:
     prefix = np.concatenate([np.zeros((len(values), 1)), np.cumsum(values, axis=1)], axis=1)
     total = np.zeros((len(values), len(starts)))
     for start, stop, sign in zip(starts.T, stops.T, signs.T):
-        total += (prefix[:, stop] - prefix[:, start]) * sign
+        total += (prefix.take(stop, axis=1) - prefix.take(start, axis=1)) * sign
     return total
 
 
@@ -184,7 +186,7 @@ def neighbour_scores(model, sequences, fitness, legs) -> tuple[np.ndarray, np.nd
     table = move_table(tasks, width)
     forward, change, scale = _changes(model.window_rewards, sequences, table, width)
     corrections = _tail_sums(legs - forward)  # rule 1 in the plan's legs, from `first` on
-    scores = fitness[:, None] + change - corrections[:, table.first]
+    scores = fitness[:, None] + change - corrections.take(table.first, axis=1)
     if model.context_flags(np.zeros((0, width + 1), dtype=np.intp)) is None:
         unknown, flagged = np.zeros(scores.shape, dtype=bool), np.zeros(legs.shape, dtype=bool)
     else:
