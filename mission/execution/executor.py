@@ -230,6 +230,9 @@ class DaskExecutor(_Closing):
                 )
             try:
                 self._client = Client(self._cluster)
+                from mission.execution.dask_logs import QuietHeartbeats
+
+                self._client.register_plugin(QuietHeartbeats())  # no traceback at shutdown
             except BaseException:  # interrupted, or the scheduler unreachable: no orphans
                 self._cluster.close(timeout=STOP_TIMEOUT)
                 raise

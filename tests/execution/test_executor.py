@@ -169,3 +169,31 @@ def test_closing_after_a_map_left_early_stops_the_busy_workers_at_once(make):
         started = time.monotonic()
     assert time.monotonic() - started < 30  # not the 600 s the busy workers had left
     assert not alive(workers)
+
+
+def _log_on_worker(messages: list[str]) -> str:
+    """Logs each message at ERROR on the worker's `distributed.worker` logger; returns what a
+    handler there received."""
+    import io
+    import logging
+
+    logger, stream = logging.getLogger("distributed.worker"), io.StringIO()
+    handler = logging.StreamHandler(stream)
+    logger.addHandler(handler)
+    try:
+        for message in messages:
+            logger.error(message)
+    finally:
+        logger.removeHandler(handler)
+    return stream.getvalue()
+
+
+def test_local_cluster_workers_drop_only_the_shutdown_heartbeat_failure():
+    """The heartbeat race of a shutdown logs no traceback after `mission: interrupted`
+    (mission/execution/dask_logs.py); every other worker error is still logged."""
+    heartbeat = "Failed to communicate with scheduler during heartbeat."
+    with DaskExecutor(None, 2) as executor:
+        received = executor.client.run(_log_on_worker, [heartbeat, "a task failed"])
+    assert len(received) == 2
+    for text in received.values():
+        assert text.splitlines() == ["a task failed"]
