@@ -27,7 +27,5 @@ class QuietHeartbeats(WorkerPlugin):
 
     idempotent = True
 
-    def setup(self, worker) -> None:
-        logger = logging.getLogger("distributed.worker")
-        if not any(isinstance(f, _DropHeartbeatFailures) for f in logger.filters):
-            logger.addFilter(_DropHeartbeatFailures())
+    def setup(self, worker) -> None:  # once per worker process (`idempotent`: registered once)
+        logging.getLogger("distributed.worker").addFilter(_DropHeartbeatFailures())

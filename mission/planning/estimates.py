@@ -310,13 +310,13 @@ class LearnedEstimate:
         exact = self.prefixes.walk(sequences)[0]
         return np.minimum(exact + 1, np.shape(sequences)[1])
 
-    def leading_legs(self, sequences, rows, positions, tasks, **rewards) -> np.ndarray:
+    def leading_legs(
+        self, sequences, rows, positions, tasks, *, optimistic: bool = False, wide: bool = False
+    ) -> np.ndarray:
         """The first unsolved leg of a plan that keeps the first `positions` tasks of
         `sequences[rows]` and then flies to `tasks` (`PrefixIndex.leading_legs`)."""
         self.sync()
-        first_legs = self.after.rewards(
-            rewards.get("optimistic", False), rewards.get("wide", False)
-        )
+        first_legs = self.after.rewards(optimistic, wide)
         return self.prefixes.leading_legs(sequences, rows, positions, tasks, first_legs)
 
     def predict_in_plan(self, sequence, j: int):

@@ -64,7 +64,7 @@ class OptimisticRewards:
         return self.tensors.estimate.window_rewards(windows, optimistic=True, wide=self.wide)
 
     def context_flags(self, windows: np.ndarray) -> None:
-        return None
+        return self.tensors.estimate.context_flags(windows)
 
     def prefix_legs(self, sequences: np.ndarray) -> np.ndarray:
         return self.tensors.estimate.prefix_legs(sequences)

@@ -223,7 +223,7 @@ class EffectivenessTensors:
         return windows.prefix_legs(sequences) if hasattr(windows, "prefix_legs") else None
 
     def leading_legs(self, sequences, rows, positions, tasks) -> np.ndarray:
-        return self.estimate.leading_legs(sequences, rows, positions, tasks)
+        return self._windows.leading_legs(sequences, rows, positions, tasks)
 
     def refit_estimate(self) -> None:
         """Refits the estimate to the legs computed so far (the evolution calls it once per

@@ -34,6 +34,11 @@ def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
     return -((-angle + math.pi) % (2 * math.pi) - math.pi)
 
 
+def one_row(value) -> np.ndarray:
+    """A vector (or a scalar heading) as the single row of a batch: (1, n) floats."""
+    return np.atleast_2d(np.asarray(value, float))
+
+
 class Vehicle(abc.ABC):
     """What the solver, planner and diagrams need of a vehicle. Implementations are frozen
     dataclasses built from a scenario (`from_scenario`)."""
@@ -171,7 +176,8 @@ class Vehicle(abc.ABC):
         """q at capture with the line of sight along `heading`, at d_cap from the target."""
 
     # The same three for N legs at once, headings as (N, h) arrays (the learned leg model
-    # featurises every leg of its table at each refit); each row equals the one-leg method's.
+    # featurises every leg of its table at each refit); the vehicles define the one-leg methods
+    # as these on one row (`one_row`), so the two never differ.
     @abc.abstractmethod
     def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
         """(N, h) `heading_towards` of the rows of (N, d) p_from and p_WT."""

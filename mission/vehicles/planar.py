@@ -17,7 +17,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from mission.scenario.types import Scenario
-from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.base_coordinates import joints_between
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
@@ -182,8 +182,9 @@ class PlanarVehicle(Vehicle):
     def arrival_residual(self, p_WT: np.ndarray, count: int):
         return ArrivalResidual(self, p_WT, count)
 
+    # One leg's capture geometry is the batched geometry (below) of one row: one source.
     def heading_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> float:
-        return math.atan2(p_WT[1] - p_from[1], p_WT[0] - p_from[0])
+        return float(self.headings_towards(one_row(p_from), one_row(p_WT))[0, 0])
 
     def candidate_headings(self, p_from, p_WT, turn: int = 0):
         """The heading towards the target rotated by turn x 30 deg, then the other 30-deg turns."""
@@ -193,23 +194,23 @@ class PlanarVehicle(Vehicle):
             yield wrap_angle(base + math.radians(offset))
 
     def attitude_change(self, q_from: np.ndarray, heading: float) -> np.ndarray:
-        """The turn [rad] from q_from's attitude to the heading, wrapped to (-pi, pi]."""
-        return np.array([wrap_angle(heading - q_from[2])])
+        return self.attitude_changes(one_row(q_from), one_row(heading))[0]
 
     def capture_pose(self, p_WT: np.ndarray, heading: float) -> np.ndarray:
-        """q at capture when approaching along `heading`: v_c = r_ct / d_cap points at the target."""
-        reach = self.mount_offset + self.capture_distance
-        direction = np.array([math.cos(heading), math.sin(heading)])
-        return np.array([*(np.asarray(p_WT) - reach * direction), heading])
+        return self.capture_poses(one_row(p_WT), one_row(heading))[0]
 
     def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        """(N, 1) headings of the line of sight from p_from to p_WT (rows)."""
         d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:, :2]
         return np.arctan2(d[:, 1], d[:, 0])[:, None]
 
     def attitude_changes(self, q_from: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, 1) turns [rad] from q_from's attitude to the headings, wrapped to (-pi, pi]."""
         return wrap_angle(headings[:, :1] - np.asarray(q_from, float)[:, 2:3])
 
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, 3) q at capture when approaching along the headings: v_c = r_ct / d_cap points at
+        the target."""
         reach = self.mount_offset + self.capture_distance
         heading = headings[:, 0]
         direction = np.column_stack([np.cos(heading), np.sin(heading)])

@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from mission.scenario.types import VEHICLE_DEFAULTS, Scenario
-from mission.vehicles.base import Vehicle, wrap_angle
+from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.constraints import SpatialArrivalResidual
 from mission.vehicles.rigid_body import RigidBodyModel, rotation
 from mission.vehicles.spacecraft_model import ModelSpec
@@ -158,13 +158,10 @@ class SpatialVehicle(Vehicle):
     def arrival_residual(self, p_WT, count: int):
         return SpatialArrivalResidual(self, p_WT, count)
 
+    # One leg's capture geometry is the batched geometry (below) of one row: one source.
     def heading_towards(self, p_from, p_WT) -> tuple[float, float]:
-        """(yaw, pitch) of the line of sight from p_from to p_WT, pitch kept inside the tilt bound."""
-        d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:3]
-        yaw = math.atan2(d[1], d[0])
-        pitch = -math.atan2(d[2], math.hypot(d[0], d[1]))
-        limit = self.tilt - PITCH_MARGIN
-        return yaw, float(np.clip(pitch, -limit, limit))
+        yaw, pitch = self.headings_towards(one_row(p_from), one_row(p_WT))[0]
+        return float(yaw), float(pitch)
 
     def candidate_headings(self, p_from, p_WT, turn: int = 0):
         """The line of sight turned by `turn` x 30 deg in yaw, then other yaw turns, then pitched."""
@@ -177,32 +174,23 @@ class SpatialVehicle(Vehicle):
                 yield wrap_angle(yaw + k * HEADING_STEP), tilted
 
     def attitude_change(self, q_from, heading) -> np.ndarray:
-        """From q_from's [roll, pitch, yaw] to [0, pitch, yaw] of the heading, the shorter way round
-        in yaw (kept within [-2 pi, 2 pi])."""
-        yaw, pitch = heading
-        roll0, pitch0, yaw0 = np.asarray(q_from, float)[3:6]
-        turn = wrap_angle(yaw - yaw0)
-        if abs(yaw0 + turn) > 2 * math.pi:
-            turn -= math.copysign(2 * math.pi, turn)
-        return np.array([-roll0, pitch - pitch0, turn])
+        return self.attitude_changes(one_row(q_from), one_row(heading))[0]
 
     def capture_pose(self, p_WT, heading) -> np.ndarray:
-        """q with v_c along the heading (roll 0), the mount d_cap short of the target."""
-        yaw, pitch = heading
-        direction = np.array(
-            [math.cos(yaw) * math.cos(pitch), math.sin(yaw) * math.cos(pitch), -math.sin(pitch)]
-        )
-        reach = self.mount_offset + self.capture_distance
-        return np.array([*(np.asarray(p_WT, float) - reach * direction), 0.0, pitch, yaw])
+        return self.capture_poses(one_row(p_WT), one_row(heading))[0]
 
     def headings_towards(self, p_from: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
+        """(N, 2) (yaw, pitch) of the lines of sight from p_from to p_WT (rows), pitch kept
+        inside the tilt bound."""
         d = np.asarray(p_WT, float) - np.asarray(p_from, float)[:, :3]
-        across = np.fromiter(map(math.hypot, d[:, 0], d[:, 1]), float, len(d))  # as rounded above
+        across = np.fromiter(map(math.hypot, d[:, 0], d[:, 1]), float, len(d))  # math's rounding
         limit = self.tilt - PITCH_MARGIN
         pitch = np.clip(-np.arctan2(d[:, 2], across), -limit, limit)
         return np.column_stack([np.arctan2(d[:, 1], d[:, 0]), pitch])
 
     def attitude_changes(self, q_from: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, 3) from q_from's [roll, pitch, yaw] to [0, pitch, yaw] of the headings, the
+        shorter way round in yaw (kept within [-2 pi, 2 pi])."""
         yaw, pitch = headings[:, 0], headings[:, 1]
         roll0, pitch0, yaw0 = np.asarray(q_from, float)[:, 3:6].T
         turn = wrap_angle(yaw - yaw0)
@@ -212,6 +200,7 @@ class SpatialVehicle(Vehicle):
         return np.column_stack([-roll0, pitch - pitch0, turn])
 
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """(N, 6) q with v_c along the headings (roll 0), the mount d_cap short of the targets."""
         yaw, pitch = headings[:, 0], headings[:, 1]
         direction = np.column_stack(
             [np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)]
