@@ -29,11 +29,11 @@ a grasp (docs/method.md, section 11):
   (REACH_ITERATIONS times, more while the predicted miss exceeds arm.ik_position_tol, at most
   MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction.
 
-IK solves use IPOPT (never SNOPT). Their seeds come from the arm's geometry, for any number of
-joints (`canonical_grasps`): at every capture the base sits so that the target lies d_cap along
-the body +x axis from the mount, so the grasps of that one point in the base frame, found once per
-planner from sampled arm configurations, start every solve (the base has drifted by millimetres or
-centimetres and turned by degrees since).
+A grasp is first sought by Levenberg-Marquardt on the IK's own cost (`mission.vehicles.grasp_newton`,
+kept only where it meets every constraint of the IK program), else by IPOPT (never SNOPT). The
+seeds come from the arm's geometry, for any number of joints (`canonical_grasps`): at every capture
+the target lies d_cap along the body +x axis from the mount, so the grasps of that one point in the
+base frame, found once per planner, start every solve (the base has drifted and turned since).
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
 from mission.errors import ScenarioError
+from mission.vehicles.grasp_newton import NewtonGrasp
 
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
@@ -129,6 +130,7 @@ class GraspPlanner:
         self.ipopt = IpoptSolver()
         self.axis_attainable = False  # canonical_grasps finds out
         self.seeds, self.axis_attainable = self.canonical_grasps()
+        self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -158,8 +160,8 @@ class GraspPlanner:
         """The arm angles that put the tool on p_WT with the base fixed at `plant_positions`'s.
 
         Tries `initial` (arm angles, e.g. the previous round's grasp) first when given, then each
-        canonical grasp (`seeds`), until IPOPT succeeds; returns the first success, or the
-        failure with the smallest tool error.
+        canonical grasp (`seeds`), until one succeeds; returns the first success, or the failure
+        with the smallest tool error. From each seed, Levenberg-Marquardt first, then IPOPT.
         """
         positions = np.array(plant_positions, float)
         p_WT = np.asarray(p_WT, float)
@@ -169,12 +171,34 @@ class GraspPlanner:
         if initial is not None:
             seeds.insert(0, np.asarray(initial, float))
         for seed in seeds:
+            solution = self._newton_from(positions, p_WT, u, seed)
+            if solution is not None:
+                return solution
             solution = self._solve_from(positions, p_WT, u, seed)
             if solution.success:
                 return solution
             if best is None or solution.tool_error < best.tool_error:
                 best = solution
         return best
+
+    def _newton_from(self, positions, p_WT, u, seed) -> GraspSolution | None:
+        """The Levenberg-Marquardt grasp from `seed`, or None where IPOPT must solve."""
+        box = self.settings.ik_position_tol / math.sqrt(self.vehicle.position_dims)
+        axis_tol = AXIS_TOL if self.axis_attainable else None
+        joints = self.newton.solve(positions, p_WT, u, seed, box=box, axis_tol=axis_tol)
+        if joints is None:
+            return None
+        solved = positions.copy()
+        solved[self.arm_index] = joints
+        error, angle = self.errors(solved, p_WT)
+        return GraspSolution(
+            joints=joints,
+            success=True,
+            status="Levenberg-Marquardt",
+            tool_error=error,
+            axis_angle=angle,
+            base=positions[self.base_index],
+        )
 
     def _solve_from(self, positions, p_WT, u, seed, *, axis: bool = True) -> GraspSolution:
         """One IK from `seed` (see `solve`); without `axis`, the tool point alone (no cost or
