@@ -17,8 +17,9 @@ Each iteration:
        optimistic) no longer beats the best fine-planned plan.
 From the second iteration on, each GA starts from its own last population (the predictions have
 changed by a few legs) and stops after planner.ga.restart_stall_generations without gain.
-The loop also stops at planner.max_iterations, or on its solve budget, ceil(planner.solves_per_task
-x M) solves in all, the finish's included (`_Budget`): the loop spends only what leaves the solves
+The loop also stops at planner.max_iterations, or on its solve budget (`Planner.solve_budget`:
+planner.solves_per_task per task for the first planner.budget_tasks tasks, planner.solves_per_later_task
+for each further one) solves in all, the finish's included (`_Budget`): the loop spends only what leaves the solves
 to finish the reserved plan, the GA's plan on the predicted rewards (solved legs exact) as of the
 last iteration whose finish still fitted. The plan returned is the best fully fine-planned plan; if
 the budget stopped the loop, or none was finished, the GA's plan on the predicted rewards (or,
@@ -32,7 +33,6 @@ also calibrates the uncertainty of the predictions made from a guessed start sta
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -106,7 +106,7 @@ def evolve_guided(planner, tensors, bar):
     """Runs the loop; returns (plan, history). `planner` supplies sequencing and plan records."""
     settings = planner.scenario.planner
     cache = tensors.cache
-    budget = _Budget(tensors, math.ceil(settings.solves_per_task * tensors.num_tasks))
+    budget = _Budget(tensors, settings.solve_budget(tensors.num_tasks))
     bounds = _Bounds(planner, tensors)
     started, history, best = time.perf_counter(), [], None
     mean_population = None  # the mean GA's last (_Bounds keeps the optimistic GAs')

@@ -52,6 +52,8 @@ def validate_planner(planner, num_tasks: int) -> None:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
             fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
     positive(planner.solves_per_task, "planner.solves_per_task")
+    positive(planner.solves_per_later_task, "planner.solves_per_later_task")
+    integer(planner.budget_tasks, "planner.budget_tasks", 1)
     integer(planner.candidates, "planner.candidates", 1)
     integer(planner.batch_legs, "planner.batch_legs", 1)
     if planner.workers < 1:

@@ -14,6 +14,7 @@ unless the field name says `_deg`; times in seconds; forces in newtons; torques 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from mission.errors import ScenarioError
@@ -288,6 +289,10 @@ class Planner:
     # ceil(value x M); 7 lifts the three tuning layouts 6 left on the budget, spatial ones gain
     # nothing from 7 or 8, 5 loses a layout: docs/method.md 13.4)
     solves_per_task: float = 7.0
+    # ... for the first budget_tasks tasks; each further task adds solves_per_later_task (3
+    # would keep 5 M solves at M = 20-50 and loses up to 2.8 % of the reward: docs/method.md 13.5)
+    budget_tasks: int = 10
+    solves_per_later_task: float = 7.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
     candidates: int = 2
     # guided evolution: at least this many distinct legs per fine-planning batch, the missing
@@ -295,6 +300,12 @@ class Planner:
     # time on several workers (docs/method.md, 5.6 and 13.4)
     batch_legs: int = 1
     ga: GeneticAlgorithm = field(default_factory=GeneticAlgorithm)
+
+    def solve_budget(self, num_tasks: int) -> int:
+        """The guided evolution's solves for M tasks, the finish's included (docs/method.md 5.6)."""
+        full = min(num_tasks, self.budget_tasks)
+        later = num_tasks - full
+        return math.ceil(self.solves_per_task * full + self.solves_per_later_task * later)
 
 
 @dataclass

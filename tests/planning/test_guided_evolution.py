@@ -58,8 +58,16 @@ def test_it_stops_on_its_bound_with_a_fine_planned_plan():
     assert len(plan.legs) == 6 and plan.iterations == len(plan.history)
 
 
-def test_it_keeps_to_its_solve_budget():
-    scenario = small_scenario(6, solves_per_task=1.2, tolerance=0.0)
+@pytest.mark.parametrize(
+    "budget",
+    [
+        {"solves_per_task": 1.2},  # 6 tasks at 1.2
+        {"solves_per_task": 2.0, "budget_tasks": 2, "solves_per_later_task": 1.0},  # 2 x 2 + 4 x 1
+    ],
+)
+def test_it_keeps_to_its_solve_budget(budget):
+    scenario = small_scenario(6, tolerance=0.0, **budget)
+    assert scenario.planner.solve_budget(6) == 8
     cache = make_cache(scenario)
     plan = MissionPlanner(scenario, method="evolution", progress=False, cache=cache).plan()
     # the budget (8) holds the finish's solves too: the loop stops while they still fit

@@ -197,6 +197,11 @@ REJECTED = {
     "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
     "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
     "batch of no legs": (lambda d: set_path(d, "planner.batch_legs", 0), "planner.batch_legs"),
+    "no budget for later tasks": (
+        lambda d: set_path(d, "planner.solves_per_later_task", 0.0),
+        "planner.solves_per_later_task",
+    ),
+    "budget tasks 0": (lambda d: set_path(d, "planner.budget_tasks", 0), "planner.budget_tasks"),
     "restart stall 0": (
         lambda d: set_path(d, "planner.ga.restart_stall_generations", 0),
         "planner.ga.restart_stall_generations",
