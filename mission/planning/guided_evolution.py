@@ -18,13 +18,14 @@ Each iteration:
 From the second iteration on, each GA starts from its own last population (the predictions have
 changed by a few legs) and stops after planner.ga.restart_stall_generations without gain.
 The loop also stops at planner.max_iterations, or on its solve budget (`Planner.solve_budget`:
-planner.solves_per_task per task for the first planner.budget_tasks tasks, planner.solves_per_later_task
-for each further one) solves in all, the finish's included (`_Budget`): the loop spends only what leaves the solves
-to finish the reserved plan, the GA's plan on the predicted rewards (solved legs exact) as of the
-last iteration whose finish still fitted. The plan returned is the best fully fine-planned plan; if
-the budget stopped the loop, or none was finished, the GA's plan on the predicted rewards (or,
-when its finish no longer fits, the reserved plan) is fine-planned to its end when it predicts
-more than the best (`_finish`). Those solves count too, in the last iteration's record.
+planner.solves_per_task per task for the first planner.budget_tasks tasks,
+planner.solves_per_later_task for each further one), the finish's included (`_Budget`): the loop
+spends only what leaves the solves to finish the reserved plan, the GA's plan on the predicted
+rewards (solved legs exact) as of the last iteration whose finish still fitted. The plan returned
+is the best fully fine-planned plan; if the budget stopped the loop, or none was finished, the
+GA's plan on the predicted rewards (or, when its finish no longer fits, the reserved plan) is
+fine-planned to its end when it predicts more than the best (`_finish`). Those solves count too,
+in the last iteration's record.
 
 Every leg solved while a learned prediction stood for it is compared with that prediction before
 the model sees it (`LearnedEstimate.observe`): the online, held-out error of the model, which
