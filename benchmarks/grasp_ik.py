@@ -31,12 +31,7 @@ from mission.vehicles.registry import make_vehicle
 def canonical_targets(planner: GraspPlanner, vehicle, count: int, spread: float):
     """(the base positions: at the origin, arm stowed; `count` targets about the capture point)."""
     positions = planner.plant.GetPositions(planner.context).copy()
-    p_WM = planner.plant.EvalBodyPoseInWorld(planner.context, planner.body) @ np.array(
-        [vehicle.mount_offset, 0.0, 0.0]
-    )
-    p_WT = p_WM + np.array([vehicle.capture_distance, 0.0, 0.0])
-    if vehicle.position_dims == 2:  # the planar target at the stowed tool's height
-        p_WT[2] = planner.tool_pose(positions).translation()[2]
+    p_WT = planner.canonical_point(positions)
     rng = np.random.default_rng(0)
     dims = vehicle.position_dims
     offsets = [np.r_[rng.normal(0.0, spread, dims), np.zeros(3 - dims)] for _ in range(count)]

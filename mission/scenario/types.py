@@ -285,12 +285,12 @@ class Planner:
     # guided evolution: stop once no plan's optimistic reward beats the best fine-planned plan's
     # by more than this share of it [-]
     tolerance: float = 0.002
-    # guided evolution: at most this many solves per task, the finish's included (budget =
-    # ceil(value x M); 7 lifts the three tuning layouts 6 left on the budget, spatial ones gain
-    # nothing from 7 or 8, 5 loses a layout: docs/method.md 13.4)
+    # guided evolution: at most this many solves per task, the finish's included, for the first
+    # budget_tasks tasks; each further task adds solves_per_later_task (`solve_budget`). 7 lifts
+    # the three tuning layouts 6 left on the budget, spatial ones gain nothing from 7 or 8, 5
+    # loses a layout (docs/method.md 13.4); 3 per later task would keep 5 M solves at M = 20-50
+    # and loses up to 2.8 % of the reward (13.5)
     solves_per_task: float = 7.0
-    # ... for the first budget_tasks tasks; each further task adds solves_per_later_task (3
-    # would keep 5 M solves at M = 20-50 and loses up to 2.8 % of the reward: docs/method.md 13.5)
     budget_tasks: int = 10
     solves_per_later_task: float = 7.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch

@@ -21,10 +21,8 @@ a grasp (docs/method.md, section 11):
   (RK4) along the motion: exact for both vehicles (planar joint; prismatic + revolute chain).
   The base is released with a small residual motion (below arm.release_speed), which would carry
   the tool millimetres off over a 5 s reach; given the base's velocity at the start, p_b =
-  M_bb v_b + M_ba v_a is held at its initial value instead. That is exact for the coordinates the
-  kinetic energy does not depend on (planar x, y, theta; spatial x, y, z and yaw, the outermost
-  rotation) and, for roll and pitch, off by dT/dq integrated over the motion, second order in
-  the residual rates (~1e-3 rad/s).
+  M_bb v_b + M_ba v_a is held at its initial value instead (exact but for roll and pitch, where
+  it is off to second order in the residual rates: docs/method.md 11.2).
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
   (REACH_ITERATIONS times, more while the predicted miss exceeds arm.ik_position_tol, at most
   MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction.
@@ -128,9 +126,13 @@ class GraspPlanner:
         self.tool = self.plant.GetFrameByName(vehicle.tool_frame_name)
         self.body = self.plant.GetBodyByName(vehicle.body_name)
         self.ipopt = IpoptSolver()
+        # The tool's box about the target, half-width per axis: inside it the tool is within
+        # ik_position_tol of the target (Euclidean), as the issue asks, not only per axis.
+        self.box = arm_settings.ik_position_tol / math.sqrt(vehicle.position_dims)
         self.axis_attainable = False  # canonical_grasps finds out
         self.seeds, self.axis_attainable = self.canonical_grasps()
-        self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE)
+        axis_tol = AXIS_TOL if self.axis_attainable else None
+        self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE, self.box, axis_tol)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -183,20 +185,15 @@ class GraspPlanner:
 
     def _newton_from(self, positions, p_WT, u, seed) -> GraspSolution | None:
         """The Levenberg-Marquardt grasp from `seed`, or None where IPOPT must solve."""
-        box = self.settings.ik_position_tol / math.sqrt(self.vehicle.position_dims)
-        axis_tol = AXIS_TOL if self.axis_attainable else None
-        joints = self.newton.solve(positions, p_WT, u, seed, box=box, axis_tol=axis_tol)
-        if joints is None:
+        grasp = self.newton.solve(positions, p_WT, u, seed)
+        if grasp is None:
             return None
-        solved = positions.copy()
-        solved[self.arm_index] = joints
-        error, angle = self.errors(solved, p_WT)
         return GraspSolution(
-            joints=joints,
+            joints=grasp.joints,
             success=True,
             status="Levenberg-Marquardt",
-            tool_error=error,
-            axis_angle=angle,
+            tool_error=grasp.tool_error,
+            axis_angle=grasp.axis_angle,
             base=positions[self.base_index],
         )
 
@@ -209,9 +206,7 @@ class GraspPlanner:
         base = positions[self.base_index]
         prog.AddBoundingBoxConstraint(base, base, q[self.base_index])
         dims = self.vehicle.position_dims
-        # A box of half-width tol / sqrt(dims): inside it the tool is within ik_position_tol of
-        # the target (Euclidean), as the issue asks, not only per axis.
-        tol = np.full(3, self.settings.ik_position_tol / math.sqrt(dims))
+        tol = np.full(3, self.box)
         tol[dims:] = np.inf  # planar: the tool's height is the model's, not the problem's
         ik.AddPositionConstraint(self.tool, np.zeros(3), world, p_WT - tol, p_WT + tol)
         weight = np.diag([POSITION_WEIGHT] * dims + [0.0] * (3 - dims))
@@ -263,12 +258,7 @@ class GraspPlanner:
             ScenarioError: naming capture.distance, when the arm reaches no grasp of that point.
         """
         positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
-        p_WM = self.plant.EvalBodyPoseInWorld(self.context, self.body) @ np.array(
-            [self.vehicle.mount_offset, 0.0, 0.0]
-        )
-        p_WT = p_WM + np.array([self.vehicle.capture_distance, 0.0, 0.0])
-        if self.vehicle.position_dims == 2:  # the planar target at the stowed tool's height
-            p_WT[2] = self.tool_pose(positions).translation()[2]
+        p_WT = self.canonical_point(positions)
         candidates = self._nearest_samples(positions, p_WT)
         u = self.line_of_sight(positions, p_WT)
         reaches = [self._solve_from(positions, p_WT, u, c, axis=False) for c in candidates]
@@ -287,6 +277,17 @@ class GraspPlanner:
         if attainable:
             grasps = [grasp for grasp in grasps if grasp.axis_angle <= AXIS_TOL]
         return [grasp.joints for grasp in self._distinct(grasps, DISTINCT)], attainable
+
+    def canonical_point(self, positions) -> np.ndarray:
+        """p_WM + d_cap x_W at `positions` (planar: at the tool's height there)."""
+        self.plant.SetPositions(self.context, np.asarray(positions, float))
+        p_WM = self.plant.EvalBodyPoseInWorld(self.context, self.body) @ np.array(
+            [self.vehicle.mount_offset, 0.0, 0.0]
+        )
+        p_WT = p_WM + np.array([self.vehicle.capture_distance, 0.0, 0.0])  # the base unturned
+        if self.vehicle.position_dims == 2:  # the planar target at the stowed tool's height
+            p_WT[2] = self.tool_pose(positions).translation()[2]
+        return p_WT
 
     def _distinct(self, solutions: list[GraspSolution], spread: float) -> list[GraspSolution]:
         """`solutions` nearest the stowed angles first, without those within `spread` [rad] (in

@@ -23,6 +23,7 @@ seed, so every grasp still satisfies every constraint of the IK program.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -33,16 +34,39 @@ GRADIENT_TOL = 1e-9  # ||J' r|| at which the iteration has converged
 LAMBDA0 = 1e-6  # initial damping, relative to the largest diagonal entry of J' J
 
 
+@dataclass(frozen=True)
+class _Point:
+    """The cost's linearisation at arm angles q, with the tool's pose figures it came from."""
+
+    q: np.ndarray  # (na,) arm angles [rad]
+    cost: float  # ||r||^2
+    r: np.ndarray  # the residual
+    jacobian: np.ndarray  # dr/dq
+    position_error: np.ndarray  # (dims,) p_tool - p_WT [m]
+    axis: np.ndarray  # (3,) the gripper axis x_tool in W
+
+
+@dataclass(frozen=True)
+class NewtonSolution:
+    """An accepted grasp: the arm angles and the figures `GraspPlanner.errors` gives for them."""
+
+    joints: np.ndarray  # (na,) [rad]
+    tool_error: float  # [m] ||p_tool - p_WT|| in the problem's dims
+    axis_angle: float  # [rad] gripper axis vs the line of sight
+
+
 class NewtonGrasp:
     """Levenberg-Marquardt on the grasp cost for one GraspPlanner's plant (see the module).
 
     Args:
-        planner: the GraspPlanner (its plant, context, tool frame, arm indices, settings).
+        planner: the GraspPlanner (its plant, context, tool frame, arm indices).
         position_weight: W [1/m^2] of the position term.
         min_distance: [m] the smallest accepted distance between collision geometries.
+        box: [m] the position box's half-width per axis.
+        axis_tol: [rad] the axis constraint, or None where the arm cannot align its axis.
     """
 
-    def __init__(self, planner, position_weight: float, min_distance: float):
+    def __init__(self, planner, position_weight: float, min_distance: float, box: float, axis_tol):
         self.planner = planner
         plant = planner.plant
         self.arm = planner.arm_index
@@ -50,30 +74,30 @@ class NewtonGrasp:
         self.upper = plant.GetPositionUpperLimits()[self.arm]
         self.dims = planner.vehicle.position_dims
         self.sqrt_w = math.sqrt(position_weight)
-        self.min_distance = min_distance
+        self.min_distance, self.box, self.axis_tol = min_distance, box, axis_tol
         self.has_geometry = plant.geometry_source_is_registered()
 
-    def solve(self, positions, p_WT, u, seed, *, box: float, axis_tol: float | None):
-        """Arm angles (na,) minimising the cost from `seed` with the base at `positions`'s, or None
-        when they are not an accepted grasp (see the module). `box` is the position box's
-        half-width [m] per axis, `axis_tol` [rad] the axis constraint (None: unconstrained)."""
-        q = np.clip(np.asarray(seed, float), self.lower, self.upper)
+    def solve(self, positions, p_WT, u, seed) -> NewtonSolution | None:
+        """The grasp minimising the cost from `seed` with the base at `positions`'s, or None when
+        it is not one the IK program accepts (see the module)."""
         positions = np.array(positions, float)
-        cost, r, J = self._linearise(positions, q, p_WT, u)
-        damping = LAMBDA0 * max(1.0, float(np.max(np.sum(J * J, axis=0))))
+        point = self._point(
+            positions, np.clip(np.asarray(seed, float), self.lower, self.upper), p_WT, u
+        )
+        damping = LAMBDA0 * max(1.0, float(np.max(np.sum(point.jacobian**2, axis=0))))
         converged = False
         for _ in range(MAX_STEPS):
-            g = J.T @ r
+            J = point.jacobian
+            g = J.T @ point.r
             if np.linalg.norm(g) <= GRADIENT_TOL:
                 converged = True
                 break
             A = J.T @ J
             step = np.linalg.solve(A + damping * np.diag(np.diag(A) + 1e-12), -g)
-            trial = np.clip(q + step, self.lower, self.upper)
-            trial_cost, trial_r, trial_J = self._linearise(positions, trial, p_WT, u)
-            if trial_cost < cost:
-                moved = float(np.abs(trial - q).max())
-                q, cost, r, J = trial, trial_cost, trial_r, trial_J
+            trial = self._point(positions, np.clip(point.q + step, self.lower, self.upper), p_WT, u)
+            if trial.cost < point.cost:
+                moved = float(np.abs(trial.q - point.q).max())
+                point = trial
                 damping = max(damping / 10.0, 1e-15)
                 if moved <= STEP_TOL:
                     converged = True
@@ -83,12 +107,19 @@ class NewtonGrasp:
                 if damping > 1e12:  # no descent left: a minimum (or a bound) at this precision
                     converged = True
                     break
-        if not converged or not self._accepted(positions, q, p_WT, u, box, axis_tol):
+        if not converged:
             return None
-        return q
+        cosine = float(np.clip(point.axis @ u, -1.0, 1.0))
+        if not self._accepted(positions, point, cosine):
+            return None
+        return NewtonSolution(
+            joints=point.q,
+            tool_error=float(np.linalg.norm(point.position_error)),
+            axis_angle=math.acos(cosine),
+        )
 
-    def _linearise(self, positions, q, p_WT, u):
-        """(cost, r, dr/dq) at arm angles q."""
+    def _point(self, positions, q, p_WT, u) -> _Point:
+        """The linearisation at arm angles q (writes them into `positions` and the context)."""
         planner, dims = self.planner, self.dims
         plant, context = planner.plant, planner.context
         positions[self.arm] = q
@@ -107,27 +138,26 @@ class NewtonGrasp:
         r = np.concatenate([self.sqrt_w * position_error, (x - u) / math.sqrt(2.0)])
         J_x = -np.cross(x, J[:3].T).T  # d x / dq = w x x = -[x]x w, column by column
         jacobian = np.vstack([self.sqrt_w * J[3 : 3 + dims], J_x / math.sqrt(2.0)])
-        return float(r @ r), r, jacobian
+        return _Point(q, float(r @ r), r, jacobian, position_error, x)
 
-    def _accepted(self, positions, q, p_WT, u, box: float, axis_tol) -> bool:
-        """Whether q is a grasp the IK program accepts, strictly inside the joint limits."""
+    def _accepted(self, positions, point: _Point, cosine: float) -> bool:
+        """Whether the point is a grasp the IK program accepts, strictly inside the joint limits."""
+        q = point.q
         if np.any(q <= self.lower) or np.any(q >= self.upper):
             return False
-        planner = self.planner
-        positions[self.arm] = q
-        planner.plant.SetPositions(planner.context, positions)
-        X_WT = planner.tool.CalcPoseInWorld(planner.context)
-        if np.any(np.abs((X_WT.translation() - p_WT)[: self.dims]) > box):
+        if np.any(np.abs(point.position_error) > self.box):
             return False
-        cosine = float(np.clip(X_WT.rotation().matrix()[:, 0] @ u, -1.0, 1.0))
-        if axis_tol is not None and math.acos(cosine) > axis_tol:
+        if self.axis_tol is not None and math.acos(cosine) > self.axis_tol:
             return False
-        return self._clear(planner)
+        return self._clear(positions, q)
 
-    def _clear(self, planner) -> bool:
-        """No two collision geometries (the plant's filters applied) within min_distance."""
+    def _clear(self, positions, q) -> bool:
+        """No two collision geometries (the plant's filters applied) within min_distance at q."""
         if not self.has_geometry:
             return True
+        planner = self.planner
+        positions[self.arm] = q  # the context may hold a rejected trial's angles
+        planner.plant.SetPositions(planner.context, positions)
         query = planner.plant.get_geometry_query_input_port().Eval(planner.context)
         pairs = query.ComputeSignedDistancePairwiseClosestPoints(self.min_distance)
         return all(pair.distance >= self.min_distance for pair in pairs)

@@ -58,15 +58,14 @@ def test_levenberg_marquardt_finds_ipopts_grasps(setup):
 def test_the_fast_path_defers_where_a_constraint_binds(setup):
     vehicle, planner, positions, p_WT = setup
     u = planner.line_of_sight(positions, p_WT)
-    box = planner.settings.ik_position_tol / math.sqrt(vehicle.position_dims)
     axis = AXIS_TOL if planner.axis_attainable else None
     seed = planner.seeds[0]
-    assert planner.newton.solve(positions, p_WT, u, seed, box=box, axis_tol=axis) is not None
+    assert planner.newton.solve(positions, p_WT, u, seed) is not None
     # every pose collides at a 10 m minimum distance (when the model has collision geometry)
-    crowded = NewtonGrasp(planner, POSITION_WEIGHT, min_distance=10.0)
+    crowded = NewtonGrasp(planner, POSITION_WEIGHT, 10.0, planner.box, axis)
     if planner.plant.num_collision_geometries() > 1:
-        assert crowded.solve(positions, p_WT, u, seed, box=box, axis_tol=axis) is None
+        assert crowded.solve(positions, p_WT, u, seed) is None
     # a target 5 m away: the arm stretches to a joint limit or misses the box
     far = p_WT + 5.0 * u
-    assert planner.newton.solve(positions, far, u, seed, box=box, axis_tol=axis) is None
+    assert planner.newton.solve(positions, far, u, seed) is None
     assert not planner.solve(positions, far).success
