@@ -126,8 +126,7 @@ class GraspPlanner:
         self.tool = self.plant.GetFrameByName(vehicle.tool_frame_name)
         self.body = self.plant.GetBodyByName(vehicle.body_name)
         self.ipopt = IpoptSolver()
-        # The tool's box about the target, half-width per axis: inside it the tool is within
-        # ik_position_tol of the target (Euclidean), as the issue asks, not only per axis.
+        # The tool's box about the target: inside it, within ik_position_tol of it (Euclidean).
         self.box = arm_settings.ik_position_tol / math.sqrt(vehicle.position_dims)
         self.axis_attainable = False  # canonical_grasps finds out
         self.seeds, self.axis_attainable = self.canonical_grasps()
