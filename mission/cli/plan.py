@@ -1,6 +1,7 @@
-"""`mission plan`: plan a scenario with one or all methods and print the paper's comparison.
+"""`mission plan`: plan a scenario with one, several or all methods and print the paper's comparison.
 
 mission plan --scenario table1 --method all --report out/report.json --plot out/plan.png
+mission plan --scenario my.yaml --method nontensor evolution   # without the exhaustive tensor
 """
 
 from __future__ import annotations
@@ -27,9 +28,12 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     add_scenario_argument(subparser)
     subparser.add_argument(
         "--method",
-        default="all",
+        nargs="+",
+        default=["all"],
         choices=METHOD_CHOICES,
-        help="planning method, or all three in turn (default: all)",
+        metavar="METHOD",
+        help=f"planning methods ({', '.join(METHODS)}), one or more, or all three in turn "
+        "(default: all)",
     )
     subparser.add_argument("--report", metavar="PATH", help="write the JSON report here")
     subparser.add_argument("--plot", metavar="PATH", help="write the trajectories and bars (PNG)")
@@ -53,6 +57,12 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         help="print the evolution's history, one row per iteration",
     )
     subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def chosen_methods(names) -> tuple[str, ...]:
+    """The methods asked for, in the paper's order (METHODS), each once; "all" means all three."""
+    names = [names] if isinstance(names, str) else list(names)
+    return METHODS if "all" in names else tuple(m for m in METHODS if m in names)
 
 
 def _scenario_with_overrides(args):
@@ -93,7 +103,7 @@ def _plan(args, scenario, executor, store) -> int:
     from mission.planning.planner import MissionPlanner
     from mission.reporting.report import format_history, format_table, make_report
 
-    methods = METHODS if args.method == "all" else (args.method,)
+    methods = chosen_methods(args.method)
     planners = {
         m: MissionPlanner(
             scenario,

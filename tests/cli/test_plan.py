@@ -1,5 +1,5 @@
-"""`mission plan` as a user runs it: the refused exhaustive tensor, the evolution's history, and
-bit-identical reports from two separate processes (the determinism contract, docs/method.md 9)."""
+"""`mission plan` as a user runs it: the refused exhaustive tensor, several methods, the evolution's
+history, and bit-identical reports from two separate processes (the determinism contract, docs/method.md 9)."""
 
 from __future__ import annotations
 
@@ -50,6 +50,38 @@ def test_exhaustive_tensor_states_and_refuses_a_count_above_max_solves(tmp_path)
         "mission: error: planner.max_solves: the exhaustive tensor (M = 10, K = 4) needs 36100 "
         "solves, above max_solves = 10000; lower the order or raise --max-solves"
     ]
+
+
+def test_several_methods_run_in_the_papers_order_without_the_others(tmp_path):
+    """`--method evolution nontensor`: the comparison without the exhaustive tensor's solves."""
+    report = tmp_path / "report.json"
+    result = run_mission(
+        "plan",
+        "--scenario",
+        str(_three_tasks(tmp_path)),
+        "--method",
+        "evolution",
+        "nontensor",
+        "evolution",
+        "--report",
+        str(report),
+        "--no-progress",
+        "--no-store",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    assert list(json.loads(report.read_text())["methods"]) == ["nontensor", "evolution"]
+    assert not re.search(r"^\s*tensor\b", result.stdout, re.MULTILINE)  # no tensor row or count
+    assert "evolution / tensor" not in result.stdout
+    assert "evolution / nontensor wall time:" in result.stdout
+
+
+def test_an_unknown_method_is_one_line_naming_the_choices(tmp_path):
+    result = run_mission(
+        "plan", "--scenario", "table1", "--method", "evolution", "ga", cwd=tmp_path
+    )
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "argument --method: invalid choice: 'ga'" in result.stderr.strip().splitlines()[-1]
 
 
 def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
