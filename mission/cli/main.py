@@ -8,6 +8,7 @@ Each subcommand is a module of `mission.cli` that defines `add_arguments(subpars
     mission simulate --scenario table1 --record out/mission.html
     mission scenario random --tasks 10 --seed 0 -o out/random.yaml
     mission campaign --tasks 10 --count 20 --out out/campaign.json
+    mission store info
 
 User errors (a bad scenario, an unknown task id, an unwritable path: any `MissionError`) print one
 line `mission: error: ...` to stderr and exit with status 2; a failed leg or run exits with status
@@ -38,6 +39,7 @@ SUBCOMMANDS = (
         "mission.cli.campaign",
         "the planning methods on many random layouts (see README, Campaigns)",
     ),
+    ("store", "mission.cli.store", "what the leg store holds; prune the leg problems not kept"),
 )
 
 

@@ -1,0 +1,136 @@
+"""`mission store info | prune`: what a leg store holds, and removing the leg problems not kept.
+
+mission store info [--store PATH] [--scenario NAME|PATH ...]
+mission store prune [--store PATH] --keep NAME|PATH ... [--keep-newer DAYS] [--dry-run]
+
+The store is a cache (mission/legs/store.py): a removed leg is solved again when a run needs it.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mission.cli.common import fail
+from mission.legs.store import default_store_path
+
+
+def add_arguments(subparser: argparse.ArgumentParser) -> None:
+    actions = subparser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    info = actions.add_parser(
+        "info", help="the store's leg problems: entries, size, newest entry, scenarios using them"
+    )
+    _add_store_argument(info)
+    info.add_argument(
+        "--scenario",
+        nargs="+",
+        default=[],
+        metavar="NAME|PATH",
+        help="also name the problems of these scenarios (the built-in ones are always named)",
+    )
+    prune = actions.add_parser(
+        "prune", help="remove the leg problems that no kept scenario uses (their legs re-solve)"
+    )
+    _add_store_argument(prune)
+    prune.add_argument(
+        "--keep",
+        nargs="+",
+        default=[],
+        metavar="NAME|PATH",
+        help="scenarios (built-in names or YAML files) whose legs to keep",
+    )
+    prune.add_argument(
+        "--keep-newer",
+        type=float,
+        metavar="DAYS",
+        help="also keep every problem with an entry written in the last DAYS days",
+    )
+    prune.add_argument("--dry-run", action="store_true", help="list what would be removed")
+
+
+def _add_store_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--store", metavar="PATH", help=f"the leg store (default {default_store_path()})"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.legs.store_upkeep import survey
+
+    root = args.store or default_store_path()
+    try:
+        store = survey(root)
+    except NotADirectoryError as error:
+        fail(f"--store {error}")
+    except OSError as error:
+        fail(f"--store {root}: cannot read ({error.strerror or error})")
+    if args.action == "info":
+        return _info(store, args.scenario)
+    return _prune(store, args)
+
+
+def _problem_names(scenarios: list[str], *, builtins: bool) -> dict[str, list[str]]:
+    """Problem-folder name -> the scenarios (as given) whose legs it holds."""
+    from mission.legs.store import problem_hash
+    from mission.scenario.loading import builtin_names, load_scenario
+
+    names: dict[str, list[str]] = {}
+    for name in [*(builtin_names() if builtins else []), *scenarios]:
+        folder = problem_hash(load_scenario(name))[:16]
+        if name not in names.setdefault(folder, []):
+            names[folder].append(name)
+    return names
+
+
+def _info(store, scenarios: list[str]) -> int:
+    from mission.legs.store_upkeep import age_days, human_bytes
+
+    users = _problem_names(scenarios, builtins=True)
+    print(
+        f"leg store {store.root}: {len(store.problems)} leg problems, {store.entries} entries, "
+        f"{human_bytes(store.bytes)}"
+    )
+    if store.problems:
+        print(f"{'problem':<16}  {'entries':>7}  {'size':>9}  {'newest entry':>12}  scenarios")
+    for problem in store.problems:
+        newest = f"{age_days(problem.newest):.1f} days" if problem.entries else "-"
+        named = ", ".join(users.get(problem.name, [])) or "-"
+        leftovers = f" ({len(problem.temporaries)} stale temporary files)" * bool(
+            problem.temporaries
+        )
+        print(
+            f"{problem.name:<16}  {problem.entries:>7}  {human_bytes(problem.bytes):>9}  "
+            f"{newest:>12}  {named}{leftovers}"
+        )
+    for path in store.foreign:
+        print(f"not the store's (left alone): {path}")
+    return 0
+
+
+def _prune(store, args) -> int:
+    from mission.legs.store_upkeep import age_days, human_bytes, prune
+
+    if not args.keep and args.keep_newer is None:
+        fail("store prune: give --keep NAME|PATH ... and/or --keep-newer DAYS (what to keep)")
+    if args.keep_newer is not None and not args.keep_newer >= 0:
+        fail(f"--keep-newer: must be a number of days >= 0, got {args.keep_newer}")
+    users = _problem_names(args.keep, builtins=False)
+    keep = set(users)
+    if args.keep_newer is not None:
+        keep |= {
+            p.name for p in store.problems if p.entries and age_days(p.newest) <= args.keep_newer
+        }
+    removed = prune(store, keep, dry_run=args.dry_run)
+    verb = "would remove" if args.dry_run else "removed"
+    for problem in removed:
+        print(f"{verb} {problem.path} ({problem.entries} entries, {human_bytes(problem.bytes)})")
+    kept = [p for p in store.problems if p.name in keep]
+    print(
+        f"{verb} {len(removed)} leg problems ({sum(p.entries for p in removed)} entries, "
+        f"{human_bytes(sum(p.bytes for p in removed))}); kept {len(kept)} "
+        f"({sum(p.entries for p in kept)} entries)"
+    )
+    for name in args.keep:
+        folder = next(f for f, named in users.items() if name in named)
+        if not any(p.name == folder for p in store.problems):
+            print(f"  {name}: no legs stored")
+    return 0

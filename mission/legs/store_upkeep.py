@@ -1,0 +1,146 @@
+"""Keeping a leg store for months: what it holds, and removing the leg problems no longer used.
+
+A store (mission/legs/store.py) has one folder per leg problem, named by the first 16 hex digits
+of the problem's hash, holding entries `<2 hex>/<64 hex>.json`. A scenario whose solver block,
+obstacles or model file changed, a random layout of a campaign, an entry format of an older
+version of this project: each is another problem, and its folder stays until it is removed. This
+module reads the folders (`survey`) and removes whole problem folders that none of the scenarios
+a user keeps would read (`prune`), together with the temporary files a killed writer left behind.
+
+Only what the store's layout names is touched: folders of 16 hex digits, their 2-hex subfolders,
+entry files and writers' temporary files. Anything else under the store's root is reported and
+left alone.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+PROBLEM_FOLDER = re.compile(r"[0-9a-f]{16}")
+BUCKET_FOLDER = re.compile(r"[0-9a-f]{2}")
+ENTRY_FILE = re.compile(r"[0-9a-f]{64}\.json")
+# atomic_path's temporary files: ".<entry>.json.<random>.json"
+TEMPORARY_FILE = re.compile(r"\.[0-9a-f]{64}\.json\..+\.json")
+# A temporary file this old is a killed writer's, not one being written now (an entry is written
+# in milliseconds); younger ones are left for the writer to rename.
+STALE_TEMPORARY_S = 3600.0
+
+
+@dataclass
+class ProblemFolder:
+    """One leg problem's folder in a store."""
+
+    name: str  # the problem hash's first 16 hex digits
+    path: Path
+    entries: int = 0
+    bytes: int = 0  # entries and temporary files
+    newest: float = 0.0  # the newest entry's modification time (POSIX seconds; 0 when none)
+    temporaries: list[Path] = field(default_factory=list)  # killed writers' leftovers
+
+
+@dataclass
+class StoreSurvey:
+    """A store's problem folders and whatever else its root holds."""
+
+    root: Path
+    problems: list[ProblemFolder]
+    foreign: list[Path]  # paths that are not the store's (left alone)
+
+    @property
+    def entries(self) -> int:
+        return sum(p.entries for p in self.problems)
+
+    @property
+    def bytes(self) -> int:
+        return sum(p.bytes for p in self.problems)
+
+
+def survey(root: str | Path) -> StoreSurvey:
+    """The problem folders under `root` (largest first), their entries, sizes and leftovers.
+
+    Raises:
+        NotADirectoryError: `root` exists and is not a folder.
+    """
+    root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise NotADirectoryError(f"{root}: is a file, expected a leg store folder")
+    problems, foreign = [], []
+    for child in sorted(root.iterdir()) if root.is_dir() else ():
+        if child.is_dir() and PROBLEM_FOLDER.fullmatch(child.name):
+            problems.append(_read_problem(child, foreign))
+        else:
+            foreign.append(child)
+    problems.sort(key=lambda p: (-p.bytes, p.name))
+    return StoreSurvey(root, problems, foreign)
+
+
+def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
+    problem = ProblemFolder(folder.name, folder)
+    for bucket in sorted(folder.iterdir()):
+        if not (bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name)):
+            foreign.append(bucket)
+            continue
+        for path in sorted(bucket.iterdir()):
+            try:
+                stat = path.stat()
+            except FileNotFoundError:  # renamed or removed by a concurrent writer
+                continue
+            if path.is_file() and ENTRY_FILE.fullmatch(path.name):
+                problem.entries += 1
+                problem.bytes += stat.st_size
+                problem.newest = max(problem.newest, stat.st_mtime)
+            elif path.is_file() and TEMPORARY_FILE.fullmatch(path.name):
+                problem.bytes += stat.st_size
+                if time.time() - stat.st_mtime > STALE_TEMPORARY_S:
+                    problem.temporaries.append(path)
+            else:
+                foreign.append(path)
+    return problem
+
+
+def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> list[ProblemFolder]:
+    """Removes every problem folder whose name is not in `keep` (16-hex-digit prefixes of the
+    problem hashes to keep), and the stale temporary files of the folders kept. Returns the
+    folders removed (or, with `dry_run`, that would be). Entries are removed bucket by bucket and
+    the folder last, so an interrupted prune leaves a store whose remaining entries are whole."""
+    removed = [p for p in store.problems if p.name not in keep]
+    if dry_run:
+        return removed
+    for problem in removed:
+        for bucket in sorted(problem.path.iterdir()):
+            if bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name):
+                shutil.rmtree(bucket)
+        _remove_if_empty(problem.path)
+    for problem in store.problems:
+        if problem.name in keep:
+            for path in problem.temporaries:
+                path.unlink(missing_ok=True)
+    return removed
+
+
+def _remove_if_empty(folder: Path) -> None:
+    try:
+        folder.rmdir()
+    except OSError:  # it holds files that are not the store's: left alone (survey lists them)
+        pass
+
+
+def human_bytes(count: int) -> str:
+    """1234567 -> '1.2 MB' (decimal units, as `du --si`)."""
+    if count < 1000:
+        return f"{count} B"
+    value, unit = count / 1000, "kB"
+    for larger in ("MB", "GB", "TB"):
+        if value < 1000:
+            break
+        value, unit = value / 1000, larger
+    return f"{value:.1f} {unit}"
+
+
+def age_days(mtime: float, now: float | None = None) -> float:
+    """Days since `mtime` (POSIX seconds)."""
+    return ((time.time() if now is None else now) - mtime) / 86400.0

@@ -1,0 +1,102 @@
+"""`mission store info | prune` on a store kept for months: a scenario's legs, an old problem's
+folder, a killed writer's temporary files and a file that is not the store's."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from tests.cli_helpers import run_mission
+
+OLD_PROBLEM = "0123456789abcdef"  # a leg problem no scenario has now (an edited solver block)
+ENTRY = "ab" + "c" * 62 + ".json"
+
+
+def _store_with_history(tmp_path: Path) -> tuple[Path, list[Path]]:
+    """A store with table1's leg start -> 5 (solved), an old problem's entry written 40 days
+    ago, a stale and a fresh temporary file beside table1's entry, and a note of the user's."""
+    store = tmp_path / "store"
+    solved = run_mission(
+        "leg", "--scenario", "table1", "--chain", "5", "--store", str(store), cwd=tmp_path
+    )
+    assert solved.returncode == 0, solved.stderr
+    (entry,) = [p for p in store.rglob("*.json")]
+    old = store / OLD_PROBLEM / "ab" / ENTRY
+    old.parent.mkdir(parents=True)
+    old.write_text("{}" * 500)
+    forty_days_ago = time.time() - 40 * 86400
+    os.utime(old, (forty_days_ago, forty_days_ago))
+    stale = entry.parent / f".{entry.name}.k1ll3d.json"
+    fresh = entry.parent / f".{entry.name}.wr1t1ng.json"
+    for path in (stale, fresh):
+        path.write_text("{")
+    os.utime(stale, (forty_days_ago, forty_days_ago))
+    note = store / "README.txt"
+    note.write_text("my legs")
+    return store, [entry, old, stale, fresh, note]
+
+
+def test_info_names_the_scenarios_problems_and_what_is_not_the_stores(tmp_path):
+    store, (entry, *_, note) = _store_with_history(tmp_path)
+    result = run_mission("store", "info", "--store", str(store), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith(f"leg store {store}: 2 leg problems, 2 entries, ")
+    table1 = next(line for line in lines if line.startswith(entry.parent.parent.name))
+    assert table1.split()[1] == "1" and "table1 (1 stale temporary files)" in table1
+    old = next(line for line in lines if line.startswith(OLD_PROBLEM))
+    assert "40.0 days" in old and old.rstrip().endswith("-")  # no scenario uses it
+    assert f"not the store's (left alone): {note}" in lines
+
+
+def test_prune_keeps_the_named_scenarios_legs_and_removes_the_rest(tmp_path):
+    store, (entry, old, stale, fresh, note) = _store_with_history(tmp_path)
+    dry = run_mission(
+        "store", "prune", "--store", str(store), "--keep", "table1", "--dry-run", cwd=tmp_path
+    )
+    assert dry.returncode == 0, dry.stderr
+    assert f"would remove {store / OLD_PROBLEM} (1 entries, 1.0 kB)" in dry.stdout
+    assert all(p.exists() for p in (entry, old, stale, fresh, note))
+
+    pruned = run_mission("store", "prune", "--store", str(store), "--keep", "table1", cwd=tmp_path)
+    assert pruned.returncode == 0, pruned.stderr
+    assert "removed 1 leg problems (1 entries, 1.0 kB); kept 1 (1 entries)" in pruned.stdout
+    assert not (store / OLD_PROBLEM).exists() and not stale.exists()
+    assert entry.exists() and fresh.exists() and note.exists()  # a writer may still rename it
+    rerun = run_mission(
+        "leg", "--scenario", "table1", "--chain", "5", "--store", str(store), cwd=tmp_path
+    )
+    assert "leg store " in rerun.stderr + rerun.stdout
+    assert "1 of 1 legs read, 0 solved" in rerun.stderr + rerun.stdout
+
+
+def test_prune_by_age_keeps_what_was_written_lately(tmp_path):
+    store, (entry, old, *_) = _store_with_history(tmp_path)
+    result = run_mission(
+        "store", "prune", "--store", str(store), "--keep-newer", "30", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    assert entry.exists() and not old.exists()
+
+
+def test_bad_arguments_are_one_line_errors(tmp_path):
+    a_file = tmp_path / "legs.json"
+    a_file.write_text("{}")
+    cases = [
+        (
+            ("store", "prune", "--store", str(tmp_path)),
+            "give --keep NAME|PATH ... and/or --keep-newer DAYS",
+        ),
+        (("store", "info", "--store", str(a_file)), f"--store {a_file}: is a file"),
+        (
+            ("store", "prune", "--keep-newer", "-1", "--store", str(tmp_path)),
+            "--keep-newer: must be",
+        ),
+        (("store", "prune", "--keep", "nosuch", "--store", str(tmp_path)), "nosuch"),
+    ]
+    for args, message in cases:
+        result = run_mission(*args, cwd=tmp_path)
+        assert result.returncode == 2, (args, result.stderr)
+        assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1, result.stderr
+        assert message in result.stderr, (args, result.stderr)
