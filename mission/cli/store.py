@@ -94,9 +94,9 @@ def _info(store, scenarios: list[str]) -> int:
     for problem in store.problems:
         newest = f"{age_days(problem.newest):.1f} days" if problem.entries else "-"
         named = ", ".join(users.get(problem.name, [])) or "-"
-        leftovers = f" ({len(problem.temporaries)} stale temporary files)" * bool(
-            problem.temporaries
-        )
+        leftovers = ""
+        if problem.temporaries:
+            leftovers = f" ({len(problem.temporaries)} stale temporary files)"
         print(
             f"{problem.name:<16}  {problem.entries:>7}  {human_bytes(problem.bytes):>9}  "
             f"{newest:>12}  {named}{leftovers}"
