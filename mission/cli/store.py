@@ -9,6 +9,7 @@ The store is a cache (mission/legs/store.py): a removed leg is solved again when
 from __future__ import annotations
 
 import argparse
+import sys
 
 from mission.cli.common import fail
 from mission.legs.store import default_store_path
@@ -119,7 +120,8 @@ def _prune(store, args) -> int:
         keep |= {
             p.name for p in store.problems if p.entries and age_days(p.newest) <= args.keep_newer
         }
-    removed = prune(store, keep, dry_run=args.dry_run)
+    result = prune(store, keep, dry_run=args.dry_run)
+    removed = result.removed
     verb = "would remove" if args.dry_run else "removed"
     for problem in removed:
         print(f"{verb} {problem.path} ({problem.entries} entries, {human_bytes(problem.bytes)})")
@@ -129,8 +131,10 @@ def _prune(store, args) -> int:
         f"{human_bytes(sum(p.bytes for p in removed))}); kept {len(kept)} "
         f"({sum(p.entries for p in kept)} entries)"
     )
+    for path, reason in result.failed:
+        print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)
     for name in args.keep:
         folder = next(f for f, named in users.items() if name in named)
         if not any(p.name == folder for p in store.problems):
             print(f"  {name}: no legs stored")
-    return 0
+    return 1 if result.failed else 0

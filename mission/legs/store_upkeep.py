@@ -80,11 +80,11 @@ def survey(root: str | Path) -> StoreSurvey:
 
 def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
     problem = ProblemFolder(folder.name, folder)
-    for bucket in sorted(folder.iterdir()):
+    for bucket in _listing(folder):
         if not (bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name)):
             foreign.append(bucket)
             continue
-        for path in sorted(bucket.iterdir()):
+        for path in _listing(bucket):
             try:
                 stat = path.stat()
             except FileNotFoundError:  # renamed or removed by a concurrent writer
@@ -102,24 +102,47 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
     return problem
 
 
-def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> list[ProblemFolder]:
+@dataclass
+class PruneResult:
+    """What a prune removed (or, dry, would remove), and what it could not remove, with why."""
+
+    removed: list[ProblemFolder]
+    failed: list[tuple[Path, str]] = field(default_factory=list)
+
+
+def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> PruneResult:
     """Removes every problem folder whose name is not in `keep` (16-hex-digit prefixes of the
-    problem hashes to keep), and the stale temporary files of the folders kept. Returns the
-    folders removed (or, with `dry_run`, that would be). Entries are removed bucket by bucket and
-    the folder last, so an interrupted prune leaves a store whose remaining entries are whole."""
-    removed = [p for p in store.problems if p.name not in keep]
+    problem hashes to keep), and the stale temporary files of the folders kept. Entries are
+    removed bucket by bucket and the folder last, so an interrupted prune leaves a store whose
+    remaining entries are whole; a path that cannot be removed (a concurrent writer's new file,
+    permissions) is reported in `failed` and the prune goes on."""
+    result = PruneResult([p for p in store.problems if p.name not in keep])
     if dry_run:
-        return removed
-    for problem in removed:
-        for bucket in sorted(problem.path.iterdir()):
+        return result
+    for problem in result.removed:
+        for bucket in _listing(problem.path):
             if bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name):
-                shutil.rmtree(bucket)
+                try:
+                    shutil.rmtree(bucket)
+                except OSError as error:
+                    result.failed.append((bucket, error.strerror or str(error)))
         _remove_if_empty(problem.path)
     for problem in store.problems:
         if problem.name in keep:
             for path in problem.temporaries:
-                path.unlink(missing_ok=True)
-    return removed
+                try:
+                    path.unlink(missing_ok=True)
+                except OSError as error:
+                    result.failed.append((path, error.strerror or str(error)))
+    return result
+
+
+def _listing(folder: Path) -> list[Path]:
+    """The folder's children, sorted; none when a concurrent prune removed it meanwhile."""
+    try:
+        return sorted(folder.iterdir())
+    except FileNotFoundError:
+        return []
 
 
 def _remove_if_empty(folder: Path) -> None:
