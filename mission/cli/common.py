@@ -31,11 +31,18 @@ def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_store_path_argument(
+    subparser: argparse.ArgumentParser, what: str = "persistent leg store"
+) -> None:
+    """`--store PATH` (default: `default_store_path()`)."""
+    subparser.add_argument(
+        "--store", metavar="PATH", help=f"{what} (default {default_store_path()})"
+    )
+
+
 def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
     """`--store PATH` and `--no-store`, the same for every subcommand that solves legs."""
-    subparser.add_argument(
-        "--store", metavar="PATH", help=f"persistent leg store (default {default_store_path()})"
-    )
+    add_store_path_argument(subparser)
     subparser.add_argument(
         "--no-store", action="store_true", help="neither read nor write the leg store"
     )

@@ -59,9 +59,8 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def chosen_methods(names) -> tuple[str, ...]:
+def chosen_methods(names: list[str]) -> tuple[str, ...]:
     """The methods asked for, in the paper's order (METHODS), each once; "all" means all three."""
-    names = [names] if isinstance(names, str) else list(names)
     return METHODS if "all" in names else tuple(m for m in METHODS if m in names)
 
 

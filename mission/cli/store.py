@@ -11,33 +11,25 @@ from __future__ import annotations
 import argparse
 import sys
 
-from mission.cli.common import fail
+from mission.cli.common import add_store_path_argument, fail
 from mission.legs.store import default_store_path
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
     actions = subparser.add_subparsers(dest="action", metavar="ACTION", required=True)
-    info = actions.add_parser(
-        "info", help="the store's leg problems: entries, size, newest entry, scenarios using them"
-    )
-    _add_store_argument(info)
-    info.add_argument(
+    _add_action(
+        actions,
+        "info",
+        "the store's leg problems: entries, size, newest entry, scenarios using them",
         "--scenario",
-        nargs="+",
-        default=[],
-        metavar="NAME|PATH",
-        help="also name the problems of these scenarios (the built-in ones are always named)",
+        "also name the problems of these scenarios (the built-in ones are always named)",
     )
-    prune = actions.add_parser(
-        "prune", help="remove the leg problems that no kept scenario uses (their legs re-solve)"
-    )
-    _add_store_argument(prune)
-    prune.add_argument(
+    prune = _add_action(
+        actions,
+        "prune",
+        "remove the leg problems that no kept scenario uses (their legs re-solve)",
         "--keep",
-        nargs="+",
-        default=[],
-        metavar="NAME|PATH",
-        help="scenarios (built-in names or YAML files) whose legs to keep",
+        "scenarios (built-in names or YAML files) whose legs to keep",
     )
     prune.add_argument(
         "--keep-newer",
@@ -48,10 +40,14 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     prune.add_argument("--dry-run", action="store_true", help="list what would be removed")
 
 
-def _add_store_argument(parser: argparse.ArgumentParser) -> None:
+def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenarios_help: str):
+    """An action's parser with `--store PATH` and a list of scenarios."""
+    parser = actions.add_parser(name, help=help_text)
+    add_store_path_argument(parser, "the leg store")
     parser.add_argument(
-        "--store", metavar="PATH", help=f"the leg store (default {default_store_path()})"
+        scenarios_flag, nargs="+", default=[], metavar="NAME|PATH", help=scenarios_help
     )
+    return parser
 
 
 def run(args: argparse.Namespace) -> int:
@@ -69,23 +65,21 @@ def run(args: argparse.Namespace) -> int:
     return _prune(store, args)
 
 
-def _problem_names(scenarios: list[str], *, builtins: bool) -> dict[str, list[str]]:
-    """Problem-folder name -> the scenarios (as given) whose legs it holds."""
-    from mission.legs.store import problem_hash
-    from mission.scenario.loading import builtin_names, load_scenario
+def _folders_of(scenarios: list[str]) -> dict[str, str]:
+    """Scenario (as given) -> the folder of its leg problem in a store."""
+    from mission.legs.store import problem_folder, problem_hash
+    from mission.scenario.loading import load_scenario
 
-    names: dict[str, list[str]] = {}
-    for name in [*(builtin_names() if builtins else []), *scenarios]:
-        folder = problem_hash(load_scenario(name))[:16]
-        if name not in names.setdefault(folder, []):
-            names[folder].append(name)
-    return names
+    return {name: problem_folder(problem_hash(load_scenario(name))) for name in scenarios}
 
 
 def _info(store, scenarios: list[str]) -> int:
     from mission.legs.store_upkeep import age_days, human_bytes
+    from mission.scenario.loading import builtin_names
 
-    users = _problem_names(scenarios, builtins=True)
+    users: dict[str, list[str]] = {}  # folder -> the scenarios whose legs it holds
+    for name, folder in _folders_of([*builtin_names(), *scenarios]).items():
+        users.setdefault(folder, []).append(name)
     print(
         f"leg store {store.root}: {len(store.problems)} leg problems, {store.entries} entries, "
         f"{human_bytes(store.bytes)}"
@@ -114,8 +108,8 @@ def _prune(store, args) -> int:
         fail("store prune: give --keep NAME|PATH ... and/or --keep-newer DAYS (what to keep)")
     if args.keep_newer is not None and not args.keep_newer >= 0:
         fail(f"--keep-newer: must be a number of days >= 0, got {args.keep_newer}")
-    users = _problem_names(args.keep, builtins=False)
-    keep = set(users)
+    folders = _folders_of(args.keep)
+    keep = set(folders.values())
     if args.keep_newer is not None:
         keep |= {
             p.name for p in store.problems if p.entries and age_days(p.newest) <= args.keep_newer
@@ -133,8 +127,8 @@ def _prune(store, args) -> int:
     )
     for path, reason in result.failed:
         print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)
-    for name in args.keep:
-        folder = next(f for f, named in users.items() if name in named)
-        if not any(p.name == folder for p in store.problems):
+    stored = {p.name for p in store.problems}
+    for name, folder in folders.items():
+        if folder not in stored:
             print(f"  {name}: no legs stored")
     return 1 if result.failed else 0

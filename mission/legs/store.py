@@ -54,6 +54,9 @@ LEG_PROBLEM_FIELDS = (
     "obstacles",
     "workspace",
 )
+# The layout `<root>/<problem[:PROBLEM_DIGITS]>/<key[:BUCKET_DIGITS]>/<key>.json` (hex digits)
+PROBLEM_DIGITS = 16
+BUCKET_DIGITS = 2
 MAX_ENTRY_BYTES = 16 * 2**20  # an entry is tens of kB; a larger file is not one
 START_TOLERANCE = 1e-6  # an entry's first knot is within this of its key's start state
 # the leg's scalar fields an entry holds (not the reward: see the module docstring)
@@ -87,6 +90,11 @@ def problem_hash(scenario) -> str:
     return hashlib.sha256(f"{FORMAT}:{text}".encode()).hexdigest()
 
 
+def problem_folder(problem: str) -> str:
+    """The folder name of a leg-problem hash's entries."""
+    return problem[:PROBLEM_DIGITS]
+
+
 def default_store_path() -> Path:
     """`$XDG_CACHE_HOME/spacecraft-missions/legs`, or `~/.cache/spacecraft-missions/legs`."""
     cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
@@ -113,7 +121,7 @@ class LegStore:
     def path(self, start_key: list[float], target: list[float], warm: str = "cold") -> Path:
         text = json.dumps([self.problem, start_key, target, warm], separators=(",", ":"))
         key = hashlib.sha256(text.encode()).hexdigest()
-        return self.root / self.problem[:16] / key[:2] / f"{key}.json"
+        return self.root / problem_folder(self.problem) / key[:BUCKET_DIGITS] / f"{key}.json"
 
     def load(self, start_key: list[float], target: list[float], *, warm: str = "cold"):
         """The stored LegResult for (rounded start state, target, warm start id), or None (absent

@@ -16,15 +16,19 @@ from __future__ import annotations
 
 import re
 import shutil
+import stat
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-PROBLEM_FOLDER = re.compile(r"[0-9a-f]{16}")
-BUCKET_FOLDER = re.compile(r"[0-9a-f]{2}")
-ENTRY_FILE = re.compile(r"[0-9a-f]{64}\.json")
-# atomic_path's temporary files: ".<entry>.json.<random>.json"
-TEMPORARY_FILE = re.compile(r"\.[0-9a-f]{64}\.json\..+\.json")
+from mission.legs.store import BUCKET_DIGITS, PROBLEM_DIGITS
+from mission.reporting.files import temporary_name_pattern
+
+PROBLEM_FOLDER = re.compile(f"[0-9a-f]{{{PROBLEM_DIGITS}}}")
+BUCKET_FOLDER = re.compile(f"[0-9a-f]{{{BUCKET_DIGITS}}}")
+ENTRY_NAME = r"[0-9a-f]{64}\.json"  # a SHA-256 key
+ENTRY_FILE = re.compile(ENTRY_NAME)
+TEMPORARY_FILE = re.compile(temporary_name_pattern(ENTRY_NAME, ".json"))  # a writer's
 # A temporary file this old is a killed writer's, not one being written now (an entry is written
 # in milliseconds); younger ones are left for the writer to rename.
 STALE_TEMPORARY_S = 3600.0
@@ -86,16 +90,17 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
             continue
         for path in _listing(bucket):
             try:
-                stat = path.stat()
+                status = path.stat()  # the one system call per file
             except FileNotFoundError:  # renamed or removed by a concurrent writer
                 continue
-            if path.is_file() and ENTRY_FILE.fullmatch(path.name):
+            regular = stat.S_ISREG(status.st_mode)
+            if regular and ENTRY_FILE.fullmatch(path.name):
                 problem.entries += 1
-                problem.bytes += stat.st_size
-                problem.newest = max(problem.newest, stat.st_mtime)
-            elif path.is_file() and TEMPORARY_FILE.fullmatch(path.name):
-                problem.bytes += stat.st_size
-                if time.time() - stat.st_mtime > STALE_TEMPORARY_S:
+                problem.bytes += status.st_size
+                problem.newest = max(problem.newest, status.st_mtime)
+            elif regular and TEMPORARY_FILE.fullmatch(path.name):
+                problem.bytes += status.st_size
+                if time.time() - status.st_mtime > STALE_TEMPORARY_S:
                     problem.temporaries.append(path)
             else:
                 foreign.append(path)

@@ -12,6 +12,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -81,6 +82,12 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     return Path(path)
 
 
+def temporary_name_pattern(name_pattern: str, suffix: str) -> str:
+    """A regular expression of the temporary names `atomic_path` gives files whose names match
+    `name_pattern` (a regular expression) and end in `suffix`: ".<name>.<random><suffix>"."""
+    return rf"\.{name_pattern}\..+{re.escape(suffix)}"
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path):
     """A temporary path next to `path` to write to; on success it replaces `path` in one
@@ -93,6 +100,7 @@ def atomic_path(path: str | Path):
     temporary = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        # the names temporary_name_pattern describes
         handle, name = tempfile.mkstemp(
             dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix
         )
