@@ -10,7 +10,7 @@ import numpy as np
 
 from mission.legs import residuals
 from mission.legs.active_set import velocity_and_input_limits
-from mission.legs.transcriptions.base import PSD, Transcription
+from mission.legs.transcriptions.base import PSD, Transcription, column_major
 from mission.legs.transcriptions.mesh import cone_first_node
 
 
@@ -101,22 +101,31 @@ class LegProgramBuilder:
         intervals = leg.num_nodes - 1
         taus = residuals.clearance_fractions(self.scenario.solver.subsamples)
         obstacles = sorted(j for kind, j, *_ in active if kind == "obstacle")
-        for k in range(intervals):
-            for tau in np.append(taus, 1.0) if k == intervals - 1 else taus:
-                for j in obstacles:
-                    self._add_clearance_sample(leg, k, tau, j, radii[j])
+        if obstacles:
+            for k in range(intervals):
+                for tau in np.append(taus, 1.0) if k == intervals - 1 else taus:
+                    self._add_clearance_samples(leg, k, tau, obstacles, radii)
         for item in sorted(a for a in active if a[0] == "sample"):
-            self._add_clearance_sample(leg, *item[1:], radii[item[3]])
+            self._add_clearance_samples(leg, *item[1:3], [item[3]], radii)
 
-    def _add_clearance_sample(self, leg, k: int, tau: float, j: int, radius: float) -> None:
-        """||p(tau) - c_j|| >= radius on interval k, as the convex form 0.5 z'Qz + b'z >= lb.
+    def _add_clearance_samples(self, leg, k: int, tau: float, obstacles, radii) -> None:
+        """||p(tau) - c_j|| >= radius_j on interval k for each obstacle j of `obstacles`, as the
+        convex form 0.5 z'Qz + b'z >= lb.
 
-        `radius` is inflated above the keep-out (`sample_radii`) so that the path between samples
-        stays clear of the keep-out itself (checked by the active set's `violated`)."""
-        center = self.circles[j][0]
+        The radii are inflated above the keep-out (`sample_radii`) so that the path between
+        samples stays clear of the keep-out itself (checked by the active set's `violated`). The
+        position's coefficients are the same for every obstacle: computed once per sample."""
         P, z = leg.position_terms(k, tau)
         keep = np.flatnonzero(np.abs(P).sum(0) > 0)
         P, z = P[:, keep], z[keep]
-        Q = 2 * P.T @ P / radius**2
-        b = -2 * P.T @ center / radius**2
-        leg.prog.AddQuadraticConstraint(Q, b, 1 - center @ center / radius**2, np.inf, z, PSD)
+        curvature, slope = 2 * P.T @ P, -2 * P.T
+        for j in obstacles:
+            center, radius = self.circles[j][0], radii[j]
+            leg.prog.AddQuadraticConstraint(
+                column_major(curvature / radius**2),
+                slope @ center / radius**2,
+                1 - center @ center / radius**2,
+                np.inf,
+                z,
+                PSD,
+            )

@@ -292,3 +292,42 @@ def test_a_start_inside_the_clearance_inflation_band_still_solves(scenario, mass
     leg = solver.solve(x0, near.task(1).position)
     assert leg.success, leg.status
     assert check_leg(near, mass_matrix, leg, x0, near.task(1).position) == []
+
+
+class _ImportRecorder:
+    """A meta-path finder that records every module looked up and finds none itself."""
+
+    def __init__(self):
+        self.names: list[str] = []
+
+    def find_spec(self, name, path=None, target=None):
+        self.names.append(name)
+        return None
+
+
+@pytest.mark.parametrize("transcription", ["hermite_simpson", "radau"])
+def test_building_a_leg_program_looks_up_no_module(scenario, transcription):
+    """Every matrix reaches pydrake in the layout its dense overloads take as they are
+    (`transcriptions.base.column_major`): otherwise pybind11 tries the sparse overload first and
+    imports scipy (not installed) at each such binding, a quarter of a leg program's build."""
+    import sys
+
+    chosen = dataclasses.replace(
+        scenario, solver=dataclasses.replace(scenario.solver, transcription=transcription)
+    )
+    solver = TransferSolver(chosen)
+    x0, target = solver.start_state(), np.asarray(chosen.task(5).position, float)
+    everything = frozenset(
+        [("obstacle", j) for j in range(len(solver.circles))]
+        + [(kind, i) for kind in ("v", "u") for i in range(solver.vehicle.num_positions)]
+    )
+    mesh = solver.transcription.initial_mesh(chosen.solver)
+    solver.programs.build(x0, target, 30.0, everything, mesh)  # any first-use imports
+    recorder = _ImportRecorder()
+    sys.meta_path.insert(0, recorder)
+    try:
+        leg = solver.programs.build(x0, target, 30.0, everything, mesh)
+    finally:
+        sys.meta_path.remove(recorder)
+    assert len(leg.prog.GetAllConstraints()) > 100  # the families are all there
+    assert recorder.names == []

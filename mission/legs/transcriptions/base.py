@@ -77,7 +77,7 @@ class Transcription(abc.ABC):
         prog.AddBoundingBoxConstraint(s_lo**2, s_hi**2, self.S)
         # S = s^2: 0.5 z'Qz + b'z = s^2 - S = 0 on z = [s, S]
         prog.AddQuadraticConstraint(
-            np.diag([2.0, 0.0]), [0.0, -1.0], 0.0, 0.0, [self.s[0], self.S[0]], PSD
+            column_major(np.diag([2.0, 0.0])), [0.0, -1.0], 0.0, 0.0, [self.s[0], self.S[0]], PSD
         )
         dynamics.add_defects(self)
 
@@ -130,7 +130,9 @@ class Transcription(abc.ABC):
             if x0[nq + i] == 0.0:
                 prog.AddBoundingBoxConstraint(0.0, 0.0, V)
             else:
-                prog.AddLinearEqualityConstraint([[1.0, -x0[nq + i]]], [0.0], [V, self.s[0]])
+                prog.AddLinearEqualityConstraint(
+                    column_major([[1.0, -x0[nq + i]]]), [0.0], [V, self.s[0]]
+                )
 
     def add_final_rest(self) -> None:
         self.prog.AddBoundingBoxConstraint(0, 0, self.x[self.nq :, -1])
@@ -156,7 +158,7 @@ class Transcription(abc.ABC):
         rows[:count, -1], rows[count:, -1] = -limit, limit
         lower = np.r_[np.full(count, -np.inf), np.zeros(count)]
         upper = np.r_[np.zeros(count), np.full(count, np.inf)]
-        self.prog.AddLinearConstraint(rows, lower, upper, np.append(values, scale))
+        self.prog.AddLinearConstraint(column_major(rows), lower, upper, np.append(values, scale))
 
     # --- guesses and extraction --------------------------------------------------------------
     def set_initial_guess(self, t, x, u, accelerations=None) -> None:
@@ -265,6 +267,15 @@ def recorded_cost(t, u, time_weight: float) -> float:
     h = np.diff(t)
     energy = np.sum(h / 3 * np.sum(u[:-1] ** 2 + u[:-1] * u[1:] + u[1:] ** 2, axis=1))
     return float(energy + time_weight * (t[-1] - t[0]))
+
+
+def column_major(matrix) -> np.ndarray:
+    """The float64 column-major copy (or the matrix itself) that pydrake's dense overloads of
+    AddLinear*Constraint and AddQuadraticConstraint take as they are. Any other layout fails
+    pybind11's first, no-conversion pass, which then tries the sparse overload and imports
+    scipy.sparse for it: this project has no scipy, so every such call searched the import path
+    (25 times per leg program, a quarter of its build time)."""
+    return np.asfortranarray(matrix, dtype=float)
 
 
 def foh_energy_weights(steps) -> np.ndarray:

@@ -19,11 +19,14 @@ The dynamics D(q) q'' + C(q, q') q' = u enter through a strategy object:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from mission.legs.residuals import InverseDynamicsResidual, hermite_basis, hermite_positions
 from mission.legs.transcriptions.base import (
     Transcription,
+    column_major,
     foh_energy_weights,
     strategy_dispatch,
 )
@@ -48,9 +51,9 @@ class HermiteSimpson(Transcription):
     def node_fractions(cls, mesh: Mesh) -> np.ndarray:
         return np.asarray(mesh.breaks, float)
 
-    @property
+    @functools.cached_property
     def steps(self) -> np.ndarray:
-        """Nominal interval lengths h_k [s] (N - 1,)."""
+        """Nominal interval lengths h_k [s] (N - 1,); the mesh and T0 are fixed per leg."""
         return self.T0 * self.mesh.lengths
 
     def position_terms(self, k: int, tau: float):
@@ -84,7 +87,7 @@ class LinearDynamics:
         for k, h in enumerate(leg.steps):
             defect = matrices.get(h)
             if defect is None:
-                defect = matrices[h] = self._defect_matrix(h)
+                defect = matrices[h] = column_major(self._defect_matrix(h))
             z = np.concatenate([leg.x[:, k], leg.u[:, k], leg.x[:, k + 1], leg.u[:, k + 1]])
             leg.prog.AddLinearEqualityConstraint(defect, np.zeros(leg.nx), z)
 
@@ -142,7 +145,9 @@ class InverseDynamics:
                     leg.a_mid[:, k],
                 ]
             )
-            prog.AddLinearEqualityConstraint(self._kinematic_defects(n, h), np.zeros(2 * n), z)
+            prog.AddLinearEqualityConstraint(
+                column_major(self._kinematic_defects(n, h)), np.zeros(2 * n), z
+            )
         intervals = leg.num_nodes - 1
         for first in range(0, intervals, self.INTERVALS_PER_BINDING):
             last = min(first + self.INTERVALS_PER_BINDING, intervals)

@@ -40,6 +40,7 @@ from numpy.polynomial import legendre
 from mission.legs.residuals import InverseDynamicsResidual
 from mission.legs.transcriptions.base import (
     Transcription,
+    column_major,
     foh_energy_weights,
     strategy_dispatch,
 )
@@ -179,7 +180,7 @@ class Radau(Transcription):
                 variables = np.concatenate(
                     [self.u[:, nodes[i]], self.u[:, nodes[0]], self.u[:, nodes[-1]]]
                 )
-                self.prog.AddLinearEqualityConstraint(rows, np.zeros(nu), variables)
+                self.prog.AddLinearEqualityConstraint(column_major(rows), np.zeros(nu), variables)
 
 
 class LinearDynamics:
@@ -194,7 +195,7 @@ class LinearDynamics:
         for k, h in enumerate(leg.segment_steps):
             defect = matrices.get(h)
             if defect is None:
-                defect = matrices[h] = self._defect_matrix(leg.degree, h)
+                defect = matrices[h] = column_major(self._defect_matrix(leg.degree, h))
             nodes = leg.segment_nodes(k)
             z = np.concatenate([leg.x[:, j] for j in nodes] + [leg.u[:, j] for j in nodes[:-1]])
             leg.prog.AddLinearEqualityConstraint(defect, np.zeros(len(defect)), z)
@@ -237,7 +238,7 @@ class InverseDynamics:
                 + [leg.x[n:, j] for j in nodes]
                 + [leg.a[:, j] for j in nodes[:-1]]
             )
-            rows = self._kinematic_defects(n, d, h)
+            rows = column_major(self._kinematic_defects(n, d, h))
             prog.AddLinearEqualityConstraint(rows, np.zeros(len(rows)), z)
         for first in range(0, collocation, self.NODES_PER_BINDING):
             nodes = range(first, min(first + self.NODES_PER_BINDING, collocation))
