@@ -67,5 +67,10 @@ class Residual(abc.ABC):
 
 
 def _is_identity(matrix: np.ndarray) -> bool:
+    # n ones on the diagonal and nothing else, without allocating an identity to compare with.
     n = matrix.shape[0]
-    return matrix.shape == (n, n) and np.array_equal(matrix, np.eye(n))
+    return (
+        matrix.shape == (n, n)
+        and np.count_nonzero(matrix) == n
+        and bool((matrix.diagonal() == 1.0).all())
+    )

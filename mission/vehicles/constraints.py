@@ -31,25 +31,39 @@ class ArrivalResidual(Residual):
         self.num_variables = 3 * count
         self.num_values = 1 + 2 * count
 
-    def values_and_jacobian(self, z):
+    def _terms(self, z):
+        """(a, b, cos, sin) of every pose: r_ct in body axes, along v_c and lateral."""
         q = z.reshape(self.count, 3)
         c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
         dx, dy = self.p_WT[0] - q[:, 0], self.p_WT[1] - q[:, 1]
-        a = c * dx + s * dy - self.r_c
-        b = -s * dx + c * dy
+        return c * dx + s * dy - self.r_c, -s * dx + c * dy, c, s
+
+    def _fill_values(self, values, a, b) -> None:
+        values[0] = (a[-1] ** 2 + b[-1] ** 2) / self.d_cap**2 - 1.0  # ||r_ct||^2 at arrival
+        scale = 1.0 / self.d_cap
+        values[1::2] = (a * self.tan_phi - b) * scale
+        values[2::2] = (a * self.tan_phi + b) * scale
+
+    def values(self, z) -> np.ndarray:
+        """The values alone (solvers ask for them in line searches): no Jacobian."""
+        values = np.empty(self.num_values)
+        self._fill_values(values, *self._terms(np.asarray(z, float))[:2])
+        return values
+
+    def values_and_jacobian(self, z):
+        a, b, c, s = self._terms(z)
         da = np.stack([-c, -s, b], axis=1)  # d a / d(x, y, theta)
         db = np.stack([s, -c, -(a + self.r_c)], axis=1)
         t, scale = self.tan_phi, 1.0 / self.d_cap
         values = np.empty(self.num_values)
+        self._fill_values(values, a, b)
         jacobian = np.zeros((self.num_values, self.num_variables))
-        # Capture: ||r_ct||^2 = a^2 + b^2 at the last pose.
-        values[0] = (a[-1] ** 2 + b[-1] ** 2) / self.d_cap**2 - 1.0
         jacobian[0, -3:] = 2 * (a[-1] * da[-1] + b[-1] * db[-1]) / self.d_cap**2
-        values[1::2] = (a * t - b) * scale
-        values[2::2] = (a * t + b) * scale
-        for k in range(self.count):
-            jacobian[1 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] - db[k]) * scale
-            jacobian[2 + 2 * k, 3 * k : 3 * k + 3] = (t * da[k] + db[k]) * scale
+        # Each pose's two cone rows hold its own three variables: one block-diagonal write each.
+        poses = np.arange(self.count)
+        columns = 3 * poses[:, None] + np.arange(3)
+        jacobian[1 + 2 * poses[:, None], columns] = (t * da - db) * scale
+        jacobian[2 + 2 * poses[:, None], columns] = (t * da + db) * scale
         return values, jacobian
 
 

@@ -195,6 +195,8 @@ def test_autodiff_applies_the_chain_rule_to_the_seed_gradient(residual_points):
         for seed in (
             rng.normal(size=(len(z), len(z))),  # square, not the identity
             rng.normal(size=(len(z), 5)),  # fewer derivatives than variables
+            2.0 * np.eye(len(z)),  # diagonal, not the identity
+            np.eye(len(z)) + np.eye(len(z), k=1),  # the identity's diagonal and more
         ):
             out = residual.autodiff(InitializeAutoDiff(z, seed))
             np.testing.assert_allclose(ExtractValue(out).ravel(), values, rtol=1e-14, atol=1e-14)
