@@ -29,6 +29,7 @@ class PrefixIndex:
         self.values = np.zeros(1)  # the exact reward of each node's last leg
         self._child = np.zeros((2, tensors.num_tasks + 1), dtype=np.intp)
         self._child[:] = 1  # the sink (row 1 until nodes are added)
+        self._values_with_sink = np.zeros(2)
         self._seen = 0
 
     @property
@@ -60,6 +61,7 @@ class PrefixIndex:
         self._child = child
         entries = self.tensors.entries
         self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]])
+        self._values_with_sink = np.append(self.values, 0.0)
 
     def walk(self, sequences: np.ndarray, *, nodes: bool = False):
         """For (P, n) plans: (exact (P,) leading legs whose prefix is computed, node (P,) of that
@@ -69,25 +71,25 @@ class PrefixIndex:
         self.update()
         sequences = np.asarray(sequences, dtype=np.intp)
         count, n = sequences.shape
-        node = np.zeros(count, dtype=np.intp)
-        exact = np.zeros(count, dtype=np.intp)
-        values = np.zeros((count, n))
-        sink, child = self.sink, self._child
-        path = np.full((count, n + 1), sink, dtype=np.intp) if nodes else None
-        if nodes:
-            path[:, 0] = 0
-        alive = np.ones(count, dtype=bool)
+        sink, width = self.sink, self._child.shape[1]
+        child = self._child.ravel()
+        # The sink's row leads to the sink, so a plan that left the trie stays out: each leg is
+        # one flat gather (`take`: several times faster than 2-D fancy indexing), and the exact
+        # legs are the leading run of nodes before the sink.
+        path = np.full((count, n + 1), sink, dtype=np.intp)
+        path[:, 0] = 0
+        node = path[:, 0]
         for j in range(n):
-            step = child[node, sequences[:, j]]
-            alive &= step != sink
-            if not alive.any():
+            node = child.take(node * width + sequences[:, j])
+            if (node == sink).all():
                 break
-            node = np.where(alive, step, node)
-            values[:, j] = np.where(alive, self.values[np.minimum(step, sink - 1)], 0.0)
-            exact += alive
-            if nodes:
-                path[:, j + 1] = np.where(alive, step, sink)
-        return exact, (path if nodes else node), values
+            path[:, j + 1] = node
+        inside = path[:, 1:] != sink
+        exact = inside.sum(axis=1)
+        values = self._values_with_sink.take(path[:, 1:])  # the sink's value is 0
+        if nodes:
+            return exact, path, values
+        return exact, path[np.arange(count), exact], values
 
     def leading_legs(self, sequences, rows, positions, tasks, first_legs: np.ndarray):
         """The learned estimate's value of a leg to `tasks[i]` at `positions[i]` of plan

@@ -274,7 +274,7 @@ def column_major(matrix) -> np.ndarray:
     AddLinear*Constraint and AddQuadraticConstraint take as they are. Any other layout fails
     pybind11's first, no-conversion pass, which then tries the sparse overload and imports
     scipy.sparse for it: this project has no scipy, so every such call searched the import path
-    (25 times per leg program, a quarter of its build time)."""
+    (about 25 calls per leg program; docs/method.md, section 14.4)."""
     return np.asfortranarray(matrix, dtype=float)
 
 
