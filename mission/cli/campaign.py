@@ -19,7 +19,6 @@ from mission.cli.common import (
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable
-from mission.scenario.layouts import LayoutError
 
 
 # --- mission campaign ----------------------------------------------------------------------------
@@ -60,8 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from mission.execution.campaign import (
         CampaignSpec,
         check_budget,
+        draw_layouts,
         format_summary,
-        layout_scenario,
         run_campaign,
     )
 
@@ -82,10 +81,9 @@ def run(args: argparse.Namespace) -> int:
         methods=methods,
         vehicle=args.vehicle,
     )
-    try:
-        first = layout_scenario(spec, 0)  # bad counts fail here, before any worker starts
-    except LayoutError as error:
-        fail(str(error))
+    # Every layout drawn before any worker starts: bad counts, and a layout that cannot be drawn,
+    # fail here in one line (run_campaign draws the ones it runs again: 10-20 ms each).
+    first = draw_layouts(spec)
     check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)

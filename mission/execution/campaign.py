@@ -37,7 +37,7 @@ from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
-from mission.scenario.layouts import random_layout
+from mission.scenario.layouts import LayoutError, check_counts, random_layout
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
 
@@ -77,6 +77,28 @@ def layout_scenario(spec: CampaignSpec, index: int):
     for name, values in spec.overrides.items():
         changes[name] = dataclasses.replace(getattr(scenario, name), **values)
     return scenario.replace(**changes) if changes else scenario
+
+
+def draw_layouts(spec: CampaignSpec, indices=None):
+    """Draws the layouts `indices` (all of the spec's by default) before any is planned, so that a
+    campaign refuses up front a layout that cannot be drawn instead of failing at it hours in
+    (about 10-20 ms a layout); returns the first one's Scenario.
+
+    Raises:
+        LayoutError: counts or a vehicle no seed could draw.
+        CampaignError: a layout that cannot be drawn, naming it, its seed and why.
+    """
+    check_counts(tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle)
+    first = None
+    for index in range(spec.count) if indices is None else indices:
+        try:
+            scenario = layout_scenario(spec, index)
+        except LayoutError as error:
+            raise CampaignError(
+                f"layout {index} (seed {spec.seed + index}): {error} (or another --seed)"
+            ) from None
+        first = scenario if first is None else first
+    return first
 
 
 def check_budget(spec: CampaignSpec, scenario) -> None:
@@ -151,7 +173,7 @@ def run_campaign(
             exhaustive tensor would exceed planner.max_solves.
         OutputError: `out` cannot be written.
     """
-    check_budget(spec, layout_scenario(spec, 0))
+    check_budget(spec, draw_layouts(spec, [0]))
     executor = executor or SerialExecutor()
     if planner_workers > 1 and not isinstance(executor, SerialExecutor):
         raise CampaignError(
@@ -160,6 +182,7 @@ def run_campaign(
         )
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
+    draw_layouts(spec, todo)
     bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
     bar.update(spec.count - len(todo))
     data = _data(spec, done)

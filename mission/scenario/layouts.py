@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mission.errors import ScenarioError
+from mission.errors import MissionError, ScenarioError
 from mission.scenario.loading import parse_scenario, with_vehicle_defaults
 from mission.scenario.schema import from_plain
 from mission.scenario.types import Scenario
@@ -57,8 +57,9 @@ TRIES = 2000  # samples per object before the layout is declared impossible
 DECIMALS = 3  # [m] millimetres
 
 
-class LayoutError(ValueError):
-    """No valid layout could be drawn (too many objects for the workspace); one line."""
+class LayoutError(MissionError, ValueError):
+    """No valid layout could be drawn (too many objects for the workspace); one line, a user
+    error wherever it is raised (the command line prints it and exits with status 2)."""
 
 
 def vehicle_defaults(vehicle: str) -> Scenario:
@@ -74,6 +75,16 @@ def vehicle_defaults(vehicle: str) -> Scenario:
     return from_plain(Scenario, with_vehicle_defaults(data))
 
 
+def check_counts(*, tasks: int, obstacles: int, vehicle: str = "planar") -> None:
+    """Refuses counts or a vehicle no seed could draw a layout of (`LayoutError`)."""
+    if vehicle not in VEHICLES:
+        raise LayoutError(f"--vehicle: unknown {vehicle!r} (expected one of {', '.join(VEHICLES)})")
+    if tasks < 1:
+        raise LayoutError(f"--tasks: must be >= 1, got {tasks}")
+    if obstacles < 0:
+        raise LayoutError(f"--obstacles: must be >= 0, got {obstacles}")
+
+
 def random_layout(
     *, tasks: int, obstacles: int, seed: int, vehicle: str = "planar"
 ) -> tuple[Scenario, str]:
@@ -83,12 +94,7 @@ def random_layout(
         LayoutError: a count or the vehicle is out of range, or the objects do not fit.
         ScenarioError: the layout fails the scenario validation.
     """
-    if vehicle not in VEHICLES:
-        raise LayoutError(f"--vehicle: unknown {vehicle!r} (expected one of {', '.join(VEHICLES)})")
-    if tasks < 1:
-        raise LayoutError(f"--tasks: must be >= 1, got {tasks}")
-    if obstacles < 0:
-        raise LayoutError(f"--obstacles: must be >= 0, got {obstacles}")
+    check_counts(tasks=tasks, obstacles=obstacles, vehicle=vehicle)
     rng = np.random.default_rng(seed)
     defaults, rules = vehicle_defaults(vehicle), RULES[vehicle]
     box = _free_box(defaults)
@@ -198,4 +204,11 @@ def _yaml(name, vehicle, start, tasks, obstacles, recipe) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["LayoutError", "LayoutRules", "RULES", "ScenarioError", "random_layout"]
+__all__ = [
+    "LayoutError",
+    "LayoutRules",
+    "RULES",
+    "ScenarioError",
+    "check_counts",
+    "random_layout",
+]

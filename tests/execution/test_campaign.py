@@ -123,3 +123,23 @@ def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_
     planar = CampaignSpec(tasks=2, obstacles=1, count=1, seed=3, methods=spatial.methods)
     with pytest.raises(CampaignError, match="other settings"):
         run_campaign(planar, out)  # the same numbers on the other vehicle: another campaign
+
+
+def test_a_layout_that_cannot_be_drawn_is_refused_before_any_is_planned(tmp_path, capsys):
+    """Eight obstacles fit in some seeds' workspaces and not in others: layout 0 (seed 9501)
+    draws, layout 1 (seed 9502) does not. The campaign must say so at once, in one line, rather
+    than plan layout 0 and stop with a worker's traceback."""
+    out = tmp_path / "dense.json"
+    arguments = ["campaign", "--obstacles", "8", "--count", "3", "--seed", "9501"]
+    status = main([*arguments, "--methods", "nontensor", "--no-store", "--out", str(out)])
+    assert status == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("mission: error: layout 1 (seed 9502): --obstacles 8: no room for")
+    assert not out.exists()
+    dense = CampaignSpec(tasks=10, obstacles=8, count=3, seed=9501, methods=("nontensor",))
+    with pytest.raises(CampaignError, match=r"layout 1 \(seed 9502\)"):
+        run_campaign(dense, out)
+    assert not out.exists()
+    assert main(["campaign", "--obstacles", "-1", "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == "mission: error: --obstacles: must be >= 0, got -1"
