@@ -88,7 +88,7 @@ def draw_layouts(spec: CampaignSpec, indices=None):
         LayoutError: counts or a vehicle no seed could draw.
         CampaignError: a layout that cannot be drawn, naming it, its seed and why.
     """
-    check_counts(tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle)
+    check_counts(tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle, seed=spec.seed)
     first = None
     for index in range(spec.count) if indices is None else indices:
         try:

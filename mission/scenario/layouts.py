@@ -75,8 +75,10 @@ def vehicle_defaults(vehicle: str) -> Scenario:
     return from_plain(Scenario, with_vehicle_defaults(data))
 
 
-def check_counts(*, tasks: int, obstacles: int, vehicle: str = "planar") -> None:
-    """Refuses counts or a vehicle no seed could draw a layout of (`LayoutError`)."""
+def check_counts(*, tasks: int, obstacles: int, vehicle: str = "planar", seed: int = 0) -> None:
+    """Refuses counts, a vehicle or a seed no layout could be drawn with (`LayoutError`)."""
+    if seed < 0:
+        raise LayoutError(f"--seed: must be >= 0, got {seed}")  # as NumPy's generators
     if vehicle not in VEHICLES:
         raise LayoutError(f"--vehicle: unknown {vehicle!r} (expected one of {', '.join(VEHICLES)})")
     if tasks < 1:
@@ -94,7 +96,7 @@ def random_layout(
         LayoutError: a count or the vehicle is out of range, or the objects do not fit.
         ScenarioError: the layout fails the scenario validation.
     """
-    check_counts(tasks=tasks, obstacles=obstacles, vehicle=vehicle)
+    check_counts(tasks=tasks, obstacles=obstacles, vehicle=vehicle, seed=seed)
     rng = np.random.default_rng(seed)
     defaults, rules = vehicle_defaults(vehicle), RULES[vehicle]
     box = _free_box(defaults)

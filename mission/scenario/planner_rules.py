@@ -53,6 +53,7 @@ def validate_planner(planner, num_tasks: int) -> None:
             fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
     positive(planner.solves_per_task, "planner.solves_per_task")
     positive(planner.solves_per_later_task, "planner.solves_per_later_task")
+    integer(planner.seed, "planner.seed", 0)  # NumPy's generators take no negative seed
     integer(planner.budget_tasks, "planner.budget_tasks", 1)
     integer(planner.candidates, "planner.candidates", 1)
     integer(planner.batch_legs, "planner.batch_legs", 1)

@@ -10,6 +10,7 @@ import math
 
 from mission.errors import ScenarioError
 from mission.scenario.planner_rules import fail as _fail
+from mission.scenario.planner_rules import integer as _integer
 from mission.scenario.planner_rules import one_of as _one_of
 from mission.scenario.planner_rules import positive as _positive
 from mission.scenario.planner_rules import validate_planner
@@ -142,6 +143,7 @@ def validate_simulation(sim) -> None:
         _positive(getattr(sim, key), f"simulation.{key}")
     if sim.max_replans < 0:
         _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
+    _integer(sim.disturbance_seed, "simulation.disturbance_seed", 0)  # as NumPy's generators
 
 
 def _interval(values: list[float], path: str, *, positive: bool = False) -> None:

@@ -60,6 +60,7 @@ def test_every_task_of_a_layout_is_reached_from_the_start():
     [
         ({"tasks": 400, "obstacles": 1}, "no room for task"),
         ({"tasks": 3, "obstacles": 40}, "no room for obstacle"),
+        ({"tasks": 3, "obstacles": 1, "seed": -5}, "--seed: must be >= 0, got -5"),
         ({"tasks": 0, "obstacles": 1}, "--tasks: must be >= 1"),
         ({"tasks": 3, "obstacles": 9, "vehicle": "spatial"}, "no room for obstacle"),
         ({"tasks": 3, "obstacles": 1, "vehicle": "boat"}, "--vehicle: unknown 'boat'"),
@@ -67,7 +68,7 @@ def test_every_task_of_a_layout_is_reached_from_the_start():
 )
 def test_impossible_layouts_are_rejected(kwargs, message):
     with pytest.raises(LayoutError, match=message):
-        random_layout(seed=0, **kwargs)
+        random_layout(**{"seed": 0, **kwargs})
 
 
 def test_cli_writes_a_layout_and_rejects_bad_counts(tmp_path, capsys):

@@ -202,6 +202,11 @@ REJECTED = {
         "planner.solves_per_later_task",
     ),
     "budget tasks 0": (lambda d: set_path(d, "planner.budget_tasks", 0), "planner.budget_tasks"),
+    "negative GA seed": (lambda d: set_path(d, "planner.seed", -3), "planner.seed"),
+    "negative disturbance seed": (
+        lambda d: set_path(d, "simulation.disturbance_seed", -1),
+        "simulation.disturbance_seed",
+    ),
     "restart stall 0": (
         lambda d: set_path(d, "planner.ga.restart_stall_generations", 0),
         "planner.ga.restart_stall_generations",
