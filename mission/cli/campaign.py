@@ -81,9 +81,10 @@ def run(args: argparse.Namespace) -> int:
         methods=methods,
         vehicle=args.vehicle,
     )
-    # Every layout drawn before any worker starts: bad counts, and a layout that cannot be drawn,
-    # fail here in one line (run_campaign draws the ones it runs again: 10-20 ms each).
-    first = draw_layouts(spec)
+    # Every layout drawn before the store and the workers open: bad counts, and a layout that
+    # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
+    # callers of the library: 10-20 ms a layout).
+    first = draw_layouts(spec, range(spec.count))
     check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)

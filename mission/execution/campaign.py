@@ -37,7 +37,7 @@ from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
-from mission.scenario.layouts import LayoutError, check_counts, random_layout
+from mission.scenario.layouts import LayoutError, check_layout_arguments, random_layout
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
 
@@ -79,18 +79,20 @@ def layout_scenario(spec: CampaignSpec, index: int):
     return scenario.replace(**changes) if changes else scenario
 
 
-def draw_layouts(spec: CampaignSpec, indices=None):
-    """Draws the layouts `indices` (all of the spec's by default) before any is planned, so that a
-    campaign refuses up front a layout that cannot be drawn instead of failing at it hours in
-    (about 10-20 ms a layout); returns the first one's Scenario.
+def draw_layouts(spec: CampaignSpec, indices):
+    """Draws the layouts `indices` before any is planned, so that a campaign refuses up front a
+    layout that cannot be drawn instead of failing at it hours in (about 10-20 ms a layout);
+    returns the first one's Scenario (None when `indices` is empty).
 
     Raises:
         LayoutError: counts or a vehicle no seed could draw.
         CampaignError: a layout that cannot be drawn, naming it, its seed and why.
     """
-    check_counts(tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle, seed=spec.seed)
+    check_layout_arguments(
+        tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle, seed=spec.seed
+    )
     first = None
-    for index in range(spec.count) if indices is None else indices:
+    for index in indices:
         try:
             scenario = layout_scenario(spec, index)
         except LayoutError as error:
@@ -169,11 +171,11 @@ def run_campaign(
         The campaign's data, as written.
 
     Raises:
-        CampaignError: `out` holds another campaign's results or cannot be read, or the
-            exhaustive tensor would exceed planner.max_solves.
+        CampaignError: `out` holds another campaign's results or cannot be read, a layout to run
+            cannot be drawn, or the exhaustive tensor would exceed planner.max_solves.
         OutputError: `out` cannot be written.
     """
-    check_budget(spec, draw_layouts(spec, [0]))
+    check_budget(spec, draw_layouts(spec, [0]))  # every layout of a spec has the same count
     executor = executor or SerialExecutor()
     if planner_workers > 1 and not isinstance(executor, SerialExecutor):
         raise CampaignError(
@@ -182,7 +184,8 @@ def run_campaign(
         )
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
-    draw_layouts(spec, todo)
+    # Every layout still to run is drawn before the first is planned (layout 0 was, above).
+    draw_layouts(spec, [index for index in todo if index != 0])
     bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
     bar.update(spec.count - len(todo))
     data = _data(spec, done)

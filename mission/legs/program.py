@@ -118,11 +118,12 @@ class LegProgramBuilder:
         P, z = leg.position_terms(k, tau)
         keep = np.flatnonzero(np.abs(P).sum(0) > 0)
         P, z = P[:, keep], z[keep]
-        curvature, slope = 2 * P.T @ P, -2 * P.T
+        # Column-major once: dividing it keeps the layout pydrake takes (`column_major`).
+        curvature, slope = column_major(2 * P.T @ P), -2 * P.T
         for j in obstacles:
             center, radius = self.circles[j][0], radii[j]
             leg.prog.AddQuadraticConstraint(
-                column_major(curvature / radius**2),
+                curvature / radius**2,
                 slope @ center / radius**2,
                 1 - center @ center / radius**2,
                 np.inf,

@@ -26,10 +26,10 @@ class PrefixIndex:
         self.tensors = tensors
         self.chains: list[tuple[int, ...]] = [()]
         self.ids: dict[tuple[int, ...], int] = {(): 0}
-        self.values = np.zeros(1)  # the exact reward of each node's last leg
+        # The exact reward of each node's last leg, and last the sink's: 0.
+        self.values = np.zeros(2)
         self._child = np.zeros((2, tensors.num_tasks + 1), dtype=np.intp)
         self._child[:] = 1  # the sink (row 1 until nodes are added)
-        self._values_with_sink = np.zeros(2)
         self._seen = 0
 
     @property
@@ -60,8 +60,7 @@ class PrefixIndex:
                 child[self.ids[chain[:-1]], chain[-1]] = node
         self._child = child
         entries = self.tensors.entries
-        self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]])
-        self._values_with_sink = np.append(self.values, 0.0)
+        self.values = np.array([0.0] + [leg_value(entries[c]) for c in self.chains[1:]] + [0.0])
 
     def walk(self, sequences: np.ndarray, *, nodes: bool = False):
         """For (P, n) plans: (exact (P,) leading legs whose prefix is computed, node (P,) of that
@@ -86,7 +85,7 @@ class PrefixIndex:
             path[:, j + 1] = node
         inside = path[:, 1:] != sink
         exact = inside.sum(axis=1)
-        values = self._values_with_sink.take(path[:, 1:])  # the sink's value is 0
+        values = self.values.take(path[:, 1:])  # the sink's value is 0
         if nodes:
             return exact, path, values
         return exact, path[np.arange(count), exact], values

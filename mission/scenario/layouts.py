@@ -75,7 +75,9 @@ def vehicle_defaults(vehicle: str) -> Scenario:
     return from_plain(Scenario, with_vehicle_defaults(data))
 
 
-def check_counts(*, tasks: int, obstacles: int, vehicle: str = "planar", seed: int = 0) -> None:
+def check_layout_arguments(
+    *, tasks: int, obstacles: int, vehicle: str = "planar", seed: int = 0
+) -> None:
     """Refuses counts, a vehicle or a seed no layout could be drawn with (`LayoutError`)."""
     if seed < 0:
         raise LayoutError(f"--seed: must be >= 0, got {seed}")  # as NumPy's generators
@@ -96,7 +98,7 @@ def random_layout(
         LayoutError: a count or the vehicle is out of range, or the objects do not fit.
         ScenarioError: the layout fails the scenario validation.
     """
-    check_counts(tasks=tasks, obstacles=obstacles, vehicle=vehicle, seed=seed)
+    check_layout_arguments(tasks=tasks, obstacles=obstacles, vehicle=vehicle, seed=seed)
     rng = np.random.default_rng(seed)
     defaults, rules = vehicle_defaults(vehicle), RULES[vehicle]
     box = _free_box(defaults)
@@ -211,6 +213,6 @@ __all__ = [
     "LayoutRules",
     "RULES",
     "ScenarioError",
-    "check_counts",
+    "check_layout_arguments",
     "random_layout",
 ]

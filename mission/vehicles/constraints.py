@@ -30,6 +30,10 @@ class ArrivalResidual(Residual):
         self.count = count
         self.num_variables = 3 * count
         self.num_values = 1 + 2 * count
+        # Each pose's two cone rows hold its own three variables: the Jacobian's block diagonal.
+        poses = np.arange(count)[:, None]
+        self._cone_rows = 1 + 2 * poses  # then + 1 for the second row
+        self._cone_columns = 3 * poses + np.arange(3)
 
     def _terms(self, z):
         """(a, b, cos, sin) of every pose: r_ct in body axes, along v_c and lateral."""
@@ -59,11 +63,8 @@ class ArrivalResidual(Residual):
         self._fill_values(values, a, b)
         jacobian = np.zeros((self.num_values, self.num_variables))
         jacobian[0, -3:] = 2 * (a[-1] * da[-1] + b[-1] * db[-1]) / self.d_cap**2
-        # Each pose's two cone rows hold its own three variables: one block-diagonal write each.
-        poses = np.arange(self.count)
-        columns = 3 * poses[:, None] + np.arange(3)
-        jacobian[1 + 2 * poses[:, None], columns] = (t * da - db) * scale
-        jacobian[2 + 2 * poses[:, None], columns] = (t * da + db) * scale
+        jacobian[self._cone_rows, self._cone_columns] = (t * da - db) * scale
+        jacobian[self._cone_rows + 1, self._cone_columns] = (t * da + db) * scale
         return values, jacobian
 
 

@@ -309,7 +309,7 @@ class _ImportRecorder:
 def test_building_a_leg_program_looks_up_no_module(scenario, transcription):
     """Every matrix reaches pydrake in the layout its dense overloads take as they are
     (`transcriptions.base.column_major`): otherwise pybind11 tries the sparse overload first and
-    imports scipy (not installed) at each such binding, a quarter of a leg program's build."""
+    imports scipy (not installed) at each such binding, searching the whole import path."""
     import sys
 
     chosen = dataclasses.replace(

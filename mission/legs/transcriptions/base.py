@@ -130,9 +130,15 @@ class Transcription(abc.ABC):
             if x0[nq + i] == 0.0:
                 prog.AddBoundingBoxConstraint(0.0, 0.0, V)
             else:
-                prog.AddLinearEqualityConstraint(
-                    column_major([[1.0, -x0[nq + i]]]), [0.0], [V, self.s[0]]
-                )
+                self.add_linear_equalities([[1.0, -x0[nq + i]]], [V, self.s[0]])
+
+    def add_linear_equalities(self, matrix, variables) -> None:
+        """matrix @ variables = 0, one binding: how the transcriptions and their dynamics
+        strategies add every linear equality (in the layout pydrake takes as it is,
+        `column_major`)."""
+        self.prog.AddLinearEqualityConstraint(
+            column_major(matrix), np.zeros(len(matrix)), variables
+        )
 
     def add_final_rest(self) -> None:
         self.prog.AddBoundingBoxConstraint(0, 0, self.x[self.nq :, -1])

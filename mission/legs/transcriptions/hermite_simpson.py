@@ -26,7 +26,6 @@ import numpy as np
 from mission.legs.residuals import InverseDynamicsResidual, hermite_basis, hermite_positions
 from mission.legs.transcriptions.base import (
     Transcription,
-    column_major,
     foh_energy_weights,
     strategy_dispatch,
 )
@@ -87,9 +86,9 @@ class LinearDynamics:
         for k, h in enumerate(leg.steps):
             defect = matrices.get(h)
             if defect is None:
-                defect = matrices[h] = column_major(self._defect_matrix(h))
+                defect = matrices[h] = self._defect_matrix(h)
             z = np.concatenate([leg.x[:, k], leg.u[:, k], leg.x[:, k + 1], leg.u[:, k + 1]])
-            leg.prog.AddLinearEqualityConstraint(defect, np.zeros(leg.nx), z)
+            leg.add_linear_equalities(defect, z)
 
     def set_initial_guess(self, leg, samples, s) -> None:
         del leg, samples, s  # the states and inputs are all of it
@@ -145,9 +144,7 @@ class InverseDynamics:
                     leg.a_mid[:, k],
                 ]
             )
-            prog.AddLinearEqualityConstraint(
-                column_major(self._kinematic_defects(n, h)), np.zeros(2 * n), z
-            )
+            leg.add_linear_equalities(self._kinematic_defects(n, h), z)
         intervals = leg.num_nodes - 1
         for first in range(0, intervals, self.INTERVALS_PER_BINDING):
             last = min(first + self.INTERVALS_PER_BINDING, intervals)

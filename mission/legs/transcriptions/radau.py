@@ -40,7 +40,6 @@ from numpy.polynomial import legendre
 from mission.legs.residuals import InverseDynamicsResidual
 from mission.legs.transcriptions.base import (
     Transcription,
-    column_major,
     foh_energy_weights,
     strategy_dispatch,
 )
@@ -180,7 +179,7 @@ class Radau(Transcription):
                 variables = np.concatenate(
                     [self.u[:, nodes[i]], self.u[:, nodes[0]], self.u[:, nodes[-1]]]
                 )
-                self.prog.AddLinearEqualityConstraint(column_major(rows), np.zeros(nu), variables)
+                self.add_linear_equalities(rows, variables)
 
 
 class LinearDynamics:
@@ -195,10 +194,10 @@ class LinearDynamics:
         for k, h in enumerate(leg.segment_steps):
             defect = matrices.get(h)
             if defect is None:
-                defect = matrices[h] = column_major(self._defect_matrix(leg.degree, h))
+                defect = matrices[h] = self._defect_matrix(leg.degree, h)
             nodes = leg.segment_nodes(k)
             z = np.concatenate([leg.x[:, j] for j in nodes] + [leg.u[:, j] for j in nodes[:-1]])
-            leg.prog.AddLinearEqualityConstraint(defect, np.zeros(len(defect)), z)
+            leg.add_linear_equalities(defect, z)
 
     def _defect_matrix(self, d: int, h: float) -> np.ndarray:
         """Rows of sum_j D_ij x_j - h / 2 (A x_i + B U_i) on [x_0 .. x_d, U_0 .. U_d-1]."""
@@ -238,8 +237,7 @@ class InverseDynamics:
                 + [leg.x[n:, j] for j in nodes]
                 + [leg.a[:, j] for j in nodes[:-1]]
             )
-            rows = column_major(self._kinematic_defects(n, d, h))
-            prog.AddLinearEqualityConstraint(rows, np.zeros(len(rows)), z)
+            leg.add_linear_equalities(self._kinematic_defects(n, d, h), z)
         for first in range(0, collocation, self.NODES_PER_BINDING):
             nodes = range(first, min(first + self.NODES_PER_BINDING, collocation))
             residual = InverseDynamicsResidual(self.model, np.eye(4 * len(nodes)))
