@@ -40,9 +40,11 @@ the plant's actuation input port.
 The law is a function of its inputs only (no state of its own): the mission Diagram makes it
 digital by sampling its output with a ZeroOrderHold every `simulation.control_period`
 (diagrams/builder.py), so it runs once per control step, not at every derivative of the plant.
-Cost per evaluation: about 23 us on the spatial model and 30 us on the planar one (median, this
-project's 2-core machine; M and C themselves take 8 us, the rest is NumPy on small matrices: one
-permutation and one vector solve with M_bb), plus about 11 us for the port evaluation.
+Cost per evaluation of `control` (this project's 2-core machine, load average about 1): 36 us on
+the planar model, 44-46 us on the spatial one, of which M and C take 6-9 us and the vector solve
+with M_bb 6-10 us; the rest is NumPy's per-call overhead on small arrays, which is why the law
+makes one product and one solve and permutes nothing when the base comes first. The port
+evaluations add about 4 us.
 """
 
 from __future__ import annotations
@@ -97,15 +99,19 @@ class ArmController(LeafSystem):
         self.plant = plant
         self.arm_indices = arm
         self.base_indices = np.setdiff1d(np.arange(nv), arm)
-        # M and the bias permuted once per evaluation to [base, arm] order, then sliced: one
-        # `take` instead of four np.ix_ selections (which cost more than the plant's M and C).
+        # M and the bias in [base, arm] order. Every built-in vehicle already has its base first,
+        # so then nothing is permuted; otherwise one `take` (cheaper than four np.ix_ selections).
         self._order = np.concatenate([self.base_indices, arm])
-        self._flat_order = (self._order[:, None] * nv + self._order[None, :]).ravel()
+        identity = np.array_equal(self._order, np.arange(nv))
+        self._flat_order = None if identity else (self._order[:, None] * nv + self._order).ravel()
         self._nb = nv - na
         # No gravity in free space: skip its (small) cost then, keep it for a general plant.
         self._gravity = bool(np.any(plant.gravity_field().gravity_vector()))
-        self._arm_q = arm.copy()  # the arm's positions and velocities in the plant state
-        self._arm_v = plant.num_positions() + arm
+        # The arm's [q, v] in the plant state, gathered in one `take`.
+        self._arm_state = np.concatenate([arm, plant.num_positions() + arm])
+        # [0_b, a]: the commanded arm acceleration padded with the base's zeros, so that one
+        # product M w + bias gives both M_ba a + C_b and M_aa a + C_a (a buffer: no allocation).
+        self._padded = np.zeros(nv)
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
         self.plant_context = plant.CreateDefaultContext()
@@ -139,17 +145,19 @@ class ArmController(LeafSystem):
             )
 
     def _dynamics(self, state, applied_force) -> tuple[np.ndarray, np.ndarray]:
-        """M and the bias C - tau_g - tau_applied at this plant state, both permuted to
-        [base, arm] order."""
+        """M and the bias C - tau_g - tau_applied at this plant state, both in [base, arm]
+        order."""
         plant, context = self.plant, self.plant_context
         plant.SetPositionsAndVelocities(context, state)
-        M = plant.CalcMassMatrix(context).take(self._flat_order).reshape(len(self._order), -1)
+        M = plant.CalcMassMatrix(context)
         bias = plant.CalcBiasTerm(context)
         if self._gravity:
             bias = bias - plant.CalcGravityGeneralizedForces(context)
         if applied_force is not None:
             bias = bias - applied_force
-        return M, bias[self._order]
+        if self._flat_order is None:
+            return M, bias
+        return M.take(self._flat_order).reshape(M.shape), bias[self._order]
 
     def reduced_dynamics(self, state, applied_force=None) -> tuple[np.ndarray, np.ndarray]:
         """(H, c) of the arm joints on the free-floating base at this plant state, with the
@@ -168,19 +176,18 @@ class ArmController(LeafSystem):
         generalized force (nv; zero when None)."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
-        na = len(self.arm_indices)
-        q, v = state[self._arm_q], state[self._arm_v]
-        acceleration = (
-            reference[2 * na :]
-            + self.kp * (reference[:na] - q)
-            + self.kd * (reference[na : 2 * na] - v)
-        )
-        # H a + c without forming H: with y = M_bb^-1 (M_ba a + C_b),
-        # tau = M_aa a + C_a - M_ab y (one vector solve; this runs at every derivative).
-        nb = self._nb
+        na, nb = len(self.arm_indices), self._nb
+        arm = state.take(self._arm_state)
+        error = reference[: 2 * na] - arm  # [q_ref - q, v_ref - v]
+        acceleration = reference[2 * na :] + self.kp * error[:na] + self.kd * error[na:]
+        # H a + c without forming H: with r = M [0; a] + bias = [M_ba a + C_b; M_aa a + C_a] and
+        # y = M_bb^-1 r_b, tau = r_a - M_ab y (one product, one vector solve per control step).
         M, bias = self._dynamics(state, applied_force)
-        y = np.linalg.solve(M[:nb, :nb], M[:nb, nb:] @ acceleration + bias[:nb])
-        return M[nb:, nb:] @ acceleration + bias[nb:] - M[nb:, :nb] @ y
+        padded = self._padded
+        padded[nb:] = acceleration
+        r = M @ padded + bias
+        y = np.linalg.solve(M[:nb, :nb], r[:nb])
+        return r[nb:] - M[nb:, :nb] @ y
 
     def _calc_arm_torque(self, context, output) -> None:
         applied = self.applied_force_port

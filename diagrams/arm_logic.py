@@ -30,6 +30,7 @@ and arm joints, in the plant's order); poses are in the world frame W; times in 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from enum import Enum
 
@@ -116,9 +117,16 @@ class ArmProgress:
     def reference(self, time: float) -> np.ndarray:
         """[q, v, a] of the arm joints at simulation `time` [s] ([rad, rad/s, rad/s^2])."""
         if self.motion is None:
-            zeros = np.zeros_like(self.hold)
-            return np.concatenate([self.hold, zeros, zeros])
+            return self.hold_reference
         return np.concatenate(self.motion.at(time - self.motion_start))
+
+    @functools.cached_property
+    def hold_reference(self) -> np.ndarray:
+        """[hold, 0, 0], built once, read-only."""
+        zeros = np.zeros_like(self.hold)
+        reference = np.concatenate([self.hold, zeros, zeros])
+        reference.setflags(write=False)  # shared by every call: nobody may change it
+        return reference
 
 
 def base_displacement(start: tuple, end: tuple) -> tuple[float, float]:

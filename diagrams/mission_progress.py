@@ -13,6 +13,7 @@ rad in the world frame W, times in s of simulation time.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -78,9 +79,16 @@ class ActiveLeg:
         """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]; the arrival at rest after the TOA."""
         tau = time - self.start_time
         if tau >= self.leg.toa:
-            q_arrival = np.asarray(self.leg.q[-1], float)
-            return np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
+            return self.arrival_reference
         return self.trajectory.value(max(tau, 0.0)).ravel()
+
+    @functools.cached_property
+    def arrival_reference(self) -> np.ndarray:
+        """[q_arrival, 0, 0] (3 n): the reference after the TOA (built once, read-only)."""
+        q_arrival = np.asarray(self.leg.q[-1], float)
+        reference = np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
+        reference.setflags(write=False)  # shared by every call: nobody may change it
+        return reference
 
 
 @dataclass(frozen=True)
@@ -127,11 +135,12 @@ class MissionProgress:
         """The task the arm should capture now (0: none)."""
         return self.capturing if self.released else 0
 
-    @property
+    # Cached: the status port reads these at every publish, and a progress never changes.
+    @functools.cached_property
     def reward(self) -> float:
         return float(sum(capture.reward for capture in self.captures))
 
-    @property
+    @functools.cached_property
     def successful_replans(self) -> int:
         return sum(record.succeeded for record in self.replans)
 
@@ -139,6 +148,13 @@ class MissionProgress:
         """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]: the active leg's, or the hold pose
         at rest while no leg is flown (a capture phase, the mission over)."""
         if self.active is None or self.capturing:
-            n = len(self.hold) // 2
-            return np.concatenate([self.hold[:n], np.zeros(2 * n)])
+            return self.hold_reference
         return self.active.reference(time)
+
+    @functools.cached_property
+    def hold_reference(self) -> np.ndarray:
+        """[q_hold, 0, 0] (3 n), built once, read-only."""
+        n = len(self.hold) // 2
+        reference = np.concatenate([self.hold[:n], np.zeros(2 * n)])
+        reference.setflags(write=False)  # shared by every call: nobody may change it
+        return reference

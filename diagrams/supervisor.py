@@ -96,8 +96,18 @@ class MissionSupervisor(LeafSystem):
             self._calc_reference,
             prerequisites_of_calc={self.time_ticket(), *progress_only},
         )
+        # The status reads time, the progress, the planner's count and the state input: declared,
+        # so that no other change (the holds' updates, say) invalidates it.
         self.status_port = self.DeclareVectorOutputPort(
-            "status", BasicVector(len(MissionStatus.get_fields())), self._calc_status
+            "status",
+            BasicVector(len(STATUS_FIELDS)),
+            self._calc_status,
+            prerequisites_of_calc={
+                self.time_ticket(),
+                *progress_only,
+                self.abstract_state_ticket(self._planner_index),
+                self.input_port_ticket(self.state_port.get_index()),
+            },
         )
         self.arm_status_port = None
         if self.logic.capture_mode == "arm":

@@ -61,7 +61,11 @@ class TrajectoryTracker(LeafSystem):
         self.reference_port = self.DeclareVectorInputPort("reference", 3 * n)
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)
         self.generalized_force_port = self.DeclareVectorOutputPort(
-            "generalized_force", BasicVector(n), self._calc_generalized_force
+            "generalized_force",
+            BasicVector(n),
+            self._calc_generalized_force,
+            # A function of the inputs only: no time, state or parameter change invalidates it.
+            prerequisites_of_calc={self.all_input_ports_ticket()},
         )
 
     @classmethod

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
@@ -144,6 +145,44 @@ def test_rejects_a_plant_whose_actuators_are_not_the_arm_joints(vehicle):
         ArmController(plant, arm_indices(plant)[:2], WN, ZETA)
     with pytest.raises(ValueError, match="natural_frequency"):
         ArmController(plant, arm_indices(plant), 0.0, ZETA)
+
+
+def interleaved_plant():
+    """A carriage on x carrying an arm link (revolute, actuated, centre of mass off the axis) and
+    a slider on y, the arm's joint added first: its velocity index 1 lies between the base's 0
+    and 2, so the controller must reorder M and the bias to [base, arm]."""
+    plant = MultibodyPlant(time_step=0.0)
+    carriage = plant.AddRigidBody("carriage", SpatialInertia.SolidBoxWithMass(5.0, 0.5, 0.5, 0.5))
+    plant.AddJoint(PrismaticJoint("x", plant.world_frame(), carriage.body_frame(), [1.0, 0, 0]))
+    link = plant.AddRigidBody(
+        "link", SpatialInertia.SolidBoxWithMass(2.0, 0.6, 0.1, 0.1).Shift([-0.3, 0.0, 0.0])
+    )
+    elbow = plant.AddJoint(
+        RevoluteJoint("elbow", carriage.body_frame(), link.body_frame(), [0, 0, 1.0])
+    )
+    plant.AddJointActuator("elbow_motor", elbow)
+    slider = plant.AddRigidBody("slider", SpatialInertia.SolidBoxWithMass(1.0, 0.2, 0.2, 0.2))
+    plant.AddJoint(PrismaticJoint("y", carriage.body_frame(), slider.body_frame(), [0, 1.0, 0]))
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.Finalize()
+    return plant, elbow.velocity_start()
+
+
+def test_the_arm_accelerates_as_commanded_when_its_joints_are_not_last():
+    plant, elbow = interleaved_plant()
+    assert elbow == 1 and plant.num_velocities() == 3  # the case this test is for
+    controller = ArmController(plant, [elbow], WN, ZETA)
+    state = np.array([0.2, 0.7, -0.1, 0.05, 0.3, -0.02])
+    reference = [0.9, -0.1, 0.2]  # q_ref, v_ref, a_ref of the elbow
+    torque = evaluate(controller, state, reference)
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, state)
+    plant.get_actuation_input_port().FixValue(context, torque)
+    acceleration = plant.EvalTimeDerivatives(context).CopyToVector()[3:]
+    expected = 0.2 + WN**2 * (0.9 - 0.7) + 2 * ZETA * WN * (-0.1 - 0.3)
+    np.testing.assert_allclose(acceleration[elbow], expected, atol=1e-9)
+    # The carriage recoils: the base's coupling is in the law, not left out.
+    assert abs(acceleration[0]) > 1e-3
 
 
 class MinimumJerkReference(LeafSystem):
