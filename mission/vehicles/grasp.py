@@ -37,7 +37,6 @@ base frame, found once per planner, start every solve (the base has drifted and 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from dataclasses import dataclass
 
@@ -81,16 +80,11 @@ class JointMotion:
         """Joint angles, rates and accelerations at time `tau` (clamped to [0, duration])."""
         T = self.duration
         s = min(max(tau / T, 0.0), 1.0)
-        delta = self.delta
+        delta = np.asarray(self.end, float) - np.asarray(self.start, float)
         shape = 10 * s**3 - 15 * s**4 + 6 * s**5
         rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
         accel = (60 * s - 180 * s**2 + 120 * s**3) / T**2
         return self.start + delta * shape, delta * rate, delta * accel
-
-    @functools.cached_property
-    def delta(self) -> np.ndarray:
-        """end - start [rad] (computed once: the reference reads it every control step)."""
-        return np.asarray(self.end, float) - np.asarray(self.start, float)
 
 
 @dataclass(frozen=True)
