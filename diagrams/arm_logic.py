@@ -38,6 +38,7 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from diagrams.carrier import Carrier, hold_slot_code
+from diagrams.mission_progress import rest_reference
 from mission.vehicles.grasp import GraspPlanner, JointMotion
 from mission.vehicles.registry import make_vehicle
 
@@ -122,11 +123,8 @@ class ArmProgress:
 
     @functools.cached_property
     def hold_reference(self) -> np.ndarray:
-        """[hold, 0, 0], built once, read-only."""
-        zeros = np.zeros_like(self.hold)
-        reference = np.concatenate([self.hold, zeros, zeros])
-        reference.setflags(write=False)  # shared by every call: nobody may change it
-        return reference
+        """The reference while no motion is active: the held angles at rest."""
+        return rest_reference(self.hold)
 
 
 def base_displacement(start: tuple, end: tuple) -> tuple[float, float]:

@@ -9,6 +9,7 @@ rad in the world frame W, times in s of simulation time.
 - `ActiveLeg`: a planned leg being flown, its reference built once as a PiecewisePolynomial.
 - `MissionProgress`: the plan followed, the active leg, the captures and replans so far, the arm's
   capture phase (thrusters off, the arm asked), a failure message.
+- `rest_reference`: a pose held at rest as a reference [q, 0, 0] (also the arm sequencer's).
 """
 
 from __future__ import annotations
@@ -84,11 +85,8 @@ class ActiveLeg:
 
     @functools.cached_property
     def arrival_reference(self) -> np.ndarray:
-        """[q_arrival, 0, 0] (3 n): the reference after the TOA (built once, read-only)."""
-        q_arrival = np.asarray(self.leg.q[-1], float)
-        reference = np.concatenate([q_arrival, np.zeros(2 * len(q_arrival))])
-        reference.setflags(write=False)  # shared by every call: nobody may change it
-        return reference
+        """The reference after the TOA: the arrival at rest."""
+        return rest_reference(self.leg.q[-1])
 
 
 @dataclass(frozen=True)
@@ -153,8 +151,15 @@ class MissionProgress:
 
     @functools.cached_property
     def hold_reference(self) -> np.ndarray:
-        """[q_hold, 0, 0] (3 n), built once, read-only."""
-        n = len(self.hold) // 2
-        reference = np.concatenate([self.hold[:n], np.zeros(2 * n)])
-        reference.setflags(write=False)  # shared by every call: nobody may change it
-        return reference
+        """The reference while no leg is flown: the hold pose at rest."""
+        return rest_reference(self.hold[: len(self.hold) // 2])
+
+
+def rest_reference(q) -> np.ndarray:
+    """[q, 0, 0]: positions q held at rest (zero rates, zero feed-forward or acceleration), as
+    the supervisor's and the sequencer's references give them. Read-only: a progress builds it
+    once and every control step reads the same array."""
+    q = np.asarray(q, float)
+    reference = np.concatenate([q, np.zeros(2 * len(q))])
+    reference.setflags(write=False)
+    return reference
