@@ -23,6 +23,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "load_scenario": "mission.scenario.loading",
         "Scenario": "mission.scenario.types",
         "random_layout": "mission.scenario.layouts",
+        "load_layout_base": "mission.scenario.layout_base",
         "make_vehicle": "mission.vehicles.registry",
         "Vehicle": "mission.vehicles.base",
         "PlanarVehicle": "mission.vehicles.planar",

@@ -2,6 +2,7 @@
 
     mission campaign --tasks 10 --obstacles 3 --count 20 --seed 0 --dask local:2 \\
         --out out/campaign.json --plot out/campaign.png
+    mission campaign --base my_spacecraft.yaml --tasks 8 --count 8 --out out/mine.json
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from mission.cli.common import (
     add_layout_arguments,
     add_store_arguments,
     fail,
+    layout_choice,
     open_executor,
     open_store,
 )
@@ -73,13 +75,15 @@ def run(args: argparse.Namespace) -> int:
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
     methods = tuple(m for m in METHODS if m in args.methods)
+    vehicle, base = layout_choice(args)
     spec = CampaignSpec(
         tasks=args.tasks,
         obstacles=args.obstacles,
         count=args.count,
         seed=args.seed,
         methods=methods,
-        vehicle=args.vehicle,
+        vehicle=vehicle,
+        base=base,
     )
     # Every layout drawn before the store and the workers open: bad counts, and a layout that
     # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
@@ -90,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     executor = open_executor(args)
     try:
         print(
-            f"campaign: {spec.count} {spec.vehicle} layouts of {spec.tasks} tasks and "
+            f"campaign: {spec.count} {spec.vehicle} layouts"
+            f"{'' if base is None else f' for {base.name}'} of {spec.tasks} tasks and "
             f"{spec.obstacles} "
             f"obstacles (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
             f"{', '.join(methods)}, on {executor.description}",

@@ -107,7 +107,23 @@ def add_layout_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--vehicle",
-        default="planar",
         choices=VEHICLES,
-        help="vehicle of the layouts (default planar)",
+        help="vehicle of the layouts (default planar, or the base scenario's)",
     )
+    parser.add_argument(
+        "--base",
+        metavar="NAME|PATH",
+        help="draw the layouts for this scenario's spacecraft, workspace and settings (a "
+        "built-in name or a YAML file: your own spacecraft, say) instead of the vehicle's "
+        "defaults; the layouts keep everything of it but its start, tasks and obstacles",
+    )
+
+
+def layout_choice(args: argparse.Namespace):
+    """(vehicle, LayoutBase or None) of the layout arguments; a base that does not load, or a
+    --vehicle that is not the base's, is a one-line error."""
+    from mission.scenario.layout_base import load_layout_base
+    from mission.scenario.layouts import layout_vehicle
+
+    base = None if args.base is None else load_layout_base(args.base)
+    return layout_vehicle(args.vehicle, base), base

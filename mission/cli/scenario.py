@@ -1,13 +1,14 @@
 """`mission scenario random`: a seeded random layout, written as a scenario file.
 
 mission scenario random --tasks 10 --obstacles 3 --seed 0 -o out/random.yaml
+mission scenario random --tasks 8 --base my_spacecraft.yaml --seed 0 -o out/mine.yaml
 """
 
 from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_layout_arguments, fail
+from mission.cli.common import add_layout_arguments, fail, layout_choice
 from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.scenario.layouts import LayoutError, random_layout
 
@@ -26,8 +27,9 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     ensure_writable(args.output)
     try:
+        vehicle, base = layout_choice(args)
         scenario, text = random_layout(
-            tasks=args.tasks, obstacles=args.obstacles, seed=args.seed, vehicle=args.vehicle
+            tasks=args.tasks, obstacles=args.obstacles, seed=args.seed, vehicle=vehicle, base=base
         )
     except LayoutError as error:
         fail(str(error))

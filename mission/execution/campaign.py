@@ -3,13 +3,14 @@
     result = run_campaign(CampaignSpec(tasks=10, obstacles=3, count=20, seed=0), "campaign.json")
 
 Layout i of a campaign with seed S is `random_layout(tasks, obstacles, seed=S + i, vehicle=...)`,
-the same as `mission scenario random --seed S+i --vehicle V` (planar or spatial: one code path). Each layout is one job on the executor (a worker runs every
+the same as `mission scenario random --seed S+i --vehicle V` (planar or spatial: one code path), or
+with a base scenario (`base=`, `--base B`: your own spacecraft and settings) drawn for it. Each layout is one job on the executor (a worker runs every
 method on it, its legs one after another, and returns plain numbers), so the layouts of a campaign
 run side by side. After each layout the output JSON is rewritten atomically: a killed campaign
 loses only the layouts it was running, and a rerun with the same output runs only the layouts not
 in it yet.
 
-    {"campaign": {"vehicle", "tasks", "obstacles", "seed", "methods", "overrides"},
+    {"campaign": {"vehicle", "tasks", "obstacles", "seed", "methods", "overrides"[, "base"]},
      "layouts": [{"index", "seed", "name", "methods": {method: {"fine_reward", "relative_reward",
                   "predicted_reward", "solves", "store_hits", "iterations", "wall_s", "sequence",
                   "success", "failed_statuses"[, "model_error"]}}}, ...],
@@ -37,6 +38,7 @@ from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
+from mission.scenario.layout_base import LayoutBase
 from mission.scenario.layouts import LayoutError, check_layout_arguments, random_layout
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
@@ -50,11 +52,13 @@ class CampaignSpec:
     seed: int = 0
     methods: tuple[str, ...] = METHOD_ORDER
     overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
-    vehicle: str = "planar"  # the layouts' vehicle: "planar" or "spatial"
+    vehicle: str = "planar"  # the layouts' vehicle: "planar" or "spatial" (the base's if any)
+    base: LayoutBase | None = None  # the layouts drawn for this scenario's spacecraft and settings
 
     def header(self) -> dict:
-        """What identifies a campaign's results (the count may grow between runs)."""
-        return {
+        """What identifies a campaign's results (the count may grow between runs); a base by
+        its name and the digest of its settings."""
+        header = {
             "vehicle": self.vehicle,
             "tasks": self.tasks,
             "obstacles": self.obstacles,
@@ -62,6 +66,7 @@ class CampaignSpec:
             "methods": list(self.methods),
             "overrides": self.overrides,
         }
+        return header if self.base is None else {**header, "base": self.base.header()}
 
 
 class CampaignError(MissionError):
@@ -71,7 +76,11 @@ class CampaignError(MissionError):
 def layout_scenario(spec: CampaignSpec, index: int):
     """The validated Scenario of layout `index` (seed spec.seed + index), overrides applied."""
     scenario, _ = random_layout(
-        tasks=spec.tasks, obstacles=spec.obstacles, seed=spec.seed + index, vehicle=spec.vehicle
+        tasks=spec.tasks,
+        obstacles=spec.obstacles,
+        seed=spec.seed + index,
+        vehicle=spec.vehicle,
+        base=spec.base,
     )
     changes = {}
     for name, values in spec.overrides.items():
@@ -276,8 +285,9 @@ def format_summary(data: dict) -> str:
         f"{'solves: median':>14} {'min':>5} {'max':>5}  {'wall [s]: median':>16} {'max':>7}"
         f"  failed"
     )
+    base = f", base {spec['base']['name']}" if "base" in spec else ""
     lines = [
-        f"{count} layouts ({spec.get('vehicle', 'planar')}, {spec['tasks']} tasks, "
+        f"{count} layouts ({spec.get('vehicle', 'planar')}{base}, {spec['tasks']} tasks, "
         f"{spec['obstacles']} obstacles)",
         header,
         "-" * len(header),

@@ -1,7 +1,7 @@
 """Scenarios: typed dataclasses read from YAML (`types`, every field with its unit and default),
 loading (`loading`: built-in names and files), the rules checked once at load time (`validation`),
-the plain-data schema (`schema`), seeded random layouts (`layouts`) and the built-in YAML
-(`builtin/`).
+the plain-data schema (`schema`), seeded random layouts (`layouts`, drawn for a base scenario
+with `layout_base`) and the built-in YAML (`builtin/`).
 """
 
 from mission.exports import lazy_exports
@@ -33,5 +33,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "builtin_names": "mission.scenario.loading",
         "random_layout": "mission.scenario.layouts",
         "LayoutError": "mission.scenario.layouts",
+        "LayoutBase": "mission.scenario.layout_base",
+        "load_layout_base": "mission.scenario.layout_base",
     },
 )

@@ -2,11 +2,15 @@
 
     scenario, text = random_layout(tasks=10, obstacles=3, seed=0)   # text: the scenario's YAML
     scenario, text = random_layout(tasks=8, obstacles=3, seed=0, vehicle="spatial")
+    scenario, text = random_layout(tasks=8, obstacles=3, seed=0, base=load_layout_base(path))
+
+Drawn for the vehicle's defaults, or for a base scenario's spacecraft, workspace and settings
+(mission/scenario/layout_base.py: a user's own spacecraft, say).
 
 Rules (on top of the validation every scenario file gets, which the layout is run through), in the
 vehicle's own workspace and dimension (planar: the 6 m x 3 m table; spatial: the free space
 [-4, 4] x [-4, 4] x [-2, 2] m), with the vehicle's body radius, margin, mount offset and capture
-distance (`mission.scenario.types`, VEHICLE_DEFAULTS):
+distance (`mission.scenario.types`, VEHICLE_DEFAULTS), or the base scenario's:
     - obstacles (circles / spheres): radius uniform in the vehicle's `LayoutRules.obstacle_radius`;
       each keep-out (radius + body radius + margin, about the body centre) stays `gap` away from
       every face of the body's box (the workspace less the body radius) and from every other
@@ -30,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.errors import MissionError, ScenarioError
+from mission.scenario.layout_base import LayoutBase
 from mission.scenario.loading import parse_scenario, with_vehicle_defaults
 from mission.scenario.schema import from_plain
 from mission.scenario.types import Scenario
@@ -89,26 +94,63 @@ def check_layout_arguments(
         raise LayoutError(f"--obstacles: must be >= 0, got {obstacles}")
 
 
+def layout_vehicle(vehicle: str | None, base: LayoutBase | None) -> str:
+    """The vehicle of a layout: the base's (`vehicle` None or the same), else `vehicle` (planar
+    when None).
+
+    Raises:
+        LayoutError: `vehicle` is not the base's.
+    """
+    if base is None:
+        return vehicle or "planar"
+    if vehicle not in (None, base.vehicle):
+        raise LayoutError(
+            f"--vehicle {vehicle}: the base scenario {base.name} is {base.vehicle}; "
+            f"leave --vehicle out or give a {vehicle} base"
+        )
+    return base.vehicle
+
+
 def random_layout(
-    *, tasks: int, obstacles: int, seed: int, vehicle: str = "planar"
+    *,
+    tasks: int,
+    obstacles: int,
+    seed: int,
+    vehicle: str | None = None,
+    base: LayoutBase | None = None,
 ) -> tuple[Scenario, str]:
     """Draws a valid layout and returns it as a validated Scenario and its YAML text.
+
+    Args:
+        vehicle: "planar" (when None and no base) or "spatial": drawn for its defaults.
+        base: drawn for this scenario's spacecraft, workspace and settings instead (its vehicle
+            is the layout's; `vehicle`, if given, must be the same).
 
     Raises:
         LayoutError: a count or the vehicle is out of range, or the objects do not fit.
         ScenarioError: the layout fails the scenario validation.
     """
+    vehicle = layout_vehicle(vehicle, base)
     check_layout_arguments(tasks=tasks, obstacles=obstacles, vehicle=vehicle, seed=seed)
     rng = np.random.default_rng(seed)
-    defaults, rules = vehicle_defaults(vehicle), RULES[vehicle]
+    defaults = vehicle_defaults(vehicle) if base is None else base.scenario
+    rules = RULES[vehicle]
     box = _free_box(defaults)
     placed = _place_obstacles(rng, box, obstacles, defaults, rules)
     extra = defaults.spacecraft.body_radius + defaults.spacecraft.margin
     keep_outs = [(c, r + extra) for c, r in placed]
     directions = _capture_offsets(defaults)
     points = _place_points(rng, box, keep_outs, tasks + 1, rules.spacing, directions)
-    name = f"random-m{tasks}-o{obstacles}-s{seed}" + ("" if vehicle == "planar" else f"-{vehicle}")
-    text = _yaml(name, vehicle, points[0], points[1:], placed, (tasks, obstacles, seed))
+    recipe = f"--tasks {tasks} --obstacles {obstacles} --seed {seed}"
+    if base is None:
+        name = f"random-m{tasks}-o{obstacles}-s{seed}" + (
+            "" if vehicle == "planar" else f"-{vehicle}"
+        )
+        recipe, settings = f"{recipe} --vehicle {vehicle}", ""
+    else:
+        name = f"{base.name}-m{tasks}-o{obstacles}-s{seed}"
+        recipe, settings = f"{recipe} --base {base.name}", base.settings_yaml()
+    text = _yaml(name, vehicle, points[0], points[1:], placed, recipe, settings)
     return parse_scenario(text, source=f"{name}.yaml"), text
 
 
@@ -186,18 +228,17 @@ def _capture_offsets(defaults: Scenario) -> list[np.ndarray]:
     ]
 
 
-def _yaml(name, vehicle, start, tasks, obstacles, recipe) -> str:
+def _yaml(name, vehicle, start, tasks, obstacles, recipe: str, settings: str) -> str:
     def point(p) -> str:
         return "[" + ", ".join(f"{float(x):.3f}" for x in p) + "]"
 
-    count, holes, seed = recipe
     attitude = "0.0}   # [m], [rad]" if vehicle == "planar" else "[0.0, 0.0, 0.0]}   # [m], [rad]"
     lines = [
-        f"# Random layout: mission scenario random --tasks {count} --obstacles {holes} "
-        f"--seed {seed} --vehicle {vehicle}",
+        f"# Random layout: mission scenario random {recipe}",
         "# Every parameter not listed takes its default from mission/scenario/types.py.",
         f"name: {name}",
         f"vehicle: {vehicle}",
+        *([settings.rstrip("\n")] if settings else []),
         f"start: {{position: {point(start)}, attitude: {attitude}; at rest",
         "tasks:                     # task points [m]",
         *[f"  - {{id: {i}, position: {point(p)}}}" for i, p in enumerate(tasks, start=1)],
@@ -214,5 +255,6 @@ __all__ = [
     "RULES",
     "ScenarioError",
     "check_layout_arguments",
+    "layout_vehicle",
     "random_layout",
 ]

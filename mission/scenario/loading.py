@@ -42,6 +42,20 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     return parse_scenario(text, source=source, folder=_folder(str(name_or_path)))
 
 
+def load_scenario_data(name_or_path: str | Path) -> tuple[Scenario, dict]:
+    """`load_scenario`'s Scenario and the mapping its file gives, with spacecraft.model and
+    spacecraft.packages absolute: what a file written in another folder needs to hold to load the
+    same scenario (its other fields take their defaults there as here).
+
+    Raises:
+        ScenarioError: as `load_scenario`.
+    """
+    text, source = _read(str(name_or_path))
+    folder = _folder(str(name_or_path))
+    scenario = parse_scenario(text, source=source, folder=folder)
+    return scenario, _with_model_paths(_parse_yaml(text, source), folder, source)
+
+
 def parse_scenario(text: str, *, source: str = "<string>", folder: Path | None = None) -> Scenario:
     """The validated Scenario of YAML `text`; errors name `source`. Its relative paths
     (spacecraft.model and spacecraft.packages) start from `folder` (the scenario file's; the
