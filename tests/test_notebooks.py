@@ -6,8 +6,10 @@ traceback. Then each notebook's printed lines are read back and checked against 
 told to look for: the leg is solved and meets its capture, cone and clearance; the three methods
 each produce a plan over the same tasks; the evolution plan is flown to the end with every grasp
 within the grasp distance and the rewards adding up; momentum is conserved while the base floats
-free; every figure cell draws its figure (matplotlib's inline backend, as in Jupyter); and the
-cells that plan or simulate a mission show a progress bar (tqdm's widget, or its text bar).
+free; the own-spacecraft notebook's legs pass the check against its model file and its
+campaign on layouts drawn for it plans every layout; every figure cell draws its figure
+(matplotlib's inline backend, as in Jupyter); and the cells that plan, simulate or run a campaign
+show a progress bar (tqdm's widget, or its text bar).
 """
 
 import math
@@ -24,7 +26,12 @@ from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
-NAMES = ["leg_solver.ipynb", "table1_mission.ipynb", "debris3d_mission.ipynb"]
+NAMES = [
+    "leg_solver.ipynb",
+    "table1_mission.ipynb",
+    "debris3d_mission.ipynb",
+    "own_spacecraft.ipynb",
+]
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 NUMBER = r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?"
 MOMENTUM_NAMES = ("h_x", "h_y", "h_z", "l_x", "l_y", "l_z")
@@ -93,11 +100,13 @@ def shows_progress(cell) -> bool:
 
 
 def long_cells(notebook) -> list[int]:
-    """The code cells that plan or simulate a mission (MissionPlanner(...).plan, simulate_mission)."""
+    """The code cells that plan or simulate a mission or run a campaign (MissionPlanner(...).plan,
+    simulate_mission, run_campaign)."""
     return [
         index
         for index, cell in enumerate(notebook.cells)
-        if cell.cell_type == "code" and re.search(r"\.plan\(\)|simulate_mission\(", cell.source)
+        if cell.cell_type == "code"
+        and re.search(r"\.plan\(\)|simulate_mission\(|run_campaign\(", cell.source)
     ]
 
 
@@ -136,10 +145,9 @@ def check_leg_solver(notebook) -> None:
     assert clearance >= 0.0
 
 
-def check_mission(notebook, scenario_name: str) -> None:
-    scenario = load_scenario(scenario_name)
+def check_mission(notebook, scenario) -> None:
     text = printed(notebook)
-    header = find(rf"^{scenario_name}: (\d+) tasks, (\d+) obstacles", text, "the scenario")
+    header = find(rf"^{scenario.name}: (\d+) tasks, (\d+) obstacles", text, "the scenario")
     num_tasks = int(header[1])
     assert 1 <= num_tasks <= len(scenario.tasks)
     assert int(header[2]) == len(scenario.obstacles)
@@ -195,11 +203,43 @@ def check_mission(notebook, scenario_name: str) -> None:
         assert float(change) < 1e-6, f"{name} changed by {change} while the base floated free"
 
 
+def check_own_spacecraft(notebook) -> None:
+    text = printed(notebook)
+    # the scenario the notebook wrote, with the model file beside it (its working folder remains)
+    scenario = load_scenario(find(r"^scenario file: (\S+)$", text, "its scenario file")[1])
+    assert scenario.spacecraft.model.endswith("my_spacecraft.urdf")
+    check_mission(notebook, scenario)
+    checks = re.findall(
+        rf"^(\w+): (\d+) legs, all passing the check: (\w+); worst knot error ({NUMBER}) m, "
+        rf"({NUMBER}) rad$",
+        text,
+        flags=re.MULTILINE,
+    )
+    assert [method for method, *_ in checks] == ["nontensor", "tensor", "evolution"]
+    tasks = int(find(rf"^{scenario.name}: (\d+) tasks", text, "the scenario")[1])
+    for method, legs, passed, metres, radians in checks:
+        assert int(legs) == tasks, f"{method} flies {legs} legs for {tasks} tasks"
+        assert passed == "True" and float(metres) <= 1e-3 and float(radians) <= 1e-3, method
+    header = find(
+        rf"^(\d+) layouts \(spatial, base {scenario.name}, (\d+) tasks, (\d+) obstacles\)",
+        text,
+        "the campaign's table",
+    )
+    layouts = re.findall(rf"^{scenario.name}-m(\d+)-o(\d+)-s(\d+): evolution / tensor", text, re.M)
+    assert len(layouts) == int(header[1]) >= 1
+    table = text[header.end() :]  # the campaign's rows, after the plans' tables
+    rows = re.findall(r"^(nontensor|tensor|evolution)\s+.*\s(\d+)$", table, flags=re.MULTILINE)
+    assert sorted(method for method, _ in rows) == ["evolution", "nontensor", "tensor"]
+    assert all(failed == "0" for _, failed in rows), "a campaign layout failed to plan"
+
+
 CHECKS = {
     "leg_solver.ipynb": check_leg_solver,
-    "table1_mission.ipynb": lambda notebook: check_mission(notebook, "table1"),
-    "debris3d_mission.ipynb": lambda notebook: check_mission(notebook, "debris3d"),
+    "table1_mission.ipynb": lambda notebook: check_mission(notebook, load_scenario("table1")),
+    "debris3d_mission.ipynb": lambda notebook: check_mission(notebook, load_scenario("debris3d")),
+    "own_spacecraft.ipynb": check_own_spacecraft,
 }
+LONG_CELLS = {"own_spacecraft.ipynb": 3}  # the planning, simulation and campaign cells
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -211,7 +251,7 @@ def test_notebook_runs_and_shows_its_results(name, monkeypatch):
     assert figures(notebook) == expected, "a figure cell displayed no figure (or more than one)"
     if name != "leg_solver.ipynb":  # one leg: no bar
         cells = long_cells(notebook)
-        assert len(cells) == 2, "the planning cell and the simulation cell"
+        assert len(cells) == LONG_CELLS.get(name, 2), "the planning and simulation cells (campaign)"
         silent = [index for index in cells if not shows_progress(notebook.cells[index])]
         assert not silent, f"cells {silent} plan or simulate without a progress bar"
 
