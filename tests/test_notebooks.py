@@ -15,6 +15,7 @@ show a progress bar (tqdm's widget, or its text bar).
 import math
 import os
 import re
+import shutil
 from pathlib import Path
 
 import nbformat
@@ -206,7 +207,15 @@ def check_mission(notebook, scenario) -> None:
 def check_own_spacecraft(notebook) -> None:
     text = printed(notebook)
     # the scenario the notebook wrote, with the model file beside it (its working folder remains)
-    scenario = load_scenario(find(r"^scenario file: (\S+)$", text, "its scenario file")[1])
+    path = Path(find(r"^scenario file: (\S+)$", text, "its scenario file")[1])
+    assert path.parent.name.startswith("own-spacecraft-")  # the notebook's temporary folder
+    try:
+        check_own_spacecraft_results(text, notebook, load_scenario(path))
+    finally:
+        shutil.rmtree(path.parent)  # its recording alone is a few MB
+
+
+def check_own_spacecraft_results(text: str, notebook, scenario) -> None:
     assert scenario.spacecraft.model.endswith("my_spacecraft.urdf")
     check_mission(notebook, scenario)
     checks = re.findall(
