@@ -157,3 +157,15 @@ def test_a_campaign_for_a_base_is_not_resumed_on_a_changed_base(tmp_path):
     changed = CampaignSpec(**{**spec.__dict__, "base": load_layout_base(path)})
     with pytest.raises(CampaignError, match="holds a campaign with other settings"):
         run_campaign(changed, out)
+
+
+def test_a_campaign_refuses_a_vehicle_that_is_not_its_base_s(tmp_path, capsys):
+    out = tmp_path / "campaign.json"
+    arguments = ["campaign", "--base", "inspector4", "--vehicle", "planar", "--out", str(out)]
+    assert main([*arguments, "--count", "1", "--no-store"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == (
+        "mission: error: --vehicle planar: the base scenario inspector4 is spatial; "
+        "leave --vehicle out or give a planar base"
+    )
+    assert not out.exists()
