@@ -35,6 +35,7 @@ class LayoutBase:
 
     scenario: Scenario
     settings: dict  # the file's mapping less LAYOUT_FIELDS, model paths absolute (plain data)
+    source: str = ""  # the built-in name or the path as given (for the layouts' comment line)
 
     @property
     def name(self) -> str:
@@ -70,7 +71,7 @@ def load_layout_base(name_or_path: str | Path) -> LayoutBase:
     """
     scenario, data = load_scenario_data(name_or_path)
     settings = {key: value for key, value in data.items() if key not in LAYOUT_FIELDS}
-    return LayoutBase(scenario, settings)
+    return LayoutBase(scenario, settings, str(name_or_path))
 
 
 __all__ = ["LAYOUT_FIELDS", "LayoutBase", "load_layout_base"]

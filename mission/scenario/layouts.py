@@ -28,7 +28,10 @@ checked.
 
 from __future__ import annotations
 
+import json
 import math
+import re
+import shlex
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,6 +63,7 @@ PITCHES = 11  # spatial: pitches tried, evenly over [-limit, limit]
 PITCH_MARGIN_DEG = 5.0  # spatial: capture pitch kept this far inside bounds.tilt_deg [deg]
 TRIES = 2000  # samples per object before the layout is declared impossible
 DECIMALS = 3  # [m] millimetres
+PLAIN_NAME = re.compile(r"[A-Za-z0-9_.+-]+")  # written as is; any other name quoted (a base's)
 
 
 class LayoutError(MissionError, ValueError):
@@ -149,7 +153,8 @@ def random_layout(
         recipe, settings = f"{recipe} --vehicle {vehicle}", ""
     else:
         name = f"{base.name}-m{tasks}-o{obstacles}-s{seed}"
-        recipe, settings = f"{recipe} --base {base.name}", base.settings_yaml()
+        source = shlex.quote(" ".join(base.source.splitlines()))  # one comment line
+        recipe, settings = f"{recipe} --base {source}", base.settings_yaml()
     text = _yaml(name, vehicle, points[0], points[1:], placed, recipe, settings)
     return parse_scenario(text, source=f"{name}.yaml"), text
 
@@ -236,7 +241,7 @@ def _yaml(name, vehicle, start, tasks, obstacles, recipe: str, settings: str) ->
     lines = [
         f"# Random layout: mission scenario random {recipe}",
         "# Every parameter not listed takes its default from mission/scenario/types.py.",
-        f"name: {name}",
+        f"name: {name if PLAIN_NAME.fullmatch(name) else json.dumps(name)}",
         f"vehicle: {vehicle}",
         *([settings.rstrip("\n")] if settings else []),
         f"start: {{position: {point(start)}, attitude: {attitude}; at rest",

@@ -169,3 +169,18 @@ def test_a_campaign_refuses_a_vehicle_that_is_not_its_base_s(tmp_path, capsys):
         "leave --vehicle out or give a planar base"
     )
     assert not out.exists()
+
+
+def test_a_base_named_in_words_gives_layouts_that_load(tmp_path):
+    path = tmp_path / "my folder" / "base.yaml"
+    path.parent.mkdir()
+    path.write_text(
+        'name: "Mk II: the #2 craft"\nvehicle: planar\nstart: {position: [0.0, 0.0]}\n'
+        "tasks:\n  - {id: 1, position: [1.0, 0.5]}\n  - {id: 2, position: [-1.0, 0.5]}\n"
+    )
+    scenario, text = random_layout(tasks=3, obstacles=1, seed=1, base=load_layout_base(path))
+    assert scenario.name == "Mk II: the #2 craft-m3-o1-s1"
+    out = tmp_path / "layout.yaml"
+    out.write_text(text)
+    assert load_scenario(out).name == scenario.name
+    assert text.splitlines()[0].endswith(f"--seed 1 --base '{path}'")  # a command to copy
