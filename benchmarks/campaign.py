@@ -1,6 +1,6 @@
 """Campaign benchmark (issue 15): the three methods on seeded random layouts, the targets' figures.
 
-    python benchmarks/campaign.py [--vehicle planar|spatial] [--tasks 10] [--count 20] [--seed 0]
+    python benchmarks/campaign.py [--vehicle planar|spatial | --base B] [--tasks 10] [--count 20] [--seed 0]
         [--planner-workers 2 | --dask local:2] [--speedup N] --out out/campaign.json [--plot P]
         [--reference R] [--set planner.FIELD=VALUE ...]
 
@@ -18,7 +18,9 @@ other two methods, cold, here. `--planner-workers 2` (the targets' setting) runs
 2 local processes; `--dask local:2` runs two layouts side by side instead, each planner serial
 (faster for a campaign, but the walls are then of one core each). `--set planner.FIELD=VALUE`
 changes the planner block of every layout (e.g. `planner.batch_legs=2`); the campaign JSON
-records it, so a campaign is never resumed with other settings.
+records it, so a campaign is never resumed with other settings. `--base B` draws the layouts for
+the scenario B (a built-in name or a file: your own spacecraft and settings; `docs/method.md`,
+section 13.1), the targets being its vehicle's.
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ from mission.execution.campaign import (
 )
 from mission.execution.executor import make_executor
 from mission.planning.planner import MissionPlanner
+from mission.scenario.layout_base import load_layout_base
+from mission.scenario.layouts import layout_vehicle
 from mission.scenario.types import Planner
 
 TARGETS = {  # issue 15, K = 2, --workers 2
@@ -196,7 +200,8 @@ def model_errors(data: dict) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--vehicle", default="planar", choices=tuple(TARGETS))
+    parser.add_argument("--vehicle", choices=tuple(TARGETS), help="default planar, or the base's")
+    parser.add_argument("--base", metavar="NAME|PATH", help="draw the layouts for this scenario")
     parser.add_argument("--tasks", type=int, default=10)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--count", type=int, default=20)
@@ -209,12 +214,18 @@ def main(argv=None) -> int:
     parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
     parser.add_argument("--set", nargs="*", default=[], metavar="planner.FIELD=VALUE")
     args = parser.parse_args(argv)
+    try:
+        base = None if args.base is None else load_layout_base(args.base)
+        args.vehicle = layout_vehicle(args.vehicle, base)
+    except MissionError as error:
+        raise SystemExit(f"--base: {error}") from None
     spec = CampaignSpec(
         tasks=args.tasks,
         obstacles=args.obstacles,
         count=args.count,
         seed=args.seed,
         vehicle=args.vehicle,
+        base=base,
         overrides=planner_overrides(args.set, args.reference),
     )
     try:  # the overrides validated up front, with the scenario's one-line errors
@@ -287,9 +298,11 @@ def with_reference(data: dict, path: str) -> dict:
             f"--reference {path}: not a campaign with the tensor method ({error})"
         ) from None
     mine = data["campaign"]
-    for key in ("vehicle", "tasks", "obstacles"):
-        if header.get(key) != mine[key]:
-            raise SystemExit(f"--reference {path}: {key} {header.get(key)!r}, not {mine[key]!r}")
+    for key in ("vehicle", "tasks", "obstacles", "base"):  # no base on either: both None
+        if header.get(key) != mine.get(key):
+            raise SystemExit(
+                f"--reference {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}"
+            )
     missing = [lay["seed"] for lay in data["layouts"] if lay["seed"] not in tensors]
     if missing:
         raise SystemExit(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
