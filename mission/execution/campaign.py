@@ -39,7 +39,12 @@ from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
 from mission.scenario.layout_base import LayoutBase
-from mission.scenario.layouts import LayoutError, check_layout_arguments, random_layout
+from mission.scenario.layouts import (
+    LayoutError,
+    check_layout_arguments,
+    layout_vehicle,
+    random_layout,
+)
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
 
@@ -52,8 +57,13 @@ class CampaignSpec:
     seed: int = 0
     methods: tuple[str, ...] = METHOD_ORDER
     overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
-    vehicle: str = "planar"  # the layouts' vehicle: "planar" or "spatial" (the base's if any)
+    # the layouts' vehicle, "planar" or "spatial"; None: the base's, or planar without a base
+    vehicle: str | None = None
     base: LayoutBase | None = None  # the layouts drawn for this scenario's spacecraft and settings
+
+    def __post_init__(self):
+        # Resolved once, so that the header names the vehicle (LayoutError if not the base's).
+        object.__setattr__(self, "vehicle", layout_vehicle(self.vehicle, self.base))
 
     def header(self) -> dict:
         """What identifies a campaign's results (the count may grow between runs); a base by
