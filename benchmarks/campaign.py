@@ -49,7 +49,6 @@ from mission.execution.campaign import (
 from mission.execution.executor import make_executor
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layout_base import load_layout_base
-from mission.scenario.layouts import layout_vehicle
 from mission.scenario.types import Planner
 
 TARGETS = {  # issue 15, K = 2, --workers 2
@@ -214,20 +213,18 @@ def main(argv=None) -> int:
     parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
     parser.add_argument("--set", nargs="*", default=[], metavar="planner.FIELD=VALUE")
     args = parser.parse_args(argv)
-    try:
-        base = None if args.base is None else load_layout_base(args.base)
-        args.vehicle = layout_vehicle(args.vehicle, base)
+    try:  # a base that does not load, or a --vehicle that is not its, in one line
+        spec = CampaignSpec(
+            tasks=args.tasks,
+            obstacles=args.obstacles,
+            count=args.count,
+            seed=args.seed,
+            vehicle=args.vehicle,
+            base=None if args.base is None else load_layout_base(args.base),
+            overrides=planner_overrides(args.set, args.reference),
+        )
     except MissionError as error:
         raise SystemExit(f"--base: {error}") from None
-    spec = CampaignSpec(
-        tasks=args.tasks,
-        obstacles=args.obstacles,
-        count=args.count,
-        seed=args.seed,
-        vehicle=args.vehicle,
-        base=base,
-        overrides=planner_overrides(args.set, args.reference),
-    )
     try:  # the overrides validated up front, with the scenario's one-line errors
         layout_scenario(spec, 0)
     except MissionError as error:
@@ -236,7 +233,7 @@ def main(argv=None) -> int:
     data = run(spec, args)
     speedups = speedup(spec, args.speedup) if args.speedup else []
     print(f"finished, {load()}")
-    report(data, args.vehicle, speedups)
+    report(data, spec.vehicle, speedups)
     if args.plot:
         print(f"wrote {plot_campaign(data, args.plot)}")
     return 0

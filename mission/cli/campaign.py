@@ -15,7 +15,7 @@ from mission.cli.common import (
     add_layout_arguments,
     add_store_arguments,
     fail,
-    layout_choice,
+    layout_base,
     open_executor,
     open_store,
 )
@@ -75,14 +75,14 @@ def run(args: argparse.Namespace) -> int:
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
     methods = tuple(m for m in METHODS if m in args.methods)
-    vehicle, base = layout_choice(args)
+    base = layout_base(args)
     spec = CampaignSpec(
         tasks=args.tasks,
         obstacles=args.obstacles,
         count=args.count,
         seed=args.seed,
         methods=methods,
-        vehicle=vehicle,
+        vehicle=args.vehicle,  # None: the base's, or planar (CampaignSpec resolves it)
         base=base,
     )
     # Every layout drawn before the store and the workers open: bad counts, and a layout that

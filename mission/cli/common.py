@@ -119,11 +119,9 @@ def add_layout_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def layout_choice(args: argparse.Namespace):
-    """(vehicle, LayoutBase or None) of the layout arguments; a base that does not load, or a
-    --vehicle that is not the base's, is a one-line error."""
+def layout_base(args: argparse.Namespace):
+    """The LayoutBase of `--base` (None without it); one that does not load is a one-line error.
+    The layouts' vehicle is resolved where they are drawn (`layouts.layout_vehicle`)."""
     from mission.scenario.layout_base import load_layout_base
-    from mission.scenario.layouts import layout_vehicle
 
-    base = None if args.base is None else load_layout_base(args.base)
-    return layout_vehicle(args.vehicle, base), base
+    return None if args.base is None else load_layout_base(args.base)

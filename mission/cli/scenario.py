@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_layout_arguments, fail, layout_choice
+from mission.cli.common import add_layout_arguments, fail, layout_base
 from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.scenario.layouts import LayoutError, random_layout
 
@@ -27,9 +27,12 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     ensure_writable(args.output)
     try:
-        vehicle, base = layout_choice(args)
         scenario, text = random_layout(
-            tasks=args.tasks, obstacles=args.obstacles, seed=args.seed, vehicle=vehicle, base=base
+            tasks=args.tasks,
+            obstacles=args.obstacles,
+            seed=args.seed,
+            vehicle=args.vehicle,
+            base=layout_base(args),
         )
     except LayoutError as error:
         fail(str(error))

@@ -51,9 +51,8 @@ def load_scenario_data(name_or_path: str | Path) -> tuple[Scenario, dict]:
         ScenarioError: as `load_scenario`.
     """
     text, source = _read(str(name_or_path))
-    folder = _folder(str(name_or_path))
-    scenario = parse_scenario(text, source=source, folder=folder)
-    return scenario, _with_model_paths(_parse_yaml(text, source), folder, source)
+    data = _scenario_mapping(text, source, _folder(str(name_or_path)))
+    return _validated(data, source), data
 
 
 def parse_scenario(text: str, *, source: str = "<string>", folder: Path | None = None) -> Scenario:
@@ -64,12 +63,22 @@ def parse_scenario(text: str, *, source: str = "<string>", folder: Path | None =
     Raises:
         ScenarioError: one line (values in it clipped to MAX_MESSAGE characters).
     """
+    return _validated(_scenario_mapping(text, source, folder), source)
+
+
+def _scenario_mapping(text: str, source: str, folder: Path | None) -> dict:
+    """The mapping YAML `text` gives, its model paths resolved against `folder`."""
     data = _parse_yaml(text, source)
     if data is None:
         raise ScenarioError(f"{source}: empty (no scenario fields)")
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
-    data = _with_model_paths(data, folder, source)
+    return _with_model_paths(data, folder, source)
+
+
+def _validated(data: dict, source: str) -> Scenario:
+    """The Scenario of a mapping (the vehicle's defaults under it), validated; `data` is only
+    read (the Scenario's lists and mappings are its own)."""
     try:
         scenario = from_plain(Scenario, with_vehicle_defaults(data))
         validate(scenario, source=source)
