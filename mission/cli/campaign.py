@@ -46,7 +46,10 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     )
     subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
     subparser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_executor_arguments(subparser, what="the layouts (one layout per job)")
+    # A campaign has no one scenario whose planner.workers could choose: one layout at a time.
+    add_executor_arguments(
+        subparser, what="the layouts (one layout per job)", default="1, one layout at a time"
+    )
     subparser.add_argument(
         "--planner-workers",
         type=int,

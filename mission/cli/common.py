@@ -48,14 +48,19 @@ def add_store_arguments(subparser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_executor_arguments(subparser: argparse.ArgumentParser, *, what: str) -> None:
-    """`--workers N` and `--dask local[:N] | tcp://HOST:PORT`."""
+def add_executor_arguments(
+    subparser: argparse.ArgumentParser,
+    *,
+    what: str,
+    default: str = "the scenario's planner.workers, 1: this process",
+) -> None:
+    """`--workers N` and `--dask local[:N] | tcp://HOST:PORT`; `default` says what `--workers`
+    defaults to (`open_executor`)."""
     subparser.add_argument(
         "--workers",
         type=int,
         metavar="N",
-        help=f"local processes for {what} (default: the scenario's planner.workers, 1: this "
-        "process)",
+        help=f"local processes for {what} (default: {default})",
     )
     subparser.add_argument(
         "--dask",
