@@ -4,7 +4,7 @@ Prints, over random states within the bounds, the largest difference between mis
 and Drake (CalcMassMatrix, CalcBiasTerm, and the AutoDiffXd plant for the Jacobians), the time of
 one batched evaluation of u and its Jacobians at the 49 collocation points of a leg against the
 same with the AutoDiffXd plant point by point, and the drift of a torque-free tumble of the plant
-over 100 s (tests/test_rigid_body.py asserts the same with fewer samples).
+over 100 s (tests/vehicles/test_rigid_body.py asserts the same with fewer samples).
 
     python benchmarks/dynamics3d.py [--states 200]
 """

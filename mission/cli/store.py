@@ -1,7 +1,8 @@
 """`mission store info | prune`: what a leg store holds, and removing the leg problems not kept.
 
 mission store info [--store PATH] [--scenario NAME|PATH ...]
-mission store prune [--store PATH] --keep NAME|PATH ... [--keep-newer DAYS] [--dry-run]
+mission store prune [--store PATH] [--keep NAME|PATH ...] [--keep-newer DAYS] [--dry-run]
+    (at least one of --keep and --keep-newer)
 
 The store is a cache (mission/legs/store.py): a removed leg is solved again when a run needs it.
 """

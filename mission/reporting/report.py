@@ -3,11 +3,14 @@
     {"scenario": {...},
      "methods": {"nontensor" | "tensor" | "evolution": {
          "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
-         "wall_s",
-         "legs": [{"from", "to", "toa", "cost", "reward", "status", "t", "q", "v", "u"}, ...],
+         "wall_s", "deviations", "prediction_sources",
+         "legs": [{"from", "to", "success", "toa", "cost", "reward", "status", "iterations",
+                   "wall_s", "guess", "refinements", "check", "t", "q", "v", "u"}, ...],
          "history": [{"iteration", "sequence", "predicted_reward", "fine_reward", "fine_legs",
                       "beyond_xi", "requested", "refinements", "new_solves", "request_solves",
-                      "fine_solves", "cumulative_solves", "wall_s"}, ...]  (evolution only)}},
+                      "fine_solves", "cumulative_solves", "wall_s", "optimistic_reward",
+                      "wide_bound", "candidates", "model_legs", "stop"}, ...]  (evolution only),
+         "model_error": {...}  (the learned estimate's held-out errors, evolution only)}},
      "comparison": {...evolution / tensor ratios...}}
 
 Wall times are the only fields that differ between two runs of the same scenario and seed.

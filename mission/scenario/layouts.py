@@ -58,7 +58,8 @@ RULES = {
     # them in the 3.1 m of the body's z range; tasks a reach (mount 0.20 + capture 0.40 m) apart
     "spatial": LayoutRules(obstacle_radius=(0.30, 0.50), gap=0.30, spacing=0.60),
 }
-HEADINGS = 72  # approach directions tried in the plane (planar), yaws tried (spatial)
+# approach directions tried in the plane (planar); every other one as yaws (spatial: 36)
+HEADINGS = 72
 PITCHES = 11  # spatial: pitches tried, evenly over [-limit, limit]
 PITCH_MARGIN_DEG = 5.0  # spatial: capture pitch kept this far inside bounds.tilt_deg [deg]
 TRIES = 2000  # samples per object before the layout is declared impossible

@@ -179,7 +179,7 @@ class Arm:
     reach_time: float = 5.0  # T_reach, stowed -> grasp [s]
     stow_time: float = 5.0  # grasp -> stowed [s]
     grasp_distance: float = 0.02  # tool point to target at grasp [m]
-    ik_position_tol: float = 0.001  # IK: tool point within this of the target (box half-width) [m]
+    ik_position_tol: float = 0.001  # IK: tool point within this of the target (Euclidean) [m]
     natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
     damping_ratio: float = 1.0  # ArmController damping
     grasp_timeout: float = (

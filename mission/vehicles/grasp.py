@@ -4,15 +4,16 @@ After a leg the thrusters are off and the base floats free; the arm moves from i
 a grasp (docs/method.md, section 11):
 
 - `GraspPlanner.solve`: inverse kinematics with the base held where it is, only the arm free. The
-  tool point (frame `vehicle.tool_frame_name`) lies within `arm.ik_position_tol` (a box half-width)
-  of the target p_WT (planar: z free, the problem is 2-D), the joints within their limits, no arm
-  link within MIN_DISTANCE of the base or of another link (Drake filters adjacent bodies), and the
-  gripper axis (tool +x) as close as attainable to the line of sight u = (p_WT - p_WM) / ||.||
-  from the mount M: a cost on the angle, and for an arm that can align it (found by
-  `canonical_grasps`: the planar arm, three joints in the plane; the inspector's, with a wrist)
-  also a constraint. This project's spatial arm cannot: its gripper is rigid with the forearm, so
-  the tool axis is the elbow -> tool line of the triangle mount-elbow-tool with sides 0.30, 0.40,
-  0.40 m, whose angle at the tool is acos(0.71875) = 44 deg (`axis_angle` reports it).
+  tool point (frame `vehicle.tool_frame_name`) lies within `arm.ik_position_tol` of the target p_WT
+  (Euclidean: a box of half-width ik_position_tol / sqrt(dims) about it; planar: z free, the
+  problem is 2-D), the joints within their limits, no arm link within MIN_DISTANCE of the base or
+  of another link (Drake filters adjacent bodies), and the gripper axis (tool +x) as close as
+  attainable to the line of sight u = (p_WT - p_WM) / ||.|| from the mount M: a cost on the angle,
+  and for an arm that can align it (found by `canonical_grasps`: the planar arm, three joints in
+  the plane; the inspector's, with a wrist) also a constraint. This project's spatial arm cannot:
+  its gripper is rigid with the forearm, so the tool axis is the elbow -> tool line of the triangle
+  mount-elbow-tool with sides 0.30, 0.40, 0.40 m, whose angle at the tool is acos(0.71875) = 44 deg
+  (`axis_angle` reports it).
 - `JointMotion`: the quintic minimum-jerk motion between two joint vectors, at rest at both ends.
 - `GraspPlanner.predict_base`: the base's drift during a motion. No external force acts, so the
   system's spatial momentum is constant; from rest it stays zero, and so does the base coordinates'
