@@ -35,7 +35,8 @@ def solved(request):
 def test_a_solved_leg_passes_from_its_record(solved):
     scenario, checker, leg = solved
     target = scenario.task(TASK[scenario.name]).position
-    assert check_leg(scenario.to_dict(), leg.to_dict(), leg.start_state, target, checker) == []
+    start = TransferSolver(scenario).start_state()  # the scenario's, not the leg's first sample
+    assert check_leg(scenario.to_dict(), leg.to_dict(), start, target, checker) == []
     assert leg.check["passed"] and leg.check["failures"] == []
     assert leg.check["position_error"] <= scenario.solver.check_position_tol
     assert leg.check["attitude_error"] <= scenario.solver.check_attitude_tol
@@ -44,7 +45,7 @@ def test_a_solved_leg_passes_from_its_record(solved):
 
 
 def test_the_check_fails_perturbed_legs(solved):
-    """The check can fail: 5 % more thrust, a moved target, a shortened duration."""
+    """The check can fail: 5 % more thrust, a moved target, a shortened duration, another start."""
     scenario, checker, leg = solved
     plain, record = scenario.to_dict(), leg.to_dict()
     target = np.asarray(scenario.task(TASK[scenario.name]).position, float)
@@ -55,6 +56,10 @@ def test_the_check_fails_perturbed_legs(solved):
     assert any("capture distance" in f or "line of sight" in f for f in moved), moved
     faster = dict(record, t=(np.asarray(record["t"]) * 0.98).tolist())
     assert check_leg(plain, faster, leg.start_state, target, checker) != []
+    elsewhere = np.array(leg.start_state, float)
+    elsewhere[0] += 0.01  # asked from 1 cm away: the leg is not that start's
+    away = check_leg(plain, record, elsewhere, target, checker)
+    assert "the first sample is not the start state" in away, away
 
 
 def test_the_integration_is_converged(solved):

@@ -53,12 +53,13 @@ def test_legs_solve_with_six_columns(legs):
         assert 1.0 <= leg.toa <= 120.0
 
 
-def test_legs_pass_the_independent_check(scenario, legs, checker):
+def test_legs_pass_the_independent_check(scenario, solver, legs, checker):
+    """Checked from the states they were asked from (the start, and 6 -> 1 from start -> 6's
+    arrival), not from their own first samples: a leg that ignored its x0 would fail."""
     plain = scenario.to_dict()
+    starts = {0: solver.start_state(), 6: legs[(0, 6)].arrival_state}
     for (a, b), leg in legs.items():
-        failures = check_leg(
-            plain, leg.to_dict(), leg.start_state, scenario.task(b).position, checker
-        )
+        failures = check_leg(plain, leg.to_dict(), starts[a], scenario.task(b).position, checker)
         assert failures == [], f"{a} -> {b}: {failures}"
 
 

@@ -126,14 +126,21 @@ def flown(inspector, tmp_path_factory):
 
 
 def test_its_legs_pass_the_independent_check_against_its_own_model(flown):
+    """Each planned leg, checked from the scenario's own start (then the previous leg's
+    arrival) to the capture of the plan's next task: not from the leg's own first sample and
+    target, which a leg flown from the wrong state or to the wrong task would also pass."""
     scenario, result, _ = flown
     data = scenario.to_dict()  # a leg JSON's scenario block: it names the model
     checker = LegChecker(data)
     assert len(result.plan.legs) == 2
-    for leg in result.plan.legs:
+    start = scenario.start
+    state = make_vehicle(scenario).rest_state(start.position, start.attitude)
+    for task, leg in zip(result.plan.sequence, result.plan.legs):
         assert leg.success, leg.status
-        failures = check_leg(data, leg.to_dict(), leg.start_state, leg.target, checker)
+        target = scenario.task(task).position
+        failures = check_leg(data, leg.to_dict(), state, target, checker)
         assert failures == [], failures
+        state = leg.arrival_state
 
 
 def test_every_arm_capture_succeeds(flown):
@@ -145,8 +152,10 @@ def test_every_arm_capture_succeeds(flown):
         assert arm.grasp_error < 2e-3  # measured 0.7 mm; the grasp allows 20 mm
         assert arm.reaches == 1  # no corrective reach needed
         assert arm.axis_angle < math.radians(1.0)  # the wrist aligns the gripper
+    # The logged torque is after the saturation: strictly inside the bounds, the law's own
+    # torque never reached them (a saturated arm would not be computed torque any more).
     torques = np.abs(result.logs.arm_torque).max(axis=0)
-    assert np.all(torques <= result.torque_limits + 1e-12)
+    assert np.all(torques < result.torque_limits), (torques, result.torque_limits)
     assert torques.max() > 1e-3  # the arm did work
 
 
