@@ -134,15 +134,16 @@ def check_leg_solver(notebook) -> None:
     lower, upper = scenario.bounds.duration
     assert lower <= float(leg[3]) <= upper
     arrival = find(
-        rf"capture distance at arrival ({NUMBER}) m \(d_cap ({NUMBER}) m\), angle ({NUMBER}) deg;"
-        rf" min clearance ({NUMBER}) m",
+        rf"capture distance at arrival ({NUMBER}) m \(d_cap ({NUMBER}) m\), angle ({NUMBER}) deg"
+        rf" \(final approach at most ({NUMBER}) deg\); min clearance ({NUMBER}) m",
         text,
         "the arrival check",
     )
-    distance, d_cap, angle, clearance = (float(arrival[i]) for i in range(1, 5))
+    distance, d_cap, angle, approach, clearance = (float(arrival[i]) for i in range(1, 6))
     assert d_cap == scenario.capture.distance
     assert abs(distance - d_cap) <= 5e-4  # printed to 0.1 mm
-    assert angle <= scenario.capture.cone_half_angle_deg
+    # the cone holds at every knot of the final approach, not only at the arrival
+    assert angle <= approach <= scenario.capture.cone_half_angle_deg + 5e-4  # printed to 1e-3
     assert clearance >= 0.0
 
 

@@ -153,6 +153,12 @@ def test_simulate_stops_while_planning_on_a_pool(small, tmp_path):
     run.wait_for(lambda: len(entries(store)) >= 2, "two stored legs")
     assert interrupted(run, *CTRL_C[:2]) == CTRL_C[2]
     assert_whole_entries(store)
+    # Run again, it resumes: the legs kept are read back, not solved and written again.
+    kept = {path: path.stat().st_mtime_ns for path in entries(store)}
+    again = run_mission(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert {path: path.stat().st_mtime_ns for path in kept} == kept
+    assert len(entries(store)) >= len(kept)  # and the rest of the tensor, if any, solved
 
 
 @pytest.mark.parametrize(

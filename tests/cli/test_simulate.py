@@ -126,8 +126,13 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
     assert arm["totals"]["capture_phase_time"] >= 10.0  # reach and stow
     (pose_capture,) = pose["captures"]
     assert pose_capture["reach_s"] is None and pose_capture["grasp_error"] is None
-    # The same plan flown: the leg's reward is its TOA's either way.
-    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=0.05)
+    # The same plan flown from the same start: the capture is detected at the same supervisor
+    # check, or the next (the arm is free and held in one run, locked in the other), and the
+    # reward is that capture time's.
+    period = arm["scenario"]["simulation"]["supervisor_period"]
+    assert abs(capture["leg_time"] - pose_capture["leg_time"]) <= period + 1e-9
+    alpha = arm["scenario"]["reward"]["alpha"]
+    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=alpha * period + 1e-9)
 
 
 @pytest.mark.parametrize(

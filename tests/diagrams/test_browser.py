@@ -105,8 +105,10 @@ def test_screenshot_is_not_blank(chromium, recording, tmp_path):
 
 def test_scene_tree_holds_the_spacecraft_the_debris_and_the_path(chromium, recording, tmp_path):
     dom = run_chromium(chromium, tmp_path, "--dump-dom", recording.as_uri())
+    # Each one a node of the tree by its own title (a bare substring would take "obstacle_0"
+    # from "obstacle_0_keep_out", or a name from anywhere in the page).
     for name in ("planar_spacecraft", "debris_task_5", "obstacle_0", "planned_path", "flown_path"):
-        assert name in dom, f"{name} is not in the Meshcat scene tree"
+        assert f'<li class="title">{name}</li>' in dom, f"{name} is not in the Meshcat scene tree"
 
 
 def test_spatial_recording_renders_the_3d_scene(chromium, spatial_recording, tmp_path):
@@ -124,6 +126,11 @@ def test_spatial_recording_renders_the_3d_scene(chromium, spatial_recording, tmp
     # The obstacle spheres (red) and the debris markers (green) are on screen.
     red = (pixels[..., 0] > 0.45) & (pixels[..., 1] < 0.2) & (pixels[..., 2] < 0.2)
     assert red.sum() > 2000, f"{red.sum()} red pixels: no obstacle sphere in view"
+    # The markers are translucent (alpha 0.35) over the grey-blue background: green well above
+    # red and blue, which nothing else in the scene is (613 such pixels measured).
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    green = (g - r > 0.1) & (g - b > 0.1)
+    assert green.sum() > 200, f"{green.sum()} green pixels: no debris marker in view"
     dom = run_chromium(chromium, tmp_path, "--dump-dom", spatial_recording.as_uri())
     for name in (
         "spatial_spacecraft",

@@ -289,11 +289,9 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
         build(scenario, disturbance=-0.1)
     # Rejected when the scenario is made (load or replace), before any diagram is built.
     for field in ("supervisor_period", "control_period"):
+        bad = dataclasses.replace(scenario.simulation, **{field: 0.0})
         with pytest.raises(ScenarioError, match=f"simulation.{field}: must be > 0"):
-            bad = scenario.replace(
-                simulation=dataclasses.replace(scenario.simulation, **{field: 0.0})
-            )
-            build(bad)
+            scenario.replace(simulation=bad)
 
 
 def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):

@@ -65,9 +65,10 @@ def test_zero_sigma_is_silent():
 
 
 def test_rejects_bad_parameters():
-    with pytest.raises(ValueError):
+    message = r"disturbance needs sigma >= 0, torque_arm >= 0, period > 0; got"
+    with pytest.raises(ValueError, match=message + r" -1\.0,"):
         make(sigma=-1.0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=message + r" .*, 0\.0$"):
         make(period=0.0)
 
 

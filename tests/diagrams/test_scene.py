@@ -104,14 +104,14 @@ def test_planar_debris_is_at_the_tool_height_and_its_hold_above_the_solar_panel(
     table1 = load_scenario("table1")
     _, _, plant, debris, _ = build_with_debris(table1)
     scene = make_scene(table1)
-    # The tool's height with the arm stowed: where the gripper meets the debris (0 without one).
+    # The tool's height with the arm stowed: where the gripper meets the debris. table1's
+    # spacecraft has an arm, so its tool frame must be found (no fall-back to the table's z = 0).
     tool = scene.tool_frame(plant)
-    if tool is None:
-        height = 0.0
-    else:
-        context = plant.CreateDefaultContext()
-        scene.vehicle.prepare_context(plant, context)
-        height = tool.CalcPoseInWorld(context).translation()[2]
+    assert tool is not None
+    context = plant.CreateDefaultContext()
+    scene.vehicle.prepare_context(plant, context)
+    height = tool.CalcPoseInWorld(context).translation()[2]
+    assert height > 0.0
     for task, X_WD in zip(table1.tasks, debris_at_rest(plant, debris)):
         np.testing.assert_allclose(X_WD.translation(), [*task.position, height], atol=1e-12)
     slots = np.array([X.translation() for X in debris._slots])

@@ -88,7 +88,7 @@ def test_gains_come_from_the_scenario():
 
 
 def test_rejects_negative_gains():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="needs gains >= 0"):
         TrajectoryTracker([-1, 0, 0], KD, attitude_indices=[2])
 
 

@@ -3,6 +3,7 @@ the output is never half-written; a file of another campaign is refused."""
 
 import json
 
+import numpy as np
 import pytest
 
 from mission.cli.main import main
@@ -67,7 +68,20 @@ def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):
             assert result["relative_reward"] == pytest.approx(rewards[method] / best)
         assert max(r["relative_reward"] for r in layout["methods"].values()) == 1.0
     table = format_summary(uninterrupted)
-    assert "3 layouts" in table and "nontensor" in table and "evolution" in table
+    assert table.splitlines()[0].startswith("3 layouts (planar, ")
+    # Each method's row: the median, min and max of its layouts' relative rewards and solves.
+    rows = {line.split()[0]: line.split()[1:] for line in table.splitlines()[3:]}
+    assert set(rows) == set(SPEC.methods)
+    for method in SPEC.methods:
+        relative = [
+            layout["methods"][method]["relative_reward"] for layout in uninterrupted["layouts"]
+        ]
+        solves = [layout["methods"][method]["solves"] for layout in uninterrupted["layouts"]]
+        expected = [np.median(relative), min(relative), max(relative)]
+        assert [float(x) for x in rows[method][:3]] == pytest.approx(expected, abs=5e-5)
+        assert [float(x) for x in rows[method][3:6]] == pytest.approx(
+            [np.median(solves), min(solves), max(solves)], abs=0.5
+        )
     path = plot_campaign(uninterrupted, tmp_path / "campaign.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -82,9 +96,13 @@ def test_the_evolution_records_its_models_online_error(tmp_path):
         evolution = layout["methods"]["evolution"]
         errors = {k: v for k, v in evolution["model_error"].items() if k != "scales"}
         assert errors, layout["name"]
-        assert sum(e["legs"] for e in errors.values()) <= evolution["solves"]
+        # The first iteration's M legs were predicted by the geometric estimate (the model had
+        # no leg to learn from), so they are not the model's errors.
+        assert sum(e["legs"] for e in errors.values()) <= evolution["solves"] - spec.tasks
         for e in errors.values():
-            assert e["legs"] >= 1 and e["toa_mae"] >= 0.0
+            # a held-out error is never exactly 0 (a model scored on legs it was fitted to can
+            # be), and these legs' TOAs are 5-60 s: an error of 10 s would be no model at all
+            assert e["legs"] >= 1 and 0.0 < e["toa_mae"] < 10.0
             assert 0.0 <= e["within_1_sigma"] <= e["within_2_sigma"] <= 1.0
         assert "model_error" not in layout["methods"]["nontensor"]
 

@@ -148,6 +148,8 @@ def test_a_leg_with_non_finite_numbers_is_not_stored(scenario, tmp_path):
     broken = dataclasses.replace(leg, success=False, cost=float("nan"))
     store.save(leg.start_state.tolist(), [0.0, 0.0], broken)
     assert len(_entries(tmp_path)) == 1  # the NaN leg was not stored
+    store.save(leg.start_state.tolist(), [0.0, 0.0], leg)  # under that key, a finite leg is
+    assert len(_entries(tmp_path)) == 2
 
 
 def test_the_key_is_the_leg_problem_only(scenario):
