@@ -293,9 +293,9 @@ def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
 
 
 def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> None:
-    params = MeshcatVisualizerParams(
-        publish_period=scenario.simulation.publish_period, prefix="visualizer"
-    )
+    sim = scenario.simulation
+    period = sim.publish_period if sim.meshcat_period is None else sim.meshcat_period
+    params = MeshcatVisualizerParams(publish_period=period, prefix="visualizer")
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
     scene.configure_view(meshcat)
     scene.draw_plan(meshcat, plan)

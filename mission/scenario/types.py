@@ -333,6 +333,9 @@ class Simulation:
     max_replans: int = 20  # a mission needing more replan attempts is declared failed
     replan_interval: float = 5.0  # minimum time between two tracking-triggered replans [s]
     publish_period: float = 0.05  # Meshcat publish and logging period [s]
+    # Meshcat's own period, and so the recording's frames, when not publish_period's: a long
+    # mission recorded at 0.2 s is a page about a quarter the size (docs/method.md, section 7) [s]
+    meshcat_period: float | None = None
     integrator: str = "runge_kutta3"  # Drake integration scheme of the continuous plant
     max_step: float = 0.1  # integrator maximum step [s]
     accuracy: float = 1e-4  # integrator error-control accuracy (relative)

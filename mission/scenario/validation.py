@@ -141,6 +141,8 @@ def validate_simulation(sim) -> None:
         "replan_interval",
     ):
         _positive(getattr(sim, key), f"simulation.{key}")
+    if sim.meshcat_period is not None:
+        _positive(sim.meshcat_period, "simulation.meshcat_period")
     if sim.max_replans < 0:
         _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
     _integer(sim.disturbance_seed, "simulation.disturbance_seed", 0)  # as NumPy's generators

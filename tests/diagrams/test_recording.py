@@ -61,3 +61,28 @@ def test_the_arm_links_move_in_the_recording(recorded):
     for link in ("upper_arm", "forearm", "gripper"):
         _, quaternion = tracks[f"{PREFIX}/planar_spacecraft/{link}"][".quaternion"]
         assert np.ptp(quaternion, axis=0).max() > 0.1, link
+
+
+def test_a_coarser_meshcat_period_records_fewer_frames_of_the_same_mission(recorded, tmp_path):
+    """`simulation.meshcat_period` sets Meshcat's period, so the recording's frames, apart from
+    the loggers' `publish_period`: the same mission, a smaller page."""
+    scenario, result, tracks = recorded
+    default = tmp_path / "default.html"
+    coarse = scenario.replace(
+        simulation=dataclasses.replace(scenario.simulation, meshcat_period=0.2)
+    )
+    path = tmp_path / "coarse.html"
+    flown = simulate_mission(coarse, plan=result.plan, record=path, progress=False)
+    # the same captures at the same times: Meshcat only watches
+    assert [(c.task, c.time, c.reward) for c in flown.captures] == [
+        (c.task, c.time, c.reward) for c in result.captures
+    ]
+    assert len(flown.logs.t) == len(result.logs.t)  # the loggers keep publish_period
+    t_fine, _ = positions(tracks, "planar_spacecraft/body")
+    t_coarse, _ = positions(recorded_tracks(path), "planar_spacecraft/body")
+    np.testing.assert_allclose(np.diff(t_fine), scenario.simulation.publish_period, atol=1e-9)
+    np.testing.assert_allclose(np.diff(t_coarse), 0.2, atol=1e-9)
+    assert len(t_coarse) <= len(t_fine) // 4 + 1
+    # the page: the scene (about 2.3 MB) and the frames; this short mission's 0.8 MB smaller
+    simulate_mission(scenario, plan=result.plan, record=default, progress=False)
+    assert path.stat().st_size < default.stat().st_size - 500_000

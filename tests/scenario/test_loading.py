@@ -207,6 +207,14 @@ REJECTED = {
         lambda d: set_path(d, "simulation.disturbance_seed", -1),
         "simulation.disturbance_seed",
     ),
+    "meshcat period 0": (
+        lambda d: set_path(d, "simulation.meshcat_period", 0.0),
+        "simulation.meshcat_period",
+    ),
+    "meshcat period a word": (
+        lambda d: set_path(d, "simulation.meshcat_period", "fast"),
+        "simulation.meshcat_period",
+    ),
     "restart stall 0": (
         lambda d: set_path(d, "planner.ga.restart_stall_generations", 0),
         "planner.ga.restart_stall_generations",
