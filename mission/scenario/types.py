@@ -327,15 +327,11 @@ class Simulation:
     disturbance_seed: int = 0
     settle_timeout: float = 30.0  # after a leg's planned TOA, capture must happen within [s]
     supervisor_period: float = 0.1  # capture / deviation checks of the supervisor [s]
-    # The tracker and the arm controller sample the state every control_period and hold their
-    # outputs until the next sample (zero-order hold; docs/method.md, section 11.6) [s]
-    control_period: float = 0.05
+    control_period: float = 0.05  # the controllers' zero-order holds (docs/method.md 11.6) [s]
     max_replans: int = 20  # a mission needing more replan attempts is declared failed
     replan_interval: float = 5.0  # minimum time between two tracking-triggered replans [s]
-    publish_period: float = 0.05  # Meshcat publish and logging period [s]
-    # Meshcat's own period, and so the recording's frames, when not publish_period's: a long
-    # mission recorded at 0.2 s is a page about a quarter the size (docs/method.md, section 7) [s]
-    meshcat_period: float | None = None
+    publish_period: float = 0.05  # the loggers' period, and Meshcat's unless meshcat_period [s]
+    meshcat_period: float | None = None  # Meshcat's period, so the recording's frames [s]
     integrator: str = "runge_kutta3"  # Drake integration scheme of the continuous plant
     max_step: float = 0.1  # integrator maximum step [s]
     accuracy: float = 1e-4  # integrator error-control accuracy (relative)

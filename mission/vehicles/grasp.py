@@ -12,8 +12,7 @@ a grasp (docs/method.md, section 11):
   and for an arm that can align it (found by `canonical_grasps`: the planar arm, three joints in
   the plane; the inspector's, with a wrist) also a constraint. This project's spatial arm cannot:
   its gripper is rigid with the forearm, so the tool axis is the elbow -> tool line of the triangle
-  mount-elbow-tool with sides 0.30, 0.40, 0.40 m, whose angle at the tool is acos(0.71875) = 44 deg
-  (`axis_angle` reports it).
+  mount-elbow-tool (sides 0.30, 0.40, 0.40 m; 44 deg at the tool, which `axis_angle` reports).
 - `JointMotion`: the quintic minimum-jerk motion between two joint vectors, at rest at both ends.
 - `GraspPlanner.predict_base`: the base's drift during a motion. No external force acts, so the
   system's spatial momentum is constant; from rest it stays zero, and so does the base coordinates'
