@@ -73,7 +73,8 @@ def test_a_coarser_meshcat_period_records_fewer_frames_of_the_same_mission(recor
     )
     path = tmp_path / "coarse.html"
     flown = simulate_mission(coarse, plan=result.plan, record=path, progress=False)
-    # the same captures at the same times: Meshcat only watches
+    # the same captures at the same times: its events fall on the controllers' (a whole multiple
+    # of control_period), so it adds no integrator step
     assert [(c.task, c.time, c.reward) for c in flown.captures] == [
         (c.task, c.time, c.reward) for c in result.captures
     ]

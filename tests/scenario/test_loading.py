@@ -211,6 +211,10 @@ REJECTED = {
         lambda d: set_path(d, "simulation.meshcat_period", 0.0),
         "simulation.meshcat_period",
     ),
+    "meshcat period between control steps": (
+        lambda d: set_path(d, "simulation.meshcat_period", 0.12),
+        "simulation.meshcat_period",
+    ),
     "meshcat period a word": (
         lambda d: set_path(d, "simulation.meshcat_period", "fast"),
         "simulation.meshcat_period",
