@@ -2,7 +2,8 @@
 
     {"scenario": {...every parameter in force...},
      "capture": "arm" | "pose", "method": ...,
-     "plan": {"method", "order", "sequence", "predicted_reward", "fine_reward", "solves"},
+     "plan": {"method", "order", "sequence", "predicted_reward", "fine_reward", "solves",
+              "store_hits"},
      "captures": [{"task", "time", "reward", "leg_time", "reach_s", "grasp_error",
                    "drift_position", "drift_attitude", "phase_drift_position",
                    "phase_drift_attitude", "release_speed", "reaches", "replanned"}],
@@ -85,6 +86,7 @@ def simulation_report(result, scenario) -> dict:
             "predicted_reward": float(plan.predicted_reward),
             "fine_reward": float(plan.fine_reward),
             "solves": int(plan.solves),
+            "store_hits": int(plan.store_hits),  # of those, read from the leg store
         },
         "captures": captures,
         "replans": replans,

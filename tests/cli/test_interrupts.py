@@ -153,12 +153,15 @@ def test_simulate_stops_while_planning_on_a_pool(small, tmp_path):
     run.wait_for(lambda: len(entries(store)) >= 2, "two stored legs")
     assert interrupted(run, *CTRL_C[:2]) == CTRL_C[2]
     assert_whole_entries(store)
-    # Run again, it resumes: the legs kept are read back, not solved and written again.
-    kept = {path: path.stat().st_mtime_ns for path in entries(store)}
-    again = run_mission(*args, cwd=tmp_path)
+    # Run again, it resumes: the legs kept are read back (store hits), not solved and written
+    # again (the same files: an entry is rewritten by a rename, a new inode).
+    kept = {path: path.stat().st_ino for path in entries(store)}
+    report = tmp_path / "sim.json"
+    again = run_mission(*args, "--report", str(report), cwd=tmp_path)
     assert again.returncode == 0, again.stderr
-    assert {path: path.stat().st_mtime_ns for path in kept} == kept
-    assert len(entries(store)) >= len(kept)  # and the rest of the tensor, if any, solved
+    assert {path: path.stat().st_ino for path in kept} == kept
+    plan = json.loads(report.read_text())["plan"]
+    assert plan["store_hits"] >= len(kept) and plan["solves"] == len(entries(store))
 
 
 @pytest.mark.parametrize(
