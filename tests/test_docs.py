@@ -1,8 +1,11 @@
 """The repository's own references hold: every file path that the README, the docs, the
-docstrings, comments and notebooks name exists, and every `docs/method.md` section they cite is a
-heading of it. Moving a module or renumbering a section without its references fails here.
+docstrings, comments and notebooks name exists, and every section of `docs/method.md` they cite
+(by number, list or range, or by a README link's anchor) is one of its headings, as are the
+sections `docs/method.md` cites itself. Moving a module or renumbering a section without its
+references fails here.
 
-Nothing is imported: the files are read as text.
+Nothing is imported: the repository's files are read as text (dot-folders, such as a notebook's
+checkpoints, are not the repository's).
 """
 
 from __future__ import annotations
@@ -14,54 +17,96 @@ ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("mission", "diagrams", "benchmarks", "tests", "notebooks", "docs", "sdf_models")
 SUFFIXES = {".py", ".md", ".yaml", ".ipynb", ".sdf", ".urdf", ".xml", ".toml"}
 # The shipped models' bytes are part of every stored leg's key (mission/legs/store.py,
-# `model_sha256`): a comment fixed there would make every user's stored legs solve again. Their
-# comments are read, not enforced.
-MODEL_FILES = {".sdf", ".urdf"}
+# `model_sha256`): fixing a comment there makes every user's stored legs of that model solve
+# again. These stale references in their comments wait for the next store format change; any
+# other reference in a model file is checked like the rest.
+STALE_IN_MODELS = {
+    ("sdf_models/planar_spacecraft.sdf", "mission/planar_vehicle.py"),
+    ("sdf_models/planar_spacecraft.sdf", "tests/test_models.py"),
+    ("sdf_models/spatial_spacecraft.sdf", "mission/spatial_vehicle.py"),
+}
 
 PATH = re.compile(
     r"\b((?:mission|diagrams|tests|benchmarks|notebooks|sdf_models|docs)/[A-Za-z0-9_./-]*"
     r"[A-Za-z0-9_]\.(?:py|md|yaml|sdf|urdf|ipynb|xml))\b"
 )
-# "docs/method.md, section 14.3", "docs/method.md sections 4.4 and 5.6", "(docs/method.md 5.6)"
-SECTION = re.compile(
-    r"docs/method\.md,?\s+(?:sections?\s+)?(\d+(?:\.\d+)?)(?:\s+and\s+(\d+(?:\.\d+)?))?"
-)
+NUMBER = r"\d+(?:\.\d+)?"
+NUMBERS = rf"{NUMBER}(?:(?:\s*,\s*|\s+and\s+|\s*-\s*){NUMBER})*"
+# "docs/method.md, section 14.3", "`docs/method.md` sections 2, 10.3 and 14.1", "(method.md 5.6)"
+CITATION = re.compile(rf"\bmethod\.md`?,?\s+(?:sections?\s+)?({NUMBERS})")
+# inside docs/method.md: "section 13.4", "sections 4.4 and 5.6" (not a book's: "Williams 2006,
+# section 2.7")
+OWN_CITATION = re.compile(rf"(?<!\d\d\d\d, )\bsections?\s+({NUMBERS})")
+ANCHOR = re.compile(r"docs/method\.md#([a-z0-9_-]+)")
 
 
 def text_files() -> list[Path]:
     files = [ROOT / "README.md", ROOT / "Makefile", ROOT / "pyproject.toml"]
     for folder in FOLDERS:
         files += sorted(p for p in (ROOT / folder).rglob("*") if p.suffix in SUFFIXES)
-    return [p for p in files if p.is_file() and "__pycache__" not in p.parts]
+    return [
+        p
+        for p in files
+        if p.is_file()
+        and not any(part.startswith(".") for part in p.relative_to(ROOT).parts)
+        and "__pycache__" not in p.parts
+    ]
 
 
-def method_sections() -> set[str]:
-    """The numbers of docs/method.md's headings: "7" of "## 7. ...", "14.3" of "### 14.3 ..."."""
-    headings = re.findall(
-        r"^#{2,3} (\d+(?:\.\d+)?)\.? ", (ROOT / "docs/method.md").read_text(), re.M
-    )
-    return set(headings)
+def headings() -> list[tuple[str, str]]:
+    """(number, title) of docs/method.md's numbered headings: ("14.3", "Warm starts (...)")."""
+    text = (ROOT / "docs/method.md").read_text(encoding="utf-8")
+    return re.findall(rf"^#{{2,3}} ({NUMBER})\.? (.+)$", text, re.M)
+
+
+def anchor(number: str, title: str) -> str:
+    """A heading's anchor as GitHub makes it: lower case, punctuation dropped, spaces -> '-'."""
+    text = f"{number} {title}".lower()
+    return re.sub(r"[^a-z0-9 _-]", "", text).replace(" ", "-")
+
+
+def cited(numbers: str) -> list[str]:
+    """The section numbers of "2, 10.3 and 14.1" or "4-5", the range's ends."""
+    return re.findall(NUMBER, numbers)
 
 
 def test_every_path_named_exists():
     missing = []
     for path in text_files():
-        if path.suffix in MODEL_FILES:
-            continue
+        if path == Path(__file__).resolve():
+            continue  # names the stale references above on purpose
+        name_of_file = str(path.relative_to(ROOT))
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             for name in PATH.findall(line):
-                if not (ROOT / name).exists():
-                    missing.append(f"{path.relative_to(ROOT)}:{number}: {name}")
+                if not (ROOT / name).exists() and (name_of_file, name) not in STALE_IN_MODELS:
+                    missing.append(f"{name_of_file}:{number}: {name}")
     assert not missing, "\n".join(missing)
 
 
 def test_every_method_section_cited_is_a_heading():
-    sections, missing = method_sections(), []
+    sections, missing = {number for number, _ in headings()}, []
     assert {"2", "4.4", "5.6", "14.5"} <= sections  # the reader found the headings
+    method = ROOT / "docs/method.md"
     for path in text_files():
         text = " ".join(path.read_text(encoding="utf-8").split())  # citations broken over lines
-        for match in SECTION.finditer(text):
-            for number in filter(None, match.groups()):
-                if number not in sections:
-                    missing.append(f"{path.relative_to(ROOT)}: docs/method.md {number}")
+        found = [m.group(1) for m in CITATION.finditer(text)]
+        if path == method:
+            found += [m.group(1) for m in OWN_CITATION.finditer(text)]
+        for numbers in found:
+            missing += [
+                f"{path.relative_to(ROOT)}: section {n}"
+                for n in cited(numbers)
+                if n not in sections
+            ]
+    assert not missing, "\n".join(missing)
+
+
+def test_every_link_into_the_method_has_its_heading():
+    anchors = {anchor(number, title) for number, title in headings()}
+    assert "44-the-learned-leg-model-plannerestimate-learned" in anchors  # GitHub's form
+    missing = []
+    for path in text_files():
+        for name in ANCHOR.findall(path.read_text(encoding="utf-8")):
+            if name not in anchors:
+                missing.append(f"{path.relative_to(ROOT)}: #{name}")
     assert not missing, "\n".join(missing)

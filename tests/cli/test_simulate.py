@@ -132,7 +132,9 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
     period = arm["scenario"]["simulation"]["supervisor_period"]
     assert abs(capture["leg_time"] - pose_capture["leg_time"]) <= period + 1e-9
     alpha = arm["scenario"]["reward"]["alpha"]
-    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=alpha * period + 1e-9)
+    # R exp(-alpha t) one check apart, either way: at most exp(alpha period) - 1 of the other's
+    tolerance = math.expm1(alpha * period) + 1e-9
+    assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=tolerance)
 
 
 @pytest.mark.parametrize(

@@ -70,7 +70,10 @@ def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):
     table = format_summary(uninterrupted)
     assert table.splitlines()[0].startswith("3 layouts (planar, ")
     # Each method's row: the median, min and max of its layouts' relative rewards and solves.
-    rows = {line.split()[0]: line.split()[1:] for line in table.splitlines()[3:]}
+    # (the rows after the header and its rule, one per method; an "evolution / tensor" line may
+    # follow them)
+    lines = table.splitlines()[3 : 3 + len(SPEC.methods)]
+    rows = {line.split()[0]: line.split()[1:] for line in lines}
     assert set(rows) == set(SPEC.methods)
     for method in SPEC.methods:
         relative = [
