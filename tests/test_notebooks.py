@@ -147,7 +147,9 @@ def check_leg_solver(notebook) -> None:
     assert clearance >= 0.0
 
 
-def check_mission(notebook, scenario) -> None:
+def check_mission(notebook, scenario) -> int:
+    """Checks a mission notebook's tables, plans, captures and momentum; returns the number of
+    tasks it flew."""
     text = printed(notebook)
     header = find(rf"^{scenario.name}: (\d+) tasks, (\d+) obstacles", text, "the scenario")
     num_tasks = int(header[1])
@@ -203,6 +205,7 @@ def check_mission(notebook, scenario) -> None:
     assert [name for name, *_ in momentum] == [MOMENTUM_NAMES[i] for i in conserved]
     for name, _, change in momentum:
         assert float(change) < 1e-6, f"{name} changed by {change} while the base floated free"
+    return num_tasks
 
 
 def check_own_spacecraft(notebook) -> None:
@@ -218,7 +221,7 @@ def check_own_spacecraft(notebook) -> None:
 
 def check_own_spacecraft_results(text: str, notebook, scenario) -> None:
     assert scenario.spacecraft.model.endswith("my_spacecraft.urdf")
-    check_mission(notebook, scenario)
+    tasks = check_mission(notebook, scenario)
     checks = re.findall(
         rf"^(\w+): (\d+) legs, all passing the check: (\w+); worst knot error ({NUMBER}) m, "
         rf"({NUMBER}) rad$",
@@ -226,7 +229,6 @@ def check_own_spacecraft_results(text: str, notebook, scenario) -> None:
         flags=re.MULTILINE,
     )
     assert [method for method, *_ in checks] == ["nontensor", "tensor", "evolution"]
-    tasks = int(find(rf"^{scenario.name}: (\d+) tasks", text, "the scenario")[1])
     for method, legs, passed, metres, radians in checks:
         assert int(legs) == tasks, f"{method} flies {legs} legs for {tasks} tasks"
         assert passed == "True" and float(metres) <= 1e-3 and float(radians) <= 1e-3, method

@@ -38,8 +38,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     Raises:
         ScenarioError: naming the file, the field and the value at fault.
     """
-    text, source = _read(str(name_or_path))
-    return parse_scenario(text, source=source, folder=_folder(str(name_or_path)))
+    return load_scenario_data(name_or_path)[0]
 
 
 def load_scenario_data(name_or_path: str | Path) -> tuple[Scenario, dict]:

@@ -143,25 +143,23 @@ def validate_simulation(sim) -> None:
         _positive(getattr(sim, key), f"simulation.{key}")
     if sim.meshcat_period is not None:
         _positive(sim.meshcat_period, "simulation.meshcat_period")
-        _whole_multiple(sim, "meshcat_period", ("control_period",))
+        _whole_multiple(sim, "meshcat_period", "control_period")
     if sim.max_replans < 0:
         _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
     _integer(sim.disturbance_seed, "simulation.disturbance_seed", 0)  # as NumPy's generators
 
 
-def _whole_multiple(sim, key: str, of: tuple[str, ...]) -> None:
-    """`simulation.key` a whole multiple of each period in `of`: its events then fall on theirs,
-    so it adds no step to the integrator and moves the flown run by rounding at most (0.15 s
-    moved grasp errors in the 13th digit, 0.2 s nothing)."""
-    value = getattr(sim, key)
-    for other in of:
-        ratio = value / getattr(sim, other)
-        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            _fail(
-                f"simulation.{key}",
-                f"must be a whole multiple of simulation.{other} ({getattr(sim, other)}), "
-                f"got {value}",
-            )
+def _whole_multiple(sim, key: str, of: str) -> None:
+    """`simulation.key` a whole multiple of `simulation.of`: its events then fall on those, so it
+    adds no step to the integrator and moves the flown run by rounding at most (0.15 s moved
+    grasp errors in the 13th digit, 0.2 s nothing)."""
+    value, period = getattr(sim, key), getattr(sim, of)
+    ratio = value / period
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        _fail(
+            f"simulation.{key}",
+            f"must be a whole multiple of simulation.{of} ({period}), got {value}",
+        )
 
 
 def _interval(values: list[float], path: str, *, positive: bool = False) -> None:

@@ -26,7 +26,7 @@ def recorded(tmp_path_factory):
     path = tmp_path_factory.mktemp("arm") / "arm.html"
     result = simulate_mission(scenario, record=path, progress=False)
     assert result.complete, result.failure
-    return scenario, result, recorded_tracks(path)
+    return scenario, result, recorded_tracks(path), path
 
 
 def positions(tracks, name):
@@ -34,7 +34,7 @@ def positions(tracks, name):
 
 
 def test_the_debris_is_carried_by_the_gripper_and_stowed_on_the_body(recorded):
-    scenario, result, tracks = recorded
+    scenario, result, tracks, _ = recorded
     arm = result.arm_captures[0]
     t, debris = positions(tracks, f"debris_task_{arm.task}")
     _, gripper = positions(tracks, "planar_spacecraft/gripper")
@@ -57,7 +57,7 @@ def test_the_debris_is_carried_by_the_gripper_and_stowed_on_the_body(recorded):
 
 
 def test_the_arm_links_move_in_the_recording(recorded):
-    _, _, tracks = recorded
+    _, _, tracks, _ = recorded
     for link in ("upper_arm", "forearm", "gripper"):
         _, quaternion = tracks[f"{PREFIX}/planar_spacecraft/{link}"][".quaternion"]
         assert np.ptp(quaternion, axis=0).max() > 0.1, link
@@ -66,8 +66,7 @@ def test_the_arm_links_move_in_the_recording(recorded):
 def test_a_coarser_meshcat_period_records_fewer_frames_of_the_same_mission(recorded, tmp_path):
     """`simulation.meshcat_period` sets Meshcat's period, so the recording's frames, apart from
     the loggers' `publish_period`: the same mission, a smaller page."""
-    scenario, result, tracks = recorded
-    default = tmp_path / "default.html"
+    scenario, result, tracks, default = recorded  # the default period's page
     coarse = scenario.replace(
         simulation=dataclasses.replace(scenario.simulation, meshcat_period=0.2)
     )
@@ -85,5 +84,4 @@ def test_a_coarser_meshcat_period_records_fewer_frames_of_the_same_mission(recor
     np.testing.assert_allclose(np.diff(t_coarse), 0.2, atol=1e-9)
     assert len(t_coarse) <= len(t_fine) // 4 + 1
     # the page: the scene (about 2.3 MB) and the frames; this short mission's 0.8 MB smaller
-    simulate_mission(scenario, plan=result.plan, record=default, progress=False)
     assert path.stat().st_size < default.stat().st_size - 500_000
