@@ -245,10 +245,14 @@ def summary(data: dict) -> str:
             f" solves median {np.median([r['solves'] for r in rows]):.0f}",
         ]
     for r in data["rows"]:
-        if not r["label"].startswith("seed"):
+        if r["label"].startswith("seed"):
+            continue
+        if r["reward_fraction"] is None:  # --no-tensor
+            lines.append(f"{r['label']}: reward {r['fine_reward']:.3f}, solves {r['solves']}")
+        else:
             lines.append(
-                f"{r['label']}: reward {r['fine_reward']:.3f} ({100 * r['reward_fraction']:.2f} % of "
-                f"the tensor's {r['tensor']['fine_reward']:.3f}), solves {r['solves']} "
+                f"{r['label']}: reward {r['fine_reward']:.3f} ({100 * r['reward_fraction']:.2f} % "
+                f"of the tensor's {r['tensor']['fine_reward']:.3f}), solves {r['solves']} "
                 f"({100 * r['solves_fraction']:.1f} %)"
             )
     return "\n".join(lines)
@@ -280,11 +284,11 @@ def main(argv=None) -> int:
     args.loaded = load_references(args.reference)
     args.against = against(args.against)
     data = run(args)
+    if args.json:  # first: the runs are the expensive part, the summary only reads them
+        write_json_atomic(args.json, data)
     print(summary(data))
     if args.budgets:
         print(budget_table(data, args.budgets))
-    if args.json:
-        write_json_atomic(args.json, data)
     return 0
 
 
