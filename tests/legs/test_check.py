@@ -24,18 +24,19 @@ TASK = {"table1": 5, "debris3d": 6}  # short legs: 0 -> 5 (table1), 0 -> 6 (debr
 
 @pytest.fixture(scope="module", params=["table1", "debris3d"])
 def solved(request):
-    """(scenario, checker, leg) of one solved leg per vehicle."""
+    """(scenario, checker, leg, start) of one solved leg per vehicle, asked from the scenario's
+    start state."""
     scenario = load_scenario(request.param)
     solver = TransferSolver(scenario)
-    leg = solver.solve(solver.start_state(), scenario.task(TASK[scenario.name]).position)
+    start = solver.start_state()
+    leg = solver.solve(start, scenario.task(TASK[scenario.name]).position)
     assert leg.success, leg.status
-    return scenario, solver.checker, leg
+    return scenario, solver.checker, leg, start
 
 
 def test_a_solved_leg_passes_from_its_record(solved):
-    scenario, checker, leg = solved
+    scenario, checker, leg, start = solved  # the scenario's start, not the leg's first sample
     target = scenario.task(TASK[scenario.name]).position
-    start = TransferSolver(scenario).start_state()  # the scenario's, not the leg's first sample
     assert check_leg(scenario.to_dict(), leg.to_dict(), start, target, checker) == []
     assert leg.check["passed"] and leg.check["failures"] == []
     assert leg.check["position_error"] <= scenario.solver.check_position_tol
@@ -46,7 +47,7 @@ def test_a_solved_leg_passes_from_its_record(solved):
 
 def test_the_check_fails_perturbed_legs(solved):
     """The check can fail: 5 % more thrust, a moved target, a shortened duration, another start."""
-    scenario, checker, leg = solved
+    scenario, checker, leg, _ = solved
     plain, record = scenario.to_dict(), leg.to_dict()
     target = np.asarray(scenario.task(TASK[scenario.name]).position, float)
     stronger = dict(record, u=(np.asarray(record["u"]) * 1.05).tolist())
@@ -64,7 +65,7 @@ def test_the_check_fails_perturbed_legs(solved):
 
 def test_the_integration_is_converged(solved):
     """RK4 in steps of at most SUBSTEP against steps eight times shorter."""
-    _, checker, leg = solved
+    _, checker, leg, _ = solved
     derivatives = checker.plant.derivatives
     coarse = integrate_foh(derivatives, leg.t, leg.start_state, leg.u)[0]
     fine = integrate_foh(derivatives, leg.t, leg.start_state, leg.u, substep=0.0625)[0]
