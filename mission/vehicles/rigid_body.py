@@ -12,9 +12,9 @@ The generalized forces that produce a motion (Kane: u = J' [force; torque], J th
 centre-of-mass velocity and of w_B with respect to q') are the inverse dynamics
     f_B   = m R' a_Bcm,   n_B = I a_B + w_B x I w_B
     u_p   = R f_B,        u_phi = E' (c x f_B + n_B),
-which is D(q) q'' + C(q, q') q' = u of the plant (tests/vehicles/test_rigid_body.py checks this against
-Drake's CalcMassMatrix and CalcBiasTerm to 1e-9). Everything here is written with elementary
-operations that accept complex arrays, so Jacobians come from the complex step
+which is D(q) q'' + C(q, q') q' = u of the plant (tests/vehicles/test_rigid_body.py checks this
+against Drake's CalcMassMatrix and CalcBiasTerm to 1e-9). Everything here is written with
+elementary operations that accept complex arrays, so Jacobians come from the complex step
     df/dx_j = Im f(x + i h e_j) / h,   h = 1e-30,
 which is exact to rounding (no subtractive cancellation) and vectorised over all points.
 """

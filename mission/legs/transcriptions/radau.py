@@ -19,7 +19,8 @@ line. With the degree-(d - 1) input polynomial the collocation admits instead, t
 another input than the one planned: measured on table1, the plant then missed the planned samples
 by 2e-3 to 1e-2 m (1.6e-2 rad), even with two samples per node interval. With the linear input
 and d >= 3 the planar double integrator's path (cubic on each segment) is represented exactly,
-as by Hermite-Simpson, and the spatial legs miss the plant by at most about 2e-4 m and 1e-3 rad (docs/method.md, 14.5).
+as by Hermite-Simpson, and the spatial legs miss the plant by at most about 2e-4 m and 1e-3 rad
+(docs/method.md, 14.5).
 The samples are the nodes; the cost is the exact integral of the hold.
 
 Dynamics strategies, as for Hermite-Simpson:

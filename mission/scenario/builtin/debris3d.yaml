@@ -1,6 +1,7 @@
 # The spatial mission (docs/method.md, section 10): the 6-DOF free flyer with its three-joint
 # arm captures 10 pieces of debris in free space (no gravity), around 3 spherical obstacles.
-# Parameters not listed take the spatial vehicle's defaults (mission/scenario/types.py, VEHICLE_DEFAULTS):
+# Parameters not listed take the spatial vehicle's defaults (mission/scenario/types.py,
+# VEHICLE_DEFAULTS):
 # workspace [-4, 4] x [-4, 4] x [-2, 2] m less the 0.45 m body radius, |F| <= 1 N and
 # |tau| <= 0.1 N m per coordinate, |v| <= 0.2 m/s and rates <= 0.3 rad/s, |roll|, |pitch| <= 60 deg,
 # capture at d_cap = 0.40 m from the mount p_BM = [0.20, 0, 0] within a 4 deg cone.

@@ -1,6 +1,7 @@
 # The paper's Table 1 scenario (docs/method.md, section 3.2): 10 debris capture tasks on the 6 m x 3 m
 # air-bearing table, 3 obstacles (positions chosen by this project; the paper gives none).
-# Every parameter not listed takes its default from mission/scenario/types.py (docs/method.md, section 7).
+# Every parameter not listed takes its default from mission/scenario/types.py
+# (docs/method.md, section 7).
 name: table1
 vehicle: planar            # planar (3-DOF air bearing) | spatial (6-DOF)
 start: {position: [-1.80, 0.00], attitude: 0.0}   # [m], [rad]; at rest
