@@ -20,6 +20,7 @@ from mission.cli.common import (
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
+from mission.scenario.planner_rules import ESTIMATES
 
 METHOD_CHOICES = (*METHODS, "all")
 
@@ -41,7 +42,17 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "--order", type=int, metavar="K", help="tensor order (scenario's default)"
     )
     subparser.add_argument("--seed", type=int, metavar="N", help="GA seed (scenario's default)")
-    subparser.add_argument("--sequencer", choices=("ga", "dp"), help="GA (paper) or exact DP")
+    subparser.add_argument(
+        "--sequencer",
+        choices=("ga", "dp"),
+        help="GA (paper) or exact DP (at most 14 tasks; needs --estimate geometric)",
+    )
+    subparser.add_argument(
+        "--estimate",
+        choices=ESTIMATES,
+        help="what the evolution predicts unsolved legs with: the learned leg model or the "
+        "paper's geometric estimate and loop (scenario's default, learned)",
+    )
     add_executor_arguments(subparser, what="batches of independent legs")
     add_store_arguments(subparser)
     subparser.add_argument(
@@ -73,6 +84,7 @@ def _scenario_with_overrides(args):
             ("order", args.order),
             ("seed", args.seed),
             ("sequencer", args.sequencer),
+            ("estimate", args.estimate),
             ("max_solves", args.max_solves),
         )
         if v is not None

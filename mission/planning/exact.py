@@ -1,6 +1,6 @@
 """Exact sequencing on a leg-reward model (`mission.planning.rewards`): dynamic programming over
-(visited set, last K tasks) for ``M`` up to about 12, and brute-force enumeration (``M <= 9``).
-The tests and benchmarks verify the genetic algorithm against them.
+(visited set, last K tasks) for ``M <= MAX_DP_TASKS`` (14), and brute-force enumeration
+(``M <= 9``). The tests and benchmarks verify the genetic algorithm against them.
 """
 
 from __future__ import annotations
@@ -10,8 +10,7 @@ import itertools
 import numpy as np
 
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
-
-MAX_DP_TASKS = 14
+from mission.scenario.planner_rules import MAX_DP_TASKS
 
 
 MAX_BRUTE_FORCE_TASKS = 9

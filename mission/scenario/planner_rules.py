@@ -10,6 +10,8 @@ from mission.errors import ScenarioError
 
 # What the evolution predicts unsolved legs with (docs/method.md, sections 4.3 and 4.4).
 ESTIMATES = ("learned", "geometric")
+# The exact DP sequencer's largest M: its table has 2^M (M + 1)^K states (docs/method.md, 7).
+MAX_DP_TASKS = 14
 
 
 def fail(path: str, message: str):
@@ -44,9 +46,12 @@ def validate_planner(planner, num_tasks: int) -> None:
         # the learned estimate's legs read their whole prefix: no order-K tensor holds them
         fail(
             "planner.sequencer",
-            "'dp' needs planner.estimate: geometric (the learned estimate's "
-            "predictions depend on the whole plan, the DP's tensor on the last K + 1 tasks)",
+            "'dp' needs planner.estimate: geometric (`mission plan --estimate geometric`; the "
+            "learned estimate's predictions depend on the whole plan, the DP's tensor on the last "
+            "K + 1 tasks)",
         )
+    if planner.sequencer == "dp" and num_tasks > MAX_DP_TASKS:
+        fail("planner.sequencer", f"'dp' takes at most {MAX_DP_TASKS} tasks, got {num_tasks}")
     for key in ("optimism", "tolerance"):
         value = getattr(planner, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:

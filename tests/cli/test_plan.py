@@ -146,3 +146,36 @@ def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, mon
     )
     assert flown.returncode == 0, flown.stderr
     assert "trajectory solves 0" in flown.stdout
+
+
+def test_the_exact_sequencer_runs_with_the_geometric_estimate_and_is_refused_without(tmp_path):
+    """`--sequencer dp` needs `--estimate geometric`; with it the paper's loop plans on the DP."""
+    scenario = str(_three_tasks(tmp_path))
+    refused = run_mission(
+        "plan", "--scenario", scenario, "--sequencer", "dp", "--no-store", cwd=tmp_path
+    )
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert "'dp' needs planner.estimate: geometric (`mission plan --estimate geometric`" in (
+        refused.stderr
+    )
+    report = tmp_path / "report.json"
+    result = run_mission(
+        "plan",
+        "--scenario",
+        scenario,
+        "--sequencer",
+        "dp",
+        "--estimate",
+        "geometric",
+        "--method",
+        "evolution",
+        "--report",
+        str(report),
+        "--no-progress",
+        "--no-store",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    planner = json.loads(report.read_text())["scenario"]["planner"]
+    assert (planner["sequencer"], planner["estimate"]) == ("dp", "geometric")
+    assert "sequencer dp" in result.stdout

@@ -126,6 +126,12 @@ def test_nested_override_keeps_sibling_defaults(tmp_path):
     assert scenario.planner.ga.generations == default.planner.ga.generations
 
 
+def fifteen_tasks() -> list[dict]:
+    """Fifteen tasks on the table, spaced, clear of MINIMAL_YAML's obstacle and start."""
+    spots = [(x, y) for y in (-1.0, 1.2) for x in (-1.2, -0.6, 0.0, 0.6, 1.2, 1.8, 2.4)]
+    return [{"id": i + 1, "position": list(p)} for i, p in enumerate([*spots, (2.4, 0.1)])]
+
+
 def set_path(data: dict, dotted: str, value) -> dict:
     """Sets `a.b[1].c` in nested plain data."""
     target, keys = data, dotted.replace("[", ".").replace("]", "").split(".")
@@ -225,6 +231,14 @@ REJECTED = {
     ),
     "dp with the learned estimate": (
         lambda d: set_path(d, "planner.sequencer", "dp"),
+        "planner.sequencer",
+    ),
+    "dp on more tasks than its table holds": (
+        lambda d: set_path(
+            set_path(set_path(d, "planner.estimate", "geometric"), "planner.sequencer", "dp"),
+            "tasks",
+            fifteen_tasks(),
+        ),
         "planner.sequencer",
     ),
     "unknown vehicle": (lambda d: set_path(d, "vehicle", "rover"), "vehicle"),
