@@ -66,10 +66,16 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     return scenario, plan
 
 
-# What does not make a plan another plan: the name, the closed loop's settings, and how the
-# planning ran (its processes, its solve budget). Workers, Dask, the leg store and progress bars
-# never change a plan (docs/method.md, section 9); only planner.workers is a scenario field.
-NOT_PLAN_IDENTITY = {"name": None, "simulation": None, "planner": ("workers", "max_solves")}
+# What does not make a plan another plan: the name, the closed loop's settings (the simulation
+# and the arm's captures, which no planner reads), and how the planning ran (its processes, its
+# solve budget). Workers, Dask, the leg store and progress bars never change a plan
+# (docs/method.md, section 9); only planner.workers is a scenario field.
+NOT_PLAN_IDENTITY = {
+    "name": None,
+    "simulation": None,
+    "arm": None,
+    "planner": ("workers", "max_solves"),
+}
 
 
 def _plan_relevant(scenario: Scenario) -> dict:

@@ -59,6 +59,9 @@ def test_execution_settings_do_not_make_another_plan(saved):
     execution = dataclasses.replace(scenario.planner, workers=2, max_solves=50)
     same, loaded = load_plan(path, "evolution", scenario=scenario.replace(planner=execution))
     assert loaded.sequence == plan.sequence and same.planner.workers == 2
+    capture = dataclasses.replace(scenario.arm, grasp_timeout=5.0)  # the closed loop's, not the plan's
+    same, loaded = load_plan(path, "evolution", scenario=scenario.replace(arm=capture))
+    assert loaded.sequence == plan.sequence and same.arm.grasp_timeout == 5.0
     other = dataclasses.replace(scenario.planner, order=1)
     with pytest.raises(ScenarioError, match=r"planner\.order is 2 there, 1 in --scenario's"):
         load_plan(path, "evolution", scenario=scenario.replace(planner=other))
