@@ -11,7 +11,8 @@
                       "fine_solves", "cumulative_solves", "wall_s", "optimistic_reward",
                       "wide_bound", "candidates", "model_legs", "stop"}, ...]  (evolution only),
          "model_error": {...}  (the learned estimate's held-out errors, evolution only)}},
-     "comparison": {...evolution / tensor ratios...}}
+     "comparison": {"evolution_reward_fraction", "evolution_solves_fraction" (over the tensor's),
+                    "evolution_time_ratio_to_nontensor" (wall), each where both methods ran}}
 
 Wall times are the only fields that differ between two runs of the same scenario and seed.
 """

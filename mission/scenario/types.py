@@ -267,7 +267,7 @@ class Planner:
     order: int = 2  # K, order of the effectiveness tensors
     xi: float = 0.1  # evolution threshold on arrival position deviation [m]
     seed: int = 0  # random seed of the genetic algorithm
-    sequencer: str = "ga"  # "ga" (the paper) or "dp" (exact dynamic programming, M <= 12)
+    sequencer: str = "ga"  # "ga" (the paper) or "dp" (exact DP, M <= 14, geometric estimate)
     mean_speed: float = 0.06  # non-tensor baseline's TOA = distance / mean_speed [m/s]
     max_iterations: int = 20  # cap on tensor-evolution iterations
     workers: int = 1  # default of --workers: processes for batches of independent legs; an
@@ -288,8 +288,8 @@ class Planner:
     # guided evolution: at most this many solves per task, the finish's included, for the first
     # budget_tasks tasks; each further task adds solves_per_later_task (`solve_budget`). 7 lifts
     # the three tuning layouts 6 left on the budget, spatial ones gain nothing from 7 or 8, 5
-    # loses a layout (docs/method.md 13.4); 3 per later task would keep 5 M solves at M = 20-50
-    # and loses up to 2.8 % of the reward (13.5)
+    # loses a layout (docs/method.md 13.4); 3 per later task gives 5 M solves at M = 20 (3.8 M at
+    # M = 50) and loses up to 2.8 % of the reward (13.5)
     solves_per_task: float = 7.0
     budget_tasks: int = 10
     solves_per_later_task: float = 7.0
