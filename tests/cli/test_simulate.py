@@ -59,7 +59,8 @@ def test_execution_settings_do_not_make_another_plan(saved):
     execution = dataclasses.replace(scenario.planner, workers=2, max_solves=50)
     same, loaded = load_plan(path, "evolution", scenario=scenario.replace(planner=execution))
     assert loaded.sequence == plan.sequence and same.planner.workers == 2
-    capture = dataclasses.replace(scenario.arm, grasp_timeout=5.0)  # the closed loop's, not the plan's
+    # the arm block is the closed loop's, not the plan's
+    capture = dataclasses.replace(scenario.arm, grasp_timeout=5.0)
     same, loaded = load_plan(path, "evolution", scenario=scenario.replace(arm=capture))
     assert loaded.sequence == plan.sequence and same.arm.grasp_timeout == 5.0
     other = dataclasses.replace(scenario.planner, order=1)
