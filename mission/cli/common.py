@@ -9,7 +9,7 @@ import os
 from mission.errors import MissionError
 from mission.execution.executor import make_executor, parse_dask
 from mission.legs.store import LegStore, default_store_path
-from mission.scenario.validation import VEHICLES
+from mission.scenario.vehicle_forms import VEHICLES
 
 
 class CliError(MissionError):

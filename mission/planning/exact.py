@@ -12,7 +12,6 @@ import numpy as np
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
 from mission.scenario.planner_rules import MAX_DP_TASKS
 
-
 MAX_BRUTE_FORCE_TASKS = 9
 
 

@@ -25,7 +25,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "Planner": "mission.scenario.types",
         "Simulation": "mission.scenario.types",
         "VEHICLE_DEFAULTS": "mission.scenario.types",
-        "VEHICLES": "mission.scenario.validation",
+        "VEHICLES": "mission.scenario.vehicle_forms",
         "validate": "mission.scenario.validation",
         "ScenarioError": "mission.errors",
         "load_scenario": "mission.scenario.loading",

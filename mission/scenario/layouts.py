@@ -41,7 +41,7 @@ from mission.scenario.layout_base import LayoutBase
 from mission.scenario.loading import parse_scenario, with_vehicle_defaults
 from mission.scenario.schema import from_plain
 from mission.scenario.types import Scenario
-from mission.scenario.validation import VEHICLES
+from mission.scenario.vehicle_forms import FORMS, VEHICLES
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ class LayoutError(MissionError, ValueError):
 def vehicle_defaults(vehicle: str) -> Scenario:
     """A scenario of `vehicle` with every default (VEHICLE_DEFAULTS applied), not validated:
     the workspace, spacecraft, capture and bounds a layout is drawn for."""
-    dims = 3 if vehicle == "spatial" else 2
+    dims = FORMS[vehicle].dims
     data = {
         "name": "defaults",
         "vehicle": vehicle,
@@ -148,9 +148,7 @@ def random_layout(
     points = _place_points(rng, box, keep_outs, tasks + 1, rules.spacing, directions)
     recipe = f"--tasks {tasks} --obstacles {obstacles} --seed {seed}"
     if base is None:
-        name = f"random-m{tasks}-o{obstacles}-s{seed}" + (
-            "" if vehicle == "planar" else f"-{vehicle}"
-        )
+        name = f"random-m{tasks}-o{obstacles}-s{seed}{FORMS[vehicle].layout_suffix}"
         recipe, settings = f"{recipe} --vehicle {vehicle}", ""
     else:
         name = f"{base.name}-m{tasks}-o{obstacles}-s{seed}"
@@ -224,7 +222,7 @@ def _capture_offsets(defaults: Scenario) -> list[np.ndarray]:
     distance) along each approach direction (spatial: roll 0, pitch within the tilt limits)."""
     reach = defaults.spacecraft.mount_offset + defaults.capture.distance
     yaws = np.linspace(0.0, 2 * math.pi, HEADINGS, endpoint=False)
-    if defaults.vehicle == "planar":
+    if FORMS[defaults.vehicle].dims == 2:
         return [reach * np.array([math.cos(yaw), math.sin(yaw)]) for yaw in yaws]
     limit = math.radians(defaults.bounds.tilt_deg - PITCH_MARGIN_DEG)
     return [
@@ -238,7 +236,7 @@ def _yaml(name, vehicle, start, tasks, obstacles, recipe: str, settings: str) ->
     def point(p) -> str:
         return "[" + ", ".join(f"{float(x):.3f}" for x in p) + "]"
 
-    attitude = "0.0}   # [m], [rad]" if vehicle == "planar" else "[0.0, 0.0, 0.0]}   # [m], [rad]"
+    attitude = f"{FORMS[vehicle].zero_attitude}}}   # [m], [rad]"
     lines = [
         f"# Random layout: mission scenario random {recipe}",
         "# Every parameter not listed takes its default from mission/scenario/types.py.",

@@ -14,9 +14,9 @@ from mission.scenario.planner_rules import integer as _integer
 from mission.scenario.planner_rules import one_of as _one_of
 from mission.scenario.planner_rules import positive as _positive
 from mission.scenario.planner_rules import validate_planner
+from mission.scenario.vehicle_forms import FORMS, VEHICLES
 from mission.vehicles.models import check_packages, model_file
 
-VEHICLES = ("planar", "spatial")
 # How a leg is transcribed (docs/method.md, section 14.1; classes in mission.legs.transcriptions).
 TRANSCRIPTIONS = ("hermite_simpson", "radau")
 MAX_DEGREE = 10  # Radau collocation points per segment
@@ -63,7 +63,8 @@ def _validate(s) -> None:
         _fail("spacecraft.margin", f"must be >= 0, got {s.spacecraft.margin}")
     for key in ("force", "torque", "speed", "angular_rate"):
         _positive(getattr(s.bounds, key), f"bounds.{key}")
-    if s.vehicle == "spatial" and not 0 < s.bounds.tilt_deg < 90:
+    form = FORMS[s.vehicle]
+    if form.tilted and not 0 < s.bounds.tilt_deg < 90:
         _fail(
             "bounds.tilt_deg",
             f"must be in (0, 90) deg, away from the pitch = 90 deg "
@@ -72,12 +73,12 @@ def _validate(s) -> None:
     _interval(s.bounds.duration, "bounds.duration", positive=True)
     _interval(s.workspace.x, "workspace.x")
     _interval(s.workspace.y, "workspace.y")
-    if s.vehicle == "spatial":
+    if "z" in form.coordinates:
         if s.workspace.z is None:
-            _fail("workspace.z", "required for the spatial vehicle ([lower, upper] in m)")
+            _fail("workspace.z", f"required for the {s.vehicle} vehicle ([lower, upper] in m)")
         _interval(s.workspace.z, "workspace.z")
     elif s.workspace.z is not None:
-        _fail("workspace.z", "the planar vehicle has no z extent; remove it")
+        _fail("workspace.z", f"the {s.vehicle} vehicle has no z extent; remove it")
     _positive(s.capture.distance, "capture.distance")
     if not 0 < s.capture.cone_half_angle_deg < 90:
         _fail(
@@ -208,17 +209,17 @@ def _validate_spacecraft(s) -> None:
         _positive(craft.mount_offset, "spacecraft.mount_offset")
     elif craft.mount_frame is None:
         _fail("spacecraft.mount_offset", "required, or spacecraft.mount_frame (the model's frame)")
-    if s.vehicle == "planar":
+    if not FORMS[s.vehicle].mass_from_model:
         for key in ("mass", "inertia"):
             if getattr(craft, key) is None:
-                _fail(f"spacecraft.{key}", "required for the planar vehicle")
+                _fail(f"spacecraft.{key}", f"required for the {s.vehicle} vehicle")
             _positive(getattr(craft, key), f"spacecraft.{key}")
     else:
         for key in ("mass", "inertia"):
             if getattr(craft, key) is not None:
                 _fail(
                     f"spacecraft.{key}",
-                    f"the spatial vehicle's {key} comes from its model "
+                    f"the {s.vehicle} vehicle's {key} comes from its model "
                     f"({craft.model}, base and stowed arm); remove it",
                 )
     check_packages(craft.packages)
@@ -284,16 +285,9 @@ def _validate_model(s) -> None:
         )
 
 
-def _dims(s) -> int:
-    return 3 if s.vehicle == "spatial" else 2
-
-
-def _coordinates(s) -> str:
-    return "[x, y, z]" if s.vehicle == "spatial" else "[x, y]"
-
-
 def _validate_geometry(s) -> None:
-    dims, names = _dims(s), _coordinates(s)
+    form = FORMS[s.vehicle]
+    dims, names = form.dims, form.position_text
     for i, obstacle in enumerate(s.obstacles):
         if len(obstacle.center) != dims:
             _fail(
@@ -325,30 +319,28 @@ def _validate_geometry(s) -> None:
 
 
 def _validate_attitude(s) -> None:
-    attitude = s.start.attitude
-    if s.vehicle == "planar":
+    attitude, form = s.start.attitude, FORMS[s.vehicle]
+    wanted = f"must be {form.attitude_text} [rad] for the {s.vehicle} vehicle, got {attitude}"
+    if len(form.attitude) == 1:
         if isinstance(attitude, list):
-            _fail("start.attitude", f"must be theta [rad] for the planar vehicle, got {attitude}")
+            _fail("start.attitude", wanted)
         return
-    if not isinstance(attitude, list) or len(attitude) != 3:
-        _fail(
-            "start.attitude",
-            f"must be [roll, pitch, yaw] [rad] for the spatial vehicle, got {attitude}",
-        )
+    if not isinstance(attitude, list) or len(attitude) != len(form.attitude):
+        _fail("start.attitude", wanted)
     tilt = math.radians(s.bounds.tilt_deg)
-    for i, name in enumerate(("roll", "pitch")):
-        if abs(attitude[i]) > tilt:
+    for i, name in enumerate(form.attitude):
+        if name in form.tilted and abs(attitude[i]) > tilt:
             _fail(
                 f"start.attitude[{i}]",
                 f"{name} {attitude[i]} rad is beyond bounds.tilt_deg = {s.bounds.tilt_deg}",
             )
-    if abs(attitude[2]) > 2 * math.pi:
-        _fail("start.attitude[2]", f"yaw {attitude[2]} rad is outside [-2 pi, 2 pi]")
+        elif name not in form.tilted and abs(attitude[i]) > 2 * math.pi:
+            _fail(f"start.attitude[{i}]", f"{name} {attitude[i]} rad is outside [-2 pi, 2 pi]")
 
 
 def _check_free_point(s, p: list[float], path: str) -> None:
     r = s.spacecraft.body_radius
-    extents = [s.workspace.x, s.workspace.y, s.workspace.z][: _dims(s)]
+    extents = [s.workspace.x, s.workspace.y, s.workspace.z][: FORMS[s.vehicle].dims]
     if not all(lo + r <= value <= hi - r for value, (lo, hi) in zip(p, extents)):
         _fail(path, f"{p} is outside the workspace (less body radius {r} m)")
     for j, obstacle in enumerate(s.obstacles):

@@ -15,7 +15,7 @@ the joints give exactly the vehicle's coordinates (X_WB at random configurations
 (a base welded to the world, hanging from another body, on other joints) is a `ScenarioError`
 naming `spacecraft.base_body` and the model.
 
-`BASES` holds one entry per vehicle name (mission.scenario.validation.VEHICLES).
+`BASES` holds one entry per vehicle name (mission.scenario.vehicle_forms.VEHICLES).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The vehicles by name: `make_vehicle(scenario)` builds the one `scenario.vehicle` names.
 
 A new vehicle implements `mission.vehicles.base.Vehicle` and is registered here; its name must
-also be one the scenario accepts (`mission.scenario.validation.VEHICLES`).
+also be one the scenario accepts (`mission.scenario.vehicle_forms.VEHICLES`).
 """
 
 from __future__ import annotations
