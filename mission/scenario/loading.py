@@ -8,6 +8,7 @@ YAML nested too deeply, or a value too long to print (clipped to MAX_MESSAGE cha
 
 from __future__ import annotations
 
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -169,6 +170,9 @@ def _unique_key_loader():
     base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser when installed
 
     class UniqueKeyLoader(base):
+        # YAML 1.1 reads 1e-6 (no dot) as a string; YAML 1.2, and every user, as a number
+        _exponent = r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"
+
         def construct_mapping(self, node, deep=False):
             seen = set()
             for key_node, _ in node.value:
@@ -183,6 +187,9 @@ def _unique_key_loader():
                 seen.add(key)
             return super().construct_mapping(node, deep=deep)
 
+    UniqueKeyLoader.add_implicit_resolver(
+        "tag:yaml.org,2002:float", re.compile(UniqueKeyLoader._exponent), list("-+0123456789")
+    )
     return UniqueKeyLoader
 
 

@@ -36,7 +36,11 @@ def from_plain(cls: type, data, path: str = ""):
     if cls is float:
         if isinstance(data, bool) or not isinstance(data, (int, float)):
             raise SchemaError(f"{path}: expected a number, got {_describe(data)}")
-        return float(data)
+        try:
+            return float(data)
+        except OverflowError:  # an integer of hundreds of digits
+            digits = len(str(abs(data)))
+            raise SchemaError(f"{path}: an integer of {digits} digits is too large") from None
     if cls is int:
         if isinstance(data, bool) or not isinstance(data, int):
             raise SchemaError(f"{path}: expected an integer, got {_describe(data)}")

@@ -309,6 +309,22 @@ def test_yaml_non_finite_spellings_are_rejected(text):
         parse_scenario(MINIMAL_YAML.replace("alpha: 0.05", f"alpha: {text}"), source="x.yaml")
 
 
+@pytest.mark.parametrize("text", ["1e-6", "1E-6", "+1e-6"])
+def test_an_exponent_without_a_dot_is_a_number(text):
+    """YAML 1.1 would read 1e-6 as a string; a user means the number."""
+    scenario = parse_scenario(MINIMAL_YAML + f"solver: {{tol: {text}}}\n", source="x.yaml")
+    assert scenario.solver.tol == 1e-6
+
+
+def test_an_integer_too_large_for_a_float_is_one_line_naming_the_field():
+    text = MINIMAL_YAML.replace("[1.11, 0.65]", "[1.11, " + "9" * 400 + "]")
+    with pytest.raises(ScenarioError) as raised:
+        parse_scenario(text, source="x.yaml")
+    assert (
+        str(raised.value) == "x.yaml: tasks[0].position[1]: an integer of 400 digits is too large"
+    )
+
+
 def test_not_yaml_and_not_a_mapping_are_rejected():
     with pytest.raises(ScenarioError, match=r"^x\.yaml: not valid YAML"):
         parse_scenario("name: [unclosed", source="x.yaml")
