@@ -137,6 +137,12 @@ def random_layout(
     """
     vehicle = layout_vehicle(vehicle, base)
     check_layout_arguments(tasks=tasks, obstacles=obstacles, vehicle=vehicle, seed=seed)
+    order = (base.settings.get("planner") or {}).get("order") if base is not None else None
+    if isinstance(order, int) and tasks < order:
+        raise LayoutError(
+            f"--tasks {tasks}: the base scenario {base.name} plans at planner.order = {order}; "
+            f"give at least {order} tasks"
+        )
     rng = np.random.default_rng(seed)
     defaults = vehicle_defaults(vehicle) if base is None else base.scenario
     rules = RULES[vehicle]

@@ -8,6 +8,7 @@ YAML nested too deeply, or a value too long to print (clipped to MAX_MESSAGE cha
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from importlib import resources
 from pathlib import Path
@@ -80,13 +81,26 @@ def _validated(data: dict, source: str) -> Scenario:
     """The Scenario of a mapping (the vehicle's defaults under it), validated; `data` is only
     read (the Scenario's lists and mappings are its own)."""
     try:
-        scenario = from_plain(Scenario, with_vehicle_defaults(data))
+        scenario = _order_within_tasks(from_plain(Scenario, with_vehicle_defaults(data)), data)
         validate(scenario, source=source)
     except SchemaError as error:
         raise ScenarioError(_clipped(f"{source}: {error}")) from None
     except ScenarioError as error:
         raise ScenarioError(_clipped(str(error))) from None
     return scenario
+
+
+def _order_within_tasks(scenario: Scenario, data: dict) -> Scenario:
+    """The default order K (2) lowered to the number of tasks M when the file gives no order and
+    has fewer tasks (one task: K = 1, its only chain); an order the file gives stays, and is
+    refused above M."""
+    planner = data.get("planner")
+    if isinstance(planner, dict) and "order" in planner:
+        return scenario
+    if not 0 < len(scenario.tasks) < scenario.planner.order:
+        return scenario
+    order = dataclasses.replace(scenario.planner, order=len(scenario.tasks))
+    return dataclasses.replace(scenario, planner=order)
 
 
 def _with_model_paths(data: dict, folder: Path | None, source: str) -> dict:

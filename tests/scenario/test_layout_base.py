@@ -121,6 +121,14 @@ def test_the_vehicle_is_the_base_s(inspector_base):
     assert scenario.spacecraft == inspector_base.scenario.spacecraft
 
 
+def test_fewer_tasks_than_the_base_s_order_are_refused_naming_the_flag(inspector_base):
+    with pytest.raises(LayoutError) as raised:
+        random_layout(tasks=1, obstacles=1, seed=0, base=inspector_base)
+    assert str(raised.value) == (
+        "--tasks 1: the base scenario inspector4 plans at planner.order = 2; give at least 2 tasks"
+    )
+
+
 def test_cli_draws_for_a_base_and_refuses_one_that_does_not_load(tmp_path, capsys):
     out = tmp_path / "layout.yaml"
     base = own_spacecraft(tmp_path / "craft")

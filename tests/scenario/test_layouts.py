@@ -55,6 +55,12 @@ def test_every_task_of_a_layout_is_reached_from_the_start():
     assert all(leg.success for leg in legs), [leg.status for leg in legs]
 
 
+def test_a_one_task_layout_plans_at_order_one(tmp_path):
+    """The default K = 2 would exceed M = 1: a layout (or file) that gives no order gets M."""
+    scenario, text = random_layout(tasks=1, obstacles=0, seed=0)
+    assert scenario.planner.order == 1 and "order" not in text
+
+
 @pytest.mark.parametrize(
     "kwargs, message",
     [

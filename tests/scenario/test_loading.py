@@ -325,6 +325,14 @@ def test_an_integer_too_large_for_a_float_is_one_line_naming_the_field():
     )
 
 
+def test_one_task_takes_order_one_unless_the_file_gives_another():
+    one = "\n".join(line for line in MINIMAL_YAML.splitlines() if "id: 2" not in line)
+    unplanned = "\n".join(line for line in one.splitlines() if not line.startswith("planner"))
+    assert parse_scenario(unplanned, source="x.yaml").planner.order == 1
+    with pytest.raises(ScenarioError, match=r"^x.yaml: planner.order: must be in \[1, number"):
+        parse_scenario(one, source="x.yaml")  # its planner block asks for order 2
+
+
 def test_not_yaml_and_not_a_mapping_are_rejected():
     with pytest.raises(ScenarioError, match=r"^x\.yaml: not valid YAML"):
         parse_scenario("name: [unclosed", source="x.yaml")
