@@ -21,6 +21,7 @@ from mission.cli.common import (
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable
+from mission.reporting.wording import counted
 
 
 # --- mission campaign ----------------------------------------------------------------------------
@@ -97,10 +98,9 @@ def run(args: argparse.Namespace) -> int:
     executor = open_executor(args)
     try:
         print(
-            f"campaign: {spec.count} {spec.vehicle} layouts"
-            f"{'' if base is None else f' for {base.name}'} of {spec.tasks} tasks and "
-            f"{spec.obstacles} "
-            f"obstacles (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
+            f"campaign: {spec.count} {spec.vehicle} layout{'' if spec.count == 1 else 's'}"
+            f"{'' if base is None else f' for {base.name}'} of {counted(spec.tasks, 'task')} and "
+            f"{counted(spec.obstacles, 'obstacle')} (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
             f"{', '.join(methods)}, on {executor.description}",
             flush=True,
         )

@@ -89,6 +89,8 @@ def open_executor(args: argparse.Namespace, scenario=None):
     setting: they change neither the plan nor the report's scenario (docs/method.md, section 9).
     """
     workers = getattr(args, "workers", None)
+    if workers is not None and args.dask is not None:
+        fail("--workers and --dask: give one of them (--dask local:N for N Dask workers)")
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")
     if workers is None and scenario is not None:

@@ -19,6 +19,7 @@ from mission.cli.common import (
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_writable, write_json_atomic
+from mission.reporting.wording import counted
 from mission.scenario.loading import load_scenario
 from mission.scenario.planner_rules import ESTIMATES
 
@@ -136,7 +137,7 @@ def _plan(args, scenario, executor, store) -> int:
         except ValueError as error:
             fail(str(error))
     print(
-        f"scenario {scenario.name}: {len(scenario.tasks)} tasks, order K = "
+        f"scenario {scenario.name}: {counted(scenario.tasks, 'task')}, order K = "
         f"{scenario.planner.order}, xi = {scenario.planner.xi} m, "
         f"sequencer {scenario.planner.sequencer}",
         flush=True,

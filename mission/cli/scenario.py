@@ -10,6 +10,7 @@ import argparse
 
 from mission.cli.common import add_layout_arguments, fail, layout_base
 from mission.reporting.files import ensure_writable, write_text_atomic
+from mission.reporting.wording import counted
 from mission.scenario.layouts import LayoutError, random_layout
 
 
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         fail(str(error))
     path = write_text_atomic(args.output, text)
     print(
-        f"wrote {path}: {scenario.name}, {len(scenario.tasks)} tasks, "
-        f"{len(scenario.obstacles)} obstacles"
+        f"wrote {path}: {scenario.name}, {counted(scenario.tasks, 'task')}, "
+        f"{counted(scenario.obstacles, 'obstacle')}"
     )
     return 0

@@ -38,6 +38,7 @@ from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
+from mission.reporting.wording import counted
 from mission.scenario.layout_base import LayoutBase
 from mission.scenario.layouts import (
     LayoutError,
@@ -297,8 +298,8 @@ def format_summary(data: dict) -> str:
     )
     base = f", base {spec['base']['name']}" if "base" in spec else ""
     lines = [
-        f"{count} layouts ({spec.get('vehicle', 'planar')}{base}, {spec['tasks']} tasks, "
-        f"{spec['obstacles']} obstacles)",
+        f"{counted(count, 'layout')} ({spec.get('vehicle', 'planar')}{base}, "
+        f"{counted(spec['tasks'], 'task')}, {counted(spec['obstacles'], 'obstacle')})",
         header,
         "-" * len(header),
     ]
@@ -353,8 +354,8 @@ def plot_campaign(data: dict, path) -> Path:
     spec = data["campaign"]
     fig.suptitle(
         f"campaign: {len(layouts)} random {spec.get('vehicle', 'planar')} layouts, "
-        f"{spec['tasks']} tasks, "
-        f"{spec['obstacles']} obstacles, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
+        f"{counted(spec['tasks'], 'task')}, "
+        f"{counted(spec['obstacles'], 'obstacle')}, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
         fontsize=10,
     )
     return save_figure_atomic(fig, path)

@@ -179,3 +179,13 @@ def test_the_exact_sequencer_runs_with_the_geometric_estimate_and_is_refused_wit
     planner = json.loads(report.read_text())["scenario"]["planner"]
     assert (planner["sequencer"], planner["estimate"]) == ("dp", "geometric")
     assert "sequencer dp" in result.stdout
+
+
+def test_workers_and_dask_together_are_one_line_asking_for_one(tmp_path):
+    result = run_mission(
+        "plan", "--scenario", "table1", "--workers", "2", "--dask", "local:1", cwd=tmp_path
+    )
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "mission: error: --workers and --dask: give one of them (--dask local:N for N Dask workers)"
+    ]
