@@ -242,7 +242,8 @@ def main() -> int:
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
     if args.plot:
-        from mission.reporting.plots import convergence_path, plot_convergence, plot_planning
+        from mission.reporting.files import convergence_path
+        from mission.reporting.plots import plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
         print(f"wrote {plot_convergence(evo, convergence_path(args.plot), ten)}")

@@ -15,12 +15,13 @@ from mission.cli.common import (
     add_layout_arguments,
     add_store_arguments,
     fail,
+    input_files,
     layout_base,
     open_executor,
     open_store,
 )
 from mission.planning.methods import METHODS
-from mission.reporting.files import ensure_writable
+from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.reporting.wording import counted
 
 
@@ -73,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")
     _check_planner_workers(args)
+    ensure_distinct({"--out": args.out, "--plot": args.plot}, input_files(args, "base"))
     for path in (args.out, args.plot):
         if path:
             ensure_writable(path)

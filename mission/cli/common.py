@@ -21,6 +21,13 @@ def fail(message: str):
     raise CliError(message)
 
 
+def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
+    """{--flag: path} of the arguments `names` that name an existing file (a built-in scenario's
+    name is none): what an output must not overwrite (`ensure_distinct`)."""
+    given = {f"--{name}": getattr(args, name, None) for name in names}
+    return {flag: path for flag, path in given.items() if path and os.path.isfile(path)}
+
+
 def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
     """`--scenario NAME|PATH`, the same for every subcommand."""
     subparser.add_argument(

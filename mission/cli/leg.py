@@ -7,8 +7,14 @@ from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_scenario_argument, add_store_arguments, fail, open_store
-from mission.reporting.files import ensure_writable, write_json_atomic
+from mission.cli.common import (
+    add_scenario_argument,
+    add_store_arguments,
+    fail,
+    input_files,
+    open_store,
+)
+from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
 
 # --- mission leg ---------------------------------------------------------------------------------
@@ -42,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     chain = _checked_chain(args.chain, scenario)
     if args.json:
+        ensure_distinct({"--json": args.json}, input_files(args, "scenario"))
         ensure_writable(args.json)
 
     store = open_store(args, scenario)

@@ -14,11 +14,17 @@ from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
     fail,
+    input_files,
     open_executor,
     open_store,
 )
 from mission.planning.methods import METHODS
-from mission.reporting.files import ensure_writable, write_json_atomic
+from mission.reporting.files import (
+    convergence_path,
+    ensure_distinct,
+    ensure_writable,
+    write_json_atomic,
+)
 from mission.reporting.wording import counted
 from mission.scenario.loading import load_scenario
 from mission.scenario.planner_rules import ESTIMATES
@@ -97,11 +103,18 @@ def _scenario_with_overrides(args):
 
 def run(args: argparse.Namespace) -> int:
     scenario = _scenario_with_overrides(args)
-    for path in (args.report, args.plot):
-        if path:
-            ensure_writable(path)
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+    convergence = convergence_path(args.plot) if args.plot else None
+    outputs = {
+        "--report": args.report,
+        "--plot": args.plot,
+        "--plot's convergence figure": convergence,
+    }
+    ensure_distinct(outputs, input_files(args, "scenario"))
+    for path in outputs.values():
+        if path:
+            ensure_writable(path)
 
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
@@ -165,7 +178,7 @@ def _plan(args, scenario, executor, store) -> int:
     if args.report:
         print(f"wrote {write_json_atomic(args.report, make_report(scenario, plans))}")
     if args.plot:
-        from mission.reporting.plots import convergence_path, plot_convergence, plot_planning
+        from mission.reporting.plots import plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
         if "evolution" in plans:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_layout_arguments, fail, layout_base
-from mission.reporting.files import ensure_writable, write_text_atomic
+from mission.cli.common import add_layout_arguments, fail, input_files, layout_base
+from mission.reporting.files import ensure_distinct, ensure_writable, write_text_atomic
 from mission.reporting.wording import counted
 from mission.scenario.layouts import LayoutError, random_layout
 
@@ -26,6 +26,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    ensure_distinct({"-o": args.output}, input_files(args, "base"))
     ensure_writable(args.output)
     try:
         scenario, text = random_layout(

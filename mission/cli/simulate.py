@@ -26,12 +26,13 @@ from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
     fail,
+    input_files,
     open_executor,
     open_store,
 )
 from mission.errors import OutputError
 from mission.planning.methods import METHODS
-from mission.reporting.files import ensure_writable
+from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.loading import load_scenario
 from mission.scenario.validation import CAPTURE_MODES
 
@@ -85,7 +86,9 @@ def run(args: argparse.Namespace) -> int:
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
-        for path in (args.record, args.report):
+        outputs = {"--record": args.record, "--report": args.report}
+        ensure_distinct(outputs, input_files(args, "scenario", "plan"))
+        for path in outputs.values():
             if path:
                 ensure_writable(path)
         scenario, result = _simulate(args, scenario)

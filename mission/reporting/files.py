@@ -4,6 +4,9 @@
 temporary file in the same folder, which then replaces the target in one `os.replace`. A run that is
 interrupted leaves either the previous file or the new one, never a truncated one. A path that
 cannot be written raises `mission.errors.OutputError`, one line naming the path and the reason.
+A symbolic link is written through (its target is replaced); a path that exists and is no
+regular file (a FIFO, a device) is refused, as an output that is also an input or another output
+of the same command is (`ensure_distinct`).
 """
 
 from __future__ import annotations
@@ -33,7 +36,8 @@ def ensure_writable(path: str | Path) -> Path:
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{path}: is a folder, expected a file path")
-    folder = path.parent
+    _check_regular(path)
+    folder = _through_link(path).parent
     existing = next(p for p in (folder, *folder.parents) if p.exists() or p == p.parent)
     if existing.exists() and not existing.is_dir():
         raise OutputError(f"{path}: cannot write there ({existing} is a file, not a folder)")
@@ -44,6 +48,43 @@ def ensure_writable(path: str | Path) -> Path:
     except OSError as error:
         raise OutputError(f"{path}: cannot write there ({error.strerror or error})") from None
     return path
+
+
+def ensure_distinct(outputs: dict[str, str | Path | None], inputs: dict | None = None) -> None:
+    """Refuses two outputs of one command that are the same file, or an output that is one of
+    its inputs (`{flag: path}`, None for a flag not given), before anything runs.
+
+    Raises:
+        OutputError: naming both flags and the file.
+    """
+    seen: dict[Path, str] = {}
+    for flag, path in {**(inputs or {}), **outputs}.items():
+        if path is None:
+            continue
+        resolved = Path(path).resolve()
+        if resolved in seen:
+            role = "an input of this command" if seen[resolved] in (inputs or {}) else "written"
+            raise OutputError(
+                f"{flag} {path}: the same file as {seen[resolved]} ({role}); give another path"
+            )
+        seen[resolved] = flag
+
+
+def convergence_path(plot_path) -> Path:
+    """Where `mission plan --plot out/plan.png` writes the convergence figure: out/plan_convergence.png."""
+    path = Path(plot_path)
+    return path.with_name(f"{path.stem}_convergence{path.suffix}")
+
+
+def _through_link(path: Path) -> Path:
+    """The file a path names: a symbolic link's target (written in its place), else the path."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def _check_regular(path: Path) -> None:
+    target = _through_link(path)
+    if target.exists() and not target.is_file():
+        raise OutputError(f"{path}: exists and is not a regular file (a FIFO or device?)")
 
 
 def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path:
@@ -96,7 +137,8 @@ def atomic_path(path: str | Path):
     Raises:
         OutputError: the folder or file cannot be written (naming the path and the reason).
     """
-    path = Path(path)
+    path = _through_link(Path(path))
+    _check_regular(path)
     temporary = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

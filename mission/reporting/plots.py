@@ -135,12 +135,6 @@ def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Pa
     return save_figure_atomic(fig, path)
 
 
-def convergence_path(plot_path) -> Path:
-    """Where `mission plan --plot out/plan.png` writes the convergence figure: out/plan_convergence.png."""
-    path = Path(plot_path)
-    return path.with_name(f"{path.stem}_convergence{path.suffix}")
-
-
 def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None) -> Path:
     """The evolution's convergence: predicted and fine reward, and solves, against iteration.
 

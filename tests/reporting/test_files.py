@@ -1,0 +1,70 @@
+"""The files a user asks for (mission/reporting/files.py): written through a symbolic link, never
+over a FIFO or device, and never over another output or an input of the same command."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from mission.errors import OutputError
+from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
+from tests.cli_helpers import ROOT, run_mission
+
+TABLE1 = ROOT / "mission" / "scenario" / "builtin" / "table1.yaml"
+
+
+def test_a_symbolic_link_is_written_through(tmp_path):
+    target = tmp_path / "kept" / "legs.json"
+    target.parent.mkdir()
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    ensure_writable(link)
+    write_json_atomic(link, {"a": 1})
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert target.read_text() == '{\n  "a": 1\n}\n'
+
+
+def test_a_fifo_is_refused_and_left_alone(tmp_path):
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    for call in (ensure_writable, lambda p: write_json_atomic(p, {})):
+        with pytest.raises(OutputError, match="exists and is not a regular file"):
+            call(fifo)
+    assert not fifo.is_file() and fifo.exists()
+
+
+def test_two_outputs_or_an_output_over_an_input_are_refused(tmp_path):
+    report = tmp_path / "r.png"
+    with pytest.raises(OutputError) as raised:
+        ensure_distinct({"--report": str(report), "--plot": f"{tmp_path}/./r.png"})
+    assert str(raised.value) == (
+        f"--plot {tmp_path}/./r.png: the same file as --report (written); give another path"
+    )
+    with pytest.raises(OutputError, match=r"the same file as --scenario \(an input"):
+        ensure_distinct({"--json": "s.yaml"}, {"--scenario": "./s.yaml"})
+    ensure_distinct({"--report": "a.json", "--plot": None}, {"--scenario": "b.yaml"})
+
+
+def test_leg_json_over_its_own_scenario_is_refused_before_solving(tmp_path):
+    scenario = tmp_path / "mine.yaml"
+    scenario.write_text(TABLE1.read_text())
+    result = run_mission(
+        "leg", "--scenario", "mine.yaml", "--chain", "5", "--json", "mine.yaml", cwd=tmp_path
+    )
+    assert result.returncode == 2 and result.stdout == ""
+    assert "--json mine.yaml: the same file as --scenario" in result.stderr
+    assert scenario.read_text() == TABLE1.read_text()
+
+
+def test_plan_report_over_the_convergence_figure_is_refused_before_planning(tmp_path):
+    result = run_mission(
+        "plan", "--scenario", "table1", "--report", "q_convergence.png", "--plot", "q.png",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "mission: error: --plot's convergence figure q_convergence.png: the same file as "
+        "--report (written); give another path"
+    ]
