@@ -248,7 +248,45 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
             f"--out {path}: holds a campaign with other settings "
             f"({data.get('campaign') if isinstance(data, dict) else '?'}); use another file"
         )
-    return [layout for layout in data.get("layouts", []) if layout["index"] < spec.count]
+    layouts = data.get("layouts", [])
+    if not isinstance(layouts, list):
+        raise CampaignError(f"--out {path}: layouts: expected a list; use another file")
+    for i, layout in enumerate(layouts):
+        problem = _layout_problem(layout, spec)
+        if problem:
+            raise CampaignError(f"--out {path}: layouts[{i}]: {problem}; use another file")
+    return [layout for layout in layouts if layout["index"] < spec.count]
+
+
+# What a finished layout's method record holds that the summaries and tables read.
+METHOD_NUMBERS = ("fine_reward", "relative_reward", "solves", "wall_s")
+
+
+def _layout_problem(layout, spec: CampaignSpec) -> str:
+    """What is wrong with a layout record read back from a campaign's output ("" if nothing):
+    its index and seed must be the spec's, and every method of the spec recorded with its
+    numbers."""
+    if not isinstance(layout, dict):
+        return "expected a mapping"
+    index = layout.get("index")
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+        return f"index: expected an integer >= 0, got {index!r}"
+    if layout.get("seed") != spec.seed + index:
+        return f"seed: layout {index} of this campaign has seed {spec.seed + index}"
+    methods = layout.get("methods")
+    if not isinstance(methods, dict) or not isinstance(layout.get("name"), str):
+        return "expected its name and its methods"
+    for method in spec.methods:
+        record = methods.get(method)
+        if not isinstance(record, dict):
+            return f"methods.{method}: missing"
+        for key in METHOD_NUMBERS:
+            value = record.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f"methods.{method}.{key}: expected a number, got {value!r}"
+        if not isinstance(record.get("success"), bool):
+            return f"methods.{method}.success: expected true or false"
+    return ""
 
 
 def _data(spec: CampaignSpec, done: dict) -> dict:

@@ -117,6 +117,40 @@ def test_an_output_of_another_campaign_is_refused(uninterrupted, tmp_path):
         run_campaign(CampaignSpec(tasks=3, obstacles=1, count=3, seed=6), out)
 
 
+def _edited(data, edit):
+    data = json.loads(json.dumps(data))
+    edit(data)
+    return data
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d.update(layouts=3), "layouts: expected a list"),
+        (lambda d: d["layouts"].__setitem__(0, 5), r"layouts\[0\]: expected a mapping"),
+        (lambda d: d["layouts"][0].pop("index"), r"layouts\[0\]: index: expected an integer"),
+        (lambda d: d["layouts"][1].update(index="x"), r"layouts\[1\]: index: expected an"),
+        (
+            lambda d: d["layouts"][0].update(seed="abc"),
+            "seed: layout 0 of this campaign has seed 5",
+        ),
+        (
+            lambda d: d["layouts"][2]["methods"]["evolution"].pop("fine_reward"),
+            r"layouts\[2\]: methods.evolution.fine_reward: expected a number, got None",
+        ),
+        (lambda d: d["layouts"][0]["methods"].pop("nontensor"), "methods.nontensor: missing"),
+    ],
+)
+def test_an_output_that_is_not_a_whole_campaign_file_is_one_error(
+    uninterrupted, tmp_path, edit, message
+):
+    out = tmp_path / "campaign.json"
+    out.write_text(json.dumps(_edited(uninterrupted, edit)))
+    with pytest.raises(CampaignError, match=message) as raised:
+        run_campaign(SPEC, out)
+    assert str(raised.value).startswith(f"--out {out}: ") and "\n" not in str(raised.value)
+
+
 def test_cli_rejects_bad_arguments_in_one_line(tmp_path, capsys):
     out = str(tmp_path / "c.json")
     assert main(["campaign", "--count", "0", "--out", out]) == 2
