@@ -46,7 +46,12 @@ def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenari
     parser = actions.add_parser(name, help=help_text)
     add_store_path_argument(parser, "the leg store")
     parser.add_argument(
-        scenarios_flag, nargs="+", default=[], metavar="NAME|PATH", help=scenarios_help
+        scenarios_flag,
+        nargs="+",
+        action="extend",  # given twice, both lists count
+        default=[],
+        metavar="NAME|PATH",
+        help=scenarios_help,
     )
     return parser
 
@@ -120,12 +125,16 @@ def _prune(store, args) -> int:
     verb = "would remove" if args.dry_run else "removed"
     for problem in removed:
         print(f"{verb} {problem.path} ({problem.entries} entries, {human_bytes(problem.bytes)})")
+    for path in result.temporaries:
+        print(f"{verb} {path} (a stale temporary file)")
     kept = [p for p in store.problems if p.name in keep]
     print(
         f"{verb} {len(removed)} leg problems ({sum(p.entries for p in removed)} entries, "
-        f"{human_bytes(sum(p.bytes for p in removed))}); kept {len(kept)} "
-        f"({sum(p.entries for p in kept)} entries)"
+        f"{human_bytes(sum(p.bytes for p in removed))}) and {len(result.temporaries)} stale "
+        f"temporary files; kept {len(kept)} ({sum(p.entries for p in kept)} entries)"
     )
+    for path in result.left:
+        print(f"left {path}: it holds files that are not the store's (`mission store info`)")
     for path, reason in result.failed:
         print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)
     stored = {p.name for p in store.problems}

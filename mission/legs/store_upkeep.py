@@ -15,7 +15,6 @@ left alone.
 from __future__ import annotations
 
 import re
-import shutil
 import stat
 import time
 from dataclasses import dataclass, field
@@ -109,10 +108,14 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
 
 @dataclass
 class PruneResult:
-    """What a prune removed (or, dry, would remove), and what it could not remove, with why."""
+    """What a prune removed (or, dry, would remove): the problem folders and the stale temporary
+    files of the folders kept; what it could not remove, with why; and the removed problems'
+    folders left in place because they hold files that are not the store's."""
 
     removed: list[ProblemFolder]
+    temporaries: list[Path] = field(default_factory=list)
     failed: list[tuple[Path, str]] = field(default_factory=list)
+    left: list[Path] = field(default_factory=list)
 
 
 def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> PruneResult:
@@ -121,25 +124,38 @@ def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> Prune
     removed bucket by bucket and the folder last, so an interrupted prune leaves a store whose
     remaining entries are whole; a path that cannot be removed (a concurrent writer's new file,
     permissions) is reported in `failed` and the prune goes on."""
-    result = PruneResult([p for p in store.problems if p.name not in keep])
+    result = PruneResult(
+        [p for p in store.problems if p.name not in keep],
+        [path for p in store.problems if p.name in keep for path in p.temporaries],
+    )
     if dry_run:
         return result
     for problem in result.removed:
         for bucket in _listing(problem.path):
             if bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name):
-                try:
-                    shutil.rmtree(bucket)
-                except OSError as error:
-                    result.failed.append((bucket, error.strerror or str(error)))
+                for path in _listing(bucket):
+                    if _is_the_stores(path):
+                        _unlink(path, result)
+                _remove_if_empty(bucket)
         _remove_if_empty(problem.path)
-    for problem in store.problems:
-        if problem.name in keep:
-            for path in problem.temporaries:
-                try:
-                    path.unlink(missing_ok=True)
-                except OSError as error:
-                    result.failed.append((path, error.strerror or str(error)))
+        if problem.path.exists():
+            result.left.append(problem.path)
+    for path in result.temporaries:
+        _unlink(path, result)
     return result
+
+
+def _is_the_stores(path: Path) -> bool:
+    """An entry file or a writer's temporary file (anything else in a bucket is left alone)."""
+    name = path.name
+    return path.is_file() and bool(ENTRY_FILE.fullmatch(name) or TEMPORARY_FILE.fullmatch(name))
+
+
+def _unlink(path: Path, result: PruneResult) -> None:
+    try:
+        path.unlink(missing_ok=True)
+    except OSError as error:
+        result.failed.append((path, error.strerror or str(error)))
 
 
 def _listing(folder: Path) -> list[Path]:

@@ -57,11 +57,15 @@ def test_prune_keeps_the_named_scenarios_legs_and_removes_the_rest(tmp_path):
     )
     assert dry.returncode == 0, dry.stderr
     assert f"would remove {store / OLD_PROBLEM} (1 entries, 1.0 kB)" in dry.stdout
+    assert f"would remove {stale} (a stale temporary file)" in dry.stdout
     assert all(p.exists() for p in (entry, old, stale, fresh, note))
 
     pruned = run_mission("store", "prune", "--store", str(store), "--keep", "table1", cwd=tmp_path)
     assert pruned.returncode == 0, pruned.stderr
-    assert "removed 1 leg problems (1 entries, 1.0 kB); kept 1 (1 entries)" in pruned.stdout
+    assert (
+        "removed 1 leg problems (1 entries, 1.0 kB) and 1 stale temporary files; kept 1 "
+        "(1 entries)" in pruned.stdout
+    )
     assert not (store / OLD_PROBLEM).exists() and not stale.exists()
     assert entry.exists() and fresh.exists() and note.exists()  # a writer may still rename it
     rerun = run_mission(
@@ -69,6 +73,25 @@ def test_prune_keeps_the_named_scenarios_legs_and_removes_the_rest(tmp_path):
     )
     assert "leg store " in rerun.stderr + rerun.stdout
     assert "1 of 1 legs read, 0 solved" in rerun.stderr + rerun.stdout
+
+
+def test_keep_given_twice_keeps_both_scenarios(tmp_path):
+    store, (entry, old, *_) = _store_with_history(tmp_path)
+    # a second scenario with legs in the store: table1 with a larger capture distance
+    other = tmp_path / "other.yaml"
+    text = (Path(__file__).parents[2] / "mission/scenario/builtin/table1.yaml").read_text()
+    other.write_text(text.replace("name: table1", "name: other") + "capture: {distance: 0.2}\n")
+    solved = run_mission(
+        "leg", "--scenario", str(other), "--chain", "5", "--store", str(store), cwd=tmp_path
+    )
+    assert solved.returncode == 0, solved.stderr
+    pruned = run_mission(
+        "store", "prune", "--store", str(store), "--keep", "table1", "--keep", str(other),
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert pruned.returncode == 0, pruned.stderr
+    assert "removed 1 leg problems" in pruned.stdout and "kept 2 (2 entries)" in pruned.stdout
+    assert entry.exists() and not old.exists()
 
 
 def test_prune_by_age_keeps_what_was_written_lately(tmp_path):

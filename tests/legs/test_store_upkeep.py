@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import errno
-import shutil
+from pathlib import Path
 
 import mission.legs.store_upkeep as upkeep
 
@@ -28,18 +28,34 @@ def test_survey_counts_entries_and_sizes_per_problem_largest_first(tmp_path):
 
 def test_a_path_that_cannot_be_removed_is_reported_and_the_prune_goes_on(tmp_path, monkeypatch):
     kept, old, stuck = (_entry(tmp_path, name) for name in (KEPT, OLD, STUCK))
-    real_rmtree = shutil.rmtree
+    real_unlink = Path.unlink
 
-    def rmtree(path, *args, **kwargs):
-        if STUCK in str(path):  # e.g. a concurrent writer's new file, or permissions
+    def unlink(path, *args, **kwargs):
+        if STUCK in str(path):  # e.g. permissions
             raise OSError(errno.EACCES, "Permission denied", str(path))
-        real_rmtree(path, *args, **kwargs)
+        real_unlink(path, *args, **kwargs)
 
-    monkeypatch.setattr(upkeep.shutil, "rmtree", rmtree)
+    monkeypatch.setattr(Path, "unlink", unlink)
     result = upkeep.prune(upkeep.survey(tmp_path), {KEPT})
     assert sorted(p.name for p in result.removed) == [OLD, STUCK]
-    assert result.failed == [(stuck.parent, "Permission denied")]
+    assert result.failed == [(stuck, "Permission denied")]
+    assert result.left == [stuck.parent.parent]
     assert kept.exists() and not old.parent.parent.exists() and stuck.exists()
+
+
+def test_a_prune_removes_only_the_stores_own_files(tmp_path):
+    """A note in a removed problem's bucket, and a folder that is no bucket, stay; the problem's
+    folder is then reported left, not removed."""
+    entry = _entry(tmp_path, OLD)
+    note = entry.parent / "notes.txt"
+    note.write_text("mine")
+    other = tmp_path / STUCK / "zz"
+    other.mkdir(parents=True)
+    store = upkeep.survey(tmp_path)
+    assert sorted(store.foreign) == sorted([note, other])
+    result = upkeep.prune(store, set())
+    assert not entry.exists() and note.exists() and other.exists()
+    assert sorted(result.left) == sorted([tmp_path / OLD, tmp_path / STUCK]) and not result.failed
 
 
 def test_human_bytes_in_decimal_units():
