@@ -21,6 +21,7 @@ REPORT_FIELDS = (
     "check",
 )
 ARRAY_FIELDS = ("t", "q", "v", "u")
+TOA_TOLERANCE = 1e-9  # relative: a leg's TOA is its last knot's time (written from it)
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,8 @@ class LegResult:
         A missing `reward` reads as 0.0 (the leg store keeps none: its reader recomputes it from
         its own scenario), a missing `attempts` (a report's leg) as 1. Every number must be
         finite and of its type (a count an integer, not a string or a bool), the knot times
-        must increase from 0, and q, v and u must have one row per knot and equal widths. A
+        must increase from 0 to the TOA, and q, v and u must have one row per knot and equal
+        widths. A
         missing `guess`, `refinements` or `check` (a report written before they existed) reads as
         "cold", 0 and {}.
 
@@ -89,6 +91,9 @@ class LegResult:
         success, status = data["success"], data["status"]
         if not isinstance(success, bool) or not isinstance(status, str):
             raise TypeError("success must be a bool and status a string")
+        toa = _finite_number(data, "toa")
+        if abs(toa - t[-1]) > TOA_TOLERANCE * max(1.0, t[-1]):
+            raise ValueError(f"toa {toa} is not the last knot's time {t[-1]}")
         check = data.get("check", {})
         if not isinstance(check, dict):
             raise TypeError("check must be an object")
@@ -96,7 +101,7 @@ class LegResult:
             success=success,
             status=status,
             iterations=_count(data, "iterations"),
-            toa=_finite_number(data, "toa"),
+            toa=toa,
             cost=_finite_number(data, "cost"),
             reward=_finite_number(data, "reward", 0.0),
             t=t,

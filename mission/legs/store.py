@@ -23,7 +23,8 @@ ignored (the leg is solved again and the entry rewritten), never trusted: one th
 is not UTF-8, not strict JSON (truncated, or holding NaN or Infinity) or larger than any entry,
 has another format version or a key that does not match its name, or whose leg has a missing
 field, a wrong type, a wrong shape, a non-finite number (`LegResult.from_dict`) or a first knot
-that is not the key's start state. A leg whose own numbers are not finite is not stored.
+that is not the key's start state. A leg that would not read back is not stored: its own numbers
+not finite, or its first knot not its start (a failed solve's last iterate).
 
 The default root is `$XDG_CACHE_HOME/spacecraft-missions/legs` (`~/.cache/...` without it).
 """
@@ -150,7 +151,10 @@ class LegStore:
     def save(self, start_key: list[float], target: list[float], leg, *, warm: str = "cold") -> None:
         """Writes the leg atomically (a unique temporary file renamed over the entry, so that
         concurrent writers and readers never meet a partial entry); a store that cannot be
-        written is reported, not fatal. A leg with a non-finite number is not stored."""
+        written is reported, not fatal. A leg that would not read back is not stored: one with
+        a non-finite number, or a failed solve's last iterate whose first knot is not its start."""
+        if not np.allclose(leg.start_state, start_key, rtol=0.0, atol=START_TOLERANCE):
+            return
         path = self.path(start_key, target, warm)
         data = {
             "format": FORMAT,

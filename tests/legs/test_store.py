@@ -114,6 +114,7 @@ CORRUPTIONS = {  # name: (entry text -> bytes written, words of the warning)
     "success a string": (_text(lambda data: data["leg"].update(success="true")), "bool"),
     "q of strings": (_text(_set_knot("q", "0.5")), "numbers only"),
     "t not increasing": (_text(lambda data: data["leg"]["t"].reverse()), "does not increase"),
+    "toa off its knots": (_text(lambda data: data["leg"].update(toa=-5.0)), "last knot's time"),
     "moved start": (_text(lambda data: data["leg"]["q"][0].__setitem__(0, 5.0)), "start state"),
 }
 
@@ -150,6 +151,11 @@ def test_a_leg_with_non_finite_numbers_is_not_stored(scenario, tmp_path):
     assert len(_entries(tmp_path)) == 1  # the NaN leg was not stored
     store.save(leg.start_state.tolist(), [0.0, 0.0], leg)  # under that key, a finite leg is
     assert len(_entries(tmp_path)) == 2
+    elsewhere = leg.q.copy()
+    elsewhere[0, 0] += 0.5  # a failed solve's last iterate, off its start: it would not read back
+    stray = dataclasses.replace(leg, success=False, q=elsewhere)
+    store.save(leg.start_state.tolist(), [1.0, 1.0], stray)
+    assert len(_entries(tmp_path)) == 2 and store.load(leg.start_state.tolist(), [1.0, 1.0]) is None
 
 
 def test_the_key_is_the_leg_problem_only(scenario):
