@@ -87,7 +87,10 @@ class LegResult:
         dofs = arrays["q"].shape[-1] if arrays["q"].ndim == 2 else -1
         for name, array in arrays.items():
             if array.shape != (len(t), dofs):
-                raise ValueError(f"{name} has shape {array.shape}, expected {(len(t), dofs)}")
+                raise ValueError(
+                    f"{name} has shape {array.shape}: q, v and u need one row per knot "
+                    f"({len(t)}) and as many columns as q"
+                )
         success, status = data["success"], data["status"]
         if not isinstance(success, bool) or not isinstance(status, str):
             raise TypeError("success must be a bool and status a string")

@@ -32,6 +32,8 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
             from the start state through the sequence (one line naming the file and the field).
     """
     path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"--plan {path}: no such file (a `mission plan --report` file)")
     try:
         report = json.loads(path.read_text(encoding="utf-8"))
         saved = Scenario.from_dict(report["scenario"], source=f"--plan {path}: scenario")
@@ -56,12 +58,11 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
             )
     scenario = scenario or saved
     try:
-        legs = [
-            LegResult.from_dict(leg, scenario.task(int(leg["to"])).position)
-            for leg in entry["legs"]
-        ]
+        legs = [_saved_leg(scenario, j, leg) for j, leg in enumerate(entry["legs"])]
         plan = _saved_plan(scenario, method, entry, legs)
-    except (KeyError, TypeError, ValueError) as error:
+    except KeyError as error:
+        raise ScenarioError(f"--plan {path}: methods.{method}: no field {error}") from None
+    except (TypeError, ValueError) as error:
         raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
     return scenario, plan
 
@@ -113,12 +114,36 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:
+    """Leg j of a saved plan, for its target; errors name the leg."""
+    if not isinstance(leg, dict) or not _is_id(leg.get("to")) or leg["to"] not in scenario.task_ids:
+        raise ValueError(f"legs[{j}]: expected a leg to one of the scenario's task ids")
+    try:
+        return LegResult.from_dict(leg, scenario.task(leg["to"]).position)
+    except KeyError as error:
+        raise ValueError(f"legs[{j}]: no field {error}") from None
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"legs[{j}]: {error}") from None
+
+
+def _is_id(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
-    sequence = [int(task) for task in entry["sequence"]]
+    sequence = entry["sequence"]
+    if not isinstance(sequence, list) or not all(_is_id(task) for task in sequence):
+        raise ValueError(f"sequence: expected a list of task ids, got {_short(sequence)}")
     if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
         raise ValueError("its sequence and legs do not visit every task of the scenario once")
-    state = make_vehicle(scenario).rest_state(scenario.start.position, scenario.start.attitude)
+    vehicle = make_vehicle(scenario)
+    state = vehicle.rest_state(scenario.start.position, scenario.start.attitude)
     for j, leg in enumerate(legs):
+        if leg.q.shape[1] != vehicle.num_positions:
+            raise ValueError(
+                f"legs[{j}]: q has {leg.q.shape[1]} columns, the {scenario.vehicle} vehicle's "
+                f"coordinates {vehicle.num_positions}"
+            )
         if not np.allclose(leg.start_state, state, atol=1e-6):
             raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
         state = leg.arrival_state
@@ -131,6 +156,7 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
         fine_reward=float(entry["fine_reward"]),
         predicted_states=[leg.arrival_state for leg in legs],
         solves=int(entry["solves"]),
+        store_hits=int(entry.get("store_hits", 0)),
         iterations=int(entry["iterations"]),
         wall_s=float(entry["wall_s"]),
     )

@@ -54,6 +54,45 @@ def test_a_report_without_the_method_or_of_another_scenario_is_refused(saved, tm
     assert line.startswith(f"mission: error: --plan {bad}: not a `mission plan --report` file")
 
 
+def _broken_report(path, tmp_path, edit):
+    report = json.loads(path.read_text())
+    edit(report["methods"]["evolution"])
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps(report))
+    return broken
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda e: e.update(sequence=["a", 3]), "sequence: expected a list of task ids"),
+        (lambda e: e["legs"][1].update(to=99), r"legs\[1\]: expected a leg to one of the"),
+        (lambda e: e["legs"][0].pop("u"), r"legs\[0\]: no field 'u'"),
+        (
+            lambda e: [
+                e["legs"][0].update({k: [row[:2] for row in e["legs"][0][k]]}) for k in "qvu"
+            ],
+            r"legs\[0\]: q has 2 columns, the planar vehicle's coordinates 3",
+        ),
+        (lambda e: e.pop("solves"), "no field 'solves'"),
+    ],
+)
+def test_a_broken_saved_plan_is_one_line_naming_the_leg_and_field(saved, tmp_path, edit, message):
+    _, _, path = saved
+    broken = _broken_report(path, tmp_path, edit)
+    with pytest.raises(ScenarioError, match=message) as raised:
+        load_plan(broken, "evolution")
+    assert str(raised.value).startswith(f"--plan {broken}: methods.evolution: ")
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_plan(tmp_path / "absent.json", "evolution")
+
+
+def test_the_saved_plan_keeps_its_store_hits(saved, tmp_path):
+    _, plan, path = saved
+    report = _broken_report(path, tmp_path, lambda e: e.update(store_hits=2))
+    assert load_plan(report, "evolution")[1].store_hits == 2
+
+
 def test_execution_settings_do_not_make_another_plan(saved):
     scenario, plan, path = saved
     execution = dataclasses.replace(scenario.planner, workers=2, max_solves=50)
