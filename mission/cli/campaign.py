@@ -22,7 +22,7 @@ from mission.cli.common import (
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_distinct, ensure_writable
-from mission.reporting.wording import counted
+from mission.wording import counted
 
 
 # --- mission campaign ----------------------------------------------------------------------------

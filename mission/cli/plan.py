@@ -25,9 +25,9 @@ from mission.reporting.files import (
     ensure_writable,
     write_json_atomic,
 )
-from mission.reporting.wording import counted
 from mission.scenario.loading import load_scenario
 from mission.scenario.planner_rules import ESTIMATES
+from mission.wording import counted
 
 METHOD_CHOICES = (*METHODS, "all")
 

@@ -10,8 +10,8 @@ import argparse
 
 from mission.cli.common import add_layout_arguments, fail, input_files, layout_base
 from mission.reporting.files import ensure_distinct, ensure_writable, write_text_atomic
-from mission.reporting.wording import counted
 from mission.scenario.layouts import LayoutError, random_layout
+from mission.wording import counted
 
 
 # --- mission scenario random ---------------------------------------------------------------------

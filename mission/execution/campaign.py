@@ -38,7 +38,6 @@ from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
 from mission.reporting.progress import progress_bar
 from mission.reporting.report import plan_summary
-from mission.reporting.wording import counted
 from mission.scenario.layout_base import LayoutBase
 from mission.scenario.layouts import (
     LayoutError,
@@ -46,6 +45,7 @@ from mission.scenario.layouts import (
     layout_vehicle,
     random_layout,
 )
+from mission.wording import counted
 
 METHOD_ORDER = ("nontensor", "tensor", "evolution")
 

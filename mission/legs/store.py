@@ -97,8 +97,12 @@ def problem_folder(problem: str) -> str:
 
 
 def default_store_path() -> Path:
-    """`$XDG_CACHE_HOME/spacecraft-missions/legs`, or `~/.cache/spacecraft-missions/legs`."""
-    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    """`$XDG_CACHE_HOME/spacecraft-missions/legs`, or `~/.cache/spacecraft-missions/legs` when
+    it is unset or relative (the XDG specification: a relative value is ignored, so the store
+    does not move with the current folder)."""
+    cache = os.environ.get("XDG_CACHE_HOME", "")
+    if not os.path.isabs(cache):
+        cache = str(Path.home() / ".cache")
     return Path(cache) / "spacecraft-missions" / "legs"
 
 

@@ -14,7 +14,8 @@
      "comparison": {"evolution_reward_fraction", "evolution_solves_fraction" (over the tensor's),
                     "evolution_time_ratio_to_nontensor" (wall), each where both methods ran}}
 
-Wall times are the only fields that differ between two runs of the same scenario and seed.
+Wall times, and how many legs were read from the leg store (`store_hits`), are the only fields
+that differ between two runs of the same scenario and seed.
 """
 
 from __future__ import annotations

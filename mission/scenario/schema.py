@@ -113,7 +113,9 @@ def _union_from_plain(cls, data, path: str):
 
 def _type_name(hint) -> str:
     if typing.get_origin(hint) is list:
-        return f"a list of {_type_name(typing.get_args(hint)[0])}s"
+        item = typing.get_args(hint)[0]
+        plural = {float: "numbers", int: "integers", str: "strings", bool: "trues or falses"}
+        return f"a list of {plural.get(item) or _type_name(item) + 's'}"
     if typing.get_origin(hint) is dict:
         return "a mapping"
     return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(

@@ -16,6 +16,7 @@ from mission.scenario.planner_rules import positive as _positive
 from mission.scenario.planner_rules import validate_planner
 from mission.scenario.vehicle_forms import FORMS, VEHICLES
 from mission.vehicles.models import check_packages, model_file
+from mission.wording import counted
 
 # How a leg is transcribed (docs/method.md, section 14.1; classes in mission.legs.transcriptions).
 TRANSCRIPTIONS = ("hermite_simpson", "radau")
@@ -58,6 +59,8 @@ def _validate(s) -> None:
         _fail("vehicle", f"unknown vehicle {s.vehicle!r} (expected one of {', '.join(VEHICLES)})")
     if not s.name:
         _fail("name", "must not be empty")
+    if not s.name.isprintable():  # it is printed: a newline or a terminal escape would garble it
+        _fail("name", f"must be printable text, got {s.name!r}")
     _validate_spacecraft(s)
     if s.spacecraft.margin < 0:
         _fail("spacecraft.margin", f"must be >= 0, got {s.spacecraft.margin}")
@@ -239,7 +242,7 @@ def _validate_arm_fields(craft) -> None:
     if len(craft.stowed_joints_deg) != len(names):
         _fail(
             "spacecraft.stowed_joints_deg",
-            f"expected {len(names)} angles, {per_joint}, got {craft.stowed_joints_deg}",
+            f"expected {counted(len(names), 'angle')}, {per_joint}, got {craft.stowed_joints_deg}",
         )
     if craft.joint_limits_deg is not None:
         if len(craft.joint_limits_deg) != len(names):

@@ -194,6 +194,9 @@ def test_a_stored_leg_takes_the_reading_scenarios_reward(scenario, tmp_path):
 def test_default_store_is_under_the_cache_directory(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert default_store_path() == tmp_path / "spacecraft-missions" / "legs"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")  # ignored, as the XDG spec says
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert default_store_path() == tmp_path / "home" / ".cache" / "spacecraft-missions" / "legs"
 
 
 def test_cli_leg_reads_its_second_run_from_the_store(scenario, tmp_path, capsys):

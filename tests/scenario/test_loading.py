@@ -153,6 +153,8 @@ def drop(data: dict, key: str) -> dict:
 REJECTED = {
     # id: (modified plain data, field named in the message)
     "missing name": (lambda d: drop(d, "name"), "name"),
+    "name with a terminal escape": (lambda d: set_path(d, "name", "a\x1b[31mb"), "name"),
+    "name over two lines": (lambda d: set_path(d, "name", "a\nb"), "name"),
     "missing tasks": (lambda d: drop(d, "tasks"), "tasks"),
     "missing task position": (lambda d: set_path(d, "tasks", [{"id": 1}]), "tasks[0].position"),
     "unknown top-level key": (lambda d: set_path(d, "planer", {"order": 2}), "planer"),
@@ -331,6 +333,15 @@ def test_one_task_takes_order_one_unless_the_file_gives_another():
     assert parse_scenario(unplanned, source="x.yaml").planner.order == 1
     with pytest.raises(ScenarioError, match=r"^x.yaml: planner.order: must be in \[1, number"):
         parse_scenario(one, source="x.yaml")  # its planner block asks for order 2
+
+
+def test_a_list_of_the_wrong_type_is_named_in_plain_words():
+    text = MINIMAL_YAML.replace("position: [1.11, 0.65]", "position: 5")
+    with pytest.raises(ScenarioError, match=r"tasks\[0\].position: expected a list, got 5"):
+        parse_scenario(text, source="x.yaml")
+    text = MINIMAL_YAML.replace("attitude: 0.0", "attitude: {a: 1}")
+    with pytest.raises(ScenarioError, match="expected a number or a list of numbers, got dict"):
+        parse_scenario(text, source="x.yaml")
 
 
 def test_not_yaml_and_not_a_mapping_are_rejected():
