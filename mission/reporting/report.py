@@ -1,6 +1,6 @@
 """The planning report: every parameter in force, and per method its plan, numbers and fine legs.
 
-    {"scenario": {...},
+    {"scenario": {...}, "model_sha256": the spacecraft model file's SHA-256,
      "methods": {"nontensor" | "tensor" | "evolution": {
          "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
          "wall_s", "deviations", "prediction_sources",
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
+from mission.vehicles.models import model_digest
 
 
 def plan_summary(plan: MissionPlan) -> dict:
@@ -72,8 +73,11 @@ def comparison(plans: dict[str, MissionPlan]) -> dict:
 
 
 def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
+    craft = scenario.spacecraft
     return {
         "scenario": scenario.to_dict(),
+        # the model file's content: a saved plan is not flown on a model edited since
+        "model_sha256": model_digest(craft.model, dict(craft.packages)),
         "methods": {name: plan_to_dict(plan) for name, plan in plans.items()},
         "comparison": comparison(plans),
     }

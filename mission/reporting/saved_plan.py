@@ -12,6 +12,7 @@ from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
+from mission.vehicles.models import model_digest
 from mission.vehicles.registry import make_vehicle
 
 
@@ -57,6 +58,7 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
                 f"{_short(planned)} there, {_short(given)} in --scenario's)"
             )
     scenario = scenario or saved
+    _check_model(path, report.get("model_sha256"), scenario)
     try:
         legs = [_saved_leg(scenario, j, leg) for j, leg in enumerate(entry["legs"])]
         plan = _saved_plan(scenario, method, entry, legs)
@@ -112,6 +114,17 @@ def _first_difference(a, b, path: str = ""):
 def _short(value, limit: int = 60) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:
+    """A plan's legs were solved for its model file's content (a report older than the field
+    holds none: not checked)."""
+    craft = scenario.spacecraft
+    if isinstance(planned, str) and planned != model_digest(craft.model, dict(craft.packages)):
+        raise ScenarioError(
+            f"--plan {path}: planned for another version of the spacecraft model "
+            f"{craft.model} (the file has changed since); plan again"
+        )
 
 
 def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:

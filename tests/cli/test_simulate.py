@@ -87,6 +87,17 @@ def test_a_broken_saved_plan_is_one_line_naming_the_leg_and_field(saved, tmp_pat
         load_plan(tmp_path / "absent.json", "evolution")
 
 
+def test_a_plan_made_on_another_version_of_the_model_file_is_refused(saved, tmp_path):
+    scenario, _, path = saved
+    report = json.loads(path.read_text())
+    assert len(report["model_sha256"]) == 64  # the model file's, when the plan was made
+    report["model_sha256"] = "0" * 64  # as if the file had been edited since
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(report))
+    with pytest.raises(ScenarioError, match="planned for another version of the spacecraft model"):
+        load_plan(edited, "evolution", scenario=scenario)
+
+
 def test_the_saved_plan_keeps_its_store_hits(saved, tmp_path):
     _, plan, path = saved
     report = _broken_report(path, tmp_path, lambda e: e.update(store_hits=2))
