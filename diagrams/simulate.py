@@ -89,6 +89,7 @@ class SimulationResult:
     arm_captures: list[ArmCaptureRecord] = dataclasses.field(default_factory=list)
     arm_aborts: list[ArmAbortRecord] = dataclasses.field(default_factory=list)  # given-up grasps
     torque_limits: np.ndarray | None = None  # per arm joint [N m] (arm captures)
+    store_hits: int = 0  # of the solves, legs read from the leg store
 
     @property
     def sequence(self) -> list[int]:
@@ -158,6 +159,7 @@ def simulate_mission(
         planning_wall_s=planning_wall,
         simulation_wall_s=wall,
         solves=int(getattr(planner, "solves", 0)),
+        store_hits=int(getattr(getattr(planner, "cache", None), "store_hits", 0)),
         logs=logs,
         recording=recording,
         disturbance=sigma,

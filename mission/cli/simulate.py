@@ -170,7 +170,9 @@ def _print(result) -> None:
     print(
         f"replans {len(replans)}"
         + (f" ({failed} failed)" if failed else "")
-        + f"; trajectory solves {result.solves}; disturbance sigma {result.disturbance:g} N"
+        + f"; trajectory solves {result.solves}"
+        + (f" ({result.store_hits} from the leg store)" if result.store_hits else "")
+        + f"; disturbance sigma {result.disturbance:g} N"
     )
     for record in result.replans:
         outcome = (

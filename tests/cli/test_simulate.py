@@ -154,10 +154,13 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
     scenario_file = tmp_path / "one_task.yaml"
     scenario_file.write_text(ONE_TASK_YAML)
     paths = {capture: tmp_path / f"{capture}.json" for capture in ("arm", "pose")}
+    printed = []
     for capture, path in paths.items():
         argv = ["--scenario", str(scenario_file), "--capture", capture, "--report", str(path)]
         assert run_cli(argv) == 0
-        assert f"report: {path}" in capsys.readouterr().out
+        printed.append(capsys.readouterr().out)
+        assert f"report: {path}" in printed[-1]
+    assert "trajectory solves 1 (1 from the leg store)" in printed[1]  # the arm run's leg
     arm, pose = (json.loads(path.read_text()) for path in paths.values())
     assert set(arm) == {
         "scenario",
