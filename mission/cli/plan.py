@@ -27,6 +27,7 @@ from mission.reporting.files import (
 )
 from mission.scenario.loading import load_scenario
 from mission.scenario.planner_rules import ESTIMATES
+from mission.scenario.validation import validate
 from mission.wording import counted
 
 METHOD_CHOICES = (*METHODS, "all")
@@ -97,7 +98,10 @@ def _scenario_with_overrides(args):
         if v is not None
     }
     if changes:
-        scenario = scenario.replace(planner=dataclasses.replace(planner, **changes))
+        # a bad value is named by its flag, not as the scenario "(modified)"
+        flags = " ".join(f"--{key.replace('_', '-')} {value}" for key, value in changes.items())
+        scenario = dataclasses.replace(scenario, planner=dataclasses.replace(planner, **changes))
+        validate(scenario, source=flags)
     return scenario
 
 

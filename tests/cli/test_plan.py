@@ -88,10 +88,9 @@ def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
     result = run_mission("plan", "--scenario", "table1", "--max-solves", "0", cwd=tmp_path)
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
-    assert (
-        result.stderr.count("\n") == 1
-        and "planner.max_solves: must be an integer >= 1, got 0" in result.stderr
-    )
+    assert result.stderr == (
+        "mission: error: --max-solves 0: planner.max_solves: must be an integer >= 1, got 0\n"
+    )  # named by the flag the user gave
 
 
 def test_two_processes_write_bit_identical_reports_and_the_history(tmp_path, monkeypatch):
