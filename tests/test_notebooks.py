@@ -233,7 +233,7 @@ def check_own_spacecraft_results(text: str, notebook, scenario) -> None:
         assert int(legs) == tasks, f"{method} flies {legs} legs for {tasks} tasks"
         assert passed == "True" and float(metres) <= 1e-3 and float(radians) <= 1e-3, method
     header = find(
-        rf"^(\d+) layouts \(spatial, base {scenario.name}, (\d+) tasks, (\d+) obstacles\)",
+        rf"^(\d+) layouts? \(spatial, base {scenario.name}, (\d+) tasks?, (\d+) obstacles?\)",
         text,
         "the campaign's table",
     )

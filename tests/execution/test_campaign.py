@@ -174,7 +174,7 @@ def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_
     (layout,) = data["layouts"]
     assert data["campaign"]["vehicle"] == "spatial" and layout["name"].endswith("-spatial")
     assert all(result["success"] for result in layout["methods"].values())
-    assert format_summary(data).startswith("1 layouts (spatial, 2 tasks, 1 obstacles)")
+    assert format_summary(data).startswith("1 layout (spatial, 2 tasks, 1 obstacle)")
     planar = CampaignSpec(tasks=2, obstacles=1, count=1, seed=3, methods=spatial.methods)
     with pytest.raises(CampaignError, match="other settings"):
         run_campaign(planar, out)  # the same numbers on the other vehicle: another campaign
