@@ -63,6 +63,13 @@ class LegCache:
         self.store_hits = 0
         self.on_solve = None  # optional callback(leg) after each new leg (progress bars)
         self._problem = None  # leg-problem hash, for the executor's workers
+        if store is not None:
+            self._problem = problem_hash(scenario)
+            if store.problem != self._problem:  # its legs were solved under other bounds, ...
+                raise ValueError(
+                    f"store: a LegStore opened for another leg problem ({store.problem[:16]}), "
+                    f"not {scenario.name!r}'s ({self._problem[:16]}); open it with this scenario"
+                )
         self._candidates: list[tuple[tuple[bytes, int], LegResult]] = []  # successful legs
 
     @property

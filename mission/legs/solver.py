@@ -83,9 +83,24 @@ class TransferSolver:
         then the guesses of RETRY_VARIANTS, until one succeeds and passes the independent check
         or `scenario.solver.attempts` are spent. Never raises for an infeasible leg: the result
         has success = False and the solver's (or the check's) status.
+
+        Raises:
+            ValueError: x0 is not a finite state [q, v] of the vehicle, or the target not a
+                finite point of its position dimensions (Drake would abort the process).
         """
         x0 = np.asarray(x0, float)
         p_WT = np.asarray(target, float)
+        vehicle = self.vehicle
+        if x0.shape != (2 * vehicle.num_positions,) or not np.all(np.isfinite(x0)):
+            raise ValueError(
+                f"x0: expected a finite state [q, v] of {2 * vehicle.num_positions} numbers, "
+                f"got {x0.tolist()}"
+            )
+        if p_WT.shape != (vehicle.position_dims,) or not np.all(np.isfinite(p_WT)):
+            raise ValueError(
+                f"target: expected a finite point of {vehicle.position_dims} coordinates [m], "
+                f"got {p_WT.tolist()}"
+            )
         started = time.perf_counter()
         iterations, attempt, last = 0, 0, None
         for kind, guess in self._guesses(x0, p_WT, warm_start):

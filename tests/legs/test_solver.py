@@ -331,3 +331,20 @@ def test_building_a_leg_program_looks_up_no_module(scenario, transcription):
         sys.meta_path.remove(recorder)
     assert len(leg.prog.GetAllConstraints()) > 100  # the families are all there
     assert recorder.names == []
+
+
+@pytest.mark.parametrize(
+    "start, target, message",
+    [
+        ([math.nan] * 6, [0.5, 0.5], "x0: expected a finite state"),
+        (None, [math.nan, 0.0], "target: expected a finite point of 2 coordinates"),
+        (None, [0.5, 0.5, 0.5], "target: expected a finite point of 2 coordinates"),
+        ([0.0, 0.0], [0.5, 0.5], "x0: expected a finite state .q, v. of 6 numbers"),
+    ],
+)
+def test_a_start_or_target_that_is_no_state_or_point_is_a_value_error(
+    solver, start, target, message
+):
+    """Not a Drake assertion that aborts the process (SystemExit in a notebook)."""
+    with pytest.raises(ValueError, match=message):
+        solver.solve(solver.start_state() if start is None else start, target)

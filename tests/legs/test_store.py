@@ -169,6 +169,14 @@ def test_the_key_is_the_leg_problem_only(scenario):
     assert problem_hash(knots) != problem_hash(scenario)
 
 
+def test_a_store_opened_for_another_leg_problem_is_refused(scenario, tmp_path):
+    """A notebook's `LegStore(root, a)` handed to a planner of b would serve a's legs as b's."""
+    weaker = scenario.replace(bounds=dataclasses.replace(scenario.bounds, force=0.05))
+    with pytest.raises(ValueError, match="a LegStore opened for another leg problem"):
+        LegCache(weaker, store=LegStore(tmp_path, scenario))
+    LegCache(scenario.replace(name="renamed"), store=LegStore(tmp_path, scenario))  # same problem
+
+
 def test_an_edited_model_file_is_another_leg_problem(scenario, tmp_path):
     """A store kept for months must not serve the legs of a model file edited since: the key holds
     the file's content, not only its path."""
