@@ -46,6 +46,7 @@ the vehicle: command plus disturbance).
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
@@ -115,7 +116,10 @@ def check_simulation(scenario: Scenario) -> None:
 def disturbance_sigma(scenario: Scenario, disturbance: float | None) -> float:
     """The random force's sigma [N]: `disturbance`, or `scenario.simulation.disturbance` when
     None; raises ScenarioError unless it is finite and >= 0."""
-    sigma = scenario.simulation.disturbance if disturbance is None else float(disturbance)
+    sigma = scenario.simulation.disturbance if disturbance is None else disturbance
+    if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real):
+        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma!r}")
+    sigma = float(sigma) + 0.0  # -0.0 prints as 0
     if not (math.isfinite(sigma) and sigma >= 0):
         raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
     return sigma

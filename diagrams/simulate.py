@@ -42,6 +42,7 @@ from diagrams.supervisor import MissionStatus
 from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_text_atomic
+from mission.reporting.saved_plan import plan_difference
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
 from mission.vehicles.registry import make_vehicle
@@ -172,7 +173,19 @@ def simulate_mission(
 
 def _plan_once(scenario, method: str, progress: bool, planner, plan):
     """(planner, plan, wall time [s]): a new MissionPlanner only when none is given, a plan only
-    when none is given."""
+    when none is given. A given planner or plan must be of this scenario (ValueError)."""
+    if planner is not None:
+        difference = plan_difference(planner.scenario, scenario)
+        if difference is not None:
+            field, planned, given = difference
+            raise ValueError(
+                f"planner: made for another scenario ({planner.scenario.name!r}: {field} is "
+                f"{planned!r:.60} there, {given!r:.60} here)"
+            )
+    if plan is not None and sorted(plan.sequence) != sorted(scenario.task_ids):
+        raise ValueError(
+            f"plan: visits tasks {sorted(plan.sequence)}, the scenario has {scenario.task_ids}"
+        )
     started = time.perf_counter()
     if planner is None:
         planner = MissionPlanner(scenario, method=method, progress=progress)

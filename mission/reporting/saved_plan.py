@@ -50,7 +50,7 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
         )
     entry = methods[method]
     if scenario is not None:
-        difference = _first_difference(_plan_relevant(saved), _plan_relevant(scenario))
+        difference = plan_difference(saved, scenario)
         if difference is not None:
             field, planned, given = difference
             raise ScenarioError(
@@ -81,6 +81,13 @@ NOT_PLAN_IDENTITY = {
 }
 
 
+def plan_difference(planned: Scenario, given: Scenario):
+    """(field, planned's value, given's value) of the first field a plan depends on (tasks, start,
+    leg problem, reward, planner settings) where two scenarios differ; None when a plan of one
+    is a plan of the other."""
+    return _first_difference(_plan_relevant(planned), _plan_relevant(given))
+
+
 def _plan_relevant(scenario: Scenario) -> dict:
     """The scenario's plain data that a saved plan depends on: tasks, start, leg problem,
     reward and the planner's settings (not those of NOT_PLAN_IDENTITY)."""
@@ -102,12 +109,12 @@ def _first_difference(a, b, path: str = ""):
             if found is not None:
                 return found
         return None
-    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+    if isinstance(a, list) and isinstance(b, list):
         for i, (x, y) in enumerate(zip(a, b)):
             found = _first_difference(x, y, f"{path}[{i}]")
             if found is not None:
                 return found
-        return None
+        return None if len(a) == len(b) else (f"len({path})", len(a), len(b))
     return None if a == b else (path, a, b)
 
 

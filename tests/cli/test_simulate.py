@@ -13,7 +13,7 @@ from mission.errors import ScenarioError
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.reporting.report import make_report
-from mission.reporting.saved_plan import load_plan
+from mission.reporting.saved_plan import load_plan, plan_difference
 from mission.scenario.loading import load_scenario
 
 
@@ -208,3 +208,20 @@ def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):
     err = capsys.readouterr().err
     assert err.startswith("mission: error: ") and message in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_a_planner_or_plan_of_another_scenario_is_refused_naming_it(saved):
+    scenario, plan, _ = saved
+    other = load_scenario("table1")
+    with pytest.raises(ValueError, match=r"^plan: visits tasks \[3, 5\], the scenario has \["):
+        simulate_mission(other, plan=plan, capture="pose", progress=False)
+    planner = MissionPlanner(scenario, method="evolution", progress=False)
+    with pytest.raises(
+        ValueError, match=r"another scenario \('table1': tasks\[0\]\.id is 5 there, 1"
+    ):
+        simulate_mission(other, planner=planner, capture="pose", progress=False)
+    # a shorter list is named by its length when its common part is the same
+    assert plan_difference(other.replace(tasks=other.tasks[:3]), other) == ("len(tasks)", 3, 10)
+    for bad in ("x", True, -1.0):
+        with pytest.raises(ScenarioError, match="disturbance: must be a finite force >= 0"):
+            simulate_mission(scenario, plan=plan, planner=planner, disturbance=bad, progress=False)
