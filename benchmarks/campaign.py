@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.errors import MissionError
 from mission.execution.campaign import (
     METHOD_ORDER,
@@ -228,7 +228,7 @@ def main(argv=None) -> int:
     try:  # the overrides validated up front, with the scenario's one-line errors
         layout_scenario(spec, 0)
     except MissionError as error:
-        raise SystemExit(f"--set: {error}") from None
+        raise SystemExit(f"{'--set: ' if args.set else ''}{error}") from None
     print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
     data = run(spec, args)
     speedups = speedup(spec, args.speedup) if args.speedup else []
@@ -265,11 +265,13 @@ def planner_overrides(pairs: list[str], reference: str | None) -> dict:
     return {"planner": out} if out else {}
 
 
-def run(spec: CampaignSpec, args) -> dict:
+def run(spec: CampaignSpec, args, tensors: dict | None = None) -> dict:
     """The campaign (resumed from args.out); with args.reference, the methods other than the
-    tensor, and the tensor's plans read from the reference (`with_reference`)."""
+    tensor, and the tensor's plans read from the reference (`read_reference`, before anything
+    runs, unless `tensors` holds them already)."""
     reference = args.reference
     if reference:
+        tensors = read_reference(reference, spec) if tensors is None else tensors
         spec = dataclasses.replace(spec, methods=tuple(m for m in spec.methods if m != "tensor"))
     executor = make_executor(dask=args.dask) if args.dask else None
     try:
@@ -279,14 +281,15 @@ def run(spec: CampaignSpec, args) -> dict:
     finally:
         if executor is not None:
             executor.close()
-    return with_reference(data, reference) if reference else data
+    return with_reference(data, tensors) if reference else data
 
 
-def with_reference(data: dict, path: str) -> dict:
-    """`data`'s layouts with the exhaustive tensor's plan of each taken from the campaign JSON at
+def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
+    """The exhaustive tensor's plan of each layout of `spec`, by seed, from the campaign JSON at
     `path` (e.g. `mission campaign --methods tensor --store S --out PATH`: the tensor is the
     expensive reference, its wall is no target, and a leg store serves it as well as a cold run).
-    Exits with one line when the reference is another campaign's or lacks a layout."""
+    Exits with one line, before anything runs, when the reference is another campaign's or
+    lacks a layout."""
     try:
         ref = json.loads(Path(path).read_text(encoding="utf-8"))
         tensors, header = tensor_plans(ref), ref["campaign"]
@@ -294,15 +297,20 @@ def with_reference(data: dict, path: str) -> dict:
         raise SystemExit(
             f"--reference {path}: not a campaign with the tensor method ({error})"
         ) from None
-    mine = data["campaign"]
+    mine = spec.header()
     for key in ("vehicle", "tasks", "obstacles", "base"):  # no base on either: both None
         if header.get(key) != mine.get(key):
             raise SystemExit(
                 f"--reference {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}"
             )
-    missing = [lay["seed"] for lay in data["layouts"] if lay["seed"] not in tensors]
+    missing = [spec.seed + i for i in range(spec.count) if spec.seed + i not in tensors]
     if missing:
         raise SystemExit(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
+    return tensors
+
+
+def with_reference(data: dict, tensors: dict[int, dict]) -> dict:
+    """`data`'s layouts with the exhaustive tensor's plan of each from `tensors` (by seed)."""
     for lay in data["layouts"]:
         methods = {**lay["methods"], "tensor": tensors[lay["seed"]]}
         lay["methods"] = {m: methods[m] for m in METHOD_ORDER if m in methods}
@@ -310,4 +318,4 @@ def with_reference(data: dict, path: str) -> dict:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

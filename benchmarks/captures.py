@@ -38,7 +38,7 @@ import numpy as np
 from diagrams.sim_report import simulation_report
 from diagrams.simulate import simulate_mission
 from diagrams.supervisor import STATUS_FIELDS
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
 from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import GraspPlanner
@@ -284,4 +284,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

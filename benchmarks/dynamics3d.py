@@ -18,7 +18,8 @@ import time
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.common import positive_int
+from mission.cli.interrupts import run_script
 from mission.legs.check import TransferPlant
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
@@ -48,7 +49,7 @@ def plant_terms(plant, context, index, q, v):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--states", type=int, default=200)
+    parser.add_argument("--states", type=positive_int, default=200)
     args = parser.parse_args(argv)
     scenario = load_scenario("debris3d")
     vehicle = make_vehicle(scenario)
@@ -120,4 +121,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.legs.store import LegStore
 from mission.planning import local_search
 from mission.planning.planner import MissionPlanner
@@ -95,4 +95,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 from campaign import setting
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.execution.campaign import tensor_plans
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
@@ -293,4 +293,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(run_interruptibly(main))
+    raise SystemExit(run_script(main))

@@ -20,9 +20,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from campaign import load, report, run, speedup
+from campaign import load, read_reference, report, run, speedup
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.execution.campaign import CampaignSpec
 
 HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, tasks
@@ -53,6 +53,11 @@ def main(argv=None) -> int:
         )
         for vehicle in HELD_OUT
     }
+    references = {  # read before any campaign runs: a bad path is one line at once
+        vehicle: read_reference(path, spec)
+        for vehicle, spec in specs.items()
+        if spec.count >= 1 and (path := getattr(args, f"{vehicle}_reference"))
+    }
     Path(args.out_dir).mkdir(parents=True, exist_ok=True)
     for vehicle, spec in specs.items():
         if spec.count < 1:
@@ -65,7 +70,7 @@ def main(argv=None) -> int:
         )
         args.out = str(Path(args.out_dir) / f"{vehicle}.json")
         args.reference = getattr(args, f"{vehicle}_reference")
-        data = run(spec, args)
+        data = run(spec, args, references.get(vehicle))
         speedups = speedup(spec, args.speedup) if args.speedup else []
         print(f"finished {vehicle}, {load()}")
         report(data, vehicle, speedups)
@@ -73,4 +78,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import POSITION_WEIGHT, GraspPlanner
 from mission.vehicles.registry import make_vehicle
@@ -88,4 +88,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

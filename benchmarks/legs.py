@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.legs.cache import LegCache
 from mission.legs.check import LegChecker
 from mission.legs.solver import TransferSolver
@@ -123,11 +123,20 @@ def _parse(argv):
 
 
 def _key_value(text: str):
+    """`--solver KEY=VALUE`: a field of the solver block and a value of its type (argparse
+    prints a wrong one as one line)."""
     key, _, value = text.partition("=")
+    fields = [f.name for f in dataclasses.fields(Solver)]
+    if key not in fields:
+        raise argparse.ArgumentTypeError(f"{key!r} is no solver field ({', '.join(fields)})")
     kind = type(getattr(Solver(), key))
     if kind is bool:
         return key, value.lower() in ("1", "true", "yes")
-    return key, kind(value)
+    try:
+        return key, kind(value)
+    except ValueError:
+        wanted = {int: "an integer", float: "a number"}.get(kind, f"a {kind.__name__}")
+        raise argparse.ArgumentTypeError(f"{key}: expected {wanted}, got {value!r}") from None
 
 
 def run(scenario, args) -> dict:
@@ -367,4 +376,4 @@ def _record(key, leg, cpu) -> dict:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

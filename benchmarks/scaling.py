@@ -41,7 +41,7 @@ import time
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
@@ -374,4 +374,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

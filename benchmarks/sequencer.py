@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.common import positive_int
+from mission.cli.interrupts import run_script
 from mission.planning import local_search
 from mission.planning.chain_store import ChainStore
 from mission.planning.exact import dynamic_programming
@@ -68,9 +69,9 @@ def load() -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 50])
-    parser.add_argument("--generations", type=int, default=300)
-    parser.add_argument("--instances", type=int, default=100)
+    parser.add_argument("--sizes", type=positive_int, nargs="+", default=[10, 30, 50])
+    parser.add_argument("--generations", type=positive_int, default=300)
+    parser.add_argument("--instances", type=positive_int, default=100)
     args = parser.parse_args(argv)
     print(f"GA, population 100, up to {args.generations} generations, seed 0; CPU seconds")
     for tasks in args.sizes:
@@ -94,4 +95,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

@@ -33,7 +33,7 @@ import sys
 import time
 from pathlib import Path
 
-from mission.cli.interrupts import run_interruptibly
+from mission.cli.interrupts import run_script
 from mission.planning.exact import dynamic_programming
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
@@ -251,4 +251,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_interruptibly(main))
+    sys.exit(run_script(main))

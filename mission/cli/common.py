@@ -21,6 +21,17 @@ def fail(message: str):
     raise CliError(message)
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1 (argparse prints a bad one as one line)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
 def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
     """{--flag: path} of the arguments `names` that name an existing file (a built-in scenario's
     name is none): what an output must not overwrite (`ensure_distinct`)."""

@@ -95,6 +95,22 @@ def run_interruptibly(main, *args, on_error=None) -> int:
         return int(status or 0) if interrupted is None else report_interrupted(interrupted)
 
 
+def run_script(main, *args) -> int:
+    """A benchmark script's entry point: `run_interruptibly`, with a user error (a
+    `MissionError`: an unknown --scenario, a layout that cannot be drawn) as the one line
+    `<script>: error: ...` and status 2, as the `mission` command prints it."""
+    from mission.errors import MissionError
+
+    def user_error(error: BaseException) -> int | None:
+        if not isinstance(error, MissionError):
+            return None
+        message = " ".join(str(error).split())
+        print(f"{os.path.basename(sys.argv[0])}: error: {message}", file=sys.stderr)
+        return 2
+
+    return run_interruptibly(main, *args, on_error=user_error)
+
+
 def report_interrupted(status: int) -> int:
     """Closes the progress bars, prints the one line; returns `status`."""
     from mission.reporting.progress import close_bars
