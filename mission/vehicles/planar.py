@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
+from mission.errors import ScenarioError
 from mission.scenario.types import Scenario
 from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.base_coordinates import joints_between
@@ -118,11 +119,18 @@ class PlanarVehicle(Vehicle):
             arm_izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
         body_mass = self.mass - arm_mass
         if body_mass <= 0:
-            raise ValueError(f"spacecraft.mass {self.mass} kg is not above the arm's {arm_mass} kg")
+            raise ScenarioError(
+                f"spacecraft.mass: {self.mass} kg is not above the {arm_mass:.4g} kg of the arm "
+                f"of {self.model.name} (the composite's mass, base and stowed arm)"
+            )
         p_BBcm = np.array([*(-arm_moment / body_mass), 0.0])
         izz_cm = self.inertia - arm_izz - body_mass * float(p_BBcm @ p_BBcm)
         if izz_cm <= 0:
-            raise ValueError(f"spacecraft.inertia {self.inertia} kg m^2 is below the arm's share")
+            least = arm_izz + body_mass * float(p_BBcm @ p_BBcm)
+            raise ScenarioError(
+                f"spacecraft.inertia: {self.inertia} kg m^2 is not above the {least:.4g} kg m^2 "
+                f"that the stowed arm of {self.model.name} takes (the composite's Izz)"
+            )
         old = body.default_rotational_inertia().CopyToFullMatrix3()
         ixx, iyy = max(old[0, 0], izz_cm / 2), max(old[1, 1], izz_cm / 2)
         unit = UnitInertia(ixx / body_mass, iyy / body_mass, izz_cm / body_mass)

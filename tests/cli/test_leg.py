@@ -144,3 +144,17 @@ def test_subcommands_run_from_their_modules_and_user_errors_are_one_line(monkeyp
     assert calls == ["tensor"]
     assert cli.main(["simulate"]) == 2
     assert capsys.readouterr().err == "mission: error: --record: cannot write there\n"
+
+
+@pytest.mark.parametrize(
+    "spacecraft, field",
+    [("{inertia: 0.001}", "spacecraft.inertia: 0.001 kg m^2 is not above"),
+     ("{mass: 0.01}", "spacecraft.mass: 0.01 kg is not above the 0.32 kg of the arm")],
+)  # fmt: skip
+def test_a_composite_lighter_than_its_arm_is_one_line(tmp_path, spacecraft, field):
+    (tmp_path / "lite.yaml").write_text(
+        "name: lite\nvehicle: planar\nstart: {position: [-1.80, 0.00], attitude: 0.0}\n"
+        f"tasks:\n  - {{id: 1, position: [1.11, 0.65]}}\nspacecraft: {spacecraft}\n"
+    )
+    completed = run_mission("leg", "--scenario", "lite.yaml", "--chain", "1", cwd=tmp_path)
+    assert_user_error(completed, field)
