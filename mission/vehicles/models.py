@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import sys
+import urllib.parse
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -103,9 +104,54 @@ def model_file(reference: str, packages: Mapping[str, str]) -> Path:
         raise ScenarioError(
             f"spacecraft.model: {reference} is neither an SDF (.sdf) nor a URDF (.urdf) file"
         )
+    if path.is_dir():
+        raise ScenarioError(f"spacecraft.model: {path} is a folder, not an SDF or URDF file")
     if not path.is_file():
         raise ScenarioError(f"spacecraft.model: no such file {path}")
     return path
+
+
+def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
+    """Every file the model names (SDF <uri>, URDF filename=: its meshes) exists. Drake reads them
+    only when it builds a scene (the simulation's), so a missing mesh would otherwise pass the
+    load and the planning and stop `mission simulate` at its start.
+
+    Raises:
+        ScenarioError: naming `spacecraft.model`, the reference and what is missing.
+    """
+    import xml.etree.ElementTree as ElementTree
+
+    path = model_file(reference, packages)
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, UnicodeDecodeError):
+        return  # not XML: the model's inspection says so, as Drake's parser reports it
+    folders = {PACKAGE_NAME: str(models_dir()), **packages}
+    for element in root.iter():
+        names = [element.get("filename")] + ([element.text] if element.tag == "uri" else [])
+        for name in (n.strip() for n in names if n and n.strip()):
+            target = _referenced_path(name, path, folders)
+            if target is not None and not target.exists():
+                raise ScenarioError(
+                    f"spacecraft.model: {path.name} refers to {name}, and there is no {target}"
+                )
+
+
+def _referenced_path(name: str, model: Path, folders: Mapping[str, str]) -> Path | None:
+    """The file a reference inside a model names; None for a scheme Drake resolves itself."""
+    if name.startswith(PACKAGE_SCHEME):
+        package, _, inner = name[len(PACKAGE_SCHEME) :].partition("/")
+        if package not in folders:
+            raise ScenarioError(
+                f"spacecraft.model: {model.name} refers to {name}, a package that "
+                f"spacecraft.packages does not give (known: {', '.join(sorted(folders))})"
+            )
+        return Path(folders[package]) / inner
+    if name.startswith("file://"):
+        return Path(urllib.parse.unquote(urllib.parse.urlparse(name).path))
+    if "://" in name:
+        return None  # model:// and the like
+    return model.parent / name
 
 
 def check_packages(packages: Mapping[str, str]) -> None:

@@ -124,6 +124,31 @@ CASES = {
         "names the package 'nowhere'",
         False,
     ),
+    "mesh file missing": (
+        edited(
+            '<visual name="hull"><geometry><box size="0.3 0.3 0.3"/></geometry></visual>',
+            '<visual name="hull"><geometry><mesh filename="meshes/hull.obj"/></geometry></visual>',
+        ),
+        "spacecraft.model",
+        "probe.urdf refers to meshes/hull.obj, and there is no",
+        True,
+    ),
+    "mesh in an unknown package": (
+        edited(
+            '<visual name="hull"><geometry><box size="0.3 0.3 0.3"/></geometry></visual>',
+            '<visual name="hull"><geometry><mesh filename="package://nopkg/h.obj"/></geometry>'
+            "</visual>",
+        ),
+        "spacecraft.model",
+        "refers to package://nopkg/h.obj, a package that spacecraft.packages does not give",
+        True,
+    ),
+    "model a folder": (
+        lambda folder: (folder / "probe.urdf").mkdir() or spatial_scenario("probe.urdf"),
+        "spacecraft.model",
+        "is a folder, not an SDF or URDF file",
+        True,
+    ),
     "package folder missing": (
         probe(packages={"vendor": "no_such_folder"}),
         "spacecraft.packages.vendor",
