@@ -139,6 +139,11 @@ class BaseCoordinates(abc.ABC):
                     f"their frames must be aligned with the world's, at its origin"
                 )
 
+    def check_arm(self, plant, context, arm, model: str) -> None:
+        """Raises ScenarioError unless the arm joints `arm` (revolute) move as the vehicle's
+        motion allows; any arm does on a base that moves in every direction."""
+        del plant, context, arm, model  # no rule for such a base
+
     @abc.abstractmethod
     def position_indices(self, plant, names) -> np.ndarray:
         """q's indices in the plant's positions."""
@@ -179,6 +184,19 @@ class PlanarBase(BaseCoordinates):
         if joints[0].type_name() != "planar" or any(j.type_name() != "weld" for j in joints[1:]):
             raise self._unexpected(base, model, joints)
         return (joints[0].name(),)
+
+    def check_arm(self, plant, context, arm, model: str) -> None:
+        """Each arm joint turns about the plane's normal z: an arm that leaves the plane could
+        never reach a task in it (the arm's captures would all miss)."""
+        for i, joint in enumerate(arm):
+            R_WF = joint.frame_on_parent().CalcRotationMatrixInWorld(context).matrix()
+            axis = R_WF @ np.asarray(joint.revolute_axis(), float)
+            if abs(abs(axis[2]) - 1.0) > 1e-9:
+                raise ScenarioError(
+                    f"spacecraft.arm_joints[{i}]: '{joint.name()}' of {model} turns about "
+                    f"{np.round(axis, 3).tolist()} in the world; the planar vehicle's arm joints "
+                    f"must turn about z, in the plane"
+                )
 
     def position_indices(self, plant, names) -> np.ndarray:
         return plant.GetJointByName(names[0]).position_start() + np.arange(3)

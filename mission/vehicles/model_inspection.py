@@ -70,6 +70,7 @@ def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
     _check_arm_chain(plant, base, tool, spec)
     _check_other_joints(plant, loaded, spec)
     arm = [plant.GetJointByName(name, loaded.instance) for name in spec.arm_joints]
+    BASES[spec.vehicle].check_arm(plant, context, arm, spec.name)
     limits = tuple(
         (float(j.position_lower_limits()[0]), float(j.position_upper_limits()[0])) for j in arm
     )

@@ -91,6 +91,13 @@ def planar_revolute_base(folder):
     return planar_scenario()
 
 
+def planar_arm_out_of_the_plane(folder):
+    joint_b = "<parent>link_a</parent><child>link_b</child>\n      <axis><xyz>0 0 1</xyz>"
+    assert joint_b in PROBE_SDF
+    write_model(folder, "probe.sdf", PROBE_SDF.replace(joint_b, joint_b.replace("0 0 1", "0 1 0")))
+    return planar_scenario()
+
+
 def two_models(folder):
     body = PROBE_SDF.split('<sdf version="1.9">')[1].split("</sdf>")[0]
     world = f'<?xml version="1.0"?><sdf version="1.9"><world name="w">{body}{body.replace("planar_probe", "second")}</world></sdf>'
@@ -123,6 +130,12 @@ CASES = {
         "spacecraft.model",
         "names the package 'nowhere'",
         False,
+    ),
+    "planar arm joint out of the plane": (
+        planar_arm_out_of_the_plane,
+        "spacecraft.arm_joints[1]",
+        "in the world; the planar vehicle's arm joints must turn about z",
+        True,
     ),
     "mesh file missing": (
         edited(
