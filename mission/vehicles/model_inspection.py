@@ -132,6 +132,13 @@ def _check_other_joints(plant, loaded, spec: ModelSpec) -> None:
     for index in plant.GetJointIndices(loaded.instance):
         joint = plant.get_joint(index)
         if joint.num_positions() > 0 and joint.name() not in known:
+            if joint.parent_body().index() == plant.world_body().index():
+                # a second root link: Drake gives it a floating joint of its name at Finalize
+                raise ScenarioError(
+                    f"spacecraft.model: the link '{joint.child_body().name()}' of {spec.name} "
+                    f"floats free beside the base '{spec.base_body}' (a second root link, or a "
+                    f"joint from the world); fix it to the base with a fixed joint"
+                )
             raise ScenarioError(
                 f"spacecraft.arm_joints: the {joint.type_name()} joint '{joint.name()}' of "
                 f"{spec.name} is neither a base nor an arm joint; make it fixed"

@@ -137,6 +137,15 @@ CASES = {
         "in the world; the planar vehicle's arm joints must turn about z",
         True,
     ),
+    "a second root link": (
+        with_tail(
+            '<link name="stray"><inertial><mass value="0.1"/><inertia ixx="1e-5" iyy="1e-5" '
+            'izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        ),
+        "spacecraft.model",
+        "the link 'stray' of probe.urdf floats free beside the base 'hub' (a second root link",
+        True,
+    ),  # fmt: skip
     "mesh file missing": (
         edited(
             '<visual name="hull"><geometry><box size="0.3 0.3 0.3"/></geometry></visual>',
