@@ -69,6 +69,10 @@ class MissionPlan:
         return all(leg.success for leg in self.legs)
 
 
+def _is_count(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
 class MissionPlanner:
     """Plans a scenario's mission with one method; `replan` re-plans from any state (closed loop).
 
@@ -101,10 +105,12 @@ class MissionPlanner:
         self.scenario = scenario
         self.method = method
         self.order = order if order is not None else scenario.planner.order
-        if not 1 <= self.order <= len(scenario.tasks):
-            raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order}")
+        if not _is_count(self.order) or not 1 <= self.order <= len(scenario.tasks):
+            raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order!r}")
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
+        if not _is_count(self.workers) or self.workers < 1:
+            raise ValueError(f"workers: must be an integer >= 1, got {self.workers!r}")
         self._own_executor = None  # a pool made here is shut down after each plan
         if cache is None and executor is None and self.workers > 1:
             executor = self._own_executor = PoolExecutor(self.workers)
@@ -139,8 +145,18 @@ class MissionPlanner:
         already done are flown, only the state they led to matters).
 
         Every leg already solved from the same state to the same target is reused.
+
+        Raises:
+            ValueError: `remaining` is empty, repeats a task or names one the scenario lacks.
         """
-        return self._run(start_state=np.asarray(state, float), task_ids=list(remaining))
+        remaining = list(remaining)
+        known = set(self.scenario.task_ids)
+        if not remaining or len(set(remaining)) != len(remaining) or not set(remaining) <= known:
+            raise ValueError(
+                f"remaining: expected distinct task ids of the scenario ({sorted(known)}), "
+                f"got {remaining}"
+            )
+        return self._run(start_state=np.asarray(state, float), task_ids=remaining)
 
     # --- the three methods -------------------------------------------------------------------
     def _run(self, *, start_state, task_ids) -> MissionPlan:

@@ -250,3 +250,25 @@ def test_report_has_the_documented_shape():
             assert leg["t"][0] == 0.0
             assert all(len(row) == 3 for row in leg["q"] + leg["v"] + leg["u"])
     assert 0 < report["comparison"]["evolution_solves_fraction"] < 1
+
+
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        ({"order": "2"}, r"order: must be in \[1, 10\], got '2'"),
+        ({"order": 11}, r"order: must be in \[1, 10\], got 11"),
+        ({"workers": 0}, "workers: must be an integer >= 1, got 0"),
+        ({"method": "foo"}, "method: unknown 'foo'"),
+    ],
+)
+def test_a_planner_with_a_bad_argument_is_refused_naming_it(arguments, message):
+    with pytest.raises(ValueError, match=message):
+        MissionPlanner(load_scenario("table1"), progress=False, **arguments)
+
+
+@pytest.mark.parametrize("remaining", [[1, 1], [], [99]])
+def test_a_replan_of_tasks_that_are_not_the_scenario_s_is_refused(remaining):
+    planner = MissionPlanner(load_scenario("table1"), method="nontensor", progress=False)
+    with pytest.raises(ValueError, match="remaining: expected distinct task ids of the scenario"):
+        planner.replan(planner.cache.solver.start_state(), remaining)
+    assert planner.cache.solves == 0  # refused before any leg
