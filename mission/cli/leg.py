@@ -16,6 +16,7 @@ from mission.cli.common import (
 )
 from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
+from mission.vehicles.models import model_digest
 
 # --- mission leg ---------------------------------------------------------------------------------
 LEG_COLUMNS = (  # (heading, width, format)
@@ -75,7 +76,14 @@ def run(args: argparse.Namespace) -> int:
             f"{cache.solves - cache.store_hits} solved"
         )
     if args.json:
-        data = {"scenario": scenario.to_dict(), "chain": chain, "legs": legs}
+        craft = scenario.spacecraft
+        digest = model_digest(craft.model, dict(craft.packages))  # what a re-check needs unchanged
+        data = {
+            "scenario": scenario.to_dict(),
+            "model_sha256": digest,
+            "chain": chain,
+            "legs": legs,
+        }
         path = write_json_atomic(args.json, data)
         print(f"wrote {path}")
     return 0 if len(legs) == len(chain) and all(leg["success"] for leg in legs) else 1

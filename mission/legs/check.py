@@ -189,9 +189,21 @@ class LegChecker:
 
     def check(self, leg: dict, start_state, target) -> LegCheck:
         """The figures and violated requirements of a leg record (t, q, v, u, toa, cost, reward)
-        flown from `start_state` to the capture of `target` (p_WT)."""
+        flown from `start_state` ([q, v] of the base, e.g. the record's first knot) to the
+        capture of `target` (p_WT [m], the task's position).
+
+        Raises:
+            ValueError: the start state or the target is not of the vehicle's size.
+        """
         t, q, v, u = (np.asarray(leg[key], float) for key in ("t", "q", "v", "u"))
         start, target = np.asarray(start_state, float), np.asarray(target, float)
+        n, d = self.plant.n, self.plant.dims
+        if start.shape != (2 * n,):
+            raise ValueError(f"start_state: expected [q, v] of {2 * n} numbers, got {start.shape}")
+        if target.shape != (d,):
+            raise ValueError(
+                f"target: expected the task's position, {d} coordinates [m], got {target.tolist()}"
+            )
         samples, times, states, rates = integrate_foh(self.plant.derivatives, t, start, u)
         failures: list[str] = []
         errors = self._dynamics(samples, q, v, start, failures)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import subprocess
@@ -13,7 +14,9 @@ import yaml
 
 from mission.cli import common
 from mission.cli import main as cli
+from mission.legs.check import check_leg
 from mission.scenario.loading import load_scenario
+from mission.vehicles.models import MODELS_DIR
 from tests.cli_helpers import run_mission  # noqa: E402
 
 LEG_KEYS = {
@@ -83,6 +86,21 @@ def test_leg_json_has_the_issue_shape(solved_leg):
     R, alpha = scenario.reward.R, scenario.reward.alpha
     assert leg["reward"] == pytest.approx(R * math.exp(-alpha * leg["toa"]))
     assert not list(path.parent.glob(".*.tmp")), "the temporary file was left behind"
+    model = MODELS_DIR / "planar_spacecraft.sdf"
+    assert data["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+
+
+def test_the_json_alone_rechecks_its_leg_and_a_wrong_argument_is_named(solved_leg):
+    _, path = solved_leg
+    data = json.loads(path.read_text())
+    (leg,) = data["legs"]
+    start = [*leg["q"][0], *leg["v"][0]]
+    target = load_scenario("table1").task(5).position
+    assert check_leg(data["scenario"], leg, start, target) == []
+    with pytest.raises(ValueError, match="target: expected the task's position, 2 coordinates"):
+        check_leg(data["scenario"], leg, start, 5)
+    with pytest.raises(ValueError, match=r"start_state: expected \[q, v\] of 6 numbers"):
+        check_leg(data["scenario"], leg, leg["q"][0], target)
 
 
 def test_unknown_task_id_exits_2_with_one_line(tmp_path):
