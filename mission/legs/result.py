@@ -94,7 +94,7 @@ class LegResult:
         success, status = data["success"], data["status"]
         if not isinstance(success, bool) or not isinstance(status, str):
             raise TypeError("success must be a bool and status a string")
-        toa = _finite_number(data, "toa")
+        toa = number_field(data, "toa")
         if abs(toa - t[-1]) > TOA_TOLERANCE * max(1.0, t[-1]):
             raise ValueError(f"toa {toa} is not the last knot's time {t[-1]}")
         check = data.get("check", {})
@@ -103,17 +103,17 @@ class LegResult:
         return cls(
             success=success,
             status=status,
-            iterations=_count(data, "iterations"),
+            iterations=count_field(data, "iterations"),
             toa=toa,
-            cost=_finite_number(data, "cost"),
-            reward=_finite_number(data, "reward", 0.0),
+            cost=number_field(data, "cost"),
+            reward=number_field(data, "reward", 0.0),
             t=t,
             **arrays,
-            wall_s=_finite_number(data, "wall_s"),
-            attempts=_count(data, "attempts", 1),
+            wall_s=number_field(data, "wall_s"),
+            attempts=count_field(data, "attempts", 1),
             target=np.asarray(target, dtype=float),
             guess=str(data.get("guess", "cold")),
-            refinements=_count(data, "refinements", 0),
+            refinements=count_field(data, "refinements", 0),
             check=check,
         )
 
@@ -121,7 +121,8 @@ class LegResult:
 _MISSING = object()
 
 
-def _finite_number(data: dict, name: str, default=_MISSING) -> float:
+def number_field(data: dict, name: str, default=_MISSING) -> float:
+    """data[name], a finite number (int or float, not a bool), or `default` when missing."""
     value = data[name] if default is _MISSING else data.get(name, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"{name} must be a number, got {type(value).__name__}")
@@ -131,7 +132,8 @@ def _finite_number(data: dict, name: str, default=_MISSING) -> float:
     return number
 
 
-def _count(data: dict, name: str, default=_MISSING) -> int:
+def count_field(data: dict, name: str, default=_MISSING) -> int:
+    """data[name], an integer >= 0 (not a bool), or `default` when missing."""
     value = data[name] if default is _MISSING else data.get(name, default)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise TypeError(f"{name} must be an integer >= 0, got {value!r:.40}")

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from mission.errors import ScenarioError
-from mission.legs.result import LegResult
+from mission.legs.result import LegResult, count_field, number_field
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
 from mission.vehicles.models import model_digest
@@ -137,7 +137,10 @@ def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:
 def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:
     """Leg j of a saved plan, for its target; errors name the leg."""
     if not isinstance(leg, dict) or not _is_id(leg.get("to")) or leg["to"] not in scenario.task_ids:
-        raise ValueError(f"legs[{j}]: expected a leg to one of the scenario's task ids")
+        got = leg.get("to") if isinstance(leg, dict) else leg
+        raise ValueError(
+            f"legs[{j}]: expected a leg to one of the scenario's task ids, got {got!r:.40}"
+        )
     try:
         return LegResult.from_dict(leg, scenario.task(leg["to"]).position)
     except KeyError as error:
@@ -156,6 +159,9 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
         raise ValueError(f"sequence: expected a list of task ids, got {_short(sequence)}")
     if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
         raise ValueError("its sequence and legs do not visit every task of the scenario once")
+    flown = [leg["to"] for leg in entry["legs"]]
+    if flown != sequence:
+        raise ValueError(f"its legs fly to {flown}, its sequence is {sequence}")
     vehicle = make_vehicle(scenario)
     state = vehicle.rest_state(scenario.start.position, scenario.start.attitude)
     for j, leg in enumerate(legs):
@@ -169,14 +175,14 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
         state = leg.arrival_state
     return MissionPlan(
         method=method,
-        order=int(entry["order"]),
+        order=count_field(entry, "order"),
         sequence=sequence,
         legs=legs,
-        predicted_reward=float(entry["predicted_reward"]),
-        fine_reward=float(entry["fine_reward"]),
+        predicted_reward=number_field(entry, "predicted_reward"),
+        fine_reward=number_field(entry, "fine_reward"),
         predicted_states=[leg.arrival_state for leg in legs],
-        solves=int(entry["solves"]),
-        store_hits=int(entry.get("store_hits", 0)),
-        iterations=int(entry["iterations"]),
-        wall_s=float(entry["wall_s"]),
+        solves=count_field(entry, "solves"),
+        store_hits=count_field(entry, "store_hits", 0),
+        iterations=count_field(entry, "iterations"),
+        wall_s=number_field(entry, "wall_s"),
     )

@@ -75,6 +75,8 @@ def _broken_report(path, tmp_path, edit):
             r"legs\[0\]: q has 2 columns, the planar vehicle's coordinates 3",
         ),
         (lambda e: e.pop("solves"), "no field 'solves'"),
+        (lambda e: e.update(solves="a"), "solves must be an integer >= 0, got 'a'"),
+        (lambda e: e["legs"].reverse(), r"legs fly to \[3, 5\], its sequence is \[5, 3\]"),
     ],
 )
 def test_a_broken_saved_plan_is_one_line_naming_the_leg_and_field(saved, tmp_path, edit, message):
