@@ -112,9 +112,11 @@ def model_file(reference: str, packages: Mapping[str, str]) -> Path:
 
 
 def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
-    """Every file the model names (SDF <uri>, URDF filename=: its meshes) exists. Drake reads them
-    only when it builds a scene (the simulation's), so a missing mesh would otherwise pass the
-    load and the planning and stop `mission simulate` at its start.
+    """Every mesh file the model names (URDF <mesh filename=...>, SDF <mesh><uri>) exists. Drake
+    reads them only when it builds a scene (the simulation's), so a missing mesh would otherwise
+    pass the load and the planning and stop `mission simulate` at its start. Other references
+    (a plugin's library, a material script) and packages that Drake's own package map resolves
+    (drake, drake_models) are left to Drake.
 
     Raises:
         ScenarioError: naming `spacecraft.model`, the reference and what is missing.
@@ -127,8 +129,8 @@ def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
     except (ElementTree.ParseError, UnicodeDecodeError):
         return  # not XML: the model's inspection says so, as Drake's parser reports it
     folders = {PACKAGE_NAME: str(models_dir()), **packages}
-    for element in root.iter():
-        names = [element.get("filename")] + ([element.text] if element.tag == "uri" else [])
+    for mesh in root.iter("mesh"):
+        names = [mesh.get("filename")] + [uri.text for uri in mesh.findall("uri")]
         for name in (n.strip() for n in names if n and n.strip()):
             target = _referenced_path(name, path, folders)
             if target is not None and not target.exists():
@@ -137,10 +139,18 @@ def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
                 )
 
 
+def _drake_knows(package: str) -> bool:
+    from pydrake.multibody.parsing import PackageMap  # local: finding files needs no pydrake
+
+    return PackageMap().Contains(package)
+
+
 def _referenced_path(name: str, model: Path, folders: Mapping[str, str]) -> Path | None:
     """The file a reference inside a model names; None for a scheme Drake resolves itself."""
     if name.startswith(PACKAGE_SCHEME):
         package, _, inner = name[len(PACKAGE_SCHEME) :].partition("/")
+        if package not in folders and _drake_knows(package):
+            return None
         if package not in folders:
             raise ScenarioError(
                 f"spacecraft.model: {model.name} refers to {name}, a package that "

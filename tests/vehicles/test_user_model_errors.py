@@ -341,6 +341,20 @@ def test_a_bad_part_is_one_line_naming_the_field_and_the_model(tmp_path, case):
         assert re.search(r"(probe|offset)\.(urdf|sdf|xml)", message), message
 
 
+def test_references_drake_resolves_itself_are_left_to_it(tmp_path):
+    """A plugin's library and a package of Drake's own map are no meshes this check resolves."""
+    text = PROBE_URDF.replace(
+        "</robot>",
+        '<gazebo><plugin name="p" filename="libnowhere.so"/></gazebo>\n'
+        '<link name="badge"><visual><geometry>'
+        '<mesh filename="package://drake_models/no/such.obj"/></geometry></visual></link>\n'
+        '<joint name="badge_fix" type="fixed"><parent link="hub"/><child link="badge"/></joint>\n'
+        "</robot>",
+    )
+    write_model(tmp_path, "probe.urdf", text)
+    load_scenario(write_scenario(tmp_path, spatial_scenario()))
+
+
 def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
     text = PROBE_URDF.replace('name="yaw" type="revolute"', 'name="yaw" type="fixed"')
     write_model(tmp_path, "probe.urdf", text)
