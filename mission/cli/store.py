@@ -14,6 +14,7 @@ import sys
 
 from mission.cli.common import add_store_path_argument, fail
 from mission.legs.store import default_store_path
+from mission.wording import counted
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
@@ -107,6 +108,10 @@ def _info(store, scenarios: list[str]) -> int:
     return 0
 
 
+def entries(n: int) -> str:
+    return counted(n, "entry", "entries")
+
+
 def _prune(store, args) -> int:
     from mission.legs.store_upkeep import age_days, human_bytes, prune
 
@@ -124,17 +129,21 @@ def _prune(store, args) -> int:
     removed = result.removed
     verb = "would remove" if args.dry_run else "removed"
     for problem in removed:
-        print(f"{verb} {problem.path} ({problem.entries} entries, {human_bytes(problem.bytes)})")
+        print(f"{verb} {problem.path} ({entries(problem.entries)}, {human_bytes(problem.bytes)})")
     for path in result.temporaries:
         print(f"{verb} {path} (a stale temporary file)")
     kept = [p for p in store.problems if p.name in keep]
     print(
-        f"{verb} {len(removed)} leg problems ({sum(p.entries for p in removed)} entries, "
-        f"{human_bytes(sum(p.bytes for p in removed))}) and {len(result.temporaries)} stale "
-        f"temporary files; kept {len(kept)} ({sum(p.entries for p in kept)} entries)"
+        f"{verb} {counted(removed, 'leg problem')} ({entries(sum(p.entries for p in removed))}, "
+        f"{human_bytes(sum(p.bytes for p in removed))}) and "
+        f"{counted(result.temporaries, 'stale temporary file')}; kept {len(kept)} "
+        f"({entries(sum(p.entries for p in kept))})"
     )
     for path in result.left:
-        print(f"left {path}: it holds files that are not the store's (`mission store info`)")
+        print(
+            f"{'would leave' if args.dry_run else 'left'} {path}: it holds files that are not "
+            f"the store's (`mission store info` lists them)"
+        )
     for path, reason in result.failed:
         print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)
     stored = {p.name for p in store.problems}

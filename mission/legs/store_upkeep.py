@@ -4,8 +4,9 @@ A store (mission/legs/store.py) has one folder per leg problem, named by the fir
 of the problem's hash, holding entries `<2 hex>/<64 hex>.json`. A scenario whose solver block,
 obstacles or model file changed, a random layout of a campaign, an entry format of an older
 version of this project: each is another problem, and its folder stays until it is removed. This
-module reads the folders (`survey`) and removes whole problem folders that none of the scenarios
-a user keeps would read (`prune`), together with the temporary files a killed writer left behind.
+module reads the folders (`survey`) and removes the entries of the problem folders that none of
+the scenarios a user keeps would read, and then the folders themselves when nothing else is in
+them (`prune`), together with the temporary files a killed writer left behind.
 
 Only what the store's layout names is touched: folders of 16 hex digits, their 2-hex subfolders,
 entry files and writers' temporary files. Anything else under the store's root is reported and
@@ -110,7 +111,7 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
 class PruneResult:
     """What a prune removed (or, dry, would remove): the problem folders and the stale temporary
     files of the folders kept; what it could not remove, with why; and the removed problems'
-    folders left in place because they hold files that are not the store's."""
+    folders that stay because they hold files that are not the store's (`StoreSurvey.foreign`)."""
 
     removed: list[ProblemFolder]
     temporaries: list[Path] = field(default_factory=list)
@@ -124,9 +125,11 @@ def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> Prune
     removed bucket by bucket and the folder last, so an interrupted prune leaves a store whose
     remaining entries are whole; a path that cannot be removed (a concurrent writer's new file,
     permissions) is reported in `failed` and the prune goes on."""
+    removed = [p for p in store.problems if p.name not in keep]
     result = PruneResult(
-        [p for p in store.problems if p.name not in keep],
+        removed,
         [path for p in store.problems if p.name in keep for path in p.temporaries],
+        left=[p.path for p in removed if any(p.path in f.parents for f in store.foreign)],
     )
     if dry_run:
         return result
@@ -138,8 +141,6 @@ def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> Prune
                         _unlink(path, result)
                 _remove_if_empty(bucket)
         _remove_if_empty(problem.path)
-        if problem.path.exists():
-            result.left.append(problem.path)
     for path in result.temporaries:
         _unlink(path, result)
     return result

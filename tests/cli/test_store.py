@@ -56,15 +56,15 @@ def test_prune_keeps_the_named_scenarios_legs_and_removes_the_rest(tmp_path):
         "store", "prune", "--store", str(store), "--keep", "table1", "--dry-run", cwd=tmp_path
     )
     assert dry.returncode == 0, dry.stderr
-    assert f"would remove {store / OLD_PROBLEM} (1 entries, 1.0 kB)" in dry.stdout
+    assert f"would remove {store / OLD_PROBLEM} (1 entry, 1.0 kB)" in dry.stdout
     assert f"would remove {stale} (a stale temporary file)" in dry.stdout
     assert all(p.exists() for p in (entry, old, stale, fresh, note))
 
     pruned = run_mission("store", "prune", "--store", str(store), "--keep", "table1", cwd=tmp_path)
     assert pruned.returncode == 0, pruned.stderr
     assert (
-        "removed 1 leg problems (1 entries, 1.0 kB) and 1 stale temporary files; kept 1 "
-        "(1 entries)" in pruned.stdout
+        "removed 1 leg problem (1 entry, 1.0 kB) and 1 stale temporary file; kept 1 "
+        "(1 entry)" in pruned.stdout
     )
     assert not (store / OLD_PROBLEM).exists() and not stale.exists()
     assert entry.exists() and fresh.exists() and note.exists()  # a writer may still rename it
@@ -90,7 +90,7 @@ def test_keep_given_twice_keeps_both_scenarios(tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     assert pruned.returncode == 0, pruned.stderr
-    assert "removed 1 leg problems" in pruned.stdout and "kept 2 (2 entries)" in pruned.stdout
+    assert "removed 1 leg problem " in pruned.stdout and "kept 2 (2 entries)" in pruned.stdout
     assert entry.exists() and not old.exists()
 
 

@@ -39,7 +39,7 @@ def test_a_path_that_cannot_be_removed_is_reported_and_the_prune_goes_on(tmp_pat
     result = upkeep.prune(upkeep.survey(tmp_path), {KEPT})
     assert sorted(p.name for p in result.removed) == [OLD, STUCK]
     assert result.failed == [(stuck, "Permission denied")]
-    assert result.left == [stuck.parent.parent]
+    assert result.left == []  # a failure, not a file of the user's
     assert kept.exists() and not old.parent.parent.exists() and stuck.exists()
 
 
@@ -53,6 +53,7 @@ def test_a_prune_removes_only_the_stores_own_files(tmp_path):
     other.mkdir(parents=True)
     store = upkeep.survey(tmp_path)
     assert sorted(store.foreign) == sorted([note, other])
+    assert upkeep.prune(store, set(), dry_run=True).left == [tmp_path / OLD, tmp_path / STUCK]
     result = upkeep.prune(store, set())
     assert not entry.exists() and note.exists() and other.exists()
     assert sorted(result.left) == sorted([tmp_path / OLD, tmp_path / STUCK]) and not result.failed
