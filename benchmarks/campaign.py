@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mission.cli.common import fail
 from mission.cli.interrupts import run_script
 from mission.errors import MissionError
 from mission.execution.campaign import (
@@ -224,11 +225,11 @@ def main(argv=None) -> int:
             overrides=planner_overrides(args.set, args.reference),
         )
     except MissionError as error:
-        raise SystemExit(f"--base: {error}") from None
+        fail(f"--base: {error}")
     try:  # the overrides validated up front, with the scenario's one-line errors
         layout_scenario(spec, 0)
     except MissionError as error:
-        raise SystemExit(f"{'--set: ' if args.set else ''}{error}") from None
+        fail(f"{'--set: ' if args.set else ''}{error}")
     print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
     data = run(spec, args)
     speedups = speedup(spec, args.speedup) if args.speedup else []
@@ -256,11 +257,11 @@ def planner_overrides(pairs: list[str], reference: str | None) -> dict:
         key, value = setting(pair)
         block, _, name = key.partition(".")
         if block != "planner" or name not in fields or "=" not in pair or value == "":
-            raise SystemExit(
+            fail(
                 f"--set {pair}: expected planner.FIELD=VALUE, FIELD one of {', '.join(sorted(fields))}"
             )
         if name == "order" and reference:
-            raise SystemExit(f"--set {pair}: --reference holds the tensor of the default order")
+            fail(f"--set {pair}: --reference holds the tensor of the default order")
         out[name] = value
     return {"planner": out} if out else {}
 
@@ -294,18 +295,14 @@ def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
         ref = json.loads(Path(path).read_text(encoding="utf-8"))
         tensors, header = tensor_plans(ref), ref["campaign"]
     except (OSError, ValueError, KeyError, TypeError) as error:
-        raise SystemExit(
-            f"--reference {path}: not a campaign with the tensor method ({error})"
-        ) from None
+        fail(f"--reference {path}: not a campaign with the tensor method ({error})")
     mine = spec.header()
     for key in ("vehicle", "tasks", "obstacles", "base"):  # no base on either: both None
         if header.get(key) != mine.get(key):
-            raise SystemExit(
-                f"--reference {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}"
-            )
+            fail(f"--reference {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}")
     missing = [spec.seed + i for i in range(spec.count) if spec.seed + i not in tensors]
     if missing:
-        raise SystemExit(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
+        fail(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
     return tensors
 
 

@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 from campaign import setting
 
+from mission.cli.common import fail
 from mission.cli.interrupts import run_script
 from mission.execution.campaign import tensor_plans
 from mission.legs.store import LegStore
@@ -62,7 +63,7 @@ def seeds(text: str) -> list[int]:
         low, _, high = part.partition("-")
         out.extend(range(int(low), int(high or low) + 1))
     if any(seed >= HELD_OUT_FROM for seed in out):
-        raise SystemExit(f"--seeds: seeds >= {HELD_OUT_FROM} are held out, never tuned on")
+        fail(f"--seeds: seeds >= {HELD_OUT_FROM} are held out, never tuned on")
     return out
 
 

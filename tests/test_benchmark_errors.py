@@ -42,6 +42,8 @@ def test_a_missing_reference_stops_the_campaign_benchmark_before_it_runs(tmp_pat
         "campaign.py", "--tasks", "2", "--obstacles", "1", "--count", "1",
         "--reference", "nosuch.json", "--out", str(out), cwd=tmp_path,
     )  # fmt: skip
-    assert result.returncode != 0 and "Traceback" not in result.stderr
-    assert "--reference nosuch.json: not a campaign with the tensor method" in result.stderr
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines()[-1].startswith(
+        "campaign.py: error: --reference nosuch.json: not a campaign with the tensor method"
+    )
     assert not out.exists()  # no layout was planned
