@@ -43,7 +43,11 @@ def test_a_missing_reference_stops_the_campaign_benchmark_before_it_runs(tmp_pat
         "--reference", "nosuch.json", "--out", str(out), cwd=tmp_path,
     )  # fmt: skip
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.strip().splitlines()[-1].startswith(
-        "campaign.py: error: --reference nosuch.json: not a campaign with the tensor method"
+    assert (
+        result.stderr.strip()
+        .splitlines()[-1]
+        .startswith(
+            "campaign.py: error: --reference nosuch.json: not a campaign with the tensor method"
+        )
     )
     assert not out.exists()  # no layout was planned
