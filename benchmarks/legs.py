@@ -131,7 +131,10 @@ def _key_value(text: str):
         raise argparse.ArgumentTypeError(f"{key!r} is no solver field ({', '.join(fields)})")
     kind = type(getattr(Solver(), key))
     if kind is bool:
-        return key, value.lower() in ("1", "true", "yes")
+        words = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False}
+        if value.lower() not in words:
+            raise argparse.ArgumentTypeError(f"{key}: expected true or false, got {value!r}")
+        return key, words[value.lower()]
     try:
         return key, kind(value)
     except ValueError:

@@ -26,6 +26,7 @@ def _run(script: str, *args: str, cwd):
     [
         ("legs.py", ("--scenario", "nosuch"), "legs.py: error: nosuch: no such scenario file"),
         ("legs.py", ("--solver", "foo=1"), "argument --solver: 'foo' is no solver field"),
+        ("legs.py", ("--solver", "warm_starts=ture"), "warm_starts: expected true or false"),
         ("sequencer.py", ("--sizes", "-5"), "argument --sizes: expected an integer >= 1, got -5"),
         ("evolution_sequencer.py", ("--tasks", "0"), "error: --tasks: must be >= 1, got 0"),
     ],

@@ -18,6 +18,7 @@ from mission.cli.common import (
     open_executor,
     open_store,
 )
+from mission.errors import ScenarioError
 from mission.planning.methods import METHODS
 from mission.reporting.files import (
     convergence_path,
@@ -98,10 +99,14 @@ def _scenario_with_overrides(args):
         if v is not None
     }
     if changes:
-        # a bad value is named by its flag, not as the scenario "(modified)"
-        flags = " ".join(f"--{key.replace('_', '-')} {value}" for key, value in changes.items())
         scenario = dataclasses.replace(scenario, planner=dataclasses.replace(planner, **changes))
-        validate(scenario, source=flags)
+        try:
+            validate(scenario, source="flags")
+        except ScenarioError as error:  # named by the flag at fault, not the scenario "(modified)"
+            message = str(error).removeprefix("flags: ")
+            field = message.split(":", 1)[0].removeprefix("planner.")
+            flags = {key: f"--{key.replace('_', '-')} {value}" for key, value in changes.items()}
+            fail(f"{flags.get(field) or ' '.join(flags.values())}: {message}")
     return scenario
 
 
@@ -109,7 +114,9 @@ def run(args: argparse.Namespace) -> int:
     scenario = _scenario_with_overrides(args)
     if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
         fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
-    convergence = convergence_path(args.plot) if args.plot else None
+    # the convergence figure is written beside --plot when the evolution runs
+    evolution = "evolution" in chosen_methods(args.method)
+    convergence = convergence_path(args.plot) if args.plot and evolution else None
     outputs = {
         "--report": args.report,
         "--plot": args.plot,

@@ -57,13 +57,14 @@ def ensure_distinct(outputs: dict[str, str | Path | None], inputs: dict | None =
     Raises:
         OutputError: naming both flags and the file.
     """
-    seen: dict[Path, str] = {}
-    for flag, path in {**(inputs or {}), **outputs}.items():
+    inputs = {flag: path for flag, path in (inputs or {}).items() if path is not None}
+    seen = {Path(path).resolve(): flag for flag, path in inputs.items()}  # inputs may coincide
+    for flag, path in outputs.items():
         if path is None:
             continue
         resolved = Path(path).resolve()
         if resolved in seen:
-            role = "an input of this command" if seen[resolved] in (inputs or {}) else "written"
+            role = "an input of this command" if seen[resolved] in inputs else "written"
             raise OutputError(
                 f"{flag} {path}: the same file as {seen[resolved]} ({role}); give another path"
             )

@@ -45,6 +45,8 @@ def test_two_outputs_or_an_output_over_an_input_are_refused(tmp_path):
     with pytest.raises(OutputError, match=r"the same file as --scenario \(an input"):
         ensure_distinct({"--json": "s.yaml"}, {"--scenario": "./s.yaml"})
     ensure_distinct({"--report": "a.json", "--plot": None}, {"--scenario": "b.yaml"})
+    # two inputs may be one file (a report read as --scenario and --plan)
+    ensure_distinct({"--record": "m.html"}, {"--scenario": "r.json", "--plan": "./r.json"})
 
 
 def test_leg_json_over_its_own_scenario_is_refused_before_solving(tmp_path):
@@ -68,3 +70,12 @@ def test_plan_report_over_the_convergence_figure_is_refused_before_planning(tmp_
         "mission: error: --plot's convergence figure q_convergence.png: the same file as "
         "--report (written); give another path"
     ]
+
+
+def test_without_the_evolution_no_convergence_figure_is_in_the_way(tmp_path):
+    """--plot q.png writes q_convergence.png only when the evolution runs."""
+    result = run_mission(
+        "plan", "--scenario", "table1", "--method", "nontensor", "--report", "q_convergence.png",
+        "--plot", "q.png", "--max-solves", "0", cwd=tmp_path,
+    )  # fmt: skip
+    assert "same file" not in result.stderr and "--max-solves 0" in result.stderr
