@@ -40,9 +40,9 @@ from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
 from mission.planning.methods import METHODS
+from mission.planning.plan_identity import describe, plan_difference
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_text_atomic
-from mission.reporting.saved_plan import plan_difference
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
 from mission.vehicles.registry import make_vehicle
@@ -177,10 +177,9 @@ def _plan_once(scenario, method: str, progress: bool, planner, plan):
     if planner is not None:
         difference = plan_difference(planner.scenario, scenario)
         if difference is not None:
-            field, planned, given = difference
             raise ValueError(
-                f"planner: made for another scenario ({planner.scenario.name!r}: {field} is "
-                f"{planned!r:.60} there, {given!r:.60} here)"
+                f"planner: made for another scenario ({planner.scenario.name!r}: "
+                f"{describe(difference)})"
             )
     if plan is not None and sorted(plan.sequence) != sorted(scenario.task_ids):
         raise ValueError(

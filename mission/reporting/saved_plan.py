@@ -10,10 +10,13 @@ import numpy as np
 
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult, count_field, number_field
+from mission.planning.plan_identity import describe, plan_difference, short
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
 from mission.vehicles.models import model_digest
 from mission.vehicles.registry import make_vehicle
+
+GIVEN = "in --scenario's"  # where the other value of a plan mismatch is
 
 
 def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None):
@@ -52,10 +55,9 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     if scenario is not None:
         difference = plan_difference(saved, scenario)
         if difference is not None:
-            field, planned, given = difference
             raise ScenarioError(
-                f"--plan {path}: planned for another scenario ({saved.name!r}: {field} is "
-                f"{_short(planned)} there, {_short(given)} in --scenario's)"
+                f"--plan {path}: planned for another scenario ({saved.name!r}: "
+                f"{describe(difference, GIVEN)})"
             )
     scenario = scenario or saved
     _check_model(path, report.get("model_sha256"), scenario)
@@ -67,60 +69,6 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     except (TypeError, ValueError) as error:
         raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
     return scenario, plan
-
-
-# What does not make a plan another plan: the name, the closed loop's settings (the simulation
-# and the arm's captures, which no planner reads), and how the planning ran (its processes, its
-# solve budget). Workers, Dask, the leg store and progress bars never change a plan
-# (docs/method.md, section 9); only planner.workers is a scenario field.
-NOT_PLAN_IDENTITY = {
-    "name": None,
-    "simulation": None,
-    "arm": None,
-    "planner": ("workers", "max_solves"),
-}
-
-
-def plan_difference(planned: Scenario, given: Scenario):
-    """(field, planned's value, given's value) of the first field a plan depends on (tasks, start,
-    leg problem, reward, planner settings) where two scenarios differ; None when a plan of one
-    is a plan of the other."""
-    return _first_difference(_plan_relevant(planned), _plan_relevant(given))
-
-
-def _plan_relevant(scenario: Scenario) -> dict:
-    """The scenario's plain data that a saved plan depends on: tasks, start, leg problem,
-    reward and the planner's settings (not those of NOT_PLAN_IDENTITY)."""
-    data = scenario.to_dict()
-    for key, fields in NOT_PLAN_IDENTITY.items():
-        if fields is None:
-            data.pop(key, None)
-        elif isinstance(data.get(key), dict):
-            data[key] = {k: v for k, v in data[key].items() if k not in fields}
-    return data
-
-
-def _first_difference(a, b, path: str = ""):
-    """(dotted path, a's value, b's value) of the first place where plain data a and b differ,
-    or None when they are equal."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        for key in sorted(set(a) | set(b), key=str):
-            found = _first_difference(a.get(key), b.get(key), f"{path}.{key}" if path else key)
-            if found is not None:
-                return found
-        return None
-    if isinstance(a, list) and isinstance(b, list):
-        for i, (x, y) in enumerate(zip(a, b)):
-            found = _first_difference(x, y, f"{path}[{i}]")
-            if found is not None:
-                return found
-        return None if len(a) == len(b) else (f"len({path})", len(a), len(b))
-    return None if a == b else (path, a, b)
-
-
-def _short(value, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:
@@ -156,7 +104,7 @@ def _is_id(value) -> bool:
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
     sequence = entry["sequence"]
     if not isinstance(sequence, list) or not all(_is_id(task) for task in sequence):
-        raise ValueError(f"sequence: expected a list of task ids, got {_short(sequence)}")
+        raise ValueError(f"sequence: expected a list of task ids, got {short(sequence)}")
     if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
         raise ValueError("its sequence and legs do not visit every task of the scenario once")
     flown = [leg["to"] for leg in entry["legs"]]

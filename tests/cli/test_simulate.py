@@ -10,10 +10,11 @@ import pytest
 from diagrams.simulate import simulate_mission
 from mission.cli.main import main
 from mission.errors import ScenarioError
+from mission.planning.plan_identity import plan_difference
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.reporting.report import make_report
-from mission.reporting.saved_plan import load_plan, plan_difference
+from mission.reporting.saved_plan import load_plan
 from mission.scenario.loading import load_scenario
 
 

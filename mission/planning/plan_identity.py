@@ -1,0 +1,68 @@
+"""What makes a plan another plan: the fields of a scenario that a plan depends on (tasks, start,
+leg problem, reward, planner settings), and the first of them where two scenarios differ. A saved
+plan (`mission.reporting.saved_plan`) and a closed loop given a planner or plan
+(`diagrams.simulate`) are checked with it."""
+
+from __future__ import annotations
+
+from mission.scenario.types import Scenario
+
+# What does not make a plan another plan: the name, the closed loop's settings (the simulation
+# and the arm's captures, which no planner reads), and how the planning ran (its processes, its
+# solve budget). Workers, Dask, the leg store and progress bars never change a plan
+# (docs/method.md, section 9); only planner.workers is a scenario field.
+NOT_PLAN_IDENTITY = {
+    "name": None,
+    "simulation": None,
+    "arm": None,
+    "planner": ("workers", "max_solves"),
+}
+
+
+def plan_difference(planned: Scenario, given: Scenario):
+    """(field, planned's value, given's value) of the first field a plan depends on (tasks, start,
+    leg problem, reward, planner settings) where two scenarios differ; None when a plan of one
+    is a plan of the other."""
+    return _first_difference(_plan_relevant(planned), _plan_relevant(given))
+
+
+def _plan_relevant(scenario: Scenario) -> dict:
+    """The scenario's plain data that a saved plan depends on: tasks, start, leg problem,
+    reward and the planner's settings (not those of NOT_PLAN_IDENTITY)."""
+    data = scenario.to_dict()
+    for key, fields in NOT_PLAN_IDENTITY.items():
+        if fields is None:
+            data.pop(key, None)
+        elif isinstance(data.get(key), dict):
+            data[key] = {k: v for k, v in data[key].items() if k not in fields}
+    return data
+
+
+def _first_difference(a, b, path: str = ""):
+    """(dotted path, a's value, b's value) of the first place where plain data a and b differ,
+    or None when they are equal."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b), key=str):
+            found = _first_difference(a.get(key), b.get(key), f"{path}.{key}" if path else key)
+            if found is not None:
+                return found
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        for i, (x, y) in enumerate(zip(a, b)):
+            found = _first_difference(x, y, f"{path}[{i}]")
+            if found is not None:
+                return found
+        return None if len(a) == len(b) else (f"len({path})", len(a), len(b))
+    return None if a == b else (path, a, b)
+
+
+def short(value, limit: int = 60) -> str:
+    """repr(value), clipped to `limit` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def describe(difference, here: str = "here") -> str:
+    """`field is X there, Y <here>` for a `plan_difference`, each value clipped."""
+    field, planned, given = difference
+    return f"{field} is {short(planned)} there, {short(given)} {here}"
