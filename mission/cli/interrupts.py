@@ -18,6 +18,8 @@ import signal
 import sys
 import threading
 
+from mission.errors import MissionError
+
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 MESSAGE = "mission: interrupted"
 
@@ -95,20 +97,24 @@ def run_interruptibly(main, *args, on_error=None) -> int:
         return int(status or 0) if interrupted is None else report_interrupted(interrupted)
 
 
-def run_script(main, *args) -> int:
-    """A benchmark script's entry point: `run_interruptibly`, with a user error (a
-    `MissionError`: an unknown --scenario, a layout that cannot be drawn) as the one line
-    `<script>: error: ...` and status 2, as the `mission` command prints it."""
-    from mission.errors import MissionError
+def user_errors(prog: str):
+    """An `on_error` for `run_interruptibly`: a `MissionError` (the user's: a bad file, field,
+    argument or path) as the one line `<prog>: error: ...` and status 2, after the clean-up of
+    the entry point's `finally` blocks; anything else propagates."""
 
-    def user_error(error: BaseException) -> int | None:
+    def on_error(error: BaseException) -> int | None:
         if not isinstance(error, MissionError):
             return None
-        message = " ".join(str(error).split())
-        print(f"{os.path.basename(sys.argv[0])}: error: {message}", file=sys.stderr)
+        print(f"{prog}: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
 
-    return run_interruptibly(main, *args, on_error=user_error)
+    return on_error
+
+
+def run_script(main, *args) -> int:
+    """A benchmark script's entry point: `run_interruptibly` with `user_errors`, as the `mission`
+    command runs (an unknown --scenario, a layout that cannot be drawn: one line, status 2)."""
+    return run_interruptibly(main, *args, on_error=user_errors(os.path.basename(sys.argv[0])))
 
 
 def report_interrupted(status: int) -> int:

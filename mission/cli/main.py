@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
 
-from mission.cli.interrupts import run_interruptibly
-from mission.errors import MissionError
+from mission.cli.interrupts import run_interruptibly, user_errors
 
 PROG = "mission"
 
@@ -46,21 +44,12 @@ SUBCOMMANDS = (
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error,
     130 or 143 interrupted (SIGINT, SIGTERM)."""
-    return run_interruptibly(_run, argv, on_error=_user_error)
+    return run_interruptibly(_run, argv, on_error=user_errors(PROG))
 
 
 def _run(argv) -> int:
     args = build_parser().parse_args(argv)
     return int(args.run(args))
-
-
-def _user_error(error: BaseException) -> int | None:
-    """A MissionError is the user's: its one line and status 2 (the subcommand's clean-up has
-    run); anything else propagates."""
-    if isinstance(error, MissionError):
-        print(f"{PROG}: error: {one_line(error)}", file=sys.stderr)
-        return 2
-    return None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,7 +63,3 @@ def build_parser() -> argparse.ArgumentParser:
         module.add_arguments(subparser)
         subparser.set_defaults(run=module.run)
     return parser
-
-
-def one_line(error: Exception) -> str:
-    return " ".join(str(error).split())
