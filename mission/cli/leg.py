@@ -16,7 +16,7 @@ from mission.cli.common import (
 )
 from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
-from mission.vehicles.models import model_digest
+from mission.vehicles.models import spacecraft_digest
 
 # --- mission leg ---------------------------------------------------------------------------------
 LEG_COLUMNS = (  # (heading, width, format)
@@ -76,8 +76,7 @@ def run(args: argparse.Namespace) -> int:
             f"{cache.solves - cache.store_hits} solved"
         )
     if args.json:
-        craft = scenario.spacecraft
-        digest = model_digest(craft.model, dict(craft.packages))  # what a re-check needs unchanged
+        digest = spacecraft_digest(scenario.spacecraft)  # what a re-check needs unchanged
         data = {
             "scenario": scenario.to_dict(),
             "model_sha256": digest,

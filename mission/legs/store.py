@@ -42,7 +42,7 @@ import numpy as np
 from mission.errors import OutputError
 from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
-from mission.vehicles.models import model_digest
+from mission.vehicles.models import spacecraft_digest
 
 FORMAT = 3  # bump when the entry layout or the leg solver's results change
 LEG_PROBLEM_FIELDS = (
@@ -80,8 +80,7 @@ def leg_problem(scenario) -> dict:
     SHA-256 of the spacecraft's model file (the scenario names it by path or URL only)."""
     data = scenario.to_dict()
     problem = {name: data[name] for name in LEG_PROBLEM_FIELDS}
-    craft = scenario.spacecraft
-    problem["model_sha256"] = model_digest(craft.model, dict(craft.packages))
+    problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
     return problem
 
 

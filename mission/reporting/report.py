@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
-from mission.vehicles.models import model_digest
+from mission.vehicles.models import spacecraft_digest
 
 
 def plan_summary(plan: MissionPlan) -> dict:
@@ -73,11 +73,10 @@ def comparison(plans: dict[str, MissionPlan]) -> dict:
 
 
 def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
-    craft = scenario.spacecraft
     return {
         "scenario": scenario.to_dict(),
         # the model file's content: a saved plan is not flown on a model edited since
-        "model_sha256": model_digest(craft.model, dict(craft.packages)),
+        "model_sha256": spacecraft_digest(scenario.spacecraft),
         "methods": {name: plan_to_dict(plan) for name, plan in plans.items()},
         "comparison": comparison(plans),
     }

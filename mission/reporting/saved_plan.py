@@ -13,7 +13,7 @@ from mission.legs.result import LegResult, count_field, number_field
 from mission.planning.plan_identity import describe, plan_difference, short
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
-from mission.vehicles.models import model_digest
+from mission.vehicles.models import spacecraft_digest
 from mission.vehicles.registry import make_vehicle
 
 GIVEN = "in --scenario's"  # where the other value of a plan mismatch is
@@ -75,7 +75,7 @@ def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:
     """A plan's legs were solved for its model file's content (a report older than the field
     holds none: not checked)."""
     craft = scenario.spacecraft
-    if isinstance(planned, str) and planned != model_digest(craft.model, dict(craft.packages)):
+    if isinstance(planned, str) and planned != spacecraft_digest(craft):
         raise ScenarioError(
             f"--plan {path}: planned for another version of the spacecraft model "
             f"{craft.model} (the file has changed since); plan again"

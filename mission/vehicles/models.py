@@ -80,6 +80,12 @@ def model_digest(reference: str, packages: Mapping[str, str]) -> str:
     return hashlib.sha256(model_file(reference, packages).read_bytes()).hexdigest()
 
 
+def spacecraft_digest(spacecraft) -> str:
+    """`model_digest` of a scenario's `spacecraft` block (its model and packages): what reports,
+    leg JSONs and the leg store hold of the model's content."""
+    return model_digest(spacecraft.model, dict(spacecraft.packages))
+
+
 def model_file(reference: str, packages: Mapping[str, str]) -> Path:
     """The file a resolved `spacecraft.model` names (a package URL through `packages` or this
     project's package).
