@@ -21,6 +21,7 @@ REPORT_FIELDS = (
     "check",
 )
 ARRAY_FIELDS = ("t", "q", "v", "u")
+START_TOLERANCE = 1e-6  # [m, rad, m/s, rad/s] a leg starts at a state: its first knot is it
 TOA_TOLERANCE = 1e-9  # relative: a leg's TOA is its last knot's time (written from it)
 
 
@@ -52,6 +53,10 @@ class LegResult:
     @property
     def start_state(self) -> np.ndarray:
         return np.concatenate([self.q[0], self.v[0]])
+
+    def starts_at(self, state, tolerance: float = START_TOLERANCE) -> bool:
+        """Whether the first knot [q, v] is `state`, each coordinate within `tolerance`."""
+        return bool(np.allclose(self.start_state, state, rtol=0.0, atol=tolerance))
 
     @property
     def arrival_state(self) -> np.ndarray:

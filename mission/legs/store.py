@@ -37,8 +37,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from mission.errors import OutputError
 from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
@@ -59,7 +57,6 @@ LEG_PROBLEM_FIELDS = (
 PROBLEM_DIGITS = 16
 BUCKET_DIGITS = 2
 MAX_ENTRY_BYTES = 16 * 2**20  # an entry is tens of kB; a larger file is not one
-START_TOLERANCE = 1e-6  # an entry's first knot is within this of its key's start state
 # the leg's scalar fields an entry holds (not the reward: see the module docstring)
 STORED_FIELDS = (
     "success",
@@ -156,7 +153,7 @@ class LegStore:
         concurrent writers and readers never meet a partial entry); a store that cannot be
         written is reported, not fatal. A leg that would not read back is not stored: one with
         a non-finite number, or a failed solve's last iterate whose first knot is not its start."""
-        if not np.allclose(leg.start_state, start_key, rtol=0.0, atol=START_TOLERANCE):
+        if not leg.starts_at(start_key):
             return
         path = self.path(start_key, target, warm)
         data = {
@@ -231,7 +228,7 @@ def entry_leg(data: dict, start_key: list[float], target: list[float]) -> LegRes
         raise UnusableEntry(
             f"corrupt entry (q has {leg.q.shape[1]} columns, the start state {len(start_key)})"
         )
-    if not np.allclose(leg.start_state, start_key, rtol=0.0, atol=START_TOLERANCE):
+    if not leg.starts_at(start_key):
         raise UnusableEntry("corrupt entry (its first knot is not the key's start state)")
     return leg
 

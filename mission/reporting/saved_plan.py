@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult, count_field, number_field
 from mission.planning.plan_identity import describe, plan_difference, short
@@ -118,7 +116,7 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
                 f"legs[{j}]: q has {leg.q.shape[1]} columns, the {scenario.vehicle} vehicle's "
                 f"coordinates {vehicle.num_positions}"
             )
-        if not np.allclose(leg.start_state, state, atol=1e-6):
+        if not leg.starts_at(state):
             raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
         state = leg.arrival_state
     return MissionPlan(
