@@ -129,6 +129,10 @@ def simulate_mission(
     Returns:
         The SimulationResult. A mission that fails (a task not captured in time, a failed replan)
         returns with complete = False and the reason in `failure`; it never hangs.
+
+    Raises:
+        ValueError: an unknown method or capture, or a planner or plan of another scenario.
+        ScenarioError: a disturbance that is not a finite force >= 0.
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")

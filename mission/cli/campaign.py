@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     executor = open_executor(args)
     try:
         print(
-            f"campaign: {spec.count} {spec.vehicle} layout{'' if spec.count == 1 else 's'}"
+            f"campaign: {counted(spec.count, f'{spec.vehicle} layout')}"
             f"{'' if base is None else f' for {base.name}'} of {counted(spec.tasks, 'task')} and "
             f"{counted(spec.obstacles, 'obstacle')} (seeds {spec.seed}..{spec.seed + spec.count - 1}), methods "
             f"{', '.join(methods)}, on {executor.description}",

@@ -41,6 +41,7 @@ class LegCache:
         executor: where batches of new legs are solved (`mission.execution.executor`); in this process,
             one after another, when None.
         store: the persistent LegStore to read legs from and write new ones to; none when None.
+            It must be opened for this scenario's leg problem (ValueError otherwise).
 
     Attributes:
         solves: distinct legs this cache holds (the paper's "trajectory verifications"), whether

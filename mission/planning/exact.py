@@ -49,7 +49,7 @@ def dynamic_programming(W: np.ndarray) -> SequenceResult:
     """Exact optimum by dynamic programming over (visited set, last ``K`` tasks).
 
     Costs about ``M * 2**(M - 1) * (M + 1)**K`` vectorised operations and
-    ``2**M * (M + 1)**K`` bytes, so it suits ``M`` up to about 12. Ties: among sequences
+    ``2**M * (M + 1)**K`` bytes, so it takes ``M <= MAX_DP_TASKS`` (14). Ties: among sequences
     whose DP value (legs summed last to first) equals the maximum exactly, the
     lexicographically smallest is returned. ``reward`` is re-summed in flight order as
     in :func:`sequence_rewards`; ``evaluations`` is 1 (that re-summation).

@@ -86,6 +86,10 @@ class MissionPlanner:
         cache: the LegCache to solve through (a new one when None).
         executor: where a new cache solves batches of legs (`mission.execution.executor`).
         store: the persistent LegStore of a new cache (`mission.legs.store`).
+
+    Raises:
+        ValueError: an unknown method, an order outside [1, M], workers < 1, or a store opened
+            for another leg problem.
     """
 
     def __init__(
