@@ -259,7 +259,7 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
 
 
 # What a finished layout's method record holds that the summaries and tables read.
-METHOD_NUMBERS = ("fine_reward", "relative_reward", "solves", "wall_s")
+METHOD_NUMBERS = ("relative_reward", "fine_reward", "solves", "wall_s")
 
 
 def _layout_problem(layout, spec: CampaignSpec) -> str:
@@ -301,10 +301,7 @@ def summarise(layouts: list[dict]) -> dict:
     summary = {}
     for method in methods:
         rows = [layout["methods"][method] for layout in layouts]
-        summary[method] = {
-            key: _distribution([row[key] for row in rows])
-            for key in ("relative_reward", "fine_reward", "solves", "wall_s")
-        }
+        summary[method] = {key: _distribution([row[key] for row in rows]) for key in METHOD_NUMBERS}
         summary[method]["failed_layouts"] = sum(not row["success"] for row in rows)
     if "evolution" in methods and "tensor" in methods:
         pairs = [(lay["methods"]["evolution"], lay["methods"]["tensor"]) for lay in layouts]

@@ -8,6 +8,7 @@ of docs/method.md sections 4-5 without trajectory optimisation (the real solver 
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 
@@ -21,6 +22,7 @@ from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import EffectivenessTensors
 from mission.reporting.report import make_report
 from mission.scenario.loading import load_scenario
+from mission.vehicles.models import MODELS_DIR
 from mission.vehicles.registry import make_vehicle
 
 
@@ -240,6 +242,9 @@ def test_report_has_the_documented_shape():
     report = make_report(scenario, plans)
     assert report["scenario"]["name"] == "table1"
     assert len(report["scenario"]["tasks"]) == 3
+    assert set(report) == {"scenario", "model_sha256", "methods", "comparison"}
+    model = MODELS_DIR / "planar_spacecraft.sdf"  # the content the legs were solved for
+    assert report["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
     for data in report["methods"].values():
         legs = data["legs"]
         assert [leg["to"] for leg in legs] == data["sequence"]
