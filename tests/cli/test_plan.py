@@ -21,6 +21,17 @@ def _three_tasks(folder: Path) -> Path:
     return path
 
 
+def _plan_to_report(folder: Path, scenario: str, *flags: str):
+    """`mission plan --scenario S FLAGS --report folder/report.json`, without progress bars or the
+    leg store; returns the finished process and the report's path."""
+    report = folder / "report.json"
+    result = run_mission(
+        "plan", "--scenario", scenario, *flags, "--report", str(report), "--no-progress",
+        "--no-store", cwd=folder,
+    )  # fmt: skip
+    return result, report
+
+
 WALL_TIMED = ("wall_s", "evolution_time_ratio_to_nontensor")
 
 
@@ -54,20 +65,8 @@ def test_exhaustive_tensor_states_and_refuses_a_count_above_max_solves(tmp_path)
 
 def test_several_methods_run_in_the_papers_order_without_the_others(tmp_path):
     """`--method evolution nontensor`: the comparison without the exhaustive tensor's solves."""
-    report = tmp_path / "report.json"
-    result = run_mission(
-        "plan",
-        "--scenario",
-        str(_three_tasks(tmp_path)),
-        "--method",
-        "evolution",
-        "nontensor",
-        "evolution",
-        "--report",
-        str(report),
-        "--no-progress",
-        "--no-store",
-        cwd=tmp_path,
+    result, report = _plan_to_report(
+        tmp_path, str(_three_tasks(tmp_path)), "--method", "evolution", "nontensor", "evolution"
     )
     assert result.returncode == 0, result.stderr
     assert list(json.loads(report.read_text())["methods"]) == ["nontensor", "evolution"]
@@ -157,22 +156,8 @@ def test_the_exact_sequencer_runs_with_the_geometric_estimate_and_is_refused_wit
     assert "'dp' needs planner.estimate: geometric (`mission plan --estimate geometric`" in (
         refused.stderr
     )
-    report = tmp_path / "report.json"
-    result = run_mission(
-        "plan",
-        "--scenario",
-        scenario,
-        "--sequencer",
-        "dp",
-        "--estimate",
-        "geometric",
-        "--method",
-        "evolution",
-        "--report",
-        str(report),
-        "--no-progress",
-        "--no-store",
-        cwd=tmp_path,
+    result, report = _plan_to_report(
+        tmp_path, scenario, "--sequencer", "dp", "--estimate", "geometric", "--method", "evolution"
     )
     assert result.returncode == 0, result.stderr
     planner = json.loads(report.read_text())["scenario"]["planner"]

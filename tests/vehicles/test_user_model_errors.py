@@ -352,7 +352,8 @@ def test_references_drake_resolves_itself_are_left_to_it(tmp_path):
         "</robot>",
     )
     write_model(tmp_path, "probe.urdf", text)
-    load_scenario(write_scenario(tmp_path, spatial_scenario()))
+    scenario = load_scenario(write_scenario(tmp_path, spatial_scenario()))  # no error
+    assert scenario.spacecraft.model == str(tmp_path / "probe.urdf")
 
 
 def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
