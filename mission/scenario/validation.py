@@ -15,7 +15,7 @@ from mission.scenario.planner_rules import one_of as _one_of
 from mission.scenario.planner_rules import positive as _positive
 from mission.scenario.planner_rules import validate_planner
 from mission.scenario.vehicle_forms import FORMS, VEHICLES
-from mission.vehicles.models import check_file_references, check_packages, model_file
+from mission.vehicles.models import check_packages, model_file
 from mission.wording import counted
 
 # How a leg is transcribed (docs/method.md, section 14.1; classes in mission.legs.transcriptions).
@@ -227,7 +227,6 @@ def _validate_spacecraft(s) -> None:
                 )
     check_packages(craft.packages)
     model_file(craft.model, craft.packages)
-    check_file_references(craft.model, craft.packages)
     _validate_arm_fields(craft)
 
 

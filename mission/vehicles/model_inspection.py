@@ -28,7 +28,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from mission.errors import ScenarioError
 from mission.vehicles.base_coordinates import BASES, CHAIN_JOINTS, joints_between
-from mission.vehicles.models import model_file
+from mission.vehicles.models import check_file_references, model_file
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model, names_of
 
 MOUNT_TOL = 1e-6  # [m] the mount frame's distance off the base's +x axis
@@ -57,6 +57,7 @@ def inspect_model(spec: ModelSpec) -> ModelInfo:
 @functools.lru_cache(maxsize=32)
 def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
     del digest  # part of the cache key only
+    check_file_references(spec.model, dict(spec.packages))  # meshes: Drake reads them only later
     plant = MultibodyPlant(time_step=0.0)
     loaded = add_spacecraft_model(plant, spec)
     tool = _frame(plant, loaded.instance, spec.tool_frame, "tool_frame", spec)
