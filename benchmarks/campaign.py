@@ -231,7 +231,8 @@ def main(argv=None) -> int:
     except MissionError as error:
         fail(f"{'--set: ' if args.set else ''}{error}")
     print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
-    data = run(spec, args)
+    tensors = read_reference(args.reference, spec) if args.reference else None
+    data = run(spec, args, tensors)
     speedups = speedup(spec, args.speedup) if args.speedup else []
     print(f"finished, {load()}")
     report(data, spec.vehicle, speedups)
@@ -267,12 +268,9 @@ def planner_overrides(pairs: list[str], reference: str | None) -> dict:
 
 
 def run(spec: CampaignSpec, args, tensors: dict | None = None) -> dict:
-    """The campaign (resumed from args.out); with args.reference, the methods other than the
-    tensor, and the tensor's plans read from the reference (`read_reference`, before anything
-    runs, unless `tensors` holds them already)."""
-    reference = args.reference
-    if reference:
-        tensors = read_reference(reference, spec) if tensors is None else tensors
+    """The campaign (resumed from args.out); with `tensors` (the reference's plans,
+    `read_reference`), the methods other than the tensor, and the tensor's plans from them."""
+    if tensors is not None:
         spec = dataclasses.replace(spec, methods=tuple(m for m in spec.methods if m != "tensor"))
     executor = make_executor(dask=args.dask) if args.dask else None
     try:
@@ -282,7 +280,7 @@ def run(spec: CampaignSpec, args, tensors: dict | None = None) -> dict:
     finally:
         if executor is not None:
             executor.close()
-    return with_reference(data, tensors) if reference else data
+    return data if tensors is None else with_reference(data, tensors)
 
 
 def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
