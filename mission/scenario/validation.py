@@ -261,9 +261,10 @@ def _validate_arm_fields(craft) -> None:
 def _validate_model(s) -> None:
     """The model file against the spacecraft block (mission.vehicles.model_inspection: its
     parts, base joints, arm chain and torque bounds), then the stowed angles within the joint
-    limits in force and the mount offset against the mount frame; a null mount_offset becomes
-    the mount frame's."""
+    limits in force and the mount offset against the mount frame (a null mount_offset becomes
+    the mount frame's); last, what the vehicle itself needs of the model (`check_model`)."""
     from mission.vehicles.model_inspection import inspect_model
+    from mission.vehicles.registry import make_vehicle
     from mission.vehicles.spacecraft_model import ModelSpec
 
     craft = s.spacecraft
@@ -276,16 +277,16 @@ def _validate_model(s) -> None:
                 f"{angle} deg is beyond the limits of '{craft.arm_joints[i]}' in {spec.name} "
                 f"[{math.degrees(lower):g}, {math.degrees(upper):g}] deg",
             )
-    if info.mount_offset is None:
-        return
-    if craft.mount_offset is None:
-        craft.mount_offset = info.mount_offset
-    elif abs(craft.mount_offset - info.mount_offset) > 1e-9:
-        _fail(
-            "spacecraft.mount_offset",
-            f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
-            f"is {info.mount_offset:.6g} m along the base's +x axis",
-        )
+    if info.mount_offset is not None:
+        if craft.mount_offset is None:
+            craft.mount_offset = info.mount_offset
+        elif abs(craft.mount_offset - info.mount_offset) > 1e-9:
+            _fail(
+                "spacecraft.mount_offset",
+                f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
+                f"is {info.mount_offset:.6g} m along the base's +x axis",
+            )
+    make_vehicle(s).check_model()
 
 
 def _validate_geometry(s) -> None:

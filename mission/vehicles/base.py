@@ -66,6 +66,12 @@ class Vehicle(abc.ABC):
         Without `collision` its collision geometry is left out."""
         return add_spacecraft_model(plant, self.model, parser, collision=collision).instance
 
+    def check_model(self) -> None:
+        """Checks, when the scenario is loaded, what this vehicle needs of its model beyond the
+        model inspection (mission.vehicles.model_inspection); raises ScenarioError. Nothing by
+        default."""
+        return None
+
     @abc.abstractmethod
     def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:
         """Puts the vehicle's context into its transfer configuration: mass properties (planar) and

@@ -50,8 +50,14 @@ def inspect_model(spec: ModelSpec) -> ModelInfo:
     Raises:
         ScenarioError: one line naming the scenario field and the model file at fault.
     """
+    return _inspect(spec, model_digest(spec))
+
+
+def model_digest(spec: ModelSpec) -> str:
+    """The SHA-256 of the model file `spec` names: with the spec, the key of what is cached per
+    model (an edited file is read again)."""
     path = model_file(spec.model, dict(spec.packages))
-    return _inspect(spec, hashlib.sha256(path.read_bytes()).hexdigest())
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 @functools.lru_cache(maxsize=32)

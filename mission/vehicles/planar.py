@@ -9,6 +9,7 @@ is the line of sight; capture requires ||r_ct|| = d_cap and angle(v_c, r_ct) <= 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -22,7 +23,8 @@ from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.base_coordinates import joints_between
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.spacecraft_model import ModelSpec
+from mission.vehicles.model_inspection import model_digest
+from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
 
 @dataclass(frozen=True)
@@ -98,44 +100,48 @@ class PlanarVehicle(Vehicle):
         The bodies the base carries (the arm's links, and any welded to the base) keep their model's
         values and sit where `context` puts them (prepare_context: the stowed angles); the body's
         mass, centre-of-mass offset (which keeps the composite centre of mass on the bearing axis)
-        and Izz take up the rest.
+        and Izz take up the rest (`base_body_share`).
         """
         body = plant.GetBodyByName(self.body_name)
-        arm = [
-            plant.get_body(index)
-            for index in plant.GetBodyIndices(body.model_instance())
-            if index != body.index() and joints_between(plant, plant.get_body(index), body)
-        ]
-        arm_mass, arm_moment, arm_izz = 0.0, np.zeros(2), 0.0
-        for link in arm:
-            X_BL = plant.CalcRelativeTransform(context, body.body_frame(), link.body_frame())
-            M_LLo_L = link.default_spatial_inertia()
-            p_BLcm = X_BL @ M_LLo_L.get_com()
-            arm_mass += M_LLo_L.get_mass()
-            arm_moment += M_LLo_L.get_mass() * p_BLcm[:2]
-            izz_cm = (
-                M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
-            )
-            arm_izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
-        body_mass = self.mass - arm_mass
-        if body_mass <= 0:
-            raise ScenarioError(
-                f"spacecraft.mass: {self.mass} kg is not above the {arm_mass:.4g} kg of the arm "
-                f"of {self.model.name} (the composite's mass, base and stowed arm)"
-            )
-        p_BBcm = np.array([*(-arm_moment / body_mass), 0.0])
-        izz_cm = self.inertia - arm_izz - body_mass * float(p_BBcm @ p_BBcm)
-        if izz_cm <= 0:
-            least = arm_izz + body_mass * float(p_BBcm @ p_BBcm)
-            raise ScenarioError(
-                f"spacecraft.inertia: {self.inertia} kg m^2 is not above the {least:.4g} kg m^2 "
-                f"that the stowed arm of {self.model.name} takes (the composite's Izz)"
-            )
+        body_mass, p_BBcm, izz_cm = self.base_body_share(carried_share(plant, context, body))
         old = body.default_rotational_inertia().CopyToFullMatrix3()
         ixx, iyy = max(old[0, 0], izz_cm / 2), max(old[1, 1], izz_cm / 2)
         unit = UnitInertia(ixx / body_mass, iyy / body_mass, izz_cm / body_mass)
         M_BBcm = SpatialInertia(body_mass, np.zeros(3), unit)
         body.SetSpatialInertiaInBodyFrame(context, M_BBcm.Shift(-p_BBcm))
+
+    def base_body_share(self, carried: CarriedShare) -> tuple[float, np.ndarray, float]:
+        """(mass [kg], centre of mass p_BBcm [m], Izz about it [kg m^2]) the base body takes for
+        the composite to have the scenario's mass and Izz on the bearing axis, beside what it
+        carries; ScenarioError when the composite is not heavier than that."""
+        body_mass = self.mass - carried.mass
+        if body_mass <= 0:
+            raise ScenarioError(
+                f"spacecraft.mass: {self.mass} kg is not above the {carried.mass:.4g} kg of the "
+                f"arm of {self.model.name} (the composite's mass, base and stowed arm)"
+            )
+        p_BBcm = np.array([*(-carried.moment / body_mass), 0.0])
+        izz_cm = self.inertia - carried.izz - body_mass * float(p_BBcm @ p_BBcm)
+        if izz_cm <= 0:
+            least = carried.izz + body_mass * float(p_BBcm @ p_BBcm)
+            raise ScenarioError(
+                f"spacecraft.inertia: {self.inertia} kg m^2 is not above the {least:.4g} kg m^2 "
+                f"that the stowed arm of {self.model.name} takes (the composite's Izz)"
+            )
+        return body_mass, p_BBcm, izz_cm
+
+    def check_model(self) -> None:
+        """The composite's mass and Izz leave the base body some of each once the stowed arm has
+        taken its share (`base_body_share`): refused when the scenario is loaded, not when a
+        plant is first built."""
+        self.base_body_share(
+            _stowed_share(self.model, model_digest(self.model), self.body_name, self.stowed_arm)
+        )
+
+    @property
+    def stowed_arm(self) -> tuple[tuple[str, float], ...]:
+        """(arm joint, stowed angle [rad]) pairs."""
+        return tuple(zip(self.arm_joints, self.stowed_joints, strict=True))
 
     @property
     def generalized_inertia(self) -> np.ndarray:
@@ -223,3 +229,46 @@ class PlanarVehicle(Vehicle):
         heading = headings[:, 0]
         direction = np.column_stack([np.cos(heading), np.sin(heading)])
         return np.column_stack([np.asarray(p_WT, float) - reach * direction, heading])
+
+
+@dataclass(frozen=True)
+class CarriedShare:
+    """What the planar base body carries besides itself (the arm's links, and any body welded to
+    it), where a context puts them, seen from the base frame B."""
+
+    mass: float  # [kg]
+    moment: np.ndarray  # sum of m p_BLcm over the carried bodies, x and y [kg m]
+    izz: float  # Izz about B's z axis [kg m^2]
+
+
+def carried_share(plant: MultibodyPlant, context, body) -> CarriedShare:
+    """The `CarriedShare` of `body` (the base) in `plant` at `context`."""
+    carried = [
+        plant.get_body(index)
+        for index in plant.GetBodyIndices(body.model_instance())
+        if index != body.index() and joints_between(plant, plant.get_body(index), body)
+    ]
+    mass, moment, izz = 0.0, np.zeros(2), 0.0
+    for link in carried:
+        X_BL = plant.CalcRelativeTransform(context, body.body_frame(), link.body_frame())
+        M_LLo_L = link.default_spatial_inertia()
+        p_BLcm = X_BL @ M_LLo_L.get_com()
+        mass += M_LLo_L.get_mass()
+        moment += M_LLo_L.get_mass() * p_BLcm[:2]
+        izz_cm = M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
+        izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
+    return CarriedShare(mass, moment, izz)
+
+
+@functools.lru_cache(maxsize=32)
+def _stowed_share(spec: ModelSpec, digest: str, body_name: str, stowed_arm) -> CarriedShare:
+    """The `CarriedShare` of the model's base with the arm stowed; cached per model, content
+    (`digest`, part of the key only) and stowed angles, like the model inspection."""
+    del digest
+    plant = MultibodyPlant(time_step=0.0)
+    add_spacecraft_model(plant, spec, collision=False)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    for name, angle in stowed_arm:
+        plant.GetJointByName(name).set_angle(context, angle)
+    return carried_share(plant, context, plant.GetBodyByName(body_name))

@@ -91,6 +91,16 @@ def planar_revolute_base(folder):
     return planar_scenario()
 
 
+def planar_probe(**spacecraft):
+    """A case's `modify`: the planar probe, the scenario with `spacecraft`."""
+
+    def modify(folder):
+        write_model(folder, "probe.sdf", PROBE_SDF)
+        return planar_scenario(**spacecraft)
+
+    return modify
+
+
 def planar_arm_out_of_the_plane(folder):
     joint_b = "<parent>link_a</parent><child>link_b</child>\n      <axis><xyz>0 0 1</xyz>"
     assert joint_b in PROBE_SDF
@@ -135,6 +145,19 @@ CASES = {
         planar_arm_out_of_the_plane,
         "spacecraft.arm_joints[1]",
         "in the world; the planar vehicle's arm joints must turn about z",
+        True,
+    ),
+    # the planar composite's mass and Izz less the stowed arm's (0.2 kg) leave the base nothing
+    "planar composite lighter than its arm": (
+        planar_probe(mass=0.15),
+        "spacecraft.mass",
+        "0.15 kg is not above the 0.2 kg of the arm of probe.sdf",
+        True,
+    ),
+    "planar composite Izz below its arm's": (
+        planar_probe(inertia=1e-4),
+        "spacecraft.inertia",
+        "0.0001 kg m^2 is not above the",
         True,
     ),
     "a second root link": (
