@@ -4,10 +4,27 @@ file), and the solver's status by name."""
 
 from __future__ import annotations
 
+import logging
 import os
 import tempfile
 
 from pydrake.solvers import IpoptSolver, SolverOptions
+
+ITERATION_LIMIT_HINT = "IPOPT terminated after exceeding the maximum iteration limit"
+
+
+class _DropIterationLimitHint(logging.Filter):
+    """Drake warns at every IPOPT solve that ends on its iteration limit, with a hint about
+    unbounded variables. Every variable of a leg is bounded, and the leg records IPOPT's status
+    itself (`Max_iteration_exceeded`), which every caller reports with the failed leg: a
+    failing replan in closed loop printed one such line per attempt, and nothing else."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith(ITERATION_LIMIT_HINT)
+
+
+# pydrake routes Drake's C++ log to Python's logger "drake", in this process and in each worker
+logging.getLogger("drake").addFilter(_DropIterationLimitHint())
 
 
 def make_ipopt() -> IpoptSolver:

@@ -348,3 +348,15 @@ def test_a_start_or_target_that_is_no_state_or_point_is_a_value_error(
     """Not a Drake assertion that aborts the process (SystemExit in a notebook)."""
     with pytest.raises(ValueError, match=message):
         solver.solve(solver.start_state() if start is None else start, target)
+
+
+def test_a_leg_on_the_iteration_limit_reports_it_without_drakes_hint(scenario, caplog):
+    """The leg carries IPOPT's status; Drake's warning at each such solve (a hint about unbounded
+    variables, which a leg has none of) is not printed as well."""
+    capped = scenario.replace(solver=dataclasses.replace(scenario.solver, max_iter=3, attempts=1))
+    solver = TransferSolver(capped)
+    with caplog.at_level("WARNING"):
+        leg = solver.solve(solver.start_state(), capped.task(1).position)
+    assert not leg.success
+    assert leg.status == "Max_iteration_exceeded", leg.status
+    assert not [r for r in caplog.records if "maximum iteration limit" in r.getMessage()]
