@@ -132,7 +132,8 @@ def simulate_mission(
 
     Raises:
         ValueError: an unknown method or capture, or a planner or plan of another scenario.
-        ScenarioError: a disturbance that is not a finite force >= 0.
+        ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
+            bound (`bounds.force`).
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")

@@ -202,6 +202,8 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
     [
         (["--scenario", "no_such_scenario"], "no_such_scenario"),
         (["--disturbance", "-0.1"], "--disturbance"),
+        # above table1's 0.5 N thrust bound: refused before anything is planned
+        (["--disturbance", "100"], "disturbance: 100 N is above the thrusters' force bound"),
         (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
         (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
     ],
@@ -228,3 +230,6 @@ def test_a_planner_or_plan_of_another_scenario_is_refused_naming_it(saved):
     for bad in ("x", True, -1.0):
         with pytest.raises(ScenarioError, match="disturbance: must be a finite force >= 0"):
             simulate_mission(scenario, plan=plan, planner=planner, disturbance=bad, progress=False)
+    above = scenario.bounds.force * 1.01
+    with pytest.raises(ScenarioError, match=r"above the thrusters' force bound \(bounds.force"):
+        simulate_mission(scenario, plan=plan, planner=planner, disturbance=above, progress=False)
