@@ -13,6 +13,12 @@ arm run's wall spent planning reaches (inverse kinematics and the base's predict
 - mission reward within 5 % of the pose-capture run;
 - table1: arm-capture simulation wall time <= 2x the pose-capture one.
 
+It also times the plant alone ("plant floor"): the mission's plant (arm locked for the pose run,
+free for the arm run) under zero inputs held at the control period, with the same integrator, for
+each run's simulated time. That is the part of a run no controller or supervisor code takes: the
+arm run simulates longer (its capture phases) and integrates the arm's joints too, so the wall
+ratio cannot go below the plant's own ratio (docs/method.md 11.6).
+
 `--compare BEFORE.json` (the `--json` of an earlier run, e.g. of older code) also prints, per
 scenario and mode, the rewards, capture times, worst grasp and tracking errors against it and
 checks the rewards within 1 %; its walls come from another sitting, so their ratio is printed,
@@ -34,6 +40,11 @@ import sys
 import time
 
 import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
 from diagrams.sim_report import simulation_report
 from diagrams.simulate import simulate_mission
@@ -42,6 +53,8 @@ from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
 from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import GraspPlanner
+from mission.vehicles.models import configure_parser
+from mission.vehicles.registry import make_vehicle
 
 REWARD_TOLERANCE = 0.05  # arm against pose captures
 COMPARE_TOLERANCE = 0.01  # the same mode against an earlier run
@@ -75,6 +88,60 @@ def timed_reach_planning(walls: list[float]):
         yield
     finally:
         GraspPlanner.plan_reach = original
+
+
+def plant_floor(scenario, capture: str, seconds: float) -> float:
+    """Wall [s] of the mission's plant alone simulated for `seconds`, arm locked (pose captures)
+    or free (arm captures), zero inputs through holds at the control period, the mission's
+    integrator settings."""
+    sim = scenario.simulation
+    vehicle = make_vehicle(scenario)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    vehicle.add_model(plant, configure_parser(Parser(plant)), collision=False)
+    plant.Finalize()
+    inputs = (
+        (plant.get_actuation_input_port(), plant.num_actuators()),
+        (plant.get_applied_generalized_force_input_port(), plant.num_velocities()),
+    )
+    for port, size in inputs:
+        hold = builder.AddSystem(ZeroOrderHold(sim.control_period, size))
+        builder.Connect(
+            builder.AddSystem(ConstantVectorSource(np.zeros(size))).get_output_port(),
+            hold.get_input_port(),
+        )
+        builder.Connect(hold.get_output_port(), port)
+    simulator = Simulator(builder.Build())
+    config = SimulatorConfig(
+        integration_scheme=sim.integrator,
+        max_step_size=sim.max_step,
+        accuracy=sim.accuracy,
+        use_error_control=True,
+    )
+    ApplySimulatorConfig(config, simulator)
+    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    vehicle.prepare_context(plant, plant_context, lock_arm=capture == "pose")
+    simulator.Initialize()
+    started = time.perf_counter()
+    simulator.AdvanceTo(seconds)
+    return time.perf_counter() - started
+
+
+def plant_floors(scenario, results, repeats: int) -> dict[str, float]:
+    """The median `plant_floor` of each mode over its run's simulated time; prints them."""
+    floors = {
+        capture: statistics.median(
+            plant_floor(scenario, capture, results[capture].final_time) for _ in range(repeats)
+        )
+        for capture in MODES
+    }
+    print(
+        f"plant floor (the plant alone, zero inputs, medians of {repeats}): pose "
+        f"{floors['pose']:.3f} s, arm {floors['arm']:.3f} s, ratio "
+        f"{floors['arm'] / floors['pose']:.2f}x"
+    )
+    return floors
 
 
 def tracking_errors(result) -> tuple[float, float]:
@@ -159,6 +226,7 @@ def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
     tasks = len(plan.sequence)
     summary("pose", pose, wall["pose"], walls["pose"], tasks)
     summary("arm ", arm, wall["arm"], walls["arm"], tasks)
+    floors = plant_floors(scenario, results, repeats)
     reach_wall = statistics.median(reach_walls)
     print(
         f"arm run: reach planning (IK and prediction, {len(arm.arm_captures)} reaches) "
@@ -178,6 +246,7 @@ def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
         "walls": walls,
         "reach_planning_walls": reach_walls,
         "wall_ratio": wall["arm"] / wall["pose"],
+        "plant_floor_walls": floors,
         "tracking_errors": {capture: tracking_errors(results[capture]) for capture in MODES},
     }
     return ok, data
