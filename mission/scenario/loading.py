@@ -23,6 +23,7 @@ from mission.scenario.types import (
 )
 from mission.scenario.validation import validate
 from mission.vehicles.models import model_file, resolve_packages, resolve_reference
+from mission.vehicles.registry import make_vehicle
 
 BUILTIN_PACKAGE = "mission.scenario"  # the built-in scenarios are its builtin/*.yaml
 MAX_FILE_BYTES = 2**18  # a scenario file is a few kB; 256 KiB holds thousands of tasks
@@ -83,11 +84,23 @@ def _validated(data: dict, source: str) -> Scenario:
     try:
         scenario = _order_within_tasks(from_plain(Scenario, with_vehicle_defaults(data)), data)
         validate(scenario, source=source)
+        _check_vehicle_model(scenario, source)
     except SchemaError as error:
         raise ScenarioError(_clipped(f"{source}: {error}")) from None
     except ScenarioError as error:
         raise ScenarioError(_clipped(str(error))) from None
     return scenario
+
+
+def _check_vehicle_model(scenario: Scenario, source: str) -> None:
+    """What the vehicle needs of its model beyond the validation's model inspection
+    (`Vehicle.check_model`: the planar composite's mass and Izz above the stowed arm's), refused
+    here so that the message names the file. (Validation cannot ask the vehicles: they import
+    the scenario types, which validate.)"""
+    try:
+        make_vehicle(scenario).check_model()
+    except ScenarioError as error:
+        raise ScenarioError(f"{source}: {error}") from None
 
 
 def _order_within_tasks(scenario: Scenario, data: dict) -> Scenario:

@@ -262,9 +262,8 @@ def _validate_model(s) -> None:
     """The model file against the spacecraft block (mission.vehicles.model_inspection: its
     parts, base joints, arm chain and torque bounds), then the stowed angles within the joint
     limits in force and the mount offset against the mount frame (a null mount_offset becomes
-    the mount frame's); last, what the vehicle itself needs of the model (`check_model`)."""
+    the mount frame's)."""
     from mission.vehicles.model_inspection import inspect_model
-    from mission.vehicles.registry import make_vehicle
     from mission.vehicles.spacecraft_model import ModelSpec
 
     craft = s.spacecraft
@@ -286,7 +285,6 @@ def _validate_model(s) -> None:
                 f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
                 f"is {info.mount_offset:.6g} m along the base's +x axis",
             )
-    make_vehicle(s).check_model()
 
 
 def _validate_geometry(s) -> None:

@@ -67,8 +67,9 @@ class Vehicle(abc.ABC):
         return add_spacecraft_model(plant, self.model, parser, collision=collision).instance
 
     def check_model(self) -> None:
-        """Checks, when the scenario is loaded, what this vehicle needs of its model beyond the
-        model inspection (mission.vehicles.model_inspection); raises ScenarioError. Nothing by
+        """Checks what this vehicle needs of its model beyond the model inspection
+        (mission.vehicles.model_inspection); raises ScenarioError. Run when a scenario file is
+        loaded (mission.scenario.loading), so that the message names the file. Nothing by
         default."""
         return None
 

@@ -132,8 +132,8 @@ class PlanarVehicle(Vehicle):
 
     def check_model(self) -> None:
         """The composite's mass and Izz leave the base body some of each once the stowed arm has
-        taken its share (`base_body_share`): refused when the scenario is loaded, not when a
-        plant is first built."""
+        taken its share (`base_body_share`): refused when the scenario file is loaded, not only
+        when a plant is first built."""
         self.base_body_share(
             _stowed_share(self.model, model_digest(self.model), self.body_name, self.stowed_arm)
         )
