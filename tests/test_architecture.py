@@ -305,3 +305,21 @@ def test_dependency_rules_see_function_level_imports():
         assert any(importers(i.importer) and inside(i.target, forbidden) for i in found)
     assert not library("mission.cli.plan") and not library("mission.__main__")
     assert library("mission.execution.campaign") and library("diagrams.simulate")
+
+
+def test_the_command_line_parses_its_arguments_without_pydrake():
+    """docs/architecture.md: `import mission` and the command line's argument parsing load no
+    pydrake (a mistyped flag fails at once; pydrake takes about a second to import)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, mission\n"
+        "from mission.cli.main import build_parser\n"
+        "build_parser().parse_args(['plan', '--method', 'evolution', '--workers', '2'])\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'pydrake'))\n"
+    )
+    completed = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert completed.stdout.strip() == "[]", completed.stdout

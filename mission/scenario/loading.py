@@ -23,7 +23,6 @@ from mission.scenario.types import (
 )
 from mission.scenario.validation import validate
 from mission.vehicles.models import model_file, resolve_packages, resolve_reference
-from mission.vehicles.registry import make_vehicle
 
 BUILTIN_PACKAGE = "mission.scenario"  # the built-in scenarios are its builtin/*.yaml
 MAX_FILE_BYTES = 2**18  # a scenario file is a few kB; 256 KiB holds thousands of tasks
@@ -96,7 +95,10 @@ def _check_vehicle_model(scenario: Scenario, source: str) -> None:
     """What the vehicle needs of its model beyond the validation's model inspection
     (`Vehicle.check_model`: the planar composite's mass and Izz above the stowed arm's), refused
     here so that the message names the file. (Validation cannot ask the vehicles: they import
-    the scenario types, which validate.)"""
+    the scenario types, which validate.) Imported here: the vehicles load pydrake, which the
+    command line's argument parsing does not (docs/architecture.md)."""
+    from mission.vehicles.registry import make_vehicle
+
     try:
         make_vehicle(scenario).check_model()
     except ScenarioError as error:
