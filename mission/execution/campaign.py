@@ -33,6 +33,7 @@ import numpy as np
 from mission.errors import MissionError
 from mission.execution.executor import SerialExecutor
 from mission.legs.store import LegStore
+from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import save_figure_atomic, write_json_atomic
@@ -47,7 +48,7 @@ from mission.scenario.layouts import (
 )
 from mission.wording import counted
 
-METHOD_ORDER = ("nontensor", "tensor", "evolution")
+METHOD_ORDER = METHODS  # the order the summary and the plots list them in
 
 
 @dataclass(frozen=True)

@@ -28,12 +28,11 @@ from mission.planning.evolution import IterationRecord, evolve, leg_deviation
 from mission.planning.exact import dynamic_programming
 from mission.planning.genetic import genetic_algorithm
 from mission.planning.guided_evolution import evolve_guided
+from mission.planning.methods import METHODS
 from mission.planning.rewards import SequenceResult
 from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
 from mission.reporting.progress import progress_bar
 from mission.scenario.types import Scenario
-
-METHODS = ("nontensor", "tensor", "evolution")
 
 
 class SolveBudgetError(ValueError):
