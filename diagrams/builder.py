@@ -74,7 +74,11 @@ from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.scenario.types import Scenario
-from mission.scenario.validation import validate_capture, validate_simulation
+from mission.scenario.validation import (
+    validate_capture,
+    validate_disturbance,
+    validate_simulation,
+)
 from mission.vehicles.grasp import GraspPlanner
 from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
@@ -115,25 +119,15 @@ def check_simulation(scenario: Scenario) -> None:
 
 def disturbance_sigma(scenario: Scenario, disturbance: float | None) -> float:
     """The random force's sigma [N]: `disturbance`, or `scenario.simulation.disturbance` when
-    None; raises ScenarioError unless it is finite, >= 0 and at most the thrusters' force bound.
-
-    Above `bounds.force` the tracker cannot reject a typical sample, and the mission can only
-    fail, after `simulation.max_replans` replans from ever worse states (table1 with pose
-    captures at 0.5 N, the bound itself: no capture in 113 s simulated, 20 replan attempts, 924
-    leg solves, 3 minutes; at 100 N still running after five): refused before anything is
-    planned."""
+    None; raises ScenarioError unless it is finite, >= 0 and within the thrusters' bounds
+    (`mission.scenario.validation.validate_disturbance`), before anything is planned."""
     sigma = scenario.simulation.disturbance if disturbance is None else disturbance
     if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real):
         raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma!r}")
     sigma = float(sigma) + 0.0  # -0.0 prints as 0
     if not (math.isfinite(sigma) and sigma >= 0):
         raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
-    if sigma > scenario.bounds.force:
-        raise ScenarioError(
-            f"disturbance: {sigma:g} N is above the thrusters' force bound (bounds.force = "
-            f"{scenario.bounds.force:g} N): the tracker could not reject it, and the mission "
-            f"could only fail after simulation.max_replans replans"
-        )
+    validate_disturbance(scenario, sigma, "disturbance")
     return sigma
 
 

@@ -34,7 +34,7 @@ from mission.errors import OutputError
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.loading import load_scenario
-from mission.scenario.validation import CAPTURE_MODES
+from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
@@ -86,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
+        if args.disturbance is not None and scenario is not None:
+            validate_disturbance(scenario, args.disturbance, "--disturbance")
         outputs = {"--record": args.record, "--report": args.report}
         ensure_distinct(outputs, input_files(args, "scenario", "plan"))
         for path in outputs.values():

@@ -102,6 +102,7 @@ def _validate(s) -> None:
     _validate_geometry(s)
     validate_planner(s.planner, len(s.tasks))
     validate_simulation(s.simulation)
+    validate_disturbance(s, s.simulation.disturbance, "simulation.disturbance")
     validate_arm(s.arm)
     _validate_model(s)  # last: it parses the model file (once per model and content)
 
@@ -151,6 +152,29 @@ def validate_simulation(sim) -> None:
     if sim.max_replans < 0:
         _fail("simulation.max_replans", f"must be >= 0, got {sim.max_replans}")
     _integer(sim.disturbance_seed, "simulation.disturbance_seed", 0)  # as NumPy's generators
+
+
+def validate_disturbance(s, sigma: float, field: str) -> None:
+    """A random force's sigma [N] (finite and >= 0) within the thrusters' bounds: the force at
+    most `bounds.force`, its torque (sigma x `simulation.disturbance_torque_arm`) at most
+    `bounds.torque`. Above them the tracker cannot reject a typical sample, and a mission could
+    only fail after `simulation.max_replans` replans (docs/method.md 11.4); `field` names the
+    input at fault (the scenario's field, or `--disturbance`)."""
+    if sigma > s.bounds.force:
+        _fail(
+            field,
+            f"{sigma:g} N is above the thrusters' force bound (bounds.force = "
+            f"{s.bounds.force:g} N): the tracker could not reject it",
+        )
+    torque = sigma * s.simulation.disturbance_torque_arm
+    if torque > s.bounds.torque * (1 + 1e-12):  # rounding: 0.5 x 0.1 is above 0.05
+        _fail(
+            field,
+            f"{sigma:g} N gives a torque sigma of {torque:g} N m (simulation."
+            f"disturbance_torque_arm = {s.simulation.disturbance_torque_arm:g} m), above the "
+            f"thrusters' torque bound (bounds.torque = {s.bounds.torque:g} N m): the tracker "
+            "could not reject it",
+        )
 
 
 def _whole_multiple(sim, key: str, of: str) -> None:
@@ -276,15 +300,16 @@ def _validate_model(s) -> None:
                 f"{angle} deg is beyond the limits of '{craft.arm_joints[i]}' in {spec.name} "
                 f"[{math.degrees(lower):g}, {math.degrees(upper):g}] deg",
             )
-    if info.mount_offset is not None:
-        if craft.mount_offset is None:
-            craft.mount_offset = info.mount_offset
-        elif abs(craft.mount_offset - info.mount_offset) > 1e-9:
-            _fail(
-                "spacecraft.mount_offset",
-                f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
-                f"is {info.mount_offset:.6g} m along the base's +x axis",
-            )
+    if info.mount_offset is None:
+        return
+    if craft.mount_offset is None:
+        craft.mount_offset = info.mount_offset
+    elif abs(craft.mount_offset - info.mount_offset) > 1e-9:
+        _fail(
+            "spacecraft.mount_offset",
+            f"{craft.mount_offset} m, but the mount frame '{craft.mount_frame}' of {spec.name} "
+            f"is {info.mount_offset:.6g} m along the base's +x axis",
+        )
 
 
 def _validate_geometry(s) -> None:

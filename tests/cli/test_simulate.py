@@ -203,7 +203,7 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
         (["--scenario", "no_such_scenario"], "no_such_scenario"),
         (["--disturbance", "-0.1"], "--disturbance"),
         # above table1's 0.5 N thrust bound: refused before anything is planned
-        (["--disturbance", "100"], "disturbance: 100 N is above the thrusters' force bound"),
+        (["--disturbance", "100"], "--disturbance: 100 N is above the thrusters' force bound"),
         (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
         (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
     ],

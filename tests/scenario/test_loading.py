@@ -215,6 +215,17 @@ REJECTED = {
         lambda d: set_path(d, "simulation.disturbance_seed", -1),
         "simulation.disturbance_seed",
     ),
+    # above the thrusters' bounds (table1: 0.5 N, 0.05 N m) no controller rejects it
+    "disturbance above the force bound": (
+        lambda d: set_path(d, "simulation.disturbance", 0.6),
+        "simulation.disturbance",
+    ),
+    "disturbance torque above the torque bound": (
+        lambda d: set_path(
+            set_path(d, "simulation.disturbance_torque_arm", 0.2), "simulation.disturbance", 0.3
+        ),
+        "simulation.disturbance",
+    ),
     "meshcat period 0": (
         lambda d: set_path(d, "simulation.meshcat_period", 0.0),
         "simulation.meshcat_period",
