@@ -14,10 +14,11 @@ ITERATION_LIMIT_HINT = "IPOPT terminated after exceeding the maximum iteration l
 
 
 class _DropIterationLimitHint(logging.Filter):
-    """Drake warns at every IPOPT solve that ends on its iteration limit, with a hint about
-    unbounded variables. Every variable of a leg is bounded, and the leg records IPOPT's status
-    itself (`Max_iteration_exceeded`), which every caller reports with the failed leg: a
-    failing replan in closed loop printed one such line per attempt, and nothing else."""
+    """Drake warns at every IPOPT solve that ends on its iteration limit, with generic advice
+    about unbounded variables. A leg records IPOPT's status itself (`Max_iteration_exceeded`),
+    which every caller reports with the failed leg; a failing replan in closed loop printed one
+    such line per attempt, and nothing else. The filter is on the process's "drake" logger, so
+    it also quiets the hint for IPOPT programs of a user's own in the same process."""
 
     def filter(self, record: logging.LogRecord) -> bool:
         return not record.getMessage().startswith(ITERATION_LIMIT_HINT)

@@ -117,8 +117,9 @@ class PlanarVehicle(Vehicle):
         body_mass = self.mass - carried.mass
         if body_mass <= 0:
             raise ScenarioError(
-                f"spacecraft.mass: {self.mass} kg is not above the {carried.mass:.4g} kg of the "
-                f"arm of {self.model.name} (the composite's mass, base and stowed arm)"
+                f"spacecraft.mass: {self.mass} kg is not above the {carried.mass:.4g} kg that the "
+                f"base of {self.model.name} carries (its arm, and any body welded to it): the "
+                f"composite's mass must include them"
             )
         p_BBcm = np.array([*(-carried.moment / body_mass), 0.0])
         izz_cm = self.inertia - carried.izz - body_mass * float(p_BBcm @ p_BBcm)
@@ -126,7 +127,8 @@ class PlanarVehicle(Vehicle):
             least = carried.izz + body_mass * float(p_BBcm @ p_BBcm)
             raise ScenarioError(
                 f"spacecraft.inertia: {self.inertia} kg m^2 is not above the {least:.4g} kg m^2 "
-                f"that the stowed arm of {self.model.name} takes (the composite's Izz)"
+                f"that the base of {self.model.name} carries (its stowed arm, and any body welded "
+                f"to it): the composite's Izz must include them"
             )
         return body_mass, p_BBcm, izz_cm
 
@@ -257,13 +259,15 @@ def carried_share(plant: MultibodyPlant, context, body) -> CarriedShare:
         moment += M_LLo_L.get_mass() * p_BLcm[:2]
         izz_cm = M_LLo_L.Shift(M_LLo_L.get_com()).CalcRotationalInertia().CopyToFullMatrix3()[2, 2]
         izz += izz_cm + M_LLo_L.get_mass() * float(p_BLcm[:2] @ p_BLcm[:2])
+    moment.setflags(write=False)  # a cached share is read by every scenario of its model
     return CarriedShare(mass, moment, izz)
 
 
 @functools.lru_cache(maxsize=32)
 def _stowed_share(spec: ModelSpec, digest: str, body_name: str, stowed_arm) -> CarriedShare:
     """The `CarriedShare` of the model's base with the arm stowed; cached per model, content
-    (`digest`, part of the key only) and stowed angles, like the model inspection."""
+    (`digest`, part of the key only: the model file's own, as for the model inspection, so a
+    file it includes that changes is read again only by a new process) and stowed angles."""
     del digest
     plant = MultibodyPlant(time_step=0.0)
     add_spacecraft_model(plant, spec, collision=False)

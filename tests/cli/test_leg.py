@@ -167,7 +167,7 @@ def test_subcommands_run_from_their_modules_and_user_errors_are_one_line(monkeyp
 @pytest.mark.parametrize(
     "spacecraft, field",
     [("{inertia: 0.001}", "spacecraft.inertia: 0.001 kg m^2 is not above"),
-     ("{mass: 0.01}", "spacecraft.mass: 0.01 kg is not above the 0.32 kg of the arm")],
+     ("{mass: 0.01}", "spacecraft.mass: 0.01 kg is not above the 0.32 kg that the base")],
 )  # fmt: skip
 def test_a_composite_lighter_than_its_arm_is_one_line(tmp_path, spacecraft, field):
     (tmp_path / "lite.yaml").write_text(

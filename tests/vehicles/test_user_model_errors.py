@@ -151,13 +151,14 @@ CASES = {
     "planar composite lighter than its arm": (
         planar_probe(mass=0.15),
         "spacecraft.mass",
-        "0.15 kg is not above the 0.2 kg of the arm of probe.sdf",
+        "0.15 kg is not above the 0.2 kg that the base of probe.sdf carries (its arm, and any "
+        "body welded to it)",
         True,
     ),
     "planar composite Izz below its arm's": (
         planar_probe(inertia=1e-4),
         "spacecraft.inertia",
-        "0.0001 kg m^2 is not above the",
+        "0.0001 kg m^2 is not above the 0.002183 kg m^2 that the base of probe.sdf carries",
         True,
     ),
     "a second root link": (
