@@ -15,9 +15,8 @@ arm run's wall spent planning reaches (inverse kinematics and the base's predict
 
 It also times the plant alone ("plant floor"): the mission's plant (arm locked for the pose run,
 free for the arm run) under zero inputs held at the control period, with the same integrator, for
-each run's simulated time. That is the part of a run no controller or supervisor code takes: the
-arm run simulates longer (its capture phases) and integrates the arm's joints too, so the wall
-ratio cannot go below the plant's own ratio (docs/method.md 11.6).
+each run's simulated time. That is the part of a run no controller or supervisor code takes; the
+rest of each wall is the loop's own (docs/method.md 11.6 splits the ratio so).
 
 `--compare BEFORE.json` (the `--json` of an earlier run, e.g. of older code) also prints, per
 scenario and mode, the rewards, capture times, worst grasp and tracking errors against it and
