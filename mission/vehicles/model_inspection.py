@@ -21,7 +21,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
@@ -42,6 +42,9 @@ class ModelInfo:
     joint_limits: tuple[tuple[float, float], ...]  # [rad] per arm joint, in force
     joint_torques: tuple[float, ...]  # [N m] per arm joint, in force
     mount_offset: float | None  # [m] p_BM along base +x from spacecraft.mount_frame, if named
+    # the finalized plant the checks ran on, for the vehicles' own checks (`Vehicle.check_model`)
+    # to read without parsing the file again; read only, never finalized or modified
+    plant: MultibodyPlant = field(compare=False, repr=False)
 
 
 def inspect_model(spec: ModelSpec) -> ModelInfo:
@@ -86,6 +89,7 @@ def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
         joint_limits=limits,
         joint_torques=_torques(plant, spec),
         mount_offset=None if mount is None else _mount_offset(plant, context, base, mount, spec),
+        plant=plant,
     )
 
 

@@ -23,8 +23,8 @@ from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.base_coordinates import joints_between
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.model_inspection import model_digest
-from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
+from mission.vehicles.model_inspection import inspect_model, model_digest
+from mission.vehicles.spacecraft_model import ModelSpec
 
 
 @dataclass(frozen=True)
@@ -265,13 +265,12 @@ def carried_share(plant: MultibodyPlant, context, body) -> CarriedShare:
 
 @functools.lru_cache(maxsize=32)
 def _stowed_share(spec: ModelSpec, digest: str, body_name: str, stowed_arm) -> CarriedShare:
-    """The `CarriedShare` of the model's base with the arm stowed; cached per model, content
+    """The `CarriedShare` of the model's base with the arm stowed, on the model inspection's own
+    plant (parsing the file again cost every command 0.2-0.3 s); cached per model, content
     (`digest`, part of the key only: the model file's own, as for the model inspection, so a
     file it includes that changes is read again only by a new process) and stowed angles."""
     del digest
-    plant = MultibodyPlant(time_step=0.0)
-    add_spacecraft_model(plant, spec, collision=False)
-    plant.Finalize()
+    plant = inspect_model(spec).plant
     context = plant.CreateDefaultContext()
     for name, angle in stowed_arm:
         plant.GetJointByName(name).set_angle(context, angle)
