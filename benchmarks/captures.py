@@ -39,20 +39,17 @@ import sys
 import time
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
+from diagrams.builder import add_simulation_plant
 from diagrams.sim_report import simulation_report
-from diagrams.simulate import simulate_mission
+from diagrams.simulate import make_simulator, simulate_mission
 from diagrams.supervisor import STATUS_FIELDS
 from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
 from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import GraspPlanner
-from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
 
 REWARD_TOLERANCE = 0.05  # arm against pose captures
@@ -96,9 +93,7 @@ def plant_floor(scenario, capture: str, seconds: float) -> float:
     sim = scenario.simulation
     vehicle = make_vehicle(scenario)
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    vehicle.add_model(plant, configure_parser(Parser(plant)), collision=False)
+    plant, _ = add_simulation_plant(builder, vehicle)
     plant.Finalize()
     inputs = (
         (plant.get_actuation_input_port(), plant.num_actuators()),
@@ -111,14 +106,7 @@ def plant_floor(scenario, capture: str, seconds: float) -> float:
             hold.get_input_port(),
         )
         builder.Connect(hold.get_output_port(), port)
-    simulator = Simulator(builder.Build())
-    config = SimulatorConfig(
-        integration_scheme=sim.integrator,
-        max_step_size=sim.max_step,
-        accuracy=sim.accuracy,
-        use_error_control=True,
-    )
-    ApplySimulatorConfig(config, simulator)
+    simulator = make_simulator(scenario, builder.Build())
     plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     vehicle.prepare_context(plant, plant_context, lock_arm=capture == "pose")
     simulator.Initialize()

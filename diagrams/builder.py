@@ -203,10 +203,10 @@ def make_mission_diagram(
     return diagram
 
 
-def _add_plant_scene_and_debris(builder, scenario, vehicle):
-    """The continuous plant of the vehicle (no gravity, no collision geometry), the static scene
-    in SceneGraph, Finalize, then the debris geometry following the plant's body poses; returns
-    (plant, scene_graph, scene, debris)."""
+def add_simulation_plant(builder, vehicle):
+    """The continuous plant of the vehicle (no gravity, no collision geometry) and its
+    SceneGraph, named, before Finalize; returns (plant, scene_graph). The mission's plant, and
+    what `benchmarks/captures.py` times alone."""
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     plant.set_name(PLANT)
     # Free space (docs/method.md): no gravity. On the planar table the bearing carries the weight,
@@ -217,6 +217,14 @@ def _add_plant_scene_and_debris(builder, scenario, vehicle):
     # No contact is modelled (free space; the grasp IK keeps the arm off the base on its own
     # plant), so the simulation plant carries no collision geometry (mission.vehicles.models).
     vehicle.add_model(plant, parser, collision=False)
+    return plant, scene_graph
+
+
+def _add_plant_scene_and_debris(builder, scenario, vehicle):
+    """The continuous plant of the vehicle (no gravity, no collision geometry), the static scene
+    in SceneGraph, Finalize, then the debris geometry following the plant's body poses; returns
+    (plant, scene_graph, scene, debris)."""
+    plant, scene_graph = add_simulation_plant(builder, vehicle)
     scene = make_scene(scenario)
     scene.add_geometry(plant)
     plant.Finalize()

@@ -231,7 +231,9 @@ def _arm_records(scenario, diagram, context, capture: str):
     return list(arm.records), list(arm.aborts), limits
 
 
-def _make_simulator(scenario: Scenario, diagram, capture: str):
+def make_simulator(scenario: Scenario, diagram) -> Simulator:
+    """A Simulator of `diagram` with the scenario's integrator, largest step and accuracy
+    (error control on)."""
     sim = scenario.simulation
     simulator = Simulator(diagram)
     config = SimulatorConfig(
@@ -241,6 +243,11 @@ def _make_simulator(scenario: Scenario, diagram, capture: str):
         use_error_control=True,
     )
     ApplySimulatorConfig(config, simulator)
+    return simulator
+
+
+def _make_simulator(scenario: Scenario, diagram, capture: str):
+    simulator = make_simulator(scenario, diagram)
     context = simulator.get_mutable_context()
     plant = diagram.GetSubsystemByName(PLANT)
     plant_context = plant.GetMyMutableContextFromRoot(context)
