@@ -45,9 +45,6 @@ the vehicle: command plus disturbance).
 
 from __future__ import annotations
 
-import math
-import numbers
-
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.parsing import Parser
@@ -122,13 +119,8 @@ def disturbance_sigma(scenario: Scenario, disturbance: float | None) -> float:
     None; raises ScenarioError unless it is finite, >= 0 and within the thrusters' bounds
     (`mission.scenario.validation.validate_disturbance`), before anything is planned."""
     sigma = scenario.simulation.disturbance if disturbance is None else disturbance
-    if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real):
-        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma!r}")
-    sigma = float(sigma) + 0.0  # -0.0 prints as 0
-    if not (math.isfinite(sigma) and sigma >= 0):
-        raise ScenarioError(f"disturbance: must be a finite force >= 0 [N], got {sigma}")
     validate_disturbance(scenario, sigma, "disturbance")
-    return sigma
+    return float(sigma) + 0.0  # -0.0 prints as 0
 
 
 def make_mission_diagram(

@@ -82,12 +82,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         name = args.scenario or (None if args.plan else "table1")  # --plan: the report's
         scenario = load_scenario(name) if name else None
-        if args.disturbance is not None and not (
+        if args.disturbance is not None and scenario is not None:
+            validate_disturbance(scenario, args.disturbance, "--disturbance")
+        elif args.disturbance is not None and not (  # --plan: its scenario is read later
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
-        if args.disturbance is not None and scenario is not None:
-            validate_disturbance(scenario, args.disturbance, "--disturbance")
         outputs = {"--record": args.record, "--report": args.report}
         ensure_distinct(outputs, input_files(args, "scenario", "plan"))
         for path in outputs.values():

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 from mission.errors import ScenarioError
 from mission.scenario.planner_rules import fail as _fail
@@ -154,12 +155,18 @@ def validate_simulation(sim) -> None:
     _integer(sim.disturbance_seed, "simulation.disturbance_seed", 0)  # as NumPy's generators
 
 
-def validate_disturbance(s, sigma: float, field: str) -> None:
-    """A random force's sigma [N] (finite and >= 0) within the thrusters' bounds: the force at
+def validate_disturbance(s, sigma, field: str) -> None:
+    """A random force's sigma [N]: a finite number >= 0 within the thrusters' bounds, the force at
     most `bounds.force`, its torque (sigma x `simulation.disturbance_torque_arm`) at most
     `bounds.torque`. Above them the tracker cannot reject a typical sample, and a mission could
     only fail after `simulation.max_replans` replans (docs/method.md 11.4); `field` names the
-    input at fault (the scenario's field, or `--disturbance`)."""
+    input at fault (the scenario's field, `--disturbance`, or the API's `disturbance`)."""
+    if (
+        isinstance(sigma, bool)
+        or not isinstance(sigma, numbers.Real)
+        or not (math.isfinite(sigma) and sigma >= 0)
+    ):
+        _fail(field, f"must be a finite force >= 0 [N], got {sigma!r}")
     if sigma > s.bounds.force:
         _fail(
             field,
