@@ -39,7 +39,6 @@ from mission.cli.common import fail
 from mission.cli.interrupts import run_script
 from mission.errors import MissionError
 from mission.execution.campaign import (
-    METHOD_ORDER,
     CampaignSpec,
     format_summary,
     layout_scenario,
@@ -48,6 +47,7 @@ from mission.execution.campaign import (
     tensor_plans,
 )
 from mission.execution.executor import make_executor
+from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layout_base import load_layout_base
 from mission.scenario.types import Planner
@@ -308,7 +308,7 @@ def with_reference(data: dict, tensors: dict[int, dict]) -> dict:
     """`data`'s layouts with the exhaustive tensor's plan of each from `tensors` (by seed)."""
     for lay in data["layouts"]:
         methods = {**lay["methods"], "tensor": tensors[lay["seed"]]}
-        lay["methods"] = {m: methods[m] for m in METHOD_ORDER if m in methods}
+        lay["methods"] = {m: methods[m] for m in METHODS if m in methods}
     return data
 
 

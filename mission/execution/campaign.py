@@ -48,8 +48,6 @@ from mission.scenario.layouts import (
 )
 from mission.wording import counted
 
-METHOD_ORDER = METHODS  # the order the summary and the plots list them in
-
 
 @dataclass(frozen=True)
 class CampaignSpec:
@@ -57,7 +55,7 @@ class CampaignSpec:
     obstacles: int = 3
     count: int = 20
     seed: int = 0
-    methods: tuple[str, ...] = METHOD_ORDER
+    methods: tuple[str, ...] = METHODS
     overrides: dict = field(default_factory=dict)  # scenario fields, e.g. {"solver": {"knots": 11}}
     # the layouts' vehicle, "planar" or "spatial"; None: the base's, or planar without a base
     vehicle: str | None = None
@@ -298,7 +296,7 @@ def _data(spec: CampaignSpec, done: dict) -> dict:
 def summarise(layouts: list[dict]) -> dict:
     """Per method: relative reward, solves and wall time over the layouts (median, min, max);
     with both evolution and tensor, the evolution's reward and solves relative to the tensor's."""
-    methods = [m for m in METHOD_ORDER if layouts and m in layouts[0]["methods"]]
+    methods = [m for m in METHODS if layouts and m in layouts[0]["methods"]]
     summary = {}
     for method in methods:
         rows = [layout["methods"][method] for layout in layouts]
@@ -339,7 +337,7 @@ def format_summary(data: dict) -> str:
         header,
         "-" * len(header),
     ]
-    for method in (m for m in METHOD_ORDER if m in summary):
+    for method in (m for m in METHODS if m in summary):
         s = summary[method]
         r, n, w = s["relative_reward"], s["solves"], s["wall_s"]
         lines.append(
@@ -366,7 +364,7 @@ def plot_campaign(data: dict, path) -> Path:
 
     colours = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
     layouts = data["layouts"]
-    methods = [m for m in METHOD_ORDER if layouts and m in layouts[0]["methods"]]
+    methods = [m for m in METHODS if layouts and m in layouts[0]["methods"]]
     panels = (
         ("fine reward / best method's", "relative_reward", False),
         ("trajectory solves", "solves", True),
