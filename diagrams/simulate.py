@@ -43,6 +43,7 @@ from mission.planning.methods import METHODS
 from mission.planning.plan_identity import describe, plan_difference
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_text_atomic
+from mission.reporting.progress import progress_bar
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
 from mission.vehicles.registry import make_vehicle
@@ -118,7 +119,8 @@ def simulate_mission(
         record: write Meshcat's standalone HTML replay of the run to this path (atomically).
         meshcat: the Meshcat to draw in and publish the run's replay to; one on localhost and a
             free port is made for `record` when None.
-        progress: show progress bars (stderr).
+        progress: progress on stderr: a bar in a terminal, a widget in Jupyter, a line every
+            30 s in a log (mission.reporting.progress).
         planner: the MissionPlanner that plans (when `plan` is None) and replans in closed loop;
             a new MissionPlanner(scenario, method=method) when None.
         plan: the MissionPlan to fly; `planner.plan()` when None.
@@ -268,25 +270,17 @@ def _run(simulator, diagram, scenario, plan, progress: bool, capture: str) -> No
     supervisor = diagram.GetSubsystemByName(SUPERVISOR)
     context = simulator.get_context()
     horizon = mission_horizon(scenario, plan, capture)
-    bar = _bar(progress, total=sum(leg.toa for leg in plan.legs))
+    # The bar's total is the plan's flight time; captures and replans can take it beyond.
+    bar = progress_bar(progress, "simulating", round(sum(leg.toa for leg in plan.legs)), "s")
     simulator.Initialize()
     while context.get_time() < horizon:
         before = context.get_time()
         status = simulator.AdvanceTo(min(before + CHUNK, horizon))
-        if bar is not None:
+        if progress:
             _update_bar(bar, supervisor, context, before)
         if status.reason() == status.ReturnReason.kReachedTerminationCondition:
             break
-    if bar is not None:
-        bar.close()
-
-
-def _bar(progress: bool, total: float):
-    if not progress:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=round(total), unit="s", desc="simulating", leave=False, dynamic_ncols=True)
+    bar.close()
 
 
 def _update_bar(bar, supervisor, context, before: float) -> None:

@@ -8,11 +8,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from mission.cli.common import (
     add_executor_arguments,
     add_layout_arguments,
+    add_progress_argument,
     add_store_arguments,
     fail,
     input_files,
@@ -47,7 +47,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         help="campaign JSON, rewritten after each layout; resumed if present",
     )
     subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
-    subparser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_argument(subparser)
     # A campaign has no one scenario whose planner.workers could choose: one layout at a time.
     add_executor_arguments(
         subparser, what="the layouts (one layout per job)", default="1, one layout at a time"
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             args.out,
             executor=executor,
             store_root=None if store is None else store.root,
-            progress=not args.no_progress and sys.stderr.isatty(),
+            progress=not args.no_progress,
             planner_workers=args.planner_workers,
         )
     finally:  # an interrupt (mission.cli.interrupts) stops the workers here

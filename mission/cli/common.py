@@ -49,6 +49,16 @@ def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_progress_argument(subparser: argparse.ArgumentParser) -> None:
+    """`--no-progress`: without it a long run shows a bar in a terminal and a line every
+    half-minute in a log (mission.reporting.progress)."""
+    subparser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (by default a bar in a terminal, a line every 30 s in a log)",
+    )
+
+
 def add_store_path_argument(
     subparser: argparse.ArgumentParser, what: str = "persistent leg store"
 ) -> None:

@@ -11,6 +11,7 @@ import dataclasses
 
 from mission.cli.common import (
     add_executor_arguments,
+    add_progress_argument,
     add_scenario_argument,
     add_store_arguments,
     fail,
@@ -76,7 +77,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="print the evolution's history, one row per iteration",
     )
-    subparser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_argument(subparser)
 
 
 def chosen_methods(names: list[str]) -> tuple[str, ...]:
@@ -144,7 +145,7 @@ def _plan(args, scenario, executor, store) -> int:
         m: MissionPlanner(
             scenario,
             method=m,
-            progress=not args.no_progress and None,
+            progress=not args.no_progress,
             executor=executor,
             store=store,
         )

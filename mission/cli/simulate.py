@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from mission.cli.common import (
     add_executor_arguments,
+    add_progress_argument,
     add_scenario_argument,
     add_store_arguments,
     fail,
@@ -76,6 +76,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     )
     add_executor_arguments(subparser, what="batches of independent legs")
     add_store_arguments(subparser)
+    add_progress_argument(subparser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -121,7 +122,7 @@ def _simulate(args: argparse.Namespace, scenario):
         planner = MissionPlanner(
             scenario,
             method=args.method,
-            progress=sys.stderr.isatty(),
+            progress=not args.no_progress,
             executor=executor,
             store=store,
         )
@@ -130,7 +131,7 @@ def _simulate(args: argparse.Namespace, scenario):
             method=args.method,
             disturbance=args.disturbance,
             record=args.record,
-            progress=sys.stderr.isatty(),
+            progress=not args.no_progress,
             planner=planner,
             plan=plan,
             capture=args.capture,

@@ -205,7 +205,9 @@ def run_campaign(
     todo = [i for i in range(spec.count) if i not in done]
     # Every layout still to run is drawn before the first is planned (layout 0 was, above).
     draw_layouts(spec, [index for index in todo if index != 0])
-    bar = progress_bar(progress, f"campaign ({executor.description})", total=spec.count)
+    bar = progress_bar(
+        progress, f"campaign ({executor.description})", total=spec.count, unit="layouts"
+    )
     bar.update(spec.count - len(todo))
     data = _data(spec, done)
     root = None if store_root is None else str(store_root)

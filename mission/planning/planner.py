@@ -15,7 +15,6 @@ trajectory solves go through one LegCache per planner, which counts them and nev
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -31,7 +30,7 @@ from mission.planning.guided_evolution import evolve_guided
 from mission.planning.methods import METHODS
 from mission.planning.rewards import SequenceResult
 from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
-from mission.reporting.progress import progress_bar
+from mission.reporting.progress import progress_bar, wants_progress
 from mission.scenario.types import Scenario
 
 
@@ -79,7 +78,8 @@ class MissionPlanner:
         scenario: the mission.
         method: "nontensor", "tensor" or "evolution".
         order: K (the scenario's planner.order when None).
-        progress: show progress bars on stderr (default: when stderr is a terminal).
+        progress: show progress on stderr (default: in a terminal or a notebook; with True a
+            log gets a line every 30 s, mission.reporting.progress).
         workers: local processes for batches of independent legs (scenario's default), when
             neither `cache` nor `executor` is given.
         cache: the LegCache to solve through (a new one when None).
@@ -110,7 +110,7 @@ class MissionPlanner:
         self.order = order if order is not None else scenario.planner.order
         if not _is_count(self.order) or not 1 <= self.order <= len(scenario.tasks):
             raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order!r}")
-        self.progress = sys.stderr.isatty() if progress is None else progress
+        self.progress = wants_progress() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
         if not _is_count(self.workers) or self.workers < 1:
             raise ValueError(f"workers: must be an integer >= 1, got {self.workers!r}")
@@ -185,7 +185,7 @@ class MissionPlanner:
             self._compute_marked(tensors)
             plan = self._plan_once(tensors, iterations=1)
         else:
-            bar = progress_bar(self.progress, "evolution", total=None)
+            bar = progress_bar(self.progress, "evolution", total=None, unit="iterations")
             loop = evolve_guided if tensors.estimate.carries_state else evolve
             plan, plan.history = loop(self, tensors, bar)
             bar.close()
@@ -240,7 +240,8 @@ class MissionPlanner:
         """Computes the marked chains level by level (chain length): given the shorter chains,
         the legs of one level are independent, so each level is one `cache.solve_many` batch."""
         chains = tensors.marked_chains()
-        bar = progress_bar(self.progress and show, f"{self.method} tensor", total=len(chains))
+        what = "exhaustive tensor" if self.method == "tensor" else f"{self.method}: marked entries"
+        bar = progress_bar(self.progress and show, what, total=len(chains), unit="legs")
         for length in sorted({len(chain) for chain in chains}):
             level = [chain for chain in chains if len(chain) == length]
             requests = [(tensors.state_of(c[:-1]), tensors.task_ids[c[-1] - 1]) for c in level]
