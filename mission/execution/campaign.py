@@ -33,6 +33,7 @@ import numpy as np
 from mission.errors import MissionError
 from mission.execution.executor import SerialExecutor
 from mission.legs.store import LegStore
+from mission.number_kinds import is_integer, is_number
 from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
@@ -270,7 +271,7 @@ def _layout_problem(layout, spec: CampaignSpec) -> str:
     if not isinstance(layout, dict):
         return "expected a mapping"
     index = layout.get("index")
-    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+    if not is_integer(index) or index < 0:
         return f"index: expected an integer >= 0, got {index!r}"
     if layout.get("seed") != spec.seed + index:
         return f"seed: layout {index} of this campaign has seed {spec.seed + index}"
@@ -283,7 +284,7 @@ def _layout_problem(layout, spec: CampaignSpec) -> str:
             return f"methods.{method}: missing"
         for key in METHOD_NUMBERS:
             value = record.get(key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if not is_number(value):
                 return f"methods.{method}.{key}: expected a number, got {value!r}"
         if not isinstance(record.get("success"), bool):
             return f"methods.{method}.success: expected true or false"

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mission.number_kinds import is_integer, is_number
+
 # The scalar fields of a leg in a report, in the report's order (then the sample arrays).
 REPORT_FIELDS = (
     "toa",
@@ -129,7 +131,7 @@ _MISSING = object()
 def number_field(data: dict, name: str, default=_MISSING) -> float:
     """data[name], a finite number (int or float, not a bool), or `default` when missing."""
     value = data[name] if default is _MISSING else data.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_number(value):
         raise TypeError(f"{name} must be a number, got {type(value).__name__}")
     number = float(value) if isinstance(value, float) or abs(value) < 2**1023 else math.inf
     if not math.isfinite(number):
@@ -140,7 +142,7 @@ def number_field(data: dict, name: str, default=_MISSING) -> float:
 def count_field(data: dict, name: str, default=_MISSING) -> int:
     """data[name], an integer >= 0 (not a bool), or `default` when missing."""
     value = data[name] if default is _MISSING else data.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+    if not is_integer(value) or value < 0:
         raise TypeError(f"{name} must be an integer >= 0, got {value!r:.40}")
     return value
 

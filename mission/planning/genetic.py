@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mission.number_kinds import is_number
 from mission.planning.local_search import Climbs
 from mission.planning.moves import neighbourhood
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
@@ -31,7 +32,7 @@ def _validated(options: GeneticAlgorithm, local_search_fraction) -> GeneticAlgor
     """The options, validated by the scenario's rules (`validate_ga`); the local-search share,
     which no scenario sets, is checked here."""
     validate_ga(options, path="genetic_algorithm")
-    if isinstance(local_search_fraction, bool) or not 0 <= local_search_fraction <= 1:
+    if not is_number(local_search_fraction) or not 0 <= local_search_fraction <= 1:
         raise ValueError(
             f"genetic_algorithm.local_search_fraction: must be in [0, 1], got {local_search_fraction!r}"
         )

@@ -23,6 +23,7 @@ import numpy as np
 from mission.execution.executor import PoolExecutor
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
+from mission.number_kinds import is_integer
 from mission.planning.evolution import IterationRecord, evolve, leg_deviation
 from mission.planning.exact import dynamic_programming
 from mission.planning.genetic import genetic_algorithm
@@ -67,10 +68,6 @@ class MissionPlan:
         return all(leg.success for leg in self.legs)
 
 
-def _is_count(value) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
 class MissionPlanner:
     """Plans a scenario's mission with one method; `replan` re-plans from any state (closed loop).
 
@@ -108,11 +105,11 @@ class MissionPlanner:
         self.scenario = scenario
         self.method = method
         self.order = order if order is not None else scenario.planner.order
-        if not _is_count(self.order) or not 1 <= self.order <= len(scenario.tasks):
+        if not is_integer(self.order) or not 1 <= self.order <= len(scenario.tasks):
             raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order!r}")
         self.progress = wants_progress() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
-        if not _is_count(self.workers) or self.workers < 1:
+        if not is_integer(self.workers) or self.workers < 1:
             raise ValueError(f"workers: must be an integer >= 1, got {self.workers!r}")
         self._own_executor = None  # a pool made here is shut down after each plan
         if cache is None and executor is None and self.workers > 1:

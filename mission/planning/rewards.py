@@ -32,10 +32,11 @@ brute-force enumeration, ``M <= 9``).
 from __future__ import annotations
 
 import dataclasses
-import numbers
 from collections.abc import Sequence
 
 import numpy as np
+
+from mission.number_kinds import is_integer
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,7 +127,7 @@ def leg_reward_model(W) -> tuple:
     if hasattr(W, "leg_rewards"):
         tasks, order = getattr(W, "num_tasks", None), getattr(W, "order", None)
         for name, value in (("num_tasks", tasks), ("order", order)):
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+            if not is_integer(value) or value < 1:
                 raise ValueError(f"leg-reward model: {name} must be an integer >= 1, got {value!r}")
         return W, int(tasks), int(order)
     model = DenseLegRewards(W)
@@ -178,7 +179,7 @@ def leg_indices(sequence: Sequence[int], order: int) -> list[tuple[int, ...]]:
     Raises:
         ValueError: If ``order`` is not an integer >= 1.
     """
-    if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order < 1:
+    if not is_integer(order) or order < 1:
         raise ValueError(f"order must be an integer >= 1, got {order!r}")
     padded = [0] * order + [int(task) for task in sequence]
     return [tuple(padded[leg : leg + order + 1]) for leg in range(len(padded) - order)]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult, count_field, number_field
+from mission.number_kinds import is_integer
 from mission.planning.plan_identity import describe, plan_difference, short
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
@@ -96,7 +97,7 @@ def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:
 
 
 def _is_id(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+    return is_integer(value)
 
 
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 from mission.errors import ScenarioError
+from mission.number_kinds import is_integer, is_number
 
 # What the evolution predicts unsolved legs with (docs/method.md, sections 4.3 and 4.4).
 ESTIMATES = ("learned", "geometric")
@@ -54,7 +55,7 @@ def validate_planner(planner, num_tasks: int) -> None:
         fail("planner.sequencer", f"'dp' takes at most {MAX_DP_TASKS} tasks, got {num_tasks}")
     for key in ("optimism", "tolerance"):
         value = getattr(planner, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+        if not is_number(value) or not value >= 0:
             fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")
     positive(planner.solves_per_task, "planner.solves_per_task")
     positive(planner.solves_per_later_task, "planner.solves_per_later_task")
@@ -64,11 +65,7 @@ def validate_planner(planner, num_tasks: int) -> None:
     integer(planner.batch_legs, "planner.batch_legs", 1)
     if planner.workers < 1:
         fail("planner.workers", f"must be >= 1, got {planner.workers}")
-    if (
-        isinstance(planner.max_solves, bool)
-        or not isinstance(planner.max_solves, int)
-        or planner.max_solves < 1
-    ):
+    if not is_integer(planner.max_solves) or planner.max_solves < 1:
         fail("planner.max_solves", f"must be an integer >= 1, got {planner.max_solves!r}")
     validate_ga(planner.ga)
 
@@ -88,12 +85,12 @@ def validate_ga(ga, path: str = "planner.ga") -> None:
 
 
 def integer(value, path: str, low: int, high: float = math.inf, high_name: str = "") -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+    if not is_integer(value) or not low <= value <= high:
         bound = f"[{low}, {high_name or high}]" if high < math.inf else f">= {low}"
         fail(path, f"must be an integer {'in ' if high < math.inf else ''}{bound}, got {value!r}")
 
 
 def fraction(value, path: str) -> None:
     """A probability or share: a number in [0, 1]."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+    if not is_number(value) or not 0 <= value <= 1:
         fail(path, f"must be in [0, 1], got {value!r}")

@@ -11,6 +11,8 @@ import dataclasses
 import types
 import typing
 
+from mission.number_kinds import is_integer, is_number
+
 
 class SchemaError(ValueError):
     """Plain data does not fit the dataclass schema; the message starts with the field path."""
@@ -34,7 +36,7 @@ def from_plain(cls: type, data, path: str = ""):
             raise SchemaError(f"{path or '<top>'}: expected a list, got {_describe(data)}")
         return [from_plain(item_type, item, f"{path}[{i}]") for i, item in enumerate(data)]
     if cls is float:
-        if isinstance(data, bool) or not isinstance(data, (int, float)):
+        if not is_number(data):
             raise SchemaError(f"{path}: expected a number, got {_describe(data)}")
         try:
             return float(data)
@@ -42,7 +44,7 @@ def from_plain(cls: type, data, path: str = ""):
             digits = len(str(abs(data)))
             raise SchemaError(f"{path}: an integer of {digits} digits is too large") from None
     if cls is int:
-        if isinstance(data, bool) or not isinstance(data, int):
+        if not is_integer(data):
             raise SchemaError(f"{path}: expected an integer, got {_describe(data)}")
         return data
     if cls is str:

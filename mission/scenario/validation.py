@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 
 from mission.errors import ScenarioError
+from mission.number_kinds import is_number
 from mission.scenario.planner_rules import fail as _fail
 from mission.scenario.planner_rules import integer as _integer
 from mission.scenario.planner_rules import one_of as _one_of
@@ -161,11 +161,7 @@ def validate_disturbance(s, sigma, field: str) -> None:
     `bounds.torque`. Above them the tracker cannot reject a typical sample, and a mission could
     only fail after `simulation.max_replans` replans (docs/method.md 11.4); `field` names the
     input at fault (the scenario's field, `--disturbance`, or the API's `disturbance`)."""
-    if (
-        isinstance(sigma, bool)
-        or not isinstance(sigma, numbers.Real)
-        or not (math.isfinite(sigma) and sigma >= 0)
-    ):
+    if not is_number(sigma) or not (math.isfinite(sigma) and sigma >= 0):
         _fail(field, f"must be a finite force >= 0 [N], got {sigma!r}")
     if sigma > s.bounds.force:
         _fail(
