@@ -99,22 +99,26 @@ class Scene(abc.ABC):
 
     def hold_slots(self, plant: MultibodyPlant, scene_graph: SceneGraph) -> list[RigidTransform]:
         """One hold slot per task on the base's top face (`hold_slot_poses`): a grid inside the
-        hull's footprint, resting on the highest of the base's boxes (the solar panel on the
-        planar hull's top)."""
+        hull's footprint (the base's visual box whose name ends in "hull", else its largest
+        box), resting on the highest of the base's boxes (the solar panel on the planar hull's
+        top). A base drawn without boxes (a mesh hull) gets the square inside its keep-out
+        radius, at half that radius above its origin: the slots only place the drawn debris."""
         inspector = scene_graph.model_inspector()
         base = plant.GetBodyByName(self.vehicle.body_name)
-        top, hull = -np.inf, None
+        top, boxes = -np.inf, []
         for geometry in plant.GetVisualGeometriesForBody(base):
             shape = inspector.GetShape(geometry)
             if not isinstance(shape, Box):
                 continue
             X_BG = inspector.GetPoseInFrame(geometry)
             top = max(top, _box_top(shape, X_BG))
-            if inspector.GetName(geometry).endswith("hull"):
-                hull = (shape, X_BG)
-        if hull is None:
-            raise ValueError(f"no box named *hull on the base body {base.name()!r}")
-        shape, X_BH = hull
+            named = inspector.GetName(geometry).endswith("hull")
+            boxes.append((named, shape.width() * shape.depth(), shape, X_BG))
+        if not boxes:
+            side = self.scenario.spacecraft.body_radius * np.sqrt(2.0)
+            count = len(self.scenario.tasks)
+            return hold_slot_poses(count, (side, side), side / np.sqrt(8.0), center=np.zeros(2))
+        _, _, shape, X_BH = max(boxes, key=lambda box: box[:2])
         return hold_slot_poses(
             len(self.scenario.tasks),
             (shape.width(), shape.depth()),

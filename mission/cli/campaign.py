@@ -17,6 +17,7 @@ from mission.cli.common import (
     fail,
     input_files,
     layout_base,
+    model_inputs,
     open_executor,
     open_store,
 )
@@ -95,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
     # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
     # callers of the library: 10-20 ms a layout).
     first = draw_layouts(spec, range(spec.count))
+    ensure_distinct({"--out": args.out, "--plot": args.plot}, model_inputs(first))
     check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)

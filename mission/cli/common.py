@@ -10,6 +10,7 @@ from mission.errors import MissionError
 from mission.execution.executor import make_executor, parse_dask
 from mission.legs.store import LegStore, default_store_path
 from mission.scenario.vehicle_forms import VEHICLES
+from mission.vehicles.models import model_files
 
 
 class CliError(MissionError):
@@ -37,6 +38,18 @@ def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
     name is none): what an output must not overwrite (`ensure_distinct`)."""
     given = {f"--{name}": getattr(args, name, None) for name in names}
     return {flag: path for flag, path in given.items() if path and os.path.isfile(path)}
+
+
+def model_inputs(scenario) -> dict[str, str]:
+    """{what: path} of the files the scenario's spacecraft model reads (its file, the files it
+    includes, their meshes: `mission.vehicles.models.model_files`): inputs of every command
+    that loads the scenario, which no output may overwrite (`ensure_distinct`)."""
+    craft = scenario.spacecraft
+    files = model_files(craft.model, dict(craft.packages))
+    return {
+        "spacecraft.model" if i == 0 else f"a file of spacecraft.model ({path.name})": str(path)
+        for i, path in enumerate(files)
+    }
 
 
 def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:

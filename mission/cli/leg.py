@@ -12,6 +12,7 @@ from mission.cli.common import (
     add_store_arguments,
     fail,
     input_files,
+    model_inputs,
     open_store,
 )
 from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
@@ -49,7 +50,9 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     chain = _checked_chain(args.chain, scenario)
     if args.json:
-        ensure_distinct({"--json": args.json}, input_files(args, "scenario"))
+        ensure_distinct(
+            {"--json": args.json}, {**input_files(args, "scenario"), **model_inputs(scenario)}
+        )
         ensure_writable(args.json)
 
     store = open_store(args, scenario)

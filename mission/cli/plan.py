@@ -16,6 +16,7 @@ from mission.cli.common import (
     add_store_arguments,
     fail,
     input_files,
+    model_inputs,
     open_executor,
     open_store,
 )
@@ -123,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         "--plot": args.plot,
         "--plot's convergence figure": convergence,
     }
-    ensure_distinct(outputs, input_files(args, "scenario"))
+    ensure_distinct(outputs, {**input_files(args, "scenario"), **model_inputs(scenario)})
     for path in outputs.values():
         if path:
             ensure_writable(path)

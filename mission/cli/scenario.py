@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_layout_arguments, fail, input_files, layout_base
+from mission.cli.common import add_layout_arguments, fail, input_files, layout_base, model_inputs
 from mission.reporting.files import ensure_distinct, ensure_writable, write_text_atomic
 from mission.scenario.layouts import LayoutError, random_layout
 from mission.wording import counted
@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
         )
     except LayoutError as error:
         fail(str(error))
+    ensure_distinct({"-o": args.output}, model_inputs(scenario))
     path = write_text_atomic(args.output, text)
     print(
         f"wrote {path}: {scenario.name}, {counted(scenario.tasks, 'task')}, "

@@ -27,6 +27,7 @@ from mission.cli.common import (
     add_store_arguments,
     fail,
     input_files,
+    model_inputs,
     open_executor,
     open_store,
 )
@@ -90,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
-        ensure_distinct(outputs, input_files(args, "scenario", "plan"))
+        models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
+        ensure_distinct(outputs, {**input_files(args, "scenario", "plan"), **models})
         for path in outputs.values():
             if path:
                 ensure_writable(path)
@@ -116,6 +118,7 @@ def _simulate(args: argparse.Namespace, scenario):
     plan = None
     if args.plan is not None:
         scenario, plan = load_plan(args.plan, args.method, scenario=scenario)
+        ensure_distinct({"--record": args.record, "--report": args.report}, model_inputs(scenario))
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
     try:

@@ -14,6 +14,7 @@ Finding a file needs no pydrake (scenario validation uses this module); parsing 
 from __future__ import annotations
 
 import hashlib
+import re
 import sys
 import urllib.parse
 from collections.abc import Iterable, Mapping
@@ -30,6 +31,7 @@ MODELS_DIR = Path(__file__).resolve().parents[2] / "sdf_models"
 DRAKE_NAMESPACE = "http://drake.mit.edu"  # the models' xmlns:drake
 PACKAGE_SCHEME = "package://"
 MODEL_FORMATS = {".sdf": "sdf", ".urdf": "urdf"}  # file suffix -> Drake's parser format
+HULL_MESH_FORMATS = (".obj", ".vtk", ".gltf")  # collision meshes Drake takes a convex hull of
 
 
 def model_url(file_name: str) -> str:
@@ -74,10 +76,15 @@ def resolve_packages(packages: Mapping[str, str], folder: Path | None) -> dict[s
 
 
 def model_digest(reference: str, packages: Mapping[str, str]) -> str:
-    """SHA-256 (hex) of the model file a resolved `spacecraft.model` names: what the legs of a
-    model depend on beyond its name (the leg store keys by it, so an edited file is not read as
-    the old one)."""
-    return hashlib.sha256(model_file(reference, packages).read_bytes()).hexdigest()
+    """SHA-256 (hex) of the model a resolved `spacecraft.model` names: its file's bytes, then
+    those of each model file it includes (`included_models`; none: the file's own SHA-256). What
+    the legs of a model depend on beyond its name: the leg store keys by it, so an edited file,
+    or an edited part it includes, is not read as the old one. Meshes are left out: they carry
+    no mass or inertia."""
+    digest = hashlib.sha256(model_file(reference, packages).read_bytes())
+    for included in included_models(reference, packages):
+        digest.update(hashlib.sha256(included.read_bytes()).digest())
+    return digest.hexdigest()
 
 
 def spacecraft_digest(spacecraft) -> str:
@@ -118,31 +125,89 @@ def model_file(reference: str, packages: Mapping[str, str]) -> Path:
 
 
 def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
-    """Every mesh file the model names (URDF <mesh filename=...>, SDF <mesh><uri>) exists. Drake
-    reads them only when it builds a scene (the simulation's), so a missing mesh would otherwise
-    pass the load and the planning and stop `mission simulate` at its start. Other references
-    (a plugin's library, a material script) and packages that Drake's own package map resolves
-    (drake, drake_models) are left to Drake.
+    """Every mesh file the model and the models it includes name (URDF <mesh filename=...>, SDF
+    <mesh><uri>) exists, and a collision mesh is of a kind Drake can take its convex hull of.
+    Drake reads meshes only when it builds a scene (the simulation's, the grasp's), so a missing
+    mesh would otherwise pass the load and the planning and stop `mission simulate` at its start.
+    Other references (a plugin's library, a material script) and packages that Drake's own
+    package map resolves (drake, drake_models) are left to Drake.
 
     Raises:
         ScenarioError: naming `spacecraft.model`, the reference and what is missing.
     """
+    for model in (model_file(reference, packages), *included_models(reference, packages)):
+        for kind, name, target in _references(model, _folders(packages)):
+            if kind == "include" or target is None:
+                continue
+            if not target.exists():
+                raise ScenarioError(
+                    f"spacecraft.model: {model.name} refers to {name}, and there is no {target}"
+                )
+            if kind == "collision mesh" and target.suffix.lower() not in HULL_MESH_FORMATS:
+                raise ScenarioError(
+                    f"spacecraft.model: {model.name}: the collision mesh {name} is not one of "
+                    f"{', '.join(HULL_MESH_FORMATS)} (Drake takes the convex hull of those only; "
+                    "convert it, or give the link a primitive collision shape)"
+                )
+
+
+def included_models(reference: str, packages: Mapping[str, str]) -> list[Path]:
+    """The model files the model includes (SDF <include><uri> naming a file), and the ones they
+    include, each once, in document order."""
+    folders, found = _folders(packages), []
+    pending = [model_file(reference, packages)]
+    while pending:
+        for kind, _, target in _references(pending.pop(0), folders):
+            if kind == "include" and target is not None and target.is_file():
+                if target not in found:
+                    found.append(target)
+                    pending.append(target)
+    return found
+
+
+def model_files(reference: str, packages: Mapping[str, str]) -> list[Path]:
+    """Every file the model reads: its file, the model files it includes and their meshes (what
+    no output of a command may overwrite)."""
+    models = [model_file(reference, packages), *included_models(reference, packages)]
+    folders = _folders(packages)
+    meshes = [
+        target
+        for model in models
+        for kind, _, target in _references(model, folders)
+        if kind != "include" and target is not None and target.is_file()
+    ]
+    return list(dict.fromkeys(models + meshes))
+
+
+def _folders(packages: Mapping[str, str]) -> dict[str, str]:
+    return {PACKAGE_NAME: str(models_dir()), **packages}
+
+
+def _references(model: Path, folders: Mapping[str, str]):
+    """(kind, name, target) of each file reference in the model file: kind "include" (an SDF
+    <include><uri>), "collision mesh" or "mesh" (URDF filename=, SDF <mesh><uri>); target the
+    file it names, None for a URL Drake resolves itself. Nothing for a file that is not XML (the
+    model's inspection says so, as Drake's parser reports it)."""
     import xml.etree.ElementTree as ElementTree
 
-    path = model_file(reference, packages)
     try:
-        root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, UnicodeDecodeError):
-        return  # not XML: the model's inspection says so, as Drake's parser reports it
-    folders = {PACKAGE_NAME: str(models_dir()), **packages}
+        root = ElementTree.parse(model).getroot()
+    except (ElementTree.ParseError, UnicodeDecodeError, OSError):
+        return
+    for include in root.iter("include"):
+        for name in _texts(include.findall("uri")):
+            yield "include", name, _referenced_path(name, model, folders)
+    collision = {id(mesh) for element in root.iter("collision") for mesh in element.iter("mesh")}
     for mesh in root.iter("mesh"):
-        names = [mesh.get("filename")] + [uri.text for uri in mesh.findall("uri")]
-        for name in (n.strip() for n in names if n and n.strip()):
-            target = _referenced_path(name, path, folders)
-            if target is not None and not target.exists():
-                raise ScenarioError(
-                    f"spacecraft.model: {path.name} refers to {name}, and there is no {target}"
-                )
+        kind = "collision mesh" if id(mesh) in collision else "mesh"
+        for name in _texts([mesh.get("filename")] + [uri.text for uri in mesh.findall("uri")]):
+            yield kind, name, _referenced_path(name, model, folders)
+
+
+def _texts(items) -> list[str]:
+    """The non-empty strings among `items` (attribute values or element texts), stripped."""
+    texts = [item.text if hasattr(item, "text") else item for item in items]
+    return [text.strip() for text in texts if text and text.strip()]
 
 
 def _drake_knows(package: str) -> bool:
@@ -199,27 +264,26 @@ def configure_parser(parser: Parser, packages: Iterable[tuple[str, str]] = ()) -
 def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], *, collision=True):
     """Adds the models of the SDF or URDF file `reference` names; returns their instances.
 
-    With collision=False the links' <collision> elements are left out: the file is read as XML,
-    stripped, its file references (SDF <uri>, URDF filename=) made file:// URLs against its
-    folder, and parsed from the string. The mission's simulation plant models no contact (free
-    space; the grasp IK keeps the arm clear of the base with its own plant), and a continuous
-    plant with collision geometry evaluates SceneGraph's geometry query at every derivative.
+    The file is read as XML, its file references (SDF <uri>, URDF filename=) made file:// URLs
+    against its folder, and parsed from the string: Drake resolves a relative <include> against
+    the working directory, not the including file, as SDFormat means it. With collision=False
+    the links' <collision> elements are left out too: the mission's simulation plant models no
+    contact (free space; the grasp IK keeps the arm clear of the base with its own plant), and a
+    continuous plant with collision geometry evaluates SceneGraph's geometry query at every
+    derivative.
 
     Raises:
         RuntimeError: Drake's parser's, for a file it cannot parse.
     """
     path = model_file(reference, packages)
-    if collision:
-        if reference.startswith(PACKAGE_SCHEME):
-            return parser.AddModels(url=reference)
-        return parser.AddModels(str(path))
-    text = _without_collision(path)
+    text = _model_text(path, collision=collision)
     return parser.AddModelsFromString(text, MODEL_FORMATS[path.suffix.lower()])
 
 
-def _without_collision(path: Path) -> str:
-    """The XML of the model file at `path` without <collision> elements, with its relative file
-    references made file:// URLs. Raises RuntimeError for text that is not XML (as Drake would)."""
+def _model_text(path: Path, *, collision: bool) -> str:
+    """The XML of the model file at `path` with its relative file references made file:// URLs,
+    and without <collision> elements unless `collision`. Raises RuntimeError for text that is not
+    XML (as Drake would)."""
     import xml.etree.ElementTree as ElementTree
 
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
@@ -227,16 +291,21 @@ def _without_collision(path: Path) -> str:
         tree = ElementTree.parse(path)
     except (ElementTree.ParseError, UnicodeDecodeError) as error:
         raise RuntimeError(f"{path}: not valid XML ({error})") from None
-    for link in tree.getroot().iter("link"):
-        for element in link.findall("collision"):
-            link.remove(element)
+    if not collision:
+        for link in tree.getroot().iter("link"):
+            for element in link.findall("collision"):
+                link.remove(element)
     folder = path.parent
     for element in tree.getroot().iter():
         if element.tag == "uri" and element.text:
             element.text = _absolute(element.text.strip(), folder)
         if "filename" in element.attrib:
             element.set("filename", _absolute(element.get("filename"), folder))
-    return ElementTree.tostring(tree.getroot(), encoding="unicode")
+    # ElementTree drops what precedes the root element (the XML declaration, comments): as many
+    # line breaks in their place keep Drake's line numbers those of the file
+    head = re.search(r"<\s*(robot|sdf)\b", path.read_text(errors="replace"))
+    lines = "\n" * (head.string.count("\n", 0, head.start()) if head else 0)
+    return lines + ElementTree.tostring(tree.getroot(), encoding="unicode")
 
 
 def _absolute(reference: str, folder: Path) -> str:

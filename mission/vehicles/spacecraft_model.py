@@ -21,7 +21,9 @@ finalized plant, once per model (scenario validation calls it).
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import PurePosixPath
@@ -95,13 +97,16 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
         ScenarioError: one line naming the scenario field and the model file at fault.
     """
     parser = configure_parser(parser or Parser(plant), spec.packages)
+    warnings = _ParserWarnings(spec.name)
     try:
-        instances = add_model_file(parser, spec.model, dict(spec.packages), collision=collision)
+        with warnings:
+            instances = add_model_file(parser, spec.model, dict(spec.packages), collision=collision)
     except RuntimeError as error:
-        lines = str(error).strip().splitlines() or ["no message"]
+        lines = named_in(str(error), spec.name).strip().splitlines() or ["no message"]
         raise ScenarioError(
             f"spacecraft.model: {spec.name} does not parse ({lines[0].strip()})"
         ) from None
+    warnings.refuse_inertia()
     if len(instances) != 1:
         raise ScenarioError(
             f"spacecraft.model: {spec.name} holds {len(instances)} models; expected one spacecraft"
@@ -115,6 +120,52 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
             joint.set_position_limits(np.array([lower]), np.array([upper]))
     _actuate_arm(plant, arm, spec.joint_torques)
     return LoadedModel(instance, base_joints)
+
+
+class _ParserWarnings(logging.Filter):
+    """Drake's parser's warnings while a model is added: they name the model file (a model
+    parsed from a string is "<literal-string>" to Drake), and one about a mass or an inertia is
+    kept back for `refuse_inertia`. Drake replaces a link's mass or inertia that cannot be
+    physical (a mass <= 0, a negative moment, moments that break the triangle inequality) by a
+    default and only warns: the plan would be of another spacecraft."""
+
+    def __init__(self, name: str):
+        super().__init__()
+        self.name = name
+        self.inertia: list[str] = []
+
+    def filter(self, record) -> bool:
+        message = named_in(record.getMessage(), self.name)
+        record.msg, record.args = message, ()
+        if "inertia" in message.partition(": warning: ")[2].lower():
+            self.inertia.append(message)
+            return False
+        return True
+
+    def __enter__(self):
+        logging.getLogger("drake").addFilter(self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        logging.getLogger("drake").removeFilter(self)
+
+    def refuse_inertia(self) -> None:
+        """Raises ScenarioError naming the model, the line and Drake's reason for the first
+        warning about a mass or an inertia."""
+        for message in self.inertia:
+            where, _, text = message.partition(": warning: ")
+            line = where.rpartition(":")[2]
+            at = f" (line {line})" if line.isdigit() else ""
+            reason = " ".join(re.sub(r"Failure at \S+ in \S+: ", "", text).split())
+            raise ScenarioError(
+                f"spacecraft.model: {self.name}{at}: a link's mass or inertia cannot be physical, "
+                f"and Drake would fly a default in its place ({reason[:240]})"
+            )
+
+
+def named_in(message: str, name: str) -> str:
+    """Drake's message about a model parsed from a string, naming the model file instead."""
+    return re.sub(r"<literal-string>\.(urdf|sdf)", name, message)
 
 
 def names_of(items) -> str:

@@ -189,6 +189,43 @@ CASES = {
         "refers to package://nopkg/h.obj, a package that spacecraft.packages does not give",
         True,
     ),
+    "collision mesh Drake takes no hull of": (
+        lambda folder: (
+            (folder / "hull.stl").write_text("solid hull\nendsolid hull\n")
+            and edited(
+                '<collision name="hull"><geometry><box size="0.3 0.3 0.3"/></geometry></collision>',
+                '<collision name="hull"><geometry><mesh filename="hull.stl"/></geometry></collision>',
+            )(folder)
+        ),
+        "spacecraft.model",
+        "probe.urdf: the collision mesh hull.stl is not one of .obj, .vtk, .gltf",
+        True,
+    ),
+    "a link's mass not > 0": (
+        edited('<mass value="10.0"/>', '<mass value="-10.0"/>'),
+        "spacecraft.model",
+        "probe.urdf (line 4): a link's mass or inertia cannot be physical, and Drake would fly a "
+        "default in its place (While re-expressing as central inertia: condition 'mass > 0' "
+        "failed.)",
+        True,
+    ),
+    "a link's inertia not physical": (
+        edited('ixx="0.15" iyy="0.15" izz="0.15"', 'ixx="0.15" iyy="0.15" izz="0.5"'),
+        "spacecraft.model",
+        "probe.urdf (line 4): a link's mass or inertia cannot be physical",
+        True,
+    ),
+    "an arm link without inertia": (
+        edited(
+            '<inertial><origin xyz="0.1 0 0"/><mass value="0.3"/><inertia ixx="1e-6" '
+            'iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>',
+            "",
+        ),
+        "spacecraft.model",
+        "probe.urdf: its mass matrix is singular (a joint moves no mass or inertia; give every "
+        "link it carries an <inertial>): the joint 'pitch' moves none",
+        True,
+    ),
     "model a folder": (
         lambda folder: (folder / "probe.urdf").mkdir() or spatial_scenario("probe.urdf"),
         "spacecraft.model",
@@ -378,6 +415,19 @@ def test_references_drake_resolves_itself_are_left_to_it(tmp_path):
     write_model(tmp_path, "probe.urdf", text)
     scenario = load_scenario(write_scenario(tmp_path, spatial_scenario()))  # no error
     assert scenario.spacecraft.model == str(tmp_path / "probe.urdf")
+
+
+def test_drake_prints_no_warning_of_its_own_for_a_mass_it_would_replace(tmp_path):
+    write_model(
+        tmp_path, "probe.urdf", PROBE_URDF.replace('<mass value="10.0"/>', '<mass value="0"/>')
+    )
+    write_scenario(tmp_path, spatial_scenario(), "bad.yaml")
+    completed = run_mission(
+        "leg", "--scenario", "bad.yaml", "--no-store", "--chain", "1", cwd=tmp_path
+    )
+    assert completed.returncode == 2, completed.stderr
+    [line] = completed.stderr.splitlines()
+    assert line.startswith("mission: error: bad.yaml: spacecraft.model: probe.urdf (line 4): ")
 
 
 def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
