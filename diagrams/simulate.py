@@ -39,6 +39,7 @@ from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
+from mission.interruption import raise_if_received
 from mission.planning.methods import METHODS
 from mission.planning.plan_identity import describe, plan_difference
 from mission.planning.planner import MissionPlanner
@@ -276,6 +277,7 @@ def _run(simulator, diagram, scenario, plan, progress: bool, capture: str) -> No
     while context.get_time() < horizon:
         before = context.get_time()
         status = simulator.AdvanceTo(min(before + CHUNK, horizon))
+        raise_if_received()  # an interrupt Drake dropped in a callback stops the run here
         if progress:
             _update_bar(bar, supervisor, context, before)
         if status.reason() == status.ReturnReason.kReachedTerminationCondition:

@@ -2,10 +2,11 @@
 
 `signals_as_interrupts()` turns the first SIGINT or SIGTERM into an `Interrupted` exception (a
 KeyboardInterrupt, so no `except Exception` in the library swallows it) raised where the main
-thread is. The exception unwinds through the subcommand's `finally` blocks, which close the
-executor (terminating the pool or Dask workers still busy, `mission.execution.executor`); every
-leg solved before it is already in the leg store, and every output is written atomically, so a
-file is either its previous version or complete. The clean-up is bounded (workers are terminated,
+thread is (and that a simulation loop raises again between its chunks, should Drake's C++ drop
+it from a callback: `mission.interruption`). The exception unwinds through the subcommand's
+`finally` blocks, which close the executor (terminating the pool or Dask workers still busy,
+`mission.execution.executor`); every leg solved before it is already in the leg store, and every
+output is written atomically, so a file is either its previous version or complete. The clean-up is bounded (workers are terminated,
 not waited for); a second signal during it is ignored (Ctrl-C pressed twice), a third exits at
 once, without it.
 """
@@ -18,18 +19,12 @@ import signal
 import sys
 import threading
 
+from mission import interruption
 from mission.errors import MissionError
+from mission.interruption import Interrupted
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 MESSAGE = "mission: interrupted"
-
-
-class Interrupted(KeyboardInterrupt):
-    """The command received `signum` (SIGINT or SIGTERM)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
 
 
 def interrupt_status(error: BaseException | None, received: list[int]) -> int | None:
@@ -68,9 +63,11 @@ def signals_as_interrupts():
         yield received
         return
     previous = {signum: signal.signal(signum, handler) for signum in SIGNALS}
+    interruption.received = received  # for the loops whose callbacks Drake's C++ makes
     try:
         yield received
     finally:
+        interruption.received = []
         for signum, old in previous.items():
             signal.signal(signum, old)
 

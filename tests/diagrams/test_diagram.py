@@ -7,6 +7,7 @@ default). Tests about tracking and disturbances fly pose captures, where nothing
 
 import dataclasses
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ from diagrams.coordinates import set_vehicle_state
 from diagrams.mission_progress import ActiveLeg
 from diagrams.simulate import simulate_mission
 from diagrams.tracker import TrajectoryTracker
+from mission import interruption
 from mission.errors import ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
@@ -261,6 +263,27 @@ def test_the_first_command_is_the_controllers_not_zero(scenario):
     assert result.logs.t[0] == 0.0
     np.testing.assert_allclose(result.logs.command[0], plan.legs[0].u[0], atol=1e-12)
     assert np.linalg.norm(plan.legs[0].u[0]) > 1e-3
+
+
+def test_an_interrupt_drake_dropped_stops_the_run_at_its_next_chunk(scenario, monkeypatch):
+    """A signal the `mission` command took while Drake's C++ ran a callback, whose exception
+    Drake caught and dropped: the simulation loop raises it again after that chunk."""
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    advanced = []
+    original = Simulator.AdvanceTo
+
+    def advance(simulator, time):
+        advanced.append(time)
+        status = original(simulator, time)
+        interruption.received.append(signal.SIGINT)  # as the handler does, its exception lost
+        return status
+
+    monkeypatch.setattr(interruption, "received", [])
+    monkeypatch.setattr(Simulator, "AdvanceTo", advance)
+    with pytest.raises(interruption.Interrupted):
+        simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
+    assert advanced == [1.0]  # one chunk, not the mission
 
 
 def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
