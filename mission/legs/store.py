@@ -40,7 +40,7 @@ from pathlib import Path
 from mission.errors import OutputError
 from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
-from mission.vehicles.models import spacecraft_digest
+from mission.vehicles.models import PACKAGE_SCHEME, spacecraft_digest
 
 FORMAT = 3  # bump when the entry layout or the leg solver's results change
 LEG_PROBLEM_FIELDS = (
@@ -74,9 +74,18 @@ STORED_FIELDS = (
 
 def leg_problem(scenario) -> dict:
     """The scenario's parameters that a leg's trajectory depends on, as plain data, and the
-    SHA-256 of the spacecraft's model file (the scenario names it by path or URL only)."""
+    SHA-256 of the spacecraft's model (`spacecraft_digest`: its file and the files it includes).
+    The model is what its content is, not where it lies: a model given by path counts by its file
+    name, and the package folders by their names, so a user's model folder copied or moved (a
+    notebook's temporary folder) keeps its legs. This project's models, package URLs without
+    folders, count as they always did."""
     data = scenario.to_dict()
     problem = {name: data[name] for name in LEG_PROBLEM_FIELDS}
+    craft = problem["spacecraft"] = dict(problem["spacecraft"])
+    if not craft["model"].startswith(PACKAGE_SCHEME):
+        craft["model"] = Path(craft["model"]).name
+    if craft.get("packages"):
+        craft["packages"] = {name: "" for name in sorted(craft["packages"])}
     problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
     return problem
 

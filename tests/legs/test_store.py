@@ -13,6 +13,7 @@ from mission.legs.cache import LegCache
 from mission.legs.store import FORMAT, LegStore, default_store_path, problem_hash
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
+from mission.scenario.loading import load_scenario
 from mission.vehicles.models import model_file
 from tests.cli_helpers import run_mission
 from tests.processes import Running
@@ -295,3 +296,27 @@ def test_a_dask_campaigns_workers_share_one_store(tmp_path):
     for layout in campaign("again", "--store", store):  # from the store alone
         for result in layout["methods"].values():
             assert result["store_hits"] == result["solves"]
+
+
+def test_a_users_model_keeps_its_legs_where_its_folder_goes(tmp_path):
+    """The leg problem counts a model by its content, not its path: the same model and scenario
+    copied to another folder (a notebook's temporary one) read the same legs; an edited model
+    does not."""
+    from tests.vehicles.user_models import PROBE_SDF, planar_scenario, write_model, write_scenario
+
+    hashes = []
+    for folder in ("first", "second/deeper"):
+        write_model(tmp_path / folder, "probe.sdf", PROBE_SDF)
+        path = write_scenario(tmp_path / folder, planar_scenario())
+        hashes.append(problem_hash(load_scenario(path)))
+    assert hashes[0] == hashes[1]
+    write_model(
+        tmp_path / "first", "probe.sdf", PROBE_SDF.replace("<mass>6.0</mass>", "<mass>6.5</mass>")
+    )
+    assert problem_hash(load_scenario(tmp_path / "first" / "scenario.yaml")) != hashes[0]
+
+
+def test_the_built_in_scenarios_keep_their_stores():
+    """A change of how the leg problem is hashed would orphan every store users keep."""
+    assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
+    assert problem_hash(load_scenario("debris3d")).startswith("35cfa95a65481651")
