@@ -63,3 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
         module.add_arguments(subparser)
         subparser.set_defaults(run=module.run)
     return parser
+
+
+if __name__ == "__main__":  # python -m mission.cli.main, the module the entry point names
+    raise SystemExit(main())

@@ -242,8 +242,8 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
     if not path.exists():
         return []
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as error:
+        data = json.loads(path.read_text(encoding="utf-8"), parse_constant=_not_a_number)
+    except (OSError, ValueError) as error:  # not JSON, not UTF-8, NaN, an integer too long
         raise CampaignError(f"--out {path}: cannot resume from it ({error})") from None
     if not isinstance(data, dict) or data.get("campaign") != spec.header():
         raise CampaignError(
@@ -257,7 +257,19 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
         problem = _layout_problem(layout, spec)
         if problem:
             raise CampaignError(f"--out {path}: layouts[{i}]: {problem}; use another file")
-    return [layout for layout in layouts if layout["index"] < spec.count]
+    beyond = sorted(layout["index"] for layout in layouts if layout["index"] >= spec.count)
+    if beyond:  # resuming would drop finished layouts
+        raise CampaignError(
+            f"--out {path}: holds layouts up to index {beyond[-1]} (seed "
+            f"{spec.seed + beyond[-1]}), beyond --count {spec.count}; give --count "
+            f"{beyond[-1] + 1} or more to resume it, or another --out"
+        )
+    return layouts
+
+
+def _not_a_number(constant: str):
+    """json's hook for NaN and Infinity, which no campaign writes (it writes null)."""
+    raise ValueError(f"{constant} is not a number a campaign writes")
 
 
 # What a finished layout's method record holds that the summaries and tables read.

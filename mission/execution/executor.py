@@ -305,6 +305,14 @@ def parse_dask(spec: str) -> tuple[str | None, int]:
     raise ValueError(f"--dask {spec}: expected local, local:N or tcp://HOST:PORT")
 
 
+def usable_cpus() -> int:
+    """The CPUs this process may run on: its affinity (taskset, a batch scheduler's cgroup
+    share) where the system gives it, else the machine's count; the notebooks' worker count."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 def make_executor(*, workers: int = 1, dask: str | None = None):
     """The executor for command-line flags `--workers N` and `--dask SPEC` (Dask wins)."""
     if dask is not None:

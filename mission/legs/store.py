@@ -215,7 +215,9 @@ def read_entry(path: Path) -> dict:
         raise UnusableEntry(f"not UTF-8 text (byte {error.start})") from None
     try:
         data = json.loads(text, parse_constant=_reject_constant)
-    except (json.JSONDecodeError, RecursionError):
+    except UnusableEntry:  # a non-finite number, named
+        raise
+    except (ValueError, RecursionError):  # ValueError: JSONDecodeError, or an integer too long
         raise UnusableEntry("corrupt or truncated (not valid JSON)") from None
     if not isinstance(data, dict):
         raise UnusableEntry(f"corrupt entry (a JSON {type(data).__name__}, not an object)")

@@ -203,8 +203,12 @@ def _unique_key_loader():
         _exponent = r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"
 
         def construct_mapping(self, node, deep=False):
+            # the mapping's own keys: a merge (`<<: *anchor`) may give one of them again, and
+            # the own one wins, as YAML means it
+            own = [pair for pair in node.value if pair[0].tag != "tag:yaml.org,2002:merge"]
+            self.flatten_mapping(node)
             seen = set()
-            for key_node, _ in node.value:
+            for key_node, _ in own:
                 key = self.construct_object(key_node, deep=deep)
                 try:
                     repeated = key in seen

@@ -31,6 +31,7 @@ CAPTURE_MODES = ("arm", "pose")
 # [rad] a stowed angle may sit this far beyond a joint limit: model files give limits rounded
 # (this project's 170 deg is 2.967059728 rad, 4e-10 rad short of it)
 LIMIT_TOL = 1e-9
+MAX_TASK_ID = 2**53  # the largest id a float64 signal carries exactly
 
 
 def validate(scenario, *, source: str) -> None:
@@ -337,6 +338,8 @@ def _validate_geometry(s) -> None:
     for i, task in enumerate(s.tasks):
         if task.id < 1:
             _fail(f"tasks[{i}].id", f"must be >= 1 (0 is the start), got {task.id}")
+        if task.id > MAX_TASK_ID:  # the closed loop's signals carry ids as float64
+            _fail(f"tasks[{i}].id", f"must be at most 2**53 = {MAX_TASK_ID}, got {task.id}")
         if task.id in seen:
             _fail(f"tasks[{i}].id", f"duplicate task id {task.id}")
         seen.add(task.id)

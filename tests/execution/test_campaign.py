@@ -1,6 +1,7 @@
 """Campaigns: an interrupted campaign, restarted, ends with the results of an uninterrupted one;
 the output is never half-written; a file of another campaign is refused."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -58,6 +59,28 @@ def test_an_interrupted_campaign_resumes_to_the_same_results(uninterrupted, tmp_
     assert json.loads(out.read_text()) == resumed
     assert run_campaign(SPEC, out, on_layout=lambda layout: ran.append(-1)) == resumed
     assert ran == [1, 2]
+
+
+def test_a_resume_never_drops_finished_layouts_or_reads_non_numbers(uninterrupted, tmp_path):
+    out = tmp_path / "campaign.json"
+    out.write_text(json.dumps(uninterrupted))
+    fewer = dataclasses.replace(SPEC, count=2)
+    with pytest.raises(
+        CampaignError,
+        match=r"holds layouts up to index 2 \(seed 7\), beyond "
+        r"--count 2; give --count 3 or more to resume it, or another --out",
+    ):
+        run_campaign(fewer, out)
+    assert json.loads(out.read_text()) == uninterrupted  # the file untouched
+    text = json.dumps(uninterrupted).replace('"solves": ', '"solves": NaN, "x": ', 1)
+    out.write_text(text)
+    with pytest.raises(CampaignError, match="cannot resume from it .NaN is not a number"):
+        run_campaign(SPEC, out)
+    out.write_text(
+        json.dumps(uninterrupted).replace('"solves": ', '"solves": ' + "9" * 5000 + ', "x": ', 1)
+    )
+    with pytest.raises(CampaignError, match="cannot resume from it"):
+        run_campaign(SPEC, out)
 
 
 def test_summary_relative_rewards_and_plot(uninterrupted, tmp_path):

@@ -112,6 +112,10 @@ CORRUPTIONS = {  # name: (entry text -> bytes written, words of the warning)
     "no status": (_text(lambda data: data["leg"].pop("status")), "status"),
     "toa a string": (_text(lambda data: data["leg"].update(toa="25.0")), "toa must be a number"),
     "iterations a float": (_text(lambda data: data["leg"].update(iterations=3.5)), "iterations"),
+    "an integer of 5000 digits": (
+        lambda text: re.sub(r'"iterations": \d+', '"iterations": ' + "9" * 5000, text).encode(),
+        "not valid JSON",
+    ),
     "success a string": (_text(lambda data: data["leg"].update(success="true")), "bool"),
     "q of strings": (_text(_set_knot("q", "0.5")), "numbers only"),
     "t not increasing": (_text(lambda data: data["leg"]["t"].reverse()), "does not increase"),

@@ -91,6 +91,21 @@ def test_minimal_file_loads_with_method_defaults(tmp_path):
         assert field_value(scenario, keys) == pytest.approx(expected), ".".join(keys)
 
 
+def test_yaml_merge_keys_read_as_yaml_means_them():
+    """`<<: *anchor` merges the anchored mapping; a key of the mapping itself wins over it, and a
+    key given twice in one mapping is still refused."""
+    text = MINIMAL_YAML.replace(
+        "  - {id: 1, position: [1.11, 0.65]}\n  - {id: 2, position: [0.43, -1.05]}",
+        "  - &first {id: 1, position: [1.11, 0.65]}\n  - {<<: *first, id: 2, position: [0.43, -1.05]}",
+    )
+    scenario = parse_scenario(text)
+    assert scenario.task_ids == [1, 2]
+    assert scenario.task(2).position == [0.43, -1.05]
+    twice = text.replace("id: 2, position", "id: 2, id: 3, position")
+    with pytest.raises(ScenarioError, match="id: given twice"):
+        parse_scenario(twice)
+
+
 def test_table1_is_method_section_1_3():
     scenario = load_scenario("table1")
     assert scenario.start.position == pytest.approx(TABLE1_START)
@@ -199,6 +214,7 @@ REJECTED = {
         "tasks[0].position",
     ),
     "duplicate task ids": (lambda d: set_path(d, "tasks[1].id", 1), "tasks[1].id"),
+    "task id beyond 2**53": (lambda d: set_path(d, "tasks[1].id", 2**53 + 1), "tasks[1].id"),
     "no tasks": (lambda d: set_path(d, "tasks", []), "tasks"),
     "order < 1": (lambda d: set_path(d, "planner.order", 0), "planner.order"),
     "order > tasks": (lambda d: set_path(d, "planner.order", 3), "planner.order"),
