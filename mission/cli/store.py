@@ -13,7 +13,7 @@ import argparse
 import sys
 
 from mission.cli.common import add_store_path_argument, fail
-from mission.legs.store import default_store_path
+from mission.legs.store import FORMAT, default_store_path
 from mission.wording import counted
 
 
@@ -96,6 +96,8 @@ def _info(store, scenarios: list[str]) -> int:
     for problem in store.problems:
         newest = f"{age_days(problem.newest):.1f} days" if problem.entries else "-"
         named = ", ".join(users.get(problem.name, [])) or "-"
+        if problem.obsolete:
+            named = f"- (entry format {problem.format!r:.20}, not this version's {FORMAT}: unread)"
         leftovers = ""
         if problem.temporaries:
             leftovers = f" ({len(problem.temporaries)} stale temporary files)"
@@ -122,21 +124,27 @@ def _prune(store, args) -> int:
     folders = _folders_of(args.keep)
     keep = set(folders.values())
     if args.keep_newer is not None:
-        keep |= {
-            p.name for p in store.problems if p.entries and age_days(p.newest) <= args.keep_newer
+        keep |= {  # recent, and of this version's entry format (it reads no other)
+            p.name
+            for p in store.problems
+            if p.entries and age_days(p.newest) <= args.keep_newer and not p.obsolete
         }
     result = prune(store, keep, dry_run=args.dry_run)
-    removed = result.removed
+    # what failed stays: counted as kept, never as removed
+    failed = [path for path, _ in result.failed]
+    stayed = {p.name for p in result.removed if any(p.path in f.parents for f in failed)}
+    removed = [p for p in result.removed if p.name not in stayed]
+    temporaries = [path for path in result.temporaries if path not in failed]
     verb = "would remove" if args.dry_run else "removed"
     for problem in removed:
         print(f"{verb} {problem.path} ({entries(problem.entries)}, {human_bytes(problem.bytes)})")
-    for path in result.temporaries:
+    for path in temporaries:
         print(f"{verb} {path} (a stale temporary file)")
-    kept = [p for p in store.problems if p.name in keep]
+    kept = [p for p in store.problems if p.name in keep or p.name in stayed]
     print(
         f"{verb} {counted(removed, 'leg problem')} ({entries(sum(p.entries for p in removed))}, "
         f"{human_bytes(sum(p.bytes for p in removed))}) and "
-        f"{counted(result.temporaries, 'stale temporary file')}; kept {len(kept)} "
+        f"{counted(temporaries, 'stale temporary file')}; kept {len(kept)} "
         f"({entries(sum(p.entries for p in kept))})"
     )
     for path in result.left:

@@ -127,6 +127,7 @@ class LegStore:
         self.root = Path(root)
         self.problem = problem_hash(scenario)
         self.ignored: list[Path] = []
+        self._write_failed = False  # a write failed already (reported once)
 
     def path(self, start_key: list[float], target: list[float], warm: str = "cold") -> Path:
         text = json.dumps([self.problem, start_key, target, warm], separators=(",", ":"))
@@ -178,10 +179,16 @@ class LegStore:
         except ValueError:  # NaN or inf in a failed solve's numbers: it would never read back
             return
         try:
-            with atomic_path(path) as temporary:
+            # a link in the store is replaced, never written through: a shared store's links
+            # must not make a run overwrite a file elsewhere
+            with atomic_path(path, follow_links=False) as temporary:
                 temporary.write_text(text, encoding="utf-8")
         except OutputError as error:
-            _warn(f"leg store: {error}; leg not stored")
+            if path in self.ignored:  # what is in its place was reported when it was read
+                return
+            if not self._write_failed:  # a store that cannot be written: said once per run
+                _warn(f"leg store: {error}; leg not stored (later failures are not reported)")
+            self._write_failed = True
 
     def _ignore(self, path: Path, reason: str) -> None:
         self.ignored.append(path)

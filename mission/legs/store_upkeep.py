@@ -21,7 +21,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mission.legs.store import BUCKET_DIGITS, PROBLEM_DIGITS
+from mission.legs.store import (
+    BUCKET_DIGITS,
+    FORMAT,
+    PROBLEM_DIGITS,
+    UnusableEntry,
+    read_entry,
+)
 from mission.reporting.files import temporary_name_pattern
 
 PROBLEM_FOLDER = re.compile(f"[0-9a-f]{{{PROBLEM_DIGITS}}}")
@@ -44,6 +50,14 @@ class ProblemFolder:
     bytes: int = 0  # entries and temporary files
     newest: float = 0.0  # the newest entry's modification time (POSIX seconds; 0 when none)
     temporaries: list[Path] = field(default_factory=list)  # killed writers' leftovers
+    format: object = None  # the newest entry's "format" (FORMAT: this version's; None: unread)
+
+    @property
+    def obsolete(self) -> bool:
+        """Its newest entry is of another entry format: this version reads none of them (an
+        entry that does not read at all is corrupt, not obsolete: a run says so and rewrites
+        it)."""
+        return self.format is not None and self.format != FORMAT
 
 
 @dataclass
@@ -84,6 +98,7 @@ def survey(root: str | Path) -> StoreSurvey:
 
 def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
     problem = ProblemFolder(folder.name, folder)
+    newest = None
     for bucket in _listing(folder):
         if not (bucket.is_dir() and BUCKET_FOLDER.fullmatch(bucket.name)):
             foreign.append(bucket)
@@ -97,13 +112,15 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
             if regular and ENTRY_FILE.fullmatch(path.name):
                 problem.entries += 1
                 problem.bytes += status.st_size
-                problem.newest = max(problem.newest, status.st_mtime)
+                if status.st_mtime >= problem.newest:
+                    problem.newest, newest = status.st_mtime, path
             elif regular and TEMPORARY_FILE.fullmatch(path.name):
                 problem.bytes += status.st_size
                 if time.time() - status.st_mtime > STALE_TEMPORARY_S:
                     problem.temporaries.append(path)
             else:
                 foreign.append(path)
+    problem.format = _entry_format(newest)
     return problem
 
 
@@ -144,6 +161,16 @@ def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> Prune
     for path in result.temporaries:
         _unlink(path, result)
     return result
+
+
+def _entry_format(path: Path | None):
+    """An entry's "format" field (None: no entry, or one that does not read)."""
+    if path is None:
+        return None
+    try:
+        return read_entry(path).get("format")
+    except (OSError, UnusableEntry):
+        return None
 
 
 def _is_the_stores(path: Path) -> bool:

@@ -82,8 +82,12 @@ def _through_link(path: Path) -> Path:
     return Path(os.path.realpath(path)) if path.is_symlink() else path
 
 
-def _check_regular(path: Path) -> None:
-    target = _through_link(path)
+def _check_regular(path: Path, *, follow_links: bool = True) -> None:
+    target = _through_link(path) if follow_links else path
+    if target.is_symlink():  # not followed: the link itself is replaced
+        return
+    if target.is_dir():
+        raise OutputError(f"{path}: is a folder, not a file")
     if target.exists() and not target.is_file():
         raise OutputError(f"{path}: exists and is not a regular file (a FIFO or device?)")
 
@@ -131,15 +135,17 @@ def temporary_name_pattern(name_pattern: str, suffix: str) -> str:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path):
+def atomic_path(path: str | Path, *, follow_links: bool = True):
     """A temporary path next to `path` to write to; on success it replaces `path` in one
     os.replace (fsynced, usual permissions), on any error it is removed and `path` is untouched.
+    A symbolic link at `path` is written through (a user's output names the file the link
+    names), or, with follow_links=False (a cache's own files), replaced by the file.
 
     Raises:
         OutputError: the folder or file cannot be written (naming the path and the reason).
     """
-    path = _through_link(Path(path))
-    _check_regular(path)
+    path = _through_link(Path(path)) if follow_links else Path(path)
+    _check_regular(path, follow_links=follow_links)
     temporary = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

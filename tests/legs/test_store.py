@@ -1,6 +1,7 @@
 """The persistent leg store: a second run solves nothing and gives the same plan; bad entries are
 reported on stderr and ignored; the key holds the leg problem only."""
 
+import contextlib
 import dataclasses
 import json
 import re
@@ -324,3 +325,42 @@ def test_the_built_in_scenarios_keep_their_stores():
     """A change of how the leg problem is hashed would orphan every store users keep."""
     assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
     assert problem_hash(load_scenario("debris3d")).startswith("35cfa95a65481651")
+
+
+def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):
+    """A shared store's symbolic link must not make a run overwrite a file elsewhere."""
+    first, _ = _plan(scenario, tmp_path / "store")
+    victim = _entries(tmp_path / "store")[0]
+    outside = tmp_path / "elsewhere.txt"
+    outside.write_text("mine")
+    victim.unlink()
+    victim.symlink_to(outside)
+    _plan(scenario, tmp_path / "store")
+    assert outside.read_text() == "mine"
+    assert not victim.is_symlink() and json.loads(victim.read_text())["format"] == FORMAT
+
+
+def test_a_store_that_cannot_be_written_warns_once(scenario, tmp_path, capsys, monkeypatch):
+    import mission.legs.store as store_module
+
+    @contextlib.contextmanager
+    def read_only(path, **options):
+        raise store_module.OutputError(f"{path}: cannot write (Read-only file system)")
+        yield
+
+    monkeypatch.setattr(store_module, "atomic_path", read_only)
+    plan, _ = _plan(scenario, tmp_path)
+    assert plan.solves > 1
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "later failures are not reported" in warnings[0]
+
+
+def test_a_folder_in_an_entrys_place_is_reported_once(scenario, tmp_path, capsys):
+    _plan(scenario, tmp_path)
+    victim = _entries(tmp_path)[0]
+    victim.unlink()
+    victim.mkdir()
+    capsys.readouterr()
+    _plan(scenario, tmp_path)
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and str(victim) in warnings[0]

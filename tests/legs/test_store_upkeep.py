@@ -66,3 +66,41 @@ def test_human_bytes_in_decimal_units():
         "5.3 MB",
         "2.0 GB",
     ]
+
+
+def test_the_command_counts_as_removed_only_what_it_removed(tmp_path, monkeypatch, capsys):
+    """A store it may not write to (a read-only mount): nothing is said to be removed."""
+    from mission.cli.main import main
+
+    stuck = _entry(tmp_path, STUCK)
+    removable = _entry(tmp_path, OLD)
+
+    def unlink(path, *args, **kwargs):
+        raise OSError(errno.EROFS, "Read-only file system", str(path))
+
+    monkeypatch.setattr(Path, "unlink", unlink)
+    assert main(["store", "prune", "--store", str(tmp_path), "--keep", "table1"]) == 1
+    out, err = capsys.readouterr()
+    assert "removed 0 leg problems (0 entries, 0 B)" in out and "kept 2" in out
+    assert f"removed {tmp_path}" not in out
+    assert err.count("cannot remove (Read-only file system)") == 2
+    assert stuck.exists() and removable.exists()
+
+
+def test_a_folder_of_an_older_entry_format_is_named_so_and_not_kept_for_its_age(tmp_path, capsys):
+    import json
+
+    from mission.cli.main import main
+    from mission.legs.store import FORMAT
+
+    old = _entry(tmp_path, OLD)
+    old.write_text(json.dumps({"format": FORMAT - 1, "leg": {}}))
+    current = _entry(tmp_path, KEPT)
+    current.write_text(json.dumps({"format": FORMAT, "leg": {}}))
+    store = upkeep.survey(tmp_path)
+    assert {p.name: p.obsolete for p in store.problems} == {OLD: True, KEPT: False}
+    assert main(["store", "info", "--store", str(tmp_path)]) == 0
+    [line] = [x for x in capsys.readouterr().out.splitlines() if x.startswith(OLD)]
+    assert f"(entry format {FORMAT - 1}, not this version's {FORMAT}: unread)" in line
+    assert main(["store", "prune", "--store", str(tmp_path), "--keep-newer", "30"]) == 0
+    assert not old.exists() and current.exists()
