@@ -20,6 +20,7 @@ from mission.cli.common import (
     model_inputs,
     open_executor,
     open_store,
+    path_argument,
 )
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_distinct, ensure_writable
@@ -45,9 +46,12 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "--out",
         required=True,
         metavar="PATH",
+        type=path_argument,
         help="campaign JSON, rewritten after each layout; resumed if present",
     )
-    subparser.add_argument("--plot", metavar="PATH", help="box plots per method (PNG)")
+    subparser.add_argument(
+        "--plot", metavar="PATH", type=path_argument, help="box plots per method (PNG)"
+    )
     add_progress_argument(subparser)
     # A campaign has no one scenario whose planner.workers could choose: one layout at a time.
     add_executor_arguments(

@@ -33,6 +33,13 @@ def positive_int(text: str) -> int:
     return value
 
 
+def path_argument(text: str) -> str:
+    """An argparse type: a path that is not empty (`--json ""` would write nothing, silently)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a path, got an empty one")
+    return text
+
+
 def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
     """{--flag: path} of the arguments `names` that name an existing file (a built-in scenario's
     name is none): what an output must not overwrite (`ensure_distinct`)."""
@@ -58,6 +65,7 @@ def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
         "--scenario",
         default="table1",
         metavar="NAME|PATH",
+        type=path_argument,
         help="built-in scenario name or YAML file (default: table1)",
     )
 
@@ -77,7 +85,10 @@ def add_store_path_argument(
 ) -> None:
     """`--store PATH` (default: `default_store_path()`)."""
     subparser.add_argument(
-        "--store", metavar="PATH", help=f"{what} (default {default_store_path()})"
+        "--store",
+        metavar="PATH",
+        type=path_argument,
+        help=f"{what} (default {default_store_path()})",
     )
 
 
@@ -161,6 +172,7 @@ def add_layout_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--base",
         metavar="NAME|PATH",
+        type=path_argument,
         help="draw the layouts for this scenario's spacecraft, workspace and settings (a "
         "built-in name or a YAML file: your own spacecraft, say) instead of the vehicle's "
         "defaults; the layouts keep everything of it but its start, tasks and obstacles",

@@ -14,6 +14,7 @@ from mission.cli.common import (
     input_files,
     model_inputs,
     open_store,
+    path_argument,
 )
 from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
 from mission.scenario.loading import load_scenario
@@ -43,7 +44,9 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         metavar="ID",
         help="task ids visited in order: 0 -> ID1 -> ID2 ..., each leg from the previous arrival",
     )
-    subparser.add_argument("--json", metavar="PATH", help="write the scenario and the legs as JSON")
+    subparser.add_argument(
+        "--json", metavar="PATH", type=path_argument, help="write the scenario and the legs as JSON"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -19,6 +19,7 @@ from mission.cli.common import (
     model_inputs,
     open_executor,
     open_store,
+    path_argument,
 )
 from mission.errors import ScenarioError
 from mission.planning.methods import METHODS
@@ -47,8 +48,12 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         help=f"planning methods ({', '.join(METHODS)}), one or more, or all three in turn "
         "(default: all)",
     )
-    subparser.add_argument("--report", metavar="PATH", help="write the JSON report here")
-    subparser.add_argument("--plot", metavar="PATH", help="write the trajectories and bars (PNG)")
+    subparser.add_argument(
+        "--report", metavar="PATH", type=path_argument, help="write the JSON report here"
+    )
+    subparser.add_argument(
+        "--plot", metavar="PATH", type=path_argument, help="write the trajectories and bars (PNG)"
+    )
     subparser.add_argument(
         "--order", type=int, metavar="K", help="tensor order (scenario's default)"
     )

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import argparse
 
-from mission.cli.common import add_layout_arguments, fail, input_files, layout_base, model_inputs
+from mission.cli.common import (
+    add_layout_arguments,
+    fail,
+    input_files,
+    layout_base,
+    model_inputs,
+    path_argument,
+)
 from mission.reporting.files import ensure_distinct, ensure_writable, write_text_atomic
 from mission.scenario.layouts import LayoutError, random_layout
 from mission.wording import counted
@@ -22,7 +29,14 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     )
     add_layout_arguments(random)
     random.add_argument("--seed", type=int, default=0, help="layout seed (default 0)")
-    random.add_argument("-o", "--output", required=True, metavar="PATH", help="the YAML to write")
+    random.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="PATH",
+        type=path_argument,
+        help="the YAML to write",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -30,6 +30,7 @@ from mission.cli.common import (
     model_inputs,
     open_executor,
     open_store,
+    path_argument,
 )
 from mission.errors import OutputError
 from mission.planning.methods import METHODS
@@ -64,14 +65,21 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "floats free; pose: a capture is the base reaching its capture pose (default: arm)",
     )
     subparser.add_argument(
-        "--record", metavar="PATH", help="write the Meshcat replay of the run as standalone HTML"
+        "--record",
+        metavar="PATH",
+        type=path_argument,
+        help="write the Meshcat replay of the run as standalone HTML",
     )
     subparser.add_argument(
-        "--report", metavar="PATH", help="write the run's JSON report (captures, replans, totals)"
+        "--report",
+        metavar="PATH",
+        type=path_argument,
+        help="write the run's JSON report (captures, replans, totals)",
     )
     subparser.add_argument(
         "--plan",
         metavar="REPORT",
+        type=path_argument,
         help="fly the --method's plan saved by `mission plan --report REPORT` instead of planning "
         "(the report's scenario unless --scenario is given; replans still solve legs)",
     )

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from mission.cli.common import add_store_path_argument, fail
+from mission.cli.common import add_store_path_argument, fail, path_argument
 from mission.legs.store import FORMAT, default_store_path
 from mission.wording import counted
 
@@ -52,6 +52,7 @@ def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenari
         action="extend",  # given twice, both lists count
         default=[],
         metavar="NAME|PATH",
+        type=path_argument,
         help=scenarios_help,
     )
     return parser

@@ -25,8 +25,12 @@ import math
 
 import numpy as np
 
+from mission.errors import ScenarioError
 from mission.vehicles.base_coordinates import BASES
+from mission.vehicles.model_inspection import model_digest, stowed_extent
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
+
+EXTENT_TOL = 1e-9  # [m] a stowed frame this far beyond body_radius still counts as inside
 
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
@@ -69,9 +73,20 @@ class Vehicle(abc.ABC):
     def check_model(self) -> None:
         """Checks what this vehicle needs of its model beyond the model inspection
         (mission.vehicles.model_inspection); raises ScenarioError. Run when a scenario file is
-        loaded (mission.scenario.loading), so that the message names the file. Nothing by
-        default."""
-        return None
+        loaded (mission.scenario.loading), so that the message names the file. Every vehicle:
+        the stowed arm lies inside the keep-out radius `body_radius` (the obstacles' keep-out
+        zones and the planned clearance hold the spacecraft only within it)."""
+        stowed = tuple(zip(self.arm_joints, self.stowed_joints, strict=True))
+        reach, frame = stowed_extent(
+            self.model, model_digest(self.model), stowed, self.position_dims
+        )
+        if reach > self.body_radius + EXTENT_TOL:
+            raise ScenarioError(
+                f"spacecraft.body_radius: {self.body_radius} m, but the stowed arm's frame "
+                f"'{frame}' of {self.model.name} lies {reach:.3f} m from the base's origin: the "
+                f"keep-out zones would not hold the stowed spacecraft (give body_radius >= "
+                f"{reach:.3f}, or stowed angles that fold the arm closer)"
+            )
 
     @abc.abstractmethod
     def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:

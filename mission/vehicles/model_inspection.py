@@ -211,3 +211,24 @@ def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
             f"in the base frame of {spec.name}; the mount must lie on the base's +x axis"
         )
     return float(p_BM[0])
+
+
+@functools.lru_cache(maxsize=32)
+def stowed_extent(spec: ModelSpec, digest: str, stowed_arm, dims: int) -> tuple[float, str]:
+    """(the largest distance [m] from the base body's origin, over its first `dims` axes, of the
+    tool frame and of every arm link's frame with the arm at its stowed angles; that frame's
+    name), on the inspection's own plant; cached per model, content (`digest`: the key only)
+    and stowed angles."""
+    del digest
+    plant = inspect_model(spec).plant
+    context = plant.CreateDefaultContext()
+    for name, angle in stowed_arm:
+        plant.GetJointByName(name).set_angle(context, angle)
+    base = plant.GetBodyByName(spec.base_body).body_frame()
+    frames = [plant.GetFrameByName(spec.tool_frame)]
+    frames += [plant.GetJointByName(name).child_body().body_frame() for name in spec.arm_joints]
+    reach = [
+        (float(np.linalg.norm(frame.CalcPose(context, base).translation()[:dims])), frame.name())
+        for frame in frames
+    ]
+    return max(reach)

@@ -54,12 +54,15 @@ def models_dir() -> Path:
 
 # --- references: what a scenario's spacecraft.model and spacecraft.packages hold --------------
 def resolve_reference(reference: str, folder: Path | None) -> str:
-    """The canonical form of a `spacecraft.model` value: a package URL as given; a path made
-    absolute against `folder` (the scenario file's; the current directory when None). A bare file
+    """The canonical form of a `spacecraft.model` value: a package URL as given; a path (or a
+    file:// URL) made absolute against `folder` (the scenario file's; the current directory when
+    None). A bare file
     name that is not there but is one of this project's models (e.g. "spatial_spacecraft.sdf", as
     scenarios and reports named them before) becomes that model's package URL."""
     if reference.startswith(PACKAGE_SCHEME):
         return reference
+    if reference.startswith("file://"):  # a file URL names a path
+        reference = urllib.parse.unquote(urllib.parse.urlparse(reference).path)
     path = Path(reference).expanduser()
     absolute = path if path.is_absolute() else Path(folder or Path.cwd()) / path
     if not absolute.exists() and path.name == reference and (models_dir() / reference).is_file():
@@ -244,6 +247,8 @@ def check_packages(packages: Mapping[str, str]) -> None:
             )
         if not name or "/" in name:
             raise ScenarioError(f"spacecraft.packages: {name!r} is not a package name")
+        if Path(folder).is_file():
+            raise ScenarioError(f"spacecraft.packages.{name}: {folder} is a file, not a folder")
         if not Path(folder).is_dir():
             raise ScenarioError(f"spacecraft.packages.{name}: no such folder {folder}")
 

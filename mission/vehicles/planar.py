@@ -136,6 +136,7 @@ class PlanarVehicle(Vehicle):
         """The composite's mass and Izz leave the base body some of each once the stowed arm has
         taken its share (`base_body_share`): refused when the scenario file is loaded, not only
         when a plant is first built."""
+        super().check_model()
         self.base_body_share(
             _stowed_share(self.model, model_digest(self.model), self.body_name, self.stowed_arm)
         )
@@ -267,8 +268,8 @@ def carried_share(plant: MultibodyPlant, context, body) -> CarriedShare:
 def _stowed_share(spec: ModelSpec, digest: str, body_name: str, stowed_arm) -> CarriedShare:
     """The `CarriedShare` of the model's base with the arm stowed, on the model inspection's own
     plant (parsing the file again cost every command 0.2-0.3 s); cached per model, content
-    (`digest`, part of the key only: the model file's own, as for the model inspection, so a
-    file it includes that changes is read again only by a new process) and stowed angles."""
+    (`digest`, part of the key only: the model's and its included files', as for the model
+    inspection) and stowed angles."""
     del digest
     plant = inspect_model(spec).plant
     context = plant.CreateDefaultContext()

@@ -238,6 +238,12 @@ CASES = {
         "no such folder",
         False,
     ),
+    "package folder a file": (
+        probe(packages={"vendor": "probe.urdf"}),
+        "spacecraft.packages.vendor",
+        "probe.urdf is a file, not a folder",
+        True,
+    ),
     "no such base body": (probe(base_body="core"), "spacecraft.base_body", "no body 'core'", True),
     "base welded to the world": (
         with_tail(WORLD_WELD),
@@ -355,6 +361,13 @@ CASES = {
         "-90.0 deg is beyond the limits of 'pitch'",
         True,
     ),
+    "stowed arm beyond the keep-out radius": (
+        probe(stowed_joints_deg=[0.0, 0.0]),
+        "spacecraft.body_radius",
+        "0.5 m, but the stowed arm's frame 'tool' of probe.urdf lies 0.550 m from the base's "
+        "origin",
+        True,
+    ),
     "limits of the wrong count": (
         probe(joint_limits_deg=[[-90, 90]]),
         "spacecraft.joint_limits_deg",
@@ -400,6 +413,13 @@ def test_a_bad_part_is_one_line_naming_the_field_and_the_model(tmp_path, case):
     assert fragment in message, message
     if names_model:
         assert re.search(r"(probe|offset)\.(urdf|sdf|xml)", message), message
+
+
+def test_a_file_url_names_the_models_path(tmp_path):
+    path = write_model(tmp_path, "probe.urdf", PROBE_URDF)
+    url = path.as_uri()
+    scenario = load_scenario(write_scenario(tmp_path, spatial_scenario(url)))
+    assert scenario.spacecraft.model == str(path)
 
 
 def test_references_drake_resolves_itself_are_left_to_it(tmp_path):

@@ -107,7 +107,7 @@ def planar_scenario(model: str = "probe.sdf", **spacecraft) -> dict:
         "tool_frame": "grip",
         "mount_offset": 0.1,
         "stowed_joints_deg": [130.0, -130.0],
-        "body_radius": 0.15,
+        "body_radius": 0.17,  # the stowed grip lies 0.156 m out
         "mass": 7.0,
         "inertia": 0.06,
     }
