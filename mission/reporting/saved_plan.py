@@ -41,6 +41,8 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
         report = json.loads(path.read_text(encoding="utf-8"))
         saved = Scenario.from_dict(report["scenario"], source=f"--plan {path}: scenario")
         methods = dict(report["methods"])
+    except ScenarioError:  # its scenario block, named (say, a model file since moved)
+        raise
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ScenarioError(
             f"--plan {path}: not a `mission plan --report` file ({type(error).__name__}: {error})"

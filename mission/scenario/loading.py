@@ -230,14 +230,14 @@ def _folder(name_or_path: str) -> Path:
     """Where the relative paths of the scenario `_read` reads start from: its file's folder, or
     the built-in scenarios' folder."""
     path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.exists():
+    if _names_a_file(name_or_path):
         return path.resolve().parent
     return Path(str(resources.files(BUILTIN_PACKAGE) / "builtin"))
 
 
 def _read(name_or_path: str) -> tuple[str, str]:
     path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or _exists(path):
+    if _names_a_file(name_or_path):
         return read_text_file(path, name_or_path), path.name
     if name_or_path in builtin_names():
         resource = resources.files(BUILTIN_PACKAGE) / "builtin" / f"{name_or_path}.yaml"
@@ -272,6 +272,16 @@ def read_text_file(path: Path, shown: str) -> str:
         raise ScenarioError(
             f"{shown}: not UTF-8 text (bytes {found} at offset {error.start}); save it as UTF-8"
         ) from None
+
+
+def _names_a_file(name_or_path: str) -> bool:
+    """Whether a --scenario value names a file rather than a built-in: a YAML suffix, or a path
+    that exists, unless it is a folder sharing a built-in's name (a run's output folder
+    `table1/` does not hide the built-in; a file does, as the user named it)."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        return True
+    return _exists(path) and not (name_or_path in builtin_names() and path.is_dir())
 
 
 def _exists(path: Path) -> bool:

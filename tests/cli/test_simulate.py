@@ -53,6 +53,13 @@ def test_a_report_without_the_method_or_of_another_scenario_is_refused(saved, tm
     assert main(["simulate", "--plan", str(bad), "--no-store"]) == 2
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith(f"mission: error: --plan {bad}: not a `mission plan --report` file")
+    moved = tmp_path / "moved.json"  # a report whose scenario names a model no longer there
+    report = json.loads(path.read_text())
+    report["scenario"]["spacecraft"]["model"] = str(tmp_path / "gone.sdf")
+    moved.write_text(json.dumps(report))
+    with pytest.raises(ScenarioError) as raised:
+        load_plan(moved, "evolution")
+    assert str(raised.value).startswith(f"--plan {moved}: scenario: spacecraft.model: no such file")
 
 
 def _broken_report(path, tmp_path, edit):

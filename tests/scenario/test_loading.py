@@ -508,3 +508,9 @@ def test_a_missing_model_file_is_rejected(tmp_path):
     missing = tmp_path / "no_such_spacecraft.sdf"  # relative to the scenario file
     with pytest.raises(ScenarioError, match=rf"spacecraft\.model: no such file {missing}$"):
         load_scenario(write(tmp_path, data))
+
+
+def test_a_folder_named_like_a_built_in_does_not_hide_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "table1").mkdir()  # e.g. a run's output folder
+    assert load_scenario("table1").name == "table1"
