@@ -39,11 +39,11 @@ from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
-from mission.interruption import raise_if_received
+from mission.interruption import raise_if_received, recording_interrupts
 from mission.planning.methods import METHODS
 from mission.planning.plan_identity import describe, plan_difference
 from mission.planning.planner import MissionPlanner
-from mission.reporting.files import write_text_atomic
+from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.reporting.progress import progress_bar
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
@@ -134,14 +134,18 @@ def simulate_mission(
         returns with complete = False and the reason in `failure`; it never hangs.
 
     Raises:
-        ValueError: an unknown method or capture, or a planner or plan of another scenario.
+        ValueError: an unknown method or capture, a planner of another scenario, or a plan of
+            other tasks or of another vehicle.
         ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
             bound (`bounds.force`).
+        OutputError: a `record` path that cannot be written (checked before anything runs).
     """
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     validate_capture(capture)
     sigma = disturbance_sigma(scenario, disturbance)
+    if record is not None:  # before the planning and the flight, not after them
+        ensure_writable(record)
     planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
@@ -193,6 +197,15 @@ def _plan_once(scenario, method: str, progress: bool, planner, plan):
         raise ValueError(
             f"plan: visits tasks {sorted(plan.sequence)}, the scenario has {scenario.task_ids}"
         )
+    if plan is not None:
+        coordinates = make_vehicle(scenario).num_positions
+        shapes = {np.shape(leg.q)[1] for leg in plan.legs if np.ndim(leg.q) == 2}
+        if shapes - {coordinates}:
+            raise ValueError(
+                f"plan: its legs have {', '.join(map(str, sorted(shapes)))} coordinates, the "
+                f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of "
+                "another vehicle's scenario"
+            )
     started = time.perf_counter()
     if planner is None:
         planner = MissionPlanner(scenario, method=method, progress=progress)
@@ -274,14 +287,15 @@ def _run(simulator, diagram, scenario, plan, progress: bool, capture: str) -> No
     # The bar's total is the plan's flight time; captures and replans can take it beyond.
     bar = progress_bar(progress, "simulating", round(sum(leg.toa for leg in plan.legs)), "s")
     simulator.Initialize()
-    while context.get_time() < horizon:
-        before = context.get_time()
-        status = simulator.AdvanceTo(min(before + CHUNK, horizon))
-        raise_if_received()  # an interrupt Drake dropped in a callback stops the run here
-        if progress:
-            _update_bar(bar, supervisor, context, before)
-        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
-            break
+    with recording_interrupts():  # a script's or a notebook's Ctrl-C, as the command's
+        while context.get_time() < horizon:
+            before = context.get_time()
+            status = simulator.AdvanceTo(min(before + CHUNK, horizon))
+            raise_if_received()  # an interrupt Drake dropped in a callback stops the run here
+            if progress:
+                _update_bar(bar, supervisor, context, before)
+            if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+                break
     bar.close()
 
 

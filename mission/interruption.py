@@ -6,13 +6,16 @@ The handler raises `Interrupted` where the main thread is. When that is inside a
 callback that Drake's C++ calls (a LeafSystem's output, during `Simulator.AdvanceTo`), Drake can
 catch and drop it, and the run would go on to its end. So a loop of C++ calls (the simulation's
 chunks) calls `raise_if_received()` between them: a dropped interrupt stops the run at the next
-chunk. Nothing here installs a handler: a library call outside the `mission` command sees an
-empty `received` and Python's own KeyboardInterrupt.
+chunk. Outside the `mission` command (a script, a notebook's "interrupt kernel", both under
+Python's default SIGINT handler) such a loop runs inside `recording_interrupts()`, which records
+the SIGINT as the command's handler does.
 """
 
 from __future__ import annotations
 
+import contextlib
 import signal
+import threading
 
 received: list[int] = []  # the signals of the running command, first first
 
@@ -29,3 +32,28 @@ def raise_if_received() -> None:
     """Raises Interrupted for the first signal received, if any."""
     if received:
         raise Interrupted(received[0])
+
+
+@contextlib.contextmanager
+def recording_interrupts():
+    """Within the block, a SIGINT under Python's default handler still raises KeyboardInterrupt
+    (as `Interrupted`) and is also recorded in `received`, for `raise_if_received`. Nothing
+    changes under any other handler (the `mission` command's records already) or outside the
+    main thread (which takes no signals)."""
+    global received
+    default = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if not default or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    outer, received = received, []
+
+    def handler(signum, frame):
+        received.append(signum)
+        raise Interrupted(signum)
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        received = outer

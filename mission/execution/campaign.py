@@ -372,10 +372,7 @@ def format_summary(data: dict) -> str:
 
 def plot_campaign(data: dict, path) -> Path:
     """Box plots per method of relative fine reward, solves and wall time; written atomically."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # not pyplot: a notebook's backend stays its own
 
     colours = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
     layouts = data["layouts"]
@@ -385,7 +382,8 @@ def plot_campaign(data: dict, path) -> Path:
         ("trajectory solves", "solves", True),
         ("planning wall time [s]", "wall_s", True),
     )
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+    fig = Figure(figsize=(13, 4.2), constrained_layout=True)
+    axes = fig.subplots(1, 3)
     rng = np.random.default_rng(0)  # jitter of the dots only
     for ax, (title, key, log) in zip(axes, panels):
         values = [[lay["methods"][m][key] for lay in layouts] for m in methods]

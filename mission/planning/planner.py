@@ -15,6 +15,7 @@ trajectory solves go through one LegCache per planner, which counts them and nev
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -23,6 +24,7 @@ import numpy as np
 from mission.execution.executor import PoolExecutor
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
+from mission.legs.store import LegStore, problem_hash
 from mission.number_kinds import is_integer
 from mission.planning.evolution import IterationRecord, evolve, leg_deviation
 from mission.planning.exact import dynamic_programming
@@ -68,6 +70,20 @@ class MissionPlan:
         return all(leg.success for leg in self.legs)
 
 
+def _check_cache(cache: LegCache, scenario: Scenario, executor, store) -> None:
+    """A given cache brings its own executor and store, and must serve the scenario's legs."""
+    if executor is not None or store is not None:
+        raise ValueError(
+            "cache: a LegCache brings its own executor and store; give them to it "
+            "(LegCache(scenario, executor=..., store=...)), not beside it"
+        )
+    if problem_hash(cache.scenario) != problem_hash(scenario):
+        raise ValueError(
+            f"cache: a LegCache of another leg problem ({cache.scenario.name!r}), not "
+            f"{scenario.name!r}'s: its legs were solved for other bounds, obstacles or model"
+        )
+
+
 class MissionPlanner:
     """Plans a scenario's mission with one method; `replan` re-plans from any state (closed loop).
 
@@ -81,11 +97,13 @@ class MissionPlanner:
             neither `cache` nor `executor` is given.
         cache: the LegCache to solve through (a new one when None).
         executor: where a new cache solves batches of legs (`mission.execution.executor`).
-        store: the persistent LegStore of a new cache (`mission.legs.store`).
+        store: the persistent LegStore of a new cache (`mission.legs.store`), or its folder.
 
     Raises:
-        ValueError: an unknown method, an order outside [1, M], workers < 1, or a store opened
-            for another leg problem.
+        TypeError: a scenario that is no Scenario.
+        ValueError: an unknown method, an order outside [1, M], workers < 1, a store opened
+            for another leg problem, a cache of another leg problem, or a cache with an
+            executor or a store beside it (the cache's own serve).
     """
 
     def __init__(
@@ -100,8 +118,17 @@ class MissionPlanner:
         executor=None,
         store=None,
     ):
+        if not isinstance(scenario, Scenario):
+            raise TypeError(
+                f"scenario: expected a Scenario (mission.scenario.loading.load_scenario), got "
+                f"{type(scenario).__name__}"
+            )
         if method not in METHODS:
             raise ValueError(f"method: unknown {method!r} (expected one of {', '.join(METHODS)})")
+        if isinstance(store, (str, os.PathLike)):  # a folder: the store of this scenario there
+            store = LegStore(store, scenario)
+        if cache is not None:
+            _check_cache(cache, scenario, executor, store)
         self.scenario = scenario
         self.method = method
         self.order = order if order is not None else scenario.planner.order

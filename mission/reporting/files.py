@@ -16,6 +16,7 @@ import json
 import math
 import os
 import re
+import sys
 import tempfile
 from pathlib import Path
 
@@ -110,14 +111,15 @@ def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path
 
 def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
     """Saves a matplotlib figure to `path` atomically, in the format its suffix names (PNG by
-    default), and closes the figure; returns the path."""
-    import matplotlib.pyplot as plt
-
+    default), and closes the figure if pyplot holds it (a `matplotlib.figure.Figure` made
+    without pyplot needs no closing); returns the path."""
     try:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
     finally:
-        plt.close(fig)
+        pyplot = sys.modules.get("matplotlib.pyplot")  # imported by whoever made a pyplot figure
+        if pyplot is not None and pyplot.fignum_exists(getattr(fig, "number", -1)):
+            pyplot.close(fig)
     return Path(path)
 
 

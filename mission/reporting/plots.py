@@ -106,23 +106,24 @@ TRAJECTORY_PANELS = {
 
 def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Path:
     """Writes the figure to `path` (atomically) and returns the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # not pyplot: a notebook's backend stays its own
 
     names = list(plans)
     draw_panels, ratios, height = TRAJECTORY_PANELS[scenario.vehicle]
-    fig = plt.figure(figsize=(5.2 * len(names), height), constrained_layout=True)
-    grid = fig.add_gridspec(len(ratios) + 1, max(len(names), 3), height_ratios=[*ratios, 1])
-    draw_panels(fig, grid, scenario, plans)
+    # the methods' trajectory panels share the width above, the three bar charts below
+    fig = Figure(figsize=(5.2 * max(len(names), 3), height), constrained_layout=True)
+    outer = fig.add_gridspec(2, 1, height_ratios=[sum(ratios), 1])
+    draw_panels(
+        fig, outer[0].subgridspec(len(ratios), len(names), height_ratios=ratios), scenario, plans
+    )
+    grid = outer[1].subgridspec(1, 3)
     bars = (
         ("fine reward", lambda p: p.fine_reward),
         ("trajectory solves", lambda p: p.solves),
         ("planning time [s]", lambda p: p.wall_s),
     )
     for i, (label, value) in enumerate(bars):
-        ax = fig.add_subplot(grid[-1, i])
+        ax = fig.add_subplot(grid[0, i])
         values = [value(plans[n]) for n in names]
         ax.bar(names, values, color=[METHOD_COLOURS.get(n, "tab:purple") for n in names])
         for x, v in enumerate(values):
@@ -143,14 +144,15 @@ def plot_convergence(plan: MissionPlan, path, tensor: MissionPlan | None = None)
         path: the figure's file (written atomically).
         tensor: the exhaustive tensor's plan, drawn as a reference line when it ran.
     """
-    import matplotlib
+    from matplotlib.figure import Figure  # not pyplot: a notebook's backend stays its own
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (top, bottom) = plt.subplots(
-        2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True
-    )
+    if not getattr(plan, "history", None):
+        raise ValueError(
+            "plan: no history to draw (only the evolution's plan has one; a plan read back "
+            "with load_plan keeps none)"
+        )
+    fig = Figure(figsize=(7.5, 6.5), constrained_layout=True)
+    top, bottom = fig.subplots(2, 1, sharex=True)
     _draw_convergence_rewards(top, plan, tensor)
     _draw_convergence_solves(bottom, plan.history)
     return save_figure_atomic(fig, path)

@@ -7,6 +7,7 @@ default). Tests about tracking and disturbances fly pose captures, where nothing
 
 import dataclasses
 import math
+import os
 import signal
 
 import numpy as np
@@ -24,7 +25,7 @@ from diagrams.mission_progress import ActiveLeg
 from diagrams.simulate import simulate_mission
 from diagrams.tracker import TrajectoryTracker
 from mission import interruption
-from mission.errors import ScenarioError
+from mission.errors import OutputError, ScenarioError
 from mission.legs.result import LegResult
 from mission.scenario.loading import load_scenario
 from mission.vehicles.registry import make_vehicle
@@ -286,6 +287,37 @@ def test_an_interrupt_drake_dropped_stops_the_run_at_its_next_chunk(scenario, mo
     assert advanced == [1.0]  # one chunk, not the mission
 
 
+def test_a_scripts_ctrl_c_that_drake_dropped_stops_the_run_too(scenario, monkeypatch):
+    """Outside the `mission` command (a script, a notebook kernel: Python's default SIGINT
+    handler), a real SIGINT whose KeyboardInterrupt a callback lost still ends the run."""
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    advanced = []
+    original = Simulator.AdvanceTo
+
+    def advance(simulator, time):
+        advanced.append(time)
+        status = original(simulator, time)
+        try:  # the signal arrives in a callback, and Drake's C++ drops its exception
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):
+                math.sqrt(2.0)  # Python runs the handler between bytecodes
+        except KeyboardInterrupt:
+            pass
+        return status
+
+    monkeypatch.setattr(Simulator, "AdvanceTo", advance)
+    monkeypatch.setattr(interruption, "received", [])
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert advanced == [1.0]
+    assert signal.getsignal(signal.SIGINT) is previous
+
+
 def test_the_builder_plans_nothing_and_simulate_mission_plans_once(scenario):
     planner = CubicPlanner(scenario)
     plan = planner.plan()
@@ -315,6 +347,20 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
         bad = dataclasses.replace(scenario.simulation, **{field: 0.0})
         with pytest.raises(ScenarioError, match=f"simulation.{field}: must be > 0"):
             scenario.replace(simulation=bad)
+
+
+def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(scenario, tmp_path):
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    spatial = load_scenario("debris3d")
+    spatial = spatial.replace(tasks=[spatial.task(i) for i in TASKS])
+    with pytest.raises(ValueError, match="plan: its legs have 3 coordinates, the spatial vehicle"):
+        simulate_mission(spatial, plan=plan, progress=False, capture="pose")
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(OutputError, match="a_file is a file, not a folder"):
+        simulate_mission(
+            scenario, planner=planner, plan=plan, progress=False, record=tmp_path / "a_file/r.html"
+        )
 
 
 def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):

@@ -277,3 +277,19 @@ def test_a_replan_of_tasks_that_are_not_the_scenario_s_is_refused(remaining):
     with pytest.raises(ValueError, match="remaining: expected distinct task ids of the scenario"):
         planner.replan(planner.cache.solver.start_state(), remaining)
     assert planner.cache.solves == 0  # refused before any leg
+
+
+def test_a_cache_of_another_leg_problem_or_beside_a_store_is_refused(tmp_path):
+    """A LegCache of debris3d would plan debris3d's mission under table1's name."""
+    from mission.legs.store import LegStore
+
+    table1, debris3d = load_scenario("table1"), load_scenario("debris3d")
+    with pytest.raises(ValueError, match="cache: a LegCache of another leg problem"):
+        MissionPlanner(table1, method="nontensor", progress=False, cache=LegCache(debris3d))
+    with pytest.raises(ValueError, match="brings its own executor and store"):
+        MissionPlanner(table1, progress=False, cache=LegCache(table1), store=tmp_path)
+    with pytest.raises(TypeError, match="scenario: expected a Scenario"):
+        MissionPlanner("table1")
+    planner = MissionPlanner(table1, progress=False, store=tmp_path / "legs")  # a folder
+    assert isinstance(planner.cache.store, LegStore)
+    assert planner.cache.store.root == tmp_path / "legs"

@@ -56,3 +56,21 @@ def test_plot_planning_writes_the_figure_for_either_vehicle(scenario_name, seque
     plans = fake_plans(scenario, {"tensor": sequence, "evolution": sequence[::-1]})
     path = plot_planning(scenario, plans, tmp_path / "plan.png")
     assert path.exists() and path.stat().st_size > 20_000
+
+
+def test_the_figures_leave_pyplots_backend_and_figures_alone(tmp_path):
+    """A notebook's inline backend stays its own: the figures are drawn without pyplot."""
+    from mission.reporting.plots import plot_convergence
+
+    scenario = load_scenario("table1")
+    plans = fake_plans(scenario, {"evolution": [5, 3]})
+    before, open_figures = matplotlib.get_backend(), plt.get_fignums()
+    matplotlib.use("svg")
+    try:
+        plot_planning(scenario, plans, tmp_path / "plan.png")
+        assert matplotlib.get_backend() == "svg" and plt.get_fignums() == open_figures
+        with pytest.raises(ValueError, match="plan: no history to draw"):
+            plot_convergence(plans["evolution"], tmp_path / "convergence.png")
+        assert not (tmp_path / "convergence.png").exists()
+    finally:
+        matplotlib.use(before)
