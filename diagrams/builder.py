@@ -138,7 +138,7 @@ def make_mission_diagram(
         scenario: the mission (tasks, obstacles, bounds, simulation gains and tolerances).
         plan: the MissionPlan to fly (e.g. `planner.plan()`).
         planner: what the supervisor replans with in closed loop (a MissionPlanner: it needs
-            `replan(state, done, remaining)`).
+            `replan(state, remaining)`).
         meshcat: when given, a MeshcatVisualizer is added and the planned path is drawn.
         disturbance: sigma of the random force [N]; `scenario.simulation.disturbance` when None;
             0 adds no disturbance source.

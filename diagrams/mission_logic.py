@@ -38,7 +38,7 @@ fails is recorded and the current reference kept (the feedback brings the spacec
 tracking-triggered replans are at least `replan_interval` seconds apart: a replan from a projected
 state starts with a gap that the feedback needs a few seconds to close.
 
-The planner is duck-typed: `replan(state, done, remaining) -> MissionPlan` (mission.planning).
+The planner is duck-typed: `replan(state, remaining) -> MissionPlan` (mission.planning).
 """
 
 from __future__ import annotations
@@ -172,6 +172,8 @@ class MissionLogic:
     # --- transitions ---------------------------------------------------------------------------
     def begin(self, plan, time: float) -> MissionProgress:
         """The progress at simulation `time` [s] when `plan`'s first leg starts."""
+        if not hasattr(plan, "legs") or not hasattr(plan, "sequence"):
+            raise TypeError(f"plan: expected a MissionPlan, got {type(plan).__name__}")
         n = self.num_coordinates
         hold = np.asarray(plan.legs[0].start_state, float) if plan.legs else np.zeros(2 * n)
         progress = MissionProgress(plan=plan, leg_index=0, active=None, hold=hold, leg_started=time)
@@ -184,7 +186,7 @@ class MissionLogic:
 
         Args:
             progress: the progress before the update.
-            planner: what replans (`replan(state, done, remaining)`); only called on a replan.
+            planner: what replans (`replan(state, remaining)`); only called on a replan.
             state: the true vehicle state [q, v] (2 n).
             time: simulation time [s].
             arm_status: with arm captures, the sequencer's [captures completed, attempts

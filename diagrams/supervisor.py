@@ -26,6 +26,8 @@ no per-step monitor).
 
 from __future__ import annotations
 
+import math
+
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
@@ -77,12 +79,19 @@ class MissionSupervisor(LeafSystem):
         Args:
             scenario: the mission; tolerances, xi, reward and timing from it.
             plan: the MissionPlan to fly first; its legs[0] starts at `start_time`.
-            planner: the MissionPlanner that made it (replan(state, done, remaining)).
+            planner: the MissionPlanner that made it (replan(state, remaining)).
             start_time: simulation time of the plan's start [s].
             capture: "pose" (a capture is the base reaching the capture pose) or "arm" (then the
                 arm captures: thrusters off until the `arm_status` input reports it done).
         """
         super().__init__()
+        if not callable(getattr(planner, "replan", None)):  # else it fails at the first replan
+            raise TypeError(
+                "planner: needs replan(state, remaining) -> MissionPlan (a MissionPlanner), got "
+                f"{type(planner).__name__}"
+            )
+        if not math.isfinite(start_time):
+            raise ValueError(f"start_time: must be a finite time [s], got {start_time!r}")
         self.logic = MissionLogic(scenario, capture)
         n = self.logic.num_coordinates
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)

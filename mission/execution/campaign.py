@@ -63,6 +63,16 @@ class CampaignSpec:
     base: LayoutBase | None = None  # the layouts drawn for this scenario's spacecraft and settings
 
     def __post_init__(self):
+        # (tasks, obstacles and seed: the layouts' own rules, `check_layout_arguments`)
+        if not is_integer(self.count) or self.count < 1:
+            raise CampaignError(f"count: must be an integer >= 1, got {self.count!r}")
+        methods = (self.methods,) if isinstance(self.methods, str) else tuple(self.methods)
+        unknown = [m for m in methods if m not in METHODS]
+        if not methods or unknown:
+            raise CampaignError(
+                f"methods: one or more of {', '.join(METHODS)}, got {list(methods)!r}"
+            )
+        object.__setattr__(self, "methods", methods)
         # Resolved once, so that the header names the vehicle (LayoutError if not the base's).
         object.__setattr__(self, "vehicle", layout_vehicle(self.vehicle, self.base))
 
@@ -81,7 +91,8 @@ class CampaignSpec:
 
 
 class CampaignError(MissionError):
-    """A campaign's output cannot be resumed (another campaign's, or unreadable)."""
+    """A campaign that cannot run (bad settings), or whose output cannot be resumed (another
+    campaign's, or unreadable)."""
 
 
 def layout_scenario(spec: CampaignSpec, index: int):
@@ -95,7 +106,18 @@ def layout_scenario(spec: CampaignSpec, index: int):
     )
     changes = {}
     for name, values in spec.overrides.items():
-        changes[name] = dataclasses.replace(getattr(scenario, name), **values)
+        block = getattr(scenario, name, None)
+        if not dataclasses.is_dataclass(block) or not isinstance(values, dict):
+            blocks = [f.name for f in dataclasses.fields(scenario)]
+            blocks = [b for b in blocks if dataclasses.is_dataclass(getattr(scenario, b))]
+            raise CampaignError(
+                f"overrides: {name!r} is no block of a scenario's fields (blocks: "
+                f"{', '.join(blocks)}), e.g. {{'solver': {{'knots': 11}}}}"
+            )
+        try:
+            changes[name] = dataclasses.replace(block, **values)
+        except TypeError as error:  # a field the block lacks
+            raise CampaignError(f"overrides.{name}: {error}") from None
     return scenario.replace(**changes) if changes else scenario
 
 

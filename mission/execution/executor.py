@@ -47,6 +47,8 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
+from mission.number_kinds import is_integer
+
 RETRIES = 2  # extra tries of an item whose worker died (pool) or whose task failed (Dask)
 STOP_TIMEOUT = 5.0  # a terminated worker gets this long to exit before it is killed [s]
 BUSY_TIMEOUT = 1.0  # a Dask worker still running a task we no longer want gets this long [s]
@@ -85,8 +87,8 @@ class PoolExecutor(_Closing):
     """
 
     def __init__(self, workers: int):
-        if workers < 1:
-            raise ValueError(f"workers: must be >= 1, got {workers}")
+        if not is_integer(workers) or workers < 1:
+            raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
         self.workers = workers
         self.remote = True
         self.description = f"{workers} local processes"
@@ -314,7 +316,15 @@ def usable_cpus() -> int:
 
 
 def make_executor(*, workers: int = 1, dask: str | None = None):
-    """The executor for command-line flags `--workers N` and `--dask SPEC` (Dask wins)."""
+    """The executor for command-line flags `--workers N` and `--dask SPEC` (Dask wins).
+
+    Raises:
+        ValueError: workers not an integer >= 1, or a `dask` that is no such spec.
+    """
+    if not is_integer(workers) or workers < 1:
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    if dask is not None and not isinstance(dask, str):
+        raise ValueError(f"dask: expected local, local:N or tcp://HOST:PORT, got {dask!r}")
     if dask is not None:
         address, count = parse_dask(dask)
         return DaskExecutor(address, count or workers)

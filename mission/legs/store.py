@@ -115,7 +115,8 @@ class LegStore:
     """Legs of one leg problem in a folder on disk.
 
     Args:
-        root: the store's folder (created on the first write).
+        root: the store's folder (created on the first write; a file there is refused:
+            NotADirectoryError).
         scenario: the scenario whose leg problem this store serves.
 
     Attributes:
@@ -124,7 +125,11 @@ class LegStore:
     """
 
     def __init__(self, root: str | Path, scenario):
+        if not isinstance(root, (str, os.PathLike)):
+            raise TypeError(f"root: expected a folder path, got {type(root).__name__}")
         self.root = Path(root)
+        if self.root.exists() and not self.root.is_dir():  # every entry would be a warning
+            raise NotADirectoryError(f"{self.root}: is a file, expected a leg store folder")
         self.problem = problem_hash(scenario)
         self.ignored: list[Path] = []
         self._write_failed = False  # a write failed already (reported once)

@@ -12,7 +12,8 @@
                       "wide_bound", "candidates", "model_legs", "stop"}, ...]  (evolution only),
          "model_error": {...}  (the learned estimate's held-out errors, evolution only)}},
      "comparison": {"evolution_reward_fraction", "evolution_solves_fraction" (over the tensor's),
-                    "evolution_time_ratio_to_nontensor" (wall), each where both methods ran}}
+                    "evolution_time_ratio_to_nontensor" (wall), each where both methods ran
+                    and the divisor is not 0}}
 
 Wall times, and how many legs were read from the leg store (`store_hits`), are the only fields
 that differ between two runs of the same scenario and seed.
@@ -63,9 +64,10 @@ def comparison(plans: dict[str, MissionPlan]) -> dict:
     out = {}
     if "evolution" in plans and "tensor" in plans:
         evolution, tensor = plans["evolution"], plans["tensor"]
-        out["evolution_reward_fraction"] = evolution.fine_reward / tensor.fine_reward
-        out["evolution_solves_fraction"] = evolution.solves / tensor.solves
-    if "evolution" in plans and "nontensor" in plans:
+        if tensor.fine_reward > 0 and tensor.solves > 0:  # (a tensor that failed: no ratio)
+            out["evolution_reward_fraction"] = evolution.fine_reward / tensor.fine_reward
+            out["evolution_solves_fraction"] = evolution.solves / tensor.solves
+    if "evolution" in plans and "nontensor" in plans and plans["nontensor"].wall_s > 0:
         out["evolution_time_ratio_to_nontensor"] = (
             plans["evolution"].wall_s / plans["nontensor"].wall_s
         )

@@ -55,6 +55,18 @@ def test_ports_and_sizes(scenario):
     assert supervisor.arm_status_port is None and not supervisor.HasOutputPort("thrusters")
 
 
+def test_a_supervisor_without_a_planner_or_plan_is_refused_when_built(scenario):
+    """Not mid-simulation, at the first replan."""
+    planner = FakePlanner(scenario)
+    plan = planner.plan()
+    with pytest.raises(TypeError, match=r"planner: needs replan\(state, remaining\)"):
+        MissionSupervisor(scenario, plan, None)
+    with pytest.raises(TypeError, match="plan: expected a MissionPlan, got NoneType"):
+        MissionSupervisor(scenario, None, planner)
+    with pytest.raises(ValueError, match="start_time: must be a finite time"):
+        MissionSupervisor(scenario, plan, planner, start_time=float("nan"))
+
+
 def test_reference_is_the_planned_leg_at_the_time_since_it_started(scenario):
     supervisor, context, _, plan = make(scenario)
     leg = plan.legs[0]

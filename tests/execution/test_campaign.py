@@ -221,3 +221,32 @@ def test_a_layout_that_cannot_be_drawn_is_refused_before_any_is_planned(tmp_path
     assert main(["campaign", "--obstacles", "-1", "--out", str(out)]) == 2
     (line,) = capsys.readouterr().err.splitlines()
     assert line == "mission: error: --obstacles: must be >= 0, got -1"
+
+
+@pytest.mark.parametrize(
+    "settings, message",
+    [
+        ({"methods": ()}, "methods: one or more of nontensor, tensor, evolution, got []"),
+        ({"methods": ("nontensor", "greedy")}, "methods: one or more of"),
+        ({"count": 0}, "count: must be an integer >= 1, got 0"),
+        ({"count": 1.5}, "count: must be an integer >= 1, got 1.5"),
+    ],
+)
+def test_a_spec_that_cannot_run_is_refused_when_made(settings, message):
+    with pytest.raises(CampaignError) as raised:
+        CampaignSpec(tasks=3, obstacles=1, **settings)
+    assert str(raised.value) == message or str(raised.value).startswith(message)
+
+
+def test_one_method_may_be_named_by_itself_and_overrides_name_real_fields(tmp_path):
+    assert CampaignSpec(tasks=3, obstacles=1, methods="nontensor").methods == ("nontensor",)
+    for overrides, message in (
+        ({"foo": {"a": 1}}, "overrides: 'foo' is no block of a scenario's fields"),
+        ({"bounds": {"forse": 1}}, "overrides.bounds: "),
+    ):
+        spec = CampaignSpec(
+            tasks=3, obstacles=1, count=1, methods=("nontensor",), overrides=overrides
+        )
+        with pytest.raises(CampaignError, match=message):
+            run_campaign(spec, tmp_path / "c.json")
+        assert not (tmp_path / "c.json").exists()

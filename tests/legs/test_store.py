@@ -364,3 +364,13 @@ def test_a_folder_in_an_entrys_place_is_reported_once(scenario, tmp_path, capsys
     _plan(scenario, tmp_path)
     warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
     assert len(warnings) == 1 and str(victim) in warnings[0]
+
+
+def test_a_store_whose_folder_is_a_file_is_refused_at_once(scenario, tmp_path):
+    """Not one warning per leg: the store cannot hold any."""
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    with pytest.raises(NotADirectoryError, match="afile: is a file, expected a leg store folder"):
+        LegStore(afile, scenario)
+    with pytest.raises(TypeError, match="root: expected a folder path"):
+        LegStore(None, scenario)
