@@ -132,11 +132,14 @@ def _describe(value) -> str:
 
 
 def to_plain(value):
-    """Dataclasses (nested), lists and scalars to plain dicts and lists for JSON or YAML."""
+    """Dataclasses (nested), lists and scalars to plain dicts and lists for JSON or YAML; NumPy
+    arrays and scalars (a position given as an array in Python) as lists and numbers."""
     if dataclasses.is_dataclass(value):
         return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, (list, tuple)):
         return [to_plain(v) for v in value]
     if isinstance(value, dict):
         return {key: to_plain(v) for key, v in value.items()}
+    if hasattr(value, "tolist") and type(value).__module__ == "numpy":
+        return to_plain(value.tolist())
     return value

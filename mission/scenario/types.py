@@ -392,7 +392,21 @@ class Scenario:
         return scenario
 
     def replace(self, **changes) -> Scenario:
-        """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`)."""
-        copy = dataclasses.replace(self, **changes)
-        validate(copy, source=f"{self.name} (modified)")
+        """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`):
+        checked field by field as a file is (types too: the schema reads the copy's plain data
+        back). A block given as a dict changes only the fields it names (`bounds={"force":
+        0.4}`); a position may be a NumPy array."""
+        source = f"{self.name} (modified)"
+        for name, value in changes.items():
+            block = getattr(self, name, None)
+            if isinstance(value, dict) and dataclasses.is_dataclass(block):
+                try:
+                    changes[name] = dataclasses.replace(block, **value)
+                except TypeError as error:  # a field the block lacks
+                    raise ScenarioError(f"{source}: {name}: {error}") from None
+        try:
+            copy = from_plain(type(self), to_plain(dataclasses.replace(self, **changes)))
+        except (SchemaError, TypeError) as error:  # TypeError: a field Scenario lacks
+            raise ScenarioError(f"{source}: {error}") from None
+        validate(copy, source=source)
         return copy

@@ -514,3 +514,37 @@ def test_a_folder_named_like_a_built_in_does_not_hide_it(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "table1").mkdir()  # e.g. a run's output folder
     assert load_scenario("table1").name == "table1"
+
+
+def test_a_scenario_changed_in_python_is_type_checked_as_a_file_is():
+    import numpy as np
+
+    table1 = load_scenario("table1")
+    first = table1.tasks[0]
+    cases = {
+        "bounds.force: expected a number, got '0.4'": dict(
+            bounds=dataclasses.replace(table1.bounds, force="0.4")
+        ),
+        "name: expected a string, got 5": dict(name=5),
+        "tasks[0].id: expected an integer, got True": dict(
+            tasks=[dataclasses.replace(first, id=True), *table1.tasks[1:]]
+        ),
+        "planner.order: expected an integer, got 2.0": dict(
+            planner=dataclasses.replace(table1.planner, order=2.0)
+        ),
+        "bounds: Bounds.__init__() got an unexpected keyword argument 'forse'": dict(
+            bounds={"forse": 1.0}
+        ),
+    }
+    for message, changes in cases.items():
+        with pytest.raises(ScenarioError) as raised:
+            table1.replace(**changes)
+        assert str(raised.value) == f"table1 (modified): {message}"
+    # a block as a dict changes the fields it names; a position may be an array
+    changed = table1.replace(
+        bounds={"force": 0.3},
+        tasks=[dataclasses.replace(first, position=np.array([1.0, 0.5])), *table1.tasks[1:]],
+    )
+    assert changed.bounds == dataclasses.replace(table1.bounds, force=0.3)
+    assert changed.tasks[0].position == [1.0, 0.5]
+    assert changed.to_dict()["tasks"][0]["position"] == [1.0, 0.5]  # JSON-ready
