@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from diagrams.arm_logic import base_displacement
+from diagrams.sim_report import check_result_of
 from mission.vehicles.registry import make_vehicle
 
 # Drake's SpatialMomentum coefficients: angular about the point, then linear.
@@ -47,6 +48,7 @@ def capture_signals(result, scenario, task: int | None = None) -> dict:
     """Time series of one capture phase: t [s], joints [rad] (N, na), base drift [m] (N,),
     base turn [rad] (N,), and `momentum` (N, k): the conserved components of the spatial
     momentum about the world origin (`momentum_names` names them; kg m^2/s and kg m/s)."""
+    check_result_of(result, scenario)
     record, window = capture_window(result, task)
     vehicle = make_vehicle(scenario)
     plant = MultibodyPlant(time_step=0.0)

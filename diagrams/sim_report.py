@@ -36,8 +36,18 @@ import numpy as np
 from mission.reporting.files import write_text_atomic
 
 
+def check_result_of(result, scenario) -> None:
+    """A `SimulationResult` read with its own scenario (ValueError otherwise: a report or a
+    figure of one run under another scenario's name and model)."""
+    if result.scenario != scenario.name:
+        raise ValueError(
+            f"result: a simulation of {result.scenario!r}, not of the scenario {scenario.name!r}"
+        )
+
+
 def simulation_report(result, scenario) -> dict:
     """The report of a `SimulationResult` of `scenario` as JSON-ready data."""
+    check_result_of(result, scenario)
     arm = {record.task: record for record in result.arm_captures}
     captures = []
     for index, capture in enumerate(result.captures):
