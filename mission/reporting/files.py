@@ -110,12 +110,19 @@ def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path
 
 
 def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
-    """Saves a matplotlib figure to `path` atomically, in the format its suffix names (PNG by
-    default), and closes the figure if pyplot holds it (a `matplotlib.figure.Figure` made
-    without pyplot needs no closing); returns the path."""
+    """Saves a matplotlib figure to `path` atomically, in the format its suffix names (OutputError
+    for a name without one or of no figure format), and closes the figure if pyplot holds it (a
+    `matplotlib.figure.Figure` made without pyplot needs no closing); returns the path."""
+    kind = Path(path).suffix.lstrip(".").lower()
+    supported = fig.canvas.get_supported_filetypes()
     try:
+        if kind not in supported:  # no suffix, or one matplotlib writes no figure as
+            raise OutputError(
+                f"{path}: name a figure file by its format's suffix (.png, .pdf, .svg, or "
+                f"another of {', '.join(sorted(supported))})"
+            )
         with atomic_path(path) as temporary:
-            fig.savefig(temporary, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+            fig.savefig(temporary, dpi=dpi, format=kind)
     finally:
         pyplot = sys.modules.get("matplotlib.pyplot")  # imported by whoever made a pyplot figure
         if pyplot is not None and pyplot.fignum_exists(getattr(fig, "number", -1)):

@@ -74,3 +74,14 @@ def test_the_figures_leave_pyplots_backend_and_figures_alone(tmp_path):
         assert not (tmp_path / "convergence.png").exists()
     finally:
         matplotlib.use(before)
+
+
+@pytest.mark.parametrize("name", ["plan.txt", "plan"])
+def test_a_figure_path_of_no_figure_format_is_one_error(name, tmp_path):
+    from mission.errors import OutputError
+
+    scenario = load_scenario("table1")
+    plans = fake_plans(scenario, {"evolution": [5, 3]})
+    with pytest.raises(OutputError, match="name a figure file by its format's suffix"):
+        plot_planning(scenario, plans, tmp_path / name)
+    assert list(tmp_path.iterdir()) == []
