@@ -49,6 +49,7 @@ evaluations add about 4 us.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -86,14 +87,17 @@ class ArmController(LeafSystem):
         if plant.num_positions() != plant.num_velocities():
             raise ValueError("ArmController needs q' = v (as many positions as velocities)")
         nv = plant.num_velocities()
-        arm = np.asarray(arm_indices, int).ravel()
+        arm = np.asarray(arm_indices).ravel()
+        if arm.size and not np.issubdtype(arm.dtype, np.integer):
+            raise ValueError(f"arm_indices must be integer velocity indices, got {arm_indices}")
+        arm = arm.astype(int)
         na = len(arm)
         if na == 0 or len(set(arm.tolist())) != na or arm.min() < 0 or arm.max() >= nv:
             raise ValueError(f"arm_indices must be distinct velocity indices (< {nv}), got {arm}")
         self._check_actuators(plant, arm)
-        if not (natural_frequency > 0 and damping_ratio > 0):
+        if not (0 < natural_frequency < math.inf and 0 < damping_ratio < math.inf):
             raise ValueError(
-                f"natural_frequency and damping_ratio must be > 0, got {natural_frequency}, "
+                f"natural_frequency and damping_ratio must be finite and > 0, got {natural_frequency}, "
                 f"{damping_ratio}"
             )
         self.plant = plant

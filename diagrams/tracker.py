@@ -52,10 +52,15 @@ class TrajectoryTracker(LeafSystem):
         self.kd = np.asarray(kd, float).reshape(n)
         self.kp_hold = self.kp if kp_hold is None else np.asarray(kp_hold, float).reshape(n)
         self.kd_hold = self.kd if kd_hold is None else np.asarray(kd_hold, float).reshape(n)
-        self.attitude_indices = np.asarray(attitude_indices, int).ravel()
+        if n == 0:
+            raise ValueError("TrajectoryTracker needs at least one coordinate (kp is empty)")
+        indices = np.asarray(attitude_indices).ravel()
+        if indices.size and not np.issubdtype(indices.dtype, np.integer):
+            raise ValueError(f"attitude_indices must be integers, got {attitude_indices}")
+        self.attitude_indices = indices.astype(int)
         gains = np.concatenate([self.kp, self.kd, self.kp_hold, self.kd_hold])
-        if np.any(gains < 0):
-            raise ValueError(f"TrajectoryTracker needs gains >= 0, got {gains}")
+        if not np.all(np.isfinite(gains) & (gains >= 0)):  # NaN and inf too
+            raise ValueError(f"TrajectoryTracker needs finite gains >= 0, got {gains}")
         if np.any((self.attitude_indices < 0) | (self.attitude_indices >= n)):
             raise ValueError(f"attitude_indices {attitude_indices} are not coordinates of q ({n})")
         self.reference_port = self.DeclareVectorInputPort("reference", 3 * n)

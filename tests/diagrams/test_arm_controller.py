@@ -143,8 +143,11 @@ def test_rejects_a_plant_whose_actuators_are_not_the_arm_joints(vehicle):
         ArmController(plant, arm_indices(plant)[::-1], WN, ZETA)
     with pytest.raises(ValueError, match="actuators must be the arm joints"):
         ArmController(plant, arm_indices(plant)[:2], WN, ZETA)
-    with pytest.raises(ValueError, match="natural_frequency"):
-        ArmController(plant, arm_indices(plant), 0.0, ZETA)
+    for wn in (0.0, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="natural_frequency"):
+            ArmController(plant, arm_indices(plant), wn, ZETA)
+    with pytest.raises(ValueError, match="arm_indices must be integer"):
+        ArmController(plant, np.asarray(arm_indices(plant), float) + 0.5, WN, ZETA)
 
 
 def interleaved_plant():

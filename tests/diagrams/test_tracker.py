@@ -87,9 +87,14 @@ def test_gains_come_from_the_scenario():
     )
 
 
-def test_rejects_negative_gains():
-    with pytest.raises(ValueError, match="needs gains >= 0"):
-        TrajectoryTracker([-1, 0, 0], KD, attitude_indices=[2])
+def test_rejects_negative_or_non_finite_gains_and_no_coordinates():
+    for bad in ([-1, 0, 0], [float("nan"), 1, 1], [float("inf"), 1, 1]):
+        with pytest.raises(ValueError, match="needs finite gains >= 0"):
+            TrajectoryTracker(bad, KD, attitude_indices=[2])
+    with pytest.raises(ValueError, match="at least one coordinate"):
+        TrajectoryTracker([], [], attitude_indices=[])
+    with pytest.raises(ValueError, match="attitude_indices must be integers"):
+        TrajectoryTracker([1, 1, 1], KD, attitude_indices=[1.7])
 
 
 @pytest.fixture(scope="module")
