@@ -35,6 +35,7 @@ from mission.planning.rewards import SequenceResult
 from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
 from mission.reporting.progress import progress_bar, wants_progress
 from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 
 class SolveBudgetError(ValueError):
@@ -174,16 +175,29 @@ class MissionPlanner:
         Every leg already solved from the same state to the same target is reused.
 
         Raises:
-            ValueError: `remaining` is empty, repeats a task or names one the scenario lacks.
+            ValueError: `remaining` is empty, repeats a task, names one the scenario lacks or
+                holds a non-integer; `state` is not the vehicle's [q, v] of finite numbers.
         """
         remaining = list(remaining)
         known = set(self.scenario.task_ids)
-        if not remaining or len(set(remaining)) != len(remaining) or not set(remaining) <= known:
+        if (
+            not remaining
+            or not all(is_integer(task) for task in remaining)
+            or len(set(remaining)) != len(remaining)
+            or not set(remaining) <= known
+        ):
             raise ValueError(
                 f"remaining: expected distinct task ids of the scenario ({sorted(known)}), "
                 f"got {remaining}"
             )
-        return self._run(start_state=np.asarray(state, float), task_ids=remaining)
+        size = 2 * make_vehicle(self.scenario).num_positions
+        try:
+            start = np.asarray(state, float).reshape(size)
+        except (TypeError, ValueError):
+            start = None
+        if start is None or not np.all(np.isfinite(start)):
+            raise ValueError(f"state: expected the vehicle's [q, v], {size} finite numbers")
+        return self._run(start_state=start, task_ids=[int(task) for task in remaining])
 
     # --- the three methods -------------------------------------------------------------------
     def _run(self, *, start_state, task_ids) -> MissionPlan:

@@ -293,3 +293,12 @@ def test_a_cache_of_another_leg_problem_or_beside_a_store_is_refused(tmp_path):
     planner = MissionPlanner(table1, progress=False, store=tmp_path / "legs")  # a folder
     assert isinstance(planner.cache.store, LegStore)
     assert planner.cache.store.root == tmp_path / "legs"
+
+
+def test_replan_refuses_a_state_or_tasks_it_cannot_plan_from():
+    planner = MissionPlanner(load_scenario("table1"), method="nontensor", progress=False)
+    for state in ("abc", [0.0] * 5, [float("nan")] * 6):
+        with pytest.raises(ValueError, match=r"state: expected the vehicle's \[q, v\], 6 finite"):
+            planner.replan(state, [1])
+    with pytest.raises(ValueError, match=r"remaining: expected distinct task ids"):
+        planner.replan([0.0] * 6, [1.0])
