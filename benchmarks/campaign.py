@@ -40,12 +40,11 @@ from mission.cli.interrupts import run_script
 from mission.errors import MissionError
 from mission.execution.campaign import (
     CampaignSpec,
-    format_summary,
     layout_scenario,
-    plot_campaign,
     run_campaign,
     tensor_plans,
 )
+from mission.execution.campaign_summary import format_summary, plot_campaign
 from mission.execution.executor import make_executor
 from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner

@@ -140,12 +140,7 @@ def simulate_mission(
             bound (`bounds.force`).
         OutputError: a `record` path that cannot be written (checked before anything runs).
     """
-    if method not in METHODS:
-        raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
-    validate_capture(capture)
-    sigma = disturbance_sigma(scenario, disturbance)
-    if record is not None:  # before the planning and the flight, not after them
-        ensure_writable(record)
+    sigma = _checked_arguments(scenario, method, capture, disturbance, record)
     planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
@@ -181,6 +176,18 @@ def simulate_mission(
         arm_aborts=arm_aborts,
         torque_limits=torque_limits,
     )
+
+
+def _checked_arguments(scenario, method: str, capture: str, disturbance, record) -> float:
+    """The disturbance's sigma [N], once the arguments are checked (before the planning and the
+    flight, not after them: a `record` path that cannot be written too)."""
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
+    validate_capture(capture)
+    sigma = disturbance_sigma(scenario, disturbance)
+    if record is not None:
+        ensure_writable(record)
+    return sigma
 
 
 def _plan_once(scenario, method: str, progress: bool, planner, plan):

@@ -72,9 +72,9 @@ def run(args: argparse.Namespace) -> int:
         CampaignSpec,
         check_budget,
         draw_layouts,
-        format_summary,
         run_campaign,
     )
+    from mission.execution.campaign_summary import format_summary
 
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")
@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(data))
     print(f"wrote {args.out}")
     if args.plot:
-        from mission.execution.campaign import plot_campaign
+        from mission.execution.campaign_summary import plot_campaign
 
         print(f"wrote {plot_campaign(data, args.plot)}")
     failed = any(not m["success"] for lay in data["layouts"] for m in lay["methods"].values())

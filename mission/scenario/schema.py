@@ -143,3 +143,32 @@ def to_plain(value):
     if hasattr(value, "tolist") and type(value).__module__ == "numpy":
         return to_plain(value.tolist())
     return value
+
+
+def merge_plain(base: dict, top: dict) -> dict:
+    """`top` over `base`, nested mappings merged, `top` winning."""
+    merged = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = merge_plain(base[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def with_blocks_replaced(instance, changes: dict) -> dict:
+    """`changes` of a dataclass's fields, with each dict given for a field that is itself a
+    dataclass (a block) made that block with the dict's fields replaced (a partial change).
+
+    Raises:
+        SchemaError: a dict naming a field the block lacks.
+    """
+    changes = dict(changes)
+    for name, value in changes.items():
+        block = getattr(instance, name, None)
+        if isinstance(value, dict) and dataclasses.is_dataclass(block):
+            try:
+                changes[name] = dataclasses.replace(block, **value)
+            except TypeError as error:
+                raise SchemaError(f"{name}: {error}") from None
+    return changes

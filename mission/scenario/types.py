@@ -18,7 +18,13 @@ import math
 from dataclasses import dataclass, field
 
 from mission.errors import ScenarioError
-from mission.scenario.schema import SchemaError, from_plain, to_plain
+from mission.scenario.schema import (
+    SchemaError,
+    from_plain,
+    merge_plain,
+    to_plain,
+    with_blocks_replaced,
+)
 from mission.scenario.validation import validate
 from mission.vehicles.models import resolve_packages, resolve_reference
 
@@ -137,18 +143,7 @@ def builtin_model(vehicle: str) -> str:
 
 def with_vehicle_defaults(data: dict) -> dict:
     """`data` over the VEHICLE_DEFAULTS of its vehicle (nested mappings merged, data winning)."""
-    defaults = VEHICLE_DEFAULTS.get(data.get("vehicle"), {})
-    return _merge(defaults, data)
-
-
-def _merge(base: dict, top: dict) -> dict:
-    merged = dict(base)
-    for key, value in top.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            merged[key] = _merge(base[key], value)
-        else:
-            merged[key] = value
-    return merged
+    return merge_plain(VEHICLE_DEFAULTS.get(data.get("vehicle"), {}), data)
 
 
 def _with_resolved_model(data: dict) -> dict:
@@ -392,19 +387,11 @@ class Scenario:
         return scenario
 
     def replace(self, **changes) -> Scenario:
-        """A validated copy with top-level fields replaced (e.g. `tasks=scenario.tasks[:3]`):
-        checked field by field as a file is (types too: the schema reads the copy's plain data
-        back). A block given as a dict changes only the fields it names (`bounds={"force":
-        0.4}`); a position may be a NumPy array."""
+        """A copy with fields replaced (`tasks=scenario.tasks[:3]`; a dict for a block changes
+        the fields it names: `bounds={"force": 0.4}`), checked as a file is, types too."""
         source = f"{self.name} (modified)"
-        for name, value in changes.items():
-            block = getattr(self, name, None)
-            if isinstance(value, dict) and dataclasses.is_dataclass(block):
-                try:
-                    changes[name] = dataclasses.replace(block, **value)
-                except TypeError as error:  # a field the block lacks
-                    raise ScenarioError(f"{source}: {name}: {error}") from None
         try:
+            changes = with_blocks_replaced(self, changes)
             copy = from_plain(type(self), to_plain(dataclasses.replace(self, **changes)))
         except (SchemaError, TypeError) as error:  # TypeError: a field Scenario lacks
             raise ScenarioError(f"{source}: {error}") from None

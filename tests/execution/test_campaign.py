@@ -8,13 +8,8 @@ import numpy as np
 import pytest
 
 from mission.cli.main import main
-from mission.execution.campaign import (
-    CampaignError,
-    CampaignSpec,
-    format_summary,
-    plot_campaign,
-    run_campaign,
-)
+from mission.execution.campaign import CampaignError, CampaignSpec, run_campaign
+from mission.execution.campaign_summary import format_summary, plot_campaign
 
 SPEC = CampaignSpec(
     tasks=3,
