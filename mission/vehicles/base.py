@@ -27,10 +27,11 @@ import numpy as np
 
 from mission.errors import ScenarioError
 from mission.vehicles.base_coordinates import BASES
-from mission.vehicles.model_inspection import model_digest, stowed_extent
+from mission.vehicles.model_inspection import inspect_model, model_digest, stowed_extent
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
 EXTENT_TOL = 1e-9  # [m] a stowed frame this far beyond body_radius still counts as inside
+SINGULAR_MASS = 1e-12  # smallest eigenvalue of M, relative to its largest, of a sound model
 
 
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
@@ -75,10 +76,10 @@ class Vehicle(abc.ABC):
         (mission.vehicles.model_inspection); raises ScenarioError. Run when a scenario file is
         loaded (mission.scenario.loading), so that the message names the file. Every vehicle:
         the stowed arm lies inside the keep-out radius `body_radius` (the obstacles' keep-out
-        zones and the planned clearance hold the spacecraft only within it)."""
-        stowed = tuple(zip(self.arm_joints, self.stowed_joints, strict=True))
+        zones and the planned clearance hold the spacecraft only within it), and the mass
+        matrix of the spacecraft as flown, arm free, is positive definite (`_check_mass_matrix`)."""
         reach, frame = stowed_extent(
-            self.model, model_digest(self.model), stowed, self.position_dims
+            self.model, model_digest(self.model), self.stowed_arm, self.position_dims
         )
         if reach > self.body_radius + EXTENT_TOL:
             raise ScenarioError(
@@ -87,6 +88,38 @@ class Vehicle(abc.ABC):
                 f"keep-out zones would not hold the stowed spacecraft (give body_radius >= "
                 f"{reach:.3f}, or stowed angles that fold the arm closer)"
             )
+        self._check_mass_matrix()
+
+    def _check_mass_matrix(self) -> None:
+        """The mass matrix of the spacecraft as this vehicle flies it (`prepare_context`, arm
+        free: the planar vehicle's composite mass and Izz are the scenario's), at the stowed
+        angles, is positive definite. A joint that moves no mass or inertia (a link without
+        <inertial> at the end of the arm) leaves it singular, and the arm-capture simulation
+        would stop on it."""
+        plant = inspect_model(self.model).plant  # read only: the context is this check's own
+        context = plant.CreateDefaultContext()
+        self.prepare_context(plant, context, lock_arm=False)
+        M = plant.CalcMassMatrix(context)
+        eigenvalues = np.linalg.eigvalsh(M)
+        if eigenvalues.min() > SINGULAR_MASS * eigenvalues.max():
+            return
+        diagonal = np.diag(M)
+        idle = [
+            name
+            for name in self.arm_joints
+            if diagonal[plant.GetJointByName(name).velocity_start()]
+            <= SINGULAR_MASS * eigenvalues.max()
+        ]
+        named = f": the joint {', '.join(repr(n) for n in idle)} moves none" if idle else ""
+        raise ScenarioError(
+            f"spacecraft.model: {self.model.name}: its mass matrix is singular (a joint moves no "
+            f"mass or inertia; give every link it carries an <inertial>){named}"
+        )
+
+    @property
+    def stowed_arm(self) -> tuple[tuple[str, float], ...]:
+        """(arm joint, stowed angle [rad]) pairs."""
+        return tuple(zip(self.arm_joints, self.stowed_joints, strict=True))
 
     @abc.abstractmethod
     def prepare_context(self, plant, context, *, lock_arm: bool = True) -> None:

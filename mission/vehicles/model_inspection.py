@@ -10,7 +10,6 @@ naming the scenario field and the model file (those found while adding the model
   the base and the tool frame, proximal first; no other joint of the model moves;
 - the mount frame, when named, is fixed to the base on its +x axis (it gives the mount offset);
 - every arm joint has a torque bound (the model's effort limit or `spacecraft.joint_torques`).
-- the mass matrix with every joint free is positive definite (no joint moves nothing).
 
 The result (`ModelInfo`: the base joints, the joint limits and torque bounds in force, the mount
 offset) is cached per model, keyed by the spec and the SHA-256 of the file and the files it
@@ -34,7 +33,6 @@ from mission.vehicles.models import check_file_references
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model, names_of
 
 MOUNT_TOL = 1e-6  # [m] the mount frame's distance off the base's +x axis
-SINGULAR_MASS = 1e-12  # smallest eigenvalue of M, relative to its largest, of a sound model
 
 
 @dataclass(frozen=True)
@@ -82,7 +80,6 @@ def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
     BASES[spec.vehicle].check(plant, context, base, loaded.base_joints, spec.name)
     _check_arm_chain(plant, base, tool, spec)
     _check_other_joints(plant, loaded, spec)
-    _check_mass_matrix(plant, context, spec)
     arm = [plant.GetJointByName(name, loaded.instance) for name in spec.arm_joints]
     BASES[spec.vehicle].check_arm(plant, context, arm, spec.name)
     limits = tuple(
@@ -158,28 +155,6 @@ def _check_other_joints(plant, loaded, spec: ModelSpec) -> None:
                 f"spacecraft.arm_joints: the {joint.type_name()} joint '{joint.name()}' of "
                 f"{spec.name} is neither a base nor an arm joint; make it fixed"
             )
-
-
-def _check_mass_matrix(plant, context, spec: ModelSpec) -> None:
-    """The mass matrix with every joint free is positive definite: a joint that moves no mass or
-    inertia (a link without <inertial> at the end of the arm, say) leaves it singular, and the
-    simulation, whose arm moves, would stop on it."""
-    M = plant.CalcMassMatrix(context)
-    eigenvalues = np.linalg.eigvalsh(M)
-    if eigenvalues.min() > SINGULAR_MASS * eigenvalues.max():
-        return
-    diagonal = np.diag(M)
-    idle = [
-        joint.name()
-        for joint in (plant.get_joint(i) for i in plant.GetJointIndices())
-        if joint.num_velocities() > 0
-        and diagonal[joint.velocity_start()] <= SINGULAR_MASS * eigenvalues.max()
-    ]
-    named = f": the joint {', '.join(repr(n) for n in idle)} moves none" if idle else ""
-    raise ScenarioError(
-        f"spacecraft.model: {spec.name}: its mass matrix is singular (a joint moves no mass or "
-        f"inertia; give every link it carries an <inertial>){named}"
-    )
 
 
 def _torques(plant, spec: ModelSpec) -> tuple[float, ...]:

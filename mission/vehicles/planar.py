@@ -136,15 +136,10 @@ class PlanarVehicle(Vehicle):
         """The composite's mass and Izz leave the base body some of each once the stowed arm has
         taken its share (`base_body_share`): refused when the scenario file is loaded, not only
         when a plant is first built."""
-        super().check_model()
         self.base_body_share(
             _stowed_share(self.model, model_digest(self.model), self.body_name, self.stowed_arm)
         )
-
-    @property
-    def stowed_arm(self) -> tuple[tuple[str, float], ...]:
-        """(arm joint, stowed angle [rad]) pairs."""
-        return tuple(zip(self.arm_joints, self.stowed_joints, strict=True))
+        super().check_model()
 
     @property
     def generalized_inertia(self) -> np.ndarray:

@@ -97,16 +97,16 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
         ScenarioError: one line naming the scenario field and the model file at fault.
     """
     parser = configure_parser(parser or Parser(plant), spec.packages)
-    warnings = _ParserWarnings(spec.name)
+    parser_warnings = _ParserWarnings(spec.name)
     try:
-        with warnings:
+        with parser_warnings:
             instances = add_model_file(parser, spec.model, dict(spec.packages), collision=collision)
     except RuntimeError as error:
         lines = named_in(str(error), spec.name).strip().splitlines() or ["no message"]
         raise ScenarioError(
             f"spacecraft.model: {spec.name} does not parse ({lines[0].strip()})"
         ) from None
-    warnings.refuse_inertia()
+    parser_warnings.refuse_inertia()
     if len(instances) != 1:
         raise ScenarioError(
             f"spacecraft.model: {spec.name} holds {len(instances)} models; expected one spacecraft"
@@ -133,6 +133,7 @@ class _ParserWarnings(logging.Filter):
         super().__init__()
         self.name = name
         self.inertia: list[str] = []
+        self._level = logging.NOTSET  # the user's level of the logger, while parsing
 
     def filter(self, record) -> bool:
         message = named_in(record.getMessage(), self.name)
@@ -140,14 +141,21 @@ class _ParserWarnings(logging.Filter):
         if "inertia" in message.partition(": warning: ")[2].lower():
             self.inertia.append(message)
             return False
-        return True
+        return record.levelno >= self._level  # what the user's level lets through
 
     def __enter__(self):
-        logging.getLogger("drake").addFilter(self)
+        # Warnings must reach the filter even when a user quieted Drake's logger (a notebook's
+        # setLevel(ERROR)); the filter then passes on only what that level would have.
+        logger = logging.getLogger("drake")
+        self._level, self._own = logger.getEffectiveLevel(), logger.level
+        logger.setLevel(min(self._level, logging.WARNING))
+        logger.addFilter(self)
         return self
 
     def __exit__(self, *exc) -> None:
-        logging.getLogger("drake").removeFilter(self)
+        logger = logging.getLogger("drake")
+        logger.removeFilter(self)
+        logger.setLevel(self._own)
 
     def refuse_inertia(self) -> None:
         """Raises ScenarioError naming the model, the line and Drake's reason for the first

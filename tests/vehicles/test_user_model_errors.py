@@ -422,6 +422,16 @@ def test_a_file_url_names_the_models_path(tmp_path):
     assert scenario.spacecraft.model == str(path)
 
 
+def test_a_planar_base_without_inertial_flies_the_scenarios_mass(tmp_path):
+    """The planar vehicle gives the base the scenario's composite mass and Izz, so a base link
+    without <inertial> is no singular mass matrix."""
+    start = PROBE_SDF.index("      <inertial><mass>6.0")
+    end = PROBE_SDF.index('      <visual name="hull">')
+    write_model(tmp_path, "probe.sdf", PROBE_SDF[:start] + PROBE_SDF[end:])
+    scenario = load_scenario(write_scenario(tmp_path, planar_scenario()))
+    assert scenario.spacecraft.mass == 7.0
+
+
 def test_references_drake_resolves_itself_are_left_to_it(tmp_path):
     """A plugin's library and a package of Drake's own map are no meshes this check resolves."""
     text = PROBE_URDF.replace(
@@ -448,6 +458,26 @@ def test_drake_prints_no_warning_of_its_own_for_a_mass_it_would_replace(tmp_path
     assert completed.returncode == 2, completed.stderr
     [line] = completed.stderr.splitlines()
     assert line.startswith("mission: error: bad.yaml: spacecraft.model: probe.urdf (line 4): ")
+
+
+def test_a_mass_drake_would_replace_is_refused_though_its_log_is_quieted(tmp_path):
+    """A notebook's `logging.getLogger("drake").setLevel(ERROR)` hides Drake's warning, not the
+    refusal; the level is the user's again afterwards."""
+    import logging
+
+    import pydrake.multibody.parsing  # noqa: F401  (its import sets the logger's level)
+
+    text = PROBE_URDF.replace('<mass value="10.0"/>', '<mass value="-1"/>')
+    write_model(tmp_path, "probe.urdf", text)
+    logger = logging.getLogger("drake")
+    before = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        with pytest.raises(ScenarioError, match="mass or inertia cannot be physical"):
+            load_scenario(write_scenario(tmp_path, spatial_scenario()))
+        assert logger.level == logging.ERROR
+    finally:
+        logger.setLevel(before)
 
 
 def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
