@@ -198,7 +198,7 @@ def summary(name: str, result, wall: float, walls: list[float], tasks: int) -> N
 def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
     scenario = load_scenario(name)
     print(f"\n== {name}: planning (evolution) ...", flush=True)
-    planner = MissionPlanner(scenario, method="evolution", progress=sys.stderr.isatty())
+    planner = MissionPlanner(scenario, method="evolution", progress=True)  # a bar, or log lines
     plan = planner.plan()
     print(f"plan {' '.join(map(str, plan.sequence))}; fine reward {plan.fine_reward:.3f}")
     print(

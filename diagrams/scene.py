@@ -115,9 +115,10 @@ class Scene(abc.ABC):
             named = inspector.GetName(geometry).endswith("hull")
             boxes.append((named, shape.width() * shape.depth(), shape, X_BG))
         if not boxes:
-            side = self.scenario.spacecraft.body_radius * np.sqrt(2.0)
+            radius = self.scenario.spacecraft.body_radius
+            side = radius * np.sqrt(2.0)  # the square inscribed in the keep-out circle
             count = len(self.scenario.tasks)
-            return hold_slot_poses(count, (side, side), side / np.sqrt(8.0), center=np.zeros(2))
+            return hold_slot_poses(count, (side, side), radius / 2, center=np.zeros(2))
         _, _, shape, X_BH = max(boxes, key=lambda box: box[:2])
         return hold_slot_poses(
             len(self.scenario.tasks),

@@ -43,6 +43,12 @@ def check_result_of(result, scenario) -> None:
         raise ValueError(
             f"result: a simulation of {result.scenario!r}, not of the scenario {scenario.name!r}"
         )
+    flown = sorted(getattr(getattr(result, "plan", None), "sequence", []))
+    if flown and flown != sorted(scenario.task_ids):  # one name, other tasks (a shrunk copy)
+        raise ValueError(
+            f"result: a simulation of tasks {flown}, the scenario {scenario.name!r} has "
+            f"{scenario.task_ids}"
+        )
 
 
 def simulation_report(result, scenario) -> dict:

@@ -28,8 +28,13 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mission.errors import MissionError
-from mission.execution.campaign_summary import METHOD_NUMBERS, summarise
+from mission.errors import MissionError, ScenarioError
+from mission.execution.campaign_summary import (
+    METHOD_NUMBERS,
+    format_summary,  # noqa: F401  (importable from here, where it was defined before)
+    plot_campaign,  # noqa: F401  (the same)
+    summarise,
+)
 from mission.execution.executor import SerialExecutor
 from mission.legs.store import LegStore
 from mission.number_kinds import is_integer, is_number
@@ -102,21 +107,22 @@ def layout_scenario(spec: CampaignSpec, index: int):
         vehicle=spec.vehicle,
         base=spec.base,
     )
-    changes = {}
     for name, values in spec.overrides.items():
-        block = getattr(scenario, name, None)
-        if not dataclasses.is_dataclass(block) or not isinstance(values, dict):
+        if not dataclasses.is_dataclass(getattr(scenario, name, None)) or not isinstance(
+            values, dict
+        ):
             blocks = [f.name for f in dataclasses.fields(scenario)]
             blocks = [b for b in blocks if dataclasses.is_dataclass(getattr(scenario, b))]
             raise CampaignError(
-                f"overrides: {name!r} is no block of a scenario's fields (blocks: "
-                f"{', '.join(blocks)}), e.g. {{'solver': {{'knots': 11}}}}"
+                f"overrides: expected {{block: {{field: value}}}} of a scenario's blocks ("
+                f"{', '.join(blocks)}), e.g. {{'solver': {{'knots': 11}}}}; got {name!r}: {values!r}"
             )
-        try:
-            changes[name] = dataclasses.replace(block, **values)
-        except TypeError as error:  # a field the block lacks
-            raise CampaignError(f"overrides.{name}: {error}") from None
-    return scenario.replace(**changes) if changes else scenario
+    if not spec.overrides:
+        return scenario
+    try:  # a dict changes the fields of its block it names (Scenario.replace)
+        return scenario.replace(**spec.overrides)
+    except ScenarioError as error:
+        raise CampaignError(f"overrides: {error}") from None
 
 
 def draw_layouts(spec: CampaignSpec, indices):
@@ -202,7 +208,8 @@ def run_campaign(
         out: the output JSON; resumed when it holds layouts of the same campaign.
         executor: runs the layouts (`mission.execution.executor`; in this process when None).
         store_root: the leg store's folder, or None for no store.
-        progress: a tqdm bar on stderr.
+        progress: progress on stderr (`mission.reporting.progress`: a bar, a notebook widget, or a
+            line at most every 30 s in a log).
         on_layout: optional callback(layout) after each layout is written.
         planner_workers: local processes of each planner (layouts one after another in this
             process, each planner's legs in parallel: the executor must then be serial).

@@ -27,10 +27,13 @@ def summarise(layouts: list[dict]) -> dict:
         summary[method]["failed_layouts"] = sum(not row["success"] for row in rows)
     if "evolution" in methods and "tensor" in methods:
         pairs = [(lay["methods"]["evolution"], lay["methods"]["tensor"]) for lay in layouts]
-        summary["evolution_vs_tensor"] = {
-            "reward": _distribution([e["fine_reward"] / t["fine_reward"] for e, t in pairs]),
-            "solves": _distribution([e["solves"] / t["solves"] for e, t in pairs]),
-        }
+        # a tensor that failed (no reward) gives no ratio; the table counts its failed layout
+        pairs = [(e, t) for e, t in pairs if t["fine_reward"] > 0 and t["solves"] > 0]
+        if pairs:
+            summary["evolution_vs_tensor"] = {
+                "reward": _distribution([e["fine_reward"] / t["fine_reward"] for e, t in pairs]),
+                "solves": _distribution([e["solves"] / t["solves"] for e, t in pairs]),
+            }
     return summary
 
 

@@ -132,7 +132,7 @@ class LegStore:
             raise NotADirectoryError(f"{self.root}: is a file, expected a leg store folder")
         self.problem = problem_hash(scenario)
         self.ignored: list[Path] = []
-        self._write_failed = False  # a write failed already (reported once)
+        self._write_failure = ""  # the reason of the last write that failed (reported once)
 
     def path(self, start_key: list[float], target: list[float], warm: str = "cold") -> Path:
         text = json.dumps([self.problem, start_key, target, warm], separators=(",", ":"))
@@ -191,9 +191,12 @@ class LegStore:
         except OutputError as error:
             if path in self.ignored:  # what is in its place was reported when it was read
                 return
-            if not self._write_failed:  # a store that cannot be written: said once per run
-                _warn(f"leg store: {error}; leg not stored (later failures are not reported)")
-            self._write_failed = True
+            # a store that cannot be written (read-only, full) fails the same way at every leg:
+            # said once per reason, not once per leg
+            reason = str(error).rpartition("(")[2]
+            if reason != self._write_failure:
+                _warn(f"leg store: {error}; leg not stored (later failures alike not reported)")
+            self._write_failure = reason
 
     def _ignore(self, path: Path, reason: str) -> None:
         self.ignored.append(path)

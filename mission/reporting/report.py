@@ -1,6 +1,6 @@
 """The planning report: every parameter in force, and per method its plan, numbers and fine legs.
 
-    {"scenario": {...}, "model_sha256": the spacecraft model file's SHA-256,
+    {"scenario": {...}, "model_sha256": the spacecraft model's digest (its file and includes),
      "methods": {"nontensor" | "tensor" | "evolution": {
          "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
          "wall_s", "deviations", "prediction_sources",

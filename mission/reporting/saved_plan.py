@@ -85,7 +85,11 @@ def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:
 
 def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:
     """Leg j of a saved plan, for its target; errors name the leg."""
-    if not isinstance(leg, dict) or not _is_id(leg.get("to")) or leg["to"] not in scenario.task_ids:
+    if (
+        not isinstance(leg, dict)
+        or not is_integer(leg.get("to"))
+        or leg["to"] not in scenario.task_ids
+    ):
         got = leg.get("to") if isinstance(leg, dict) else leg
         raise ValueError(
             f"legs[{j}]: expected a leg to one of the scenario's task ids, got {got!r:.40}"
@@ -98,13 +102,9 @@ def _saved_leg(scenario: Scenario, j: int, leg) -> LegResult:
         raise ValueError(f"legs[{j}]: {error}") from None
 
 
-def _is_id(value) -> bool:
-    return is_integer(value)
-
-
 def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
     sequence = entry["sequence"]
-    if not isinstance(sequence, list) or not all(_is_id(task) for task in sequence):
+    if not isinstance(sequence, list) or not all(is_integer(task) for task in sequence):
         raise ValueError(f"sequence: expected a list of task ids, got {short(sequence)}")
     if sorted(sequence) != sorted(scenario.task_ids) or len(legs) != len(sequence):
         raise ValueError("its sequence and legs do not visit every task of the scenario once")

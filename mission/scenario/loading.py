@@ -93,8 +93,9 @@ def _validated(data: dict, source: str) -> Scenario:
 
 def _check_vehicle_model(scenario: Scenario, source: str) -> None:
     """What the vehicle needs of its model beyond the validation's model inspection
-    (`Vehicle.check_model`: the planar composite's mass and Izz above the stowed arm's), refused
-    here so that the message names the file. (Validation cannot ask the vehicles: they import
+    (`Vehicle.check_model`: the stowed arm inside `body_radius`, a mass matrix that is not
+    singular, the planar composite's mass and Izz above the stowed arm's), refused here so that
+    the message names the file. (Validation cannot ask the vehicles: they import
     the scenario types, which validate.) Imported here: the vehicles load pydrake, which the
     command line's argument parsing does not (docs/architecture.md)."""
     from mission.vehicles.registry import make_vehicle

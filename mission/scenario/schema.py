@@ -172,3 +172,19 @@ def with_blocks_replaced(instance, changes: dict) -> dict:
             except TypeError as error:
                 raise SchemaError(f"{name}: {error}") from None
     return changes
+
+
+def replaced(instance, changes: dict):
+    """A copy of the dataclass `instance` with `changes` (blocks given as dicts changed field by
+    field: `with_blocks_replaced`), read back through the schema, so its types are checked as
+    plain data's are.
+
+    Raises:
+        SchemaError: a value of the wrong type, or a field the dataclass or a block lacks.
+    """
+    changes = with_blocks_replaced(instance, changes)
+    try:
+        copy = dataclasses.replace(instance, **changes)
+    except TypeError as error:  # a field it lacks
+        raise SchemaError(str(error)) from None
+    return from_plain(type(instance), to_plain(copy))

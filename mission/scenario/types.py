@@ -13,18 +13,11 @@ unless the field name says `_deg`; times in seconds; forces in newtons; torques 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
 from mission.errors import ScenarioError
-from mission.scenario.schema import (
-    SchemaError,
-    from_plain,
-    merge_plain,
-    to_plain,
-    with_blocks_replaced,
-)
+from mission.scenario.schema import SchemaError, from_plain, merge_plain, replaced, to_plain
 from mission.scenario.validation import validate
 from mission.vehicles.models import resolve_packages, resolve_reference
 
@@ -388,12 +381,12 @@ class Scenario:
 
     def replace(self, **changes) -> Scenario:
         """A copy with fields replaced (`tasks=scenario.tasks[:3]`; a dict for a block changes
-        the fields it names: `bounds={"force": 0.4}`), checked as a file is, types too."""
+        the fields it names: `bounds={"force": 0.4}`), its types and rules checked as a file's
+        are; the vehicle's checks of its model (`Vehicle.check_model`) when it is built."""
         source = f"{self.name} (modified)"
         try:
-            changes = with_blocks_replaced(self, changes)
-            copy = from_plain(type(self), to_plain(dataclasses.replace(self, **changes)))
-        except (SchemaError, TypeError) as error:  # TypeError: a field Scenario lacks
+            copy = replaced(self, changes)
+        except SchemaError as error:
             raise ScenarioError(f"{source}: {error}") from None
         validate(copy, source=source)
         return copy

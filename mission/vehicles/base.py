@@ -69,6 +69,7 @@ class Vehicle(abc.ABC):
         """Adds the spacecraft to `plant` (before Finalize) with its base coordinates and its arm
         joints as the actuators (mission.vehicles.spacecraft_model); returns its model instance.
         Without `collision` its collision geometry is left out."""
+        self.check_model()  # a scenario made in Python meets it here (a file's, at its load)
         return add_spacecraft_model(plant, self.model, parser, collision=collision).instance
 
     def check_model(self) -> None:

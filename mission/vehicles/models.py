@@ -138,8 +138,18 @@ def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
     Raises:
         ScenarioError: naming `spacecraft.model`, the reference and what is missing.
     """
-    for model in (model_file(reference, packages), *included_models(reference, packages)):
+    top = model_file(reference, packages)
+    for model in (top, *included_models(reference, packages)):
         for kind, name, target in _references(model, _folders(packages)):
+            if kind == "include" and model != top and "://" not in name:
+                # the model file's own relative includes are read against its folder (it is
+                # parsed from its text); Drake reads those of an included file against the
+                # working directory, which would be another file than the one checked here
+                raise ScenarioError(
+                    f"spacecraft.model: {model.name}, which {top.name} includes, includes {name} "
+                    "by a relative path, which Drake would look for in the working directory; "
+                    "name it by a package:// URL (spacecraft.packages) or an absolute path"
+                )
             if kind == "include" or target is None:
                 continue
             if not target.exists():

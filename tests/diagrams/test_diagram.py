@@ -349,7 +349,9 @@ def test_rejects_a_negative_disturbance_and_bad_simulation_fields(scenario):
             scenario.replace(simulation=bad)
 
 
-def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(scenario, tmp_path):
+def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(
+    scenario, tmp_path, monkeypatch
+):
     planner = CubicPlanner(scenario)
     plan = planner.plan()
     spatial = load_scenario("debris3d")
@@ -357,6 +359,11 @@ def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(s
     with pytest.raises(ValueError, match="plan: its legs have 3 coordinates, the spatial vehicle"):
         simulate_mission(spatial, plan=plan, progress=False, capture="pose")
     (tmp_path / "a_file").write_text("")
+
+    def fly(*args):
+        raise AssertionError("the mission was flown before its record path was checked")
+
+    monkeypatch.setattr(Simulator, "AdvanceTo", fly)
     with pytest.raises(OutputError, match="a_file is a file, not a folder"):
         simulate_mission(
             scenario, planner=planner, plan=plan, progress=False, record=tmp_path / "a_file/r.html"

@@ -236,8 +236,9 @@ def test_a_spec_that_cannot_run_is_refused_when_made(settings, message):
 def test_one_method_may_be_named_by_itself_and_overrides_name_real_fields(tmp_path):
     assert CampaignSpec(tasks=3, obstacles=1, methods="nontensor").methods == ("nontensor",)
     for overrides, message in (
-        ({"foo": {"a": 1}}, "overrides: 'foo' is no block of a scenario's fields"),
-        ({"bounds": {"forse": 1}}, "overrides.bounds: "),
+        ({"foo": {"a": 1}}, "overrides: expected {block: {field: value}}.*; got 'foo'"),
+        ({"solver": 5}, "overrides: expected {block: {field: value}}.*; got 'solver': 5"),
+        ({"bounds": {"forse": 1}}, r"overrides: .*bounds: .*unexpected keyword argument 'forse'"),
     ):
         spec = CampaignSpec(
             tasks=3, obstacles=1, count=1, methods=("nontensor",), overrides=overrides

@@ -325,6 +325,7 @@ def test_the_built_in_scenarios_keep_their_stores():
     """A change of how the leg problem is hashed would orphan every store users keep."""
     assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
     assert problem_hash(load_scenario("debris3d")).startswith("35cfa95a65481651")
+    assert problem_hash(load_scenario("inspector4")).startswith("a94a927925afdd72")
 
 
 def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):
@@ -352,7 +353,7 @@ def test_a_store_that_cannot_be_written_warns_once(scenario, tmp_path, capsys, m
     plan, _ = _plan(scenario, tmp_path)
     assert plan.solves > 1
     warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
-    assert len(warnings) == 1 and "later failures are not reported" in warnings[0]
+    assert len(warnings) == 1 and "later failures alike not reported" in warnings[0]
 
 
 def test_a_folder_in_an_entrys_place_is_reported_once(scenario, tmp_path, capsys):

@@ -97,10 +97,15 @@ def test_yaml_merge_keys_read_as_yaml_means_them():
     text = MINIMAL_YAML.replace(
         "  - {id: 1, position: [1.11, 0.65]}\n  - {id: 2, position: [0.43, -1.05]}",
         "  - &first {id: 1, position: [1.11, 0.65]}\n  - {<<: *first, id: 2, position: [0.43, -1.05]}",
+    ).replace(
+        "  - {center: [0.40, 0.60], radius: 0.15}",
+        "  - &rock {center: [0.40, 0.60], radius: 0.15}\n  - {<<: *rock, center: [-1.0, 1.0]}",
     )
     scenario = parse_scenario(text)
     assert scenario.task_ids == [1, 2]
-    assert scenario.task(2).position == [0.43, -1.05]
+    assert scenario.task(2).position == [0.43, -1.05]  # its own key wins
+    assert scenario.obstacles[1].radius == 0.15  # a key it does not give is merged in
+    assert scenario.obstacles[1].center == [-1.0, 1.0]
     twice = text.replace("id: 2, position", "id: 2, id: 3, position")
     with pytest.raises(ScenarioError, match="id: given twice"):
         parse_scenario(twice)

@@ -71,3 +71,20 @@ def test_an_output_over_the_model_or_its_parts_is_refused_before_solving(tmp_pat
         assert result.stdout == ""
         assert f"mission: error: --json {target}: the same file as " in result.stderr
     assert (tmp_path / "parts" / "deck.sdf").read_text() == original
+
+
+def test_a_relative_include_inside_an_included_file_is_refused(tmp_path):
+    """Drake would read it against the working directory, not the file the digest covers."""
+    import pytest
+
+    from mission.errors import ScenarioError
+
+    split_probe(tmp_path)
+    part = (tmp_path / "parts" / "deck.sdf").read_text()
+    (tmp_path / "parts" / "deck.sdf").write_text(
+        part.replace("</model></sdf>", "<include><uri>sub/extra.sdf</uri></include></model></sdf>")
+    )
+    with pytest.raises(
+        ScenarioError, match="deck.sdf, which probe.sdf includes, includes sub/extra.sdf"
+    ):
+        load_scenario(tmp_path / "scenario.yaml")
