@@ -246,3 +246,18 @@ def test_one_method_may_be_named_by_itself_and_overrides_name_real_fields(tmp_pa
         with pytest.raises(CampaignError, match=message):
             run_campaign(spec, tmp_path / "c.json")
         assert not (tmp_path / "c.json").exists()
+
+
+def test_a_layout_whose_tensor_failed_gives_no_ratio_and_no_error():
+    """A tensor plan that failed on every leg earns 0: no evolution / tensor ratio of it."""
+    from mission.execution.campaign_summary import summarise
+
+    def layout(tensor_reward):
+        record = {"relative_reward": 1.0, "fine_reward": 300.0, "solves": 40, "wall_s": 9.0}
+        tensor = dict(record, fine_reward=tensor_reward, solves=827, success=tensor_reward > 0)
+        return {"methods": {"tensor": tensor, "evolution": dict(record, success=True)}}
+
+    failed = summarise([layout(0.0)])
+    assert "evolution_vs_tensor" not in failed and failed["tensor"]["failed_layouts"] == 1
+    mixed = summarise([layout(0.0), layout(250.0)])
+    assert mixed["evolution_vs_tensor"]["reward"]["median"] == pytest.approx(1.2)
