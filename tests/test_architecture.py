@@ -323,3 +323,18 @@ def test_the_command_line_parses_its_arguments_without_pydrake():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
     )
     assert completed.stdout.strip() == "[]", completed.stdout
+
+
+def test_the_entry_points_module_runs_as_a_script():
+    """`python -m mission.cli.main`, the module pyproject's entry point names, runs the command."""
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "mission.cli.main", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 0 and result.stdout.startswith("usage: mission ")

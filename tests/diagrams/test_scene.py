@@ -135,3 +135,26 @@ def test_plan_and_view_in_meshcat(debris3d):
     scene.configure_view(meshcat)
     assert scene.draw_plan(meshcat, Plan()) == "/mission/planned_path"
     assert meshcat.HasPath("/mission/planned_path")
+
+
+def test_a_base_drawn_without_boxes_gets_slots_inside_its_keep_out_radius(tmp_path):
+    """A user's hull of meshes or spheres (no visual box on the base): the slots of the drawn
+    debris sit in the square inside `body_radius`, at half of it; no traceback."""
+    from tests.vehicles.user_models import PROBE_URDF, spatial_scenario, write_model, write_scenario
+
+    box = '<visual name="hull"><geometry><box size="0.3 0.3 0.3"/></geometry></visual>'
+    assert box in PROBE_URDF
+    write_model(
+        tmp_path,
+        "probe.urdf",
+        PROBE_URDF.replace(
+            box, '<visual name="hull"><geometry><sphere radius="0.2"/></geometry></visual>'
+        ),
+    )
+    scenario = load_scenario(write_scenario(tmp_path, spatial_scenario()))
+    _, _, _, debris, _ = build_with_debris(scenario)
+    slots = np.array([X.translation() for X in debris._slots])
+    radius = scenario.spacecraft.body_radius
+    assert len(slots) == len(scenario.tasks)
+    np.testing.assert_allclose(slots[:, 2], radius / 2 + DEBRIS_HALF_HEIGHT)
+    assert np.abs(slots[:, :2]).max() <= radius / np.sqrt(2.0)

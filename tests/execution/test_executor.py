@@ -197,3 +197,23 @@ def test_local_cluster_workers_drop_only_the_shutdown_heartbeat_failure():
     assert len(received) == 2
     for text in received.values():
         assert text.splitlines() == ["a task failed"]
+
+
+def test_the_notebooks_worker_count_is_the_cpus_this_process_may_use(monkeypatch):
+    """Under `taskset -c 0` (or a batch scheduler's share) one worker, not the machine's count."""
+    import os
+
+    from mission.execution.executor import usable_cpus
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert usable_cpus() == 1
+    monkeypatch.delattr(os, "sched_getaffinity", raising=False)
+    assert usable_cpus() == (os.cpu_count() or 1)
+
+
+def test_make_executor_refuses_a_worker_count_that_is_no_count():
+    for workers in (0, -2, 2.5, "2", True):
+        with pytest.raises(ValueError, match="workers: must be an integer >= 1"):
+            make_executor(workers=workers)
+    with pytest.raises(ValueError, match="dask: expected local"):
+        make_executor(dask=5)
