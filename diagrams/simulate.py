@@ -41,7 +41,7 @@ from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
 from mission.interruption import raise_if_received, recording_interrupts
 from mission.planning.methods import METHODS
-from mission.planning.plan_identity import describe, plan_difference
+from mission.planning.plan_identity import describe, plan_difference, plan_mismatch
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.reporting.progress import progress_bar
@@ -200,19 +200,9 @@ def _plan_once(scenario, method: str, progress: bool, planner, plan):
                 f"planner: made for another scenario ({planner.scenario.name!r}: "
                 f"{describe(difference)})"
             )
-    if plan is not None and sorted(plan.sequence) != sorted(scenario.task_ids):
-        raise ValueError(
-            f"plan: visits tasks {sorted(plan.sequence)}, the scenario has {scenario.task_ids}"
-        )
-    if plan is not None:
-        coordinates = make_vehicle(scenario).num_positions
-        shapes = {np.shape(leg.q)[1] for leg in plan.legs if np.ndim(leg.q) == 2}
-        if shapes - {coordinates}:
-            raise ValueError(
-                f"plan: its legs have {', '.join(map(str, sorted(shapes)))} coordinates, the "
-                f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of "
-                "another vehicle's scenario"
-            )
+    mismatch = "" if plan is None else plan_mismatch(plan, scenario)
+    if mismatch:
+        raise ValueError(mismatch)
     started = time.perf_counter()
     if planner is None:
         planner = MissionPlanner(scenario, method=method, progress=progress)

@@ -35,6 +35,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from diagrams.mission_logic import MissionLogic
 from diagrams.mission_progress import MissionProgress
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
+from mission.planning.plan_identity import plan_mismatch
 from mission.scenario.types import Scenario
 
 MissionStatus = namedview(
@@ -92,6 +93,9 @@ class MissionSupervisor(LeafSystem):
             )
         if not math.isfinite(start_time):
             raise ValueError(f"start_time: must be a finite time [s], got {start_time!r}")
+        mismatch = plan_mismatch(plan, scenario, all_tasks=False) if hasattr(plan, "legs") else ""
+        if mismatch:  # (its tasks may be those remaining, after a replan)
+            raise ValueError(mismatch)
         self.logic = MissionLogic(scenario, capture)
         n = self.logic.num_coordinates
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)

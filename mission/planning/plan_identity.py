@@ -5,7 +5,10 @@ plan (`mission.reporting.saved_plan`) and a closed loop given a planner or plan
 
 from __future__ import annotations
 
+import numpy as np
+
 from mission.scenario.types import Scenario
+from mission.vehicles.registry import make_vehicle
 
 # What does not make a plan another plan: the name, the closed loop's settings (the simulation
 # and the arm's captures, which no planner reads), and how the planning ran (its processes, its
@@ -24,6 +27,26 @@ def plan_difference(planned: Scenario, given: Scenario):
     leg problem, reward, planner settings) where two scenarios differ; None when a plan of one
     is a plan of the other."""
     return _first_difference(_plan_relevant(planned), _plan_relevant(given))
+
+
+def plan_mismatch(plan, scenario: Scenario, *, all_tasks: bool = True) -> str:
+    """Why `plan` cannot be a plan of `scenario` ("" when it can): legs in another vehicle's
+    coordinates, or tasks other than the scenario's (all of them with `all_tasks`; else some,
+    as a replan of those remaining). A report, a figure or a closed loop of one scenario's plan
+    under another's name would mislabel it or fail deep in Drake."""
+    sequence = sorted(getattr(plan, "sequence", None) or [])
+    known = sorted(scenario.task_ids)
+    if sequence != known if all_tasks else not set(sequence) <= set(known):
+        return f"plan: visits tasks {sequence}, the scenario has {known}"
+    coordinates = make_vehicle(scenario).num_positions
+    shapes = {np.shape(leg.q)[1] for leg in getattr(plan, "legs", []) if np.ndim(leg.q) == 2}
+    if shapes - {coordinates}:
+        return (
+            f"plan: its legs have {', '.join(map(str, sorted(shapes)))} coordinates, the "
+            f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of another "
+            "vehicle's scenario"
+        )
+    return ""
 
 
 def _plan_relevant(scenario: Scenario) -> dict:

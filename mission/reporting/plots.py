@@ -16,6 +16,7 @@ from mission.legs.residuals import hermite_positions
 from mission.planning.planner import MissionPlan
 from mission.reporting.files import save_figure_atomic
 from mission.reporting.plots_spatial import trajectory_panels
+from mission.reporting.report import check_plans_of
 from mission.scenario.types import Scenario
 
 METHOD_COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
@@ -105,8 +106,11 @@ TRAJECTORY_PANELS = {
 
 
 def plot_planning(scenario: Scenario, plans: dict[str, MissionPlan], path) -> Path:
-    """Writes the figure to `path` (atomically) and returns the path."""
-    from matplotlib.figure import Figure  # not pyplot: a notebook's backend stays its own
+    """Writes the figure to `path` (atomically) and returns the path; ValueError for a plan of
+    another scenario."""
+    from matplotlib.figure import Figure
+
+    check_plans_of(scenario, plans)  # not pyplot: a notebook's backend stays its own
 
     names = list(plans)
     draw_panels, ratios, height = TRAJECTORY_PANELS[scenario.vehicle]

@@ -21,6 +21,7 @@ that differ between two runs of the same scenario and seed.
 
 from __future__ import annotations
 
+from mission.planning.plan_identity import plan_mismatch
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
 from mission.vehicles.models import spacecraft_digest
@@ -59,6 +60,15 @@ def plan_to_dict(plan: MissionPlan) -> dict:
     }
 
 
+def check_plans_of(scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
+    """Each plan is of `scenario`'s tasks and vehicle (`plan_mismatch`), else ValueError naming
+    the method: a report or a figure must not label one scenario's plans with another's name."""
+    for method, plan in plans.items():
+        mismatch = plan_mismatch(plan, scenario, all_tasks=False)
+        if mismatch:
+            raise ValueError(f"plans[{method!r}]: {mismatch}")
+
+
 def comparison(plans: dict[str, MissionPlan]) -> dict:
     """Evolution's reward and solves as fractions of the exhaustive tensor's, when both ran."""
     out = {}
@@ -75,6 +85,8 @@ def comparison(plans: dict[str, MissionPlan]) -> dict:
 
 
 def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
+    """The report's data (see the module); ValueError for a plan of another scenario."""
+    check_plans_of(scenario, plans)
     return {
         "scenario": scenario.to_dict(),
         # the model file's content: a saved plan is not flown on a model edited since

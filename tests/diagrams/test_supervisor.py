@@ -65,6 +65,9 @@ def test_a_supervisor_without_a_planner_or_plan_is_refused_when_built(scenario):
         MissionSupervisor(scenario, None, planner)
     with pytest.raises(ValueError, match="start_time: must be a finite time"):
         MissionSupervisor(scenario, plan, planner, start_time=float("nan"))
+    spatial = load_scenario("debris3d")
+    with pytest.raises(ValueError, match="plan: its legs have 3 coordinates, the spatial vehicle"):
+        MissionSupervisor(spatial.replace(tasks=[spatial.task(i) for i in TASKS]), plan, planner)
 
 
 def test_reference_is_the_planned_leg_at_the_time_since_it_started(scenario):
