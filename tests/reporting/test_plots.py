@@ -85,3 +85,17 @@ def test_a_figure_path_of_no_figure_format_is_one_error(name, tmp_path):
     with pytest.raises(OutputError, match="name a figure file by its format's suffix"):
         plot_planning(scenario, plans, tmp_path / name)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_plan_of_another_vehicle_is_neither_drawn_nor_reported(tmp_path):
+    """table1's planar plan under debris3d's name: refused, not mislabelled or an IndexError."""
+    from mission.reporting.report import make_report
+
+    plans = fake_plans(load_scenario("table1"), {"evolution": [5, 3]})
+    debris3d = load_scenario("debris3d")
+    message = r"plans\['evolution'\]: plan: its legs have 3 coordinates, the spatial vehicle"
+    with pytest.raises(ValueError, match=message):
+        plot_planning(debris3d, plans, tmp_path / "p.png")
+    with pytest.raises(ValueError, match=message):
+        make_report(debris3d, plans)
+    assert not (tmp_path / "p.png").exists()
