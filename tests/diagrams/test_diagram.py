@@ -266,25 +266,42 @@ def test_the_first_command_is_the_controllers_not_zero(scenario):
     assert np.linalg.norm(plan.legs[0].u[0]) > 1e-3
 
 
-def test_an_interrupt_drake_dropped_stops_the_run_at_its_next_chunk(scenario, monkeypatch):
-    """A signal the `mission` command took while Drake's C++ ran a callback, whose exception
-    Drake caught and dropped: the simulation loop raises it again after that chunk."""
-    planner = CubicPlanner(scenario)
-    plan = planner.plan()
+def drop_in_each_chunk(monkeypatch, interrupt) -> list[float]:
+    """Simulator.AdvanceTo wrapped so that `interrupt()` comes after each chunk, as from a
+    callback whose exception Drake's C++ drops; returns the list of the times advanced to."""
     advanced = []
     original = Simulator.AdvanceTo
 
     def advance(simulator, time):
         advanced.append(time)
         status = original(simulator, time)
-        interruption.received.append(signal.SIGINT)  # as the handler does, its exception lost
+        interrupt()
         return status
 
-    monkeypatch.setattr(interruption, "received", [])
     monkeypatch.setattr(Simulator, "AdvanceTo", advance)
+    monkeypatch.setattr(interruption, "received", [])
+    return advanced
+
+
+def test_an_interrupt_drake_dropped_stops_the_run_at_its_next_chunk(scenario, monkeypatch):
+    """A signal the `mission` command took while Drake's C++ ran a callback, whose exception
+    Drake caught and dropped: the simulation loop raises it again after that chunk."""
+    planner = CubicPlanner(scenario)
+    plan = planner.plan()
+    # as the command's handler does, its exception lost
+    advanced = drop_in_each_chunk(monkeypatch, lambda: interruption.received.append(signal.SIGINT))
     with pytest.raises(interruption.Interrupted):
         simulate_mission(scenario, planner=planner, plan=plan, progress=False, capture="pose")
     assert advanced == [1.0]  # one chunk, not the mission
+
+
+def _real_sigint_dropped():
+    try:  # the signal arrives in a callback, and Drake's C++ drops its exception
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(1000):
+            math.sqrt(2.0)  # Python runs the handler between bytecodes
+    except KeyboardInterrupt:
+        pass
 
 
 def test_a_scripts_ctrl_c_that_drake_dropped_stops_the_run_too(scenario, monkeypatch):
@@ -292,22 +309,7 @@ def test_a_scripts_ctrl_c_that_drake_dropped_stops_the_run_too(scenario, monkeyp
     handler), a real SIGINT whose KeyboardInterrupt a callback lost still ends the run."""
     planner = CubicPlanner(scenario)
     plan = planner.plan()
-    advanced = []
-    original = Simulator.AdvanceTo
-
-    def advance(simulator, time):
-        advanced.append(time)
-        status = original(simulator, time)
-        try:  # the signal arrives in a callback, and Drake's C++ drops its exception
-            os.kill(os.getpid(), signal.SIGINT)
-            for _ in range(1000):
-                math.sqrt(2.0)  # Python runs the handler between bytecodes
-        except KeyboardInterrupt:
-            pass
-        return status
-
-    monkeypatch.setattr(Simulator, "AdvanceTo", advance)
-    monkeypatch.setattr(interruption, "received", [])
+    advanced = drop_in_each_chunk(monkeypatch, _real_sigint_dropped)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with pytest.raises(KeyboardInterrupt):
