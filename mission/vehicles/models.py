@@ -138,9 +138,10 @@ def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
     Raises:
         ScenarioError: naming `spacecraft.model`, the reference and what is missing.
     """
-    top = model_file(reference, packages)
-    for model in (top, *included_models(reference, packages)):
-        for kind, name, target in _references(model, _folders(packages)):
+    tree = _model_tree(reference, packages)
+    top = tree[0][0]
+    for model, references in tree:
+        for kind, name, target in references:
             if kind == "include" and model != top and "://" not in name:
                 # the model file's own relative includes are read against its folder (it is
                 # parsed from its text); Drake reads those of an included file against the
@@ -167,29 +168,39 @@ def check_file_references(reference: str, packages: Mapping[str, str]) -> None:
 def included_models(reference: str, packages: Mapping[str, str]) -> list[Path]:
     """The model files the model includes (SDF <include><uri> naming a file), and the ones they
     include, each once, in document order."""
-    folders, found = _folders(packages), []
-    pending = [model_file(reference, packages)]
-    while pending:
-        for kind, _, target in _references(pending.pop(0), folders):
-            if kind == "include" and target is not None and target.is_file():
-                if target not in found:
-                    found.append(target)
-                    pending.append(target)
-    return found
+    return [model for model, _ in _model_tree(reference, packages)[1:]]
 
 
 def model_files(reference: str, packages: Mapping[str, str]) -> list[Path]:
     """Every file the model reads: its file, the model files it includes and their meshes (what
     no output of a command may overwrite)."""
-    models = [model_file(reference, packages), *included_models(reference, packages)]
-    folders = _folders(packages)
+    tree = _model_tree(reference, packages)
     meshes = [
         target
-        for model in models
-        for kind, _, target in _references(model, folders)
+        for _, references in tree
+        for kind, _, target in references
         if kind != "include" and target is not None and target.is_file()
     ]
-    return list(dict.fromkeys(models + meshes))
+    return list(dict.fromkeys([model for model, _ in tree] + meshes))
+
+
+def _model_tree(reference: str, packages: Mapping[str, str]):
+    """[(model file, its file references (`_references`))] of the model file and of every model
+    file it includes, followed to any depth, each once, in document order: what the digest, the
+    reference checks and the inputs of a command read, each file parsed once."""
+    folders = _folders(packages)
+    top = model_file(reference, packages)
+    tree, seen, pending = [], {top}, [top]
+    while pending:
+        model = pending.pop(0)
+        references = list(_references(model, folders))
+        tree.append((model, references))
+        for kind, _, target in references:
+            if kind == "include" and target is not None and target.is_file():
+                if target not in seen:
+                    seen.add(target)
+                    pending.append(target)
+    return tree
 
 
 def _folders(packages: Mapping[str, str]) -> dict[str, str]:
