@@ -188,6 +188,17 @@ def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
     return float(p_BM[0])
 
 
+def stowed_context(spec: ModelSpec, stowed_arm):
+    """(the inspection's own plant of the model, a new context of it with the arm at the stowed
+    angles `stowed_arm`, (joint, angle [rad]) pairs): what the vehicles' checks read, the plant
+    not parsed again and left unmodified."""
+    plant = inspect_model(spec).plant
+    context = plant.CreateDefaultContext()
+    for name, angle in stowed_arm:
+        plant.GetJointByName(name).set_angle(context, angle)
+    return plant, context
+
+
 @functools.lru_cache(maxsize=32)
 def stowed_extent(spec: ModelSpec, digest: str, stowed_arm, dims: int) -> tuple[float, str]:
     """(the largest distance [m] from the base body's origin, over its first `dims` axes, of the
@@ -195,10 +206,7 @@ def stowed_extent(spec: ModelSpec, digest: str, stowed_arm, dims: int) -> tuple[
     name), on the inspection's own plant; cached per model, content (`digest`: the key only)
     and stowed angles."""
     del digest
-    plant = inspect_model(spec).plant
-    context = plant.CreateDefaultContext()
-    for name, angle in stowed_arm:
-        plant.GetJointByName(name).set_angle(context, angle)
+    plant, context = stowed_context(spec, stowed_arm)
     base = plant.GetBodyByName(spec.base_body).body_frame()
     frames = [plant.GetFrameByName(spec.tool_frame)]
     frames += [plant.GetJointByName(name).child_body().body_frame() for name in spec.arm_joints]

@@ -23,7 +23,7 @@ from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.base_coordinates import joints_between
 from mission.vehicles.constraints import ArrivalResidual
 from mission.vehicles.double_integrator import DoubleIntegrator
-from mission.vehicles.model_inspection import inspect_model, model_digest
+from mission.vehicles.model_inspection import model_digest, stowed_context
 from mission.vehicles.spacecraft_model import ModelSpec
 
 
@@ -266,8 +266,5 @@ def _stowed_share(spec: ModelSpec, digest: str, body_name: str, stowed_arm) -> C
     (`digest`, part of the key only: the model's and its included files', as for the model
     inspection) and stowed angles."""
     del digest
-    plant = inspect_model(spec).plant
-    context = plant.CreateDefaultContext()
-    for name, angle in stowed_arm:
-        plant.GetJointByName(name).set_angle(context, angle)
+    plant, context = stowed_context(spec, stowed_arm)
     return carried_share(plant, context, plant.GetBodyByName(body_name))
