@@ -129,9 +129,10 @@ def open_store(args: argparse.Namespace, scenario):
             fail("--store and --no-store: give one of them")
         return None
     root = args.store or default_store_path()
-    if os.path.exists(root) and not os.path.isdir(root):
+    try:
+        return LegStore(root, scenario)
+    except NotADirectoryError:  # the store's own refusal, named by the flag
         fail(f"--store {root}: is a file, expected a folder")
-    return LegStore(root, scenario)
 
 
 def open_executor(args: argparse.Namespace, scenario=None):

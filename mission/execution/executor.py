@@ -54,6 +54,12 @@ STOP_TIMEOUT = 5.0  # a terminated worker gets this long to exit before it is ki
 BUSY_TIMEOUT = 1.0  # a Dask worker still running a task we no longer want gets this long [s]
 
 
+def check_workers(workers) -> None:
+    """A count of worker processes: an integer >= 1 (ValueError naming `workers` otherwise)."""
+    if not is_integer(workers) or workers < 1:
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+
+
 class _Closing:
     """`with executor:` closes it on leaving the block."""
 
@@ -87,8 +93,7 @@ class PoolExecutor(_Closing):
     """
 
     def __init__(self, workers: int):
-        if not is_integer(workers) or workers < 1:
-            raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+        check_workers(workers)
         self.workers = workers
         self.remote = True
         self.description = f"{workers} local processes"
@@ -321,8 +326,7 @@ def make_executor(*, workers: int = 1, dask: str | None = None):
     Raises:
         ValueError: workers not an integer >= 1, or a `dask` that is no such spec.
     """
-    if not is_integer(workers) or workers < 1:
-        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    check_workers(workers)
     if dask is not None and not isinstance(dask, str):
         raise ValueError(f"dask: expected local, local:N or tcp://HOST:PORT, got {dask!r}")
     if dask is not None:

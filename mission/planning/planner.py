@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mission.execution.executor import PoolExecutor
+from mission.execution.executor import PoolExecutor, check_workers
 from mission.legs.cache import LegCache
 from mission.legs.result import LegResult
 from mission.legs.store import LegStore, problem_hash
@@ -137,8 +137,7 @@ class MissionPlanner:
             raise ValueError(f"order: must be in [1, {len(scenario.tasks)}], got {self.order!r}")
         self.progress = wants_progress() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
-        if not is_integer(self.workers) or self.workers < 1:
-            raise ValueError(f"workers: must be an integer >= 1, got {self.workers!r}")
+        check_workers(self.workers)
         self._own_executor = None  # a pool made here is shut down after each plan
         if cache is None and executor is None and self.workers > 1:
             executor = self._own_executor = PoolExecutor(self.workers)
