@@ -125,8 +125,11 @@ def _simulate(args: argparse.Namespace, scenario):
 
     plan = None
     if args.plan is not None:
+        given = scenario
         scenario, plan = load_plan(args.plan, args.method, scenario=scenario)
-        ensure_distinct({"--record": args.record, "--report": args.report}, model_inputs(scenario))
+        if given is None:  # the report's scenario: its model's files are known only now
+            outputs = {"--record": args.record, "--report": args.report}
+            ensure_distinct(outputs, model_inputs(scenario))
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
     try:
