@@ -76,7 +76,7 @@ from mission.scenario.validation import (
     validate_disturbance,
     validate_simulation,
 )
-from mission.vehicles.grasp import GraspPlanner
+from mission.vehicles.grasp import GraspPlanner, grasp_planner_for
 from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
 
@@ -131,6 +131,7 @@ def make_mission_diagram(
     meshcat: Meshcat | None = None,
     disturbance: float | None = None,
     capture: str = "arm",
+    grasp_planner: GraspPlanner | None = None,
 ) -> Diagram:
     """Builds the closed-loop mission; plans nothing (the caller plans, `simulate_mission` does).
 
@@ -144,6 +145,9 @@ def make_mission_diagram(
             0 adds no disturbance source.
         capture: "arm" (the manipulator captures, the base floats free meanwhile) or "pose" (a
             capture is the base reaching the capture pose; the arm stays locked).
+        grasp_planner: the arm's GraspPlanner (`grasp_planner_for(scenario, vehicle)` when None;
+            `simulate_mission` makes it before planning, so that an arm that cannot grasp is
+            refused before the planning's wait).
 
     Returns:
         The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
@@ -163,7 +167,7 @@ def make_mission_diagram(
     )
     if capture == "arm":
         command_port, arm_torque_port = _add_arm(
-            builder, scenario, plant, vehicle, debris, supervisor, command_port
+            builder, scenario, plant, vehicle, debris, supervisor, command_port, grasp_planner
         )
     else:
         arm_torque_port = None
@@ -311,7 +315,7 @@ def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> Non
     scene.draw_plan(meshcat, plan)
 
 
-def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port):
+def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port, grasp_planner):
     """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
     switched thruster command port, before its hold; the held, saturated arm torque port)."""
     arm = scenario.arm
@@ -324,7 +328,9 @@ def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port
     targets = {task.id: point for task, point in zip(scenario.tasks, debris.task_points)}
     sequencer = builder.AddNamedSystem(
         CAPTURE_SEQUENCER,
-        ArmCaptureSequencer(scenario, GraspPlanner(vehicle, arm), targets),
+        ArmCaptureSequencer(
+            scenario, grasp_planner or grasp_planner_for(scenario, vehicle), targets
+        ),
     )
     controller = builder.AddNamedSystem(
         ARM_CONTROLLER,

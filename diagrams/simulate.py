@@ -47,6 +47,7 @@ from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.reporting.progress import progress_bar
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
+from mission.vehicles.grasp import grasp_planner_for
 from mission.vehicles.registry import make_vehicle
 
 CHUNK = 1.0  # simulated seconds between progress-bar updates [s]
@@ -137,15 +138,26 @@ def simulate_mission(
         ValueError: an unknown method or capture, a planner of another scenario, or a plan of
             other tasks or of another vehicle.
         ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
-            bound (`bounds.force`).
+            bound (`bounds.force`); with arm captures, an arm that grasps no target at d_cap or
+            at d_cap + simulation.capture_distance_tol (before anything is planned).
         OutputError: a `record` path that cannot be written (checked before anything runs).
     """
     sigma = _checked_arguments(scenario, method, capture, disturbance, record)
+    # Before the planning: an arm that cannot grasp is refused at once, not after the wait.
+    grasp_planner = (
+        grasp_planner_for(scenario, make_vehicle(scenario)) if capture == "arm" else None
+    )
     planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
     diagram = make_mission_diagram(
-        scenario, plan=plan, planner=planner, meshcat=meshcat, disturbance=sigma, capture=capture
+        scenario,
+        plan=plan,
+        planner=planner,
+        meshcat=meshcat,
+        disturbance=sigma,
+        capture=capture,
+        grasp_planner=grasp_planner,
     )
     simulator, context = _make_simulator(scenario, diagram, capture)
     wall, logs, recording = _fly(

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from mission.cli.common import (
     add_executor_arguments,
@@ -32,10 +33,10 @@ from mission.cli.common import (
     open_store,
     path_argument,
 )
-from mission.errors import OutputError
+from mission.errors import OutputError, ScenarioError
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_distinct, ensure_writable
-from mission.scenario.loading import load_scenario
+from mission.scenario.loading import load_scenario, source_name
 from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
 
 
@@ -130,6 +131,8 @@ def _simulate(args: argparse.Namespace, scenario):
         if given is None:  # the report's scenario: its model's files are known only now
             outputs = {"--record": args.record, "--report": args.report}
             ensure_distinct(outputs, model_inputs(scenario))
+            if args.disturbance is not None:  # within its thrusters' bound, named by the flag
+                validate_disturbance(scenario, args.disturbance, "--disturbance")
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
     try:
@@ -151,6 +154,9 @@ def _simulate(args: argparse.Namespace, scenario):
             capture=args.capture,
         )
         return scenario, result
+    except ScenarioError as error:  # found in flight's set-up (e.g. an arm that cannot grasp)
+        where = source_name(args.scenario) if args.scenario else Path(args.plan).name
+        raise ScenarioError(f"{where}: {error}") from None
     finally:
         executor.close()
 

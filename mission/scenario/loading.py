@@ -236,13 +236,28 @@ def _folder(name_or_path: str) -> Path:
     return Path(str(resources.files(BUILTIN_PACKAGE) / "builtin"))
 
 
+def source_name(name_or_path: str | Path) -> str:
+    """How errors name a scenario given as `name_or_path`: a file's name (`s.yaml`), a
+    built-in's file (`table1.yaml`), or the path as given where the name alone says nothing (a
+    pipe such as `<(cat s.yaml)`, /dev/fd/63)."""
+    name_or_path = str(name_or_path)
+    if not _names_a_file(name_or_path):
+        return f"{name_or_path}.yaml" if name_or_path in builtin_names() else name_or_path
+    path = Path(name_or_path)
+    try:
+        regular = path.is_file() and not path.is_char_device() and not path.is_fifo()
+    except OSError:
+        regular = False
+    return path.name if regular or not _exists(path) else name_or_path
+
+
 def _read(name_or_path: str) -> tuple[str, str]:
     path = Path(name_or_path)
     if _names_a_file(name_or_path):
-        return read_text_file(path, name_or_path), path.name
+        return read_text_file(path, name_or_path), source_name(name_or_path)
     if name_or_path in builtin_names():
         resource = resources.files(BUILTIN_PACKAGE) / "builtin" / f"{name_or_path}.yaml"
-        return resource.read_text(), f"{name_or_path}.yaml"
+        return resource.read_text(), source_name(name_or_path)
     raise ScenarioError(
         _clipped(
             f"{name_or_path}: no such scenario file, and not a built-in "

@@ -349,6 +349,25 @@ def _validate_geometry(s) -> None:
                 f"must be {names} for the {s.vehicle} vehicle, got {task.position}",
             )
         _check_free_point(s, task.position, f"tasks[{i}].position")
+    _check_task_spacing(s)
+
+
+def _check_task_spacing(s) -> None:
+    """No two tasks closer than simulation.capture_distance_tol: one capture pose would capture
+    both (the capture's distance test holds to within that tolerance), and the leg between them
+    would be no transfer. (A task near the start is fine: table1's task 5 lies 0.146 m from it,
+    and the first leg still goes to a capture pose d_cap from the task.)"""
+    tol = s.simulation.capture_distance_tol
+    for i, task in enumerate(s.tasks):
+        for j in range(i):
+            apart = math.dist(task.position, s.tasks[j].position)
+            if apart < tol:
+                _fail(
+                    f"tasks[{i}].position",
+                    f"{task.position} is {apart:.4f} m from task {s.tasks[j].id}'s (tasks[{j}]): "
+                    f"closer than simulation.capture_distance_tol = {tol} m, where one capture "
+                    f"would take both",
+                )
 
 
 def _validate_attitude(s) -> None:

@@ -68,6 +68,14 @@ MAX_SEEDS = 3  # distinct canonical grasps kept as seeds, the shortest reach fro
 DISTINCT = 0.2  # [rad] grasps closer than this in every joint are one
 
 
+def grasp_planner_for(scenario, vehicle) -> GraspPlanner:
+    """The GraspPlanner of `scenario`'s arm on `vehicle` (make_vehicle(scenario)), held to reach
+    as far as a capture may leave the target (simulation.capture_distance_tol)."""
+    return GraspPlanner(
+        vehicle, scenario.arm, capture_distance_tol=scenario.simulation.capture_distance_tol
+    )
+
+
 @dataclass(frozen=True)
 class JointMotion:
     """Minimum-jerk (quintic) motion from `start` to `end` [rad] over `duration` [s]."""
@@ -107,7 +115,14 @@ class GraspPlanner:
     its context, which `tool_pose` and `predict_base` overwrite.
     """
 
-    def __init__(self, vehicle, arm_settings):
+    def __init__(self, vehicle, arm_settings, *, capture_distance_tol: float = 0.0):
+        """`capture_distance_tol` [m]: how much farther than d_cap a capture may leave the target
+        (`simulation.capture_distance_tol`); the arm must reach that far too (`check_far_reach`).
+
+        Raises:
+            ScenarioError: naming capture.distance, when the arm reaches no grasp of the target
+                at d_cap, or at d_cap + capture_distance_tol.
+        """
         self.vehicle, self.settings = vehicle, arm_settings
         builder = RobotDiagramBuilder(time_step=0.0)
         vehicle.add_model(builder.plant(), builder.parser())
@@ -132,6 +147,7 @@ class GraspPlanner:
         self.seeds, self.axis_attainable = self.canonical_grasps()
         axis_tol = AXIS_TOL if self.axis_attainable else None
         self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE, self.box, axis_tol)
+        self.check_far_reach(capture_distance_tol)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -276,6 +292,32 @@ class GraspPlanner:
         if attainable:
             grasps = [grasp for grasp in grasps if grasp.axis_angle <= AXIS_TOL]
         return [grasp.joints for grasp in self._distinct(grasps, DISTINCT)], attainable
+
+    def check_far_reach(self, capture_distance_tol: float) -> None:
+        """Raises ScenarioError unless the arm grasps the canonical target moved
+        `capture_distance_tol` farther out along the line of sight: a capture accepts the base
+        that far off (simulation.capture_distance_tol), and an arm that reaches d_cap only at full
+        stretch would then miss every grasp and regrasp until the mission fails."""
+        if capture_distance_tol <= 0.0:
+            return
+        positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
+        p_WT = self.canonical_point(positions)
+        p_far = p_WT + capture_distance_tol * self.line_of_sight(positions, p_WT)
+        grasp = self.solve(positions, p_far)
+        self.plant.SetPositions(self.context, positions)  # as prepare_context left it
+        if not grasp.success:
+            distance = self.vehicle.capture_distance
+            miss = (
+                f"; the closest IK leaves the tool {grasp.tool_error * 1e3:.1f} mm from it"
+                if math.isfinite(grasp.tool_error)
+                else ""
+            )
+            raise ScenarioError(
+                f"capture.distance: the arm of {self.vehicle.model.name} grasps the point "
+                f"{distance:g} m in front of its mount but not {distance + capture_distance_tol:g} m "
+                f"(d_cap + simulation.capture_distance_tol, where a capture may leave it{miss}): "
+                f"shorten capture.distance or give the arm more reach"
+            )
 
     def canonical_point(self, positions) -> np.ndarray:
         """p_WM + d_cap x_W at `positions` (planar: at the tool's height there)."""

@@ -219,6 +219,10 @@ REJECTED = {
         "tasks[0].position",
     ),
     "duplicate task ids": (lambda d: set_path(d, "tasks[1].id", 1), "tasks[1].id"),
+    "two tasks at one point": (  # one capture pose would take both
+        lambda d: set_path(d, "tasks[1].position", [1.11, 0.655]),  # 5 mm from tasks[0]
+        "tasks[1].position",
+    ),
     "task id beyond 2**53": (lambda d: set_path(d, "tasks[1].id", 2**53 + 1), "tasks[1].id"),
     "no tasks": (lambda d: set_path(d, "tasks", []), "tasks"),
     "order < 1": (lambda d: set_path(d, "planner.order", 0), "planner.order"),

@@ -62,3 +62,20 @@ def test_cli_prints_one_line_and_exits_2_for_bytes_that_are_not_utf8(tmp_path):
     assert result.stderr == (
         "mission: error: utf16.yaml: not UTF-8 text (bytes ff fe at offset 0); save it as UTF-8\n"
     )
+
+
+def test_a_scenario_read_from_a_pipe_is_named_by_its_path(tmp_path):
+    """`--scenario <(cat s.yaml)` reads /dev/fd/63: its name alone ("63") would say nothing."""
+    import os
+    import threading
+
+    fifo = tmp_path / "scenario_pipe"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=fifo.write_bytes, args=(b"name: x\ntasks: 3\n",))
+    writer.start()
+    try:
+        with pytest.raises(ScenarioError) as raised:
+            load_scenario(str(fifo))
+    finally:
+        writer.join(timeout=10)
+    assert str(raised.value).startswith(f"{fifo}: vehicle: "), raised.value
