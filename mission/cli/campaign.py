@@ -14,6 +14,7 @@ from mission.cli.common import (
     add_layout_arguments,
     add_progress_argument,
     add_store_arguments,
+    check_figure_name,
     fail,
     input_files,
     layout_base,
@@ -83,8 +84,8 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.out, args.plot):
         if path:
             ensure_writable(path)
-    if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
-        fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+    if args.plot:
+        check_figure_name(args.plot)
     methods = tuple(m for m in METHODS if m in args.methods)
     base = layout_base(args)
     spec = CampaignSpec(

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from mission.errors import MissionError
+from mission.errors import MissionError, OutputError
 from mission.execution.executor import make_executor, parse_dask
 from mission.legs.store import LegStore, default_store_path
 from mission.scenario.vehicle_forms import VEHICLES
@@ -20,6 +20,17 @@ class CliError(MissionError):
 def fail(message: str):
     """Raises CliError(message): the command prints `mission: error: <message>` and exits 2."""
     raise CliError(message)
+
+
+def check_figure_name(path: str, flag: str = "--plot") -> None:
+    """`flag PATH: name a figure file by its format's suffix (...)` unless matplotlib writes the
+    format PATH's suffix names (mission.reporting.files.figure_format)."""
+    from mission.reporting.files import figure_format
+
+    try:
+        figure_format(path)
+    except OutputError as error:
+        fail(f"{flag} {error}")
 
 
 def positive_int(text: str) -> int:

@@ -14,6 +14,7 @@ from mission.cli.common import (
     add_progress_argument,
     add_scenario_argument,
     add_store_arguments,
+    check_figure_name,
     fail,
     input_files,
     model_inputs,
@@ -119,8 +120,8 @@ def _scenario_with_overrides(args):
 
 def run(args: argparse.Namespace) -> int:
     scenario = _scenario_with_overrides(args)
-    if args.plot and not args.plot.lower().endswith((".png", ".pdf", ".svg")):
-        fail(f"--plot {args.plot}: use a .png, .pdf or .svg file name")
+    if args.plot:
+        check_figure_name(args.plot)
     # the convergence figure is written beside --plot when the evolution runs
     evolution = "evolution" in chosen_methods(args.method)
     convergence = convergence_path(args.plot) if args.plot and evolution else None

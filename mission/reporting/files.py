@@ -109,18 +109,34 @@ def write_json_atomic(path: str | Path, data, *, indent: int | None = 2) -> Path
     return write_text_atomic(path, dumps(to_json_ready(data), indent=indent) + "\n")
 
 
+NEEDS_TEX = frozenset({"pgf"})  # matplotlib writes it only through a LaTeX installation
+
+
+def figure_format(path: str | Path, canvas=None) -> str:
+    """The figure format that `path`'s suffix names (png, pdf, svg, jpg, ...: what matplotlib
+    writes, on `canvas` when given, without LaTeX).
+
+    Raises:
+        OutputError: a name without a suffix, or with one matplotlib writes no figure as.
+    """
+    if canvas is None:
+        from matplotlib.backend_bases import FigureCanvasBase as canvas
+    supported = sorted(set(canvas.get_supported_filetypes()) - NEEDS_TEX)
+    kind = Path(path).suffix.lstrip(".").lower()
+    if kind not in supported:
+        raise OutputError(
+            f"{path}: name a figure file by its format's suffix (.png, .pdf, .svg, or another "
+            f"of {', '.join(supported)})"
+        )
+    return kind
+
+
 def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
     """Saves a matplotlib figure to `path` atomically, in the format its suffix names (OutputError
     for a name without one or of no figure format), and closes the figure if pyplot holds it (a
     `matplotlib.figure.Figure` made without pyplot needs no closing); returns the path."""
-    kind = Path(path).suffix.lstrip(".").lower()
-    supported = fig.canvas.get_supported_filetypes()
     try:
-        if kind not in supported:  # no suffix, or one matplotlib writes no figure as
-            raise OutputError(
-                f"{path}: name a figure file by its format's suffix (.png, .pdf, .svg, or "
-                f"another of {', '.join(sorted(supported))})"
-            )
+        kind = figure_format(path, fig.canvas)
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=dpi, format=kind)
     finally:

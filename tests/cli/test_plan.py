@@ -173,3 +173,20 @@ def test_workers_and_dask_together_are_one_line_asking_for_one(tmp_path):
     assert result.stderr.strip().splitlines() == [
         "mission: error: --workers and --dask: give one of them (--dask local:N for N Dask workers)"
     ]
+
+
+def test_plot_writes_any_format_matplotlib_writes_and_refuses_others_up_front(tmp_path):
+    scenario = str(_three_tasks(tmp_path))
+    figure = tmp_path / "plan.jpg"
+    result, _ = _plan_to_report(tmp_path, scenario, "--method", "nontensor", "--plot", str(figure))
+    assert result.returncode == 0, result.stderr
+    assert figure.read_bytes()[:2] == b"\xff\xd8"  # a JPEG
+    for name in ("plan.txt", "plan.pgf"):  # pgf: matplotlib writes it through LaTeX only
+        result, report = _plan_to_report(
+            tmp_path, scenario, "--method", "nontensor", "--plot", str(tmp_path / name)
+        )
+        assert result.returncode == 2, result.stderr
+        [line] = result.stderr.splitlines()
+        assert line.startswith(f"mission: error: --plot {tmp_path / name}: name a figure file")
+        assert "jpg" in line and "pgf" not in line.split(":")[-1], line
+        assert not (tmp_path / name).exists()

@@ -76,7 +76,7 @@ def test_the_figures_leave_pyplots_backend_and_figures_alone(tmp_path):
         matplotlib.use(before)
 
 
-@pytest.mark.parametrize("name", ["plan.txt", "plan"])
+@pytest.mark.parametrize("name", ["plan.txt", "plan", "plan.pgf"])  # pgf: LaTeX writes it
 def test_a_figure_path_of_no_figure_format_is_one_error(name, tmp_path):
     from mission.errors import OutputError
 
