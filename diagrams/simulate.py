@@ -30,6 +30,7 @@ from diagrams.builder import (
     STATUS_LOGGER,
     SUPERVISOR,
     VISUALIZER,
+    check_simulation,
     disturbance_sigma,
     initialize_holds,
     make_mission_diagram,
@@ -138,7 +139,9 @@ def simulate_mission(
         ValueError: an unknown method or capture, a planner of another scenario, or a plan of
             other tasks or of another vehicle.
         ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
-            bound (`bounds.force`); with arm captures, an arm that grasps no target at d_cap or
+            bounds (sigma within `bounds.force`, sigma x `simulation.disturbance_torque_arm`
+            within `bounds.torque`), simulation settings that are not valid (an integrator
+            pydrake does not know); with arm captures, an arm that grasps no target at d_cap or
             at d_cap + simulation.capture_distance_tol (before anything is planned).
         OutputError: a `record` path that cannot be written (checked before anything runs).
     """
@@ -196,6 +199,7 @@ def _checked_arguments(scenario, method: str, capture: str, disturbance, record)
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     validate_capture(capture)
+    check_simulation(scenario)  # the integrator's name too, which only pydrake knows
     sigma = disturbance_sigma(scenario, disturbance)
     if record is not None:
         ensure_writable(record)

@@ -70,14 +70,15 @@ def model_inputs(scenario) -> dict[str, str]:
     }
 
 
-def add_scenario_argument(subparser: argparse.ArgumentParser) -> None:
-    """`--scenario NAME|PATH`, the same for every subcommand."""
+def add_scenario_argument(subparser: argparse.ArgumentParser, default_text: str = "table1") -> None:
+    """`--scenario NAME|PATH`, the same for every subcommand (`default_text` says what is flown
+    without it where that is not table1 alone)."""
     subparser.add_argument(
         "--scenario",
         default="table1",
         metavar="NAME|PATH",
         type=path_argument,
-        help="built-in scenario name or YAML file (default: table1)",
+        help=f"built-in scenario name or YAML file (default: {default_text})",
     )
 
 

@@ -41,7 +41,7 @@ from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
-    add_scenario_argument(subparser)
+    add_scenario_argument(subparser, default_text="table1, or the --plan report's own")
     subparser.set_defaults(scenario=None)  # table1, or the report's scenario with --plan
     subparser.add_argument(
         "--method",

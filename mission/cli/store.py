@@ -29,7 +29,8 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
     prune = _add_action(
         actions,
         "prune",
-        "remove the leg problems that no kept scenario uses (their legs re-solve)",
+        "remove the leg problems that no kept scenario uses (their legs re-solve); give at "
+        "least one of --keep and --keep-newer",
         "--keep",
         "scenarios (built-in names or YAML files) whose legs to keep",
     )
@@ -44,7 +45,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenarios_help: str):
     """An action's parser with `--store PATH` and a list of scenarios."""
-    parser = actions.add_parser(name, help=help_text)
+    parser = actions.add_parser(name, help=help_text, description=help_text)
     add_store_path_argument(parser, "the leg store")
     parser.add_argument(
         scenarios_flag,

@@ -219,7 +219,10 @@ def run_campaign(
 
     Raises:
         CampaignError: `out` holds another campaign's results or cannot be read, a layout to run
-            cannot be drawn, or the exhaustive tensor would exceed planner.max_solves.
+            cannot be drawn, the exhaustive tensor would exceed planner.max_solves, or
+            `planner_workers` > 1 with an executor that is not serial.
+        LayoutError: the spec's tasks, obstacles, seed or vehicle cannot make layouts
+            (`mission.scenario.layouts.check_layout_arguments`).
         OutputError: `out` cannot be written.
     """
     check_budget(spec, draw_layouts(spec, [0]))  # every layout of a spec has the same count

@@ -4,10 +4,15 @@ compared with.
     nontensor  TOA from straight-line distance over a mean speed; GA; fine planning.
     tensor     Lambda = 1: every order-K tensor entry solved up front (refused above
                planner.max_solves); GA; fine planning.
-    evolution  Lambda = 0: GA on the best predictions available; fine-plan the plan; compare each
-               predicted arrival with the fine one; recompute only the entries off by more than xi
-               (refining an already computed entry with one more predecessor); repeat until every
-               deviation is within xi or the iteration cap is reached (mission.planning.evolution).
+    evolution  Lambda = 0: GA on the best predictions available; fine-plan the plan; learn from
+               its legs; repeat. With planner.estimate: learned (the default) the learned leg
+               model's optimistic bound guides it, and it stops when no plan can beat the best
+               fine-planned one, on its solve budget or on the iteration cap
+               (mission.planning.guided_evolution, docs/method.md 5.6). With planner.estimate: geometric it
+               is the paper's loop: compare each predicted arrival with the fine one, recompute
+               only the entries off by more than xi (refining an already computed entry with one
+               more predecessor), repeat until every deviation is within xi or the iteration cap
+               (mission.planning.evolution, 5.1).
 
 Every method ends with fine planning of its plan, and the fine reward is the one reported. All
 trajectory solves go through one LegCache per planner, which counts them and never repeats a leg.
@@ -52,7 +57,9 @@ class MissionPlan:
     legs: list[LegResult]  # fine legs; legs[0] starts at the plan's start state
     predicted_reward: float  # what the method's predictions promised for this sequence
     fine_reward: float  # what fine planning delivered (the reward that counts)
-    predicted_states: list[np.ndarray]  # predicted arrival state (6,) of each leg
+    predicted_states: list[
+        np.ndarray
+    ]  # predicted arrival state [q, v] of each leg (6 planar, 12 spatial)
     solves: int  # distinct legs solved by this planner so far
     iterations: int  # evolution iterations (1 for the other methods)
     wall_s: float
@@ -154,7 +161,8 @@ class MissionPlanner:
         return exhaustive_chain_count(tasks, min(self.order, tasks))
 
     def check_budget(self, num_tasks: int | None = None) -> None:
-        """Raises SolveBudgetError if the exhaustive tensor would exceed planner.max_solves."""
+        """Raises SolveBudgetError if this is the exhaustive tensor (method "tensor") and it
+        would exceed planner.max_solves; nothing for the other methods, which solve on demand."""
         needed, limit = self.exhaustive_solves(num_tasks), self.scenario.planner.max_solves
         if self.method == "tensor" and needed > limit:
             tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks

@@ -260,9 +260,11 @@ class EffectivenessTensors:
         return W
 
     def state_tensor(self) -> np.ndarray:
-        """EASPT_K as a dense (M+1,)*(K+1) x 6 array of predicted arrival states (0 unused)."""
-        self.check_dense("EASPT_K", per_cell=6)
-        U = np.zeros(self.dense_shape + (6,))
+        """EASPT_K as a dense (M+1,)*(K+1) x nx array of predicted arrival states [q, v] (nx = 6
+        planar, 12 spatial; 0 in unused cells)."""
+        nx = len(self.start_state)
+        self.check_dense("EASPT_K", per_cell=nx)
+        U = np.zeros(self.dense_shape + (nx,))
         for chain in self.valid_chains():
             U[self.cell_of_chain(chain)] = self.predict(chain).state
         return U

@@ -24,8 +24,10 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     Args:
         path: the report.
         method: which of its methods' plans.
-        scenario: when given, it must have the report's tasks and leg problem (the simulation
-            settings may differ); the report's own scenario is used when None.
+        scenario: when given, it must be the report's in everything its plan depends on
+            (tasks, start, leg problem, reward, planner settings: `plan_identity`); only its
+            name, `simulation`, `arm`, `planner.workers` and `planner.max_solves` may differ.
+            The report's own scenario is used when None.
 
     Returns:
         (scenario, MissionPlan) with the report's fine legs, ready to fly without re-planning.

@@ -372,6 +372,20 @@ def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(
         )
 
 
+def test_an_integrator_pydrake_does_not_know_is_refused_before_planning(scenario, monkeypatch):
+    bad = scenario.replace(
+        simulation=dataclasses.replace(scenario.simulation, integrator="leapfrog")
+    )
+
+    class NoPlanning:
+        def __init__(self, *args, **kwargs):
+            raise AssertionError("planned before the integrator was checked")
+
+    monkeypatch.setattr(simulate, "MissionPlanner", NoPlanning)
+    with pytest.raises(ScenarioError, match="simulation.integrator: must be one of"):
+        simulate_mission(bad, progress=False, capture="pose")
+
+
 def test_the_plant_starts_at_the_scenario_start_with_its_mass(scenario):
     planner = CubicPlanner(scenario)
     result = simulate_mission(

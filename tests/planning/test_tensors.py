@@ -94,3 +94,16 @@ def test_exhaustive_tensor_states_its_count_and_refuses_above_max_solves():
     with pytest.raises(SolveBudgetError, match="needs 516 solves, above max_solves = 100"):
         planner.plan()
     assert cache.solves == 0  # refused before starting
+
+
+def test_the_dense_state_tensor_holds_the_spatial_vehicles_twelve_states():
+    from mission.legs.cache import LegCache
+    from mission.scenario.loading import load_scenario
+
+    debris3d = load_scenario("debris3d")
+    scenario = debris3d.replace(tasks=debris3d.tasks[:3])
+    tensors = EffectivenessTensors(LegCache(scenario), order=2)  # predictions only: no solve
+    states = tensors.state_tensor()
+    assert states.shape == (4, 4, 4, 12)
+    np.testing.assert_array_equal(states[0, 0, 2], tensors.predict((2,)).state)
+    assert tensors.cache.solves == 0
