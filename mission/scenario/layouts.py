@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.errors import MissionError, ScenarioError
+from mission.number_kinds import is_integer
 from mission.scenario.layout_base import LayoutBase
 from mission.scenario.loading import parse_scenario, with_vehicle_defaults
 from mission.scenario.schema import from_plain
@@ -88,7 +89,11 @@ def vehicle_defaults(vehicle: str) -> Scenario:
 def check_layout_arguments(
     *, tasks: int, obstacles: int, vehicle: str = "planar", seed: int = 0
 ) -> None:
-    """Refuses counts, a vehicle or a seed no layout could be drawn with (`LayoutError`)."""
+    """Refuses counts, a vehicle or a seed no layout could be drawn with (`LayoutError`; named
+    by the command line's flags, which are the keywords of `random_layout`)."""
+    for key, value in (("seed", seed), ("tasks", tasks), ("obstacles", obstacles)):
+        if not is_integer(value):
+            raise LayoutError(f"--{key}: must be an integer, got {value!r}")
     if seed < 0:
         raise LayoutError(f"--seed: must be >= 0, got {seed}")  # as NumPy's generators
     if vehicle not in VEHICLES:

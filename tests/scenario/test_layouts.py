@@ -70,6 +70,9 @@ def test_a_one_task_layout_plans_at_order_one(tmp_path):
         ({"tasks": 0, "obstacles": 1}, "--tasks: must be >= 1"),
         ({"tasks": 3, "obstacles": 9, "vehicle": "spatial"}, "no room for obstacle"),
         ({"tasks": 3, "obstacles": 1, "vehicle": "boat"}, "--vehicle: unknown 'boat'"),
+        ({"tasks": 2.5, "obstacles": 1}, "--tasks: must be an integer, got 2.5"),
+        ({"tasks": 3, "obstacles": True}, "--obstacles: must be an integer, got True"),
+        ({"tasks": 3, "obstacles": 1, "seed": "7"}, "--seed: must be an integer, got '7'"),
     ],
 )
 def test_impossible_layouts_are_rejected(kwargs, message):
