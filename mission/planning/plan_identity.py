@@ -22,11 +22,21 @@ NOT_PLAN_IDENTITY = {
 }
 
 
+# Compared first, so that a plan of another vehicle or layout is named by what says so most
+# plainly (`vehicle`, not the bounds that come with it); the other fields in name order.
+FIRST_COMPARED = ("vehicle", "spacecraft", "tasks", "start", "obstacles")
+
+
 def plan_difference(planned: Scenario, given: Scenario):
     """(field, planned's value, given's value) of the first field a plan depends on (tasks, start,
-    leg problem, reward, planner settings) where two scenarios differ; None when a plan of one
-    is a plan of the other."""
-    return _first_difference(_plan_relevant(planned), _plan_relevant(given))
+    leg problem, reward, planner settings) where two scenarios differ, the vehicle, the
+    spacecraft and the layout before the rest; None when a plan of one is a plan of the other."""
+    a, b = _plan_relevant(planned), _plan_relevant(given)
+    for key in FIRST_COMPARED:
+        found = _first_difference(a.pop(key, None), b.pop(key, None), key)
+        if found is not None:
+            return found
+    return _first_difference(a, b)
 
 
 def plan_mismatch(plan, scenario: Scenario, *, all_tasks: bool = True) -> str:
@@ -39,13 +49,31 @@ def plan_mismatch(plan, scenario: Scenario, *, all_tasks: bool = True) -> str:
     if sequence != known if all_tasks else not set(sequence) <= set(known):
         return f"plan: visits tasks {sequence}, the scenario has {known}"
     coordinates = make_vehicle(scenario).num_positions
-    shapes = {np.shape(leg.q)[1] for leg in getattr(plan, "legs", []) if np.ndim(leg.q) == 2}
+    legs = list(getattr(plan, "legs", None) or [])
+    shapes = {np.shape(leg.q)[1] for leg in legs if np.ndim(leg.q) == 2}
     if shapes - {coordinates}:
         return (
             f"plan: its legs have {', '.join(map(str, sorted(shapes)))} coordinates, the "
             f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of another "
             "vehicle's scenario"
         )
+    return _other_layout(plan.sequence, legs, scenario)
+
+
+def _other_layout(sequence, legs, scenario: Scenario) -> str:
+    """Why legs whose targets are not the scenario's task points are another layout's plan
+    ("" when each leg goes to its task's point)."""
+    for task, leg in zip(sequence, legs):
+        target = getattr(leg, "target", None)
+        position = np.asarray(scenario.task(task).position, float)
+        if target is not None and (
+            np.shape(target) != position.shape or not np.allclose(target, position, atol=1e-9)
+        ):
+            return (
+                f"plan: its leg to task {task} goes to {np.asarray(target).tolist()}, where "
+                f"{scenario.name!r} has task {task} at {position.tolist()}: a plan of another "
+                "layout"
+            )
     return ""
 
 

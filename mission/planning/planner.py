@@ -57,9 +57,8 @@ class MissionPlan:
     legs: list[LegResult]  # fine legs; legs[0] starts at the plan's start state
     predicted_reward: float  # what the method's predictions promised for this sequence
     fine_reward: float  # what fine planning delivered (the reward that counts)
-    predicted_states: list[
-        np.ndarray
-    ]  # predicted arrival state [q, v] of each leg (6 planar, 12 spatial)
+    # predicted arrival state [q, v] of each leg (6 planar, 12 spatial)
+    predicted_states: list[np.ndarray]
     solves: int  # distinct legs solved by this planner so far
     iterations: int  # evolution iterations (1 for the other methods)
     wall_s: float

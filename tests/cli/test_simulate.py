@@ -234,6 +234,8 @@ def test_a_planner_or_plan_of_another_scenario_is_refused_naming_it(saved):
         simulate_mission(other, planner=planner, capture="pose", progress=False)
     # a shorter list is named by its length when its common part is the same
     assert plan_difference(other.replace(tasks=other.tasks[:3]), other) == ("len(tasks)", 3, 10)
+    # another vehicle's scenario is named by its vehicle, not by the bounds that differ with it
+    assert plan_difference(other, load_scenario("debris3d")) == ("vehicle", "planar", "spatial")
     for bad in ("x", True, -1.0):
         with pytest.raises(ScenarioError, match="disturbance: must be a finite force >= 0"):
             simulate_mission(scenario, plan=plan, planner=planner, disturbance=bad, progress=False)

@@ -99,3 +99,23 @@ def test_a_plan_of_another_vehicle_is_neither_drawn_nor_reported(tmp_path):
     with pytest.raises(ValueError, match=message):
         make_report(debris3d, plans)
     assert not (tmp_path / "p.png").exists()
+
+
+def test_a_plan_of_another_layout_with_the_same_task_ids_is_refused(tmp_path):
+    """Another layout of the same vehicle and ids: its legs go elsewhere, so the report and the
+    figure would draw them beside this layout's tasks."""
+    from mission.reporting.report import check_plans_of, make_report
+    from mission.scenario.types import Task
+
+    table1 = load_scenario("table1")
+    plans = fake_plans(table1, {"evolution": [5, 3]})
+    moved = table1.replace(
+        tasks=[Task(t.id, [t.position[0], t.position[1] + 0.05]) for t in table1.tasks]
+    )
+    message = r"plans\['evolution'\]: plan: its leg to task 5 goes to .* a plan of another layout"
+    with pytest.raises(ValueError, match=message):
+        make_report(moved, plans)
+    with pytest.raises(ValueError, match=message):
+        plot_planning(moved, plans, tmp_path / "p.png")
+    assert not (tmp_path / "p.png").exists()
+    check_plans_of(table1, plans)  # its own layout's: accepted
