@@ -122,6 +122,9 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
     return LoadedModel(instance, base_joints)
 
 
+_SHOWN: set[str] = set()  # the parser warnings this process has printed
+
+
 class _ParserWarnings(logging.Filter):
     """Drake's parser's warnings while a model is added: they name the model file (a model
     parsed from a string is "<literal-string>" to Drake), and one about a mass or an inertia is
@@ -141,7 +144,12 @@ class _ParserWarnings(logging.Filter):
         if "inertia" in message.partition(": warning: ")[2].lower():
             self.inertia.append(message)
             return False
-        return record.levelno >= self._level  # what the user's level lets through
+        # Once per process: a command parses its model for several plants (the solver's, the
+        # simulation's, the grasp's), and the same warning three times says nothing more.
+        if message in _SHOWN or record.levelno < self._level:  # (the user's level too)
+            return False
+        _SHOWN.add(message)
+        return True
 
     def __enter__(self):
         # Warnings must reach the filter even when a user quieted Drake's logger (a notebook's

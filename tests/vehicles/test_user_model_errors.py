@@ -495,3 +495,20 @@ def test_the_command_line_prints_one_line_and_exits_2(tmp_path):
         "probe.urdf; the arm's joints must be revolute"
     ]
     assert completed.stdout == ""
+
+
+def test_a_parser_warning_prints_once_though_the_command_parses_the_model_three_times(tmp_path):
+    text = PROBE_URDF.replace(
+        '<axis xyz="0 0 1"/>', '<axis xyz="0 0 1"/><calibration rising="0"/>', 1
+    )
+    write_model(tmp_path, "probe.urdf", text)
+    write_scenario(tmp_path, spatial_scenario(), "calibrated.yaml")
+    completed = run_mission(
+        "leg", "--scenario", "calibrated.yaml", "--no-store", "--chain", "1", cwd=tmp_path
+    )
+    assert completed.returncode == 0, completed.stderr
+    warnings = [x for x in completed.stderr.splitlines() if x.startswith("WARNING:drake:")]
+    assert warnings == [
+        "WARNING:drake:probe.urdf:16: warning: The tag 'calibration' found as a child of 'joint' "
+        "is currently unsupported and will be ignored."
+    ]
