@@ -180,6 +180,8 @@ class ArmController(LeafSystem):
         generalized force (nv; zero when None)."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
+        if not np.isfinite(state).all():  # Drake would stop the process on it (SystemExit)
+            raise ValueError(f"ArmController: the plant state is not finite: {state}")
         na, nb = len(self.arm_indices), self._nb
         arm = state.take(self._arm_state)
         error = reference[: 2 * na] - arm  # [q_ref - q, v_ref - v]

@@ -145,7 +145,9 @@ class ArmCaptureLogic:
             scenario: the mission; the arm's timing and distances from `scenario.arm`.
             planner: plans the reaches; its plant (same positions, same order as the
                 simulation plant's) also gives the base pose and the tool point.
-            targets: task id -> the 3-D point p_WT in W the tool aims at [m], one per task.
+            targets: task id -> the 3-D point p_WT in W the tool aims at [m], one per task (for
+                the planar vehicle at the stowed tool's height, as `diagrams.debris` gives
+                them: the arm moves in its plane).
         """
         arm = scenario.arm
         self.planner = planner
@@ -157,6 +159,9 @@ class ArmCaptureLogic:
                 f"one target per task is needed: targets for {sorted(self.targets)}, "
                 f"tasks {sorted(self.task_ids)}"
             )
+        for task, point in self.targets.items():
+            if not np.all(np.isfinite(point)):
+                raise ValueError(f"targets[{task}]: must be a finite point [m], got {point}")
         self.reach_time, self.stow_time = arm.reach_time, arm.stow_time
         self.grasp_distance, self.grasp_timeout = arm.grasp_distance, arm.grasp_timeout
         self.corrections, self.correction_time = arm.corrections, arm.correction_time

@@ -70,6 +70,7 @@ from diagrams.supervisor import MissionSupervisor
 from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
+from mission.planning.plan_identity import plan_mismatch
 from mission.scenario.types import Scenario
 from mission.scenario.validation import (
     validate_capture,
@@ -149,6 +150,10 @@ def make_mission_diagram(
             `simulate_mission` makes it before planning, so that an arm that cannot grasp is
             refused before the planning's wait).
 
+    Raises:
+        ValueError: a plan that does not visit every task of the scenario, or of another vehicle
+            or layout (`mission.planning.plan_identity.plan_mismatch`).
+
     Returns:
         The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
         transfer configuration (`vehicle.prepare_context`: mass properties, stowed and locked arm)
@@ -157,6 +162,9 @@ def make_mission_diagram(
     """
     check_simulation(scenario)
     validate_capture(capture)
+    mismatch = plan_mismatch(plan, scenario)  # every task: a task left out would never be flown
+    if mismatch:
+        raise ValueError(mismatch)
     sigma = disturbance_sigma(scenario, disturbance)
     builder = DiagramBuilder()
     vehicle = make_vehicle(scenario)

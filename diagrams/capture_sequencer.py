@@ -12,6 +12,8 @@ id, 0 none). Outputs: `arm_reference` (3 na: q, v, a of the arm joints [rad, rad
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
@@ -72,7 +74,7 @@ class ArmCaptureSequencer(LeafSystem):
     # --- framework callbacks -------------------------------------------------------------------
     def _update(self, context, state):
         progress = self.get_progress(context)
-        request = int(round(self.request_port.Eval(context)[0]))
+        request = self._request(context)
         if progress.phase == ArmPhase.IDLE and not request and not progress.awaiting_clear:
             return EventStatus.DidNothing()
         new = self.logic.step(progress, self.state_port.Eval(context), request, context.get_time())
@@ -80,6 +82,17 @@ class ArmCaptureSequencer(LeafSystem):
             return EventStatus.DidNothing()
         state.get_mutable_abstract_state(self._progress_index).set_value(new)
         return EventStatus.Succeeded()
+
+    def _request(self, context) -> int:
+        """The requested task id (0 none); ValueError for a value that names no task."""
+        value = float(self.request_port.Eval(context)[0])
+        request = round(value) if math.isfinite(value) else None
+        if request != 0 and request not in self.logic.targets:
+            raise ValueError(
+                f"capture_request: {value:g} names no task (0, or one of "
+                f"{sorted(self.logic.targets)})"
+            )
+        return request
 
     def _calc_arm_reference(self, context, output) -> None:
         output.SetFromVector(self.get_progress(context).reference(context.get_time()))

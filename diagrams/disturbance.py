@@ -9,8 +9,12 @@ only on (seed, k), so a run is reproducible and independent of the integrator's 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+from mission.number_kinds import is_integer
 
 
 class RandomForceDisturbance(LeafSystem):
@@ -40,16 +44,25 @@ class RandomForceDisturbance(LeafSystem):
                 the planar vehicle's [Fx, Fy, tau]; the spatial vehicle has 3 and 3).
         """
         super().__init__()
-        if sigma < 0 or torque_arm < 0 or not period > 0:
+        finite = all(math.isfinite(x) for x in (sigma, torque_arm, period))
+        if not (finite and sigma >= 0 and torque_arm >= 0 and period > 0):
             raise ValueError(
-                f"disturbance needs sigma >= 0, torque_arm >= 0, period > 0; "
+                f"disturbance needs finite sigma >= 0, torque_arm >= 0, period > 0; "
                 f"got {sigma}, {torque_arm}, {period}"
+            )
+        dims = (force_dims, torque_dims)
+        if not (is_integer(seed) and all(is_integer(d) and d >= 0 for d in dims) and sum(dims)):
+            raise ValueError(
+                f"disturbance needs an integer seed and force_dims, torque_dims >= 0 (not both "
+                f"0); got {seed!r}, {force_dims!r}, {torque_dims!r}"
             )
         self.scale = np.array([sigma] * force_dims + [sigma * torque_arm] * torque_dims)
         self.period = float(period)
         self.seed = int(seed)
         self._sample_index = self.DeclareDiscreteState(BasicVector(self.sample(0)))
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._refresh)
+        # A simulation started at t0 > 0 holds sample floor(t0 / period) until the next refresh.
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.generalized_force_port = self.DeclareStateOutputPort(
             "generalized_force", self._sample_index
         )
@@ -58,6 +71,10 @@ class RandomForceDisturbance(LeafSystem):
         """The sample held on [k period, (k + 1) period): [forces [N], torques [N m]]."""
         rng = np.random.default_rng([self.seed, int(k)])
         return self.scale * rng.standard_normal(len(self.scale))
+
+    def _initialize(self, context, discrete_state) -> None:
+        k = math.floor(context.get_time() / self.period + 1e-9)  # (t0 on a boundary: that one)
+        discrete_state.get_mutable_vector(self._sample_index).SetFromVector(self.sample(k))
 
     def _refresh(self, context, discrete_state) -> None:
         k = round(context.get_time() / self.period)

@@ -193,9 +193,11 @@ class MissionLogic:
                 aborted]; unused otherwise.
         """
         active = progress.active
-        if active is None:
+        if active is None or time < active.start_time:  # the leg has not started yet
             return progress
         state = np.asarray(state, float)
+        if not np.all(np.isfinite(state)):  # the simulation broke down: no rule applies
+            return self.fail(progress, progress.hold, f"the vehicle state is not finite: {state}")
         if progress.capturing:
             return self.await_arm(progress, planner, state, time, arm_status)
         if self.is_captured(state, active.task):
@@ -308,6 +310,8 @@ class MissionLogic:
             plan = planner.replan(self.planning_state(state), list(remaining))
         except (RuntimeError, ValueError) as error:
             failure = f"{type(error).__name__}: {error}"
+        if plan is None and not failure:  # a planner of one's own may answer nothing
+            failure = "the planner returned no plan"
         if plan is not None and not all(leg.success for leg in plan.legs):
             statuses = sorted({leg.status for leg in plan.legs if not leg.success})
             failure = f"a leg has no solution ({', '.join(statuses)})"
@@ -329,9 +333,8 @@ class MissionLogic:
     def _activate(self, progress, plan, index: int, time: float) -> MissionProgress:
         """Flies `plan`'s leg `index` from `time`, or fails when it has none or no solution."""
         if index >= len(plan.legs):
-            return self.fail(
-                progress, progress.hold, f"plan has no leg for task {plan.sequence[index]}"
-            )
+            task = plan.sequence[index] if index < len(plan.sequence) else "(none named)"
+            return self.fail(progress, progress.hold, f"plan has no leg for task {task}")
         task, leg = plan.sequence[index], plan.legs[index]
         if not leg.success:
             return self.fail(

@@ -77,11 +77,19 @@ class ActiveLeg:
         return cls(task, leg, float(start_time), stacked)
 
     def reference(self, time: float) -> np.ndarray:
-        """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]; the arrival at rest after the TOA."""
+        """[q_ref, v_ref, u_ff] (3 n) at simulation `time` [s]: the leg's start at rest before
+        it starts, the arrival at rest after the TOA."""
         tau = time - self.start_time
         if tau >= self.leg.toa:
             return self.arrival_reference
-        return self.trajectory.value(max(tau, 0.0)).ravel()
+        if tau < 0.0:
+            return self.start_reference
+        return self.trajectory.value(tau).ravel()
+
+    @functools.cached_property
+    def start_reference(self) -> np.ndarray:
+        """The reference before the leg starts: its start at rest, no feed-forward."""
+        return rest_reference(self.leg.q[0])
 
     @functools.cached_property
     def arrival_reference(self) -> np.ndarray:

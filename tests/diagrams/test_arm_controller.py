@@ -94,6 +94,14 @@ def test_ports(vehicle):
     assert controller.kp == WN**2 and controller.kd == 2 * ZETA * WN
 
 
+def test_a_state_that_is_not_finite_is_a_value_error_not_drakes_exit(vehicle):
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    state = np.full(plant.num_multibody_states(), np.nan)
+    with pytest.raises(ValueError, match="the plant state is not finite"):
+        evaluate(controller, state, np.zeros(9))
+
+
 def test_the_arm_accelerates_as_commanded_on_the_floating_base(vehicle):
     """The torque makes the plant's own arm acceleration a_ref + K_p e + K_d e' (unsaturated):
     the reduced inertia carries the base's recoil, the bias its Coriolis terms."""

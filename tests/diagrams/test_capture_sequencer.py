@@ -65,6 +65,18 @@ def test_outputs_follow_the_progress(setup):
     np.testing.assert_array_equal(sequencer.arm_status_port.Eval(context), [0, 1])
 
 
+@pytest.mark.parametrize("request_value", [7.0, np.nan])
+def test_a_request_for_no_task_names_the_tasks_it_knows(setup, request_value):
+    _, _, sequencer, state = setup
+    context = sequencer.CreateDefaultContext()
+    sequencer.state_port.FixValue(context, state)
+    sequencer.request_port.FixValue(context, [request_value])
+    with pytest.raises(
+        ValueError, match=rf"capture_request: .* names no task \(0, or one of \{sorted(TASKS)}"
+    ):
+        Simulator(sequencer, context).AdvanceTo(0.2)
+
+
 def test_a_request_starts_the_reach_at_the_next_update(setup):
     scenario, vehicle, sequencer, state = setup
     context = sequencer.CreateDefaultContext()

@@ -372,6 +372,15 @@ def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(
         )
 
 
+def test_the_builder_refuses_a_plan_that_leaves_a_task_out(scenario):
+    """Else the mission would end complete with the task never flown to."""
+    planner = CubicPlanner(scenario)
+    start = make_vehicle(scenario).rest_state(scenario.start.position, scenario.start.attitude)
+    partial = CubicPlan(scenario, start, TASKS[:1])
+    with pytest.raises(ValueError, match=r"plan: visits tasks \[5\], the scenario has \[3, 5\]"):
+        make_mission_diagram(scenario, plan=partial, planner=planner, capture="pose")
+
+
 def test_an_integrator_pydrake_does_not_know_is_refused_before_planning(scenario, monkeypatch):
     bad = scenario.replace(
         simulation=dataclasses.replace(scenario.simulation, integrator="leapfrog")

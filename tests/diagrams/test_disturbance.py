@@ -64,8 +64,30 @@ def test_zero_sigma_is_silent():
     np.testing.assert_array_equal(output_at(make(sigma=0.0), [0.0, 3.0]), np.zeros((2, 3)))
 
 
+def test_a_simulation_started_later_holds_that_periods_sample():
+    system = make(period=1.0)
+    context = system.CreateDefaultContext()
+    context.SetTime(2.5)
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    np.testing.assert_array_equal(system.generalized_force_port.Eval(context), system.sample(2))
+    simulator.AdvanceTo(3.2)
+    np.testing.assert_array_equal(system.generalized_force_port.Eval(context), system.sample(3))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"sigma": np.nan}, {"sigma": np.inf}, {"arm": np.nan}, {"period": np.inf}, {"seed": 1.7}],
+)
+def test_rejects_values_that_are_not_finite_or_a_seed_that_is_no_integer(kwargs):
+    with pytest.raises(ValueError, match="disturbance needs"):
+        make(**kwargs)
+    with pytest.raises(ValueError, match="force_dims, torque_dims >= 0"):
+        RandomForceDisturbance(0.1, period=1.0, torque_arm=0.1, seed=0, force_dims=-1)
+
+
 def test_rejects_bad_parameters():
-    message = r"disturbance needs sigma >= 0, torque_arm >= 0, period > 0; got"
+    message = r"disturbance needs finite sigma >= 0, torque_arm >= 0, period > 0; got"
     with pytest.raises(ValueError, match=message + r" -1\.0,"):
         make(sigma=-1.0)
     with pytest.raises(ValueError, match=message + r" .*, 0\.0$"):

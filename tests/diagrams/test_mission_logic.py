@@ -213,6 +213,47 @@ def test_a_plan_whose_first_leg_has_no_solution_fails_at_its_start(scenario):
     np.testing.assert_array_equal(progress.hold, plan.legs[0].start_state)
 
 
+def test_a_planner_that_returns_no_plan_is_a_failed_replan(scenario):
+    logic, planner, plan, progress = make(scenario)
+    planner.replan = lambda state, remaining: None  # a planner of one's own
+    off = shifted(plan.legs[0].start_state, 0.0, 0.15)
+    progress = logic.step(progress, planner, off, 0.0)
+    (record,) = progress.replans
+    assert record.failure == "the planner returned no plan" and record.sequence == TASKS
+    assert progress.active.leg is plan.legs[0] and not progress.failure
+
+
+def test_a_plan_without_legs_fails_naming_what_is_missing(scenario):
+    plan = FakePlanner(scenario).plan()
+    plan.legs, plan.sequence = [], []
+    assert (
+        MissionLogic(scenario).begin(plan, 0.0).failure == "plan has no leg for task (none named)"
+    )
+
+
+def test_a_state_that_is_not_finite_fails_the_mission_at_once(scenario):
+    logic, planner, plan, progress = make(scenario)
+    broken = np.full(6, np.nan)
+    failed = logic.step(progress, planner, broken, 0.1)
+    assert failed.failure.startswith("the vehicle state is not finite") and planner.calls == []
+    np.testing.assert_array_equal(failed.hold, progress.hold)
+
+
+def test_nothing_happens_before_the_plans_start_time(scenario):
+    """A plan started at t0 > 0: at rest at its start before then, no capture, no reward."""
+    logic, planner, plan = make(scenario)[:3]
+    progress = logic.begin(plan, 5.0)
+    arrival = plan.legs[0].arrival_state
+    assert logic.step(progress, planner, arrival, 1.0) is progress  # captured only from t0 on
+    np.testing.assert_array_equal(
+        progress.active.reference(1.0), np.r_[plan.legs[0].q[0], np.zeros(6)]
+    )
+    np.testing.assert_allclose(
+        progress.active.reference(5.0),
+        np.r_[plan.legs[0].q[0], plan.legs[0].v[0], plan.legs[0].u[0]],
+    )
+
+
 # --- arm captures (docs/method.md, section 11) ------------------------------------------------------
 def in_capture_phase(logic, plan, *, arrival=8.0, release=None):
     """Task TASKS[0] captured at `arrival`; released (thrusters off, arm asked) at `release`."""
