@@ -287,7 +287,9 @@ def configure_parser(parser: Parser, packages: Iterable[tuple[str, str]] = ()) -
     return parser
 
 
-def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], *, collision=True):
+def add_model_file(
+    parser: Parser, reference: str, packages: Mapping[str, str], *, collision=True, visual=True
+):
     """Adds the models of the SDF or URDF file `reference` names; returns their instances.
 
     The file is read as XML, its file references (SDF <uri>, URDF filename=) made file:// URLs
@@ -296,31 +298,36 @@ def add_model_file(parser: Parser, reference: str, packages: Mapping[str, str], 
     the links' <collision> elements are left out too: the mission's simulation plant models no
     contact (free space; the grasp IK keeps the arm clear of the base with its own plant), and a
     continuous plant with collision geometry evaluates SceneGraph's geometry query at every
-    derivative.
+    derivative. With visual=False the <visual> elements are left out (a check of the collision
+    geometry alone, which must not fetch a visual mesh: `mission.vehicles.geometry_extent`).
 
     Raises:
         RuntimeError: Drake's parser's, for a file it cannot parse.
     """
     path = model_file(reference, packages)
-    text = _model_text(path, collision=collision)
+    text = _model_text(path, collision=collision, visual=visual)
     return parser.AddModelsFromString(text, MODEL_FORMATS[path.suffix.lower()])
 
 
-def _model_text(path: Path, *, collision: bool) -> str:
+def _model_text(path: Path, *, collision: bool, visual: bool = True) -> str:
     """The XML of the model file at `path` with its relative file references made file:// URLs,
-    and without <collision> elements unless `collision`. Raises RuntimeError for text that is not
-    XML (as Drake would)."""
+    and without <collision> elements unless `collision` (<visual> unless `visual`). Raises
+    RuntimeError for text that is not XML (as Drake would)."""
     import xml.etree.ElementTree as ElementTree
 
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
+    # Comments kept: their lines keep Drake's line numbers the file's, as the removed
+    # elements' line breaks do (`_remove_keeping_lines`).
+    parser = ElementTree.XMLParser(target=ElementTree.TreeBuilder(insert_comments=True))
     try:
-        tree = ElementTree.parse(path)
+        tree = ElementTree.parse(path, parser)
     except (ElementTree.ParseError, UnicodeDecodeError) as error:
         raise RuntimeError(f"{path}: not valid XML ({error})") from None
-    if not collision:
-        for link in tree.getroot().iter("link"):
-            for element in link.findall("collision"):
-                link.remove(element)
+    left_out = [tag for tag, kept in (("collision", collision), ("visual", visual)) if not kept]
+    for link in tree.getroot().iter("link"):
+        for tag in left_out:
+            for element in link.findall(tag):
+                _remove_keeping_lines(link, element, ElementTree)
     folder = path.parent
     for element in tree.getroot().iter():
         if element.tag == "uri" and element.text:
@@ -332,6 +339,21 @@ def _model_text(path: Path, *, collision: bool) -> str:
     head = re.search(r"<\s*(robot|sdf)\b", path.read_text(errors="replace"))
     lines = "\n" * (head.string.count("\n", 0, head.start()) if head else 0)
     return lines + ElementTree.tostring(tree.getroot(), encoding="unicode")
+
+
+def _remove_keeping_lines(parent, element, ElementTree) -> None:
+    """Removes `element` from `parent`, its line breaks left in its place (in the text before
+    it), so that Drake's messages about what follows name the file's own line numbers."""
+    tail, element.tail = element.tail, None
+    kept = "\n" * ElementTree.tostring(element, encoding="unicode").count("\n") + (tail or "")
+    children = list(parent)
+    index = children.index(element)
+    if index:
+        before = children[index - 1]
+        before.tail = (before.tail or "") + kept
+    else:
+        parent.text = (parent.text or "") + kept
+    parent.remove(element)
 
 
 def _absolute(reference: str, folder: Path) -> str:

@@ -4,8 +4,10 @@ of a command written over the model or its meshes (docs/method.md, section 12.5)
 
 from __future__ import annotations
 
+import pytest
+
 from mission.scenario.loading import load_scenario
-from mission.vehicles.models import model_digest, model_files
+from mission.vehicles.models import MODELS_DIR, model_digest, model_files
 from mission.vehicles.registry import make_vehicle
 from tests.cli_helpers import run_mission
 from tests.vehicles.user_models import PROBE_SDF, planar_scenario, write_model, write_scenario
@@ -88,3 +90,22 @@ def test_a_relative_include_inside_an_included_file_is_refused(tmp_path):
         ScenarioError, match="deck.sdf, which probe.sdf includes, includes sub/extra.sdf"
     ):
         load_scenario(tmp_path / "scenario.yaml")
+
+
+@pytest.mark.parametrize("collision, visual", [(True, True), (False, True), (True, False)])
+def test_the_parsed_text_keeps_the_files_line_numbers(tmp_path, collision, visual):
+    """Drake's messages quote line numbers of the text it parses: comments and the elements a
+    plant leaves out keep their line breaks, so the lines are the file's."""
+    from mission.vehicles.models import _model_text
+
+    for name in ("spatial_spacecraft.sdf", "planar_spacecraft.sdf", "inspector_spacecraft.urdf"):
+        path = MODELS_DIR / name
+        text = _model_text(path, collision=collision, visual=visual)
+
+        def starts(lines):
+            return [
+                i for i, line in enumerate(lines) if "<joint name=" in line or "<link name=" in line
+            ]
+
+        assert starts(text.splitlines()) == starts(path.read_text().splitlines()), name
+        assert ("<collision" in text) == collision and ("<visual" in text) == visual
