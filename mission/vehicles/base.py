@@ -27,6 +27,7 @@ import numpy as np
 
 from mission.errors import ScenarioError
 from mission.vehicles.base_coordinates import BASES
+from mission.vehicles.geometry_extent import geometry_extent
 from mission.vehicles.model_inspection import inspect_model, model_digest, stowed_extent
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
@@ -76,18 +77,27 @@ class Vehicle(abc.ABC):
         """Checks what this vehicle needs of its model beyond the model inspection
         (mission.vehicles.model_inspection); raises ScenarioError. Run when a scenario file is
         loaded (mission.scenario.loading), so that the message names the file. Every vehicle:
-        the stowed arm lies inside the keep-out radius `body_radius` (the obstacles' keep-out
-        zones and the planned clearance hold the spacecraft only within it), and the mass
+        the stowed arm's frames and all the collision geometry of the spacecraft, arm stowed,
+        lie inside the keep-out radius `body_radius` (the obstacles' keep-out zones and the
+        planned clearance hold the spacecraft only within it;
+        mission.vehicles.geometry_extent), and the mass
         matrix of the spacecraft as flown, arm free, is positive definite (`_check_mass_matrix`)."""
-        reach, frame = stowed_extent(
-            self.model, model_digest(self.model), self.stowed_arm, self.position_dims
-        )
+        key = (self.model, model_digest(self.model), self.stowed_arm, self.position_dims)
+        reach, frame = stowed_extent(*key)
         if reach > self.body_radius + EXTENT_TOL:
             raise ScenarioError(
                 f"spacecraft.body_radius: {self.body_radius} m, but the stowed arm's frame "
                 f"'{frame}' of {self.model.name} lies {reach:.3f} m from the base's origin: the "
                 f"keep-out zones would not hold the stowed spacecraft (give body_radius >= "
                 f"{reach:.3f}, or stowed angles that fold the arm closer)"
+            )
+        reach, geometry = geometry_extent(*key)
+        if reach > self.body_radius + EXTENT_TOL:
+            raise ScenarioError(
+                f"spacecraft.body_radius: {self.body_radius} m, but the collision geometry "
+                f"'{geometry}' of {self.model.name} (arm stowed) reaches {reach:.3f} m from the "
+                f"base's origin: the keep-out zones would not hold the spacecraft (give "
+                f"body_radius >= {reach:.3f}, or a smaller shape)"
             )
         self._check_mass_matrix()
 

@@ -88,10 +88,13 @@ class LoadedModel:
     base_joints: tuple[str, ...]  # the base coordinates' joints, in q order
 
 
-def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True) -> LoadedModel:
+def add_spacecraft_model(
+    plant, spec: ModelSpec, parser=None, *, collision=True, visual=True
+) -> LoadedModel:
     """Adds the spacecraft of `spec` to `plant` (before Finalize), as the module says.
 
-    Without `collision` its collision geometry is left out (mission.vehicles.models.add_model_file).
+    Without `collision` its collision geometry is left out, without `visual` its visual
+    geometry (mission.vehicles.models.add_model_file).
 
     Raises:
         ScenarioError: one line naming the scenario field and the model file at fault.
@@ -100,7 +103,9 @@ def add_spacecraft_model(plant, spec: ModelSpec, parser=None, *, collision=True)
     parser_warnings = _ParserWarnings(spec.name)
     try:
         with parser_warnings:
-            instances = add_model_file(parser, spec.model, dict(spec.packages), collision=collision)
+            instances = add_model_file(
+                parser, spec.model, dict(spec.packages), collision=collision, visual=visual
+            )
     except RuntimeError as error:
         lines = named_in(str(error), spec.name).strip().splitlines() or ["no message"]
         raise ScenarioError(

@@ -324,7 +324,9 @@ def test_a_users_model_keeps_its_legs_where_its_folder_goes(tmp_path):
 def test_the_built_in_scenarios_keep_their_stores():
     """A change of how the leg problem is hashed would orphan every store users keep."""
     assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
-    assert problem_hash(load_scenario("debris3d")).startswith("35cfa95a65481651")
+    # debris3d's model changed once on purpose: its solar panels now lie within body_radius
+    # (35cfa95a65481651 before; the legs are the same, its stores' entries re-solve once)
+    assert problem_hash(load_scenario("debris3d")).startswith("1a3f2a0462e396a2")
     assert problem_hash(load_scenario("inspector4")).startswith("a94a927925afdd72")
 
 

@@ -368,6 +368,17 @@ CASES = {
         "origin",
         True,
     ),
+    "a collision shape beyond the keep-out radius": (  # an antenna's far rim at 0.510 m
+        with_tail(
+            '<link name="antenna"><collision name="antenna"><origin xyz="0 0.48 0"/>'
+            '<geometry><cylinder radius="0.02" length="0.2"/></geometry></collision></link>\n'
+            '<joint name="antenna_mount" type="fixed"><parent link="hub"/>'
+            '<child link="antenna"/></joint>'
+        ),
+        "spacecraft.body_radius",
+        "0.5 m, but the collision geometry 'antenna' of probe.urdf (arm stowed) reaches 0.510 m",
+        True,
+    ),
     "limits of the wrong count": (
         probe(joint_limits_deg=[[-90, 90]]),
         "spacecraft.joint_limits_deg",
