@@ -11,7 +11,8 @@
      "arm_aborts": [{"task", "time", "reason"}],
      "totals": {...}}
 
-SI units throughout: times in s, distances in m, angles in rad, torques in N m. A capture's `time`
+SI units throughout: times in s, distances in m, angles in rad (but for the scenario block's
+fields named `*_deg`), torques in N m. A capture's `time`
 is the base's arrival (when the leg's reward is earned), `reward` R exp(-alpha leg_time);
 `reach_s` runs from the start of the reach to the grasp, `grasp_error` is the tool point's
 distance from the target when the gripper closed, `drift_position` / `drift_attitude` are how far

@@ -194,7 +194,8 @@ class Bounds:
 
 @dataclass
 class Cost:
-    time_weight: float = 0.01  # w_T in J = int (u'u + w_T) dt [N^2]
+    # w_T in J = int (u'u + w_T) dt, in u'u's numbers (N^2 and (N m)^2 summed as they come)
+    time_weight: float = 0.01
 
 
 @dataclass
