@@ -8,11 +8,11 @@ compared with.
                its legs; repeat. With planner.estimate: learned (the default) the learned leg
                model's optimistic bound guides it, and it stops when no plan can beat the best
                fine-planned one, on its solve budget or on the iteration cap
-               (mission.planning.guided_evolution, docs/method.md 5.6). With planner.estimate: geometric it
-               is the paper's loop: compare each predicted arrival with the fine one, recompute
-               only the entries off by more than xi (refining an already computed entry with one
-               more predecessor), repeat until every deviation is within xi or the iteration cap
-               (mission.planning.evolution, 5.1).
+               (mission.planning.guided_evolution, docs/method.md 5.6). With planner.estimate:
+               geometric it is the paper's loop: compare each predicted arrival with the fine
+               one, recompute only the entries off by more than xi (refining an already computed
+               entry with one more predecessor), repeat until every deviation is within xi or the
+               iteration cap (mission.planning.evolution, 5.1).
 
 Every method ends with fine planning of its plan, and the fine reward is the one reported. All
 trajectory solves go through one LegCache per planner, which counts them and never repeats a leg.

@@ -358,16 +358,24 @@ def _check_task_spacing(s) -> None:
     would be no transfer. (A task near the start is fine: table1's task 5 lies 0.146 m from it,
     and the first leg still goes to a capture pose d_cap from the task.)"""
     tol = s.simulation.capture_distance_tol
-    for i, task in enumerate(s.tasks):
-        for j in range(i):
-            apart = math.dist(task.position, s.tasks[j].position)
-            if apart < tol:
-                _fail(
-                    f"tasks[{i}].position",
-                    f"{task.position} is {apart:.4f} m from task {s.tasks[j].id}'s (tasks[{j}]): "
-                    f"closer than simulation.capture_distance_tol = {tol} m, where one capture "
-                    f"would take both",
-                )
+    points = [task.position for task in s.tasks]
+    # A sweep along x: only tasks within tol in x are compared (a file may hold thousands).
+    order = sorted(range(len(points)), key=lambda k: points[k][0])
+    close = []
+    for n, a in enumerate(order):
+        for b in order[n + 1 :]:
+            if points[b][0] - points[a][0] >= tol:
+                break
+            if math.dist(points[a], points[b]) < tol:
+                close.append((max(a, b), min(a, b)))
+    if close:
+        i, j = min(close)  # the first pair in the file's order
+        _fail(
+            f"tasks[{i}].position",
+            f"{points[i]} is {math.dist(points[i], points[j]):.4f} m from task {s.tasks[j].id}'s "
+            f"(tasks[{j}]): closer than simulation.capture_distance_tol = {tol} m, where one "
+            f"capture would take both",
+        )
 
 
 def _validate_attitude(s) -> None:
