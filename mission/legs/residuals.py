@@ -56,6 +56,11 @@ class InverseDynamicsResidual(Residual):
         return (u - U).ravel(), jacobian.reshape(self.num_values, self.num_variables)
 
     def sparsity(self) -> list[tuple[int, int]]:
+        """The Jacobian's structural nonzeros: point p's row block meets slot s's column block
+        where W weighs the slot into one of the point's q, V, A or U, in the pattern of that
+        argument's per-point Jacobian. A function of W's nonzeros and the model only, so every
+        leg of a process gets the same pattern whichever leg asked first (a pattern probed on
+        the first leg's W values made the later legs depend on it)."""
         model = self.model
         key = (
             self.W.shape,
@@ -66,8 +71,23 @@ class InverseDynamicsResidual(Residual):
         )
         pattern = self._patterns.get(key)
         if pattern is None:
-            pattern = self._patterns[key] = super().sparsity()
+            blocks = self._block_patterns().astype(float)  # (4, n, n): of q, V, A and U
+            weighs = (self.W3 != 0).astype(float)  # (P, 4, S)
+            touched = np.einsum("pks,kij->pisj", weighs, blocks) > 0
+            rows, cols = np.nonzero(touched.reshape(self.num_values, self.num_variables))
+            pattern = self._patterns[key] = list(zip(rows.tolist(), cols.tolist()))
         return pattern
+
+    def _block_patterns(self) -> np.ndarray:
+        """(4, n, n) booleans: the nonzeros of du/dq, du/dV, du/dA (the model's, at three seeded
+        probes, as `Residual._pattern` finds them) and du/dU = -I."""
+        rng = np.random.default_rng(0)
+        found = np.zeros((3, self.n, self.n), bool)
+        for low, high in ((0.3, 0.7), (-1.0, 1.0), (-1.0, 1.0)):
+            q, v, a = (rng.uniform(low, high, (1, self.n)) for _ in range(3))
+            blocks = np.abs(np.stack(self.jacobians(q, v, a)[1:])[:, 0])
+            found |= blocks > 1e-12 * max(1.0, float(blocks.max()))
+        return np.concatenate([found, np.eye(self.n, dtype=bool)[None]])
 
 
 class EnergyTimeCost(Residual):

@@ -238,3 +238,14 @@ def test_spatial_arrival_is_zero_at_the_capture_pose_and_negative_outside_the_co
         turned = capture.copy()
         turned[axis] += 1.5 * spatial.cone_half_angle
         assert values_at(residual, turned)[2] < 0
+
+
+def test_the_inverse_dynamics_pattern_is_the_same_whichever_leg_asks_first(rigid_body):
+    """The pattern is cached per structure: probed on the first leg's weights, it made every
+    later leg of the process (a pool worker's) depend on which leg came first."""
+    short = InverseDynamicsResidual(rigid_body, midpoint_weights([0.5, 0.7, 0.4], final=False))
+    long = InverseDynamicsResidual(rigid_body, midpoint_weights([9.0, 12.0, 7.0], final=False))
+    InverseDynamicsResidual._patterns.clear()
+    first = short.sparsity()
+    InverseDynamicsResidual._patterns.clear()
+    assert long.sparsity() == first

@@ -103,3 +103,19 @@ def test_planner_on_a_small_spatial_scenario(scenario):
     assert plan.iterations < small.planner.max_iterations
     assert plan.history[-1].beyond_xi == 0
     assert plan.history[-1].cumulative_solves == plan.solves
+
+
+def test_a_leg_is_the_same_whatever_this_process_solved_before(scenario, solver, legs):
+    """The determinism contract (docs/method.md 9): a leg depends on its start and target only,
+    not on which legs its process (a pool worker) solved first. start -> 3 after start -> 2 took
+    57 IPOPT iterations to another optimum (TOA 5e-3 s off) when the inverse dynamics' sparsity
+    was probed on the first leg's weights."""
+    from mission.legs.residuals import InverseDynamicsResidual
+
+    x0 = solver.start_state()
+    InverseDynamicsResidual._patterns.clear()
+    fresh = TransferSolver(scenario)
+    fresh.solve(x0, scenario.task(2).position)
+    after_another = fresh.solve(x0, scenario.task(3).position)
+    np.testing.assert_array_equal(after_another.q, legs[(0, 3)].q)
+    assert after_another.toa == legs[(0, 3)].toa
