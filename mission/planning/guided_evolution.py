@@ -82,13 +82,14 @@ class OptimisticRewards:
 
 
 class _Candidate:
-    """A plan being fine-planned: its sequencing result and each leg's prediction when solved."""
+    """A plan being fine-planned: its sequencing result, how many of its legs are solved, and
+    each leg's prediction when the plan was chosen (`planned`: what its MissionPlan reports and
+    what the learned model is scored against)."""
 
     def __init__(self, result, tensors):
         self.result = result
         self.sequence = tuple(result.sequence)
         self.done = _solved_legs(tensors, self.sequence)
-        self.predictions = [tensors.predict_in_plan(self.sequence, j) for j in range(self.done)]
         # what the plan was chosen on: its legs' predictions before any of them was solved
         self.planned = [
             tensors.predict_in_plan(self.sequence, j) for j in range(len(self.sequence))
@@ -132,10 +133,10 @@ def evolve_guided(planner, tensors, bar):
             optimistic, candidates, best, budget, settings.tolerance, settings.xi
         )
         for candidate in finished:
-            plan = planner.make_plan(
+            plan = planner.make_plan(  # with the predictions the plan was chosen on
                 tensors,
                 candidate.result,
-                candidate.predictions,
+                candidate.planned,
                 _legs(tensors, candidate),
                 iteration,
             )
@@ -254,7 +255,7 @@ def _fine_plan_to_end(planner, optimistic, result, iterations: int):
     candidate = _Candidate(result, tensors)
     _fine_plan(optimistic, [candidate], None, None, 0.0, planner.scenario.planner.xi)
     return planner.make_plan(
-        tensors, result, candidate.predictions, _legs(tensors, candidate), iterations
+        tensors, result, candidate.planned, _legs(tensors, candidate), iterations
     )
 
 
@@ -343,7 +344,6 @@ def _fine_plan(optimistic, candidates, best, budget, tolerance: float, xi: float
             beyond += leg_deviation(prediction, leg) > xi
             fine_legs += 1
         for candidate in active:
-            candidate.predictions.append(predictions[candidate.sequence[: candidate.done + 1]])
             candidate.done += 1
     return finished, fine_legs, beyond
 

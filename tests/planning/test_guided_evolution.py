@@ -283,3 +283,32 @@ def test_a_context_row_starts_from_the_deepest_chain_ending_at_its_first_task():
         origin = tensors.entries[estimate.deepest_at[p]].arrival_state
         expected = estimate.model.features(origin[None], tensors.positions[[a]])[1][0]
         np.testing.assert_allclose(start, expected)
+
+
+def test_the_plan_reports_the_predictions_it_was_chosen_on(monkeypatch):
+    """Its predicted reward, sources and deviations are its legs' predictions when the plan was
+    chosen (before its legs were solved), as the tensor method's are: not each leg's prediction
+    from the solved arrival before it, which is closer to the fine reward than the plan was."""
+    from mission.planning import guided_evolution
+
+    chosen = {}
+    original = guided_evolution._Candidate.__init__
+
+    def recording(self, result, tensors):
+        original(self, result, tensors)
+        chosen.setdefault(self.sequence, []).append(list(self.planned))
+
+    monkeypatch.setattr(guided_evolution._Candidate, "__init__", recording)
+    from mission.scenario.loading import load_scenario
+
+    table1 = load_scenario("table1")  # real legs: the stub's plans are all chosen unfitted
+    scenario = table1.replace(tasks=[table1.task(i) for i in (3, 6, 7, 8)])
+    ids = list(scenario.task_ids)
+    plan = MissionPlanner(scenario, method="evolution", progress=False).plan()
+    assert "context" in plan.sources  # chosen on the fitted model, its later legs' starts unsolved
+    candidates = chosen[tuple(ids.index(t) + 1 for t in plan.sequence)]
+    assert any(
+        plan.predicted_reward == sum(p.reward for p in planned)
+        and plan.sources == [p.source for p in planned]
+        for planned in candidates
+    )
