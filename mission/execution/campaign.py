@@ -168,16 +168,23 @@ def check_budget(spec: CampaignSpec, scenario) -> None:
         )
 
 
-def run_layout(spec: CampaignSpec, index: int, store_root: str | None, workers: int = 1) -> dict:
+def run_layout(
+    spec: CampaignSpec,
+    index: int,
+    store_root: str | None,
+    workers: int = 1,
+    progress: bool = False,
+) -> dict:
     """Plans layout `index` with every method of the spec (in a worker); returns plain data.
     `workers` > 1: each planner solves its batches of legs on that many local processes (only
-    where the layout runs in this process: a pool worker cannot start a pool)."""
+    where the layout runs in this process: a pool worker cannot start a pool). `progress`: the
+    planners' own bars, beneath the campaign's (only where the layout runs in this process)."""
     scenario = layout_scenario(spec, index)
     store = LegStore(store_root, scenario) if store_root else None
     methods = {}
     for method in spec.methods:
         plan = MissionPlanner(
-            scenario, method=method, progress=False, workers=workers, store=store
+            scenario, method=method, progress=progress, workers=workers, store=store
         ).plan()
         methods[method] = {
             **plan_summary(plan),
@@ -242,7 +249,9 @@ def run_campaign(
     bar.update(spec.count - len(todo))
     data = _data(spec, done)
     root = None if store_root is None else str(store_root)
-    jobs = [(spec, index, root, planner_workers) for index in todo]
+    # Layouts run in this process show their planners' progress too: a layout takes minutes.
+    inner = progress and isinstance(executor, SerialExecutor)
+    jobs = [(spec, index, root, planner_workers, inner) for index in todo]
     for _, layout in executor.map(run_layout, jobs):
         done[layout["index"]] = layout
         data = _data(spec, done)

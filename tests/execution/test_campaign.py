@@ -261,3 +261,32 @@ def test_a_layout_whose_tensor_failed_gives_no_ratio_and_no_error():
     assert "evolution_vs_tensor" not in failed and failed["tensor"]["failed_layouts"] == 1
     mixed = summarise([layout(0.0), layout(250.0)])
     assert mixed["evolution_vs_tensor"]["reward"]["median"] == pytest.approx(1.2)
+
+
+def test_layouts_run_here_show_their_planners_progress_and_pool_layouts_do_not(
+    tmp_path, monkeypatch
+):
+    """A layout takes minutes: run in this process (layouts one after another), its planners'
+    bars show beneath the campaign's; in a pool worker they would write over each other."""
+    from mission.execution import campaign as campaign_module
+
+    class ElsewhereExecutor:  # stands for a pool or Dask: layouts "elsewhere" (here, in turn)
+        description = "elsewhere"
+
+        def map(self, function, jobs):
+            for job in jobs:
+                yield job, function(*job)
+
+    shown = []
+
+    class Recording(campaign_module.MissionPlanner):
+        def __init__(self, *args, progress=False, **kwargs):
+            shown.append(progress)
+            super().__init__(*args, progress=progress, **kwargs)
+
+    monkeypatch.setattr(campaign_module, "MissionPlanner", Recording)
+    spec = CampaignSpec(tasks=2, obstacles=1, count=1, seed=3, methods=("nontensor",))
+    run_campaign(spec, tmp_path / "here.json", progress=True)
+    assert shown == [True]
+    run_campaign(spec, tmp_path / "elsewhere.json", progress=True, executor=ElsewhereExecutor())
+    assert shown == [True, False]
