@@ -29,7 +29,7 @@ LEG_COLUMNS = (  # (heading, width, format)
     ("reward", 9, ".3f"),
     ("status", 28, "s"),
     ("iterations", 10, "d"),
-    ("wall [s]", 8, ".2f"),
+    ("solve [s]", 9, ".2f"),  # the leg's solve (a stored leg's: when it was solved)
 )
 
 
@@ -130,7 +130,7 @@ def _print_totals(legs: list[dict], requested: int) -> None:
         f"cost {sum(leg['cost'] for leg in legs):.4f}, "
         f"reward {sum(leg['reward'] for leg in legs):.3f}, "
         f"{sum(leg['iterations'] for leg in legs)} iterations, "
-        f"wall {sum(leg['wall_s'] for leg in legs):.2f} s"
+        f"solve time {sum(leg['wall_s'] for leg in legs):.2f} s"
     )
     failed = [leg for leg in legs if not leg["success"]]
     if failed:

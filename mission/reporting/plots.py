@@ -166,14 +166,16 @@ def _draw_convergence_rewards(top, plan: MissionPlan, tensor: MissionPlan | None
     """Predicted and fine reward per iteration, and the reference lines."""
     history = plan.history
     iterations = [r.iteration for r in history]
+    bound = [(r.iteration, r.optimistic_reward) for r in history if r.optimistic_reward]
     top.plot(
         iterations,
         [r.predicted_reward for r in history],
         "o-",
         color="tab:orange",
-        label="predicted (GA objective)",
+        # the guided loop's: the optimistic plan's predicted (mean) reward; the paper's loop's:
+        # its GA's objective
+        label="predicted (mean, optimistic plan)" if bound else "predicted (GA objective)",
     )
-    bound = [(r.iteration, r.optimistic_reward) for r in history if r.optimistic_reward]
     if bound:  # the guided evolution: the optimistic bound it stops on
         top.plot(*zip(*bound), "v--", color="tab:purple", label="optimistic bound (stop test)")
     fine = [(r.iteration, r.fine_reward) for r in history if r.fine_reward is not None]

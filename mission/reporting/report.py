@@ -113,8 +113,16 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
             f"solves {100 * ratios['evolution_solves_fraction']:.1f} %"
         )
     if "evolution_time_ratio_to_nontensor" in ratios:
+        read = {n: p.store_hits for n, p in plans.items() if getattr(p, "store_hits", 0)}
+        caveat = (  # the legs it read cost it nothing: the ratio is of this store's state
+            f" (legs from the leg store: {', '.join(f'{n} {k}' for n, k in read.items())}; "
+            "--no-store for cold times)"
+            if read
+            else ""
+        )
         lines.append(
             f"evolution / nontensor wall time: {ratios['evolution_time_ratio_to_nontensor']:.2f}x"
+            + caveat
         )
     for name, plan in plans.items():
         for origin, target, leg in zip([0, *plan.sequence[:-1]], plan.sequence, plan.legs):
