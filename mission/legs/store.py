@@ -42,7 +42,11 @@ from mission.legs.result import LegResult
 from mission.reporting.files import atomic_path
 from mission.vehicles.models import PACKAGE_SCHEME, spacecraft_digest
 
-FORMAT = 3  # bump when the entry layout or the leg solver's results change
+FORMAT = 3  # bump when the entry layout or every vehicle's leg results change
+# A vehicle's own revision of its legs, bumped when only its legs change (so the others' stores
+# keep theirs). spatial 2: the inverse dynamics' sparsity made structural (docs/method.md 9);
+# the legs stored before depended on the process that solved them.
+LEG_REVISIONS = {"spatial": 2}
 LEG_PROBLEM_FIELDS = (
     "vehicle",
     "spacecraft",
@@ -87,6 +91,8 @@ def leg_problem(scenario) -> dict:
     if craft.get("packages"):
         craft["packages"] = {name: "" for name in sorted(craft["packages"])}
     problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
+    if scenario.vehicle in LEG_REVISIONS:  # (absent before a vehicle's first revision)
+        problem["leg_revision"] = LEG_REVISIONS[scenario.vehicle]
     return problem
 
 

@@ -324,10 +324,11 @@ def test_a_users_model_keeps_its_legs_where_its_folder_goes(tmp_path):
 def test_the_built_in_scenarios_keep_their_stores():
     """A change of how the leg problem is hashed would orphan every store users keep."""
     assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
-    # debris3d's model changed once on purpose: its solar panels now lie within body_radius
-    # (35cfa95a65481651 before; the legs are the same, its stores' entries re-solve once)
-    assert problem_hash(load_scenario("debris3d")).startswith("1a3f2a0462e396a2")
-    assert problem_hash(load_scenario("inspector4")).startswith("a94a927925afdd72")
+    # The spatial ones changed on purpose, once: debris3d's solar panels now lie within its
+    # body_radius (35cfa95a65481651 before), and the spatial legs' revision 2 (LEG_REVISIONS:
+    # their sparsity made structural) re-solves the entries stored before
+    assert problem_hash(load_scenario("debris3d")).startswith("d47d5b8b1dce7565")
+    assert problem_hash(load_scenario("inspector4")).startswith("7b7dc69f613f3826")
 
 
 def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):
