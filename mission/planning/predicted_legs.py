@@ -21,7 +21,9 @@ class Prediction:
     state: np.ndarray  # predicted arrival state (nx,)
     reward: float  # predicted reward of the leg
     toa: float  # predicted TOA [s]
-    source: str  # "computed", "deeper", "lower", "geometric" or "learned"
+    # "computed", "deeper", "lower", "geometric", "learned" or "context" (the learned model's
+    # prediction of a leg whose start no solved leg gives: docs/method.md 4.4)
+    source: str
     chain: tuple[int, ...]  # the chain that supplied it (the asked-for chain for an estimate)
     toa_std: float = 0.0  # the learned estimate's standard deviation of the TOA [s]
     scale: float = 1.0  # the calibration factor toa_std includes (LearnedEstimate.observe)
