@@ -80,7 +80,8 @@ class InverseDynamicsResidual(Residual):
 
     def _block_patterns(self) -> np.ndarray:
         """(4, n, n) booleans: the nonzeros of du/dq, du/dV, du/dA (the model's, at three seeded
-        probes, as `Residual._pattern` finds them) and du/dU = -I."""
+        probes, each entry above 1e-12 of its probe's largest: the complex step leaves ~1e-16 at
+        structural zeros) and du/dU = -I."""
         rng = np.random.default_rng(0)
         found = np.zeros((3, self.n, self.n), bool)
         for low, high in ((0.3, 0.7), (-1.0, 1.0), (-1.0, 1.0)):

@@ -57,7 +57,7 @@ def plan_mismatch(plan, scenario: Scenario, *, all_tasks: bool = True) -> str:
             f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of another "
             "vehicle's scenario"
         )
-    return _other_layout(plan.sequence, legs, scenario)
+    return _other_layout(getattr(plan, "sequence", None) or [], legs, scenario)
 
 
 def _other_layout(sequence, legs, scenario: Scenario) -> str:

@@ -64,7 +64,7 @@ class EffectivenessTensors:
     Args:
         cache: the leg cache (counts and reuses solves; may be shared between tensors).
         order: K >= 1.
-        start_state: X0 (6,); the scenario's start at rest when None.
+        start_state: X0 [q, v] (6 planar, 12 spatial); the scenario's start at rest when None.
         task_ids: the tasks planned over (default: all of the scenario's, in order).
     """
 

@@ -6,6 +6,7 @@ fails raises `ScenarioError` naming the field and the value, e.g.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 from mission.errors import ScenarioError
@@ -358,24 +359,30 @@ def _check_task_spacing(s) -> None:
     would be no transfer. (A task near the start is fine: table1's task 5 lies 0.146 m from it,
     and the first leg still goes to a capture pose d_cap from the task.)"""
     tol = s.simulation.capture_distance_tol
+    if not tol > 0:
+        return  # validate_simulation refuses it
+    # Cells of side tol: a task is compared with the earlier tasks of its cell and the cells
+    # around it only (a file may hold thousands), in the file's order, so the pair named is the
+    # first an all-pairs loop would find.
+    cells: dict[tuple[int, ...], list[int]] = {}
     points = [task.position for task in s.tasks]
-    # A sweep along x: only tasks within tol in x are compared (a file may hold thousands).
-    order = sorted(range(len(points)), key=lambda k: points[k][0])
-    close = []
-    for n, a in enumerate(order):
-        for b in order[n + 1 :]:
-            if points[b][0] - points[a][0] >= tol:
-                break
-            if math.dist(points[a], points[b]) < tol:
-                close.append((max(a, b), min(a, b)))
-    if close:
-        i, j = min(close)  # the first pair in the file's order
-        _fail(
-            f"tasks[{i}].position",
-            f"{points[i]} is {math.dist(points[i], points[j]):.4f} m from task {s.tasks[j].id}'s "
-            f"(tasks[{j}]): closer than simulation.capture_distance_tol = {tol} m, where one "
-            f"capture would take both",
-        )
+    for i, p in enumerate(points):
+        cell = tuple(math.floor(x / tol) for x in p)
+        near = [
+            j
+            for offset in itertools.product((-1, 0, 1), repeat=len(cell))
+            for j in cells.get(tuple(c + o for c, o in zip(cell, offset)), ())
+            if math.dist(p, points[j]) < tol
+        ]
+        if near:
+            j = min(near)
+            _fail(
+                f"tasks[{i}].position",
+                f"{p} is {math.dist(p, points[j]):.4f} m from task {s.tasks[j].id}'s "
+                f"(tasks[{j}]): closer than simulation.capture_distance_tol = {tol} m, where one "
+                f"capture would take both",
+            )
+        cells.setdefault(cell, []).append(i)
 
 
 def _validate_attitude(s) -> None:

@@ -6,8 +6,10 @@ solar panels, the stowed arm) must lie within it (`Vehicle.check_model`). The mo
 once more with its collision geometry, on a plant of its own registered with a SceneGraph (the
 model inspection's plant has no geometry), and each shape's farthest point is found in the base
 frame with the arm at its stowed angles: exactly for spheres, boxes, capsules and meshes (their
-convex hulls), from 64 points of each rim for cylinders, and from the bounding box's corners
-(an over-estimate) for ellipsoids.
+convex hulls); for cylinders from the 64 corners of a polygon drawn about each rim (an
+over-estimate by at most 0.12 % of the radius, never an under-estimate), and for ellipsoids from
+their bounding box's corners (an over-estimate). A half space or a shape of no known extent is
+refused.
 """
 
 from __future__ import annotations
@@ -19,9 +21,10 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Convex, Cylinder, Mesh, SceneGraph, Sphere
 from pydrake.multibody.plant import MultibodyPlant
 
+from mission.errors import ScenarioError
 from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
 
-RIM_POINTS = 64  # a cylinder's rim, sampled (the largest distance within 0.12 % of the true one)
+RIM_POINTS = 64  # corners of the polygon drawn about a cylinder's rim (it holds the rim)
 
 
 @functools.lru_cache(maxsize=32)
@@ -47,8 +50,11 @@ def geometry_extent(spec: ModelSpec, digest: str, stowed_arm, dims: int) -> tupl
         X_AB = plant.CalcRelativeTransform(context, base, body.body_frame())
         for geometry in plant.GetCollisionGeometriesForBody(body):
             X_AG = X_AB @ inspector.GetPoseInFrame(geometry)
-            reach = _shape_reach(inspector.GetShape(geometry), X_AG, dims)
             name = inspector.GetName(geometry).rpartition("::")[2]  # not the model's scope
+            try:
+                reach = _shape_reach(inspector.GetShape(geometry), X_AG, dims)
+            except ValueError as error:
+                raise ScenarioError(f"spacecraft.model: {spec.name}: {error} ('{name}')") from None
             farthest = max(farthest, (reach, name))
     return farthest
 
@@ -69,9 +75,10 @@ def _shape_reach(shape, X_AG, dims: int) -> float:
         half = np.array([shape.width(), shape.depth(), shape.height()]) / 2
         signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
         return farthest(signs * half)
-    if isinstance(shape, Cylinder):
+    if isinstance(shape, Cylinder):  # the farthest point of a convex polygon is a corner
         angles = np.linspace(0.0, 2 * math.pi, RIM_POINTS, endpoint=False)
-        rim = np.column_stack([np.cos(angles), np.sin(angles)]) * shape.radius()
+        circumscribed = shape.radius() / math.cos(math.pi / RIM_POINTS)
+        rim = np.column_stack([np.cos(angles), np.sin(angles)]) * circumscribed
         half = shape.length() / 2
         return farthest(
             np.vstack([np.column_stack([rim, np.full(RIM_POINTS, z)]) for z in (-half, half)])
@@ -89,4 +96,7 @@ def _bounding_half_widths(shape) -> tuple[float, float, float]:
     """Half-widths of a box about the geometry frame's origin that holds `shape`."""
     if hasattr(shape, "a"):  # Ellipsoid(a, b, c)
         return shape.a(), shape.b(), shape.c()
-    raise ValueError(f"no extent known for a collision shape of type {type(shape).__name__}")
+    raise ValueError(
+        f"a collision shape of type {type(shape).__name__} has no extent the keep-out radius "
+        "could hold"
+    )

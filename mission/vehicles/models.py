@@ -317,12 +317,14 @@ def _model_text(path: Path, *, collision: bool, visual: bool = True) -> str:
 
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # keep Drake's prefix on write
     # Comments kept: their lines keep Drake's line numbers the file's, as the removed
-    # elements' line breaks do (`_remove_keeping_lines`).
+    # elements' line breaks do (`_remove_keeping_lines`). (Not exactly: a start tag written over
+    # several lines is written back on one, and the lines after it shift up.)
     parser = ElementTree.XMLParser(target=ElementTree.TreeBuilder(insert_comments=True))
     try:
         tree = ElementTree.parse(path, parser)
     except (ElementTree.ParseError, UnicodeDecodeError) as error:
         raise RuntimeError(f"{path}: not valid XML ({error})") from None
+    _merge_value_comments(tree.getroot(), ElementTree)
     left_out = [tag for tag, kept in (("collision", collision), ("visual", visual)) if not kept]
     for link in tree.getroot().iter("link"):
         for tag in left_out:
@@ -339,6 +341,22 @@ def _model_text(path: Path, *, collision: bool, visual: bool = True) -> str:
     head = re.search(r"<\s*(robot|sdf)\b", path.read_text(errors="replace"))
     lines = "\n" * (head.string.count("\n", 0, head.start()) if head else 0)
     return lines + ElementTree.tostring(tree.getroot(), encoding="unicode")
+
+
+def _merge_value_comments(root, ElementTree) -> None:
+    """Drops the comments inside value elements (`<uri>t.obj<!-- hull --></uri>`, `<pose>1 0 0
+    <!-- roll --> 0 0 0</pose>`), their text joined as the file means it: a kept comment would
+    split the value, and Drake would read only its first part."""
+    values = [
+        element
+        for element in root.iter()
+        if len(element) and all(child.tag is ElementTree.Comment for child in element)
+    ]
+    for element in values:
+        text = (element.text or "") + "".join(child.tail or "" for child in element)
+        for child in list(element):
+            element.remove(child)
+        element.text = text
 
 
 def _remove_keeping_lines(parent, element, ElementTree) -> None:

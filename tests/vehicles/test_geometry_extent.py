@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 
 import pytest
-from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Sphere
-from pydrake.math import RigidTransform
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, HalfSpace, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
 
 from mission.scenario.loading import load_scenario
 from mission.vehicles.geometry_extent import _shape_reach, geometry_extent
@@ -55,3 +55,17 @@ def test_the_built_in_spacecraft_lie_within_their_keep_out_radius(name, reach, s
     found = geometry_extent(model, model_digest(model), vehicle.stowed_arm, vehicle.position_dims)
     assert found[0] == pytest.approx(reach, abs=1e-4) and found[1] == shape
     assert found[0] <= vehicle.body_radius
+
+
+def test_a_cylinders_reach_is_never_under_estimated():
+    """Between two rim samples: a thin disc 0.15 m out, turned so that its farthest point lies
+    halfway between two of the polygon's corners."""
+    disc = Cylinder(0.3, 0.01)
+    pose = RigidTransform(RotationMatrix.MakeZRotation(math.pi / 64), [0.15, 0.0, 0.0])
+    true = math.hypot(0.15 + 0.3, 0.005)  # the rim point on the line from the origin
+    assert true <= _shape_reach(disc, pose, 3) <= true * 1.0013
+
+
+def test_a_half_space_has_no_extent():
+    with pytest.raises(ValueError, match="HalfSpace has no extent"):
+        _shape_reach(HalfSpace(), AT_ORIGIN, 3)

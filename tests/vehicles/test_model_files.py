@@ -109,3 +109,22 @@ def test_the_parsed_text_keeps_the_files_line_numbers(tmp_path, collision, visua
 
         assert starts(text.splitlines()) == starts(path.read_text().splitlines()), name
         assert ("<collision" in text) == collision and ("<visual" in text) == visual
+
+
+def test_a_comment_inside_a_value_is_not_part_of_it(tmp_path):
+    """Comments are kept for their lines, but not inside a value: `<uri><!-- hull -->t.obj</uri>`
+    would leave Drake the empty first part (and no file:// URL)."""
+    from mission.vehicles.models import _model_text
+
+    mesh = tmp_path / "hull.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    model = tmp_path / "m.sdf"
+    model.write_text(
+        '<?xml version="1.0"?>\n<sdf version="1.9"><model name="m"><link name="b">\n'
+        "<pose>1 0 0 <!-- roll, pitch, yaw: --> 0 0 0</pose>\n"
+        "<visual name='v'><geometry><mesh><uri><!-- the hull -->hull.obj</uri></mesh></geometry>"
+        "</visual></link></model></sdf>\n"
+    )
+    text = _model_text(model, collision=True)
+    assert f"<uri>{mesh.as_uri()}</uri>" in text
+    assert "<pose>1 0 0  0 0 0</pose>" in text
