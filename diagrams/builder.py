@@ -184,16 +184,14 @@ def make_mission_diagram(
     force_port = _add_disturbance(builder, scenario, vehicle, sigma, command_port)
     builder.Connect(force_port, force_selector.get_input_port())
 
-    loggers = [
-        (STATE_LOGGER, vehicle_state),
-        (COMMAND_LOGGER, command_port),
-        (STATUS_LOGGER, supervisor.status_port),
-        (PLANT_STATE_LOGGER, plant.get_state_output_port()),
-    ]
-    if arm_torque_port is not None:
-        loggers.append((ARM_TORQUE_LOGGER, arm_torque_port))
-    for name, port in loggers:
-        LogVectorOutput(port, builder, scenario.simulation.publish_period).set_name(name)
+    loggers = {
+        STATE_LOGGER: vehicle_state,
+        COMMAND_LOGGER: command_port,
+        STATUS_LOGGER: supervisor.status_port,
+        PLANT_STATE_LOGGER: plant.get_state_output_port(),
+        ARM_TORQUE_LOGGER: arm_torque_port,  # None with pose captures: no logger
+    }
+    _add_loggers(builder, scenario, loggers)
     if meshcat is not None:
         _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan)
 
@@ -312,6 +310,13 @@ def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
     builder.Connect(command_port, adder.get_input_port(0))
     builder.Connect(source.generalized_force_port, adder.get_input_port(1))
     return adder.get_output_port()
+
+
+def _add_loggers(builder, scenario, ports: dict) -> None:
+    """A VectorLogSink at the publish period on each named port (none for a port of None)."""
+    for name, port in ports.items():
+        if port is not None:
+            LogVectorOutput(port, builder, scenario.simulation.publish_period).set_name(name)
 
 
 def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> None:

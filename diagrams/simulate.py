@@ -145,11 +145,7 @@ def simulate_mission(
             at d_cap + simulation.capture_distance_tol (before anything is planned).
         OutputError: a `record` path that cannot be written (checked before anything runs).
     """
-    sigma = _checked_arguments(scenario, method, capture, disturbance, record)
-    # Before the planning: an arm that cannot grasp is refused at once, not after the wait.
-    grasp_planner = (
-        grasp_planner_for(scenario, make_vehicle(scenario)) if capture == "arm" else None
-    )
+    sigma, grasp_planner = _checked_arguments(scenario, method, capture, disturbance, record)
     planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
     if record is not None and meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))  # port 0: a free port
@@ -166,12 +162,33 @@ def simulate_mission(
     wall, logs, recording = _fly(
         simulator, diagram, scenario, plan, progress, capture, meshcat, record
     )
+    return _result(
+        scenario,
+        diagram,
+        context,
+        getattr(plan, "method", method),
+        plan,
+        planner,
+        walls=(planning_wall, wall),
+        logs=logs,
+        recording=recording,
+        disturbance=sigma,
+        capture=capture,
+    )
+
+
+def _result(scenario, diagram, context, method, plan, planner, *, walls, **flight):
+    """The SimulationResult of a finished run: the supervisor's final progress, the arm's
+    records, the planner's counts; `walls` (planning, simulation) [s]; `flight` the run's own
+    fields (logs, recording, disturbance, capture)."""
     supervisor = diagram.GetSubsystemByName(SUPERVISOR)
     final = supervisor.get_progress(supervisor.GetMyContextFromRoot(context))
-    arm_captures, arm_aborts, torque_limits = _arm_records(scenario, diagram, context, capture)
+    arm_captures, arm_aborts, torque_limits = _arm_records(
+        scenario, diagram, context, flight["capture"]
+    )
     return SimulationResult(
         scenario=scenario.name,
-        method=getattr(plan, "method", method),
+        method=method,
         plan=plan,
         captures=list(final.captures),
         total_reward=final.reward,
@@ -179,23 +196,21 @@ def simulate_mission(
         complete=final.complete,
         failure=final.failure,
         final_time=context.get_time(),
-        planning_wall_s=planning_wall,
-        simulation_wall_s=wall,
+        planning_wall_s=walls[0],
+        simulation_wall_s=walls[1],
         solves=int(getattr(planner, "solves", 0)),
         store_hits=int(getattr(getattr(planner, "cache", None), "store_hits", 0)),
-        logs=logs,
-        recording=recording,
-        disturbance=sigma,
-        capture=capture,
         arm_captures=arm_captures,
         arm_aborts=arm_aborts,
         torque_limits=torque_limits,
+        **flight,
     )
 
 
-def _checked_arguments(scenario, method: str, capture: str, disturbance, record) -> float:
-    """The disturbance's sigma [N], once the arguments are checked (before the planning and the
-    flight, not after them: a `record` path that cannot be written too)."""
+def _checked_arguments(scenario, method: str, capture: str, disturbance, record):
+    """(the disturbance's sigma [N], the arm's GraspPlanner or None with pose captures), once the
+    arguments are checked: before the planning and the flight, not after them (a `record` path
+    that cannot be written too, and an arm that cannot grasp, which its GraspPlanner refuses)."""
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     validate_capture(capture)
@@ -203,7 +218,10 @@ def _checked_arguments(scenario, method: str, capture: str, disturbance, record)
     sigma = disturbance_sigma(scenario, disturbance)
     if record is not None:
         ensure_writable(record)
-    return sigma
+    grasp_planner = (
+        grasp_planner_for(scenario, make_vehicle(scenario)) if capture == "arm" else None
+    )
+    return sigma, grasp_planner
 
 
 def _plan_once(scenario, method: str, progress: bool, planner, plan):

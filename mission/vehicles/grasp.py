@@ -29,9 +29,10 @@ a grasp (docs/method.md, section 11):
 
 A grasp is first sought by Levenberg-Marquardt on the IK's own cost (`mission.vehicles.grasp_newton`,
 kept only where it meets every constraint of the IK program), else by IPOPT (never SNOPT). The
-seeds come from the arm's geometry, for any number of joints (`canonical_grasps`): at every capture
-the target lies d_cap along the body +x axis from the mount, so the grasps of that one point in the
-base frame, found once per planner, start every solve (the base has drifted and turned since).
+seeds come from the arm's geometry, for any number of joints (`mission.vehicles.grasp_seeds`): at
+every capture the target lies d_cap along the body +x axis from the mount, so the grasps of that
+one point in the base frame, found once per planner, start every solve (the base has drifted and
+turned since).
 """
 
 from __future__ import annotations
@@ -46,12 +47,11 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
-from mission.errors import ScenarioError
 from mission.vehicles.grasp_newton import NewtonGrasp
+from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_far_reach
 
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
-AXIS_TOL = math.radians(0.5)  # the planar arm's axis constraint (the cost takes it to ~0)
 POSITION_WEIGHT = 1e5  # [1/m^2] keeps the tool at the box centre against the axis cost's pull
 PREDICT_STEPS = 20  # RK4 steps of predict_base over a motion (5e-8 m, rad from 400 steps)
 # solve -> predict rounds of plan_reach; each shrinks the miss about a hundredfold (table1: 8.4 mm
@@ -61,11 +61,6 @@ REACH_ITERATIONS = 3
 # reach turns its base far converges more slowly (inspector4's turns it 18 deg in pitch; its
 # miss shrinks fourfold per round: 9.7 mm after three rounds, 0.55 mm after five)
 MAX_REACH_ITERATIONS = 10
-SEED_SAMPLES = 1000  # arm configurations sampled within the joint limits (the same every time)
-SEED_CANDIDATES = 6  # samples near the canonical point that an IK starts from ...
-SEED_SPREAD = 1.0  # [rad] ... each this far from the others in some joint (other elbow branches)
-MAX_SEEDS = 3  # distinct canonical grasps kept as seeds, the shortest reach from stowed first
-DISTINCT = 0.2  # [rad] grasps closer than this in every joint are one
 
 
 def grasp_planner_for(scenario, vehicle) -> GraspPlanner:
@@ -117,7 +112,8 @@ class GraspPlanner:
 
     def __init__(self, vehicle, arm_settings, *, capture_distance_tol: float = 0.0):
         """`capture_distance_tol` [m]: how much farther than d_cap a capture may leave the target
-        (`simulation.capture_distance_tol`); the arm must reach that far too (`check_far_reach`).
+        (`simulation.capture_distance_tol`); the arm must reach that far too
+        (`mission.vehicles.grasp_seeds.check_far_reach`).
 
         Raises:
             ScenarioError: naming capture.distance, when the arm reaches no grasp of the target
@@ -144,10 +140,10 @@ class GraspPlanner:
         # The tool's box about the target: inside it, within ik_position_tol of it (Euclidean).
         self.box = arm_settings.ik_position_tol / math.sqrt(vehicle.position_dims)
         self.axis_attainable = False  # canonical_grasps finds out
-        self.seeds, self.axis_attainable = self.canonical_grasps()
+        self.seeds, self.axis_attainable = canonical_grasps(self)
         axis_tol = AXIS_TOL if self.axis_attainable else None
         self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE, self.box, axis_tol)
-        self.check_far_reach(capture_distance_tol)
+        check_far_reach(self, capture_distance_tol)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -191,7 +187,7 @@ class GraspPlanner:
             solution = self._newton_from(positions, p_WT, u, seed)
             if solution is not None:
                 return solution
-            solution = self._solve_from(positions, p_WT, u, seed)
+            solution = self.solve_from(positions, p_WT, u, seed)
             if solution.success:
                 return solution
             if best is None or solution.tool_error < best.tool_error:
@@ -212,7 +208,7 @@ class GraspPlanner:
             base=positions[self.base_index],
         )
 
-    def _solve_from(self, positions, p_WT, u, seed, *, axis: bool = True) -> GraspSolution:
+    def solve_from(self, positions, p_WT, u, seed, *, axis: bool = True) -> GraspSolution:
         """One IK from `seed` (see `solve`); without `axis`, the tool point alone (no cost or
         constraint on the gripper axis: the fast first stage of `canonical_grasps`)."""
         context = self.ik_context  # the IK's own: it writes q while solving
@@ -257,68 +253,6 @@ class GraspPlanner:
             base=base,
         )
 
-    def canonical_grasps(self) -> tuple[list[np.ndarray], bool]:
-        """The grasps of the canonical capture point and whether the gripper axis can lie along
-        the line of sight there (then `solve` constrains it to AXIS_TOL).
-
-        The canonical point is p_BT = p_BM + d_cap x_B, where the capture pose puts every target.
-        With the base at the origin and the arm free, SEED_SAMPLES arm configurations are drawn
-        within the joint limits (a fixed seed; unlimited joints within +-pi); from SEED_CANDIDATES
-        of them whose tool point is near it, an IK puts the tool on the point (no axis term: fast);
-        from each distinct reach (SEED_SPREAD apart, at most MAX_SEEDS, nearest the stowed angles
-        first: the shortest reach) the full IK, with the axis cost, gives a grasp. When the best grasp aligns
-        the axis to AXIS_TOL, the aligned ones are kept and `solve` constrains the axis.
-
-        Raises:
-            ScenarioError: naming capture.distance, when the arm reaches no grasp of that point.
-        """
-        positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
-        p_WT = self.canonical_point(positions)
-        candidates = self._nearest_samples(positions, p_WT)
-        u = self.line_of_sight(positions, p_WT)
-        reaches = [self._solve_from(positions, p_WT, u, c, axis=False) for c in candidates]
-        reaches = [reach for reach in reaches if reach.success]
-        reaches = self._distinct(reaches, SEED_SPREAD)[:MAX_SEEDS]
-        grasps = [self._solve_from(positions, p_WT, u, reach.joints) for reach in reaches]
-        self.plant.SetPositions(self.context, positions)  # as prepare_context left it
-        grasps = [grasp for grasp in grasps if grasp.success]
-        if not grasps:
-            raise ScenarioError(
-                f"capture.distance: the arm of {self.vehicle.model.name} reaches no grasp of the "
-                f"point {self.vehicle.capture_distance} m in front of its mount (IK from "
-                f"{len(candidates)} sampled configurations)"
-            )
-        attainable = min(grasp.axis_angle for grasp in grasps) <= AXIS_TOL
-        if attainable:
-            grasps = [grasp for grasp in grasps if grasp.axis_angle <= AXIS_TOL]
-        return [grasp.joints for grasp in self._distinct(grasps, DISTINCT)], attainable
-
-    def check_far_reach(self, capture_distance_tol: float) -> None:
-        """Raises ScenarioError unless the arm grasps the canonical target moved
-        `capture_distance_tol` farther out along the line of sight: a capture accepts the base
-        that far off (simulation.capture_distance_tol), and an arm that reaches d_cap only at full
-        stretch would then miss every grasp and regrasp until the mission fails."""
-        if capture_distance_tol <= 0.0:
-            return
-        positions = self.plant.GetPositions(self.context).copy()  # base at the origin, stowed
-        p_WT = self.canonical_point(positions)
-        p_far = p_WT + capture_distance_tol * self.line_of_sight(positions, p_WT)
-        grasp = self.solve(positions, p_far)
-        self.plant.SetPositions(self.context, positions)  # as prepare_context left it
-        if not grasp.success:
-            distance = self.vehicle.capture_distance
-            miss = (
-                f"; the closest IK leaves the tool {grasp.tool_error * 1e3:.1f} mm from it"
-                if math.isfinite(grasp.tool_error)
-                else ""
-            )
-            raise ScenarioError(
-                f"capture.distance: the arm of {self.vehicle.model.name} grasps the point "
-                f"{distance:g} m in front of its mount but not {distance + capture_distance_tol:g} m "
-                f"(d_cap + simulation.capture_distance_tol, where a capture may leave it{miss}): "
-                f"shorten capture.distance or give the arm more reach"
-            )
-
     def canonical_point(self, positions) -> np.ndarray:
         """p_WM + d_cap x_W at `positions` (planar: at the tool's height there)."""
         self.plant.SetPositions(self.context, np.asarray(positions, float))
@@ -329,37 +263,6 @@ class GraspPlanner:
         if self.vehicle.position_dims == 2:  # the planar target at the stowed tool's height
             p_WT[2] = self.tool_pose(positions).translation()[2]
         return p_WT
-
-    def _distinct(self, solutions: list[GraspSolution], spread: float) -> list[GraspSolution]:
-        """`solutions` nearest the stowed angles first, without those within `spread` [rad] (in
-        every joint) of one kept before."""
-        stowed = np.asarray(self.vehicle.stowed_joints, float)
-        kept: list[GraspSolution] = []
-        for solution in sorted(solutions, key=lambda s: float(np.linalg.norm(s.joints - stowed))):
-            if all(np.abs(solution.joints - other.joints).max() > spread for other in kept):
-                kept.append(solution)
-        return kept
-
-    def _nearest_samples(self, positions, p_WT) -> list[np.ndarray]:
-        """SEED_CANDIDATES sampled arm configurations whose tool point is near p_WT: the nearest,
-        then the next nearest at least SEED_SPREAD from those chosen in some joint."""
-        lower = np.clip(self.plant.GetPositionLowerLimits()[self.arm_index], -math.pi, math.pi)
-        upper = np.clip(self.plant.GetPositionUpperLimits()[self.arm_index], -math.pi, math.pi)
-        samples = np.random.default_rng(0).uniform(lower, upper, (SEED_SAMPLES, len(lower)))
-        dims = self.vehicle.position_dims
-        sample_positions = positions.copy()
-        distances = np.empty(SEED_SAMPLES)
-        for k, arm in enumerate(samples):
-            sample_positions[self.arm_index] = arm
-            offset = p_WT - self.tool_pose(sample_positions).translation()
-            distances[k] = float(np.linalg.norm(offset[:dims]))
-        chosen: list[np.ndarray] = []
-        for k in np.argsort(distances, kind="stable"):
-            if all(np.abs(samples[k] - other).max() > SEED_SPREAD for other in chosen):
-                chosen.append(samples[k])
-            if len(chosen) == SEED_CANDIDATES:
-                break
-        return chosen
 
     # --- the free-floating base --------------------------------------------------------------
     def base_rates(self, plant_positions, arm_rates, base_momentum=None) -> np.ndarray:

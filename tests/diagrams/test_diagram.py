@@ -568,7 +568,13 @@ def test_spatial_mission_tracks_all_six_coordinates_with_the_arm_stowed(debris3d
     assert np.ptp(logs.state[:, 2]) > 0.5 and np.ptp(logs.state[:, 5]) > 0.5
 
 
+def one_task(debris3d):
+    """debris3d with its first test task alone (a diagram flies a plan of every task)."""
+    return debris3d.replace(tasks=[debris3d.task(SPATIAL_TASKS[0])])
+
+
 def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
+    debris3d = one_task(debris3d)
     planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
     diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner, capture="pose")
     simulator, context = simulate._make_simulator(debris3d, diagram, "pose")
@@ -586,6 +592,7 @@ def test_spatial_arm_stays_stowed_in_the_simulation(debris3d):
 
 
 def test_spatial_free_arm_is_held_stowed_while_the_thrusters_push(debris3d):
+    debris3d = one_task(debris3d)
     planner = FakePlanner(debris3d, SPATIAL_TASKS[:1])
     diagram = make_mission_diagram(debris3d, plan=planner.plan(), planner=planner)
     simulator, context = simulate._make_simulator(debris3d, diagram, "arm")

@@ -46,7 +46,7 @@ def test_levenberg_marquardt_finds_ipopts_grasps(setup):
         assert fast.status == "Levenberg-Marquardt" and fast.success
         assert fast.tool_error <= planner.settings.ik_position_tol
         u = planner.line_of_sight(positions, target)
-        slow = planner._solve_from(positions, target, u, planner.seeds[0])
+        slow = planner.solve_from(positions, target, u, planner.seeds[0])
         if not slow.success:  # IPOPT failed from this seed (inspector4, once): nothing to match
             continue
         compared += 1
