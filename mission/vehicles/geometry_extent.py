@@ -2,10 +2,9 @@
 
 The obstacles' keep-out zones and every leg's clearance hold the spacecraft only within
 `spacecraft.body_radius` of the base's origin, so all of its collision geometry (the hull, the
-solar panels, the stowed arm) must lie within it (`Vehicle.check_model`). The model is parsed
-once more with its collision geometry, on a plant of its own registered with a SceneGraph (the
-model inspection's plant has no geometry), and each shape's farthest point is found in the base
-frame with the arm at its stowed angles: exactly for spheres, boxes, capsules and meshes (their
+solar panels, the stowed arm) must lie within it (`Vehicle.check_model`). On the model
+inspection's own plant and SceneGraph (the model parsed once, `inspect_model`), each shape's
+farthest point is found in the base frame with the arm at its stowed angles: exactly for spheres, boxes, capsules and meshes (their
 convex hulls); for cylinders from the 64 corners of a polygon drawn about each rim (an
 over-estimate by at most 0.12 % of the radius, never an under-estimate), and for ellipsoids from
 their bounding box's corners (an over-estimate). A half space or a shape of no known extent is
@@ -18,11 +17,12 @@ import functools
 import math
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Convex, Cylinder, Mesh, SceneGraph, Sphere
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Mesh, Sphere
+from pydrake.multibody.tree import BodyIndex
 
 from mission.errors import ScenarioError
-from mission.vehicles.spacecraft_model import ModelSpec, add_spacecraft_model
+from mission.vehicles.model_inspection import inspect_model, stowed_context
+from mission.vehicles.spacecraft_model import ModelSpec
 
 RIM_POINTS = 64  # corners of the polygon drawn about a cylinder's rim (it holds the rim)
 
@@ -34,19 +34,12 @@ def geometry_extent(spec: ModelSpec, digest: str, stowed_arm, dims: int) -> tupl
     ((joint, angle [rad]) pairs); that geometry's name), or (0.0, "") for a model without
     collision geometry; cached per model, content (`digest`: the key only) and stowed angles."""
     del digest
-    plant = MultibodyPlant(time_step=0.0)
-    scene_graph = SceneGraph()
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    loaded = add_spacecraft_model(plant, spec, visual=False)  # no visual mesh is fetched
-    plant.Finalize()
-    context = plant.CreateDefaultContext()
-    for name, angle in stowed_arm:
-        plant.GetJointByName(name, loaded.instance).set_angle(context, angle)
-    base = plant.GetBodyByName(spec.base_body, loaded.instance).body_frame()
-    inspector = scene_graph.model_inspector()
+    plant, context = stowed_context(spec, stowed_arm)  # the inspection's plant, which has it
+    base = plant.GetBodyByName(spec.base_body).body_frame()
+    inspector = inspect_model(spec).scene_graph.model_inspector()
     farthest = (0.0, "")
-    for index in plant.GetBodyIndices(loaded.instance):
-        body = plant.get_body(index)
+    for index in range(plant.num_bodies()):  # (the world body holds none of the model's)
+        body = plant.get_body(BodyIndex(index))
         X_AB = plant.CalcRelativeTransform(context, base, body.body_frame())
         for geometry in plant.GetCollisionGeometriesForBody(body):
             X_AG = X_AB @ inspector.GetPoseInFrame(geometry)

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 
 from mission.errors import ScenarioError
@@ -46,6 +47,9 @@ class ModelInfo:
     # the finalized plant the checks ran on, for the vehicles' own checks (`Vehicle.check_model`)
     # to read without parsing the file again; read only, never finalized or modified
     plant: MultibodyPlant = field(compare=False, repr=False)
+    # its SceneGraph, which holds the model's collision geometry (no visual geometry: a visual
+    # mesh is fetched only for a scene), for `mission.vehicles.geometry_extent`
+    scene_graph: SceneGraph = field(compare=False, repr=False)
 
 
 def inspect_model(spec: ModelSpec) -> ModelInfo:
@@ -68,8 +72,9 @@ def model_digest(spec: ModelSpec) -> str:
 def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
     del digest  # part of the cache key only
     check_file_references(spec.model, dict(spec.packages))  # meshes: Drake reads them only later
-    plant = MultibodyPlant(time_step=0.0)
-    loaded = add_spacecraft_model(plant, spec)
+    plant, scene_graph = MultibodyPlant(time_step=0.0), SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    loaded = add_spacecraft_model(plant, spec, visual=False)
     tool = _frame(plant, loaded.instance, spec.tool_frame, "tool_frame", spec)
     mount = None
     if spec.mount_frame is not None:
@@ -91,6 +96,7 @@ def _inspect(spec: ModelSpec, digest: str) -> ModelInfo:
         joint_torques=_torques(plant, spec),
         mount_offset=None if mount is None else _mount_offset(plant, context, base, mount, spec),
         plant=plant,
+        scene_graph=scene_graph,
     )
 
 
