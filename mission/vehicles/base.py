@@ -83,22 +83,19 @@ class Vehicle(abc.ABC):
         mission.vehicles.geometry_extent), and the mass
         matrix of the spacecraft as flown, arm free, is positive definite (`_check_mass_matrix`)."""
         key = (self.model, model_digest(self.model), self.stowed_arm, self.position_dims)
-        reach, frame = stowed_extent(*key)
-        if reach > self.body_radius + EXTENT_TOL:
-            raise ScenarioError(
-                f"spacecraft.body_radius: {self.body_radius} m, but the stowed arm's frame "
-                f"'{frame}' of {self.model.name} lies {reach:.3f} m from the base's origin: the "
-                f"keep-out zones would not hold the stowed spacecraft (give body_radius >= "
-                f"{reach:.3f}, or stowed angles that fold the arm closer)"
-            )
-        reach, geometry = geometry_extent(*key)
-        if reach > self.body_radius + EXTENT_TOL:
-            raise ScenarioError(
-                f"spacecraft.body_radius: {self.body_radius} m, but the collision geometry "
-                f"'{geometry}' of {self.model.name} (arm stowed) reaches {reach:.3f} m from the "
-                f"base's origin: the keep-out zones would not hold the spacecraft (give "
-                f"body_radius >= {reach:.3f}, or a smaller shape)"
-            )
+        parts = (  # (its extent, what it is, where it lies, what would bring it in)
+            (stowed_extent, "the stowed arm's frame", "lies", "stowed angles that fold it closer"),
+            (geometry_extent, "the collision geometry", "(arm stowed) reaches", "a smaller shape"),
+        )
+        for extent, what, lies, remedy in parts:
+            reach, name = extent(*key)
+            if reach > self.body_radius + EXTENT_TOL:
+                raise ScenarioError(
+                    f"spacecraft.body_radius: {self.body_radius} m, but {what} '{name}' of "
+                    f"{self.model.name} {lies} {reach:.3f} m from the base's origin: the keep-out "
+                    f"zones would not hold the stowed spacecraft (give body_radius >= "
+                    f"{reach:.3f}, or {remedy})"
+                )
         self._check_mass_matrix()
 
     def _check_mass_matrix(self) -> None:
