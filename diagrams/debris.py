@@ -128,6 +128,7 @@ class DebrisPoses(LeafSystem):
         else:
             self._tool_body = None
         self._base_body = int(base_body.index())
+        self._num_bodies = plant.num_bodies()
 
         self.source_id = scene_graph.RegisterSource(source_name)
         self.frame_ids = []
@@ -153,6 +154,16 @@ class DebrisPoses(LeafSystem):
     def poses(self, body_poses, carrier) -> list[RigidTransform]:
         """X_WD of each debris for these body poses (by body index) and carrier codes."""
         carrier = np.asarray(carrier, float)
+        if carrier.shape != (len(self._X_W_task),):
+            raise ValueError(
+                f"DebrisPoses: carrier has shape {carrier.shape}, expected "
+                f"({len(self._X_W_task)},): one code per task"
+            )
+        if len(body_poses) != self._num_bodies:
+            raise ValueError(
+                f"DebrisPoses: {len(body_poses)} body poses, but the plant has "
+                f"{self._num_bodies} bodies (its body_poses output, by body index)"
+            )
         poses = []
         end = hold_slot_code(len(self._slots))  # one past the last hold slot's code
         for i, (code, X_W_task) in enumerate(zip(carrier, self._X_W_task)):

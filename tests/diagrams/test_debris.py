@@ -155,6 +155,10 @@ def test_held_without_a_tool_frame_is_an_error(setup):
     assert debris.poses(body_poses, [AT_TASK])[0].IsExactlyIdentity()
     with pytest.raises(ValueError, match="no tool frame"):
         debris.poses(body_poses, [IN_GRIPPER])
+    with pytest.raises(ValueError, match=r"2 body poses, but the plant has \d+ bodies"):
+        debris.poses(body_poses[:2], [AT_TASK])
+    with pytest.raises(ValueError, match=r"carrier has shape \(2,\), expected \(1,\)"):
+        debris.poses(body_poses, [AT_TASK, AT_TASK])
     with pytest.raises(ValueError, match="task_points"):
         DebrisPoses(
             setup.scene_graph,
