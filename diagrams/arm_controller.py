@@ -180,9 +180,19 @@ class ArmController(LeafSystem):
         generalized force (nv; zero when None)."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
+        na, nv = len(self.arm_indices), len(self._order)
+        sizes = [("state", state, 2 * nv), ("arm_reference", reference, 3 * na)]
+        if applied_force is not None:
+            applied_force = np.asarray(applied_force, float)
+            sizes.append(("applied_force", applied_force, nv))
+        for name, value, size in sizes:
+            if value.shape != (size,):
+                raise ValueError(
+                    f"ArmController: {name} has shape {value.shape}, expected ({size},)"
+                )
         if not np.isfinite(state).all():  # Drake would stop the process on it (SystemExit)
             raise ValueError(f"ArmController: the plant state is not finite: {state}")
-        na, nb = len(self.arm_indices), self._nb
+        nb = self._nb
         arm = state.take(self._arm_state)
         error = reference[: 2 * na] - arm  # [q_ref - q, v_ref - v]
         acceleration = reference[2 * na :] + self.kp * error[:na] + self.kd * error[na:]

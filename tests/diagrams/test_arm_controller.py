@@ -102,6 +102,19 @@ def test_a_state_that_is_not_finite_is_a_value_error_not_drakes_exit(vehicle):
         evaluate(controller, state, np.zeros(9))
 
 
+def test_inputs_of_the_wrong_size_are_named(vehicle):
+    plant = make_plant(vehicle)
+    controller = make_controller(plant)
+    state = np.zeros(plant.num_multibody_states())  # 18: 9 positions, 9 velocities
+    with pytest.raises(ValueError, match=r"state has shape \(9,\), expected \(18,\)"):
+        controller.control(state[:9], np.zeros(9))
+    with pytest.raises(ValueError, match=r"arm_reference has shape \(6,\), expected \(9,\)"):
+        controller.control(state, np.zeros(6))
+    with pytest.raises(ValueError, match=r"applied_force has shape \(6,\), expected \(9,\)"):
+        controller.control(state, np.zeros(9), np.zeros(6))
+    assert controller.control(state, np.zeros(9), np.zeros(9)).shape == (3,)
+
+
 def test_the_arm_accelerates_as_commanded_on_the_floating_base(vehicle):
     """The torque makes the plant's own arm acceleration a_ref + K_p e + K_d e' (unsaturated):
     the reduced inertia carries the base's recoil, the bias its Coriolis terms."""
