@@ -182,6 +182,12 @@ def _plan(args, scenario, executor, store) -> int:
             fail(f"{method}: {error}")
         plans[method] = plan
         stored = f" ({plan.store_hits} from the store)" if store is not None else ""
+        rechecked = planner.cache.store_rechecked
+        if rechecked:  # a store kept from before a stronger check: said, since it takes time
+            stored = (
+                f" ({plan.store_hits} from the store, {rechecked} of them stored before today's "
+                "check and checked again)"
+            )
         print(
             f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves{stored}, "
             f"{plan.wall_s:.1f} s",

@@ -13,6 +13,11 @@ as plain data. So a leg is a pure function of its start state, its target and th
 before its batch, which are the same in every process and for every executor: results stay
 bit-identical across worker counts. The leg store keys a leg by its warm start too (its content
 hash), so a store hit is exactly the leg this run would have solved.
+
+A stored leg is held to today's check: one whose figures come from an earlier revision of the
+check (`mission.legs.check.CHECK_REVISION`) is checked again when read, and its entry rewritten
+with the new figures; one that fails is reported in one warning and solved again. So a store kept
+across a stronger check serves only legs that pass it, without solving again those that do.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import hashlib
 
 import numpy as np
 
+from mission.legs.check import CHECK_REVISION
 from mission.legs.result import ARRAY_FIELDS, LegResult
 from mission.legs.solver import TransferSolver
 from mission.legs.store import problem_hash
@@ -47,6 +53,8 @@ class LegCache:
         solves: distinct legs this cache holds (the paper's "trajectory verifications"), whether
             solved now or read from the store.
         store_hits: how many of them were read from the store.
+        store_rechecked: how many of those were checked again (their check of an earlier
+            revision) and passed.
         failures: the legs that did not succeed, with their solver status.
         solve_wall_s: wall time of the legs solved now (the store's legs cost nothing) [s].
     """
@@ -62,6 +70,7 @@ class LegCache:
         self.failures: list[LegResult] = []
         self.solve_wall_s = 0.0
         self.store_hits = 0
+        self.store_rechecked = 0
         self.on_solve = None  # optional callback(leg) after each new leg (progress bars)
         self._problem = None  # leg-problem hash, for the executor's workers
         if store is not None:
@@ -148,11 +157,22 @@ class LegCache:
         return rounded.tolist(), self._target(target_id).tolist()
 
     def _from_store(self, start_state, target_id: int, warm) -> LegResult | None:
-        leg = self.store.load(*self._store_key(start_state, target_id), warm=leg_id(warm))
+        start_key, target = self._store_key(start_state, target_id)
+        warm_id = leg_id(warm)
+        leg = self.store.load(start_key, target, warm=warm_id)
         if leg is None:
             return None
         reward = self.solver.reward(leg.toa) if leg.success else 0.0  # this scenario's R, alpha
-        return dataclasses.replace(leg, reward=reward)
+        leg = dataclasses.replace(leg, reward=reward)
+        if leg.success and leg.check.get("revision", 1) < CHECK_REVISION:
+            check = self.solver.checker.check(leg.to_dict(), start_state, leg.target)
+            if not check.passed:
+                reason = f"fails today's check ({check.failures[0]})"
+                return self.store.reject(start_key, target, reason, warm=warm_id)
+            leg = dataclasses.replace(leg, check=check.to_dict())
+            self.store.save(start_key, target, leg, warm=warm_id)
+            self.store_rechecked += 1
+        return leg
 
     def _solve_new(self, jobs):
         """Yields (key, leg) for [(key, (start, target id), warm start), ...], on the executor if

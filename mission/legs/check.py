@@ -7,7 +7,10 @@ with nothing of the solver (no mission.legs.solver, .program, .transcriptions, .
 and not the vehicles' constraint residuals or rigid-body model):
 - dynamics: the plant's own time derivatives integrated by RK4 from the start state under the
   leg's inputs, first-order hold between its samples; the integrated body positions and
-  attitudes at the samples within `solver.check_position_tol` [m] and `check_attitude_tol` [rad];
+  attitudes at the samples within `solver.check_position_tol` [m] and `check_attitude_tol` [rad],
+  and the integrated velocities and rates within those tolerances per VELOCITY_TIME (what carries
+  the vehicle that far in a second: so the integrated arrival is at rest too, which no later
+  sample's position would show);
 - capture and cone on the planned samples (from the plant's kinematics: the mount at
   `mount_offset` along the body +x axis, the line of sight along it) and on the integrated path:
   its arrival within check_position_tol of d_cap, its final approach within phi_max plus the angle
@@ -39,6 +42,10 @@ FINE = 50  # points per sample interval on the planned path (clearance)
 TOL_CAPTURE = 1e-4  # [m] | ||r_ct|| - d_cap | at the planned arrival
 TOL_CONE_DEG = 1e-3  # [deg] beyond phi_max on the planned final approach
 TOL_REST = 1e-9  # [m/s, rad/s] planned arrival velocity
+VELOCITY_TIME = 1.0  # [s] velocity tolerances = the position and attitude tolerances per this
+# The check's revision, in its figures: a stored leg checked by an earlier revision is checked
+# again when read (mission.legs.cache), not trusted and not solved again. 2: velocities checked.
+CHECK_REVISION = 2
 DEFAULT_TOLERANCES = (1e-3, 1e-3)  # [m, rad] when a scenario block names none
 
 
@@ -59,6 +66,8 @@ class LegCheck:
 
     position_error: float  # [m] largest |integrated - planned| body position coordinate
     attitude_error: float  # [rad] largest |integrated - planned| attitude coordinate
+    velocity_error: float  # [m/s] largest |integrated - planned| velocity coordinate
+    rate_error: float  # [rad/s] largest |integrated - planned| attitude rate coordinate
     arrival_error: float  # [m] | ||r_ct|| - d_cap | at the integrated arrival
     arrival_cone_deg: float  # largest line-of-sight angle on the integrated final approach [deg]
     flown_clearance: float  # [m] smallest margin of the integrated path to a keep-out zone
@@ -72,11 +81,23 @@ class LegCheck:
         """Plain data for reports and the leg store (an infinite clearance as None)."""
         figures = {
             name: getattr(self, name)
-            for name in ("position_error", "attitude_error", "arrival_error", "arrival_cone_deg")
+            for name in (
+                "position_error",
+                "attitude_error",
+                "velocity_error",
+                "rate_error",
+                "arrival_error",
+                "arrival_cone_deg",
+            )
         }
         clearance = self.flown_clearance
         figures["flown_clearance"] = clearance if math.isfinite(clearance) else None
-        return {**figures, "passed": self.passed, "failures": list(self.failures)}
+        return {
+            **figures,
+            "passed": self.passed,
+            "failures": list(self.failures),
+            "revision": CHECK_REVISION,
+        }
 
 
 class TransferPlant:
@@ -181,6 +202,8 @@ class LegChecker:
         solver = scenario.get("solver", {})
         self.tol_position = solver.get("check_position_tol", DEFAULT_TOLERANCES[0])
         self.tol_attitude = solver.get("check_attitude_tol", DEFAULT_TOLERANCES[1])
+        self.tol_velocity = self.tol_position / VELOCITY_TIME  # [m/s]
+        self.tol_rate = self.tol_attitude / VELOCITY_TIME  # [rad/s]
         craft = scenario["spacecraft"]
         self.keep_out = [
             (np.asarray(o["center"], float), o["radius"] + craft["body_radius"] + craft["margin"])
@@ -217,31 +240,42 @@ class LegChecker:
     def local_defects(self, t, q, v, u) -> np.ndarray:
         """Per sample interval, how far the plant flown over that interval alone (from the planned
         state at its start) ends from the planned state at its end, in units of the tolerances:
-        where the transcription's error is made (mesh refinement's measure)."""
+        where the transcription's error is made (mesh refinement's measure): the larger of the
+        position and attitude errors, each over its tolerance. (A velocity error over an interval
+        is a position error there too; the measure predates the velocity check, and refined legs
+        stay the legs they were.)"""
         t, u = np.asarray(t, float), np.asarray(u, float)
         x = np.hstack([np.asarray(q, float), np.asarray(v, float)])
-        d, n = self.plant.dims, self.plant.n
         defects = np.empty(len(t) - 1)
         for k in range(len(t) - 1):
             end = integrate_foh(self.plant.derivatives, t[k : k + 2], x[k], u[k : k + 2])[0][-1]
-            error = np.abs(end[:n] - x[k + 1, :n])
-            defects[k] = max(
-                error[:d].max() / self.tol_position, error[d:].max(initial=0.0) / self.tol_attitude
-            )
+            defects[k] = (self._errors(end, x[k + 1])[:2] / self._tolerances[:2]).max()
         return defects
+
+    @property
+    def _tolerances(self) -> np.ndarray:
+        """[m, rad, m/s, rad/s]: of the position, attitude, velocity and rate coordinates."""
+        return np.array([self.tol_position, self.tol_attitude, self.tol_velocity, self.tol_rate])
+
+    def _errors(self, flown, planned) -> np.ndarray:
+        """|flown - planned| of [q, v] states (..., 2n) as (..., 4): the largest of the position,
+        attitude, velocity and rate coordinates (0 for a kind the vehicle has none of)."""
+        d, n = self.plant.dims, self.plant.n
+        error = np.abs(np.asarray(flown) - np.asarray(planned))
+        parts = [error[..., :d], error[..., d:n], error[..., n : n + d], error[..., n + d :]]
+        return np.stack([part.max(axis=-1, initial=0.0) for part in parts], axis=-1)
 
     # --- the requirements --------------------------------------------------------------------
     def _dynamics(self, samples, q, v, start, failures):
-        d, n = self.plant.dims, self.plant.n
         if np.abs(np.concatenate([q[0], v[0]]) - start).max() > 1e-9:
             failures.append("the first sample is not the start state")
-        position = float(np.abs(samples[:, :d] - q[:, :d]).max())
-        attitude = float(np.abs(samples[:, d:n] - q[:, d:]).max(initial=0.0))
-        if position > self.tol_position:
-            failures.append(f"integrated positions differ from the samples by {position:.2e} m")
-        if attitude > self.tol_attitude:
-            failures.append(f"integrated attitudes differ from the samples by {attitude:.2e} rad")
-        return position, attitude
+        errors = tuple(float(e) for e in self._errors(samples, np.hstack([q, v])).max(axis=0))
+        names = ("positions", "attitudes", "velocities", "attitude rates")
+        units = ("m", "rad", "m/s", "rad/s")
+        for error, tol, name, unit in zip(errors, self._tolerances, names, units):
+            if error > tol:
+                failures.append(f"integrated {name} differ from the samples by {error:.2e} {unit}")
+        return errors
 
     def _final_approach(self, t) -> np.ndarray:
         fraction = self.scenario["capture"]["final_approach_fraction"]

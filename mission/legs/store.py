@@ -24,7 +24,9 @@ is not UTF-8, not strict JSON (truncated, or holding NaN or Infinity) or larger 
 has another format version or a key that does not match its name, or whose leg has a missing
 field, a wrong type, a wrong shape, a non-finite number (`LegResult.from_dict`) or a first knot
 that is not the key's start state. A leg that would not read back is not stored: its own numbers
-not finite, or its first knot not its start (a failed solve's last iterate).
+not finite, or its first knot not its start (a failed solve's last iterate). A leg whose check
+figures come from an earlier revision of the check is checked again by its reader
+(mission.legs.cache) and rewritten, or reported (`reject`) and solved again if it fails.
 
 The default root is `$XDG_CACHE_HOME/spacecraft-missions/legs` (`~/.cache/...` without it).
 """
@@ -203,6 +205,11 @@ class LegStore:
             if reason != self._write_failure:
                 _warn(f"leg store: {error}; leg not stored (later failures alike not reported)")
             self._write_failure = reason
+
+    def reject(self, start_key: list[float], target: list[float], reason: str, *, warm="cold"):
+        """Reports a stored leg that its reader cannot use (e.g. it fails today's check) in one
+        warning line, as a corrupt entry is; returns None (the leg is then solved again)."""
+        return self._ignore(self.path(start_key, target, warm), reason)
 
     def _ignore(self, path: Path, reason: str) -> None:
         self.ignored.append(path)

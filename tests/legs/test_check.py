@@ -3,9 +3,9 @@
 The check shares no code with the solver's transcriptions or constraints: it integrates the
 vehicle's own MultibodyPlant under the leg's first-order-hold inputs. Here, for both vehicles:
 a solved leg passes it from its plain record; a leg with 5 % more thrust, a moved target or a
-shortened duration fails it; its RK4 is converged far below the tolerances; a leg on too coarse a
-mesh is refined until it passes, and with no refinement allowed it is reported failed with the
-check's finding, never returned as a success.
+shortened duration fails it, and so do velocities the plant does not fly; its RK4 is converged
+far below the tolerances; a leg on too coarse a mesh is refined until it passes, and with no
+refinement allowed it is reported failed with the check's finding, never returned as a success.
 """
 
 from __future__ import annotations
@@ -61,6 +61,24 @@ def test_the_check_fails_perturbed_legs(solved):
     elsewhere[0] += 0.01  # asked from 1 cm away: the leg is not that start's
     away = check_leg(plain, record, elsewhere, target, checker)
     assert "the first sample is not the start state" in away, away
+
+
+def test_velocities_the_plant_does_not_fly_fail_the_check(solved):
+    """A planned velocity (or rate) 2e-3 off the flown one fails the check though every position
+    and attitude holds: a leg's velocities are the plant's too, so its arrival is at rest."""
+    scenario, checker, leg, _ = solved
+    plain, record = scenario.to_dict(), leg.to_dict()
+    target = np.asarray(scenario.task(TASK[scenario.name]).position, float)
+    assert leg.check["velocity_error"] <= checker.tol_velocity == 1e-3  # m/s, 1e-3 m per 1 s
+    assert leg.check["rate_error"] <= checker.tol_rate == 1e-3
+    assert leg.check["revision"] == 2
+    for k, axis in ((len(leg.t) // 2, 0), (len(leg.t) // 2, -1)):
+        v = np.array(record["v"])
+        v[k, axis] += 2e-3
+        failures = check_leg(plain, dict(record, v=v.tolist()), leg.start_state, target, checker)
+        kind = "velocities" if axis == 0 else "attitude rates"
+        assert [f for f in failures if f.startswith(f"integrated {kind} differ")], failures
+        assert not [f for f in failures if "positions" in f or "attitudes " in f], failures
 
 
 def test_the_integration_is_converged(solved):

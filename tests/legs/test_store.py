@@ -147,6 +147,50 @@ def test_an_unusable_entry_gives_one_warning_and_is_solved_again(
     assert capsys.readouterr().err == ""
 
 
+def _stored_before_revision_2(path):
+    """Rewrites an entry as a store written before the check's revision 2 holds it: figures
+    without the velocity errors and without a revision."""
+    data = json.loads(path.read_text())
+    for name in ("velocity_error", "rate_error", "revision"):
+        del data["leg"]["check"][name]
+    path.write_text(json.dumps(data))
+
+
+def test_a_leg_stored_before_todays_check_is_checked_again_not_solved(scenario, tmp_path):
+    cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    start = cache.solver.start_state()
+    leg = cache.solve(start, 1)
+    (path,) = _entries(tmp_path)
+    _stored_before_revision_2(path)
+    again = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    again.solver.solve = None  # a solve would fail: the stored leg must serve
+    served = again.solve(start, 1)
+    assert again.store_hits == 1 and again.store_rechecked == 1
+    assert np.array_equal(served.q, leg.q) and served.check == leg.check
+    assert json.loads(path.read_text())["leg"]["check"]["revision"] == 2  # rewritten
+    third = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    assert third.solve(start, 1).toa == leg.toa and third.store_rechecked == 0
+
+
+def test_a_leg_stored_before_todays_check_that_fails_it_is_solved_again(scenario, tmp_path, capsys):
+    cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    start = cache.solver.start_state()
+    leg = cache.solve(start, 1)
+    (path,) = _entries(tmp_path)
+    data = json.loads(path.read_text())
+    data["leg"]["v"][len(leg.t) // 2][0] += 0.01  # the plant does not fly it; positions hold
+    path.write_text(json.dumps(data))
+    _stored_before_revision_2(path)
+    capsys.readouterr()
+    again = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    assert np.array_equal(again.solve(start, 1).v, leg.v)  # solved again
+    assert again.store_hits == 0 and again.store.ignored == [path]
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"mission: warning: leg store: {path}: fails today's check")
+    assert "integrated velocities differ" in line and line.endswith("; ignored"), line
+    assert json.loads(path.read_text())["leg"]["v"] == leg.v.tolist()  # rewritten
+
+
 def test_a_leg_with_non_finite_numbers_is_not_stored(scenario, tmp_path):
     store, cache = LegStore(tmp_path, scenario), LegCache(scenario)
     leg = cache.solve(cache.solver.start_state(), 1)
