@@ -34,10 +34,13 @@ browser-deps:
 test: $(STAMP) browser-deps
 	$(PYTHON) -m pytest -q
 
+# Each benchmark exits 1 when it misses a target: all three run, then the status says whether any did.
 bench: $(STAMP)
-	$(PYTHON) benchmarks/legs.py
-	if [ -f benchmarks/table1.py ]; then $(PYTHON) benchmarks/table1.py; fi
-	$(PYTHON) benchmarks/captures.py
+	status=0; \
+	$(PYTHON) benchmarks/legs.py || status=1; \
+	$(PYTHON) benchmarks/table1.py || status=1; \
+	$(PYTHON) benchmarks/captures.py || status=1; \
+	exit $$status
 
 # ruff is pinned in the test extra (pyproject.toml), so CI and every checkout lint alike.
 lint: $(STAMP)

@@ -1,8 +1,8 @@
 """Campaign benchmark (issue 15): the three methods on seeded random layouts, the targets' figures.
 
-    python benchmarks/campaign.py [--vehicle planar|spatial | --base B] [--tasks 10] [--count 20] [--seed 0]
-        [--planner-workers 2 | --dask local:2] [--speedup N] --out out/campaign.json [--plot P]
-        [--reference R] [--set planner.FIELD=VALUE ...]
+    python benchmarks/campaign.py [--vehicle planar|spatial | --base B] [--tasks 10] [--obstacles 3]
+        [--count 20] [--seed 0] [--planner-workers 2 | --dask local:2] [--speedup N]
+        --out out/campaign.json [--plot P] [--reference R] [--set planner.FIELD=VALUE ...]
 
 Runs (or resumes: layouts already in --out are not run again) the campaign without a leg store,
 cold, K = 2, and prints, over the layouts finished:
@@ -20,7 +20,9 @@ other two methods, cold, here. `--planner-workers 2` (the targets' setting) runs
 changes the planner block of every layout (e.g. `planner.batch_legs=2`); the campaign JSON
 records it, so a campaign is never resumed with other settings. `--base B` draws the layouts for
 the scenario B (a built-in name or a file: your own spacecraft and settings; `docs/method.md`,
-section 13.1), the targets being its vehicle's.
+section 13.1), the targets being its vehicle's. The targets assume `--planner-workers 2`: with
+fewer the wall ratios are printed, with a note. The exit status is 1 when a target is missed
+(benchmarks/arguments.py).
 """
 
 from __future__ import annotations
@@ -34,6 +36,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+from arguments import (
+    check_outputs,
+    dask_spec,
+    description,
+    exit_status,
+    non_negative_int,
+    path_argument,
+    positive_int,
+)
 
 from mission.cli.common import fail
 from mission.cli.interrupts import run_script
@@ -48,6 +59,7 @@ from mission.execution.campaign_summary import format_summary, plot_campaign
 from mission.execution.executor import make_executor
 from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
+from mission.planning.tensors import exhaustive_chain_count
 from mission.scenario.layout_base import load_layout_base
 from mission.scenario.types import Planner
 
@@ -63,8 +75,9 @@ def load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def check(label: str, ok: bool, detail: str) -> None:
+def check(label: str, ok: bool, detail: str) -> bool:
     print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
+    return ok
 
 
 def ratios(data: dict) -> dict:
@@ -109,39 +122,41 @@ def distributions(values: np.ndarray, unit: str = "", digits: int = 4) -> str:
     return f"min {low}, median {middle}, max {high}"
 
 
-def targets(data: dict, vehicle: str, speedups: list[float]) -> None:
-    r, goal = ratios(data), TARGETS[vehicle]
+def targets(data: dict, vehicle: str, speedups: list[float]) -> bool:
+    """Prints the targets, PASS or MISS; whether every one was met."""
+    r, goal, ok = ratios(data), TARGETS[vehicle], True
     print(f"\ntargets (issue 15, {vehicle}), over {len(data['layouts'])} layouts:")
     if r["reward"].size:
         below = [int(i) for i, x in zip(r["index"], r["reward"]) if x < goal["every"]]
-        check(
+        ok &= check(
             f"evolution >= {goal['every']} of the tensor's fine reward on every layout",
             r["reward"].min() >= goal["every"],
             f"{distributions(r['reward'])}; layouts below {goal['every']}: {below or 'none'}",
         )
         if goal["median"] is not None:
-            check(
+            ok &= check(
                 f"median >= {goal['median']:.2f}",
                 np.median(r["reward"]) >= goal["median"],
                 f"median {np.median(r['reward']):.4f}",
             )
-        check(
+        ok &= check(
             f"median solves <= {100 * goal['solves']:.0f} % of the tensor's",
             np.median(r["solves"]) <= goal["solves"],
             distributions(100 * r["solves"], " %", 1),
         )
     if r["wall"].size:
-        check(
+        ok &= check(
             f"evolution wall <= {WALL_RATIO:.0f}x the non-tensor method's (median)",
             np.median(r["wall"]) <= WALL_RATIO,
             distributions(r["wall"], "x", 2),
         )
     if speedups:
-        check(
+        ok &= check(
             f"evolution >= {SPEEDUP}x shorter on 2 workers than on 1",
             min(speedups) >= SPEEDUP,
             ", ".join(f"{x:.2f}x" for x in speedups),
         )
+    return ok
 
 
 def speedup(spec: CampaignSpec, count: int) -> list[float]:
@@ -163,12 +178,13 @@ def speedup(spec: CampaignSpec, count: int) -> list[float]:
     return measured
 
 
-def report(data: dict, vehicle: str, speedups: list[float]) -> None:
+def report(data: dict, vehicle: str, speedups: list[float]) -> bool:
+    """Prints the campaign's tables and targets; whether every target was met."""
     print(format_summary(data))
     print()
     per_layout_table(data)
     print(model_errors(data))
-    targets(data, vehicle, speedups)
+    return targets(data, vehicle, speedups)
 
 
 def model_errors(data: dict) -> str:
@@ -198,46 +214,101 @@ def model_errors(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--vehicle", choices=tuple(TARGETS), help="default planar, or the base's")
-    parser.add_argument("--base", metavar="NAME|PATH", help="draw the layouts for this scenario")
-    parser.add_argument("--tasks", type=int, default=10)
-    parser.add_argument("--obstacles", type=int, default=3)
-    parser.add_argument("--count", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--planner-workers", type=int, default=1)
-    parser.add_argument("--dask", help="run the layouts on Dask (e.g. local:2)")
-    parser.add_argument("--speedup", type=int, default=0, metavar="N")
-    parser.add_argument("--out", required=True, help="campaign JSON (resumed if present)")
-    parser.add_argument("--plot", help="box plots (PNG)")
-    parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
-    parser.add_argument("--set", nargs="*", default=[], metavar="planner.FIELD=VALUE")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    add_arguments(parser)
     args = parser.parse_args(argv)
-    try:  # a base that does not load, or a --vehicle that is not its, in one line
+    check_outputs({"--out": args.out}, {"--plot": args.plot})
+    base = None
+    if args.base is not None:
+        try:  # a base that does not load, in one line
+            base = load_layout_base(args.base)
+        except MissionError as error:
+            fail(f"--base: {error}")
+    overrides = planner_overrides(args.set, args.reference)
+    try:  # a --vehicle that is not the base's, in one line
         spec = CampaignSpec(
             tasks=args.tasks,
             obstacles=args.obstacles,
             count=args.count,
             seed=args.seed,
             vehicle=args.vehicle,
-            base=None if args.base is None else load_layout_base(args.base),
-            overrides=planner_overrides(args.set, args.reference),
+            base=base,
+            overrides=overrides,
         )
     except MissionError as error:
-        fail(f"--base: {error}")
+        fail(f"--vehicle: {error}" if args.vehicle and base is not None else str(error))
     try:  # the overrides validated up front, with the scenario's one-line errors
-        layout_scenario(spec, 0)
+        first = layout_scenario(spec, 0)
     except MissionError as error:
         fail(f"{'--set: ' if args.set else ''}{error}")
     print(f"campaign benchmark: {spec.header()}, {load()}", flush=True)
     tensors = read_reference(args.reference, spec) if args.reference else None
+    print(expected_solves(spec, first, tensors is None), flush=True)
     data = run(spec, args, tensors)
     speedups = speedup(spec, args.speedup) if args.speedup else []
     print(f"finished, {load()}")
-    report(data, spec.vehicle, speedups)
+    if args.dask is None and args.planner_workers < 2:
+        print("(the targets assume --planner-workers 2; these walls are of 1 worker each)")
+    ok = report(data, spec.vehicle, speedups)
     if args.plot:
         print(f"wrote {plot_campaign(data, args.plot)}")
-    return 0
+    return exit_status(ok)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--vehicle", choices=tuple(TARGETS), help="default planar, or the base's")
+    parser.add_argument("--base", metavar="NAME|PATH", help="draw the layouts for this scenario")
+    parser.add_argument("--tasks", type=positive_int, default=10, help="tasks per layout (10)")
+    parser.add_argument(
+        "--obstacles", type=non_negative_int, default=3, help="obstacles per layout (3)"
+    )
+    parser.add_argument("--count", type=positive_int, default=20, help="layouts (20)")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="layout i has seed SEED + i (0)"
+    )
+    parser.add_argument(
+        "--planner-workers",
+        type=positive_int,
+        default=1,
+        help="local processes of each planner, the layouts one after another (1; the targets: 2)",
+    )
+    parser.add_argument(
+        "--dask", type=dask_spec, help="run the layouts on Dask (local, local:N, tcp://HOST:PORT)"
+    )
+    parser.add_argument(
+        "--speedup",
+        type=non_negative_int,
+        default=0,
+        metavar="N",
+        help="re-plan the first N layouts' evolution on 1 and 2 workers (the speed-up)",
+    )
+    parser.add_argument(
+        "--out", required=True, type=path_argument, help="campaign JSON (resumed if present)"
+    )
+    parser.add_argument("--plot", type=path_argument, help="box plots (PNG, PDF, SVG, ...)")
+    parser.add_argument("--reference", help="campaign JSON with the tensor's plans (not re-run)")
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="planner.FIELD=VALUE",
+        help="change a planner field of every layout",
+    )
+
+
+def expected_solves(spec: CampaignSpec, scenario, with_tensor: bool) -> str:
+    """What the campaign will solve at most, before it starts (the layouts already in --out are
+    not solved again): per layout the tensor's entries and fine legs, and the evolution's
+    budget."""
+    tasks, planner = spec.tasks, scenario.planner
+    tensor = exhaustive_chain_count(tasks, planner.order) + tasks if with_tensor else 0
+    per_layout = tasks + tensor + planner.solve_budget(tasks)
+    return (
+        f"at most {per_layout} solves per layout (non-tensor {tasks}"
+        + (f", tensor {tensor}" if with_tensor else ", tensor from --reference")
+        + f", evolution {planner.solve_budget(tasks)}), {per_layout * spec.count} for "
+        f"{spec.count} layouts"
+    )
 
 
 def setting(pair: str) -> tuple[str, object]:

@@ -23,7 +23,7 @@ scenario and mode, the rewards, capture times, worst grasp and tracking errors a
 checks the rewards within 1 %; its walls come from another sitting, so their ratio is printed,
 not checked.
 
-    python benchmarks/captures.py [--scenario table1 debris3d] [--repeats 5] [--json out.json]
+    python benchmarks/captures.py [--scenario table1 debris3d] [--repeats 3] [--json out.json]
                                   [--compare before.json]
 """
 
@@ -39,6 +39,7 @@ import sys
 import time
 
 import numpy as np
+from arguments import check_outputs, description, exit_status, path_argument, positive_int
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
@@ -141,9 +142,9 @@ def tracking_errors(result) -> tuple[float, float]:
     return (float(errors.max()), float(errors.mean())) if errors.size else (math.nan, math.nan)
 
 
-def capture_table(result) -> None:
+def capture_table(result, scenario) -> None:
     arm = {record.task: record for record in result.arm_captures}
-    report = simulation_report(result, load_scenario(result.scenario))["captures"]
+    report = simulation_report(result, scenario)["captures"]
     print(
         f"  {'task':>4} {'arrival [s]':>11} {'reward':>8} {'reach [s]':>9} {'grasp [mm]':>10} "
         f"{'drift [mm]':>10} {'turn [deg]':>10} {'phase drift [mm]':>16} {'phase turn [deg]':>16} "
@@ -195,8 +196,7 @@ def summary(name: str, result, wall: float, walls: list[float], tasks: int) -> N
     )
 
 
-def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
-    scenario = load_scenario(name)
+def run_scenario(name: str, scenario, repeats: int) -> tuple[bool, dict]:
     print(f"\n== {name}: planning (evolution) ...", flush=True)
     planner = MissionPlanner(scenario, method="evolution", progress=True)  # a bar, or log lines
     plan = planner.plan()
@@ -224,7 +224,7 @@ def run_scenario(name: str, repeats: int) -> tuple[bool, dict]:
         print(f"arm mission failed: {arm.failure}")
     for abort in arm.arm_aborts:
         print(f"arm abort at {abort.time:.1f} s: {abort.reason}")
-    capture_table(arm)
+    capture_table(arm, scenario)
     ok = check_targets(name, scenario, tasks, pose, arm, wall, repeats)
     data = {
         "scenario": name,
@@ -308,14 +308,24 @@ def compare(entry: dict, before: dict) -> bool:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", nargs="+", default=["table1", "debris3d"])
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each mode (median wall)")
-    parser.add_argument("--json", metavar="PATH", help="also write both runs' reports here")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser.add_argument(
+        "--scenario",
+        nargs="+",
+        default=["table1", "debris3d"],
+        type=path_argument,
+        help="built-in names or YAML paths (all loaded before any is flown)",
+    )
+    parser.add_argument(
+        "--repeats", type=positive_int, default=3, help="runs of each mode (median wall)"
+    )
+    parser.add_argument(
+        "--json", metavar="PATH", type=path_argument, help="also write both runs' reports here"
+    )
     parser.add_argument("--compare", metavar="PATH", help="an earlier run's --json to compare")
     args = parser.parse_args(argv)
-    if args.repeats < 1:
-        parser.error(f"--repeats: must be >= 1, got {args.repeats}")
+    check_outputs({"--json": args.json})
+    scenarios = {name: load_scenario(name) for name in args.scenario}  # a bad name: at once
     earlier = {}
     if args.compare:
         try:
@@ -324,8 +334,8 @@ def main(argv=None) -> int:
         except (OSError, ValueError, KeyError, TypeError) as error:
             parser.error(f"--compare: {args.compare}: not a captures.py --json ({error})")
     all_ok, data = True, []
-    for name in args.scenario:
-        ok, entry = run_scenario(name, args.repeats)
+    for name, scenario in scenarios.items():
+        ok, entry = run_scenario(name, scenario, args.repeats)
         all_ok &= ok
         data.append(entry)
     for entry in data:
@@ -336,7 +346,7 @@ def main(argv=None) -> int:
 
         write_text_atomic(args.json, json.dumps(data, indent=2) + "\n")
     print("\nall targets met" if all_ok else "\nsome targets missed")
-    return 0
+    return exit_status(all_ok)
 
 
 if __name__ == "__main__":

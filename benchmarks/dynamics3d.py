@@ -16,6 +16,7 @@ import sys
 import time
 
 import numpy as np
+from arguments import description
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from mission.cli.common import positive_int
@@ -48,7 +49,7 @@ def plant_terms(plant, context, index, q, v):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=description(__doc__))
     parser.add_argument("--states", type=positive_int, default=200)
     args = parser.parse_args(argv)
     scenario = load_scenario("debris3d")
@@ -77,7 +78,8 @@ def main(argv=None) -> int:
     for name, value in worst.items():
         print(f"  {name:6s} {value:.2e}")
 
-    points = 49  # knots and midpoints of a 25-knot leg
+    points = 49  # knots and midpoints of a 25-knot leg (states of their own: any --states)
+    q, v, a = random_states(points, np.random.default_rng(1))
     started = time.perf_counter()
     for _ in range(20):
         model.inverse_dynamics_jacobians(q[:points], v[:points], a[:points])

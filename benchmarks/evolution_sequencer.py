@@ -20,9 +20,12 @@ import os
 import statistics
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
+from arguments import description, exit_status, non_negative_int, path_argument, positive_int
 
+from mission.cli.common import fail
 from mission.cli.interrupts import run_script
 from mission.legs.store import LegStore
 from mission.planning import local_search
@@ -47,15 +50,17 @@ def load() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tasks", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=5)
-    parser.add_argument("--obstacles", type=int, default=3)
-    parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--store", default="out/evolution_sequencer_store")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser.add_argument("--tasks", type=positive_int, default=30)
+    parser.add_argument("--seed", type=non_negative_int, default=5)
+    parser.add_argument("--obstacles", type=non_negative_int, default=3)
+    parser.add_argument("--repeats", type=positive_int, default=2)
+    parser.add_argument("--store", type=path_argument, default="out/evolution_sequencer_store")
     args = parser.parse_args(argv)
-    if args.repeats < 1:
-        parser.error(f"--repeats: must be >= 1, got {args.repeats}")
+    try:  # the timed runs read every leg from it: a store that cannot be written times nothing
+        Path(args.store).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--store {args.store}: cannot create the folder ({error.strerror or error})")
     scenario, _ = random_layout(tasks=args.tasks, obstacles=args.obstacles, seed=args.seed)
     print(f"{scenario.name}: the evolution into the store {args.store} ({load()})", flush=True)
     plan, wall, _ = plan_once(scenario, args.store, "incremental")
@@ -77,6 +82,9 @@ def main(argv=None) -> int:
             )
     plans = [(p.sequence, p.fine_reward, p.solves) for mode in MODES for p, _, _ in runs[mode]]
     same = all(p == plans[0] for p in plans)
+    cold = [p.solves - p.store_hits for mode in MODES for p, _, _ in runs[mode]]
+    if any(cold):  # the store did not serve them: the walls time the legs, not the sequencer
+        print(f"[MISS] every leg of the timed runs from the store: {max(cold)} solved in a run")
     median = {
         mode: (statistics.median(w for _, w, _ in r), statistics.median(c for _, _, c in r))
         for mode, r in runs.items()
@@ -91,7 +99,7 @@ def main(argv=None) -> int:
         f"{incremental_cpu:.1f} s ({full_cpu / incremental_cpu:.1f}x); same plan: {same}"
     )
     local_search.INCREMENTAL_WORK = MODES["incremental"]
-    return 0 if same else 1
+    return exit_status(same and not any(cold))
 
 
 if __name__ == "__main__":

@@ -38,43 +38,71 @@ import argparse
 import dataclasses
 import json
 import math
+import re
 import time
 from pathlib import Path
 
 import numpy as np
+from arguments import check_outputs, description, path_argument, positive_int
 from campaign import setting
 
 from mission.cli.common import fail
 from mission.cli.interrupts import run_script
+from mission.errors import MissionError
 from mission.execution.campaign import tensor_plans
 from mission.legs.store import LegStore
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.scenario.layouts import random_layout
 from mission.scenario.loading import load_scenario
+from mission.scenario.types import GeneticAlgorithm, Planner, Solver
 
 HELD_OUT_FROM = 1000  # seeds from here on are never used for tuning
+LAYOUT_OBSTACLES = 3  # every tuning layout's
 
 
 def seeds(text: str) -> list[int]:
-    """ "0-19" or "0,3,5-7" -> the seeds."""
+    """ "0-19" or "0,3,5-7" -> the seeds (one line naming --seeds for anything else)."""
     out = []
     for part in text.split(","):
-        low, _, high = part.partition("-")
-        out.extend(range(int(low), int(high or low) + 1))
+        match = re.fullmatch(r"(\d+)(?:-(\d+))?", part.strip())
+        if match is None:
+            fail(f"--seeds {text}: expected seeds and ranges such as 0-19 or 0,3,5-7, got {part!r}")
+        low, high = int(match[1]), int(match[2] or match[1])
+        if high < low:
+            fail(f"--seeds {text}: the range {part} is empty (its end is below its start)")
+        out.extend(range(low, high + 1))
     if any(seed >= HELD_OUT_FROM for seed in out):
         fail(f"--seeds: seeds >= {HELD_OUT_FROM} are held out, never tuned on")
     return out
 
 
+BLOCKS = {
+    "ga": GeneticAlgorithm,
+    "solver": Solver,
+}  # `--set BLOCK.FIELD=`; a bare FIELD is the planner's
+
+
 def overrides(pairs: list[str]) -> dict:
     """["optimism=1.5", "ga.population=50", "solver.warm_starts=false"] -> {"optimism": 1.5,
-    "ga": {"population": 50}, "solver": {"warm_starts": False}}."""
+    "ga": {"population": 50}, "solver": {"warm_starts": False}}; one line naming the pair for a
+    field that is none of these blocks'."""
     out: dict = {}
+    planner_fields = {f.name for f in dataclasses.fields(Planner)} - {"ga"}
     for pair in pairs:
         key, parsed = setting(pair)
-        if key.startswith(("ga.", "solver.")):
-            block, _, name = key.partition(".")
+        block, _, name = key.rpartition(".")
+        fields = (
+            planner_fields
+            if not block
+            else {f.name for f in dataclasses.fields(BLOCKS.get(block, Planner))}
+        )
+        if "=" not in pair or (block and block not in BLOCKS) or name not in fields:
+            fail(
+                f"--set {pair}: expected FIELD=VALUE (a planner field), ga.FIELD=VALUE or "
+                "solver.FIELD=VALUE"
+            )
+        if block:
             out.setdefault(block, {})[name] = parsed
         else:
             out[key] = parsed
@@ -92,11 +120,22 @@ def with_planner(scenario, changes: dict):
 
 
 def tuning_scenarios(args) -> list[tuple[str, object]]:
+    """(label, scenario) of every tuning layout and named scenario, with --set applied: all
+    drawn, loaded and checked before any is planned."""
     out = [
-        (f"seed {s}", random_layout(tasks=args.tasks, obstacles=3, seed=s, vehicle=args.vehicle)[0])
-        for s in seeds(args.seeds)
+        (
+            f"seed {s}",
+            random_layout(
+                tasks=args.tasks, obstacles=LAYOUT_OBSTACLES, seed=s, vehicle=args.vehicle
+            )[0],
+        )
+        for s in args.seed_list
     ]
-    return out + [(name, load_scenario(name)) for name in args.scenarios]
+    out += [(name, load_scenario(name)) for name in args.scenarios]
+    try:
+        return [(label, with_planner(scenario, args.changes)) for label, scenario in out]
+    except (MissionError, TypeError, ValueError) as error:
+        fail(f"--set: {' '.join(str(error).split())}")
 
 
 def reference(args, label: str, scenario, store) -> dict:
@@ -114,31 +153,69 @@ def reference(args, label: str, scenario, store) -> dict:
     return {"fine_reward": plan.fine_reward, "solves": plan.solves}
 
 
-def load_references(paths: list[str]) -> list[dict]:
-    """Tensor figures by label from campaign JSONs (layout seed) or this script's JSON."""
+def layouts_header(args) -> dict:
+    """What the random layouts of this run are: a reference must be of the same."""
+    return {"vehicle": args.vehicle, "tasks": args.tasks, "obstacles": LAYOUT_OBSTACLES}
+
+
+def _read(flag: str, path: str) -> dict:
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as error:
+        fail(f"{flag} {path}: cannot be read as JSON ({error})")
+    if not isinstance(data, dict):
+        fail(f"{flag} {path}: not a campaign or this script's --json")
+    return data
+
+
+def _same_layouts(flag: str, path: str, header: dict | None, args) -> None:
+    """Refuses a reference of other layouts (its vehicle, tasks or obstacles; a file without
+    the header, written before it existed, is taken as it is)."""
+    if header is not None and not isinstance(header, dict):
+        fail(f"{flag} {path}: not a campaign or this script's --json")
+    for key, value in layouts_header(args).items():
+        if header is not None and header.get(key, value) != value:
+            fail(f"{flag} {path}: {key} {header.get(key)!r}, these layouts have {value!r}")
+
+
+def load_references(paths: list[str], args) -> list[dict]:
+    """Tensor figures by label from campaign JSONs (layout seed) or this script's JSON, each
+    of the same layouts as this run's."""
     out = []
     for path in paths:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-        if "layouts" in data:  # a campaign
-            out.append({f"seed {seed}": plan for seed, plan in tensor_plans(data).items()})
-        else:
-            out.append({row["label"]: row["tensor"] for row in data["rows"]})
+        data = _read("--reference", path)
+        try:
+            if "layouts" in data and "campaign" in data:  # a campaign
+                _same_layouts("--reference", path, data["campaign"], args)
+                out.append({f"seed {seed}": plan for seed, plan in tensor_plans(data).items()})
+            else:
+                _same_layouts("--reference", path, data.get("layouts"), args)
+                out.append({row["label"]: row["tensor"] for row in data["rows"]})
+        except (KeyError, TypeError, ValueError) as error:
+            fail(
+                f"--reference {path}: not a campaign with the tensor method or this script's "
+                f"--json ({type(error).__name__}: {error})"
+            )
     return out
 
 
-def against(path: str | None) -> dict[str, float]:
+def against(path: str | None, args) -> dict[str, float]:
     """Fine rewards by label of an earlier run of this script (--json), or {}."""
     if not path:
         return {}
-    rows = json.loads(Path(path).read_text(encoding="utf-8"))["rows"]
-    return {row["label"]: row["fine_reward"] for row in rows}
+    data = _read("--against", path)
+    if "rows" not in data:
+        fail(f"--against {path}: not this script's --json (no rows)")
+    _same_layouts("--against", path, data.get("layouts"), args)
+    try:
+        return {row["label"]: row["fine_reward"] for row in data["rows"]}
+    except (KeyError, TypeError) as error:
+        fail(f"--against {path}: not this script's --json ({type(error).__name__}: {error})")
 
 
-def run(args) -> dict:
-    changes = overrides(args.set)
+def run(args, scenarios) -> dict:
     rows = []
-    for label, scenario in tuning_scenarios(args):
-        scenario = with_planner(scenario, changes)
+    for label, scenario in scenarios:
         store = LegStore(args.store, scenario)
         tensor = reference(args, label, scenario, store)
         started = time.perf_counter()
@@ -177,7 +254,7 @@ def run(args) -> dict:
             f"  stop {row['stop'] or '-':>6}  wall {wall:6.1f} s",
             flush=True,
         )
-    return {"overrides": changes, "rows": rows}
+    return {"overrides": args.changes, "layouts": layouts_header(args), "rows": rows}
 
 
 def best_so_far(history) -> list[list[float]]:
@@ -260,11 +337,13 @@ def summary(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=description(__doc__))
     parser.add_argument("--store", required=True, help="leg store folder (yours alone)")
     parser.add_argument("--seeds", default="0-19", help="random layout seeds (default 0-19)")
     parser.add_argument("--vehicle", choices=("planar", "spatial"), default="planar")
-    parser.add_argument("--tasks", type=int, default=10, help="tasks per layout (default 10)")
+    parser.add_argument(
+        "--tasks", type=positive_int, default=10, help="tasks per layout (default 10)"
+    )
     parser.add_argument(
         "--no-tensor", action="store_true", help="no tensor reference (see --against)"
     )
@@ -272,8 +351,8 @@ def main(argv=None) -> int:
     parser.add_argument("--scenarios", nargs="*", default=[], help="built-in scenarios too")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
     parser.add_argument("--reference", nargs="*", default=[], help="JSONs with the tensor's plans")
-    parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--json", help="write the rows here")
+    parser.add_argument("--workers", type=positive_int, default=1)
+    parser.add_argument("--json", type=path_argument, help="write the rows here")
     parser.add_argument(
         "--budgets",
         nargs="*",
@@ -282,9 +361,13 @@ def main(argv=None) -> int:
         help="also print what these solves_per_task would have given (run with a larger one)",
     )
     args = parser.parse_args(argv)
-    args.loaded = load_references(args.reference)
-    args.against = against(args.against)
-    data = run(args)
+    if args.no_tensor and args.budgets:
+        parser.error("--budgets compares with the tensor's rewards: leave out --no-tensor")
+    check_outputs({"--json": args.json})
+    args.seed_list, args.changes = seeds(args.seeds), overrides(args.set)
+    args.loaded = load_references(args.reference, args)
+    args.against = against(args.against, args)
+    data = run(args, tuning_scenarios(args))
     if args.json:  # first: the runs are the expensive part, the summary only reads them
         write_json_atomic(args.json, data)
     print(summary(data))

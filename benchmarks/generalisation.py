@@ -3,6 +3,7 @@
     python benchmarks/generalisation.py --out-dir out/generalisation [--planner-workers 2]
         [--planar-seed 7001 --planar-count 20 --planar-tasks 10]
         [--spatial-seed 7101 --spatial-count 8 --spatial-tasks 8] [--obstacles 3] [--speedup N]
+        [--planar-reference R] [--spatial-reference R] [--dask local:2]
 
 The defaults are the held-out layouts: planar seeds 7001-7020 with M = 10 and spatial seeds
 7101-7108 with M = 8, three obstacles each. They were fixed before the planner was tuned and must
@@ -11,7 +12,8 @@ Each part is a campaign (`mission.execution.campaign`, resumable: `<out-dir>/pla
 `<out-dir>/spatial.json`) of the non-tensor method, the exhaustive tensor and the evolution,
 K = 2, cold (no leg store). For each vehicle it prints the campaign's distributions, the per-layout
 evolution / tensor reward and solve ratios and walls, and the issue's targets
-(benchmarks/campaign.py); a count of 0 skips that vehicle.
+(benchmarks/campaign.py); a count of 0 skips that vehicle. The exit status is 1 when a target
+is missed (benchmarks/arguments.py).
 """
 
 from __future__ import annotations
@@ -20,8 +22,17 @@ import argparse
 import sys
 from pathlib import Path
 
+from arguments import (
+    dask_spec,
+    description,
+    exit_status,
+    non_negative_int,
+    path_argument,
+    positive_int,
+)
 from campaign import load, read_reference, report, run, speedup
 
+from mission.cli.common import fail
 from mission.cli.interrupts import run_script
 from mission.execution.campaign import CampaignSpec
 
@@ -29,19 +40,23 @@ HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, t
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=description(__doc__))
     for vehicle, (seed, count, tasks) in HELD_OUT.items():
-        parser.add_argument(f"--{vehicle}-seed", type=int, default=seed)
-        parser.add_argument(f"--{vehicle}-count", type=int, default=count)
-        parser.add_argument(f"--{vehicle}-tasks", type=int, default=tasks)
+        parser.add_argument(f"--{vehicle}-seed", type=non_negative_int, default=seed)
+        parser.add_argument(
+            f"--{vehicle}-count", type=non_negative_int, default=count, help="0 skips it"
+        )
+        parser.add_argument(f"--{vehicle}-tasks", type=positive_int, default=tasks)
         parser.add_argument(
             f"--{vehicle}-reference", help="campaign JSON with the tensor's plans (not re-run)"
         )
-    parser.add_argument("--obstacles", type=int, default=3)
-    parser.add_argument("--planner-workers", type=int, default=1)
-    parser.add_argument("--dask", help="run the layouts on Dask (e.g. local:2)")
-    parser.add_argument("--speedup", type=int, default=0, metavar="N")
-    parser.add_argument("--out-dir", required=True, help="campaign JSONs (resumed if present)")
+    parser.add_argument("--obstacles", type=non_negative_int, default=3)
+    parser.add_argument("--planner-workers", type=positive_int, default=1)
+    parser.add_argument("--dask", type=dask_spec, help="run the layouts on Dask (e.g. local:2)")
+    parser.add_argument("--speedup", type=non_negative_int, default=0, metavar="N")
+    parser.add_argument(
+        "--out-dir", required=True, type=path_argument, help="campaign JSONs (resumed if present)"
+    )
     args = parser.parse_args(argv)
     specs = {
         vehicle: CampaignSpec(
@@ -52,16 +67,21 @@ def main(argv=None) -> int:
             vehicle=vehicle,
         )
         for vehicle in HELD_OUT
+        if getattr(args, f"{vehicle}_count") >= 1  # 0 skips the vehicle
     }
+    if not specs:
+        parser.error("--planar-count and --spatial-count are both 0: nothing to run")
     references = {  # read before any campaign runs: a bad path is one line at once
         vehicle: read_reference(path, spec)
         for vehicle, spec in specs.items()
-        if spec.count >= 1 and (path := getattr(args, f"{vehicle}_reference"))
+        if (path := getattr(args, f"{vehicle}_reference"))
     }
-    Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    try:
+        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--out-dir {args.out_dir}: cannot create the folder ({error.strerror or error})")
+    ok = True
     for vehicle, spec in specs.items():
-        if spec.count < 1:
-            continue
         held_out = (spec.seed, spec.count, spec.tasks) == HELD_OUT[vehicle]
         print(
             f"\n=== {vehicle}: seeds {spec.seed}..{spec.seed + spec.count - 1}, M = "
@@ -73,8 +93,8 @@ def main(argv=None) -> int:
         data = run(spec, args, references.get(vehicle))
         speedups = speedup(spec, args.speedup) if args.speedup else []
         print(f"finished {vehicle}, {load()}")
-        report(data, vehicle, speedups)
-    return 0
+        ok &= report(data, vehicle, speedups)
+    return exit_status(ok)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ import sys
 import time
 
 import numpy as np
+from arguments import description, path_argument, positive_float, positive_int
 
 from mission.cli.interrupts import run_script
 from mission.scenario.loading import load_scenario
@@ -56,8 +57,7 @@ def solve_all(planner: GraspPlanner, positions, targets, *, fast: bool):
         planner._newton_from = original
 
 
-def run(name: str, count: int, spread: float) -> None:
-    scenario = load_scenario(name)
+def run(name: str, scenario, count: int, spread: float) -> None:
     vehicle = make_vehicle(scenario)
     planner = GraspPlanner(vehicle, scenario.arm)
     positions, targets = canonical_targets(planner, vehicle, count, spread)
@@ -77,13 +77,20 @@ def run(name: str, count: int, spread: float) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", nargs="+", default=["table1", "debris3d", "inspector4"])
-    parser.add_argument("--targets", type=int, default=40, help="targets per scenario")
-    parser.add_argument("--spread", type=float, default=0.03, help="their spread [m]")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser.add_argument(
+        "--scenario",
+        nargs="+",
+        type=path_argument,
+        default=["table1", "debris3d", "inspector4"],
+        help="built-in names or YAML paths of scenarios with an arm (all loaded first)",
+    )
+    parser.add_argument("--targets", type=positive_int, default=40, help="targets per scenario")
+    parser.add_argument("--spread", type=positive_float, default=0.03, help="their spread [m]")
     args = parser.parse_args(argv)
-    for name in args.scenario:
-        run(name, args.targets, args.spread)
+    scenarios = {name: load_scenario(name) for name in args.scenario}  # a bad name: at once
+    for name, scenario in scenarios.items():
+        run(name, scenario, args.targets, args.spread)
     return 0
 
 

@@ -28,18 +28,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import platform
 import sys
 import time
 
 import numpy as np
+from arguments import check_outputs, description, exit_status, non_negative_int, path_argument
 
 from mission.cli.interrupts import run_script
 from mission.legs.cache import LegCache
 from mission.legs.check import LegChecker
 from mission.legs.solver import TransferSolver
+from mission.reporting.files import write_json_atomic
 from mission.scenario.loading import load_scenario
 from mission.scenario.types import Solver
 from mission.scenario.validation import TRANSCRIPTIONS
@@ -63,6 +64,7 @@ BEYOND = 0.01  # a cost difference between transcriptions above this is listed a
 
 def main(argv=None) -> int:
     args = _parse(argv)
+    check_outputs({"--json": args.json})
     scenario = load_scenario(args.scenario)
     overrides = dict(args.solver)
     if args.warm_starts is not None:
@@ -85,21 +87,22 @@ def main(argv=None) -> int:
             "runs": runs,
             **({"comparison": compare(runs)} if args.compare else {}),
         }
-        with open(args.json, "w") as out:
-            json.dump(report, out, indent=1)
+        print(f"wrote {write_json_atomic(args.json, report)}")
     ok = all(r["summary"]["passed"] == r["summary"]["legs"] for r in runs.values())
-    return 0 if ok else 1
+    return exit_status(ok)
 
 
 def _parse(argv):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=description(__doc__))
     parser.add_argument("--scenario", default="table1", help="built-in name or YAML path")
-    parser.add_argument("--json", metavar="PATH", help="write per-leg results and the summary")
+    parser.add_argument(
+        "--json", metavar="PATH", type=path_argument, help="write per-leg results and the summary"
+    )
     parser.add_argument("--transcription", choices=TRANSCRIPTIONS, help="the scenario's if absent")
     parser.add_argument("--compare", action="store_true", help="both transcriptions side by side")
     parser.add_argument(
         "--tight",
-        type=int,
+        type=non_negative_int,
         default=20,
         metavar="N",
         help="legs re-solved at tight tolerance (every k-th leg; 0 = none)",

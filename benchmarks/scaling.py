@@ -22,8 +22,11 @@ planner on `--workers` local processes. Per M:
       evolution, reference).
 The fitted exponent p of solves ~ M^p and wall ~ M^p is a least-squares line in log-log over the
 sizes M >= 10 (all sizes if fewer than two); the plot shows the points and the fits. The load
-average is printed with every timing; the peak memory is the planning process's (the workers'
-apart).
+average is printed with every timing. The peak memory is the planning process's running peak
+(getrusage's ru_maxrss, the workers' apart): the sizes run in increasing order in one process, so
+each figure is the largest of its size and the smaller ones. Before each size the run prints what
+it will solve at most: the tensor's count (or that it is skipped) and the evolution's budget.
+The exit status is 1 when a target is missed (benchmarks/arguments.py).
 
 Targets (issue 15, planar, K = 2, --workers 2): evolution solves <= 5 M at every M from 10 to 50,
 fitted exponent <= 1.2; M = 30 in <= 5 min and M = 50 in <= 15 min wall, each ahead of the
@@ -40,6 +43,15 @@ import sys
 import time
 
 import numpy as np
+from arguments import (
+    check_outputs,
+    description,
+    exit_status,
+    non_negative_int,
+    path_argument,
+    positive_float,
+    positive_int,
+)
 
 from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
@@ -127,7 +139,9 @@ def run_size(vehicle: str, tasks: int, args) -> list[dict]:
     budget = args.budget if vehicle == "planar" else args.spatial_budget
     print(
         f"{vehicle} M = {tasks}: {scenario.name}; the exhaustive tensor (K = {order}) needs "
-        f"{expected} solves + at most {tasks} fine legs",
+        f"{expected} solves + at most {tasks} fine legs"
+        f"{'' if expected + tasks <= budget else f' (over --budget {budget}: skipped)'}; the "
+        f"evolution at most {scenario.planner.solve_budget(tasks)} (its budget)",
         flush=True,
     )
     rows, workers = [], args.workers
@@ -199,7 +213,8 @@ def find(rows, vehicle, tasks, method):
     return None
 
 
-def print_summary(data: dict) -> None:
+def print_summary(data: dict) -> bool:
+    """Prints the tables, the fits and the targets; whether every target was met."""
     rows = data["rows"]
     for vehicle in ("planar", "spatial"):
         sizes = sorted({r["tasks"] for r in rows if r["vehicle"] == vehicle})
@@ -219,7 +234,7 @@ def print_summary(data: dict) -> None:
                     f"fit {name:<20} over M = {fit['sizes']}: solves ~ M^{fit['solves']:.2f}, "
                     f"wall ~ M^{fit['wall_s']:.2f}"
                 )
-    print_targets(data)
+    return print_targets(data)
 
 
 def _summary_line(rows, vehicle, m) -> str:
@@ -240,25 +255,26 @@ def _summary_line(rows, vehicle, m) -> str:
     )
 
 
-def print_targets(data: dict) -> None:
-    rows = data["rows"]
+def print_targets(data: dict) -> bool:
+    """Prints the planar targets, PASS or MISS; whether every one was met."""
+    rows, ok = data["rows"], True
     evolution = [
         r
         for r in rows
         if (r["vehicle"], r["method"]) == ("planar", "evolution") and r["tasks"] >= 10
     ]
     if not evolution:
-        return
+        return ok
     print("\ntargets (issue 15, planar):")
     worst = max(evolution, key=lambda r: r["solves"] / r["tasks"])
-    check(
+    ok &= check(
         f"evolution solves <= {SOLVES_PER_TASK:.0f} M at every M >= 10",
         all(r["solves"] <= SOLVES_PER_TASK * r["tasks"] for r in evolution),
         f"largest {worst['solves'] / worst['tasks']:.2f} M (M = {worst['tasks']})",
     )
     fit = data["fits"].get("planar/evolution")
     if fit:
-        check(
+        ok &= check(
             f"fitted exponent of solves <= {EXPONENT}",
             fit["solves"] <= EXPONENT,
             f"M^{fit['solves']:.2f}",
@@ -268,20 +284,22 @@ def print_targets(data: dict) -> None:
         if evo is None:
             continue
         ahead = evo["fine_reward"] / nt["fine_reward"] - 1
-        check(
+        ok &= check(
             f"M = {m} plans in <= {limit / 60:.0f} min",
             evo["wall_s"] <= limit,
             f"{evo['wall_s']:.0f} s",
         )
-        check(
+        ok &= check(
             f"M = {m} ahead of the non-tensor plan by > {AHEAD:+.1%}",
             ahead > AHEAD,
             f"{ahead:+.2%}",
         )
+    return ok
 
 
-def check(label: str, ok: bool, detail: str) -> None:
+def check(label: str, ok: bool, detail: str) -> bool:
     print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
+    return ok
 
 
 def plot(data: dict, path) -> None:
@@ -334,20 +352,48 @@ def plot(data: dict, path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="*", default=[5, 10, 15, 20, 30, 40, 50])
-    parser.add_argument("--spatial-sizes", type=int, nargs="*", default=[5, 10, 15, 20])
-    parser.add_argument("--obstacles", type=int, default=3)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--budget", type=int, default=900, help="planar tensor solves (900)")
-    parser.add_argument("--spatial-budget", type=int, default=400, help="spatial (400)")
-    parser.add_argument("--no-reference", dest="reference", action="store_false")
-    parser.add_argument("--reference-iterations", type=int, default=100)
-    parser.add_argument("--reference-budget", type=float, default=20.0, help="solves per task")
-    parser.add_argument("--json", help="write the measurements here")
-    parser.add_argument("--plot", help="write the log-log figure here (PNG)")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser.add_argument(
+        "--sizes",
+        type=positive_int,
+        nargs="*",
+        default=[5, 10, 15, 20, 30, 40, 50],
+        help="planar task counts (none: no planar series)",
+    )
+    parser.add_argument(
+        "--spatial-sizes",
+        type=positive_int,
+        nargs="*",
+        default=[5, 10, 15, 20],
+        help="spatial task counts (none: no spatial series)",
+    )
+    parser.add_argument("--obstacles", type=non_negative_int, default=3)
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="every size's layout seed")
+    parser.add_argument("--workers", type=positive_int, default=2, help="processes per planner")
+    parser.add_argument(
+        "--budget", type=non_negative_int, default=900, help="planar tensor solves (900)"
+    )
+    parser.add_argument(
+        "--spatial-budget", type=non_negative_int, default=400, help="spatial (400)"
+    )
+    parser.add_argument(
+        "--no-reference",
+        dest="reference",
+        action="store_false",
+        help="no reference plan where the tensor is skipped",
+    )
+    parser.add_argument("--reference-iterations", type=positive_int, default=100)
+    parser.add_argument(
+        "--reference-budget", type=positive_float, default=20.0, help="solves per task"
+    )
+    parser.add_argument("--json", type=path_argument, help="write the measurements here")
+    parser.add_argument(
+        "--plot", type=path_argument, help="write the log-log figure here (PNG, PDF, ...)"
+    )
     args = parser.parse_args(argv)
+    if not args.sizes and not args.spatial_sizes:
+        parser.error("--sizes and --spatial-sizes are both empty: nothing to measure")
+    check_outputs({"--json": args.json}, {"--plot": args.plot})
     print(f"scaling benchmark, {args.workers} workers per planner, {load()}", flush=True)
     rows = []
     for vehicle, sizes in (("planar", args.sizes), ("spatial", args.spatial_sizes)):
@@ -364,13 +410,13 @@ def main(argv=None) -> int:
         "rows": rows,
         "fits": fits(rows),
     }
-    print_summary(data)
+    ok = print_summary(data)
     print(f"finished, {load()}")
     if args.json:
         print(f"wrote {write_json_atomic(args.json, data)}")
     if args.plot:
         plot(data, args.plot)
-    return 0
+    return exit_status(ok)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from arguments import description, exit_status
 
 from mission.cli.common import positive_int
 from mission.cli.interrupts import run_script
@@ -68,17 +69,19 @@ def load() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=description(__doc__))
     parser.add_argument("--sizes", type=positive_int, nargs="+", default=[10, 30, 50])
     parser.add_argument("--generations", type=positive_int, default=300)
     parser.add_argument("--instances", type=positive_int, default=100)
     args = parser.parse_args(argv)
     print(f"GA, population 100, up to {args.generations} generations, seed 0; CPU seconds")
+    same = True
     for tasks in args.sizes:
         dense = np.random.default_rng(tasks).uniform(10.0, 100.0, (tasks + 1,) * 3)
         for name, model in (("dense", dense), ("store", store_model(tasks, tasks))):
             before, t_before = timed(model, args.generations, incremental=False)
             after, t_after = timed(model, args.generations, incremental=True)
+            same &= before == after
             print(
                 f"M = {tasks:>2} {name:<5} full {t_before:8.2f} s  incremental {t_after:7.2f} s  "
                 f"ratio {t_before / t_after:5.1f}x  same result: {before == after}  "
@@ -91,7 +94,7 @@ def main(argv=None) -> int:
         W = np.random.default_rng([8, instance]).uniform(10.0, 100.0, (9,) * 3)
         found += abs(genetic_algorithm(W).reward - dynamic_programming(W).reward) <= 1e-9
     print(f"exact optimum found on {found} of {args.instances} seeded M = 8, K = 2 instances")
-    return 0
+    return exit_status(same)  # incremental scoring must choose what full scoring chooses
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The paper's comparison on table1 (docs/method.md, section 6): non-tensor, exhaustive tensor and
 tensor evolution with K = 2 in one run, the evolution's history, and issue 10's targets checked.
 
-    python benchmarks/table1.py [--scenario table1] [--workers 2] [--json out/bench_table1.json]
+    python benchmarks/table1.py [--scenario table1] [--order 2] [--workers 2]
+                                [--json out/bench_table1.json]
                                 [--plot out/bench_plan.png] [--skip-orders] [--skip-tensor]
                                 [--skip-workers]
     python benchmarks/table1.py --tensor-only     # the exhaustive tensor: serial, pool, Dask
@@ -20,24 +21,30 @@ K + 1), so the fraction checked is an upper bound of the true one.
 
 The exhaustive tensor is also run on 2 local worker processes and on a Dask LocalCluster of 2
 workers (issue 9: >= 1.7x faster than serial, the same plan and reward); their times include
-starting the workers. No leg store: every leg is solved.
+starting the workers. No leg store: every leg is solved. The exit status is 1 when a target is
+missed (benchmarks/arguments.py); the memory runs end with this script, however it ends.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import os
 import re
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from arguments import check_outputs, description, exit_status, path_argument, positive_int
+
 from mission.cli.interrupts import run_script
 from mission.planning.exact import dynamic_programming
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
-from mission.reporting.files import write_json_atomic
+from mission.reporting.files import convergence_path, write_json_atomic
 from mission.reporting.report import format_history, format_table, make_report
 from mission.scenario.loading import load_scenario
 
@@ -56,10 +63,12 @@ def check(label: str, ok: bool, detail: str) -> bool:
     return ok
 
 
-def compare_workers(scenario, serial, serial_wall: float) -> None:
-    """The exhaustive tensor on 2 local processes and on a Dask LocalCluster of 2 workers."""
+def compare_workers(scenario, serial, serial_wall: float) -> bool:
+    """The exhaustive tensor on 2 local processes and on a Dask LocalCluster of 2 workers;
+    whether both met the target."""
     from mission.execution.executor import DaskExecutor, PoolExecutor
 
+    ok = True
     print("\ntargets (issue 9): exhaustive tensor on 2 workers >= 1.7x faster than serial")
     for label, make in (
         ("pool, 2 processes", lambda: PoolExecutor(2)),
@@ -76,17 +85,21 @@ def compare_workers(scenario, serial, serial_wall: float) -> None:
             executor.close()
         wall = time.perf_counter() - started
         same = plan.sequence == serial.sequence and plan.fine_reward == serial.fine_reward
-        check(
+        ok &= check(
             f"tensor on {label}",
             serial_wall / wall >= 1.7 and same,
             f"serial {serial_wall:.1f} s, {label} {wall:.1f} s: {serial_wall / wall:.2f}x; "
             f"same plan and fine reward (bit for bit): {same} ({plan.fine_reward:.6f}, "
             f"{plan.solves} solves)",
         )
+    return ok
 
 
 def start_memory_run(scenario: str, order: int) -> tuple[subprocess.Popen, float]:
-    """Starts `mission plan --method evolution --order K` under /usr/bin/time -v."""
+    """Starts `mission plan --method evolution --order K` under /usr/bin/time -v, in a session
+    of its own (the terminal's Ctrl-C reaches this script, which ends the run: `memory_runs`)."""
+    if Path(scenario).is_file():  # the run's folder is the repository's, not the caller's
+        scenario = str(Path(scenario).resolve())
     command = [
         "/usr/bin/time",
         "-v",
@@ -108,8 +121,26 @@ def start_memory_run(scenario: str, order: int) -> tuple[subprocess.Popen, float
         stderr=subprocess.PIPE,
         text=True,
         cwd=Path(__file__).resolve().parent.parent,
+        start_new_session=True,
     )
     return process, time.perf_counter()
+
+
+@contextlib.contextmanager
+def memory_runs(scenario: str, orders):
+    """{order: (process, start time)} of the memory runs, each ended with its process group
+    (/usr/bin/time and the planner under it) when the block is left before it finished."""
+    runs = {}
+    try:
+        for order in orders:
+            runs[order] = start_memory_run(scenario, order)
+        yield runs
+    finally:
+        for process, _ in runs.values():
+            if process.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(process.pid, signal.SIGTERM)
+                process.wait()
 
 
 def peak_memory(process: subprocess.Popen, started: float) -> tuple[int | None, str]:
@@ -123,12 +154,14 @@ def peak_memory(process: subprocess.Popen, started: float) -> tuple[int | None, 
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="table1")
-    parser.add_argument("--order", type=int, default=2)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--json", help="write the full report here")
-    parser.add_argument("--plot", help="write the Fig. 5/6 figure here (and *_convergence)")
+    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser.add_argument("--scenario", default="table1", type=path_argument)
+    parser.add_argument("--order", type=positive_int, default=2)
+    parser.add_argument("--workers", type=positive_int, default=2)
+    parser.add_argument("--json", type=path_argument, help="write the full report here")
+    parser.add_argument(
+        "--plot", type=path_argument, help="write the Fig. 5/6 figure here (and *_convergence)"
+    )
     parser.add_argument("--skip-orders", action="store_true", help="skip the K = 8, 10 memory runs")
     parser.add_argument("--skip-tensor", action="store_true", help="skip the exhaustive tensor")
     parser.add_argument("--skip-workers", action="store_true", help="skip the 2-worker tensor runs")
@@ -138,6 +171,10 @@ def main() -> int:
         help="only the exhaustive tensor: serial, then on 2 workers",
     )
     args = parser.parse_args()
+    if args.tensor_only and (args.json or args.plot):
+        parser.error("--tensor-only writes no report or figure: leave out --json and --plot")
+    plot = args.plot and convergence_path(args.plot)
+    check_outputs({"--json": args.json}, {"--plot": args.plot, "--plot (convergence)": plot})
     scenario = load_scenario(args.scenario)
     scenario = scenario.replace(
         planner=dataclasses.replace(scenario.planner, order=args.order, workers=args.workers)
@@ -150,18 +187,17 @@ def main() -> int:
             f"tensor, serial: {time.perf_counter() - started:.1f} s, {serial.solves} solves, "
             f"fine reward {serial.fine_reward:.3f}"
         )
-        compare_workers(serial_scenario, serial, time.perf_counter() - started)
-        return 0
+        return exit_status(compare_workers(serial_scenario, serial, time.perf_counter() - started))
+    with memory_runs(args.scenario, () if args.skip_orders else (8, 10)) as runs:
+        return compare(args, scenario, runs)
 
-    memory_runs = (
-        {}
-        if args.skip_orders
-        else {order: start_memory_run(args.scenario, order) for order in (8, 10)}
-    )
+
+def compare(args, scenario, memory_runs) -> int:
+    """The three methods, the targets and the memory runs' peaks; the exit status."""
     methods = (
         ("nontensor", "evolution") if args.skip_tensor else ("nontensor", "tensor", "evolution")
     )
-    plans = {}
+    plans, ok = {}, True
     for method in methods:
         print(f"running {method} ...", file=sys.stderr, flush=True)
         plans[method] = MissionPlanner(scenario, method=method, progress=True).plan()
@@ -184,7 +220,7 @@ def main() -> int:
 
     if scenario.name == "table1":
         print("\ntargets (issue 10):")
-        check(
+        ok &= check(
             f"evolution fine reward >= {REWARD_TARGET}",
             evo.fine_reward >= REWARD_TARGET,
             f"{evo.fine_reward:.3f}",
@@ -193,25 +229,25 @@ def main() -> int:
     else:
         print(f"\ntargets ({scenario.name}):")
         if ten is not None:
-            check(
+            ok &= check(
                 f"evolution fine reward >= {100 * RELATIVE_REWARD_TARGET:.0f} % of tensor",
                 evo.fine_reward >= RELATIVE_REWARD_TARGET * ten.fine_reward,
                 f"{evo.fine_reward:.3f} / {ten.fine_reward:.3f} = "
                 f"{100 * evo.fine_reward / ten.fine_reward:.1f} %",
             )
         solves_target = OTHER_SOLVES_TARGET
-    check(
+    ok &= check(
         f"evolution solves <= {100 * solves_target:.0f} % of {of}",
         evo.solves <= solves_target * tensor_solves,
         f"{evo.solves} / {tensor_solves} = {100 * evo.solves / tensor_solves:.1f} %",
     )
-    check(
+    ok &= check(
         f"evolution wall <= {WALL_TARGET:g}x nontensor",
         evo.wall_s <= WALL_TARGET * non.wall_s,
         f"{evo.wall_s:.1f} s / {non.wall_s:.1f} s = {evo.wall_s / non.wall_s:.2f}x",
     )
     if ten is not None:
-        check(
+        ok &= check(
             "evolution >= tensor reward",
             evo.fine_reward >= ten.fine_reward - 1e-9,
             f"{evo.fine_reward:.3f} vs {ten.fine_reward:.3f}",
@@ -219,7 +255,7 @@ def main() -> int:
     for method in [m for m in ("nontensor", "tensor") if m in plans]:
         dp = dynamic_programming(plans[method].reward_tensor)  # the W the GA ordered on
         ga = plans[method].sequencer
-        check(
+        ok &= check(
             f"{method}: GA plan = DP optimum on its predictions",
             abs(ga.reward - dp.reward) <= 1e-9 * max(1.0, abs(dp.reward)),
             f"GA {ga.reward:.6f} ({' '.join(map(str, ga.sequence))}), "
@@ -228,7 +264,7 @@ def main() -> int:
     for order, (process, started) in memory_runs.items():
         print(f"waiting for evolution --order {order} ...", file=sys.stderr, flush=True)
         peak, summary = peak_memory(process, started)
-        check(
+        ok &= check(
             f"evolution --order {order} peak memory < 1 GB",
             peak is not None and peak < MEMORY_TARGET_KB,
             f"{'failed' if peak is None else f'{peak / 1024:.0f} MB'} ({summary.strip()})",
@@ -238,16 +274,15 @@ def main() -> int:
         if scenario.planner.workers > 1:  # the run above already spread the tensor
             print("(the serial-versus-2-workers tensor comparison: run with --tensor-only)")
         else:
-            compare_workers(scenario, ten, ten.wall_s)
+            ok &= compare_workers(scenario, ten, ten.wall_s)
     if args.json:
         print(f"wrote {write_json_atomic(args.json, make_report(scenario, plans))}")
     if args.plot:
-        from mission.reporting.files import convergence_path
         from mission.reporting.plots import plot_convergence, plot_planning
 
         print(f"wrote {plot_planning(scenario, plans, args.plot)}")
         print(f"wrote {plot_convergence(evo, convergence_path(args.plot), ten)}")
-    return 0
+    return exit_status(ok)
 
 
 if __name__ == "__main__":
