@@ -315,7 +315,12 @@ def setting(pair: str) -> tuple[str, object]:
     """ "KEY=VALUE" -> (KEY, VALUE), VALUE read as JSON where it looks like a number, a list, an
     object, true, false or null, else kept as text (the --set of this and the tuning benchmark)."""
     key, _, value = pair.partition("=")
-    return key, json.loads(value) if value and value[0] in "0123456789-[{tfn" else value
+    if not value or value[0] not in "0123456789-[{tfn":
+        return key, value
+    try:
+        return key, json.loads(value)
+    except ValueError:  # 5-3, nan, [1,: looks like JSON, is none
+        fail(f"--set {pair}: {value!r} is no number, list, object, true, false or null")
 
 
 def planner_overrides(pairs: list[str], reference: str | None) -> dict:

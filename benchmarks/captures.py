@@ -325,7 +325,7 @@ def main(argv=None) -> int:
     parser.add_argument("--compare", metavar="PATH", help="an earlier run's --json to compare")
     args = parser.parse_args(argv)
     check_outputs({"--json": args.json})
-    scenarios = {name: load_scenario(name) for name in args.scenario}  # a bad name: at once
+    scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
     earlier = {}
     if args.compare:
         try:
@@ -334,7 +334,7 @@ def main(argv=None) -> int:
         except (OSError, ValueError, KeyError, TypeError) as error:
             parser.error(f"--compare: {args.compare}: not a captures.py --json ({error})")
     all_ok, data = True, []
-    for name, scenario in scenarios.items():
+    for name, scenario in scenarios:
         ok, entry = run_scenario(name, scenario, args.repeats)
         all_ok &= ok
         data.append(entry)

@@ -173,6 +173,13 @@ def _same_layouts(flag: str, path: str, header: dict | None, args) -> None:
     the header, written before it existed, is taken as it is)."""
     if header is not None and not isinstance(header, dict):
         fail(f"{flag} {path}: not a campaign or this script's --json")
+    if header is not None and header.get("base") is not None:
+        fail(
+            f"{flag} {path}: drawn for the scenario {header['base']!r}, not the vehicle's defaults"
+        )
+    order = ((header or {}).get("overrides") or {}).get("planner", {}).get("order")
+    if order is not None:
+        fail(f"{flag} {path}: planned at planner.order {order}, not the default order")
     for key, value in layouts_header(args).items():
         if header is not None and header.get(key, value) != value:
             fail(f"{flag} {path}: {key} {header.get(key)!r}, these layouts have {value!r}")

@@ -88,8 +88,8 @@ def main(argv=None) -> int:
     parser.add_argument("--targets", type=positive_int, default=40, help="targets per scenario")
     parser.add_argument("--spread", type=positive_float, default=0.03, help="their spread [m]")
     args = parser.parse_args(argv)
-    scenarios = {name: load_scenario(name) for name in args.scenario}  # a bad name: at once
-    for name, scenario in scenarios.items():
+    scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
+    for name, scenario in scenarios:
         run(name, scenario, args.targets, args.spread)
     return 0
 

@@ -55,6 +55,8 @@ def _run(script: str, *args: str, cwd):
         ("evolution_tuning.py", ("--store", "s", "--seeds", "5-3"), "the range 5-3 is empty"),
         ("evolution_tuning.py", ("--store", "s", "--seeds", "5-"), "--seeds 5-: expected seeds"),
         ("evolution_tuning.py", ("--store", "s", "--set", "bogus=1"), "--set bogus=1: expected"),
+        ("evolution_tuning.py", ("--store", "s", "--set", "optimism=nan"), "--set optimism=nan:"),
+        ("campaign.py", ("--set", "planner.batch_legs=5-3", "--out", "c.json"), "batch_legs=5-3:"),
         ("evolution_tuning.py", ("--store", "s", "--no-tensor", "--budgets", "4"),
          "--budgets compares with the tensor's rewards"),
     ],
@@ -114,7 +116,7 @@ def test_a_missed_target_is_exit_status_1(tmp_path):
         "--workers", "1", cwd=tmp_path,
     )  # fmt: skip
     assert "[MISS] evolution solves" in result.stdout, result.stdout
-    assert result.returncode == 1, result.stderr
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
 
 
 def test_an_interrupted_table1_benchmark_ends_its_memory_runs(tmp_path):
@@ -124,24 +126,25 @@ def test_an_interrupted_table1_benchmark_ends_its_memory_runs(tmp_path):
         cwd=tmp_path, script=ROOT / "benchmarks" / "table1.py",
     )  # fmt: skip
     run.wait_for(lambda: "running evolution" in run.stderr, "the evolution's start")
-    assert len(_memory_runs()) >= 2  # /usr/bin/time and the planner, for K = 8 and K = 10
+    assert len(_memory_runs(tmp_path)) >= 2  # /usr/bin/time and the planner, K = 8 and 10
     run.interrupt(signal.SIGTERM, group=False)
     assert run.finish() == 143
     assert run.stderr.strip().splitlines()[-1] == "mission: interrupted"
     deadline = time.monotonic() + 10
-    while _memory_runs() and time.monotonic() < deadline:
+    while _memory_runs(tmp_path) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert _memory_runs() == []
+    assert _memory_runs(tmp_path) == []
 
 
-def _memory_runs() -> list[int]:
-    """The live `mission plan --order 8|10` processes that this test's benchmark started."""
+def _memory_runs(folder) -> list[int]:
+    """The live `mission plan --order 8|10` processes of the scenario in `folder` (its path is
+    in their command lines: this test's benchmark started them)."""
     found = []
     for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
         try:
             words = cmdline.read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"m10.yaml" in b" ".join(words) and b"--order" in words:
+        if str(folder).encode() in b" ".join(words) and b"--order" in words:
             found.append(int(cmdline.parent.name))
     return alive(found)

@@ -29,7 +29,7 @@ import numpy as np
 
 from mission.legs.check import CHECK_REVISION
 from mission.legs.result import ARRAY_FIELDS, LegResult
-from mission.legs.solver import TransferSolver
+from mission.legs.solver import CHECK_FAILED, TransferSolver
 from mission.legs.store import problem_hash
 from mission.legs.warm import nearest, warm_distances
 from mission.legs.worker import solve_leg
@@ -54,7 +54,7 @@ class LegCache:
             solved now or read from the store.
         store_hits: how many of them were read from the store.
         store_rechecked: how many of those were checked again (their check of an earlier
-            revision) and passed.
+            revision) and served: those that passed it, and failed legs that fail it still.
         failures: the legs that did not succeed, with their solver status.
         solve_wall_s: wall time of the legs solved now (the store's legs cost nothing) [s].
     """
@@ -164,14 +164,30 @@ class LegCache:
             return None
         reward = self.solver.reward(leg.toa) if leg.success else 0.0  # this scenario's R, alpha
         leg = dataclasses.replace(leg, reward=reward)
-        if leg.success and leg.check.get("revision", 1) < CHECK_REVISION:
-            check = self.solver.checker.check(leg.to_dict(), start_state, leg.target)
-            if not check.passed:
-                reason = f"fails today's check ({check.failures[0]})"
-                return self.store.reject(start_key, target, reason, warm=warm_id)
-            leg = dataclasses.replace(leg, check=check.to_dict())
-            self.store.save(start_key, target, leg, warm=warm_id)
-            self.store_rechecked += 1
+        if leg.check.get("revision", 1) < CHECK_REVISION and (
+            leg.success or leg.status.startswith(CHECK_FAILED)
+        ):
+            leg = self._checked_again(leg, start_key, target, warm_id)
+        return leg
+
+    def _checked_again(self, leg: LegResult, start_key, target, warm_id) -> LegResult | None:
+        """A stored leg whose check is of an earlier revision, held to today's: the leg a solve
+        now would give (a stronger check only adds failures, so a leg that passes it was
+        accepted at the same attempt and refinement), its entry rewritten; None (reported, solved
+        again) for a success that fails it. A leg that failed the check keeps failing it; its
+        status names today's first failure, as a solve now would."""
+        # From the leg's own first knot: the rewrite depends on the entry alone, not on a
+        # reader's start state within the key's rounding.
+        check = self.solver.checker.check(leg.to_dict(), leg.start_state, leg.target)
+        if leg.success and not check.passed:
+            reason = f"fails today's check ({check.failures[0]})"
+            return self.store.reject(start_key, target, reason, warm=warm_id)
+        changes = {"check": check.to_dict()}
+        if not leg.success and check.failures:
+            changes["status"] = f"{CHECK_FAILED}: {check.failures[0]}"
+        leg = dataclasses.replace(leg, **changes)
+        self.store.save(start_key, target, leg, warm=warm_id)
+        self.store_rechecked += 1
         return leg
 
     def _solve_new(self, jobs):

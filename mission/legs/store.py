@@ -41,6 +41,7 @@ from pathlib import Path
 
 from mission.errors import OutputError
 from mission.legs.result import LegResult
+from mission.number_kinds import is_integer
 from mission.reporting.files import atomic_path
 from mission.vehicles.models import PACKAGE_SCHEME, spacecraft_digest
 
@@ -269,6 +270,9 @@ def entry_leg(data: dict, start_key: list[float], target: list[float]) -> LegRes
         )
     if not leg.starts_at(start_key):
         raise UnusableEntry("corrupt entry (its first knot is not the key's start state)")
+    revision = leg.check.get("revision", 1)  # (absent: the check before revisions were written)
+    if not is_integer(revision) or revision < 1:
+        raise UnusableEntry(f"corrupt entry (check revision {revision!r:.40}, not an integer >= 1)")
     return leg
 
 

@@ -122,6 +122,14 @@ CORRUPTIONS = {  # name: (entry text -> bytes written, words of the warning)
     "t not increasing": (_text(lambda data: data["leg"]["t"].reverse()), "does not increase"),
     "toa off its knots": (_text(lambda data: data["leg"].update(toa=-5.0)), "last knot's time"),
     "moved start": (_text(lambda data: data["leg"]["q"][0].__setitem__(0, 5.0)), "start state"),
+    "check revision a string": (
+        _text(lambda data: data["leg"]["check"].update(revision="2")),
+        "check revision '2'",
+    ),
+    "check revision null": (
+        _text(lambda data: data["leg"]["check"].update(revision=None)),
+        "check revision None",
+    ),
 }
 
 
@@ -161,13 +169,14 @@ def test_a_leg_stored_before_todays_check_is_checked_again_not_solved(scenario, 
     start = cache.solver.start_state()
     leg = cache.solve(start, 1)
     (path,) = _entries(tmp_path)
+    today = path.read_text()
     _stored_before_revision_2(path)
     again = LegCache(scenario, store=LegStore(tmp_path, scenario))
     again.solver.solve = None  # a solve would fail: the stored leg must serve
     served = again.solve(start, 1)
     assert again.store_hits == 1 and again.store_rechecked == 1
     assert np.array_equal(served.q, leg.q) and served.check == leg.check
-    assert json.loads(path.read_text())["leg"]["check"]["revision"] == 2  # rewritten
+    assert path.read_text() == today  # rewritten as a solve now writes it, byte for byte
     third = LegCache(scenario, store=LegStore(tmp_path, scenario))
     assert third.solve(start, 1).toa == leg.toa and third.store_rechecked == 0
 
@@ -189,6 +198,27 @@ def test_a_leg_stored_before_todays_check_that_fails_it_is_solved_again(scenario
     assert line.startswith(f"mission: warning: leg store: {path}: fails today's check")
     assert "integrated velocities differ" in line and line.endswith("; ignored"), line
     assert json.loads(path.read_text())["leg"]["v"] == leg.v.tolist()  # rewritten
+
+
+def test_a_failed_leg_stored_before_todays_check_names_todays_first_failure(scenario, tmp_path):
+    """A leg the plant missed fails today's check too; served again, its status is the one a
+    solve now would give (today's first failure), not the earlier check's."""
+    cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    start = cache.solver.start_state()
+    leg = cache.solve(start, 1)
+    (path,) = _entries(tmp_path)
+    data = json.loads(path.read_text())
+    data["leg"]["v"][len(leg.t) // 2][0] += 0.01
+    data["leg"].update(success=False, status="Independent_check_failed: (an earlier check's)")
+    path.write_text(json.dumps(data))
+    _stored_before_revision_2(path)
+    again = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    again.solver.solve = None  # served from the store
+    served = again.solve(start, 1)
+    assert again.store_hits == 1 and again.store_rechecked == 1 and not served.success
+    assert served.status.startswith("Independent_check_failed: integrated velocities differ")
+    assert served.check["revision"] == 2 and not served.check["passed"]
+    assert json.loads(path.read_text())["leg"]["status"] == served.status  # rewritten
 
 
 def test_a_leg_with_non_finite_numbers_is_not_stored(scenario, tmp_path):
