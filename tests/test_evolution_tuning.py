@@ -58,7 +58,7 @@ def test_a_run_with_tensors_gives_each_scenario_against_its_tensor(tuning):
 def test_the_json_is_written_before_the_summary(tuning, tmp_path, monkeypatch):
     """The runs are the expensive part: a summary that fails must not lose them."""
     data = {"overrides": {}, "rows": [_row("seed 0", 288.559, 31, 289.735, 827)]}
-    monkeypatch.setattr(tuning, "run", lambda args: data)
+    monkeypatch.setattr(tuning, "run", lambda args, scenarios: data)
 
     def failing_summary(data):
         raise RuntimeError("summary")
@@ -66,5 +66,5 @@ def test_the_json_is_written_before_the_summary(tuning, tmp_path, monkeypatch):
     monkeypatch.setattr(tuning, "summary", failing_summary)
     out = tmp_path / "tuning.json"
     with pytest.raises(RuntimeError, match="summary"):
-        tuning.main(["--store", str(tmp_path / "store"), "--json", str(out)])
+        tuning.main(["--store", str(tmp_path / "store"), "--seeds", "0", "--json", str(out)])
     assert json.loads(out.read_text(encoding="utf-8")) == data
