@@ -27,7 +27,7 @@ import hashlib
 
 import numpy as np
 
-from mission.legs.check import CHECK_REVISION
+from mission.legs.check import CHECK_REVISION, check_revision
 from mission.legs.result import ARRAY_FIELDS, LegResult
 from mission.legs.solver import CHECK_FAILED, TransferSolver
 from mission.legs.store import problem_hash
@@ -164,7 +164,7 @@ class LegCache:
             return None
         reward = self.solver.reward(leg.toa) if leg.success else 0.0  # this scenario's R, alpha
         leg = dataclasses.replace(leg, reward=reward)
-        if leg.check.get("revision", 1) < CHECK_REVISION and (
+        if check_revision(leg.check) < CHECK_REVISION and (
             leg.success or leg.status.startswith(CHECK_FAILED)
         ):
             leg = self._checked_again(leg, start_key, target, warm_id)

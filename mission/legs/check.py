@@ -46,6 +46,14 @@ VELOCITY_TIME = 1.0  # [s] velocity tolerances = the position and attitude toler
 # The check's revision, in its figures: a stored leg checked by an earlier revision is checked
 # again when read (mission.legs.cache), not trusted and not solved again. 2: velocities checked.
 CHECK_REVISION = 2
+
+
+def check_revision(check: dict):
+    """The revision of a leg's check figures (`LegCheck.to_dict`; 1 for figures written before
+    revisions were, or for none)."""
+    return check.get("revision", 1)
+
+
 DEFAULT_TOLERANCES = (1e-3, 1e-3)  # [m, rad] when a scenario block names none
 
 
@@ -204,6 +212,10 @@ class LegChecker:
         self.tol_attitude = solver.get("check_attitude_tol", DEFAULT_TOLERANCES[1])
         self.tol_velocity = self.tol_position / VELOCITY_TIME  # [m/s]
         self.tol_rate = self.tol_attitude / VELOCITY_TIME  # [rad/s]
+        # [m, rad, m/s, rad/s]: of the position, attitude, velocity and rate coordinates
+        self._tolerances = np.array(
+            [self.tol_position, self.tol_attitude, self.tol_velocity, self.tol_rate]
+        )
         craft = scenario["spacecraft"]
         self.keep_out = [
             (np.asarray(o["center"], float), o["radius"] + craft["body_radius"] + craft["margin"])
@@ -251,11 +263,6 @@ class LegChecker:
             end = integrate_foh(self.plant.derivatives, t[k : k + 2], x[k], u[k : k + 2])[0][-1]
             defects[k] = (self._errors(end, x[k + 1])[:2] / self._tolerances[:2]).max()
         return defects
-
-    @property
-    def _tolerances(self) -> np.ndarray:
-        """[m, rad, m/s, rad/s]: of the position, attitude, velocity and rate coordinates."""
-        return np.array([self.tol_position, self.tol_attitude, self.tol_velocity, self.tol_rate])
 
     def _errors(self, flown, planned) -> np.ndarray:
         """|flown - planned| of [q, v] states (..., 2n) as (..., 4): the largest of the position,

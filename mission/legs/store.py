@@ -40,6 +40,7 @@ import sys
 from pathlib import Path
 
 from mission.errors import OutputError
+from mission.legs.check import check_revision
 from mission.legs.result import LegResult
 from mission.number_kinds import is_integer
 from mission.reporting.files import atomic_path
@@ -270,7 +271,7 @@ def entry_leg(data: dict, start_key: list[float], target: list[float]) -> LegRes
         )
     if not leg.starts_at(start_key):
         raise UnusableEntry("corrupt entry (its first knot is not the key's start state)")
-    revision = leg.check.get("revision", 1)  # (absent: the check before revisions were written)
+    revision = check_revision(leg.check)
     if not is_integer(revision) or revision < 1:
         raise UnusableEntry(f"corrupt entry (check revision {revision!r:.40}, not an integer >= 1)")
     return leg
