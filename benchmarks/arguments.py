@@ -11,11 +11,11 @@ from __future__ import annotations
 import argparse
 import math
 
-from mission.cli.common import check_figure_name, path_argument, positive_int
+from mission.cli.common import check_outputs, integer_at_least, path_argument, positive_int
 from mission.execution.executor import parse_dask
-from mission.reporting.files import ensure_distinct, ensure_writable
 
 __all__ = [
+    "check",
     "check_outputs",
     "dask_spec",
     "description",
@@ -35,13 +35,7 @@ def description(doc: str) -> str:
 
 def non_negative_int(text: str) -> int:
     """An argparse type: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+    return integer_at_least(text, 0)
 
 
 def positive_float(text: str) -> float:
@@ -64,25 +58,10 @@ def dask_spec(text: str) -> str:
     return text
 
 
-def check_outputs(
-    files: dict[str, str | None], figures: dict[str, str | None] | None = None
-) -> None:
-    """Before anything runs: every output `{flag: path}` (None: not asked for) can be written
-    (its folder is created), every figure's suffix names a format matplotlib writes, and no two
-    outputs are one file. A run of minutes then never ends on a path it cannot write.
-
-    Raises:
-        OutputError, CliError: one line naming the flag or the path.
-    """
-    figures = dict(figures or {})
-    for flag, path in figures.items():
-        if path is not None:
-            check_figure_name(path, flag)
-    outputs = {**files, **figures}
-    for path in outputs.values():
-        if path is not None:
-            ensure_writable(path)
-    ensure_distinct(outputs)
+def check(label: str, ok: bool, detail: str) -> bool:
+    """Prints a target's line, `[PASS]` or `[MISS]`; returns `ok` (for `ok &= check(...)`)."""
+    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
+    return ok
 
 
 def exit_status(ok: bool) -> int:

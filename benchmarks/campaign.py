@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 from arguments import (
+    check,
     check_outputs,
     dask_spec,
     description,
@@ -73,11 +74,6 @@ SPEEDUP = 1.6  # evolution at least 1.6x shorter on 2 workers than on 1
 
 def load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
-
-
-def check(label: str, ok: bool, detail: str) -> bool:
-    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
-    return ok
 
 
 def ratios(data: dict) -> dict:
@@ -217,7 +213,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=description(__doc__))
     add_arguments(parser)
     args = parser.parse_args(argv)
-    check_outputs({"--out": args.out}, {"--plot": args.plot})
+    check_outputs({"--out": args.out, "--plot": args.plot}, figures=["--plot"])
     base = None
     if args.base is not None:
         try:  # a base that does not load, in one line
@@ -369,14 +365,28 @@ def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
         tensors, header = tensor_plans(ref), ref["campaign"]
     except (OSError, ValueError, KeyError, TypeError) as error:
         fail(f"--reference {path}: not a campaign with the tensor method ({error})")
-    mine = spec.header()
-    for key in ("vehicle", "tasks", "obstacles", "base"):  # no base on either: both None
-        if header.get(key) != mine.get(key):
-            fail(f"--reference {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}")
+    check_same_layouts("--reference", path, header, spec.header())
     missing = [spec.seed + i for i in range(spec.count) if spec.seed + i not in tensors]
     if missing:
         fail(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
     return tensors
+
+
+LAYOUT_KEYS = ("vehicle", "tasks", "obstacles", "base")  # what a campaign's layouts are drawn from
+
+
+def check_same_layouts(flag: str, path: str, header, mine: dict) -> None:
+    """Exits with one line when the header read from `path` (a campaign's, or the tuning
+    harness's) is of other layouts than `mine` (the LAYOUT_KEYS; no base on either: both None),
+    or was planned at another order than the default (its tensor is then of another order)."""
+    if not isinstance(header, dict):
+        fail(f"{flag} {path}: its header is not a campaign's")
+    for key in LAYOUT_KEYS:
+        if header.get(key) != mine.get(key):
+            fail(f"{flag} {path}: {key} {header.get(key)!r}, not {mine.get(key)!r}")
+    order = ((header.get("overrides") or {}).get("planner") or {}).get("order")
+    if order is not None:
+        fail(f"{flag} {path}: planned at planner.order {order}, not the default order")
 
 
 def with_reference(data: dict, tensors: dict[int, dict]) -> dict:

@@ -39,7 +39,7 @@ import sys
 import time
 
 import numpy as np
-from arguments import check_outputs, description, exit_status, path_argument, positive_int
+from arguments import check, check_outputs, description, exit_status, path_argument, positive_int
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
@@ -57,11 +57,6 @@ REWARD_TOLERANCE = 0.05  # arm against pose captures
 COMPARE_TOLERANCE = 0.01  # the same mode against an earlier run
 WALL_RATIO_TARGET = 2.0
 MODES = ("pose", "arm")
-
-
-def check(ok: bool, label: str, detail: str) -> bool:
-    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
-    return ok
 
 
 def load_average() -> str:
@@ -248,24 +243,24 @@ def check_targets(name, scenario, tasks, pose, arm, wall, repeats) -> bool:
     loss = 1.0 - arm.total_reward / pose.total_reward
     print("targets:")
     ok = check(
-        arm.complete and len(grasps) == tasks and all(g <= limit for g in grasps),
         f"{tasks}/{tasks} grasps within {limit} m",
+        arm.complete and len(grasps) == tasks and all(g <= limit for g in grasps),
         f"{sum(g <= limit for g in grasps)}/{tasks}, worst {1e3 * max(grasps, default=math.nan):.2f} mm",
     )
     ok &= check(
-        bool(torque.size) and bool(np.all(torque <= limits * (1 + 1e-9))),
         "joint torques within bounds",
+        bool(torque.size) and bool(np.all(torque <= limits * (1 + 1e-9))),
         f"max |tau| {np.array2string(torque, precision=4)} N m, bounds {limits.tolist()}",
     )
     ok &= check(
-        loss <= REWARD_TOLERANCE,
         "reward within 5 % of pose captures",
+        loss <= REWARD_TOLERANCE,
         f"{arm.total_reward:.3f} vs {pose.total_reward:.3f} ({100 * (1 - loss):.2f} %)",
     )
     detail = f"{ratio:.2f}x ({wall['arm']:.2f} s vs {wall['pose']:.2f} s, medians of {repeats})"
     if name == "table1":
         ok &= check(
-            ratio <= WALL_RATIO_TARGET, f"simulation wall <= {WALL_RATIO_TARGET:g}x pose", detail
+            f"simulation wall <= {WALL_RATIO_TARGET:g}x pose", ratio <= WALL_RATIO_TARGET, detail
         )
     else:
         print(f"  [info] simulation wall ratio {detail}")
@@ -300,8 +295,8 @@ def compare(entry: dict, before: dict) -> bool:
             "another sitting: indicative only)"
         )
         ok &= check(
-            abs(reward / earlier - 1.0) <= COMPARE_TOLERANCE,
             f"{capture} reward within 1 % of the earlier run",
+            abs(reward / earlier - 1.0) <= COMPARE_TOLERANCE,
             f"{reward:.3f} vs {earlier:.3f} ({100 * reward / earlier:.2f} %)",
         )
     return ok

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 from arguments import check_outputs, description, path_argument, positive_int
-from campaign import setting
+from campaign import check_same_layouts, setting
 
 from mission.cli.common import fail
 from mission.cli.interrupts import run_script
@@ -169,20 +169,10 @@ def _read(flag: str, path: str) -> dict:
 
 
 def _same_layouts(flag: str, path: str, header: dict | None, args) -> None:
-    """Refuses a reference of other layouts (its vehicle, tasks or obstacles; a file without
-    the header, written before it existed, is taken as it is)."""
-    if header is not None and not isinstance(header, dict):
-        fail(f"{flag} {path}: not a campaign or this script's --json")
-    if header is not None and header.get("base") is not None:
-        fail(
-            f"{flag} {path}: drawn for the scenario {header['base']!r}, not the vehicle's defaults"
-        )
-    order = ((header or {}).get("overrides") or {}).get("planner", {}).get("order")
-    if order is not None:
-        fail(f"{flag} {path}: planned at planner.order {order}, not the default order")
-    for key, value in layouts_header(args).items():
-        if header is not None and header.get(key, value) != value:
-            fail(f"{flag} {path}: {key} {header.get(key)!r}, these layouts have {value!r}")
+    """Refuses a reference of other layouts than this run's (`campaign.check_same_layouts`); a
+    file of this script without the header, written before it existed, is taken as it is."""
+    if header is not None:
+        check_same_layouts(flag, path, header, layouts_header(args))
 
 
 def load_references(paths: list[str], args) -> list[dict]:

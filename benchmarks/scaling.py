@@ -44,6 +44,7 @@ import time
 
 import numpy as np
 from arguments import (
+    check,
     check_outputs,
     description,
     exit_status,
@@ -297,11 +298,6 @@ def print_targets(data: dict) -> bool:
     return ok
 
 
-def check(label: str, ok: bool, detail: str) -> bool:
-    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
-    return ok
-
-
 def plot(data: dict, path) -> None:
     import matplotlib
 
@@ -393,7 +389,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if not args.sizes and not args.spatial_sizes:
         parser.error("--sizes and --spatial-sizes are both empty: nothing to measure")
-    check_outputs({"--json": args.json}, {"--plot": args.plot})
+    check_outputs({"--json": args.json, "--plot": args.plot}, figures=["--plot"])
     print(f"scaling benchmark, {args.workers} workers per planner, {load()}", flush=True)
     rows = []
     for vehicle, sizes in (("planar", args.sizes), ("spatial", args.spatial_sizes)):

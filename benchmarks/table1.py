@@ -38,7 +38,7 @@ import sys
 import time
 from pathlib import Path
 
-from arguments import check_outputs, description, exit_status, path_argument, positive_int
+from arguments import check, check_outputs, description, exit_status, path_argument, positive_int
 
 from mission.cli.interrupts import run_script
 from mission.planning.exact import dynamic_programming
@@ -56,11 +56,6 @@ RELATIVE_REWARD_TARGET = 0.99
 OTHER_SOLVES_TARGET = 0.20
 WALL_TARGET = 8.0  # x the non-tensor method's wall time
 MEMORY_TARGET_KB = 1024 * 1024  # 1 GB
-
-
-def check(label: str, ok: bool, detail: str) -> bool:
-    print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
-    return ok
 
 
 def compare_workers(scenario, serial, serial_wall: float) -> bool:
@@ -174,7 +169,8 @@ def main() -> int:
     if args.tensor_only and (args.json or args.plot):
         parser.error("--tensor-only writes no report or figure: leave out --json and --plot")
     plot = args.plot and convergence_path(args.plot)
-    check_outputs({"--json": args.json}, {"--plot": args.plot, "--plot (convergence)": plot})
+    outputs = {"--json": args.json, "--plot": args.plot, "--plot (convergence)": plot}
+    check_outputs(outputs, figures=["--plot"])
     scenario = load_scenario(args.scenario)
     scenario = scenario.replace(
         planner=dataclasses.replace(scenario.planner, order=args.order, workers=args.workers)

@@ -14,7 +14,7 @@ from mission.cli.common import (
     add_layout_arguments,
     add_progress_argument,
     add_store_arguments,
-    check_figure_name,
+    check_outputs,
     fail,
     input_files,
     layout_base,
@@ -24,7 +24,7 @@ from mission.cli.common import (
     path_argument,
 )
 from mission.planning.methods import METHODS
-from mission.reporting.files import ensure_distinct, ensure_writable
+from mission.reporting.files import ensure_distinct
 from mission.wording import counted
 
 
@@ -80,12 +80,8 @@ def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         fail(f"--count: must be >= 1, got {args.count}")
     _check_planner_workers(args)
-    ensure_distinct({"--out": args.out, "--plot": args.plot}, input_files(args, "base"))
-    for path in (args.out, args.plot):
-        if path:
-            ensure_writable(path)
-    if args.plot:
-        check_figure_name(args.plot)
+    outputs = {"--out": args.out, "--plot": args.plot}
+    check_outputs(outputs, inputs=input_files(args, "base"), figures=["--plot"])
     methods = tuple(m for m in METHODS if m in args.methods)
     base = layout_base(args)
     spec = CampaignSpec(
@@ -101,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
     # callers of the library: 10-20 ms a layout).
     first = draw_layouts(spec, range(spec.count))
-    ensure_distinct({"--out": args.out, "--plot": args.plot}, model_inputs(first))
+    ensure_distinct(outputs, model_inputs(first))
     check_budget(spec, first)
     store = open_store(args, first)
     executor = open_executor(args)

@@ -9,6 +9,7 @@ import os
 from mission.errors import MissionError, OutputError
 from mission.execution.executor import make_executor, parse_dask
 from mission.legs.store import LegStore, default_store_path
+from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.vehicle_forms import VEHICLES
 from mission.vehicles.models import model_files
 
@@ -33,15 +34,41 @@ def check_figure_name(path: str, flag: str = "--plot") -> None:
         fail(f"{flag} {error}")
 
 
-def positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1 (argparse prints a bad one as one line)."""
+def check_outputs(outputs: dict, *, inputs: dict | None = None, figures=()) -> None:
+    """Before anything runs, the files a command will write, `{flag: path}` (None: not asked
+    for): each flag of `figures` names a format matplotlib writes (`check_figure_name`), no
+    output is another one or one of the `inputs` (`ensure_distinct`), and each can be written,
+    its folder created (`ensure_writable`). A run then never ends on a path it cannot write.
+
+    Raises:
+        CliError, OutputError: one line naming the flag or the path.
+    """
+    for flag in figures:
+        if outputs.get(flag):
+            check_figure_name(outputs[flag], flag)
+    ensure_distinct(outputs, inputs)
+    for path in outputs.values():
+        if path:
+            ensure_writable(path)
+
+
+def integer_at_least(text: str, minimum: int) -> int:
+    """`text` as an integer >= `minimum`, for argparse types (argparse prints the
+    ArgumentTypeError of a bad one as one line)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+        raise argparse.ArgumentTypeError(
+            f"expected an integer >= {minimum}, got {text!r}"
+        ) from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    return integer_at_least(text, 1)
 
 
 def path_argument(text: str) -> str:

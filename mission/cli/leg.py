@@ -10,13 +10,14 @@ import argparse
 from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
+    check_outputs,
     fail,
     input_files,
     model_inputs,
     open_store,
     path_argument,
 )
-from mission.reporting.files import ensure_distinct, ensure_writable, write_json_atomic
+from mission.reporting.files import write_json_atomic
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import spacecraft_digest
 
@@ -52,11 +53,9 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     chain = _checked_chain(args.chain, scenario)
-    if args.json:
-        ensure_distinct(
-            {"--json": args.json}, {**input_files(args, "scenario"), **model_inputs(scenario)}
-        )
-        ensure_writable(args.json)
+    check_outputs(
+        {"--json": args.json}, inputs={**input_files(args, "scenario"), **model_inputs(scenario)}
+    )
 
     store = open_store(args, scenario)
     from mission.legs.cache import LegCache

@@ -14,7 +14,7 @@ from mission.cli.common import (
     add_progress_argument,
     add_scenario_argument,
     add_store_arguments,
-    check_figure_name,
+    check_outputs,
     fail,
     input_files,
     model_inputs,
@@ -26,8 +26,6 @@ from mission.errors import ScenarioError
 from mission.planning.methods import METHODS
 from mission.reporting.files import (
     convergence_path,
-    ensure_distinct,
-    ensure_writable,
     write_json_atomic,
 )
 from mission.scenario.loading import load_scenario
@@ -120,8 +118,6 @@ def _scenario_with_overrides(args):
 
 def run(args: argparse.Namespace) -> int:
     scenario = _scenario_with_overrides(args)
-    if args.plot:
-        check_figure_name(args.plot)
     # the convergence figure is written beside --plot when the evolution runs
     evolution = "evolution" in chosen_methods(args.method)
     convergence = convergence_path(args.plot) if args.plot and evolution else None
@@ -130,10 +126,11 @@ def run(args: argparse.Namespace) -> int:
         "--plot": args.plot,
         "--plot's convergence figure": convergence,
     }
-    ensure_distinct(outputs, {**input_files(args, "scenario"), **model_inputs(scenario)})
-    for path in outputs.values():
-        if path:
-            ensure_writable(path)
+    check_outputs(
+        outputs,
+        inputs={**input_files(args, "scenario"), **model_inputs(scenario)},
+        figures=["--plot"],
+    )
 
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)

@@ -10,13 +10,14 @@ import argparse
 
 from mission.cli.common import (
     add_layout_arguments,
+    check_outputs,
     fail,
     input_files,
     layout_base,
     model_inputs,
     path_argument,
 )
-from mission.reporting.files import ensure_distinct, ensure_writable, write_text_atomic
+from mission.reporting.files import ensure_distinct, write_text_atomic
 from mission.scenario.layouts import LayoutError, random_layout
 from mission.wording import counted
 
@@ -40,8 +41,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    ensure_distinct({"-o": args.output}, input_files(args, "base"))
-    ensure_writable(args.output)
+    check_outputs({"-o": args.output}, inputs=input_files(args, "base"))
     try:
         scenario, text = random_layout(
             tasks=args.tasks,

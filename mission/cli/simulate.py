@@ -26,6 +26,7 @@ from mission.cli.common import (
     add_progress_argument,
     add_scenario_argument,
     add_store_arguments,
+    check_outputs,
     fail,
     input_files,
     model_inputs,
@@ -35,7 +36,7 @@ from mission.cli.common import (
 )
 from mission.errors import OutputError, ScenarioError
 from mission.planning.methods import METHODS
-from mission.reporting.files import ensure_distinct, ensure_writable
+from mission.reporting.files import ensure_distinct
 from mission.scenario.loading import load_scenario, source_name
 from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
 
@@ -101,10 +102,7 @@ def run(args: argparse.Namespace) -> int:
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
-        ensure_distinct(outputs, {**input_files(args, "scenario", "plan"), **models})
-        for path in outputs.values():
-            if path:
-                ensure_writable(path)
+        check_outputs(outputs, inputs={**input_files(args, "scenario", "plan"), **models})
         scenario, result = _simulate(args, scenario)
         _print(result)
         if args.report:
