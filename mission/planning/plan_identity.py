@@ -39,25 +39,51 @@ def plan_difference(planned: Scenario, given: Scenario):
     return _first_difference(a, b)
 
 
-def plan_mismatch(plan, scenario: Scenario, *, all_tasks: bool = True) -> str:
-    """Why `plan` cannot be a plan of `scenario` ("" when it can): legs in another vehicle's
-    coordinates, or tasks other than the scenario's (all of them with `all_tasks`; else some,
-    as a replan of those remaining). A report, a figure or a closed loop of one scenario's plan
-    under another's name would mislabel it or fail deep in Drake."""
-    sequence = sorted(getattr(plan, "sequence", None) or [])
+def plan_mismatch(
+    plan, scenario: Scenario, *, all_tasks: bool = True, from_start: bool | None = None
+) -> str:
+    """Why `plan` cannot be a plan of `scenario` ("" when it can): no plan at all, legs in
+    another vehicle's coordinates, tasks other than the scenario's (all of them with
+    `all_tasks`; else some, as a replan of those remaining), a first leg that does not start at
+    the scenario's start (with `from_start`, by default `all_tasks`: a replan starts where the
+    vehicle was), or legs to other points. A report, a figure or a closed loop of one
+    scenario's plan under another's name would mislabel it or fail deep in Drake."""
+    if not hasattr(plan, "sequence") or not hasattr(plan, "legs"):
+        return f"plan: expected a MissionPlan, got {type(plan).__name__}"
+    sequence = sorted(plan.sequence or [])
     known = sorted(scenario.task_ids)
     if sequence != known if all_tasks else not set(sequence) <= set(known):
         return f"plan: visits tasks {sequence}, the scenario has {known}"
-    coordinates = make_vehicle(scenario).num_positions
-    legs = list(getattr(plan, "legs", None) or [])
+    vehicle = make_vehicle(scenario)
+    legs = list(plan.legs or [])
     shapes = {np.shape(leg.q)[1] for leg in legs if np.ndim(leg.q) == 2}
-    if shapes - {coordinates}:
+    if shapes - {vehicle.num_positions}:
         return (
             f"plan: its legs have {', '.join(map(str, sorted(shapes)))} coordinates, the "
-            f"{scenario.vehicle} vehicle of {scenario.name!r} {coordinates}: a plan of another "
-            "vehicle's scenario"
+            f"{scenario.vehicle} vehicle of {scenario.name!r} {vehicle.num_positions}: a plan "
+            "of another vehicle's scenario"
         )
-    return _other_layout(getattr(plan, "sequence", None) or [], legs, scenario)
+    if (all_tasks if from_start is None else from_start) and legs:
+        mismatch = _other_start(legs[0], vehicle, scenario)
+        if mismatch:
+            return mismatch
+    return _other_layout(plan.sequence or [], legs, scenario)
+
+
+def _other_start(first_leg, vehicle, scenario: Scenario) -> str:
+    """Why a plan whose first leg does not start at the scenario's start state (at rest at its
+    start position and attitude) is another scenario's plan ("" when it starts there)."""
+    start = vehicle.rest_state(scenario.start.position, scenario.start.attitude)
+    if first_leg.starts_at(start):
+        return ""
+    q0, q = (
+        np.asarray(first_leg.start_state[: vehicle.num_positions]),
+        start[: vehicle.num_positions],
+    )
+    return (
+        f"plan: starts at q = {np.round(q0, 6).tolist()}, where {scenario.name!r} starts at "
+        f"q = {np.round(q, 6).tolist()} (at rest): a plan from another start"
+    )
 
 
 def _other_layout(sequence, legs, scenario: Scenario) -> str:

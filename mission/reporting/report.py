@@ -61,10 +61,11 @@ def plan_to_dict(plan: MissionPlan) -> dict:
 
 
 def check_plans_of(scenario: Scenario, plans: dict[str, MissionPlan]) -> None:
-    """Each plan is of `scenario`'s tasks and vehicle (`plan_mismatch`), else ValueError naming
-    the method: a report or a figure must not label one scenario's plans with another's name."""
+    """Each plan is of `scenario`'s tasks, vehicle and start (`plan_mismatch`), else ValueError
+    naming the method: a report or a figure must not label one scenario's plans with another's
+    name."""
     for method, plan in plans.items():
-        mismatch = plan_mismatch(plan, scenario, all_tasks=False)
+        mismatch = plan_mismatch(plan, scenario, all_tasks=False, from_start=True)
         if mismatch:
             raise ValueError(f"plans[{method!r}]: {mismatch}")
 

@@ -122,7 +122,8 @@ def _saved_plan(scenario: Scenario, method: str, entry: dict, legs: list):
                 f"coordinates {vehicle.num_positions}"
             )
         if not leg.starts_at(state):
-            raise ValueError(f"legs[{j}] does not start where the previous leg arrives")
+            where = "the previous leg arrives" if j else "the scenario starts (at rest)"
+            raise ValueError(f"legs[{j}] does not start where {where}")
         state = leg.arrival_state
     return MissionPlan(
         method=method,

@@ -58,17 +58,23 @@ def from_plain(cls: type, data, path: str = ""):
     raise TypeError(f"unsupported schema type {cls!r} at {path}")
 
 
-def _dataclass_from_plain(cls: type, data, path: str):
-    if not isinstance(data, dict):
-        raise SchemaError(f"{path or '<top>'}: expected a mapping, got {_describe(data)}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = [key for key in data if key not in fields]
+def _refuse_unknown(cls: type, names, path: str) -> None:
+    """SchemaError naming the first of `names` that is no field of the dataclass `cls`."""
+    fields = [f.name for f in dataclasses.fields(cls)]
+    unknown = [name for name in names if name not in fields]
     if unknown:
         where = f"{path}." if path else ""
         raise SchemaError(
             f"{where}{unknown[0]}: unknown field (expected one of {', '.join(fields)})"
         )
+
+
+def _dataclass_from_plain(cls: type, data, path: str):
+    if not isinstance(data, dict):
+        raise SchemaError(f"{path or '<top>'}: expected a mapping, got {_describe(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    _refuse_unknown(cls, data, path)
     values = {}
     for name, f in fields.items():
         sub_path = f"{path}.{name}" if path else name
@@ -164,13 +170,12 @@ def with_blocks_replaced(instance, changes: dict) -> dict:
         SchemaError: a dict naming a field the block lacks.
     """
     changes = dict(changes)
+    _refuse_unknown(type(instance), changes, "")
     for name, value in changes.items():
         block = getattr(instance, name, None)
         if isinstance(value, dict) and dataclasses.is_dataclass(block):
-            try:
-                changes[name] = dataclasses.replace(block, **value)
-            except TypeError as error:
-                raise SchemaError(f"{name}: {error}") from None
+            _refuse_unknown(type(block), value, name)
+            changes[name] = dataclasses.replace(block, **value)
     return changes
 
 
@@ -182,9 +187,5 @@ def replaced(instance, changes: dict):
     Raises:
         SchemaError: a value of the wrong type, or a field the dataclass or a block lacks.
     """
-    changes = with_blocks_replaced(instance, changes)
-    try:
-        copy = dataclasses.replace(instance, **changes)
-    except TypeError as error:  # a field it lacks
-        raise SchemaError(str(error)) from None
+    copy = dataclasses.replace(instance, **with_blocks_replaced(instance, changes))
     return from_plain(type(instance), to_plain(copy))

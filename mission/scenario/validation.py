@@ -129,15 +129,17 @@ def validate_simulation(sim) -> None:
         "capture_velocity_gain",
         "attitude_gain",
         "angular_rate_gain",
-        "capture_distance_tol",
-        "capture_angle_tol_deg",
-        "capture_speed_tol",
+        "capture_angle_tol_deg",  # beyond the cone's half-angle: 0 is a capture inside it
         "disturbance",
         "disturbance_torque_arm",
     ):
         if getattr(sim, key) < 0:
             _fail(f"simulation.{key}", f"must be >= 0, got {getattr(sim, key)}")
     for key in (
+        # a capture at exactly its distance, or at rest exactly, never happens: the loop would
+        # settle until settle_timeout and fail every task
+        "capture_distance_tol",
+        "capture_speed_tol",
         "disturbance_period",
         "settle_timeout",
         "supervisor_period",

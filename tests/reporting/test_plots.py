@@ -119,3 +119,31 @@ def test_a_plan_of_another_layout_with_the_same_task_ids_is_refused(tmp_path):
         plot_planning(moved, plans, tmp_path / "p.png")
     assert not (tmp_path / "p.png").exists()
     check_plans_of(table1, plans)  # its own layout's: accepted
+
+
+def test_a_plan_from_another_start_is_refused(tmp_path):
+    """The same tasks from another start: its first leg starts elsewhere, so a report of it
+    would not load back, and a closed loop would replan at once."""
+    from diagrams.builder import make_mission_diagram
+    from mission.reporting.report import check_plans_of, make_report
+
+    table1 = load_scenario("table1")
+    plans = fake_plans(table1, {"evolution": table1.task_ids})
+    elsewhere = table1.replace(start={"position": [0.2, 0.3], "attitude": 1.0})
+    message = r"plan: starts at q = \[.*\], where 'table1' starts at q = \[0.2, 0.3, 1.0\]"
+    with pytest.raises(ValueError, match=r"plans\['evolution'\]: " + message):
+        make_report(elsewhere, plans)
+    with pytest.raises(ValueError, match=message):
+        plot_planning(elsewhere, plans, tmp_path / "p.png")
+    with pytest.raises(ValueError, match=message):
+        make_mission_diagram(elsewhere, plan=plans["evolution"], planner=None)
+    assert not (tmp_path / "p.png").exists()
+    check_plans_of(table1, plans)  # from its own start: accepted
+
+
+def test_no_plan_is_named_as_such():
+    from diagrams.builder import make_mission_diagram
+
+    table1 = load_scenario("table1")
+    with pytest.raises(ValueError, match="plan: expected a MissionPlan, got NoneType"):
+        make_mission_diagram(table1, plan=None, planner=None)

@@ -251,6 +251,15 @@ REJECTED = {
         ),
         "simulation.disturbance",
     ),
+    # a capture at exactly its distance, or exactly at rest, never happens
+    "capture distance tolerance 0": (
+        lambda d: set_path(d, "simulation.capture_distance_tol", 0.0),
+        "simulation.capture_distance_tol",
+    ),
+    "capture speed tolerance 0": (
+        lambda d: set_path(d, "simulation.capture_speed_tol", 0.0),
+        "simulation.capture_speed_tol",
+    ),
     "meshcat period 0": (
         lambda d: set_path(d, "simulation.meshcat_period", 0.0),
         "simulation.meshcat_period",
@@ -541,14 +550,14 @@ def test_a_scenario_changed_in_python_is_type_checked_as_a_file_is():
         "planner.order: expected an integer, got 2.0": dict(
             planner=dataclasses.replace(table1.planner, order=2.0)
         ),
-        "bounds: Bounds.__init__() got an unexpected keyword argument 'forse'": dict(
-            bounds={"forse": 1.0}
-        ),
+        # an unknown field named as in a file, with the fields there are
+        "bounds.forse: unknown field (expected one of force, torque, ": dict(bounds={"forse": 1.0}),
+        "obstacle: unknown field (expected one of name, vehicle, start, ": dict(obstacle=[]),
     }
     for message, changes in cases.items():
         with pytest.raises(ScenarioError) as raised:
             table1.replace(**changes)
-        assert str(raised.value) == f"table1 (modified): {message}"
+        assert str(raised.value).startswith(f"table1 (modified): {message}")
     # a block as a dict changes the fields it names; a position may be an array
     changed = table1.replace(
         bounds={"force": 0.3},
