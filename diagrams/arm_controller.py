@@ -56,6 +56,8 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from mission.number_kinds import is_number
+
 
 class ArmController(LeafSystem):
     """Inputs `state` (nq + nv, the plant's state), `arm_reference` (3 na = [q_ref, v_ref, a_ref]
@@ -84,6 +86,8 @@ class ArmController(LeafSystem):
                 controller's context, to give it the simulation context's parameters.
         """
         super().__init__()
+        # the mission Diagram's name for it (diagrams.builder.ARM_CONTROLLER)
+        self.set_name("arm_controller")
         if plant.num_positions() != plant.num_velocities():
             raise ValueError("ArmController needs q' = v (as many positions as velocities)")
         nv = plant.num_velocities()
@@ -95,7 +99,8 @@ class ArmController(LeafSystem):
         if na == 0 or len(set(arm.tolist())) != na or arm.min() < 0 or arm.max() >= nv:
             raise ValueError(f"arm_indices must be distinct velocity indices (< {nv}), got {arm}")
         self._check_actuators(plant, arm)
-        if not (0 < natural_frequency < math.inf and 0 < damping_ratio < math.inf):
+        gains = (natural_frequency, damping_ratio)
+        if not all(is_number(x) and 0 < x < math.inf for x in gains):
             raise ValueError(
                 f"natural_frequency and damping_ratio must be finite and > 0, got {natural_frequency}, "
                 f"{damping_ratio}"
@@ -192,6 +197,9 @@ class ArmController(LeafSystem):
                 )
         if not np.isfinite(state).all():  # Drake would stop the process on it (SystemExit)
             raise ValueError(f"ArmController: the plant state is not finite: {state}")
+        for name, value, _ in sizes[1:]:  # a NaN torque would make the next state NaN
+            if not np.isfinite(value).all():
+                raise ValueError(f"ArmController: {name} is not finite: {value}")
         nb = self._nb
         arm = state.take(self._arm_state)
         error = reference[: 2 * na] - arm  # [q_ref - q, v_ref - v]

@@ -149,19 +149,21 @@ class ArmCaptureLogic:
                 the planar vehicle at the stowed tool's height, as `diagrams.debris` gives
                 them: the arm moves in its plane).
         """
+        if not isinstance(planner, GraspPlanner):  # else an AttributeError at its plant
+            raise TypeError(
+                "planner: expected a GraspPlanner (mission.vehicles.grasp.grasp_planner_for), "
+                f"got {type(planner).__name__}"
+            )
         arm = scenario.arm
         self.planner = planner
         self.vehicle = make_vehicle(scenario)
         self.task_ids = [task.id for task in scenario.tasks]
-        self.targets = {task: np.asarray(p, float).reshape(3) for task, p in targets.items()}
+        self.targets = {task: _point(task, p) for task, p in targets.items()}
         if sorted(self.targets) != sorted(self.task_ids):
             raise ValueError(
                 f"one target per task is needed: targets for {sorted(self.targets)}, "
                 f"tasks {sorted(self.task_ids)}"
             )
-        for task, point in self.targets.items():
-            if not np.all(np.isfinite(point)):
-                raise ValueError(f"targets[{task}]: must be a finite point [m], got {point}")
         self.reach_time, self.stow_time = arm.reach_time, arm.stow_time
         self.grasp_distance, self.grasp_timeout = arm.grasp_distance, arm.grasp_timeout
         self.corrections, self.correction_time = arm.corrections, arm.correction_time
@@ -341,3 +343,14 @@ class ArmCaptureLogic:
             records=(*progress.records, record),
             aborts=progress.aborts,
         )
+
+
+def _point(task, value) -> np.ndarray:
+    """targets[task] as a finite 3-D point [m]; ValueError naming it otherwise."""
+    try:
+        point = np.asarray(value, float)
+    except (TypeError, ValueError):
+        point = np.empty(0)
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise ValueError(f"targets[{task}]: must be a finite 3-D point [m], got {value!r}")
+    return point

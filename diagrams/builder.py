@@ -71,6 +71,7 @@ from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.planning.plan_identity import plan_mismatch
+from mission.scenario.loading import require_scenario
 from mission.scenario.types import Scenario
 from mission.scenario.validation import (
     validate_capture,
@@ -106,6 +107,7 @@ HOLDS = (THRUST_HOLD, ARM_TORQUE_HOLD)  # the ZeroOrderHolds at the control rate
 def check_simulation(scenario: Scenario) -> None:
     """Validates `scenario.simulation` (again, for scenarios made without `load_scenario` or
     `Scenario.replace`) and the integrator's name, which only pydrake knows."""
+    require_scenario(scenario)
     sim = scenario.simulation
     validate_simulation(sim)
     schemes = GetIntegrationSchemes()

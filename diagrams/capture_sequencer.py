@@ -34,6 +34,8 @@ class ArmCaptureSequencer(LeafSystem):
             targets: task id -> the 3-D point p_WT in W the tool aims at [m], one per task.
         """
         super().__init__()
+        # the mission Diagram's name for it (diagrams.builder.CAPTURE_SEQUENCER)
+        self.set_name("capture_sequencer")
         self.logic = ArmCaptureLogic(scenario, planner, targets)
         plant = planner.plant
         na = len(self.logic.arm_indices)
@@ -86,7 +88,8 @@ class ArmCaptureSequencer(LeafSystem):
     def _request(self, context) -> int:
         """The requested task id (0 none); ValueError for a value that names no task."""
         value = float(self.request_port.Eval(context)[0])
-        request = round(value) if math.isfinite(value) else None
+        # a task id is an integer: 1.5 is no request of task 2 (nor a NaN of any)
+        request = int(value) if math.isfinite(value) and value == round(value) else None
         if request != 0 and request not in self.logic.targets:
             raise ValueError(
                 f"capture_request: {value:g} names no task (0, or one of "

@@ -113,6 +113,7 @@ class DebrisPoses(LeafSystem):
             hold_slots: poses X_BS of the hold slots in the base body's frame.
         """
         super().__init__()
+        self.set_name("debris")  # the mission Diagram's name for it (diagrams.builder.DEBRIS)
         points = np.asarray(task_points, float)
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"task_points must be (M, 3), got shape {points.shape}")
@@ -170,9 +171,13 @@ class DebrisPoses(LeafSystem):
             slot = code - Carrier.HOLD_SLOT_0
             # (A NaN fails the range test.)
             if not Carrier.AT_TASK <= code < end or code != round(code):
+                first = Carrier.HOLD_SLOT_0
+                slots = {0: "no hold slots", 1: f"{first} the hold slot"}.get(
+                    end - first, f"{first}..{end - 1} a hold slot"
+                )
                 raise ValueError(
                     f"DebrisPoses: carrier[{i}] = {code} is not a carrier code (0 at the task, "
-                    f"1 in the gripper, 2..{end - 1} a hold slot)"
+                    f"1 in the gripper, {slots})"
                 )
             if code == Carrier.AT_TASK:
                 poses.append(X_W_task)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from mission.number_kinds import is_integer
+from mission.number_kinds import is_integer, is_number
 
 
 class RandomForceDisturbance(LeafSystem):
@@ -44,17 +44,21 @@ class RandomForceDisturbance(LeafSystem):
                 the planar vehicle's [Fx, Fy, tau]; the spatial vehicle has 3 and 3).
         """
         super().__init__()
-        finite = all(math.isfinite(x) for x in (sigma, torque_arm, period))
+        # the mission Diagram's name for it (diagrams.builder.DISTURBANCE)
+        self.set_name("disturbance")
+        values = (sigma, torque_arm, period)
+        finite = all(is_number(x) and math.isfinite(x) for x in values)
         if not (finite and sigma >= 0 and torque_arm >= 0 and period > 0):
             raise ValueError(
                 f"disturbance needs finite sigma >= 0, torque_arm >= 0, period > 0; "
                 f"got {sigma}, {torque_arm}, {period}"
             )
         dims = (force_dims, torque_dims)
-        if not (is_integer(seed) and all(is_integer(d) and d >= 0 for d in dims) and sum(dims)):
+        counts = (seed, *dims)  # NumPy's generators take seeds >= 0
+        if not (all(is_integer(n) and n >= 0 for n in counts) and sum(dims)):
             raise ValueError(
-                f"disturbance needs an integer seed and force_dims, torque_dims >= 0 (not both "
-                f"0); got {seed!r}, {force_dims!r}, {torque_dims!r}"
+                f"disturbance needs an integer seed >= 0 and force_dims, torque_dims >= 0 (not "
+                f"both 0); got {seed!r}, {force_dims!r}, {torque_dims!r}"
             )
         self.scale = np.array([sigma] * force_dims + [sigma * torque_arm] * torque_dims)
         self.period = float(period)

@@ -35,6 +35,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from diagrams.mission_logic import MissionLogic
 from diagrams.mission_progress import MissionProgress
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
+from mission.number_kinds import is_number
 from mission.planning.plan_identity import plan_mismatch
 from mission.scenario.types import Scenario
 
@@ -86,12 +87,14 @@ class MissionSupervisor(LeafSystem):
                 arm captures: thrusters off until the `arm_status` input reports it done).
         """
         super().__init__()
+        # the mission Diagram's name for it (diagrams.builder.SUPERVISOR)
+        self.set_name("supervisor")
         if not callable(getattr(planner, "replan", None)):  # else it fails at the first replan
             raise TypeError(
                 "planner: needs replan(state, remaining) -> MissionPlan (a MissionPlanner), got "
                 f"{type(planner).__name__}"
             )
-        if not math.isfinite(start_time):
+        if not (is_number(start_time) and math.isfinite(start_time)):
             raise ValueError(f"start_time: must be a finite time [s], got {start_time!r}")
         mismatch = plan_mismatch(plan, scenario, all_tasks=False) if hasattr(plan, "legs") else ""
         if mismatch:  # (its tasks may be those remaining, after a replan)

@@ -47,13 +47,14 @@ class TrajectoryTracker(LeafSystem):
                 the transfer gains when None.
         """
         super().__init__()
-        self.kp = np.asarray(kp, float).ravel()
+        self.set_name("tracker")  # the mission Diagram's name for it (diagrams.builder.TRACKER)
+        self.kp = _gains("kp", kp)
         n = self.num_coordinates = len(self.kp)
-        self.kd = np.asarray(kd, float).reshape(n)
-        self.kp_hold = self.kp if kp_hold is None else np.asarray(kp_hold, float).reshape(n)
-        self.kd_hold = self.kd if kd_hold is None else np.asarray(kd_hold, float).reshape(n)
         if n == 0:
             raise ValueError("TrajectoryTracker needs at least one coordinate (kp is empty)")
+        self.kd = _gains("kd", kd, n)
+        self.kp_hold = self.kp if kp_hold is None else _gains("kp_hold", kp_hold, n)
+        self.kd_hold = self.kd if kd_hold is None else _gains("kd_hold", kd_hold, n)
         indices = np.asarray(attitude_indices).ravel()
         if indices.size and not np.issubdtype(indices.dtype, np.integer):
             raise ValueError(f"attitude_indices must be integers, got {attitude_indices}")
@@ -100,9 +101,21 @@ class TrajectoryTracker(LeafSystem):
         return (self.kp_hold, self.kd_hold) if at_rest else (self.kp, self.kd)
 
     def control(self, reference: np.ndarray, state: np.ndarray) -> np.ndarray:
-        """The command u (n) for one reference [q_ref, v_ref, u_ff] and state [q, v]."""
+        """The command u (n) for one reference [q_ref, v_ref, u_ff] and state [q, v].
+
+        Raises:
+            ValueError: an input of another size, or not finite (a NaN command would reach the
+                plant, and Drake stops the process on a non-finite state).
+        """
         reference, state = np.asarray(reference, float), np.asarray(state, float)
         n = self.num_coordinates
+        for name, value, size in (("reference", reference, 3 * n), ("state", state, 2 * n)):
+            if value.shape != (size,):
+                raise ValueError(
+                    f"TrajectoryTracker: {name} has shape {value.shape}, expected ({size},)"
+                )
+            if not np.isfinite(value).all():
+                raise ValueError(f"TrajectoryTracker: {name} is not finite: {value}")
         q_error = reference[:n] - state[:n]
         q_error[self.attitude_indices] = wrap_angle(q_error[self.attitude_indices])
         v_error = reference[n : 2 * n] - state[n:]
@@ -113,3 +126,18 @@ class TrajectoryTracker(LeafSystem):
         reference = self.reference_port.Eval(context)
         state = self.state_port.Eval(context)
         output.SetFromVector(self.control(reference, state))
+
+
+def _gains(name: str, values, n: int | None = None) -> np.ndarray:
+    """`values` as a flat float array of n gains (any number when n is None); ValueError naming
+    the argument otherwise."""
+    try:
+        gains = np.asarray(values, float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"TrajectoryTracker: {name} must be numbers, got {values!r}") from None
+    if n is not None and gains.size != n:
+        raise ValueError(
+            f"TrajectoryTracker: {name} has {gains.size} gains, expected {n} (one per "
+            "coordinate, as kp)"
+        )
+    return gains

@@ -44,6 +44,7 @@ from mission.legs.check import check_revision
 from mission.legs.result import LegResult
 from mission.number_kinds import is_integer
 from mission.reporting.files import atomic_path
+from mission.scenario.loading import require_scenario
 from mission.vehicles.models import PACKAGE_SCHEME, spacecraft_digest
 
 FORMAT = 3  # bump when the entry layout or every vehicle's leg results change
@@ -137,6 +138,7 @@ class LegStore:
     def __init__(self, root: str | Path, scenario):
         if not isinstance(root, (str, os.PathLike)):
             raise TypeError(f"root: expected a folder path, got {type(root).__name__}")
+        require_scenario(scenario)
         self.root = Path(root)
         if self.root.exists() and not self.root.is_dir():  # every entry would be a warning
             raise NotADirectoryError(f"{self.root}: is a file, expected a leg store folder")

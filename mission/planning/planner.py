@@ -39,6 +39,7 @@ from mission.planning.methods import METHODS
 from mission.planning.rewards import SequenceResult
 from mission.planning.tensors import EffectivenessTensors, exhaustive_chain_count
 from mission.reporting.progress import progress_bar, wants_progress
+from mission.scenario.loading import require_scenario
 from mission.scenario.types import Scenario
 from mission.vehicles.registry import make_vehicle
 
@@ -125,11 +126,7 @@ class MissionPlanner:
         executor=None,
         store=None,
     ):
-        if not isinstance(scenario, Scenario):
-            raise TypeError(
-                f"scenario: expected a Scenario (mission.scenario.loading.load_scenario), got "
-                f"{type(scenario).__name__}"
-            )
+        require_scenario(scenario)
         if method not in METHODS:
             raise ValueError(f"method: unknown {method!r} (expected one of {', '.join(METHODS)})")
         if isinstance(store, (str, os.PathLike)):  # a folder: the store of this scenario there

@@ -305,3 +305,13 @@ def _exists(path: Path) -> bool:
         return path.exists()
     except (OSError, ValueError):  # a name too long, or with a NUL byte: no such file
         return False
+
+
+def require_scenario(value, name: str = "scenario") -> None:
+    """TypeError naming `name` unless `value` is a Scenario: an API given None or a file name
+    would otherwise fail on its first attribute."""
+    if not isinstance(value, Scenario):
+        raise TypeError(
+            f"{name}: expected a Scenario (mission.scenario.loading.load_scenario), got "
+            f"{type(value).__name__}"
+        )

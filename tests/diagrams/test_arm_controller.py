@@ -12,6 +12,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
+from diagrams import builder
 from diagrams.arm_controller import ArmController
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import configure_parser
@@ -84,6 +85,7 @@ def arm_acceleration(plant, state, torque, applied=None):
 def test_ports(vehicle):
     plant = make_plant(vehicle)
     controller = make_controller(plant)
+    assert controller.get_name() == builder.ARM_CONTROLLER  # as in the mission Diagram
     assert controller.state_port.get_name() == "state" and controller.state_port.size() == 18
     assert controller.arm_reference_port.get_name() == "arm_reference"
     assert controller.arm_reference_port.size() == 9
@@ -100,6 +102,9 @@ def test_a_state_that_is_not_finite_is_a_value_error_not_drakes_exit(vehicle):
     state = np.full(plant.num_multibody_states(), np.nan)
     with pytest.raises(ValueError, match="the plant state is not finite"):
         evaluate(controller, state, np.zeros(9))
+    state = np.zeros(plant.num_multibody_states())  # a NaN reference: no NaN torque either
+    with pytest.raises(ValueError, match="arm_reference is not finite"):
+        controller.control(state, np.full(9, np.nan))
 
 
 def test_inputs_of_the_wrong_size_are_named(vehicle):
@@ -326,3 +331,10 @@ def test_held_at_the_control_period_the_reach_ends_where_the_continuous_law_does
     # (base included) at the default 0.05 s, about proportional to the period.
     np.testing.assert_allclose(q_held[arm_indices(plant)], reach, atol=3e-4)
     np.testing.assert_allclose(q_held, q_continuous, atol=3e-4)
+
+
+@pytest.mark.parametrize("gains", [(0.0, ZETA), (WN, np.inf), ("4", ZETA), (WN, None)])
+def test_gains_that_are_not_finite_positive_numbers_are_named(vehicle, gains):
+    plant = make_plant(vehicle)
+    with pytest.raises(ValueError, match="natural_frequency and damping_ratio must be finite"):
+        ArmController(plant, arm_indices(plant), *gains)

@@ -213,3 +213,14 @@ def test_needs_one_target_per_task(setup):
     scenario, _, logic, _, _ = setup
     with pytest.raises(ValueError, match="one target per task"):
         ArmCaptureLogic(scenario, logic.planner, {TASKS[0]: np.zeros(3)})
+
+
+def test_a_missing_planner_or_a_target_that_is_no_point_is_named(setup):
+    scenario, _, logic, _, _ = setup
+    targets = dict(logic.targets)
+    with pytest.raises(TypeError, match="planner: expected a GraspPlanner .* got NoneType"):
+        ArmCaptureLogic(scenario, None, targets)
+    task = TASKS[0]
+    for bad in (targets[task][:2], [0.0, np.nan, 1.0], "here"):
+        with pytest.raises(ValueError, match=rf"targets\[{task}\]: must be a finite 3-D point"):
+            ArmCaptureLogic(scenario, logic.planner, {**targets, task: bad})

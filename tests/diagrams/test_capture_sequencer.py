@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from diagrams import builder
 from diagrams.arm_logic import ArmAbortRecord, ArmPhase
 from diagrams.capture_sequencer import ArmCaptureSequencer
 from diagrams.carrier import Carrier, hold_slot_code
@@ -39,6 +40,7 @@ def setup():
 
 def test_ports_and_the_idle_outputs(setup):
     _, vehicle, sequencer, state = setup
+    assert sequencer.get_name() == builder.CAPTURE_SEQUENCER  # as in the mission Diagram
     assert sequencer.state_port.get_name() == "plant_state"
     assert sequencer.state_port.size() == len(state)
     assert sequencer.request_port.get_name() == "capture_request"
@@ -65,7 +67,7 @@ def test_outputs_follow_the_progress(setup):
     np.testing.assert_array_equal(sequencer.arm_status_port.Eval(context), [0, 1])
 
 
-@pytest.mark.parametrize("request_value", [7.0, np.nan])
+@pytest.mark.parametrize("request_value", [7.0, np.nan, 4.6])  # 4.6 is not task 5
 def test_a_request_for_no_task_names_the_tasks_it_knows(setup, request_value):
     _, _, sequencer, state = setup
     context = sequencer.CreateDefaultContext()

@@ -7,6 +7,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+from diagrams import builder
 from diagrams.carrier import Carrier, hold_slot_code
 from diagrams.debris import (
     DEBRIS_HALF_HEIGHT,
@@ -80,6 +81,7 @@ def setup(debris3d):
 
 def test_one_frame_of_debris_shapes_per_task(setup):
     inspector = setup.scene_graph.model_inspector()
+    assert setup.debris.get_name() == builder.DEBRIS  # as in the mission Diagram
     assert setup.debris.carrier_port.size() == 3
     assert setup.debris.get_output_port().get_name() == "geometry_pose"
     for task, frame in zip(setup.tasks, setup.debris.frame_ids):
@@ -135,7 +137,7 @@ def test_in_its_hold_slot_moving_with_the_base(setup):
 
 @pytest.mark.parametrize("code", [-1, 0.5, 5, np.nan])
 def test_a_bad_carrier_code_is_a_clear_error(setup, code):
-    with pytest.raises(ValueError, match=r"carrier\[2\] = .* is not a carrier code"):
+    with pytest.raises(ValueError, match=r"carrier\[2\] = .* is not a carrier code .* 2..4 a "):
         setup.poses([AT_TASK, AT_TASK, code])  # 3 tasks: slot codes 2, 3, 4
 
 
@@ -155,6 +157,8 @@ def test_held_without_a_tool_frame_is_an_error(setup):
     assert debris.poses(body_poses, [AT_TASK])[0].IsExactlyIdentity()
     with pytest.raises(ValueError, match="no tool frame"):
         debris.poses(body_poses, [IN_GRIPPER])
+    with pytest.raises(ValueError, match=r"= 2.0 is not a carrier code .*, no hold slots\)"):
+        debris.poses(body_poses, [2.0])
     with pytest.raises(ValueError, match=r"2 body poses, but the plant has \d+ bodies"):
         debris.poses(body_poses[:2], [AT_TASK])
     with pytest.raises(ValueError, match=r"carrier has shape \(2,\), expected \(1,\)"):

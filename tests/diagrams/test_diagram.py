@@ -644,3 +644,15 @@ def test_a_disturbed_spatial_mission_is_pushed_off_and_still_completes(debris3d)
     assert windy.complete, windy.failure
     n = min(len(calm.logs.t), len(windy.logs.t))
     assert np.abs(windy.logs.state[:n, 2] - calm.logs.state[:n, 2]).max() > 1e-3  # z too
+
+
+def test_no_scenario_is_named_as_such(tmp_path):
+    """A notebook passing None (or a scenario's name) where a Scenario goes: a TypeError naming
+    the argument, not an AttributeError from inside."""
+    for call in (
+        lambda: simulate_mission(None),
+        lambda: simulate_mission("table1"),
+        lambda: make_mission_diagram(None, plan=None, planner=None),
+    ):
+        with pytest.raises(TypeError, match="scenario: expected a Scenario .* got (NoneType|str)"):
+            call()

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from diagrams import builder
 from diagrams.disturbance import RandomForceDisturbance
 
 
@@ -23,6 +24,7 @@ def output_at(system, times):
 
 def test_port():
     system = make()
+    assert system.get_name() == builder.DISTURBANCE  # as in the mission Diagram
     assert system.generalized_force_port.get_name() == "generalized_force"
     assert system.generalized_force_port.size() == 3
 
@@ -77,7 +79,15 @@ def test_a_simulation_started_later_holds_that_periods_sample():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"sigma": np.nan}, {"sigma": np.inf}, {"arm": np.nan}, {"period": np.inf}, {"seed": 1.7}],
+    [
+        {"sigma": np.nan},
+        {"sigma": np.inf},
+        {"sigma": "0.1"},  # a word, not a TypeError from math
+        {"arm": np.nan},
+        {"period": np.inf},
+        {"seed": 1.7},
+        {"seed": -1},  # NumPy's generators take seeds >= 0: named here, not at the first sample
+    ],
 )
 def test_rejects_values_that_are_not_finite_or_a_seed_that_is_no_integer(kwargs):
     with pytest.raises(ValueError, match="disturbance needs"):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from diagrams import builder
 from diagrams.mission_progress import MissionProgress
 from diagrams.supervisor import MissionStatus, MissionSupervisor
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
@@ -48,6 +49,7 @@ def status(supervisor, context):
 
 def test_ports_and_sizes(scenario):
     supervisor, _, _, _ = make(scenario)
+    assert supervisor.get_name() == builder.SUPERVISOR  # as in the mission Diagram
     assert supervisor.state_port.get_name() == "state" and supervisor.state_port.size() == 6
     assert supervisor.reference_port.get_name() == "reference"
     assert supervisor.reference_port.size() == 9
@@ -65,6 +67,8 @@ def test_a_supervisor_without_a_planner_or_plan_is_refused_when_built(scenario):
         MissionSupervisor(scenario, None, planner)
     with pytest.raises(ValueError, match="start_time: must be a finite time"):
         MissionSupervisor(scenario, plan, planner, start_time=float("nan"))
+    with pytest.raises(ValueError, match="start_time: must be a finite time"):
+        MissionSupervisor(scenario, plan, planner, start_time="1")
     spatial = load_scenario("debris3d")
     with pytest.raises(ValueError, match="plan: its legs have 3 coordinates, the spatial vehicle"):
         MissionSupervisor(spatial.replace(tasks=[spatial.task(i) for i in TASKS]), plan, planner)

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from diagrams import builder
 from diagrams.tracker import TrajectoryTracker
 from mission.scenario.loading import load_scenario
 from mission.vehicles.base import wrap_angle
@@ -27,6 +28,7 @@ def evaluate(tracker, reference, state):
 
 
 def test_ports(tracker):
+    assert tracker.get_name() == builder.TRACKER  # built alone, named as in the mission Diagram
     assert tracker.reference_port.get_name() == "reference" and tracker.reference_port.size() == 9
     assert tracker.state_port.get_name() == "state" and tracker.state_port.size() == 6
     assert tracker.generalized_force_port.get_name() == "generalized_force"
@@ -143,3 +145,25 @@ def test_spatial_hold_gains(debris3d):
     u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
     assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
     assert u[5] == pytest.approx(sim.attitude_gain * (-0.01))
+
+
+def test_inputs_of_another_size_or_not_finite_are_named(tracker):
+    n = tracker.num_coordinates
+    reference, state = np.zeros(3 * n), np.zeros(2 * n)
+    with pytest.raises(ValueError, match=rf"state has shape \(9,\), expected \({2 * n},\)"):
+        tracker.control(reference, np.zeros(9))
+    with pytest.raises(ValueError, match=rf"reference has shape \(5,\), expected \({3 * n},\)"):
+        tracker.control(np.zeros(5), state)
+    with pytest.raises(ValueError, match="reference is not finite"):
+        tracker.control(np.full(3 * n, np.nan), state)  # else a NaN command reaches the plant
+    with pytest.raises(ValueError, match="state is not finite"):
+        tracker.control(reference, np.r_[np.inf, np.zeros(2 * n - 1)])
+
+
+def test_gains_of_another_length_than_kp_are_named():
+    with pytest.raises(ValueError, match=r"kd has 2 gains, expected 3 \(one per coordinate"):
+        TrajectoryTracker([1, 1, 1], [1, 1], attitude_indices=[2])
+    with pytest.raises(ValueError, match=r"kp_hold has 4 gains, expected 2"):
+        TrajectoryTracker([1, 1], [1, 1], attitude_indices=[], kp_hold=[[1, 1], [1, 1]])
+    with pytest.raises(ValueError, match=r"kd must be numbers, got 'fast'"):
+        TrajectoryTracker([1, 1], "fast", attitude_indices=[])

@@ -452,3 +452,8 @@ def test_a_store_whose_folder_is_a_file_is_refused_at_once(scenario, tmp_path):
         LegStore(afile, scenario)
     with pytest.raises(TypeError, match="root: expected a folder path"):
         LegStore(None, scenario)
+
+
+def test_a_store_of_no_scenario_is_named_as_such(tmp_path):
+    with pytest.raises(TypeError, match="scenario: expected a Scenario .* got NoneType"):
+        LegStore(tmp_path, None)
