@@ -40,6 +40,7 @@ from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
+from mission.errors import OutputError
 from mission.interruption import raise_if_received, recording_interrupts
 from mission.planning.methods import METHODS
 from mission.planning.plan_identity import describe, plan_difference, plan_mismatch
@@ -87,7 +88,7 @@ class SimulationResult:
     planning_wall_s: float  # wall time of the initial plan [s]
     simulation_wall_s: float  # wall time of the closed-loop simulation, replans included [s]
     solves: int  # distinct legs the planner solved, replans included
-    logs: SimulationLogs
+    logs: SimulationLogs = dataclasses.field(repr=False)  # (the arrays; `logs.t` etc.)
     recording: Path | None = None  # the Meshcat HTML written, if any
     disturbance: float = 0.0  # sigma [N]
     capture: str = "arm"  # "arm" (the manipulator captures) or "pose" (the base's pose does)
@@ -143,7 +144,8 @@ def simulate_mission(
             within `bounds.torque`), simulation settings that are not valid (an integrator
             pydrake does not know); with arm captures, an arm that grasps no target at d_cap or
             at d_cap + simulation.capture_distance_tol (before anything is planned).
-        OutputError: a `record` path that cannot be written (checked before anything runs).
+        OutputError: a `record` path that cannot be written, or not named .html (checked
+            before anything runs).
     """
     sigma, grasp_planner = _checked_arguments(scenario, method, capture, disturbance, record)
     planner, plan, planning_wall = _plan_once(scenario, method, progress, planner, plan)
@@ -217,6 +219,8 @@ def _checked_arguments(scenario, method: str, capture: str, disturbance, record)
     check_simulation(scenario)  # the integrator's name too, which only pydrake knows
     sigma = disturbance_sigma(scenario, disturbance)
     if record is not None:
+        if Path(record).suffix.lower() not in (".html", ".htm"):  # else a page named .txt
+            raise OutputError(f"{record}: a Meshcat recording is an HTML page; name it .html")
         ensure_writable(record)
     grasp_planner = (
         grasp_planner_for(scenario, make_vehicle(scenario)) if capture == "arm" else None

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 
 from mission.errors import MissionError, OutputError
 from mission.execution.executor import make_executor, parse_dask
@@ -78,11 +79,22 @@ def path_argument(text: str) -> str:
     return text
 
 
+SCENARIO_ARGUMENTS = ("scenario", "base")  # the arguments that take a built-in's name too
+
+
 def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
-    """{--flag: path} of the arguments `names` that name an existing file (a built-in scenario's
-    name is none): what an output must not overwrite (`ensure_distinct`)."""
-    given = {f"--{name}": getattr(args, name, None) for name in names}
-    return {flag: path for flag, path in given.items() if path and os.path.isfile(path)}
+    """{--flag: path} of the arguments `names` that name an existing file, a built-in scenario's
+    name by its YAML file in the package (an editable install's own source): what an output
+    must not overwrite (`ensure_distinct`)."""
+    from mission.scenario.loading import scenario_file
+
+    files = {}
+    for name in names:
+        value = getattr(args, name, None)
+        path = scenario_file(value) if value and name in SCENARIO_ARGUMENTS else value
+        if path and os.path.isfile(path):
+            files[f"--{name}"] = str(path)
+    return files
 
 
 def model_inputs(scenario) -> dict[str, str]:
@@ -169,9 +181,17 @@ def open_store(args: argparse.Namespace, scenario):
         return None
     root = args.store or default_store_path()
     try:
-        return LegStore(root, scenario)
+        store = LegStore(root, scenario)
     except NotADirectoryError:  # the store's own refusal, named by the flag
         fail(f"--store {root}: is a file, expected a folder")
+    # A store that cannot be written would warn at every leg and keep nothing: refused now.
+    try:
+        Path(root).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--store {root}: cannot create it ({error.strerror or error}); or give --no-store")
+    if not os.access(root, os.W_OK | os.X_OK):
+        fail(f"--store {root}: cannot write in it; give another folder, or --no-store")
+    return store
 
 
 def open_executor(args: argparse.Namespace, scenario=None):

@@ -25,6 +25,7 @@ from mission.interruption import Interrupted
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 MESSAGE = "mission: interrupted"
+_deferring: list[bool] = []  # non-empty inside `interrupts_deferred()`
 
 
 def interrupt_status(error: BaseException | None, received: list[int]) -> int | None:
@@ -53,6 +54,8 @@ def signals_as_interrupts():
     def handler(signum, frame):
         received.append(signum)
         if len(received) == 1:
+            if _deferring:
+                return  # raised when the deferring block ends
             raise Interrupted(signum)
         if len(received) == 2:
             return  # the clean-up of the first one is running
@@ -70,6 +73,19 @@ def signals_as_interrupts():
         interruption.received = []
         for signum, old in previous.items():
             signal.signal(signum, old)
+
+
+@contextlib.contextmanager
+def interrupts_deferred():
+    """Within the block a first SIGINT or SIGTERM (under `signals_as_interrupts`) is recorded, not
+    raised; Interrupted is raised when the block ends. For code that must not be cut: pydrake's
+    C++ start-up, cut by a signal, logs its whole stack before the one line."""
+    _deferring.append(True)
+    try:
+        yield
+    finally:
+        _deferring.pop()
+    interruption.raise_if_received()
 
 
 def run_interruptibly(main, *args, on_error=None) -> int:

@@ -20,6 +20,7 @@ from mission.cli.common import (
 from mission.reporting.files import write_json_atomic
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import spacecraft_digest
+from mission.wording import counted
 
 # --- mission leg ---------------------------------------------------------------------------------
 LEG_COLUMNS = (  # (heading, width, format)
@@ -77,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     _print_totals(legs, len(chain))
     if store is not None:
         print(
-            f"leg store {store.root}: {cache.store_hits} of {len(legs)} legs read, "
+            f"leg store {store.root}: {cache.store_hits} of {counted(legs, 'leg')} read, "
             f"{cache.solves - cache.store_hits} solved"
         )
     if args.json:

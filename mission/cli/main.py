@@ -21,7 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from mission.cli.interrupts import run_interruptibly, user_errors
+from mission.cli.interrupts import interrupts_deferred, run_interruptibly, user_errors
 
 PROG = "mission"
 
@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv) -> int:
     args = build_parser().parse_args(argv)
+    with interrupts_deferred():  # a signal cutting pydrake's start prints its stack
+        import pydrake.common  # noqa: F401
     return int(args.run(args))
 
 

@@ -186,13 +186,14 @@ def _plan(args, scenario, executor, store) -> int:
                 "check and checked again)"
             )
         print(
-            f"  {method}: fine reward {plan.fine_reward:.3f}, {plan.solves} solves{stored}, "
+            f"  {method}: fine reward {plan.fine_reward:.3f}, {counted(plan.solves, 'solve')}"
+            f"{stored}, "
             f"{plan.wall_s:.1f} s",
             flush=True,
         )
     print()
     print(format_table(plans))
-    if args.verbose and "evolution" in plans:
+    if args.verbose and "evolution" in plans and plans["evolution"].history:
         print(
             f"\nevolution history (K = {plans['evolution'].order}, xi = {scenario.planner.xi} m):"
         )

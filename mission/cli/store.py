@@ -90,7 +90,8 @@ def _info(store, scenarios: list[str]) -> int:
     for name, folder in _folders_of([*builtin_names(), *scenarios]).items():
         users.setdefault(folder, []).append(name)
     print(
-        f"leg store {store.root}: {len(store.problems)} leg problems, {store.entries} entries, "
+        f"leg store {store.root}: {counted(store.problems, 'leg problem')}, "
+        f"{entries(store.entries)}, "
         f"{human_bytes(store.bytes)}"
     )
     if store.problems:
@@ -102,7 +103,7 @@ def _info(store, scenarios: list[str]) -> int:
             named = f"- (entry format {problem.format!r:.20}, not this version's {FORMAT}: unread)"
         leftovers = ""
         if problem.temporaries:
-            leftovers = f" ({len(problem.temporaries)} stale temporary files)"
+            leftovers = f" ({counted(problem.temporaries, 'stale temporary file')})"
         print(
             f"{problem.name:<16}  {problem.entries:>7}  {human_bytes(problem.bytes):>9}  "
             f"{newest:>12}  {named}{leftovers}"

@@ -41,16 +41,16 @@ class LegResult:
     toa: float  # time of arrival = duration of the leg
     cost: float  # J = int (u'u + w_T) dt
     reward: float  # R exp(-alpha TOA); 0 when the leg failed
-    t: np.ndarray  # (N,) sample times from 0 (the transcription's nodes)
-    q: np.ndarray  # (N, n)
-    v: np.ndarray  # (N, n)
-    u: np.ndarray  # (N, n), first-order hold between knots
+    t: np.ndarray = field(repr=False)  # (N,) sample times from 0 (the transcription's nodes)
+    q: np.ndarray = field(repr=False)  # (N, n)
+    v: np.ndarray = field(repr=False)  # (N, n)
+    u: np.ndarray = field(repr=False)  # (N, n), first-order hold between knots
     wall_s: float  # wall time of all attempts
     attempts: int
     target: np.ndarray = field(repr=False)  # p_WT [m]
     guess: str = "cold"  # the accepted attempt's start: "cold" (a route) or "warm" (a solved leg)
     refinements: int = 0  # mesh refinements after the first solve until the check passed
-    check: dict = field(default_factory=dict)  # the independent check's figures (LegCheck.to_dict)
+    check: dict = field(default_factory=dict, repr=False)  # the independent check's figures
 
     @property
     def start_state(self) -> np.ndarray:

@@ -59,17 +59,19 @@ class MissionPlan:
     predicted_reward: float  # what the method's predictions promised for this sequence
     fine_reward: float  # what fine planning delivered (the reward that counts)
     # predicted arrival state [q, v] of each leg (6 planar, 12 spatial)
-    predicted_states: list[np.ndarray]
+    predicted_states: list[np.ndarray] = field(repr=False)
     solves: int  # distinct legs solved by this planner so far
     iterations: int  # evolution iterations (1 for the other methods)
     wall_s: float
     deviations: list[float] = field(default_factory=list)  # ||p_predicted - p_fine|| [m], inf
     # where the prediction was a geometric estimate (no state prediction)
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
-    sequencer: SequenceResult | None = None
+    sequencer: SequenceResult | None = field(default=None, repr=False)
     store_hits: int = 0  # of the solves, legs read from the persistent leg store
-    reward_tensor: np.ndarray | None = None  # dense order-K predictions W when they fit
-    history: list[IterationRecord] = field(default_factory=list)  # evolution iterations
+    reward_tensor: np.ndarray | None = field(
+        default=None, repr=False
+    )  # dense order-K predictions W when they fit
+    history: list[IterationRecord] = field(default_factory=list, repr=False)  # evolution's
     # guided evolution: the learned model's online (held-out) errors (LearnedEstimate.error_summary)
     model_error: dict | None = None
 

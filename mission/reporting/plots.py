@@ -207,6 +207,8 @@ def _draw_convergence_rewards(top, plan: MissionPlan, tensor: MissionPlan | None
 
 def _draw_convergence_solves(bottom, history) -> None:
     """The solves of each iteration (fine planning, requests) and the cumulative count."""
+    from matplotlib.ticker import MaxNLocator
+
     iterations = [r.iteration for r in history]
     width = 0.4
     bottom.bar(
@@ -227,6 +229,8 @@ def _draw_convergence_solves(bottom, history) -> None:
     twin.plot(iterations, [r.cumulative_solves for r in history], "k.-", label="cumulative solves")
     twin.set_ylabel("cumulative solves")
     bottom.set_ylabel("solves in the iteration")
+    for axis in (bottom, twin):  # counts: no tick at 1.5 solves
+        axis.yaxis.set_major_locator(MaxNLocator(integer=True))
     bottom.set_xlabel("iteration")
     bottom.set_xticks(iterations)
     handles = bottom.get_legend_handles_labels()

@@ -25,6 +25,7 @@ from mission.planning.plan_identity import plan_mismatch
 from mission.planning.planner import MissionPlan
 from mission.scenario.types import Scenario
 from mission.vehicles.models import spacecraft_digest
+from mission.wording import counted
 
 
 def plan_summary(plan: MissionPlan) -> dict:
@@ -103,6 +104,9 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
     lines = [header, "-" * len(header)]
     for name, plan in plans.items():
         sequence = " ".join(map(str, plan.sequence))
+        failed = sum(not leg.success for leg in plan.legs)
+        if failed:  # its fine reward is of the legs flown (the warnings below name them)
+            sequence += f"  (incomplete: {counted(failed, 'leg')} failed)"
         lines.append(
             f"{name:<10} {plan.fine_reward:>12.3f} {plan.predicted_reward:>10.3f} "
             f"{plan.solves:>7d} {plan.iterations:>5d} {plan.wall_s:>9.1f}  {sequence}"
@@ -134,7 +138,17 @@ def format_table(plans: dict[str, MissionPlan]) -> str:
 
 def format_history(plan: MissionPlan) -> str:
     """The evolution's iterations as a table (one row per iteration, `mission plan -v`): the
-    paper's loop with its requests, or the guided loop with its optimistic bound and stop."""
+    paper's loop with its requests, or the guided loop with its optimistic bound and stop.
+
+    Raises:
+        ValueError: a plan without a history (another method's, or one read back with
+            load_plan), as `plot_convergence` does: an empty table would say nothing.
+    """
+    if not getattr(plan, "history", None):
+        raise ValueError(
+            f"plan: no history to print (only the evolution's plan has one; this is the "
+            f"{getattr(plan, 'method', '?')} method's)"
+        )
     if plan.model_error is not None:
         return _format_guided_history(plan)
     header = (
@@ -176,7 +190,7 @@ def _format_guided_history(plan: MissionPlan) -> str:
     for kind, errors in plan.model_error.items():
         if kind != "scales":
             lines.append(
-                f"model, {kind} predictions: {errors['legs']} legs held out, TOA error "
+                f"model, {kind} predictions: {counted(errors['legs'], 'leg')} held out, TOA error "
                 f"{errors['toa_mae']:.3f} s (mean abs), {100 * errors['within_1_sigma']:.0f} % "
                 f"within 1 sigma, {100 * errors['within_2_sigma']:.0f} % within 2"
             )

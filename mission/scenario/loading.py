@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import sys
 from importlib import resources
 from pathlib import Path
 
@@ -178,7 +179,10 @@ def _parse_yaml(text: str, source: str):
     except RecursionError:
         raise ScenarioError(f"{source}: not a scenario (nested too deeply)") from None
     except ValueError as error:  # e.g. an integer of 5000 digits, a date 2024-13-45
-        raise ScenarioError(_clipped(f"{source}: a value YAML cannot read ({error})")) from None
+        reason = str(error)
+        if "int_max_str_digits" in reason:  # Python's advice is for programmers, not the file
+            reason = f"a number of more than {sys.get_int_max_str_digits()} digits"
+        raise ScenarioError(_clipped(f"{source}: a value YAML cannot read ({reason})")) from None
 
 
 def _clipped(message: str) -> str:
@@ -249,6 +253,17 @@ def source_name(name_or_path: str | Path) -> str:
     except OSError:
         regular = False
     return path.name if regular or not _exists(path) else name_or_path
+
+
+def scenario_file(name_or_path: str | Path) -> Path | None:
+    """The file a --scenario value is read from: the path, or a built-in's own YAML file in the
+    installed package (which an output must not overwrite either); None when it names neither."""
+    name_or_path = str(name_or_path)
+    if _names_a_file(name_or_path):
+        return Path(name_or_path)
+    if name_or_path in builtin_names():
+        return Path(str(resources.files(BUILTIN_PACKAGE) / "builtin" / f"{name_or_path}.yaml"))
+    return None
 
 
 def _read(name_or_path: str) -> tuple[str, str]:

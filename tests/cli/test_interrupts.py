@@ -207,3 +207,27 @@ def test_a_benchmark_stops_its_planner_workers(tmp_path):
     run.wait_for(lambda: out.exists(), "a finished layout")
     assert interrupted(run, *SIGTERM[:2]) == SIGTERM[2]
     assert 1 <= len(json.loads(out.read_text())["layouts"]) <= 4  # whole, as written last
+
+
+def test_a_signal_while_pydrake_starts_waits_for_it_then_interrupts():
+    """pydrake's C++ start-up, cut by Ctrl-C, logs its whole stack before the one line: the
+    command imports it in a block that takes the signal when it ends (mission.cli.main)."""
+    import os
+
+    from mission.cli.interrupts import interrupts_deferred, signals_as_interrupts
+    from mission.interruption import Interrupted
+
+    finished = []
+    with signals_as_interrupts() as received:
+        with pytest.raises(Interrupted):
+            with interrupts_deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # the handler has run by now, and returned
+                finished.append("block")
+        assert finished == ["block"] and received == [signal.SIGINT]
+        with pytest.raises(Interrupted):  # outside the block: at once, as before
+            received.clear()
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            finished.append("not reached")
+    assert finished == ["block"]

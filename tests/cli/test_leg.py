@@ -120,6 +120,17 @@ def test_unwritable_json_path_exits_2_before_solving(tmp_path):
     assert completed.stdout == ""  # nothing was solved
 
 
+def test_a_store_that_cannot_be_created_exits_2_before_solving(tmp_path):
+    """A --store under a file would warn at every leg, keep nothing and exit 0."""
+    (tmp_path / "a_file").write_text("")
+    completed = run_mission("leg", "--chain", "5", "--store", "a_file/legs", cwd=tmp_path)
+    assert completed.returncode == 2 and completed.stdout == ""
+    assert completed.stderr.strip().splitlines() == [
+        "mission: error: --store a_file/legs: cannot create it (Not a directory); or give "
+        "--no-store"
+    ]
+
+
 def test_failed_leg_exits_1_and_still_writes_the_json(tmp_path):
     scenario = load_scenario("table1").to_dict()
     scenario["tasks"] = [{"id": 1, "position": [1.80, 0.0]}, {"id": 2, "position": [0.0, 1.0]}]

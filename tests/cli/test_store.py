@@ -44,7 +44,7 @@ def test_info_names_the_scenarios_problems_and_what_is_not_the_stores(tmp_path):
     lines = result.stdout.splitlines()
     assert lines[0].startswith(f"leg store {store}: 2 leg problems, 2 entries, ")
     table1 = next(line for line in lines if line.startswith(entry.parent.parent.name))
-    assert table1.split()[1] == "1" and "table1 (1 stale temporary files)" in table1
+    assert table1.split()[1] == "1" and "table1 (1 stale temporary file)" in table1
     old = next(line for line in lines if line.startswith(OLD_PROBLEM))
     assert "40.0 days" in old and old.rstrip().endswith("-")  # no scenario uses it
     assert f"not the store's (left alone): {note}" in lines
@@ -72,7 +72,7 @@ def test_prune_keeps_the_named_scenarios_legs_and_removes_the_rest(tmp_path):
         "leg", "--scenario", "table1", "--chain", "5", "--store", str(store), cwd=tmp_path
     )
     assert "leg store " in rerun.stderr + rerun.stdout
-    assert "1 of 1 legs read, 0 solved" in rerun.stderr + rerun.stdout
+    assert "1 of 1 leg read, 0 solved" in rerun.stderr + rerun.stdout
 
 
 def test_keep_given_twice_keeps_both_scenarios(tmp_path):

@@ -370,6 +370,10 @@ def test_a_plan_of_another_vehicle_or_an_unwritable_record_is_refused_up_front(
         simulate_mission(
             scenario, planner=planner, plan=plan, progress=False, record=tmp_path / "a_file/r.html"
         )
+    with pytest.raises(OutputError, match=r"m.txt: a Meshcat recording is an HTML page; name it"):
+        simulate_mission(
+            scenario, planner=planner, plan=plan, progress=False, record=tmp_path / "m.txt"
+        )
 
 
 def test_the_builder_refuses_a_plan_that_leaves_a_task_out(scenario):

@@ -60,6 +60,24 @@ def test_leg_json_over_its_own_scenario_is_refused_before_solving(tmp_path):
     assert scenario.read_text() == TABLE1.read_text()
 
 
+def test_an_output_over_a_built_in_scenarios_own_file_is_refused(tmp_path):
+    """`--scenario table1` reads the package's table1.yaml (an editable install's source): an
+    output there would overwrite the built-in."""
+    before = TABLE1.read_text()
+    try:
+        for command in (
+            ("leg", "--scenario", "table1", "--chain", "5", "--no-store", "--json", str(TABLE1)),
+            ("scenario", "random", "--base", "table1", "--tasks", "3", "-o", str(TABLE1)),
+        ):
+            result = run_mission(*command, cwd=tmp_path)
+            assert result.returncode == 2 and "Traceback" not in result.stderr
+            assert f"{TABLE1}: the same file as --" in result.stderr
+            assert TABLE1.read_text() == before
+    finally:  # a failure here must not leave the checkout's built-in overwritten
+        if TABLE1.read_text() != before:
+            TABLE1.write_text(before)
+
+
 def test_plan_report_over_the_convergence_figure_is_refused_before_planning(tmp_path):
     result = run_mission(
         "plan", "--scenario", "table1", "--report", "q_convergence.png", "--plot", "q.png",

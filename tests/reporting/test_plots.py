@@ -147,3 +147,72 @@ def test_no_plan_is_named_as_such():
     table1 = load_scenario("table1")
     with pytest.raises(ValueError, match="plan: expected a MissionPlan, got NoneType"):
         make_mission_diagram(table1, plan=None, planner=None)
+
+
+def test_the_convergence_figures_solve_axes_count_in_whole_solves():
+    """Two iterations of 1 and 2 solves: matplotlib's default ticks would be 0.25 apart."""
+    from matplotlib.figure import Figure
+
+    from mission.planning.evolution import IterationRecord
+    from mission.reporting.plots import _draw_convergence_solves
+
+    history = [
+        IterationRecord(i, [5, 3], 100.0, None, 1, 0, 0, 0, i, 0, i, c, 0.1 * i)
+        for i, c in ((1, 1), (2, 3))
+    ]
+    fig = Figure()
+    bottom = fig.subplots()
+    _draw_convergence_solves(bottom, history)
+    fig.canvas.draw()
+    for axis in fig.axes:  # the bars' axis and the cumulative count's twin
+        ticks = [t for t in axis.get_yticks() if axis.get_ylim()[0] <= t <= axis.get_ylim()[1]]
+        assert len(ticks) >= 2 and all(float(t).is_integer() for t in ticks)
+
+
+def test_the_table_marks_a_plan_with_a_failed_leg_incomplete():
+    """Its fine reward is of the legs flown: the row says so, not only the warning below."""
+    import dataclasses
+
+    from mission.reporting.report import format_table
+
+    plans = fake_plans(load_scenario("table1"), {"evolution": [5, 3]})
+    plan = plans["evolution"]
+    plan.predicted_reward, plan.iterations = 100.0, 1
+    rows = format_table(plans).splitlines()
+    assert rows[2].endswith("5 3") and not any("failed" in row for row in rows)
+    plan.legs[1] = dataclasses.replace(plan.legs[1], success=False, status="Local_infeasibility")
+    rows = format_table(plans).splitlines()
+    assert rows[2].endswith("5 3  (incomplete: 1 leg failed)")
+    assert rows[-1] == "warning: evolution leg 5 -> 3 failed (Local_infeasibility)"
+
+
+def test_a_history_of_a_plan_without_one_is_refused_not_an_empty_table():
+    from mission.reporting.report import format_history
+
+    plans = fake_plans(load_scenario("table1"), {"tensor": [5, 3]})
+    plans["tensor"].method, plans["tensor"].history = "tensor", []
+    with pytest.raises(ValueError, match="no history to print .* the tensor method's"):
+        format_history(plans["tensor"])
+
+
+def test_a_plans_repr_is_a_summary_not_its_samples():
+    """A notebook cell ending in a plan shows its method, sequence, rewards and solves."""
+    from mission.planning.planner import MissionPlan
+
+    table1 = load_scenario("table1")
+    fake = fake_plans(table1, {"evolution": table1.task_ids})["evolution"]
+    plan = MissionPlan(
+        method="evolution",
+        order=2,
+        sequence=fake.sequence,
+        legs=fake.legs,
+        predicted_reward=450.0,
+        fine_reward=449.0,
+        predicted_states=[leg.arrival_state for leg in fake.legs],
+        solves=54,
+        iterations=9,
+        wall_s=6.9,
+    )
+    text = repr(plan)
+    assert "sequence=[1, 2, 3, 4, 5, 6, 7, 8, 9, 10]" in text and "solves=54" in text
+    assert "array(" not in text and len(text) < 4000  # the samples were 17 kB of it

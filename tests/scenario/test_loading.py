@@ -372,6 +372,18 @@ def test_an_integer_too_large_for_a_float_is_one_line_naming_the_field():
     )
 
 
+def test_an_integer_longer_than_python_reads_is_one_line_without_pythons_advice():
+    import sys
+
+    text = MINIMAL_YAML.replace("[1.11, 0.65]", "[1.11, " + "9" * 5000 + "]")
+    with pytest.raises(ScenarioError) as raised:
+        parse_scenario(text, source="x.yaml")
+    digits = sys.get_int_max_str_digits()
+    assert str(raised.value) == (
+        f"x.yaml: a value YAML cannot read (a number of more than {digits} digits)"
+    )
+
+
 def test_one_task_takes_order_one_unless_the_file_gives_another():
     one = "\n".join(line for line in MINIMAL_YAML.splitlines() if "id: 2" not in line)
     unplanned = "\n".join(line for line in one.splitlines() if not line.startswith("planner"))
