@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.legs.active_set import ActiveSet, families
+from mission.legs.capture_room import check_capture_room
 from mission.legs.check import LegCheck, LegChecker
 from mission.legs.guess import Guess, make_guess
 from mission.legs.ipopt import make_ipopt, run_ipopt, status_name
@@ -62,6 +63,7 @@ class TransferSolver:
         self.circles = [
             (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
         ]
+        check_capture_room(scenario, self.vehicle, self.circles)
         self.active_set = ActiveSet(self.vehicle, self.circles, scenario.solver)
         self.programs = LegProgramBuilder(
             scenario, self.vehicle, self.transcription, self.dynamics, self.circles

@@ -238,6 +238,11 @@ class Vehicle(abc.ABC):
     def capture_pose(self, p_WT, heading) -> np.ndarray:
         """q at capture with the line of sight along `heading`, at d_cap from the target."""
 
+    @abc.abstractmethod
+    def capture_heading_grid(self) -> np.ndarray:
+        """(N, h) headings over every line of sight the vehicle can capture along (the check
+        that a task has room for a capture pose: `mission.legs.capture_room`)."""
+
     # The same three for N legs at once, headings as (N, h) arrays (the learned leg model
     # featurises every leg of its table at each refit); the vehicles define the one-leg methods
     # as these on one row (`one_row`), so the two never differ.

@@ -199,6 +199,16 @@ class SpatialVehicle(Vehicle):
         )
         return np.column_stack([-roll0, pitch - pitch0, turn])
 
+    def capture_heading_grid(self) -> np.ndarray:
+        """(N, 2) (yaw, pitch): yaw every 2 degrees, pitch about every degree over the whole tilt
+        bound (not only the PITCH_MARGIN inside it that the guesses keep); with the default
+        tilt (60 deg) this holds the directions the random layouts try."""
+        yaw, pitch = np.meshgrid(
+            np.linspace(0.0, 2 * math.pi, 180, endpoint=False),
+            np.linspace(-self.tilt, self.tilt, round(2 * math.degrees(self.tilt)) + 1),
+        )
+        return np.column_stack([yaw.ravel(), pitch.ravel()])
+
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 6) q with v_c along the headings (roll 0), the mount d_cap short of the targets."""
         yaw, pitch = headings[:, 0], headings[:, 1]

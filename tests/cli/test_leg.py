@@ -131,6 +131,38 @@ def test_a_store_that_cannot_be_created_exits_2_before_solving(tmp_path):
     ]
 
 
+WEDGED_YAML = """
+name: wedge
+vehicle: planar
+start: {position: [-1.80, 0.00], attitude: 0.0}
+tasks:
+  - {id: 1, position: [0.0, 0.0]}
+  - {id: 2, position: [-1.0, 0.8]}
+obstacles:
+  - {center: [0.3, 0.0], radius: 0.05}
+  - {center: [-0.3, 0.0], radius: 0.05}
+  - {center: [0.0, 0.3], radius: 0.05}
+  - {center: [0.0, -0.3], radius: 0.05}
+"""
+
+
+def test_a_task_without_room_for_a_capture_pose_exits_2_before_solving(tmp_path):
+    """Four keep-outs around task 1 leave no pose 0.25 m from it: every leg there would fail
+    after all its attempts; the command says so at once."""
+    (tmp_path / "wedge.yaml").write_text(WEDGED_YAML)
+    for command in ("leg", "plan"):
+        args = ["--chain", "2"] if command == "leg" else ["--method", "nontensor"]
+        completed = run_mission(
+            command, "--scenario", "wedge.yaml", "--no-store", *args, cwd=tmp_path
+        )
+        assert completed.returncode == 2 and completed.stdout == ""
+        assert completed.stderr.startswith(
+            "mission: error: scenario 'wedge': tasks[0].position [0.0, 0.0] (task 1) has no room "
+            "for a capture pose"
+        )
+        assert len(completed.stderr.splitlines()) == 1
+
+
 def test_failed_leg_exits_1_and_still_writes_the_json(tmp_path):
     scenario = load_scenario("table1").to_dict()
     scenario["tasks"] = [{"id": 1, "position": [1.80, 0.0]}, {"id": 2, "position": [0.0, 1.0]}]

@@ -253,23 +253,61 @@ def test_target_out_of_reach_within_the_duration_bound_fails_cleanly(scenario):
     assert leg.reward == 0.0
 
 
-def test_walled_in_target_fails_cleanly(scenario):
-    """Six obstacles 0.51 m around a task, keep-out radius 0.5 m: every capture pose (0.25 m from the
-    task) is inside one of them."""
-    task = np.array([0.0, 0.0])
+def walled_in(scenario, task_position):
+    """Six obstacles 0.51 m around (0, 0), keep-out radius 0.5 m: every capture pose (0.25 m from
+    it) is inside one of them; the scenario's one task at `task_position`."""
+    centre = np.array([0.0, 0.0])
     ring = [
-        Obstacle(center=(task + 0.51 * np.array([math.cos(a), math.sin(a)])).tolist(), radius=0.3)
+        Obstacle(center=(centre + 0.51 * np.array([math.cos(a), math.sin(a)])).tolist(), radius=0.3)
         for a in np.radians(np.arange(0, 360, 60))
     ]
-    walled = scenario.replace(
-        tasks=[Task(id=1, position=task.tolist())],
+    return scenario.replace(
+        tasks=[Task(id=1, position=list(task_position))],
         obstacles=ring,
         planner=dataclasses.replace(scenario.planner, order=1),
     )
-    solver = TransferSolver(walled)
-    leg = solver.solve(solver.start_state(), task)
+
+
+def test_walled_in_target_fails_cleanly(scenario):
+    solver = TransferSolver(walled_in(scenario, [-1.7, -0.8]))  # its task has room
+    leg = solver.solve(solver.start_state(), np.array([0.0, 0.0]))  # this point has none
     assert not leg.success
     assert isinstance(leg.status, str) and leg.status
+
+
+def test_a_task_without_room_for_a_capture_pose_is_named_before_any_solve(scenario):
+    """Every leg to it would end infeasible after all its attempts (seconds each): said at once."""
+    from mission.errors import ScenarioError
+
+    with pytest.raises(ScenarioError) as raised:
+        TransferSolver(walled_in(scenario, [0.0, 0.0]))
+    assert str(raised.value).startswith(
+        "scenario 'table1': tasks[0].position [0.0, 0.0] (task 1) has no room for a capture "
+        "pose: 0.250 m short of it"
+    )
+
+
+def test_a_spatial_task_without_room_for_a_capture_pose_is_named():
+    """Six small spheres 0.65 m around the task on its axes: their keep-outs (0.59 m) swallow
+    every capture pose 0.60 m from it, in every direction (the nearest axis is at most 54.7 deg
+    away); five of them leave room."""
+    from mission.errors import ScenarioError
+
+    debris3d = load_scenario("debris3d")
+    task = Task(id=1, position=[0.0, 0.0, 0.0])
+    ring = [
+        Obstacle(center=(0.65 * d).tolist(), radius=0.09)
+        for d in np.vstack([np.eye(3), -np.eye(3)])
+    ]
+
+    def around(obstacles):
+        return debris3d.replace(obstacles=obstacles, tasks=[task], planner={"order": 1})
+
+    TransferSolver(around(ring[1:]))  # no sphere on +x: the poses on that side are free
+    with pytest.raises(
+        ScenarioError, match=r"tasks\[0\].position \[0.0, 0.0, 0.0\] \(task 1\) has no"
+    ):
+        TransferSolver(around(ring))
 
 
 def test_a_start_inside_the_clearance_inflation_band_still_solves(scenario, mass_matrix):
