@@ -156,8 +156,10 @@ class MissionLogic:
 
     def planning_state(self, state, clearance: float = 1e-3) -> np.ndarray:
         """`state` moved onto the leg problem's constraints: out of every keep-out circle or sphere
-        (radially, to `clearance` [m] beyond its edge), into the workspace, attitude and speeds
-        clipped to their bounds."""
+        (radially, to `clearance` [m] beyond its edge), into the workspace, an angle whose bounds
+        span a whole turn (the spatial yaw, within +-2 pi) turned by whole turns into them (the
+        same orientation; clipping it would be another), the other angles and the speeds
+        clipped to their bounds (the nearest state the leg problem admits)."""
         state = np.array(state, float)
         dims = self.vehicle.position_dims
         for center, radius in self.keep_out:
@@ -167,6 +169,14 @@ class MissionLogic:
                 direction = offset / distance if distance > 0 else np.eye(dims)[0]
                 state[:dims] = center + (radius + clearance) * direction
         lower, upper = self.vehicle.state_bounds()
+        turn = 2 * math.pi
+        for i in self.vehicle.attitude_indices:
+            if upper[i] - lower[i] < turn:  # a tilt angle: clipped below
+                continue
+            if state[i] > upper[i]:
+                state[i] -= turn * math.ceil((state[i] - upper[i]) / turn)
+            elif state[i] < lower[i]:
+                state[i] += turn * math.ceil((lower[i] - state[i]) / turn)
         return np.clip(state, lower, upper)
 
     # --- transitions ---------------------------------------------------------------------------

@@ -431,3 +431,8 @@ def test_spatial_replan_state_is_projected_out_of_the_keep_out_sphere(debris3d):
     assert projected[6] == pytest.approx(debris3d.bounds.speed)
     free = np.r_[0.0, 0.0, 0.0, 0.1, -0.2, 3.0, 0.1, 0.0, -0.1, 0.0, 0.2, 0.0]
     np.testing.assert_array_equal(logic.planning_state(free), free)
+    # a yaw past its 2 pi bound is the same orientation a turn back, not the bound (6.7 deg off)
+    for yaw, expected in ((6.40, 6.40 - 2 * math.pi), (-13.0, -13.0 + 4 * math.pi)):
+        turned = logic.planning_state(np.r_[free[:5], yaw, free[6:]])
+        assert turned[5] == pytest.approx(expected, abs=1e-12)
+        np.testing.assert_array_equal(np.r_[turned[:5], turned[6:]], np.r_[free[:5], free[6:]])
