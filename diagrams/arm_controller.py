@@ -86,8 +86,6 @@ class ArmController(LeafSystem):
                 controller's context, to give it the simulation context's parameters.
         """
         super().__init__()
-        # the mission Diagram's name for it (diagrams.builder.ARM_CONTROLLER)
-        self.set_name("arm_controller")
         if plant.num_positions() != plant.num_velocities():
             raise ValueError("ArmController needs q' = v (as many positions as velocities)")
         nv = plant.num_velocities()

@@ -164,6 +164,8 @@ def make_mission_diagram(
     """
     check_simulation(scenario)
     validate_capture(capture)
+    if not hasattr(plan, "legs"):  # (as the supervisor says it)
+        raise TypeError(f"plan: expected a MissionPlan, got {type(plan).__name__}")
     mismatch = plan_mismatch(plan, scenario)  # every task: a task left out would never be flown
     if mismatch:
         raise ValueError(mismatch)

@@ -34,8 +34,6 @@ class ArmCaptureSequencer(LeafSystem):
             targets: task id -> the 3-D point p_WT in W the tool aims at [m], one per task.
         """
         super().__init__()
-        # the mission Diagram's name for it (diagrams.builder.CAPTURE_SEQUENCER)
-        self.set_name("capture_sequencer")
         self.logic = ArmCaptureLogic(scenario, planner, targets)
         plant = planner.plant
         na = len(self.logic.arm_indices)

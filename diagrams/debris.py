@@ -113,7 +113,6 @@ class DebrisPoses(LeafSystem):
             hold_slots: poses X_BS of the hold slots in the base body's frame.
         """
         super().__init__()
-        self.set_name("debris")  # the mission Diagram's name for it (diagrams.builder.DEBRIS)
         points = np.asarray(task_points, float)
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"task_points must be (M, 3), got shape {points.shape}")

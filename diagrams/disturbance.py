@@ -44,8 +44,6 @@ class RandomForceDisturbance(LeafSystem):
                 the planar vehicle's [Fx, Fy, tau]; the spatial vehicle has 3 and 3).
         """
         super().__init__()
-        # the mission Diagram's name for it (diagrams.builder.DISTURBANCE)
-        self.set_name("disturbance")
         values = (sigma, torque_arm, period)
         finite = all(is_number(x) and math.isfinite(x) for x in values)
         if not (finite and sigma >= 0 and torque_arm >= 0 and period > 0):
@@ -54,8 +52,8 @@ class RandomForceDisturbance(LeafSystem):
                 f"got {sigma}, {torque_arm}, {period}"
             )
         dims = (force_dims, torque_dims)
-        counts = (seed, *dims)  # NumPy's generators take seeds >= 0
-        if not (all(is_integer(n) and n >= 0 for n in counts) and sum(dims)):
+        # whole numbers >= 0 (NumPy's generators take no negative seed)
+        if not (all(is_integer(n) and n >= 0 for n in (seed, *dims)) and sum(dims)):
             raise ValueError(
                 f"disturbance needs an integer seed >= 0 and force_dims, torque_dims >= 0 (not "
                 f"both 0); got {seed!r}, {force_dims!r}, {torque_dims!r}"

@@ -87,8 +87,6 @@ class MissionSupervisor(LeafSystem):
                 arm captures: thrusters off until the `arm_status` input reports it done).
         """
         super().__init__()
-        # the mission Diagram's name for it (diagrams.builder.SUPERVISOR)
-        self.set_name("supervisor")
         if not callable(getattr(planner, "replan", None)):  # else it fails at the first replan
             raise TypeError(
                 "planner: needs replan(state, remaining) -> MissionPlan (a MissionPlanner), got "

@@ -47,7 +47,6 @@ class TrajectoryTracker(LeafSystem):
                 the transfer gains when None.
         """
         super().__init__()
-        self.set_name("tracker")  # the mission Diagram's name for it (diagrams.builder.TRACKER)
         self.kp = _gains("kp", kp)
         n = self.num_coordinates = len(self.kp)
         if n == 0:

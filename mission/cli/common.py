@@ -4,10 +4,11 @@ set-up of the scenario, the leg store and the executor, the same for every subco
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 from pathlib import Path
 
-from mission.errors import MissionError, OutputError
+from mission.errors import MissionError, OutputError, ScenarioError
 from mission.execution.executor import make_executor, parse_dask
 from mission.legs.store import LegStore, default_store_path
 from mission.reporting.files import ensure_distinct, ensure_writable
@@ -33,6 +34,18 @@ def check_figure_name(path: str, flag: str = "--plot") -> None:
         figure_format(path)
     except OutputError as error:
         fail(f"{flag} {error}")
+
+
+@contextlib.contextmanager
+def named_by_file(name_or_path):
+    """A ScenarioError found once the legs are set up (a task without room for a capture pose)
+    named by the scenario's file, as loading names its errors."""
+    from mission.scenario.loading import source_name
+
+    try:
+        yield
+    except ScenarioError as error:
+        raise ScenarioError(f"{source_name(name_or_path)}: {error}") from None
 
 
 def check_outputs(outputs: dict, *, inputs: dict | None = None, figures=()) -> None:
@@ -184,13 +197,13 @@ def open_store(args: argparse.Namespace, scenario):
         store = LegStore(root, scenario)
     except NotADirectoryError:  # the store's own refusal, named by the flag
         fail(f"--store {root}: is a file, expected a folder")
-    # A store that cannot be written would warn at every leg and keep nothing: refused now.
+    # A folder that cannot exist (under a file) would warn at every leg it reads and keep
+    # nothing: refused now. One that exists but is read-only serves its legs (LegStore.put
+    # warns once that it keeps no new ones).
     try:
         Path(root).mkdir(parents=True, exist_ok=True)
     except OSError as error:
         fail(f"--store {root}: cannot create it ({error.strerror or error}); or give --no-store")
-    if not os.access(root, os.W_OK | os.X_OK):
-        fail(f"--store {root}: cannot write in it; give another folder, or --no-store")
     return store
 
 

@@ -14,6 +14,7 @@ from mission.cli.common import (
     fail,
     input_files,
     model_inputs,
+    named_by_file,
     open_store,
     path_argument,
 )
@@ -63,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
 
     cache = LegCache(scenario, store=store)
     solver = cache.solver
+    with named_by_file(args.scenario):  # a task of the chain no leg can end at
+        solver.check_capture_room(chain)
     nodes = [0, *chain]
     route = " -> ".join(map(str, nodes))
     print(f"scenario {scenario.name}: chain {route} ({_count(len(chain), 'leg')})")

@@ -25,8 +25,8 @@ from mission.cli.interrupts import interrupts_deferred, run_interruptibly, user_
 
 PROG = "mission"
 
-# (name, module, help); the modules are imported when the parser is built, and import pydrake
-# only inside `run`, after the cheap checks of the arguments.
+# (name, module, help); the modules are imported when the parser is built, and pydrake only
+# once the arguments are parsed (`_run`: --help and a bad flag stay quick).
 SUBCOMMANDS = (
     ("leg", "mission.cli.leg", "solve a chain of transfers (legs) from the start state"),
     ("plan", "mission.cli.plan", "plan the task order (see README, Planning)"),

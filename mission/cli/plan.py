@@ -18,6 +18,7 @@ from mission.cli.common import (
     fail,
     input_files,
     model_inputs,
+    named_by_file,
     open_executor,
     open_store,
     path_argument,
@@ -145,16 +146,17 @@ def _plan(args, scenario, executor, store) -> int:
     from mission.reporting.report import format_history, format_table, make_report
 
     methods = chosen_methods(args.method)
-    planners = {
-        m: MissionPlanner(
-            scenario,
-            method=m,
-            progress=not args.no_progress,
-            executor=executor,
-            store=store,
-        )
-        for m in methods
-    }
+    with named_by_file(args.scenario):  # a task no leg can end at
+        planners = {
+            m: MissionPlanner(
+                scenario,
+                method=m,
+                progress=not args.no_progress,
+                executor=executor,
+                store=store,
+            )
+            for m in methods
+        }
     if "tensor" in planners:  # state its solve count, and refuse it, before anything runs
         print(
             f"tensor: {planners['tensor'].exhaustive_solves()} entries to solve up front "
@@ -186,9 +188,8 @@ def _plan(args, scenario, executor, store) -> int:
                 "check and checked again)"
             )
         print(
-            f"  {method}: fine reward {plan.fine_reward:.3f}, {counted(plan.solves, 'solve')}"
-            f"{stored}, "
-            f"{plan.wall_s:.1f} s",
+            f"  {method}: fine reward {plan.fine_reward:.3f}, "
+            f"{counted(plan.solves, 'solve')}{stored}, {plan.wall_s:.1f} s",
             flush=True,
         )
     print()

@@ -102,7 +102,9 @@ def run(args: argparse.Namespace) -> int:
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
-        check_outputs(outputs, inputs={**input_files(args, "scenario", "plan"), **models})
+        scenario_args = argparse.Namespace(scenario=name, plan=args.plan)  # table1 by default
+        inputs = {**input_files(scenario_args, "scenario", "plan"), **models}
+        check_outputs(outputs, inputs=inputs)
         scenario, result = _simulate(args, scenario)
         _print(result)
         if args.report:

@@ -91,8 +91,7 @@ def _info(store, scenarios: list[str]) -> int:
         users.setdefault(folder, []).append(name)
     print(
         f"leg store {store.root}: {counted(store.problems, 'leg problem')}, "
-        f"{entries(store.entries)}, "
-        f"{human_bytes(store.bytes)}"
+        f"{entries(store.entries)}, {human_bytes(store.bytes)}"
     )
     if store.problems:
         print(f"{'problem':<16}  {'entries':>7}  {'size':>9}  {'newest entry':>12}  scenarios")

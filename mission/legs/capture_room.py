@@ -1,46 +1,61 @@
-"""Room for a capture pose at every task, checked before any leg is solved.
+"""Room for a capture pose at a task, checked before any leg to it is solved.
 
-A leg ends at rest at a capture pose: the manipulator's mount `spacecraft.mount_offset` +
-`capture.distance` short of the task along the line of sight, the body inside the workspace
-(less its radius), its attitude within the bounds and its centre outside every keep-out. A task
-with no such pose anywhere around it can never be captured: every leg to it would end in
-IPOPT's `Local_infeasibility` after all its attempts. The random layouts never draw one
-(`mission.scenario.layouts`); a hand-written file is told so when its legs are set up, in one
-line naming the task, instead. The poses tried are the vehicle's `capture_heading_grid()`
-(planar: a heading every degree; spatial: every 2 degrees of yaw at every degree of pitch over
-the tilt bound), so only room narrower than the grid's step (a few millimetres at the reach)
-could be missed.
+A leg ends at rest in a capture pose: the target d_cap (`capture.distance`) from the mount, which
+sits `spacecraft.mount_offset` along the body axis, the line of sight within `phi_max`
+(`capture.cone_half_angle_deg`) of that axis; the body's centre inside the workspace (less its
+radius) and outside every keep-out, its attitude within the bounds. So the centre lies about
+r = mount_offset + d_cap from the target, in a direction the vehicle can look along
+(`Vehicle.capture_directions`: any heading in the plane; in space any yaw, the elevation within
+the tilt bound plus phi_max, the most the line of sight can add). A task with no such place
+around it can never be captured: every leg to it would end in IPOPT's `Local_infeasibility`
+after all its attempts (seconds each). The random layouts never draw one
+(`mission.scenario.layouts`); for a hand-written file the planner, or `mission leg`, says so in
+one line naming the task, before any solve.
+
+The check is a necessary condition, never stricter than the leg problem: the directions are a
+grid (`Vehicle.capture_directions` gives its step), and a place counts as free when it is free
+to within half a grid step of arc at r, plus the few tenths of a millimetre by which a line of
+sight phi_max off the axis brings the centre closer than r. Room narrower than that (a few
+millimetres) is let through, and its legs fail as before.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from mission.errors import ScenarioError
 
-BOUND_TOLERANCE = 1e-9  # [m, rad] a pose on a bound is within it
 
-
-def check_capture_room(scenario, vehicle, circles) -> None:
-    """ScenarioError naming the first task of `scenario` without a capture pose the `vehicle`
-    can stop at: inside its state bounds and outside every keep-out circle (centre, radius)."""
-    headings = vehicle.capture_heading_grid()
-    lower, upper = (bound[: vehicle.num_positions] for bound in vehicle.state_bounds())
+def check_capture_room(scenario, vehicle, task_ids=None) -> None:
+    """ScenarioError naming the first task of `task_ids` (every task when None) with no place
+    for the body at capture: inside the vehicle's position bounds and outside every keep-out."""
+    circles = [
+        (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
+    ]
+    mount, distance = vehicle.mount_offset, vehicle.capture_distance
+    reach = mount + distance
+    phi = math.radians(scenario.capture.cone_half_angle_deg)
+    directions, step = vehicle.capture_directions(phi)
+    # how far inside a bound or a keep-out a place may seem and still be free (the docstring)
+    off_axis = reach - math.sqrt(mount**2 + distance**2 + 2 * mount * distance * math.cos(phi))
+    slack = reach * step / 2 + off_axis
+    dims = directions.shape[1]
+    lower, upper = (bound[:dims] for bound in vehicle.state_bounds())
+    wanted = scenario.task_ids if task_ids is None else list(task_ids)
     for i, task in enumerate(scenario.tasks):
-        target = np.asarray(task.position, float)
-        poses = vehicle.capture_poses(np.tile(target, (len(headings), 1)), headings)
-        free = np.all(
-            (poses >= lower - BOUND_TOLERANCE) & (poses <= upper + BOUND_TOLERANCE), axis=1
-        )
-        centres = poses[:, : len(target)]
+        if task.id not in wanted:
+            continue
+        centres = np.asarray(task.position, float) - reach * directions
+        free = np.all((centres >= lower - slack) & (centres <= upper + slack), axis=1)
         for centre, radius in circles:
-            free &= np.linalg.norm(centres - centre, axis=1) >= radius
+            free &= np.linalg.norm(centres - centre, axis=1) >= radius - slack
         if not free.any():
-            reach = vehicle.mount_offset + vehicle.capture_distance
             raise ScenarioError(
-                f"scenario {scenario.name!r}: tasks[{i}].position {list(task.position)} (task "
-                f"{task.id}) has no room for a capture pose: {reach:.3f} m short of it "
-                "(spacecraft.mount_offset + capture.distance), in every direction the body "
-                "would be inside a keep-out, outside the workspace or beyond the attitude "
-                "bounds; move the task or the obstacles"
+                f"tasks[{i}].position {list(task.position)} (task {task.id}) has no room for a "
+                f"capture pose: {reach:.3f} m short of it (spacecraft.mount_offset + "
+                f"capture.distance), in every direction the {scenario.vehicle} vehicle can "
+                "capture along, the body would be inside a keep-out or outside the workspace; "
+                "move the task or the obstacles"
             )

@@ -50,7 +50,8 @@ class LegResult:
     target: np.ndarray = field(repr=False)  # p_WT [m]
     guess: str = "cold"  # the accepted attempt's start: "cold" (a route) or "warm" (a solved leg)
     refinements: int = 0  # mesh refinements after the first solve until the check passed
-    check: dict = field(default_factory=dict, repr=False)  # the independent check's figures
+    # the independent check's figures (LegCheck.to_dict)
+    check: dict = field(default_factory=dict, repr=False)
 
     @property
     def start_state(self) -> np.ndarray:

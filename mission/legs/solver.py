@@ -63,13 +63,18 @@ class TransferSolver:
         self.circles = [
             (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
         ]
-        check_capture_room(scenario, self.vehicle, self.circles)
         self.active_set = ActiveSet(self.vehicle, self.circles, scenario.solver)
         self.programs = LegProgramBuilder(
             scenario, self.vehicle, self.transcription, self.dynamics, self.circles
         )
         self.checker = LegChecker(scenario.to_dict())
         self.ipopt = make_ipopt()
+
+    def check_capture_room(self, task_ids=None) -> None:
+        """ScenarioError naming a task of `task_ids` (all when None) with no room for a capture
+        pose (`mission.legs.capture_room`): the planner asks before it plans, `mission leg`
+        before its chain; `solve` itself takes any target."""
+        check_capture_room(self.scenario, self.vehicle, task_ids)
 
     def start_state(self) -> np.ndarray:
         start = self.scenario.start

@@ -47,7 +47,9 @@ def plan_mismatch(
     `all_tasks`; else some, as a replan of those remaining), a first leg that does not start at
     the scenario's start (with `from_start`, by default `all_tasks`: a replan starts where the
     vehicle was), or legs to other points. A report, a figure or a closed loop of one
-    scenario's plan under another's name would mislabel it or fail deep in Drake."""
+    scenario's plan under another's name would mislabel it or fail deep in Drake. (A report
+    and a figure take some of the tasks, `all_tasks=False`, but from the start: a report is
+    read back from it, `mission.reporting.saved_plan`.)"""
     if not hasattr(plan, "sequence") or not hasattr(plan, "legs"):
         return f"plan: expected a MissionPlan, got {type(plan).__name__}"
     sequence = sorted(plan.sequence or [])
@@ -76,13 +78,16 @@ def _other_start(first_leg, vehicle, scenario: Scenario) -> str:
     start = vehicle.rest_state(scenario.start.position, scenario.start.attitude)
     if first_leg.starts_at(start):
         return ""
-    q0, q = (
-        np.asarray(first_leg.start_state[: vehicle.num_positions]),
-        start[: vehicle.num_positions],
+    n = vehicle.num_positions
+    planned = np.asarray(first_leg.start_state)
+    # name what differs: the positions, or the rates where the positions agree
+    name, part = (
+        ("q", slice(0, n)) if not np.allclose(planned[:n], start[:n]) else ("v", slice(n, None))
     )
     return (
-        f"plan: starts at q = {np.round(q0, 6).tolist()}, where {scenario.name!r} starts at "
-        f"q = {np.round(q, 6).tolist()} (at rest): a plan from another start"
+        f"plan: starts at {name} = {np.round(planned[part], 6).tolist()}, where "
+        f"{scenario.name!r} starts at {name} = {np.round(start[part], 6).tolist()} (at rest): a "
+        "plan from another start"
     )
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from mission.execution.executor import PoolExecutor, check_workers
 from mission.legs.cache import LegCache
+from mission.legs.capture_room import check_capture_room
 from mission.legs.result import LegResult
 from mission.legs.store import LegStore, problem_hash
 from mission.number_kinds import is_integer
@@ -68,10 +69,9 @@ class MissionPlan:
     sources: list[str] = field(default_factory=list)  # where each leg's prediction came from
     sequencer: SequenceResult | None = field(default=None, repr=False)
     store_hits: int = 0  # of the solves, legs read from the persistent leg store
-    reward_tensor: np.ndarray | None = field(
-        default=None, repr=False
-    )  # dense order-K predictions W when they fit
-    history: list[IterationRecord] = field(default_factory=list, repr=False)  # evolution's
+    # dense order-K predictions W when they fit
+    reward_tensor: np.ndarray | None = field(default=None, repr=False)
+    history: list[IterationRecord] = field(default_factory=list, repr=False)  # evolution iterations
     # guided evolution: the learned model's online (held-out) errors (LearnedEstimate.error_summary)
     model_error: dict | None = None
 
@@ -114,6 +114,7 @@ class MissionPlanner:
         ValueError: an unknown method, an order outside [1, M], workers < 1, a store opened
             for another leg problem, a cache of another leg problem, or a cache with an
             executor or a store beside it (the cache's own serve).
+        ScenarioError: a task without room for a capture pose (mission.legs.capture_room).
     """
 
     def __init__(
@@ -143,6 +144,8 @@ class MissionPlanner:
         self.progress = wants_progress() if progress is None else progress
         self.workers = workers if workers is not None else scenario.planner.workers
         check_workers(self.workers)
+        # a task no leg can end at, named before anything starts (processes, solves)
+        check_capture_room(scenario, make_vehicle(scenario))
         self._own_executor = None  # a pool made here is shut down after each plan
         if cache is None and executor is None and self.workers > 1:
             executor = self._own_executor = PoolExecutor(self.workers)

@@ -239,9 +239,11 @@ class Vehicle(abc.ABC):
         """q at capture with the line of sight along `heading`, at d_cap from the target."""
 
     @abc.abstractmethod
-    def capture_heading_grid(self) -> np.ndarray:
-        """(N, h) headings over every line of sight the vehicle can capture along (the check
-        that a task has room for a capture pose: `mission.legs.capture_room`)."""
+    def capture_directions(self, cone: float) -> tuple[np.ndarray, float]:
+        """((N, d) unit vectors, step [rad]): a grid, `step` apart, of the directions from the
+        body's centre to a target it can capture, its line of sight up to `cone` [rad] off the
+        body axis (the check that a task has room for a capture pose:
+        `mission.legs.capture_room`)."""
 
     # The same three for N legs at once, headings as (N, h) arrays (the learned leg model
     # featurises every leg of its table at each refit); the vehicles define the one-leg methods

@@ -220,9 +220,11 @@ class PlanarVehicle(Vehicle):
         """(N, 1) turns [rad] from q_from's attitude to the headings, wrapped to (-pi, pi]."""
         return wrap_angle(headings[:, :1] - np.asarray(q_from, float)[:, 2:3])
 
-    def capture_heading_grid(self) -> np.ndarray:
-        """(360, 1): a heading every degree."""
-        return np.linspace(0.0, 2 * math.pi, 360, endpoint=False)[:, None]
+    def capture_directions(self, cone: float) -> tuple[np.ndarray, float]:
+        """Every heading in the plane (the heading is free), a degree apart."""
+        step = math.radians(1.0)
+        angles = np.arange(360) * step
+        return np.column_stack([np.cos(angles), np.sin(angles)]), step
 
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 3) q at capture when approaching along the headings: v_c = r_ct / d_cap points at

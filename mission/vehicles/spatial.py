@@ -199,15 +199,26 @@ class SpatialVehicle(Vehicle):
         )
         return np.column_stack([-roll0, pitch - pitch0, turn])
 
-    def capture_heading_grid(self) -> np.ndarray:
-        """(N, 2) (yaw, pitch): yaw every 2 degrees, pitch about every degree over the whole tilt
-        bound (not only the PITCH_MARGIN inside it that the guesses keep); with the default
-        tilt (60 deg) this holds the directions the random layouts try."""
-        yaw, pitch = np.meshgrid(
-            np.linspace(0.0, 2 * math.pi, 180, endpoint=False),
-            np.linspace(-self.tilt, self.tilt, round(2 * math.degrees(self.tilt)) + 1),
+    def capture_directions(self, cone: float) -> tuple[np.ndarray, float]:
+        """Every yaw, 2 degrees apart, at elevations a degree apart within the tilt bound plus
+        `cone` (a line of sight off the body axis looks that much higher or lower than the body
+        is pitched); the step is the coarser of the two."""
+        step = math.radians(2.0)
+        limit = self.tilt + cone
+        yaw, elevation = np.meshgrid(
+            np.arange(180) * step, np.linspace(-limit, limit, math.ceil(limit / step * 2) + 1)
         )
-        return np.column_stack([yaw.ravel(), pitch.ravel()])
+        yaw, elevation = yaw.ravel(), elevation.ravel()
+        return (
+            np.column_stack(
+                [
+                    np.cos(yaw) * np.cos(elevation),
+                    np.sin(yaw) * np.cos(elevation),
+                    -np.sin(elevation),
+                ]
+            ),
+            step,
+        )
 
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 6) q with v_c along the headings (roll 0), the mount d_cap short of the targets."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -209,6 +210,10 @@ def test_a_benchmark_stops_its_planner_workers(tmp_path):
     assert 1 <= len(json.loads(out.read_text())["layouts"]) <= 4  # whole, as written last
 
 
+@pytest.mark.skipif(
+    threading.current_thread() is not threading.main_thread(),
+    reason="only the main thread takes signals (the handler is not installed elsewhere)",
+)
 def test_a_signal_while_pydrake_starts_waits_for_it_then_interrupts():
     """pydrake's C++ start-up, cut by Ctrl-C, logs its whole stack before the one line: the
     command imports it in a block that takes the signal when it ends (mission.cli.main)."""

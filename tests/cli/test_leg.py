@@ -150,17 +150,21 @@ def test_a_task_without_room_for_a_capture_pose_exits_2_before_solving(tmp_path)
     """Four keep-outs around task 1 leave no pose 0.25 m from it: every leg there would fail
     after all its attempts; the command says so at once."""
     (tmp_path / "wedge.yaml").write_text(WEDGED_YAML)
-    for command in ("leg", "plan"):
-        args = ["--chain", "2"] if command == "leg" else ["--method", "nontensor"]
+    for command, args in (("leg", ["--chain", "2", "1"]), ("plan", ["--method", "nontensor"])):
         completed = run_mission(
             command, "--scenario", "wedge.yaml", "--no-store", *args, cwd=tmp_path
         )
         assert completed.returncode == 2 and completed.stdout == ""
         assert completed.stderr.startswith(
-            "mission: error: scenario 'wedge': tasks[0].position [0.0, 0.0] (task 1) has no room "
-            "for a capture pose"
+            "mission: error: wedge.yaml: tasks[0].position [0.0, 0.0] (task 1) has no room for a "
+            "capture pose"
         )
         assert len(completed.stderr.splitlines()) == 1
+    # a chain that leaves task 1 out is solved
+    completed = run_mission(
+        "leg", "--scenario", "wedge.yaml", "--no-store", "--chain", "2", cwd=tmp_path
+    )
+    assert completed.returncode == 0, completed.stderr
 
 
 def test_failed_leg_exits_1_and_still_writes_the_json(tmp_path):

@@ -12,7 +12,6 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
-from diagrams import builder
 from diagrams.arm_controller import ArmController
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import configure_parser
@@ -85,7 +84,6 @@ def arm_acceleration(plant, state, torque, applied=None):
 def test_ports(vehicle):
     plant = make_plant(vehicle)
     controller = make_controller(plant)
-    assert controller.get_name() == builder.ARM_CONTROLLER  # as in the mission Diagram
     assert controller.state_port.get_name() == "state" and controller.state_port.size() == 18
     assert controller.arm_reference_port.get_name() == "arm_reference"
     assert controller.arm_reference_port.size() == 9

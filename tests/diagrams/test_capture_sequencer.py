@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from diagrams import builder
 from diagrams.arm_logic import ArmAbortRecord, ArmPhase
 from diagrams.capture_sequencer import ArmCaptureSequencer
 from diagrams.carrier import Carrier, hold_slot_code
@@ -40,7 +39,6 @@ def setup():
 
 def test_ports_and_the_idle_outputs(setup):
     _, vehicle, sequencer, state = setup
-    assert sequencer.get_name() == builder.CAPTURE_SEQUENCER  # as in the mission Diagram
     assert sequencer.state_port.get_name() == "plant_state"
     assert sequencer.state_port.size() == len(state)
     assert sequencer.request_port.get_name() == "capture_request"

@@ -7,7 +7,6 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from diagrams import builder
 from diagrams.carrier import Carrier, hold_slot_code
 from diagrams.debris import (
     DEBRIS_HALF_HEIGHT,
@@ -81,7 +80,6 @@ def setup(debris3d):
 
 def test_one_frame_of_debris_shapes_per_task(setup):
     inspector = setup.scene_graph.model_inspector()
-    assert setup.debris.get_name() == builder.DEBRIS  # as in the mission Diagram
     assert setup.debris.carrier_port.size() == 3
     assert setup.debris.get_output_port().get_name() == "geometry_pose"
     for task, frame in zip(setup.tasks, setup.debris.frame_ids):

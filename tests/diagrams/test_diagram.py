@@ -660,3 +660,11 @@ def test_no_scenario_is_named_as_such(tmp_path):
     ):
         with pytest.raises(TypeError, match="scenario: expected a Scenario .* got (NoneType|str)"):
             call()
+
+
+def test_a_recording_is_named_html_or_htm(scenario, tmp_path):
+    """Checked with the other arguments, before any planning or flight."""
+    for name in ("m.html", "m.HTM"):
+        simulate._checked_arguments(scenario, "evolution", "pose", None, tmp_path / name)
+    with pytest.raises(OutputError, match="a Meshcat recording is an HTML page"):
+        simulate._checked_arguments(scenario, "evolution", "pose", None, tmp_path / "m.json")

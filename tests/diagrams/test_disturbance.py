@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from diagrams import builder
 from diagrams.disturbance import RandomForceDisturbance
 
 
@@ -24,7 +23,6 @@ def output_at(system, times):
 
 def test_port():
     system = make()
-    assert system.get_name() == builder.DISTURBANCE  # as in the mission Diagram
     assert system.generalized_force_port.get_name() == "generalized_force"
     assert system.generalized_force_port.size() == 3
 
@@ -113,3 +111,16 @@ def test_spatial_sizes_force_on_three_axes_and_torque_on_three_angles():
     np.testing.assert_allclose(
         system.sample(4), np.array([0.1, 0.1, 0.1, 0.02, 0.02, 0.02]) * draw, rtol=1e-15
     )
+
+
+def test_two_of_them_fit_in_one_diagram():
+    """Systems added unnamed get Drake's unique names (a fixed default name would make Build
+    exit on the second one)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    for seed in (0, 1):
+        builder.AddSystem(make(seed=seed))
+    diagram = builder.Build()
+    names = [system.get_name() for system in diagram.GetSystems()]
+    assert len(set(names)) == 2

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from diagrams import builder
 from diagrams.mission_progress import MissionProgress
 from diagrams.supervisor import MissionStatus, MissionSupervisor
 from diagrams.thruster_switch import THRUSTERS_OFF, THRUSTERS_ON
@@ -49,7 +48,6 @@ def status(supervisor, context):
 
 def test_ports_and_sizes(scenario):
     supervisor, _, _, _ = make(scenario)
-    assert supervisor.get_name() == builder.SUPERVISOR  # as in the mission Diagram
     assert supervisor.state_port.get_name() == "state" and supervisor.state_port.size() == 6
     assert supervisor.reference_port.get_name() == "reference"
     assert supervisor.reference_port.size() == 9

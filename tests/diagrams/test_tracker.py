@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from diagrams import builder
 from diagrams.tracker import TrajectoryTracker
 from mission.scenario.loading import load_scenario
 from mission.vehicles.base import wrap_angle
@@ -28,7 +27,6 @@ def evaluate(tracker, reference, state):
 
 
 def test_ports(tracker):
-    assert tracker.get_name() == builder.TRACKER  # built alone, named as in the mission Diagram
     assert tracker.reference_port.get_name() == "reference" and tracker.reference_port.size() == 9
     assert tracker.state_port.get_name() == "state" and tracker.state_port.size() == 6
     assert tracker.generalized_force_port.get_name() == "generalized_force"

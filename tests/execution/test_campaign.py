@@ -238,7 +238,7 @@ def test_one_method_may_be_named_by_itself_and_overrides_name_real_fields(tmp_pa
     for overrides, message in (
         ({"foo": {"a": 1}}, "overrides: expected {block: {field: value}}.*; got 'foo'"),
         ({"solver": 5}, "overrides: expected {block: {field: value}}.*; got 'solver': 5"),
-        ({"bounds": {"forse": 1}}, r"overrides: .*bounds: .*unexpected keyword argument 'forse'"),
+        ({"bounds": {"forse": 1}}, r"overrides: .*bounds\.forse: unknown field \(expected one"),
     ):
         spec = CampaignSpec(
             tasks=3, obstacles=1, count=1, methods=("nontensor",), overrides=overrides

@@ -276,15 +276,22 @@ def test_walled_in_target_fails_cleanly(scenario):
 
 
 def test_a_task_without_room_for_a_capture_pose_is_named_before_any_solve(scenario):
-    """Every leg to it would end infeasible after all its attempts (seconds each): said at once."""
+    """Every leg to it would end infeasible after all its attempts (seconds each): the planner
+    says so when it is made; the solver itself takes any target."""
     from mission.errors import ScenarioError
+    from mission.planning.planner import MissionPlanner
 
-    with pytest.raises(ScenarioError) as raised:
-        TransferSolver(walled_in(scenario, [0.0, 0.0]))
-    assert str(raised.value).startswith(
-        "scenario 'table1': tasks[0].position [0.0, 0.0] (task 1) has no room for a capture "
-        "pose: 0.250 m short of it"
-    )
+    walled = walled_in(scenario, [0.0, 0.0])
+    solver = TransferSolver(walled)
+    solver.check_capture_room([])  # no task asked for
+    for check in (solver.check_capture_room, lambda: MissionPlanner(walled, progress=False)):
+        with pytest.raises(ScenarioError) as raised:
+            check()
+        assert str(raised.value).startswith(
+            "tasks[0].position [0.0, 0.0] (task 1) has no room for a capture pose: 0.250 m "
+            "short of it (spacecraft.mount_offset + capture.distance), in every direction the "
+            "planar vehicle can capture along"
+        )
 
 
 def test_a_spatial_task_without_room_for_a_capture_pose_is_named():
@@ -303,11 +310,11 @@ def test_a_spatial_task_without_room_for_a_capture_pose_is_named():
     def around(obstacles):
         return debris3d.replace(obstacles=obstacles, tasks=[task], planner={"order": 1})
 
-    TransferSolver(around(ring[1:]))  # no sphere on +x: the poses on that side are free
+    TransferSolver(around(ring[1:])).check_capture_room()  # no sphere on +x: room there
     with pytest.raises(
         ScenarioError, match=r"tasks\[0\].position \[0.0, 0.0, 0.0\] \(task 1\) has no"
     ):
-        TransferSolver(around(ring))
+        TransferSolver(around(ring)).check_capture_room()
 
 
 def test_a_start_inside_the_clearance_inflation_band_still_solves(scenario, mass_matrix):

@@ -145,7 +145,7 @@ def test_no_plan_is_named_as_such():
     from diagrams.builder import make_mission_diagram
 
     table1 = load_scenario("table1")
-    with pytest.raises(ValueError, match="plan: expected a MissionPlan, got NoneType"):
+    with pytest.raises(TypeError, match="plan: expected a MissionPlan, got NoneType"):
         make_mission_diagram(table1, plan=None, planner=None)
 
 
@@ -216,3 +216,33 @@ def test_a_plans_repr_is_a_summary_not_its_samples():
     text = repr(plan)
     assert "sequence=[1, 2, 3, 4, 5, 6, 7, 8, 9, 10]" in text and "solves=54" in text
     assert "array(" not in text and len(text) < 4000  # the samples were 17 kB of it
+
+
+def test_a_replan_from_where_the_vehicle_is_stays_a_plan_of_the_scenario():
+    """The supervisor's check (some tasks, from anywhere) accepts what the report's refuses."""
+    from mission.planning.plan_identity import plan_mismatch
+    from tests.fake_legs import FakePlanner
+
+    table1 = load_scenario("table1")
+    replan = FakePlanner(table1, []).replan(np.array([0.2, 0.3, 1.0, 0, 0, 0]), [5, 3])
+    assert plan_mismatch(replan, table1, all_tasks=False) == ""
+    assert "a plan from another start" in plan_mismatch(
+        replan, table1, all_tasks=False, from_start=True
+    )
+
+
+def test_a_plan_starting_in_motion_names_the_rates():
+    """Where the positions agree, the message shows what differs: v."""
+    import dataclasses
+
+    from mission.planning.plan_identity import plan_mismatch
+
+    table1 = load_scenario("table1")
+    plan = fake_plans(table1, {"evolution": table1.task_ids})["evolution"]
+    first = plan.legs[0]
+    v = first.v.copy()
+    v[0, 0] = 0.01
+    plan.legs[0] = dataclasses.replace(first, v=v)
+    assert plan_mismatch(plan, table1).startswith(
+        "plan: starts at v = [0.01, 0.0, 0.0], where 'table1' starts at v = [0.0, 0.0, 0.0]"
+    )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 
 import pytest
@@ -372,9 +373,10 @@ def test_an_integer_too_large_for_a_float_is_one_line_naming_the_field():
     )
 
 
+@pytest.mark.skipif(
+    not hasattr(sys, "get_int_max_str_digits"), reason="Python without the digit limit"
+)
 def test_an_integer_longer_than_python_reads_is_one_line_without_pythons_advice():
-    import sys
-
     text = MINIMAL_YAML.replace("[1.11, 0.65]", "[1.11, " + "9" * 5000 + "]")
     with pytest.raises(ScenarioError) as raised:
         parse_scenario(text, source="x.yaml")

@@ -41,7 +41,9 @@ def test_an_arm_at_full_stretch_is_refused_for_the_captures_distance_tolerance(t
 def test_an_arm_with_room_beyond_the_tolerance_is_accepted(tmp_path):
     """The same arm and distance, with a capture that leaves the target where the arm reaches."""
     path = probe_scenario(tmp_path, 0.4)
-    text = path.read_text() + "simulation:\n  capture_distance_tol: 0.0\n"
+    text = (
+        path.read_text() + "simulation:\n  capture_distance_tol: 1.0e-6\n"
+    )  # (> 0: 0 captures nothing)
     path.write_text(text)
     scenario = load_scenario(path)
     planner = grasp_planner_for(scenario, make_vehicle(scenario))
