@@ -70,7 +70,7 @@ from diagrams.supervisor import MissionSupervisor
 from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
-from mission.planning.plan_identity import plan_mismatch
+from mission.planning.plan_identity import require_plan_of
 from mission.scenario.loading import require_scenario
 from mission.scenario.types import Scenario
 from mission.scenario.validation import (
@@ -153,8 +153,9 @@ def make_mission_diagram(
             refused before the planning's wait).
 
     Raises:
-        ValueError: a plan that does not visit every task of the scenario, or of another vehicle
-            or layout (`mission.planning.plan_identity.plan_mismatch`).
+        TypeError: no MissionPlan (or no Scenario).
+        ValueError: a plan that does not visit every task of the scenario from its start, or of
+            another vehicle or layout (`mission.planning.plan_identity.plan_mismatch`).
 
     Returns:
         The Diagram, named `mission_<scenario name>`. The plant's context still needs the vehicle's
@@ -164,11 +165,7 @@ def make_mission_diagram(
     """
     check_simulation(scenario)
     validate_capture(capture)
-    if not hasattr(plan, "legs"):  # (as the supervisor says it)
-        raise TypeError(f"plan: expected a MissionPlan, got {type(plan).__name__}")
-    mismatch = plan_mismatch(plan, scenario)  # every task: a task left out would never be flown
-    if mismatch:
-        raise ValueError(mismatch)
+    require_plan_of(scenario, plan)  # every task from its start: one left out is never flown
     sigma = disturbance_sigma(scenario, disturbance)
     builder = DiagramBuilder()
     vehicle = make_vehicle(scenario)

@@ -43,7 +43,7 @@ from diagrams.supervisor import MissionStatus
 from mission.errors import OutputError
 from mission.interruption import raise_if_received, recording_interrupts
 from mission.planning.methods import METHODS
-from mission.planning.plan_identity import describe, plan_difference, plan_mismatch
+from mission.planning.plan_identity import describe, plan_difference, require_plan_of
 from mission.planning.planner import MissionPlanner
 from mission.reporting.files import ensure_writable, write_text_atomic
 from mission.reporting.progress import progress_bar
@@ -137,8 +137,9 @@ def simulate_mission(
         returns with complete = False and the reason in `failure`; it never hangs.
 
     Raises:
+        TypeError: a scenario that is no Scenario, a plan that is no MissionPlan.
         ValueError: an unknown method or capture, a planner of another scenario, or a plan of
-            other tasks or of another vehicle.
+            other tasks, another start or another vehicle.
         ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
             bounds (sigma within `bounds.force`, sigma x `simulation.disturbance_torque_arm`
             within `bounds.torque`), simulation settings that are not valid (an integrator
@@ -238,9 +239,8 @@ def _plan_once(scenario, method: str, progress: bool, planner, plan):
                 f"planner: made for another scenario ({planner.scenario.name!r}: "
                 f"{describe(difference)})"
             )
-    mismatch = "" if plan is None else plan_mismatch(plan, scenario)
-    if mismatch:
-        raise ValueError(mismatch)
+    if plan is not None:
+        require_plan_of(scenario, plan)
     started = time.perf_counter()
     if planner is None:
         planner = MissionPlanner(scenario, method=method, progress=progress)

@@ -72,6 +72,16 @@ def plan_mismatch(
     return _other_layout(plan.sequence or [], legs, scenario)
 
 
+def require_plan_of(scenario: Scenario, plan) -> None:
+    """TypeError for no MissionPlan, ValueError for a plan that is not a whole plan of
+    `scenario` from its start (`plan_mismatch`): what a closed loop flies."""
+    if not hasattr(plan, "legs"):
+        raise TypeError(f"plan: expected a MissionPlan, got {type(plan).__name__}")
+    mismatch = plan_mismatch(plan, scenario)
+    if mismatch:
+        raise ValueError(mismatch)
+
+
 def _other_start(first_leg, vehicle, scenario: Scenario) -> str:
     """Why a plan whose first leg does not start at the scenario's start state (at rest at its
     start position and attitude) is another scenario's plan ("" when it starts there)."""

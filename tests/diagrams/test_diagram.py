@@ -668,3 +668,8 @@ def test_a_recording_is_named_html_or_htm(scenario, tmp_path):
         simulate._checked_arguments(scenario, "evolution", "pose", None, tmp_path / name)
     with pytest.raises(OutputError, match="a Meshcat recording is an HTML page"):
         simulate._checked_arguments(scenario, "evolution", "pose", None, tmp_path / "m.json")
+
+
+def test_a_plan_that_is_no_plan_is_a_type_error_before_flying(scenario):
+    with pytest.raises(TypeError, match="plan: expected a MissionPlan, got str"):
+        simulate_mission(scenario, plan="report.json", progress=False, capture="pose")
