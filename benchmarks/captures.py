@@ -39,7 +39,15 @@ import sys
 import time
 
 import numpy as np
-from arguments import check, check_outputs, description, exit_status, path_argument, positive_int
+from arguments import (
+    check,
+    check_outputs,
+    description,
+    exit_status,
+    input_paths,
+    path_argument,
+    positive_int,
+)
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
@@ -319,7 +327,9 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--compare", metavar="PATH", help="an earlier run's --json to compare")
     args = parser.parse_args(argv)
-    check_outputs({"--json": args.json})
+    check_outputs(
+        {"--json": args.json}, inputs=input_paths(scenario=args.scenario, compare=args.compare)
+    )
     scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
     earlier = {}
     if args.compare:

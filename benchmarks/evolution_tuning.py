@@ -38,12 +38,20 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import re
 import time
 from pathlib import Path
 
 import numpy as np
-from arguments import check_outputs, description, path_argument, positive_int
+from arguments import (
+    check_outputs,
+    description,
+    input_paths,
+    path_argument,
+    positive_float,
+    positive_int,
+)
 from campaign import check_same_layouts, setting
 
 from mission.cli.common import fail
@@ -353,14 +361,17 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--budgets",
         nargs="*",
-        type=float,
+        type=positive_float,
         default=[],
         help="also print what these solves_per_task would have given (run with a larger one)",
     )
     args = parser.parse_args(argv)
     if args.no_tensor and args.budgets:
         parser.error("--budgets compares with the tensor's rewards: leave out --no-tensor")
-    check_outputs({"--json": args.json})
+    inputs = input_paths(against=args.against, reference=args.reference, scenarios=args.scenarios)
+    check_outputs({"--json": args.json}, inputs=inputs)
+    if os.path.exists(args.store) and not os.path.isdir(args.store):
+        parser.error(f"--store {args.store}: is a file, expected a leg store folder")
     args.seed_list, args.changes = seeds(args.seeds), overrides(args.set)
     args.loaded = load_references(args.reference, args)
     args.against = against(args.against, args)

@@ -34,7 +34,7 @@ from campaign import load, read_reference, report, run, speedup
 
 from mission.cli.common import fail
 from mission.cli.interrupts import run_script
-from mission.execution.campaign import CampaignSpec
+from mission.execution.campaign import CampaignSpec, draw_layouts
 
 HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, tasks
 
@@ -71,6 +71,8 @@ def main(argv=None) -> int:
     }
     if not specs:
         parser.error("--planar-count and --spatial-count are both 0: nothing to run")
+    for spec in specs.values():  # every layout of both parts drawn before the first one runs
+        draw_layouts(spec, range(spec.count))
     references = {  # read before any campaign runs: a bad path is one line at once
         vehicle: read_reference(path, spec)
         for vehicle, spec in specs.items()

@@ -34,7 +34,14 @@ import sys
 import time
 
 import numpy as np
-from arguments import check_outputs, description, exit_status, non_negative_int, path_argument
+from arguments import (
+    check_outputs,
+    description,
+    exit_status,
+    input_paths,
+    non_negative_int,
+    path_argument,
+)
 
 from mission.cli.interrupts import run_script
 from mission.legs.cache import LegCache
@@ -64,7 +71,7 @@ BEYOND = 0.01  # a cost difference between transcriptions above this is listed a
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    check_outputs({"--json": args.json})
+    check_outputs({"--json": args.json}, inputs=input_paths(scenario=args.scenario))
     scenario = load_scenario(args.scenario)
     overrides = dict(args.solver)
     if args.warm_starts is not None:

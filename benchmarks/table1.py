@@ -38,11 +38,19 @@ import sys
 import time
 from pathlib import Path
 
-from arguments import check, check_outputs, description, exit_status, path_argument, positive_int
+from arguments import (
+    check,
+    check_outputs,
+    description,
+    exit_status,
+    input_paths,
+    path_argument,
+    positive_int,
+)
 
 from mission.cli.interrupts import run_script
 from mission.planning.exact import dynamic_programming
-from mission.planning.planner import MissionPlanner
+from mission.planning.planner import MissionPlanner, SolveBudgetError
 from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import convergence_path, write_json_atomic
 from mission.reporting.report import format_history, format_table, make_report
@@ -168,13 +176,20 @@ def main() -> int:
     args = parser.parse_args()
     if args.tensor_only and (args.json or args.plot):
         parser.error("--tensor-only writes no report or figure: leave out --json and --plot")
+    if args.tensor_only and args.skip_tensor:
+        parser.error("--tensor-only and --skip-tensor: give one of them")
     plot = args.plot and convergence_path(args.plot)
     outputs = {"--json": args.json, "--plot": args.plot, "--plot (convergence)": plot}
-    check_outputs(outputs, figures=["--plot"])
+    check_outputs(outputs, inputs=input_paths(scenario=args.scenario), figures=["--plot"])
     scenario = load_scenario(args.scenario)
     scenario = scenario.replace(
         planner=dataclasses.replace(scenario.planner, order=args.order, workers=args.workers)
     )
+    if not args.skip_tensor:  # a tensor beyond planner.max_solves: refused before any run
+        try:
+            MissionPlanner(scenario, method="tensor", progress=False).check_budget()
+        except SolveBudgetError as error:
+            parser.error(str(error))
     if args.tensor_only:
         serial_scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, workers=1))
         started = time.perf_counter()

@@ -59,9 +59,19 @@ def _run(script: str, *args: str, cwd):
         ("campaign.py", ("--set", "planner.batch_legs=5-3", "--out", "c.json"), "batch_legs=5-3:"),
         ("evolution_tuning.py", ("--store", "s", "--no-tensor", "--budgets", "4"),
          "--budgets compares with the tensor's rewards"),
+        ("evolution_tuning.py", ("--store", "s", "--budgets", "-3"),
+         "argument --budgets: expected a finite number > 0, got -3"),
+        ("evolution_tuning.py", ("--store", "a-file"), "--store a-file: is a file, expected"),
+        ("table1.py", ("--order", "9"), "the exhaustive tensor (M = 10, K = 9) needs 9864100"),
+        ("table1.py", ("--tensor-only", "--skip-tensor"), "give one of them"),
+        # the spatial layouts of 7 obstacles cannot be drawn: said before the planar part runs
+        ("generalisation.py", ("--out-dir", "g", "--obstacles", "7", "--planar-count", "1",
+                               "--planar-tasks", "2", "--spatial-count", "1", "--spatial-tasks", "2"),
+         "layout 0 (seed 7101): --obstacles 7: no room for obstacle 6"),
     ],
 )  # fmt: skip
 def test_a_bad_argument_is_one_line(tmp_path, script, args, message):
+    (tmp_path / "a-file").write_text("")
     result = _run(script, *args, cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
     assert message in result.stderr.strip().splitlines()[-1]
@@ -148,3 +158,14 @@ def _memory_runs(folder) -> list[int]:
         if str(folder).encode() in b" ".join(words) and b"--order" in words:
             found.append(int(cmdline.parent.name))
     return alive(found)
+
+
+@pytest.mark.parametrize("script", ["legs.py", "captures.py", "table1.py"])
+def test_a_json_over_the_scenario_read_is_refused_before_anything_runs(tmp_path, script):
+    scenario = tmp_path / "mine.yaml"
+    scenario.write_text((ROOT / "mission" / "scenario" / "builtin" / "table1.yaml").read_text())
+    before = scenario.read_text()
+    result = _run(script, "--scenario", "mine.yaml", "--json", "mine.yaml", cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    assert "--json mine.yaml: the same file as --scenario" in result.stderr.splitlines()[-1]
+    assert scenario.read_text() == before

@@ -125,8 +125,16 @@ def run(args: argparse.Namespace) -> int:
         from mission.execution.campaign_summary import plot_campaign
 
         print(f"wrote {plot_campaign(data, args.plot)}")
-    failed = any(not m["success"] for lay in data["layouts"] for m in lay["methods"].values())
-    return 1 if failed else 0
+    failures = [
+        f"warning: layout {layout['index']} (seed {layout['seed']}) {method}: a leg failed "
+        f"({', '.join(result['failed_statuses']) or 'no status'})"
+        for layout in data["layouts"]
+        for method, result in layout["methods"].items()
+        if not result["success"]
+    ]
+    for line in failures:  # as `mission plan` names its failed legs
+        print(line)
+    return 1 if failures else 0
 
 
 def _check_planner_workers(args: argparse.Namespace) -> None:

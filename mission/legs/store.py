@@ -45,7 +45,7 @@ from mission.legs.result import LegResult
 from mission.number_kinds import is_integer
 from mission.reporting.files import atomic_path
 from mission.scenario.loading import require_scenario
-from mission.vehicles.models import PACKAGE_SCHEME, spacecraft_digest
+from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
 FORMAT = 3  # bump when the entry layout or every vehicle's leg results change
 # A vehicle's own revision of its legs, bumped when only its legs change (so the others' stores
@@ -90,11 +90,7 @@ def leg_problem(scenario) -> dict:
     folders, count as they always did."""
     data = scenario.to_dict()
     problem = {name: data[name] for name in LEG_PROBLEM_FIELDS}
-    craft = problem["spacecraft"] = dict(problem["spacecraft"])
-    if not craft["model"].startswith(PACKAGE_SCHEME):
-        craft["model"] = Path(craft["model"]).name
-    if craft.get("packages"):
-        craft["packages"] = {name: "" for name in sorted(craft["packages"])}
+    problem["spacecraft"] = portable_spacecraft(problem["spacecraft"])
     problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
     if scenario.vehicle in LEG_REVISIONS:  # (absent before a vehicle's first revision)
         problem["leg_revision"] = LEG_REVISIONS[scenario.vehicle]

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from mission.scenario.loading import load_scenario_data
 from mission.scenario.types import Scenario
+from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
 # What a layout draws; "vehicle" is the base's, written by the layout itself.
 LAYOUT_FIELDS = ("name", "vehicle", "start", "tasks", "obstacles")
@@ -46,9 +47,18 @@ class LayoutBase:
         return self.scenario.vehicle
 
     def digest(self) -> str:
-        """SHA-256 (hex) of the kept settings: what identifies the base in a campaign's output,
-        so that a campaign is not resumed on a base file that has changed since."""
-        text = json.dumps(self.settings, sort_keys=True, separators=(",", ":"), default=str)
+        """SHA-256 (hex) of the kept settings and of the spacecraft's model: what identifies the
+        base in a campaign's output, so that a campaign is not resumed on a base file, or a
+        model file, that has changed since. The model counts by its content and file name, not
+        its folder, as in the leg store (`portable_spacecraft`)."""
+        settings = dict(self.settings)
+        if isinstance(settings.get("spacecraft"), dict):
+            settings["spacecraft"] = portable_spacecraft(settings["spacecraft"])
+        identity = {
+            "settings": settings,
+            "model_sha256": spacecraft_digest(self.scenario.spacecraft),
+        }
+        text = json.dumps(identity, sort_keys=True, separators=(",", ":"), default=str)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
     def header(self) -> dict:

@@ -96,6 +96,19 @@ def spacecraft_digest(spacecraft) -> str:
     return model_digest(spacecraft.model, dict(spacecraft.packages))
 
 
+def portable_spacecraft(craft: dict) -> dict:
+    """A `spacecraft` block (plain data) by what its model is, not where it lies: a model path
+    by its file name, the package folders by their names (this project's package URLs as they
+    are). With `spacecraft_digest` beside it, it names a model wherever the user keeps it (the
+    leg store's keys, a campaign's `--base`)."""
+    craft = dict(craft)
+    if "model" in craft and not str(craft["model"]).startswith(PACKAGE_SCHEME):
+        craft["model"] = Path(craft["model"]).name
+    if craft.get("packages"):
+        craft["packages"] = {name: "" for name in sorted(craft["packages"])}
+    return craft
+
+
 def model_file(reference: str, packages: Mapping[str, str]) -> Path:
     """The file a resolved `spacecraft.model` names (a package URL through `packages` or this
     project's package).

@@ -290,3 +290,21 @@ def test_layouts_run_here_show_their_planners_progress_and_pool_layouts_do_not(
     assert shown == [True]
     run_campaign(spec, tmp_path / "elsewhere.json", progress=True, executor=ElsewhereExecutor())
     assert shown == [True, False]
+
+
+def test_a_failed_leg_is_named_with_its_layout_method_and_status(tmp_path, capsys):
+    """As `mission plan` names its failed legs: exit 1 and a line saying where and why."""
+    base = tmp_path / "stingy.yaml"
+    base.write_text(
+        "name: stingy\nvehicle: planar\nstart: {position: [-1.8, 0.0], attitude: 0.0}\n"
+        "tasks:\n  - {id: 1, position: [1.0, 0.5]}\n"
+        "solver: {max_iter: 1, attempts: 1}\n"
+    )
+    out = str(tmp_path / "c.json")
+    arguments = ["campaign", "--base", str(base), "--tasks", "2", "--obstacles", "1"]
+    status = main(
+        [*arguments, "--count", "1", "--methods", "nontensor", "--no-store", "--out", out]
+    )
+    assert status == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert "warning: layout 0 (seed 0) nontensor: a leg failed (Max_iteration_exceeded)" in lines

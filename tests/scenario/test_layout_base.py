@@ -192,3 +192,15 @@ def test_a_base_named_in_words_gives_layouts_that_load(tmp_path):
     out.write_text(text)
     assert load_scenario(out).name == scenario.name
     assert text.splitlines()[0].endswith(f"--seed 1 --base '{path}'")  # a command to copy
+
+
+def test_a_base_is_its_model_s_content_not_its_folder(tmp_path):
+    """A campaign is resumed on the same model moved elsewhere, not on an edited model (its
+    layouts would be flown with two spacecraft under one header)."""
+    digest = load_layout_base(own_spacecraft(tmp_path / "a")).digest()
+    assert load_layout_base(own_spacecraft(tmp_path / "b")).digest() == digest  # moved
+    model = tmp_path / "b" / "my_craft.urdf"
+    heavier = model.read_text().replace('<mass value="', '<mass value="1', 1)
+    assert heavier != model.read_text()
+    model.write_text(heavier)
+    assert load_layout_base(tmp_path / "b" / "mine.yaml").digest() != digest
