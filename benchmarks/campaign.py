@@ -232,7 +232,7 @@ def main(argv=None) -> int:
             overrides=overrides,
         )
     except MissionError as error:
-        fail(f"--vehicle: {error}" if args.vehicle and base is not None else str(error))
+        fail(str(error))  # (the layout's messages name their flag: --vehicle, --tasks, ...)
     try:  # the overrides validated up front, with the scenario's one-line errors
         first = layout_scenario(spec, 0)
     except MissionError as error:
@@ -354,7 +354,7 @@ def run(spec: CampaignSpec, args, tensors: dict | None = None) -> dict:
     return data if tensors is None else with_reference(data, tensors)
 
 
-def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
+def read_reference(path: str, spec: CampaignSpec, flag: str = "--reference") -> dict[int, dict]:
     """The exhaustive tensor's plan of each layout of `spec`, by seed, from the campaign JSON at
     `path` (e.g. `mission campaign --methods tensor --store S --out PATH`: the tensor is the
     expensive reference, its wall is no target, and a leg store serves it as well as a cold run).
@@ -364,11 +364,11 @@ def read_reference(path: str, spec: CampaignSpec) -> dict[int, dict]:
         ref = json.loads(Path(path).read_text(encoding="utf-8"))
         tensors, header = tensor_plans(ref), ref["campaign"]
     except (OSError, ValueError, KeyError, TypeError) as error:
-        fail(f"--reference {path}: not a campaign with the tensor method ({error})")
-    check_same_layouts("--reference", path, header, spec.header())
+        fail(f"{flag} {path}: not a campaign with the tensor method ({error})")
+    check_same_layouts(flag, path, header, spec.header())
     missing = [spec.seed + i for i in range(spec.count) if spec.seed + i not in tensors]
     if missing:
-        fail(f"--reference {path}: no tensor plan for the layouts of seeds {missing}")
+        fail(f"{flag} {path}: no tensor plan for the layouts of seeds {missing}")
     return tensors
 
 

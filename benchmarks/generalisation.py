@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     for spec in specs.values():  # every layout of both parts drawn before the first one runs
         draw_layouts(spec, range(spec.count))
     references = {  # read before any campaign runs: a bad path is one line at once
-        vehicle: read_reference(path, spec)
+        vehicle: read_reference(path, spec, f"--{vehicle}-reference")
         for vehicle, spec in specs.items()
         if (path := getattr(args, f"{vehicle}_reference"))
     }

@@ -10,6 +10,7 @@ The store is a cache (mission/legs/store.py): a removed leg is solved again when
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from mission.cli.common import add_store_path_argument, fail, path_argument
@@ -63,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
     from mission.legs.store_upkeep import survey
 
     root = args.store or default_store_path()
+    if args.action == "prune" and not os.path.exists(root):  # a mistyped path: nothing to do
+        fail(f"--store {root}: no such folder, so no leg store to prune")
     try:
         store = survey(root)
     except NotADirectoryError as error:
@@ -151,8 +154,9 @@ def _prune(store, args) -> int:
     )
     for path in result.left:
         print(
-            f"{'would leave' if args.dry_run else 'left'} {path}: it holds files that are not "
-            f"the store's (`mission store info` lists them)"
+            f"{'would leave' if args.dry_run else 'left'} the folder {path}, its entries "
+            f"{'to be ' if args.dry_run else ''}removed: it holds files that are not the store's "
+            "(`mission store info` lists them)"
         )
     for path, reason in result.failed:
         print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)

@@ -117,6 +117,10 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
             "--keep-newer: must be",
         ),
         (("store", "prune", "--keep", "nosuch", "--store", str(tmp_path)), "nosuch"),
+        (  # a mistyped store: not "removed 0 leg problems"
+            ("store", "prune", "--keep", "table1", "--store", str(tmp_path / "legz")),
+            f"--store {tmp_path / 'legz'}: no such folder, so no leg store to prune",
+        ),
     ]
     for args, message in cases:
         result = run_mission(*args, cwd=tmp_path)
