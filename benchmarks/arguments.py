@@ -11,7 +11,13 @@ from __future__ import annotations
 import argparse
 import math
 
-from mission.cli.common import check_outputs, integer_at_least, path_argument, positive_int
+from mission.cli.common import (
+    check_outputs,
+    input_files,
+    integer_at_least,
+    path_argument,
+    positive_int,
+)
 from mission.execution.executor import parse_dask
 
 __all__ = [
@@ -20,6 +26,7 @@ __all__ = [
     "dask_spec",
     "description",
     "exit_status",
+    "input_files",
     "non_negative_int",
     "path_argument",
     "positive_float",
@@ -56,24 +63,6 @@ def dask_spec(text: str) -> str:
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error).removeprefix(f"--dask {text}: ")) from None
     return text
-
-
-def input_paths(**flags) -> dict[str, str]:
-    """{flag: file} of a benchmark's inputs, for `check_outputs(..., inputs=)`: `scenario=` a
-    built-in name or a path (or a list of them) by the file it reads
-    (`mission.scenario.loading.scenario_file`), any other flag's value (a JSON read, e.g.
-    `compare=`) as given; None and empty lists are left out. An output over one is refused
-    before anything runs."""
-    from mission.scenario.loading import scenario_file
-
-    inputs = {}
-    for name, value in flags.items():
-        values = value if isinstance(value, (list, tuple)) else [value]
-        for i, item in enumerate(v for v in values if v):
-            path = scenario_file(item) if name in ("scenario", "scenarios", "base") else item
-            if path is not None:
-                inputs[f"--{name}" + (f"[{i}]" if len(values) > 1 else "")] = str(path)
-    return inputs
 
 
 def check(label: str, ok: bool, detail: str) -> bool:

@@ -44,7 +44,7 @@ from arguments import (
     check_outputs,
     description,
     exit_status,
-    input_paths,
+    input_files,
     path_argument,
     positive_int,
 )
@@ -328,7 +328,7 @@ def main(argv=None) -> int:
     parser.add_argument("--compare", metavar="PATH", help="an earlier run's --json to compare")
     args = parser.parse_args(argv)
     check_outputs(
-        {"--json": args.json}, inputs=input_paths(scenario=args.scenario, compare=args.compare)
+        {"--json": args.json}, inputs=input_files(scenario=args.scenario, compare=args.compare)
     )
     scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
     earlier = {}

@@ -20,12 +20,11 @@ import os
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from arguments import description, exit_status, non_negative_int, path_argument, positive_int
 
-from mission.cli.common import fail
+from mission.cli.common import ensure_store_folder
 from mission.cli.interrupts import run_script
 from mission.legs.store import LegStore
 from mission.planning import local_search
@@ -57,10 +56,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=positive_int, default=2)
     parser.add_argument("--store", type=path_argument, default="out/evolution_sequencer_store")
     args = parser.parse_args(argv)
-    try:  # the timed runs read every leg from it: a store that cannot be written times nothing
-        Path(args.store).mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        fail(f"--store {args.store}: cannot create the folder ({error.strerror or error})")
+    ensure_store_folder(args.store)  # the timed runs read every leg from it
     scenario, _ = random_layout(tasks=args.tasks, obstacles=args.obstacles, seed=args.seed)
     print(f"{scenario.name}: the evolution into the store {args.store} ({load()})", flush=True)
     plan, wall, _ = plan_once(scenario, args.store, "incremental")

@@ -38,7 +38,6 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import re
 import time
 from pathlib import Path
@@ -47,14 +46,14 @@ import numpy as np
 from arguments import (
     check_outputs,
     description,
-    input_paths,
+    input_files,
     path_argument,
     positive_float,
     positive_int,
 )
 from campaign import check_same_layouts, setting
 
-from mission.cli.common import fail
+from mission.cli.common import ensure_store_folder, fail
 from mission.cli.interrupts import run_script
 from mission.errors import MissionError
 from mission.execution.campaign import tensor_plans
@@ -368,10 +367,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.no_tensor and args.budgets:
         parser.error("--budgets compares with the tensor's rewards: leave out --no-tensor")
-    inputs = input_paths(against=args.against, reference=args.reference, scenarios=args.scenarios)
+    inputs = input_files(against=args.against, reference=args.reference, scenarios=args.scenarios)
     check_outputs({"--json": args.json}, inputs=inputs)
-    if os.path.exists(args.store) and not os.path.isdir(args.store):
-        parser.error(f"--store {args.store}: is a file, expected a leg store folder")
+    ensure_store_folder(args.store)
     args.seed_list, args.changes = seeds(args.seeds), overrides(args.set)
     args.loaded = load_references(args.reference, args)
     args.against = against(args.against, args)

@@ -38,7 +38,7 @@ from arguments import (
     check_outputs,
     description,
     exit_status,
-    input_paths,
+    input_files,
     non_negative_int,
     path_argument,
 )
@@ -71,7 +71,7 @@ BEYOND = 0.01  # a cost difference between transcriptions above this is listed a
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    check_outputs({"--json": args.json}, inputs=input_paths(scenario=args.scenario))
+    check_outputs({"--json": args.json}, inputs=input_files(scenario=args.scenario))
     scenario = load_scenario(args.scenario)
     overrides = dict(args.solver)
     if args.warm_starts is not None:

@@ -43,14 +43,14 @@ from arguments import (
     check_outputs,
     description,
     exit_status,
-    input_paths,
+    input_files,
     path_argument,
     positive_int,
 )
 
 from mission.cli.interrupts import run_script
 from mission.planning.exact import dynamic_programming
-from mission.planning.planner import MissionPlanner, SolveBudgetError
+from mission.planning.planner import MissionPlanner, SolveBudgetError, check_tensor_budget
 from mission.planning.tensors import exhaustive_chain_count
 from mission.reporting.files import convergence_path, write_json_atomic
 from mission.reporting.report import format_history, format_table, make_report
@@ -180,14 +180,14 @@ def main() -> int:
         parser.error("--tensor-only and --skip-tensor: give one of them")
     plot = args.plot and convergence_path(args.plot)
     outputs = {"--json": args.json, "--plot": args.plot, "--plot (convergence)": plot}
-    check_outputs(outputs, inputs=input_paths(scenario=args.scenario), figures=["--plot"])
+    check_outputs(outputs, inputs=input_files(scenario=args.scenario), figures=["--plot"])
     scenario = load_scenario(args.scenario)
     scenario = scenario.replace(
         planner=dataclasses.replace(scenario.planner, order=args.order, workers=args.workers)
     )
     if not args.skip_tensor:  # a tensor beyond planner.max_solves: refused before any run
         try:
-            MissionPlanner(scenario, method="tensor", progress=False).check_budget()
+            check_tensor_budget(scenario, args.order)
         except SolveBudgetError as error:
             parser.error(str(error))
     if args.tensor_only:

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--count: must be >= 1, got {args.count}")
     _check_planner_workers(args)
     outputs = {"--out": args.out, "--plot": args.plot}
-    check_outputs(outputs, inputs=input_files(args, "base"), figures=["--plot"])
+    check_outputs(outputs, inputs=input_files(base=args.base), figures=["--plot"])
     methods = tuple(m for m in METHODS if m in args.methods)
     base = layout_base(args)
     spec = CampaignSpec(

@@ -92,21 +92,23 @@ def path_argument(text: str) -> str:
     return text
 
 
-SCENARIO_ARGUMENTS = ("scenario", "base")  # the arguments that take a built-in's name too
+SCENARIO_ARGUMENTS = ("scenario", "scenarios", "base")  # they take a built-in's name too
 
 
-def input_files(args: argparse.Namespace, *names: str) -> dict[str, str]:
-    """{--flag: path} of the arguments `names` that name an existing file, a built-in scenario's
-    name by its YAML file in the package (an editable install's own source): what an output
-    must not overwrite (`ensure_distinct`)."""
+def input_files(**flags) -> dict[str, str]:
+    """{--flag: path} of a command's inputs that name an existing file, given as `flag=value`
+    (a list for a flag given several times: `--flag[i]`; None and empty lists left out); a
+    scenario argument's built-in name by its YAML file in the package (an editable install's own
+    source): what an output must not overwrite (`ensure_distinct`, `check_outputs`)."""
     from mission.scenario.loading import scenario_file
 
     files = {}
-    for name in names:
-        value = getattr(args, name, None)
-        path = scenario_file(value) if value and name in SCENARIO_ARGUMENTS else value
-        if path and os.path.isfile(path):
-            files[f"--{name}"] = str(path)
+    for name, value in flags.items():
+        values = value if isinstance(value, (list, tuple)) else [value]
+        for i, item in enumerate(v for v in values if v):
+            path = scenario_file(item) if name in SCENARIO_ARGUMENTS else item
+            if path and os.path.isfile(path):
+                files[f"--{name}" + (f"[{i}]" if len(values) > 1 else "")] = str(path)
     return files
 
 
@@ -193,18 +195,21 @@ def open_store(args: argparse.Namespace, scenario):
             fail("--store and --no-store: give one of them")
         return None
     root = args.store or default_store_path()
-    try:
-        store = LegStore(root, scenario)
-    except NotADirectoryError:  # the store's own refusal, named by the flag
+    ensure_store_folder(root, or_else="; or give --no-store")
+    return LegStore(root, scenario)
+
+
+def ensure_store_folder(root, *, or_else: str = "") -> None:
+    """`--store ROOT` made a folder, before anything runs: CliError for a file, or a folder that
+    cannot be created (under a file), which would warn at every leg read and keep nothing. A
+    folder that exists but is read-only is taken: it serves its legs (LegStore.put warns once
+    that it keeps no new ones). `or_else` ends the second message (the command's way out)."""
+    if os.path.exists(root) and not os.path.isdir(root):
         fail(f"--store {root}: is a file, expected a folder")
-    # A folder that cannot exist (under a file) would warn at every leg it reads and keep
-    # nothing: refused now. One that exists but is read-only serves its legs (LegStore.put
-    # warns once that it keeps no new ones).
     try:
         Path(root).mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        fail(f"--store {root}: cannot create it ({error.strerror or error}); or give --no-store")
-    return store
+        fail(f"--store {root}: cannot create it ({error.strerror or error}){or_else}")
 
 
 def open_executor(args: argparse.Namespace, scenario=None):

@@ -56,16 +56,18 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     chain = _checked_chain(args.chain, scenario)
     check_outputs(
-        {"--json": args.json}, inputs={**input_files(args, "scenario"), **model_inputs(scenario)}
+        {"--json": args.json},
+        inputs={**input_files(scenario=args.scenario), **model_inputs(scenario)},
     )
 
     store = open_store(args, scenario)
     from mission.legs.cache import LegCache
+    from mission.legs.capture_room import check_capture_room
 
     cache = LegCache(scenario, store=store)
     solver = cache.solver
     with named_by_file(args.scenario):  # a task of the chain no leg can end at
-        solver.check_capture_room(chain)
+        check_capture_room(scenario, solver.vehicle, chain)
     nodes = [0, *chain]
     route = " -> ".join(map(str, nodes))
     print(f"scenario {scenario.name}: chain {route} ({_count(len(chain), 'leg')})")

@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     }
     check_outputs(
         outputs,
-        inputs={**input_files(args, "scenario"), **model_inputs(scenario)},
+        inputs={**input_files(scenario=args.scenario), **model_inputs(scenario)},
         figures=["--plot"],
     )
 

@@ -41,7 +41,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_outputs({"-o": args.output}, inputs=input_files(args, "base"))
+    check_outputs({"-o": args.output}, inputs=input_files(base=args.base))
     try:
         scenario, text = random_layout(
             tasks=args.tasks,

@@ -102,8 +102,7 @@ def run(args: argparse.Namespace) -> int:
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
-        scenario_args = argparse.Namespace(scenario=name, plan=args.plan)  # table1 by default
-        inputs = {**input_files(scenario_args, "scenario", "plan"), **models}
+        inputs = {**input_files(scenario=name, plan=args.plan), **models}  # name: table1 too
         check_outputs(outputs, inputs=inputs)
         scenario, result = _simulate(args, scenario)
         _print(result)

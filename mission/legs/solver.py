@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.legs.active_set import ActiveSet, families
-from mission.legs.capture_room import check_capture_room
 from mission.legs.check import LegCheck, LegChecker
 from mission.legs.guess import Guess, make_guess
 from mission.legs.ipopt import make_ipopt, run_ipopt, status_name
@@ -69,12 +68,6 @@ class TransferSolver:
         )
         self.checker = LegChecker(scenario.to_dict())
         self.ipopt = make_ipopt()
-
-    def check_capture_room(self, task_ids=None) -> None:
-        """ScenarioError naming a task of `task_ids` (all when None) with no room for a capture
-        pose (`mission.legs.capture_room`): the planner asks before it plans, `mission leg`
-        before its chain; `solve` itself takes any target."""
-        check_capture_room(self.scenario, self.vehicle, task_ids)
 
     def start_state(self) -> np.ndarray:
         start = self.scenario.start

@@ -50,7 +50,7 @@ def plan_mismatch(
     scenario's plan under another's name would mislabel it or fail deep in Drake. (A report
     and a figure take some of the tasks, `all_tasks=False`, but from the start: a report is
     read back from it, `mission.reporting.saved_plan`.)"""
-    if not hasattr(plan, "sequence") or not hasattr(plan, "legs"):
+    if not _is_a_plan(plan):
         return f"plan: expected a MissionPlan, got {type(plan).__name__}"
     sequence = sorted(plan.sequence or [])
     known = sorted(scenario.task_ids)
@@ -75,11 +75,14 @@ def plan_mismatch(
 def require_plan_of(scenario: Scenario, plan) -> None:
     """TypeError for no MissionPlan, ValueError for a plan that is not a whole plan of
     `scenario` from its start (`plan_mismatch`): what a closed loop flies."""
-    if not hasattr(plan, "legs"):
-        raise TypeError(f"plan: expected a MissionPlan, got {type(plan).__name__}")
     mismatch = plan_mismatch(plan, scenario)
     if mismatch:
-        raise ValueError(mismatch)
+        raise (ValueError if _is_a_plan(plan) else TypeError)(mismatch)
+
+
+def _is_a_plan(plan) -> bool:
+    """A MissionPlan, or what quacks as one (its sequence and legs)."""
+    return hasattr(plan, "sequence") and hasattr(plan, "legs")
 
 
 def _other_start(first_leg, vehicle, scenario: Scenario) -> str:

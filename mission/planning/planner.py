@@ -94,6 +94,19 @@ def _check_cache(cache: LegCache, scenario: Scenario, executor, store) -> None:
         )
 
 
+def check_tensor_budget(scenario: Scenario, order: int, num_tasks: int | None = None) -> None:
+    """SolveBudgetError if the exhaustive tensor of order `order` on `num_tasks` of the
+    scenario's tasks (all when None) needs more solves than planner.max_solves: a check of the
+    settings alone, before any planner is made (a script's up-front refusal)."""
+    tasks = len(scenario.tasks) if num_tasks is None else num_tasks
+    needed, limit = exhaustive_chain_count(tasks, min(order, tasks)), scenario.planner.max_solves
+    if needed > limit:
+        raise SolveBudgetError(
+            f"planner.max_solves: the exhaustive tensor (M = {tasks}, K = {order}) needs "
+            f"{needed} solves, above max_solves = {limit}; lower the order or raise --max-solves"
+        )
+
+
 class MissionPlanner:
     """Plans a scenario's mission with one method; `replan` re-plans from any state (closed loop).
 
@@ -164,13 +177,8 @@ class MissionPlanner:
     def check_budget(self, num_tasks: int | None = None) -> None:
         """Raises SolveBudgetError if this is the exhaustive tensor (method "tensor") and it
         would exceed planner.max_solves; nothing for the other methods, which solve on demand."""
-        needed, limit = self.exhaustive_solves(num_tasks), self.scenario.planner.max_solves
-        if self.method == "tensor" and needed > limit:
-            tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
-            raise SolveBudgetError(
-                f"planner.max_solves: the exhaustive tensor (M = {tasks}, K = {self.order}) needs "
-                f"{needed} solves, above max_solves = {limit}; lower the order or raise --max-solves"
-            )
+        if self.method == "tensor":
+            check_tensor_budget(self.scenario, self.order, num_tasks)
 
     def plan(self) -> MissionPlan:
         """Plans every task of the scenario from its start state."""

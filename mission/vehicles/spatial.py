@@ -208,24 +208,20 @@ class SpatialVehicle(Vehicle):
         yaw, elevation = np.meshgrid(
             np.arange(180) * step, np.linspace(-limit, limit, math.ceil(limit / step * 2) + 1)
         )
-        yaw, elevation = yaw.ravel(), elevation.ravel()
-        return (
-            np.column_stack(
-                [
-                    np.cos(yaw) * np.cos(elevation),
-                    np.sin(yaw) * np.cos(elevation),
-                    -np.sin(elevation),
-                ]
-            ),
-            step,
-        )
+        return line_of_sight(yaw.ravel(), elevation.ravel()), step
 
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 6) q with v_c along the headings (roll 0), the mount d_cap short of the targets."""
         yaw, pitch = headings[:, 0], headings[:, 1]
-        direction = np.column_stack(
-            [np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)]
-        )
         reach = self.mount_offset + self.capture_distance
-        p = np.asarray(p_WT, float) - reach * direction
+        p = np.asarray(p_WT, float) - reach * line_of_sight(yaw, pitch)
         return np.column_stack([p, np.zeros(len(p)), pitch, yaw])
+
+
+def line_of_sight(yaw, pitch) -> np.ndarray:
+    """(N, 3) unit body +x axes at these yaws and pitches (roll 0): the line of sight of a body
+    so turned (z-y-x Euler angles; a positive pitch looks down, -z)."""
+    yaw, pitch = np.asarray(yaw, float), np.asarray(pitch, float)
+    return np.column_stack(
+        [np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)]
+    )

@@ -29,6 +29,7 @@ import pytest
 
 from mission.legs import active_set
 from mission.legs import check as leg_check
+from mission.legs.capture_room import check_capture_room
 from mission.legs.solver import TransferSolver
 from mission.scenario.loading import load_scenario
 from mission.scenario.types import Bounds, Obstacle, Task
@@ -282,9 +283,12 @@ def test_a_task_without_room_for_a_capture_pose_is_named_before_any_solve(scenar
     from mission.planning.planner import MissionPlanner
 
     walled = walled_in(scenario, [0.0, 0.0])
-    solver = TransferSolver(walled)
-    solver.check_capture_room([])  # no task asked for
-    for check in (solver.check_capture_room, lambda: MissionPlanner(walled, progress=False)):
+    vehicle = make_vehicle(walled)
+    check_capture_room(walled, vehicle, [])  # no task asked for
+    for check in (
+        lambda: check_capture_room(walled, vehicle),
+        lambda: MissionPlanner(walled, progress=False),
+    ):
         with pytest.raises(ScenarioError) as raised:
             check()
         assert str(raised.value).startswith(
@@ -310,11 +314,11 @@ def test_a_spatial_task_without_room_for_a_capture_pose_is_named():
     def around(obstacles):
         return debris3d.replace(obstacles=obstacles, tasks=[task], planner={"order": 1})
 
-    TransferSolver(around(ring[1:])).check_capture_room()  # no sphere on +x: room there
+    check_capture_room(around(ring[1:]), make_vehicle(debris3d))  # no sphere on +x: room there
     with pytest.raises(
         ScenarioError, match=r"tasks\[0\].position \[0.0, 0.0, 0.0\] \(task 1\) has no"
     ):
-        TransferSolver(around(ring)).check_capture_room()
+        check_capture_room(around(ring), make_vehicle(debris3d))
 
 
 def test_a_start_inside_the_clearance_inflation_band_still_solves(scenario, mass_matrix):
