@@ -87,9 +87,10 @@ def interrupted(run: Running, signum: int, group: bool) -> int:
 
 @pytest.mark.parametrize("signum, group, status", [CTRL_C, SIGTERM])
 def test_leg_keeps_the_legs_solved_and_resumes(small, tmp_path, signum, group, status):
-    # 31 knots: the two legs after the first take about 0.35 s, not 0.2 s, so that on a loaded
-    # machine the signal still arrives before the chain ends (at 15 it once came too late)
-    small.write_text(SMALL_YAML.replace("knots: 15", "knots: 31"))
+    # 61 knots: the two legs after the first take about 0.5 s, so that the signal arrives before
+    # the chain ends (at 15 knots it once came too late on a loaded machine, at 31 on a fast one,
+    # where those legs took 0.25 s)
+    small.write_text(SMALL_YAML.replace("knots: 15", "knots: 61"))
     store, out = tmp_path / "store", tmp_path / "legs.json"
     out.write_text(PREVIOUS)
     args = ["leg", "--scenario", str(small), "--chain", "5", "7", "6"]
