@@ -12,6 +12,7 @@ import argparse
 import math
 
 from mission.cli.common import (
+    ArgumentParser,
     check_outputs,
     input_files,
     integer_at_least,
@@ -21,6 +22,7 @@ from mission.cli.common import (
 from mission.execution.executor import parse_dask
 
 __all__ = [
+    "ArgumentParser",
     "check",
     "check_outputs",
     "dask_spec",
@@ -31,6 +33,7 @@ __all__ = [
     "path_argument",
     "positive_float",
     "positive_int",
+    "script_parser",
 ]
 
 
@@ -38,6 +41,12 @@ def description(doc: str) -> str:
     """A script's --help description: the first paragraph of its docstring, whole (its first
     line alone often stops mid-sentence)."""
     return " ".join(doc.strip().split("\n\n")[0].split())
+
+
+def script_parser(doc: str) -> ArgumentParser:
+    """A script's parser: its docstring's first paragraph as the description, and errors of one
+    line (`mission.cli.common.ArgumentParser`)."""
+    return ArgumentParser(description=description(doc))
 
 
 def non_negative_int(text: str) -> int:

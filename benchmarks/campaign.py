@@ -40,11 +40,11 @@ from arguments import (
     check,
     check_outputs,
     dask_spec,
-    description,
     exit_status,
     non_negative_int,
     path_argument,
     positive_int,
+    script_parser,
 )
 
 from mission.cli.common import fail
@@ -210,7 +210,7 @@ def model_errors(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
     check_outputs({"--out": args.out, "--plot": args.plot}, figures=["--plot"])

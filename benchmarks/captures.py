@@ -29,7 +29,6 @@ not checked.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import math
@@ -42,11 +41,11 @@ import numpy as np
 from arguments import (
     check,
     check_outputs,
-    description,
     exit_status,
     input_files,
     path_argument,
     positive_int,
+    script_parser,
 )
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
@@ -311,7 +310,7 @@ def compare(entry: dict, before: dict) -> bool:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument(
         "--scenario",
         nargs="+",

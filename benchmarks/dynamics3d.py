@@ -11,12 +11,11 @@ over 100 s (tests/vehicles/test_rigid_body.py asserts the same with fewer sample
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
 import numpy as np
-from arguments import description
+from arguments import script_parser
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from mission.cli.common import positive_int
@@ -49,7 +48,7 @@ def plant_terms(plant, context, index, q, v):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--states", type=positive_int, default=200)
     args = parser.parse_args(argv)
     scenario = load_scenario("debris3d")

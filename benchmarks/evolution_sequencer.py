@@ -15,14 +15,19 @@ are printed. The store is kept (a second run of the benchmark skips the filling 
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import sys
 import time
 
 import numpy as np
-from arguments import description, exit_status, non_negative_int, path_argument, positive_int
+from arguments import (
+    exit_status,
+    non_negative_int,
+    path_argument,
+    positive_int,
+    script_parser,
+)
 
 from mission.cli.common import ensure_store_folder
 from mission.cli.interrupts import run_script
@@ -49,7 +54,7 @@ def load() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--tasks", type=positive_int, default=30)
     parser.add_argument("--seed", type=non_negative_int, default=5)
     parser.add_argument("--obstacles", type=non_negative_int, default=3)

@@ -34,7 +34,6 @@ benchmark only.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -45,11 +44,11 @@ from pathlib import Path
 import numpy as np
 from arguments import (
     check_outputs,
-    description,
     input_files,
     path_argument,
     positive_float,
     positive_int,
+    script_parser,
 )
 from campaign import check_same_layouts, setting
 
@@ -341,7 +340,7 @@ def summary(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--store", required=True, help="leg store folder (yours alone)")
     parser.add_argument("--seeds", default="0-19", help="random layout seeds (default 0-19)")
     parser.add_argument("--vehicle", choices=("planar", "spatial"), default="planar")

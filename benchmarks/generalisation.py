@@ -18,17 +18,16 @@ is missed (benchmarks/arguments.py).
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from arguments import (
     dask_spec,
-    description,
     exit_status,
     non_negative_int,
     path_argument,
     positive_int,
+    script_parser,
 )
 from campaign import load, read_reference, report, run, speedup
 
@@ -40,7 +39,7 @@ HELD_OUT = {"planar": (7001, 20, 10), "spatial": (7101, 8, 8)}  # seed, count, t
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     for vehicle, (seed, count, tasks) in HELD_OUT.items():
         parser.add_argument(f"--{vehicle}-seed", type=non_negative_int, default=seed)
         parser.add_argument(

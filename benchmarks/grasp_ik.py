@@ -15,13 +15,12 @@ higher), and the solves each path reported failed. `docs/method.md` 11.2 quotes 
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
 
 import numpy as np
-from arguments import description, path_argument, positive_float, positive_int
+from arguments import path_argument, positive_float, positive_int, script_parser
 
 from mission.cli.interrupts import run_script
 from mission.scenario.loading import load_scenario
@@ -77,7 +76,7 @@ def run(name: str, scenario, count: int, spread: float) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument(
         "--scenario",
         nargs="+",

@@ -36,11 +36,11 @@ import time
 import numpy as np
 from arguments import (
     check_outputs,
-    description,
     exit_status,
     input_files,
     non_negative_int,
     path_argument,
+    script_parser,
 )
 
 from mission.cli.interrupts import run_script
@@ -100,7 +100,7 @@ def main(argv=None) -> int:
 
 
 def _parse(argv):
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--scenario", default="table1", help="built-in name or YAML path")
     parser.add_argument(
         "--json", metavar="PATH", type=path_argument, help="write per-leg results and the summary"

@@ -35,7 +35,6 @@ non-tensor plan by more than +1.3 %.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import resource
@@ -46,12 +45,12 @@ import numpy as np
 from arguments import (
     check,
     check_outputs,
-    description,
     exit_status,
     non_negative_int,
     path_argument,
     positive_float,
     positive_int,
+    script_parser,
 )
 
 from mission.cli.interrupts import run_script
@@ -348,7 +347,7 @@ def plot(data: dict, path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument(
         "--sizes",
         type=positive_int,

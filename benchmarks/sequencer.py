@@ -17,14 +17,13 @@ on `--instances` seeded M = 8, K = 2 instances against the exact DP.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from arguments import description, exit_status
+from arguments import exit_status, script_parser
 
 from mission.cli.common import positive_int
 from mission.cli.interrupts import run_script
@@ -69,7 +68,7 @@ def load() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--sizes", type=positive_int, nargs="+", default=[10, 30, 50])
     parser.add_argument("--generations", type=positive_int, default=300)
     parser.add_argument("--instances", type=positive_int, default=100)

@@ -27,7 +27,6 @@ missed (benchmarks/arguments.py); the memory runs end with this script, however 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
 import os
@@ -41,11 +40,11 @@ from pathlib import Path
 from arguments import (
     check,
     check_outputs,
-    description,
     exit_status,
     input_files,
     path_argument,
     positive_int,
+    script_parser,
 )
 
 from mission.cli.interrupts import run_script
@@ -157,7 +156,7 @@ def peak_memory(process: subprocess.Popen, started: float) -> tuple[int | None, 
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=description(__doc__))
+    parser = script_parser(__doc__)
     parser.add_argument("--scenario", default="table1", type=path_argument)
     parser.add_argument("--order", type=positive_int, default=2)
     parser.add_argument("--workers", type=positive_int, default=2)

@@ -74,7 +74,8 @@ def test_a_bad_argument_is_one_line(tmp_path, script, args, message):
     (tmp_path / "a-file").write_text("")
     result = _run(script, *args, cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
-    assert message in result.stderr.strip().splitlines()[-1]
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr  # no usage block before it
 
 
 def test_a_missing_reference_stops_the_campaign_benchmark_before_it_runs(tmp_path):

@@ -20,6 +20,16 @@ class CliError(MissionError):
     """A bad command-line argument; the message is one line naming the argument at fault."""
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse's parser whose errors are one line, `PROG: error: MESSAGE (see PROG --help)`,
+    exit status 2: the usage block argparse prints first pushed the error off a narrow
+    terminal's last line, and every other bad input of the project is one line. Subparsers are
+    of the same class (argparse makes them of their parent's)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def fail(message: str):
     """Raises CliError(message): the command prints `mission: error: <message>` and exits 2."""
     raise CliError(message)

@@ -12,15 +12,16 @@ Each subcommand is a module of `mission.cli` that defines `add_arguments(subpars
 
 User errors (a bad scenario, an unknown task id, an unwritable path: any `MissionError`) print one
 line `mission: error: ...` to stderr and exit with status 2; a failed leg or run exits with status
-1 after everything has been printed and written. Ctrl-C or SIGTERM prints one line
+1 after everything has been printed and written. A flag argparse refuses is one line too,
+`mission plan: error: argument --workers: ... (see mission plan --help)`, status 2. Ctrl-C or SIGTERM prints one line
 `mission: interrupted` and exits with status 130 or 143 (`mission.cli.interrupts`).
 """
 
 from __future__ import annotations
 
-import argparse
 import importlib
 
+from mission.cli.common import ArgumentParser
 from mission.cli.interrupts import interrupts_deferred, run_interruptibly, user_errors
 
 PROG = "mission"
@@ -54,8 +55,8 @@ def _run(argv) -> int:
     return int(args.run(args))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog=PROG, description="Multi-target spacecraft mission planning with Drake."
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

@@ -1,11 +1,13 @@
 """`mission plan` as a user runs it: the refused exhaustive tensor, several methods, the evolution's
-history, and bit-identical reports from two separate processes (the determinism contract, docs/method.md 9)."""
+history, one-line argument errors, and bit-identical reports from two separate processes (the determinism contract, docs/method.md 9)."""
 
 from __future__ import annotations
 
 import json
 import re
 from pathlib import Path
+
+import pytest
 
 from tests.cli_helpers import ROOT, run_mission
 
@@ -81,6 +83,22 @@ def test_an_unknown_method_is_one_line_naming_the_choices(tmp_path):
     )
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "argument --method: invalid choice: 'ga'" in result.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("plan", "--workers", "x"), "mission plan: error: argument --workers: invalid int value"),
+        (("plan", "--bogus"), "mission: error: unrecognized arguments: --bogus"),
+        (("frob",), "mission: error: argument COMMAND: invalid choice: 'frob'"),
+        ((), "mission: error: the following arguments are required: COMMAND"),
+    ],
+)
+def test_a_flag_argparse_refuses_is_one_line_without_the_usage_block(tmp_path, args, message):
+    result = run_mission(*args, cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.startswith(message) and result.stderr.count("\n") == 1, result.stderr
+    assert "--help" in result.stderr  # where the usage is
 
 
 def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
