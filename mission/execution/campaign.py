@@ -284,10 +284,11 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
         data = json.loads(path.read_text(encoding="utf-8"), parse_constant=_not_a_number)
     except (OSError, ValueError) as error:  # not JSON, not UTF-8, NaN, an integer too long
         raise CampaignError(f"--out {path}: cannot resume from it ({error})") from None
-    if not isinstance(data, dict) or data.get("campaign") != spec.header():
+    held = data.get("campaign") if isinstance(data, dict) else None
+    if held != spec.header():
         raise CampaignError(
             f"--out {path}: holds a campaign with other settings "
-            f"({data.get('campaign') if isinstance(data, dict) else '?'}); use another file"
+            f"({_differences(held, spec.header())}); use another file"
         )
     layouts = data.get("layouts", [])
     if not isinstance(layouts, list):
@@ -304,6 +305,32 @@ def _resume(out, spec: CampaignSpec) -> list[dict]:
             f"{beyond[-1] + 1} or more to resume it, or another --out"
         )
     return layouts
+
+
+def _differences(held, wanted: dict) -> str:
+    """The settings a campaign file holds that are not this campaign's, named one by one
+    ("tasks 10, not 8; methods tensor, not tensor evolution": the file's value first): the whole
+    header would not fit on one line."""
+    if not isinstance(held, dict):
+        return "no campaign header"
+    out = []
+    for key in [*wanted, *(k for k in held if k not in wanted)]:
+        if key not in held:
+            out.append(f"{key} {_shown(wanted[key])} not in the file")
+        elif key not in wanted:
+            out.append(f"{key} {_shown(held[key])} only in the file")
+        elif held[key] != wanted[key]:
+            if isinstance(held[key], dict) and isinstance(wanted[key], dict):
+                out.append(f"{key}: {_differences(held[key], wanted[key])}")
+            else:
+                out.append(f"{key} {_shown(held[key])}, not {_shown(wanted[key])}")
+    return "; ".join(out)
+
+
+def _shown(value) -> str:
+    """A header value in a message: a list as its items, a long value cut short."""
+    text = " ".join(map(str, value)) if isinstance(value, list) else str(value)
+    return text if len(text) <= 40 else text[:12] + "..."  # a digest by its first 12 digits
 
 
 def _not_a_number(constant: str):

@@ -131,8 +131,11 @@ def test_the_evolution_records_its_models_online_error(tmp_path):
 def test_an_output_of_another_campaign_is_refused(uninterrupted, tmp_path):
     out = tmp_path / "campaign.json"
     out.write_text(json.dumps(uninterrupted))
-    with pytest.raises(CampaignError, match="other settings"):
-        run_campaign(CampaignSpec(tasks=3, obstacles=1, count=3, seed=6), out)
+    other = CampaignSpec(tasks=3, obstacles=1, count=3, seed=6)
+    with pytest.raises(CampaignError, match="other settings") as refused:
+        run_campaign(other, out)
+    # the settings that differ, named, the file's value first: not the whole header
+    assert f"seed {SPEC.seed}, not 6" in str(refused.value) and "vehicle" not in str(refused.value)
 
 
 def _edited(data, edit):
@@ -194,7 +197,7 @@ def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_
     assert all(result["success"] for result in layout["methods"].values())
     assert format_summary(data).startswith("1 layout (spatial, 2 tasks, 1 obstacle)")
     planar = CampaignSpec(tasks=2, obstacles=1, count=1, seed=3, methods=spatial.methods)
-    with pytest.raises(CampaignError, match="other settings"):
+    with pytest.raises(CampaignError, match=r"other settings \(vehicle spatial, not planar\); use"):
         run_campaign(planar, out)  # the same numbers on the other vehicle: another campaign
 
 

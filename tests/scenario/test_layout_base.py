@@ -163,8 +163,10 @@ def test_a_campaign_for_a_base_is_not_resumed_on_a_changed_base(tmp_path):
     assert layout["name"] == "mine-m2-o1-s3" and layout["methods"]["nontensor"]["success"]
     path.write_text(path.read_text().replace("alpha: 0.05", "alpha: 0.02"))
     changed = CampaignSpec(**{**spec.__dict__, "base": load_layout_base(path)})
-    with pytest.raises(CampaignError, match="holds a campaign with other settings"):
-        run_campaign(changed, out)
+    with pytest.raises(
+        CampaignError, match=r"other settings \(base: digest \w{12}\.\.\., not \w{12}\.\.\.\); use"
+    ):
+        run_campaign(changed, out)  # the base's settings changed: named, not the whole header
 
 
 def test_a_campaign_refuses_a_vehicle_that_is_not_its_base_s(tmp_path, capsys):
