@@ -7,7 +7,8 @@ Everything is in the vehicle's coordinates (docs/method.md): x = [q, v] with n =
 Every `simulation.supervisor_period` seconds `step` reads the true state x and
 1. captures the active task when the conditions of docs/method.md section 2 hold within the
    scenario's tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max
-   + capture_angle_tol_deg, ||p'|| <= capture_speed_tol. The capture earns R exp(-alpha * (time
+   + capture_angle_tol_deg, ||v_WP|| <= capture_speed_tol with P the body's point at the target
+   (the base's velocity and its turn: `Vehicle.point_speed`). The capture earns R exp(-alpha * (time
    since the leg began: the previous capture phase's end, or the start)). Within the tolerances a
    capture can come up to a second or two before the planned TOA (the final approach decelerates
    gently: its last centimetre at under 1 cm/s), so a calm closed-loop mission can earn a little
@@ -120,13 +121,14 @@ class MissionLogic:
 
     # --- capture geometry ----------------------------------------------------------------------
     def capture_errors(self, state, task: int) -> tuple[float, float, float]:
-        """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||p'|| [m/s]) of the vehicle state
-        `state` (2 n) for the target of `task`."""
+        """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||v_WP|| [m/s]) of the vehicle state
+        `state` (2 n) for the target of `task`, P the body's point at the target
+        (`Vehicle.point_speed`: a body turning at capture sweeps its grasp past the target)."""
         state = np.asarray(state, float)
-        n, dims = self.num_coordinates, self.vehicle.position_dims
-        distance, angle = self.vehicle.sight(state[:n], self.targets[task])
+        target = self.targets[task]
+        distance, angle = self.vehicle.sight(state[: self.num_coordinates], target)
         distance_error = abs(distance - self.vehicle.capture_distance)
-        return distance_error, angle, float(np.linalg.norm(state[n : n + dims]))
+        return distance_error, angle, self.vehicle.point_speed(state, target)
 
     def is_captured(self, state, task: int) -> bool:
         """Every capture error of `state` for `task` within its tolerance."""
@@ -247,7 +249,7 @@ class MissionLogic:
         `arm_status` ([captures completed, attempts aborted]) reports this capture done or
         aborted.
 
-        The capture tolerance allows ||p'|| up to capture_speed_tol (1 cm/s): floating free at
+        The capture tolerance allows ||v_WP|| up to capture_speed_tol (1 cm/s): floating free at
         that speed for a 5 s reach would carry the tool centimetres past the target, so the
         thrusters first null the residual motion (below arm.release_speed and arm.release_rate,
         or for at most arm.release_timeout) while holding the arrival pose."""

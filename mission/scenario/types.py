@@ -309,7 +309,8 @@ class Simulation:
     angular_rate_gain: float = 0.3  # Kd on angular-rate error [N m s/rad]
     capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]
     capture_angle_tol_deg: float = 1.0  # allowed beyond phi_max at capture [deg]
-    capture_speed_tol: float = 0.01  # body speed at capture [m/s]
+    # speed at capture of the body's point at the target (base velocity and turn) [m/s]
+    capture_speed_tol: float = 0.01
     disturbance: float = 0.0  # standard deviation of the random disturbance force [N]
     disturbance_period: float = 2.0  # the disturbance is held constant this long [s]
     disturbance_torque_arm: float = 0.1  # torque sigma = disturbance x this arm [m]

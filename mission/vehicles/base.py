@@ -218,6 +218,12 @@ class Vehicle(abc.ABC):
         """||r_ct|| [m] and angle(v_c, r_ct) [rad] at one configuration q."""
 
     @abc.abstractmethod
+    def point_speed(self, state, p_W) -> float:
+        """||v_WP|| [m/s] in `state` (2 n) of the body-fixed point P at p_W: the base's velocity
+        and its rotation about the base's origin. At a target, the speed the capture meets it
+        with (a turning body sweeps its point of capture past the target)."""
+
+    @abc.abstractmethod
     def arrival_residual(self, p_WT, count: int):
         """The capture-and-cone residual (mission.vehicles.constraints) over the last `count`
         poses."""

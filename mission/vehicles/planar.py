@@ -191,6 +191,12 @@ class PlanarVehicle(Vehicle):
         along, lateral = self.line_of_sight(np.asarray(q)[:3], np.asarray(p_WT)[:2])
         return math.hypot(along, lateral), abs(math.atan2(lateral, along))
 
+    def point_speed(self, state, p_W) -> float:
+        state = np.asarray(state, float)
+        rx, ry = np.asarray(p_W, float)[:2] - state[:2]
+        rate = state[5]  # omega about z: v_P = v_B + rate z x r
+        return math.hypot(state[3] - rate * ry, state[4] + rate * rx)
+
     def arrival_residual(self, p_WT: np.ndarray, count: int):
         return ArrivalResidual(self, p_WT, count)
 

@@ -24,7 +24,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from mission.scenario.types import VEHICLE_DEFAULTS, Scenario
 from mission.vehicles.base import Vehicle, one_row, wrap_angle
 from mission.vehicles.constraints import SpatialArrivalResidual
-from mission.vehicles.rigid_body import RigidBodyModel, rotation
+from mission.vehicles.rigid_body import RigidBodyModel, rate_matrix, rotation
 from mission.vehicles.spacecraft_model import ModelSpec
 
 # The arm joints of this project's spatial model (sdf_models/spatial_spacecraft.sdf)
@@ -154,6 +154,13 @@ class SpatialVehicle(Vehicle):
     def sight(self, q, p_WT) -> tuple[float, float]:
         r_B = self.line_of_sight_in_body(np.asarray(q, float)[:6], p_WT)
         return float(np.linalg.norm(r_B)), math.atan2(math.hypot(r_B[1], r_B[2]), r_B[0])
+
+    def point_speed(self, state, p_W) -> float:
+        state = np.asarray(state, float)
+        phi = state[3:6]
+        omega_W = rotation(phi) @ (rate_matrix(phi) @ state[9:12])  # w_B = E phi', w_W = R w_B
+        r = np.asarray(p_W, float) - state[:3]
+        return float(np.linalg.norm(state[6:9] + np.cross(omega_W, r)))
 
     def arrival_residual(self, p_WT, count: int):
         return SpatialArrivalResidual(self, p_WT, count)

@@ -58,7 +58,7 @@ def test_the_capture_pose_meets_every_capture_condition(scenario):
     assert not logic.is_captured(arrival, TASKS[1])
 
 
-@pytest.mark.parametrize("what", ["distance", "angle", "speed"])
+@pytest.mark.parametrize("what", ["distance", "angle", "speed", "turn"])
 def test_no_capture_beyond_a_tolerance(scenario, what):
     logic, planner, plan, progress = make(scenario)
     state = plan.legs[0].arrival_state.copy()
@@ -67,8 +67,10 @@ def test_no_capture_beyond_a_tolerance(scenario, what):
         state[:2] -= 0.02 * line_of_sight  # ||r_ct|| = d_cap + 2 cm, tolerance 1 cm
     elif what == "angle":
         state[2] += math.radians(6.0)  # beyond phi_max + tolerance = 5 deg
-    else:
+    elif what == "speed":
         state[3:5] = 0.02 * line_of_sight  # 2 cm/s, tolerance 1 cm/s
+    else:  # the base still, turning: its point at the target sweeps past at 2 cm/s or more
+        state[5] = 0.02 / (logic.vehicle.mount_offset + logic.vehicle.capture_distance)
     assert not logic.is_captured(state, TASKS[0])
     assert logic.step(progress, planner, state, plan.legs[0].toa) is progress
     assert planner.calls == []
@@ -397,6 +399,12 @@ def test_spatial_capture_uses_the_3d_line_of_sight(debris3d):
     rising[8] = 0.02  # 2 cm/s along z
     assert logic.capture_errors(rising, SPATIAL_TASKS[0])[2] == pytest.approx(0.02)
     assert not logic.is_captured(rising, SPATIAL_TASKS[0])
+    turning = arrival.copy()
+    turning[11] = 0.05  # yawing at 0.05 rad/s (about world z), the base still
+    speed = logic.capture_errors(turning, SPATIAL_TASKS[0])[2]
+    axis_distance = np.linalg.norm((logic.targets[SPATIAL_TASKS[0]] - arrival[:3])[:2])
+    assert speed == pytest.approx(0.05 * axis_distance) and axis_distance > 0.5
+    assert not logic.is_captured(turning, SPATIAL_TASKS[0])  # its grasp point sweeps past
 
 
 def test_spatial_tracking_deviation_counts_z(debris3d):

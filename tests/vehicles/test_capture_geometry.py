@@ -31,3 +31,42 @@ def test_batched_capture_geometry_is_the_one_leg_geometry_row_by_row(name):
         np.testing.assert_array_equal(headings[i], np.atleast_1d(heading))
         np.testing.assert_array_equal(changes[i], vehicle.attitude_change(q_from[i], heading))
         np.testing.assert_array_equal(poses[i], vehicle.capture_pose(targets[i], heading))
+
+
+def _rotation(vehicle, q):
+    """R_WB of a configuration, written here from the coordinates' definitions (docs/method.md 2
+    and 10.1): the planar heading about z, the spatial Rz(yaw) Ry(pitch) Rx(roll)."""
+    from mission.vehicles.rigid_body import rotation
+
+    if vehicle.position_dims == 2:
+        c, s = np.cos(q[2]), np.sin(q[2])
+        return np.array([[c, -s], [s, c]])
+    return rotation(np.asarray(q[3:6]))
+
+
+@pytest.mark.parametrize("name", ["table1", "debris3d"])
+def test_point_speed_is_the_rate_of_the_body_fixed_point(name):
+    """The capture's speed (`Vehicle.point_speed`) is how fast the body's point at the target
+    moves: the central difference of p_WB + R_WB r_B along the state's own velocities, for
+    turning and translating states."""
+    vehicle = make_vehicle(load_scenario(name))
+    rng = np.random.default_rng(11)
+    n, d = vehicle.num_positions, vehicle.position_dims
+    for _ in range(50):
+        state = rng.uniform(-0.5, 0.5, 2 * n)
+        point = rng.uniform(-1.0, 1.0, d)
+        q, v = state[:n], state[n:]
+        r_B = _rotation(vehicle, q).T @ (point - q[:d])  # fixed in the body
+        h = 1e-6
+
+        def world(t, r_B=r_B, q=q, v=v):
+            moved = q + t * v
+            return moved[:d] + _rotation(vehicle, moved) @ r_B
+
+        expected = np.linalg.norm((world(h) - world(-h)) / (2 * h))
+        assert vehicle.point_speed(state, point) == pytest.approx(expected, rel=1e-6, abs=1e-9)
+    turning = np.zeros(2 * n)
+    turning[n + vehicle.attitude_indices[-1]] = 0.04  # a pure turn about z, 0.04 rad/s
+    at_half_metre = np.zeros(d)
+    at_half_metre[0] = 0.5
+    assert vehicle.point_speed(turning, at_half_metre) == pytest.approx(0.02)  # 0.04 x 0.5 m
