@@ -10,6 +10,8 @@ import tempfile
 
 from pydrake.solvers import IpoptSolver, SolverOptions
 
+from mission.interruption import sigterm_kept
+
 ITERATION_LIMIT_HINT = "IPOPT terminated after exceeding the maximum iteration limit"
 
 
@@ -68,7 +70,8 @@ def run_ipopt(ipopt: IpoptSolver, prog, solver):
         options = ipopt_options(ipopt, solver)
         options.SetOption(ipopt.solver_id(), "output_file", log)
         options.SetOption(ipopt.solver_id(), "file_print_level", 3)
-        result = ipopt.Solve(prog, None, options)
+        with sigterm_kept():  # METIS, inside the solve, can take a SIGTERM
+            result = ipopt.Solve(prog, None, options)
         return result, _read_iterations(log)
 
 

@@ -47,6 +47,7 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
+from mission.interruption import sigterm_kept
 from mission.vehicles.grasp_newton import NewtonGrasp
 from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_far_reach
 
@@ -230,7 +231,8 @@ class GraspPlanner:
         ik.AddMinimumDistanceLowerBoundConstraint(MIN_DISTANCE, INFLUENCE)
         guess = positions.copy()
         guess[self.arm_index] = seed
-        result = self.ipopt.Solve(prog, guess, None)
+        with sigterm_kept():  # METIS, inside the solve, can take a SIGTERM
+            result = self.ipopt.Solve(prog, guess, None)
         solved = positions.copy()
         solved[self.arm_index] = result.GetSolution(q)[self.arm_index]
         if not np.all(np.isfinite(solved)):  # IPOPT refused to start: keep the seed

@@ -237,3 +237,30 @@ def test_a_signal_while_pydrake_starts_waits_for_it_then_interrupts():
             time.sleep(0.05)
             finished.append("not reached")
     assert finished == ["block"]
+
+
+@pytest.mark.skipif(
+    threading.current_thread() is not threading.main_thread(),
+    reason="only the main thread takes signals (the handler is not installed elsewhere)",
+)
+def test_a_sigterm_that_metis_took_during_a_solve_reaches_the_command_after_it():
+    """METIS, inside every IPOPT solve, traps SIGTERM with a handler that jumps out and leaves
+    the signal blocked: lost, and every later one with it (5 of 60 SIGTERMs sent to `mission leg`
+    ended it with status 0). Around a solve, `sigterm_kept` raises such a signal again. Here the
+    trap is played by hand: the signal taken, SIGTERM left blocked."""
+    from mission.cli.interrupts import signals_as_interrupts
+    from mission.interruption import Interrupted, sigterm_kept
+
+    with signals_as_interrupts() as received:
+        with pytest.raises(Interrupted):
+            with sigterm_kept():
+                signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})  # as METIS leaves it
+        assert received == [signal.SIGTERM]
+        assert signal.SIGTERM not in signal.pthread_sigmask(signal.SIG_BLOCK, [])  # unblocked
+    blocked_by_caller = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:  # a SIGTERM the caller blocked on purpose stays blocked, and nothing is raised
+        with sigterm_kept():
+            pass
+        assert signal.SIGTERM in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked_by_caller)
