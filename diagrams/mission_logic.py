@@ -8,7 +8,9 @@ Every `simulation.supervisor_period` seconds `step` reads the true state x and
 1. captures the active task when the conditions of docs/method.md section 2 hold within the
    scenario's tolerances: | ||r_ct|| - d_cap | <= capture_distance_tol, angle(v_c, r_ct) <= phi_max
    + capture_angle_tol_deg, ||v_WP|| <= capture_speed_tol with P the body's point at the target
-   (the base's velocity and its turn: `Vehicle.point_speed`). The capture earns R exp(-alpha * (time
+   (the base's velocity and its turn: `Vehicle.point_speed`), and the body's rate ||omega|| <=
+   capture_speed_tol / (mount offset + capture distance), which a roll about the line of sight
+   would not show at P. The capture earns R exp(-alpha * (time
    since the leg began: the previous capture phase's end, or the start)). Within the tolerances a
    capture can come up to a second or two before the planned TOA (the final approach decelerates
    gently: its last centimetre at under 1 cm/s), so a calm closed-loop mission can earn a little
@@ -112,6 +114,10 @@ class MissionLogic:
         self.distance_tol = sim.capture_distance_tol
         self.max_angle = self.vehicle.cone_half_angle + math.radians(sim.capture_angle_tol_deg)
         self.speed_tol = sim.capture_speed_tol
+        # The turn a capture allows: a point at the target's distance from the base's origin
+        # would move at the speed tolerance (a roll about the line of sight moves no point on it).
+        reach = self.vehicle.mount_offset + self.vehicle.capture_distance
+        self.rate_tol = sim.capture_speed_tol / reach
         self.settle_timeout = sim.settle_timeout
         self.max_replans = sim.max_replans
         self.replan_interval = sim.replan_interval
@@ -120,34 +126,37 @@ class MissionLogic:
         self.capture_timeout = capture_timeout(scenario)
 
     # --- capture geometry ----------------------------------------------------------------------
-    def capture_errors(self, state, task: int) -> tuple[float, float, float]:
-        """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||v_WP|| [m/s]) of the vehicle state
-        `state` (2 n) for the target of `task`, P the body's point at the target
-        (`Vehicle.point_speed`: a body turning at capture sweeps its grasp past the target)."""
+    def capture_errors(self, state, task: int) -> tuple[float, float, float, float]:
+        """(| ||r_ct|| - d_cap | [m], angle(v_c, r_ct) [rad], ||v_WP|| [m/s], ||omega|| [rad/s])
+        of the vehicle state `state` (2 n) for the target of `task`: P the body's point at the
+        target (`Vehicle.point_speed`: a body turning at capture sweeps its grasp past the
+        target), omega the body's rate (`Vehicle.body_rate`)."""
         state = np.asarray(state, float)
         target = self.targets[task]
         distance, angle = self.vehicle.sight(state[: self.num_coordinates], target)
         distance_error = abs(distance - self.vehicle.capture_distance)
-        return distance_error, angle, self.vehicle.point_speed(state, target)
+        speed = self.vehicle.point_speed(state, target)
+        return distance_error, angle, speed, self.vehicle.body_rate(state)
 
     def is_captured(self, state, task: int) -> bool:
-        """Every capture error of `state` for `task` within its tolerance."""
-        distance_error, angle, speed = self.capture_errors(state, task)
+        """Every capture error of `state` for `task` within its tolerance; the body's rate within
+        capture_speed_tol over the reach (mount offset + capture distance)."""
+        distance_error, angle, speed, rate = self.capture_errors(state, task)
         return (
             distance_error <= self.distance_tol
             and angle <= self.max_angle
             and speed <= self.speed_tol
+            and rate <= self.rate_tol
         )
 
     def at_rest(self, state) -> bool:
-        """Translation speed within arm.release_speed and every attitude rate within
-        arm.release_rate: the base may float free for the arm's capture."""
+        """Translation speed within arm.release_speed and the body's rate (`Vehicle.body_rate`,
+        about any axis) within arm.release_rate: the base may float free for the arm's capture."""
         state = np.asarray(state, float)
         n, dims = self.num_coordinates, self.vehicle.position_dims
-        rates = state[n:][list(self.vehicle.attitude_indices)]
         return bool(
             np.linalg.norm(state[n : n + dims]) <= self.release_speed
-            and np.all(np.abs(rates) <= self.release_rate)
+            and self.vehicle.body_rate(state) <= self.release_rate
         )
 
     def deviation(self, state, reference) -> float:
@@ -251,8 +260,9 @@ class MissionLogic:
 
         The capture tolerance allows ||v_WP|| up to capture_speed_tol (1 cm/s): floating free at
         that speed for a 5 s reach would carry the tool centimetres past the target, so the
-        thrusters first null the residual motion (below arm.release_speed and arm.release_rate,
-        or for at most arm.release_timeout) while holding the arrival pose."""
+        thrusters first null the residual motion (its speed below arm.release_speed, the body's
+        rate below arm.release_rate, or for at most arm.release_timeout) while holding the
+        arrival pose."""
         completed, aborted = (int(round(x)) for x in np.asarray(arm_status, float)[:2])
         task = progress.capturing
         if not progress.released:

@@ -178,7 +178,7 @@ class Arm:
     # The base floats free only once the thrusters have nulled the arrival's residual motion
     # (capture allows up to simulation.capture_speed_tol, which would carry the tool away).
     release_speed: float = 0.001  # body speed below which the base is released [m/s]
-    release_rate: float = 0.002  # attitude rates below which the base is released [rad/s]
+    release_rate: float = 0.002  # the body's rate below which the base is released [rad/s]
     release_timeout: float = 5.0  # station keeping before the release lasts at most this [s]
 
 

@@ -224,6 +224,11 @@ class Vehicle(abc.ABC):
         with (a turning body sweeps its point of capture past the target)."""
 
     @abc.abstractmethod
+    def body_rate(self, state) -> float:
+        """||omega|| [rad/s] in `state` (2 n): how fast the body turns, about any axis (the
+        attitude coordinates' rates are not it: the spatial ones are Euler-angle rates)."""
+
+    @abc.abstractmethod
     def arrival_residual(self, p_WT, count: int):
         """The capture-and-cone residual (mission.vehicles.constraints) over the last `count`
         poses."""

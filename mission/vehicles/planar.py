@@ -197,6 +197,9 @@ class PlanarVehicle(Vehicle):
         rate = state[5]  # omega about z: v_P = v_B + rate z x r
         return math.hypot(state[3] - rate * ry, state[4] + rate * rx)
 
+    def body_rate(self, state) -> float:
+        return abs(float(np.asarray(state, float)[5]))
+
     def arrival_residual(self, p_WT: np.ndarray, count: int):
         return ArrivalResidual(self, p_WT, count)
 

@@ -162,6 +162,10 @@ class SpatialVehicle(Vehicle):
         r = np.asarray(p_W, float) - state[:3]
         return float(np.linalg.norm(state[6:9] + np.cross(omega_W, r)))
 
+    def body_rate(self, state) -> float:
+        state = np.asarray(state, float)
+        return float(np.linalg.norm(rate_matrix(state[3:6]) @ state[9:12]))
+
     def arrival_residual(self, p_WT, count: int):
         return SpatialArrivalResidual(self, p_WT, count)
 

@@ -51,9 +51,9 @@ def at_rest(state):
 def test_the_capture_pose_meets_every_capture_condition(scenario):
     logic, _, plan, _ = make(scenario)
     arrival = plan.legs[0].arrival_state
-    distance_error, angle, speed = logic.capture_errors(arrival, TASKS[0])
+    distance_error, angle, speed, rate = logic.capture_errors(arrival, TASKS[0])
     assert distance_error == pytest.approx(0.0, abs=1e-12)
-    assert angle == pytest.approx(0.0, abs=1e-12) and speed == 0.0
+    assert angle == pytest.approx(0.0, abs=1e-12) and speed == 0.0 and rate == 0.0
     assert logic.is_captured(arrival, TASKS[0])
     assert not logic.is_captured(arrival, TASKS[1])
 
@@ -388,7 +388,7 @@ def make_spatial(scenario):
 def test_spatial_capture_uses_the_3d_line_of_sight(debris3d):
     logic, _, plan, _ = make_spatial(debris3d)
     arrival = plan.legs[0].arrival_state
-    distance_error, angle, speed = logic.capture_errors(arrival, SPATIAL_TASKS[0])
+    distance_error, angle, speed, _ = logic.capture_errors(arrival, SPATIAL_TASKS[0])
     assert distance_error == pytest.approx(0.0, abs=1e-12) and angle == pytest.approx(0.0, abs=1e-7)
     assert speed == 0.0 and logic.is_captured(arrival, SPATIAL_TASKS[0])
     pitched = arrival.copy()
@@ -405,6 +405,21 @@ def test_spatial_capture_uses_the_3d_line_of_sight(debris3d):
     axis_distance = np.linalg.norm((logic.targets[SPATIAL_TASKS[0]] - arrival[:3])[:2])
     assert speed == pytest.approx(0.05 * axis_distance) and axis_distance > 0.5
     assert not logic.is_captured(turning, SPATIAL_TASKS[0])  # its grasp point sweeps past
+    rolling = arrival.copy()
+    rolling[9] = 0.3  # rolling about the line of sight at the rate bound: no point on it moves
+    _, _, speed, rate = logic.capture_errors(rolling, SPATIAL_TASKS[0])
+    assert speed == pytest.approx(0.0, abs=1e-9) and rate == pytest.approx(0.3)
+    assert not logic.is_captured(rolling, SPATIAL_TASKS[0])  # the body's rate is tested too
+
+
+def test_the_base_is_at_rest_by_its_body_rate_not_each_euler_rate(debris3d):
+    logic = MissionLogic(debris3d, "arm")
+    state = np.zeros(12)
+    state[9:12] = 0.0015  # each Euler rate below arm.release_rate (0.002 rad/s) ...
+    assert logic.vehicle.body_rate(state) == pytest.approx(0.0015 * math.sqrt(3))
+    assert not logic.at_rest(state)  # ... the body turning at 0.0026 rad/s
+    state[9:12] = 0.001
+    assert logic.at_rest(state)
 
 
 def test_spatial_tracking_deviation_counts_z(debris3d):

@@ -70,3 +70,19 @@ def test_point_speed_is_the_rate_of_the_body_fixed_point(name):
     at_half_metre = np.zeros(d)
     at_half_metre[0] = 0.5
     assert vehicle.point_speed(turning, at_half_metre) == pytest.approx(0.02)  # 0.04 x 0.5 m
+    assert vehicle.body_rate(turning) == pytest.approx(0.04)
+
+
+def test_body_rate_is_the_norm_of_the_angular_velocity():
+    """The spatial body rate from Euler-angle rates: ||E(phi) phi'||, the same norm in the
+    world frame (R is a rotation), and the rate of the rotation R_WB itself."""
+    vehicle = make_vehicle(load_scenario("debris3d"))
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        state = rng.uniform(-0.8, 0.8, 12)
+        h = 1e-6
+        R = [_rotation(vehicle, state[:6] + t * state[6:]) for t in (-h, h)]
+        R_dot = (R[1] - R[0]) / (2 * h)
+        omega_hat = R_dot @ _rotation(vehicle, state[:6]).T  # [omega_W]x
+        omega = np.array([omega_hat[2, 1], omega_hat[0, 2], omega_hat[1, 0]])
+        assert vehicle.body_rate(state) == pytest.approx(np.linalg.norm(omega), rel=1e-6)
