@@ -98,8 +98,9 @@ class LegCheck:
                 "arrival_cone_deg",
             )
         }
-        clearance = self.flown_clearance
-        figures["flown_clearance"] = clearance if math.isfinite(clearance) else None
+        figures["flown_clearance"] = self.flown_clearance
+        # an infinite clearance (no obstacle), or the figures of a path that diverged: None
+        figures = {name: value if math.isfinite(value) else None for name, value in figures.items()}
         return {
             **figures,
             "passed": self.passed,
@@ -158,10 +159,29 @@ class TransferPlant:
         return distance, math.degrees(math.acos(min(1.0, max(-1.0, cosine))))
 
 
+class IntegrationDiverged(ArithmeticError):
+    """The plant, integrated under a leg's inputs, left the finite numbers (a model whose
+    composite inertia is tiny about an axis turns faster than any step can follow)."""
+
+    def __init__(self, time: float):
+        super().__init__(f"the plant's integration diverged at t = {time:.2f} s")
+        self.time = time
+
+
+def _finite(x: np.ndarray, time: float) -> np.ndarray:
+    if not np.all(np.isfinite(x)):  # the plant refuses a non-finite state with a C++ failure
+        raise IntegrationDiverged(time)
+    return x
+
+
 def integrate_foh(derivatives, t, x0, u, substep: float = SUBSTEP):
     """RK4 of x' = derivatives(x, u(t)) with u linear between the samples t, in steps of at most
     `substep` aligned with the samples. Returns the states at the samples (N, m), and the step
-    times, states and derivatives (S,), (S, m), (S, m) of the whole path."""
+    times, states and derivatives (S,), (S, m), (S, m) of the whole path.
+
+    Raises:
+        IntegrationDiverged: a state on the way is not finite.
+    """
     t, u = np.asarray(t, float), np.asarray(u, float)
     x = np.array(x0, float)
     samples, times, states, rates = [x.copy()], [t[0]], [x.copy()], []
@@ -171,16 +191,17 @@ def integrate_foh(derivatives, t, x0, u, substep: float = SUBSTEP):
         for j in range(steps):
             a, b = j / steps, (j + 1) / steps
             u_a, u_m, u_b = (u[k] + (u[k + 1] - u[k]) * f for f in (a, 0.5 * (a + b), b))
-            k1 = derivatives(x, u_a)
-            k2 = derivatives(x + h / 2 * k1, u_m)
-            k3 = derivatives(x + h / 2 * k2, u_m)
-            k4 = derivatives(x + h * k3, u_b)
+            time = t[k] + a * (t[k + 1] - t[k])
+            k1 = derivatives(_finite(x, time), u_a)
+            k2 = derivatives(_finite(x + h / 2 * k1, time), u_m)
+            k3 = derivatives(_finite(x + h / 2 * k2, time), u_m)
+            k4 = derivatives(_finite(x + h * k3, time), u_b)
             rates.append(k1)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             times.append(t[k] + b * (t[k + 1] - t[k]))
             states.append(x.copy())
         samples.append(x.copy())
-    rates.append(derivatives(x, u[-1]))
+    rates.append(derivatives(_finite(x, t[-1]), u[-1]))
     return np.array(samples), np.array(times), np.array(states), np.array(rates)
 
 
@@ -239,7 +260,11 @@ class LegChecker:
             raise ValueError(
                 f"target: expected the task's position, {d} coordinates [m], got {target.tolist()}"
             )
-        samples, times, states, rates = integrate_foh(self.plant.derivatives, t, start, u)
+        try:
+            samples, times, states, rates = integrate_foh(self.plant.derivatives, t, start, u)
+        except IntegrationDiverged as error:  # no figure of the flown path can be had
+            failures = [str(error), *_bounds(self.scenario, self.plant, t, q, v, u)]
+            return LegCheck(*[math.inf] * 6, -math.inf, tuple(failures))
         failures: list[str] = []
         errors = self._dynamics(samples, q, v, start, failures)
         arrival = self._flown_capture(t, samples, target, failures)
@@ -260,8 +285,12 @@ class LegChecker:
         x = np.hstack([np.asarray(q, float), np.asarray(v, float)])
         defects = np.empty(len(t) - 1)
         for k in range(len(t) - 1):
-            end = integrate_foh(self.plant.derivatives, t[k : k + 2], x[k], u[k : k + 2])[0][-1]
-            defects[k] = (self._errors(end, x[k + 1])[:2] / self._tolerances[:2]).max()
+            try:
+                end = integrate_foh(self.plant.derivatives, t[k : k + 2], x[k], u[k : k + 2])
+            except IntegrationDiverged:
+                defects[k] = math.inf  # the interval to refine first
+                continue
+            defects[k] = (self._errors(end[0][-1], x[k + 1])[:2] / self._tolerances[:2]).max()
         return defects
 
     def _errors(self, flown, planned) -> np.ndarray:

@@ -63,6 +63,21 @@ def test_the_check_fails_perturbed_legs(solved):
     assert "the first sample is not the start state" in away, away
 
 
+def test_a_path_that_diverges_fails_the_check_and_is_refined_first(solved):
+    """Inputs the plant cannot follow with a finite state (a model whose composite inertia is
+    tiny about an axis, on a user's spacecraft, stopped the run with Drake's C++ failure on the
+    non-finite state): the check fails the leg, naming the time, and every figure stored is
+    None (JSON has no infinity); the diverging interval is the one refinement splits first."""
+    scenario, checker, leg, start = solved
+    record = leg.to_dict()
+    blown = dict(record, u=(np.asarray(record["u"]) * 1e300).tolist())
+    check = checker.check(blown, start, scenario.task(TASK[scenario.name]).position)
+    assert not check.passed and check.failures[0].startswith("the plant's integration diverged")
+    assert {check.to_dict()[name] for name in ("position_error", "flown_clearance")} == {None}
+    defects = checker.local_defects(record["t"], record["q"], record["v"], blown["u"])
+    assert np.isinf(defects).all()
+
+
 def test_velocities_the_plant_does_not_fly_fail_the_check(solved):
     """A planned velocity (or rate) 2e-3 off the flown one fails the check though every position
     and attitude holds: a leg's velocities are the plant's too, so its arrival is at rest."""
