@@ -101,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
+        if args.record is not None and Path(args.record).suffix.lower() not in (".html", ".htm"):
+            fail(f"--record {args.record}: a Meshcat recording is an HTML page; name it .html")
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
         inputs = {**input_files(scenario=name, plan=args.plan), **models}  # name: table1 too
         check_outputs(outputs, inputs=inputs)

@@ -137,6 +137,8 @@ def _with_model_paths(data: dict, folder: Path | None, source: str) -> dict:
         packages = craft["packages"] = resolve_packages(packages, folder)
     if not isinstance(craft.get("model"), str):
         return {**data, "spacecraft": craft}
+    if not craft["model"].strip():  # else the scenario's own folder, "neither SDF nor URDF"
+        raise ScenarioError(f"{source}: spacecraft.model: empty; name an SDF or URDF file")
     craft["model"] = resolve_reference(craft["model"], folder)
     try:  # a model that is not there says so before any field it would need
         model_file(craft["model"], packages)

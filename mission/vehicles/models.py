@@ -115,7 +115,8 @@ def model_file(reference: str, packages: Mapping[str, str]) -> Path:
 
     Raises:
         ScenarioError: naming `spacecraft.model`: an unknown package, a missing file, or a file
-            that is neither SDF nor URDF.
+            that is neither SDF nor URDF; naming `spacecraft.packages.NAME`: the folder of the
+            package it names is missing or a file.
     """
     if reference.startswith(PACKAGE_SCHEME):
         name, _, inner = reference[len(PACKAGE_SCHEME) :].partition("/")
@@ -126,6 +127,8 @@ def model_file(reference: str, packages: Mapping[str, str]) -> Path:
                 f"spacecraft.model: {reference} names the package {name!r}, which "
                 f"spacecraft.packages does not give (known packages: {known})"
             )
+        if name != PACKAGE_NAME:  # a missing package folder is the package's fault, not the file's
+            check_packages({name: folders[name]})
         path = Path(folders[name]) / inner
     else:
         path = Path(reference)
@@ -288,6 +291,21 @@ def check_packages(packages: Mapping[str, str]) -> None:
 
 
 # --- parsing ---------------------------------------------------------------------------------
+def _undeclared_non_utf8(path) -> bool:
+    """A model file whose bytes are not UTF-8, with no byte-order mark or XML declaration naming
+    its encoding (an XML parser reads such a file as UTF-8 and stops at a "bad token")."""
+    data = Path(path).read_bytes()
+    if data.startswith((b"\xef\xbb\xbf", b"\xff\xfe", b"\xfe\xff")):
+        return False
+    if re.match(rb"\s*<\?xml[^>]*encoding=", data):
+        return False
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return True
+    return False
+
+
 def configure_parser(parser: Parser, packages: Iterable[tuple[str, str]] = ()) -> Parser:
     """Registers this project's package and `packages` ((name, folder) pairs) on `parser`, so
     their `package://` URLs resolve."""
@@ -336,6 +354,10 @@ def _model_text(path: Path, *, collision: bool, visual: bool = True) -> str:
     try:
         tree = ElementTree.parse(path, parser)
     except (ElementTree.ParseError, UnicodeDecodeError) as error:
+        if _undeclared_non_utf8(path):  # said as for a scenario file that is not UTF-8
+            raise RuntimeError(
+                f"{path}: not UTF-8 (nor declared another encoding); save it as UTF-8"
+            ) from None
         raise RuntimeError(f"{path}: not valid XML ({error})") from None
     _merge_value_comments(tree.getroot(), ElementTree)
     left_out = [tag for tag, kept in (("collision", collision), ("visual", visual)) if not kept]

@@ -213,6 +213,7 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
         (["--disturbance", "100"], "--disturbance: 100 N is above the thrusters' force bound"),
         (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
         (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
+        (["--record", "mission.txt"], "--record mission.txt: a Meshcat recording is an HTML page"),
     ],
 )
 def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):

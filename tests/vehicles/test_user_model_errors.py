@@ -238,6 +238,31 @@ CASES = {
         "no such folder",
         False,
     ),
+    "the model's own package folder missing": (  # not "no such file .../probe.urdf"
+        lambda folder: spatial_scenario(
+            "package://vendor/probe.urdf", packages={"vendor": "no_such_folder"}
+        ),
+        "spacecraft.packages.vendor",
+        "no such folder",
+        False,
+    ),
+    "model empty": (
+        lambda folder: spatial_scenario(""),
+        "spacecraft.model",
+        "empty; name an SDF or URDF file",  # not "<the scenario's folder> is neither ..."
+        False,
+    ),
+    "model not UTF-8": (  # latin-1 bytes, no declaration of it: said as for a scenario file
+        lambda folder: (
+            (folder / "probe.urdf").write_bytes(
+                PROBE_URDF.replace("<robot", "<!-- r\u00e9sum\u00e9 --><robot", 1).encode("latin-1")
+            )
+            and spatial_scenario("probe.urdf")
+        ),
+        "spacecraft.model",
+        "probe.urdf: not UTF-8 (nor declared another encoding); save it as UTF-8",
+        True,
+    ),
     "package folder a file": (
         probe(packages={"vendor": "probe.urdf"}),
         "spacecraft.packages.vendor",
@@ -388,7 +413,7 @@ CASES = {
     "no torque bound": (
         probe(PROBE_URDF[: PROBE_URDF.index("<transmission")] + "</robot>"),
         "spacecraft.joint_torques",
-        "no effort limit in probe.urdf",
+        "no actuator in probe.urdf (a URDF joint's effort counts through a <transmission> for it)",
         True,
     ),
     "a torque bound not positive": (
