@@ -49,7 +49,7 @@ from pydrake.solvers import IpoptSolver
 
 from mission.interruption import sigterm_kept
 from mission.vehicles.grasp_newton import NewtonGrasp
-from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_far_reach
+from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_reach
 
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
@@ -66,9 +66,14 @@ MAX_REACH_ITERATIONS = 10
 
 def grasp_planner_for(scenario, vehicle) -> GraspPlanner:
     """The GraspPlanner of `scenario`'s arm on `vehicle` (make_vehicle(scenario)), held to reach
-    as far as a capture may leave the target (simulation.capture_distance_tol)."""
+    wherever a capture may leave the target: simulation.capture_distance_tol farther out, and
+    the cone's half angle + simulation.capture_angle_tol_deg off its axis."""
+    angle = vehicle.cone_half_angle + math.radians(scenario.simulation.capture_angle_tol_deg)
     return GraspPlanner(
-        vehicle, scenario.arm, capture_distance_tol=scenario.simulation.capture_distance_tol
+        vehicle,
+        scenario.arm,
+        capture_distance_tol=scenario.simulation.capture_distance_tol,
+        capture_angle=angle,
     )
 
 
@@ -111,14 +116,23 @@ class GraspPlanner:
     its context, which `tool_pose` and `predict_base` overwrite.
     """
 
-    def __init__(self, vehicle, arm_settings, *, capture_distance_tol: float = 0.0):
+    def __init__(
+        self,
+        vehicle,
+        arm_settings,
+        *,
+        capture_distance_tol: float = 0.0,
+        capture_angle: float = 0.0,
+    ):
         """`capture_distance_tol` [m]: how much farther than d_cap a capture may leave the target
-        (`simulation.capture_distance_tol`); the arm must reach that far too
-        (`mission.vehicles.grasp_seeds.check_far_reach`).
+        (`simulation.capture_distance_tol`); `capture_angle` [rad]: how far off the line of
+        sight (the cone's half angle + `simulation.capture_angle_tol_deg`). The arm must reach
+        there too (`mission.vehicles.grasp_seeds.check_reach`).
 
         Raises:
             ScenarioError: naming capture.distance, when the arm reaches no grasp of the target
-                at d_cap, or at d_cap + capture_distance_tol.
+                at d_cap, or at d_cap + capture_distance_tol; naming capture.cone_half_angle_deg,
+                when it reaches none d_cap tan(capture_angle) to a side of it.
         """
         self.vehicle, self.settings = vehicle, arm_settings
         builder = RobotDiagramBuilder(time_step=0.0)
@@ -144,7 +158,7 @@ class GraspPlanner:
         self.seeds, self.axis_attainable = canonical_grasps(self)
         axis_tol = AXIS_TOL if self.axis_attainable else None
         self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE, self.box, axis_tol)
-        check_far_reach(self, capture_distance_tol)
+        check_reach(self, capture_distance_tol, capture_angle)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:

@@ -57,31 +57,56 @@ def canonical_grasps(planner) -> tuple[list[np.ndarray], bool]:
     return [grasp.joints for grasp in _distinct(planner, grasps, DISTINCT)], attainable
 
 
-def check_far_reach(planner, capture_distance_tol: float) -> None:
-    """Raises ScenarioError unless the arm grasps the canonical target moved
-    `capture_distance_tol` farther out along the line of sight: a capture accepts the base
-    that far off (simulation.capture_distance_tol), and an arm that reaches d_cap only at full
-    stretch would then miss every grasp and regrasp until the mission fails."""
-    if capture_distance_tol <= 0.0:
-        return
+def check_reach(planner, capture_distance_tol: float, capture_angle: float = 0.0) -> None:
+    """Raises ScenarioError unless the arm grasps the canonical target where a capture may leave
+    it: moved `capture_distance_tol` farther out along the line of sight
+    (simulation.capture_distance_tol), and d_cap tan(`capture_angle`) to each side of it
+    (capture_angle [rad]: the cone's half angle + simulation.capture_angle_tol_deg; sideways in
+    the plane for the planar vehicle, along body y and z for the spatial one). An arm that
+    reaches d_cap only at full stretch, or only straight ahead (a user's arm of two pitch
+    joints), would miss such captures and regrasp until the mission fails."""
     positions = planner.plant.GetPositions(planner.context).copy()  # base at the origin, stowed
     p_WT = planner.canonical_point(positions)
-    p_far = p_WT + capture_distance_tol * planner.line_of_sight(positions, p_WT)
-    grasp = planner.solve(positions, p_far)
+    distance = planner.vehicle.capture_distance
+    if capture_distance_tol > 0.0:
+        p_far = p_WT + capture_distance_tol * planner.line_of_sight(positions, p_WT)
+        _refuse_a_miss(
+            planner,
+            positions,
+            p_far,
+            f"capture.distance: the arm of {planner.vehicle.model.name} grasps the point "
+            f"{distance:g} m in front of its mount but not {distance + capture_distance_tol:g} m "
+            f"(d_cap + simulation.capture_distance_tol, where a capture may leave it",
+            "shorten capture.distance or give the arm more reach",
+        )
+    side = distance * math.tan(capture_angle)
+    for axis in range(1, planner.vehicle.position_dims):  # the base unturned: body y (and z)
+        for sign in (1.0, -1.0):
+            offset = np.zeros(3)
+            offset[axis] = sign * side
+            _refuse_a_miss(
+                planner,
+                positions,
+                p_WT + offset,
+                f"capture.cone_half_angle_deg: the arm of {planner.vehicle.model.name} grasps "
+                f"the point {distance:g} m in front of its mount but not {side * 1e3:.1f} mm to "
+                f"its {'+-'[sign < 0]}{'xyz'[axis]} side (d_cap tan(the cone's half angle + "
+                f"simulation.capture_angle_tol_deg), where a capture may leave it",
+                "narrow the cone or give the arm a joint that moves the tool sideways",
+            )
+
+
+def _refuse_a_miss(planner, positions, p_WT, message: str, remedy: str) -> None:
+    """Raises ScenarioError(message ...: remedy) unless the arm grasps p_WT from `positions`."""
+    grasp = planner.solve(positions, p_WT)
     planner.plant.SetPositions(planner.context, positions)  # as prepare_context left it
     if not grasp.success:
-        distance = planner.vehicle.capture_distance
         miss = (
             f"; the closest IK leaves the tool {grasp.tool_error * 1e3:.1f} mm from it"
             if math.isfinite(grasp.tool_error)
             else ""
         )
-        raise ScenarioError(
-            f"capture.distance: the arm of {planner.vehicle.model.name} grasps the point "
-            f"{distance:g} m in front of its mount but not {distance + capture_distance_tol:g} m "
-            f"(d_cap + simulation.capture_distance_tol, where a capture may leave it{miss}): "
-            f"shorten capture.distance or give the arm more reach"
-        )
+        raise ScenarioError(f"{message}{miss}): {remedy}")
 
 
 def _distinct(planner, solutions: list, spread: float) -> list:

@@ -39,15 +39,36 @@ def test_an_arm_at_full_stretch_is_refused_for_the_captures_distance_tolerance(t
 
 
 def test_an_arm_with_room_beyond_the_tolerance_is_accepted(tmp_path):
-    """The same arm and distance, with a capture that leaves the target where the arm reaches."""
+    """The same arm and distance, with a capture that leaves the target where the arm reaches:
+    hardly farther out, and hardly to a side (at full stretch a side step is farther too)."""
     path = probe_scenario(tmp_path, 0.4)
-    text = (
-        path.read_text() + "simulation:\n  capture_distance_tol: 1.0e-6\n"
-    )  # (> 0: 0 captures nothing)
-    path.write_text(text)
+    text = path.read_text().replace(
+        "capture:\n  distance: 0.4\n", "capture:\n  distance: 0.4\n  cone_half_angle_deg: 0.01\n"
+    )
+    text += "simulation:\n  capture_distance_tol: 1.0e-6\n  capture_angle_tol_deg: 0.0\n"
+    path.write_text(text)  # (tolerances > 0: 0 captures nothing)
     scenario = load_scenario(path)
     planner = grasp_planner_for(scenario, make_vehicle(scenario))
     assert planner.seeds
+
+
+def test_an_arm_that_cannot_step_sideways_is_refused_for_the_cone(tmp_path):
+    """Both joints pitch (a user's arm that plans and flies pose captures): straight ahead it
+    grasps at d_cap and beyond, but a capture may leave the target d_cap tan(phi_max + tol) to
+    a side, where it grasps nothing (the closed loop aborted and regrasped until it failed)."""
+    write_model(
+        tmp_path, "probe.urdf", PROBE_URDF.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1 0"/>', 1)
+    )
+    data = spatial_scenario()
+    data["capture"] = {"distance": 0.3}
+    scenario = load_scenario(write_scenario(tmp_path, data, "pitch_pitch.yaml"))
+    with pytest.raises(ScenarioError) as raised:
+        grasp_planner_for(scenario, make_vehicle(scenario))
+    message = str(raised.value)
+    assert message.startswith(
+        "capture.cone_half_angle_deg: the arm of probe.urdf grasps the point 0.3 m in front of "
+        "its mount but not 26.2 mm to its +y side"
+    ), message
 
 
 @pytest.mark.parametrize("name", ["table1", "debris3d", "inspector4"])
