@@ -198,15 +198,8 @@ def _print(result) -> None:
         + (f" ({result.store_hits} from the leg store)" if result.store_hits else "")
         + f"; disturbance sigma {result.disturbance:g} N"
     )
-    for record in result.replans:
-        outcome = (
-            " ".join(map(str, record.sequence)) if record.succeeded else f"failed: {record.failure}"
-        )
-        print(
-            f"  t = {record.time:7.2f} s  {record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}"
-        )
-    for abort in result.arm_aborts:
-        print(f"  t = {abort.time:7.2f} s  arm abort: {abort.reason}")
+    for line in event_lines(result):
+        print(line)
     capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
     phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
     print(f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall")
@@ -214,3 +207,18 @@ def _print(result) -> None:
         print(f"recording: {result.recording}")
     if not result.complete:
         print(f"mission failed: {result.failure}")
+
+
+def event_lines(result) -> list[str]:
+    """The replans and the arm's aborts of a run, one line each, in the order they happened (an
+    abort, then the replan it asks for, at the same time)."""
+    events = []
+    for record in result.replans:
+        outcome = (
+            " ".join(map(str, record.sequence)) if record.succeeded else f"failed: {record.failure}"
+        )
+        events.append(
+            (record.time, 1, f"{record.reason:8}  deviation {record.deviation:.3f} m  -> {outcome}")
+        )
+    events += [(abort.time, 0, f"arm abort: {abort.reason}") for abort in result.arm_aborts]
+    return [f"  t = {time:7.2f} s  {text}" for time, _, text in sorted(events, key=lambda e: e[:2])]

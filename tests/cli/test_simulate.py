@@ -243,3 +243,24 @@ def test_a_planner_or_plan_of_another_scenario_is_refused_naming_it(saved):
     above = scenario.bounds.force * 1.01
     with pytest.raises(ScenarioError, match=r"above the thrusters' force bound \(bounds.force"):
         simulate_mission(scenario, plan=plan, planner=planner, disturbance=above, progress=False)
+
+
+def test_the_replans_and_the_arms_aborts_are_printed_in_the_order_they_happened():
+    """A regrasp's abort and its replan read together (they were printed in two blocks)."""
+    from types import SimpleNamespace
+
+    from mission.cli.simulate import event_lines
+
+    def replan(time):
+        return SimpleNamespace(
+            time=time, reason="regrasp", deviation=0.0, succeeded=True, sequence=[2, 3]
+        )
+
+    def abort(time):
+        return SimpleNamespace(time=time, reason="task 2: no grasp")
+
+    result = SimpleNamespace(
+        replans=[replan(10.1), replan(20.1)], arm_aborts=[abort(10.0), abort(20.0)]
+    )
+    kinds = [line.split(" s  ")[1].split()[0] for line in event_lines(result)]
+    assert kinds == ["arm", "regrasp", "arm", "regrasp"]
