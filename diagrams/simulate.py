@@ -40,12 +40,11 @@ from diagrams.mission_logic import mission_horizon
 from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
-from mission.errors import OutputError
 from mission.interruption import raise_if_received, recording_interrupts
 from mission.planning.methods import METHODS
 from mission.planning.plan_identity import describe, plan_difference, require_plan_of
 from mission.planning.planner import MissionPlanner
-from mission.reporting.files import ensure_writable, write_text_atomic
+from mission.reporting.files import check_recording_name, ensure_writable, write_text_atomic
 from mission.reporting.progress import progress_bar
 from mission.scenario.types import Scenario
 from mission.scenario.validation import validate_capture
@@ -143,8 +142,9 @@ def simulate_mission(
         ScenarioError: a disturbance that is not a finite force >= 0 within the thrusters'
             bounds (sigma within `bounds.force`, sigma x `simulation.disturbance_torque_arm`
             within `bounds.torque`), simulation settings that are not valid (an integrator
-            pydrake does not know); with arm captures, an arm that grasps no target at d_cap or
-            at d_cap + simulation.capture_distance_tol (before anything is planned).
+            pydrake does not know); with arm captures, an arm that grasps no target at d_cap, at
+            d_cap + simulation.capture_distance_tol, or that far at the cone's half angle +
+            simulation.capture_angle_tol_deg to a side (before anything is planned).
         OutputError: a `record` path that cannot be written, or not named .html (checked
             before anything runs).
     """
@@ -220,8 +220,7 @@ def _checked_arguments(scenario, method: str, capture: str, disturbance, record)
     check_simulation(scenario)  # the integrator's name too, which only pydrake knows
     sigma = disturbance_sigma(scenario, disturbance)
     if record is not None:
-        if Path(record).suffix.lower() not in (".html", ".htm"):  # else a page named .txt
-            raise OutputError(f"{record}: a Meshcat recording is an HTML page; name it .html")
+        check_recording_name(record)
         ensure_writable(record)
     grasp_planner = (
         grasp_planner_for(scenario, make_vehicle(scenario)) if capture == "arm" else None

@@ -49,7 +49,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(argv) -> int:
-    args = build_parser().parse_args(argv)
+    args, unknown = build_parser().parse_known_args(argv)
+    if unknown:  # refused by the subcommand's parser, which names its own --help
+        args.parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     with interrupts_deferred():  # a signal cutting pydrake's start prints its stack
         import pydrake.common  # noqa: F401
     return int(args.run(args))
@@ -64,7 +66,7 @@ def build_parser() -> ArgumentParser:
         module = importlib.import_module(module_name)
         subparser = subparsers.add_parser(name, help=help_text, description=help_text)
         module.add_arguments(subparser)
-        subparser.set_defaults(run=module.run)
+        subparser.set_defaults(run=module.run, parser=subparser)
     return parser
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -328,9 +329,14 @@ def _differences(held, wanted: dict) -> str:
 
 
 def _shown(value) -> str:
-    """A header value in a message: a list as its items, a long value cut short."""
-    text = " ".join(map(str, value)) if isinstance(value, list) else str(value)
-    return text if len(text) <= 40 else text[:12] + "..."  # a digest by its first 12 digits
+    """A header value in a message: a list as its items, a mapping key by key, a digest by its
+    first 12 digits."""
+    if isinstance(value, list):
+        return " ".join(map(str, value))
+    if isinstance(value, dict):
+        return ", ".join(f"{key} {_shown(item)}" for key, item in value.items()) or "{}"
+    text = str(value)
+    return text[:12] + "..." if re.fullmatch(r"[0-9a-f]{32,}", text) else text
 
 
 def _not_a_number(constant: str):

@@ -131,6 +131,13 @@ def figure_format(path: str | Path, canvas=None) -> str:
     return kind
 
 
+def check_recording_name(path: str | Path) -> None:
+    """A Meshcat recording (standalone HTML) is named .html or .htm (OutputError otherwise: a
+    page named .txt would open as text)."""
+    if Path(path).suffix.lower() not in (".html", ".htm"):
+        raise OutputError(f"{path}: a Meshcat recording is an HTML page; name it .html")
+
+
 def save_figure_atomic(fig, path: str | Path, *, dpi: int = 110) -> Path:
     """Saves a matplotlib figure to `path` atomically, in the format its suffix names (OutputError
     for a name without one or of no figure format), and closes the figure if pyplot holds it (a

@@ -58,40 +58,45 @@ def canonical_grasps(planner) -> tuple[list[np.ndarray], bool]:
 
 
 def check_reach(planner, capture_distance_tol: float, capture_angle: float = 0.0) -> None:
-    """Raises ScenarioError unless the arm grasps the canonical target where a capture may leave
-    it: moved `capture_distance_tol` farther out along the line of sight
-    (simulation.capture_distance_tol), and d_cap tan(`capture_angle`) to each side of it
-    (capture_angle [rad]: the cone's half angle + simulation.capture_angle_tol_deg; sideways in
-    the plane for the planar vehicle, along body y and z for the spatial one). An arm that
-    reaches d_cap only at full stretch, or only straight ahead (a user's arm of two pitch
-    joints), would miss such captures and regrasp until the mission fails."""
+    """Raises ScenarioError unless the arm grasps the targets where a capture may leave them:
+    d_cap + `capture_distance_tol` from the mount (simulation.capture_distance_tol), straight
+    ahead and `capture_angle` off the line of sight to each side (capture_angle [rad]: the
+    cone's half angle + simulation.capture_angle_tol_deg; sideways in the plane for the planar
+    vehicle, along body y and z for the spatial one). An arm that reaches d_cap only at full
+    stretch, or only straight ahead (a user's arm of two pitch joints), would miss such captures
+    and regrasp until the mission fails."""
     positions = planner.plant.GetPositions(planner.context).copy()  # base at the origin, stowed
     p_WT = planner.canonical_point(positions)
     distance = planner.vehicle.capture_distance
+    reach = distance + capture_distance_tol
+    name = planner.vehicle.model.name
+    u = planner.line_of_sight(positions, p_WT)  # body x: the base is unturned
+    p_WM = p_WT - distance * u
     if capture_distance_tol > 0.0:
-        p_far = p_WT + capture_distance_tol * planner.line_of_sight(positions, p_WT)
         _refuse_a_miss(
             planner,
             positions,
-            p_far,
-            f"capture.distance: the arm of {planner.vehicle.model.name} grasps the point "
-            f"{distance:g} m in front of its mount but not {distance + capture_distance_tol:g} m "
-            f"(d_cap + simulation.capture_distance_tol, where a capture may leave it",
+            p_WM + reach * u,
+            f"capture.distance: the arm of {name} grasps the point {distance:g} m in front of "
+            f"its mount but not {reach:g} m (d_cap + simulation.capture_distance_tol, where a "
+            f"capture may leave it",
             "shorten capture.distance or give the arm more reach",
         )
-    side = distance * math.tan(capture_angle)
-    for axis in range(1, planner.vehicle.position_dims):  # the base unturned: body y (and z)
+    if capture_angle <= 0.0:
+        return
+    for axis in range(1, planner.vehicle.position_dims):  # body y (and z)
         for sign in (1.0, -1.0):
-            offset = np.zeros(3)
-            offset[axis] = sign * side
+            side = np.zeros(3)
+            side[axis] = sign
             _refuse_a_miss(
                 planner,
                 positions,
-                p_WT + offset,
-                f"capture.cone_half_angle_deg: the arm of {planner.vehicle.model.name} grasps "
-                f"the point {distance:g} m in front of its mount but not {side * 1e3:.1f} mm to "
-                f"its {'+-'[sign < 0]}{'xyz'[axis]} side (d_cap tan(the cone's half angle + "
-                f"simulation.capture_angle_tol_deg), where a capture may leave it",
+                p_WM + reach * (math.cos(capture_angle) * u + math.sin(capture_angle) * side),
+                f"capture.cone_half_angle_deg: the arm of {name} grasps the point {distance:g} m "
+                f"in front of its mount but not {reach:g} m away "
+                f"{math.degrees(capture_angle):.1f} deg to its {'+-'[sign < 0]}{'xyz'[axis]} side "
+                f"(d_cap + simulation.capture_distance_tol, at the cone's half angle + "
+                f"simulation.capture_angle_tol_deg: where a capture may leave it",
                 "narrow the cone or give the arm a joint that moves the tool sideways",
             )
 

@@ -169,9 +169,9 @@ def _torques(plant, spec: ModelSpec) -> tuple[float, ...]:
     for actuator in actuators:
         limit = float(actuator.effort_limit())
         if not (math.isfinite(limit) and limit > 0):
-            # no actuator in the file: the one added for the joint has no limit
-            what = "no actuator" if math.isinf(limit) else f"the effort limit {limit:g} N m"
-            via = " (a URDF joint's effort counts through a <transmission> for it)"
+            what = "no effort limit" if math.isinf(limit) else f"the effort limit {limit:g} N m"
+            # (Drake reads a URDF joint's effort only with a <transmission> that actuates it)
+            via = " (a URDF joint's effort counts only through a <transmission> for it)"
             raise ScenarioError(
                 f"spacecraft.joint_torques: the arm joint '{actuator.joint().name()}' has "
                 f"{what} in {spec.name}{via if spec.name.lower().endswith('.urdf') else ''}; "

@@ -89,7 +89,8 @@ def test_an_unknown_method_is_one_line_naming_the_choices(tmp_path):
     "args, message",
     [
         (("plan", "--workers", "x"), "mission plan: error: argument --workers: invalid int value"),
-        (("plan", "--bogus"), "mission: error: unrecognized arguments: --bogus"),
+        (("plan", "--bogus"), "mission plan: error: unrecognized arguments: --bogus"),
+        (("store", "info", "--bogus"), "mission store info: error: unrecognized arguments"),
         (("frob",), "mission: error: argument COMMAND: invalid choice: 'frob'"),
         ((), "mission: error: the following arguments are required: COMMAND"),
     ],

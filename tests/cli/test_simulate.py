@@ -259,8 +259,8 @@ def test_the_replans_and_the_arms_aborts_are_printed_in_the_order_they_happened(
     def abort(time):
         return SimpleNamespace(time=time, reason="task 2: no grasp")
 
-    result = SimpleNamespace(
-        replans=[replan(10.1), replan(20.1)], arm_aborts=[abort(10.0), abort(20.0)]
+    result = SimpleNamespace(  # the second abort asks for its replan at the same time
+        replans=[replan(10.1), replan(20.0)], arm_aborts=[abort(10.0), abort(20.0)]
     )
     kinds = [line.split(" s  ")[1].split()[0] for line in event_lines(result)]
     assert kinds == ["arm", "regrasp", "arm", "regrasp"]

@@ -15,7 +15,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mission.legs.check import LegChecker, check_leg, integrate_foh
+from mission.legs.check import LegChecker, check_leg
+from mission.legs.integration import integrate_foh
 from mission.legs.solver import CHECK_FAILED, TransferSolver
 from mission.scenario.loading import load_scenario
 
@@ -67,15 +68,18 @@ def test_a_path_that_diverges_fails_the_check_and_is_refined_first(solved):
     """Inputs the plant cannot follow with a finite state (a model whose composite inertia is
     tiny about an axis, on a user's spacecraft, stopped the run with Drake's C++ failure on the
     non-finite state): the check fails the leg, naming the time, and every figure stored is
-    None (JSON has no infinity); the diverging interval is the one refinement splits first."""
+    None (JSON has no infinity); the intervals that diverge are the ones refinement splits."""
     scenario, checker, leg, start = solved
     record = leg.to_dict()
-    blown = dict(record, u=(np.asarray(record["u"]) * 1e300).tolist())
+    u = np.asarray(record["u"], float)
+    middle = len(u) // 2
+    u[middle] *= 1e300  # one sample: the two intervals on either side of it diverge
+    blown = dict(record, u=u.tolist())
     check = checker.check(blown, start, scenario.task(TASK[scenario.name]).position)
     assert not check.passed and check.failures[0].startswith("the plant's integration diverged")
     assert {check.to_dict()[name] for name in ("position_error", "flown_clearance")} == {None}
-    defects = checker.local_defects(record["t"], record["q"], record["v"], blown["u"])
-    assert np.isinf(defects).all()
+    defects = checker.local_defects(record["t"], record["q"], record["v"], u)
+    assert np.flatnonzero(np.isinf(defects)).tolist() == [middle - 1, middle]
 
 
 def test_velocities_the_plant_does_not_fly_fail_the_check(solved):

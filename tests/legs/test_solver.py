@@ -27,8 +27,7 @@ import math
 import numpy as np
 import pytest
 
-from mission.legs import active_set
-from mission.legs import check as leg_check
+from mission.legs import active_set, integration
 from mission.legs.capture_room import check_capture_room
 from mission.legs.solver import TransferSolver
 from mission.scenario.loading import load_scenario
@@ -73,7 +72,7 @@ def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
     states at every step (S, 6)."""
     M_inv = np.linalg.inv(mass_matrix)
     step = float(np.diff(t).min()) / substeps
-    samples, _, states, _ = leg_check.integrate_foh(
+    samples, _, states, _ = integration.integrate_foh(
         lambda x, force: np.concatenate([x[3:], M_inv @ force]), t, x0, u, step
     )
     return samples, states
@@ -82,7 +81,7 @@ def integrate_foh(mass_matrix, t, x0, u, substeps=SUBSTEPS):
 def hermite_path(t, q, v, points=FINE):
     """Positions (N-1, points + 1, 2) on the cubic Hermite of (p, v) between knots (the
     independent checker's own, mission.legs.check, shared by the planar and spatial checks)."""
-    return leg_check.hermite_path(t, q[:, :2], v[:, :2], points)
+    return integration.hermite_path(t, q[:, :2], v[:, :2], points)
 
 
 def keep_out(scenario):

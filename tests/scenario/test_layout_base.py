@@ -167,6 +167,9 @@ def test_a_campaign_for_a_base_is_not_resumed_on_a_changed_base(tmp_path):
         CampaignError, match=r"other settings \(base: digest \w{12}\.\.\., not \w{12}\.\.\.\); use"
     ):
         run_campaign(changed, out)  # the base's settings changed: named, not the whole header
+    without = CampaignSpec(**{**spec.__dict__, "base": None})
+    with pytest.raises(CampaignError, match=r"\(base name mine, digest \w{12}\.\.\. only in the"):
+        run_campaign(without, out)  # the base's name in full, the digest cut
 
 
 def test_a_campaign_refuses_a_vehicle_that_is_not_its_base_s(tmp_path, capsys):

@@ -40,7 +40,8 @@ def test_an_arm_at_full_stretch_is_refused_for_the_captures_distance_tolerance(t
 
 def test_an_arm_with_room_beyond_the_tolerance_is_accepted(tmp_path):
     """The same arm and distance, with a capture that leaves the target where the arm reaches:
-    hardly farther out, and hardly to a side (at full stretch a side step is farther too)."""
+    hardly farther out and hardly off the axis (stretched, its elbow cannot lift the tool off
+    the yaw joint's plane)."""
     path = probe_scenario(tmp_path, 0.4)
     text = path.read_text().replace(
         "capture:\n  distance: 0.4\n", "capture:\n  distance: 0.4\n  cone_half_angle_deg: 0.01\n"
@@ -67,7 +68,7 @@ def test_an_arm_that_cannot_step_sideways_is_refused_for_the_cone(tmp_path):
     message = str(raised.value)
     assert message.startswith(
         "capture.cone_half_angle_deg: the arm of probe.urdf grasps the point 0.3 m in front of "
-        "its mount but not 26.2 mm to its +y side"
+        "its mount but not 0.31 m away 5.0 deg to its +y side"
     ), message
 
 

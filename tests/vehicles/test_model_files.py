@@ -96,11 +96,11 @@ def test_a_relative_include_inside_an_included_file_is_refused(tmp_path):
 def test_the_parsed_text_keeps_the_files_line_numbers(tmp_path, collision, visual):
     """Drake's messages quote line numbers of the text it parses: comments and the elements a
     plant leaves out keep their line breaks, so the lines are the file's."""
-    from mission.vehicles.models import _model_text
+    from mission.vehicles.model_text import model_text
 
     for name in ("spatial_spacecraft.sdf", "planar_spacecraft.sdf", "inspector_spacecraft.urdf"):
         path = MODELS_DIR / name
-        text = _model_text(path, collision=collision, visual=visual)
+        text = model_text(path, collision=collision, visual=visual)
 
         def starts(lines):
             return [
@@ -114,7 +114,7 @@ def test_the_parsed_text_keeps_the_files_line_numbers(tmp_path, collision, visua
 def test_a_comment_inside_a_value_is_not_part_of_it(tmp_path):
     """Comments are kept for their lines, but not inside a value: `<uri><!-- hull -->t.obj</uri>`
     would leave Drake the empty first part (and no file:// URL)."""
-    from mission.vehicles.models import _model_text
+    from mission.vehicles.model_text import model_text
 
     mesh = tmp_path / "hull.obj"
     mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
@@ -125,6 +125,6 @@ def test_a_comment_inside_a_value_is_not_part_of_it(tmp_path):
         "<visual name='v'><geometry><mesh><uri><!-- the hull -->hull.obj</uri></mesh></geometry>"
         "</visual></link></model></sdf>\n"
     )
-    text = _model_text(model, collision=True)
+    text = model_text(model, collision=True)
     assert f"<uri>{mesh.as_uri()}</uri>" in text
     assert "<pose>1 0 0  0 0 0</pose>" in text

@@ -413,7 +413,7 @@ CASES = {
     "no torque bound": (
         probe(PROBE_URDF[: PROBE_URDF.index("<transmission")] + "</robot>"),
         "spacecraft.joint_torques",
-        "no actuator in probe.urdf (a URDF joint's effort counts through a <transmission> for it)",
+        "no effort limit in probe.urdf (a URDF joint's effort counts only through a <transmission>",
         True,
     ),
     "a torque bound not positive": (
