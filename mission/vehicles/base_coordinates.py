@@ -86,6 +86,9 @@ class BaseCoordinates(abc.ABC):
 
     vehicle = ""  # the vehicle's name, for error messages
     expected = ""  # what the joints must be, for error messages
+    # the base-frame axes (besides x) on which the mount must sit at 0: the line of sight's
+    # geometry lives in them (the planar vehicle's in the plane, its mount at any height)
+    mount_axes: tuple[int, ...] = (1, 2)
 
     def attach(self, plant, base, model: str) -> tuple[str, ...]:
         """The names of the base joints in q order, added first when the base floats free."""
@@ -169,6 +172,7 @@ class PlanarBase(BaseCoordinates):
     vehicle = "planar"
     expected = "a planar joint from the world"
     joint_name = "planar_base"
+    mount_axes = (1,)  # y only: the planar capture geometry ignores the mount's height
 
     def add(self, plant, base, model: str) -> None:
         if plant.HasJointNamed(self.joint_name, base.model_instance()):

@@ -182,7 +182,7 @@ def _torques(plant, spec: ModelSpec) -> tuple[float, ...]:
 
 
 def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
-    """|p_BM| of a mount frame fixed to the base on its +x axis [m]."""
+    """p_BM's x [m] of a mount frame fixed to the base on its +x axis (planar: at any height)."""
     carried = joints_between(plant, mount.body(), base)
     if carried is None or any(j.num_positions() > 0 for j in carried):
         raise ScenarioError(
@@ -190,10 +190,12 @@ def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
             f"is not fixed to the base '{spec.base_body}' in {spec.name}"
         )
     p_BM = mount.CalcPose(context, base.body_frame()).translation()
-    if np.abs(p_BM[1:]).max() > MOUNT_TOL or p_BM[0] <= 0:
+    axes = list(BASES[spec.vehicle].mount_axes)
+    if np.abs(p_BM[axes]).max() > MOUNT_TOL or p_BM[0] <= 0:
+        height = " (at any height)" if 2 not in axes else ""
         raise ScenarioError(
-            f"spacecraft.mount_frame: '{spec.mount_frame}' is at {np.round(p_BM, 6).tolist()} m "
-            f"in the base frame of {spec.name}; the mount must lie on the base's +x axis"
+            f"spacecraft.mount_frame: '{spec.mount_frame}' is at {(np.round(p_BM, 6) + 0.0).tolist()} "
+            f"m in the base frame of {spec.name}; the mount must lie on the base's +x axis{height}"
         )
     return float(p_BM[0])
 

@@ -18,6 +18,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
+from mission.errors import ScenarioError
 from mission.legs.check import TransferPlant
 from mission.scenario.loading import load_scenario
 from mission.scenario.types import Scenario
@@ -266,3 +267,23 @@ def test_inspection_is_cached_per_file_content(spatial, tmp_path):
     path.write_text(path.read_text().replace('effort="0.2"', 'effort="0.25"'))
     assert inspect_model(spec).joint_torques == (0.25, 0.25)  # parsed again
     assert model_inspection._inspect.cache_info().misses == before.misses + 1
+
+
+def test_a_planar_mount_frame_may_sit_at_the_shoulders_height(tmp_path):
+    """The planar capture geometry lives in the plane: a mount frame at the arm's shoulder, 8 cm
+    above the deck (as the built-in model's shoulder is), gives the mount offset; one off the +x
+    axis in the plane is still refused, the message saying the height is free."""
+    frame = (
+        '<frame name="shoulder_mount" attached_to="deck"><pose>0.1 {y} 0.08 0 0 0</pose></frame>'
+    )
+    for y, accepted in ((0.0, True), (0.02, False)):
+        text = PROBE_SDF.replace("  </model>", f"    {frame.format(y=y)}\n  </model>")
+        write_model(tmp_path, "probe.sdf", text)
+        data = planar_scenario(mount_frame="shoulder_mount")
+        del data["spacecraft"]["mount_offset"]
+        path = write_scenario(tmp_path, data)
+        if accepted:
+            assert make_vehicle(load_scenario(path)).mount_offset == pytest.approx(0.1)
+        else:
+            with pytest.raises(ScenarioError, match=r"on the base's \+x axis \(at any height\)"):
+                load_scenario(path)
