@@ -14,6 +14,9 @@ couples the coordinates (attitude kinematics, offset centre of mass); the feed-f
 plan's own D(q) q'' + C q', exact on the plan, and the per-coordinate PD closes the small errors
 around it.
 
+The attitude gains, unless the scenario gives them, are the planar tuning per unit inertia
+(`attitude_gains`: one loop on every body, docs/method.md 11.6).
+
 Two gain sets: transfer gains while the reference moves, and stiffer station-keeping ("capture")
 gains on the translation while it holds a pose at rest (v_ref = 0 and u_ff = 0 exactly: what the
 supervisor outputs after a leg's TOA and once the mission is over). Capture needs the pose within
@@ -27,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from mission.scenario.types import Scenario
+from mission.scenario.types import ATTITUDE_DAMPING, ATTITUDE_STIFFNESS, Scenario
 from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
 
@@ -76,22 +79,23 @@ class TrajectoryTracker(LeafSystem):
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> TrajectoryTracker:
         """Gains per group from `scenario.simulation` (translation: position/velocity gains,
-        capture gains while holding; attitude: attitude/angular-rate gains throughout)."""
+        capture gains while holding; attitude: `attitude_gains` throughout)."""
         sim = scenario.simulation
         vehicle = make_vehicle(scenario)
         attitude = list(vehicle.attitude_indices)
+        ka, kw = attitude_gains(sim, vehicle)
 
-        def per_coordinate(translation: float, rotation: float) -> np.ndarray:
+        def per_coordinate(translation: float, rotation: np.ndarray) -> np.ndarray:
             gains = np.full(vehicle.num_positions, float(translation))
             gains[attitude] = rotation
             return gains
 
         return cls(
-            per_coordinate(sim.position_gain, sim.attitude_gain),
-            per_coordinate(sim.velocity_gain, sim.angular_rate_gain),
+            per_coordinate(sim.position_gain, ka),
+            per_coordinate(sim.velocity_gain, kw),
             attitude_indices=attitude,
-            kp_hold=per_coordinate(sim.capture_position_gain, sim.attitude_gain),
-            kd_hold=per_coordinate(sim.capture_velocity_gain, sim.angular_rate_gain),
+            kp_hold=per_coordinate(sim.capture_position_gain, ka),
+            kd_hold=per_coordinate(sim.capture_velocity_gain, kw),
         )
 
     def gains(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -125,6 +129,19 @@ class TrajectoryTracker(LeafSystem):
         reference = self.reference_port.Eval(context)
         state = self.state_port.Eval(context)
         output.SetFromVector(self.control(reference, state))
+
+
+def attitude_gains(sim, vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """(K_p, K_d) per attitude coordinate: `simulation.attitude_gain` and `angular_rate_gain`
+    where the scenario gives them, else ATTITUDE_STIFFNESS and ATTITUDE_DAMPING times the
+    vehicle's inertia about each attitude axis (one loop, omega_n 1.53 rad/s and zeta 1.15, on
+    every body: the planar gains on the spatial body left its attitude underdamped)."""
+    inertias = vehicle.attitude_inertias
+    kp = ATTITUDE_STIFFNESS * inertias if sim.attitude_gain is None else sim.attitude_gain
+    kd = ATTITUDE_DAMPING * inertias if sim.angular_rate_gain is None else sim.angular_rate_gain
+    return np.broadcast_to(kp, inertias.shape).astype(float), np.broadcast_to(
+        kd, inertias.shape
+    ).astype(float)
 
 
 def _gains(name: str, values, n: int | None = None) -> np.ndarray:

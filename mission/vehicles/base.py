@@ -196,6 +196,12 @@ class Vehicle(abc.ABC):
         return coordinates.position_indices(plant, names)
 
     # --- states and bounds -------------------------------------------------------------------
+    @property
+    @abc.abstractmethod
+    def attitude_inertias(self) -> np.ndarray:
+        """D's diagonal at the attitude coordinates, at zero attitude [kg m^2]: what turns each
+        (the attitude loop's default gains scale with it)."""
+
     @abc.abstractmethod
     def rest_state(self, position, attitude) -> np.ndarray:
         """The state at rest at `position` with `attitude` (the scenario's start format)."""

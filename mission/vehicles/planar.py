@@ -160,6 +160,10 @@ class PlanarVehicle(Vehicle):
         """The rotational inertia the initial guess sizes its turns with [kg m^2]."""
         return self.inertia
 
+    @property
+    def attitude_inertias(self) -> np.ndarray:
+        return np.array([self.inertia])
+
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the state at every knot (workspace less r_body, speeds)."""
         (x_lo, x_hi), (y_lo, y_hi) = self.workspace

@@ -123,6 +123,10 @@ class SpatialVehicle(Vehicle):
         """The largest rotational entry of D at zero attitude [kg m^2] (sizes the guess's turns)."""
         return float(np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].max())
 
+    @property
+    def attitude_inertias(self) -> np.ndarray:
+        return np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].copy()
+
     # --- states and bounds -------------------------------------------------------------------
     def rest_state(self, position, attitude) -> np.ndarray:
         return np.concatenate(

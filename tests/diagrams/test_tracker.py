@@ -1,14 +1,17 @@
 """TrajectoryTracker: feed-forward plus PD feedback, attitude wrap, gain schedule. (Its command is
 saturated by the Diagram's `thrust_saturation`: tests/diagrams/test_diagram.py.)"""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from diagrams.tracker import TrajectoryTracker
+from diagrams.tracker import TrajectoryTracker, attitude_gains
 from mission.scenario.loading import load_scenario
+from mission.scenario.types import ATTITUDE_DAMPING, ATTITUDE_STIFFNESS
 from mission.vehicles.base import wrap_angle
+from mission.vehicles.registry import make_vehicle
 
 KP, KD = [0.5, 0.5, 0.2], [4.0, 4.0, 0.3]
 KP_HOLD, KD_HOLD = [8.0, 8.0, 0.2], [16.0, 16.0, 0.3]
@@ -76,15 +79,32 @@ def test_a_reference_at_rest_uses_the_station_keeping_gains(tracker):
 
 
 def test_gains_come_from_the_scenario():
+    """The attitude gains by default scaled to the body: on table1's Izz of 0.085 kg m^2 the
+    planar tuning, 0.2 N m/rad and 0.3 N m s/rad, to the last bit."""
     scenario = load_scenario("table1")
     tracker = TrajectoryTracker.from_scenario(scenario)
     sim = scenario.simulation
-    np.testing.assert_array_equal(
-        tracker.kp, [sim.position_gain, sim.position_gain, sim.attitude_gain]
-    )
-    np.testing.assert_array_equal(
-        tracker.kd_hold, [sim.capture_velocity_gain] * 2 + [sim.angular_rate_gain]
-    )
+    np.testing.assert_array_equal(tracker.kp, [sim.position_gain, sim.position_gain, 0.2])
+    np.testing.assert_array_equal(tracker.kd_hold, [sim.capture_velocity_gain] * 2 + [0.3])
+
+
+def test_attitude_gains_scale_with_the_inertia_unless_given(debris3d):
+    """Per attitude axis, ATTITUDE_STIFFNESS and ATTITUDE_DAMPING times the body's inertia about
+    it (one loop, omega_n 1.53 rad/s and zeta 1.15, on every body); a scenario's own gains are
+    used as given, on every axis."""
+    vehicle = make_vehicle(debris3d)
+    kp, kd = attitude_gains(debris3d.simulation, vehicle)
+    inertias = vehicle.attitude_inertias
+    assert inertias.shape == (3,) and (inertias > 0.4).all()  # 0.52-0.62 kg m^2
+    np.testing.assert_allclose(kp, ATTITUDE_STIFFNESS * inertias)
+    np.testing.assert_allclose(kd, ATTITUDE_DAMPING * inertias)
+    omega = np.sqrt(kp / inertias)
+    np.testing.assert_allclose(omega, math.sqrt(0.2 / 0.085))
+    np.testing.assert_allclose(kd / (2 * omega * inertias), 0.3 / (2 * math.sqrt(0.2 * 0.085)))
+    given = dataclasses.replace(debris3d.simulation, attitude_gain=0.4, angular_rate_gain=0.5)
+    kp, kd = attitude_gains(given, vehicle)
+    np.testing.assert_array_equal(kp, [0.4] * 3)
+    np.testing.assert_array_equal(kd, [0.5] * 3)
 
 
 def test_rejects_negative_or_non_finite_gains_and_no_coordinates():
@@ -107,10 +127,9 @@ def test_spatial_tracker_speaks_the_six_coordinates(debris3d):
     assert tracker.reference_port.size() == 18 and tracker.state_port.size() == 12
     assert tracker.generalized_force_port.size() == 6
     sim = debris3d.simulation
-    np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + [sim.attitude_gain] * 3)
-    np.testing.assert_array_equal(
-        tracker.kd_hold, [sim.capture_velocity_gain] * 3 + [sim.angular_rate_gain] * 3
-    )
+    ka, kw = attitude_gains(sim, make_vehicle(debris3d))
+    np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + list(ka))
+    np.testing.assert_array_equal(tracker.kd_hold, [sim.capture_velocity_gain] * 3 + list(kw))
     np.testing.assert_array_equal(tracker.attitude_indices, [3, 4, 5])
 
 
@@ -118,7 +137,7 @@ def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3
     tracker = TrajectoryTracker.from_scenario(debris3d)
     sim = debris3d.simulation
     kp, kd = sim.position_gain, sim.velocity_gain
-    ka, kw = sim.attitude_gain, sim.angular_rate_gain
+    ka, kw = attitude_gains(sim, make_vehicle(debris3d))
     q_ref = [1.0, 2.0, -0.5, 0.1, -0.2, math.pi - 0.05]
     v_ref = [0.05, 0.0, -0.02, 0.01, 0.0, 0.02]
     u_ff = [0.1, -0.2, 0.05, 0.01, -0.02, 0.005]
@@ -128,9 +147,9 @@ def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3
         0.1 + kp * 0.02 + kd * 0.01,
         -0.2 + kp * (-0.01) + kd * (-0.01),
         0.05 + kp * (-0.03) + kd * 0.0,
-        0.01 + ka * (-0.02) + kw * 0.01,
-        -0.02 + ka * 0.05 + kw * (-0.01),
-        0.005 + ka * (-0.1) + kw * 0.02,
+        0.01 + ka[0] * (-0.02) + kw[0] * 0.01,
+        -0.02 + ka[1] * 0.05 + kw[1] * (-0.01),
+        0.005 + ka[2] * (-0.1) + kw[2] * 0.02,
     ]
     u = evaluate(tracker, q_ref + v_ref + u_ff, q + v)
     np.testing.assert_allclose(u, expected, atol=1e-12)
@@ -142,7 +161,8 @@ def test_spatial_hold_gains(debris3d):
     hold = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 12  # a pose at rest: station keeping
     u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
     assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
-    assert u[5] == pytest.approx(sim.attitude_gain * (-0.01))
+    ka, _ = attitude_gains(sim, make_vehicle(debris3d))
+    assert u[5] == pytest.approx(ka[2] * (-0.01))
 
 
 def test_inputs_of_another_size_or_not_finite_are_named(tracker):
