@@ -30,9 +30,14 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from mission.scenario.types import ATTITUDE_DAMPING, ATTITUDE_STIFFNESS, Scenario
+from mission.scenario.types import Scenario
 from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
+
+# The attitude loop per unit inertia (docs/method.md 11.6): omega_n = 1.53 rad/s, zeta = 1.15 on
+# every body, as the planar gains 0.2 N m/rad and 0.3 N m s/rad give its Izz of 0.085 kg m^2
+ATTITUDE_STIFFNESS = 0.2 / 0.085  # [1/s^2]
+ATTITUDE_DAMPING = 0.3 / 0.085  # [1/s]
 
 
 class TrajectoryTracker(LeafSystem):

@@ -297,12 +297,6 @@ class Planner:
         return math.ceil(self.solves_per_task * full + self.solves_per_later_task * later)
 
 
-# The attitude loop per unit inertia (docs/method.md 11.6): omega_n = 1.53 rad/s, zeta = 1.15 on
-# every body, as the planar gains 0.2 N m/rad and 0.3 N m s/rad give its Izz of 0.085 kg m^2
-ATTITUDE_STIFFNESS = 0.2 / 0.085  # [1/s^2]
-ATTITUDE_DAMPING = 0.3 / 0.085  # [1/s]
-
-
 @dataclass
 class Simulation:
     """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
@@ -312,8 +306,7 @@ class Simulation:
     capture_position_gain: float = 8.0  # Kp while holding a pose at rest (capture) [N/m]
     capture_velocity_gain: float = 16.0  # Kd while holding a pose at rest (capture) [N s/m]
     # Kp, Kd on the attitude error and its rates [N m/rad, N m s/rad]; null: scaled to the
-    # model, ATTITUDE_STIFFNESS and ATTITUDE_DAMPING times its inertia about each attitude axis
-    # (`Vehicle.attitude_inertias`): 0.2 and 0.3 on the planar default Izz 0.085 kg m^2
+    # body (diagrams.tracker.attitude_gains): 0.2 and 0.3 on the planar default Izz 0.085
     attitude_gain: float | None = None
     angular_rate_gain: float | None = None
     capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]

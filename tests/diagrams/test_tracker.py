@@ -7,9 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.tracker import TrajectoryTracker, attitude_gains
+from diagrams.tracker import (
+    ATTITUDE_DAMPING,
+    ATTITUDE_STIFFNESS,
+    TrajectoryTracker,
+    attitude_gains,
+)
 from mission.scenario.loading import load_scenario
-from mission.scenario.types import ATTITUDE_DAMPING, ATTITUDE_STIFFNESS
 from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
 
