@@ -112,12 +112,11 @@ class MissionLogic:
         self.xi = scenario.planner.xi
         self.reward_R, self.reward_alpha = scenario.reward.R, scenario.reward.alpha
         self.distance_tol = sim.capture_distance_tol
-        self.max_angle = self.vehicle.cone_half_angle + math.radians(sim.capture_angle_tol_deg)
+        self.max_angle = self.vehicle.capture_angle_limit(sim.capture_angle_tol_deg)
         self.speed_tol = sim.capture_speed_tol
         # The turn a capture allows: a point at the target's distance from the base's origin
         # would move at the speed tolerance (a roll about the line of sight moves no point on it).
-        reach = self.vehicle.mount_offset + self.vehicle.capture_distance
-        self.rate_tol = sim.capture_speed_tol / reach
+        self.rate_tol = sim.capture_speed_tol / self.vehicle.capture_reach
         self.settle_timeout = sim.settle_timeout
         self.max_replans = sim.max_replans
         self.replan_interval = sim.replan_interval

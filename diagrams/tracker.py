@@ -142,11 +142,16 @@ def attitude_gains(sim, vehicle) -> tuple[np.ndarray, np.ndarray]:
     vehicle's inertia about each attitude axis (one loop, omega_n 1.53 rad/s and zeta 1.15, on
     every body: the planar gains on the spatial body left its attitude underdamped)."""
     inertias = vehicle.attitude_inertias
-    kp = ATTITUDE_STIFFNESS * inertias if sim.attitude_gain is None else sim.attitude_gain
-    kd = ATTITUDE_DAMPING * inertias if sim.angular_rate_gain is None else sim.angular_rate_gain
-    return np.broadcast_to(kp, inertias.shape).astype(float), np.broadcast_to(
-        kd, inertias.shape
-    ).astype(float)
+
+    def per_axis(given, per_unit_inertia) -> np.ndarray:
+        return (
+            per_unit_inertia * inertias if given is None else np.full(inertias.shape, float(given))
+        )
+
+    return (
+        per_axis(sim.attitude_gain, ATTITUDE_STIFFNESS),
+        per_axis(sim.angular_rate_gain, ATTITUDE_DAMPING),
+    )
 
 
 def _gains(name: str, values, n: int | None = None) -> np.ndarray:

@@ -35,13 +35,10 @@ def fail(message: str):
     raise CliError(message)
 
 
-def check_figure_name(path: str, flag: str = "--plot") -> None:
-    """`flag PATH: name a figure file by its format's suffix (...)` unless matplotlib writes the
-    format PATH's suffix names (mission.reporting.files.figure_format)."""
-    from mission.reporting.files import figure_format
-
+def _named_by_flag(check, path: str, flag: str) -> None:
+    """`check(path)`, its OutputError (one line naming the path) as `flag PATH: ...`."""
     try:
-        figure_format(path)
+        check(path)
     except OutputError as error:
         fail(f"{flag} {error}")
 
@@ -58,18 +55,22 @@ def named_by_file(name_or_path):
         raise ScenarioError(f"{source_name(name_or_path)}: {error}") from None
 
 
-def check_outputs(outputs: dict, *, inputs: dict | None = None, figures=()) -> None:
+def check_outputs(outputs: dict, *, inputs: dict | None = None, figures=(), pages=()) -> None:
     """Before anything runs, the files a command will write, `{flag: path}` (None: not asked
-    for): each flag of `figures` names a format matplotlib writes (`check_figure_name`), no
-    output is another one or one of the `inputs` (`ensure_distinct`), and each can be written,
-    its folder created (`ensure_writable`). A run then never ends on a path it cannot write.
+    for): each flag of `figures` names a format matplotlib writes (`figure_format`), each of
+    `pages` a Meshcat recording's .html (`check_recording_name`), no output is another one or
+    one of the `inputs` (`ensure_distinct`), and each can be written, its folder created
+    (`ensure_writable`). A run then never ends on a path it cannot write.
 
     Raises:
         CliError, OutputError: one line naming the flag or the path.
     """
-    for flag in figures:
-        if outputs.get(flag):
-            check_figure_name(outputs[flag], flag)
+    from mission.reporting.files import check_recording_name, figure_format
+
+    for flags, check in ((figures, figure_format), (pages, check_recording_name)):
+        for flag in flags:
+            if outputs.get(flag):
+                _named_by_flag(check, outputs[flag], flag)
     ensure_distinct(outputs, inputs)
     for path in outputs.values():
         if path:

@@ -36,7 +36,7 @@ from mission.cli.common import (
 )
 from mission.errors import OutputError, ScenarioError
 from mission.planning.methods import METHODS
-from mission.reporting.files import check_recording_name, ensure_distinct
+from mission.reporting.files import ensure_distinct
 from mission.scenario.loading import load_scenario, source_name
 from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
 
@@ -101,14 +101,9 @@ def run(args: argparse.Namespace) -> int:
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
         outputs = {"--record": args.record, "--report": args.report}
-        if args.record is not None:
-            try:
-                check_recording_name(args.record)
-            except OutputError as error:
-                fail(f"--record {error}")
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
         inputs = {**input_files(scenario=name, plan=args.plan), **models}  # name: table1 too
-        check_outputs(outputs, inputs=inputs)
+        check_outputs(outputs, inputs=inputs, pages=["--record"])
         scenario, result = _simulate(args, scenario)
         _print(result)
         if args.report:

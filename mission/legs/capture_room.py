@@ -34,8 +34,7 @@ def check_capture_room(scenario, vehicle, task_ids=None) -> None:
     circles = [
         (np.asarray(o.center, float), scenario.keep_out_radius(o)) for o in scenario.obstacles
     ]
-    mount, distance = vehicle.mount_offset, vehicle.capture_distance
-    reach = mount + distance
+    mount, distance, reach = vehicle.mount_offset, vehicle.capture_distance, vehicle.capture_reach
     phi = math.radians(scenario.capture.cone_half_angle_deg)
     directions, step = vehicle.capture_directions(phi)
     # how far inside a bound or a keep-out a place may seem and still be free (the docstring)

@@ -34,7 +34,7 @@ def warm_distances(vehicle, starts, targets, x0, p_WT) -> np.ndarray:
     starts, targets = np.atleast_2d(starts), np.atleast_2d(targets)
     d, nq = vehicle.position_dims, vehicle.num_positions
     attitude = list(vehicle.attitude_indices)
-    reach = vehicle.mount_offset + vehicle.capture_distance
+    reach = vehicle.capture_reach
     turn = wrap_angle(np.asarray(x0)[attitude] - starts[:, attitude])
     return (
         np.linalg.norm(starts[:, :d] - np.asarray(x0)[:d], axis=1)

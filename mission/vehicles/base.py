@@ -64,6 +64,9 @@ class Vehicle(abc.ABC):
     arm_joints: tuple[str, ...]  # the arm's revolute joints, proximal first (= actuation order)
     stowed_joints: tuple[float, ...]  # the arm's angles during transfers [rad]
     tool_frame_name: str  # the gripper's tool point; its +x axis is the gripper axis
+    mount_offset: float  # [m] the mount on the body +x axis, the line of sight's origin
+    capture_distance: float  # d_cap [m] from the mount to the target at capture
+    cone_half_angle: float  # phi_max [rad]: the line of sight's cone on the final approach
 
     # --- model and dynamics ------------------------------------------------------------------
     def add_model(self, plant, parser=None, *, collision: bool = True):
@@ -201,6 +204,22 @@ class Vehicle(abc.ABC):
     def attitude_inertias(self) -> np.ndarray:
         """D's diagonal at the attitude coordinates, at zero attitude [kg m^2]: what turns each
         (the attitude loop's default gains scale with it)."""
+
+    @property
+    def guess_inertia(self) -> float:
+        """The largest of the `attitude_inertias` [kg m^2] (sizes the initial guess's turns)."""
+        return float(np.max(self.attitude_inertias))
+
+    @property
+    def capture_reach(self) -> float:
+        """mount_offset + d_cap [m]: how far the target lies from the base's origin at capture,
+        along the line of sight."""
+        return self.mount_offset + self.capture_distance
+
+    def capture_angle_limit(self, angle_tol_deg: float) -> float:
+        """phi_max + `angle_tol_deg` (simulation.capture_angle_tol_deg) [rad]: how far off the
+        body axis a capture may leave the target (the supervisor's test, the arm's reach)."""
+        return self.cone_half_angle + math.radians(angle_tol_deg)
 
     @abc.abstractmethod
     def rest_state(self, position, attitude) -> np.ndarray:

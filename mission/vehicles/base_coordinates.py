@@ -89,6 +89,7 @@ class BaseCoordinates(abc.ABC):
     # the base-frame axes (besides x) on which the mount must sit at 0: the line of sight's
     # geometry lives in them (the planar vehicle's in the plane, its mount at any height)
     mount_axes: tuple[int, ...] = (1, 2)
+    mount_rule = "on the base's +x axis"  # the same, as the refusal says it
 
     def attach(self, plant, base, model: str) -> tuple[str, ...]:
         """The names of the base joints in q order, added first when the base floats free."""
@@ -173,6 +174,7 @@ class PlanarBase(BaseCoordinates):
     expected = "a planar joint from the world"
     joint_name = "planar_base"
     mount_axes = (1,)  # y only: the planar capture geometry ignores the mount's height
+    mount_rule = "on the base's +x axis (at any height)"
 
     def add(self, plant, base, model: str) -> None:
         if plant.HasJointNamed(self.joint_name, base.model_instance()):

@@ -68,12 +68,11 @@ def grasp_planner_for(scenario, vehicle) -> GraspPlanner:
     """The GraspPlanner of `scenario`'s arm on `vehicle` (make_vehicle(scenario)), held to reach
     wherever a capture may leave the target: simulation.capture_distance_tol farther out, and
     the cone's half angle + simulation.capture_angle_tol_deg off its axis."""
-    angle = vehicle.cone_half_angle + math.radians(scenario.simulation.capture_angle_tol_deg)
     return GraspPlanner(
         vehicle,
         scenario.arm,
         capture_distance_tol=scenario.simulation.capture_distance_tol,
-        capture_angle=angle,
+        capture_angle=vehicle.capture_angle_limit(scenario.simulation.capture_angle_tol_deg),
     )
 
 

@@ -190,12 +190,12 @@ def _mount_offset(plant, context, base, mount, spec: ModelSpec) -> float:
             f"is not fixed to the base '{spec.base_body}' in {spec.name}"
         )
     p_BM = mount.CalcPose(context, base.body_frame()).translation()
-    axes = list(BASES[spec.vehicle].mount_axes)
-    if np.abs(p_BM[axes]).max() > MOUNT_TOL or p_BM[0] <= 0:
-        height = " (at any height)" if 2 not in axes else ""
+    base_coordinates = BASES[spec.vehicle]
+    if np.abs(p_BM[list(base_coordinates.mount_axes)]).max() > MOUNT_TOL or p_BM[0] <= 0:
+        where = (np.round(p_BM, 6) + 0.0).tolist()
         raise ScenarioError(
-            f"spacecraft.mount_frame: '{spec.mount_frame}' is at {(np.round(p_BM, 6) + 0.0).tolist()} "
-            f"m in the base frame of {spec.name}; the mount must lie on the base's +x axis{height}"
+            f"spacecraft.mount_frame: '{spec.mount_frame}' is at {where} m in the base frame of "
+            f"{spec.name}; the mount must lie {base_coordinates.mount_rule}"
         )
     return float(p_BM[0])
 

@@ -156,11 +156,6 @@ class PlanarVehicle(Vehicle):
         return np.asarray(state)[..., :2]
 
     @property
-    def guess_inertia(self) -> float:
-        """The rotational inertia the initial guess sizes its turns with [kg m^2]."""
-        return self.inertia
-
-    @property
     def attitude_inertias(self) -> np.ndarray:
         return np.array([self.inertia])
 
@@ -242,10 +237,9 @@ class PlanarVehicle(Vehicle):
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 3) q at capture when approaching along the headings: v_c = r_ct / d_cap points at
         the target."""
-        reach = self.mount_offset + self.capture_distance
         heading = headings[:, 0]
         direction = np.column_stack([np.cos(heading), np.sin(heading)])
-        return np.column_stack([np.asarray(p_WT, float) - reach * direction, heading])
+        return np.column_stack([np.asarray(p_WT, float) - self.capture_reach * direction, heading])
 
 
 @dataclass(frozen=True)

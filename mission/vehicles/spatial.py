@@ -119,11 +119,6 @@ class SpatialVehicle(Vehicle):
         return self.rigid_body.mass
 
     @property
-    def guess_inertia(self) -> float:
-        """The largest rotational entry of D at zero attitude [kg m^2] (sizes the guess's turns)."""
-        return float(np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].max())
-
-    @property
     def attitude_inertias(self) -> np.ndarray:
         return np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].copy()
 
@@ -228,8 +223,7 @@ class SpatialVehicle(Vehicle):
     def capture_poses(self, p_WT: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(N, 6) q with v_c along the headings (roll 0), the mount d_cap short of the targets."""
         yaw, pitch = headings[:, 0], headings[:, 1]
-        reach = self.mount_offset + self.capture_distance
-        p = np.asarray(p_WT, float) - reach * line_of_sight(yaw, pitch)
+        p = np.asarray(p_WT, float) - self.capture_reach * line_of_sight(yaw, pitch)
         return np.column_stack([p, np.zeros(len(p)), pitch, yaw])
 
 
