@@ -14,8 +14,9 @@ couples the coordinates (attitude kinematics, offset centre of mass); the feed-f
 plan's own D(q) q'' + C q', exact on the plan, and the per-coordinate PD closes the small errors
 around it.
 
-The attitude gains, unless the scenario gives them, are the planar tuning per unit inertia
-(`attitude_gains`: one loop on every body, docs/method.md 11.6).
+The gains, unless the scenario gives them, are the planar tuning per unit mass (translation,
+`translation_gains`) and per unit inertia (attitude, `attitude_gains`): one loop on every body,
+docs/method.md 11.6.
 
 Two gain sets: transfer gains while the reference moves, and stiffer station-keeping ("capture")
 gains on the translation while it holds a pose at rest (v_ref = 0 and u_ff = 0 exactly: what the
@@ -38,6 +39,13 @@ from mission.vehicles.registry import make_vehicle
 # every body, as the planar gains 0.2 N m/rad and 0.3 N m s/rad give its Izz of 0.085 kg m^2
 ATTITUDE_STIFFNESS = 0.2 / 0.085  # [1/s^2]
 ATTITUDE_DAMPING = 0.3 / 0.085  # [1/s]
+# The translation loops per unit mass, as the planar gains give its 12.731 kg (docs/method.md
+# 11.6): transfers 1 N/m and 5 N s/m (omega_n 0.28 rad/s, zeta 0.70), station keeping 8 N/m and
+# 16 N s/m (omega_n 0.79 rad/s, zeta 0.79)
+POSITION_STIFFNESS = 1.0 / 12.731  # [1/s^2]
+VELOCITY_DAMPING = 5.0 / 12.731  # [1/s]
+CAPTURE_STIFFNESS = 8.0 / 12.731  # [1/s^2]
+CAPTURE_DAMPING = 16.0 / 12.731  # [1/s]
 
 
 class TrajectoryTracker(LeafSystem):
@@ -83,24 +91,25 @@ class TrajectoryTracker(LeafSystem):
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> TrajectoryTracker:
-        """Gains per group from `scenario.simulation` (translation: position/velocity gains,
+        """Gains per group from `scenario.simulation` (translation: `translation_gains`, the
         capture gains while holding; attitude: `attitude_gains` throughout)."""
         sim = scenario.simulation
         vehicle = make_vehicle(scenario)
         attitude = list(vehicle.attitude_indices)
         ka, kw = attitude_gains(sim, vehicle)
+        kp, kd, kp_hold, kd_hold = translation_gains(sim, vehicle)
 
         def per_coordinate(translation: float, rotation: np.ndarray) -> np.ndarray:
-            gains = np.full(vehicle.num_positions, float(translation))
+            gains = np.full(vehicle.num_positions, translation)
             gains[attitude] = rotation
             return gains
 
         return cls(
-            per_coordinate(sim.position_gain, ka),
-            per_coordinate(sim.velocity_gain, kw),
+            per_coordinate(kp, ka),
+            per_coordinate(kd, kw),
             attitude_indices=attitude,
-            kp_hold=per_coordinate(sim.capture_position_gain, ka),
-            kd_hold=per_coordinate(sim.capture_velocity_gain, kw),
+            kp_hold=per_coordinate(kp_hold, ka),
+            kd_hold=per_coordinate(kd_hold, kw),
         )
 
     def gains(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -134,6 +143,24 @@ class TrajectoryTracker(LeafSystem):
         reference = self.reference_port.Eval(context)
         state = self.state_port.Eval(context)
         output.SetFromVector(self.control(reference, state))
+
+
+def translation_gains(sim, vehicle) -> tuple[float, float, float, float]:
+    """(K_p, K_d, K_p hold, K_d hold) on every translation coordinate: `simulation.position_gain`,
+    `velocity_gain`, `capture_position_gain` and `capture_velocity_gain` where the scenario gives
+    them, else POSITION_STIFFNESS, VELOCITY_DAMPING, CAPTURE_STIFFNESS and CAPTURE_DAMPING times
+    the vehicle's mass (the planar loops on every body: the planar gains on a heavier body left
+    its station keeping slow and underdamped)."""
+
+    def scaled(given, per_unit_mass) -> float:
+        return per_unit_mass * vehicle.mass if given is None else float(given)
+
+    return (
+        scaled(sim.position_gain, POSITION_STIFFNESS),
+        scaled(sim.velocity_gain, VELOCITY_DAMPING),
+        scaled(sim.capture_position_gain, CAPTURE_STIFFNESS),
+        scaled(sim.capture_velocity_gain, CAPTURE_DAMPING),
+    )
 
 
 def attitude_gains(sim, vehicle) -> tuple[np.ndarray, np.ndarray]:

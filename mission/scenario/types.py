@@ -301,10 +301,13 @@ class Planner:
 class Simulation:
     """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
 
-    position_gain: float = 1.0  # Kp on position error during transfers [N/m]
-    velocity_gain: float = 5.0  # Kd on velocity error during transfers [N s/m]
-    capture_position_gain: float = 8.0  # Kp while holding a pose at rest (capture) [N/m]
-    capture_velocity_gain: float = 16.0  # Kd while holding a pose at rest (capture) [N s/m]
+    # translation gains [N/m, N s/m]: null is the planar tuning per unit mass of the body
+    # (diagrams.tracker.translation_gains): 1, 5 while the reference moves and 8, 16 while it
+    # holds a pose at rest (capture), on the planar default's 12.731 kg
+    position_gain: float | None = None
+    velocity_gain: float | None = None
+    capture_position_gain: float | None = None
+    capture_velocity_gain: float | None = None
     # Kp, Kd on the attitude error and its rates [N m/rad, N m s/rad]; null: scaled to the
     # body (diagrams.tracker.attitude_gains): 0.2 and 0.3 on the planar default Izz 0.085
     attitude_gain: float | None = None

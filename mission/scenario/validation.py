@@ -133,7 +133,7 @@ def validate_simulation(sim) -> None:
         "disturbance",
         "disturbance_torque_arm",
     ):
-        if getattr(sim, key) is not None and getattr(sim, key) < 0:  # attitude gains: null
+        if getattr(sim, key) is not None and getattr(sim, key) < 0:  # gains: null
             _fail(f"simulation.{key}", f"must be >= 0, got {getattr(sim, key)}")
     for key in (
         # a capture at exactly its distance, or at rest exactly, never happens: the loop would

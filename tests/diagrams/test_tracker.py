@@ -10,8 +10,13 @@ import pytest
 from diagrams.tracker import (
     ATTITUDE_DAMPING,
     ATTITUDE_STIFFNESS,
+    CAPTURE_DAMPING,
+    CAPTURE_STIFFNESS,
+    POSITION_STIFFNESS,
+    VELOCITY_DAMPING,
     TrajectoryTracker,
     attitude_gains,
+    translation_gains,
 )
 from mission.scenario.loading import load_scenario
 from mission.vehicles.base import wrap_angle
@@ -83,13 +88,41 @@ def test_a_reference_at_rest_uses_the_station_keeping_gains(tracker):
 
 
 def test_gains_come_from_the_scenario():
-    """The attitude gains by default scaled to the body: on table1's Izz of 0.085 kg m^2 the
-    planar tuning, 0.2 N m/rad and 0.3 N m s/rad, to the last bit."""
-    scenario = load_scenario("table1")
-    tracker = TrajectoryTracker.from_scenario(scenario)
-    sim = scenario.simulation
-    np.testing.assert_array_equal(tracker.kp, [sim.position_gain, sim.position_gain, 0.2])
-    np.testing.assert_array_equal(tracker.kd_hold, [sim.capture_velocity_gain] * 2 + [0.3])
+    """The gains by default scaled to the body: on table1's 12.731 kg and Izz of 0.085 kg m^2
+    the planar tuning, 1 N/m, 5 N s/m (8 and 16 holding a pose), 0.2 N m/rad and 0.3 N m s/rad,
+    to the last bit."""
+    tracker = TrajectoryTracker.from_scenario(load_scenario("table1"))
+    np.testing.assert_array_equal(tracker.kp, [1.0, 1.0, 0.2])
+    np.testing.assert_array_equal(tracker.kd, [5.0, 5.0, 0.3])
+    np.testing.assert_array_equal(tracker.kp_hold, [8.0, 8.0, 0.2])
+    np.testing.assert_array_equal(tracker.kd_hold, [16.0, 16.0, 0.3])
+
+
+def test_translation_gains_scale_with_the_mass_unless_given(debris3d):
+    """POSITION_STIFFNESS ... CAPTURE_DAMPING times the body's mass: the planar loops (omega_n
+    and zeta) on every body; a scenario's own gains are used as given."""
+    vehicle = make_vehicle(debris3d)
+    assert vehicle.mass > 15  # 19.7 kg, against the planar 12.731
+    kp, kd, kp_hold, kd_hold = translation_gains(debris3d.simulation, vehicle)
+    assert (kp, kd) == pytest.approx((POSITION_STIFFNESS * 19.7, VELOCITY_DAMPING * 19.7))
+    assert kp_hold == pytest.approx(CAPTURE_STIFFNESS * vehicle.mass)
+    assert kd_hold == pytest.approx(CAPTURE_DAMPING * vehicle.mass)
+    for k, c, planar_k, planar_c in ((kp, kd, 1.0, 5.0), (kp_hold, kd_hold, 8.0, 16.0)):
+        # the planar loop's omega_n and zeta
+        assert math.sqrt(k / vehicle.mass) == pytest.approx(math.sqrt(planar_k / 12.731))
+        zeta = c / (2 * math.sqrt(k * vehicle.mass))
+        assert zeta == pytest.approx(planar_c / (2 * math.sqrt(planar_k * 12.731)))
+    given = dataclasses.replace(
+        debris3d.simulation,
+        position_gain=2.0,
+        velocity_gain=3.0,
+        capture_position_gain=4.0,
+        capture_velocity_gain=6.0,
+    )
+    assert translation_gains(given, vehicle) == (2.0, 3.0, 4.0, 6.0)
+    tracker = TrajectoryTracker.from_scenario(dataclasses.replace(debris3d, simulation=given))
+    np.testing.assert_array_equal(tracker.kp[:3], [2.0] * 3)
+    np.testing.assert_array_equal(tracker.kd_hold[:3], [6.0] * 3)
 
 
 def test_attitude_gains_scale_with_the_inertia_unless_given(debris3d):
@@ -130,18 +163,19 @@ def test_spatial_tracker_speaks_the_six_coordinates(debris3d):
     tracker = TrajectoryTracker.from_scenario(debris3d)
     assert tracker.reference_port.size() == 18 and tracker.state_port.size() == 12
     assert tracker.generalized_force_port.size() == 6
-    sim = debris3d.simulation
-    ka, kw = attitude_gains(sim, make_vehicle(debris3d))
-    np.testing.assert_array_equal(tracker.kp, [sim.position_gain] * 3 + list(ka))
-    np.testing.assert_array_equal(tracker.kd_hold, [sim.capture_velocity_gain] * 3 + list(kw))
+    sim, vehicle = debris3d.simulation, make_vehicle(debris3d)
+    ka, kw = attitude_gains(sim, vehicle)
+    kp, _, _, kd_hold = translation_gains(sim, vehicle)
+    np.testing.assert_array_equal(tracker.kp, [kp] * 3 + list(ka))
+    np.testing.assert_array_equal(tracker.kd_hold, [kd_hold] * 3 + list(kw))
     np.testing.assert_array_equal(tracker.attitude_indices, [3, 4, 5])
 
 
 def test_spatial_feedback_on_every_coordinate_with_the_yaw_error_wrapped(debris3d):
     tracker = TrajectoryTracker.from_scenario(debris3d)
-    sim = debris3d.simulation
-    kp, kd = sim.position_gain, sim.velocity_gain
-    ka, kw = attitude_gains(sim, make_vehicle(debris3d))
+    sim, vehicle = debris3d.simulation, make_vehicle(debris3d)
+    kp, kd, _, _ = translation_gains(sim, vehicle)
+    ka, kw = attitude_gains(sim, vehicle)
     q_ref = [1.0, 2.0, -0.5, 0.1, -0.2, math.pi - 0.05]
     v_ref = [0.05, 0.0, -0.02, 0.01, 0.0, 0.02]
     u_ff = [0.1, -0.2, 0.05, 0.01, -0.02, 0.005]
@@ -164,8 +198,9 @@ def test_spatial_hold_gains(debris3d):
     sim = debris3d.simulation
     hold = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 12  # a pose at rest: station keeping
     u = evaluate(tracker, hold, [0.0, 0.0, 0.995, 0.0, 0.0, 0.01] + [0.0] * 6)
-    assert u[2] == pytest.approx(sim.capture_position_gain * 0.005)
-    ka, _ = attitude_gains(sim, make_vehicle(debris3d))
+    vehicle = make_vehicle(debris3d)
+    assert u[2] == pytest.approx(translation_gains(sim, vehicle)[2] * 0.005)
+    ka, _ = attitude_gains(sim, vehicle)
     assert u[5] == pytest.approx(ka[2] * (-0.01))
 
 
