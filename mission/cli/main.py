@@ -20,6 +20,8 @@ line `mission: error: ...` to stderr and exit with status 2; a failed leg or run
 from __future__ import annotations
 
 import importlib
+import itertools
+import sys
 
 from mission.cli.common import ArgumentParser
 from mission.cli.interrupts import interrupts_deferred, run_interruptibly, user_errors
@@ -49,12 +51,21 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(argv) -> int:
-    args, unknown = build_parser().parse_known_args(argv)
+    parser = build_parser()
+    leading = _leading_flags(sys.argv[1:] if argv is None else argv)
+    if leading and not {"-h", "--help"} & set(leading):  # argparse would say COMMAND is missing
+        parser.error(f"unrecognized arguments before the command: {' '.join(leading)}")
+    args, unknown = parser.parse_known_args(argv)
     if unknown:  # refused by the subcommand's parser, which names its own --help
         args.parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     with interrupts_deferred():  # a signal cutting pydrake's start prints its stack
         import pydrake.common  # noqa: F401
     return int(args.run(args))
+
+
+def _leading_flags(argv) -> list[str]:
+    """The flags before the command: `mission` itself has none but --help."""
+    return list(itertools.takewhile(lambda word: word.startswith("-"), argv))
 
 
 def build_parser() -> ArgumentParser:

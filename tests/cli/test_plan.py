@@ -93,6 +93,11 @@ def test_an_unknown_method_is_one_line_naming_the_choices(tmp_path):
         (("store", "info", "--bogus"), "mission store info: error: unrecognized arguments"),
         (("frob",), "mission: error: argument COMMAND: invalid choice: 'frob'"),
         ((), "mission: error: the following arguments are required: COMMAND"),
+        (("--bogus",), "mission: error: unrecognized arguments before the command: --bogus"),
+        (
+            ("--scenario", "table1", "plan"),
+            "mission: error: unrecognized arguments before the command: --scenario",
+        ),
     ],
 )
 def test_a_flag_argparse_refuses_is_one_line_without_the_usage_block(tmp_path, args, message):
