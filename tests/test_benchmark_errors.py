@@ -137,14 +137,16 @@ def test_an_interrupted_table1_benchmark_ends_its_memory_runs(tmp_path):
         cwd=tmp_path, script=ROOT / "benchmarks" / "table1.py",
     )  # fmt: skip
     run.wait_for(lambda: "running evolution" in run.stderr, "the evolution's start")
-    assert len(_memory_runs(tmp_path)) >= 2  # /usr/bin/time and the planner, K = 8 and 10
+    started = _memory_runs(tmp_path)
+    assert len(started) >= 2, started  # /usr/bin/time and the planner, K = 8 and 10
     run.interrupt(signal.SIGTERM, group=False)
-    assert run.finish() == 143
-    assert run.stderr.strip().splitlines()[-1] == "mission: interrupted"
+    assert run.finish() == 143, run.stderr  # the whole stderr, should this ever fail again
+    assert run.stderr.strip().splitlines()[-1] == "mission: interrupted", run.stderr
     deadline = time.monotonic() + 10
     while _memory_runs(tmp_path) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert _memory_runs(tmp_path) == []
+    left = _memory_runs(tmp_path)
+    assert left == [], [Path(f"/proc/{pid}/cmdline").read_bytes() for pid in left]
 
 
 def _memory_runs(folder) -> list[int]:
