@@ -24,6 +24,7 @@ import dataclasses
 import logging
 import math
 import re
+import textwrap
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import PurePosixPath
@@ -180,8 +181,14 @@ class _ParserWarnings(logging.Filter):
             reason = " ".join(re.sub(r"Failure at \S+ in \S+: ", "", text).split())
             raise ScenarioError(
                 f"spacecraft.model: {self.name}{at}: a link's mass or inertia cannot be physical, "
-                f"and Drake would fly a default in its place ({reason[:240]})"
+                f"and Drake would fly a default in its place ({_shortened(reason)})"
             )
+
+
+def _shortened(reason: str, width: int = 240) -> str:
+    """Drake's reason, cut at a word before `width` characters (its inertia messages print the
+    whole matrix)."""
+    return textwrap.shorten(reason, width, placeholder=" ...")
 
 
 def named_in(message: str, name: str) -> str:

@@ -548,3 +548,17 @@ def test_a_parser_warning_prints_once_though_the_command_parses_the_model_three_
         "WARNING:drake:probe.urdf:16: warning: The tag 'calibration' found as a child of 'joint' "
         "is currently unsupported and will be ignored."
     ]
+
+
+def test_a_long_drake_reason_is_cut_at_a_word(tmp_path):
+    """Drake's inertia message prints the whole matrix and its principal moments: the reason is
+    cut before 240 characters at a word, marked with an ellipsis, never inside a word or a
+    number."""
+    modify = CASES["a link's inertia not physical"][0]
+    path = write_scenario(tmp_path, modify(tmp_path))
+    with pytest.raises(ScenarioError) as raised:
+        load_scenario(path)
+    message = str(raised.value)
+    reason = message.partition("would fly a default in its place (")[2]
+    assert reason.endswith(" ...)") and len(reason) <= 241, message
+    assert "did not pass the test CouldBePhysicallyValid()" in reason  # what the user needs
