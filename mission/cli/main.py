@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
 def _run(argv) -> int:
     parser = build_parser()
     leading = _leading_flags(sys.argv[1:] if argv is None else argv)
-    if leading and not {"-h", "--help"} & set(leading):  # argparse would say COMMAND is missing
+    if leading and not any(map(_asks_help, leading)):  # argparse would say COMMAND is missing
         parser.error(f"unrecognized arguments before the command: {' '.join(leading)}")
     args, unknown = parser.parse_known_args(argv)
     if unknown:  # refused by the subcommand's parser, which names its own --help
@@ -66,6 +66,11 @@ def _run(argv) -> int:
 def _leading_flags(argv) -> list[str]:
     """The flags before the command: `mission` itself has none but --help."""
     return list(itertools.takewhile(lambda word: word.startswith("-"), argv))
+
+
+def _asks_help(flag: str) -> bool:
+    """-h, --help, or an abbreviation of it that argparse takes (--he)."""
+    return flag == "-h" or (len(flag) > 2 and "--help".startswith(flag))
 
 
 def build_parser() -> ArgumentParser:

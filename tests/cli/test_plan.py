@@ -107,6 +107,12 @@ def test_a_flag_argparse_refuses_is_one_line_without_the_usage_block(tmp_path, a
     assert "--help" in result.stderr  # where the usage is
 
 
+@pytest.mark.parametrize("args", [("--help",), ("-h", "plan"), ("--he",), ("--hel", "plan")])
+def test_help_before_the_command_is_help(tmp_path, args):
+    result = run_mission(*args, cwd=tmp_path)
+    assert result.returncode == 0 and result.stdout.startswith("usage: mission"), result.stderr
+
+
 def test_bad_max_solves_is_one_line_naming_the_field(tmp_path):
     result = run_mission("plan", "--scenario", "table1", "--max-solves", "0", cwd=tmp_path)
     assert result.returncode == 2
