@@ -186,8 +186,9 @@ class _ParserWarnings(logging.Filter):
 
 
 def _shortened(reason: str, width: int = 240) -> str:
-    """Drake's reason, cut at a word before `width` characters (its inertia messages print the
-    whole matrix)."""
+    """Drake's reason without the matrix its inertia messages print (the model's line holds
+    it), cut at a word before `width` characters."""
+    reason = re.sub(r"(\s*\[[^\]]*\]){2,}", "", reason)
     return textwrap.shorten(reason, width, placeholder=" ...")
 
 

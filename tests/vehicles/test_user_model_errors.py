@@ -15,6 +15,7 @@ import pytest
 from mission.errors import ScenarioError
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import MODELS_DIR
+from mission.vehicles.spacecraft_model import _shortened
 from tests.cli_helpers import run_mission
 from tests.vehicles.user_models import (
     PROBE_SDF,
@@ -550,15 +551,20 @@ def test_a_parser_warning_prints_once_though_the_command_parses_the_model_three_
     ]
 
 
-def test_a_long_drake_reason_is_cut_at_a_word(tmp_path):
-    """Drake's inertia message prints the whole matrix and its principal moments: the reason is
-    cut before 240 characters at a word, marked with an ellipsis, never inside a word or a
-    number."""
+def test_a_long_drake_reason_keeps_what_is_wrong(tmp_path):
+    """Drake's inertia message prints the whole matrix (which the model's line holds) before
+    what is wrong with it: the reason leaves the matrix out and keeps why, whole."""
     modify = CASES["a link's inertia not physical"][0]
     path = write_scenario(tmp_path, modify(tmp_path))
     with pytest.raises(ScenarioError) as raised:
         load_scenario(path)
     message = str(raised.value)
     reason = message.partition("would fly a default in its place (")[2]
-    assert reason.endswith(" ...)") and len(reason) <= 241, message
-    assert "did not pass the test CouldBePhysicallyValid()" in reason  # what the user needs
+    assert "[" not in reason and len(reason) <= 241, message
+    assert "The rotational inertia did not pass the test CouldBePhysicallyValid()" in reason
+    assert "principal moments of inertia: 0.15 0.15 0.5 do not satisfy the triangle" in reason
+
+
+def test_a_drake_reason_too_long_is_cut_at_a_word():
+    reason = "word " * 100
+    assert _shortened(reason).endswith(" word ...") and len(_shortened(reason)) <= 240
