@@ -146,7 +146,14 @@ def test_an_interrupted_table1_benchmark_ends_its_memory_runs(tmp_path):
     while _memory_runs(tmp_path) and time.monotonic() < deadline:
         time.sleep(0.1)
     left = _memory_runs(tmp_path)
-    assert left == [], [Path(f"/proc/{pid}/cmdline").read_bytes() for pid in left]
+    assert left == [], [_command_line(pid) for pid in left]
+
+
+def _command_line(pid: int) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:  # it ended since
+        return b""
 
 
 def _memory_runs(folder) -> list[int]:

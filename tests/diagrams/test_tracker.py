@@ -104,7 +104,8 @@ def test_translation_gains_scale_with_the_mass_unless_given(debris3d):
     vehicle = make_vehicle(debris3d)
     assert vehicle.mass > 15  # 19.7 kg, against the planar 12.731
     kp, kd, kp_hold, kd_hold = translation_gains(debris3d.simulation, vehicle)
-    assert (kp, kd) == pytest.approx((POSITION_STIFFNESS * 19.7, VELOCITY_DAMPING * 19.7))
+    assert kp == pytest.approx(POSITION_STIFFNESS * vehicle.mass)
+    assert kd == pytest.approx(VELOCITY_DAMPING * vehicle.mass)
     assert kp_hold == pytest.approx(CAPTURE_STIFFNESS * vehicle.mass)
     assert kd_hold == pytest.approx(CAPTURE_DAMPING * vehicle.mass)
     for k, c, planar_k, planar_c in ((kp, kd, 1.0, 5.0), (kp_hold, kd_hold, 8.0, 16.0)):
