@@ -31,6 +31,17 @@ acceleration is then the commanded one whatever the thrusters do, and the stowed
 mission Diagram feeds it the thrusters' command of the same control step (what the flight
 computer knows), not the disturbance.
 
+With the base held (arm.base "held": the thrusters keep holding the capture pose while the arm
+moves) the optional output `base_reaction` gives the base force that cancels the arm's reaction,
+
+    u_react = M_ba a_cmd + C_b(q, v) - C_b(q, [v_b; 0]),   a_cmd = a_ref + K_p e + K_d e',
+
+the first row of the equations of motion at v_b' = 0, less the bias the base has without the
+arm's motion (which a transfer's feed-forward already holds). The mission Diagram adds it to the
+tracker's hold command before the saturation, so the base stays still up to the hold's PD, and
+feeds the sum back as the applied force above, so the arm's law stays exact. It reads no applied
+force itself (no algebraic loop), and it is zero while the arm rests stowed.
+
 M and C are evaluated in the controller's own context of the plant (created once, so no
 allocation per step), with its parameters set once by `configure_context` (e.g. the planar
 vehicle's composite mass properties, which `vehicle.prepare_context` writes into a context).
@@ -73,6 +84,7 @@ class ArmController(LeafSystem):
         damping_ratio: float,
         *,
         configure_context: Callable | None = None,
+        reaction_map=None,
     ):
         """
         Args:
@@ -84,6 +96,8 @@ class ArmController(LeafSystem):
             damping_ratio: zeta > 0.
             configure_context: called once as `configure_context(plant, context)` on the
                 controller's context, to give it the simulation context's parameters.
+            reaction_map: (n, nv) from the plant's generalized forces to the n the
+                `base_reaction` output is in (the vehicle's); no such output when None.
         """
         super().__init__()
         if plant.num_positions() != plant.num_velocities():
@@ -134,6 +148,25 @@ class ArmController(LeafSystem):
             # The torque depends on the inputs only (no state, time or parameters of its own).
             prerequisites_of_calc={self.all_input_ports_ticket()},
         )
+        self.base_reaction_port = None
+        if reaction_map is not None:
+            self._declare_base_reaction(np.asarray(reaction_map, float))
+
+    def _declare_base_reaction(self, reaction_map: np.ndarray) -> None:
+        nv = self.plant.num_velocities()
+        if reaction_map.ndim != 2 or reaction_map.shape[1] != nv:
+            raise ValueError(f"reaction_map must be (n, {nv}), got shape {reaction_map.shape}")
+        self._reaction_map = reaction_map
+        self.base_reaction_port = self.DeclareVectorOutputPort(
+            "base_reaction",
+            BasicVector(reaction_map.shape[0]),
+            self._calc_base_reaction,
+            # Not the applied force: the thrusters' command it joins feeds that input.
+            prerequisites_of_calc={
+                self.input_port_ticket(self.state_port.get_index()),
+                self.input_port_ticket(self.arm_reference_port.get_index()),
+            },
+        )
 
     @staticmethod
     def _check_actuators(plant: MultibodyPlant, arm: np.ndarray) -> None:
@@ -181,6 +214,33 @@ class ArmController(LeafSystem):
     def control(self, state, arm_reference, applied_force=None) -> np.ndarray:
         """The arm torque (na) [N m] for one plant state, [q_ref, v_ref, a_ref] and applied
         generalized force (nv; zero when None)."""
+        state, acceleration, applied_force = self._commanded(state, arm_reference, applied_force)
+        nb = self._nb
+        # H a + c without forming H: with r = M [0; a] + bias = [M_ba a + C_b; M_aa a + C_a] and
+        # y = M_bb^-1 r_b, tau = r_a - M_ab y (one product, one vector solve per control step).
+        M, bias = self._dynamics(state, applied_force)
+        padded = self._padded
+        padded[nb:] = acceleration
+        r = M @ padded + bias
+        y = np.linalg.solve(M[:nb, :nb], r[:nb])
+        return r[nb:] - M[nb:, :nb] @ y
+
+    def base_reaction(self, state, arm_reference) -> np.ndarray:
+        """u_react (n, through `reaction_map`): the base force that keeps the base still while
+        the arm follows its commanded acceleration (see the module)."""
+        state, acceleration, _ = self._commanded(state, arm_reference, None)
+        nb, nq = self._nb, self.plant.num_positions()
+        M, bias = self._dynamics(state, None)
+        still = state.copy()
+        still[nq + self.arm_indices] = 0.0  # the base's own motion, the arm's rates taken out
+        _, bias_still = self._dynamics(still, None)
+        force = np.zeros(len(self._order))
+        force[self._order[:nb]] = M[:nb, nb:] @ acceleration + bias[:nb] - bias_still[:nb]
+        return self._reaction_map @ force
+
+    def _commanded(self, state, arm_reference, applied_force):
+        """(state, the commanded arm acceleration a_cmd, applied force) as float arrays, each
+        checked for its size and finiteness."""
         state = np.asarray(state, float)
         reference = np.asarray(arm_reference, float)
         na, nv = len(self.arm_indices), len(self._order)
@@ -198,18 +258,10 @@ class ArmController(LeafSystem):
         for name, value, _ in sizes[1:]:  # a NaN torque would make the next state NaN
             if not np.isfinite(value).all():
                 raise ValueError(f"ArmController: {name} is not finite: {value}")
-        nb = self._nb
         arm = state.take(self._arm_state)
         error = reference[: 2 * na] - arm  # [q_ref - q, v_ref - v]
         acceleration = reference[2 * na :] + self.kp * error[:na] + self.kd * error[na:]
-        # H a + c without forming H: with r = M [0; a] + bias = [M_ba a + C_b; M_aa a + C_a] and
-        # y = M_bb^-1 r_b, tau = r_a - M_ab y (one product, one vector solve per control step).
-        M, bias = self._dynamics(state, applied_force)
-        padded = self._padded
-        padded[nb:] = acceleration
-        r = M @ padded + bias
-        y = np.linalg.solve(M[:nb, :nb], r[:nb])
-        return r[nb:] - M[nb:, :nb] @ y
+        return state, acceleration, applied_force
 
     def _calc_arm_torque(self, context, output) -> None:
         applied = self.applied_force_port
@@ -219,4 +271,9 @@ class ArmController(LeafSystem):
                 self.arm_reference_port.Eval(context),
                 applied.Eval(context) if applied.HasValue(context) else None,
             )
+        )
+
+    def _calc_base_reaction(self, context, output) -> None:
+        output.SetFromVector(
+            self.base_reaction(self.state_port.Eval(context), self.arm_reference_port.Eval(context))
         )

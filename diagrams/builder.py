@@ -5,16 +5,8 @@
     plant.state -> state_selector -> tracker.state, supervisor.state, state logger
 
 With arm captures (`capture="arm"`, the default; docs/method.md, section 11) the arm joints are
-free in the simulation plant and three more systems close the arm's loop:
-
-    supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
-    supervisor.thrusters -> thruster_switch (PortSwitch: tracker or zero; the base floats free)
-    capture_sequencer.arm_reference -> arm_controller -> arm_torque_saturation -> arm_torque_hold
-        -> plant.actuation
-    plant.state -> capture_sequencer.plant_state, arm_controller.state
-    thruster_switch -> commanded_force_selector -> arm_controller.applied_generalized_force
-
-With pose captures the arm is locked stowed and its actuation is a constant zero (and there is no
+free in the simulation plant and more systems close the arm's loop (diagrams/arm_loop.py). With
+pose captures the arm is locked stowed and its actuation is a constant zero (and there is no
 thruster switch).
 
 The controllers are digital (docs/method.md, section 11.6): the two holds (`thrust_hold`,
@@ -45,29 +37,37 @@ the vehicle: command plus disturbance).
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import (
-    Adder,
-    ConstantVectorSource,
-    LogVectorOutput,
-    MatrixGain,
-    Saturation,
-    ZeroOrderHold,
-)
+from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain
 
-from diagrams.arm_controller import ArmController
-from diagrams.capture_sequencer import ArmCaptureSequencer
-from diagrams.carrier import Carrier
+from diagrams.arm_loop import add_arm_loop, hold_arm
+from diagrams.command_path import add_hold, add_saturation
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
+from diagrams.names import (
+    ARM_TORQUE_LOGGER,
+    COMMAND_LOGGER,
+    DEBRIS,
+    DISTURBANCE,
+    FORCE_ADDER,
+    FORCE_SELECTOR,
+    PLANT,
+    PLANT_STATE_LOGGER,
+    SCENE_GRAPH,
+    STATE_LOGGER,
+    STATE_SELECTOR,
+    STATUS_LOGGER,
+    SUPERVISOR,
+    THRUST_HOLD,
+    TRACKER,
+    VISUALIZER,
+)
 from diagrams.scene import make_scene
 from diagrams.supervisor import MissionSupervisor
-from diagrams.thruster_switch import add_thruster_switch
 from diagrams.tracker import TrajectoryTracker
 from mission.errors import ScenarioError
 from mission.planning.plan_identity import require_plan_of
@@ -78,30 +78,9 @@ from mission.scenario.validation import (
     validate_disturbance,
     validate_simulation,
 )
-from mission.vehicles.grasp import GraspPlanner, grasp_planner_for
+from mission.vehicles.grasp import GraspPlanner
 from mission.vehicles.models import configure_parser
 from mission.vehicles.registry import make_vehicle
-
-# System names, so that callers find them with diagram.GetSubsystemByName(...).
-PLANT, SCENE_GRAPH, TRACKER, SUPERVISOR = "plant", "scene_graph", "tracker", "supervisor"
-DISTURBANCE, FORCE_ADDER, VISUALIZER = "disturbance", "force_adder", "meshcat_visualizer"
-STATE_LOGGER, COMMAND_LOGGER, STATUS_LOGGER = "state_logger", "command_logger", "status_logger"
-STATE_SELECTOR, FORCE_SELECTOR = "state_selector", "force_selector"
-DEBRIS, DEBRIS_CARRIER = "debris", "debris_carrier"
-CAPTURE_SEQUENCER, ARM_CONTROLLER, THRUSTER_SWITCH = (
-    "capture_sequencer",
-    "arm_controller",
-    "thruster_switch",
-)
-ARM_ACTUATION, PLANT_STATE_LOGGER, ARM_TORQUE_LOGGER = (
-    "arm_actuation",
-    "plant_state_logger",
-    "arm_torque_logger",
-)
-THRUST_SATURATION, ARM_TORQUE_SATURATION = "thrust_saturation", "arm_torque_saturation"
-THRUST_HOLD, ARM_TORQUE_HOLD = "thrust_hold", "arm_torque_hold"
-COMMANDED_FORCE_SELECTOR = "commanded_force_selector"
-HOLDS = (THRUST_HOLD, ARM_TORQUE_HOLD)  # the ZeroOrderHolds at the control rate
 
 
 def check_simulation(scenario: Scenario) -> None:
@@ -171,17 +150,17 @@ def make_mission_diagram(
     vehicle = make_vehicle(scenario)
     plant, scene_graph, scene, debris = _add_plant_scene_and_debris(builder, scenario, vehicle)
     vehicle_state, force_selector = _add_selectors(builder, vehicle, plant)
-    supervisor, command_port = _add_tracking(
+    supervisor, tracker_port = _add_tracking(
         builder, scenario, vehicle, plan, planner, capture, vehicle_state
     )
     if capture == "arm":
-        command_port, arm_torque_port = _add_arm(
-            builder, scenario, plant, vehicle, debris, supervisor, command_port, grasp_planner
+        command_port, arm_torque_port = add_arm_loop(
+            builder, scenario, plant, vehicle, debris, supervisor, tracker_port, grasp_planner
         )
     else:
-        arm_torque_port = None
-        _hold_arm(builder, plant, debris)
-    command_port = _add_hold(builder, THRUST_HOLD, scenario, command_port)
+        command_port, arm_torque_port = add_saturation(builder, vehicle, tracker_port), None
+        hold_arm(builder, plant, debris)
+    command_port = add_hold(builder, THRUST_HOLD, scenario, command_port)
     force_port = _add_disturbance(builder, scenario, vehicle, sigma, command_port)
     builder.Connect(force_port, force_selector.get_input_port())
 
@@ -255,40 +234,16 @@ def _add_selectors(builder, vehicle, plant):
 
 
 def _add_tracking(builder, scenario, vehicle, plan, planner, capture, vehicle_state):
-    """The tracker, its saturation to the vehicle's input bounds and the supervisor, on the
-    vehicle's state; returns (the supervisor, the saturated command port)."""
+    """The tracker and the supervisor, on the vehicle's state; returns (the supervisor, the
+    tracker's command port)."""
     tracker = builder.AddNamedSystem(TRACKER, TrajectoryTracker.from_scenario(scenario))
     supervisor = builder.AddNamedSystem(
         SUPERVISOR, MissionSupervisor(scenario, plan, planner, capture=capture)
     )
-    u_min, u_max = vehicle.input_bounds()
-    saturation = builder.AddNamedSystem(THRUST_SATURATION, Saturation(u_min, u_max))
     builder.Connect(vehicle_state, tracker.state_port)
     builder.Connect(vehicle_state, supervisor.state_port)
     builder.Connect(supervisor.reference_port, tracker.reference_port)
-    builder.Connect(tracker.generalized_force_port, saturation.get_input_port())
-    return supervisor, saturation.get_output_port()
-
-
-def _add_hold(builder, name: str, scenario, port):
-    """A ZeroOrderHold named `name` sampling `port` every `simulation.control_period`; returns
-    its output port."""
-    hold = builder.AddNamedSystem(
-        name, ZeroOrderHold(scenario.simulation.control_period, port.size())
-    )
-    builder.Connect(port, hold.get_input_port())
-    return hold.get_output_port()
-
-
-def initialize_holds(diagram: Diagram, context) -> None:
-    """Sets each hold of the Diagram to its input at `context` (the controllers' first sample),
-    so that what is logged and applied before their first update is the controllers' command at
-    the start, not zero. Call it once the start state is set."""
-    for name in HOLDS:
-        if diagram.HasSubsystemNamed(name):
-            hold = diagram.GetSubsystemByName(name)
-            hold_context = hold.GetMyMutableContextFromRoot(context)
-            hold.SetVectorState(hold_context, hold.get_input_port().Eval(hold_context))
+    return supervisor, tracker.generalized_force_port
 
 
 def _add_disturbance(builder, scenario, vehicle, sigma: float, command_port):
@@ -327,67 +282,3 @@ def _add_visualizer(builder, scenario, scene, scene_graph, meshcat, plan) -> Non
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params).set_name(VISUALIZER)
     scene.configure_view(meshcat)
     scene.draw_plan(meshcat, plan)
-
-
-def _add_arm(builder, scenario, plant, vehicle, debris, supervisor, command_port, grasp_planner):
-    """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
-    switched thruster command port, before its hold; the held, saturated arm torque port)."""
-    arm = scenario.arm
-    switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
-    builder.Connect(command_port, switch.GetInputPort("on"))
-    builder.Connect(supervisor.thrusters_port, switch.get_port_selector_input_port())
-
-    # The tool aims at the debris points (the planar ones at the stowed tool's height): the
-    # debris system's own, computed once by the scene.
-    targets = {task.id: point for task, point in zip(scenario.tasks, debris.task_points)}
-    sequencer = builder.AddNamedSystem(
-        CAPTURE_SEQUENCER,
-        ArmCaptureSequencer(
-            scenario, grasp_planner or grasp_planner_for(scenario, vehicle), targets
-        ),
-    )
-    controller = builder.AddNamedSystem(
-        ARM_CONTROLLER,
-        ArmController(
-            plant,
-            vehicle.arm_indices(plant),
-            arm.natural_frequency,
-            arm.damping_ratio,
-            # The controller's own context gets the simulation's mass properties (planar).
-            configure_context=lambda p, c: vehicle.prepare_context(p, c, lock_arm=False),
-        ),
-    )
-    limits = np.asarray(vehicle.joint_torque_limits(plant), float)
-    saturation = builder.AddNamedSystem(ARM_TORQUE_SATURATION, Saturation(-limits, limits))
-    builder.Connect(plant.get_state_output_port(), sequencer.state_port)
-    builder.Connect(plant.get_state_output_port(), controller.state_port)
-    builder.Connect(supervisor.capture_request_port, sequencer.request_port)
-    builder.Connect(sequencer.arm_status_port, supervisor.arm_status_port)
-    builder.Connect(sequencer.arm_reference_port, controller.arm_reference_port)
-    builder.Connect(controller.arm_torque_port, saturation.get_input_port())
-    arm_torque = _add_hold(builder, ARM_TORQUE_HOLD, scenario, saturation.get_output_port())
-    builder.Connect(arm_torque, plant.get_actuation_input_port())
-    builder.Connect(sequencer.carrier_port, debris.carrier_port)
-    # The thrusters' command of this control step in the arm's bias (the thrust hold applies it
-    # over the step): the stowed arm holds while they push.
-    commanded_force = builder.AddNamedSystem(
-        COMMANDED_FORCE_SELECTOR, MatrixGain(vehicle_force_selector(vehicle, plant))
-    )
-    builder.Connect(switch.get_output_port(), commanded_force.get_input_port())
-    builder.Connect(commanded_force.get_output_port(), controller.applied_force_port)
-    return switch.get_output_port(), arm_torque
-
-
-def _hold_arm(builder, plant, debris) -> None:
-    """Pose captures: the arm is locked, its actuators get zero (an actuated plant needs an
-    actuation input) and every debris stays at its task point."""
-    if plant.num_actuators():
-        zero = builder.AddNamedSystem(
-            ARM_ACTUATION, ConstantVectorSource(np.zeros(plant.num_actuators()))
-        )
-        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
-    tasks = debris.carrier_port.size()
-    carrier = builder.AddNamedSystem(
-        DEBRIS_CARRIER, ConstantVectorSource(np.full(tasks, float(Carrier.AT_TASK)))
-    )
-    builder.Connect(carrier.get_output_port(), debris.carrier_port)

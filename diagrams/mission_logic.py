@@ -122,6 +122,7 @@ class MissionLogic:
         self.replan_interval = sim.replan_interval
         self.release_speed, self.release_rate = arm.release_speed, arm.release_rate
         self.release_timeout = arm.release_timeout
+        self.base_held = arm.base == "held"  # the thrusters hold the pose while the arm moves
         self.capture_timeout = capture_timeout(scenario)
 
     # --- capture geometry ----------------------------------------------------------------------
@@ -234,6 +235,11 @@ class MissionLogic:
             )
         return progress
 
+    def thrusters_on(self, progress) -> bool:
+        """Whether the thrusters act: always, but while the arm captures with its base floating
+        free (arm.base "floating")."""
+        return self.base_held or progress.thrusters_on
+
     def capture(self, progress, planner, state, time: float) -> MissionProgress:
         """The base has arrived: the leg's reward is earned (its TOA counts from the end of the
         previous capture phase). With arm captures the capture phase follows; the next leg
@@ -270,7 +276,10 @@ class MissionLogic:
             # residual motion, and corrective reaches or an abort take the rest).
             waited = time - progress.capture_started
             if self.at_rest(state) or waited >= self.release_timeout:
-                return dataclasses.replace(progress, released=True, capture_started=time)
+                released = dataclasses.replace(progress, released=True, capture_started=time)
+                if self.base_held:  # held where the reach is planned from, not pulled back
+                    released = dataclasses.replace(released, hold=self._rest(state))
+                return released
             return progress
         if aborted > progress.arm_aborts:
             return self.regrasp(progress, planner, state, time, aborted)

@@ -133,7 +133,8 @@ class MissionProgress:
 
     @property
     def thrusters_on(self) -> bool:
-        """False only while the base floats free for the arm's capture."""
+        """False only while the base is released for the arm's capture (floating free unless
+        arm.base is "held": `MissionLogic.thrusters_on`)."""
         return not (self.capturing and self.released)
 
     @property

@@ -20,7 +20,12 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 
 from diagrams.arm_logic import ArmAbortRecord, ArmCaptureRecord
-from diagrams.builder import (
+from diagrams.builder import check_simulation, disturbance_sigma, make_mission_diagram
+from diagrams.command_path import initialize_holds
+from diagrams.coordinates import set_vehicle_state
+from diagrams.mission_logic import mission_horizon
+from diagrams.mission_progress import CaptureRecord, ReplanRecord
+from diagrams.names import (
     ARM_TORQUE_LOGGER,
     CAPTURE_SEQUENCER,
     COMMAND_LOGGER,
@@ -30,14 +35,7 @@ from diagrams.builder import (
     STATUS_LOGGER,
     SUPERVISOR,
     VISUALIZER,
-    check_simulation,
-    disturbance_sigma,
-    initialize_holds,
-    make_mission_diagram,
 )
-from diagrams.coordinates import set_vehicle_state
-from diagrams.mission_logic import mission_horizon
-from diagrams.mission_progress import CaptureRecord, ReplanRecord
 from diagrams.scene import FLOWN_COLOR, make_scene
 from diagrams.supervisor import MissionStatus
 from mission.interruption import raise_if_received, recording_interrupts

@@ -136,7 +136,9 @@ class MissionSupervisor(LeafSystem):
             "thrusters",
             lambda: AbstractValue.Make(THRUSTERS_ON),
             lambda context, output: output.set_value(
-                THRUSTERS_ON if self.get_progress(context).thrusters_on else THRUSTERS_OFF
+                THRUSTERS_ON
+                if self.logic.thrusters_on(self.get_progress(context))
+                else THRUSTERS_OFF
             ),
             prerequisites_of_calc=progress_only,
         )

@@ -18,6 +18,7 @@ Exit status: 0 when every task is captured, 1 when the mission failed (the reaso
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 
@@ -38,7 +39,7 @@ from mission.errors import OutputError, ScenarioError
 from mission.planning.methods import METHODS
 from mission.reporting.files import ensure_distinct
 from mission.scenario.loading import load_scenario, source_name
-from mission.scenario.validation import CAPTURE_MODES, validate_disturbance
+from mission.scenario.validation import ARM_BASES, CAPTURE_MODES, validate_disturbance
 
 
 def add_arguments(subparser: argparse.ArgumentParser) -> None:
@@ -65,6 +66,13 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         choices=CAPTURE_MODES,
         help="arm: the manipulator reaches, grasps and stows each piece of debris while the base "
         "floats free; pose: a capture is the base reaching its capture pose (default: arm)",
+    )
+    subparser.add_argument(
+        "--arm-base",
+        choices=ARM_BASES,
+        help="with arm captures, the base while the arm moves: floating (thrusters off) or held "
+        "(thrusters on, holding the pose and cancelling the arm's reaction: for a disturbance) "
+        "(default: the scenario's arm.base, floating in the built-in scenarios)",
     )
     subparser.add_argument(
         "--record",
@@ -132,6 +140,10 @@ def _simulate(args: argparse.Namespace, scenario):
             ensure_distinct(outputs, model_inputs(scenario))
             if args.disturbance is not None:  # within its thrusters' bound, named by the flag
                 validate_disturbance(scenario, args.disturbance, "--disturbance")
+    if args.arm_base is not None:  # a closed-loop setting: the plan and its legs stay the same
+        scenario = dataclasses.replace(
+            scenario, arm=dataclasses.replace(scenario.arm, base=args.arm_base)
+        )
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
     try:

@@ -170,9 +170,7 @@ class Arm:
     ik_position_tol: float = 0.001  # IK: tool point within this of the target (Euclidean) [m]
     natural_frequency: float = 4.0  # ArmController bandwidth [rad/s]
     damping_ratio: float = 1.0  # ArmController damping
-    grasp_timeout: float = (
-        3.0  # after the last reach ends, wait at most this long for the grasp [s]
-    )
+    grasp_timeout: float = 3.0  # after the last reach ends, wait this long for the grasp [s]
     corrections: int = 2  # corrective reaches when a reach ends beyond grasp_distance
     correction_time: float = 2.0  # duration of a corrective reach [s]
     # The base floats free only once the thrusters have nulled the arrival's residual motion
@@ -180,6 +178,9 @@ class Arm:
     release_speed: float = 0.001  # body speed below which the base is released [m/s]
     release_rate: float = 0.002  # the body's rate below which the base is released [rad/s]
     release_timeout: float = 5.0  # station keeping before the release lasts at most this [s]
+    # the base while the arm moves (docs/method.md 11.3): "floating" (thrusters off, as on the
+    # paper's air bearing) or "held" (thrusters on, holding the pose: under a disturbance)
+    base: str = "floating"
 
 
 @dataclass
@@ -301,15 +302,13 @@ class Planner:
 class Simulation:
     """Closed-loop mission simulation (diagrams/): tracking gains, capture tolerances, disturbance."""
 
-    # translation gains [N/m, N s/m]: null is the planar tuning per unit mass of the body
-    # (diagrams.tracker.translation_gains): 1, 5 while the reference moves and 8, 16 while it
-    # holds a pose at rest (capture), on the planar default's 12.731 kg
+    # Kp, Kd on position (transfers; capture: holding a pose at rest) [N/m, N s/m] and on the
+    # attitude [N m/rad, N m s/rad]; null: the planar tuning scaled to the body's mass and
+    # inertia (diagrams.tracker, docs/method.md 11.6: 1, 5; 8, 16; 0.2, 0.3 on table1's)
     position_gain: float | None = None
     velocity_gain: float | None = None
     capture_position_gain: float | None = None
     capture_velocity_gain: float | None = None
-    # Kp, Kd on the attitude error and its rates [N m/rad, N m s/rad]; null: scaled to the
-    # body (diagrams.tracker.attitude_gains): 0.2 and 0.3 on the planar default Izz 0.085
     attitude_gain: float | None = None
     angular_rate_gain: float | None = None
     capture_distance_tol: float = 0.01  # | ||r_ct|| - d_cap | at capture [m]

@@ -109,12 +109,19 @@ def _validate(s) -> None:
     _validate_model(s)  # last: it parses the model file (once per model and content)
 
 
+ARM_BASES = ("floating", "held")
+
+
 def validate_arm(arm) -> None:
-    """The arm block: times, tolerances and controller gains are all > 0; corrections >= 0."""
+    """The arm block: times, tolerances and controller gains are all > 0; corrections >= 0; the
+    base one of ARM_BASES."""
     for f in dataclasses.fields(arm):
         if f.name == "corrections":
             if arm.corrections < 0:
                 _fail("arm.corrections", f"must be >= 0, got {arm.corrections}")
+            continue
+        if f.name == "base":
+            _one_of(arm.base, ARM_BASES, "arm.base")
             continue
         _positive(getattr(arm, f.name), f"arm.{f.name}")
 

@@ -328,13 +328,23 @@ class GraspPlanner:
         positions[b], positions[a] = q_base, motion.end
         return positions
 
+    def reach_end(self, plant_positions, motion: JointMotion, plant_velocities=None):
+        """Plant positions at the end of `motion`: the base where it is when the thrusters hold
+        it (arm.base "held"), else where the arm's reaction takes it (`predict_base`)."""
+        if self.settings.base == "held":
+            positions = np.array(plant_positions, float)
+            positions[self.arm_index] = motion.end
+            return positions
+        return self.predict_base(plant_positions, motion, plant_velocities)
+
     def plan_reach(
         self, plant_positions, p_WT, duration, plant_velocities=None
     ) -> tuple[GraspSolution, JointMotion]:
         """The grasp and the reach motion from the current arm angles, iterated on the predicted
         final base (REACH_ITERATIONS solves, and more while the predicted miss exceeds
         arm.ik_position_tol, at most MAX_REACH_ITERATIONS), so the tool ends on p_WT despite the
-        base's reaction (and its residual motion, when `plant_velocities` are given).
+        base's reaction (and its residual motion, when `plant_velocities` are given). One solve
+        when the thrusters hold the base (arm.base "held": it ends where it is).
 
         The returned solution's tool_error, axis_angle and base are those at the predicted final
         base of its own motion.
@@ -347,10 +357,9 @@ class GraspPlanner:
             # round's grasp is an excellent start (about half the IPOPT iterations).
             grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
-            final = self.predict_base(positions, motion, plant_velocities)
-            if round >= REACH_ITERATIONS and (
-                self.errors(final, p_WT)[0] <= self.settings.ik_position_tol
-            ):
+            final = self.reach_end(positions, motion, plant_velocities)
+            settled = round >= REACH_ITERATIONS or self.settings.base == "held"
+            if settled and self.errors(final, p_WT)[0] <= self.settings.ik_position_tol:
                 break
         error, angle = self.errors(final, p_WT)
         grasp = dataclasses.replace(

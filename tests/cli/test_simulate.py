@@ -204,6 +204,28 @@ def test_cli_writes_the_simulation_report(tmp_path, capsys):
     assert capture["reward"] == pytest.approx(pose_capture["reward"], rel=tolerance)
 
 
+def test_arm_base_held_keeps_the_base_still_and_is_in_the_report(tmp_path, capsys):
+    """--arm-base held: the same leg from the store, the base held while the arm reaches (it
+    moves by micrometres where a floating one recoils by millimetres), and the report's scenario
+    says so."""
+    scenario_file = tmp_path / "one_task.yaml"
+    scenario_file.write_text(ONE_TASK_YAML)
+    path = tmp_path / "held.json"
+    argv = ["--scenario", str(scenario_file), "--arm-base", "held", "--report", str(path)]
+    assert run_cli(argv) == 0
+    report = json.loads(path.read_text())
+    assert report["scenario"]["arm"]["base"] == "held"
+    (capture,) = report["captures"]
+    assert capture["grasp_error"] < 1e-3 and capture["drift_position"] < 2e-4, capture
+    assert report["totals"]["complete"]
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as refused:  # argparse's refusal, one line
+        run_cli(["--arm-base", "magnetic"])
+    assert refused.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --arm-base: invalid choice: 'magnetic'" in err and err.count("\n") == 1
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [

@@ -336,3 +336,63 @@ def test_gains_that_are_not_finite_positive_numbers_are_named(vehicle, gains):
     plant = make_plant(vehicle)
     with pytest.raises(ValueError, match="natural_frequency and damping_ratio must be finite"):
         ArmController(plant, arm_indices(plant), *gains)
+
+
+def plant_accelerations(plant, state, torque, applied):
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, state)
+    plant.get_actuation_input_port().FixValue(context, torque)
+    plant.get_applied_generalized_force_input_port().FixValue(context, applied)
+    return plant.EvalTimeDerivatives(context).CopyToVector()[plant.num_positions() :]
+
+
+def test_the_base_reaction_keeps_a_resting_base_still_while_the_arm_moves(vehicle):
+    """arm.base "held": with `base_reaction` applied to the base at rest, the arm accelerates as
+    commanded and the base not at all (the arm's swing, its Coriolis terms included, is
+    cancelled); the output is in the coordinates `reaction_map` gives."""
+    plant = make_plant(vehicle)
+    base = vehicle.plant_indices(plant)
+    to_plant = np.zeros((9, 6))
+    to_plant[base, np.arange(6)] = 1.0
+    controller = ArmController(plant, arm_indices(plant), WN, ZETA, reaction_map=to_plant.T)
+    assert controller.base_reaction_port.size() == 6
+    state = plant_state(
+        vehicle,
+        plant,
+        arm=[0.3, -1.2, 2.0],
+        arm_rates=[0.2, -0.1, 0.15],
+        base=[0.5, -0.3, 1.0, 0.1, -0.2, 0.7],
+    )
+    reference = [0.35, -1.15, 1.95, 0.25, -0.12, 0.1, 0.3, -0.2, 0.25]
+    context = controller.CreateDefaultContext()
+    controller.state_port.FixValue(context, state)
+    controller.arm_reference_port.FixValue(context, reference)
+    reaction = controller.base_reaction_port.Eval(context)
+    assert np.abs(reaction).max() > 1e-3  # the arm's swing pushes the base
+    applied = to_plant @ reaction
+    torque = controller.control(state, reference, applied)
+    accelerations = plant_accelerations(plant, state, torque, applied)
+    np.testing.assert_allclose(accelerations[base], 0.0, atol=1e-9)
+    q, v = state[:9][arm_indices(plant)], state[9:][arm_indices(plant)]
+    reference = np.array(reference)
+    expected = reference[6:] + WN**2 * (reference[:3] - q) + 2 * ZETA * WN * (reference[3:6] - v)
+    np.testing.assert_allclose(accelerations[arm_indices(plant)], expected, atol=1e-9)
+
+
+def test_the_base_reaction_is_zero_while_the_arm_rests_stowed(vehicle):
+    """During a transfer the base turns and the arm rests stowed: no reaction to cancel (the
+    transfer's feed-forward already carries the body's own bias), and no such port unless asked."""
+    plant = make_plant(vehicle)
+    assert make_controller(plant).base_reaction_port is None
+    controller = ArmController(
+        plant, arm_indices(plant), WN, ZETA, reaction_map=np.eye(9)[vehicle.plant_indices(plant)]
+    )
+    state = plant_state(
+        vehicle,
+        plant,
+        arm=vehicle.stowed_joints,
+        base=[0.5, -0.3, 1.0, 0.1, -0.2, 0.7],
+        base_rates=[0.01, 0.02, -0.01, 0.03, -0.02, 0.05],
+    )
+    hold = [*vehicle.stowed_joints, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    np.testing.assert_allclose(controller.base_reaction(state, hold), 0.0, atol=1e-12)

@@ -16,8 +16,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 
-from diagrams import builder as names
-from diagrams import simulate
+from diagrams import names, simulate
 from diagrams.arm_controller import ArmController
 from diagrams.builder import make_mission_diagram
 from diagrams.coordinates import set_vehicle_state

@@ -289,6 +289,25 @@ def test_an_arm_capture_station_keeps_then_floats_free_and_asks_the_arm(scenario
     assert late.released and late.capture_request == TASKS[0]
 
 
+def test_a_held_base_keeps_its_thrusters_on_holding_where_it_was_released(scenario):
+    """arm.base "held": the base is released to the arm at rest as before, but the thrusters stay
+    on and hold the pose it has then (not the capture's: a reach planned there would end pulled
+    back by the station keeping's last millimetres)."""
+    held = dataclasses.replace(scenario, arm=dataclasses.replace(scenario.arm, base="held"))
+    logic, planner, plan, progress = make(held, capture="arm")
+    arrival = plan.legs[0].arrival_state
+    progress = logic.step(progress, planner, arrival, 8.0, [0, 0])
+    assert logic.thrusters_on(progress) and progress.hold is not None
+    settled = shifted(at_rest(arrival), 0.004, -0.003)  # 5 mm from the capture's pose, at rest
+    released = logic.step(progress, planner, settled, 8.1, [0, 0])
+    assert released.released and released.capture_request == TASKS[0]
+    assert logic.thrusters_on(released) and not released.thrusters_on  # held, not floating
+    np.testing.assert_allclose(released.hold, settled)
+    floating = MissionLogic(scenario, "arm")
+    assert not floating.thrusters_on(released)
+    assert floating.step(progress, planner, settled, 8.1, [0, 0]).hold is progress.hold
+
+
 def test_the_next_leg_starts_from_the_true_state_once_the_arm_is_done(scenario):
     logic, planner, plan, _ = make(scenario, capture="arm")
     progress = in_capture_phase(logic, plan, release=8.1)

@@ -309,6 +309,7 @@ REJECTED = {
     "zero arm damping": (lambda d: set_path(d, "arm.damping_ratio", 0.0), "arm.damping_ratio"),
     "zero grasp timeout": (lambda d: set_path(d, "arm.grasp_timeout", 0.0), "arm.grasp_timeout"),
     "unknown arm key": (lambda d: set_path(d, "arm.reach", 5.0), "arm.reach"),
+    "unknown arm base": (lambda d: set_path(d, "arm.base", "magnetic"), "arm.base"),
     "planar: no stowed angles": (
         lambda d: set_path(d, "spacecraft.stowed_joints_deg", []),
         "spacecraft.stowed_joints_deg",
@@ -323,7 +324,7 @@ REJECTED = {
 ARM_DEFAULTS = {
     "reach_time": 5.0, "stow_time": 5.0, "grasp_distance": 0.02, "ik_position_tol": 0.001,
     "natural_frequency": 4.0, "damping_ratio": 1.0, "grasp_timeout": 3.0, "corrections": 2, "correction_time": 2.0,
-    "release_speed": 0.001, "release_rate": 0.002, "release_timeout": 5.0,
+    "release_speed": 0.001, "release_rate": 0.002, "release_timeout": 5.0, "base": "floating",
 }  # fmt: skip
 
 

@@ -22,6 +22,7 @@ Tolerances and why:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -191,6 +192,21 @@ def test_predict_base_matches_a_free_floating_simulation(setup):
     np.testing.assert_allclose(predicted[b][:dims], simulated[b][:dims], rtol=0, atol=1e-6)
     np.testing.assert_allclose(predicted[b][dims:], simulated[b][dims:], rtol=0, atol=1e-6)
     np.testing.assert_allclose(simulated[planner.arm_index], solution.joints, atol=1e-6)
+
+
+def test_a_held_base_ends_the_reach_where_it_is(setup):
+    """arm.base "held": the thrusters keep the base still, so the reach's grasp is the one at the
+    base as it is (one solve), and its predicted end has the base unmoved."""
+    vehicle, planner, positions, p_WT = setup
+    held = GraspPlanner(vehicle, dataclasses.replace(planner.settings, base="held"))
+    grasp, motion = held.plan_reach(positions, p_WT, 5.0)
+    assert grasp.success and grasp.tool_error < 1e-3, grasp
+    np.testing.assert_array_equal(grasp.base, positions[held.base_index])
+    end = held.reach_end(positions, motion)
+    np.testing.assert_array_equal(end[held.base_index], positions[held.base_index])
+    np.testing.assert_array_equal(end[held.arm_index], grasp.joints)
+    floating = planner.reach_end(positions, motion)  # the reaction moves a floating base
+    assert np.abs(floating[planner.base_index] - positions[planner.base_index]).max() > 1e-4
 
 
 def test_plan_reach_lands_the_tool_on_the_target_despite_the_reaction(setup):
