@@ -48,6 +48,8 @@ def _run(script: str, *args: str, cwd):
         ("grasp_ik.py", ("--spread", "nan"), "argument --spread: expected a finite number > 0"),
         ("grasp_ik.py", ("--scenario", "table1", "nosuch"), "nosuch: no such scenario file"),
         ("captures.py", ("--scenario", "table1", "nosuch"), "nosuch: no such scenario file"),
+        ("disturbance.py", ("--sigma", "0", "100"), "--sigma (table1): 100 N is above the thrust"),
+        ("disturbance.py", ("--sigma", "x"), "argument --sigma: invalid float value: 'x'"),
         ("table1.py", ("--tensor-only", "--json", "t.json"), "--tensor-only writes no report"),
         ("table1.py", ("--plot", "plan"), "--plot plan: name a figure file by its format's suffix"),
         ("generalisation.py", ("--out-dir", "g", "--planar-count", "0", "--spatial-count", "0"),
