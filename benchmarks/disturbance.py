@@ -11,8 +11,11 @@ and checks at every sigma the pose captures complete:
 - the held base completes every capture too, with no regrasp;
 - its reward is within 5 % of the pose captures' (the arm's capture phases fly no extra leg).
 
-    python benchmarks/disturbance.py [--scenario table1 debris3d] [--sigma 0 0.01 0.05 0.1]
-                                     [--store PATH]
+    python benchmarks/disturbance.py [--scenario table1] [--sigma 0 0.01 0.05 0.1] [--store PATH]
+
+A floating base that drifts off its grasps replans from where it drifted: on `debris3d` each
+replan solves spatial legs, so its floating flight at 0.05 N took 3.6 minutes (table1's whole run
+takes one).
 """
 
 from __future__ import annotations
@@ -99,7 +102,7 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--scenario",
         nargs="+",
-        default=["table1", "debris3d"],
+        default=["table1"],
         type=path_argument,
         help="built-in names or YAML paths of scenarios with an arm (all loaded first)",
     )
