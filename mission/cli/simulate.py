@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         inputs = {**input_files(scenario=name, plan=args.plan), **models}  # name: table1 too
         check_outputs(outputs, inputs=inputs, pages=["--record"])
         scenario, result = _simulate(args, scenario)
-        _print(result)
+        _print(result, scenario)
         if args.report:
             from diagrams.sim_report import write_simulation_report
 
@@ -172,7 +172,7 @@ def _simulate(args: argparse.Namespace, scenario):
         executor.close()
 
 
-def _print(result) -> None:
+def _print(result, scenario) -> None:
     plan = result.plan
     print(
         f"plan ({result.method}, K = {plan.order}): {' '.join(map(str, plan.sequence))}; "
@@ -211,7 +211,9 @@ def _print(result) -> None:
     for line in event_lines(result):
         print(line)
     capture_phase = sum(r.end_time - r.start_time for r in result.arm_captures)
-    phases = f" (arm capture phases {capture_phase:.1f} s)" if result.capture == "arm" else ""
+    phases = ""
+    if result.capture == "arm":
+        phases = f" (arm capture phases {capture_phase:.1f} s, the base {scenario.arm.base})"
     print(f"simulated {result.final_time:.1f} s{phases} in {result.simulation_wall_s:.1f} s wall")
     if result.recording is not None:
         print(f"recording: {result.recording}")

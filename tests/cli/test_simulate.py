@@ -213,6 +213,7 @@ def test_arm_base_held_keeps_the_base_still_and_is_in_the_report(tmp_path, capsy
     path = tmp_path / "held.json"
     argv = ["--scenario", str(scenario_file), "--arm-base", "held", "--report", str(path)]
     assert run_cli(argv) == 0
+    assert "s, the base held) in" in capsys.readouterr().out.splitlines()[-2]
     report = json.loads(path.read_text())
     assert report["scenario"]["arm"]["base"] == "held"
     (capture,) = report["captures"]
