@@ -233,9 +233,14 @@ class ArmController(LeafSystem):
         M, bias = self._dynamics(state, None)
         still = state.copy()
         still[nq + self.arm_indices] = 0.0  # the base's own motion, the arm's rates taken out
-        _, bias_still = self._dynamics(still, None)
+        plant, context = self.plant, self.plant_context
+        plant.SetVelocities(context, still[nq:])  # the positions are set: no second M
+        bias_still = plant.CalcBiasTerm(context)
+        if self._gravity:  # as in `_dynamics`, so that it cancels
+            bias_still = bias_still - plant.CalcGravityGeneralizedForces(context)
+        bias_still = bias_still[self._order[:nb]]
         force = np.zeros(len(self._order))
-        force[self._order[:nb]] = M[:nb, nb:] @ acceleration + bias[:nb] - bias_still[:nb]
+        force[self._order[:nb]] = M[:nb, nb:] @ acceleration + bias[:nb] - bias_still
         return self._reaction_map @ force
 
     def _commanded(self, state, arm_reference, applied_force):

@@ -39,7 +39,8 @@ from pydrake.math import RotationMatrix
 
 from diagrams.carrier import Carrier, hold_slot_code
 from diagrams.mission_progress import rest_reference
-from mission.vehicles.grasp import GraspPlanner, JointMotion
+from mission.vehicles.grasp import GraspPlanner
+from mission.vehicles.joint_motion import JointMotion
 from mission.vehicles.registry import make_vehicle
 
 

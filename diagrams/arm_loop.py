@@ -47,11 +47,14 @@ def add_arm_loop(
     # The tool aims at the debris points (the planar ones at the stowed tool's height): the
     # debris system's own, computed once by the scene.
     targets = {task.id: point for task, point in zip(scenario.tasks, debris.task_points)}
+    grasp_planner = grasp_planner or grasp_planner_for(scenario, vehicle)
+    if grasp_planner.settings.base != arm.base:  # it plans the reach for the base it assumes
+        raise ValueError(
+            f"grasp_planner: made for arm.base {grasp_planner.settings.base!r}, the scenario "
+            f"flies {arm.base!r}"
+        )
     sequencer = builder.AddNamedSystem(
-        CAPTURE_SEQUENCER,
-        ArmCaptureSequencer(
-            scenario, grasp_planner or grasp_planner_for(scenario, vehicle), targets
-        ),
+        CAPTURE_SEQUENCER, ArmCaptureSequencer(scenario, grasp_planner, targets)
     )
     controller = builder.AddNamedSystem(
         ARM_CONTROLLER,

@@ -108,6 +108,10 @@ def run(args: argparse.Namespace) -> int:
             math.isfinite(args.disturbance) and args.disturbance >= 0
         ):
             fail(f"--disturbance: must be a finite force >= 0 [N], got {args.disturbance}")
+        if args.arm_base is not None and args.capture != "arm":
+            fail(
+                f"--arm-base {args.arm_base}: only with --capture arm (a pose capture moves no arm)"
+            )
         outputs = {"--record": args.record, "--report": args.report}
         models = {} if scenario is None else model_inputs(scenario)  # --plan: checked on load
         inputs = {**input_files(scenario=name, plan=args.plan), **models}  # name: table1 too

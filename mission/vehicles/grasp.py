@@ -13,7 +13,8 @@ a grasp (docs/method.md, section 11):
   the plane; the inspector's, with a wrist) also a constraint. This project's spatial arm cannot:
   its gripper is rigid with the forearm, so the tool axis is the elbow -> tool line of the triangle
   mount-elbow-tool (sides 0.30, 0.40, 0.40 m; 44 deg at the tool, which `axis_angle` reports).
-- `JointMotion`: the quintic minimum-jerk motion between two joint vectors, at rest at both ends.
+- `JointMotion` (mission/vehicles/joint_motion.py): the quintic minimum-jerk motion between two
+  joint vectors, at rest at both ends.
 - `GraspPlanner.predict_base`: the base's drift during a motion. No external force acts, so the
   system's spatial momentum is constant; from rest it stays zero, and so does the base coordinates'
   generalized momentum (the projection of the spatial momentum on the base joints' twists: every
@@ -49,7 +50,13 @@ from pydrake.solvers import IpoptSolver
 
 from mission.interruption import sigterm_kept
 from mission.vehicles.grasp_newton import NewtonGrasp
-from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_reach
+from mission.vehicles.grasp_seeds import (
+    AXIS_TOL,
+    canonical_grasps,
+    check_held_reaction,
+    check_reach,
+)
+from mission.vehicles.joint_motion import JointMotion
 
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
 INFLUENCE = 0.03  # [m] geometry pairs farther than MIN_DISTANCE + this are ignored by the IK
@@ -74,25 +81,6 @@ def grasp_planner_for(scenario, vehicle) -> GraspPlanner:
         capture_distance_tol=scenario.simulation.capture_distance_tol,
         capture_angle=vehicle.capture_angle_limit(scenario.simulation.capture_angle_tol_deg),
     )
-
-
-@dataclass(frozen=True)
-class JointMotion:
-    """Minimum-jerk (quintic) motion from `start` to `end` [rad] over `duration` [s]."""
-
-    start: np.ndarray
-    end: np.ndarray
-    duration: float
-
-    def at(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint angles, rates and accelerations at time `tau` (clamped to [0, duration])."""
-        T = self.duration
-        s = min(max(tau / T, 0.0), 1.0)
-        delta = np.asarray(self.end, float) - np.asarray(self.start, float)
-        shape = 10 * s**3 - 15 * s**4 + 6 * s**5
-        rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-        accel = (60 * s - 180 * s**2 + 120 * s**3) / T**2
-        return self.start + delta * shape, delta * rate, delta * accel
 
 
 @dataclass(frozen=True)
@@ -158,6 +146,7 @@ class GraspPlanner:
         axis_tol = AXIS_TOL if self.axis_attainable else None
         self.newton = NewtonGrasp(self, POSITION_WEIGHT, MIN_DISTANCE, self.box, axis_tol)
         check_reach(self, capture_distance_tol, capture_angle)
+        check_held_reaction(self)
 
     # --- kinematics --------------------------------------------------------------------------
     def tool_pose(self, plant_positions) -> RigidTransform:
@@ -358,8 +347,11 @@ class GraspPlanner:
             grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
             final = self.reach_end(positions, motion, plant_velocities)
-            settled = round >= REACH_ITERATIONS or self.settings.base == "held"
-            if settled and self.errors(final, p_WT)[0] <= self.settings.ik_position_tol:
+            if self.settings.base == "held":
+                break  # the base ends where it is: another solve would find the same grasp
+            if round >= REACH_ITERATIONS and (
+                self.errors(final, p_WT)[0] <= self.settings.ik_position_tol
+            ):
                 break
         error, angle = self.errors(final, p_WT)
         grasp = dataclasses.replace(

@@ -237,6 +237,7 @@ def test_arm_base_held_keeps_the_base_still_and_is_in_the_report(tmp_path, capsy
         (["--record", "/proc/no/such/folder/mission.html"], "/proc/no/such/folder/mission.html"),
         (["--report", "/proc/no/such/folder/sim.json"], "/proc/no/such/folder/sim.json"),
         (["--record", "mission.txt"], "--record mission.txt: a Meshcat recording is an HTML page"),
+        (["--capture", "pose", "--arm-base", "held"], "--arm-base held: only with --capture arm"),
     ],
 )
 def test_cli_user_errors_are_one_line_and_status_2(argv, message, capsys):

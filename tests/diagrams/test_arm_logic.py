@@ -17,7 +17,8 @@ from pydrake.math import RotationMatrix
 from diagrams.arm_logic import ArmCaptureLogic, ArmCaptureRecord, ArmPhase, base_displacement
 from diagrams.carrier import Carrier, hold_slot_code
 from mission.scenario.loading import load_scenario
-from mission.vehicles.grasp import GraspPlanner, JointMotion
+from mission.vehicles.grasp import GraspPlanner
+from mission.vehicles.joint_motion import JointMotion
 from mission.vehicles.registry import make_vehicle
 
 TASKS = (5, 3)

@@ -9,10 +9,13 @@ import dataclasses
 
 import pytest
 
+from diagrams import names
 from diagrams.builder import make_mission_diagram
-from diagrams.names import REACTION_ADDER
 from diagrams.simulate import simulate_mission
+from mission.errors import ScenarioError
 from mission.scenario.loading import load_scenario
+from mission.vehicles.grasp import grasp_planner_for
+from mission.vehicles.registry import make_vehicle
 from tests.diagrams.cubic_planner import TASKS, FakePlanner
 
 
@@ -42,12 +45,58 @@ def test_a_held_base_stays_put_while_the_arm_reaches_and_grasps_on_target(calm):
         assert record.drift_position < 2e-4 and record.drift_attitude < 1e-3, record
 
 
-def test_only_a_held_base_gets_the_reaction_adder(two_tasks):
-    for base, added in (("held", True), ("floating", False)):
+def sources(diagram) -> dict:
+    """{(system name, input port name): (system name, output port name)} of `diagram`."""
+    return {
+        (system.get_name(), system.get_input_port(int(i)).get_name()): (
+            source.get_name(),
+            source.get_output_port(int(j)).get_name(),
+        )
+        for (system, i), (source, j) in diagram.connection_map().items()
+    }
+
+
+def test_the_reaction_joins_the_command_the_arm_law_reads(two_tasks):
+    """Held: the arm controller's reaction and the tracker's command are summed before the
+    saturation, and the arm law reads the switched sum (the command the thrusters apply). Read
+    off another signal, the spatial arm's law would miss the reaction's torque: inspector4's
+    grasps went from 0.26 to 6.6 mm in a review's experiment. Floating: no adder."""
+    for base in ("held", "floating"):
         scenario = with_base(two_tasks, base)
         planner = FakePlanner(scenario)
-        diagram = make_mission_diagram(scenario, plan=planner.plan(), planner=planner)
-        assert (REACTION_ADDER in {system.get_name() for system in diagram.GetSystems()}) == added
+        wiring = sources(make_mission_diagram(scenario, plan=planner.plan(), planner=planner))
+        commanded = wiring[(names.COMMANDED_FORCE_SELECTOR, "u0")]
+        assert commanded[0] == names.THRUSTER_SWITCH, commanded
+        saturated = wiring[(names.THRUST_SATURATION, "u0")][0]
+        assert saturated == (names.REACTION_ADDER if base == "held" else names.TRACKER)
+        if base == "held":
+            assert wiring[(names.REACTION_ADDER, "u1")] == (names.ARM_CONTROLLER, "base_reaction")
+            assert wiring[(names.REACTION_ADDER, "u0")][0] == names.TRACKER
+
+
+def test_a_grasp_planner_for_the_other_base_is_refused(two_tasks):
+    held, floating = with_base(two_tasks, "held"), with_base(two_tasks, "floating")
+    planner = FakePlanner(held)
+    grasp_planner = grasp_planner_for(floating, make_vehicle(floating))
+    with pytest.raises(ValueError, match="made for arm.base 'floating', the scenario flies 'held'"):
+        make_mission_diagram(
+            held, plan=planner.plan(), planner=planner, grasp_planner=grasp_planner
+        )
+
+
+def test_a_reach_too_quick_for_the_thrusters_to_hold_is_refused():
+    """The reaction grows as 1 / reach_time^2: inspector4's arm over a 2 s reach needs 0.47 N m of
+    its 0.1 N m of torque; the message names the reach that fits (4.3 s)."""
+    inspector4 = load_scenario("inspector4")
+    quick = dataclasses.replace(
+        inspector4, arm=dataclasses.replace(inspector4.arm, base="held", reach_time=2.0)
+    )
+    with pytest.raises(
+        ScenarioError,
+        match=r"arm.reach_time: .* above bounds.torque = 0.1 N m: a reach of at least 4.3 s fits",
+    ):
+        grasp_planner_for(quick, make_vehicle(quick))
+    grasp_planner_for(with_base(inspector4, "held"), make_vehicle(inspector4))  # 5 s: fits
 
 
 def test_a_held_base_grasps_at_the_first_reach_where_a_floating_one_regrasps(two_tasks):

@@ -29,7 +29,8 @@ import numpy as np
 import pytest
 
 from mission.scenario.loading import load_scenario
-from mission.vehicles.grasp import MIN_DISTANCE, GraspPlanner, JointMotion
+from mission.vehicles.grasp import MIN_DISTANCE, GraspPlanner
+from mission.vehicles.joint_motion import JointMotion
 from mission.vehicles.registry import make_vehicle
 
 SPATIAL_AXIS_LIMIT = math.acos((0.40**2 + 0.40**2 - 0.30**2) / (2 * 0.40 * 0.40))  # 44.05 deg
