@@ -5,7 +5,8 @@ A cell that raises fails the test with the notebook, the cell's index, its sourc
 traceback. Then each notebook's printed lines are read back and checked against what the user is
 told to look for: the leg is solved and meets its capture, cone and clearance; the three methods
 each produce a plan over the same tasks; the evolution plan is flown to the end with every grasp
-within the grasp distance and the rewards adding up; momentum is conserved while the base floats
+within the grasp distance and the rewards adding up (table1's also under a disturbance, the held
+base without a regrasp); momentum is conserved while the base floats
 free; the own-spacecraft notebook's legs pass the check against its model file and its
 campaign on layouts drawn for it plans every layout; every figure cell draws its figure
 (matplotlib's inline backend, as in Jupyter); and the cells that plan, simulate or run a campaign
@@ -245,13 +246,32 @@ def check_own_spacecraft_results(text: str, notebook, scenario) -> None:
     assert all(failed == "0" for _, failed in rows), "a campaign layout failed to plan"
 
 
+def check_table1(notebook) -> None:
+    """The mission, and the same plan flown under a disturbance with the base floating and held:
+    the held base captures every task at its first attempt (no regrasp), within the grasp
+    distance."""
+    scenario = load_scenario("table1")
+    check_mission(notebook, scenario)
+    windy = re.findall(
+        rf"^(floating|held) base: (\d+)/(\d+) captures, reward ({NUMBER}), (\d+) replans "
+        rf"\((\d+) regrasps\), worst grasp ({NUMBER}) mm",
+        printed(notebook),
+        flags=re.MULTILINE,
+    )
+    assert [base for base, *_ in windy] == ["floating", "held"], "the disturbance's two flights"
+    _, captured, tasks, reward, _, regrasps, grasp = windy[1]
+    assert captured == tasks and regrasps == "0" and float(reward) > 0
+    assert float(grasp) <= 1e3 * scenario.arm.grasp_distance
+
+
 CHECKS = {
     "leg_solver.ipynb": check_leg_solver,
-    "table1_mission.ipynb": lambda notebook: check_mission(notebook, load_scenario("table1")),
+    "table1_mission.ipynb": check_table1,
     "debris3d_mission.ipynb": lambda notebook: check_mission(notebook, load_scenario("debris3d")),
     "own_spacecraft.ipynb": check_own_spacecraft,
 }
-LONG_CELLS = {"own_spacecraft.ipynb": 3}  # the planning, simulation and campaign cells
+# the planning and simulation cells; and the campaign's, or the flights under a disturbance
+LONG_CELLS = {"own_spacecraft.ipynb": 3, "table1_mission.ipynb": 3}
 
 
 @pytest.mark.parametrize("name", NAMES)
