@@ -20,7 +20,6 @@ takes one).
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import sys
 
@@ -43,7 +42,7 @@ FLIGHTS = (
 
 def fly(scenario, planner, plan, sigma: float, capture: str, base: str | None):
     if base is not None:
-        scenario = dataclasses.replace(scenario, arm=dataclasses.replace(scenario.arm, base=base))
+        scenario = scenario.replace(arm={"base": base})
     return simulate_mission(
         scenario, planner=planner, plan=plan, capture=capture, disturbance=sigma, progress=False
     )
@@ -89,7 +88,7 @@ def run_scenario(name: str, scenario, sigmas, store) -> bool:
             f"{len(held.captures)}/{tasks}, {regrasps} regrasps",
         )
         ok &= check(
-            f"sigma {sigma}: held reward within 5 % of pose captures",
+            f"sigma {sigma}: held reward within {100 * REWARD_TOLERANCE:g} % of pose captures",
             abs(held.total_reward / pose.total_reward - 1.0) <= REWARD_TOLERANCE,
             f"{held.total_reward:.3f} vs {pose.total_reward:.3f} "
             f"({100 * held.total_reward / pose.total_reward:.2f} %)",

@@ -18,7 +18,7 @@ computed torque on these reduced dynamics:
 
 which makes every joint's error a critically damped (zeta = 1) second-order system of bandwidth
 wn. The mission Diagram saturates tau to the actuators' effort limits with Drake's `Saturation`
-after this system (diagrams/builder.py). Using M_aa alone (the fixed-base law) would mistake
+after this system (diagrams/arm_loop.py). Using M_aa alone (the fixed-base law) would mistake
 the arm's inertia: H < M_aa, as part of each joint's torque goes into moving the base.
 
 With the thrusters on (a transfer, the arm held stowed) the base's generalized force u_b enters
@@ -31,16 +31,13 @@ acceleration is then the commanded one whatever the thrusters do, and the stowed
 mission Diagram feeds it the thrusters' command of the same control step (what the flight
 computer knows), not the disturbance.
 
-With the base held (arm.base "held": the thrusters keep holding the capture pose while the arm
-moves) the optional output `base_reaction` gives the base force that cancels the arm's reaction,
-
-    u_react = M_ba a_cmd + C_b(q, v) - C_b(q, [v_b; 0]),   a_cmd = a_ref + K_p e + K_d e',
-
-the first row of the equations of motion at v_b' = 0, less the bias the base has without the
-arm's motion (which a transfer's feed-forward already holds). The mission Diagram adds it to the
-tracker's hold command before the saturation, so the base stays still up to the hold's PD, and
-feeds the sum back as the applied force above, so the arm's law stays exact. It reads no applied
-force itself (no algebraic loop), and it is zero while the arm rests stowed.
+With the base held (arm.base "held": the thrusters keep holding the pose while the arm moves)
+the optional output `base_reaction` gives the base force that cancels the arm's reaction at the
+commanded acceleration a_cmd = a_ref + K_p e + K_d e' (`mission.vehicles.held_base`). The
+mission Diagram adds it to the tracker's hold command before the saturation, so the base stays
+still up to the hold's PD, and feeds the sum back as the applied force above, so the arm's law
+stays exact (diagrams/arm_loop.py). It reads no applied force itself (no algebraic loop), and it
+is zero while the arm rests stowed.
 
 M and C are evaluated in the controller's own context of the plant (created once, so no
 allocation per step), with its parameters set once by `configure_context` (e.g. the planar
@@ -50,7 +47,7 @@ the plant's actuation input port.
 
 The law is a function of its inputs only (no state of its own): the mission Diagram makes it
 digital by sampling its output with a ZeroOrderHold every `simulation.control_period`
-(diagrams/builder.py), so it runs once per control step, not at every derivative of the plant.
+(diagrams/arm_loop.py), so it runs once per control step, not at every derivative of the plant.
 Cost per evaluation of `control` (this project's 2-core machine, load average about 1): 36 us on
 the planar model, 44-46 us on the spatial one, of which M and C take 6-9 us and the vector solve
 with M_bb 6-10 us; the rest is NumPy's per-call overhead on small arrays, which is why the law
@@ -68,6 +65,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from mission.number_kinds import is_number
+from mission.vehicles.held_base import reaction_force
 
 
 class ArmController(LeafSystem):
@@ -227,20 +225,13 @@ class ArmController(LeafSystem):
 
     def base_reaction(self, state, arm_reference) -> np.ndarray:
         """u_react (n, through `reaction_map`): the base force that keeps the base still while
-        the arm follows its commanded acceleration (see the module)."""
+        the arm follows its commanded acceleration (`mission.vehicles.held_base`)."""
         state, acceleration, _ = self._commanded(state, arm_reference, None)
-        nb, nq = self._nb, self.plant.num_positions()
-        M, bias = self._dynamics(state, None)
-        still = state.copy()
-        still[nq + self.arm_indices] = 0.0  # the base's own motion, the arm's rates taken out
-        plant, context = self.plant, self.plant_context
-        plant.SetVelocities(context, still[nq:])  # the positions are set: no second M
-        bias_still = plant.CalcBiasTerm(context)
-        if self._gravity:  # as in `_dynamics`, so that it cancels
-            bias_still = bias_still - plant.CalcGravityGeneralizedForces(context)
-        bias_still = bias_still[self._order[:nb]]
+        base = self._order[: self._nb]
         force = np.zeros(len(self._order))
-        force[self._order[:nb]] = M[:nb, nb:] @ acceleration + bias[:nb] - bias_still
+        force[base] = reaction_force(
+            self.plant, self.plant_context, state, base, self.arm_indices, acceleration
+        )
         return self._reaction_map @ force
 
     def _commanded(self, state, arm_reference, applied_force):

@@ -57,7 +57,7 @@ class ArmCaptureRecord:
     """One capture's arm phases. Times are simulation times [s]."""
 
     task: int
-    start_time: float  # the reach began (the base had arrived, thrusters off)
+    start_time: float  # the reach began (the base had arrived and was released)
     reach_s: float  # reach start -> grasp [s]
     grasp_error: float  # tool point to target when the gripper closed [m]
     end_time: float  # the arm was stowed again with the debris

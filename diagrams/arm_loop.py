@@ -19,7 +19,7 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain, 
 from diagrams.arm_controller import ArmController
 from diagrams.capture_sequencer import ArmCaptureSequencer
 from diagrams.carrier import Carrier
-from diagrams.command_path import add_hold, add_saturation
+from diagrams.command_path import add_hold, add_thrust_saturation
 from diagrams.coordinates import vehicle_force_selector
 from diagrams.names import (
     ARM_ACTUATION,
@@ -33,6 +33,7 @@ from diagrams.names import (
     THRUSTER_SWITCH,
 )
 from diagrams.thruster_switch import add_thruster_switch
+from mission.scenario.validation import HELD
 from mission.vehicles.grasp import grasp_planner_for
 
 
@@ -65,17 +66,17 @@ def add_arm_loop(
             arm.damping_ratio,
             # The controller's own context gets the simulation's mass properties (planar).
             configure_context=lambda p, c: vehicle.prepare_context(p, c, lock_arm=False),
-            reaction_map=to_plant.T if arm.base == "held" else None,
+            reaction_map=to_plant.T if arm.base == HELD else None,
         ),
     )
     command = tracker_port
-    if arm.base == "held":  # the thrusters also cancel the arm's reaction (arm_controller.py)
+    if arm.base == HELD:  # the thrusters also cancel the arm's reaction (arm_controller.py)
         adder = builder.AddNamedSystem(REACTION_ADDER, Adder(2, vehicle.num_inputs))
         builder.Connect(tracker_port, adder.get_input_port(0))
         builder.Connect(controller.base_reaction_port, adder.get_input_port(1))
         command = adder.get_output_port()
     switch = add_thruster_switch(builder, THRUSTER_SWITCH, vehicle.num_inputs)
-    builder.Connect(add_saturation(builder, vehicle, command), switch.GetInputPort("on"))
+    builder.Connect(add_thrust_saturation(builder, vehicle, command), switch.GetInputPort("on"))
     builder.Connect(supervisor.thrusters_port, switch.get_port_selector_input_port())
     limits = np.asarray(vehicle.joint_torque_limits(plant), float)
     saturation = builder.AddNamedSystem(ARM_TORQUE_SATURATION, Saturation(-limits, limits))
@@ -96,7 +97,7 @@ def add_arm_loop(
     return switch.get_output_port(), arm_torque
 
 
-def hold_arm(builder, plant, debris) -> None:
+def add_locked_arm(builder, plant, debris) -> None:
     """Pose captures: the arm is locked, its actuators get zero (an actuated plant needs an
     actuation input) and every debris stays at its task point."""
     if plant.num_actuators():

@@ -29,9 +29,9 @@ the capture sequencer's, or all `Carrier.AT_TASK` with pose captures).
 
 The builder only builds: the caller plans and passes the plan and the planner that replans.
 Built in checklist order: plant and SceneGraph, models, Finalize, debris, selectors, controllers
-and their holds, supervisor, disturbance, loggers, visualizer. `initialize_holds` sets the holds
-to their first sample at the start (else they hold zero until their first update). Exported ports, all in the vehicle's
-coordinates: `state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on
+and their holds, supervisor, disturbance, loggers, visualizer. `command_path.initialize_holds`
+sets the holds to their first sample at the start (else they hold zero until their first
+update). Exported ports, all in the vehicle's coordinates: `state` ([q, v]), `reference`, `command`, `status`, `generalized_force` (what acts on
 the vehicle: command plus disturbance).
 """
 
@@ -44,8 +44,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, MatrixGain
 
-from diagrams.arm_loop import add_arm_loop, hold_arm
-from diagrams.command_path import add_hold, add_saturation
+from diagrams.arm_loop import add_arm_loop, add_locked_arm
+from diagrams.command_path import add_hold, add_thrust_saturation
 from diagrams.coordinates import vehicle_force_selector, vehicle_state_selector
 from diagrams.disturbance import RandomForceDisturbance
 from diagrams.names import (
@@ -158,8 +158,8 @@ def make_mission_diagram(
             builder, scenario, plant, vehicle, debris, supervisor, tracker_port, grasp_planner
         )
     else:
-        command_port, arm_torque_port = add_saturation(builder, vehicle, tracker_port), None
-        hold_arm(builder, plant, debris)
+        command_port, arm_torque_port = add_thrust_saturation(builder, vehicle, tracker_port), None
+        add_locked_arm(builder, plant, debris)
     command_port = add_hold(builder, THRUST_HOLD, scenario, command_port)
     force_port = _add_disturbance(builder, scenario, vehicle, sigma, command_port)
     builder.Connect(force_port, force_selector.get_input_port())

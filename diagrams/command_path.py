@@ -10,7 +10,7 @@ from pydrake.systems.primitives import Saturation, ZeroOrderHold
 from diagrams.names import HOLDS, THRUST_SATURATION
 
 
-def add_saturation(builder, vehicle, command_port):
+def add_thrust_saturation(builder, vehicle, command_port):
     """`command_port` clipped to the vehicle's input bounds; returns the clipped port."""
     saturation = builder.AddNamedSystem(THRUST_SATURATION, Saturation(*vehicle.input_bounds()))
     builder.Connect(command_port, saturation.get_input_port())

@@ -17,7 +17,8 @@ Every `simulation.supervisor_period` seconds `step` reads the true state x and
    more than the plan's fine reward.
    With `capture="arm"` the base's arrival starts the arm's capture phase instead (docs/method.md,
    section 11): station keeping until the base is at rest (`at_rest`, or `arm.release_timeout`),
-   then the thrusters off and the arm asked (`MissionProgress.capture_request`), until the capture
+   then the arm asked (`MissionProgress.capture_request`; the thrusters off, or holding the base
+   with arm.base held: `thrusters_on`), until the capture
    sequencer reports the capture done; the leg's reward is the one earned at arrival, and the next
    leg's TOA clock starts when the arm is stowed again. An attempt the sequencer aborts (the
    floating base was pushed beyond the arm's corrections) undoes the capture and its reward and
@@ -53,7 +54,7 @@ import numpy as np
 
 from diagrams.mission_progress import ActiveLeg, CaptureRecord, MissionProgress, ReplanRecord
 from mission.scenario.types import Scenario
-from mission.scenario.validation import validate_capture
+from mission.scenario.validation import HELD, validate_capture
 from mission.vehicles.registry import make_vehicle
 
 
@@ -99,7 +100,7 @@ class MissionLogic:
         Args:
             scenario: the mission; tolerances, xi, reward and timing from it.
             capture: "pose" (a capture is the base reaching the capture pose) or "arm" (then the
-                arm captures: thrusters off until the sequencer reports it done).
+                arm captures: the arm's phase until the sequencer reports it done).
         """
         self.capture_mode = validate_capture(capture)
         sim, arm = scenario.simulation, scenario.arm
@@ -122,7 +123,7 @@ class MissionLogic:
         self.replan_interval = sim.replan_interval
         self.release_speed, self.release_rate = arm.release_speed, arm.release_rate
         self.release_timeout = arm.release_timeout
-        self.base_held = arm.base == "held"  # the thrusters hold the pose while the arm moves
+        self.base_held = arm.base == HELD  # the thrusters hold the pose while the arm moves
         self.capture_timeout = capture_timeout(scenario)
 
     # --- capture geometry ----------------------------------------------------------------------
@@ -238,7 +239,7 @@ class MissionLogic:
     def thrusters_on(self, progress) -> bool:
         """Whether the thrusters act: always, but while the arm captures with its base floating
         free (arm.base "floating")."""
-        return self.base_held or progress.thrusters_on
+        return self.base_held or not (progress.capturing and progress.released)
 
     def capture(self, progress, planner, state, time: float) -> MissionProgress:
         """The base has arrived: the leg's reward is earned (its TOA counts from the end of the
@@ -259,7 +260,8 @@ class MissionLogic:
         return self.next_leg(progress, planner, state, time)
 
     def await_arm(self, progress, planner, state, time: float, arm_status) -> MissionProgress:
-        """Station keeping until the base is at rest, then thrusters off until the sequencer's
+        """Station keeping until the base is at rest, then the arm's phase (the thrusters off, or
+        holding the pose the base has then with arm.base held) until the sequencer's
         `arm_status` ([captures completed, attempts aborted]) reports this capture done or
         aborted.
 

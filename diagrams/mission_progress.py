@@ -8,7 +8,7 @@ rad in the world frame W, times in s of simulation time.
 - `CaptureRecord`, `ReplanRecord`: what happened (one per capture, one per replan attempt).
 - `ActiveLeg`: a planned leg being flown, its reference built once as a PiecewisePolynomial.
 - `MissionProgress`: the plan followed, the active leg, the captures and replans so far, the arm's
-  capture phase (thrusters off, the arm asked), a failure message.
+  capture phase (the arm asked; the thrusters off unless arm.base is held), a failure message.
 - `rest_reference`: a pose held at rest as a reference [q, 0, 0] (also the arm sequencer's).
 """
 
@@ -114,7 +114,7 @@ class MissionProgress:
     leg_started: float = 0.0  # when the approach to the active task began (its TOA clock) [s]
     capturing: int = 0  # the task the arm is capturing (arm captures); 0 if none
     capture_started: float = 0.0  # the base's arrival; from the release on, the release [s]
-    released: bool = False  # the base, at rest, floats free (thrusters off) and the arm is asked
+    released: bool = False  # the base, at rest, is handed to the arm (floating unless held)
     arm_aborts: int = 0  # the sequencer's aborted attempts handled so far
 
     def __deepcopy__(self, memo):
@@ -130,12 +130,6 @@ class MissionProgress:
     @property
     def complete(self) -> bool:
         return self.active is None and not self.failure
-
-    @property
-    def thrusters_on(self) -> bool:
-        """False only while the base is released for the arm's capture (floating free unless
-        arm.base is "held": `MissionLogic.thrusters_on`)."""
-        return not (self.capturing and self.released)
 
     @property
     def capture_request(self) -> int:

@@ -16,8 +16,8 @@ outputs `reference` (3 n) = [q_ref, v_ref, u_ff] (the active leg at the time sin
 q a cubic Hermite through the knots' q and v, v its derivative, u_ff first-order hold; after the
 leg's TOA the arrival at rest with zero feed-forward) and `status` (`MissionStatus`). Arm captures
 add the input `arm_status` (the capture sequencer's [captures completed, attempts aborted]) and the
-outputs `thrusters` (the thruster switch's selector: THRUSTERS_OFF while the base floats free) and
-`capture_request` (1: the task the arm should capture, 0 none).
+outputs `thrusters` (the thruster switch's selector: THRUSTERS_OFF while the base floats free,
+never with arm.base held) and `capture_request` (1: the task the arm should capture, 0 none).
 
 Once the mission is over (complete or failed) the update returns
 `EventStatus.ReachedTermination`: a Simulator's AdvanceTo stops there (diagrams/simulate.py needs
@@ -51,7 +51,7 @@ MissionStatus = namedview(
         "tracking_error",  # ||p - p_ref|| [m]
         "leg_time",  # time since the active leg started [s]
         "solves",  # distinct legs the planner has solved so far
-        "capturing",  # id of the task the arm is capturing (thrusters off); 0 when none is
+        "capturing",  # id of the task the arm is capturing; 0 when none is
     ],
 )
 
@@ -84,7 +84,7 @@ class MissionSupervisor(LeafSystem):
             planner: the MissionPlanner that made it (replan(state, remaining)).
             start_time: simulation time of the plan's start [s].
             capture: "pose" (a capture is the base reaching the capture pose) or "arm" (then the
-                arm captures: thrusters off until the `arm_status` input reports it done).
+                arm captures: the arm's phase until the `arm_status` input reports it done).
         """
         super().__init__()
         if not callable(getattr(planner, "replan", None)):  # else it fails at the first replan

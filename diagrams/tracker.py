@@ -31,21 +31,22 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from mission.scenario.types import Scenario
+from mission.scenario.types import Scenario, Spacecraft
 from mission.vehicles.base import wrap_angle
 from mission.vehicles.registry import make_vehicle
 
-# The attitude loop per unit inertia (docs/method.md 11.6): omega_n = 1.53 rad/s, zeta = 1.15 on
-# every body, as the planar gains 0.2 N m/rad and 0.3 N m s/rad give its Izz of 0.085 kg m^2
-ATTITUDE_STIFFNESS = 0.2 / 0.085  # [1/s^2]
-ATTITUDE_DAMPING = 0.3 / 0.085  # [1/s]
-# The translation loops per unit mass, as the planar gains give its 12.731 kg (docs/method.md
-# 11.6): transfers 1 N/m and 5 N s/m (omega_n 0.28 rad/s, zeta 0.70), station keeping 8 N/m and
-# 16 N s/m (omega_n 0.79 rad/s, zeta 0.79)
-POSITION_STIFFNESS = 1.0 / 12.731  # [1/s^2]
-VELOCITY_DAMPING = 5.0 / 12.731  # [1/s]
-CAPTURE_STIFFNESS = 8.0 / 12.731  # [1/s^2]
-CAPTURE_DAMPING = 16.0 / 12.731  # [1/s]
+# The gains were tuned on the planar default spacecraft (12.731 kg, Izz 0.085 kg m^2): per unit
+# mass and inertia (docs/method.md 11.6) they are the same loops on every body.
+TUNED_ON = Spacecraft()
+# attitude: 0.2 N m/rad and 0.3 N m s/rad there (omega_n 1.53 rad/s, zeta 1.15)
+ATTITUDE_STIFFNESS = 0.2 / TUNED_ON.inertia  # [1/s^2]
+ATTITUDE_DAMPING = 0.3 / TUNED_ON.inertia  # [1/s]
+# translation: transfers 1 N/m and 5 N s/m (omega_n 0.28 rad/s, zeta 0.70), station keeping
+# 8 N/m and 16 N s/m (omega_n 0.79 rad/s, zeta 0.79)
+POSITION_STIFFNESS = 1.0 / TUNED_ON.mass  # [1/s^2]
+VELOCITY_DAMPING = 5.0 / TUNED_ON.mass  # [1/s]
+CAPTURE_STIFFNESS = 8.0 / TUNED_ON.mass  # [1/s^2]
+CAPTURE_DAMPING = 16.0 / TUNED_ON.mass  # [1/s]
 
 
 class TrajectoryTracker(LeafSystem):

@@ -18,7 +18,6 @@ Exit status: 0 when every task is captured, 1 when the mission failed (the reaso
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 from pathlib import Path
 
@@ -145,9 +144,7 @@ def _simulate(args: argparse.Namespace, scenario):
             if args.disturbance is not None:  # within its thrusters' bound, named by the flag
                 validate_disturbance(scenario, args.disturbance, "--disturbance")
     if args.arm_base is not None:  # a closed-loop setting: the plan and its legs stay the same
-        scenario = dataclasses.replace(
-            scenario, arm=dataclasses.replace(scenario.arm, base=args.arm_base)
-        )
+        scenario = scenario.replace(arm={"base": args.arm_base})
     store = open_store(args, scenario)
     executor = open_executor(args, scenario)
     try:

@@ -109,7 +109,7 @@ def _validate(s) -> None:
     _validate_model(s)  # last: it parses the model file (once per model and content)
 
 
-ARM_BASES = ("floating", "held")
+FLOATING, HELD = ARM_BASES = ("floating", "held")  # arm.base
 
 
 def validate_arm(arm) -> None:

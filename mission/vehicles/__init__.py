@@ -17,7 +17,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "SpatialVehicle": "mission.vehicles.spatial",
         "RigidBodyModel": "mission.vehicles.rigid_body",
         "GraspPlanner": "mission.vehicles.grasp",
-        "JointMotion": "mission.vehicles.grasp",
+        "JointMotion": "mission.vehicles.joint_motion",
         "configure_parser": "mission.vehicles.models",
         "model_url": "mission.vehicles.models",
     },

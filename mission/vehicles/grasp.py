@@ -1,7 +1,8 @@
 """Arm captures: the grasp inverse kinematics, the reach motion and the free-floating base's reaction.
 
-After a leg the thrusters are off and the base floats free; the arm moves from its stowed angles to
-a grasp (docs/method.md, section 11):
+After a leg the thrusters are off and the base floats free (or, with arm.base held, they hold it
+still: `mission.vehicles.held_base`); the arm moves from its stowed angles to a grasp
+(docs/method.md, section 11):
 
 - `GraspPlanner.solve`: inverse kinematics with the base held where it is, only the arm free. The
   tool point (frame `vehicle.tool_frame_name`) lies within `arm.ik_position_tol` of the target p_WT
@@ -26,7 +27,8 @@ a grasp (docs/method.md, section 11):
   it is off to second order in the residual rates: docs/method.md 11.2).
 - `GraspPlanner.plan_reach`: solve, predict the base at the end of the reach, solve again there
   (REACH_ITERATIONS times, more while the predicted miss exceeds arm.ik_position_tol, at most
-  MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction.
+  MAX_REACH_ITERATIONS), so the tool ends on the target despite the base's reaction; one solve
+  where the base is held (`reach_end`).
 
 A grasp is first sought by Levenberg-Marquardt on the IK's own cost (`mission.vehicles.grasp_newton`,
 kept only where it meets every constraint of the IK program), else by IPOPT (never SNOPT). The
@@ -49,13 +51,10 @@ from pydrake.planning import RobotDiagramBuilder
 from pydrake.solvers import IpoptSolver
 
 from mission.interruption import sigterm_kept
+from mission.scenario.validation import HELD
 from mission.vehicles.grasp_newton import NewtonGrasp
-from mission.vehicles.grasp_seeds import (
-    AXIS_TOL,
-    canonical_grasps,
-    check_held_reaction,
-    check_reach,
-)
+from mission.vehicles.grasp_seeds import AXIS_TOL, canonical_grasps, check_reach
+from mission.vehicles.held_base import check_held_reaction
 from mission.vehicles.joint_motion import JointMotion
 
 MIN_DISTANCE = 0.002  # [m] between any two non-adjacent collision geometries at the grasp
@@ -122,6 +121,7 @@ class GraspPlanner:
                 when it reaches none d_cap tan(capture_angle) to a side of it.
         """
         self.vehicle, self.settings = vehicle, arm_settings
+        self.base_held = arm_settings.base == HELD  # the thrusters hold it while the arm moves
         builder = RobotDiagramBuilder(time_step=0.0)
         vehicle.add_model(builder.plant(), builder.parser())
         builder.plant().mutable_gravity_field().set_gravity_vector(np.zeros(3))
@@ -320,7 +320,7 @@ class GraspPlanner:
     def reach_end(self, plant_positions, motion: JointMotion, plant_velocities=None):
         """Plant positions at the end of `motion`: the base where it is when the thrusters hold
         it (arm.base "held"), else where the arm's reaction takes it (`predict_base`)."""
-        if self.settings.base == "held":
+        if self.base_held:
             positions = np.array(plant_positions, float)
             positions[self.arm_index] = motion.end
             return positions
@@ -347,7 +347,7 @@ class GraspPlanner:
             grasp = self.solve(final, p_WT, None if grasp is None else grasp.joints)
             motion = JointMotion(start, grasp.joints, float(duration))
             final = self.reach_end(positions, motion, plant_velocities)
-            if self.settings.base == "held":
+            if self.base_held:
                 break  # the base ends where it is: another solve would find the same grasp
             if round >= REACH_ITERATIONS and (
                 self.errors(final, p_WT)[0] <= self.settings.ik_position_tol

@@ -10,7 +10,6 @@ import math
 import numpy as np
 
 from mission.errors import ScenarioError
-from mission.vehicles.joint_motion import JointMotion
 
 AXIS_TOL = math.radians(0.5)  # the planar arm's axis constraint (the cost takes it to ~0)
 
@@ -19,7 +18,6 @@ SEED_CANDIDATES = 6  # samples near the canonical point that an IK starts from .
 SEED_SPREAD = 1.0  # [rad] ... each this far from the others in some joint (other elbow branches)
 MAX_SEEDS = 3  # distinct canonical grasps kept as seeds, the shortest reach from stowed first
 DISTINCT = 0.2  # [rad] grasps closer than this in every joint are one
-REACTION_SAMPLES = 41  # points of the reach at which a held base's reaction is checked
 
 
 def canonical_grasps(planner) -> tuple[list[np.ndarray], bool]:
@@ -147,43 +145,3 @@ def _nearest_samples(planner, positions, p_WT) -> list[np.ndarray]:
         if len(chosen) == SEED_CANDIDATES:
             break
     return chosen
-
-
-def check_held_reaction(planner) -> None:
-    """arm.base "held": raises ScenarioError naming arm.reach_time when the thrusters cannot
-    cancel the arm's reaction (M_ba a + C_b, the base at rest) over the reach to the canonical
-    grasp: its peak, sampled along the minimum-jerk motion, beyond the vehicle's input bounds.
-    Saturated, the base would no longer be held where the reach is planned for. The reaction
-    scales as 1 / reach_time^2 (the accelerations, and the rates squared), which names the
-    reach time that fits."""
-    settings = planner.settings
-    if settings.base != "held":
-        return
-    plant, context = planner.plant, planner.context
-    positions = plant.GetPositions(context).copy()  # base at the origin, stowed
-    grasp = planner.solve(positions, planner.canonical_point(positions))
-    motion = JointMotion(positions[planner.arm_index], grasp.joints, settings.reach_time)
-    base, arm = planner.base_index, planner.arm_index
-    peak = np.zeros(len(base))
-    for tau in np.linspace(0.0, motion.duration, REACTION_SAMPLES):
-        angles, rates, accelerations = motion.at(tau)
-        q, v = positions.copy(), np.zeros(plant.num_velocities())
-        q[arm], v[arm] = angles, rates
-        plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
-        M, bias = plant.CalcMassMatrix(context), plant.CalcBiasTerm(context)
-        peak = np.maximum(peak, np.abs(M[np.ix_(base, arm)] @ accelerations + bias[base]))
-    plant.SetPositionsAndVelocities(context, np.concatenate([positions, np.zeros(len(v))]))
-    vehicle = planner.vehicle
-    _, upper = vehicle.input_bounds()
-    worst = int(np.argmax(peak / upper))
-    if peak[worst] <= upper[worst]:
-        return
-    torque = worst in vehicle.attitude_indices
-    unit, bound = ("N m", "bounds.torque") if torque else ("N", "bounds.force")
-    raise ScenarioError(
-        f"arm.reach_time: with arm.base held the thrusters cancel the arm's reaction, which "
-        f"over a {settings.reach_time:g} s reach needs {peak[worst]:.3g} {unit} "
-        f"({'a torque' if torque else 'a force'}), above {bound} = {upper[worst]:g} {unit}: "
-        f"a reach of at least {settings.reach_time * math.sqrt(peak[worst] / upper[worst]):.1f} s "
-        f"fits (or fly arm.base floating)"
-    )

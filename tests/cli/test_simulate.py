@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -213,14 +214,16 @@ def test_arm_base_held_keeps_the_base_still_and_is_in_the_report(tmp_path, capsy
     path = tmp_path / "held.json"
     argv = ["--scenario", str(scenario_file), "--arm-base", "held", "--report", str(path)]
     assert run_cli(argv) == 0
-    assert "s, the base held) in" in capsys.readouterr().out.splitlines()[-2]
+    assert re.search(r"^simulated .* s, the base held\) in ", capsys.readouterr().out, re.M)
     report = json.loads(path.read_text())
     assert report["scenario"]["arm"]["base"] == "held"
     (capture,) = report["captures"]
     assert capture["grasp_error"] < 1e-3 and capture["drift_position"] < 2e-4, capture
     assert report["totals"]["complete"]
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as refused:  # argparse's refusal, one line
+
+
+def test_an_unknown_arm_base_is_argparses_one_line(capsys):
+    with pytest.raises(SystemExit) as refused:
         run_cli(["--arm-base", "magnetic"])
     assert refused.value.code == 2
     err = capsys.readouterr().err

@@ -396,3 +396,34 @@ def test_the_base_reaction_is_zero_while_the_arm_rests_stowed(vehicle):
     )
     hold = [*vehicle.stowed_joints, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     np.testing.assert_allclose(controller.base_reaction(state, hold), 0.0, atol=1e-12)
+
+
+def test_the_base_reaction_leaves_a_turning_base_its_own_motion(vehicle):
+    """Base and arm both moving: the reaction cancels the arm's share only (its swing and the
+    Coriolis terms of base and arm rates together), so the base accelerates as it would with the
+    arm rigid: -M_bb^-1 C_b(q, [v_b; 0])."""
+    plant = make_plant(vehicle)
+    base = vehicle.plant_indices(plant)
+    to_plant = np.zeros((9, 6))
+    to_plant[base, np.arange(6)] = 1.0
+    controller = ArmController(plant, arm_indices(plant), WN, ZETA, reaction_map=to_plant.T)
+    state = plant_state(
+        vehicle,
+        plant,
+        arm=[0.3, -1.2, 2.0],
+        arm_rates=[0.2, -0.1, 0.15],
+        base=[0.5, -0.3, 1.0, 0.1, -0.2, 0.7],
+        base_rates=[0.01, 0.02, -0.01, 0.05, -0.04, 0.06],
+    )
+    reference = [0.35, -1.15, 1.95, 0.25, -0.12, 0.1, 0.3, -0.2, 0.25]
+    applied = to_plant @ controller.base_reaction(state, reference)
+    torque = controller.control(state, reference, applied)
+    context = plant.CreateDefaultContext()
+    still = state.copy()
+    still[9 + arm_indices(plant)] = 0.0
+    plant.SetPositionsAndVelocities(context, still)
+    M = plant.CalcMassMatrix(context)
+    own = -np.linalg.solve(M[np.ix_(base, base)], plant.CalcBiasTerm(context)[base])
+    assert np.abs(own).max() > 1e-4  # the turning base has a motion of its own
+    accelerations = plant_accelerations(plant, state, torque, applied)
+    np.testing.assert_allclose(accelerations[base], own, atol=1e-9)

@@ -5,8 +5,6 @@ base off its grasp is held off."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
 from diagrams import names
@@ -20,7 +18,7 @@ from tests.diagrams.cubic_planner import TASKS, FakePlanner
 
 
 def with_base(scenario, base: str):
-    return dataclasses.replace(scenario, arm=dataclasses.replace(scenario.arm, base=base))
+    return scenario.replace(arm={"base": base})
 
 
 @pytest.fixture(scope="module")
@@ -88,15 +86,17 @@ def test_a_reach_too_quick_for_the_thrusters_to_hold_is_refused():
     """The reaction grows as 1 / reach_time^2: inspector4's arm over a 2 s reach needs 0.47 N m of
     its 0.1 N m of torque; the message names the reach that fits (4.3 s)."""
     inspector4 = load_scenario("inspector4")
-    quick = dataclasses.replace(
-        inspector4, arm=dataclasses.replace(inspector4.arm, base="held", reach_time=2.0)
-    )
+    quick = inspector4.replace(arm={"base": "held", "reach_time": 2.0})
     with pytest.raises(
         ScenarioError,
         match=r"arm.reach_time: .* above bounds.torque = 0.1 N m: a reach of at least 4.3 s fits",
     ):
         grasp_planner_for(quick, make_vehicle(quick))
     grasp_planner_for(with_base(inspector4, "held"), make_vehicle(inspector4))  # 5 s: fits
+    # the stow is the reach reversed, with the thrusters on too: checked the same
+    quick_stow = inspector4.replace(arm={"base": "held", "stow_time": 1.0})
+    with pytest.raises(ScenarioError, match=r"arm.stow_time: .* a stow of at least 4.3 s fits"):
+        grasp_planner_for(quick_stow, make_vehicle(quick_stow))
 
 
 def test_a_held_base_grasps_at_the_first_reach_where_a_floating_one_regrasps(two_tasks):

@@ -277,12 +277,12 @@ def test_an_arm_capture_station_keeps_then_floats_free_and_asks_the_arm(scenario
     progress = logic.step(progress, planner, arrival, 8.0, [0, 0])
     assert progress.captures[0].leg_time == 8.0  # the reward is earned at the arrival
     assert progress.capturing == TASKS[0] and progress.active.task == TASKS[0]
-    assert progress.thrusters_on and progress.capture_request == 0
+    assert logic.thrusters_on(progress) and progress.capture_request == 0
     moving = arrival.copy()
     moving[3] = 3 * scenario.arm.release_speed  # within the capture tolerance, not at rest
     assert logic.step(progress, planner, moving, 8.1, [0, 0]) is progress
     released = logic.step(progress, planner, arrival, 8.1, [0, 0])
-    assert released.released and not released.thrusters_on
+    assert released.released and not logic.thrusters_on(released)
     assert released.capture_request == TASKS[0] and released.capture_started == 8.1
     # A base that never settles (a disturbance pushing) floats free after release_timeout.
     late = logic.step(progress, planner, moving, 8.0 + scenario.arm.release_timeout, [0, 0])
@@ -293,7 +293,7 @@ def test_a_held_base_keeps_its_thrusters_on_holding_where_it_was_released(scenar
     """arm.base "held": the base is released to the arm at rest as before, but the thrusters stay
     on and hold the pose it has then (not the capture's: a reach planned there would end pulled
     back by the station keeping's last millimetres)."""
-    held = dataclasses.replace(scenario, arm=dataclasses.replace(scenario.arm, base="held"))
+    held = scenario.replace(arm={"base": "held"})
     logic, planner, plan, progress = make(held, capture="arm")
     arrival = plan.legs[0].arrival_state
     progress = logic.step(progress, planner, arrival, 8.0, [0, 0])
@@ -301,7 +301,7 @@ def test_a_held_base_keeps_its_thrusters_on_holding_where_it_was_released(scenar
     settled = shifted(at_rest(arrival), 0.004, -0.003)  # 5 mm from the capture's pose, at rest
     released = logic.step(progress, planner, settled, 8.1, [0, 0])
     assert released.released and released.capture_request == TASKS[0]
-    assert logic.thrusters_on(released) and not released.thrusters_on  # held, not floating
+    assert logic.thrusters_on(released)  # held, not floating
     np.testing.assert_allclose(released.hold, settled)
     floating = MissionLogic(scenario, "arm")
     assert not floating.thrusters_on(released)
@@ -314,7 +314,7 @@ def test_the_next_leg_starts_from_the_true_state_once_the_arm_is_done(scenario):
     drifted = shifted(plan.legs[0].arrival_state, 0.01, -0.01, 0.02)  # within xi
     assert logic.step(progress, planner, drifted, 15.0, [0, 0]) is progress  # the arm is busy
     progress = logic.step(progress, planner, drifted, 18.5, [1, 0])  # stowed
-    assert progress.capturing == 0 and progress.thrusters_on
+    assert progress.capturing == 0 and logic.thrusters_on(progress)
     assert progress.active.task == TASKS[1] and progress.active.leg is plan.legs[1]
     assert progress.active.start_time == 18.5 and planner.calls == []
     # The next leg's TOA counts from the end of the capture phase, not from the arrival.
@@ -340,7 +340,7 @@ def test_an_aborted_grasp_undoes_the_capture_and_flies_back(scenario):
     pushed = shifted(plan.legs[0].arrival_state, 0.05, 0.03, 0.1)
     progress = logic.step(progress, planner, pushed, 25.0, [0, 1])  # the arm gave up
     assert progress.captures == () and progress.done == () and progress.reward == 0.0
-    assert progress.capturing == 0 and progress.thrusters_on and progress.arm_aborts == 1
+    assert progress.capturing == 0 and logic.thrusters_on(progress) and progress.arm_aborts == 1
     (replan,) = progress.replans
     assert replan.reason == "regrasp" and replan.succeeded
     np.testing.assert_allclose(planner.calls[0][0], pushed)
@@ -361,7 +361,7 @@ def test_an_arm_capture_longer_than_capture_timeout_fails_uncounted(scenario):
     assert "longer than" in timed_out.failure and timed_out.active is None
     # Not counted, and the thrusters back on to hold the last pose.
     assert timed_out.captures == () and timed_out.done == () and timed_out.reward == 0.0
-    assert timed_out.thrusters_on and timed_out.capture_request == 0
+    assert logic.thrusters_on(timed_out) and timed_out.capture_request == 0
 
 
 def test_the_horizon_outlasts_a_hung_arm(scenario):

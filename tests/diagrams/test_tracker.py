@@ -102,17 +102,12 @@ def test_translation_gains_scale_with_the_mass_unless_given(debris3d):
     """POSITION_STIFFNESS ... CAPTURE_DAMPING times the body's mass: the planar loops (omega_n
     and zeta) on every body; a scenario's own gains are used as given."""
     vehicle = make_vehicle(debris3d)
-    assert vehicle.mass > 15  # 19.7 kg, against the planar 12.731
+    assert vehicle.mass > 15  # 19.7 kg, against the planar default's 12.731
     kp, kd, kp_hold, kd_hold = translation_gains(debris3d.simulation, vehicle)
     assert kp == pytest.approx(POSITION_STIFFNESS * vehicle.mass)
     assert kd == pytest.approx(VELOCITY_DAMPING * vehicle.mass)
     assert kp_hold == pytest.approx(CAPTURE_STIFFNESS * vehicle.mass)
     assert kd_hold == pytest.approx(CAPTURE_DAMPING * vehicle.mass)
-    for k, c, planar_k, planar_c in ((kp, kd, 1.0, 5.0), (kp_hold, kd_hold, 8.0, 16.0)):
-        # the planar loop's omega_n and zeta
-        assert math.sqrt(k / vehicle.mass) == pytest.approx(math.sqrt(planar_k / 12.731))
-        zeta = c / (2 * math.sqrt(k * vehicle.mass))
-        assert zeta == pytest.approx(planar_c / (2 * math.sqrt(planar_k * 12.731)))
     given = dataclasses.replace(
         debris3d.simulation,
         position_gain=2.0,

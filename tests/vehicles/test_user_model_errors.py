@@ -15,7 +15,6 @@ import pytest
 from mission.errors import ScenarioError
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import MODELS_DIR
-from mission.vehicles.spacecraft_model import _shortened
 from tests.cli_helpers import run_mission
 from tests.vehicles.user_models import (
     PROBE_SDF,
@@ -563,8 +562,3 @@ def test_a_long_drake_reason_keeps_what_is_wrong(tmp_path):
     assert "[" not in reason and len(reason) <= 241, message
     assert "The rotational inertia did not pass the test CouldBePhysicallyValid()" in reason
     assert "principal moments of inertia: 0.15 0.15 0.5 do not satisfy the triangle" in reason
-
-
-def test_a_drake_reason_too_long_is_cut_at_a_word():
-    reason = "word " * 100
-    assert _shortened(reason).endswith(" word ...") and len(_shortened(reason)) <= 240
