@@ -49,8 +49,8 @@ def check_held_reaction(planner) -> None:
         return
     plant, context = planner.plant, planner.context
     positions = plant.GetPositions(context).copy()  # base at the origin, stowed
-    grasp = planner.solve(positions, planner.canonical_point(positions))
-    motion = JointMotion(positions[planner.arm_index], grasp.joints, settings.reach_time)
+    # the canonical grasp the planner found once (`canonical_grasps`: the shortest reach first)
+    motion = JointMotion(positions[planner.arm_index], planner.seeds[0], settings.reach_time)
     peak = np.zeros(len(planner.base_index))
     for tau in np.linspace(0.0, motion.duration, REACTION_SAMPLES):
         angles, rates, accelerations = motion.at(tau)
