@@ -43,6 +43,7 @@ def add_arm_loop(
     """Arm captures: the arm's loop (see the module) and the thruster switch; returns (the
     switched thruster command port, before its hold; the held, saturated arm torque port)."""
     arm = scenario.arm
+    held = arm.base == HELD  # the thrusters also cancel the arm's reaction (arm_controller.py)
     to_plant = vehicle_force_selector(vehicle, plant)  # the vehicle's u -> the plant's forces
 
     # The tool aims at the debris points (the planar ones at the stowed tool's height): the
@@ -66,11 +67,11 @@ def add_arm_loop(
             arm.damping_ratio,
             # The controller's own context gets the simulation's mass properties (planar).
             configure_context=lambda p, c: vehicle.prepare_context(p, c, lock_arm=False),
-            reaction_map=to_plant.T if arm.base == HELD else None,
+            reaction_map=to_plant.T if held else None,
         ),
     )
     command = tracker_port
-    if arm.base == HELD:  # the thrusters also cancel the arm's reaction (arm_controller.py)
+    if held:
         adder = builder.AddNamedSystem(REACTION_ADDER, Adder(2, vehicle.num_inputs))
         builder.Connect(tracker_port, adder.get_input_port(0))
         builder.Connect(controller.base_reaction_port, adder.get_input_port(1))

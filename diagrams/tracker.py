@@ -152,15 +152,12 @@ def translation_gains(sim, vehicle) -> tuple[float, float, float, float]:
     them, else POSITION_STIFFNESS, VELOCITY_DAMPING, CAPTURE_STIFFNESS and CAPTURE_DAMPING times
     the vehicle's mass (the planar loops on every body: the planar gains on a heavier body left
     its station keeping slow and underdamped)."""
-
-    def scaled(given, per_unit_mass) -> float:
-        return per_unit_mass * vehicle.mass if given is None else float(given)
-
+    mass = vehicle.mass
     return (
-        scaled(sim.position_gain, POSITION_STIFFNESS),
-        scaled(sim.velocity_gain, VELOCITY_DAMPING),
-        scaled(sim.capture_position_gain, CAPTURE_STIFFNESS),
-        scaled(sim.capture_velocity_gain, CAPTURE_DAMPING),
+        _given_or_scaled(sim.position_gain, POSITION_STIFFNESS, mass),
+        _given_or_scaled(sim.velocity_gain, VELOCITY_DAMPING, mass),
+        _given_or_scaled(sim.capture_position_gain, CAPTURE_STIFFNESS, mass),
+        _given_or_scaled(sim.capture_velocity_gain, CAPTURE_DAMPING, mass),
     )
 
 
@@ -170,16 +167,18 @@ def attitude_gains(sim, vehicle) -> tuple[np.ndarray, np.ndarray]:
     vehicle's inertia about each attitude axis (one loop, omega_n 1.53 rad/s and zeta 1.15, on
     every body: the planar gains on the spatial body left its attitude underdamped)."""
     inertias = vehicle.attitude_inertias
-
-    def per_axis(given, per_unit_inertia) -> np.ndarray:
-        return (
-            per_unit_inertia * inertias if given is None else np.full(inertias.shape, float(given))
-        )
-
     return (
-        per_axis(sim.attitude_gain, ATTITUDE_STIFFNESS),
-        per_axis(sim.angular_rate_gain, ATTITUDE_DAMPING),
+        _given_or_scaled(sim.attitude_gain, ATTITUDE_STIFFNESS, inertias),
+        _given_or_scaled(sim.angular_rate_gain, ATTITUDE_DAMPING, inertias),
     )
+
+
+def _given_or_scaled(given, per_unit, amounts):
+    """A gain the scenario gives (null: none), for each of `amounts` (a mass, or inertias); else
+    the gain per unit times each amount."""
+    if given is None:
+        return per_unit * amounts
+    return np.full(np.shape(amounts), float(given)) if np.ndim(amounts) else float(given)
 
 
 def _gains(name: str, values, n: int | None = None) -> np.ndarray:
