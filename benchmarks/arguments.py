@@ -23,12 +23,15 @@ from mission.execution.executor import parse_dask
 
 __all__ = [
     "ArgumentParser",
+    "add_scenarios_argument",
     "check",
     "check_outputs",
+    "check_within",
     "dask_spec",
     "description",
     "exit_status",
     "input_files",
+    "load_scenarios",
     "non_negative_int",
     "path_argument",
     "positive_float",
@@ -47,6 +50,20 @@ def script_parser(doc: str) -> ArgumentParser:
     """A script's parser: its docstring's first paragraph as the description, and errors of one
     line (`mission.cli.common.ArgumentParser`)."""
     return ArgumentParser(description=description(doc))
+
+
+def add_scenarios_argument(parser, default: list[str], help_text: str) -> None:
+    """`--scenario NAME|PATH ...`, one or more scenarios (`load_scenarios` reads them)."""
+    parser.add_argument(
+        "--scenario", nargs="+", default=default, type=path_argument, help=help_text
+    )
+
+
+def load_scenarios(names) -> list[tuple[str, object]]:
+    """(name, Scenario) of each of `names`, all loaded before any is run: a bad name fails at once."""
+    from mission.scenario.loading import load_scenario
+
+    return [(name, load_scenario(name)) for name in names]
 
 
 def non_negative_int(text: str) -> int:
@@ -78,6 +95,16 @@ def check(label: str, ok: bool, detail: str) -> bool:
     """Prints a target's line, `[PASS]` or `[MISS]`; returns `ok` (for `ok &= check(...)`)."""
     print(f"  [{'PASS' if ok else 'MISS'}] {label}: {detail}")
     return ok
+
+
+def check_within(label: str, value: float, reference: float, tolerance: float) -> bool:
+    """`check` that `value` is within `tolerance` (a share) of `reference`, either way, printed as
+    `value vs reference (value / reference in %)`."""
+    return check(
+        label,
+        abs(value / reference - 1.0) <= tolerance,
+        f"{value:.3f} vs {reference:.3f} ({100 * value / reference:.2f} %)",
+    )
 
 
 def exit_status(ok: bool) -> int:

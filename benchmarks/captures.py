@@ -39,10 +39,13 @@ import time
 
 import numpy as np
 from arguments import (
+    add_scenarios_argument,
     check,
     check_outputs,
+    check_within,
     exit_status,
     input_files,
+    load_scenarios,
     path_argument,
     positive_int,
     script_parser,
@@ -56,7 +59,6 @@ from diagrams.simulate import make_simulator, simulate_mission
 from diagrams.supervisor import STATUS_FIELDS
 from mission.cli.interrupts import run_script
 from mission.planning.planner import MissionPlanner
-from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import GraspPlanner
 from mission.vehicles.registry import make_vehicle
 
@@ -301,22 +303,18 @@ def compare(entry: dict, before: dict) -> bool:
             f"{wall_now:.2f} s, earlier {wall_then:.2f} s ({wall_then / wall_now:.2f}x faster; "
             "another sitting: indicative only)"
         )
-        ok &= check(
-            f"{capture} reward within 1 % of the earlier run",
-            abs(reward / earlier - 1.0) <= COMPARE_TOLERANCE,
-            f"{reward:.3f} vs {earlier:.3f} ({100 * reward / earlier:.2f} %)",
+        ok &= check_within(
+            f"{capture} reward within 1 % of the earlier run", reward, earlier, COMPARE_TOLERANCE
         )
     return ok
 
 
 def main(argv=None) -> int:
     parser = script_parser(__doc__)
-    parser.add_argument(
-        "--scenario",
-        nargs="+",
-        default=["table1", "debris3d"],
-        type=path_argument,
-        help="built-in names or YAML paths (all loaded before any is flown)",
+    add_scenarios_argument(
+        parser,
+        ["table1", "debris3d"],
+        "built-in names or YAML paths (all loaded before any is flown)",
     )
     parser.add_argument(
         "--repeats", type=positive_int, default=3, help="runs of each mode (median wall)"
@@ -329,7 +327,7 @@ def main(argv=None) -> int:
     check_outputs(
         {"--json": args.json}, inputs=input_files(scenario=args.scenario, compare=args.compare)
     )
-    scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
+    scenarios = load_scenarios(args.scenario)
     earlier = {}
     if args.compare:
         try:

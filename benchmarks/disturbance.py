@@ -23,13 +23,20 @@ from __future__ import annotations
 import os
 import sys
 
-from arguments import check, exit_status, path_argument, script_parser
+from arguments import (
+    add_scenarios_argument,
+    check,
+    check_within,
+    exit_status,
+    load_scenarios,
+    path_argument,
+    script_parser,
+)
 
 from diagrams.simulate import simulate_mission
 from mission.cli.interrupts import run_script
 from mission.legs.store import default_store_path
 from mission.planning.planner import MissionPlanner
-from mission.scenario.loading import load_scenario
 from mission.scenario.validation import validate_disturbance
 
 REWARD_TOLERANCE = 0.05  # the held base against pose captures
@@ -87,23 +94,21 @@ def run_scenario(name: str, scenario, sigmas, store) -> bool:
             held.complete and regrasps == 0,
             f"{len(held.captures)}/{tasks}, {regrasps} regrasps",
         )
-        ok &= check(
+        ok &= check_within(
             f"sigma {sigma}: held reward within {100 * REWARD_TOLERANCE:g} % of pose captures",
-            abs(held.total_reward / pose.total_reward - 1.0) <= REWARD_TOLERANCE,
-            f"{held.total_reward:.3f} vs {pose.total_reward:.3f} "
-            f"({100 * held.total_reward / pose.total_reward:.2f} %)",
+            held.total_reward,
+            pose.total_reward,
+            REWARD_TOLERANCE,
         )
     return ok
 
 
 def main(argv=None) -> int:
     parser = script_parser(__doc__)
-    parser.add_argument(
-        "--scenario",
-        nargs="+",
-        default=["table1"],
-        type=path_argument,
-        help="built-in names or YAML paths of scenarios with an arm (all loaded first)",
+    add_scenarios_argument(
+        parser,
+        ["table1"],
+        "built-in names or YAML paths of scenarios with an arm (all loaded first)",
     )
     parser.add_argument(
         "--sigma", nargs="+", type=float, default=[0.0, 0.01, 0.05, 0.1], help="sigmas [N]"
@@ -112,7 +117,7 @@ def main(argv=None) -> int:
         "--store", type=path_argument, help="the leg store (default: the user's leg store)"
     )
     args = parser.parse_args(argv)
-    scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
+    scenarios = load_scenarios(args.scenario)
     for name, scenario in scenarios:  # every sigma within every scenario's thrusters, up front
         for sigma in args.sigma:
             validate_disturbance(scenario, sigma, f"--sigma ({name})")

@@ -20,10 +20,15 @@ import sys
 import time
 
 import numpy as np
-from arguments import path_argument, positive_float, positive_int, script_parser
+from arguments import (
+    add_scenarios_argument,
+    load_scenarios,
+    positive_float,
+    positive_int,
+    script_parser,
+)
 
 from mission.cli.interrupts import run_script
-from mission.scenario.loading import load_scenario
 from mission.vehicles.grasp import POSITION_WEIGHT, GraspPlanner
 from mission.vehicles.registry import make_vehicle
 
@@ -77,17 +82,15 @@ def run(name: str, scenario, count: int, spread: float) -> None:
 
 def main(argv=None) -> int:
     parser = script_parser(__doc__)
-    parser.add_argument(
-        "--scenario",
-        nargs="+",
-        type=path_argument,
-        default=["table1", "debris3d", "inspector4"],
-        help="built-in names or YAML paths of scenarios with an arm (all loaded first)",
+    add_scenarios_argument(
+        parser,
+        ["table1", "debris3d", "inspector4"],
+        "built-in names or YAML paths of scenarios with an arm (all loaded first)",
     )
     parser.add_argument("--targets", type=positive_int, default=40, help="targets per scenario")
     parser.add_argument("--spread", type=positive_float, default=0.03, help="their spread [m]")
     args = parser.parse_args(argv)
-    scenarios = [(name, load_scenario(name)) for name in args.scenario]  # a bad name: at once
+    scenarios = load_scenarios(args.scenario)
     for name, scenario in scenarios:
         run(name, scenario, args.targets, args.spread)
     return 0

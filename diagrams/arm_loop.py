@@ -1,4 +1,4 @@
-"""The arm's loop in the mission Diagram (arm captures, docs/method.md 11.3), or the arm held for
+"""The arm's loop in the mission Diagram (arm captures, docs/method.md 11.3), or the arm locked for
 pose captures:
 
     supervisor.capture_request -> capture_sequencer -> arm_status -> supervisor.arm_status
