@@ -70,15 +70,28 @@ def evaluate(controller, state, reference, applied=None):
     return controller.arm_torque_port.Eval(context)
 
 
-def arm_acceleration(plant, state, torque, applied=None):
-    """v_a' of the free-floating plant under these arm torques (and applied generalized force)."""
+def plant_accelerations(plant, state, torque, applied=None):
+    """v' of the free-floating plant under these arm torques (and applied generalized force)."""
     context = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(context, state)
     plant.get_actuation_input_port().FixValue(context, torque)
     if applied is not None:
         plant.get_applied_generalized_force_input_port().FixValue(context, applied)
-    derivatives = plant.EvalTimeDerivatives(context).CopyToVector()
-    return derivatives[plant.num_positions() :][arm_indices(plant)]
+    return plant.EvalTimeDerivatives(context).CopyToVector()[plant.num_positions() :]
+
+
+def arm_acceleration(plant, state, torque, applied=None):
+    """v_a' of the free-floating plant under these arm torques (and applied generalized force)."""
+    return plant_accelerations(plant, state, torque, applied)[arm_indices(plant)]
+
+
+def held_controller(vehicle, plant):
+    """(a controller with the `base_reaction` output in the vehicle's coordinates, the matrix
+    from those to the plant's generalized forces)."""
+    to_plant = np.zeros((plant.num_velocities(), 6))
+    to_plant[vehicle.plant_indices(plant), np.arange(6)] = 1.0
+    controller = ArmController(plant, arm_indices(plant), WN, ZETA, reaction_map=to_plant.T)
+    return controller, to_plant
 
 
 def test_ports(vehicle):
@@ -338,23 +351,13 @@ def test_gains_that_are_not_finite_positive_numbers_are_named(vehicle, gains):
         ArmController(plant, arm_indices(plant), *gains)
 
 
-def plant_accelerations(plant, state, torque, applied):
-    context = plant.CreateDefaultContext()
-    plant.SetPositionsAndVelocities(context, state)
-    plant.get_actuation_input_port().FixValue(context, torque)
-    plant.get_applied_generalized_force_input_port().FixValue(context, applied)
-    return plant.EvalTimeDerivatives(context).CopyToVector()[plant.num_positions() :]
-
-
 def test_the_base_reaction_keeps_a_resting_base_still_while_the_arm_moves(vehicle):
     """arm.base "held": with `base_reaction` applied to the base at rest, the arm accelerates as
     commanded and the base not at all (the arm's swing, its Coriolis terms included, is
     cancelled); the output is in the coordinates `reaction_map` gives."""
     plant = make_plant(vehicle)
     base = vehicle.plant_indices(plant)
-    to_plant = np.zeros((9, 6))
-    to_plant[base, np.arange(6)] = 1.0
-    controller = ArmController(plant, arm_indices(plant), WN, ZETA, reaction_map=to_plant.T)
+    controller, to_plant = held_controller(vehicle, plant)
     assert controller.base_reaction_port.size() == 6
     state = plant_state(
         vehicle,
@@ -384,9 +387,7 @@ def test_the_base_reaction_is_zero_while_the_arm_rests_stowed(vehicle):
     transfer's feed-forward already carries the body's own bias), and no such port unless asked."""
     plant = make_plant(vehicle)
     assert make_controller(plant).base_reaction_port is None
-    controller = ArmController(
-        plant, arm_indices(plant), WN, ZETA, reaction_map=np.eye(9)[vehicle.plant_indices(plant)]
-    )
+    controller, _ = held_controller(vehicle, plant)
     state = plant_state(
         vehicle,
         plant,
@@ -404,9 +405,7 @@ def test_the_base_reaction_leaves_a_turning_base_its_own_motion(vehicle):
     arm rigid: -M_bb^-1 C_b(q, [v_b; 0])."""
     plant = make_plant(vehicle)
     base = vehicle.plant_indices(plant)
-    to_plant = np.zeros((9, 6))
-    to_plant[base, np.arange(6)] = 1.0
-    controller = ArmController(plant, arm_indices(plant), WN, ZETA, reaction_map=to_plant.T)
+    controller, to_plant = held_controller(vehicle, plant)
     state = plant_state(
         vehicle,
         plant,
