@@ -94,12 +94,19 @@ def _check_cache(cache: LegCache, scenario: Scenario, executor, store) -> None:
         )
 
 
+def exhaustive_solves(scenario: Scenario, order: int, num_tasks: int | None = None) -> int:
+    """Solves the exhaustive tensor's entries take (before fine planning's longer chains), of
+    order `order` on `num_tasks` of the scenario's tasks (all when None)."""
+    tasks = len(scenario.tasks) if num_tasks is None else num_tasks
+    return exhaustive_chain_count(tasks, order)  # (it stops at the tasks there are)
+
+
 def check_tensor_budget(scenario: Scenario, order: int, num_tasks: int | None = None) -> None:
     """SolveBudgetError if the exhaustive tensor of order `order` on `num_tasks` of the
     scenario's tasks (all when None) needs more solves than planner.max_solves: a check of the
     settings alone, before any planner is made (a script's up-front refusal)."""
     tasks = len(scenario.tasks) if num_tasks is None else num_tasks
-    needed, limit = exhaustive_chain_count(tasks, min(order, tasks)), scenario.planner.max_solves
+    needed, limit = exhaustive_solves(scenario, order, tasks), scenario.planner.max_solves
     if needed > limit:
         raise SolveBudgetError(
             f"planner.max_solves: the exhaustive tensor (M = {tasks}, K = {order}) needs "
@@ -171,8 +178,7 @@ class MissionPlanner:
 
     def exhaustive_solves(self, num_tasks: int | None = None) -> int:
         """Solves the exhaustive tensor's entries take (before fine planning's longer chains)."""
-        tasks = len(self.scenario.tasks) if num_tasks is None else num_tasks
-        return exhaustive_chain_count(tasks, min(self.order, tasks))
+        return exhaustive_solves(self.scenario, self.order, num_tasks)
 
     def check_budget(self, num_tasks: int | None = None) -> None:
         """Raises SolveBudgetError if this is the exhaustive tensor (method "tensor") and it
