@@ -118,9 +118,11 @@ class SpatialVehicle(Vehicle):
     def mass(self) -> float:
         return self.rigid_body.mass
 
-    @property
+    @functools.cached_property
     def attitude_inertias(self) -> np.ndarray:
-        return np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].copy()
+        inertias = np.diag(self.rigid_body.mass_matrix(np.zeros(6)))[3:].copy()
+        inertias.setflags(write=False)  # one array for every caller (the guesses read it)
+        return inertias
 
     # --- states and bounds -------------------------------------------------------------------
     def rest_state(self, position, attitude) -> np.ndarray:
