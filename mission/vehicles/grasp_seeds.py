@@ -72,13 +72,16 @@ def check_reach(planner, capture_distance_tol: float, capture_angle: float = 0.0
     name = planner.vehicle.model.name
     u = planner.line_of_sight(positions, p_WT)  # body x: the base is unturned
     p_WM = p_WT - distance * u
+    misses = (
+        f"the arm of {name} grasps the point {distance:g} m in front of its mount but not "
+        f"{reach:g} m"
+    )
     if capture_distance_tol > 0.0:
         _refuse_a_miss(
             planner,
             positions,
             p_WM + reach * u,
-            f"capture.distance: the arm of {name} grasps the point {distance:g} m in front of "
-            f"its mount but not {reach:g} m (d_cap + simulation.capture_distance_tol, where a "
+            f"capture.distance: {misses} (d_cap + simulation.capture_distance_tol, where a "
             f"capture may leave it",
             "shorten capture.distance or give the arm more reach",
         )
@@ -92,8 +95,7 @@ def check_reach(planner, capture_distance_tol: float, capture_angle: float = 0.0
                 planner,
                 positions,
                 p_WM + reach * (math.cos(capture_angle) * u + math.sin(capture_angle) * side),
-                f"capture.cone_half_angle_deg: the arm of {name} grasps the point {distance:g} m "
-                f"in front of its mount but not {reach:g} m away "
+                f"capture.cone_half_angle_deg: {misses} away "
                 f"{math.degrees(capture_angle):.1f} deg to its {'+-'[sign < 0]}{'xyz'[axis]} side "
                 f"(d_cap + simulation.capture_distance_tol, at the cone's half angle + "
                 f"simulation.capture_angle_tol_deg: where a capture may leave it",

@@ -158,14 +158,12 @@ class SpatialVehicle(Vehicle):
 
     def point_speed(self, state, p_W) -> float:
         state = np.asarray(state, float)
-        phi = state[3:6]
-        omega_W = rotation(phi) @ (rate_matrix(phi) @ state[9:12])  # w_B = E phi', w_W = R w_B
+        omega_W = rotation(state[3:6]) @ _body_rates(state)  # w_W = R w_B
         r = np.asarray(p_W, float) - state[:3]
         return float(np.linalg.norm(state[6:9] + np.cross(omega_W, r)))
 
     def body_rate(self, state) -> float:
-        state = np.asarray(state, float)
-        return float(np.linalg.norm(rate_matrix(state[3:6]) @ state[9:12]))
+        return float(np.linalg.norm(_body_rates(np.asarray(state, float))))
 
     def arrival_residual(self, p_WT, count: int):
         return SpatialArrivalResidual(self, p_WT, count)
@@ -233,6 +231,9 @@ def line_of_sight(yaw, pitch) -> np.ndarray:
     """(N, 3) unit body +x axes at these yaws and pitches (roll 0): the line of sight of a body
     so turned (z-y-x Euler angles; a positive pitch looks down, -z)."""
     yaw, pitch = np.asarray(yaw, float), np.asarray(pitch, float)
-    return np.column_stack(
-        [np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), -np.sin(pitch)]
-    )
+    return rotation(np.stack([np.zeros_like(yaw), pitch, yaw], -1))[..., :, 0]  # R_WB's x
+
+
+def _body_rates(state) -> np.ndarray:
+    """w_B = E(phi) phi' (3,) of a state [q, v] (12,)."""
+    return rate_matrix(state[3:6]) @ state[9:12]
