@@ -24,7 +24,13 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse's parser whose errors are one line, `PROG: error: MESSAGE (see PROG --help)`,
     exit status 2: the usage block argparse prints first pushed the error off a narrow
     terminal's last line, and every other bad input of the project is one line. Subparsers are
-    of the same class (argparse makes them of their parent's)."""
+    of the same class (argparse makes them of their parent's). Each parser is its namespace's
+    default `parser`, so that the innermost one a command line reached names its own --help when
+    the command refuses a flag (`mission.cli.main`)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.set_defaults(parser=self)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

@@ -82,7 +82,7 @@ def build_parser() -> ArgumentParser:
         module = importlib.import_module(module_name)
         subparser = subparsers.add_parser(name, help=help_text, description=help_text)
         module.add_arguments(subparser)
-        subparser.set_defaults(run=module.run, parser=subparser)
+        subparser.set_defaults(run=module.run)
     return parser
 
 

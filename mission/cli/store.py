@@ -47,7 +47,6 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenarios_help: str):
     """An action's parser with `--store PATH` and a list of scenarios."""
     parser = actions.add_parser(name, help=help_text, description=help_text)
-    parser.set_defaults(parser=parser)  # an unknown flag names `mission store ACTION --help`
     add_store_path_argument(parser, "the leg store")
     parser.add_argument(
         scenarios_flag,

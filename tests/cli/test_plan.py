@@ -91,6 +91,11 @@ def test_an_unknown_method_is_one_line_naming_the_choices(tmp_path):
         (("plan", "--workers", "x"), "mission plan: error: argument --workers: invalid int value"),
         (("plan", "--bogus"), "mission plan: error: unrecognized arguments: --bogus"),
         (("store", "info", "--bogus"), "mission store info: error: unrecognized arguments"),
+        (
+            ("scenario", "random", "-o", "r.yaml", "--bogus"),
+            "mission scenario random: error: unrecognized arguments: --bogus (see mission "
+            "scenario random --help)",
+        ),
         (("frob",), "mission: error: argument COMMAND: invalid choice: 'frob'"),
         ((), "mission: error: the following arguments are required: COMMAND"),
         (("--bogus",), "mission: error: unrecognized arguments before the command: --bogus"),
