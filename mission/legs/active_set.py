@@ -10,9 +10,16 @@ not it was in the program; pruning only decides how fast it gets there. The same
 the path between the clearance samples (FINE_SAMPLES per interval) and adds a clearance sample
 where it dips.
 
-Items of a set: ("obstacle", j), ("v", i), ("u", i) and ("sample", k, tau, j) (one clearance
-sample of obstacle j at fraction tau of node interval k; samples belong to one mesh and are dropped
-when the mesh is refined, `ActiveSet.families`).
+The bounds hold at the nodes (the position bounds always, a velocity or input bound once its
+family is in), and between them: where the path between two nodes (`Transcription.path_states`)
+crosses a position or velocity bound by more than `solver.constraint_tol`, the worst of its
+FINE_SAMPLES fractions there becomes a bound sample (before, a leg could keep its samples inside
+the workspace and its path 72 mm beyond it, docs/method.md 14.2).
+
+Items of a set: ("obstacle", j), ("v", i), ("u", i), ("sample", k, tau, j) (one clearance sample
+of obstacle j at fraction tau of node interval k) and ("bound", k, tau, row) (state row `row`
+bounded at fraction tau of node interval k); samples belong to one mesh and are dropped when the
+mesh is refined, `families`).
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ PRUNE_BAND = 0.3  # [m] obstacles whose keep-out circle the guess path passes wi
 BOUND_SHARE = 0.8  # bound families the guess uses more than this share of are in
 FINE_SAMPLES = 50  # path samples per interval for the clearance check between the samples
 FINE_TAUS = np.linspace(0.0, 1.0, FINE_SAMPLES + 1)
+INNER_TAUS = FINE_TAUS[1:-1]  # between the nodes, where the bounds are sampled
 
 
 def velocity_and_input_limits(vehicle) -> tuple[np.ndarray, np.ndarray]:
@@ -62,14 +70,15 @@ class ActiveSet:
         active |= _over(np.abs(guess.u).max(1), BOUND_SHARE * u_limit, "u")
         return frozenset(active)
 
-    def violated(self, x, u, active, path) -> frozenset:
-        """Items to add because the solution (states x and inputs u at its nodes, and
-        `path(taus)`: its body positions (intervals, J, d) at fractions taus of every node
-        interval) violates a constraint they would enforce."""
+    def violated(self, x, u, active, path, states) -> frozenset:
+        """Items to add because the solution (states x and inputs u at its nodes, `path(taus)`:
+        its body positions (intervals, J, d), and `states(taus)`: its states (intervals, J, nx),
+        at fractions taus of every node interval) violates a constraint they would enforce."""
         tol, nq = self.solver.constraint_tol, self.vehicle.num_positions
         v_limit, u_limit = velocity_and_input_limits(self.vehicle)
         missing = _over(np.abs(x[nq:]).max(1), v_limit + tol, "v")
         missing |= _over(np.abs(u).max(1), u_limit + tol, "u")
+        missing |= self._bounds_between_nodes(states(INNER_TAUS), tol)
         if not self.circles:
             return frozenset(missing - active)
         taus = residuals.clearance_fractions(self.solver.subsamples)
@@ -86,6 +95,17 @@ class ActiveSet:
                 missing.add(("sample", int(k), float(FINE_TAUS[np.argmin(fine[k, :, j])]), j))
         return frozenset(missing - active)
 
+    def _bounds_between_nodes(self, states, tol: float) -> set:
+        """("bound", k, tau, row) where state row `row` of the path crosses its bound between
+        nodes k and k + 1 (the nodes hold their bounds by themselves): a bound sample at the
+        interval's worst fraction."""
+        lower, upper = self.vehicle.state_bounds()
+        excess = np.maximum(lower - states, states - upper)  # (intervals, J, nx)
+        return {
+            ("bound", int(k), float(INNER_TAUS[np.argmax(excess[k, :, row])]), int(row))
+            for k, row in zip(*np.nonzero(excess.max(axis=1) > tol))
+        }
+
     def _gaps(self, positions) -> np.ndarray:
         """Distance beyond each keep-out radius [m], (..., obstacles); negative inside."""
         radii = np.array([r for _, r in self.circles])
@@ -93,8 +113,8 @@ class ActiveSet:
 
 
 def families(active) -> frozenset:
-    """The items of `active` that hold on any mesh (all but the clearance samples)."""
-    return frozenset(item for item in active if item[0] != "sample")
+    """The items of `active` that hold on any mesh (all but the clearance and bound samples)."""
+    return frozenset(item for item in active if item[0] not in ("sample", "bound"))
 
 
 def _over(values, limits, kind: str) -> set:

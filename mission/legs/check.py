@@ -17,8 +17,9 @@ and not the vehicles' constraint residuals or rigid-body model):
   those tolerances allow (check_attitude_tol + check_position_tol / d_cap);
 - clearance of the keep-out zones on the samples' cubic Hermite path (FINE points per interval)
   and on the integrated path;
-- every bound at the samples, the duration, the cost (the exact first-order-hold integral) and
-  the reward.
+- every bound at the samples, and the workspace, attitude, speed and rate bounds on the
+  integrated path between them within the tolerances (in m, rad, m/s, rad/s);
+- the duration, the cost (the exact first-order-hold integral) and the reward.
 
 The solver runs this check after every solve (mission.legs.solver) and refines the mesh of a leg
 that fails it; `check_leg` is the same check for a leg record read back from a file.
@@ -42,9 +43,16 @@ TOL_CAPTURE = 1e-4  # [m] | ||r_ct|| - d_cap | at the planned arrival
 TOL_CONE_DEG = 1e-3  # [deg] beyond phi_max on the planned final approach
 TOL_REST = 1e-9  # [m/s, rad/s] planned arrival velocity
 VELOCITY_TIME = 1.0  # [s] velocity tolerances = the position and attitude tolerances per this
+FLOWN_BOUNDS = (  # the integrated path's bounds, by kind of coordinate: (what, unit)
+    ("leaves the workspace less the body radius", "m"),
+    ("leaves an attitude bound", "rad"),
+    ("exceeds the speed bound", "m/s"),
+    ("exceeds the rate bound", "rad/s"),
+)
 # The check's revision, in its figures: a stored leg checked by an earlier revision is checked
-# again when read (mission.legs.cache), not trusted and not solved again. 2: velocities checked.
-CHECK_REVISION = 2
+# again when read (mission.legs.cache), not trusted and not solved again. 2: velocities checked;
+# 3: the bounds on the integrated path between the samples.
+CHECK_REVISION = 3
 
 
 def check_revision(check: dict):
@@ -212,6 +220,7 @@ class LegChecker:
         self._planned_capture(t, q, v, target, failures)
         flown_clearance = self._clearance(t, q, v, times, states, rates, failures)
         failures += _bounds(self.scenario, self.plant, t, q, v, u)
+        failures += self._flown_bounds(times, states, rates)
         failures += _cost_and_reward(self.scenario, leg, t, u)
         return LegCheck(*errors, *arrival, flown_clearance, tuple(failures))
 
@@ -237,10 +246,14 @@ class LegChecker:
     def _errors(self, flown, planned) -> np.ndarray:
         """|flown - planned| of [q, v] states (..., 2n) as (..., 4): the largest of the position,
         attitude, velocity and rate coordinates (0 for a kind the vehicle has none of)."""
+        return self._by_kind(np.abs(np.asarray(flown) - np.asarray(planned)), initial=0.0)
+
+    def _by_kind(self, values, initial: float) -> np.ndarray:
+        """The largest of values (..., 2n) over the position, attitude, velocity and rate
+        coordinates, (..., 4) (`initial` for a kind the vehicle has none of)."""
         d, n = self.plant.dims, self.plant.n
-        error = np.abs(np.asarray(flown) - np.asarray(planned))
-        parts = [error[..., :d], error[..., d:n], error[..., n : n + d], error[..., n + d :]]
-        return np.stack([part.max(axis=-1, initial=0.0) for part in parts], axis=-1)
+        parts = [values[..., :d], values[..., d:n], values[..., n : n + d], values[..., n + d :]]
+        return np.stack([part.max(axis=-1, initial=initial) for part in parts], axis=-1)
 
     # --- the requirements --------------------------------------------------------------------
     def _dynamics(self, samples, q, v, start, failures):
@@ -305,6 +318,30 @@ class LegChecker:
                 )
             margins.append(flown_gap)
         return min(margins)
+
+    def _flown_bounds(self, times, states, rates) -> list[str]:
+        """The workspace, attitude, speed and rate bounds on the integrated path between its RK4
+        steps (the cubic Hermite of the steps' states and derivatives, FLOWN_POINTS per step),
+        each within its tolerance: the samples can hold a bound that the path between them
+        crosses."""
+        n, d = self.plant.n, self.plant.dims
+        path = hermite_path(times, states, rates, FLOWN_POINTS).reshape(-1, 2 * n)
+        lower, upper = (b[:n].copy() for b in self.plant.vehicle.state_bounds())
+        workspace, r = self.scenario["workspace"], self.scenario["spacecraft"]["body_radius"]
+        for axis, name in enumerate("xyz"[:d]):
+            lower[axis], upper[axis] = workspace[name][0] + r, workspace[name][1] - r
+        bounds = self.scenario["bounds"]
+        speeds = np.r_[np.full(d, bounds["speed"]), np.full(n - d, bounds["angular_rate"])]
+        beyond = np.r_[
+            np.maximum(lower - path[:, :n], path[:, :n] - upper).max(axis=0),
+            np.abs(path[:, n:]).max(axis=0) - speeds,
+        ]
+        excess = self._by_kind(beyond, initial=-np.inf)
+        return [
+            f"integrated path {what} by {value:.2e} {unit}"
+            for (what, unit), value, tol in zip(FLOWN_BOUNDS, excess, self._tolerances)
+            if value > tol
+        ]
 
 
 def check_leg(scenario: dict, leg: dict, start_state, target, checker=None) -> list[str]:

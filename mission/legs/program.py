@@ -1,8 +1,9 @@
 """Assembling one leg's MathematicalProgram (docs/method.md, sections 2, 10.3 and 14.1): the
 scenario's transcription on a mesh with the vehicle's dynamics strategy, the initial state and the
 final rest, the position, velocity and input bounds, the energy-time cost, the capture and the
-line-of-sight cone over the final approach, and obstacle clearance at the nodes and between them,
-for the constraint families of the lazy active set (`mission.legs.active_set`)."""
+line-of-sight cone over the final approach, obstacle clearance at the nodes and between them, and
+the bounds between the nodes where the path crossed them, for the constraint families and samples
+of the lazy active set (`mission.legs.active_set`)."""
 
 from __future__ import annotations
 
@@ -68,7 +69,27 @@ class LegProgramBuilder:
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
         self._add_clearance(leg, active, self.sample_radii(x0))
+        self._add_bound_samples(leg, active, x_lo, x_hi)
         return leg
+
+    @staticmethod
+    def _add_bound_samples(leg, active, lower, upper) -> None:
+        """Each bound sample ("bound", k, tau, row) of `active`: a position row within its bounds
+        at fraction tau of interval k, a velocity row (scaled, s v) within +-v_max s."""
+        nq = leg.nq
+        for _, k, tau, row in sorted(a for a in active if a[0] == "bound"):
+            coefficients, variables = leg.state_terms(k, tau, row)
+            if row < nq:
+                leg.prog.AddLinearConstraint(
+                    column_major(coefficients[None, :]), [lower[row]], [upper[row]], variables
+                )
+                continue
+            # -v_max s <= c'z <= v_max s, one binding of two rows on [z, s]
+            limit = upper[row]
+            rows = np.vstack([np.append(coefficients, limit), np.append(coefficients, -limit)])
+            leg.prog.AddLinearConstraint(
+                column_major(rows), [0.0, -np.inf], [np.inf, 0.0], np.append(variables, leg.s)
+            )
 
     def sample_radii(self, x0) -> list[float]:
         """Each obstacle's radius at the clearance samples of a leg from x0: its keep-out radius

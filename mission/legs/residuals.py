@@ -131,6 +131,12 @@ def hermite_basis(tau: np.ndarray) -> np.ndarray:
     return np.stack([2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + tau, -2 * t3 + 3 * t2, t3 - t2])
 
 
+def hermite_rate_basis(tau: np.ndarray) -> np.ndarray:
+    """(4, J) d/dtau of the cubic Hermite basis (`hermite_basis`) at fractions tau."""
+    t2 = tau**2
+    return np.stack([6 * t2 - 6 * tau, 3 * t2 - 4 * tau + 1, 6 * tau - 6 * t2, 3 * t2 - 2 * tau])
+
+
 def hermite_positions(q: np.ndarray, v: np.ndarray, step, taus: np.ndarray, *, dims: int = 2):
     """Positions (N - 1, J, dims) at fractions taus of every interval of knots q, v (N, >= dims).
 

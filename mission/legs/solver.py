@@ -160,10 +160,10 @@ class TransferSolver:
             if not outcome.success:
                 return outcome
             x = leg.states(result)
-            path = functools.partial(
-                leg.path_positions, mesh, leg.sample_times(result), x, dims=leg.position_dims
-            )
-            missing = self.active_set.violated(x, leg.inputs(result), active, path)
+            times = leg.sample_times(result)
+            path = functools.partial(leg.path_positions, mesh, times, x, dims=leg.position_dims)
+            states = functools.partial(leg.path_states, mesh, times, x)
+            missing = self.active_set.violated(x, leg.inputs(result), active, path, states)
             if not missing:
                 return outcome
             active, previous = active | missing, result

@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mission.legs.check import LegChecker, check_leg
+from mission.legs.check import CHECK_REVISION, LegChecker, check_leg
 from mission.legs.integration import integrate_foh
 from mission.legs.solver import CHECK_FAILED, TransferSolver
 from mission.scenario.loading import load_scenario
@@ -90,7 +90,7 @@ def test_velocities_the_plant_does_not_fly_fail_the_check(solved):
     target = np.asarray(scenario.task(TASK[scenario.name]).position, float)
     assert leg.check["velocity_error"] <= checker.tol_velocity == 1e-3  # m/s, 1e-3 m per 1 s
     assert leg.check["rate_error"] <= checker.tol_rate == 1e-3
-    assert leg.check["revision"] == 2
+    assert leg.check["revision"] == CHECK_REVISION == 3
     for k, axis in ((len(leg.t) // 2, 0), (len(leg.t) // 2, -1)):
         v = np.array(record["v"])
         v[k, axis] += 2e-3
@@ -98,6 +98,36 @@ def test_velocities_the_plant_does_not_fly_fail_the_check(solved):
         kind = "velocities" if axis == 0 else "attitude rates"
         assert [f for f in failures if f.startswith(f"integrated {kind} differ")], failures
         assert not [f for f in failures if "positions" in f or "attitudes " in f], failures
+
+
+def test_a_path_that_crosses_a_bound_between_its_samples_fails_the_check():
+    """Samples inside the workspace, the plant between them 52 mm beyond it: a planar body 1 cm
+    below the y bound (1.5 m less the 0.15 m body radius) rising at 5 cm/s and braked at 2 cm/s^2
+    over one 5 s interval tops out 6.25 cm higher and is back at 1.34 m at the next sample. (A
+    stored table1 leg along the wall did so by 72 mm before the check looked between samples.)"""
+    checker = LegChecker(load_scenario("table1").to_dict())
+    derivatives = checker.plant.derivatives
+    start = np.array([0.0, 1.34, 0.0, 0.0, 0.05, 0.0])
+    inverse_mass = derivatives(start, np.array([0.0, 1.0, 0.0]))[4]
+    u = np.tile([0.0, -0.02 / inverse_mass, 0.0], (2, 1))
+    t = np.array([0.0, 5.0])
+    samples = integrate_foh(derivatives, t, start, u)[0]
+    assert np.allclose(samples[:, 1], 1.34) and samples[1, 4] == pytest.approx(-0.05)
+    toa = 5.0
+    record = {
+        "t": t.tolist(),
+        "q": samples[:, :3].tolist(),
+        "v": samples[:, 3:].tolist(),
+        "u": u.tolist(),
+        "toa": toa,
+        "cost": 0.0,
+        "reward": 0.0,
+        "success": False,
+    }
+    failures = checker.check(record, start, [1.0, 1.0]).failures
+    crossing = [f for f in failures if f.startswith("integrated path leaves the workspace")]
+    assert crossing == ["integrated path leaves the workspace less the body radius by 5.25e-02 m"]
+    assert not [f for f in failures if f.startswith("y leaves")], failures  # the samples hold it
 
 
 def test_the_integration_is_converged(solved):

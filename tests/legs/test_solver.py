@@ -244,6 +244,29 @@ def test_lazily_added_constraints_still_hold(scenario, mass_matrix, monkeypatch)
     assert ("obstacle", 0) in added and ("obstacle", 1) in added
 
 
+def test_a_bound_the_path_crosses_between_knots_is_added_there(scenario, monkeypatch):
+    """A short turn at the rate bound (0.5 rad/s), from an arrival near task 4 at rest to task 1:
+    its knots held the bound while the cubic between two of them turned at 0.505 rad/s, and the
+    plant flew that. The re-solve adds a bound sample on the rate (state row 5) where the path
+    crossed, and the leg passes the check (rate included) without a refinement."""
+    solver = TransferSolver(scenario)
+    added = []
+    missing = solver.active_set.violated
+
+    def record(*args):
+        items = missing(*args)
+        added.extend(items)
+        return items
+
+    monkeypatch.setattr(solver.active_set, "violated", record)
+    x0 = np.array([1.156525523, 0.912266778, -4.860324162, 0.0, 0.0, 0.0])
+    leg = solver.solve(x0, scenario.task(1).position)
+    assert leg.success and leg.check["passed"] and leg.refinements == 0, leg.status
+    rows = {item[3] for item in added if item[0] == "bound"}
+    assert rows == {5}, added
+    assert np.abs(leg.v[:, 2]).max() <= scenario.bounds.angular_rate + 1e-6
+
+
 def test_target_out_of_reach_within_the_duration_bound_fails_cleanly(scenario):
     short = scenario.replace(bounds=Bounds(duration=[1.0, 3.0]))
     solver = TransferSolver(short)

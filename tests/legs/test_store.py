@@ -11,6 +11,7 @@ import pytest
 
 from mission.cli.main import main
 from mission.legs.cache import LegCache
+from mission.legs.check import CHECK_REVISION
 from mission.legs.store import FORMAT, LegStore, default_store_path, problem_hash
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
@@ -217,7 +218,7 @@ def test_a_failed_leg_stored_before_todays_check_names_todays_first_failure(scen
     served = again.solve(start, 1)
     assert again.store_hits == 1 and again.store_rechecked == 1 and not served.success
     assert served.status.startswith("Independent_check_failed: integrated velocities differ")
-    assert served.check["revision"] == 2 and not served.check["passed"]
+    assert served.check["revision"] == CHECK_REVISION and not served.check["passed"]
     assert json.loads(path.read_text())["leg"]["status"] == served.status  # rewritten
 
 
@@ -397,12 +398,13 @@ def test_a_users_model_keeps_its_legs_where_its_folder_goes(tmp_path):
 
 def test_the_built_in_scenarios_keep_their_stores():
     """A change of how the leg problem is hashed would orphan every store users keep."""
-    assert problem_hash(load_scenario("table1")).startswith("99d639915e7b22a3")
-    # The spatial ones changed on purpose, once: debris3d's solar panels now lie within its
-    # body_radius (35cfa95a65481651 before), and the spatial legs' revision 2 (LEG_REVISIONS:
-    # their sparsity made structural) re-solves the entries stored before
-    assert problem_hash(load_scenario("debris3d")).startswith("d47d5b8b1dce7565")
-    assert problem_hash(load_scenario("inspector4")).startswith("7b7dc69f613f3826")
+    # Changed on purpose: debris3d's solar panels now lie within its body_radius
+    # (35cfa95a65481651 before), the spatial legs' revision 2 (LEG_REVISIONS: their sparsity made
+    # structural), and FORMAT 4 for every vehicle, since the bounds hold between the nodes
+    # (docs/method.md 14.2; 99d639915e7b22a3, d47d5b8b1dce7565 and 7b7dc69f613f3826 before)
+    assert problem_hash(load_scenario("table1")).startswith("414b48a23d60c183")
+    assert problem_hash(load_scenario("debris3d")).startswith("ee896980a0e51ffa")
+    assert problem_hash(load_scenario("inspector4")).startswith("d04c2f7c72617849")
 
 
 def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):

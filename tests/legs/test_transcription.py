@@ -275,6 +275,31 @@ def test_path_and_clearance_terms_reproduce_a_cubic_between_the_nodes(name, mesh
 
 
 @pytest.mark.parametrize("name, mesh", CASES)
+def test_states_and_bound_terms_between_the_nodes_follow_the_cubic(name, mesh, planar_model):
+    """Every state between the nodes, as the active set samples it (`path_states`: positions,
+    attitude and velocities) and as a bound sample binds it (`state_terms`, scaled: s v for a
+    velocity), is the cubic's: the bounds between nodes hold where the path is."""
+    rng = np.random.default_rng(9)
+    stretch = 1.25
+    coefficients = random_coefficients(rng, 3, 3, stretch * NOMINAL)
+    leg = planar_leg(name, mesh, planar_model, coefficients, stretch)
+    t = leg.fractions * stretch * NOMINAL
+    q, v, _ = polynomial(coefficients, t)
+    taus = np.array([0.0, 0.3, 0.5, 0.9])
+    states = leg.path_states(mesh, t, np.vstack([q, v]), taus)
+    between = t[:-1, None] + taus[None, :] * np.diff(t)[:, None]
+    exact_q, exact_v, _ = polynomial(coefficients, between.ravel())
+    exact = np.vstack([exact_q, exact_v]).T.reshape(states.shape)
+    np.testing.assert_allclose(states, exact, atol=1e-12)
+    scale = np.r_[np.ones(3), np.full(3, stretch)]  # the variables hold V = s v
+    for k in (0, leg.num_nodes // 2, leg.num_nodes - 2):
+        for row in range(6):
+            terms, variables = leg.state_terms(k, 0.3, row)
+            value = terms @ leg.prog.GetInitialGuess(variables)
+            assert value == pytest.approx(scale[row] * exact[k, 1, row], abs=1e-10)
+
+
+@pytest.mark.parametrize("name, mesh", CASES)
 def test_energy_weights_integrate_a_first_order_hold_exactly(name, mesh, planar_model):
     leg = make_leg(name, mesh, MODULES[name].dynamics_strategy(planar_model))
     t = leg.fractions * NOMINAL

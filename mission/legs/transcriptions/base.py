@@ -21,7 +21,8 @@ Nodes are where states and inputs are variables, in fractions of T (`fractions`)
 leg's samples (t, q, v, u): what is recorded, flown and checked, inputs first-order hold between
 them. Every transcription here flies exactly that hold (Hermite-Simpson by construction, Radau by
 keeping its input linear on each segment), so the samples need nothing between them. Bounds and
-the cone hold at every node; clearance is sampled on the intervals between consecutive nodes. A
+the cone hold at every node; clearance is sampled on the intervals between consecutive nodes,
+and a bound where the path between two nodes crosses it (the lazy active set's bound samples). A
 transcription subclass fixes the nodes of its mesh, the path between them and the dynamics
 strategies it has for each transfer model.
 """
@@ -108,6 +109,18 @@ class Transcription(abc.ABC):
     def path_positions(cls, mesh: Mesh, t, x, taus, dims: int) -> np.ndarray:
         """Body positions (P - 1, J, dims) at fractions taus of every node interval of a
         solution's physical node states x (nx, P) at times t (P,)."""
+
+    @abc.abstractmethod
+    def state_terms(self, k: int, tau: float, row: int):
+        """(coefficients, variables) with x_row = coefficients @ variables at fraction tau of the
+        interval between nodes k and k + 1 (scaled variables, so a velocity row is s v; linear):
+        how the bounds hold between the nodes."""
+
+    @classmethod
+    @abc.abstractmethod
+    def path_states(cls, mesh: Mesh, t, x, taus) -> np.ndarray:
+        """Physical states [q, v] (P - 1, J, nx) at fractions taus of every node interval of a
+        solution's physical node states x (nx, P) at times t (P,): the path `state_terms` binds."""
 
     @abc.abstractmethod
     def energy_weights(self) -> np.ndarray:

@@ -23,7 +23,12 @@ import functools
 
 import numpy as np
 
-from mission.legs.residuals import InverseDynamicsResidual, hermite_basis, hermite_positions
+from mission.legs.residuals import (
+    InverseDynamicsResidual,
+    hermite_basis,
+    hermite_positions,
+    hermite_rate_basis,
+)
 from mission.legs.transcriptions.base import (
     Transcription,
     foh_energy_weights,
@@ -65,10 +70,35 @@ class HermiteSimpson(Transcription):
         eye, h = np.eye(d), self.steps[k]
         return np.hstack([H00 * eye, H10 * h * eye, H01 * eye, H11 * h * eye]), variables
 
+    def state_terms(self, k: int, tau: float, row: int):
+        """(coefficients (4,), variables) of state row `row` at fraction tau of interval k: a
+        coordinate on the cubic Hermite, a scaled velocity (s v) its time derivative."""
+        nq, h = self.nq, self.steps[k]
+        i = row % nq
+        variables = np.array(
+            [self.x[i, k], self.x[nq + i, k], self.x[i, k + 1], self.x[nq + i, k + 1]]
+        )
+        if row < nq:
+            H00, H10, H01, H11 = hermite_basis(np.array([tau]))[:, 0]
+            return np.array([H00, H10 * h, H01, H11 * h]), variables
+        # s dq/dt = (dq/dtau) / h: the knots' V = s v enter as they are, the positions over h
+        R00, R10, R01, R11 = hermite_rate_basis(np.array([tau]))[:, 0]
+        return np.array([R00 / h, R10, R01 / h, R11]), variables
+
     @classmethod
     def path_positions(cls, mesh, t, x, taus, dims: int) -> np.ndarray:
         nq = x.shape[0] // 2
         return hermite_positions(x[:nq].T, x[nq:].T, np.diff(t), taus, dims=dims)
+
+    @classmethod
+    def path_states(cls, mesh, t, x, taus) -> np.ndarray:
+        nq = x.shape[0] // 2
+        q, v, h = x[:nq].T, x[nq:].T, np.diff(t)[:, None, None]
+        R00, R10, R01, R11 = (b[None, :, None] for b in hermite_rate_basis(np.asarray(taus)))
+        rates = (
+            (R00 * q[:-1, None] + R01 * q[1:, None]) / h + R10 * v[:-1, None] + R11 * v[1:, None]
+        )
+        return np.concatenate([cls.path_positions(mesh, t, x, taus, nq), rates], axis=-1)
 
     def energy_weights(self) -> np.ndarray:
         return foh_energy_weights(self.steps)

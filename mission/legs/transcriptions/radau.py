@@ -137,14 +137,26 @@ class Radau(Transcription):
     def position_terms(self, k: int, tau: float):
         """(coefficients (dims, dims (d + 1)), variables): the segment polynomial between nodes k
         and k + 1 at fraction tau."""
-        d, dims = self.degree, self.position_dims
+        basis, nodes = self._segment_basis(k, tau)
+        dims = self.position_dims
+        variables = np.concatenate([self.x[:dims, j] for j in nodes])
+        return np.kron(basis[None, :], np.eye(dims)), variables
+
+    def state_terms(self, k: int, tau: float, row: int):
+        """(coefficients (d + 1,), variables): state row `row`'s segment polynomial (scaled
+        velocities: s v) between nodes k and k + 1 at fraction tau."""
+        basis, nodes = self._segment_basis(k, tau)
+        return basis, self.x[row, nodes]
+
+    def _segment_basis(self, k: int, tau: float):
+        """The Lagrange basis (d + 1,) at fraction tau between nodes k and k + 1, and its
+        segment's node indices."""
+        d = self.degree
         segment = min(k // d, self.mesh.intervals - 1)
         local = k - segment * d
         x = support_points(d)
         basis = lagrange_basis(x, x[local] + tau * (x[local + 1] - x[local]))[0]
-        nodes = self.segment_nodes(segment)
-        variables = np.concatenate([self.x[:dims, j] for j in nodes])
-        return np.kron(basis[None, :], np.eye(dims)), variables
+        return basis, self.segment_nodes(segment)
 
     @classmethod
     def path_positions(cls, mesh, t, x, taus, dims: int) -> np.ndarray:
@@ -161,6 +173,10 @@ class Radau(Transcription):
         nodes = np.asarray(x, float)[:dims][:, index]  # (dims, K, d + 1)
         path = np.einsum("jtm,ckm->kjtc", bases, nodes)
         return path.reshape(K * d, len(taus), dims)
+
+    @classmethod
+    def path_states(cls, mesh, t, x, taus) -> np.ndarray:
+        return cls.path_positions(mesh, t, x, taus, dims=len(x))  # every state on its polynomial
 
     def energy_weights(self) -> np.ndarray:
         """The exact integral of u'u: the input is linear between the nodes."""
