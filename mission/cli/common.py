@@ -6,11 +6,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import sys
 from pathlib import Path
 
 from mission.errors import MissionError, OutputError, ScenarioError
 from mission.execution.executor import make_executor, parse_dask
-from mission.legs.store import LegStore, default_store_path
+from mission.legs.store import LegStore, default_store_path, problem_folder
+from mission.legs.store_upkeep import survey
 from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.vehicle_forms import VEHICLES
 from mission.vehicles.models import model_files
@@ -213,7 +215,26 @@ def open_store(args: argparse.Namespace, scenario):
         return None
     root = args.store or default_store_path()
     ensure_store_folder(root, or_else="; or give --no-store")
-    return LegStore(root, scenario)
+    store = LegStore(root, scenario)
+    note_older_formats(store)
+    return store
+
+
+def note_older_formats(store: LegStore) -> None:
+    """One note on stderr when this scenario's legs are not in the store yet and the store holds
+    entries of an older format: after an upgrade that changed the legs (docs/method.md 14.2,
+    14.3) the legs a user kept are solved again, and their disk space is theirs to reclaim."""
+    if (Path(store.root) / problem_folder(store.problem)).exists():
+        return
+    older = [p for p in survey(store.root).problems if p.obsolete]
+    if older:
+        count = sum(p.entries for p in older)
+        print(
+            f"mission: note: leg store {store.root}: this version reads none of its {count} "
+            "entries of an older entry format, so their legs are solved again (mission store "
+            "info lists them, mission store prune --keep-newer DAYS removes them)",
+            file=sys.stderr,
+        )
 
 
 def ensure_store_folder(root, *, or_else: str = "") -> None:

@@ -127,3 +127,26 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
         assert result.returncode == 2, (args, result.stderr)
         assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1, result.stderr
         assert message in result.stderr, (args, result.stderr)
+
+
+def test_a_store_of_an_older_format_is_noted_once_when_its_legs_are_solved_again(tmp_path):
+    """After an upgrade that changed the legs (a new entry format), a user's months of legs are
+    solved again: the first run of a scenario says so in one note, and the next says nothing."""
+    import json
+
+    from mission.legs.store import FORMAT
+
+    store = tmp_path / "store"
+    for bucket in ("ab", "cd"):
+        old = store / OLD_PROBLEM / bucket / ENTRY
+        old.parent.mkdir(parents=True)
+        old.write_text(json.dumps({"format": FORMAT - 1, "leg": {}}))
+    command = ("leg", "--scenario", "table1", "--chain", "5", "--store", str(store))
+    first, second = (run_mission(*command, cwd=tmp_path) for _ in range(2))
+    assert first.returncode == second.returncode == 0, first.stderr + second.stderr
+    assert first.stderr.splitlines() == [
+        f"mission: note: leg store {store}: this version reads none of its 2 entries of an older "
+        "entry format, so their legs are solved again (mission store info lists them, mission "
+        "store prune --keep-newer DAYS removes them)"
+    ]
+    assert second.stderr == ""  # table1's legs are in the store now
