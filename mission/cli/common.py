@@ -221,18 +221,21 @@ def open_store(args: argparse.Namespace, scenario):
 
 
 def note_older_formats(store: LegStore) -> None:
-    """One note on stderr when this scenario's legs are not in the store yet and the store holds
-    entries of an older format: after an upgrade that changed the legs (docs/method.md 14.2,
-    14.3) the legs a user kept are solved again, and their disk space is theirs to reclaim."""
+    """One note on stderr when none of this scenario's legs are in the store yet and the store
+    holds entries of another format, which this version does not read: after an upgrade that
+    changed the legs (docs/method.md 14.2, 14.3) the legs a user kept are solved again, and
+    their disk space is theirs to reclaim. (A scenario new to the store, an edited one or a
+    campaign's layout, gets the note too: the store cannot tell which old legs were its.)"""
     if (Path(store.root) / problem_folder(store.problem)).exists():
         return
     older = [p for p in survey(store.root).problems if p.obsolete]
     if older:
         count = sum(p.entries for p in older)
         print(
-            f"mission: note: leg store {store.root}: this version reads none of its {count} "
-            "entries of an older entry format, so their legs are solved again (mission store "
-            "info lists them, mission store prune --keep-newer DAYS removes them)",
+            f"mission: note: leg store {store.root}: none of this scenario's legs are stored "
+            f"yet, and this version reads none of its {count} entries of another entry format "
+            "(legs stored before an upgrade are solved again; mission store info lists them, "
+            "mission store prune --keep-newer DAYS removes them)",
             file=sys.stderr,
         )
 

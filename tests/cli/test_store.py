@@ -145,8 +145,9 @@ def test_a_store_of_an_older_format_is_noted_once_when_its_legs_are_solved_again
     first, second = (run_mission(*command, cwd=tmp_path) for _ in range(2))
     assert first.returncode == second.returncode == 0, first.stderr + second.stderr
     assert first.stderr.splitlines() == [
-        f"mission: note: leg store {store}: this version reads none of its 2 entries of an older "
-        "entry format, so their legs are solved again (mission store info lists them, mission "
-        "store prune --keep-newer DAYS removes them)"
+        f"mission: note: leg store {store}: none of this scenario's legs are stored yet, and "
+        "this version reads none of its 2 entries of another entry format (legs stored before an "
+        "upgrade are solved again; mission store info lists them, mission store prune "
+        "--keep-newer DAYS removes them)"
     ]
     assert second.stderr == ""  # table1's legs are in the store now

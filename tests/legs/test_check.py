@@ -130,6 +130,27 @@ def test_a_path_that_crosses_a_bound_between_its_samples_fails_the_check():
     assert not [f for f in failures if f.startswith("y leaves")], failures  # the samples hold it
 
 
+def test_a_turn_over_the_rate_bound_between_its_samples_fails_the_check():
+    """A turn at 0.49 rad/s, spun up and back by a torque ramp over one 5 s interval, is at 0.49
+    rad/s at both samples and 0.515 rad/s between them, over the 0.5 rad/s bound."""
+    checker = LegChecker(load_scenario("table1").to_dict())
+    derivatives = checker.plant.derivatives
+    start = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.49])
+    inverse_inertia = derivatives(start, np.array([0.0, 0.0, 1.0]))[5]
+    u = np.array([[0.0, 0.0, 0.02], [0.0, 0.0, -0.02]]) / inverse_inertia  # 0.02 rad/s^2
+    t = np.array([0.0, 5.0])
+    samples = integrate_foh(derivatives, t, start, u)[0]
+    assert np.allclose(samples[:, 5], 0.49)
+    record = {
+        **{"t": t.tolist(), "q": samples[:, :3].tolist(), "v": samples[:, 3:].tolist()},
+        **{"u": u.tolist(), "toa": 5.0, "cost": 0.0, "reward": 0.0, "success": False},
+    }
+    failures = checker.check(record, start, [1.0, 1.0]).failures
+    crossing = [f for f in failures if f.startswith("integrated path exceeds")]
+    assert crossing == ["integrated path exceeds the rate bound by 1.50e-02 rad/s"], failures
+    assert not [f for f in failures if f.startswith("rate ")], failures  # the samples hold it
+
+
 def test_the_integration_is_converged(solved):
     """RK4 in steps of at most SUBSTEP against steps eight times shorter."""
     _, checker, leg, _ = solved

@@ -267,6 +267,43 @@ def test_a_bound_the_path_crosses_between_knots_is_added_there(scenario, monkeyp
     assert np.abs(leg.v[:, 2]).max() <= scenario.bounds.angular_rate + 1e-6
 
 
+def test_a_wall_the_path_crosses_between_knots_is_held_there(scenario, monkeypatch):
+    """A start 0.26 m from the x wall (x >= -3 + 0.15 m) drifting towards it at 0.11 m/s, to task
+    5: the knots kept inside while the cubic between two of them went 1.4 mm beyond. The re-solve
+    adds a bound sample on x (state row 0), and the leg passes the check without a refinement."""
+    solver = TransferSolver(scenario)
+    added = []
+    missing = solver.active_set.violated
+
+    def record(*args):
+        items = missing(*args)
+        added.extend(items)
+        return items
+
+    monkeypatch.setattr(solver.active_set, "violated", record)
+    x0 = np.array([-2.443576101, -0.575165082, 4.165795946, -0.110627802, -0.054600438, -0.5])
+    leg = solver.solve(x0, scenario.task(5).position)
+    assert leg.success and leg.check["passed"] and leg.refinements == 0, leg.status
+    assert 0 in {item[3] for item in added if item[0] == "bound"}, added
+    wall = scenario.workspace.x[0] + scenario.spacecraft.body_radius
+    assert leg.q[:, 0].min() >= wall - 1e-6
+
+
+def test_a_bound_sample_is_the_worst_fraction_of_its_interval(scenario, solver):
+    """Of a path's states between the nodes (intervals, fractions, rows), the bound samples are
+    the worst fraction of each interval and row beyond its bound by more than constraint_tol;
+    a row without a bound (the planar heading) and an excess within the tolerance add none."""
+    active, tol = solver.active_set, scenario.solver.constraint_tol
+    taus = active_set.INNER_TAUS
+    upper = active.vehicle.state_bounds()[1]
+    states = np.zeros((3, len(taus), 6))
+    states[1, 10, 4] = upper[4] + 1e-3  # v_y over its bound at fraction taus[10] of interval 1
+    states[1, 12, 4] = upper[4] + 5e-4  # over by less in the same interval: no second sample
+    states[2, 5, 1] = upper[1] + 0.5 * tol  # y within the tolerance
+    states[0, :, 2] = 1e6  # the heading is unbounded
+    assert active._bounds_between_nodes(states, tol) == {("bound", 1, float(taus[10]), 4)}
+
+
 def test_target_out_of_reach_within_the_duration_bound_fails_cleanly(scenario):
     short = scenario.replace(bounds=Bounds(duration=[1.0, 3.0]))
     solver = TransferSolver(short)
