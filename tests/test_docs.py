@@ -16,16 +16,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("mission", "diagrams", "benchmarks", "tests", "notebooks", "docs", "sdf_models")
 SUFFIXES = {".py", ".md", ".yaml", ".ipynb", ".sdf", ".urdf", ".xml", ".toml"}
-# The shipped models' bytes are part of every stored leg's key (mission/legs/store.py,
-# `model_sha256`): fixing a comment there makes every user's stored legs of that model solve
-# again. These stale references in their comments wait for the next store format change; any
-# other reference in a model file is checked like the rest.
-STALE_IN_MODELS = {
-    ("sdf_models/planar_spacecraft.sdf", "mission/planar_vehicle.py"),
-    ("sdf_models/planar_spacecraft.sdf", "tests/test_models.py"),
-    ("sdf_models/spatial_spacecraft.sdf", "mission/spatial_vehicle.py"),
-}
-
 PATH = re.compile(
     r"\b((?:mission|diagrams|tests|benchmarks|notebooks|sdf_models|docs)/[A-Za-z0-9_./-]*"
     r"[A-Za-z0-9_]\.(?:py|md|yaml|sdf|urdf|ipynb|xml))\b"
@@ -73,12 +63,10 @@ def cited(numbers: str) -> list[str]:
 def test_every_path_named_exists():
     missing = []
     for path in text_files():
-        if path == Path(__file__).resolve():
-            continue  # names the stale references above on purpose
         name_of_file = str(path.relative_to(ROOT))
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             for name in PATH.findall(line):
-                if not (ROOT / name).exists() and (name_of_file, name) not in STALE_IN_MODELS:
+                if not (ROOT / name).exists():
                     missing.append(f"{name_of_file}:{number}: {name}")
     assert not missing, "\n".join(missing)
 
