@@ -69,27 +69,9 @@ class LegProgramBuilder:
         binding.evaluator().set_description("energy-time cost")
         self._add_capture(leg, p_WT)
         self._add_clearance(leg, active, self.sample_radii(x0))
-        self._add_bound_samples(leg, active, x_lo, x_hi)
-        return leg
-
-    @staticmethod
-    def _add_bound_samples(leg, active, lower, upper) -> None:
-        """Each bound sample ("bound", k, tau, row) of `active`: a position row within its bounds
-        at fraction tau of interval k, a velocity row (scaled, s v) within +-v_max s."""
-        nq = leg.nq
         for _, k, tau, row in sorted(a for a in active if a[0] == "bound"):
-            coefficients, variables = leg.state_terms(k, tau, row)
-            if row < nq:
-                leg.prog.AddLinearConstraint(
-                    column_major(coefficients[None, :]), [lower[row]], [upper[row]], variables
-                )
-                continue
-            # -v_max s <= c'z <= v_max s, one binding of two rows on [z, s]
-            limit = upper[row]
-            rows = np.vstack([np.append(coefficients, limit), np.append(coefficients, -limit)])
-            leg.prog.AddLinearConstraint(
-                column_major(rows), [0.0, -np.inf], [np.inf, 0.0], np.append(variables, leg.s)
-            )
+            leg.add_bound_sample(k, tau, row, x_lo[row], x_hi[row])
+        return leg
 
     def sample_radii(self, x0) -> list[float]:
         """Each obstacle's radius at the clearance samples of a leg from x0: its keep-out radius

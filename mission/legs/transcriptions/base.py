@@ -163,21 +163,35 @@ class Transcription(abc.ABC):
 
     def add_velocity_bounds(self, i: int, limit: float) -> None:
         """|v_i| <= limit at every node, i.e. -limit s <= V_ik <= limit s."""
-        self._add_scaled_bounds(self.x[self.nq + i], self.s[0], limit)
+        values = self.x[self.nq + i]
+        self._add_scaled_bounds(np.eye(len(values)), values, self.s[0], limit)
 
     def add_input_bounds(self, i: int, limit: float) -> None:
         """|u_i| <= limit at every node, i.e. -limit S <= U_ik <= limit S."""
-        self._add_scaled_bounds(self.u[i], self.S[0], limit)
+        self._add_scaled_bounds(np.eye(len(self.u[i])), self.u[i], self.S[0], limit)
 
-    def _add_scaled_bounds(self, values, scale, limit: float) -> None:
-        """-limit scale <= value <= limit scale for each value: one binding of 2 P rows."""
-        count = len(values)
-        rows = np.zeros((2 * count, count + 1))
-        rows[:count, :count] = rows[count:, :count] = np.eye(count)
+    def add_bound_sample(self, k: int, tau: float, row: int, lower: float, upper: float) -> None:
+        """State row `row` within [lower, upper] at fraction tau of interval k (a bound sample of
+        the lazy active set, `state_terms`): a position row as it is, a velocity row (scaled, s v)
+        within +-upper s (the velocity bounds are symmetric)."""
+        coefficients, variables = self.state_terms(k, tau, row)
+        if row < self.nq:
+            self.prog.AddLinearConstraint(
+                column_major(coefficients[None, :]), [lower], [upper], variables
+            )
+        else:
+            self._add_scaled_bounds(coefficients[None, :], variables, self.s[0], upper)
+
+    def _add_scaled_bounds(self, coefficients, variables, scale, limit: float) -> None:
+        """-limit scale <= c_j' z <= limit scale for each row c_j of `coefficients` (m, len z),
+        z the variables: one binding of 2 m rows."""
+        count, width = np.shape(coefficients)
+        rows = np.zeros((2 * count, width + 1))
+        rows[:count, :width] = rows[count:, :width] = coefficients
         rows[:count, -1], rows[count:, -1] = -limit, limit
         lower = np.r_[np.full(count, -np.inf), np.zeros(count)]
         upper = np.r_[np.zeros(count), np.full(count, np.inf)]
-        self.prog.AddLinearConstraint(column_major(rows), lower, upper, np.append(values, scale))
+        self.prog.AddLinearConstraint(column_major(rows), lower, upper, np.append(variables, scale))
 
     # --- guesses and extraction --------------------------------------------------------------
     def set_initial_guess(self, t, x, u, accelerations=None) -> None:

@@ -62,28 +62,32 @@ class HermiteSimpson(Transcription):
 
     def position_terms(self, k: int, tau: float):
         """(coefficients (d, 4d), variables) of the cubic Hermite on interval k at fraction tau."""
-        H00, H10, H01, H11 = hermite_basis(np.array([tau]))[:, 0]
         nq, d = self.nq, self.position_dims
         variables = np.concatenate(
             [self.x[:d, k], self.x[nq : nq + d, k], self.x[:d, k + 1], self.x[nq : nq + d, k + 1]]
         )
-        eye, h = np.eye(d), self.steps[k]
-        return np.hstack([H00 * eye, H10 * h * eye, H01 * eye, H11 * h * eye]), variables
+        return np.kron(self._knot_coefficients(k, tau)[None, :], np.eye(d)), variables
 
     def state_terms(self, k: int, tau: float, row: int):
         """(coefficients (4,), variables) of state row `row` at fraction tau of interval k: a
         coordinate on the cubic Hermite, a scaled velocity (s v) its time derivative."""
-        nq, h = self.nq, self.steps[k]
+        nq = self.nq
         i = row % nq
         variables = np.array(
             [self.x[i, k], self.x[nq + i, k], self.x[i, k + 1], self.x[nq + i, k + 1]]
         )
-        if row < nq:
+        return self._knot_coefficients(k, tau, rate=row >= nq), variables
+
+    def _knot_coefficients(self, k: int, tau: float, *, rate: bool = False) -> np.ndarray:
+        """The weights of [q_k, V_k, q_k+1, V_k+1] of one coordinate in its value on the cubic
+        Hermite at fraction tau of interval k, or (rate) in its scaled velocity s v there: the
+        time derivative s dq/dt = (dq/dtau) / h, the knots' V = s v entering as they are."""
+        h = self.steps[k]
+        if not rate:
             H00, H10, H01, H11 = hermite_basis(np.array([tau]))[:, 0]
-            return np.array([H00, H10 * h, H01, H11 * h]), variables
-        # s dq/dt = (dq/dtau) / h: the knots' V = s v enter as they are, the positions over h
+            return np.array([H00, H10 * h, H01, H11 * h])
         R00, R10, R01, R11 = hermite_rate_basis(np.array([tau]))[:, 0]
-        return np.array([R00 / h, R10, R01 / h, R11]), variables
+        return np.array([R00 / h, R10, R01 / h, R11])
 
     @classmethod
     def path_positions(cls, mesh, t, x, taus, dims: int) -> np.ndarray:
