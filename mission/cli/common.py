@@ -11,7 +11,7 @@ from pathlib import Path
 
 from mission.errors import MissionError, OutputError, ScenarioError
 from mission.execution.executor import make_executor, parse_dask
-from mission.legs.store import LegStore, default_store_path, problem_folder
+from mission.legs.store import LegStore, default_store_path
 from mission.legs.store_upkeep import survey
 from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.vehicle_forms import VEHICLES
@@ -226,7 +226,7 @@ def note_older_formats(store: LegStore) -> None:
     changed the legs (docs/method.md 14.2, 14.3) the legs a user kept are solved again, and
     their disk space is theirs to reclaim. (A scenario new to the store, an edited one or a
     campaign's layout, gets the note too: the store cannot tell which old legs were its.)"""
-    if (Path(store.root) / problem_folder(store.problem)).exists():
+    if store.folder.exists():
         return
     older = [p for p in survey(store.root).problems if p.obsolete]
     if older:

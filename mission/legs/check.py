@@ -30,8 +30,9 @@ diverges (leaves the finite numbers) fails the check, every figure of it None in
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -95,18 +96,7 @@ class LegCheck:
     def to_dict(self) -> dict:
         """Plain data for reports and the leg store: a figure that is not finite as None (the
         clearance without obstacles; every figure of a path that diverged)."""
-        figures = {
-            name: getattr(self, name)
-            for name in (
-                "position_error",
-                "attitude_error",
-                "velocity_error",
-                "rate_error",
-                "arrival_error",
-                "arrival_cone_deg",
-            )
-        }
-        figures["flown_clearance"] = self.flown_clearance
+        figures = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "failures"}
         # an infinite clearance (no obstacle), or the figures of a path that diverged: None
         figures = {name: value if math.isfinite(value) else None for name, value in figures.items()}
         return {
@@ -138,6 +128,20 @@ class TransferPlant:
         port = plant.get_applied_generalized_force_input_port()
         self._input = port.FixValue(context, self._force)
         self._rows = np.concatenate([self.index, plant.num_positions() + self.index])
+
+    @functools.cached_property
+    def limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of the base coordinates q (n each: the workspace less the body
+        radius [m], the vehicle's own attitude bounds [rad]) and the limits of |v| (n: the speed
+        on the positions [m/s], the rate on the attitudes [rad/s]): the scenario's values."""
+        d, n = self.dims, self.n
+        lower, upper = (b[:n].copy() for b in self.vehicle.state_bounds())
+        workspace, r = self.scenario["workspace"], self.scenario["spacecraft"]["body_radius"]
+        for axis, name in enumerate("xyz"[:d]):
+            lower[axis], upper[axis] = workspace[name][0] + r, workspace[name][1] - r
+        bounds = self.scenario["bounds"]
+        speeds = np.r_[np.full(d, bounds["speed"]), np.full(n - d, bounds["angular_rate"])]
+        return lower, upper, speeds
 
     def derivatives(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """x' for the base state x = [q, v] (2n) under the generalized forces u (n)."""
@@ -324,14 +328,9 @@ class LegChecker:
         steps (the cubic Hermite of the steps' states and derivatives, FLOWN_POINTS per step),
         each within its tolerance: the samples can hold a bound that the path between them
         crosses."""
-        n, d = self.plant.n, self.plant.dims
+        n = self.plant.n
         path = hermite_path(times, states, rates, FLOWN_POINTS).reshape(-1, 2 * n)
-        lower, upper = (b[:n].copy() for b in self.plant.vehicle.state_bounds())
-        workspace, r = self.scenario["workspace"], self.scenario["spacecraft"]["body_radius"]
-        for axis, name in enumerate("xyz"[:d]):
-            lower[axis], upper[axis] = workspace[name][0] + r, workspace[name][1] - r
-        bounds = self.scenario["bounds"]
-        speeds = np.r_[np.full(d, bounds["speed"]), np.full(n - d, bounds["angular_rate"])]
+        lower, upper, speeds = self.plant.limits
         beyond = np.r_[
             np.maximum(lower - path[:, :n], path[:, :n] - upper).max(axis=0),
             np.abs(path[:, n:]).max(axis=0) - speeds,
@@ -353,18 +352,15 @@ def check_leg(scenario: dict, leg: dict, start_state, target, checker=None) -> l
 
 def _bounds(scenario, plant: TransferPlant, t, q, v, u) -> list[str]:
     """Workspace, attitude, speed, rate, force, torque and duration bounds at the samples: the
-    scenario's values (the attitude bounds are the vehicle's own, `Vehicle.state_bounds`)."""
+    scenario's values (`TransferPlant.limits`; the attitude bounds are the vehicle's own)."""
     failures = []
-    bounds, workspace = scenario["bounds"], scenario["workspace"]
-    r, tol = scenario["spacecraft"]["body_radius"], scenario["solver"]["constraint_tol"]
+    bounds, tol = scenario["bounds"], scenario["solver"]["constraint_tol"]
     d = plant.dims
+    lower, upper, _ = plant.limits
     for axis, name in enumerate("xyz"[:d]):
-        lo, hi = workspace[name]
-        if q[:, axis].min() < lo + r - tol or q[:, axis].max() > hi - r + tol:
+        if q[:, axis].min() < lower[axis] - tol or q[:, axis].max() > upper[axis] + tol:
             failures.append(f"{name} leaves the workspace less the body radius")
-    lower, upper = plant.vehicle.state_bounds()
-    n = q.shape[1]
-    beyond = np.maximum(lower[d:n] - q[:, d:], q[:, d:] - upper[d:n]).max(initial=-np.inf)
+    beyond = np.maximum(lower[d:] - q[:, d:], q[:, d:] - upper[d:]).max(initial=-np.inf)
     if beyond > tol:
         failures.append(f"an attitude is {beyond:.2e} rad beyond its bound")
     limits = [

@@ -142,10 +142,15 @@ class LegStore:
         self.ignored: list[Path] = []
         self._write_failure = ""  # the reason of the last write that failed (reported once)
 
+    @property
+    def folder(self) -> Path:
+        """This leg problem's folder of entries (made by the first write)."""
+        return self.root / problem_folder(self.problem)
+
     def path(self, start_key: list[float], target: list[float], warm: str = "cold") -> Path:
         text = json.dumps([self.problem, start_key, target, warm], separators=(",", ":"))
         key = hashlib.sha256(text.encode()).hexdigest()
-        return self.root / problem_folder(self.problem) / key[:BUCKET_DIGITS] / f"{key}.json"
+        return self.folder / key[:BUCKET_DIGITS] / f"{key}.json"
 
     def load(self, start_key: list[float], target: list[float], *, warm: str = "cold"):
         """The stored LegResult for (rounded start state, target, warm start id), or None (absent
