@@ -100,30 +100,31 @@ def test_velocities_the_plant_does_not_fly_fail_the_check(solved):
         assert not [f for f in failures if "positions" in f or "attitudes " in f], failures
 
 
+def flown_over_one_interval(start, accelerations):
+    """(checker, record, samples) of table1's plant flown from `start` over one 5 s interval
+    under the first-order-hold inputs that give it `accelerations` (2 samples x [x, y, theta]),
+    its samples the plant's own: a record whose only fault lies between its two samples."""
+    checker = LegChecker(load_scenario("table1").to_dict())
+    derivatives = checker.plant.derivatives
+    per_input = [derivatives(start, unit)[3 + i] for i, unit in enumerate(np.eye(3))]  # 1/m, 1/Izz
+    u = np.asarray(accelerations, float) / per_input
+    t = np.array([0.0, 5.0])
+    samples = integrate_foh(derivatives, t, start, u)[0]
+    record = {
+        **{"t": t.tolist(), "q": samples[:, :3].tolist(), "v": samples[:, 3:].tolist()},
+        **{"u": u.tolist(), "toa": 5.0, "cost": 0.0, "reward": 0.0, "success": False},
+    }
+    return checker, record, samples
+
+
 def test_a_path_that_crosses_a_bound_between_its_samples_fails_the_check():
     """Samples inside the workspace, the plant between them 52 mm beyond it: a planar body 1 cm
     below the y bound (1.5 m less the 0.15 m body radius) rising at 5 cm/s and braked at 2 cm/s^2
     over one 5 s interval tops out 6.25 cm higher and is back at 1.34 m at the next sample. (A
     stored table1 leg along the wall did so by 72 mm before the check looked between samples.)"""
-    checker = LegChecker(load_scenario("table1").to_dict())
-    derivatives = checker.plant.derivatives
     start = np.array([0.0, 1.34, 0.0, 0.0, 0.05, 0.0])
-    inverse_mass = derivatives(start, np.array([0.0, 1.0, 0.0]))[4]
-    u = np.tile([0.0, -0.02 / inverse_mass, 0.0], (2, 1))
-    t = np.array([0.0, 5.0])
-    samples = integrate_foh(derivatives, t, start, u)[0]
+    checker, record, samples = flown_over_one_interval(start, [[0.0, -0.02, 0.0]] * 2)
     assert np.allclose(samples[:, 1], 1.34) and samples[1, 4] == pytest.approx(-0.05)
-    toa = 5.0
-    record = {
-        "t": t.tolist(),
-        "q": samples[:, :3].tolist(),
-        "v": samples[:, 3:].tolist(),
-        "u": u.tolist(),
-        "toa": toa,
-        "cost": 0.0,
-        "reward": 0.0,
-        "success": False,
-    }
     failures = checker.check(record, start, [1.0, 1.0]).failures
     crossing = [f for f in failures if f.startswith("integrated path leaves the workspace")]
     assert crossing == ["integrated path leaves the workspace less the body radius by 5.25e-02 m"]
@@ -133,18 +134,10 @@ def test_a_path_that_crosses_a_bound_between_its_samples_fails_the_check():
 def test_a_turn_over_the_rate_bound_between_its_samples_fails_the_check():
     """A turn at 0.49 rad/s, spun up and back by a torque ramp over one 5 s interval, is at 0.49
     rad/s at both samples and 0.515 rad/s between them, over the 0.5 rad/s bound."""
-    checker = LegChecker(load_scenario("table1").to_dict())
-    derivatives = checker.plant.derivatives
     start = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.49])
-    inverse_inertia = derivatives(start, np.array([0.0, 0.0, 1.0]))[5]
-    u = np.array([[0.0, 0.0, 0.02], [0.0, 0.0, -0.02]]) / inverse_inertia  # 0.02 rad/s^2
-    t = np.array([0.0, 5.0])
-    samples = integrate_foh(derivatives, t, start, u)[0]
+    ramp = [[0.0, 0.0, 0.02], [0.0, 0.0, -0.02]]  # rad/s^2
+    checker, record, samples = flown_over_one_interval(start, ramp)
     assert np.allclose(samples[:, 5], 0.49)
-    record = {
-        **{"t": t.tolist(), "q": samples[:, :3].tolist(), "v": samples[:, 3:].tolist()},
-        **{"u": u.tolist(), "toa": 5.0, "cost": 0.0, "reward": 0.0, "success": False},
-    }
     failures = checker.check(record, start, [1.0, 1.0]).failures
     crossing = [f for f in failures if f.startswith("integrated path exceeds")]
     assert crossing == ["integrated path exceeds the rate bound by 1.50e-02 rad/s"], failures

@@ -222,20 +222,26 @@ def test_same_leg_twice_gives_identical_results(scenario, solver):
     assert (a.cost, a.toa, a.status, a.iterations) == (b.cost, b.toa, b.status, b.iterations)
 
 
+def recording_additions(solver, monkeypatch) -> list:
+    """The items the lazy active set adds in `solver`'s solves, as it adds them."""
+    added = []
+    violated = solver.active_set.violated
+
+    def record(*args):
+        items = violated(*args)
+        added.extend(items)
+        return items
+
+    monkeypatch.setattr(solver.active_set, "violated", record)
+    return added
+
+
 def test_lazily_added_constraints_still_hold(scenario, mass_matrix, monkeypatch):
     """With no obstacle or bound in the first program, the re-solves must add what binds."""
     monkeypatch.setattr(active_set, "PRUNE_BAND", -math.inf)
     monkeypatch.setattr(active_set, "BOUND_SHARE", math.inf)
     solver = TransferSolver(scenario)
-    added = []
-    missing = solver.active_set.violated
-
-    def record(*args):
-        items = missing(*args)
-        added.extend(items)
-        return items
-
-    monkeypatch.setattr(solver.active_set, "violated", record)
+    added = recording_additions(solver, monkeypatch)
     x0 = solver.start_state()
     for task_id in (1, 2):  # unconstrained, they cross obstacle 0 (task 1) and 1 (task 2)
         leg = solver.solve(x0, scenario.task(task_id).position)
@@ -250,15 +256,7 @@ def test_a_bound_the_path_crosses_between_knots_is_added_there(scenario, monkeyp
     plant flew that. The re-solve adds a bound sample on the rate (state row 5) where the path
     crossed, and the leg passes the check (rate included) without a refinement."""
     solver = TransferSolver(scenario)
-    added = []
-    missing = solver.active_set.violated
-
-    def record(*args):
-        items = missing(*args)
-        added.extend(items)
-        return items
-
-    monkeypatch.setattr(solver.active_set, "violated", record)
+    added = recording_additions(solver, monkeypatch)
     x0 = np.array([1.156525523, 0.912266778, -4.860324162, 0.0, 0.0, 0.0])
     leg = solver.solve(x0, scenario.task(1).position)
     assert leg.success and leg.check["passed"] and leg.refinements == 0, leg.status
@@ -272,15 +270,7 @@ def test_a_wall_the_path_crosses_between_knots_is_held_there(scenario, monkeypat
     5: the knots kept inside while the cubic between two of them went 1.4 mm beyond. The re-solve
     adds a bound sample on x (state row 0), and the leg passes the check without a refinement."""
     solver = TransferSolver(scenario)
-    added = []
-    missing = solver.active_set.violated
-
-    def record(*args):
-        items = missing(*args)
-        added.extend(items)
-        return items
-
-    monkeypatch.setattr(solver.active_set, "violated", record)
+    added = recording_additions(solver, monkeypatch)
     x0 = np.array([-2.443576101, -0.575165082, 4.165795946, -0.110627802, -0.054600438, -0.5])
     leg = solver.solve(x0, scenario.task(5).position)
     assert leg.success and leg.check["passed"] and leg.refinements == 0, leg.status

@@ -254,24 +254,34 @@ def test_inverse_dynamics_rows_detect_a_wrong_input_or_acceleration(name, mesh, 
 # --- the path between nodes, the clearance terms and the cost -------------------------------
 
 
+TAUS = np.array([0.0, 0.3, 0.5, 0.9])  # fractions of a node interval
+STRETCH = 1.25  # the cubic's duration over the nominal one: s
+
+
+def cubic_between_nodes(name, mesh, planar_model, seed: int):
+    """A planar leg guessed on a random cubic of duration STRETCH x NOMINAL: (leg, node times t,
+    node states x = [q; v] (6, P), and the cubic's states (P - 1, len(TAUS), 6) at TAUS of every
+    node interval)."""
+    coefficients = random_coefficients(np.random.default_rng(seed), 3, 3, STRETCH * NOMINAL)
+    leg = planar_leg(name, mesh, planar_model, coefficients, STRETCH)
+    t = leg.fractions * STRETCH * NOMINAL
+    q, v, _ = polynomial(coefficients, t)
+    between = t[:-1, None] + TAUS[None, :] * np.diff(t)[:, None]
+    exact_q, exact_v, _ = polynomial(coefficients, between.ravel())
+    exact = np.vstack([exact_q, exact_v]).T.reshape(len(t) - 1, len(TAUS), 6)
+    return leg, t, np.vstack([q, v]), exact
+
+
 @pytest.mark.parametrize("name, mesh", CASES)
 def test_path_and_clearance_terms_reproduce_a_cubic_between_the_nodes(name, mesh, planar_model):
     """The path the active set samples (`path_positions`, from physical nodes) and the linear map
     the clearance constraints use (`position_terms`, on the scaled variables) are the same cubic."""
-    rng = np.random.default_rng(8)
-    stretch = 1.25
-    coefficients = random_coefficients(rng, 3, 3, stretch * NOMINAL)
-    leg = planar_leg(name, mesh, planar_model, coefficients, stretch)
-    t = leg.fractions * stretch * NOMINAL
-    q, v, _ = polynomial(coefficients, t)
-    taus = np.array([0.0, 0.3, 0.5, 0.9])
-    path = leg.path_positions(mesh, t, np.vstack([q, v]), taus, dims=2)
-    between = t[:-1, None] + taus[None, :] * np.diff(t)[:, None]
-    exact = polynomial(coefficients, between.ravel())[0][:2].T.reshape(path.shape)
-    np.testing.assert_allclose(path, exact, atol=1e-12)
+    leg, t, x, exact = cubic_between_nodes(name, mesh, planar_model, seed=8)
+    path = leg.path_positions(mesh, t, x, TAUS, dims=2)
+    np.testing.assert_allclose(path, exact[..., :2], atol=1e-12)
     for k in (0, leg.num_nodes // 2, leg.num_nodes - 2):
         terms, variables = leg.position_terms(k, 0.3)
-        np.testing.assert_allclose(terms @ leg.prog.GetInitialGuess(variables), exact[k, 1])
+        np.testing.assert_allclose(terms @ leg.prog.GetInitialGuess(variables), exact[k, 1, :2])
 
 
 @pytest.mark.parametrize("name, mesh", CASES)
@@ -279,19 +289,9 @@ def test_states_and_bound_terms_between_the_nodes_follow_the_cubic(name, mesh, p
     """Every state between the nodes, as the active set samples it (`path_states`: positions,
     attitude and velocities) and as a bound sample binds it (`state_terms`, scaled: s v for a
     velocity), is the cubic's: the bounds between nodes hold where the path is."""
-    rng = np.random.default_rng(9)
-    stretch = 1.25
-    coefficients = random_coefficients(rng, 3, 3, stretch * NOMINAL)
-    leg = planar_leg(name, mesh, planar_model, coefficients, stretch)
-    t = leg.fractions * stretch * NOMINAL
-    q, v, _ = polynomial(coefficients, t)
-    taus = np.array([0.0, 0.3, 0.5, 0.9])
-    states = leg.path_states(mesh, t, np.vstack([q, v]), taus)
-    between = t[:-1, None] + taus[None, :] * np.diff(t)[:, None]
-    exact_q, exact_v, _ = polynomial(coefficients, between.ravel())
-    exact = np.vstack([exact_q, exact_v]).T.reshape(states.shape)
-    np.testing.assert_allclose(states, exact, atol=1e-12)
-    scale = np.r_[np.ones(3), np.full(3, stretch)]  # the variables hold V = s v
+    leg, t, x, exact = cubic_between_nodes(name, mesh, planar_model, seed=9)
+    np.testing.assert_allclose(leg.path_states(mesh, t, x, TAUS), exact, atol=1e-12)
+    scale = np.r_[np.ones(3), np.full(3, STRETCH)]  # the variables hold V = s v
     for k in (0, leg.num_nodes // 2, leg.num_nodes - 2):
         for row in range(6):
             terms, variables = leg.state_terms(k, 0.3, row)
