@@ -58,6 +58,7 @@ def ipopt_options(ipopt: IpoptSolver, solver) -> SolverOptions:
     options.SetOption(name, "spral_scaling", "none")
     options.SetOption(name, "spral_nemin", solver.spral_nemin)
     options.SetOption(name, "limited_memory_max_history", solver.limited_memory_max_history)
+    options.SetOption(name, "limited_memory_aug_solver", solver.limited_memory_aug_solver)
     options.SetOption(name, "print_level", 0)
     return options
 

@@ -47,7 +47,7 @@ from mission.reporting.files import atomic_path
 from mission.scenario.loading import require_scenario
 from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
-FORMAT = 4  # bump when the entry layout or every vehicle's leg results change
+FORMAT = 5  # bump when the entry layout or every vehicle's leg results change
 # A vehicle's own revision of its legs, bumped when only its legs change (so the others' stores
 # keep theirs). spatial 2: the inverse dynamics' sparsity made structural (docs/method.md 9);
 # the legs stored before depended on the process that solved them.

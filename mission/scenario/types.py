@@ -231,11 +231,12 @@ class Solver:
     # system is small and sparse; with 4 the planar legs take the same iterations to the same
     # point 1.6x faster (the spatial ones already had 4; docs/method.md, section 14.4)
     spral_nemin: int = 4
-    # IPOPT's limited_memory_max_history (IPOPT's default 6): the quasi-Newton pairs kept. Each
-    # pair costs two back-solves per iteration; 2 pairs are faster (spatial legs 1.45x) but stop
-    # short legs farther from their optimum (TOA within 4e-3 of a tight solve, not 1.3e-3), so
-    # the default stays 6 (section 14.4)
+    # IPOPT's limited_memory_max_history (IPOPT's default 6): the quasi-Newton pairs kept; 2 are
+    # faster but stop short legs farther from their optimum, so 6 (section 14.4)
     limited_memory_max_history: int = 6
+    # IPOPT's limited_memory_aug_solver: "extended" factorises the quasi-Newton pairs into the
+    # KKT system instead of IPOPT's default "sherman-morrison" back-solves per pair (section 14.4)
+    limited_memory_aug_solver: str = "extended"
 
 
 @dataclass

@@ -26,6 +26,7 @@ MAX_DEGREE = 10  # Radau collocation points per segment
 # IPOPT's barrier-parameter strategies (solver.mu_strategy): an unknown one is refused here, by
 # name, rather than by IPOPT at every leg's solve
 MU_STRATEGIES = ("monotone", "adaptive")
+AUG_SOLVERS = ("sherman-morrison", "extended")  # IPOPT limited_memory_aug_solver
 # How a simulated capture happens (docs/method.md, section 11): the manipulator reaches, grasps and
 # stows while the base floats free ("arm"), or the base's capture pose counts ("pose").
 CAPTURE_MODES = ("arm", "pose")
@@ -227,6 +228,7 @@ def _validate_solver(solver) -> None:
     for key in ("tol", "acceptable_tol", "constraint_tol", "mu_init"):
         _positive(getattr(solver, key), f"solver.{key}")
     _one_of(solver.mu_strategy, MU_STRATEGIES, "solver.mu_strategy")
+    _one_of(solver.limited_memory_aug_solver, AUG_SOLVERS, "solver.limited_memory_aug_solver")
     counts = (
         "acceptable_iter",
         "max_iter",

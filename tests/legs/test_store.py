@@ -402,10 +402,12 @@ def test_the_built_in_scenarios_keep_their_stores():
     # (35cfa95a65481651 before), the spatial legs' revision 2 (LEG_REVISIONS: their sparsity made
     # structural), and FORMAT 4 for every vehicle, since the bounds hold between the nodes
     # (docs/method.md 14.2; 99d639915e7b22a3, d47d5b8b1dce7565 and 7b7dc69f613f3826 before), with
-    # which the planar model's stale comment paths were mended (its bytes are in table1's key)
-    assert problem_hash(load_scenario("table1")).startswith("6ccb31d73acaa975")
-    assert problem_hash(load_scenario("debris3d")).startswith("ee896980a0e51ffa")
-    assert problem_hash(load_scenario("inspector4")).startswith("d04c2f7c72617849")
+    # which the planar model's stale comment paths were mended (its bytes are in table1's key);
+    # and FORMAT 5 with solver.limited_memory_aug_solver "extended", whose legs differ in
+    # rounding (14.4; 6ccb31d73acaa975, ee896980a0e51ffa and d04c2f7c72617849 before)
+    assert problem_hash(load_scenario("table1")).startswith("701fc874f6f22db2")
+    assert problem_hash(load_scenario("debris3d")).startswith("96b3ee2610deb826")
+    assert problem_hash(load_scenario("inspector4")).startswith("449bdeddf8853384")
 
 
 def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):

@@ -295,6 +295,10 @@ REJECTED = {
         "solver.mu_strategy",
     ),
     "zero initial barrier": (lambda d: set_path(d, "solver.mu_init", 0.0), "solver.mu_init"),
+    "unknown quasi-Newton solve": (
+        lambda d: set_path(d, "solver.limited_memory_aug_solver", "woodbury"),
+        "solver.limited_memory_aug_solver",
+    ),
     "zero reach time": (lambda d: set_path(d, "arm.reach_time", 0.0), "arm.reach_time"),
     "negative stow time": (lambda d: set_path(d, "arm.stow_time", -5.0), "arm.stow_time"),
     "zero grasp distance": (lambda d: set_path(d, "arm.grasp_distance", 0.0), "arm.grasp_distance"),
