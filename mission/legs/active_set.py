@@ -70,20 +70,22 @@ class ActiveSet:
         active |= _over(np.abs(guess.u).max(1), BOUND_SHARE * u_limit, "u")
         return frozenset(active)
 
-    def violated(self, x, u, active, path, states) -> frozenset:
-        """Items to add because the solution (states x and inputs u at its nodes, `path(taus)`:
-        its body positions (intervals, J, d), and `states(taus)`: its states (intervals, J, nx),
-        at fractions taus of every node interval) violates a constraint they would enforce."""
+    def violated(self, x, u, active, states) -> frozenset:
+        """Items to add because the solution (states x and inputs u at its nodes, and
+        `states(taus)`: its states (intervals, J, nx) at fractions taus of every node interval)
+        violates a constraint they would enforce."""
         tol, nq = self.solver.constraint_tol, self.vehicle.num_positions
+        dims = self.vehicle.position_dims
         v_limit, u_limit = velocity_and_input_limits(self.vehicle)
         missing = _over(np.abs(x[nq:]).max(1), v_limit + tol, "v")
         missing |= _over(np.abs(u).max(1), u_limit + tol, "u")
-        missing |= self._bounds_between_nodes(states(INNER_TAUS), tol)
+        path = states(FINE_TAUS)  # one evaluation for the bounds and the clearance between nodes
+        missing |= self._bounds_between_nodes(path[:, 1:-1], tol)  # INNER_TAUS
         if not self.circles:
             return frozenset(missing - active)
         taus = residuals.clearance_fractions(self.solver.subsamples)
-        samples = self._gaps(path(taus))
-        fine = self._gaps(path(FINE_TAUS))
+        samples = self._gaps(states(taus)[..., :dims])
+        fine = self._gaps(path[..., :dims])
         for j in range(len(self.circles)):
             if ("obstacle", j) not in active:
                 if min(samples[..., j].min(), fine[..., j].min()) < -tol:

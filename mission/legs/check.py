@@ -222,9 +222,11 @@ class LegChecker:
         errors = self._dynamics(samples, q, v, start, failures)
         arrival = self._flown_capture(t, samples, target, failures)
         self._planned_capture(t, q, v, target, failures)
-        flown_clearance = self._clearance(t, q, v, times, states, rates, failures)
+        # the integrated path between its RK4 steps, [q, v] (cubic Hermite, FLOWN_POINTS a step)
+        flown = hermite_path(times, states, rates, FLOWN_POINTS).reshape(-1, 2 * n)
+        flown_clearance = self._clearance(t, q, v, flown[:, :d], failures)
         failures += _bounds(self.scenario, self.plant, t, q, v, u)
-        failures += self._flown_bounds(times, states, rates)
+        failures += self._flown_bounds(flown)
         failures += _cost_and_reward(self.scenario, leg, t, u)
         return LegCheck(*errors, *arrival, flown_clearance, tuple(failures))
 
@@ -303,12 +305,13 @@ class LegChecker:
                     f"line of sight {angle:.3f} deg off v_c at sample {k} ({t[k]:.2f} s)"
                 )
 
-    def _clearance(self, t, q, v, times, states, rates, failures) -> float:
+    def _clearance(self, t, q, v, flown, failures) -> float:
+        """Clearance of the planned path (the samples' cubic Hermite) and of the integrated one
+        (`flown`: its body positions): the smallest margin of the integrated path [m]."""
         if not self.keep_out:
             return math.inf
         d = self.plant.dims
         planned = hermite_path(t, q[:, :d], v[:, :d], FINE).reshape(-1, d)
-        flown = hermite_path(times, states[:, :d], rates[:, :d], FLOWN_POINTS).reshape(-1, d)
         tol = self.scenario["solver"]["constraint_tol"]
         margins = []
         for j, (center, radius) in enumerate(self.keep_out):
@@ -323,13 +326,11 @@ class LegChecker:
             margins.append(flown_gap)
         return min(margins)
 
-    def _flown_bounds(self, times, states, rates) -> list[str]:
+    def _flown_bounds(self, path) -> list[str]:
         """The workspace, attitude, speed and rate bounds on the integrated path between its RK4
-        steps (the cubic Hermite of the steps' states and derivatives, FLOWN_POINTS per step),
-        each within its tolerance: the samples can hold a bound that the path between them
-        crosses."""
+        steps (`path`: its states [q, v]), each within its tolerance: the samples can hold a
+        bound that the path between them crosses."""
         n = self.plant.n
-        path = hermite_path(times, states, rates, FLOWN_POINTS).reshape(-1, 2 * n)
         lower, upper, speeds = self.plant.limits
         beyond = np.r_[
             np.maximum(lower - path[:, :n], path[:, :n] - upper).max(axis=0),

@@ -160,10 +160,8 @@ class TransferSolver:
             if not outcome.success:
                 return outcome
             x = leg.states(result)
-            times = leg.sample_times(result)
-            path = functools.partial(leg.path_positions, mesh, times, x, dims=leg.position_dims)
-            states = functools.partial(leg.path_states, mesh, times, x)
-            missing = self.active_set.violated(x, leg.inputs(result), active, path, states)
+            states = functools.partial(leg.path_states, mesh, leg.sample_times(result), x)
+            missing = self.active_set.violated(x, leg.inputs(result), active, states)
             if not missing:
                 return outcome
             active, previous = active | missing, result
