@@ -274,10 +274,11 @@ def cubic_between_nodes(name, mesh, planar_model, seed: int):
 
 @pytest.mark.parametrize("name, mesh", CASES)
 def test_path_and_clearance_terms_reproduce_a_cubic_between_the_nodes(name, mesh, planar_model):
-    """The path the active set samples (`path_positions`, from physical nodes) and the linear map
-    the clearance constraints use (`position_terms`, on the scaled variables) are the same cubic."""
+    """The path the active set samples (the positions of `path_states`, from physical nodes) and
+    the linear map the clearance constraints use (`position_terms`, on the scaled variables) are
+    the same cubic."""
     leg, t, x, exact = cubic_between_nodes(name, mesh, planar_model, seed=8)
-    path = leg.path_positions(mesh, t, x, TAUS, dims=2)
+    path = leg.path_states(mesh, t, x, TAUS)[..., :2]
     np.testing.assert_allclose(path, exact[..., :2], atol=1e-12)
     for k in (0, leg.num_nodes // 2, leg.num_nodes - 2):
         terms, variables = leg.position_terms(k, 0.3)

@@ -104,12 +104,6 @@ class Transcription(abc.ABC):
         """(coefficients, variables) with p = coefficients @ variables at fraction tau of the
         interval between nodes k and k + 1 (scaled variables; linear)."""
 
-    @classmethod
-    @abc.abstractmethod
-    def path_positions(cls, mesh: Mesh, t, x, taus, dims: int) -> np.ndarray:
-        """Body positions (P - 1, J, dims) at fractions taus of every node interval of a
-        solution's physical node states x (nx, P) at times t (P,)."""
-
     @abc.abstractmethod
     def state_terms(self, k: int, tau: float, row: int):
         """(coefficients, variables) with x_row = coefficients @ variables at fraction tau of the
@@ -120,7 +114,8 @@ class Transcription(abc.ABC):
     @abc.abstractmethod
     def path_states(cls, mesh: Mesh, t, x, taus) -> np.ndarray:
         """Physical states [q, v] (P - 1, J, nx) at fractions taus of every node interval of a
-        solution's physical node states x (nx, P) at times t (P,): the path `state_terms` binds."""
+        solution's physical node states x (nx, P) at times t (P,): the path `state_terms` binds,
+        and whose body positions `position_terms` bind."""
 
     @abc.abstractmethod
     def energy_weights(self) -> np.ndarray:

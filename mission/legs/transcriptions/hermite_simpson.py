@@ -90,19 +90,15 @@ class HermiteSimpson(Transcription):
         return np.array([R00 / h, R10, R01 / h, R11])
 
     @classmethod
-    def path_positions(cls, mesh, t, x, taus, dims: int) -> np.ndarray:
-        nq = x.shape[0] // 2
-        return hermite_positions(x[:nq].T, x[nq:].T, np.diff(t), taus, dims=dims)
-
-    @classmethod
     def path_states(cls, mesh, t, x, taus) -> np.ndarray:
         nq = x.shape[0] // 2
         q, v, h = x[:nq].T, x[nq:].T, np.diff(t)[:, None, None]
+        positions = hermite_positions(q, v, np.diff(t), taus, dims=nq)
         R00, R10, R01, R11 = (b[None, :, None] for b in hermite_rate_basis(np.asarray(taus)))
         rates = (
             (R00 * q[:-1, None] + R01 * q[1:, None]) / h + R10 * v[:-1, None] + R11 * v[1:, None]
         )
-        return np.concatenate([cls.path_positions(mesh, t, x, taus, nq), rates], axis=-1)
+        return np.concatenate([positions, rates], axis=-1)
 
     def energy_weights(self) -> np.ndarray:
         return foh_energy_weights(self.steps)

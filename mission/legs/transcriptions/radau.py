@@ -159,7 +159,8 @@ class Radau(Transcription):
         return basis, self.segment_nodes(segment)
 
     @classmethod
-    def path_positions(cls, mesh, t, x, taus, dims: int) -> np.ndarray:
+    def path_states(cls, mesh, t, x, taus) -> np.ndarray:
+        """Every state on its segment polynomial."""
         d, K = mesh.degree, mesh.intervals
         support = support_points(d)
         taus = np.asarray(taus, float)
@@ -170,13 +171,9 @@ class Radau(Transcription):
             ]
         )  # (d, J, d + 1)
         index = np.arange(K)[:, None] * d + np.arange(d + 1)[None, :]
-        nodes = np.asarray(x, float)[:dims][:, index]  # (dims, K, d + 1)
+        nodes = np.asarray(x, float)[:, index]  # (nx, K, d + 1)
         path = np.einsum("jtm,ckm->kjtc", bases, nodes)
-        return path.reshape(K * d, len(taus), dims)
-
-    @classmethod
-    def path_states(cls, mesh, t, x, taus) -> np.ndarray:
-        return cls.path_positions(mesh, t, x, taus, dims=len(x))  # every state on its polynomial
+        return path.reshape(K * d, len(taus), len(x))
 
     def energy_weights(self) -> np.ndarray:
         """The exact integral of u'u: the input is linear between the nodes."""
