@@ -11,6 +11,7 @@ import signal
 import struct
 import subprocess
 import sys
+import tempfile
 import termios
 import threading
 import time
@@ -24,11 +25,14 @@ POLL = 0.05  # s between checks of a condition
 class Running:
     """`python -m mission ARGS` (or `python SCRIPT ARGS`) started in `cwd`, in its own session (a
     process group of its own, as a terminal's foreground job). With `tty_stderr` its stderr is a
-    pseudo-terminal, so that it draws its progress bars."""
+    pseudo-terminal, so that it draws its progress bars. Its temporary files go to a folder of
+    its own, `tmpdir` (TMPDIR, beside `cwd`), so that what it leaves there can be seen."""
 
     def __init__(self, *args: str, cwd: Path, tty_stderr: bool = False, script: Path | None = None):
         path = [str(ROOT), os.environ.get("PYTHONPATH", "")]
+        self.tmpdir = Path(tempfile.mkdtemp(prefix=f"{cwd.name}-tmpdir-", dir=cwd.parent))
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in path if p)}
+        env["TMPDIR"] = str(self.tmpdir)
         self._tty = None
         stderr = subprocess.PIPE
         if tty_stderr:

@@ -4,6 +4,7 @@ file), and the solver's status by name."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import tempfile
@@ -66,14 +67,30 @@ def ipopt_options(ipopt: IpoptSolver, solver) -> SolverOptions:
 def run_ipopt(ipopt: IpoptSolver, prog, solver):
     """(MathematicalProgramResult, IPOPT iterations) of one solve of `prog` with the options of
     the `solver` block."""
-    with tempfile.TemporaryDirectory(prefix="ipopt-") as folder:
-        log = os.path.join(folder, "ipopt.out")
+    with _output_file() as log:
         options = ipopt_options(ipopt, solver)
         options.SetOption(ipopt.solver_id(), "output_file", log)
         options.SetOption(ipopt.solver_id(), "file_print_level", 3)
         with sigterm_kept():  # METIS, inside the solve, can take a SIGTERM
             result = ipopt.Solve(prog, None, options)
         return result, _read_iterations(log)
+
+
+@contextlib.contextmanager
+def _output_file():
+    """A path for IPOPT's output file that does not outlive the process: on Linux an anonymous
+    in-memory file, named through /proc/self/fd (IPOPT opens it by name and truncates it), which
+    the kernel frees with the process. A pool worker terminated mid-solve on Ctrl-C left its
+    temporary folder in /tmp before. Elsewhere a temporary folder, removed on leaving."""
+    if hasattr(os, "memfd_create") and os.path.isdir("/proc/self/fd"):
+        descriptor = os.memfd_create("ipopt-output", os.MFD_CLOEXEC)
+        try:
+            yield f"/proc/self/fd/{descriptor}"
+        finally:
+            os.close(descriptor)
+        return
+    with tempfile.TemporaryDirectory(prefix="ipopt-") as folder:
+        yield os.path.join(folder, "ipopt.out")
 
 
 def status_name(result) -> str:

@@ -1,8 +1,8 @@
 """Ctrl-C and SIGTERM during `leg`, `plan`, `simulate` and `campaign`, sent to a real subprocess
 once it has solved a leg or two: one line `mission: interrupted`, exit status 130 (SIGINT) or 143
-(SIGTERM), no traceback, no pool or Dask worker left running, every leg solved so far in the store
-(whole), every output file its previous version or complete, and the same command, run again,
-resumes from the store (a campaign from its output).
+(SIGTERM), no traceback, no pool or Dask worker left running, nothing left in the temporary
+folder, every leg solved so far in the store (whole), every output file its previous version or
+complete, and the same command, run again, resumes from the store (a campaign from its output).
 
 Ctrl-C is sent as a terminal sends it, to the whole process group (the workers get it too);
 SIGTERM to the command's process only, as `kill PID` does.
@@ -44,6 +44,11 @@ solver: {knots: 15}
 PREVIOUS = '{"previous": "version"}\n'
 CTRL_C = (signal.SIGINT, True, 130)  # (signal, to the whole group, exit status)
 SIGTERM = (signal.SIGTERM, False, 143)
+# Dask's shared workspace of its local workers' folders: its locks stay after every run
+DASK_WORKSPACE = {
+    "dask-scratch-space",
+    *(f"dask-scratch-space/{n}.lock" for n in ("global", "purge")),
+}
 
 
 @pytest.fixture
@@ -80,6 +85,12 @@ def interrupted(run: Running, signum: int, group: bool) -> int:
     while (left := alive(started) + in_session(run.process.pid)) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not left, f"processes the command started still run: {left}"
+    left_behind = [
+        name
+        for path in sorted(run.tmpdir.rglob("*"))
+        if (name := str(path.relative_to(run.tmpdir))) not in DASK_WORKSPACE
+    ]
+    assert not left_behind, f"temporary files left behind: {left_behind}"
     assert run.stderr.splitlines()[-1:] == ["mission: interrupted"], run.stderr
     assert "Traceback" not in run.stderr, run.stderr
     return status

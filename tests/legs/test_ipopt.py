@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -66,3 +67,17 @@ def test_every_value_the_scenario_accepts_ipopt_accepts(aug_solver, mu_strategy)
     np.testing.assert_allclose(
         result.GetSolution(prog.decision_variables()), np.array([1.0, 2.0]) / np.sqrt(5), atol=1e-4
     )
+
+
+@pytest.mark.parametrize("in_memory", [True, False], ids=["in-memory file", "temporary folder"])
+def test_the_iterations_are_read_with_or_without_an_in_memory_file(in_memory, monkeypatch):
+    """The iteration count comes back through IPOPT's output file both where the file is an
+    in-memory one (Linux) and where it is a temporary folder's (elsewhere)."""
+    if not in_memory:
+        monkeypatch.delattr(os, "memfd_create", raising=False)
+    elif not hasattr(os, "memfd_create"):
+        pytest.skip("no in-memory files on this system")
+    prog = _curved_program()
+    result, iterations = run_ipopt(make_ipopt(), prog, Solver())
+    assert result.is_success(), status_name(result)
+    assert iterations > 0
