@@ -18,7 +18,8 @@ METHOD_NUMBERS = ("relative_reward", "fine_reward", "solves", "wall_s")
 
 def summarise(layouts: list[dict]) -> dict:
     """Per method: relative reward, solves and wall time over the layouts (median, min, max);
-    with both evolution and tensor, the evolution's reward and solves relative to the tensor's."""
+    with both evolution and tensor, the evolution's reward and solves relative to the tensor's,
+    and the seed of the layout with the lowest reward ratio (`min_seed`)."""
     methods = [m for m in METHODS if layouts and m in layouts[0]["methods"]]
     summary = {}
     for method in methods:
@@ -26,15 +27,28 @@ def summarise(layouts: list[dict]) -> dict:
         summary[method] = {key: _distribution([row[key] for row in rows]) for key in METHOD_NUMBERS}
         summary[method]["failed_layouts"] = sum(not row["success"] for row in rows)
     if "evolution" in methods and "tensor" in methods:
-        pairs = [(lay["methods"]["evolution"], lay["methods"]["tensor"]) for lay in layouts]
         # a tensor that failed (no reward) gives no ratio; the table counts its failed layout
-        pairs = [(e, t) for e, t in pairs if t["fine_reward"] > 0 and t["solves"] > 0]
-        if pairs:
+        compared = [
+            layout
+            for layout in layouts
+            if layout["methods"]["tensor"]["fine_reward"] > 0
+            and layout["methods"]["tensor"]["solves"] > 0
+        ]
+        if compared:
+            rewards = [_ratio(layout, "fine_reward") for layout in compared]
             summary["evolution_vs_tensor"] = {
-                "reward": _distribution([e["fine_reward"] / t["fine_reward"] for e, t in pairs]),
-                "solves": _distribution([e["solves"] / t["solves"] for e, t in pairs]),
+                "reward": _distribution(rewards),
+                "solves": _distribution([_ratio(layout, "solves") for layout in compared]),
             }
+            lowest = compared[int(np.argmin(rewards))]  # the first of the lowest
+            if "seed" in lowest:
+                summary["evolution_vs_tensor"]["reward"]["min_seed"] = lowest["seed"]
     return summary
+
+
+def _ratio(layout: dict, key: str) -> float:
+    methods = layout["methods"]
+    return methods["evolution"][key] / methods["tensor"][key]
 
 
 def _distribution(values) -> dict:
@@ -73,9 +87,12 @@ def format_summary(data: dict) -> str:
         )
     if "evolution_vs_tensor" in summary:
         r, n = summary["evolution_vs_tensor"]["reward"], summary["evolution_vs_tensor"]["solves"]
+        # the layout to look at, where the evolution is below the tensor (older outputs: none)
+        below = "min_seed" in r and r["min"] < 1.0
+        lowest = f" (seed {r['min_seed']})" if below else ""
         lines.append(
             f"evolution / tensor: fine reward median {100 * r['median']:.2f} %, min "
-            f"{100 * r['min']:.2f} %; solves median {100 * n['median']:.1f} %, max "
+            f"{100 * r['min']:.2f} %{lowest}; solves median {100 * n['median']:.1f} %, max "
             f"{100 * n['max']:.1f} %"
         )
     return "\n".join(lines)

@@ -266,6 +266,35 @@ def test_a_layout_whose_tensor_failed_gives_no_ratio_and_no_error():
     assert mixed["evolution_vs_tensor"]["reward"]["median"] == pytest.approx(1.2)
 
 
+def test_the_table_names_the_layout_where_the_evolution_is_lowest_against_the_tensor():
+    """The layout to look at first: the seed of the lowest evolution / tensor reward below 1,
+    which `mission scenario random --seed` draws again."""
+    from mission.execution.campaign_summary import summarise
+
+    def layout(seed, evolution_reward):
+        record = {"relative_reward": 1.0, "fine_reward": 300.0, "solves": 40, "wall_s": 9.0}
+        tensor = dict(record, solves=827, success=True)
+        evolution = dict(record, fine_reward=evolution_reward, success=True)
+        return {"seed": seed, "methods": {"tensor": tensor, "evolution": evolution}}
+
+    layouts = [layout(7, 303.0), layout(8, 291.0), layout(9, 300.0)]
+    data = {
+        "campaign": {"tasks": 10, "obstacles": 3},
+        "layouts": layouts,
+        "summary": summarise(layouts),
+    }
+    assert (
+        format_summary(data)
+        .splitlines()[-1]
+        .startswith("evolution / tensor: fine reward median 100.00 %, min 97.00 % (seed 8); ")
+    )
+    del data["summary"]["evolution_vs_tensor"]["reward"]["min_seed"]  # an output of before
+    assert "min 97.00 %; solves" in format_summary(data)
+    at_least_the_tensor = [layout(7, 303.0), layout(9, 300.0)]
+    data.update(layouts=at_least_the_tensor, summary=summarise(at_least_the_tensor))
+    assert "min 100.00 %; solves" in format_summary(data)  # no layout to look at
+
+
 def test_layouts_run_here_show_their_planners_progress_and_pool_layouts_do_not(
     tmp_path, monkeypatch
 ):
