@@ -15,11 +15,10 @@ import math
 import re
 
 import pytest
-import yaml
 
-from mission.scenario.loading import parse_scenario
+from mission.scenario.loading import _parse_yaml, parse_scenario
 from tests.cli_helpers import ROOT
-from tests.scenario.test_loading import MINIMAL_YAML
+from tests.scenario.test_loading import MINIMAL_YAML, field_value
 
 METHOD = ROOT / "docs" / "method.md"
 # a table row whose first cell names scenario fields: "| solver.tol, acceptable_tol | 1e-5, 1e-3 |"
@@ -58,19 +57,14 @@ def _top_level_items(text: str) -> list[str]:
 
 
 def documented_value(text: str):
-    """The value a cell states: YAML ("[160, -160, 160]", "null", "false", "{}", "ga"), a bare
-    exponent as a number ("1e-3", which YAML 1.1 reads as text), a note in parentheses after it
-    dropped ("null (scaled to the body)")."""
-    text = re.sub(r"\s+\(.*\)$", "", text)
-    if re.fullmatch(r"-?\d+(?:\.\d+)?e-?\d+", text):
-        return float(text)
-    return yaml.safe_load(text)
+    """The value a cell states, read as a scenario file's value is ("[160, -160, 160]", "null",
+    "false", "{}", "ga", "1e-3"), a note in parentheses after it dropped ("null (scaled to the
+    body)")."""
+    return _parse_yaml(re.sub(r"\s+\(.*\)$", "", text), "docs/method.md")
 
 
 def default_value(scenario, field: str):
-    value = scenario
-    for part in field.split("."):
-        value = getattr(value, part)
+    value = field_value(scenario, tuple(field.split(".")))
     return list(value) if isinstance(value, tuple) else value
 
 
@@ -97,18 +91,21 @@ def scenario_fields(value, prefix: str = "") -> set[str]:
     return fields
 
 
+ROWS = table_rows()  # read once, for the parametrisation and the tests
+
+
 @pytest.fixture(scope="module")
 def default_scenario():
     return parse_scenario(MINIMAL_YAML)
 
 
 def test_the_tables_hold_every_field_once():
-    fields = [field for field, _ in table_rows()]
+    fields = [field for field, _ in ROWS]
     assert len(fields) > 80  # the three tables were found
     assert len(fields) == len(set(fields)), sorted(f for f in fields if fields.count(f) > 1)
 
 
-@pytest.mark.parametrize("field, text", table_rows(), ids=[f for f, _ in table_rows()])
+@pytest.mark.parametrize("field, text", ROWS, ids=[field for field, _ in ROWS])
 def test_every_documented_default_is_the_codes(default_scenario, field, text):
     documented = documented_value(text)
     actual = default_value(default_scenario, field)
@@ -116,6 +113,6 @@ def test_every_documented_default_is_the_codes(default_scenario, field, text):
 
 
 def test_every_field_a_scenario_can_set_has_a_row(default_scenario):
-    documented = {field for field, _ in table_rows()}
+    documented = {field for field, _ in ROWS}
     missing = scenario_fields(default_scenario) - documented - LAYOUT
     assert not missing, f"fields without a row in docs/method.md's tables: {sorted(missing)}"

@@ -92,8 +92,9 @@ class HermiteSimpson(Transcription):
     @classmethod
     def path_states(cls, mesh, t, x, taus) -> np.ndarray:
         nq = x.shape[0] // 2
-        q, v, h = x[:nq].T, x[nq:].T, np.diff(t)[:, None, None]
-        positions = hermite_positions(q, v, np.diff(t), taus, dims=nq)
+        q, v, steps = x[:nq].T, x[nq:].T, np.diff(t)
+        positions = hermite_positions(q, v, steps, taus, dims=nq)
+        h = steps[:, None, None]
         R00, R10, R01, R11 = (b[None, :, None] for b in hermite_rate_basis(np.asarray(taus)))
         rates = (
             (R00 * q[:-1, None] + R01 * q[1:, None]) / h + R10 * v[:-1, None] + R11 * v[1:, None]
