@@ -42,6 +42,7 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import tempfile
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -223,9 +224,13 @@ class DaskExecutor(_Closing):
         from distributed import Client, LocalCluster
 
         self._cluster = None
+        self._scratch = None  # the LocalCluster's worker directories, removed on close
         self._futures: list = []  # of the running map, until yielded
         self.remote = True
         if address is None:
+            # Dask leaves a worker's lock file behind when the worker is terminated (an
+            # interrupt of a busy worker): a folder of this run's own, removed once they stop
+            self._scratch = tempfile.TemporaryDirectory(prefix="mission-dask-")
             with _children_ignore_sigint():  # its worker processes: Ctrl-C is for this one
                 self._cluster = LocalCluster(
                     n_workers=workers,
@@ -234,6 +239,7 @@ class DaskExecutor(_Closing):
                     host="127.0.0.1",  # scheduler and workers on localhost only
                     dashboard_address="127.0.0.1:0",  # its HTTP server on a free local port
                     silence_logs=logging.ERROR,
+                    local_directory=self._scratch.name,
                 )
             try:
                 self._client = Client(self._cluster)
@@ -242,6 +248,7 @@ class DaskExecutor(_Closing):
                 self._client.register_plugin(QuietHeartbeats())  # no traceback at shutdown
             except BaseException:  # interrupted, or the scheduler unreachable: no orphans
                 self._cluster.close(timeout=STOP_TIMEOUT)
+                self._scratch.cleanup()
                 raise
             self.description = f"Dask LocalCluster, {workers} workers"
         else:
@@ -283,6 +290,7 @@ class DaskExecutor(_Closing):
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+            self._scratch.cleanup()
 
 
 async def _close_nannies(nannies, timeout: float) -> None:
