@@ -91,6 +91,15 @@ class LearnedEstimate:
         self.sync(nodes=range(len(self.prefixes.chains)))
         return True
 
+    def set_optimism(self, optimism: float) -> None:
+        """Predicts every leg again with another optimism (the guided evolution's widened look,
+        docs/method.md 5.6)."""
+        if optimism == self.optimism:
+            return
+        self.optimism = optimism
+        self._synced = 0
+        self.sync(nodes=range(len(self.prefixes.chains)))
+
     def sync(self, nodes=None) -> None:
         """Predicts, with the model as fitted, the legs whose start state became known since the
         last call (legs computed after the last refit): from each new computed chain's arrival,

@@ -45,6 +45,7 @@ class IterationRecord:
     # guided evolution (planner.estimate = learned, docs/method.md section 5.6) only:
     optimistic_reward: float | None = None  # the optimistic plan's value (the stopping bound)
     wide_bound: bool = False  # the bound is the wide one (the narrow one was reached, 5.6)
+    optimism: float | None = None  # k of the look, above planner.optimism where widened (5.6)
     candidates: int = 0  # plans fine-planned to their end in this iteration
     model_legs: int = 0  # legs the learned model was fitted on in this iteration
     stop: str = ""  # why the loop stopped after this iteration: "bound", "budget", "cap" or ""

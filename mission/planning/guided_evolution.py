@@ -7,6 +7,8 @@ Each iteration:
        plan's value bounds what any plan could still earn; where it does not beat the best
        fine-planned plan by more than planner.tolerance of it, look again with the context legs
        widened by the TOA spread across histories (`_Bounds`), and stop if that bound agrees;
+       below planner.widen_below solves per task, a bound reached is looked at again with the
+       optimism doubled (up to MAX_WIDENINGS times) before it stops the loop;
     3. take up to planner.candidates distinct plans: the optimistic plan and the plan the GA
        orders on the predicted (mean) rewards; then, until the candidates' next legs number
        planner.batch_legs, the best plans of the optimistic GA's last population whose next leg
@@ -34,12 +36,16 @@ also calibrates the uncertainty of the predictions made from a guessed start sta
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from mission.planning.evolution import IterationRecord, leg_deviation
 from mission.planning.rewards import SequenceResult
+
+WIDENING = 2.0  # a widened look multiplies the optimism by this (planner.widen_below)
+MAX_WIDENINGS = 4  # at most k x 16: beyond it the unsolved legs are near their full reward
 
 
 class OptimisticRewards:
@@ -109,7 +115,10 @@ def evolve_guided(planner, tensors, bar):
     settings = planner.scenario.planner
     cache = tensors.cache
     budget = _Budget(tensors, settings.solve_budget(tensors.num_tasks))
-    bounds = _Bounds(planner, tensors)
+    widen_below = cache.solves + math.ceil(
+        settings.widen_below * min(tensors.num_tasks, settings.budget_tasks)
+    )
+    bounds = _Bounds(planner, tensors, widen_below)
     started, history, best = time.perf_counter(), [], None
     mean_population = None  # the mean GA's last (_Bounds keeps the optimistic GAs')
     for iteration in range(1, settings.max_iterations + 1):
@@ -179,14 +188,29 @@ class _Bounds:
     budget on spatial layouts' uncertain legs before it finds the plan (4.4). Each GA restarts
     from its own last population."""
 
-    def __init__(self, planner, tensors):
+    def __init__(self, planner, tensors, widen_below: int = 0):
         self.planner, self.tensors = planner, tensors
         self.narrow = OptimisticRewards(tensors)
         self.wide = OptimisticRewards(tensors, wide=True)
         self.populations = {False: None, True: None}
+        self.widen_below = widen_below  # solves of the cache below which a bound widens
+        self.optimism = tensors.estimate.optimism  # planner.optimism, each look's first
 
     def look(self, best, tolerance: float):
-        """(the optimistic rewards looked with, their GA's plan, "bound" or "")."""
+        """(the optimistic rewards looked with, their GA's plan, "bound" or ""); a bound
+        reached below `widen_below` solves is looked at again with the optimism doubled, up to
+        MAX_WIDENINGS times; the next look starts from planner.optimism again."""
+        estimate = self.tensors.estimate
+        estimate.set_optimism(self.optimism)
+        optimistic, bound, stop = self._look_both(best, tolerance)
+        widenings = 0
+        while stop and self.tensors.cache.solves < self.widen_below and widenings < MAX_WIDENINGS:
+            widenings += 1
+            estimate.set_optimism(self.optimism * WIDENING**widenings)
+            optimistic, bound, stop = self._look_both(best, tolerance)
+        return optimistic, bound, stop
+
+    def _look_both(self, best, tolerance: float):
         optimistic, bound, stop = self._look(self.narrow, best, tolerance)
         if stop and self.tensors.estimate.context_spread > 0:
             optimistic, bound, stop = self._look(self.wide, best, tolerance)
@@ -383,6 +407,7 @@ def _record(
         cumulative_solves=cache.solves,
         wall_s=time.perf_counter() - started,
         optimistic_reward=float(bound.reward),
+        optimism=tensors.estimate.optimism,
         candidates=len(finished),
         model_legs=tensors.estimate.model.legs,
         stop=stop,

@@ -9,7 +9,8 @@
          "history": [{"iteration", "sequence", "predicted_reward", "fine_reward", "fine_legs",
                       "beyond_xi", "requested", "refinements", "new_solves", "request_solves",
                       "fine_solves", "cumulative_solves", "wall_s", "optimistic_reward",
-                      "wide_bound", "candidates", "model_legs", "stop"}, ...]  (evolution only),
+                      "wide_bound", "optimism", "candidates", "model_legs", "stop"}, ...]
+                      (evolution only),
          "model_error": {...}  (the learned estimate's held-out errors, evolution only)}},
      "comparison": {"evolution_reward_fraction", "evolution_solves_fraction" (over the tensor's),
                     "evolution_time_ratio_to_nontensor" (wall), each where both methods ran
@@ -169,15 +170,16 @@ def format_history(plan: MissionPlan) -> str:
 
 def _format_guided_history(plan: MissionPlan) -> str:
     header = (
-        f"{'iter':>4} {'bound':>9} {'predicted':>10} {'fine':>9} {'plans':>5} {'legs':>4} "
+        f"{'iter':>4} {'bound':>9} {'k':>4} {'predicted':>10} {'fine':>9} {'plans':>5} {'legs':>4} "
         f"{'>xi':>3} {'new':>4} {'total':>5} {'model':>5} {'wall [s]':>8} {'stop':>6}  sequence"
     )
     lines = [header, "-" * len(header)]
     for r in plan.history:
         fine = f"{r.fine_reward:9.3f}" if r.fine_reward is not None else f"{'-':>9}"
         bound = f"{r.optimistic_reward:.3f}" + ("*" if r.wide_bound else "")
+        k = f"{r.optimism:g}" if r.optimism is not None else "-"
         lines.append(
-            f"{r.iteration:>4d} {bound:>9} {r.predicted_reward:>10.3f} {fine} "
+            f"{r.iteration:>4d} {bound:>9} {k:>4} {r.predicted_reward:>10.3f} {fine} "
             f"{r.candidates:>5d} {r.fine_legs:>4d} {r.beyond_xi:>3d} {r.new_solves:>4d} "
             f"{r.cumulative_solves:>5d} {r.model_legs:>5d} {r.wall_s:>8.1f} {r.stop or '-':>6}  "
             f"{' '.join(map(str, r.sequence))}"
@@ -186,6 +188,12 @@ def _format_guided_history(plan: MissionPlan) -> str:
         lines.append(
             "* the wide bound (context legs with the TOA spread across histories): the narrow "
             "one was reached (docs/method.md 5.6)"
+        )
+    ks = {r.optimism for r in plan.history if r.optimism is not None}
+    if len(ks) > 1:
+        lines.append(
+            f"k: the look's optimism, planner.optimism = {min(ks):g} doubled where a bound was "
+            "reached below planner.widen_below solves per task (docs/method.md 5.6)"
         )
     for kind, errors in plan.model_error.items():
         if kind != "scales":

@@ -53,7 +53,7 @@ def validate_planner(planner, num_tasks: int) -> None:
         )
     if planner.sequencer == "dp" and num_tasks > MAX_DP_TASKS:
         fail("planner.sequencer", f"'dp' takes at most {MAX_DP_TASKS} tasks, got {num_tasks}")
-    for key in ("optimism", "tolerance"):
+    for key in ("optimism", "tolerance", "widen_below"):
         value = getattr(planner, key)
         if not is_number(value) or not value >= 0:
             fail(f"planner.{key}", f"must be a number >= 0, got {value!r}")

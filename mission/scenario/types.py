@@ -44,6 +44,9 @@ VEHICLE_DEFAULTS: dict[str, dict] = {
         # and 1e-4 of violation for dozens of iterations; accepting 1e-5 saves about a quarter of
         # the iterations for costs within 0.3 % (measured on 7 legs of debris3d).
         "solver": {"constraint_tol": 1e-5},
+        # the widened look gained nothing on the spatial tuning layouts and doubled their solves
+        # (docs/method.md 13.9)
+        "planner": {"widen_below": 0.0},
     },
 }
 
@@ -284,6 +287,11 @@ class Planner:
     solves_per_task: float = 7.0
     budget_tasks: int = 10
     solves_per_later_task: float = 7.0
+    # guided evolution: a bound reached with fewer solves than this many per task (of the first
+    # budget_tasks) doubles the optimism and looks again instead of stopping (docs/method.md
+    # 5.6, 13.9); 0: the bound stops the loop at once. 5 lifts 7 of the 60 planar tuning
+    # layouts (4 loses 4 of them, 6 adds one for 10 more solves); spatial 0 (VEHICLE_DEFAULTS)
+    widen_below: float = 5.0
     # guided evolution: plans fine-planned side by side per iteration, their legs in one batch
     candidates: int = 2
     # guided evolution: at least this many distinct legs per fine-planning batch, the missing

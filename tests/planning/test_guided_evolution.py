@@ -242,10 +242,11 @@ def test_the_wide_bound_widens_the_context_legs_only():
 def test_the_loop_stops_on_its_bound_only_when_the_wide_look_agrees(monkeypatch):
     """Where the narrow bound is reached the loop looks again with the context spread and goes
     on if that bound is not reached: the plan is never worse than with the narrow look alone,
-    and a stop on the bound is a stop on the wide bound once the spread is known."""
+    and a stop on the bound is a stop on the wide bound once the spread is known (the second
+    look alone: no widened one)."""
     from mission.planning import estimates
 
-    scenario = small_scenario(7, solves_per_task=20.0)
+    scenario = small_scenario(7, solves_per_task=20.0, widen_below=0.0)
 
     def plan():
         return MissionPlanner(
@@ -259,6 +260,33 @@ def test_the_loop_stops_on_its_bound_only_when_the_wide_look_agrees(monkeypatch)
     assert both.solves >= narrow_only.solves
     assert not any(r.wide_bound for r in narrow_only.history)
     assert both.history[-1].stop == "bound" and both.history[-1].wide_bound
+
+
+def test_a_bound_reached_below_widen_below_is_looked_at_again_with_a_doubled_optimism():
+    """A bound reached with fewer solves than planner.widen_below per task doubles the optimism
+    and looks again (docs/method.md 5.6): the loop goes on past the bound it stopped on, to a
+    plan no worse, each look starting from planner.optimism, and stops on a bound only once
+    the floor is reached or the widest look (MAX_WIDENINGS doublings) agrees."""
+    from mission.planning.guided_evolution import MAX_WIDENINGS, WIDENING
+
+    def plan(widen_below):
+        scenario = small_scenario(7, solves_per_task=20.0, widen_below=widen_below)
+        return MissionPlanner(
+            scenario, method="evolution", progress=False, cache=make_cache(scenario)
+        ).plan()
+
+    stopped = plan(0.0)
+    assert stopped.history[-1].stop == "bound"
+    assert {r.optimism for r in stopped.history} == {1.0}
+    floor = stopped.solves // 7 + 1  # per task: above what the bound stopped at
+    widened = plan(float(floor))
+    assert widened.solves > stopped.solves
+    assert widened.fine_reward >= stopped.fine_reward
+    ks = [r.optimism for r in widened.history]
+    assert max(ks) > 1.0 and set(ks) <= {WIDENING**n for n in range(MAX_WIDENINGS + 1)}
+    for r in widened.history:
+        if r.stop == "bound":
+            assert r.cumulative_solves >= 7 * floor or r.optimism == WIDENING**MAX_WIDENINGS
 
 
 def test_a_context_row_starts_from_the_deepest_chain_ending_at_its_first_task():

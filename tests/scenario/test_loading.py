@@ -231,6 +231,10 @@ REJECTED = {
     "xi = 0": (lambda d: set_path(d, "planner.xi", 0.0), "planner.xi"),
     "xi < 0": (lambda d: set_path(d, "planner.xi", -0.1), "planner.xi"),
     "batch of no legs": (lambda d: set_path(d, "planner.batch_legs", 0), "planner.batch_legs"),
+    "negative widening floor": (
+        lambda d: set_path(d, "planner.widen_below", -1),
+        "planner.widen_below",
+    ),
     "no budget for later tasks": (
         lambda d: set_path(d, "planner.solves_per_later_task", 0.0),
         "planner.solves_per_later_task",
