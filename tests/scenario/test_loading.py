@@ -481,6 +481,16 @@ def test_spatial_defaults_apply_under_the_files_values(tmp_path):
     )  # the sibling keeps the spatial default
 
 
+def test_the_spatial_vehicle_plans_without_the_widened_look_unless_its_file_asks():
+    """planner.widen_below is 0 for the spatial vehicle (docs/method.md 13.9: no spatial tuning
+    layout gained from it, for twice the solves), 5 for the planar one; a file's value wins."""
+    assert load_scenario("debris3d").planner.widen_below == 0.0
+    assert load_scenario("table1").planner.widen_below == 5.0
+    data = spatial_data()
+    data["planner"] = {"widen_below": 3}
+    assert parse_scenario(yaml.safe_dump(data)).planner.widen_below == 3
+
+
 SPATIAL_REJECTED = {
     "2-D task": (lambda d: set_path(d, "tasks[1].position", [0.5, 0.5]), "tasks[1].position"),
     "2-D start": (lambda d: set_path(d, "start.position", [0.0, 0.0]), "start.position"),
