@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mission.planning.guided_evolution import OptimisticRewards
+from mission.planning.bounds import OptimisticRewards
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import EffectivenessTensors
 from tests.planning.test_planner import make_cache, small_scenario
@@ -267,7 +267,7 @@ def test_a_bound_reached_below_widen_below_is_looked_at_again_with_a_doubled_opt
     and looks again (docs/method.md 5.6): the loop goes on past the bound it stopped on, to a
     plan no worse, each look starting from planner.optimism, and stops on a bound only once
     the floor is reached or the widest look (MAX_WIDENINGS doublings) agrees."""
-    from mission.planning.guided_evolution import MAX_WIDENINGS, WIDENING
+    from mission.planning.bounds import MAX_WIDENINGS, WIDENING
 
     def plan(widen_below):
         scenario = small_scenario(7, solves_per_task=20.0, widen_below=widen_below)
