@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from mission.planning import local_search
+from mission.planning.bounds import OptimisticRewards
 from mission.planning.chain_store import ChainStore
 from mission.planning.exact import brute_force, dynamic_programming
 from mission.planning.genetic import genetic_algorithm
-from mission.planning.bounds import OptimisticRewards
 from mission.planning.moves import neighbour_scores, neighbourhood
 from mission.planning.rewards import (
     DenseLegRewards,
