@@ -62,7 +62,7 @@ from mission.planning.methods import METHODS
 from mission.planning.planner import MissionPlanner
 from mission.planning.tensors import exhaustive_chain_count
 from mission.scenario.layout_base import load_layout_base
-from mission.scenario.types import Planner
+from mission.scenario.planner_block import Planner
 
 TARGETS = {  # issue 15, K = 2, --workers 2
     "planar": {"every": 0.99, "median": 1.00, "solves": 0.08},

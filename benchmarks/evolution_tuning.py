@@ -61,7 +61,8 @@ from mission.planning.planner import MissionPlanner
 from mission.reporting.files import write_json_atomic
 from mission.scenario.layouts import random_layout
 from mission.scenario.loading import load_scenario
-from mission.scenario.types import GeneticAlgorithm, Planner, Solver
+from mission.scenario.planner_block import GeneticAlgorithm, Planner
+from mission.scenario.types import Solver
 
 HELD_OUT_FROM = 1000  # seeds from here on are never used for tuning
 LAYOUT_OBSTACLES = 3  # every tuning layout's

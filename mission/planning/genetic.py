@@ -12,8 +12,8 @@ from mission.number_kinds import is_number
 from mission.planning.local_search import Climbs
 from mission.planning.moves import neighbourhood
 from mission.planning.rewards import SequenceResult, leg_reward_model, total_rewards
+from mission.scenario.planner_block import GeneticAlgorithm
 from mission.scenario.planner_rules import validate_ga
-from mission.scenario.types import GeneticAlgorithm
 
 
 def _greedy_sequence(W, tasks: int) -> np.ndarray:
