@@ -30,7 +30,7 @@ def one_of(value, names, path: str) -> None:
 
 
 def validate_planner(planner, num_tasks: int) -> None:
-    """The `planner` block's rules (a `mission.scenario.types.Planner`, for `num_tasks` tasks)."""
+    """The `planner` block's rules (a `mission.scenario.planner_block.Planner`, for `num_tasks` tasks)."""
     if not 1 <= planner.order <= num_tasks:
         fail("planner.order", f"must be in [1, number of tasks = {num_tasks}], got {planner.order}")
     positive(planner.xi, "planner.xi")
@@ -71,7 +71,7 @@ def validate_planner(planner, num_tasks: int) -> None:
 
 
 def validate_ga(ga, path: str = "planner.ga") -> None:
-    """The genetic algorithm's options (a `mission.scenario.types.GeneticAlgorithm`), the one set
+    """The genetic algorithm's options (a `mission.scenario.planner_block.GeneticAlgorithm`), the one set
     of rules for scenarios and for `mission.planning.genetic.genetic_algorithm`; raises
     ScenarioError naming `path`.<field>."""
     integer(ga.population, f"{path}.population", 2)

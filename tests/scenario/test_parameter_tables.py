@@ -1,8 +1,8 @@
 """The parameter tables of `docs/method.md` (section 7, the planner's and the simulation's, and
 11.1, the arm block's) are the code's defaults: every value a table gives is what a scenario file
 that leaves the field out gets, and every field a scenario file can set is in a table. A default
-changed in `mission/scenario/types.py` without its table, or a field added without a row, fails
-here.
+changed in `mission/scenario/types.py` or `planner_block.py` without its table, or a field added
+without a row, fails here.
 
 The tables give the planar vehicle's defaults in their value column (the spatial vehicle's, where
 they differ, are in the meaning column's words and are checked by the spatial loading tests).
