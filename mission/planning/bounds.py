@@ -51,14 +51,15 @@ class OptimisticRewards:
 
 
 class Bounds:
-    """The bound's two looks (docs/method.md 5.6): the optimistic GA on the model's calibrated
+    """The bound's looks (docs/method.md 5.6): the optimistic GA on the model's calibrated
     deviations (narrow); where that one is reached, a second GA whose context legs also hold the
-    TOA spread across histories (wide), which the loop stops on only if it is reached too. The
+    TOA spread across histories (wide), which the loop stops on only if it is reached too; and,
+    where both are reached below `widen_below` solves, both again with the optimism doubled. The
     narrow look steers the search: it is the calibrated one, and a wide search spends the
     budget on spatial layouts' uncertain legs before it finds the plan (4.4). Each GA restarts
     from its own last population."""
 
-    def __init__(self, planner, tensors, widen_below: int = 0):
+    def __init__(self, planner, tensors, widen_below: int):
         self.planner, self.tensors = planner, tensors
         self.narrow = OptimisticRewards(tensors)
         self.wide = OptimisticRewards(tensors, wide=True)
