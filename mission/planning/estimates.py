@@ -87,16 +87,18 @@ class LearnedEstimate:
         # deviations, do not say how far off this one is; until it has MIN_CALIBRATION of a kind,
         # the last fit's scale stands (the next bound is computed right now, docs/method.md 4.4)
         self._z = {kind: [] for kind in self.scales}
-        self._synced = 0  # every row again: the model changed
-        self.sync(nodes=range(len(self.prefixes.chains)))
+        self._predict_all()  # the model changed
         return True
 
     def set_optimism(self, optimism: float) -> None:
         """Predicts every leg again with another optimism (the guided evolution's widened look,
         docs/method.md 5.6)."""
-        if optimism == self.optimism:
-            return
-        self.optimism = optimism
+        if optimism != self.optimism:
+            self.optimism = optimism
+            self._predict_all()
+
+    def _predict_all(self) -> None:
+        """Every row of the table and every leg after a computed chain, predicted again."""
         self._synced = 0
         self.sync(nodes=range(len(self.prefixes.chains)))
 
