@@ -68,11 +68,12 @@ class Bounds:
         self.optimism = tensors.estimate.optimism  # planner.optimism, each look's first
 
     def look(self, best, tolerance: float):
-        """(the optimistic rewards looked with, their GA's plan, "bound" or ""); a bound
-        reached below `widen_below` solves is looked at again with the optimism doubled, up to
-        MAX_WIDENINGS times; the next look starts from planner.optimism again."""
+        """Refits the learned model to the legs solved so far at planner.optimism (one
+        prediction of every leg, even after a widened look), then looks: (the optimistic rewards
+        looked with, their GA's plan, "bound" or ""). A bound reached below `widen_below` solves
+        is looked at again with the optimism doubled, up to MAX_WIDENINGS times."""
         estimate = self.tensors.estimate
-        estimate.set_optimism(self.optimism)
+        estimate.refit(self.optimism)
         optimistic, bound, stop = self._look_both(best, tolerance)
         widenings = 0
         while stop and self.tensors.cache.solves < self.widen_below and widenings < MAX_WIDENINGS:

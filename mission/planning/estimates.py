@@ -72,11 +72,18 @@ class LearnedEstimate:
             self.after.mean[0] = geometric[0]
 
     # --- fitting -----------------------------------------------------------------------------
-    def refit(self) -> bool:
-        """Refits the model to the computed legs and re-predicts every leg; returns whether
-        anything changed (False when no leg was computed since the last refit)."""
+    def refit(self, optimism: float | None = None) -> bool:
+        """Refits the model to the computed legs and re-predicts every leg, at `optimism` when
+        given (the guided loop's next look, docs/method.md 5.6); returns whether the model
+        changed (False when no leg was computed since the last refit: the legs are then predicted
+        again only if the optimism changed)."""
+        new_optimism = optimism is not None and optimism != self.optimism
+        if new_optimism:
+            self.optimism = optimism
         entries = self.tensors.entries
         if len(entries) == self.fitted_on:
+            if new_optimism:
+                self._predict_all()
             return False
         self.fitted_on = len(entries)
         self.model.fit(list(entries.values()))

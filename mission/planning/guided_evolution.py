@@ -1,7 +1,8 @@
 """Guided tensor evolution (docs/method.md, section 5.6): the evolution with the learned estimate.
 
 Each iteration:
-    1. refit the learned leg model to every leg solved so far (tensors.refit_estimate);
+    1. refit the learned leg model to every leg solved so far, at planner.optimism
+       (`bounds.Bounds.look`);
     2. order the tasks with the GA on the optimistic predictions (the exact legs of computed
        prefixes, the others at their TOA lowered by planner.optimism standard deviations): its
        plan's value bounds what any plan could still earn; where it does not beat the best
@@ -36,7 +37,6 @@ also calibrates the uncertainty of the predictions made from a guessed start sta
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -74,16 +74,12 @@ def evolve_guided(planner, tensors, bar):
     settings = planner.scenario.planner
     cache = tensors.cache
     budget = _Budget(tensors, settings.solve_budget(tensors.num_tasks))
-    widen_below = cache.solves + math.ceil(
-        settings.widen_below * min(tensors.num_tasks, settings.budget_tasks)
-    )
-    bounds = Bounds(planner, tensors, widen_below)
+    bounds = Bounds(planner, tensors, cache.solves + settings.widening_floor(tensors.num_tasks))
     started, history, best = time.perf_counter(), [], None
     mean_population = None  # the mean GA's last (Bounds keeps the optimistic GAs')
     for iteration in range(1, settings.max_iterations + 1):
         before = cache.solves
-        tensors.refit_estimate()
-        optimistic, bound, stop = bounds.look(best, settings.tolerance)
+        optimistic, bound, stop = bounds.look(best, settings.tolerance)  # refits first
         predicted = float(tensors.leg_rewards(np.array([bound.sequence]))[0].sum())
         if not stop:  # the plan on the predictions: a candidate, and the plan the budget keeps
             mean = planner.sequence(tensors, mean_population)

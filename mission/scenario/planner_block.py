@@ -71,3 +71,8 @@ class Planner:
         full = min(num_tasks, self.budget_tasks)
         later = num_tasks - full
         return math.ceil(self.solves_per_task * full + self.solves_per_later_task * later)
+
+    def widening_floor(self, num_tasks: int) -> int:
+        """The solves below which the guided evolution widens a bound reached (docs/method.md
+        5.6): widen_below per task for the first budget_tasks tasks, as the budget counts them."""
+        return math.ceil(self.widen_below * min(num_tasks, self.budget_tasks))
