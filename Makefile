@@ -1,7 +1,7 @@
 # make demo | make test | make bench | make lint | make format | make clean
 # Each target creates the virtual environment $(VENV) when it is missing and installs the project
-# into it (editable, with the test extra); the stamp file re-runs the install when pyproject.toml
-# changes.
+# into it (editable, with the test extra, at the versions of constraints.txt); the stamp file
+# re-runs the install when pyproject.toml or constraints.txt changes.
 
 VENV ?= .venv
 PYTHON := $(VENV)/bin/python
@@ -12,10 +12,10 @@ STAMP := $(VENV)/.installed
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(PYTHON) || python3 -m venv $(VENV)
 	$(PYTHON) -m pip install --quiet --upgrade pip
-	$(PYTHON) -m pip install --quiet -e '.[test]'
+	$(PYTHON) -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $@
 
 # The paper's comparison on the built-in scenario (the exhaustive tensor's entries on 2 workers).
