@@ -16,6 +16,7 @@ from mission.legs.store_upkeep import survey
 from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.vehicle_forms import VEHICLES
 from mission.vehicles.models import model_files
+from mission.wording import counted
 
 
 class CliError(MissionError):
@@ -222,18 +223,28 @@ def open_store(args: argparse.Namespace, scenario):
 
 def note_older_formats(store: LegStore) -> None:
     """One note on stderr when none of this scenario's legs are in the store yet and the store
-    holds entries of another format, which this version does not read: after an upgrade that
-    changed the legs (docs/method.md 14.2, 14.3) the legs a user kept are solved again, and
-    their disk space is theirs to reclaim. (A scenario new to the store, an edited one or a
-    campaign's layout, gets the note too: the store cannot tell which old legs were its.)"""
+    holds entries of another format or another drake release, which this install does not read:
+    after an upgrade that changed the legs (docs/method.md 14.2, 14.3), or of drake, the legs a
+    user kept are solved again, and their disk space is theirs to reclaim. (A scenario new to
+    the store, an edited one or a campaign's layout, gets the note too: the store cannot tell
+    which old legs were its.)"""
     if store.folder.exists():
         return
-    older = [p for p in survey(store.root).problems if p.obsolete]
-    if older:
-        count = sum(p.entries for p in older)
+    problems = survey(store.root).problems
+    older = sum(p.entries for p in problems if p.obsolete)
+    other_drake = sum(p.entries for p in problems if p.other_drake)
+    kinds = [
+        *([f"{counted(older, 'entry', 'entries')} of another entry format"] if older else []),
+        *(
+            [f"{counted(other_drake, 'entry', 'entries')} another drake solved"]
+            if other_drake
+            else []
+        ),
+    ]
+    if kinds:
         print(
             f"mission: note: leg store {store.root}: none of this scenario's legs are stored "
-            f"yet, and this version reads none of its {count} entries of another entry format "
+            f"yet, and this install reads none of its {' or its '.join(kinds)} "
             "(legs stored before an upgrade are solved again; mission store info lists them, "
             "mission store prune --keep-newer DAYS removes them)",
             file=sys.stderr,

@@ -14,7 +14,7 @@ import os
 import sys
 
 from mission.cli.common import add_store_path_argument, fail, path_argument
-from mission.legs.store import FORMAT, default_store_path
+from mission.legs.store import FORMAT, default_store_path, drake_version
 from mission.wording import counted
 
 
@@ -103,6 +103,8 @@ def _info(store, scenarios: list[str]) -> int:
         named = ", ".join(users.get(problem.name, [])) or "-"
         if problem.obsolete:
             named = f"- (entry format {problem.format!r:.20}, not this version's {FORMAT}: unread)"
+        elif problem.other_drake:
+            named = f"- (solved by drake {problem.drake!s:.20}, not this {drake_version()}: unread)"
         leftovers = ""
         if problem.temporaries:
             leftovers = f" ({counted(problem.temporaries, 'stale temporary file')})"

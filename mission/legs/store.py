@@ -3,9 +3,9 @@
 A leg is keyed by
     - the scenario's leg-problem hash: vehicle, spacecraft, capture, bounds, cost, solver,
       obstacles and workspace (everything the trajectory optimisation reads; not the tasks, the
-      start, the reward or the planner, GA and simulation settings), and the SHA-256 of the
-      spacecraft's model file, so that a store kept for months never serves the legs of a model
-      file since edited,
+      start, the reward or the planner, GA and simulation settings), the SHA-256 of the
+      spacecraft's model file and the drake release, so that a store kept for months never
+      serves the legs of a model file since edited, nor those another drake solved,
     - its start state, rounded as LegCache rounds it (mission.legs.cache.STATE_DECIMALS),
     - its target position p_WT [m],
     - its warm start: "cold", or the content hash of the solved leg it started from
@@ -33,7 +33,9 @@ The default root is `$XDG_CACHE_HOME/spacecraft-missions/legs` (`~/.cache/...` w
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.metadata
 import json
 import os
 import sys
@@ -47,7 +49,8 @@ from mission.reporting.files import atomic_path
 from mission.scenario.loading import require_scenario
 from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
-FORMAT = 5  # bump when the entry layout or every vehicle's leg results change
+# bump when the entry layout or every vehicle's leg results change (6: entries name their drake)
+FORMAT = 6
 # A vehicle's own revision of its legs, bumped when only its legs change (so the others' stores
 # keep theirs). spatial 2: the inverse dynamics' sparsity made structural (docs/method.md 9);
 # the legs stored before depended on the process that solved them.
@@ -94,7 +97,19 @@ def leg_problem(scenario) -> dict:
     problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
     if scenario.vehicle in LEG_REVISIONS:  # (absent before a vehicle's first revision)
         problem["leg_revision"] = LEG_REVISIONS[scenario.vehicle]
+    problem["drake"] = drake_version()
     return problem
+
+
+@functools.cache
+def drake_version() -> str:
+    """The installed drake's release. IPOPT, its linear solver and the plant's evaluations are
+    drake's, so another release may solve a leg to other numbers: its legs are a leg problem of
+    their own, and a store kept across an upgrade serves only the legs this release would give."""
+    try:
+        return importlib.metadata.version("drake")
+    except importlib.metadata.PackageNotFoundError:  # a build from source: no release to name
+        return "unknown"
 
 
 def problem_hash(scenario) -> str:
@@ -186,6 +201,7 @@ class LegStore:
         path = self.path(start_key, target, warm)
         data = {
             "format": FORMAT,
+            "drake": drake_version(),  # for `mission store info` (the problem hash holds it)
             "problem": self.problem,
             "start": start_key,
             "target": target,

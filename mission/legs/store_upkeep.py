@@ -3,7 +3,7 @@
 A store (mission/legs/store.py) has one folder per leg problem, named by the first 16 hex digits
 of the problem's hash, holding entries `<2 hex>/<64 hex>.json`. A scenario whose solver block,
 obstacles or model file changed, a random layout of a campaign, an entry format of an older
-version of this project: each is another problem, and its folder stays until it is removed. This
+version of this project, another drake release: each is another problem, and its folder stays until it is removed. This
 module reads the folders (`survey`) and removes the entries of the problem folders that none of
 the scenarios a user keeps would read, and then the folders themselves when nothing else is in
 them (`prune`), together with the temporary files a killed writer left behind.
@@ -26,6 +26,7 @@ from mission.legs.store import (
     FORMAT,
     PROBLEM_DIGITS,
     UnusableEntry,
+    drake_version,
     read_entry,
 )
 from mission.reporting.files import temporary_name_pattern
@@ -51,6 +52,7 @@ class ProblemFolder:
     newest: float = 0.0  # the newest entry's modification time (POSIX seconds; 0 when none)
     temporaries: list[Path] = field(default_factory=list)  # killed writers' leftovers
     format: object = None  # the newest entry's "format" (FORMAT: this version's; None: unread)
+    drake: object = None  # the drake release that solved the newest entry (None: unread)
 
     @property
     def obsolete(self) -> bool:
@@ -58,6 +60,12 @@ class ProblemFolder:
         entry that does not read at all is corrupt, not obsolete: a run says so and rewrites
         it)."""
         return self.format is not None and self.format != FORMAT
+
+    @property
+    def other_drake(self) -> bool:
+        """Its legs are of this entry format but were solved by another drake release: this
+        install reads none of them (another install, with that drake, may)."""
+        return self.format == FORMAT and self.drake != drake_version()
 
 
 @dataclass
@@ -120,7 +128,7 @@ def _read_problem(folder: Path, foreign: list[Path]) -> ProblemFolder:
                     problem.temporaries.append(path)
             else:
                 foreign.append(path)
-    problem.format = _entry_format(newest)
+    problem.format, problem.drake = _entry_stamp(newest)
     return problem
 
 
@@ -163,14 +171,15 @@ def prune(store: StoreSurvey, keep: set[str], *, dry_run: bool = False) -> Prune
     return result
 
 
-def _entry_format(path: Path | None):
-    """An entry's "format" field (None: no entry, or one that does not read)."""
+def _entry_stamp(path: Path | None) -> tuple[object, object]:
+    """An entry's "format" and "drake" fields (None: no entry, or one that does not read)."""
     if path is None:
-        return None
+        return None, None
     try:
-        return read_entry(path).get("format")
+        data = read_entry(path)
     except (OSError, UnusableEntry):
-        return None
+        return None, None
+    return data.get("format"), data.get("drake")
 
 
 def _is_the_stores(path: Path) -> bool:

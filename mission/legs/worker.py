@@ -3,9 +3,12 @@ for a leg, with plain data in and out, and one solver kept per leg problem in ea
 
 from __future__ import annotations
 
+import socket
 from collections import OrderedDict
 
+from mission.errors import MissionError
 from mission.legs.solver import TransferSolver
+from mission.legs.store import drake_version, problem_hash
 from mission.scenario.types import Scenario
 
 SOLVERS_PER_WORKER = 4  # leg problems a worker keeps a solver for (a campaign has many)
@@ -28,9 +31,22 @@ def solve_leg(scenario_data: dict, problem: str, start_state, target, warm_start
     """
     solver = _solvers.get(problem)
     if solver is None:
-        solver = TransferSolver(Scenario.from_dict(scenario_data))
+        scenario = Scenario.from_dict(scenario_data)
+        _require_the_clients_problem(scenario, problem)
+        solver = TransferSolver(scenario)
         _solvers[problem] = solver
         while len(_solvers) > SOLVERS_PER_WORKER:
             _solvers.popitem(last=False)
     _solvers.move_to_end(problem)
     return solver.solve(start_state, target, warm_start=warm_start)
+
+
+def _require_the_clients_problem(scenario: Scenario, problem: str) -> None:
+    """A worker on another machine (Dask) with another drake release or another copy of the
+    model file would solve other legs under the client's key: refused, in one line."""
+    if problem_hash(scenario) != problem:
+        raise MissionError(
+            f"worker on {socket.gethostname()}: its leg problem is not the client's (drake "
+            f"{drake_version()} here, or another {scenario.spacecraft.model} file); its legs "
+            "would differ: give the workers the client's drake release and model files"
+        )

@@ -7,6 +7,9 @@ import os
 import time
 from pathlib import Path
 
+import pytest
+
+from mission.legs.store import FORMAT
 from tests.cli_helpers import run_mission
 
 OLD_PROBLEM = "0123456789abcdef"  # a leg problem no scenario has now (an edited solver block)
@@ -129,25 +132,34 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
         assert message in result.stderr, (args, result.stderr)
 
 
-def test_a_store_of_an_older_format_is_noted_once_when_its_legs_are_solved_again(tmp_path):
-    """After an upgrade that changed the legs (a new entry format), a user's months of legs are
-    solved again: the first run of a scenario says so in one note, and the next says nothing."""
+@pytest.mark.parametrize(
+    "stamp, kind",
+    [
+        ({"format": FORMAT - 1}, "2 entries of another entry format"),
+        ({"format": FORMAT, "drake": "0.9.0"}, "2 entries another drake solved"),
+    ],
+    ids=["older format", "other drake"],
+)
+def test_a_store_of_an_older_format_is_noted_once_when_its_legs_are_solved_again(
+    tmp_path, stamp, kind
+):
+    """After an upgrade that changed the legs (a new entry format, or drake), a user's months of
+    legs are solved again: the first run of a scenario says so in one note, and the next says
+    nothing."""
     import json
-
-    from mission.legs.store import FORMAT
 
     store = tmp_path / "store"
     for bucket in ("ab", "cd"):
         old = store / OLD_PROBLEM / bucket / ENTRY
         old.parent.mkdir(parents=True)
-        old.write_text(json.dumps({"format": FORMAT - 1, "leg": {}}))
+        old.write_text(json.dumps({**stamp, "leg": {}}))
     command = ("leg", "--scenario", "table1", "--chain", "5", "--store", str(store))
     first, second = (run_mission(*command, cwd=tmp_path) for _ in range(2))
     assert first.returncode == second.returncode == 0, first.stderr + second.stderr
     assert first.stderr.splitlines() == [
         f"mission: note: leg store {store}: none of this scenario's legs are stored yet, and "
-        "this version reads none of its 2 entries of another entry format (legs stored before an "
-        "upgrade are solved again; mission store info lists them, mission store prune "
-        "--keep-newer DAYS removes them)"
+        f"this install reads none of its {kind} (legs stored before an upgrade are solved "
+        "again; mission store info lists them, mission store prune --keep-newer DAYS removes "
+        "them)"
     ]
     assert second.stderr == ""  # table1's legs are in the store now

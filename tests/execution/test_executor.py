@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mission.errors import MissionError
 from mission.execution.executor import (
     DaskExecutor,
     PoolExecutor,
@@ -110,6 +111,20 @@ def test_workers_rebuild_their_solver_from_plain_data(scenario):
     here = LegCache(scenario).solve(start, 1)
     there = solve_leg(scenario.to_dict(), problem_hash(scenario), start, target)
     assert np.array_equal(here.q, there.q) and here.toa == there.toa
+
+
+def test_a_worker_whose_leg_problem_is_not_the_clients_refuses_to_solve(scenario, monkeypatch):
+    """A Dask worker with another drake release would solve other legs under the client's key."""
+    import mission.legs.store
+    import mission.legs.worker
+
+    start = LegCache(scenario).solver.start_state()
+    client = problem_hash(scenario)
+    monkeypatch.setattr(mission.legs.store, "drake_version", lambda: "0.0.1")
+    monkeypatch.setattr(mission.legs.worker, "drake_version", lambda: "0.0.1")
+    monkeypatch.setattr(mission.legs.worker, "_solvers", type(mission.legs.worker._solvers)())
+    with pytest.raises(MissionError, match=r"its leg problem is not the client's \(drake 0.0.1 "):
+        solve_leg(scenario.to_dict(), client, start, scenario.task(1).position)
 
 
 @pytest.mark.parametrize(

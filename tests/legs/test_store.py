@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pytest
 
+import mission.legs.store
 from mission.cli.main import main
 from mission.legs.cache import LegCache
 from mission.legs.check import CHECK_REVISION
@@ -270,6 +271,24 @@ def test_an_edited_model_file_is_another_leg_problem(scenario, tmp_path):
     assert problem_hash(own) != before
 
 
+def test_legs_another_drake_release_solved_are_not_served(scenario, tmp_path, monkeypatch):
+    """drake's IPOPT and plant solve the legs: after an upgrade a store kept for months serves
+    only the legs this release would give, and says which release solved each entry."""
+    cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
+    leg = cache.solve(cache.solver.start_state(), 1)
+    [entry] = _entries(tmp_path)
+    assert json.loads(entry.read_text())["drake"] == mission.legs.store.drake_version()
+
+    def hits() -> int:
+        again = LegCache(scenario, store=LegStore(tmp_path, scenario))
+        again.solve(leg.start_state, 1)
+        return again.store_hits
+
+    assert hits() == 1
+    monkeypatch.setattr(mission.legs.store, "drake_version", lambda: "1.99.0")
+    assert hits() == 0
+
+
 def test_a_stored_leg_takes_the_reading_scenarios_reward(scenario, tmp_path):
     cache = LegCache(scenario, store=LegStore(tmp_path, scenario))
     leg = cache.solve(cache.solver.start_state(), 1)
@@ -396,18 +415,21 @@ def test_a_users_model_keeps_its_legs_where_its_folder_goes(tmp_path):
     assert problem_hash(load_scenario(tmp_path / "first" / "scenario.yaml")) != hashes[0]
 
 
-def test_the_built_in_scenarios_keep_their_stores():
+def test_the_built_in_scenarios_keep_their_stores(monkeypatch):
     """A change of how the leg problem is hashed would orphan every store users keep."""
+    monkeypatch.setattr(mission.legs.store, "drake_version", lambda: "1.51.1")  # constraints.txt
     # Changed on purpose: debris3d's solar panels now lie within its body_radius
     # (35cfa95a65481651 before), the spatial legs' revision 2 (LEG_REVISIONS: their sparsity made
     # structural), and FORMAT 4 for every vehicle, since the bounds hold between the nodes
     # (docs/method.md 14.2; 99d639915e7b22a3, d47d5b8b1dce7565 and 7b7dc69f613f3826 before), with
     # which the planar model's stale comment paths were mended (its bytes are in table1's key);
     # and FORMAT 5 with solver.limited_memory_aug_solver "extended", whose legs differ in
-    # rounding (14.4; 6ccb31d73acaa975, ee896980a0e51ffa and d04c2f7c72617849 before)
-    assert problem_hash(load_scenario("table1")).startswith("701fc874f6f22db2")
-    assert problem_hash(load_scenario("debris3d")).startswith("96b3ee2610deb826")
-    assert problem_hash(load_scenario("inspector4")).startswith("449bdeddf8853384")
+    # rounding (14.4; 6ccb31d73acaa975, ee896980a0e51ffa and d04c2f7c72617849 before); and
+    # FORMAT 6 with the drake release in the key (701fc874f6f22db2, 96b3ee2610deb826 and
+    # 449bdeddf8853384 before)
+    assert problem_hash(load_scenario("table1")).startswith("a28a0e0e1526808a")
+    assert problem_hash(load_scenario("debris3d")).startswith("747bbc811da0a362")
+    assert problem_hash(load_scenario("inspector4")).startswith("27d463595e1e4b3b")
 
 
 def test_a_link_in_the_store_is_replaced_never_written_through(scenario, tmp_path):

@@ -104,3 +104,26 @@ def test_a_folder_of_an_older_entry_format_is_named_so_and_not_kept_for_its_age(
     assert f"(entry format {FORMAT - 1}, not this version's {FORMAT}: unread)" in line
     assert main(["store", "prune", "--store", str(tmp_path), "--keep-newer", "30"]) == 0
     assert not old.exists() and current.exists()
+
+
+def test_a_folder_another_drake_solved_is_named_so_and_kept_by_age(tmp_path, capsys):
+    """Another install (another venv, another drake) may still read it: only age removes it."""
+    import json
+
+    from mission.cli.main import main
+    from mission.legs.store import FORMAT, drake_version
+
+    other = _entry(tmp_path, OLD)
+    other.write_text(json.dumps({"format": FORMAT, "drake": "0.9.0", "leg": {}}))
+    current = _entry(tmp_path, KEPT)
+    current.write_text(json.dumps({"format": FORMAT, "drake": drake_version(), "leg": {}}))
+    store = upkeep.survey(tmp_path)
+    assert {p.name: p.other_drake for p in store.problems} == {OLD: True, KEPT: False}
+    assert not any(p.obsolete for p in store.problems)
+    assert main(["store", "info", "--store", str(tmp_path)]) == 0
+    [line] = [x for x in capsys.readouterr().out.splitlines() if x.startswith(OLD)]
+    assert f"(solved by drake 0.9.0, not this {drake_version()}: unread)" in line
+    assert main(["store", "prune", "--store", str(tmp_path), "--keep-newer", "30"]) == 0
+    assert other.exists() and current.exists()
+    assert main(["store", "prune", "--store", str(tmp_path), "--keep-newer", "0"]) == 0
+    assert not other.exists() and not current.exists()
