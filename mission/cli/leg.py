@@ -19,6 +19,7 @@ from mission.cli.common import (
     path_argument,
 )
 from mission.reporting.files import write_json_atomic
+from mission.reporting.versions import software_versions
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import spacecraft_digest
 from mission.wording import counted
@@ -91,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         data = {
             "scenario": scenario.to_dict(),
             "model_sha256": digest,
+            "software": software_versions(),
             "chain": chain,
             "legs": legs,
         }

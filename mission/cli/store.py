@@ -14,7 +14,8 @@ import os
 import sys
 
 from mission.cli.common import add_store_path_argument, fail, path_argument
-from mission.legs.store import FORMAT, default_store_path, drake_version
+from mission.legs.store import FORMAT, default_store_path
+from mission.reporting.versions import drake_version
 from mission.wording import counted
 
 

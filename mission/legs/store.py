@@ -33,9 +33,7 @@ The default root is `$XDG_CACHE_HOME/spacecraft-missions/legs` (`~/.cache/...` w
 
 from __future__ import annotations
 
-import functools
 import hashlib
-import importlib.metadata
 import json
 import os
 import sys
@@ -46,6 +44,7 @@ from mission.legs.check import check_revision
 from mission.legs.result import LegResult
 from mission.number_kinds import is_integer
 from mission.reporting.files import atomic_path
+from mission.reporting.versions import drake_version
 from mission.scenario.loading import require_scenario
 from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
@@ -97,19 +96,10 @@ def leg_problem(scenario) -> dict:
     problem["model_sha256"] = spacecraft_digest(scenario.spacecraft)
     if scenario.vehicle in LEG_REVISIONS:  # (absent before a vehicle's first revision)
         problem["leg_revision"] = LEG_REVISIONS[scenario.vehicle]
+    # IPOPT, its linear solver and the plant's evaluations are drake's: another release may
+    # solve a leg to other numbers, so a store kept across an upgrade serves none of its legs
     problem["drake"] = drake_version()
     return problem
-
-
-@functools.cache
-def drake_version() -> str:
-    """The installed drake's release. IPOPT, its linear solver and the plant's evaluations are
-    drake's, so another release may solve a leg to other numbers: its legs are a leg problem of
-    their own, and a store kept across an upgrade serves only the legs this release would give."""
-    try:
-        return importlib.metadata.version("drake")
-    except importlib.metadata.PackageNotFoundError:  # a build from source: no release to name
-        return "unknown"
 
 
 def problem_hash(scenario) -> str:

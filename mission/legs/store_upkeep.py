@@ -26,10 +26,10 @@ from mission.legs.store import (
     FORMAT,
     PROBLEM_DIGITS,
     UnusableEntry,
-    drake_version,
     read_entry,
 )
 from mission.reporting.files import temporary_name_pattern
+from mission.reporting.versions import drake_version
 
 PROBLEM_FOLDER = re.compile(f"[0-9a-f]{{{PROBLEM_DIGITS}}}")
 BUCKET_FOLDER = re.compile(f"[0-9a-f]{{{BUCKET_DIGITS}}}")

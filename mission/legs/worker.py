@@ -8,7 +8,8 @@ from collections import OrderedDict
 
 from mission.errors import MissionError
 from mission.legs.solver import TransferSolver
-from mission.legs.store import drake_version, problem_hash
+from mission.legs.store import problem_hash
+from mission.reporting.versions import drake_version
 from mission.scenario.types import Scenario
 
 SOLVERS_PER_WORKER = 4  # leg problems a worker keeps a solver for (a campaign has many)

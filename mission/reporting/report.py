@@ -1,6 +1,7 @@
 """The planning report: every parameter in force, and per method its plan, numbers and fine legs.
 
     {"scenario": {...}, "model_sha256": the spacecraft model's digest (its file and includes),
+     "software": {"spacecraft-missions", "drake", "numpy", "python"} (their versions),
      "methods": {"nontensor" | "tensor" | "evolution": {
          "order", "sequence", "fine_reward", "predicted_reward", "solves", "store_hits", "iterations",
          "wall_s", "deviations", "prediction_sources",
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 from mission.planning.plan_identity import plan_mismatch
 from mission.planning.planner import MissionPlan
+from mission.reporting.versions import software_versions
 from mission.scenario.types import Scenario
 from mission.vehicles.models import spacecraft_digest
 from mission.wording import counted
@@ -94,6 +96,7 @@ def make_report(scenario: Scenario, plans: dict[str, MissionPlan]) -> dict:
         "scenario": scenario.to_dict(),
         # the model file's content: a saved plan is not flown on a model edited since
         "model_sha256": spacecraft_digest(scenario.spacecraft),
+        "software": software_versions(),  # what made the numbers, for a comparison months later
         "methods": {name: plan_to_dict(plan) for name, plan in plans.items()},
         "comparison": comparison(plans),
     }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import math
 import subprocess
@@ -88,6 +89,7 @@ def test_leg_json_has_the_issue_shape(solved_leg):
     assert not list(path.parent.glob(".*.tmp")), "the temporary file was left behind"
     model = MODELS_DIR / "planar_spacecraft.sdf"
     assert data["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+    assert data["software"]["drake"] == importlib.metadata.version("drake")  # what solved them
 
 
 def test_the_json_alone_rechecks_its_leg_and_a_wrong_argument_is_named(solved_leg):

@@ -9,6 +9,7 @@ of docs/method.md sections 4-5 without trajectory optimisation (the real solver 
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import itertools
 import math
 
@@ -242,7 +243,9 @@ def test_report_has_the_documented_shape():
     report = make_report(scenario, plans)
     assert report["scenario"]["name"] == "table1"
     assert len(report["scenario"]["tasks"]) == 3
-    assert set(report) == {"scenario", "model_sha256", "methods", "comparison"}
+    assert set(report) == {"scenario", "model_sha256", "software", "methods", "comparison"}
+    assert report["software"]["drake"] == importlib.metadata.version("drake")
+    assert set(report["software"]) == {"spacecraft-missions", "drake", "numpy", "python"}
     model = MODELS_DIR / "planar_spacecraft.sdf"  # the content the legs were solved for
     assert report["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
     for data in report["methods"].values():
