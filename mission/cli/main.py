@@ -25,6 +25,7 @@ import sys
 
 from mission.cli.common import ArgumentParser
 from mission.cli.interrupts import interrupts_deferred, run_interruptibly, user_errors
+from mission.cli.streams import readers_may_leave
 
 PROG = "mission"
 
@@ -47,7 +48,8 @@ SUBCOMMANDS = (
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line; returns the exit status: 0 ok, 1 a failed leg or run, 2 user error,
     130 or 143 interrupted (SIGINT, SIGTERM)."""
-    return run_interruptibly(_run, argv, on_error=user_errors(PROG))
+    with readers_may_leave():  # `mission plan ... | head` still writes its report
+        return run_interruptibly(_run, argv, on_error=user_errors(PROG))
 
 
 def _run(argv) -> int:
