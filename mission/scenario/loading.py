@@ -206,8 +206,7 @@ def _unique_key_loader():
     base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser when installed
 
     class UniqueKeyLoader(base):
-        # YAML 1.1 reads 1e-6 (no dot) as a string; YAML 1.2, and every user, as a number
-        _exponent = r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"
+        pass
 
         def construct_mapping(self, node, deep=False):
             # the mapping's own keys: a merge (`<<: *anchor`) may give one of them again, and
@@ -227,10 +226,38 @@ def _unique_key_loader():
                 seen.add(key)
             return super().construct_mapping(node, deep=deep)
 
-    UniqueKeyLoader.add_implicit_resolver(
-        "tag:yaml.org,2002:float", re.compile(UniqueKeyLoader._exponent), list("-+0123456789")
-    )
+    _read_numbers_as_written(UniqueKeyLoader)
     return UniqueKeyLoader
+
+
+INT_TAG, FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+# Numbers as YAML 1.2 (and every user) reads them, not YAML 1.1's: 2.5e2 and 1e-6 are numbers
+# (1.1: strings unless the exponent is signed and a dot comes first), 010 is ten (1.1: octal 8),
+# 1:30 is text (1.1: 90, base 60). Octal and hex need their prefix (0o17, 0x1f); digits may be
+# grouped with _ as before.
+INTEGER = re.compile(r"^[-+]?[0-9][0-9_]*$|^0o[0-7]+$|^0x[0-9a-fA-F]+$")
+FLOAT = re.compile(
+    r"^[-+]?(\.[0-9][0-9_]*|[0-9][0-9_]*(\.[0-9_]*)?)([eE][-+]?[0-9]+)?$"
+    r"|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$"
+)
+
+
+def _read_numbers_as_written(loader) -> None:
+    """Replaces the loader's YAML 1.1 number resolvers and integer constructor by YAML 1.2's."""
+    loader.yaml_implicit_resolvers = {
+        first: [(tag, rule) for tag, rule in rules if tag not in (INT_TAG, FLOAT_TAG)]
+        for first, rules in loader.yaml_implicit_resolvers.items()
+    }
+    loader.add_implicit_resolver(INT_TAG, INTEGER, list("-+0123456789"))
+    loader.add_implicit_resolver(FLOAT_TAG, FLOAT, list("-+0123456789."))
+    loader.add_constructor(INT_TAG, _construct_integer)
+
+
+def _construct_integer(loader, node) -> int:
+    text = loader.construct_scalar(node).replace("_", "")
+    if text[:2] in ("0o", "0x"):
+        return int(text, 0)
+    return int(text, 10)  # a leading zero is a decimal's (010 is ten)
 
 
 def _folder(name_or_path: str) -> Path:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import sys
 from pathlib import Path
 
@@ -366,11 +367,32 @@ def test_yaml_non_finite_spellings_are_rejected(text):
         parse_scenario(MINIMAL_YAML.replace("alpha: 0.05", f"alpha: {text}"), source="x.yaml")
 
 
-@pytest.mark.parametrize("text", ["1e-6", "1E-6", "+1e-6"])
+@pytest.mark.parametrize("text", ["1e-6", "1E-6", "+1e-6", "1.0e-6", ".1e-5", "0.000_001"])
 def test_an_exponent_without_a_dot_is_a_number(text):
-    """YAML 1.1 would read 1e-6 as a string; a user means the number."""
+    """YAML 1.1 would read 1e-6 (and 1.0e-6, .1e-5) as a string; a user means the number."""
     scenario = parse_scenario(MINIMAL_YAML + f"solver: {{tol: {text}}}\n", source="x.yaml")
-    assert scenario.solver.tol == 1e-6
+    assert scenario.solver.tol == pytest.approx(1e-6, rel=1e-12)
+
+
+@pytest.mark.parametrize("text, value", [("2.5e2", 250.0), ("2.5E2", 250.0), (".5e3", 500.0)])
+def test_a_decimal_with_an_unsigned_exponent_is_a_number(text, value):
+    """YAML 1.1 reads 2.5e2 as a string (its exponent needs a sign): 'expected a number'."""
+    scenario = parse_scenario(MINIMAL_YAML.replace("R: 100.0", f"R: {text}"), source="x.yaml")
+    assert scenario.reward.R == value
+
+
+def test_a_leading_zero_is_a_decimal_not_octal():
+    """YAML 1.1 reads 010 as octal 8: task 010 would silently be task 8."""
+    text = MINIMAL_YAML.replace("{id: 1,", "{id: 010,").replace("seed: 0", "seed: 0o17")
+    scenario = parse_scenario(text, source="x.yaml")
+    assert [task.id for task in scenario.tasks] == [10, 2] and scenario.planner.seed == 15
+
+
+@pytest.mark.parametrize("field, old, new", [("tasks[0].id", "{id: 1,", "{id: 1:30,")])
+def test_base_60_is_text_not_a_number(field, old, new):
+    """YAML 1.1 reads 1:30 as 90 (base 60): a task id would silently change."""
+    with pytest.raises(ScenarioError, match=rf"^x\.yaml: {re.escape(field)}: .*'1:30'"):
+        parse_scenario(MINIMAL_YAML.replace(old, new), source="x.yaml")
 
 
 def test_an_integer_too_large_for_a_float_is_one_line_naming_the_field():
