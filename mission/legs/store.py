@@ -23,7 +23,8 @@ ignored (the leg is solved again and the entry rewritten), never trusted: one th
 is not UTF-8, not strict JSON (truncated, or holding NaN or Infinity) or larger than any entry,
 has another format version or a key that does not match its name, or whose leg has a missing
 field, a wrong type, a wrong shape, a non-finite number (`LegResult.from_dict`) or a first knot
-that is not the key's start state. A leg that would not read back is not stored: its own numbers
+that is not the key's start state, or that parses and yet is not the leg written (its SHA-256,
+`leg_sha256`, differs: a digit of it altered on disk, a cost edited). A leg that would not read back is not stored: its own numbers
 not finite, or its first knot not its start (a failed solve's last iterate). A leg whose check
 figures come from an earlier revision of the check is checked again by its reader
 (mission.legs.cache) and rewritten, or reported (`reject`) and solved again if it fails.
@@ -48,7 +49,8 @@ from mission.reporting.versions import drake_version
 from mission.scenario.loading import require_scenario
 from mission.vehicles.models import portable_spacecraft, spacecraft_digest
 
-# bump when the entry layout or every vehicle's leg results change (6: entries name their drake)
+# bump when the entry layout or every vehicle's leg results change (6: entries name their drake
+# release and hold their leg's SHA-256)
 FORMAT = 6
 # A vehicle's own revision of its legs, bumped when only its legs change (so the others' stores
 # keep theirs). spatial 2: the inverse dynamics' sparsity made structural (docs/method.md 9);
@@ -168,7 +170,10 @@ class LegStore:
         try:
             data = read_entry(path)
             self._check_key(data, start_key, target, warm)
-            return entry_leg(data, start_key, target)
+            leg = entry_leg(data, start_key, target)
+            if data.get("leg_sha256") != leg_digest(data["leg"]):  # valid, yet not as written
+                raise UnusableEntry("its leg is not the one written (leg_sha256 differs: edited?)")
+            return leg
         except FileNotFoundError:
             return None
         except UnusableEntry as reason:
@@ -189,6 +194,11 @@ class LegStore:
         if not leg.starts_at(start_key):
             return
         path = self.path(start_key, target, warm)
+        fields = leg.to_dict(STORED_FIELDS)
+        try:
+            digest = leg_digest(fields)
+        except ValueError:  # NaN or inf in a failed solve's numbers: it would never read back
+            return
         data = {
             "format": FORMAT,
             "drake": drake_version(),  # for `mission store info` (the problem hash holds it)
@@ -196,12 +206,10 @@ class LegStore:
             "start": start_key,
             "target": target,
             "warm": warm,
-            "leg": leg.to_dict(STORED_FIELDS),
+            "leg_sha256": digest,
+            "leg": fields,
         }
-        try:
-            text = json.dumps(data, allow_nan=False)
-        except ValueError:  # NaN or inf in a failed solve's numbers: it would never read back
-            return
+        text = json.dumps(data, allow_nan=False)
         try:
             # a link in the store is replaced, never written through: a shared store's links
             # must not make a run overwrite a file elsewhere
@@ -284,6 +292,18 @@ def entry_leg(data: dict, start_key: list[float], target: list[float]) -> LegRes
     if not is_integer(revision) or revision < 1:
         raise UnusableEntry(f"corrupt entry (check revision {revision!r:.40}, not an integer >= 1)")
     return leg
+
+
+def leg_digest(fields: dict) -> str:
+    """SHA-256 of an entry's leg as canonical JSON (floats by repr, so it reads back the same):
+    an entry altered on disk that still parses, a digit of q changed or a cost edited, is not the
+    leg its writer solved and checked, and is not served.
+
+    Raises:
+        ValueError: a non-finite number (such a leg is not stored).
+    """
+    text = json.dumps(fields, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _reject_constant(name: str):

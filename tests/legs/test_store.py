@@ -13,7 +13,7 @@ import mission.legs.store
 from mission.cli.main import main
 from mission.legs.cache import LegCache
 from mission.legs.check import CHECK_REVISION
-from mission.legs.store import FORMAT, LegStore, default_store_path, problem_hash
+from mission.legs.store import FORMAT, LegStore, default_store_path, leg_digest, problem_hash
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
 from mission.scenario.loading import load_scenario
@@ -128,6 +128,13 @@ CORRUPTIONS = {  # name: (entry text -> bytes written, words of the warning)
         _text(lambda data: data["leg"]["check"].update(revision="2")),
         "check revision '2'",
     ),
+    "cost edited": (_text(lambda data: data["leg"].update(cost=-5.0)), "leg_sha256 differs"),
+    "u 100 times the bound": (
+        _text(lambda data: data["leg"].update(u=[[50.0] * len(r) for r in data["leg"]["u"]])),
+        "leg_sha256 differs",
+    ),
+    "a digit of q": (_text(_set_knot("q", 0.123456)), "leg_sha256 differs"),
+    "no leg_sha256": (_text(lambda data: data.pop("leg_sha256")), "leg_sha256 differs"),
     "check revision null": (
         _text(lambda data: data["leg"]["check"].update(revision=None)),
         "check revision None",
@@ -163,6 +170,13 @@ def _stored_before_revision_2(path):
     data = json.loads(path.read_text())
     for name in ("velocity_error", "rate_error", "revision"):
         del data["leg"]["check"][name]
+    _write_as_its_writer(path, data)
+
+
+def _write_as_its_writer(path, data) -> None:
+    """Writes an entry's data as a writer of it would (its leg's digest the leg's): a store of
+    an earlier revision, not an entry altered on disk."""
+    data["leg_sha256"] = leg_digest(data["leg"])
     path.write_text(json.dumps(data))
 
 
@@ -352,8 +366,12 @@ def _without(data, keys=("wall_s", "store_hits", "evolution_time_ratio_to_nonten
 
 
 def _stored(root) -> dict:
-    """{entry path relative to the store: its data without the wall time}."""
-    return {str(p.relative_to(root)): _without(json.loads(p.read_text())) for p in _entries(root)}
+    """{entry path relative to the store: its data without the wall time (and the leg's digest,
+    which holds it)}."""
+    keys = ("wall_s", "leg_sha256")
+    return {
+        str(p.relative_to(root)): _without(json.loads(p.read_text()), keys) for p in _entries(root)
+    }
 
 
 def test_two_plans_at_once_on_one_store_lose_nothing(scenario, tmp_path):
