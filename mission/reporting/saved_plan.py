@@ -4,9 +4,11 @@ MissionPlan, ready to fly without re-planning (`mission simulate --plan REPORT`)
 from __future__ import annotations
 
 import json
+import stat
 from pathlib import Path
 
 from mission.errors import ScenarioError
+from mission.legs.check import LegChecker
 from mission.legs.result import LegResult, count_field, number_field
 from mission.number_kinds import is_integer
 from mission.planning.plan_identity import describe, plan_difference, short
@@ -37,10 +39,9 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
             from the start state through the sequence (one line naming the file and the field).
     """
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"--plan {path}: no such file (a `mission plan --report` file)")
+    text = _read_report(path)
     try:
-        report = json.loads(path.read_text(encoding="utf-8"))
+        report = json.loads(text)
         saved = Scenario.from_dict(report["scenario"], source=f"--plan {path}: scenario")
         methods = dict(report["methods"])
     except ScenarioError:  # its scenario block, named (say, a model file since moved)
@@ -67,11 +68,52 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
     try:
         legs = [_saved_leg(scenario, j, leg) for j, leg in enumerate(entry["legs"])]
         plan = _saved_plan(scenario, method, entry, legs)
+        _check_against_the_plant(scenario, plan)
     except KeyError as error:
         raise ScenarioError(f"--plan {path}: methods.{method}: no field {error}") from None
     except (TypeError, ValueError) as error:
         raise ScenarioError(f"--plan {path}: methods.{method}: {error}") from None
     return scenario, plan
+
+
+def _read_report(path: Path) -> str:
+    """The report's text; a path that is no readable file is one line saying what it is (a
+    folder, a device such as /dev/zero, a loop of links), never a read without end."""
+    try:
+        status = path.stat()
+    except FileNotFoundError:
+        raise ScenarioError(
+            f"--plan {path}: no such file (a `mission plan --report` file)"
+        ) from None
+    except OSError as error:
+        raise ScenarioError(f"--plan {path}: cannot read ({error.strerror or error})") from None
+    if stat.S_ISDIR(status.st_mode):
+        raise ScenarioError(f"--plan {path}: cannot read (Is a directory)")
+    if not stat.S_ISREG(status.st_mode):
+        raise ScenarioError(f"--plan {path}: not a regular file (a `mission plan --report` file)")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"--plan {path}: not UTF-8 text (byte {error.start})") from None
+    except OSError as error:
+        raise ScenarioError(f"--plan {path}: cannot read ({error.strerror or error})") from None
+
+
+def _check_against_the_plant(scenario: Scenario, plan: MissionPlan) -> None:
+    """Each solved leg passes the independent check against the plant for the scenario it is
+    flown in (mission.legs.check): a report whose scenario or legs were edited since (a task
+    moved, a bound lowered, an input changed) is refused, not flown to a failed capture."""
+    checker = LegChecker(scenario.to_dict())
+    for j, (target, leg) in enumerate(zip(plan.sequence, plan.legs)):
+        if not leg.success:  # a failed leg is the plan's own record, reported when it flies
+            continue
+        failures = checker.check(leg.to_dict(), leg.start_state, leg.target).failures
+        if failures:
+            raise ValueError(
+                f"legs[{j}] (to task {target}) fails the check against the plant and this "
+                f"scenario ({failures[0]}): the report was edited, or its legs are another "
+                "scenario's; plan again"
+            )
 
 
 def _check_model(path: Path, planned: str | None, scenario: Scenario) -> None:

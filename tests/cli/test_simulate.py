@@ -98,6 +98,49 @@ def test_a_broken_saved_plan_is_one_line_naming_the_leg_and_field(saved, tmp_pat
         load_plan(tmp_path / "absent.json", "evolution")
 
 
+def _edited_scenario(path, tmp_path, edit):
+    report = json.loads(path.read_text())
+    edit(report["scenario"])
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(report))
+    return edited
+
+
+@pytest.mark.parametrize(
+    "edit, failure",
+    [
+        (lambda s: s["tasks"][0].update(position=[1.0, 0.6]), r"legs\[0\] \(to task 5\)"),
+        (lambda s: s["bounds"].update(force=0.05), r"force"),
+    ],
+    ids=["a task moved", "a force bound lowered"],
+)
+def test_a_report_whose_own_scenario_was_edited_is_refused_not_flown(
+    saved, tmp_path, edit, failure
+):
+    """Its legs no longer fly that scenario: the check against the plant says which and why,
+    before a simulation would end in a failed capture."""
+    _, _, path = saved
+    edited = _edited_scenario(path, tmp_path, edit)
+    with pytest.raises(ScenarioError, match="fails the check against the plant") as raised:
+        load_plan(edited, "evolution")
+    assert re.search(failure, str(raised.value)), raised.value
+
+
+def test_a_plan_path_that_is_no_file_says_what_it_is(tmp_path, capsys):
+    (tmp_path / "loop1.json").symlink_to("loop2.json")
+    (tmp_path / "loop2.json").symlink_to("loop1.json")
+    cases = {
+        str(tmp_path): "cannot read (Is a directory)",
+        "/dev/zero": "not a regular file",  # not read without end
+        str(tmp_path / "loop1.json"): "cannot read (Too many levels of symbolic links)",
+        str(tmp_path / "absent.json"): "no such file",
+    }
+    for plan, reason in cases.items():
+        assert main(["simulate", "--plan", plan, "--no-store"]) == 2
+        (line,) = capsys.readouterr().err.splitlines()
+        assert line.startswith(f"mission: error: --plan {plan}: {reason}"), line
+
+
 def test_a_plan_made_on_another_version_of_the_model_file_is_refused(saved, tmp_path):
     scenario, _, path = saved
     report = json.loads(path.read_text())
