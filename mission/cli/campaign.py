@@ -70,6 +70,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from mission.execution.campaign import (
+        MAX_LAYOUTS,
         CampaignSpec,
         check_budget,
         draw_layouts,
@@ -77,8 +78,11 @@ def run(args: argparse.Namespace) -> int:
     )
     from mission.execution.campaign_summary import format_summary
 
-    if args.count < 1:
-        fail(f"--count: must be >= 1, got {args.count}")
+    if not 1 <= args.count <= MAX_LAYOUTS:
+        fail(
+            f"--count: must be from 1 to {MAX_LAYOUTS} (the output is rewritten after each "
+            f"layout; split a larger campaign by --seed), got {str(args.count):.30}"
+        )
     _check_planner_workers(args)
     outputs = {"--out": args.out, "--plot": args.plot}
     check_outputs(outputs, inputs=input_files(base=args.base), figures=["--plot"])
@@ -96,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     # Every layout drawn before the store and the workers open: bad counts, and a layout that
     # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
     # callers of the library: 10-20 ms a layout).
-    first = draw_layouts(spec, range(spec.count))
+    first = draw_layouts(spec, range(spec.count), progress=not args.no_progress)
     ensure_distinct(outputs, model_inputs(first))
     check_budget(spec, first)
     store = open_store(args, first)

@@ -53,6 +53,10 @@ from mission.scenario.layouts import (
     random_layout,
 )
 
+# Layouts one campaign may hold: its output (about 1.3 kB a layout) is rewritten whole after each
+# layout, so the writes grow with the square of the count (10,000 layouts: 13 MB a rewrite).
+MAX_LAYOUTS = 10_000
+
 
 @dataclass(frozen=True)
 class CampaignSpec:
@@ -68,8 +72,11 @@ class CampaignSpec:
 
     def __post_init__(self):
         # (tasks, obstacles and seed: the layouts' own rules, `check_layout_arguments`)
-        if not is_integer(self.count) or self.count < 1:
-            raise CampaignError(f"count: must be an integer >= 1, got {self.count!r}")
+        if not is_integer(self.count) or not 1 <= self.count <= MAX_LAYOUTS:
+            raise CampaignError(
+                f"count: must be an integer from 1 to {MAX_LAYOUTS} (the output is rewritten "
+                f"after each layout; split a larger campaign by its seed), got {self.count!r:.30}"
+            )
         methods = (self.methods,) if isinstance(self.methods, str) else tuple(self.methods)
         unknown = [m for m in methods if m not in METHODS]
         if not methods or unknown:
@@ -126,10 +133,11 @@ def layout_scenario(spec: CampaignSpec, index: int):
         raise CampaignError(f"overrides: {error}") from None
 
 
-def draw_layouts(spec: CampaignSpec, indices):
+def draw_layouts(spec: CampaignSpec, indices, *, progress: bool = False):
     """Draws the layouts `indices` before any is planned, so that a campaign refuses up front a
-    layout that cannot be drawn instead of failing at it hours in (about 10-20 ms a layout);
-    returns the first one's Scenario (None when `indices` is empty).
+    layout that cannot be drawn instead of failing at it hours in (about 10-20 ms a layout: with
+    `progress`, a bar, since a count of many thousands takes minutes); returns the first one's
+    Scenario (None when `indices` is empty).
 
     Raises:
         LayoutError: counts or a vehicle no seed could draw.
@@ -139,14 +147,19 @@ def draw_layouts(spec: CampaignSpec, indices):
         tasks=spec.tasks, obstacles=spec.obstacles, vehicle=spec.vehicle, seed=spec.seed
     )
     first = None
-    for index in indices:
-        try:
-            scenario = layout_scenario(spec, index)
-        except LayoutError as error:
-            raise CampaignError(
-                f"layout {index} (seed {spec.seed + index}): {error} (or another --seed)"
-            ) from None
-        first = scenario if first is None else first
+    bar = progress_bar(progress, "drawing layouts", total=len(indices), unit="layouts")
+    try:
+        for index in indices:
+            try:
+                scenario = layout_scenario(spec, index)
+            except LayoutError as error:
+                raise CampaignError(
+                    f"layout {index} (seed {spec.seed + index}): {error} (or another --seed)"
+                ) from None
+            first = scenario if first is None else first
+            bar.update(1)
+    finally:
+        bar.close()
     return first
 
 
@@ -243,7 +256,7 @@ def run_campaign(
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
     # Every layout still to run is drawn before the first is planned (layout 0 was, above).
-    draw_layouts(spec, [index for index in todo if index != 0])
+    draw_layouts(spec, [index for index in todo if index != 0], progress=progress)
     bar = progress_bar(
         progress, f"campaign ({executor.description})", total=spec.count, unit="layouts"
     )

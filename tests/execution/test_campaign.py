@@ -179,11 +179,15 @@ def test_cli_rejects_bad_arguments_in_one_line(tmp_path, capsys):
     assert main(["campaign", "--dask", "nowhere", "--out", out, "--no-store"]) == 2
     assert main(["campaign", "--planner-workers", "2", "--workers", "2", "--out", out]) == 2
     assert main(["campaign", "--vehicle", "spatial", "--tasks", "60", "--out", out]) == 2
+    assert main(["campaign", "--count", "99999999999999999999", "--out", out]) == 2  # a typo
     lines = capsys.readouterr().err.splitlines()
-    assert [line.split(":")[1].strip() for line in lines] == ["error"] * 5
+    assert [line.split(":")[1].strip() for line in lines] == ["error"] * 6
     assert "--count" in lines[0] and "--tasks 500" in lines[1] and "--dask nowhere" in lines[2]
     assert lines[3].startswith("mission: error: --planner-workers: the layouts then run one")
     assert "needs 208920 solves per layout, above planner.max_solves = 10000" in lines[4]
+    assert lines[5].startswith("mission: error: --count: must be from 1 to 10000 (the output is")
+    with pytest.raises(CampaignError, match="count: must be an integer from 1 to 10000"):
+        CampaignSpec(count=10_001)
 
 
 def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_path):
