@@ -5,7 +5,8 @@ wherever it happens: in the middle of a command, before the files it was asked f
 Within `readers_may_leave()` the standard streams take that as the reader's choice instead: from
 the first write that finds the pipe closed, the stream's descriptor points at /dev/null, so the
 rest of the output (and the interpreter's last flush) is dropped and the command carries on to
-its end, files and exit status included.
+its end, files and exit status included. A character the stream's encoding cannot show (a
+scenario named in Greek, PYTHONIOENCODING=ascii) is written escaped, not raised.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ class ReaderMayLeave:
         except BrokenPipeError:
             self._drop_the_rest()
             return len(text)
+        except UnicodeEncodeError:  # PYTHONIOENCODING=ascii and a task named in Greek: escaped
+            encoding = self._stream.encoding
+            return self.write(text.encode(encoding, "backslashreplace").decode(encoding))
 
     def writelines(self, lines) -> None:
         for line in lines:
