@@ -24,8 +24,9 @@ is not UTF-8, not strict JSON (truncated, or holding NaN or Infinity) or larger 
 has another format version or a key that does not match its name, or whose leg has a missing
 field, a wrong type, a wrong shape, a non-finite number (`LegResult.from_dict`) or a first knot
 that is not the key's start state, or that parses and yet is not the leg written (its SHA-256,
-`leg_sha256`, differs: a digit of it altered on disk, a cost edited). A leg that would not read back is not stored: its own numbers
-not finite, or its first knot not its start (a failed solve's last iterate). A leg whose check
+`leg_sha256`, differs: a digit of it altered on disk, a cost edited). A leg that would not read
+back is not stored: its own numbers not finite, or its first knot not its start (a failed
+solve's last iterate). A leg whose check
 figures come from an earlier revision of the check is checked again by its reader
 (mission.legs.cache) and rewritten, or reported (`reject`) and solved again if it fails.
 
