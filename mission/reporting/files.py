@@ -5,13 +5,14 @@ temporary file in the same folder, which then replaces the target in one `os.rep
 interrupted leaves either the previous file or the new one, never a truncated one. A path that
 cannot be written raises `mission.errors.OutputError`, one line naming the path and the reason.
 A symbolic link is written through (its target is replaced); a path that exists and is no
-regular file (a FIFO, a device) is refused, as an output that is also an input or another output
+regular file (a FIFO, a device), or that is a loop of symbolic links, is refused, as an output that is also an input or another output
 of the same command is (`ensure_distinct`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -35,6 +36,7 @@ def ensure_writable(path: str | Path) -> Path:
         OutputError: the folder cannot be created or written, or the path is a folder.
     """
     path = Path(path)
+    refuse_link_loop(path)
     if path.is_dir():
         raise OutputError(f"{path}: is a folder, expected a file path")
     _check_regular(path)
@@ -56,13 +58,18 @@ def ensure_distinct(outputs: dict[str, str | Path | None], inputs: dict | None =
     its inputs (`{flag: path}`, None for a flag not given), before anything runs.
 
     Raises:
-        OutputError: naming both flags and the file.
+        OutputError: naming both flags and the file, or the flag and a path that is a loop of
+            symbolic links.
     """
     inputs = {flag: path for flag, path in (inputs or {}).items() if path is not None}
     seen = {Path(path).resolve(): flag for flag, path in inputs.items()}  # inputs may coincide
     for flag, path in outputs.items():
         if path is None:
             continue
+        try:
+            refuse_link_loop(path)
+        except OutputError as error:
+            raise OutputError(f"{flag} {error}") from None
         resolved = Path(path).resolve()
         if resolved in seen:
             role = "an input of this command" if seen[resolved] in inputs else "written"
@@ -76,6 +83,18 @@ def convergence_path(plot_path) -> Path:
     """Where `mission plan --plot out/plan.png` writes the convergence figure: out/plan_convergence.png."""
     path = Path(plot_path)
     return path.with_name(f"{path.stem}_convergence{path.suffix}")
+
+
+def refuse_link_loop(path: str | Path) -> None:
+    """OutputError, one line naming the path, when it leads into a loop of symbolic links
+    (a -> b -> a): no write can follow one, Path.resolve raises RuntimeError on it (before
+    Python 3.13) and os.path.realpath stops inside it, so that the link would be replaced."""
+    try:
+        os.stat(path)
+    except OSError as error:
+        if error.errno == errno.ELOOP:
+            raise OutputError(f"{path}: cannot write ({error.strerror})") from None
+    # any other error (no such file yet) is the writing checks' to name
 
 
 def _through_link(path: Path) -> Path:
@@ -176,6 +195,8 @@ def atomic_path(path: str | Path, *, follow_links: bool = True):
     Raises:
         OutputError: the folder or file cannot be written (naming the path and the reason).
     """
+    if follow_links:
+        refuse_link_loop(path)
     path = _through_link(Path(path)) if follow_links else Path(path)
     _check_regular(path, follow_links=follow_links)
     temporary = None

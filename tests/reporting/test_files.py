@@ -97,3 +97,45 @@ def test_without_the_evolution_no_convergence_figure_is_in_the_way(tmp_path):
         "--plot", "q.png", "--max-solves", "0", cwd=tmp_path,
     )  # fmt: skip
     assert "same file" not in result.stderr and "--max-solves 0" in result.stderr
+
+
+def _link_loop(folder, suffix=".json"):
+    """loop1 -> loop2 -> loop1 in `folder`; returns loop1."""
+    first, second = folder / f"loop1{suffix}", folder / f"loop2{suffix}"
+    first.symlink_to(second.name)
+    second.symlink_to(first.name)
+    return first
+
+
+def test_a_loop_of_symbolic_links_is_refused_naming_the_flag(tmp_path):
+    loop = _link_loop(tmp_path)
+    message = f"--json {loop}: cannot write (Too many levels of symbolic links)"
+    with pytest.raises(OutputError) as raised:
+        ensure_distinct({"--json": str(loop)})
+    assert str(raised.value) == message
+    inside = loop / "legs.json"  # a folder of the path that is the loop
+    for call in (ensure_writable, lambda p: write_json_atomic(p, {})):
+        for path in (loop, inside):
+            with pytest.raises(OutputError, match="cannot write .Too many levels of symbolic"):
+                call(path)
+    assert os.readlink(loop) == "loop2.json"  # the links left as they were
+
+
+@pytest.mark.parametrize(
+    "command, flag, suffix",
+    [
+        (("leg", "--chain", "1", "--no-store", "--json"), "--json", ".json"),
+        (("plan", "--method", "nontensor", "--no-store", "--report"), "--report", ".json"),
+        (("plan", "--method", "nontensor", "--no-store", "--plot"), "--plot", ".png"),
+        (("simulate", "--no-store", "--record"), "--record", ".html"),
+        (("campaign", "--tasks", "3", "--count", "1", "--no-store", "--out"), "--out", ".json"),
+        (("scenario", "random", "--tasks", "3", "-o"), "-o", ".yaml"),
+    ],
+)
+def test_an_output_that_is_a_loop_of_symbolic_links_is_one_line(tmp_path, command, flag, suffix):
+    loop = _link_loop(tmp_path, suffix)
+    result = run_mission(*command, loop.name, cwd=tmp_path)
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr.splitlines() == [
+        f"mission: error: {flag} {loop.name}: cannot write (Too many levels of symbolic links)"
+    ]
