@@ -15,6 +15,7 @@ from mission.cli.common import (
     add_progress_argument,
     add_store_arguments,
     check_outputs,
+    check_setting_flags,
     fail,
     input_files,
     layout_base,
@@ -84,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
             f"layout; split a larger campaign by --seed), got {str(args.count):.30}"
         )
     _check_planner_workers(args)
+    check_setting_flags(args)
     outputs = {"--out": args.out, "--plot": args.plot}
     check_outputs(outputs, inputs=input_files(base=args.base), figures=["--plot"])
     methods = tuple(m for m in METHODS if m in args.methods)

@@ -208,11 +208,20 @@ def add_executor_arguments(
     )
 
 
+def check_setting_flags(args: argparse.Namespace) -> None:
+    """The leg store's and the executor's flags checked on their own, before a command creates
+    anything (an output's folder, the store's): a refused flag leaves no folder behind."""
+    if args.no_store and args.store:
+        fail("--store and --no-store: give one of them")
+    if hasattr(args, "dask"):  # the commands with --workers / --dask
+        check_executor_flags(args)
+
+
 def open_store(args: argparse.Namespace, scenario):
-    """The LegStore the flags ask for, or None with --no-store."""
+    """The LegStore the flags ask for, or None with --no-store; its folder is created only once
+    the setting flags pass (`check_setting_flags`)."""
+    check_setting_flags(args)
     if args.no_store:
-        if args.store:
-            fail("--store and --no-store: give one of them")
         return None
     root = args.store or default_store_path()
     ensure_store_folder(root, or_else="; or give --no-store")
@@ -264,24 +273,33 @@ def ensure_store_folder(root, *, or_else: str = "") -> None:
         fail(f"--store {root}: cannot create it ({error.strerror or error}){or_else}")
 
 
+def check_executor_flags(args: argparse.Namespace) -> None:
+    """`--workers N` and `--dask SPEC`: one of them, N >= 1, SPEC one `parse_dask` takes (CliError,
+    one line naming the flag, otherwise)."""
+    workers = getattr(args, "workers", None)
+    if workers is not None and args.dask is not None:
+        fail("--workers and --dask: give one of them (--dask local:N for N Dask workers)")
+    if workers is not None and workers < 1:
+        fail(f"--workers: must be >= 1, got {workers}")
+    if args.dask is not None:
+        try:
+            parse_dask(args.dask)
+        except ValueError as error:
+            fail(str(error))
+
+
 def open_executor(args: argparse.Namespace, scenario=None):
     """The executor the flags ask for (serial, a local pool or Dask); close it when done.
 
     `--workers` defaults to the scenario's planner.workers. The workers are an execution
     setting: they change neither the plan nor the report's scenario (docs/method.md, section 9).
     """
+    check_executor_flags(args)
     workers = getattr(args, "workers", None)
-    if workers is not None and args.dask is not None:
-        fail("--workers and --dask: give one of them (--dask local:N for N Dask workers)")
-    if workers is not None and workers < 1:
-        fail(f"--workers: must be >= 1, got {workers}")
     if workers is None and scenario is not None:
         workers = scenario.planner.workers
     if args.dask is not None:
-        try:
-            address, _ = parse_dask(args.dask)
-        except ValueError as error:
-            fail(str(error))
+        address, _ = parse_dask(args.dask)
         try:
             return make_executor(workers=workers or 1, dask=args.dask)
         except (OSError, TimeoutError) as error:

@@ -11,6 +11,7 @@ from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
     check_outputs,
+    check_setting_flags,
     fail,
     input_files,
     model_inputs,
@@ -56,6 +57,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     chain = _checked_chain(args.chain, scenario)
+    check_setting_flags(args)
     check_outputs(
         {"--json": args.json},
         inputs={**input_files(scenario=args.scenario), **model_inputs(scenario)},

@@ -15,6 +15,7 @@ from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
     check_outputs,
+    check_setting_flags,
     fail,
     input_files,
     model_inputs,
@@ -119,6 +120,9 @@ def _scenario_with_overrides(args):
 
 def run(args: argparse.Namespace) -> int:
     scenario = _scenario_with_overrides(args)
+    check_setting_flags(args)
+    if "tensor" in chosen_methods(args.method):
+        _state_tensor_budget(scenario)
     # the convergence figure is written beside --plot when the evolution runs
     evolution = "evolution" in chosen_methods(args.method)
     convergence = convergence_path(args.plot) if args.plot and evolution else None
@@ -141,6 +145,23 @@ def run(args: argparse.Namespace) -> int:
         executor.close()
 
 
+def _state_tensor_budget(scenario) -> None:
+    """The exhaustive tensor's solve count, printed, and refused above max_solves, before
+    anything runs or is created."""
+    from mission.planning.planner import check_tensor_budget, exhaustive_solves
+
+    order = scenario.planner.order
+    print(
+        f"tensor: {exhaustive_solves(scenario, order)} entries to solve up front "
+        f"(max_solves {scenario.planner.max_solves})",
+        flush=True,
+    )
+    try:
+        check_tensor_budget(scenario, order)
+    except ValueError as error:
+        fail(str(error))
+
+
 def _plan(args, scenario, executor, store) -> int:
     from mission.planning.planner import MissionPlanner
     from mission.reporting.report import format_history, format_table, make_report
@@ -157,16 +178,6 @@ def _plan(args, scenario, executor, store) -> int:
             )
             for m in methods
         }
-    if "tensor" in planners:  # state its solve count, and refuse it, before anything runs
-        print(
-            f"tensor: {planners['tensor'].exhaustive_solves()} entries to solve up front "
-            f"(max_solves {scenario.planner.max_solves})",
-            flush=True,
-        )
-        try:
-            planners["tensor"].check_budget()
-        except ValueError as error:
-            fail(str(error))
     print(
         f"scenario {scenario.name}: {counted(scenario.tasks, 'task')}, order K = "
         f"{scenario.planner.order}, xi = {scenario.planner.xi} m, "

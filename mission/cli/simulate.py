@@ -27,6 +27,7 @@ from mission.cli.common import (
     add_scenario_argument,
     add_store_arguments,
     check_outputs,
+    check_setting_flags,
     fail,
     input_files,
     model_inputs,
@@ -99,6 +100,7 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        check_setting_flags(args)
         name = args.scenario or (None if args.plan else "table1")  # --plan: the report's
         scenario = load_scenario(name) if name else None
         if args.disturbance is not None and scenario is not None:

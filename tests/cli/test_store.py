@@ -163,3 +163,36 @@ def test_a_store_of_an_older_format_is_noted_once_when_its_legs_are_solved_again
         "them)"
     ]
     assert second.stderr == ""  # table1's legs are in the store now
+
+
+@pytest.mark.parametrize(
+    "command, message",
+    [
+        (
+            ("plan", "--method", "nontensor", "--dask", "local", "--workers", "2"),
+            "--workers and --dask: give one of them (--dask local:N for N Dask workers)",
+        ),
+        (
+            ("plan", "--method", "nontensor", "--dask", "bogus"),
+            "--dask bogus: expected local, local:N or tcp://HOST:PORT",
+        ),
+        (
+            ("plan", "--method", "tensor", "--order", "4"),
+            "planner.max_solves: the exhaustive tensor (M = 10, K = 4) needs 36100 solves, "
+            "above max_solves = 10000; lower the order or raise --max-solves",
+        ),
+        (("simulate", "--workers", "0"), "--workers: must be >= 1, got 0"),
+        (
+            ("campaign", "--tasks", "3", "--count", "1", "--out", "c.json", "--dask", "bogus"),
+            "--dask bogus: expected local, local:N or tcp://HOST:PORT",
+        ),
+    ],
+    ids=["workers and dask", "bad dask", "tensor budget", "simulate workers", "campaign dask"],
+)
+def test_a_refused_flag_leaves_no_store_folder_behind(tmp_path, command, message):
+    """Every flag is checked before the store's folder is created (or its note printed)."""
+    store = tmp_path / "new" / "legs"
+    result = run_mission(*command, "--store", str(store), cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [f"mission: error: {message}"]
+    assert not (tmp_path / "new").exists()
