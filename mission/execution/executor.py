@@ -41,6 +41,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import re
 import signal
 import tempfile
 import threading
@@ -315,9 +316,27 @@ def parse_dask(spec: str) -> tuple[str | None, int]:
         if not count.isdigit() or int(count) < 1:
             raise ValueError(f"--dask {spec}: expected local:N with N >= 1 workers")
         return None, int(count)
-    if spec.startswith("tcp://") and spec.rpartition(":")[2].isdigit() and spec.count(":") == 2:
+    if spec.startswith("tcp://"):
+        problem = _scheduler_address_problem(spec)
+        if problem:
+            raise ValueError(f"--dask {spec}: {problem}")
         return spec, 0
     raise ValueError(f"--dask {spec}: expected local, local:N or tcp://HOST:PORT")
+
+
+def _scheduler_address_problem(spec: str) -> str | None:
+    """What is wrong with a `tcp://HOST:PORT` spec, or None: a port out of 1..65535 was taken
+    before, and the client then waited 10 s for a scheduler there."""
+    host, colon, port = spec.removeprefix("tcp://").rpartition(":")
+    if not colon or not port:
+        return "expected tcp://HOST:PORT, the port is missing"
+    if not host:
+        return "expected tcp://HOST:PORT, the host is missing"
+    if ":" in host:
+        return "expected tcp://HOST:PORT, a single colon before the port"
+    if not re.fullmatch(r"[0-9]+", port) or not 1 <= int(port) <= 65535:
+        return f"the port must be a number in 1..65535, got {port}"
+    return None
 
 
 def usable_cpus() -> int:

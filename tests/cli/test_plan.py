@@ -210,6 +210,19 @@ def test_workers_and_dask_together_are_one_line_asking_for_one(tmp_path):
     ]
 
 
+def test_a_scheduler_port_out_of_range_is_one_line_at_once(tmp_path):
+    """Not a 10 s wait for a scheduler at tcp://127.0.0.1:99999."""
+    result = run_mission(
+        "plan", "--method", "nontensor", "--no-store", "--dask", "tcp://127.0.0.1:99999",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr.splitlines() == [
+        "mission: error: --dask tcp://127.0.0.1:99999: the port must be a number in 1..65535, "
+        "got 99999"
+    ]
+
+
 def test_plot_writes_any_format_matplotlib_writes_and_refuses_others_up_front(tmp_path):
     scenario = str(_three_tasks(tmp_path))
     figure = tmp_path / "plan.jpg"

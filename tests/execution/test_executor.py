@@ -145,6 +145,24 @@ def test_parse_dask_rejects_bad_specs(spec):
         parse_dask(spec)
 
 
+@pytest.mark.parametrize(
+    "spec, problem",
+    [
+        ("tcp://127.0.0.1:99999", "the port must be a number in 1..65535, got 99999"),
+        ("tcp://127.0.0.1:0", "the port must be a number in 1..65535, got 0"),
+        ("tcp://host:x", "the port must be a number in 1..65535, got x"),
+        ("tcp://:8786", "expected tcp://HOST:PORT, the host is missing"),
+        ("tcp://host:", "expected tcp://HOST:PORT, the port is missing"),
+        ("tcp://a:b:8786", "expected tcp://HOST:PORT, a single colon before the port"),
+    ],
+)
+def test_a_scheduler_address_without_a_host_or_a_port_in_range_is_refused(spec, problem):
+    """Before the client waits 10 s for a scheduler at an address that cannot be one."""
+    with pytest.raises(ValueError) as raised:
+        parse_dask(spec)
+    assert str(raised.value) == f"--dask {spec}: {problem}"
+
+
 def test_make_executor_defaults_to_serial():
     assert isinstance(make_executor(), SerialExecutor)
     assert isinstance(make_executor(workers=2), PoolExecutor)
