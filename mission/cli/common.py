@@ -11,7 +11,7 @@ from pathlib import Path
 
 from mission.errors import MissionError, OutputError, ScenarioError
 from mission.execution.executor import make_executor, parse_dask
-from mission.legs.store import LegStore, default_store_path
+from mission.legs.store import LegStore, default_store_origin, default_store_path
 from mission.legs.store_upkeep import survey
 from mission.reporting.files import ensure_distinct, ensure_writable
 from mission.scenario.vehicle_forms import VEHICLES
@@ -223,8 +223,8 @@ def open_store(args: argparse.Namespace, scenario):
     check_setting_flags(args)
     if args.no_store:
         return None
-    root = args.store or default_store_path()
-    ensure_store_folder(root, or_else="; or give --no-store")
+    root, named = store_root(args.store)
+    ensure_store_folder(root, named=named, or_else="; or give --no-store")
     store = LegStore(root, scenario)
     note_older_formats(store)
     return store
@@ -260,17 +260,29 @@ def note_older_formats(store: LegStore) -> None:
         )
 
 
-def ensure_store_folder(root, *, or_else: str = "") -> None:
+def store_root(store_flag: str | None) -> tuple[str | Path, str]:
+    """The leg store's folder, `--store`'s or the default, and how a message names it: the flag
+    and its path, or `leg store PATH (the default, from XDG_CACHE_HOME)`, so that an error never
+    names a flag the user did not give."""
+    if store_flag:
+        return store_flag, f"--store {store_flag}"
+    root = default_store_path()
+    return root, f"leg store {root} (the default, {default_store_origin()})"
+
+
+def ensure_store_folder(root, *, or_else: str = "", named: str | None = None) -> None:
     """`--store ROOT` made a folder, before anything runs: CliError for a file, or a folder that
     cannot be created (under a file), which would warn at every leg read and keep nothing. A
     folder that exists but is read-only is taken: it serves its legs (LegStore.put warns once
-    that it keeps no new ones). `or_else` ends the second message (the command's way out)."""
+    that it keeps no new ones). The messages begin with `named` (`store_root`; by default
+    `--store ROOT`); `or_else` ends the second one (the command's way out)."""
+    named = named or f"--store {root}"
     if os.path.exists(root) and not os.path.isdir(root):
-        fail(f"--store {root}: is a file, expected a folder")
+        fail(f"{named}: is a file, expected a folder")
     try:
         Path(root).mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        fail(f"--store {root}: cannot create it ({error.strerror or error}){or_else}")
+        fail(f"{named}: cannot create it ({error.strerror or error}){or_else}")
 
 
 def check_executor_flags(args: argparse.Namespace) -> None:

@@ -13,8 +13,8 @@ import argparse
 import os
 import sys
 
-from mission.cli.common import add_store_path_argument, fail, path_argument
-from mission.legs.store import FORMAT, default_store_path
+from mission.cli.common import add_store_path_argument, fail, path_argument, store_root
+from mission.legs.store import FORMAT
 from mission.reporting.versions import drake_version
 from mission.wording import counted
 
@@ -64,15 +64,15 @@ def _add_action(actions, name: str, help_text: str, scenarios_flag: str, scenari
 def run(args: argparse.Namespace) -> int:
     from mission.legs.store_upkeep import survey
 
-    root = args.store or default_store_path()
+    root, named = store_root(args.store)
     if args.action == "prune" and not os.path.exists(root):  # a mistyped path: nothing to do
-        fail(f"--store {root}: no such folder, so no leg store to prune")
+        fail(f"{named}: no such folder, so no leg store to prune")
     try:
         store = survey(root)
-    except NotADirectoryError as error:
-        fail(f"--store {error}")
+    except NotADirectoryError:
+        fail(f"{named}: is a file, expected a leg store folder")
     except OSError as error:
-        fail(f"--store {root}: cannot read ({error.strerror or error})")
+        fail(f"{named}: cannot read ({error.strerror or error})")
     if args.action == "info":
         return _info(store, args.scenario)
     return _prune(store, args)

@@ -120,10 +120,18 @@ def default_store_path() -> Path:
     """`$XDG_CACHE_HOME/spacecraft-missions/legs`, or `~/.cache/spacecraft-missions/legs` when
     it is unset or relative (the XDG specification: a relative value is ignored, so the store
     does not move with the current folder)."""
+    return Path(_xdg_cache_home() or Path.home() / ".cache") / "spacecraft-missions" / "legs"
+
+
+def default_store_origin() -> str:
+    """What chose `default_store_path()`, for a message about a store no flag named."""
+    return "from XDG_CACHE_HOME" if _xdg_cache_home() else "from HOME"
+
+
+def _xdg_cache_home() -> str | None:
+    """$XDG_CACHE_HOME when it is set and absolute, else None."""
     cache = os.environ.get("XDG_CACHE_HOME", "")
-    if not os.path.isabs(cache):
-        cache = str(Path.home() / ".cache")
-    return Path(cache) / "spacecraft-missions" / "legs"
+    return cache if os.path.isabs(cache) else None
 
 
 class LegStore:

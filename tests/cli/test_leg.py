@@ -133,6 +133,21 @@ def test_a_store_that_cannot_be_created_exits_2_before_solving(tmp_path):
     ]
 
 
+def test_a_default_store_that_cannot_be_created_is_named_as_the_default(tmp_path, monkeypatch):
+    """No --store was given: the message names the default and where it comes from."""
+    (tmp_path / "a_file").write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "a_file"))
+    store = tmp_path / "a_file" / "spacecraft-missions" / "legs"
+    named = f"leg store {store} (the default, from XDG_CACHE_HOME)"
+    for command, problem in (
+        (("leg", "--chain", "5"), "cannot create it (Not a directory); or give --no-store"),
+        (("store", "prune", "--keep", "table1"), "no such folder, so no leg store to prune"),
+    ):
+        completed = run_mission(*command, cwd=tmp_path)
+        assert completed.returncode == 2 and completed.stdout == ""
+        assert completed.stderr.splitlines() == [f"mission: error: {named}: {problem}"]
+
+
 WEDGED_YAML = """
 name: wedge
 vehicle: planar

@@ -13,7 +13,14 @@ import mission.legs.store
 from mission.cli.main import main
 from mission.legs.cache import LegCache
 from mission.legs.check import CHECK_REVISION
-from mission.legs.store import FORMAT, LegStore, default_store_path, leg_digest, problem_hash
+from mission.legs.store import (
+    FORMAT,
+    LegStore,
+    default_store_origin,
+    default_store_path,
+    leg_digest,
+    problem_hash,
+)
 from mission.planning.planner import MissionPlanner
 from mission.scenario.layouts import random_layout
 from mission.scenario.loading import load_scenario
@@ -316,9 +323,11 @@ def test_a_stored_leg_takes_the_reading_scenarios_reward(scenario, tmp_path):
 def test_default_store_is_under_the_cache_directory(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert default_store_path() == tmp_path / "spacecraft-missions" / "legs"
+    assert default_store_origin() == "from XDG_CACHE_HOME"
     monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")  # ignored, as the XDG spec says
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert default_store_path() == tmp_path / "home" / ".cache" / "spacecraft-missions" / "legs"
+    assert default_store_origin() == "from HOME"
 
 
 def test_cli_leg_reads_its_second_run_from_the_store(scenario, tmp_path, capsys):
