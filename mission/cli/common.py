@@ -280,6 +280,8 @@ def ensure_store_folder(root, *, or_else: str = "", named: str | None = None) ->
     if os.path.exists(root) and not os.path.isdir(root):
         fail(f"{named}: is a file, expected a folder")
     try:
+        if os.path.islink(root) and not os.path.exists(root):  # mkdir would say "File exists"
+            os.stat(root)  # raises the reason: a loop of symbolic links, a missing target
         Path(root).mkdir(parents=True, exist_ok=True)
     except OSError as error:
         fail(f"{named}: cannot create it ({error.strerror or error}){or_else}")

@@ -133,6 +133,17 @@ def test_a_store_that_cannot_be_created_exits_2_before_solving(tmp_path):
     ]
 
 
+def test_a_store_that_is_a_loop_of_symbolic_links_says_so(tmp_path):
+    (tmp_path / "a").symlink_to("b")
+    (tmp_path / "b").symlink_to("a")
+    completed = run_mission("leg", "--chain", "5", "--store", "a", cwd=tmp_path)
+    assert completed.returncode == 2 and completed.stdout == ""
+    assert completed.stderr.splitlines() == [
+        "mission: error: --store a: cannot create it (Too many levels of symbolic links); or "
+        "give --no-store"
+    ]
+
+
 def test_a_default_store_that_cannot_be_created_is_named_as_the_default(tmp_path, monkeypatch):
     """No --store was given: the message names the default and where it comes from."""
     (tmp_path / "a_file").write_text("")
