@@ -151,9 +151,9 @@ def _state_tensor_budget(scenario) -> None:
     from mission.planning.planner import check_tensor_budget, exhaustive_solves
 
     order = scenario.planner.order
+    entries = counted(exhaustive_solves(scenario, order), "entry", "entries")
     print(
-        f"tensor: {exhaustive_solves(scenario, order)} entries to solve up front "
-        f"(max_solves {scenario.planner.max_solves})",
+        f"tensor: {entries} to solve up front (max_solves {scenario.planner.max_solves})",
         flush=True,
     )
     try:

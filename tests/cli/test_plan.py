@@ -65,6 +65,19 @@ def test_exhaustive_tensor_states_and_refuses_a_count_above_max_solves(tmp_path)
     ]
 
 
+def test_a_tensor_of_one_entry_says_entry(tmp_path):
+    """A one-task scenario of order 1: "tensor: 1 entry", not "1 entries"."""
+    text = _three_tasks(tmp_path).read_text()
+    text = re.sub(r"^  - \{id: [23], position: .*\n", "", text, flags=re.MULTILINE)
+    (tmp_path / "one.yaml").write_text(re.sub(r"order: \d+", "order: 1", text))
+    result = run_mission(
+        "plan", "--scenario", "one.yaml", "--method", "tensor", "--max-solves", "1", "--no-store",
+        "--no-progress", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("tensor: 1 entry to solve up front (max_solves 1)\n")
+
+
 def test_several_methods_run_in_the_papers_order_without_the_others(tmp_path):
     """`--method evolution nontensor`: the comparison without the exhaustive tensor's solves."""
     result, report = _plan_to_report(
