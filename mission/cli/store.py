@@ -122,6 +122,20 @@ def entries(n: int) -> str:
     return counted(n, "entry", "entries")
 
 
+def _removal_line(problem, verb: str, *, left: bool) -> str:
+    """One line per removed problem: its folder, or its entries only when the folder stays for
+    files that are not the store's."""
+    from mission.legs.store_upkeep import human_bytes
+
+    size = f"({entries(problem.entries)}, {human_bytes(problem.bytes)})"
+    if not left:
+        return f"{verb} {problem.path} {size}"
+    return (
+        f"{verb} the entries of {problem.path} {size}, not the folder: it holds files that are "
+        "not the store's (`mission store info` lists them)"
+    )
+
+
 def _prune(store, args) -> int:
     from mission.legs.store_upkeep import age_days, human_bytes, prune
 
@@ -145,7 +159,7 @@ def _prune(store, args) -> int:
     temporaries = [path for path in result.temporaries if path not in failed]
     verb = "would remove" if args.dry_run else "removed"
     for problem in removed:
-        print(f"{verb} {problem.path} ({entries(problem.entries)}, {human_bytes(problem.bytes)})")
+        print(_removal_line(problem, verb, left=problem.path in result.left))
     for path in temporaries:
         print(f"{verb} {path} (a stale temporary file)")
     kept = [p for p in store.problems if p.name in keep or p.name in stayed]
@@ -155,12 +169,6 @@ def _prune(store, args) -> int:
         f"{counted(temporaries, 'stale temporary file')}; kept {len(kept)} "
         f"({entries(sum(p.entries for p in kept))})"
     )
-    for path in result.left:
-        print(
-            f"{'would leave' if args.dry_run else 'left'} the folder {path}, its entries "
-            f"{'to be ' if args.dry_run else ''}removed: it holds files that are not the store's "
-            "(`mission store info` lists them)"
-        )
     for path, reason in result.failed:
         print(f"mission: warning: store prune: {path}: cannot remove ({reason})", file=sys.stderr)
     stored = {p.name for p in store.problems}

@@ -196,3 +196,27 @@ def test_a_refused_flag_leaves_no_store_folder_behind(tmp_path, command, message
     assert result.returncode == 2
     assert result.stderr.splitlines() == [f"mission: error: {message}"]
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("dry_run", [False, True], ids=["prune", "dry run"])
+def test_a_pruned_folder_holding_a_file_of_the_users_is_one_line_that_keeps_it(tmp_path, dry_run):
+    """Its entries go, the folder stays with the file: one line says both, not "removed DIR"
+    and then "left the folder DIR"."""
+    store = tmp_path / "store"
+    entry = store / OLD_PROBLEM / "ab" / ENTRY
+    entry.parent.mkdir(parents=True)
+    entry.write_text("{}")
+    (entry.parent / "notes.txt").write_text("mine")
+    result = run_mission(
+        "store", "prune", "--store", str(store), "--keep", "table1",
+        *(["--dry-run"] if dry_run else []), cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    folder = store / OLD_PROBLEM
+    named = [line for line in result.stdout.splitlines() if str(folder) in line]
+    verb = "would remove" if dry_run else "removed"
+    assert named == [
+        f"{verb} the entries of {folder} (1 entry, 2 B), not the folder: it holds files that "
+        "are not the store's (`mission store info` lists them)"
+    ]
+    assert (entry.parent / "notes.txt").exists() and entry.exists() == dry_run
