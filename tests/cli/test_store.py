@@ -220,3 +220,31 @@ def test_a_pruned_folder_holding_a_file_of_the_users_is_one_line_that_keeps_it(t
         "are not the store's (`mission store info` lists them)"
     ]
     assert (entry.parent / "notes.txt").exists() and entry.exists() == dry_run
+
+
+def test_a_folder_whose_entry_cannot_be_removed_is_not_said_to_have_lost_it(
+    tmp_path, monkeypatch, capsys
+):
+    """An entry that stays (permissions) keeps its folder a kept problem: no line says the
+    folder's entries were removed, even though it also holds a file of the user's."""
+    from mission.cli.main import main
+
+    entry = tmp_path / OLD_PROBLEM / "ab" / ENTRY
+    entry.parent.mkdir(parents=True)
+    entry.write_text("{}")
+    (entry.parent / "notes.txt").write_text("mine")
+    real_unlink = Path.unlink
+
+    def unlink(path, *args, **kwargs):
+        if path == entry:
+            raise OSError(13, "Permission denied", str(path))
+        real_unlink(path, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "unlink", unlink)
+    status = main(["store", "prune", "--store", str(tmp_path), "--keep", "table1"])
+    out, err = capsys.readouterr()
+    assert status == 1 and entry.exists()
+    assert str(entry.parent.parent) not in out and "kept 1 (1 entry)" in out
+    assert err.splitlines() == [
+        f"mission: warning: store prune: {entry}: cannot remove (Permission denied)"
+    ]
