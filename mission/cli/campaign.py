@@ -52,7 +52,10 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         help="campaign JSON, rewritten after each layout; resumed if present",
     )
     subparser.add_argument(
-        "--plot", metavar="PATH", type=path_argument, help="box plots per method (PNG)"
+        "--plot",
+        metavar="PATH",
+        type=path_argument,
+        help="box plots per method, in the format the suffix names (.png, .pdf, .svg, ...)",
     )
     add_progress_argument(subparser)
     # A campaign has no one scenario whose planner.workers could choose: one layout at a time.

@@ -53,7 +53,11 @@ def add_arguments(subparser: argparse.ArgumentParser) -> None:
         "--report", metavar="PATH", type=path_argument, help="write the JSON report here"
     )
     subparser.add_argument(
-        "--plot", metavar="PATH", type=path_argument, help="write the trajectories and bars (PNG)"
+        "--plot",
+        metavar="PATH",
+        type=path_argument,
+        help="write the trajectories and bars, in the format the suffix names (.png, .pdf, .svg, "
+        "...); with the evolution also the convergence figure (plan.png: plan_convergence.png)",
     )
     subparser.add_argument(
         "--order", type=int, metavar="K", help="tensor order (scenario's default)"

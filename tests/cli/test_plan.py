@@ -236,6 +236,19 @@ def test_a_scheduler_port_out_of_range_is_one_line_at_once(tmp_path):
     ]
 
 
+@pytest.mark.parametrize("command", ["plan", "campaign"])
+def test_plot_help_names_formats_the_plot_is_written_in(tmp_path, command):
+    """Not "(PNG)": every suffix --plot's help names is one the figure is written in."""
+    from mission.reporting.files import figure_format
+
+    result = run_mission(command, "--help", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    plot = " ".join(result.stdout.split("--plot PATH ")[-1].split("\n  -")[0].split())
+    suffixes = re.findall(r"\.([a-z]+)\b", plot)
+    assert {"png", "pdf", "svg"} <= set(suffixes) and "PNG" not in plot, plot
+    assert all(figure_format(f"x.{suffix}") == suffix for suffix in suffixes)
+
+
 def test_plot_writes_any_format_matplotlib_writes_and_refuses_others_up_front(tmp_path):
     scenario = str(_three_tasks(tmp_path))
     figure = tmp_path / "plan.jpg"
