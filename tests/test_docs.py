@@ -60,6 +60,14 @@ def cited(numbers: str) -> list[str]:
     return re.findall(NUMBER, numbers)
 
 
+def test_the_readme_says_when_the_convergence_figure_is_written():
+    """`mission plan --plot` writes X_convergence only when the evolution runs (mission/cli/plan.py)."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    sentences = re.split(r"(?<=\.)\s+", readme)
+    (sentence,) = [s for s in sentences if re.search(r"_convergence\.png`", s)]
+    assert "evolution" in sentence, sentence
+
+
 def test_every_path_named_exists():
     missing = []
     for path in text_files():

@@ -18,7 +18,7 @@ from mission.cli import main as cli
 from mission.legs.check import check_leg
 from mission.scenario.loading import load_scenario
 from mission.vehicles.models import MODELS_DIR
-from tests.cli_helpers import run_mission  # noqa: E402
+from tests.cli_helpers import ROOT, run_mission  # noqa: E402
 
 LEG_KEYS = {
     "from",
@@ -103,6 +103,22 @@ def test_the_json_alone_rechecks_its_leg_and_a_wrong_argument_is_named(solved_le
         check_leg(data["scenario"], leg, start, 5)
     with pytest.raises(ValueError, match=r"start_state: expected \[q, v\] of 6 numbers"):
         check_leg(data["scenario"], leg, leg["q"][0], target)
+
+
+def test_the_readmes_model_digest_call_gives_the_jsons_model_sha256(solved_leg):
+    """The README's recipe for checking a leg JSON's model, run as written."""
+    import re
+
+    from mission.vehicles import models
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    call = re.search(r"`(model_digest\([^`]*\))` of `mission\.vehicles\.models`", readme)
+    craft = re.search(r"`craft = ([^`]*)`", readme)
+    assert call and craft, "the README's model_digest recipe"
+    report = json.loads(solved_leg[1].read_text())
+    names = {"report": report, "model_digest": models.model_digest}
+    names["craft"] = eval(craft.group(1), names)
+    assert eval(call.group(1), names) == report["model_sha256"]
 
 
 def test_unknown_task_id_exits_2_with_one_line(tmp_path):
