@@ -128,7 +128,7 @@ def plot_campaign(data: dict, path) -> Path:
         ax.grid(alpha=0.3)
     spec = data["campaign"]
     fig.suptitle(
-        f"campaign: {len(layouts)} random {spec.get('vehicle', 'planar')} layouts, "
+        f"campaign: {counted(layouts, 'random ' + spec.get('vehicle', 'planar') + ' layout')}, "
         f"{counted(spec['tasks'], 'task')}, "
         f"{counted(spec['obstacles'], 'obstacle')}, seeds {', '.join(str(lay['seed']) for lay in layouts)}",
         fontsize=10,

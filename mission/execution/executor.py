@@ -50,6 +50,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 from mission.number_kinds import is_integer
+from mission.wording import counted
 
 RETRIES = 2  # extra tries of an item whose worker died (pool) or whose task failed (Dask)
 STOP_TIMEOUT = 5.0  # a terminated worker gets this long to exit before it is killed [s]
@@ -251,7 +252,7 @@ class DaskExecutor(_Closing):
                 self._cluster.close(timeout=STOP_TIMEOUT)
                 self._scratch.cleanup()
                 raise
-            self.description = f"Dask LocalCluster, {workers} workers"
+            self.description = f"Dask LocalCluster, {counted(workers, 'worker')}"
         else:
             self._client = Client(address, timeout=10)
             self.description = f"Dask scheduler {address}"

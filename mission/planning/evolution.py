@@ -24,6 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from mission.wording import counted
+
 
 @dataclass
 class IterationRecord:
@@ -130,7 +132,9 @@ def evolve(planner, tensors, bar):
                 wall_s=time.perf_counter() - started,
             )
         )
-        bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves, {len(beyond)} off")
+        bar.set_postfix_str(
+            f"iteration {iteration}, {counted(cache.solves, 'solve')}, {len(beyond)} off"
+        )
         bar.update(1)
         if not beyond:
             break

@@ -44,6 +44,7 @@ import numpy as np
 from mission.planning.bounds import Bounds
 from mission.planning.evolution import IterationRecord, leg_deviation
 from mission.planning.rewards import SequenceResult
+from mission.wording import counted
 
 
 class _Candidate:
@@ -122,7 +123,7 @@ def evolve_guided(planner, tensors, bar):
             )
         )
         history[-1].wide_bound = optimistic.wide
-        bar.set_postfix_str(f"iteration {iteration}, {cache.solves} solves")
+        bar.set_postfix_str(f"iteration {iteration}, {counted(cache.solves, 'solve')}")
         bar.update(1)
     before = cache.solves
     if best is None or history[-1].stop == "budget":

@@ -18,6 +18,7 @@ from mission.reporting.files import save_figure_atomic
 from mission.reporting.plots_spatial import trajectory_panels
 from mission.reporting.report import check_plans_of
 from mission.scenario.types import Scenario
+from mission.wording import counted
 
 METHOD_COLOURS = {"nontensor": "tab:gray", "tensor": "tab:blue", "evolution": "tab:orange"}
 
@@ -195,7 +196,7 @@ def _draw_convergence_rewards(top, plan: MissionPlan, tensor: MissionPlan | None
             tensor.fine_reward,
             color="tab:blue",
             ls="--",
-            label=f"exhaustive tensor: {tensor.fine_reward:.2f} ({tensor.solves} solves)",
+            label=f"exhaustive tensor: {tensor.fine_reward:.2f} ({counted(tensor.solves, 'solve')})",
         )
     top.set_ylabel("mission reward")
     top.legend(fontsize=8)
