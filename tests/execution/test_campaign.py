@@ -186,8 +186,6 @@ def test_cli_rejects_bad_arguments_in_one_line(tmp_path, capsys):
     assert lines[3].startswith("mission: error: --planner-workers: the layouts then run one")
     assert "needs 208920 solves per layout, above planner.max_solves = 10000" in lines[4]
     assert lines[5].startswith("mission: error: --count: must be from 1 to 10000 (the output is")
-    with pytest.raises(CampaignError, match="count: must be an integer from 1 to 10000"):
-        CampaignSpec(count=10_001)
 
 
 def test_a_spatial_campaign_runs_through_the_same_code_and_says_its_vehicle(tmp_path):
@@ -230,8 +228,9 @@ def test_a_layout_that_cannot_be_drawn_is_refused_before_any_is_planned(tmp_path
     [
         ({"methods": ()}, "methods: one or more of nontensor, tensor, evolution, got []"),
         ({"methods": ("nontensor", "greedy")}, "methods: one or more of"),
-        ({"count": 0}, "count: must be an integer >= 1, got 0"),
-        ({"count": 1.5}, "count: must be an integer >= 1, got 1.5"),
+        ({"count": 0}, "count: must be an integer from 1 to 10000 (the output is rewritten"),
+        ({"count": 1.5}, "count: must be an integer from 1 to 10000"),
+        ({"count": 10_001}, "count: must be an integer from 1 to 10000"),
     ],
 )
 def test_a_spec_that_cannot_run_is_refused_when_made(settings, message):
