@@ -103,8 +103,7 @@ def run(args: argparse.Namespace) -> int:
         base=base,
     )
     # Every layout drawn before the store and the workers open: bad counts, and a layout that
-    # cannot be drawn, fail here in one line (run_campaign draws the ones it runs once more, for
-    # callers of the library: 10-20 ms a layout).
+    # cannot be drawn, fail here in one line (so run_campaign need not draw them again).
     first = draw_layouts(spec, range(spec.count), progress=not args.no_progress)
     ensure_distinct(outputs, model_inputs(first))
     check_budget(spec, first)
@@ -125,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
             store_root=None if store is None else store.root,
             progress=not args.no_progress,
             planner_workers=args.planner_workers,
+            drawn=True,  # above, before the store and the workers opened
         )
     finally:  # an interrupt (mission.cli.interrupts) stops the workers here
         executor.close()

@@ -221,6 +221,7 @@ def run_campaign(
     progress: bool = False,
     on_layout=None,
     planner_workers: int = 1,
+    drawn: bool = False,
 ) -> dict:
     """Runs the layouts of `spec` not yet in `out`, rewriting `out` after each one.
 
@@ -234,6 +235,8 @@ def run_campaign(
         on_layout: optional callback(layout) after each layout is written.
         planner_workers: local processes of each planner (layouts one after another in this
             process, each planner's legs in parallel: the executor must then be serial).
+        drawn: the caller has drawn every layout already (`draw_layouts`, as `mission
+            campaign` does before it opens the store): not drawn again up front.
 
     Returns:
         The campaign's data, as written.
@@ -255,8 +258,8 @@ def run_campaign(
         )
     done = {layout["index"]: layout for layout in _resume(out, spec)}
     todo = [i for i in range(spec.count) if i not in done]
-    # Every layout still to run is drawn before the first is planned (layout 0 was, above).
-    draw_layouts(spec, [index for index in todo if index != 0], progress=progress)
+    if not drawn:  # every layout still to run, before the first is planned (layout 0 was above)
+        draw_layouts(spec, [index for index in todo if index != 0], progress=progress)
     bar = progress_bar(
         progress, f"campaign ({executor.description})", total=spec.count, unit="layouts"
     )
