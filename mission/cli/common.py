@@ -242,14 +242,11 @@ def note_older_formats(store: LegStore) -> None:
     problems = survey(store.root).problems
     older = sum(p.entries for p in problems if p.obsolete)
     other_drake = sum(p.entries for p in problems if p.other_drake)
-    kinds = [
-        *([f"{counted(older, 'entry', 'entries')} of another entry format"] if older else []),
-        *(
-            [f"{counted(other_drake, 'entry', 'entries')} another drake solved"]
-            if other_drake
-            else []
-        ),
-    ]
+    kinds = []
+    if older:
+        kinds.append(f"{counted(older, 'entry', 'entries')} of another entry format")
+    if other_drake:
+        kinds.append(f"{counted(other_drake, 'entry', 'entries')} another drake solved")
     if kinds:
         print(
             f"mission: note: leg store {store.root}: none of this scenario's legs are stored "

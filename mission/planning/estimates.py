@@ -77,14 +77,13 @@ class LearnedEstimate:
         given (the guided loop's next look, docs/method.md 5.6); returns whether the model
         changed (False when no leg was computed since the last refit: the legs are then predicted
         again only if the optimism changed)."""
-        new_optimism = optimism is not None and optimism != self.optimism
-        if new_optimism:
-            self.optimism = optimism
         entries = self.tensors.entries
         if len(entries) == self.fitted_on:
-            if new_optimism:
-                self._predict_all()
+            if optimism is not None:
+                self.set_optimism(optimism)
             return False
+        if optimism is not None:
+            self.optimism = optimism  # the predictions below are made at it
         self.fitted_on = len(entries)
         self.model.fit(list(entries.values()))
         if not self.model.fitted:

@@ -13,6 +13,7 @@ from mission.legs.result import LegResult, count_field, number_field
 from mission.number_kinds import is_integer
 from mission.planning.plan_identity import describe, plan_difference, short
 from mission.planning.planner import MissionPlan
+from mission.scenario.loading import read_text_file
 from mission.scenario.types import Scenario
 from mission.vehicles.models import spacecraft_digest
 from mission.vehicles.registry import make_vehicle
@@ -79,24 +80,16 @@ def load_plan(path: str | Path, method: str, *, scenario: Scenario | None = None
 def _read_report(path: Path) -> str:
     """The report's text; a path that is no readable file is one line saying what it is (a
     folder, a device such as /dev/zero, a loop of links), never a read without end."""
+    shown = f"--plan {path}"
     try:
         status = path.stat()
     except FileNotFoundError:
-        raise ScenarioError(
-            f"--plan {path}: no such file (a `mission plan --report` file)"
-        ) from None
+        raise ScenarioError(f"{shown}: no such file (a `mission plan --report` file)") from None
     except OSError as error:
-        raise ScenarioError(f"--plan {path}: cannot read ({error.strerror or error})") from None
-    if stat.S_ISDIR(status.st_mode):
-        raise ScenarioError(f"--plan {path}: cannot read (Is a directory)")
-    if not stat.S_ISREG(status.st_mode):
-        raise ScenarioError(f"--plan {path}: not a regular file (a `mission plan --report` file)")
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as error:
-        raise ScenarioError(f"--plan {path}: not UTF-8 text (byte {error.start})") from None
-    except OSError as error:
-        raise ScenarioError(f"--plan {path}: cannot read ({error.strerror or error})") from None
+        raise ScenarioError(f"{shown}: cannot read ({error.strerror or error})") from None
+    if not (stat.S_ISREG(status.st_mode) or stat.S_ISDIR(status.st_mode)):
+        raise ScenarioError(f"{shown}: not a regular file (a `mission plan --report` file)")
+    return read_text_file(path, shown, limit=None)  # a folder: "cannot read (Is a directory)"
 
 
 def _check_against_the_plant(scenario: Scenario, plan: MissionPlan) -> None:

@@ -310,21 +310,20 @@ def _read(name_or_path: str) -> tuple[str, str]:
     )
 
 
-def read_text_file(path: Path, shown: str) -> str:
-    """The text of a scenario file: at most MAX_FILE_BYTES, UTF-8.
+def read_text_file(path: Path, shown: str, *, limit: int | None = MAX_FILE_BYTES) -> str:
+    """The text of a file the user gave: UTF-8, at most `limit` bytes (a scenario file's
+    MAX_FILE_BYTES by default; None: any size, for a saved plan's report).
 
     Raises:
         ScenarioError: one line naming `shown` (the path as given) and what is wrong.
     """
     try:
         with open(path, "rb") as file:
-            raw = file.read(MAX_FILE_BYTES + 1)
+            raw = file.read(-1 if limit is None else limit + 1)
     except OSError as error:
         raise ScenarioError(f"{shown}: cannot read ({error.strerror or error})") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(
-            f"{shown}: larger than {MAX_FILE_BYTES // 2**10} KiB, not a scenario file"
-        )
+    if limit is not None and len(raw) > limit:
+        raise ScenarioError(f"{shown}: larger than {limit // 2**10} KiB, not a scenario file")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as error:
